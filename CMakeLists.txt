@@ -1,0 +1,37 @@
+# galaxyvdb: 3D volumes of spiral galaxies from 2D images (Hildebrand, Magnor & Froehlich, WSCG 2006).
+cmake_minimum_required(VERSION 3.25)
+project(galaxyvdb VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+option(GALAXYVDB_BUILD_TESTS "Build the tests" ON)
+option(GALAXYVDB_BUILD_BENCH "Build the benchmarks (target bench)" ON)
+
+# Dependencies, all from Debian 12 (see ../README.md). Workarounds for Debian's packaging:
+# OpenVDB ships a Find module only; TBB must be found first.
+find_package(TBB CONFIG REQUIRED)
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED COMPONENTS openvdb nanovdb)
+# OpenImageIO's interface lists a non-existent opencv include dir: drop it.
+find_package(OpenImageIO CONFIG REQUIRED)
+get_target_property(_oiio_inc OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)
+list(FILTER _oiio_inc EXCLUDE REGEX "opencv")
+set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_inc}")
+# OpenColorIO's CMake config points at /include in Debian: use pkg-config.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO>=2.1)
+find_package(glm REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+add_subdirectory(src)
+if(GALAXYVDB_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

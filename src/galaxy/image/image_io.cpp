@@ -1,0 +1,134 @@
+#include "galaxy/image/image_io.h"
+
+#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/error.h"
+
+#include <OpenColorIO/OpenColorIO.h>
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+
+namespace OCIO = OCIO_NAMESPACE;
+
+namespace galaxy {
+
+namespace {
+
+void writeWithOiio(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc srcType, const void* data)
+{
+    AtomicFile out(path);
+    auto o = OIIO::ImageOutput::create(out.tempPath());
+    if (!o) throw IoError(path, "no image writer for this extension: " + OIIO::geterror());
+    if (!o->open(out.tempPath(), spec)) throw IoError(path, "cannot open for writing: " + o->geterror());
+    if (!o->write_image(srcType, data)) throw IoError(path, "cannot write: " + o->geterror());
+    if (!o->close()) throw IoError(path, "cannot finish writing: " + o->geterror());
+    o.reset();
+    out.commit();
+}
+
+} // namespace
+
+void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs)
+{
+    OIIO::ImageSpec spec(img.width, img.height, 3, half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
+    spec.channelnames = {"R", "G", "B"};
+    spec.attribute("compression", "zip");
+    for (const auto& [k, v] : attrs) spec.attribute("galaxyvdb:" + k, v);
+    if (!half) {
+        writeWithOiio(path, spec, OIIO::TypeDesc::FLOAT, img.rgb.data());
+        return;
+    }
+    std::vector<float> clamped(img.rgb);
+    for (float& v : clamped) v = std::clamp(v, -65504.0f, 65504.0f); // half overflows to inf above
+    writeWithOiio(path, spec, OIIO::TypeDesc::FLOAT, clamped.data());
+}
+
+ImageRGB readExr(const std::string& path, ImageAttributes* attrs)
+{
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw IoError(path, "cannot open image: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.nchannels < 3) throw IoError(path, "expected an RGB image, found " + std::to_string(spec.nchannels) + " channel(s)");
+    ImageRGB img(spec.width, spec.height);
+    if (!in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, img.rgb.data())) {
+        throw IoError(path, "cannot read pixels: " + in->geterror());
+    }
+    if (attrs) {
+        for (const auto& p : spec.extra_attribs) {
+            const std::string name = p.name().string();
+            if (name.rfind("galaxyvdb:", 0) == 0) (*attrs)[name.substr(10)] = p.get_string();
+        }
+    }
+    return img;
+}
+
+std::string defaultOcioConfigPath()
+{
+    if (const char* env = std::getenv("OCIO"); env && *env) return env;
+    return GALAXYVDB_OCIO_CONFIG;
+}
+
+double autoExposureStops(const ImageRGB& img)
+{
+    std::vector<float> m;
+    m.reserve(size_t(img.width) * img.height);
+    for (size_t i = 0; i + 2 < img.rgb.size(); i += 3) {
+        const float v = std::max({img.rgb[i], img.rgb[i + 1], img.rgb[i + 2]});
+        if (v > 0.0f && std::isfinite(v)) m.push_back(v);
+    }
+    if (m.empty()) return 0.0;
+    const size_t k = std::min(m.size() - 1, size_t(0.995 * double(m.size())));
+    std::nth_element(m.begin(), m.begin() + k, m.end());
+    return std::log2(0.8 / m[k]);
+}
+
+void applyDisplayTransform(ImageRGB& img, const DisplayOptions& opt)
+{
+    const std::string cfgPath = opt.config.empty() ? defaultOcioConfigPath() : opt.config;
+    try {
+        OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(cfgPath.c_str());
+        const char* src = config->getColorSpace(OCIO::ROLE_SCENE_LINEAR) ? OCIO::ROLE_SCENE_LINEAR : OCIO::ROLE_DEFAULT;
+        bool found = false;
+        std::string displays;
+        for (int i = 0; i < config->getNumDisplays(); ++i) {
+            displays += std::string(i ? ", " : "") + config->getDisplay(i);
+            if (opt.display == config->getDisplay(i)) found = true;
+        }
+        if (!found) throw InputError("OCIO config " + cfgPath + " has no display '" + opt.display + "' (available: " + displays + ")");
+        std::string views;
+        found = false;
+        for (int i = 0; i < config->getNumViews(opt.display.c_str()); ++i) {
+            const char* v = config->getView(opt.display.c_str(), i);
+            views += std::string(i ? ", " : "") + v;
+            if (opt.view == v) found = true;
+        }
+        if (!found) throw InputError("OCIO display '" + opt.display + "' has no view '" + opt.view + "' (available: " + views + ")");
+        OCIO::ConstProcessorRcPtr proc =
+            config->getProcessor(src, opt.display.c_str(), opt.view.c_str(), OCIO::TRANSFORM_DIR_FORWARD);
+        const float gain = float(std::exp2(opt.exposure_stops));
+        for (float& v : img.rgb) v *= gain;
+        OCIO::PackedImageDesc desc(img.rgb.data(), img.width, img.height, 3);
+        proc->getDefaultCPUProcessor()->apply(desc);
+    } catch (const OCIO::Exception& e) {
+        throw IoError(cfgPath, std::string("OpenColorIO: ") + e.what());
+    }
+}
+
+void writeDisplayPng(const std::string& path, const ImageRGB& img, const DisplayOptions& opt)
+{
+    ImageRGB display = img;
+    applyDisplayTransform(display, opt);
+    std::vector<unsigned char> bytes(display.rgb.size());
+    for (size_t i = 0; i < bytes.size(); ++i) {
+        const float v = std::isfinite(display.rgb[i]) ? std::clamp(display.rgb[i], 0.0f, 1.0f) : 0.0f;
+        bytes[i] = (unsigned char)std::lround(v * 255.0f);
+    }
+    OIIO::ImageSpec spec(img.width, img.height, 3, OIIO::TypeDesc::UINT8);
+    spec.attribute("oiio:ColorSpace", "sRGB");
+    writeWithOiio(path, spec, OIIO::TypeDesc::UINT8, bytes.data());
+}
+
+} // namespace galaxy

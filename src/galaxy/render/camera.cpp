@@ -1,0 +1,138 @@
+#include "galaxy/render/camera.h"
+
+#include "galaxy/core/error.h"
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/constants.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace galaxy {
+
+CameraType parseCameraType(const std::string& s)
+{
+    if (s == "ortho") return CameraType::Ortho;
+    if (s == "perspective") return CameraType::Perspective;
+    if (s == "fisheye") return CameraType::Fisheye;
+    throw InputError("unknown camera '" + s + "' (expected ortho, perspective or fisheye)");
+}
+
+std::string cameraTypeName(CameraType t)
+{
+    switch (t) {
+    case CameraType::Ortho: return "ortho";
+    case CameraType::Perspective: return "perspective";
+    case CameraType::Fisheye: return "fisheye";
+    }
+    return "?";
+}
+
+namespace {
+glm::dmat3 rotX(double a) { return glm::dmat3(1, 0, 0, 0, std::cos(a), std::sin(a), 0, -std::sin(a), std::cos(a)); }
+glm::dmat3 rotZ(double a) { return glm::dmat3(std::cos(a), std::sin(a), 0, -std::sin(a), std::cos(a), 0, 0, 0, 1); }
+double rad(double deg) { return deg * glm::pi<double>() / 180.0; }
+} // namespace
+
+Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
+{
+    if (spec.width < 1 || spec.height < 1 || spec.width > 65536 || spec.height > 65536) {
+        throw InputError("image size must be 1..65536 pixels, got " + std::to_string(spec.width) + "x" +
+                         std::to_string(spec.height));
+    }
+    for (double a : {spec.inclination_deg, spec.azimuth_deg, spec.roll_deg})
+        if (!std::isfinite(a)) throw InputError("camera angles must be finite");
+    if (bounds.empty) throw InputError("the volume has no active voxels: nothing to frame");
+
+    const glm::dmat3 R = rotZ(rad(spec.azimuth_deg)) * rotX(rad(spec.inclination_deg)) * rotZ(rad(spec.roll_deg));
+    mRight = R * glm::dvec3(1, 0, 0);
+    mUp = R * glm::dvec3(0, 1, 0);
+    mBack = R * glm::dvec3(0, 0, 1);
+    const openvdb::Vec3d c = bounds.center(), sz = bounds.size();
+    mCenter = glm::dvec3(c.x(), c.y(), c.z());
+    const double radius = 0.5 * glm::length(glm::dvec3(sz.x(), sz.y(), sz.z()));
+
+    if (spec.type == CameraType::Ortho) {
+        const bool faceOn = spec.inclination_deg == 0.0 && spec.azimuth_deg == 0.0 && spec.roll_deg == 0.0;
+        if (faceOn) {
+            mOrthoW = sz.x();
+            mOrthoH = sz.y();
+        } else {
+            // Frame the projected bounds with square pixels.
+            double hw = 0.0, hh = 0.0;
+            for (int k = 0; k < 8; ++k) {
+                const glm::dvec3 p((k & 1) ? bounds.max.x() : bounds.min.x(), (k & 2) ? bounds.max.y() : bounds.min.y(),
+                                   (k & 4) ? bounds.max.z() : bounds.min.z());
+                hw = std::max(hw, std::abs(glm::dot(p - mCenter, mRight)));
+                hh = std::max(hh, std::abs(glm::dot(p - mCenter, mUp)));
+            }
+            const double aspect = double(spec.width) / spec.height;
+            if (2 * hw / (2 * hh) > aspect) { mOrthoW = 2 * hw; mOrthoH = 2 * hw / aspect; }
+            else { mOrthoH = 2 * hh; mOrthoW = 2 * hh * aspect; }
+        }
+        mDepth = radius + 1.0 * std::max(sz.z(), 1e-6); // start every ray outside the bounds
+        mPosition = mCenter + mBack * mDepth;
+        return;
+    }
+    const double dist = spec.distance < 0.0 ? 2.5 * radius : spec.distance;
+    if (!(dist > 0.0) || !std::isfinite(dist)) throw InputError("camera distance must be positive");
+    mPosition = mCenter + mBack * dist;
+    if (spec.type == CameraType::Perspective) {
+        mFov = spec.fov_deg < 0.0 ? 45.0 : spec.fov_deg;
+        if (!(mFov > 0.0 && mFov < 180.0)) throw InputError("perspective fov must be in (0, 180) degrees");
+    } else {
+        mFov = spec.fov_deg < 0.0 ? 180.0 : spec.fov_deg;
+        if (!(mFov > 0.0 && mFov <= 360.0)) throw InputError("fisheye fov must be in (0, 360] degrees");
+    }
+}
+
+CameraRay Camera::ray(double px, double py) const
+{
+    CameraRay r;
+    const double W = mSpec.width, H = mSpec.height;
+    switch (mSpec.type) {
+    case CameraType::Ortho: {
+        const double u = (px / W - 0.5) * mOrthoW, v = (0.5 - py / H) * mOrthoH;
+        r.origin = mPosition + u * mRight + v * mUp;
+        r.dir = -mBack;
+        r.valid = true;
+        break;
+    }
+    case CameraType::Perspective: {
+        const double t = std::tan(0.5 * rad(mFov));
+        const double u = (2.0 * px / W - 1.0) * t * (W / H), v = (1.0 - 2.0 * py / H) * t;
+        r.origin = mPosition;
+        r.dir = glm::normalize(-mBack + u * mRight + v * mUp);
+        r.valid = true;
+        break;
+    }
+    case CameraType::Fisheye: {
+        // Equidistant azimuthal: the angle from the axis is proportional to the radius in the
+        // inscribed circle; the rim is at fov/2.
+        const double s = std::min(W, H);
+        const double u = (2.0 * px - W) / s, v = (H - 2.0 * py) / s;
+        const double rr = std::sqrt(u * u + v * v);
+        if (rr > 1.0) return r;
+        const double theta = rr * 0.5 * rad(mFov);
+        const double cu = rr > 0.0 ? u / rr : 0.0, cv = rr > 0.0 ? v / rr : 0.0;
+        r.origin = mPosition;
+        r.dir = glm::normalize(std::cos(theta) * -mBack + std::sin(theta) * (cu * mRight + cv * mUp));
+        r.valid = true;
+        break;
+    }
+    }
+    return r;
+}
+
+std::string Camera::describe() const
+{
+    std::ostringstream os;
+    os << cameraTypeName(mSpec.type) << " " << mSpec.width << "x" << mSpec.height << " inclination "
+       << mSpec.inclination_deg << " azimuth " << mSpec.azimuth_deg << " roll " << mSpec.roll_deg;
+    if (mSpec.type == CameraType::Ortho) os << " extent " << mOrthoW << "x" << mOrthoH;
+    else os << " fov " << mFov << " position (" << mPosition.x << ", " << mPosition.y << ", " << mPosition.z << ")";
+    return os.str();
+}
+
+} // namespace galaxy

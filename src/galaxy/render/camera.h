@@ -1,0 +1,65 @@
+#pragma once
+// Cameras of MODEL.md §9: ortho (parallel rays, as a telescope sees a distant galaxy), perspective
+// and fisheye (equidistant azimuthal, 180 degrees by default).
+//
+// Orientation (all cameras): the camera frame is R = Rz(azimuth) * Rx(inclination) * Rz(roll)
+// applied to the face-on frame (right = +x, up = +y, looking down -z). Inclination 0 is face-on;
+// inclination 90 looks along +y at the disk edge-on, with +z up. Perspective and fisheye cameras sit
+// at `distance` from the bounds' centre along the camera's back axis, looking at the centre.
+//
+// Face-on ortho with no azimuth and roll maps the image exactly onto the x-y extent of the bounds
+// (voxel faces): image x = world x, row 0 = largest world y (the fit's view). Any other ortho view
+// frames the projected bounds with square pixels, centred.
+#include "galaxy/vdb/volume.h"
+
+#include <glm/vec3.hpp>
+#include <glm/mat3x3.hpp>
+
+#include <string>
+
+namespace galaxy {
+
+enum class CameraType { Ortho, Perspective, Fisheye };
+
+CameraType parseCameraType(const std::string& s); ///< "ortho" | "perspective" | "fisheye"; InputError
+std::string cameraTypeName(CameraType t);
+
+struct CameraSpec {
+    CameraType type = CameraType::Ortho;
+    int width = 512, height = 512;
+    double inclination_deg = 0.0, azimuth_deg = 0.0, roll_deg = 0.0;
+    double distance = -1.0; ///< world units; < 0: 2.5 x the bounds' radius
+    double fov_deg = -1.0;  ///< perspective vertical fov (default 45) or fisheye fov (default 180)
+};
+
+struct CameraRay {
+    glm::dvec3 origin{0.0}, dir{0.0, 0.0, -1.0}; ///< dir is unit length
+    bool valid = false;                          ///< false outside a fisheye's circle
+};
+
+class Camera {
+public:
+    /// Throws InputError for a bad spec (sizes, fov, distance, empty bounds).
+    Camera(const CameraSpec& spec, const Bounds& bounds);
+
+    /// Ray through the continuous pixel position (px, py); pixel centres are at i + 0.5.
+    CameraRay ray(double px, double py) const;
+
+    const CameraSpec& spec() const { return mSpec; }
+    glm::dvec3 position() const { return mPosition; }
+    glm::dvec3 forward() const { return -mBack; }
+    glm::dvec3 right() const { return mRight; }
+    glm::dvec3 up() const { return mUp; }
+    /// Ortho only: world extent covered by the image along right and up.
+    double orthoWidth() const { return mOrthoW; }
+    double orthoHeight() const { return mOrthoH; }
+    /// A one-line description for image metadata.
+    std::string describe() const;
+
+private:
+    CameraSpec mSpec;
+    glm::dvec3 mCenter{0.0}, mPosition{0.0}, mRight{1, 0, 0}, mUp{0, 1, 0}, mBack{0, 0, 1};
+    double mOrthoW = 1.0, mOrthoH = 1.0, mFov = 0.0, mDepth = 0.0;
+};
+
+} // namespace galaxy

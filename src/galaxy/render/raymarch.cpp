@@ -1,0 +1,228 @@
+// Reference CPU ray-marcher (MODEL.md §5). The per-sample maths lives in shaders/model.glsl.h.
+#include "galaxy/render/raymarch.h"
+
+#include "galaxy/core/error.h"
+#include "shaders/model.glsl.h"
+
+#include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/Morphology.h>
+#include <openvdb/tools/RayIntersector.h>
+#include <openvdb/tree/LeafManager.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <mutex>
+
+namespace galaxy {
+
+namespace {
+using IndexRay = openvdb::math::Ray<double>;
+using MaskIntersector = openvdb::tools::VolumeRayIntersector<openvdb::BoolGrid, /*NodeLevel=*/0, IndexRay>;
+} // namespace
+
+struct RayMarcher::Impl {
+    openvdb::FloatGrid::ConstPtr density, illumination;
+    openvdb::math::Transform::ConstPtr xform;
+    double l = 1.0; // voxel size, world units
+    MarchSettings settings;
+    gx::GxModel model;
+    std::vector<float> table;
+    openvdb::BoolGrid::Ptr mask;
+    std::unique_ptr<MaskIntersector> master; // null when nothing is active
+    mutable std::atomic<std::uint64_t> rays{0}, samples{0}, early{0};
+
+    gx::GxPTable ptable() const { return {table.data(), int(table.size())}; }
+
+    // Per-thread state: accessors and a shallow copy of the intersector.
+    struct Tracer {
+        const Impl& im;
+        openvdb::FloatGrid::ConstAccessor dAcc, iAcc;
+        std::unique_ptr<MaskIntersector> inter;
+        std::uint64_t rays = 0, samples = 0, early = 0;
+
+        explicit Tracer(const Impl& impl)
+            : im(impl), dAcc(impl.density->getConstAccessor()), iAcc(impl.illumination->getConstAccessor()),
+              inter(impl.master ? std::make_unique<MaskIntersector>(*impl.master) : nullptr) {}
+        ~Tracer()
+        {
+            im.rays += rays;
+            im.samples += samples;
+            im.early += early;
+        }
+
+        // One step of index length h centred at index-ray time tm: sample and integrate exactly.
+        bool sampleStep(const IndexRay& ray, double tm, double h, gx::vec3& T, gx::vec3& L)
+        {
+            const openvdb::Vec3d p = ray(tm);
+            const float kappa = openvdb::tools::BoxSampler::sample(dAcc, p);
+            const float Lill = openvdb::tools::BoxSampler::sample(iAcc, p);
+            gx::gx_march_sample(im.ptable(), kappa, Lill, float(h * im.l), im.model, T, L);
+            ++samples;
+            return gx::gx_max_transmittance(T) >= float(im.settings.t_min);
+        }
+
+        IndexRay indexRay(const glm::dvec3& o, const glm::dvec3& d) const
+        {
+            const openvdb::Vec3d oi = im.xform->worldToIndex(openvdb::Vec3d(o.x, o.y, o.z));
+            openvdb::Vec3d di = im.xform->worldToIndex(openvdb::Vec3d(o.x + d.x, o.y + d.y, o.z + d.z)) - oi;
+            di.normalize();
+            return IndexRay(oi, di, 0.0, std::numeric_limits<double>::max());
+        }
+
+        glm::vec3 trace(const glm::dvec3& o, const glm::dvec3& d)
+        {
+            ++rays;
+            gx::vec3 T(1.0f), L(0.0f);
+            if (!inter) return L;
+            IndexRay ray = indexRay(o, d);
+            IndexRay clipped = ray;
+            if (!clipped.clip(inter->bbox())) return L;
+            // Steps are anchored at the entry into the bounds, the same with and without skipping.
+            const double h = im.settings.step, ts = clipped.t0(), te = clipped.t1();
+            const auto midpoint = [&](std::int64_t k) { return ts + (double(k) + 0.5) * h; };
+            if (!im.settings.skip_empty) {
+                for (std::int64_t k = 0; midpoint(k) <= te; ++k) {
+                    if (!sampleStep(ray, midpoint(k), h, T, L)) { ++early; break; }
+                }
+                return L;
+            }
+            if (!inter->setIndexRay(ray)) return L;
+            // March the hit leaves. Intervals are widened a little so no midpoint falls through the
+            // tiny gaps between adjacent leaves; kNext keeps any step from being taken twice. Samples
+            // outside the hits are exactly 0 (the mask is dilated by the trilinear support).
+            std::int64_t kNext = 0;
+            double t0 = 0.0, t1 = 0.0;
+            while (inter->march(t0, t1)) {
+                const double eps = 1e-3;
+                std::int64_t k = std::max<std::int64_t>(kNext, std::int64_t(std::ceil((t0 - eps - ts) / h - 0.5)));
+                for (; midpoint(k) <= std::min(t1 + eps, te); ++k) {
+                    if (!sampleStep(ray, midpoint(k), h, T, L)) { ++early; return L; }
+                }
+                kNext = k;
+            }
+            return L;
+        }
+    };
+};
+
+RayMarcher::RayMarcher(const GalaxyVolume& vol, const MarchSettings& settings) : mImpl(std::make_unique<Impl>())
+{
+    if (!vol.density || !vol.illumination) throw InputError("the volume needs density and illumination grids");
+    if (!(settings.step > 0.0) || !std::isfinite(settings.step)) throw InputError("step must be a positive number of voxels");
+    if (!(settings.t_min >= 0.0 && settings.t_min < 1.0)) throw InputError("t_min must be in [0, 1)");
+    if (settings.tile < 1) throw InputError("tile must be >= 1 pixel");
+    vol.model.validate();
+    Impl& im = *mImpl;
+    im.density = vol.density;
+    im.illumination = vol.illumination;
+    im.xform = vol.density->transformPtr();
+    if (!im.xform->hasUniformScale()) throw InputError("the grids need cubic voxels");
+    im.l = vol.voxelSize();
+    im.settings = settings;
+    im.model = vol.model.gxModel(im.l);
+    im.table = vol.model.p_table.P;
+
+    // Mask of everything that can contribute: union of the grids' active voxels and tiles,
+    // dilated by one voxel in all 26 directions to cover the trilinear kernel's support.
+    im.mask = openvdb::BoolGrid::create(false);
+    im.mask->setTransform(im.xform->copy());
+    im.mask->tree().topologyUnion(vol.density->tree());
+    im.mask->tree().topologyUnion(vol.illumination->tree());
+    im.mask->tree().voxelizeActiveTiles();
+    openvdb::tools::dilateActiveValues(im.mask->tree(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
+                                       openvdb::tools::IGNORE_TILES);
+    if (im.mask->activeVoxelCount() > 0) im.master = std::make_unique<MaskIntersector>(*im.mask);
+}
+
+RayMarcher::~RayMarcher() = default;
+
+glm::vec3 RayMarcher::trace(const glm::dvec3& origin, const glm::dvec3& dir) const
+{
+    Impl::Tracer tr(*mImpl);
+    return tr.trace(origin, dir);
+}
+
+glm::vec3 RayMarcher::integrateSegment(const glm::dvec3& origin, const glm::dvec3& dir, double t0, double t1) const
+{
+    Impl::Tracer tr(*mImpl);
+    const glm::dvec3 u = glm::normalize(dir);
+    const IndexRay ray = tr.indexRay(origin, u);
+    const double l = mImpl->l, h = mImpl->settings.step;
+    gx::vec3 T(1.0f), L(0.0f);
+    // World time t is index time t / l (uniform scale, unit direction in both spaces).
+    for (double a = t0 / l, b = t1 / l; a < b;) {
+        const double step = std::min(h, b - a);
+        const openvdb::Vec3d p = ray(a + 0.5 * step);
+        const float kappa = openvdb::tools::BoxSampler::sample(tr.dAcc, p);
+        const float Lill = openvdb::tools::BoxSampler::sample(tr.iAcc, p);
+        gx::gx_march_sample(mImpl->ptable(), kappa, Lill, float(step * l), mImpl->model, T, L);
+        ++tr.samples;
+        a += step;
+    }
+    return L;
+}
+
+ImageRGB RayMarcher::render(const Camera& cam, const std::function<void(double)>& progress) const
+{
+    const int W = cam.spec().width, H = cam.spec().height, ts = mImpl->settings.tile;
+    ImageRGB img(W, H);
+    const int tx = (W + ts - 1) / ts, ty = (H + ts - 1) / ts, tiles = tx * ty;
+    std::atomic<int> done{0};
+    std::mutex progressMutex;
+    tbb::parallel_for(tbb::blocked_range<int>(0, tiles, 1), [&](const tbb::blocked_range<int>& range) {
+        Impl::Tracer tr(*mImpl);
+        for (int t = range.begin(); t != range.end(); ++t) {
+            const int x0 = (t % tx) * ts, y0 = (t / tx) * ts;
+            for (int y = y0; y < std::min(H, y0 + ts); ++y) {
+                for (int x = x0; x < std::min(W, x0 + ts); ++x) {
+                    const CameraRay r = cam.ray(x + 0.5, y + 0.5);
+                    if (!r.valid) continue;
+                    const glm::vec3 c = tr.trace(r.origin, r.dir);
+                    float* px = img.at(x, y);
+                    px[0] = c.x;
+                    px[1] = c.y;
+                    px[2] = c.z;
+                }
+            }
+            const int n = ++done;
+            if (progress) {
+                std::lock_guard<std::mutex> lock(progressMutex);
+                progress(double(n) / tiles);
+            }
+        }
+    });
+    return img;
+}
+
+MarchStats RayMarcher::stats() const
+{
+    return {mImpl->rays.load(), mImpl->samples.load(), mImpl->early.load()};
+}
+
+openvdb::Vec3SGrid::Ptr bakeEmission(const GalaxyVolume& vol)
+{
+    vol.model.validate();
+    auto grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    grid->setTransform(vol.density->transform().copy());
+    grid->setName("emission");
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    grid->tree().topologyUnion(vol.density->tree());
+    grid->tree().topologyUnion(vol.illumination->tree());
+    grid->tree().voxelizeActiveTiles();
+    const gx::GxModel model = vol.model.gxModel(vol.voxelSize());
+    const gx::GxPTable ptable{vol.model.p_table.P.data(), int(vol.model.p_table.P.size())};
+    openvdb::tree::LeafManager<openvdb::Vec3STree> leaves(grid->tree());
+    leaves.foreach([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t) {
+        auto dAcc = vol.density->getConstAccessor();
+        auto iAcc = vol.illumination->getConstAccessor();
+        for (auto it = leaf.beginValueOn(); it; ++it) {
+            const openvdb::Coord ijk = it.getCoord();
+            const gx::vec3 j = gx::gx_source(ptable, dAcc.getValue(ijk), iAcc.getValue(ijk), model);
+            it.setValue(openvdb::Vec3s(j.x, j.y, j.z));
+        }
+    });
+    return grid;
+}
+
+} // namespace galaxy

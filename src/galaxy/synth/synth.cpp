@@ -1,0 +1,164 @@
+#include "galaxy/synth/synth.h"
+
+#include "galaxy/core/error.h"
+#include "galaxy/model/extinction.h"
+
+#include <glm/gtc/noise.hpp>
+#include <openvdb/tools/Dense.h>
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <random>
+
+namespace galaxy {
+
+namespace {
+
+double smoothstep(double e0, double e1, double x)
+{
+    const double t = std::clamp((x - e0) / (e1 - e0), 0.0, 1.0);
+    return t * t * (3.0 - 2.0 * t);
+}
+
+// Spiral-arm modulation in [0, 1]: 1 on the arm's ridge, of a logarithmic spiral with the given
+// pitch; `phase` shifts it (dust lanes sit on the inner edge of the star arms).
+double armProfile(double r, double theta, int arms, double pitchRad, double phase, double sharpness)
+{
+    const double psi = std::log(std::max(r, 0.05)) / std::tan(pitchRad);
+    const double c = 0.5 * (1.0 + std::cos(arms * (theta - psi) + phase));
+    return std::pow(c, sharpness);
+}
+
+double fbm(const glm::vec3& p, int octaves)
+{
+    double s = 0.0, a = 0.5;
+    glm::vec3 q = p;
+    for (int o = 0; o < octaves; ++o) {
+        s += a * glm::perlin(q);
+        q *= 2.03f;
+        a *= 0.5;
+    }
+    return s; // about [-1, 1]
+}
+
+} // namespace
+
+SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table)
+{
+    if (opt.resolution < 16 || opt.resolution > 2048 || opt.resolution % 8 != 0) {
+        throw InputError("resolution must be a multiple of 8 in 16..2048, got " + std::to_string(opt.resolution));
+    }
+    if (opt.arms < 1) throw InputError("a spiral galaxy needs at least one arm");
+    if (!(opt.pitch_deg > 1.0 && opt.pitch_deg < 89.0)) throw InputError("pitch angle must be in (1, 89) degrees");
+    for (double v : {opt.radius_kpc, opt.disk_scale_kpc, opt.dust_scale_kpc, opt.dust_height_kpc, opt.star_height_kpc,
+                     opt.bulge_radius_kpc, opt.bulge_flattening})
+        if (!(v > 0.0)) throw InputError("synthetic galaxy lengths must be positive");
+    initVdb();
+
+    SynthResult out;
+    const int N = opt.resolution, NZ = N / 4;
+    const double l = 2.0 * opt.radius_kpc / N;
+    out.nx = out.ny = N;
+    out.D.assign(size_t(N) * N, 0.0f);
+    out.S.assign(size_t(N) * N, 0.0f);
+
+    // Seeded noise: glm::perlin is a fixed function, so the seed picks offsets into it.
+    std::mt19937_64 rng(opt.seed);
+    std::uniform_real_distribution<float> U(0.0f, 1000.0f);
+    const glm::vec3 dustOff(U(rng), U(rng), U(rng)), starOff(U(rng), U(rng), U(rng));
+    const double pitch = opt.pitch_deg * M_PI / 180.0;
+
+    // Index i in [-N/2, N/2), voxel centre at (i + 0.5) l: the domain is [-R, R]^2 x [-R/4, R/4].
+    const openvdb::CoordBBox bbox(openvdb::Coord(-N / 2, -N / 2, -NZ / 2), openvdb::Coord(N / 2 - 1, N / 2 - 1, NZ / 2 - 1));
+    openvdb::tools::Dense<float, openvdb::tools::LayoutZYX> kappa(bbox, 0.0f), light(bbox, 0.0f);
+    const size_t xs = kappa.xStride(), ys = kappa.yStride();
+    auto centre = [&](int i) { return (i + 0.5) * l; };
+
+    tbb::parallel_for(0, N, [&](int iy) {
+        std::vector<double> gd(NZ), gs(NZ);
+        for (int ix = 0; ix < N; ++ix) {
+            const double x = centre(ix - N / 2), y = centre(iy - N / 2);
+            const double r = std::hypot(x, y), theta = std::atan2(y, x);
+            const double edge = 1.0 - smoothstep(0.8 * opt.radius_kpc, 0.97 * opt.radius_kpc, r);
+            // Face-on maps (MODEL.md §8)
+            const double starArm = armProfile(r, theta, opt.arms, pitch, 0.0, 3.0);
+            const double dustArm = armProfile(r, theta, opt.arms, pitch, -0.55, 6.0);
+            const glm::vec3 p2(float(x / 1.2), float(y / 1.2), 0.0f);
+            const double starNoise = 1.0 + 0.25 * fbm(p2 + starOff, 3);
+            const double S = std::exp(-r / opt.disk_scale_kpc) * (0.45 + 0.9 * starArm) * starNoise * edge;
+            const double hole = 1.0 - std::exp(-std::pow(r / 1.6, 2.0)); // little dust in the bulge
+            const double D = opt.tau_arm * std::exp(-r / opt.dust_scale_kpc) * (0.08 + dustArm) * hole * edge;
+
+            // Vertical weights with per-column renormalised noise: sum(gd) * l == 1, sum(gs) == 1.
+            const double hd = opt.dust_height_kpc * (1.0 + 0.5 * r / opt.radius_kpc); // mild flaring
+            const double hs = opt.star_height_kpc * (1.0 + 0.5 * r / opt.radius_kpc);
+            double sd = 0.0, ss = 0.0;
+            for (int iz = 0; iz < NZ; ++iz) {
+                const double z = centre(iz - NZ / 2);
+                const double base = std::abs(z) < 6.0 * hd ? std::exp(-std::abs(z) / hd) : 0.0;
+                const glm::vec3 p3(float(x / 0.9), float(y / 0.9), float(z / 0.3));
+                const double n = std::max(0.0, 1.0 + opt.noise_amplitude * 2.0 * fbm(p3 + dustOff, 3));
+                gd[iz] = base * n;
+                gs[iz] = std::abs(z) < 6.0 * hs ? std::exp(-std::abs(z) / hs) : 0.0;
+                sd += gd[iz];
+                ss += gs[iz];
+            }
+            // A column whose noise vanished everywhere falls back to the smooth profile.
+            if (sd <= 0.0) {
+                for (int iz = 0; iz < NZ; ++iz) {
+                    const double z = centre(iz - NZ / 2);
+                    gd[iz] = std::abs(z) < 6.0 * hd ? std::exp(-std::abs(z) / hd) : 0.0;
+                    sd += gd[iz];
+                }
+            }
+            out.D[size_t(iy) * N + ix] = float(D);
+            out.S[size_t(iy) * N + ix] = float(S);
+            float* kc = kappa.data() + size_t(ix) * xs + size_t(iy) * ys;
+            float* lc = light.data() + size_t(ix) * xs + size_t(iy) * ys;
+            for (int iz = 0; iz < NZ; ++iz) {
+                const double z = centre(iz - NZ / 2);
+                kc[iz] = float(D * gd[iz] / (sd * l));
+                const double rho = std::sqrt(x * x + y * y + std::pow(z / opt.bulge_flattening, 2.0));
+                const double bulge = opt.bulge_brightness * std::exp(-2.0 * std::pow(rho / opt.bulge_radius_kpc, 0.7));
+                lc[iz] = float(S * gs[iz] / ss + bulge * l);
+            }
+        }
+    });
+
+    // Only voxels that can contribute are active (MODEL.md §2): threshold at 1e-4 of each peak.
+    auto sparsify = [](openvdb::tools::Dense<float, openvdb::tools::LayoutZYX>& dense) {
+        float peak = 0.0f;
+        const size_t n = dense.valueCount();
+        for (size_t i = 0; i < n; ++i) peak = std::max(peak, dense.data()[i]);
+        const float cut = 1e-4f * peak;
+        for (size_t i = 0; i < n; ++i)
+            if (dense.data()[i] < cut) dense.data()[i] = 0.0f;
+    };
+    sparsify(kappa);
+    sparsify(light);
+
+    openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(l);
+    xf->postTranslate(openvdb::Vec3d(0.5 * l));
+    GalaxyVolume& vol = out.volume;
+    vol.density = openvdb::FloatGrid::create(0.0f);
+    vol.illumination = openvdb::FloatGrid::create(0.0f);
+    for (auto [grid, dense] : {std::pair{vol.density, &kappa}, std::pair{vol.illumination, &light}}) {
+        grid->setTransform(xf);
+        openvdb::tools::copyFromDense(*dense, *grid, 0.0f);
+        grid->tree().prune();
+    }
+    vol.density->setName("density");
+    vol.illumination->setName("illumination");
+    zeroInactiveValues(vol);
+
+    vol.model = ModelParams::defaults(opt.albedo, table);
+    vol.model.star_color = opt.star_color;
+    vol.model.direct_emission = opt.direct_emission;
+    vol.provenance["generator"] = "galaxyvdb synth";
+    vol.provenance["synth_seed"] = std::to_string(opt.seed);
+    vol.provenance["synth_resolution"] = std::to_string(opt.resolution);
+    vol.provenance["length_unit_note"] = "kpc; synthetic disk radius " + std::to_string(opt.radius_kpc) + " kpc";
+    return out;
+}
+
+} // namespace galaxy

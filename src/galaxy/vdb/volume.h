@@ -1,0 +1,45 @@
+#pragma once
+// A galaxy volume in memory: the sparse grids of MODEL.md §2 plus the model parameters and
+// provenance that travel in the file's metadata (§7). OpenVDB types appear only in this module and
+// in the render and synth implementations.
+#include "galaxy/model/model_params.h"
+
+#include <openvdb/openvdb.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace galaxy {
+
+/// Call before any OpenVDB use; idempotent and thread-safe.
+void initVdb();
+
+struct GalaxyVolume {
+    openvdb::FloatGrid::Ptr density;      ///< kappa_V per world unit (kpc^-1), >= 0
+    openvdb::FloatGrid::Ptr illumination; ///< L_ill, linear, >= 0
+    openvdb::Vec3SGrid::Ptr emission;     ///< optional: j_c baked per channel
+    ModelParams model;
+    std::string length_unit = "kpc";
+    std::map<std::string, std::string> provenance; ///< written as string metadata "provenance_<key>"
+    std::vector<std::string> warnings;             ///< e.g. metadata keys that fell back to defaults
+
+    double voxelSize() const { return density->transform().voxelSize()[0]; }
+};
+
+/// Sets every inactive voxel and tile to 0 (the background): renderers sample through the tree and
+/// must see exactly 0 where nothing is active.
+void zeroInactiveValues(GalaxyVolume& vol);
+
+/// World-space axis-aligned bounds (MODEL.md §9 uses the faces of the active voxels).
+struct Bounds {
+    openvdb::Vec3d min{0.0}, max{0.0};
+    bool empty = true;
+    openvdb::Vec3d center() const { return 0.5 * (min + max); }
+    openvdb::Vec3d size() const { return max - min; }
+};
+
+/// World bounds of the faces of the active voxels (and active tiles) of all grids of `vol`.
+Bounds activeWorldBounds(const GalaxyVolume& vol);
+
+} // namespace galaxy

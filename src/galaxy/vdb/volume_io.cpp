@@ -1,0 +1,429 @@
+// Galaxy volume files: OpenVDB grids plus MODEL.md §7 metadata.
+//
+// [SECTION] Metadata helpers   [SECTION] Writing   [SECTION] Reading and validation   [SECTION] info
+#include "galaxy/vdb/volume_io.h"
+
+#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/error.h"
+#include "galaxy/model/extinction.h"
+
+#include <nlohmann/json.hpp>
+#include <openvdb/io/File.h>
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+namespace galaxy {
+
+namespace fs = std::filesystem;
+
+void initVdb()
+{
+    static std::once_flag once;
+    std::call_once(once, [] { openvdb::initialize(); });
+}
+
+namespace {
+template<typename GridT>
+void zeroInactive(GridT& grid)
+{
+    using V = typename GridT::ValueType;
+    for (auto it = grid.tree().beginValueOff(); it; ++it) it.setValue(V(0));
+}
+} // namespace
+
+void zeroInactiveValues(GalaxyVolume& vol)
+{
+    if (vol.density) zeroInactive(*vol.density);
+    if (vol.illumination) zeroInactive(*vol.illumination);
+    if (vol.emission) zeroInactive(*vol.emission);
+}
+
+Bounds activeWorldBounds(const GalaxyVolume& vol)
+{
+    Bounds b;
+    openvdb::CoordBBox ibox;
+    bool any = false;
+    auto add = [&](const openvdb::GridBase* g) {
+        if (!g || g->activeVoxelCount() == 0) return;
+        const openvdb::CoordBBox bb = g->evalActiveVoxelBoundingBox();
+        if (!any) ibox = bb; else ibox.expand(bb);
+        any = true;
+    };
+    add(vol.density.get());
+    add(vol.illumination.get());
+    add(vol.emission.get());
+    if (!any) return b;
+    // Voxel faces: centres at integer index coordinates, faces half a voxel out.
+    const openvdb::Vec3d lo = ibox.min().asVec3d() - openvdb::Vec3d(0.5);
+    const openvdb::Vec3d hi = ibox.max().asVec3d() + openvdb::Vec3d(0.5);
+    const openvdb::math::Transform& xf = vol.density->transform();
+    b.min = openvdb::Vec3d(std::numeric_limits<double>::max());
+    b.max = openvdb::Vec3d(-std::numeric_limits<double>::max());
+    for (int c = 0; c < 8; ++c) {
+        const openvdb::Vec3d p((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z());
+        const openvdb::Vec3d w = xf.indexToWorld(p);
+        b.min = openvdb::math::minComponent(b.min, w);
+        b.max = openvdb::math::maxComponent(b.max, w);
+    }
+    b.empty = false;
+    return b;
+}
+
+// [SECTION] Metadata helpers ------------------------------------------------------------------------
+namespace {
+
+const std::set<std::string> kModelKeys = {"galaxyvdb_version", "model_version", "length_unit", "albedo",
+                                          "r_v", "wavelengths_um", "extinction_ratio", "star_color",
+                                          "direct_emission", "p_table_tau_max", "p_table"};
+
+std::string joinFloats(const std::vector<float>& v)
+{
+    std::ostringstream os;
+    os.precision(9);
+    for (size_t i = 0; i < v.size(); ++i) os << (i ? "," : "") << v[i];
+    return os.str();
+}
+
+class MetaReader {
+public:
+    MetaReader(const openvdb::MetaMap& m, const std::string& path, std::vector<std::string>& warnings)
+        : mMeta(m), mPath(path), mWarnings(warnings) {}
+
+    void missing(const std::string& key, const std::string& fallback)
+    {
+        mWarnings.push_back("metadata '" + key + "' missing, using the default " + fallback);
+    }
+    [[noreturn]] void malformed(const std::string& key, const std::string& why) const
+    {
+        throw IoError(mPath, "metadata '" + key + "' is malformed: " + why);
+    }
+
+    bool has(const std::string& key) const { return bool(mMeta[key]); }
+
+    double number(const std::string& key, double fallback)
+    {
+        openvdb::Metadata::ConstPtr m = mMeta[key];
+        if (!m) {
+            missing(key, std::to_string(fallback));
+            return fallback;
+        }
+        double v = 0.0;
+        if (auto f = openvdb::DynamicPtrCast<const openvdb::FloatMetadata>(m)) v = f->value();
+        else if (auto d = openvdb::DynamicPtrCast<const openvdb::DoubleMetadata>(m)) v = d->value();
+        else if (auto i = openvdb::DynamicPtrCast<const openvdb::Int32Metadata>(m)) v = i->value();
+        else if (auto l = openvdb::DynamicPtrCast<const openvdb::Int64Metadata>(m)) v = double(l->value());
+        else malformed(key, "expected a number, found type " + m->typeName());
+        if (!std::isfinite(v)) malformed(key, "not a finite number");
+        return v;
+    }
+
+    glm::vec3 vec3(const std::string& key, const glm::vec3& fallback)
+    {
+        openvdb::Metadata::ConstPtr m = mMeta[key];
+        if (!m) {
+            std::ostringstream os;
+            os << "(" << fallback.x << ", " << fallback.y << ", " << fallback.z << ")";
+            missing(key, os.str());
+            return fallback;
+        }
+        openvdb::Vec3d v;
+        if (auto f = openvdb::DynamicPtrCast<const openvdb::Vec3SMetadata>(m)) v = f->value();
+        else if (auto d = openvdb::DynamicPtrCast<const openvdb::Vec3DMetadata>(m)) v = d->value();
+        else malformed(key, "expected a vec3 of float or double, found type " + m->typeName());
+        if (!std::isfinite(v.x()) || !std::isfinite(v.y()) || !std::isfinite(v.z())) malformed(key, "not finite");
+        return glm::vec3(float(v.x()), float(v.y()), float(v.z()));
+    }
+
+    std::string string(const std::string& key, const std::string& fallback, bool warn = true)
+    {
+        openvdb::Metadata::ConstPtr m = mMeta[key];
+        if (!m) {
+            if (warn) missing(key, "'" + fallback + "'");
+            return fallback;
+        }
+        auto s = openvdb::DynamicPtrCast<const openvdb::StringMetadata>(m);
+        if (!s) malformed(key, "expected a string, found type " + m->typeName());
+        return s->value();
+    }
+
+    std::vector<float> floatList(const std::string& key)
+    {
+        const std::string s = string(key, "", false);
+        std::vector<float> out;
+        const char* p = s.data();
+        const char* end = s.data() + s.size();
+        while (p < end) {
+            while (p < end && (*p == ' ' || *p == '\n')) ++p;
+            float v = 0.0f;
+            auto [q, ec] = std::from_chars(p, end, v);
+            if (ec != std::errc() || !std::isfinite(v)) {
+                malformed(key, "entry " + std::to_string(out.size()) + " is not a number");
+            }
+            out.push_back(v);
+            p = q;
+            while (p < end && *p == ' ') ++p;
+            if (p < end) {
+                if (*p != ',') malformed(key, "expected ',' after entry " + std::to_string(out.size() - 1));
+                ++p;
+            }
+        }
+        return out;
+    }
+
+private:
+    const openvdb::MetaMap& mMeta;
+    const std::string& mPath;
+    std::vector<std::string>& mWarnings;
+};
+
+} // namespace
+
+// [SECTION] Writing ---------------------------------------------------------------------------------
+void writeVolume(const std::string& path, const GalaxyVolume& vol, const WriteOptions& opt)
+{
+    initVdb();
+    if (!vol.density || !vol.illumination) throw IoError(path, "a galaxy volume needs density and illumination grids");
+    vol.model.validate();
+
+    openvdb::GridPtrVec grids;
+    auto prepare = [&](openvdb::GridBase::Ptr g, const char* name) {
+        g->setName(name);
+        g->setGridClass(openvdb::GRID_FOG_VOLUME);
+        g->setSaveFloatAsHalf(opt.half);
+        grids.push_back(g);
+    };
+    // Shallow copies: naming and flags must not change the caller's grids.
+    prepare(vol.density->copyGrid(), "density");
+    prepare(vol.illumination->copyGrid(), "illumination");
+    if (vol.emission) prepare(vol.emission->copyGrid(), "emission");
+
+    openvdb::MetaMap meta;
+    const ModelParams& m = vol.model;
+    meta.insertMeta("galaxyvdb_version", openvdb::StringMetadata(GALAXYVDB_VERSION));
+    meta.insertMeta("model_version", openvdb::Int32Metadata(kModelVersion));
+    meta.insertMeta("length_unit", openvdb::StringMetadata(vol.length_unit));
+    meta.insertMeta("albedo", openvdb::DoubleMetadata(m.albedo));
+    meta.insertMeta("r_v", openvdb::DoubleMetadata(m.r_v));
+    auto v3 = [](const glm::vec3& v) { return openvdb::Vec3SMetadata(openvdb::Vec3s(v.x, v.y, v.z)); };
+    meta.insertMeta("wavelengths_um", v3(m.wavelengths_um));
+    meta.insertMeta("extinction_ratio", v3(m.extinction_ratio));
+    meta.insertMeta("star_color", v3(m.star_color));
+    meta.insertMeta("direct_emission", openvdb::DoubleMetadata(m.direct_emission));
+    meta.insertMeta("p_table_tau_max", openvdb::DoubleMetadata(m.p_table.tau_max));
+    meta.insertMeta("p_table", openvdb::StringMetadata(joinFloats(m.p_table.P)));
+    for (const auto& [k, v] : vol.provenance) {
+        if (kModelKeys.count(k)) throw IoError(path, "provenance key '" + k + "' clashes with a model key");
+        meta.insertMeta(k, openvdb::StringMetadata(v));
+    }
+
+    AtomicFile out(path);
+    try {
+        openvdb::io::File file(out.tempPath());
+        file.setCompression(openvdb::io::COMPRESS_ACTIVE_MASK |
+                            (openvdb::io::Archive::hasBloscCompression() ? openvdb::io::COMPRESS_BLOSC
+                                                                         : openvdb::io::COMPRESS_ZIP));
+        file.write(grids, meta);
+        file.close();
+    } catch (const openvdb::Exception& e) {
+        throw IoError(path, std::string("cannot write: ") + e.what());
+    }
+    out.commit();
+}
+
+// [SECTION] Reading and validation ------------------------------------------------------------------
+namespace {
+
+void checkTransform(const std::string& path, const openvdb::GridBase& g)
+{
+    const openvdb::math::Transform& xf = g.transform();
+    const double det = xf.baseMap()->determinant();
+    const openvdb::Vec3d vs = xf.voxelSize();
+    if (!std::isfinite(det) || std::abs(det) < 1e-300 || !(vs[0] > 0.0) || !std::isfinite(vs[0])) {
+        throw IoError(path, "grid '" + g.getName() + "' has a non-invertible transform");
+    }
+    if (!xf.isLinear() || !xf.hasUniformScale()) {
+        std::ostringstream os;
+        os << "grid '" << g.getName() << "' has a non-uniform transform (voxel size " << vs
+           << "); galaxyvdb needs cubic voxels";
+        throw IoError(path, os.str());
+    }
+}
+
+template<typename GridT>
+void checkValues(const std::string& path, const GridT& g)
+{
+    const auto bg = g.background();
+    if (!openvdb::math::isZero(bg)) throw IoError(path, "grid '" + g.getName() + "' has a non-zero background");
+    for (auto it = g.cbeginValueOn(); it; ++it) {
+        const auto v = *it;
+        bool bad = false;
+        if constexpr (std::is_same_v<std::decay_t<decltype(v)>, float>) {
+            bad = !std::isfinite(v) || v < 0.0f;
+        } else {
+            for (int c = 0; c < 3; ++c) bad = bad || !std::isfinite(v[c]) || v[c] < 0.0f;
+        }
+        if (bad) {
+            std::ostringstream os;
+            os << "grid '" << g.getName() << "' has an invalid value " << v << " at " << it.getCoord()
+               << " (values must be finite and >= 0)";
+            throw IoError(path, os.str());
+        }
+    }
+}
+
+template<typename GridT>
+typename GridT::Ptr requireGrid(const std::string& path, const openvdb::GridPtrVec& grids,
+                                 const std::string& name, bool optional)
+{
+    for (const auto& g : grids) {
+        if (g->getName() != name) continue;
+        auto typed = openvdb::gridPtrCast<GridT>(g);
+        if (!typed) {
+            throw IoError(path, "grid '" + name + "' has type " + g->valueType() + ", expected " +
+                                    openvdb::typeNameAsString<typename GridT::ValueType>());
+        }
+        checkTransform(path, *typed);
+        checkValues(path, *typed);
+        return typed;
+    }
+    if (optional) return nullptr;
+    std::string present;
+    for (const auto& g : grids) present += (present.empty() ? "" : ", ") + ("'" + g->getName() + "'");
+    throw IoError(path, "no '" + name + "' grid (grids present: " + (present.empty() ? "none" : present) + ")");
+}
+
+struct OpenedFile {
+    openvdb::GridPtrVec grids;
+    openvdb::MetaMap::Ptr meta;
+};
+
+OpenedFile openAll(const std::string& path)
+{
+    initVdb();
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw IoError(path, "no such file");
+    if (!fs::is_regular_file(path, ec)) throw IoError(path, "not a regular file");
+    OpenedFile r;
+    try {
+        openvdb::io::File file(path);
+        file.open(/*delayLoad=*/false);
+        r.meta = file.getMetadata();
+        r.grids = *file.getGrids();
+        file.close();
+    } catch (const openvdb::IoError& e) {
+        std::string what = e.what();
+        if (what.find("not a VDB") != std::string::npos || what.find("magic") != std::string::npos)
+            throw IoError(path, "not a VDB file");
+        throw IoError(path, "cannot read as VDB (" + what + "); the file may be truncated or corrupt");
+    } catch (const openvdb::Exception& e) {
+        throw IoError(path, std::string("cannot read as VDB (") + e.what() + "); the file may be truncated or corrupt");
+    } catch (const std::exception& e) {
+        throw IoError(path, std::string("cannot read as VDB (") + e.what() + "); the file may be truncated or corrupt");
+    }
+    return r;
+}
+
+} // namespace
+
+GalaxyVolume readVolume(const std::string& path)
+{
+    OpenedFile f = openAll(path);
+    GalaxyVolume vol;
+    vol.density = requireGrid<openvdb::FloatGrid>(path, f.grids, "density", false);
+    vol.illumination = requireGrid<openvdb::FloatGrid>(path, f.grids, "illumination", false);
+    vol.emission = requireGrid<openvdb::Vec3SGrid>(path, f.grids, "emission", true);
+    zeroInactiveValues(vol);
+    const openvdb::math::Transform& xf = vol.density->transform();
+    if (vol.illumination->transform() != xf || (vol.emission && vol.emission->transform() != xf)) {
+        throw IoError(path, "grids 'density' and 'illumination' (and 'emission') must share one transform");
+    }
+
+    // Model parameters (MODEL.md §7): missing keys fall back to the defaults and are reported.
+    MetaReader meta(*f.meta, path, vol.warnings);
+    const int version = int(meta.number("model_version", kModelVersion));
+    if (version != kModelVersion) {
+        throw IoError(path, "model_version " + std::to_string(version) + " is not supported (this build reads " +
+                                std::to_string(kModelVersion) + ")");
+    }
+    ModelParams& m = vol.model;
+    vol.length_unit = meta.string("length_unit", "kpc");
+    m.albedo = meta.number("albedo", 0.6);
+    m.r_v = meta.number("r_v", 3.1);
+    m.wavelengths_um = meta.vec3("wavelengths_um", m.wavelengths_um);
+    try {
+        m.extinction_ratio = meta.vec3("extinction_ratio", extinctionRatios(m.wavelengths_um, m.r_v));
+        m.star_color = meta.vec3("star_color", m.star_color);
+        m.direct_emission = meta.number("direct_emission", 0.0);
+        m.p_table.tau_max = meta.number("p_table_tau_max", 10.0);
+        m.p_table.albedo = m.albedo;
+        if (meta.has("p_table")) {
+            m.p_table.P = meta.floatList("p_table");
+        } else {
+            PTableOptions opt;
+            opt.albedo = m.albedo;
+            opt.tau_max = m.p_table.tau_max;
+            meta.missing("p_table", "(recomputed: " + std::to_string(opt.entries) + " entries, " +
+                                        std::to_string(opt.photons) + " photons, seed " + std::to_string(opt.seed) + ")");
+            m.p_table = computePTable(opt).table;
+        }
+        m.validate();
+    } catch (const InputError& e) {
+        throw IoError(path, std::string("invalid model metadata: ") + e.what());
+    }
+    for (auto it = f.meta->beginMeta(); it != f.meta->endMeta(); ++it) {
+        if (!kModelKeys.count(it->first)) vol.provenance[it->first] = it->second->str();
+    }
+    return vol;
+}
+
+// [SECTION] info ------------------------------------------------------------------------------------
+nlohmann::json describeVolumeFile(const std::string& path)
+{
+    OpenedFile f = openAll(path);
+    nlohmann::json j;
+    j["file"] = path;
+    j["file_size_bytes"] = fs::file_size(path);
+    j["grids"] = nlohmann::json::array();
+    for (const auto& g : f.grids) {
+        nlohmann::json gj;
+        gj["name"] = g->getName();
+        gj["type"] = g->valueType();
+        gj["class"] = openvdb::GridBase::gridClassToString(g->getGridClass());
+        gj["active_voxels"] = g->activeVoxelCount();
+        gj["memory_bytes"] = g->memUsage();
+        gj["saved_as_half"] = g->saveFloatAsHalf();
+        const openvdb::Vec3d vs = g->transform().voxelSize();
+        gj["voxel_size"] = {vs.x(), vs.y(), vs.z()};
+        if (g->activeVoxelCount() > 0) {
+            const openvdb::CoordBBox bb = g->evalActiveVoxelBoundingBox();
+            gj["index_bounds"] = {{bb.min().x(), bb.min().y(), bb.min().z()}, {bb.max().x(), bb.max().y(), bb.max().z()}};
+            const openvdb::Vec3d lo = g->indexToWorld(bb.min().asVec3d() - openvdb::Vec3d(0.5));
+            const openvdb::Vec3d hi = g->indexToWorld(bb.max().asVec3d() + openvdb::Vec3d(0.5));
+            gj["world_bounds"] = {{lo.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), hi.z()}};
+            const openvdb::Coord d = bb.dim();
+            gj["active_fraction_of_bounds"] = double(g->activeVoxelCount()) / (double(d.x()) * d.y() * d.z());
+        }
+        j["grids"].push_back(gj);
+    }
+    nlohmann::json mj = nlohmann::json::object();
+    for (auto it = f.meta->beginMeta(); it != f.meta->endMeta(); ++it) {
+        std::string s = it->second->str();
+        if (it->first == "p_table" && s.size() > 80) s = s.substr(0, 77) + "...";
+        mj[it->first] = s;
+    }
+    j["metadata"] = mj;
+    try {
+        GalaxyVolume v = readVolume(path);
+        j["galaxy_volume"] = {{"valid", true}, {"warnings", v.warnings}};
+    } catch (const IoError& e) {
+        j["galaxy_volume"] = {{"valid", false}, {"problem", e.what()}};
+    }
+    return j;
+}
+
+} // namespace galaxy

@@ -1,0 +1,41 @@
+# One gtest binary, registered case by case with ctest; tests/ mirrors src/.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(galaxy_tests
+  model/extinction_tests.cpp
+  model/p_table_tests.cpp
+  model/model_params_tests.cpp
+  vdb/volume_io_tests.cpp
+  render/camera_tests.cpp
+  render/raymarch_tests.cpp
+  synth/synth_tests.cpp
+  image/image_io_tests.cpp
+  test_util.cpp
+)
+target_include_directories(galaxy_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(galaxy_tests PRIVATE galaxy GTest::gtest_main OpenImageIO::OpenImageIO)
+target_compile_definitions(galaxy_tests PRIVATE
+  GALAXYVDB_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+  GALAXYVDB_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders"
+  GALAXYVDB_OCIO_CONFIG_FILE="${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio")
+gtest_discover_tests(galaxy_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The shared model header must also be valid GLSL 4.50.
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+add_test(NAME Shaders.ModelHeaderValidatesAsGlsl
+  COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR} -DSHADER_DIR=${PROJECT_SOURCE_DIR}/shaders
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/model_check.frag -P ${CMAKE_CURRENT_SOURCE_DIR}/shaders/validate_glsl.cmake)
+
+# The CLI: errors name the file and exit non-zero, no partial output.
+add_test(NAME Cli.ErrorsAndOutputs
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/cli_tmp)
+
+# The shipped colour config passes ociocheck.
+find_program(OCIOCHECK ociocheck REQUIRED)
+add_test(NAME Color.ConfigPassesOciocheck COMMAND ${OCIOCHECK} --iconfig ${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio)
+set_tests_properties(Color.ConfigPassesOciocheck PROPERTIES PASS_REGULAR_EXPRESSION "Validation[^\n]*\n[ ]*passed" FAIL_REGULAR_EXPRESSION "ERROR")
+
+if(GALAXYVDB_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
