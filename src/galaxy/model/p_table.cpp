@@ -22,7 +22,9 @@ double PTable::lookup(double tau) const
 
 double sphereDirectTransmission(double x)
 {
-    if (x < 1e-4) return 1.0 - 2.0 * x / 3.0 + x * x / 4.0; // series: avoids cancellation
+    // Below 1e-2 the series 1 - 2x/3 + x^2/4 - x^3/15 + x^4/72 (truncation < 3e-13) avoids the
+    // cancellation in 1 - (1 + x) e^-x.
+    if (x < 1e-2) return 1.0 + x * (-2.0 / 3.0 + x * (1.0 / 4.0 + x * (-1.0 / 15.0 + x / 72.0)));
     return 2.0 / (x * x) * (1.0 - (1.0 + x) * std::exp(-x));
 }
 

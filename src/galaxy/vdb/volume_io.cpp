@@ -1,6 +1,6 @@
 // Galaxy volume files: OpenVDB grids plus MODEL.md §7 metadata.
 //
-// [SECTION] Metadata helpers   [SECTION] Writing   [SECTION] Reading and validation   [SECTION] info
+// [SECTION] Metadata helpers   [SECTION] Validation   [SECTION] Writing   [SECTION] Reading   [SECTION] info
 #include "galaxy/vdb/volume_io.h"
 
 #include "galaxy/core/atomic_file.h"
@@ -183,12 +183,64 @@ private:
 
 } // namespace
 
+// [SECTION] Validation ------------------------------------------------------------------------------
+namespace {
+
+void checkTransform(const std::string& path, const openvdb::GridBase& g)
+{
+    const openvdb::math::Transform& xf = g.transform();
+    const double det = xf.baseMap()->determinant();
+    const openvdb::Vec3d vs = xf.voxelSize();
+    if (!std::isfinite(det) || std::abs(det) < 1e-300 || !(vs[0] > 0.0) || !std::isfinite(vs[0])) {
+        throw IoError(path, "grid '" + g.getName() + "' has a non-invertible transform");
+    }
+    if (!xf.isLinear() || !xf.hasUniformScale()) {
+        std::ostringstream os;
+        os << "grid '" << g.getName() << "' has a non-uniform transform (voxel size " << vs
+           << "); galaxyvdb needs cubic voxels";
+        throw IoError(path, os.str());
+    }
+}
+
+template<typename GridT>
+void checkValues(const std::string& path, const GridT& g)
+{
+    const auto bg = g.background();
+    if (!openvdb::math::isZero(bg)) throw IoError(path, "grid '" + g.getName() + "' has a non-zero background");
+    for (auto it = g.cbeginValueOn(); it; ++it) {
+        const auto v = *it;
+        bool bad = false;
+        if constexpr (std::is_same_v<std::decay_t<decltype(v)>, float>) {
+            bad = !std::isfinite(v) || v < 0.0f;
+        } else {
+            for (int c = 0; c < 3; ++c) bad = bad || !std::isfinite(v[c]) || v[c] < 0.0f;
+        }
+        if (bad) {
+            std::ostringstream os;
+            os << "grid '" << g.getName() << "' has an invalid value " << v << " at " << it.getCoord()
+               << " (values must be finite and >= 0)";
+            throw IoError(path, os.str());
+        }
+    }
+}
+
+} // namespace
+
 // [SECTION] Writing ---------------------------------------------------------------------------------
 void writeVolume(const std::string& path, const GalaxyVolume& vol, const WriteOptions& opt)
 {
     initVdb();
     if (!vol.density || !vol.illumination) throw IoError(path, "a galaxy volume needs density and illumination grids");
     vol.model.validate();
+    // Never write what readVolume would refuse.
+    checkTransform(path, *vol.density);
+    checkValues(path, *vol.density);
+    checkTransform(path, *vol.illumination);
+    checkValues(path, *vol.illumination);
+    if (vol.emission) {
+        checkTransform(path, *vol.emission);
+        checkValues(path, *vol.emission);
+    }
 
     openvdb::GridPtrVec grids;
     auto prepare = [&](openvdb::GridBase::Ptr g, const char* name) {
@@ -235,46 +287,8 @@ void writeVolume(const std::string& path, const GalaxyVolume& vol, const WriteOp
     out.commit();
 }
 
-// [SECTION] Reading and validation ------------------------------------------------------------------
+// [SECTION] Reading ---------------------------------------------------------------------------------
 namespace {
-
-void checkTransform(const std::string& path, const openvdb::GridBase& g)
-{
-    const openvdb::math::Transform& xf = g.transform();
-    const double det = xf.baseMap()->determinant();
-    const openvdb::Vec3d vs = xf.voxelSize();
-    if (!std::isfinite(det) || std::abs(det) < 1e-300 || !(vs[0] > 0.0) || !std::isfinite(vs[0])) {
-        throw IoError(path, "grid '" + g.getName() + "' has a non-invertible transform");
-    }
-    if (!xf.isLinear() || !xf.hasUniformScale()) {
-        std::ostringstream os;
-        os << "grid '" << g.getName() << "' has a non-uniform transform (voxel size " << vs
-           << "); galaxyvdb needs cubic voxels";
-        throw IoError(path, os.str());
-    }
-}
-
-template<typename GridT>
-void checkValues(const std::string& path, const GridT& g)
-{
-    const auto bg = g.background();
-    if (!openvdb::math::isZero(bg)) throw IoError(path, "grid '" + g.getName() + "' has a non-zero background");
-    for (auto it = g.cbeginValueOn(); it; ++it) {
-        const auto v = *it;
-        bool bad = false;
-        if constexpr (std::is_same_v<std::decay_t<decltype(v)>, float>) {
-            bad = !std::isfinite(v) || v < 0.0f;
-        } else {
-            for (int c = 0; c < 3; ++c) bad = bad || !std::isfinite(v[c]) || v[c] < 0.0f;
-        }
-        if (bad) {
-            std::ostringstream os;
-            os << "grid '" << g.getName() << "' has an invalid value " << v << " at " << it.getCoord()
-               << " (values must be finite and >= 0)";
-            throw IoError(path, os.str());
-        }
-    }
-}
 
 template<typename GridT>
 typename GridT::Ptr requireGrid(const std::string& path, const openvdb::GridPtrVec& grids,

@@ -1,0 +1,208 @@
+#!/usr/bin/env bash
+# The benchmarks: pipeline/bench.sh <build-dir>   (or `make bench` in the build dir)
+#
+#  1. galaxy_bench (tests/bench/render_bench.cpp): ray-marcher throughput, the accuracy knobs and the
+#     P table, 3 repetitions, medians -> <build-dir>/bench/results.json, results.csv
+#  2. side by side with OpenVDB's vdb_render (package libopenvdb-tools) on the synthetic galaxy at
+#     resolution 256, the same perspective camera, 512x512, step 1 voxel, 2 threads; the two tools
+#     alternate, 5 runs each, timed as whole processes -> <build-dir>/bench/vdb_render.csv
+#  3. markdown tables -> stdout and <build-dir>/bench/tables.md
+#
+# Environment (for quick checks only): GALAXY_BENCH_ARGS, extra galaxy_bench flags (e.g.
+# --benchmark_filter=BM_Render); BENCH_RUNS, runs per tool in step 2 (default 5); VDB_RENDER.
+# Needs: galaxy_bench and galaxyvdb built in <build-dir>, vdb_render, python3. Takes about 2-3 minutes
+# on 2 cores. Timings are only meaningful on an otherwise idle machine: the load average is recorded.
+set -euo pipefail
+
+if [[ $# -ne 1 ]]; then
+    echo "usage: $0 <build-dir>" >&2
+    exit 2
+fi
+BUILD=$(cd "$1" && pwd)
+SRC=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+BENCH_BIN=$BUILD/tests/bench/galaxy_bench
+GVDB=$BUILD/src/galaxyvdb
+VDB_RENDER=${VDB_RENDER:-vdb_render}
+OUT=$BUILD/bench
+RUNS=${BENCH_RUNS:-5} # runs per tool in the vdb_render comparison
+THREADS=2
+
+for exe in "$BENCH_BIN" "$GVDB"; do
+    [[ -x $exe ]] || { echo "bench.sh: $exe: not built (make galaxy_bench galaxyvdb)" >&2; exit 1; }
+done
+command -v "$VDB_RENDER" >/dev/null || { echo "bench.sh: $VDB_RENDER not found (apt install libopenvdb-tools)" >&2; exit 1; }
+command -v python3 >/dev/null || { echo "bench.sh: python3 not found" >&2; exit 1; }
+
+mkdir -p "$OUT"
+WORK=$OUT/work
+rm -rf "$WORK"
+mkdir -p "$WORK"
+export TMPDIR=$WORK # galaxy_bench's temporary half-float VDB goes here
+
+COMMIT=$(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo unknown)
+if [[ -n $(git -C "$SRC" status --porcelain 2>/dev/null || true) ]]; then COMMIT="$COMMIT (uncommitted changes)"; fi
+CPU=$(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | sed 's/.*: //' || echo unknown)
+LOAD_START=$(cut -d' ' -f1-3 /proc/loadavg)
+echo "bench.sh: commit $COMMIT, $(nproc) cores ($CPU), load average $LOAD_START"
+if awk -v l="${LOAD_START%% *}" 'BEGIN { exit !(l > 0.5) }'; then
+    echo "bench.sh: warning: the machine is not idle (1-minute load $LOAD_START): timings will be noisy" >&2
+fi
+
+# ---- 1. galaxy_bench ----
+echo "== galaxy_bench (3 repetitions, medians) =="
+"$BENCH_BIN" --benchmark_repetitions=3 --benchmark_report_aggregates_only=true \
+    --benchmark_out="$OUT/results.json" --benchmark_out_format=json ${GALAXY_BENCH_ARGS:-} | tee "$OUT/galaxy_bench.txt"
+
+# ---- 2. vdb_render side by side ----
+echo "== vdb_render vs galaxyvdb render ($RUNS runs each, alternating) =="
+VDB=$WORK/galaxy256.vdb
+"$GVDB" synth -o "$VDB" --resolution 256 --threads "$THREADS" >/dev/null 2>&1
+# galaxyvdb's perspective camera (src/galaxy/render/camera.cpp): distance 2.5 x half the diagonal of
+# the active bounds (union of all grids) from their centre, along (0, -sin i, cos i), fov 45 (vertical;
+# vdb_render's -fov is horizontal, the same for a square image), up = the projection of +z.
+read -r CX CY CZ PX PY PZ < <("$GVDB" info --json "$VDB" | python3 -c '
+import json, math, sys
+j = json.load(sys.stdin)
+lo = [min(g["world_bounds"][0][k] for g in j["grids"] if "world_bounds" in g) for k in range(3)]
+hi = [max(g["world_bounds"][1][k] for g in j["grids"] if "world_bounds" in g) for k in range(3)]
+c = [0.5 * (a + b) for a, b in zip(lo, hi)]
+d = 2.5 * 0.5 * math.dist(lo, hi)
+i = math.radians(60.0)
+p = [c[0], c[1] - d * math.sin(i), c[2] + d * math.cos(i)]
+print(" ".join("%.6f" % v for v in c + p))')
+VR_ARGS=(-name density -res 512x512 -step 1.0 -shadowstep 3.0 -camera persp -fov 45
+         -translate "$PX,$PY,$PZ" -lookat "$CX,$CY,$CZ" -up 0,0,1 -cpus "$THREADS" -v)
+GV_ARGS=(--camera perspective --inclination 60 --step 1 --threads "$THREADS" -q)
+echo "vdb_render $VDB $WORK/vdb_render.exr ${VR_ARGS[*]}"
+echo "galaxyvdb render $VDB -o $WORK/galaxyvdb.exr ${GV_ARGS[*]}"
+now() { date +%s.%N; }
+elapsed() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.4f", b - a }'; }
+CSV=$OUT/vdb_render.csv
+echo "tool,run,wall_s,render_s" >"$CSV"
+for run in $(seq 1 "$RUNS"); do
+    t0=$(now)
+    "$VDB_RENDER" "$VDB" "$WORK/vdb_render.exr" "${VR_ARGS[@]}" >"$WORK/vdb_render.log" 2>&1
+    t1=$(now)
+    # -v prints "ray-tracing density..." then "...completed in T sec" for the ray-tracing alone.
+    rt=$(awk '/ray-tracing/ { f = 1; next } f && /completed in/ { print $(NF - 1); exit }' "$WORK/vdb_render.log")
+    echo "vdb_render,$run,$(elapsed "$t0" "$t1"),${rt:-}" >>"$CSV"
+    t0=$(now)
+    "$GVDB" render "$VDB" -o "$WORK/galaxyvdb.exr" "${GV_ARGS[@]}"
+    t1=$(now)
+    echo "galaxyvdb,$run,$(elapsed "$t0" "$t1")," >>"$CSV"
+done
+if command -v oiiotool >/dev/null; then
+    echo "galaxyvdb's camera: $(oiiotool --info -v "$WORK/galaxyvdb.exr" | sed -n 's/.*galaxyvdb:camera: //p')"
+fi
+echo "vdb_render's camera: translate $PX,$PY,$PZ lookat $CX,$CY,$CZ up 0,0,1 fov 45"
+LOAD_END=$(cut -d' ' -f1-3 /proc/loadavg)
+
+# ---- 3. tables ----
+python3 - "$OUT" "$COMMIT" "$CPU" "$(nproc)" "$LOAD_START" "$LOAD_END" "$RUNS" "$THREADS" <<'PY'
+import csv, json, statistics, sys
+
+out, commit, cpu, ncores, load0, load1, runs, threads = sys.argv[1:]
+with open(f"{out}/results.json") as f:
+    res = json.load(f)
+ctx = res["context"]
+med = {}
+for b in res["benchmarks"]:
+    if b.get("run_type") == "aggregate" and b.get("aggregate_name") == "median":
+        med[b["run_name"].removesuffix("/real_time")] = b
+
+# results.csv: one row per median, all counters.
+keys = sorted({k for b in med.values() for k in b} - {"name", "run_name", "run_type", "aggregate_name",
+               "aggregate_unit", "family_index", "per_family_instance_index", "repetitions", "threads",
+               "repetition_index", "time_unit", "iterations"})
+with open(f"{out}/results.csv", "w", newline="") as f:
+    w = csv.writer(f)
+    w.writerow(["benchmark", "statistic", "time_unit"] + keys)
+    for name, b in med.items():
+        w.writerow([name, "median", b["time_unit"]] + [b.get(k, "") for k in keys])
+
+def ms(b):
+    scale = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b["time_unit"]]
+    return b["real_time"] * scale
+
+def sci(v):
+    return "%.2e" % v
+
+L = []
+L.append("# galaxyvdb benchmarks\n")
+L.append(f"Commit {commit}; {ctx.get('date', '')}; {ncores} x {cpu} ({ctx.get('mhz_per_cpu', '?')} MHz); "
+         f"load average {load0} at the start, {load1} at the end. "
+         f"Synthetic galaxy `synthesizeGalaxy` resolution 256 (256x256x64 voxels; "
+         f"{ctx.get('density_active_voxels', '?')} active density voxels, "
+         f"{ctx.get('illumination_active_voxels', '?')} active illumination voxels). "
+         "Google Benchmark 1.7.1 (Debian's libbenchmark, which reports itself as a "
+         f"{ctx.get('library_build_type', '?')} build: that concerns the harness, not the timed code); "
+         "3 repetitions, medians of wall-clock time.\n")
+
+L.append("## Ray-marcher throughput (512x512, step 1 voxel, t_min 1e-4, empty-space skipping)\n")
+L.append("| view | threads | frame time (ms) | samples/s | samples/ray | speed-up |")
+L.append("|---|---:|---:|---:|---:|---:|")
+for view, label in [("ortho_faceon", "ortho, face-on"), ("perspective_i60", "perspective, inclination 60")]:
+    t1 = med.get(f"BM_Render/{view}/threads:1")
+    for n in (1, 2):
+        b = med.get(f"BM_Render/{view}/threads:{n}")
+        if not b:
+            continue
+        sp = f"{ms(t1) / ms(b):.2f}x" if t1 else "-"
+        L.append(f"| {label} | {n} | {ms(b):.1f} | {b['samples/s'] / 1e6:.2f} M | {b['samples/ray']:.1f} | {sp} |")
+L.append("")
+
+L.append("## Accuracy knobs (256x256 ortho at inclination 60, all cores)\n")
+L.append("rel_err: relative RMS error over all pixels and channels, sqrt(sum (I - R)^2 / sum R^2), against "
+         "the finest setting R (step 0.25, t_min 1e-6, float storage). half: the volume written with "
+         "`writeVolume(..., {.half = true})` and read back.\n")
+L.append("| step (voxels) | t_min | storage | time (ms) | rel_err |")
+L.append("|---:|---:|---|---:|---:|")
+knobs = [b for n, b in med.items() if n.startswith("BM_Knob/")]
+knobs.sort(key=lambda b: (b["half"], b["step"], -b["t_min"]))
+for b in knobs:
+    L.append(f"| {b['step']:g} | {b['t_min']:.0e} | {'half' if b['half'] else 'float'} | {ms(b):.1f} | "
+             f"{'0 (reference)' if b['rel_err'] == 0 else sci(b['rel_err'])} |")
+L.append("")
+
+L.append("## P table (101 entries, albedo 0.6, tau_max 10, all cores)\n")
+L.append("rms error against a 1e6-photon reference table (26 entries, independent seed) at the 26 shared tau "
+         "values; expected: RMS of the binomial standard errors of those entries.\n")
+L.append("| photons per entry | time (ms) | rms error | expected (MC sigma) |")
+L.append("|---:|---:|---:|---:|")
+tables = sorted((b for n, b in med.items() if n.startswith("BM_PTable/")), key=lambda b: b["photons"])
+for b in tables:
+    L.append(f"| {int(b['photons']):,} | {ms(b):.1f} | {sci(b['rms_err'])} | {sci(b['mc_sigma'])} |")
+L.append("")
+
+rows = list(csv.DictReader(open(f"{out}/vdb_render.csv")))
+wall = {t: [float(r["wall_s"]) for r in rows if r["tool"] == t] for t in ("vdb_render", "galaxyvdb")}
+vr_rt = [float(r["render_s"]) for r in rows if r["tool"] == "vdb_render" and r["render_s"]]
+gv_rt = med.get(f"BM_Render/perspective_i60/threads:{threads}")
+mw = {t: statistics.median(v) for t, v in wall.items()}
+L.append(f"## Side by side with OpenVDB's vdb_render (perspective, inclination 60, 512x512, step 1 voxel, "
+         f"{threads} threads; {runs} runs each, alternating)\n")
+L.append("| | vdb_render (OpenVDB 10.0.1) | galaxyvdb render | ratio vdb_render / galaxyvdb |")
+L.append("|---|---:|---:|---:|")
+L.append(f"| whole process, median (s) | {mw['vdb_render']:.3f} | {mw['galaxyvdb']:.3f} | "
+         f"{mw['vdb_render'] / mw['galaxyvdb']:.2f} |")
+if vr_rt and gv_rt:
+    a, g = statistics.median(vr_rt), ms(gv_rt) / 1e3
+    L.append(f"| ray-marching only, median (s) | {a:.3f} | {g:.3f} | {a / g:.2f} |")
+L.append("")
+L.append("Whole process = start to exit (`date +%s.%N`): reading the VDB, rendering, writing the EXR. "
+         "vdb_render reads only the `density` grid; galaxyvdb reads and validates `density` and "
+         "`illumination`. Ray-marching only: vdb_render's own `-v` timing; for galaxyvdb the "
+         f"`BM_Render/perspective_i60/threads:{threads}` median above (the same settings in-process). "
+         "The renderers do different work per sample: vdb_render (`tools::VolumeRender`, its lighting "
+         "model) shades single scattering from one directional light, so at every primary sample with "
+         "density >= its -cutoff 0.005 it also marches a shadow ray towards the light (shadow step 3 "
+         "voxels), and it stops a ray when |T|^2 < 0.005 (T: RGB transmittance); galaxyvdb samples "
+         "kappa_V and L_ill per step and integrates the 3-channel emission-absorption model of MODEL.md, "
+         "with no shadow rays, stopping when max_c T_c < 1e-4. The images are not comparable, only the "
+         "cost of one frame at the same camera, resolution and primary step.\n")
+
+text = "\n".join(L)
+open(f"{out}/tables.md", "w").write(text)
+print(text)
+PY
+echo "bench.sh: wrote $OUT/results.json, results.csv, vdb_render.csv, tables.md"

@@ -1,0 +1,265 @@
+// galaxy_bench: Google Benchmark timings of the reference CPU ray-marcher and the P table, on the
+// synthetic galaxy at resolution 256 (256 x 256 x 64 voxels, MODEL.md §8), built once and shared.
+// pipeline/bench.sh runs it (3 repetitions, medians) and turns the JSON into tables.
+//
+//   BM_Render/<view>/threads:N   512x512 frames, step 1 voxel, t_min 1e-4 (the CLI's defaults), on 1
+//                                and 2 threads (tbb::global_control). Time = wall time per frame (ms);
+//                                samples/s = RayMarcher::stats().samples delta / wall time.
+//   BM_Knob/step:S/tmin:T/<storage>
+//                                the accuracy knobs. To keep the run short the error image is 256x256
+//                                ortho at inclination 60 (inclined, so rays cross more of the disk
+//                                than face-on), all cores. rel_err = relative RMS error over all
+//                                pixels and channels, sqrt(sum (I - R)^2 / sum R^2), against R = the
+//                                finest setting (step 0.25, t_min 1e-6, float storage), computed once.
+//                                "half" renders the volume written with writeVolume(..., {.half = true})
+//                                to a temporary file and read back with readVolume.
+//   BM_PTable/photons:N          computePTable, 101 entries, albedo 0.6, tau_max 10, seed 1.
+//                                rms_err = RMS difference against a reference table of 1e6 photons per
+//                                entry (seed 2, an independent stream) with 26 entries, compared at
+//                                the 26 shared tau values (every 4th entry of the 101). mc_sigma = RMS
+//                                of the binomial standard errors of the same entries (the expected
+//                                rms_err; the reference's own noise adds about sqrt(N / 1e6) of it).
+#include "galaxy/image/image_io.h"
+#include "galaxy/model/p_table.h"
+#include "galaxy/render/camera.h"
+#include "galaxy/render/raymarch.h"
+#include "galaxy/synth/synth.h"
+#include "galaxy/vdb/volume_io.h"
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace {
+
+constexpr int kResolution = 256;
+
+// ---- shared inputs, each built once on first use (outside any timed loop) ----
+
+const galaxy::GalaxyVolume& floatVolume()
+{
+    static const galaxy::SynthResult g = [] {
+        galaxy::SynthOptions opt;
+        opt.resolution = kResolution;
+        return galaxy::synthesizeGalaxy(opt);
+    }();
+    return g.volume;
+}
+
+const galaxy::Bounds& bounds()
+{
+    static const galaxy::Bounds b = galaxy::activeWorldBounds(floatVolume());
+    return b;
+}
+
+const galaxy::GalaxyVolume& halfVolume()
+{
+    static const galaxy::GalaxyVolume v = [] {
+        namespace fs = std::filesystem;
+        const fs::path path =
+            fs::temp_directory_path() / ("galaxy_bench_half_" + std::to_string(::getpid()) + ".vdb");
+        galaxy::writeVolume(path.string(), floatVolume(), {.half = true});
+        galaxy::GalaxyVolume r = galaxy::readVolume(path.string()); // reads everything (no delayed load)
+        std::error_code ec;
+        fs::remove(path, ec);
+        return r;
+    }();
+    return v;
+}
+
+// ---- the knob table ----
+
+galaxy::CameraSpec knobCameraSpec()
+{
+    galaxy::CameraSpec spec;
+    spec.type = galaxy::CameraType::Ortho;
+    spec.width = spec.height = 256;
+    spec.inclination_deg = 60.0;
+    return spec;
+}
+
+const galaxy::ImageRGB& knobReference()
+{
+    static const galaxy::ImageRGB ref = [] {
+        const galaxy::RayMarcher rm(floatVolume(), {.step = 0.25, .t_min = 1e-6});
+        return rm.render(galaxy::Camera(knobCameraSpec(), bounds()));
+    }();
+    return ref;
+}
+
+double relativeRmsError(const galaxy::ImageRGB& img, const galaxy::ImageRGB& ref)
+{
+    if (img.rgb.size() != ref.rgb.size()) return std::nan("");
+    double num = 0.0, den = 0.0;
+    for (size_t i = 0; i < ref.rgb.size(); ++i) {
+        const double d = double(img.rgb[i]) - double(ref.rgb[i]);
+        num += d * d;
+        den += double(ref.rgb[i]) * double(ref.rgb[i]);
+    }
+    return den > 0.0 ? std::sqrt(num / den) : std::nan("");
+}
+
+// ---- the P table ----
+
+constexpr int kTableEntries = 101, kRefEntries = 26; // (101 - 1) / (26 - 1) = 4: every 4th entry shared
+constexpr std::int64_t kRefPhotons = 1000000;
+
+galaxy::PTableOptions tableOptions(int entries, std::int64_t photons, std::uint64_t seed)
+{
+    galaxy::PTableOptions o;
+    o.albedo = 0.6;
+    o.tau_max = 10.0;
+    o.entries = entries;
+    o.photons = photons;
+    o.seed = seed;
+    return o;
+}
+
+const galaxy::PTable& referenceTable()
+{
+    static const galaxy::PTable t = galaxy::computePTable(tableOptions(kRefEntries, kRefPhotons, 2)).table;
+    return t;
+}
+
+// ---- benchmarks ----
+
+void BM_Render(benchmark::State& state, galaxy::CameraType type, double inclination, int threads)
+{
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    const galaxy::GalaxyVolume& vol = floatVolume();
+    galaxy::CameraSpec spec;
+    spec.type = type;
+    spec.width = spec.height = 512;
+    spec.inclination_deg = inclination;
+    const galaxy::Camera cam(spec, bounds());
+    const galaxy::RayMarcher rm(vol, {.step = 1.0, .t_min = 1e-4});
+    const galaxy::MarchStats s0 = rm.stats();
+    for (auto _ : state) {
+        galaxy::ImageRGB img = rm.render(cam);
+        benchmark::DoNotOptimize(img.rgb.data());
+        benchmark::ClobberMemory();
+    }
+    const galaxy::MarchStats s1 = rm.stats();
+    const double samples = double(s1.samples - s0.samples), rays = double(s1.rays - s0.rays);
+    state.counters["samples/s"] = benchmark::Counter(samples, benchmark::Counter::kIsRate);
+    state.counters["samples/ray"] = rays > 0 ? samples / rays : 0.0;
+}
+
+void BM_Knob(benchmark::State& state, double step, double t_min, bool half)
+{
+    const galaxy::ImageRGB& ref = knobReference();
+    const galaxy::GalaxyVolume& vol = half ? halfVolume() : floatVolume();
+    const galaxy::Camera cam(knobCameraSpec(), bounds()); // the float volume's bounds for both storages
+    const galaxy::RayMarcher rm(vol, {.step = step, .t_min = t_min});
+    const galaxy::MarchStats s0 = rm.stats();
+    galaxy::ImageRGB img;
+    for (auto _ : state) {
+        img = rm.render(cam);
+        benchmark::DoNotOptimize(img.rgb.data());
+        benchmark::ClobberMemory();
+    }
+    const galaxy::MarchStats s1 = rm.stats();
+    state.counters["rel_err"] = relativeRmsError(img, ref);
+    state.counters["samples/s"] = benchmark::Counter(double(s1.samples - s0.samples), benchmark::Counter::kIsRate);
+    state.counters["step"] = step;
+    state.counters["t_min"] = t_min;
+    state.counters["half"] = half ? 1.0 : 0.0;
+}
+
+void BM_PTable(benchmark::State& state)
+{
+    const std::int64_t photons = state.range(0);
+    const galaxy::PTable& ref = referenceTable();
+    const galaxy::PTableOptions opt = tableOptions(kTableEntries, photons, 1);
+    galaxy::PTableResult r;
+    for (auto _ : state) {
+        r = galaxy::computePTable(opt);
+        benchmark::DoNotOptimize(r.table.P.data());
+        benchmark::ClobberMemory();
+    }
+    constexpr int stride = (kTableEntries - 1) / (kRefEntries - 1);
+    double se = 0.0, sigma2 = 0.0;
+    for (int k = 0; k < kRefEntries; ++k) {
+        const double d = double(r.table.P[size_t(k * stride)]) - double(ref.P[size_t(k)]);
+        se += d * d;
+        sigma2 += r.p_sigma[size_t(k * stride)] * r.p_sigma[size_t(k * stride)];
+    }
+    state.counters["rms_err"] = std::sqrt(se / kRefEntries);
+    state.counters["mc_sigma"] = std::sqrt(sigma2 / kRefEntries);
+    state.counters["photons"] = double(photons);
+    state.counters["entries"] = kTableEntries;
+    state.counters["photons/s"] = benchmark::Counter(double(photons) * kTableEntries, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+std::string fmt(double v)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+
+void registerAll()
+{
+    using galaxy::CameraType;
+    struct View {
+        const char* name;
+        CameraType type;
+        double inclination;
+    };
+    for (const View& v : {View{"ortho_faceon", CameraType::Ortho, 0.0}, View{"perspective_i60", CameraType::Perspective, 60.0}}) {
+        for (int threads : {1, 2}) {
+            const std::string name = std::string("BM_Render/") + v.name + "/threads:" + std::to_string(threads);
+            benchmark::RegisterBenchmark(name.c_str(), BM_Render, v.type, v.inclination, threads)
+                ->Unit(benchmark::kMillisecond)
+                ->UseRealTime();
+        }
+    }
+    for (bool half : {false, true}) {
+        for (double step : {0.25, 0.5, 1.0, 2.0}) {
+            for (double t_min : {1e-2, 1e-4, 1e-6}) {
+                const std::string name = "BM_Knob/step:" + fmt(step) + "/tmin:" + fmt(t_min) + (half ? "/half" : "/float");
+                benchmark::RegisterBenchmark(name.c_str(), BM_Knob, step, t_min, half)
+                    ->Unit(benchmark::kMillisecond)
+                    ->UseRealTime();
+            }
+        }
+    }
+    benchmark::RegisterBenchmark("BM_PTable", BM_PTable)
+        ->ArgName("photons")
+        ->Arg(1000)
+        ->Arg(10000)
+        ->Arg(100000)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    registerAll();
+    const galaxy::GalaxyVolume& vol = floatVolume(); // build the shared galaxy before any timing
+    const openvdb::Coord dim = vol.density->evalActiveVoxelDim();
+    benchmark::AddCustomContext("galaxy", "synthesizeGalaxy resolution " + std::to_string(kResolution) + " (" +
+                                              std::to_string(kResolution) + "x" + std::to_string(kResolution) + "x" +
+                                              std::to_string(kResolution / 4) + " voxels)");
+    benchmark::AddCustomContext("density_active_voxels", std::to_string(vol.density->activeVoxelCount()));
+    benchmark::AddCustomContext("illumination_active_voxels", std::to_string(vol.illumination->activeVoxelCount()));
+    benchmark::AddCustomContext("density_active_dim", std::to_string(dim.x()) + "x" + std::to_string(dim.y()) + "x" +
+                                                          std::to_string(dim.z()));
+    benchmark::AddCustomContext("tbb_default_concurrency", std::to_string(tbb::info::default_concurrency()));
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# The galaxyvdb CLI end to end: outputs exist and are valid, bad input gives a clear error naming the
+# file, a non-zero exit and no partial output. Usage: cli_tests.sh GALAXYVDB SCRATCH_DIR
+set -u
+bin=$1; dir=$2
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
+pass=0; fail=0
+ok()   { pass=$((pass+1)); }
+bad()  { fail=$((fail+1)); echo "FAIL: $*"; }
+# expect_error NAME PATTERN CMD...: non-zero exit, stderr matches PATTERN, no new files appear
+expect_error() {
+  local name=$1 pattern=$2; shift 2
+  local before after
+  before=$(find . -type f ! -name out.txt ! -name err.txt | sort)
+  if "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
+  after=$(find . -type f ! -name out.txt ! -name err.txt | sort)
+  grep -qE -- "$pattern" err.txt || { bad "$name: stderr '$(cat err.txt)' lacks /$pattern/"; return; }
+  [ "$before" = "$after" ] || { bad "$name: left files: $(comm -13 <(echo "$before") <(echo "$after"))"; return; }
+  ok
+}
+
+for c in synth render info table; do
+  "$bin" $c --help >/dev/null 2>&1 && ok || bad "$c --help"
+done
+"$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && [ -s g.vdb ] && ok || bad "synth"
+"$bin" render g.vdb -o f.exr --png f.png --width 40 --height 30 -q && [ -s f.exr ] && [ -s f.png ] && ok || bad "render"
+"$bin" render g.vdb -o p.exr --camera perspective --inclination 60 --width 16 --height 16 --half -q && ok || bad "perspective"
+"$bin" render g.vdb -o e.exr --camera fisheye --width 16 --height 16 -q && ok || bad "fisheye"
+oiiotool --info -v f.exr 2>/dev/null | grep -q "galaxyvdb:camera" && ok || bad "EXR carries camera metadata"
+oiiotool --info f.exr 2>/dev/null | grep -q "40 x  *30" && ok || bad "EXR size"
+"$bin" info g.vdb --json > info.json && /usr/bin/python3 -c "import json,sys; j=json.load(open('info.json')); sys.exit(0 if j['galaxy_volume']['valid'] and len(j['grids'])==2 else 1)" && ok || bad "info --json"
+"$bin" info g.vdb | grep -q "grid 'density'" && ok || bad "info text"
+"$bin" table -o p.csv --entries 5 --photons 1000 2>/dev/null && [ "$(head -1 p.csv)" = "tau,P" ] && [ "$(wc -l < p.csv)" -eq 6 ] && ok || bad "table"
+rm -f out.txt err.txt
+
+echo "not a volume" > text.vdb
+expect_error "render missing file" "galaxyvdb render: nope.vdb: no such file" "$bin" render nope.vdb -o x.exr
+expect_error "render not a vdb" "galaxyvdb render: text.vdb: not a VDB file" "$bin" render text.vdb -o x.exr
+expect_error "render bad camera" "unknown camera 'pinhole'" "$bin" render g.vdb -o x.exr --camera pinhole
+expect_error "render bad step" "step must be a positive" "$bin" render g.vdb -o x.exr --step 0
+expect_error "render into missing folder" "no/x.exr: output folder 'no' does not exist" "$bin" render g.vdb -o no/x.exr -q
+expect_error "synth into missing folder" "no/g.vdb: output folder 'no' does not exist" "$bin" synth -o no/g.vdb --resolution 16
+expect_error "synth bad resolution" "resolution must be a multiple of 8" "$bin" synth -o r.vdb --resolution 20
+expect_error "table bad albedo" "albedo must be in \(0, 1\], got 0" "$bin" table -o t.csv --albedo 0
+expect_error "table albedo above one" "albedo must be in \(0, 1\], got 1.5" "$bin" table -o t.csv --albedo 1.5
+expect_error "info not a vdb" "galaxyvdb info: text.vdb: not a VDB file" "$bin" info text.vdb
+head -c 3000 g.vdb > cut.vdb
+expect_error "render truncated" "cut.vdb: .*truncated" "$bin" render cut.vdb -o x.exr
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
