@@ -37,8 +37,11 @@ TEST(PTable, ClosedFormLimits)
     EXPECT_DOUBLE_EQ(sphereDirectTransmission(0.0), 1.0);
     EXPECT_NEAR(sphereDirectTransmission(1e-5), 1.0 - 2e-5 / 3.0 + 1e-10 / 4.0, 1e-14);
     EXPECT_NEAR(sphereDirectTransmission(100.0), 2.0 / 1e4, 1e-12);
-    // Continuity across the series switch.
-    EXPECT_NEAR(sphereDirectTransmission(0.999999e-2), sphereDirectTransmission(1.000001e-2), 1e-11);
+    // Both sides of the series switch against the closed form in long double.
+    for (long double x : {0.00999L, 0.01001L, 0.005L, 0.02L}) {
+        const long double exact = 2.0L / (x * x) * (1.0L - (1.0L + x) * std::exp(-x));
+        EXPECT_NEAR(sphereDirectTransmission(double(x)), double(exact), 1e-11) << double(x);
+    }
 }
 
 TEST(PTable, ScatteredPlusDirectIsOneAtUnitAlbedo)

@@ -183,21 +183,22 @@ TEST(VolumeIo, NonUniformTransformIsRefused)
 
 TEST(VolumeIo, NonInvertibleTransformIsRefused)
 {
+    // OpenVDB will not build a singular map, but a file can hold one: write a voxel size of 0.37 and
+    // overwrite every copy of that double in the file with 0.
     const std::string dir = test::scratchDir("vdb_singular");
-    auto d = namedCube("density", 1.0f);
-    openvdb::Mat4d m = openvdb::Mat4d::identity();
-    m(2, 2) = 0.0; // flattens z: not invertible
-    std::string e;
-    try {
-        d->setTransform(openvdb::math::Transform::Ptr(
-            new openvdb::math::Transform(openvdb::math::MapBase::Ptr(new openvdb::math::AffineMap(m)))));
-        auto i = namedCube("illumination", 1.0f);
-        i->setTransform(d->transformPtr());
-        writeRaw(dir + "/s.vdb", {d, i});
-        e = readError(dir + "/s.vdb");
-    } catch (const openvdb::Exception& ex) {
-        GTEST_SKIP() << "OpenVDB itself refuses to build a singular map: " << ex.what();
+    writeRaw(dir + "/s.vdb", {namedCube("density", 1.0f, 0.37), namedCube("illumination", 1.0f, 0.37)});
+    std::string bytes;
+    {
+        std::ifstream in(dir + "/s.vdb", std::ios::binary);
+        bytes.assign(std::istreambuf_iterator<char>(in), {});
     }
+    const double from = 0.37, to = 0.0;
+    const std::string pat(reinterpret_cast<const char*>(&from), 8), rep(reinterpret_cast<const char*>(&to), 8);
+    int patched = 0;
+    for (size_t p = bytes.find(pat); p != std::string::npos; p = bytes.find(pat, p + 8), ++patched) bytes.replace(p, 8, rep);
+    ASSERT_GT(patched, 0);
+    std::ofstream(dir + "/s.vdb", std::ios::binary) << bytes;
+    const std::string e = readError(dir + "/s.vdb");
     EXPECT_NE(e.find("non-invertible transform"), std::string::npos) << e;
 }
 

@@ -329,6 +329,8 @@ OpenedFile openAll(const std::string& path)
         r.meta = file.getMetadata();
         r.grids = *file.getGrids();
         file.close();
+    } catch (const openvdb::ArithmeticError& e) {
+        throw IoError(path, std::string("a grid has a non-invertible transform (") + e.what() + ")");
     } catch (const openvdb::IoError& e) {
         std::string what = e.what();
         if (what.find("not a VDB") != std::string::npos || what.find("magic") != std::string::npos)
