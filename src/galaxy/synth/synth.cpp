@@ -79,13 +79,13 @@ SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table
         for (int ix = 0; ix < N; ++ix) {
             const double x = centre(ix - N / 2), y = centre(iy - N / 2);
             const double r = std::hypot(x, y), theta = std::atan2(y, x);
-            const double edge = 1.0 - smoothstep(0.8 * opt.radius_kpc, 0.97 * opt.radius_kpc, r);
+            const double edge = 1.0 - smoothstep(0.55 * opt.radius_kpc, 0.97 * opt.radius_kpc, r);
             // Face-on maps (MODEL.md §8)
             const double starArm = armProfile(r, theta, opt.arms, pitch, 0.0, 3.0);
             const double dustArm = armProfile(r, theta, opt.arms, pitch, -0.55, 6.0);
             const glm::vec3 p2(float(x / 1.2), float(y / 1.2), 0.0f);
             const double starNoise = 1.0 + 0.25 * fbm(p2 + starOff, 3);
-            const double S = std::exp(-r / opt.disk_scale_kpc) * (0.45 + 0.9 * starArm) * starNoise * edge;
+            const double S = std::exp(-r / opt.disk_scale_kpc) * (0.6 + 0.8 * starArm) * starNoise * edge;
             const double hole = 1.0 - std::exp(-std::pow(r / 1.6, 2.0)); // little dust in the bulge
             const double D = opt.tau_arm * std::exp(-r / opt.dust_scale_kpc) * (0.08 + dustArm) * hole * edge;
 

@@ -23,12 +23,12 @@ struct SynthOptions {
     int resolution = 256;          ///< voxels across the disk diameter; the height is resolution / 4
     double radius_kpc = 15.0;      ///< half-width of the domain
     int arms = 2;
-    double pitch_deg = 14.0;       ///< logarithmic spiral pitch angle
+    double pitch_deg = 15.0;       ///< logarithmic spiral pitch angle
     double disk_scale_kpc = 3.5;   ///< stellar exponential scale length
     double dust_scale_kpc = 4.5;   ///< dust exponential scale length
     double dust_height_kpc = 0.15; ///< dust exponential scale height (about half the stars')
     double star_height_kpc = 0.35;
-    double tau_arm = 2.5;          ///< face-on V optical depth on an arm at the centre (before taper)
+    double tau_arm = 5.0;          ///< face-on V optical depth on an arm at the centre (before taper)
     double bulge_radius_kpc = 1.0;
     double bulge_flattening = 0.6; ///< axis ratio c/a of the bulge
     double bulge_brightness = 2.0; ///< bulge L_ill at its centre relative to the disk's S at r = 0

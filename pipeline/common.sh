@@ -1,0 +1,32 @@
+# Shared by the pipeline scripts: install Debian's packages the project needs (only when missing) and
+# build the project (Release) into build/. Source it; it does not change the caller's options.
+GALAXYVDB_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+GALAXYVDB_BUILD=${GALAXYVDB_BUILD:-$GALAXYVDB_ROOT/build}
+
+GALAXYVDB_PACKAGES=(
+  build-essential cmake pkg-config python3
+  libopenvdb-dev libnanovdb-dev libopenvdb-tools libboost-iostreams-dev
+  libopenimageio-dev openimageio-tools libopenexr-dev
+  libopencolorio-dev opencolorio-tools
+  libglm-dev libtbb-dev libcli11-dev nlohmann-json3-dev
+  glslang-tools libgtest-dev libbenchmark-dev
+)
+
+galaxyvdb_install() {
+  local missing=()
+  for p in "${GALAXYVDB_PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if [ ${#missing[@]} -gt 0 ]; then
+    echo "galaxyvdb: installing ${missing[*]}" >&2
+    local sudo=""
+    [ "$(id -u)" -eq 0 ] || sudo=sudo
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  fi
+}
+
+galaxyvdb_build() {
+  cmake -S "$GALAXYVDB_ROOT" -B "$GALAXYVDB_BUILD" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  cmake --build "$GALAXYVDB_BUILD" -j "$(nproc)"
+}

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Regenerates the README's pictures in pipeline/gallery/ from the synthetic galaxy (seed 1, 256).
+# Usage: bash pipeline/make_gallery.sh   (after a build; see README)
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+bin=$GALAXYVDB_BUILD/src/galaxyvdb
+gal=$GALAXYVDB_ROOT/pipeline/gallery
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
+mkdir -p "$gal"
+"$bin" synth -o "$tmp/g.vdb" --seed 1 --resolution 256 >/dev/null
+"$bin" render "$tmp/g.vdb" -o "$tmp/f.exr" --png "$gal/synth_face_on.png" --width 384 --height 384 -q
+"$bin" render "$tmp/g.vdb" -o "$tmp/i.exr" --png "$gal/synth_inclined_60.png" --inclination 60 --width 384 --height 384 -q
+"$bin" render "$tmp/g.vdb" -o "$tmp/p.exr" --png "$gal/synth_perspective_70.png" --camera perspective \
+  --inclination 70 --azimuth 30 --distance 22 --fov 60 --width 384 --height 384 -q
+echo "wrote $gal/*.png"
