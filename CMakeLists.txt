@@ -24,6 +24,8 @@ set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRE
 # OpenColorIO's CMake config points at /include in Debian: use pkg-config.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO>=2.1)
+# FITS through cfitsio (OpenImageIO 2.4's FITS reader drops a row and ignores BSCALE/BZERO/BLANK).
+pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)

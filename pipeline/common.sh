@@ -9,7 +9,7 @@ GALAXYVDB_PACKAGES=(
   libopenimageio-dev openimageio-tools libopenexr-dev
   libopencolorio-dev opencolorio-tools
   libglm-dev libtbb-dev libcli11-dev nlohmann-json3-dev
-  glslang-tools libgtest-dev libbenchmark-dev
+  libcfitsio-dev glslang-tools libgtest-dev libbenchmark-dev
 )
 
 galaxyvdb_install() {

@@ -2,17 +2,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(galaxy_tests
-  model/extinction_tests.cpp
-  model/p_table_tests.cpp
-  model/model_params_tests.cpp
-  vdb/volume_io_tests.cpp
-  render/camera_tests.cpp
-  render/raymarch_tests.cpp
-  synth/synth_tests.cpp
-  image/image_io_tests.cpp
-  test_util.cpp
-)
+file(GLOB GALAXY_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_tests.cpp)
+add_executable(galaxy_tests ${GALAXY_TEST_SOURCES} test_util.cpp)
 target_include_directories(galaxy_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(galaxy_tests PRIVATE galaxy GTest::gtest_main OpenImageIO::OpenImageIO)
 target_compile_definitions(galaxy_tests PRIVATE
