@@ -26,6 +26,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO>=2.1)
 # FITS through cfitsio (OpenImageIO 2.4's FITS reader drops a row and ignores BSCALE/BZERO/BLANK).
 pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)
+# OpenGL 4.3+ through libepoxy (EGL for headless, GLFW for windows).
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)

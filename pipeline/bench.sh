@@ -11,7 +11,8 @@
 # Environment (for quick checks only): GALAXY_BENCH_ARGS, extra galaxy_bench flags (e.g.
 # --benchmark_filter=BM_Render); BENCH_RUNS, runs per tool in step 2 (default 5); VDB_RENDER.
 # Needs: galaxy_bench and galaxyvdb built in <build-dir>, vdb_render, python3. Takes about 2-3 minutes
-# on 2 cores. Timings are only meaningful on an otherwise idle machine: the load average is recorded.
+# on 2 cores. Timings are only meaningful on an otherwise idle machine: the CPU time other processes
+# used during the run is measured and printed with the tables.
 set -euo pipefail
 
 if [[ $# -ne 1 ]]; then
@@ -39,13 +40,19 @@ rm -rf "$WORK"
 mkdir -p "$WORK"
 export TMPDIR=$WORK # galaxy_bench's temporary half-float VDB goes here
 
+# CPU use by other processes during the run (busy time of the whole machine minus this script's
+# children), to judge whether the timings were disturbed.
+busy_ticks() { awk '/^cpu / { print $2 + $3 + $4 + $7 + $8 + $9 }' /proc/stat; }
+child_ticks() { awk '{ sub(/^.*\) /, ""); print $14 + $15 }' "/proc/$$/stat"; } # cutime + cstime
+BUSY0=$(busy_ticks); CHILD0=$(child_ticks); WALL0=$(date +%s.%N)
+
 COMMIT=$(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo unknown)
 if [[ -n $(git -C "$SRC" status --porcelain 2>/dev/null || true) ]]; then COMMIT="$COMMIT (uncommitted changes)"; fi
 CPU=$(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | sed 's/.*: //' || echo unknown)
-LOAD_START=$(cut -d' ' -f1-3 /proc/loadavg)
-echo "bench.sh: commit $COMMIT, $(nproc) cores ($CPU), load average $LOAD_START"
-if awk -v l="${LOAD_START%% *}" 'BEGIN { exit !(l > 0.5) }'; then
-    echo "bench.sh: warning: the machine is not idle (1-minute load $LOAD_START): timings will be noisy" >&2
+echo "bench.sh: commit $COMMIT, $(nproc) cores ($CPU)"
+B0=$(busy_ticks); sleep 2; B1=$(busy_ticks)
+if awk -v b="$((B1 - B0))" -v hz="$(getconf CLK_TCK)" 'BEGIN { exit !(b / hz / 2 > 0.1) }'; then
+    echo "bench.sh: warning: the machine is busy ($(( (B1 - B0) / 2 )) ticks/s of CPU in use before starting): timings will be noisy" >&2
 fi
 
 # ---- 1. galaxy_bench ----
@@ -95,13 +102,17 @@ if command -v oiiotool >/dev/null; then
     echo "galaxyvdb's camera: $(oiiotool --info -v "$WORK/galaxyvdb.exr" | sed -n 's/.*galaxyvdb:camera: //p')"
 fi
 echo "vdb_render's camera: translate $PX,$PY,$PZ lookat $CX,$CY,$CZ up 0,0,1 fov 45"
-LOAD_END=$(cut -d' ' -f1-3 /proc/loadavg)
+BUSY1=$(busy_ticks); CHILD1=$(child_ticks); WALL1=$(date +%s.%N)
+FOREIGN=$(awk -v b="$((BUSY1 - BUSY0))" -v c="$((CHILD1 - CHILD0))" -v w0="$WALL0" -v w1="$WALL1" \
+    -v hz="$(getconf CLK_TCK)" 'BEGIN { f = (b - c) / hz / (w1 - w0); printf "%.2f", f < 0 ? 0 : f }')
+echo "bench.sh: other processes kept $FOREIGN cores busy on average during the run"
 
 # ---- 3. tables ----
-python3 - "$OUT" "$COMMIT" "$CPU" "$(nproc)" "$LOAD_START" "$LOAD_END" "$RUNS" "$THREADS" <<'PY'
+VR_VERSION=$("$VDB_RENDER" -version 2>/dev/null | sed -n 's/OpenVDB library version: //p')
+python3 - "$OUT" "$COMMIT" "$CPU" "$(nproc)" "$RUNS" "$THREADS" "$FOREIGN" "${VR_VERSION:-?}" <<'PY'
 import csv, json, statistics, sys
 
-out, commit, cpu, ncores, load0, load1, runs, threads = sys.argv[1:]
+out, commit, cpu, ncores, runs, threads, foreign, vr_version = sys.argv[1:]
 with open(f"{out}/results.json") as f:
     res = json.load(f)
 ctx = res["context"]
@@ -130,7 +141,7 @@ def sci(v):
 L = []
 L.append("# galaxyvdb benchmarks\n")
 L.append(f"Commit {commit}; {ctx.get('date', '')}; {ncores} x {cpu} ({ctx.get('mhz_per_cpu', '?')} MHz); "
-         f"load average {load0} at the start, {load1} at the end. "
+         f"other processes kept {foreign} cores busy on average during the run (0 = undisturbed). "
          f"Synthetic galaxy `synthesizeGalaxy` resolution 256 (256x256x64 voxels; "
          f"{ctx.get('density_active_voxels', '?')} active density voxels, "
          f"{ctx.get('illumination_active_voxels', '?')} active illumination voxels). "
@@ -151,17 +162,22 @@ for view, label in [("ortho_faceon", "ortho, face-on"), ("perspective_i60", "per
         L.append(f"| {label} | {n} | {ms(b):.1f} | {b['samples/s'] / 1e6:.2f} M | {b['samples/ray']:.1f} | {sp} |")
 L.append("")
 
-L.append("## Accuracy knobs (256x256 ortho at inclination 60, all cores)\n")
+L.append("## Accuracy knobs (256x256 ortho, all cores)\n")
 L.append("rel_err: relative RMS error over all pixels and channels, sqrt(sum (I - R)^2 / sum R^2), against "
-         "the finest setting R (step 0.25, t_min 1e-6, float storage). half: the volume written with "
-         "`writeVolume(..., {.half = true})` and read back.\n")
-L.append("| step (voxels) | t_min | storage | time (ms) | rel_err |")
-L.append("|---:|---:|---|---:|---:|")
+         "the finest setting R of the same view (step 0.25, t_min 1e-6, float storage). half: the volume "
+         "written with `writeVolume(..., {.half = true})` and read back. Inclination 60 is the full table; "
+         "the edge-on (90) rows show t_min where rays cross the most dust"
+         + (" (at 60 no ray's transmittance falls below 1e-2 on this galaxy, so t_min changes nothing there)"
+            if all(b["early/ray"] == 0 for n, b in med.items() if n.startswith("BM_Knob/i60/")) else "")
+         + ".\n")
+L.append("| inclination | step (voxels) | t_min | storage | time (ms) | rel_err | rays stopped by t_min |")
+L.append("|---:|---:|---:|---|---:|---:|---:|")
 knobs = [b for n, b in med.items() if n.startswith("BM_Knob/")]
-knobs.sort(key=lambda b: (b["half"], b["step"], -b["t_min"]))
+knobs.sort(key=lambda b: (b["inclination"], b["half"], b["step"], -b["t_min"]))
 for b in knobs:
-    L.append(f"| {b['step']:g} | {b['t_min']:.0e} | {'half' if b['half'] else 'float'} | {ms(b):.1f} | "
-             f"{'0 (reference)' if b['rel_err'] == 0 else sci(b['rel_err'])} |")
+    L.append(f"| {b['inclination']:g} | {b['step']:g} | {b['t_min']:.0e} | {'half' if b['half'] else 'float'} | "
+             f"{ms(b):.1f} | {'0 (reference)' if b['rel_err'] == 0 else sci(b['rel_err'])} | "
+             f"{100 * b['early/ray']:.2f}% |")
 L.append("")
 
 L.append("## P table (101 entries, albedo 0.6, tau_max 10, all cores)\n")
@@ -181,7 +197,7 @@ gv_rt = med.get(f"BM_Render/perspective_i60/threads:{threads}")
 mw = {t: statistics.median(v) for t, v in wall.items()}
 L.append(f"## Side by side with OpenVDB's vdb_render (perspective, inclination 60, 512x512, step 1 voxel, "
          f"{threads} threads; {runs} runs each, alternating)\n")
-L.append("| | vdb_render (OpenVDB 10.0.1) | galaxyvdb render | ratio vdb_render / galaxyvdb |")
+L.append(f"| | vdb_render (OpenVDB {vr_version}) | galaxyvdb render | ratio vdb_render / galaxyvdb (> 1: galaxyvdb faster) |")
 L.append("|---|---:|---:|---:|")
 L.append(f"| whole process, median (s) | {mw['vdb_render']:.3f} | {mw['galaxyvdb']:.3f} | "
          f"{mw['vdb_render'] / mw['galaxyvdb']:.2f} |")

@@ -10,6 +10,7 @@ GALAXYVDB_PACKAGES=(
   libopencolorio-dev opencolorio-tools
   libglm-dev libtbb-dev libcli11-dev nlohmann-json3-dev
   libcfitsio-dev glslang-tools libgtest-dev libbenchmark-dev
+  libepoxy-dev libegl-dev libglfw3-dev libegl-mesa0 libgl1-mesa-dri xvfb xauth
 )
 
 galaxyvdb_install() {

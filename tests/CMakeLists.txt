@@ -18,6 +18,10 @@ add_test(NAME Shaders.ModelHeaderValidatesAsGlsl
   COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR} -DSHADER_DIR=${PROJECT_SOURCE_DIR}/shaders
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/model_check.frag -P ${CMAKE_CURRENT_SOURCE_DIR}/shaders/validate_glsl.cmake)
 
+# The assembled GLSL ray-marcher (PNanoVDB + model header + march.glsl) and the vertex shader.
+add_test(NAME Shaders.MarchShaderValidates COMMAND ${GLSLANG_VALIDATOR} ${PROJECT_BINARY_DIR}/shaders/march_assembled.frag)
+add_test(NAME Shaders.FullscreenVertexShaderValidates COMMAND ${GLSLANG_VALIDATOR} ${PROJECT_SOURCE_DIR}/shaders/fullscreen.vert)
+
 # The CLI: errors name the file and exit non-zero, no partial output.
 add_test(NAME Cli.ErrorsAndOutputs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/cli_tmp)

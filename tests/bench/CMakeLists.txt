@@ -7,8 +7,8 @@ target_link_libraries(galaxy_bench PRIVATE galaxy benchmark::benchmark)
 
 add_custom_target(bench
   COMMAND bash ${PROJECT_SOURCE_DIR}/pipeline/bench.sh ${PROJECT_BINARY_DIR}
-  DEPENDS galaxy_bench galaxyvdb
   WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
   COMMENT "Running the benchmarks (pipeline/bench.sh)"
   USES_TERMINAL
   VERBATIM)
+add_dependencies(bench galaxy_bench galaxyvdb)

@@ -5,14 +5,17 @@
 //   BM_Render/<view>/threads:N   512x512 frames, step 1 voxel, t_min 1e-4 (the CLI's defaults), on 1
 //                                and 2 threads (tbb::global_control). Time = wall time per frame (ms);
 //                                samples/s = RayMarcher::stats().samples delta / wall time.
-//   BM_Knob/step:S/tmin:T/<storage>
+//   BM_Knob/i<incl>/step:S/tmin:T/<storage>
 //                                the accuracy knobs. To keep the run short the error image is 256x256
 //                                ortho at inclination 60 (inclined, so rays cross more of the disk
-//                                than face-on), all cores. rel_err = relative RMS error over all
-//                                pixels and channels, sqrt(sum (I - R)^2 / sum R^2), against R = the
-//                                finest setting (step 0.25, t_min 1e-6, float storage), computed once.
+//                                than face-on), all cores; plus edge-on (90) rows for t_min at step 1,
+//                                since at 60 no ray's transmittance falls below 1e-2 on this galaxy.
+//                                rel_err = relative RMS error over all pixels and channels,
+//                                sqrt(sum (I - R)^2 / sum R^2), against R = the finest setting of the
+//                                same view (step 0.25, t_min 1e-6, float storage), computed once.
 //                                "half" renders the volume written with writeVolume(..., {.half = true})
-//                                to a temporary file and read back with readVolume.
+//                                to a temporary file and read back with readVolume. early/ray = the
+//                                fraction of rays stopped by t_min (MarchStats::terminated_early).
 //   BM_PTable/photons:N          computePTable, 101 entries, albedo 0.6, tau_max 10, seed 1.
 //                                rms_err = RMS difference against a reference table of 1e6 photons per
 //                                entry (seed 2, an independent stream) with 26 entries, compared at
@@ -36,6 +39,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -78,22 +82,25 @@ const galaxy::GalaxyVolume& halfVolume()
 
 // ---- the knob table ----
 
-galaxy::CameraSpec knobCameraSpec()
+galaxy::CameraSpec knobCameraSpec(double inclination)
 {
     galaxy::CameraSpec spec;
     spec.type = galaxy::CameraType::Ortho;
     spec.width = spec.height = 256;
-    spec.inclination_deg = 60.0;
+    spec.inclination_deg = inclination;
     return spec;
 }
 
-const galaxy::ImageRGB& knobReference()
+/// The finest setting's image for a view, rendered once per inclination (benchmarks run one at a time).
+const galaxy::ImageRGB& knobReference(double inclination)
 {
-    static const galaxy::ImageRGB ref = [] {
+    static std::map<double, galaxy::ImageRGB> refs;
+    auto it = refs.find(inclination);
+    if (it == refs.end()) {
         const galaxy::RayMarcher rm(floatVolume(), {.step = 0.25, .t_min = 1e-6});
-        return rm.render(galaxy::Camera(knobCameraSpec(), bounds()));
-    }();
-    return ref;
+        it = refs.emplace(inclination, rm.render(galaxy::Camera(knobCameraSpec(inclination), bounds()))).first;
+    }
+    return it->second;
 }
 
 double relativeRmsError(const galaxy::ImageRGB& img, const galaxy::ImageRGB& ref)
@@ -154,11 +161,11 @@ void BM_Render(benchmark::State& state, galaxy::CameraType type, double inclinat
     state.counters["samples/ray"] = rays > 0 ? samples / rays : 0.0;
 }
 
-void BM_Knob(benchmark::State& state, double step, double t_min, bool half)
+void BM_Knob(benchmark::State& state, double inclination, double step, double t_min, bool half)
 {
-    const galaxy::ImageRGB& ref = knobReference();
+    const galaxy::ImageRGB& ref = knobReference(inclination);
     const galaxy::GalaxyVolume& vol = half ? halfVolume() : floatVolume();
-    const galaxy::Camera cam(knobCameraSpec(), bounds()); // the float volume's bounds for both storages
+    const galaxy::Camera cam(knobCameraSpec(inclination), bounds()); // the float volume's bounds for both
     const galaxy::RayMarcher rm(vol, {.step = step, .t_min = t_min});
     const galaxy::MarchStats s0 = rm.stats();
     galaxy::ImageRGB img;
@@ -168,11 +175,14 @@ void BM_Knob(benchmark::State& state, double step, double t_min, bool half)
         benchmark::ClobberMemory();
     }
     const galaxy::MarchStats s1 = rm.stats();
+    const double rays = double(s1.rays - s0.rays);
     state.counters["rel_err"] = relativeRmsError(img, ref);
+    state.counters["early/ray"] = rays > 0 ? double(s1.terminated_early - s0.terminated_early) / rays : 0.0;
     state.counters["samples/s"] = benchmark::Counter(double(s1.samples - s0.samples), benchmark::Counter::kIsRate);
     state.counters["step"] = step;
     state.counters["t_min"] = t_min;
     state.counters["half"] = half ? 1.0 : 0.0;
+    state.counters["inclination"] = inclination;
 }
 
 void BM_PTable(benchmark::State& state)
@@ -223,16 +233,18 @@ void registerAll()
                 ->UseRealTime();
         }
     }
-    for (bool half : {false, true}) {
-        for (double step : {0.25, 0.5, 1.0, 2.0}) {
-            for (double t_min : {1e-2, 1e-4, 1e-6}) {
-                const std::string name = "BM_Knob/step:" + fmt(step) + "/tmin:" + fmt(t_min) + (half ? "/half" : "/float");
-                benchmark::RegisterBenchmark(name.c_str(), BM_Knob, step, t_min, half)
-                    ->Unit(benchmark::kMillisecond)
-                    ->UseRealTime();
-            }
-        }
-    }
+    const auto knob = [](double inclination, double step, double t_min, bool half) {
+        const std::string name = "BM_Knob/i" + fmt(inclination) + "/step:" + fmt(step) + "/tmin:" + fmt(t_min) +
+                                 (half ? "/half" : "/float");
+        benchmark::RegisterBenchmark(name.c_str(), BM_Knob, inclination, step, t_min, half)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
+    };
+    for (bool half : {false, true})
+        for (double step : {0.25, 0.5, 1.0, 2.0})
+            for (double t_min : {1e-2, 1e-4, 1e-6}) knob(60.0, step, t_min, half);
+    // Edge-on, where some rays do reach t_min (at inclination 60 none falls below 1e-2).
+    for (double t_min : {1e-2, 1e-4, 1e-6}) knob(90.0, 1.0, t_min, false);
     benchmark::RegisterBenchmark("BM_PTable", BM_PTable)
         ->ArgName("photons")
         ->Arg(1000)

@@ -2,6 +2,7 @@
 
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
+#include "galaxy/image/ocio_util.h"
 
 #include <OpenColorIO/OpenColorIO.h>
 #include <OpenImageIO/imageio.h>
@@ -85,7 +86,7 @@ double autoExposureStops(const ImageRGB& img)
     return std::log2(0.8 / m[k]);
 }
 
-void applyDisplayTransform(ImageRGB& img, const DisplayOptions& opt)
+OCIO::ConstProcessorRcPtr displayProcessor(const DisplayOptions& opt)
 {
     const std::string cfgPath = opt.config.empty() ? defaultOcioConfigPath() : opt.config;
     try {
@@ -106,14 +107,22 @@ void applyDisplayTransform(ImageRGB& img, const DisplayOptions& opt)
             if (opt.view == v) found = true;
         }
         if (!found) throw InputError("OCIO display '" + opt.display + "' has no view '" + opt.view + "' (available: " + views + ")");
-        OCIO::ConstProcessorRcPtr proc =
-            config->getProcessor(src, opt.display.c_str(), opt.view.c_str(), OCIO::TRANSFORM_DIR_FORWARD);
-        const float gain = float(std::exp2(opt.exposure_stops));
-        for (float& v : img.rgb) v *= gain;
+        return config->getProcessor(src, opt.display.c_str(), opt.view.c_str(), OCIO::TRANSFORM_DIR_FORWARD);
+    } catch (const OCIO::Exception& e) {
+        throw IoError(cfgPath, std::string("OpenColorIO: ") + e.what());
+    }
+}
+
+void applyDisplayTransform(ImageRGB& img, const DisplayOptions& opt)
+{
+    OCIO::ConstProcessorRcPtr proc = displayProcessor(opt);
+    const float gain = float(std::exp2(opt.exposure_stops));
+    for (float& v : img.rgb) v *= gain;
+    try {
         OCIO::PackedImageDesc desc(img.rgb.data(), img.width, img.height, 3);
         proc->getDefaultCPUProcessor()->apply(desc);
     } catch (const OCIO::Exception& e) {
-        throw IoError(cfgPath, std::string("OpenColorIO: ") + e.what());
+        throw Error(std::string("OpenColorIO: ") + e.what());
     }
 }
 

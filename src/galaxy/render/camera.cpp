@@ -75,9 +75,24 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
         mPosition = mCenter + mBack * mDepth;
         return;
     }
-    const double dist = spec.distance < 0.0 ? 2.5 * radius : spec.distance;
-    if (!(dist > 0.0) || !std::isfinite(dist)) throw InputError("camera distance must be positive");
-    mPosition = mCenter + mBack * dist;
+    if (spec.explicit_pose) {
+        const glm::dvec3 back = spec.position - spec.look_at;
+        if (!(glm::length(back) > 0.0)) throw InputError("camera position and look-at point coincide");
+        const glm::dvec3 b = glm::normalize(back);
+        glm::dvec3 r = glm::cross(spec.up_hint, b);
+        if (!(glm::length(r) > 1e-9)) r = glm::cross(std::abs(b.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0), b);
+        r = glm::normalize(r);
+        const glm::dvec3 u = glm::cross(b, r);
+        const double cr = std::cos(rad(spec.roll_deg)), sr = std::sin(rad(spec.roll_deg));
+        mBack = b;
+        mRight = cr * r + sr * u;
+        mUp = -sr * r + cr * u;
+        mPosition = spec.position;
+    } else {
+        const double dist = spec.distance < 0.0 ? 2.5 * radius : spec.distance;
+        if (!(dist > 0.0) || !std::isfinite(dist)) throw InputError("camera distance must be positive");
+        mPosition = mCenter + mBack * dist;
+    }
     if (spec.type == CameraType::Perspective) {
         mFov = spec.fov_deg < 0.0 ? 45.0 : spec.fov_deg;
         if (!(mFov > 0.0 && mFov < 180.0)) throw InputError("perspective fov must be in (0, 180) degrees");
@@ -124,6 +139,8 @@ CameraRay Camera::ray(double px, double py) const
     }
     return r;
 }
+
+double Camera::fovRadians() const { return rad(mFov); }
 
 std::string Camera::describe() const
 {

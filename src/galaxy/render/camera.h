@@ -30,6 +30,10 @@ struct CameraSpec {
     double inclination_deg = 0.0, azimuth_deg = 0.0, roll_deg = 0.0;
     double distance = -1.0; ///< world units; < 0: 2.5 x the bounds' radius
     double fov_deg = -1.0;  ///< perspective vertical fov (default 45) or fisheye fov (default 180)
+    /// Perspective/fisheye only: an explicit pose (fly cameras, camera paths) replacing the
+    /// inclination/azimuth/distance orbit; roll still applies about the view axis.
+    bool explicit_pose = false;
+    glm::dvec3 position{0.0}, look_at{0.0}, up_hint{0.0, 0.0, 1.0};
 };
 
 struct CameraRay {
@@ -53,6 +57,8 @@ public:
     /// Ortho only: world extent covered by the image along right and up.
     double orthoWidth() const { return mOrthoW; }
     double orthoHeight() const { return mOrthoH; }
+    /// Perspective: vertical fov; fisheye: full fov; radians (0 for ortho).
+    double fovRadians() const;
     /// A one-line description for image metadata.
     std::string describe() const;
 

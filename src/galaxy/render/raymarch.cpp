@@ -30,6 +30,7 @@ struct RayMarcher::Impl {
     std::vector<float> table;
     openvdb::BoolGrid::Ptr mask;
     std::unique_ptr<MaskIntersector> master; // null when nothing is active
+    openvdb::CoordBBox box;                  // marchBounds(*mask)
     mutable std::atomic<std::uint64_t> rays{0}, samples{0}, early{0};
 
     gx::GxPTable ptable() const { return {table.data(), int(table.size())}; }
@@ -77,7 +78,7 @@ struct RayMarcher::Impl {
             if (!inter) return L;
             IndexRay ray = indexRay(o, d);
             IndexRay clipped = ray;
-            if (!clipped.clip(inter->bbox())) return L;
+            if (!clipped.clip(im.box)) return L;
             // Steps are anchored at the entry into the bounds, the same with and without skipping.
             const double h = im.settings.step, ts = clipped.t0(), te = clipped.t1();
             const auto midpoint = [&](std::int64_t k) { return ts + (double(k) + 0.5) * h; };
@@ -106,6 +107,26 @@ struct RayMarcher::Impl {
     };
 };
 
+openvdb::BoolGrid::Ptr buildMarchMask(const GalaxyVolume& vol)
+{
+    auto mask = openvdb::BoolGrid::create(false);
+    mask->setTransform(vol.density->transform().copy());
+    mask->tree().topologyUnion(vol.density->tree());
+    mask->tree().topologyUnion(vol.illumination->tree());
+    mask->tree().voxelizeActiveTiles();
+    openvdb::tools::dilateActiveValues(mask->tree(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
+    return mask;
+}
+
+openvdb::CoordBBox marchBounds(const openvdb::BoolGrid& mask)
+{
+    // Exactly what VolumeRayIntersector computes for its clip box.
+    openvdb::CoordBBox box;
+    mask.tree().root().evalActiveBoundingBox(box, /*visitVoxels=*/false);
+    box.max().offset(1);
+    return box;
+}
+
 RayMarcher::RayMarcher(const GalaxyVolume& vol, const MarchSettings& settings) : mImpl(std::make_unique<Impl>())
 {
     if (!vol.density || !vol.illumination) throw InputError("the volume needs density and illumination grids");
@@ -123,16 +144,12 @@ RayMarcher::RayMarcher(const GalaxyVolume& vol, const MarchSettings& settings) :
     im.model = vol.model.gxModel(im.l);
     im.table = vol.model.p_table.P;
 
-    // Mask of everything that can contribute: union of the grids' active voxels and tiles,
-    // dilated by one voxel in all 26 directions to cover the trilinear kernel's support.
-    im.mask = openvdb::BoolGrid::create(false);
-    im.mask->setTransform(im.xform->copy());
-    im.mask->tree().topologyUnion(vol.density->tree());
-    im.mask->tree().topologyUnion(vol.illumination->tree());
-    im.mask->tree().voxelizeActiveTiles();
-    openvdb::tools::dilateActiveValues(im.mask->tree(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                       openvdb::tools::IGNORE_TILES);
-    if (im.mask->activeVoxelCount() > 0) im.master = std::make_unique<MaskIntersector>(*im.mask);
+    im.mask = buildMarchMask(vol);
+    if (im.mask->activeVoxelCount() > 0) {
+        im.master = std::make_unique<MaskIntersector>(*im.mask);
+        im.box = marchBounds(*im.mask);
+        if (im.box != im.master->bbox()) throw Error("internal: march bounds differ from the intersector's");
+    }
 }
 
 RayMarcher::~RayMarcher() = default;

@@ -58,6 +58,15 @@ private:
     std::unique_ptr<Impl> mImpl;
 };
 
+/// The region every renderer marches (shared with the GLSL viewer so both take the same steps): the
+/// union of the grids' active voxels and tiles, dilated by one voxel in all 26 directions to cover the
+/// trilinear kernel's support. Empty when nothing is active.
+openvdb::BoolGrid::Ptr buildMarchMask(const GalaxyVolume& vol);
+
+/// Index-space box that rays are clipped to and whose entry anchors the steps: the leaf-level bounds
+/// of the mask, as [min, max + 1] (OpenVDB's VolumeRayIntersector convention).
+openvdb::CoordBBox marchBounds(const openvdb::BoolGrid& mask);
+
 /// Bakes j_c (MODEL.md §4) at the voxel centres of the union of the active voxels into a vec3
 /// `emission` grid, for renderers that only do emission + absorption.
 openvdb::Vec3SGrid::Ptr bakeEmission(const GalaxyVolume& vol);

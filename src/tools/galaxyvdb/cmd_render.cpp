@@ -13,12 +13,27 @@
 
 namespace galaxyvdb {
 
+void addCameraOptions(CLI::App* c, CameraOptions& o)
+{
+    c->add_option("--camera", o.camera, "ortho | perspective | fisheye")->capture_default_str();
+    c->add_option("--width", o.spec.width, "Image width")->capture_default_str();
+    c->add_option("--height", o.spec.height, "Image height")->capture_default_str();
+    c->add_option("--inclination", o.spec.inclination_deg, "Degrees; 0 = face-on")->capture_default_str();
+    c->add_option("--azimuth", o.spec.azimuth_deg, "Degrees about the galaxy's axis")->capture_default_str();
+    c->add_option("--roll", o.spec.roll_deg, "Degrees about the view axis")->capture_default_str();
+    c->add_option("--distance", o.spec.distance, "Perspective/fisheye distance from the centre (world units; default 2.5 x radius)");
+    c->add_option("--fov", o.spec.fov_deg, "Field of view in degrees (perspective vertical, default 45; fisheye, default 180)");
+    c->add_option("--step", o.march.step, "Step length in voxels (accuracy knob)")->capture_default_str();
+    c->add_option("--tmin", o.march.t_min, "Stop a ray when its transmittance falls below this")->capture_default_str();
+}
+
+void finishCameraOptions(CameraOptions& o) { o.spec.type = galaxy::parseCameraType(o.camera); }
+
 void addRenderCommand(CLI::App& app, Runner& run)
 {
     struct Opts {
-        std::string in, out, png, camera = "ortho";
-        galaxy::CameraSpec cam;
-        galaxy::MarchSettings march;
+        std::string in, out, png;
+        CameraOptions cam;
         bool half = false, noSkip = false, quiet = false;
         double exposure = std::numeric_limits<double>::quiet_NaN();
         std::string display = "sRGB", view = "Standard", ocio;
@@ -28,16 +43,7 @@ void addRenderCommand(CLI::App& app, Runner& run)
     CLI::App* c = app.add_subcommand("render", "Render a galaxy VDB with the reference CPU ray-marcher");
     c->add_option("input", o->in, "Input VDB file")->required();
     c->add_option("-o,--output", o->out, "Output linear EXR")->required();
-    c->add_option("--camera", o->camera, "ortho | perspective | fisheye")->capture_default_str();
-    c->add_option("--width", o->cam.width, "Image width")->capture_default_str();
-    c->add_option("--height", o->cam.height, "Image height")->capture_default_str();
-    c->add_option("--inclination", o->cam.inclination_deg, "Degrees; 0 = face-on")->capture_default_str();
-    c->add_option("--azimuth", o->cam.azimuth_deg, "Degrees about the galaxy's axis")->capture_default_str();
-    c->add_option("--roll", o->cam.roll_deg, "Degrees about the view axis")->capture_default_str();
-    c->add_option("--distance", o->cam.distance, "Perspective/fisheye distance from the centre (world units; default 2.5 x radius)");
-    c->add_option("--fov", o->cam.fov_deg, "Field of view in degrees (perspective vertical, default 45; fisheye, default 180)");
-    c->add_option("--step", o->march.step, "Step length in voxels (accuracy knob)")->capture_default_str();
-    c->add_option("--tmin", o->march.t_min, "Stop a ray when its transmittance falls below this")->capture_default_str();
+    addCameraOptions(c, o->cam);
     c->add_flag("--half", o->half, "Write a half-float EXR");
     c->add_flag("--no-skip", o->noSkip, "March the whole bounds (no empty-space skipping)");
     c->add_option("--png", o->png, "Also write a display-referred PNG through OpenColorIO");
@@ -49,12 +55,12 @@ void addRenderCommand(CLI::App& app, Runner& run)
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o] { run = [o] {
         limitThreads(o->threads);
-        o->cam.type = galaxy::parseCameraType(o->camera);
-        o->march.skip_empty = !o->noSkip;
+        finishCameraOptions(o->cam);
+        o->cam.march.skip_empty = !o->noSkip;
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb render: " << o->in << ": warning: " << w << "\n";
-        const galaxy::Camera cam(o->cam, galaxy::activeWorldBounds(vol));
-        const galaxy::RayMarcher rm(vol, o->march);
+        const galaxy::Camera cam(o->cam.spec, galaxy::activeWorldBounds(vol));
+        const galaxy::RayMarcher rm(vol, o->cam.march);
         Progress p("render", o->quiet);
         const auto t0 = std::chrono::steady_clock::now();
         const galaxy::ImageRGB img = rm.render(cam, [&p](double f) { p(f); });
@@ -67,8 +73,8 @@ void addRenderCommand(CLI::App& app, Runner& run)
         galaxy::ImageAttributes attrs{{"camera", cam.describe()},
                                       {"model", model.str()},
                                       {"source", o->in},
-                                      {"step_voxels", std::to_string(o->march.step)},
-                                      {"t_min", std::to_string(o->march.t_min)},
+                                      {"step_voxels", std::to_string(o->cam.march.step)},
+                                      {"t_min", std::to_string(o->cam.march.t_min)},
                                       {"command_line", commandLine()},
                                       {"units", "linear, scene-referred (lin_rec709)"}};
         galaxy::writeExr(o->out, img, o->half, attrs);

@@ -77,6 +77,7 @@ int main(int argc, char** argv)
     galaxyvdb::addRenderCommand(app, run);
     galaxyvdb::addInfoCommand(app, run);
     galaxyvdb::addTableCommand(app, run);
+    galaxyvdb::addViewCommand(app, run);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -1,0 +1,23 @@
+#pragma once
+// The galaxy's grids as one NanoVDB buffer for the GPU (PNanoVDB in GLSL reads it from a shader
+// storage buffer). Only the sparse trees go to the GPU: no dense 3D textures of the domain.
+#include "galaxy/vdb/volume.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace galaxy {
+
+struct NanoBuffer {
+    std::vector<std::uint32_t> words; ///< both grids, each 32-byte aligned
+    std::uint32_t density_offset = 0; ///< byte offsets of the grids in `words`
+    std::uint32_t illumination_offset = 0;
+    openvdb::CoordBBox march_box;     ///< marchBounds() of the march mask
+    bool empty = true;                ///< nothing active: every ray is black
+};
+
+/// Converts density (with its topology widened to the march mask, so that the tree itself tells the
+/// shader where samples are zero) and illumination to NanoVDB.
+NanoBuffer buildNanoBuffer(const GalaxyVolume& vol);
+
+} // namespace galaxy

@@ -1,0 +1,160 @@
+// The GLSL renderer against the CPU reference, on Mesa's llvmpipe through EGL (no GPU, no display).
+#include "galaxy/core/error.h"
+#include "galaxy/gpu/display_pass.h"
+#include "galaxy/gpu/gl_context.h"
+#include "galaxy/gpu/gpu_renderer.h"
+#include "galaxy/render/raymarch.h"
+#include "galaxy/synth/synth.h"
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+using namespace galaxy;
+
+namespace {
+
+struct Diff {
+    double relRms = 0.0, relMax = 0.0;
+};
+
+Diff compare(const ImageRGB& a, const ImageRGB& b)
+{
+    double peak = 0.0, se = 0.0, sr = 0.0, mx = 0.0;
+    for (float v : b.rgb) peak = std::max(peak, double(v));
+    for (size_t i = 0; i < a.rgb.size(); ++i) {
+        const double d = double(a.rgb[i]) - b.rgb[i];
+        se += d * d;
+        sr += double(b.rgb[i]) * b.rgb[i];
+        mx = std::max(mx, std::abs(d));
+    }
+    return {std::sqrt(se / std::max(sr, 1e-300)), mx / std::max(peak, 1e-300)};
+}
+
+class Gpu : public ::testing::Test {
+protected:
+    static void SetUpTestSuite()
+    {
+        sGl = std::make_unique<HeadlessGl>();
+        SynthOptions o;
+        o.resolution = 64;
+        PTableOptions t;
+        t.entries = 41;
+        t.photons = 20000;
+        sGalaxy = std::make_unique<SynthResult>(synthesizeGalaxy(o, t));
+    }
+    static void TearDownTestSuite()
+    {
+        sGalaxy.reset();
+        sGl.reset();
+    }
+    static std::unique_ptr<HeadlessGl> sGl;
+    static std::unique_ptr<SynthResult> sGalaxy;
+
+    static Diff parity(CameraSpec s, double step = 1.0)
+    {
+        const GalaxyVolume& v = sGalaxy->volume;
+        s.width = s.height = 128;
+        const Camera cam(s, activeWorldBounds(v));
+        GpuRenderer gpu(v, {.step = step});
+        const ImageRGB g = gpu.render(cam);
+        const ImageRGB c = RayMarcher(v, {.step = step}).render(cam);
+        return compare(g, c);
+    }
+};
+std::unique_ptr<HeadlessGl> Gpu::sGl;
+std::unique_ptr<SynthResult> Gpu::sGalaxy;
+
+} // namespace
+
+TEST_F(Gpu, ContextIsOpenGl43OrNewer)
+{
+    EXPECT_NE(sGl->description().find("OpenGL"), std::string::npos);
+    std::printf("%s\n", sGl->description().c_str());
+}
+
+TEST_F(Gpu, OrthoFaceOnMatchesTheCpuReference)
+{
+    const Diff d = parity(CameraSpec{});
+    RecordProperty("rel_rms", std::to_string(d.relRms));
+    EXPECT_LT(d.relRms, 0.01);
+    EXPECT_LT(d.relMax, 0.03);
+}
+
+TEST_F(Gpu, PerspectiveAtSixtyDegreesMatchesTheCpuReference)
+{
+    CameraSpec s;
+    s.type = CameraType::Perspective;
+    s.inclination_deg = 60.0;
+    s.azimuth_deg = 25.0;
+    const Diff d = parity(s, 0.7);
+    RecordProperty("rel_rms", std::to_string(d.relRms));
+    EXPECT_LT(d.relRms, 0.01);
+    EXPECT_LT(d.relMax, 0.03);
+}
+
+TEST_F(Gpu, FisheyeMatchesTheCpuReference)
+{
+    CameraSpec s;
+    s.type = CameraType::Fisheye;
+    s.inclination_deg = 40.0;
+    s.distance = 12.0; // inside the bounds' sphere: the dome sees the disk around it
+    const Diff d = parity(s);
+    RecordProperty("rel_rms", std::to_string(d.relRms));
+    EXPECT_LT(d.relRms, 0.01);
+    EXPECT_LT(d.relMax, 0.03);
+}
+
+TEST_F(Gpu, HomogeneousSlabGivesTheAnalyticRadiance)
+{
+    // An ortho ray straight through a 32-voxel cube: L = j/kappa (1 - exp(-kappa D)) per channel.
+    ModelParams m = test::fastModel();
+    m.direct_emission = 0.25;
+    const GalaxyVolume v = test::homogeneousCube(32, 0.5, 0.2f, 1.5f, m);
+    CameraSpec s;
+    s.width = s.height = 4;
+    const Camera cam(s, activeWorldBounds(v));
+    const ImageRGB g = GpuRenderer(v, {.step = 1.0, .t_min = 0.0}).render(cam);
+    const ImageRGB c = RayMarcher(v, {.step = 1.0, .t_min = 0.0}).render(cam);
+    // The centre pixels' rays cross the full depth, D = 16 world units, plus the fades at the faces;
+    // the CPU reference is checked analytically in raymarch_tests; here GPU == CPU.
+    for (size_t i = 0; i < g.rgb.size(); ++i) EXPECT_NEAR(g.rgb[i], c.rgb[i], 1e-5 * c.rgb[i]);
+}
+
+TEST_F(Gpu, EmptyVolumeIsBlack)
+{
+    GalaxyVolume v = test::homogeneousCube(8, 1.0, 0.0f, 0.0f, test::fastModel());
+    v.illumination->tree().setValue({0, 0, 0}, 0.0f); // one active zero voxel, so there are bounds
+    CameraSpec s;
+    s.width = s.height = 8;
+    const ImageRGB g = GpuRenderer(v, {}).render(Camera(s, activeWorldBounds(v)));
+    for (float x : g.rgb) EXPECT_EQ(x, 0.0f);
+}
+
+TEST_F(Gpu, OversizedGridsAreAClearError)
+{
+    try {
+        GpuRenderer(sGalaxy->volume, {}, 4096);
+        FAIL() << "no error";
+    } catch (const GpuError& e) {
+        EXPECT_NE(std::string(e.what()).find("more than the shader storage block limit of 4096 bytes"), std::string::npos)
+            << e.what();
+    }
+}
+
+TEST_F(Gpu, DisplayTransformMatchesOcioOnTheCpu)
+{
+    ImageRGB img(16, 4);
+    for (size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = float(i) / float(img.rgb.size()) * 1.2f;
+    img.rgb[0] = 0.18f;
+    DisplayOptions d;
+    d.config = GALAXYVDB_OCIO_CONFIG_FILE;
+    DisplayPass pass(d);
+    const ImageRGB gpu = pass.apply(img, 0.5);
+    ImageRGB cpu = img;
+    d.exposure_stops = 0.5;
+    applyDisplayTransform(cpu, d);
+    for (size_t i = 0; i < cpu.rgb.size(); ++i) EXPECT_NEAR(gpu.rgb[i], cpu.rgb[i], 2e-4) << i;
+}
