@@ -9,7 +9,8 @@ target_link_libraries(galaxy_tests PRIVATE galaxy GTest::gtest_main OpenImageIO:
 target_compile_definitions(galaxy_tests PRIVATE
   GALAXYVDB_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   GALAXYVDB_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders"
-  GALAXYVDB_OCIO_CONFIG_FILE="${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio")
+  GALAXYVDB_OCIO_CONFIG_FILE="${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio"
+  GALAXYVDB_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
 gtest_discover_tests(galaxy_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # The shared model header must also be valid GLSL 4.50.

@@ -1,0 +1,214 @@
+#include "galaxy/image/image_input.h"
+
+#include "galaxy/core/error.h"
+#include "galaxy/image/image_io.h"
+
+#include <OpenColorIO/OpenColorIO.h>
+#include <OpenImageIO/imageio.h>
+#include <fitsio.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+namespace OCIO = OCIO_NAMESPACE;
+
+namespace galaxy {
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+std::string lowercase(std::string s)
+{
+    for (char& c : s) c = char(std::tolower((unsigned char)c));
+    return s;
+}
+
+// cfitsio's status text plus its error-message stack
+std::string fitsMessage(int status)
+{
+    char text[FLEN_STATUS] = {0};
+    fits_get_errstatus(status, text);
+    std::string msg = std::string("cfitsio: ") + text;
+    char line[FLEN_ERRMSG];
+    while (fits_read_errmsg(line)) msg += std::string("; ") + line;
+    return msg;
+}
+
+// Closes a cfitsio file when the reader leaves, also by an exception
+struct FitsCloser {
+    fitsfile* f = nullptr;
+    ~FitsCloser()
+    {
+        int status = 0;
+        if (f) fits_close_file(f, &status);
+    }
+};
+
+// Converts band from colour space `from` to the config's scene_linear role, keeping NaN blanks
+void convertToSceneLinear(Band& band, const std::string& from, const std::string& configPath)
+{
+    const std::string cfgPath = configPath.empty() ? defaultOcioConfigPath() : configPath;
+    OCIO::ConstConfigRcPtr config;
+    try {
+        config = OCIO::Config::CreateFromFile(cfgPath.c_str());
+    } catch (const OCIO::Exception& e) {
+        throw IoError(cfgPath, std::string("OpenColorIO: ") + e.what());
+    }
+    if (!config->getColorSpace(from.c_str())) {
+        std::string names;
+        for (int i = 0; i < config->getNumColorSpaces(); ++i) names += std::string(i ? ", " : "") + config->getColorSpaceNameByIndex(i);
+        throw InputError(band.path + ": OCIO config " + cfgPath + " has no colour space '" + from + "' (available: " + names +
+                         ", or \"linear\" for no conversion)");
+    }
+    // Process as packed RGB; a single band is carried in all three channels and read back from R
+    const size_t n = band.pixelCount();
+    std::vector<float> rgb(3 * n);
+    for (size_t i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c) rgb[3 * i + c] = band.data[i * band.channels + (band.channels == 3 ? c : 0)];
+    try {
+        OCIO::ConstProcessorRcPtr proc = config->getProcessor(from.c_str(), OCIO::ROLE_SCENE_LINEAR);
+        OCIO::PackedImageDesc desc(rgb.data(), band.width, band.height, 3);
+        proc->getDefaultCPUProcessor()->apply(desc);
+    } catch (const OCIO::Exception& e) {
+        throw IoError(cfgPath, std::string("OpenColorIO: ") + e.what());
+    }
+    for (size_t i = 0; i < n; ++i)
+        for (int c = 0; c < band.channels; ++c) {
+            float& v = band.data[i * band.channels + c];
+            if (!std::isnan(v)) v = rgb[3 * i + c];
+        }
+    band.colorspace = from;
+}
+
+Band readWithOiio(const std::string& path)
+{
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw IoError(path, "cannot open image: " + OIIO::geterror());
+    const OIIO::ImageSpec spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) throw IoError(path, "image has no pixels");
+    if (spec.depth > 1) throw IoError(path, "volume images are not supported");
+    // RGB(A...) keeps the first three channels; grey(+alpha) keeps one
+    const int nc = spec.nchannels;
+    Band band(spec.width, spec.height, nc >= 3 ? 3 : 1);
+    band.path = path;
+    std::vector<float> all(size_t(nc) * band.pixelCount());
+    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data())) throw IoError(path, "cannot read pixels: " + in->geterror());
+    const bool integer = !spec.format.is_floating_point();
+    for (size_t i = 0; i < band.pixelCount(); ++i) {
+        bool sat = false;
+        for (int c = 0; c < band.channels; ++c) {
+            const float v = all[i * nc + c];
+            band.data[i * band.channels + c] = v;
+            sat = sat || (integer && v >= 1.0f); // integer codes are normalised to [0, 1]
+        }
+        band.saturated += sat;
+    }
+    // 8/16-bit files are display-encoded; float files are linear
+    band.colorspace = integer ? "srgb_display" : "linear";
+    return band;
+}
+
+} // namespace
+
+bool isFitsFile(const std::string& path)
+{
+    const std::string name = lowercase(std::filesystem::path(path).filename().string());
+    for (const char* ext : {".fits", ".fit", ".fts", ".fits.gz", ".fit.gz", ".fz"}) {
+        const std::string e(ext);
+        if (name.size() > e.size() && name.compare(name.size() - e.size(), e.size(), e) == 0) return true;
+    }
+    std::ifstream f(path, std::ios::binary);
+    char card[9] = {0};
+    return f.read(card, 9) && std::string(card, 9) == "SIMPLE  =";
+}
+
+Band readFits(const std::string& path)
+{
+    if (!std::filesystem::is_regular_file(path)) throw IoError(path, "no such file");
+    FitsCloser file;
+    int status = 0;
+    // The first HDU holding an image (cfitsio skips a data-less primary HDU)
+    if (fits_open_image(&file.f, path.c_str(), READONLY, &status)) throw IoError(path, "cannot open FITS image: " + fitsMessage(status));
+    constexpr int kMaxAxes = 9;
+    int bitpix = 0, naxis = 0;
+    LONGLONG naxes[kMaxAxes] = {0};
+    if (fits_get_img_paramll(file.f, kMaxAxes, &bitpix, &naxis, naxes, &status)) throw IoError(path, "cannot read the image header: " + fitsMessage(status));
+    if (naxis < 2 || naxis > kMaxAxes) throw IoError(path, "FITS image has " + std::to_string(naxis) + " axes; expected a 2D image");
+    LONGLONG planes = 1;
+    for (int a = 2; a < naxis; ++a) planes *= naxes[a];
+    if (planes != 1 && !(planes == 3 && naxes[2] == 3)) {
+        throw IoError(path, "FITS image has " + std::to_string(planes) + " planes; expected one (single band) or three (RGB)");
+    }
+    if (naxes[0] <= 0 || naxes[1] <= 0) throw IoError(path, "FITS image has no pixels");
+    if (naxes[0] > std::numeric_limits<int>::max() || naxes[1] > std::numeric_limits<int>::max()) throw IoError(path, "FITS image is too large");
+    const int w = int(naxes[0]), h = int(naxes[1]), nc = int(planes);
+
+    // BSCALE/BZERO are applied by cfitsio; BLANK values and NaNs come back as the null value NaN
+    std::vector<float> buf(size_t(w) * h * nc);
+    LONGLONG first[kMaxAxes];
+    std::fill(first, first + kMaxAxes, LONGLONG(1));
+    float nulval = kNaN;
+    int anynul = 0;
+    if (fits_read_pixll(file.f, TFLOAT, first, LONGLONG(buf.size()), &nulval, buf.data(), &anynul, &status)) {
+        throw IoError(path, "cannot read pixels: " + fitsMessage(status));
+    }
+
+    // FITS row 0 is the bottom row: flip, and interleave the planes
+    Band band(w, h, nc);
+    band.path = path;
+    band.colorspace = "linear";
+    const size_t plane = size_t(w) * h;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < nc; ++c) band.at(x, y, c) = buf[c * plane + size_t(h - 1 - y) * w + x];
+    return band;
+}
+
+Band readBand(const std::string& path, const InputOptions& opt)
+{
+    if (!std::filesystem::exists(path)) throw IoError(path, "no such file");
+    Band band = isFitsFile(path) ? readFits(path) : readWithOiio(path);
+    // Linearise before any arithmetic: the guess, or the caller's colour space
+    const std::string from = opt.colorspace.empty() ? band.colorspace : opt.colorspace;
+    if (from == "linear") {
+        band.colorspace = "linear";
+    } else {
+        convertToSceneLinear(band, from, opt.config);
+    }
+    return band;
+}
+
+void checkSameGrid(const std::vector<Band>& bands)
+{
+    for (size_t i = 1; i < bands.size(); ++i) {
+        const Band& a = bands[0];
+        const Band& b = bands[i];
+        if (a.width != b.width || a.height != b.height) {
+            throw InputError("bands do not share a pixel grid: " + a.path + " is " + std::to_string(a.width) + "x" +
+                             std::to_string(a.height) + ", " + b.path + " is " + std::to_string(b.width) + "x" +
+                             std::to_string(b.height) + " (resample them onto one grid first)");
+        }
+    }
+}
+
+Band luminance(const Band& band)
+{
+    if (band.channels == 1) return band;
+    Band out(band.width, band.height, 1);
+    out.path = band.path;
+    out.colorspace = band.colorspace;
+    out.saturated = band.saturated;
+    // Rec.709 luma: the primaries of the scene_linear space (lin_rec709); NaN propagates
+    for (size_t i = 0; i < band.pixelCount(); ++i) {
+        const float* p = &band.data[i * band.channels];
+        out.data[i] = 0.2126f * p[0] + 0.7152f * p[1] + 0.0722f * p[2];
+    }
+    return out;
+}
+
+} // namespace galaxy

@@ -1,0 +1,65 @@
+#pragma once
+// Observed galaxy images as linear float bands (reconstruction issue, item 1).
+//
+//   Band v = readBand("m51/hst_f555w_v.fits", {});     // FITS through cfitsio, linear as stored
+//   Band c = readBand("m81/m81-vasey.png", {});        // 8-bit sRGB, linearised through OpenColorIO
+//   checkSameGrid({v, ir});                            // bands of one galaxy must share a pixel grid
+//
+// - FITS (.fits .fit .fts, or any file starting "SIMPLE  =") is read with cfitsio from the first HDU
+//   that holds an image: 8/16/32/64-bit integer and 32/64-bit float, BSCALE/BZERO applied, BLANK
+//   values and NaNs become NaN. FITS stores row 0 at the bottom; rows are flipped to our convention.
+//   (OpenImageIO 2.4's FITS reader drops a row and ignores the scaling keywords: not used.)
+// - Everything else goes through OpenImageIO (PNG incl. palette PNGs, JPEG, TIFF, EXR, ...), first
+//   subimage. Palette images arrive as RGB; an alpha channel is dropped.
+// - Colour: integer PNG/JPEG/TIFF/... files are display-encoded and are converted from the OCIO colour
+//   space `srgb_display` to the config's scene_linear role (lin_rec709) with an OCIO CPU processor
+//   before any arithmetic; float files (EXR, float TIFF) and FITS are taken as linear.
+//   InputOptions::colorspace overrides the guess: "linear" (no conversion) or any colour space of the
+//   config, converted to scene_linear.
+#include <string>
+#include <vector>
+
+namespace galaxy {
+
+/// One image of a galaxy: linear values, row-major, row 0 at the top, channels interleaved.
+/// Pixel (x, y) is column x, row y; its centre has coordinates (x, y). NaN marks a blank pixel.
+struct Band {
+    int width = 0, height = 0;
+    int channels = 0;             ///< 1 (single band) or 3 (RGB)
+    std::vector<float> data;      ///< channels * width * height
+    std::string path;             ///< the file it came from (named in every error about it)
+    std::string colorspace;       ///< colour space it was converted from, or "linear"
+    size_t saturated = 0;         ///< pixels with some channel at the file's maximum code value
+
+    Band() = default;
+    Band(int w, int h, int c) : width(w), height(h), channels(c), data(size_t(w) * h * c, 0.0f) {}
+    size_t pixelCount() const { return size_t(width) * height; }
+    float& at(int x, int y, int c = 0) { return data[(size_t(y) * width + x) * channels + c]; }
+    float at(int x, int y, int c = 0) const { return data[(size_t(y) * width + x) * channels + c]; }
+};
+
+struct InputOptions {
+    /// Empty: guess (see the header comment). "linear": take values as they are. Otherwise the name
+    /// of an OCIO colour space in the config to convert from.
+    std::string colorspace;
+    std::string config; ///< OCIO config file; empty: defaultOcioConfigPath() ($OCIO, else the project's)
+};
+
+/// Reads a FITS or OpenImageIO image as a linear Band. Throws IoError (naming the file) when the file
+/// cannot be read or holds no usable image, InputError for an unknown colour space.
+Band readBand(const std::string& path, const InputOptions& opt = {});
+
+/// Reads a FITS file's first image HDU with cfitsio (used by readBand; no colour conversion).
+Band readFits(const std::string& path);
+
+/// True for a file that readBand would hand to cfitsio (by extension or by its "SIMPLE  =" card).
+bool isFitsFile(const std::string& path);
+
+/// Throws InputError, naming both files and sizes, unless every band has the same width and height.
+void checkSameGrid(const std::vector<Band>& bands);
+
+/// Single-channel luminance of a band (Rec.709 luma weights, the primaries of scene_linear, for RGB; a copy for
+/// one channel). NaN in any channel gives NaN.
+Band luminance(const Band& band);
+
+} // namespace galaxy

@@ -1,0 +1,170 @@
+// Face-on de-projection and crop (paper §5: "center, rotate and de-project the images"), and the
+// pre-processing chain.
+#include "galaxy/core/error.h"
+#include "galaxy/recon/preprocess.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace galaxy {
+
+namespace {
+
+double sinc(double x)
+{
+    if (std::abs(x) < 1e-8) return 1.0;
+    const double px = M_PI * x;
+    return std::sin(px) / px;
+}
+
+// Lanczos-3: sinc(x) sinc(x/3), |x| < 3
+double lanczos3(double x) { return std::abs(x) < 3.0 ? sinc(x) * sinc(x / 3.0) : 0.0; }
+
+// Catmull-Rom cubic (Keys, a = -0.5), |x| < 2
+double catmullRom(double x)
+{
+    x = std::abs(x);
+    if (x < 1.0) return 1.5 * x * x * x - 2.5 * x * x + 1.0;
+    if (x < 2.0) return -0.5 * x * x * x + 2.5 * x * x - 4.0 * x + 2.0;
+    return 0.0;
+}
+
+// Interpolates every channel of band at (x, y) with a separable kernel of half-support `support`;
+// taps beyond the edge repeat the edge pixel, NaN taps are left out and the weights renormalised.
+void sampleAt(const Band& band, double x, double y, ResampleFilter filter, float outside, float* out)
+{
+    const int w = band.width, h = band.height, nc = band.channels;
+    if (!(x >= -0.5 && x <= w - 0.5 && y >= -0.5 && y <= h - 0.5)) {
+        for (int c = 0; c < nc; ++c) out[c] = outside;
+        return;
+    }
+    const int support = filter == ResampleFilter::Lanczos3 ? 3 : 2;
+    double wx[6], wy[6];
+    const int x0 = int(std::floor(x)) - support + 1, y0 = int(std::floor(y)) - support + 1;
+    for (int k = 0; k < 2 * support; ++k) {
+        wx[k] = filter == ResampleFilter::Lanczos3 ? lanczos3(x - (x0 + k)) : catmullRom(x - (x0 + k));
+        wy[k] = filter == ResampleFilter::Lanczos3 ? lanczos3(y - (y0 + k)) : catmullRom(y - (y0 + k));
+    }
+    for (int c = 0; c < nc; ++c) {
+        double acc = 0.0, wsum = 0.0;
+        for (int j = 0; j < 2 * support; ++j) {
+            const int yy = std::clamp(y0 + j, 0, h - 1);
+            for (int i = 0; i < 2 * support; ++i) {
+                const float v = band.at(std::clamp(x0 + i, 0, w - 1), yy, c);
+                if (std::isnan(v)) continue;
+                const double wt = wx[i] * wy[j];
+                acc += wt * v;
+                wsum += wt;
+            }
+        }
+        out[c] = wsum > 0.25 ? float(acc / wsum) : std::numeric_limits<float>::quiet_NaN();
+    }
+}
+
+} // namespace
+
+Deprojection deproject(const Band& band, const Moments& m, const DeprojectOptions& opt)
+{
+    if (m.width != band.width || m.height != band.height) {
+        throw InputError(band.path + ": the moments were measured on a " + std::to_string(m.width) + "x" + std::to_string(m.height) +
+                         " grid, the band is " + std::to_string(band.width) + "x" + std::to_string(band.height));
+    }
+    Deprojection d;
+    d.geometry = galaxyGeometry(m, opt, band.path);
+    const Geometry& g = d.geometry;
+    const double pa = g.pa_deg * M_PI / 180.0, cp = std::cos(pa), sp = std::sin(pa);
+    const double cosi = std::cos(g.inclination_deg * M_PI / 180.0);
+
+    // Crop radius: a quantile of the face-on radii of the galaxy region, with a margin
+    if (opt.crop_radius_px) {
+        d.radius_px = *opt.crop_radius_px;
+    } else {
+        std::vector<double> r;
+        for (size_t i = 0; i < m.region.size(); ++i) {
+            if (!m.region[i]) continue;
+            const double dx = double(i % m.width) - g.cx, dyUp = g.cy - double(i / m.width);
+            const double u = dx * cp + dyUp * sp, v = -dx * sp + dyUp * cp;
+            r.push_back(std::hypot(u, v / cosi));
+        }
+        const double q = std::clamp(opt.crop_quantile, 0.0, 1.0);
+        double rq = 0.0;
+        if (!r.empty()) {
+            const size_t k = std::min(r.size() - 1, size_t(q * double(r.size())));
+            std::nth_element(r.begin(), r.begin() + k, r.end());
+            rq = r[k];
+        }
+        d.radius_px = std::max(2.0, rq * opt.crop_margin);
+    }
+    if (!(d.radius_px > 0.0) || d.radius_px > 1e5) throw InputError(band.path + ": crop radius " + std::to_string(d.radius_px) + " px is not usable");
+
+    // The crop ellipse's bounding box in the input (semi-axes R along the PA and R cos i across)
+    const double a = d.radius_px, b = d.radius_px * cosi;
+    const double hx = std::sqrt(a * a * cp * cp + b * b * sp * sp), hy = std::sqrt(a * a * sp * sp + b * b * cp * cp);
+    d.crop_x0 = std::clamp(int(std::floor(g.cx - hx)), 0, band.width - 1);
+    d.crop_x1 = std::clamp(int(std::ceil(g.cx + hx)), 0, band.width - 1);
+    d.crop_y0 = std::clamp(int(std::floor(g.cy - hy)), 0, band.height - 1);
+    d.crop_y1 = std::clamp(int(std::ceil(g.cy + hy)), 0, band.height - 1);
+
+    // Face-on pixel (u, v) (v up) sits at (u, v cos i) in the disk's own axes: rotate by the PA
+    const int N = int(std::ceil(d.radius_px)), side = 2 * N + 1;
+    d.face_on = Band(side, side, band.channels);
+    d.face_on.path = band.path;
+    d.face_on.colorspace = band.colorspace;
+    tbb::parallel_for(tbb::blocked_range<int>(0, side), [&](const tbb::blocked_range<int>& rows) {
+        for (int oy = rows.begin(); oy < rows.end(); ++oy)
+            for (int ox = 0; ox < side; ++ox) {
+                const double u = ox - N, v = (N - oy) * cosi;
+                const double x = g.cx + u * cp - v * sp;
+                const double y = g.cy - (u * sp + v * cp);
+                sampleAt(band, x, y, opt.filter, opt.outside, &d.face_on.at(ox, oy, 0));
+            }
+    });
+    return d;
+}
+
+Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
+{
+    checkHasSignal(band);
+    Preprocessed p;
+    p.cleaned = band;
+    // Sky first, so that star contrast and thresholds are relative to zero
+    p.sky = estimateSky(band, opt.sky);
+    subtractSky(p.cleaned, p.sky);
+    // Stars (and blanks) replaced before the moments, so they bias neither the moments nor the fit
+    StarOptions so = opt.stars;
+    if (!opt.remove_stars) so.nsigma = std::numeric_limits<double>::infinity(); // blanks are still filled
+    p.stars = removeStars(p.cleaned, so);
+    p.moments = measureMoments(p.cleaned, opt.moments);
+    p.deprojection = deproject(p.cleaned, p.moments, opt.deproject);
+    return p;
+}
+
+std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t reference, const PreprocessOptions& opt)
+{
+    if (bands.empty()) throw InputError("no bands to pre-process");
+    if (reference >= bands.size()) throw InputError("reference band " + std::to_string(reference) + " of " + std::to_string(bands.size()));
+    checkSameGrid(bands);
+    std::vector<Preprocessed> out(bands.size());
+    out[reference] = preprocess(bands[reference], opt);
+    const Moments& ref = out[reference].moments;
+    for (size_t k = 0; k < bands.size(); ++k) {
+        if (k == reference) continue;
+        Preprocessed& p = out[k];
+        checkHasSignal(bands[k]);
+        p.cleaned = bands[k];
+        p.sky = estimateSky(bands[k], opt.sky);
+        subtractSky(p.cleaned, p.sky);
+        StarOptions so = opt.stars;
+        if (!opt.remove_stars) so.nsigma = std::numeric_limits<double>::infinity();
+        p.stars = removeStars(p.cleaned, so);
+        // One geometry and crop for all bands: those of the reference
+        p.moments = ref;
+        p.deprojection = deproject(p.cleaned, ref, opt.deproject);
+    }
+    return out;
+}
+
+} // namespace galaxy

@@ -1,0 +1,190 @@
+#pragma once
+// Pre-processing of an observed galaxy image (paper §5; reconstruction issue, item 3): sky background,
+// foreground stars, geometric moments up to second order, inclination, face-on de-projection and crop.
+//
+//   Band img = readBand("m81/m81-vasey.png");
+//   Preprocessed p = preprocess(img, {});          // every step with its defaults
+//   p.deprojection.face_on                         // square, major axis along +x, galaxy centre in the middle
+//   p.deprojection.geometry.inclination_deg        // 0 face-on ... 90 edge-on
+//
+// Conventions
+// - Coordinates: x is the column, y the row (row 0 at the top); the centre of pixel (x, y) is at (x, y).
+// - Position angle (PA): the angle of the major axis in degrees, counter-clockwise *as displayed*,
+//   from the image +x axis (to the right) toward up (decreasing row); in [0, 180). PA 0 is a major axis
+//   along the rows, PA 90 one along the columns. In (x, y) the major-axis direction is
+//   (cos PA, -sin PA). Astronomers measure PA east of north, but our images are not north-up, so the
+//   PA is defined in image axes.
+// - Axis ratio q = b/a (minor/major) from the eigenvalues of the second-moment matrix, q = sqrt(l2/l1):
+//   exact for any profile that is a function of the elliptical radius.
+// - Inclination i (0 face-on, 90 edge-on) of an oblate disk of intrinsic flattening q0 (Hubble 1926):
+//   cos^2 i = (q^2 - q0^2) / (1 - q0^2); q0 = 0 is the thin disk, cos i = q. q <= q0 gives 90.
+//
+// Errors: InputError whose message starts with the band's file, for an image with no signal or no
+// galaxy, and for an inclination beyond DeprojectOptions::max_inclination_deg. NaN blanks, a negative
+// sky and saturated pixels are handled, not fatal.
+#include "galaxy/image/image_input.h"
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace galaxy {
+
+/// Throws InputError (naming the file) unless the band has a finite pixel and is not constant.
+void checkHasSignal(const Band& band);
+
+// ---- Sky background ------------------------------------------------------------------------------
+
+struct SkyOptions {
+    double border_fraction = 0.1; ///< width of the border frame sampled, as a fraction of min(w, h) (>= 2 px)
+    double clip_sigma = 3.0;      ///< sigma clipping about the median
+    int max_iterations = 20;
+};
+
+/// Sky level and noise per channel: the sigma-clipped median of the border frame, and the robust sigma
+/// (1.4826 x median absolute deviation) of the pixels kept.
+struct SkyEstimate {
+    std::vector<double> level, sigma; ///< one per channel
+    int border = 0;                   ///< frame width used (px)
+    size_t samples = 0;               ///< finite border pixels of channel 0 kept after clipping
+};
+
+/// Throws InputError (naming the file) when the border holds no finite pixel.
+SkyEstimate estimateSky(const Band& band, const SkyOptions& opt = {});
+
+/// band -= sky.level, per channel; NaN stays NaN.
+void subtractSky(Band& band, const SkyEstimate& sky);
+
+// ---- Foreground stars and blanks -----------------------------------------------------------------
+
+struct StarOptions {
+    int median_radius = 7;   ///< half-width of the median filter that gives the smooth light (px)
+    double nsigma = 10.0;    ///< a star's peak exceeds the smooth light by this many noise sigmas...
+    double contrast = 1.0;   ///< ...and by this fraction of the smooth light (galaxy knots rarely do)
+    int max_radius = 12;     ///< a compact source fits in this radius (px); larger excesses are galaxy light
+    int grow = 2;            ///< dilation of each star's mask (px), for its halo
+    double min_roundness = 0.7; ///< a star's excess has minor/major axis ratio at least this (arm knots are elongated)
+    double nucleus_radius = 14; ///< peaks this close to the smooth light's maximum are the nucleus, kept (px)
+    double sigma_floor = 1e-3;  ///< noise sigma at least this fraction of the smooth maximum (quantised black skies)
+};
+
+/// What removeStars replaced.
+struct StarMask {
+    struct Star {
+        double x = 0, y = 0; ///< peak pixel
+        double peak = 0;     ///< excess over the smooth light at the peak
+        int pixels = 0;      ///< masked pixels
+    };
+    int width = 0, height = 0;
+    std::vector<uint8_t> mask; ///< per pixel: 0 kept, 1 star (inpainted), 2 NaN blank inpainted, 3 NaN blank set to 0
+    std::vector<Star> stars;
+    size_t star_pixels = 0, blanks_inpainted = 0, blanks_zeroed = 0;
+};
+
+/// On a sky-subtracted band: finds compact sources standing above a median-filtered copy (detected on the
+/// luminance, compact, above the noise and the contrast limit, away from the nucleus), masks them and
+/// replaces every channel by harmonic interpolation from the pixels around the mask. NaN blanks are
+/// filled too: small holes inside the image by the same inpainting, larger blank regions (or ones touching
+/// the edge) with 0, the subtracted sky. Modifies band in place.
+StarMask removeStars(Band& band, const StarOptions& opt = {});
+
+// ---- Geometric moments ---------------------------------------------------------------------------
+
+struct MomentOptions {
+    int smooth_radius = 2;          ///< box-blur half-width used to find the galaxy region (px)
+    double threshold_sigma = 3.0;   ///< the region: pixels of the blurred image above this many of its noise sigmas,
+    double threshold_fraction = 0.0;///< and above this fraction of its peak, connected to the peak
+    double min_peak_sigma = 10.0;   ///< a blurred peak less significant than this is no galaxy (InputError)
+    size_t min_pixels = 25;         ///< nor is a region smaller than this
+    double sigma_floor = 1e-4;      ///< noise sigma at least this fraction of the blurred peak
+    bool isophote = false;          ///< weight 1 in the region (shape of the outer isophote) instead of the intensity
+};
+
+/// Moments up to second order of a sky-subtracted, star-cleaned band's luminance over the galaxy region.
+struct Moments {
+    double flux = 0;                  ///< zeroth moment (sum of weights)
+    double cx = 0, cy = 0;            ///< first moments: the centre (px)
+    double mxx = 0, myy = 0, mxy = 0; ///< central second moments (px^2), y in rows
+    double pa_deg = 0;                ///< major-axis position angle (convention above)
+    double axis_ratio = 1;            ///< q = b/a in (0, 1]
+    double major_px = 0, minor_px = 0;///< square roots of the second-moment eigenvalues
+    double peak_sigma = 0;            ///< significance of the blurred peak
+    size_t pixels = 0;                ///< region size
+    int width = 0, height = 0;
+    std::vector<uint8_t> region;      ///< 1 inside the galaxy region
+};
+
+/// Throws InputError (naming the file) for an image without signal (no finite pixel, or constant)
+/// and for one without a galaxy (blurred peak below min_peak_sigma, or a too-small region).
+Moments measureMoments(const Band& band, const MomentOptions& opt = {});
+
+// ---- Inclination and de-projection ---------------------------------------------------------------
+
+enum class ResampleFilter { Lanczos3, Bicubic };
+
+struct DeprojectOptions {
+    std::optional<double> inclination_deg;      ///< override the measured inclination
+    std::optional<double> pa_deg;               ///< override the measured position angle
+    std::optional<std::array<double, 2>> centre;///< override the measured centre (x, y) px
+    double q0 = 0.2;                            ///< intrinsic flattening; 0 is the thin disk
+    double max_inclination_deg = 80.0;          ///< beyond this, de-projection is refused (ill-conditioned)
+    std::optional<double> crop_radius_px;       ///< override the face-on crop radius
+    double crop_quantile = 0.99;                ///< crop radius: this quantile of the region's face-on radii...
+    double crop_margin = 1.15;                  ///< ...times this
+    ResampleFilter filter = ResampleFilter::Lanczos3;
+    float outside = std::numeric_limits<float>::quiet_NaN(); ///< value of face-on pixels outside the input
+};
+
+/// Centre, orientation and inclination of the disk.
+struct Geometry {
+    double cx = 0, cy = 0, pa_deg = 0, axis_ratio = 1, inclination_deg = 0;
+};
+
+/// cos^2 i = (q^2 - q0^2) / (1 - q0^2), in degrees; 90 for q <= q0, 0 for q >= 1.
+double inclinationFromAxisRatio(double q, double q0);
+
+/// The measured geometry with the options' overrides. Throws InputError naming the file, the
+/// inclination, the limit and the override when the inclination exceeds max_inclination_deg.
+Geometry galaxyGeometry(const Moments& m, const DeprojectOptions& opt, const std::string& path);
+
+struct Deprojection {
+    Band face_on;     ///< square, side 2*ceil(radius_px)+1: major axis along +x, minor along y, stretched by 1/cos i
+    Geometry geometry;
+    double radius_px = 0;                ///< crop radius in face-on pixels (= input pixels along the major axis)
+    int crop_x0 = 0, crop_y0 = 0, crop_x1 = 0, crop_y1 = 0; ///< input-pixel box holding the crop ellipse (inclusive)
+};
+
+/// Resamples band to face-on (rotate the major axis onto x, stretch the minor axis by 1/cos i) and crops
+/// a square around the galaxy; the centre lands on the middle pixel. Uses geometry and the region of m
+/// for the crop radius (unless overridden).
+Deprojection deproject(const Band& band, const Moments& m, const DeprojectOptions& opt = {});
+
+// ---- The whole chain -----------------------------------------------------------------------------
+
+struct PreprocessOptions {
+    SkyOptions sky;
+    bool remove_stars = true;
+    StarOptions stars;
+    MomentOptions moments;
+    DeprojectOptions deproject;
+};
+
+struct Preprocessed {
+    Band cleaned; ///< sky-subtracted, star-removed input (input orientation)
+    SkyEstimate sky;
+    StarMask stars;
+    Moments moments;
+    Deprojection deprojection;
+};
+
+/// Sky, stars, moments, geometry, de-projection of one band.
+Preprocessed preprocess(const Band& band, const PreprocessOptions& opt = {});
+
+/// Several bands of one galaxy on one grid (checkSameGrid): each band gets its own sky and star
+/// removal; the geometry and crop measured on bands[reference] are applied to all.
+std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t reference, const PreprocessOptions& opt = {});
+
+} // namespace galaxy

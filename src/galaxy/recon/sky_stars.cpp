@@ -1,0 +1,347 @@
+// Sky background and foreground-star removal (paper §5 pre-processing; reconstruction issue item 3).
+#include "galaxy/core/error.h"
+#include "galaxy/recon/preprocess.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace galaxy {
+
+namespace {
+
+constexpr double kMadToSigma = 1.4826; // sigma of a Gaussian per median absolute deviation
+
+// Median of v (reorders v); v must not be empty
+double median(std::vector<float>& v)
+{
+    const size_t k = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + k, v.end());
+    const double hi = v[k];
+    if (v.size() % 2) return hi;
+    const double lo = *std::max_element(v.begin(), v.begin() + k);
+    return 0.5 * (lo + hi);
+}
+
+// Median filter of a single-channel image over a (2r+1)^2 window, NaN ignored (NaN where all are)
+std::vector<float> medianFilter(const std::vector<float>& img, int w, int h, int r)
+{
+    std::vector<float> out(img.size(), std::numeric_limits<float>::quiet_NaN());
+    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
+        std::vector<float> win;
+        win.reserve(size_t(2 * r + 1) * (2 * r + 1));
+        for (int y = rows.begin(); y < rows.end(); ++y)
+            for (int x = 0; x < w; ++x) {
+                win.clear();
+                for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy)
+                    for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) {
+                        const float v = img[size_t(yy) * w + xx];
+                        if (!std::isnan(v)) win.push_back(v);
+                    }
+                if (!win.empty()) out[size_t(y) * w + x] = float(median(win));
+            }
+    });
+    return out;
+}
+
+// Local robust sigma, 1.4826 x the median of |r| over a (2 rad + 1)^2 window, evaluated on a coarse
+// grid (every rad/4 pixels) and taken from the nearest grid node; at least `floor`
+std::vector<float> localSigma(const std::vector<float>& r, int w, int h, int rad, float floor)
+{
+    const int step = std::max(1, rad / 4);
+    const int gw = (w + step - 1) / step, gh = (h + step - 1) / step;
+    std::vector<float> grid(size_t(gw) * gh, floor);
+    tbb::parallel_for(tbb::blocked_range<int>(0, gh), [&](const tbb::blocked_range<int>& rows) {
+        std::vector<float> win;
+        for (int gy = rows.begin(); gy < rows.end(); ++gy)
+            for (int gx = 0; gx < gw; ++gx) {
+                const int x = std::min(w - 1, gx * step + step / 2), y = std::min(h - 1, gy * step + step / 2);
+                win.clear();
+                for (int yy = std::max(0, y - rad); yy <= std::min(h - 1, y + rad); ++yy)
+                    for (int xx = std::max(0, x - rad); xx <= std::min(w - 1, x + rad); ++xx) win.push_back(std::abs(r[size_t(yy) * w + xx]));
+                if (!win.empty()) grid[size_t(gy) * gw + gx] = std::max(floor, float(kMadToSigma * median(win)));
+            }
+    });
+    std::vector<float> out(r.size());
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) out[size_t(y) * w + x] = grid[size_t(y / step) * gw + x / step];
+    return out;
+}
+
+// Harmonic inpainting of the pixels listed in `holes`, every channel: an onion-peel
+// first guess from known neighbours, then successive over-relaxation of Laplace's equation with the
+// surrounding pixels fixed (image edges are reflecting).
+void inpaint(Band& band, const std::vector<size_t>& holes)
+{
+    if (holes.empty()) return;
+    const int w = band.width, h = band.height, nc = band.channels;
+    const int dx8[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, dy8[8] = {0, 0, -1, 1, -1, -1, 1, 1};
+
+    // First guess: peel the holes from their rims inward, each pixel the mean of its known 8-neighbours
+    std::vector<uint8_t> known(band.pixelCount(), 1);
+    for (size_t i : holes) known[i] = 0;
+    std::vector<size_t> todo = holes, next, ready;
+    std::vector<double> sum(nc);
+    while (!todo.empty()) {
+        next.clear();
+        ready.clear();
+        for (size_t i : todo) {
+            const int x = int(i % w), y = int(i / w);
+            int n = 0;
+            std::fill(sum.begin(), sum.end(), 0.0);
+            for (int k = 0; k < 8; ++k) {
+                const int xx = x + dx8[k], yy = y + dy8[k];
+                if (xx < 0 || yy < 0 || xx >= w || yy >= h || !known[size_t(yy) * w + xx]) continue;
+                for (int c = 0; c < nc; ++c) sum[c] += band.at(xx, yy, c);
+                ++n;
+            }
+            if (n == 0) {
+                next.push_back(i);
+                continue;
+            }
+            for (int c = 0; c < nc; ++c) band.data[i * nc + c] = float(sum[c] / n);
+            ready.push_back(i);
+        }
+        if (ready.empty()) { // no known pixel anywhere: nothing to interpolate from
+            for (size_t i : next)
+                for (int c = 0; c < nc; ++c) band.data[i * nc + c] = 0.0f;
+            break;
+        }
+        for (size_t i : ready) known[i] = 1; // a ring at a time, so the guess does not depend on order
+        todo.swap(next);
+    }
+
+    // Laplace's equation on the holes, boundary values fixed: Gauss-Seidel with over-relaxation
+    constexpr double kOmega = 1.85;
+    constexpr int kMaxSweeps = 2000;
+    for (int c = 0; c < nc; ++c) {
+        double scale = 0.0;
+        for (size_t i : holes) scale = std::max(scale, std::abs(double(band.data[i * nc + c])));
+        const double tol = 1e-7 * std::max(scale, 1e-30);
+        for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
+            double change = 0.0;
+            for (size_t i : holes) {
+                const int x = int(i % w), y = int(i / w);
+                double s = 0.0;
+                int n = 0;
+                for (int k = 0; k < 4; ++k) {
+                    const int xx = x + dx8[k], yy = y + dy8[k];
+                    if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                    s += band.at(xx, yy, c);
+                    ++n;
+                }
+                float& v = band.data[i * nc + c];
+                const double d = kOmega * (s / n - v);
+                v = float(v + d);
+                change = std::max(change, std::abs(d));
+            }
+            if (change < tol) break;
+        }
+    }
+}
+
+} // namespace
+
+SkyEstimate estimateSky(const Band& band, const SkyOptions& opt)
+{
+    const int w = band.width, h = band.height;
+    SkyEstimate sky;
+    sky.border = std::clamp(int(std::lround(opt.border_fraction * std::min(w, h))), 2, std::max(1, std::min(w, h) / 2));
+    const int b = sky.border;
+    std::vector<float> vals, dev;
+    for (int c = 0; c < band.channels; ++c) {
+        // The border frame's finite pixels
+        vals.clear();
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                if (x >= b && x < w - b && y >= b && y < h - b) continue;
+                const float v = band.at(x, y, c);
+                if (std::isfinite(v)) vals.push_back(v);
+            }
+        if (vals.empty()) throw InputError(band.path + ": no finite pixel in the image border, so no sky estimate");
+
+        // Sigma-clipped median: iterate median and robust sigma, drop pixels beyond clip_sigma
+        double level = 0.0, sigma = 0.0;
+        for (int it = 0; it < opt.max_iterations; ++it) {
+            level = median(vals);
+            dev.resize(vals.size());
+            for (size_t i = 0; i < vals.size(); ++i) dev[i] = float(std::abs(vals[i] - level));
+            sigma = kMadToSigma * median(dev);
+            const double lim = opt.clip_sigma * sigma;
+            const size_t before = vals.size();
+            std::erase_if(vals, [&](float v) { return std::abs(v - level) > lim; });
+            if (vals.size() == before || vals.empty()) break;
+        }
+        if (!vals.empty()) level = median(vals); // the median of the kept pixels
+        sky.level.push_back(level);
+        sky.sigma.push_back(sigma);
+        if (c == 0) sky.samples = vals.size();
+    }
+    return sky;
+}
+
+void subtractSky(Band& band, const SkyEstimate& sky)
+{
+    for (size_t i = 0; i < band.pixelCount(); ++i)
+        for (int c = 0; c < band.channels; ++c) band.data[i * band.channels + c] -= float(sky.level[c]);
+}
+
+StarMask removeStars(Band& band, const StarOptions& opt)
+{
+    const int w = band.width, h = band.height, nc = band.channels;
+    const size_t n = band.pixelCount();
+    StarMask sm;
+    sm.width = w;
+    sm.height = h;
+    sm.mask.assign(n, 0);
+    const int dx8[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, dy8[8] = {0, 0, -1, 1, -1, -1, 1, 1};
+    const int maxR = std::max(1, opt.max_radius);
+    const size_t maxArea = size_t(std::ceil(M_PI * maxR * maxR));
+
+    // Blanks: small holes inside the image are inpainted, large or edge-touching blank regions get 0
+    std::vector<uint8_t> blank(n, 0);
+    for (size_t i = 0; i < n; ++i)
+        for (int c = 0; c < nc; ++c) blank[i] |= !std::isfinite(band.data[i * nc + c]);
+    std::vector<size_t> stack, comp;
+    for (size_t s = 0; s < n; ++s) {
+        if (blank[s] != 1) continue;
+        comp.clear();
+        stack.assign(1, s);
+        blank[s] = 2;
+        bool edge = false;
+        while (!stack.empty()) {
+            const size_t i = stack.back();
+            stack.pop_back();
+            comp.push_back(i);
+            const int x = int(i % w), y = int(i / w);
+            edge = edge || x == 0 || y == 0 || x == w - 1 || y == h - 1;
+            for (int k = 0; k < 4; ++k) {
+                const int xx = x + dx8[k], yy = y + dy8[k];
+                if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                const size_t j = size_t(yy) * w + xx;
+                if (blank[j] == 1) {
+                    blank[j] = 2;
+                    stack.push_back(j);
+                }
+            }
+        }
+        const uint8_t what = (!edge && comp.size() <= maxArea) ? 2 : 3;
+        for (size_t i : comp) {
+            sm.mask[i] = what;
+            if (what == 3)
+                for (int c = 0; c < nc; ++c) band.data[i * nc + c] = 0.0f;
+        }
+        (what == 2 ? sm.blanks_inpainted : sm.blanks_zeroed) += comp.size();
+    }
+
+    // Detection on the luminance: excess over the median-filtered (smooth) light
+    std::vector<float> L = luminance(band).data;
+    for (size_t i = 0; i < n; ++i)
+        if (sm.mask[i] == 2) L[i] = std::numeric_limits<float>::quiet_NaN();
+    const std::vector<float> S = medianFilter(L, w, h, std::max(1, opt.median_radius));
+    size_t nucleus = 0;
+    float smax = -std::numeric_limits<float>::infinity();
+    for (size_t i = 0; i < n; ++i)
+        if (S[i] > smax) smax = S[i], nucleus = i;
+    if (!(smax > 0.0f)) smax = 0.0f;
+    std::vector<float> R(n, 0.0f);
+    for (size_t i = 0; i < n; ++i) R[i] = std::isnan(L[i]) || std::isnan(S[i]) ? 0.0f : L[i] - S[i];
+    // Noise: the local robust sigma of the excess (the galaxy's own texture counts as noise, so arm
+    // knots are not taken for stars), floored for quantised black skies
+    const std::vector<float> sigma = localSigma(R, w, h, 2 * std::max(1, opt.median_radius), float(opt.sigma_floor * smax));
+
+    // Seeds: local maxima of the excess above the noise and contrast limits, away from the nucleus
+    const double nx = double(nucleus % w), ny = double(nucleus / w);
+    std::vector<size_t> seeds;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            const double r = R[i];
+            if (!(r > opt.nsigma * sigma[i] && r > opt.contrast * std::max(0.0f, S[i]))) continue;
+            if (std::hypot(x - nx, y - ny) < opt.nucleus_radius) continue;
+            bool isMax = true;
+            for (int k = 0; k < 8 && isMax; ++k) {
+                const int xx = x + dx8[k], yy = y + dy8[k];
+                if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                const float o = R[size_t(yy) * w + xx];
+                isMax = o < r || (o == r && size_t(yy) * w + xx > i); // one seed on a plateau
+            }
+            if (isMax) seeds.push_back(i);
+        }
+    std::sort(seeds.begin(), seeds.end(), [&](size_t a, size_t b) { return R[a] > R[b]; });
+
+    // Each star: the connected excess above its wing level, within max_radius of its peak; an excess
+    // that fills most of that disk is extended galaxy light, not a star
+    constexpr double kWingFraction = 0.03; // of the peak excess
+    std::vector<uint8_t> visit(n, 0);
+    for (size_t s : seeds) {
+        if (sm.mask[s]) continue;
+        const int sx = int(s % w), sy = int(s / w);
+        const double lo = std::max(2.0 * double(sigma[s]), kWingFraction * R[s]);
+        comp.clear();
+        stack.assign(1, s);
+        visit[s] = 1;
+        while (!stack.empty()) {
+            const size_t i = stack.back();
+            stack.pop_back();
+            comp.push_back(i);
+            const int x = int(i % w), y = int(i / w);
+            for (int k = 0; k < 8; ++k) {
+                const int xx = x + dx8[k], yy = y + dy8[k];
+                if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                if ((xx - sx) * (xx - sx) + (yy - sy) * (yy - sy) > maxR * maxR) continue;
+                const size_t j = size_t(yy) * w + xx;
+                if (visit[j] || sm.mask[j] == 3 || !(R[j] > lo)) continue;
+                visit[j] = 1;
+                stack.push_back(j);
+            }
+        }
+        for (size_t i : comp) visit[i] = 0;
+        if (comp.size() > size_t(0.6 * double(maxArea))) continue;
+        // A star is round (a point source through a round PSF); knots along an arm are elongated
+        if (comp.size() >= 5) {
+            double s0 = 0, s1x = 0, s1y = 0, sxx = 0, syy = 0, sxy = 0;
+            for (size_t i : comp) {
+                const double wt = R[i], x = double(i % w) - sx, y = double(i / w) - sy;
+                s0 += wt, s1x += wt * x, s1y += wt * y, sxx += wt * x * x, syy += wt * y * y, sxy += wt * x * y;
+            }
+            const double mx = s1x / s0, my = s1y / s0;
+            const double a = sxx / s0 - mx * mx, c = syy / s0 - my * my, b = sxy / s0 - mx * my;
+            const double rad = std::sqrt(0.25 * (a - c) * (a - c) + b * b), l1 = 0.5 * (a + c) + rad, l2 = 0.5 * (a + c) - rad;
+            if (!(l1 > 0.0) || std::sqrt(std::max(0.0, l2) / l1) < opt.min_roundness) continue;
+        }
+
+        // Grow by `grow` pixels for the halo
+        StarMask::Star star;
+        star.x = sx;
+        star.y = sy;
+        star.peak = R[s];
+        const int g = std::max(0, opt.grow);
+        for (size_t i : comp) {
+            const int x = int(i % w), y = int(i / w);
+            for (int yy = std::max(0, y - g); yy <= std::min(h - 1, y + g); ++yy)
+                for (int xx = std::max(0, x - g); xx <= std::min(w - 1, x + g); ++xx) {
+                    if ((xx - x) * (xx - x) + (yy - y) * (yy - y) > g * g) continue;
+                    uint8_t& m = sm.mask[size_t(yy) * w + xx];
+                    if (m == 0) {
+                        m = 1;
+                        ++star.pixels;
+                    }
+                }
+        }
+        sm.star_pixels += star.pixels;
+        sm.stars.push_back(star);
+    }
+
+    // Replace stars and small blanks from their surroundings
+    std::vector<size_t> holes;
+    for (size_t i = 0; i < n; ++i)
+        if (sm.mask[i] == 1 || sm.mask[i] == 2) holes.push_back(i);
+    inpaint(band, holes);
+    return sm;
+}
+
+} // namespace galaxy
