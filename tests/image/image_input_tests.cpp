@@ -1,0 +1,300 @@
+// Reading observed images: FITS through cfitsio, PNG/EXR through OpenImageIO, linearised by OpenColorIO.
+#include "galaxy/core/error.h"
+#include "galaxy/image/image_input.h"
+#include "galaxy/image/image_io.h"
+#include "test_util.h"
+
+#include <OpenImageIO/imageio.h>
+#include <fitsio.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+
+using namespace galaxy;
+
+namespace {
+
+// Creates a FITS file with one 2D image of the given BITPIX; `keys` run before the pixels are written
+// (with scaling switched off, so `raw` holds the stored values).
+template <typename T>
+void writeFits(const std::string& path, int bitpix, int datatype, int w, int h, const std::vector<T>& raw,
+               const std::function<void(fitsfile*, int*)>& keys = {})
+{
+    fitsfile* f = nullptr;
+    int status = 0;
+    std::remove(path.c_str());
+    ASSERT_EQ(fits_create_file(&f, path.c_str(), &status), 0);
+    long naxes[2] = {w, h};
+    ASSERT_EQ(fits_create_img(f, bitpix, 2, naxes, &status), 0);
+    if (keys) keys(f, &status);
+    ASSERT_EQ(status, 0);
+    fits_set_bscale(f, 1.0, 0.0, &status); // write stored values as given
+    if (bitpix != FLOAT_IMG && bitpix != DOUBLE_IMG) fits_set_imgnull(f, 0, &status);
+    long first[2] = {1, 1};
+    ASSERT_EQ(fits_write_pix(f, datatype, first, long(raw.size()), (void*)raw.data(), &status), 0);
+    ASSERT_EQ(fits_close_file(f, &status), 0);
+}
+
+// sRGB decoding (IEC 61966-2-1), the independent truth for the OCIO conversion
+double srgbToLinear(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
+
+// A minimal PNG writer for an 8-bit palette image: stored (uncompressed) deflate blocks, CRC-32, Adler-32
+uint32_t crc32(const std::string& s)
+{
+    uint32_t c = 0xffffffffu;
+    for (unsigned char b : s) {
+        c ^= b;
+        for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return ~c;
+}
+std::string be32(uint32_t v) { return {char(v >> 24), char(v >> 16), char(v >> 8), char(v)}; }
+std::string chunk(const std::string& type, const std::string& data) { return be32(uint32_t(data.size())) + type + data + be32(crc32(type + data)); }
+
+void writePalettePng(const std::string& path, int w, int h, const std::vector<std::array<uint8_t, 3>>& palette, const std::vector<uint8_t>& index)
+{
+    std::string raw;
+    for (int y = 0; y < h; ++y) {
+        raw += char(0); // filter: none
+        for (int x = 0; x < w; ++x) raw += char(index[size_t(y) * w + x]);
+    }
+    uint32_t a = 1, b = 0;
+    for (unsigned char c : raw) a = (a + c) % 65521, b = (b + a) % 65521;
+    std::string z = {char(0x78), char(0x01), char(1), char(raw.size() & 0xff), char(raw.size() >> 8), char(~raw.size() & 0xff),
+                     char((~raw.size() >> 8) & 0xff)};
+    z += raw + be32((b << 16) | a);
+    std::string plte;
+    for (const auto& p : palette) plte += std::string{char(p[0]), char(p[1]), char(p[2])};
+    const std::string ihdr = be32(w) + be32(h) + std::string{char(8), char(3), char(0), char(0), char(0)};
+    std::ofstream f(path, std::ios::binary);
+    f << std::string("\x89PNG\r\n\x1a\n", 8) << chunk("IHDR", ihdr) << chunk("PLTE", plte) << chunk("IDAT", z) << chunk("IEND", "");
+}
+
+void writePng8(const std::string& path, int w, int h, int nc, const std::vector<uint8_t>& px)
+{
+    auto o = OIIO::ImageOutput::create(path);
+    ASSERT_TRUE(o);
+    ASSERT_TRUE(o->open(path, OIIO::ImageSpec(w, h, nc, OIIO::TypeDesc::UINT8)));
+    ASSERT_TRUE(o->write_image(OIIO::TypeDesc::UINT8, px.data()));
+    o->close();
+}
+
+} // namespace
+
+TEST(Fits, EightBitValuesAndRowFlip)
+{
+    const std::string p = test::scratchDir("fits8") + "/a.fits";
+    // Stored row 0 (FITS y = 1) is the bottom of the image
+    writeFits<uint8_t>(p, BYTE_IMG, TBYTE, 3, 2, {1, 2, 3, 250, 251, 252});
+    const Band b = readBand(p);
+    ASSERT_EQ(b.width, 3);
+    ASSERT_EQ(b.height, 2);
+    ASSERT_EQ(b.channels, 1);
+    EXPECT_EQ(b.colorspace, "linear");
+    EXPECT_EQ(b.at(0, 0), 250.0f); // top row = last stored row
+    EXPECT_EQ(b.at(2, 0), 252.0f);
+    EXPECT_EQ(b.at(0, 1), 1.0f);
+    EXPECT_EQ(b.at(2, 1), 3.0f);
+}
+
+TEST(Fits, SixteenBitUnsignedViaBzero)
+{
+    const std::string p = test::scratchDir("fits16") + "/u.fits";
+    // Unsigned 16-bit: BITPIX 16 with BZERO 32768, stored value = value - 32768
+    writeFits<int16_t>(p, SHORT_IMG, TSHORT, 2, 1, {int16_t(-32768), int16_t(32767)}, [](fitsfile* f, int* st) {
+        double bzero = 32768.0, bscale = 1.0;
+        fits_write_key(f, TDOUBLE, "BZERO", &bzero, "unsigned", st);
+        fits_write_key(f, TDOUBLE, "BSCALE", &bscale, "", st);
+    });
+    const Band b = readBand(p);
+    EXPECT_EQ(b.at(0, 0), 0.0f);
+    EXPECT_EQ(b.at(1, 0), 65535.0f);
+}
+
+TEST(Fits, ThirtyTwoBitIntegerWithBscale)
+{
+    const std::string p = test::scratchDir("fits32") + "/s.fits";
+    writeFits<int32_t>(p, LONG_IMG, TINT, 2, 2, {-4, 0, 7, 2000000000}, [](fitsfile* f, int* st) {
+        double bzero = 10.0, bscale = 0.5;
+        fits_write_key(f, TDOUBLE, "BSCALE", &bscale, "", st);
+        fits_write_key(f, TDOUBLE, "BZERO", &bzero, "", st);
+    });
+    const Band b = readBand(p);
+    EXPECT_EQ(b.at(0, 1), 0.5f * -4 + 10); // bottom row
+    EXPECT_EQ(b.at(1, 1), 10.0f);
+    EXPECT_EQ(b.at(0, 0), 0.5f * 7 + 10);
+    EXPECT_FLOAT_EQ(b.at(1, 0), 1e9f + 10);
+}
+
+TEST(Fits, FloatNaNIsBlank)
+{
+    const std::string p = test::scratchDir("fitsf") + "/f.fits";
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    writeFits<float>(p, FLOAT_IMG, TFLOAT, 3, 1, {-1.5f, nan, 3.25e7f});
+    const Band b = readBand(p);
+    EXPECT_EQ(b.at(0, 0), -1.5f);
+    EXPECT_TRUE(std::isnan(b.at(1, 0)));
+    EXPECT_EQ(b.at(2, 0), 3.25e7f);
+}
+
+TEST(Fits, IntegerBlankBecomesNaN)
+{
+    const std::string p = test::scratchDir("fitsblank") + "/b.fits";
+    writeFits<int16_t>(p, SHORT_IMG, TSHORT, 2, 2, {5, -999, 6, 7}, [](fitsfile* f, int* st) {
+        int blank = -999;
+        fits_write_key(f, TINT, "BLANK", &blank, "undefined", st);
+    });
+    const Band b = readBand(p);
+    EXPECT_EQ(b.at(0, 1), 5.0f);
+    EXPECT_TRUE(std::isnan(b.at(1, 1)));
+    EXPECT_EQ(b.at(1, 0), 7.0f);
+}
+
+TEST(Fits, FirstImageHduAfterAnEmptyPrimary)
+{
+    const std::string p = test::scratchDir("fitsext") + "/e.fits";
+    fitsfile* f = nullptr;
+    int st = 0;
+    fits_create_file(&f, p.c_str(), &st);
+    fits_create_img(f, BYTE_IMG, 0, nullptr, &st); // data-less primary HDU
+    long naxes[2] = {2, 1};
+    fits_create_img(f, FLOAT_IMG, 2, naxes, &st);
+    float px[2] = {0.25f, 4.0f};
+    long first[2] = {1, 1};
+    fits_write_pix(f, TFLOAT, first, 2, px, &st);
+    fits_close_file(f, &st);
+    ASSERT_EQ(st, 0);
+    const Band b = readBand(p);
+    ASSERT_EQ(b.width, 2);
+    EXPECT_EQ(b.at(0, 0), 0.25f);
+    EXPECT_EQ(b.at(1, 0), 4.0f);
+}
+
+TEST(Fits, TruncatedFileIsAnIoErrorNamingIt)
+{
+    const std::string p = test::scratchDir("fitsbad") + "/cut.fits";
+    writeFits<float>(p, FLOAT_IMG, TFLOAT, 64, 64, std::vector<float>(64 * 64, 1.0f));
+    std::filesystem::resize_file(p, 3000); // header intact, pixels missing
+    try {
+        readBand(p);
+        FAIL();
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("cut.fits"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Png, Srgb118LinearisesToEighteenPercent)
+{
+    const std::string p = test::scratchDir("png118") + "/g.png";
+    writePng8(p, 2, 1, 3, {118, 118, 118, 255, 0, 255});
+    const Band b = readBand(p);
+    EXPECT_EQ(b.colorspace, "srgb_display");
+    EXPECT_NEAR(b.at(0, 0, 0), 0.1812f, 1e-3);
+    EXPECT_NEAR(b.at(0, 0, 0), srgbToLinear(118.0 / 255.0), 1e-4);
+    EXPECT_NEAR(b.at(1, 0, 0), 1.0f, 1e-5);
+    EXPECT_NEAR(b.at(1, 0, 1), 0.0f, 1e-6);
+    EXPECT_EQ(b.saturated, 1u); // the pixel with a channel at 255
+}
+
+TEST(Png, PaletteImageReadsAsRgb)
+{
+    const std::string p = test::scratchDir("pngpal") + "/pal.png";
+    writePalettePng(p, 3, 2, {{118, 0, 255}, {10, 200, 60}}, {0, 1, 0, 1, 1, 0});
+    const Band b = readBand(p);
+    ASSERT_EQ(b.channels, 3);
+    ASSERT_EQ(b.width, 3);
+    EXPECT_NEAR(b.at(0, 0, 0), srgbToLinear(118 / 255.0), 1e-4);
+    EXPECT_NEAR(b.at(0, 0, 1), 0.0, 1e-6);
+    EXPECT_NEAR(b.at(0, 0, 2), 1.0, 1e-5);
+    EXPECT_NEAR(b.at(1, 0, 1), srgbToLinear(200 / 255.0), 1e-4);
+    EXPECT_NEAR(b.at(2, 1, 2), 1.0, 1e-5);
+}
+
+TEST(Png, GreyscaleIsOneBandAndLinearOverrideKeepsCodes)
+{
+    const std::string p = test::scratchDir("pnggrey") + "/g.png";
+    writePng8(p, 2, 1, 1, {51, 204});
+    InputOptions o;
+    o.colorspace = "linear";
+    const Band b = readBand(p, o);
+    ASSERT_EQ(b.channels, 1);
+    EXPECT_NEAR(b.at(0, 0), 0.2f, 1e-6);
+    EXPECT_NEAR(b.at(1, 0), 0.8f, 1e-6);
+    EXPECT_EQ(b.colorspace, "linear");
+}
+
+TEST(Png, UnknownColourSpaceListsTheConfigsOnes)
+{
+    const std::string p = test::scratchDir("pngcs") + "/g.png";
+    writePng8(p, 1, 1, 1, {51});
+    InputOptions o;
+    o.colorspace = "ACEScg";
+    o.config = GALAXYVDB_OCIO_CONFIG_FILE;
+    try {
+        readBand(p, o);
+        FAIL();
+    } catch (const InputError& e) {
+        const std::string w = e.what();
+        EXPECT_NE(w.find("g.png"), std::string::npos) << w;
+        EXPECT_NE(w.find("no colour space 'ACEScg'"), std::string::npos) << w;
+        EXPECT_NE(w.find("srgb_display"), std::string::npos) << w;
+    }
+}
+
+TEST(Exr, LinearValuesAreUnchanged)
+{
+    const std::string p = test::scratchDir("exrin") + "/l.exr";
+    ImageRGB img(2, 2);
+    img.rgb = {0.18f, 2.5f, -0.01f, 100.0f, 0.0f, 1e-4f, 0.5f, 0.25f, 0.125f, 7.0f, 8.0f, 9.0f};
+    writeExr(p, img, false);
+    const Band b = readBand(p);
+    EXPECT_EQ(b.colorspace, "linear");
+    ASSERT_EQ(b.channels, 3);
+    EXPECT_EQ(b.data, img.rgb);
+    EXPECT_EQ(b.saturated, 0u);
+}
+
+TEST(Input, UnreadableAndMissingFilesAreIoErrorsNamingThem)
+{
+    const std::string dir = test::scratchDir("badin");
+    std::ofstream(dir + "/junk.png") << "this is not an image";
+    for (const std::string& p : {dir + "/junk.png", dir + "/missing.png", dir + "/missing.fits"}) {
+        try {
+            readBand(p);
+            FAIL() << p;
+        } catch (const IoError& e) {
+            EXPECT_EQ(e.path(), p);
+            EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
+        }
+    }
+}
+
+TEST(Input, BandsOnDifferentGridsAreRefusedNamingBoth)
+{
+    Band a(10, 8, 1), b(10, 8, 1), c(12, 8, 1);
+    a.path = "v.fits";
+    b.path = "ir4.fits";
+    c.path = "ir8.fits";
+    EXPECT_NO_THROW(checkSameGrid({a, b}));
+    try {
+        checkSameGrid({a, b, c});
+        FAIL();
+    } catch (const InputError& e) {
+        const std::string w = e.what();
+        EXPECT_NE(w.find("v.fits is 10x8"), std::string::npos) << w;
+        EXPECT_NE(w.find("ir8.fits is 12x8"), std::string::npos) << w;
+    }
+}
+
+TEST(Input, LuminanceUsesRec709Weights)
+{
+    Band b(1, 1, 3);
+    b.data = {1.0f, 0.0f, 0.0f};
+    EXPECT_NEAR(luminance(b).data[0], 0.2126f, 1e-7);
+    b.data = {0.5f, 0.5f, 0.5f};
+    EXPECT_NEAR(luminance(b).data[0], 0.5f, 1e-6);
+}
