@@ -78,6 +78,7 @@ int main(int argc, char** argv)
     galaxyvdb::addInfoCommand(app, run);
     galaxyvdb::addTableCommand(app, run);
     galaxyvdb::addViewCommand(app, run);
+    galaxyvdb::addReconCommand(app, run);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -1,0 +1,252 @@
+// The analysis-by-synthesis fit: see fit_maps.h.
+#include "galaxy/recon/fit_maps.h"
+
+#include "galaxy/core/error.h"
+#include "galaxy/fit/penalty.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+namespace galaxy {
+
+ColumnLight columnRadiance(const float* w, const float* L, int nz, float D, const gx::GxModel& m,
+                           const gx::GxPTable& table, float t_min)
+{
+    const gx::vec3 ratio(m.ratio_albedo.x, m.ratio_albedo.y, m.ratio_albedo.z);
+    const float a = m.ratio_albedo.w, l = m.voxel.x;
+    D = std::max(D, 0.0f);
+    gx::vec3 T(1.0f), A(0.0f), B(0.0f);
+    // Sample j sits halfway between voxel nz - j (above) and nz - 1 - j (below); outside the column the
+    // grids are 0, as the reference ray-marcher's trilinear lookups see them.
+    for (int j = 0; j <= nz; ++j) {
+        const int up = nz - j, lo = nz - 1 - j;
+        const float wm = 0.5f * ((up < nz ? w[up] : 0.0f) + (lo >= 0 ? w[lo] : 0.0f));
+        const float Lm = 0.5f * ((up < nz ? L[up] : 0.0f) + (lo >= 0 ? L[lo] : 0.0f));
+        const float kV = D * wm;
+        const gx::vec3 kappa = ratio * kV, x = kappa * l;
+        const gx::vec3 phi = gx::gx_phi3(x);
+        const gx::vec3 pis = kappa * (a * l);
+        const gx::vec3 P(gx::gx_p_lookup(table, pis.x, m), gx::gx_p_lookup(table, pis.y, m),
+                         gx::gx_p_lookup(table, pis.z, m));
+        A += T * Lm * P * phi;
+        B += T * Lm * phi;
+        T *= gx::exp(-x);
+        if (gx::gx_max_transmittance(T) < t_min) break;
+    }
+    return {A, B};
+}
+
+std::vector<float> renderColumns(const ShapeColumns& cols, const std::vector<float>& D, const ColourParams& c,
+                                 const ModelParams& model, float t_min)
+{
+    const size_t nn = size_t(cols.n) * cols.n;
+    if (D.size() != nn) throw InputError("dust map size differs from the shape's");
+    const gx::GxModel m = model.gxModel(cols.voxel_kpc);
+    const gx::GxPTable tab = model.gxTable();
+    std::vector<float> out(3 * nn);
+    tbb::parallel_for(size_t(0), nn, [&](size_t t) {
+        const ColumnLight cl = columnRadiance(cols.wColumn(t), cols.LColumn(t), cols.nz, D[t], m, tab, t_min);
+        for (int ch = 0; ch < 3; ++ch)
+            out[3 * t + ch] = c.star_color[ch] * (cl.A[ch] + float(c.direct_emission) * cl.B[ch]);
+    });
+    return out;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Problem {
+    const FitTarget& target;
+    const ShapeColumns& cols;
+    const FitSettings& s;
+    gx::GxModel m;
+    gx::GxPTable tab;
+    size_t nn = 0;
+    std::vector<float> wmax;
+    double tauScale = 0; // a * max_c r_c * l: voxel scattering depth per unit kappa_V
+    double tauMax = 10;
+    double colourWeight = 0;
+    std::vector<float> Dc; // cached D per texel (NaN: not cached)
+    std::vector<ColumnLight> ab;
+    std::atomic<std::int64_t> marches{0};
+
+    Problem(const FitTarget& t, const ShapeColumns& c, const FitSettings& st, const ModelParams& model)
+        : target(t), cols(c), s(st), m(model.gxModel(c.voxel_kpc)), tab(model.gxTable())
+    {
+        nn = size_t(c.n) * c.n;
+        wmax.resize(nn);
+        for (size_t q = 0; q < nn; ++q) {
+            const float* w = c.wColumn(q);
+            wmax[q] = *std::max_element(w, w + c.nz);
+        }
+        const double rmax = std::max({model.extinction_ratio.x, model.extinction_ratio.y, model.extinction_ratio.z});
+        tauScale = model.albedo * rmax * c.voxel_kpc;
+        tauMax = model.p_table.tau_max;
+        size_t valid = 0;
+        for (size_t q = 0; q < 3 * nn; ++q) valid += std::isfinite(t.rgb[q]) ? 1 : 0;
+        colourWeight = s.penalty * std::max<size_t>(1, valid);
+        Dc.assign(nn, std::numeric_limits<float>::quiet_NaN());
+        ab.resize(nn);
+    }
+
+    ColumnLight march(size_t q, double D)
+    {
+        ++marches;
+        return columnRadiance(cols.wColumn(q), cols.LColumn(q), cols.nz, float(D), m, tab, float(s.t_min));
+    }
+
+    double dataCost(size_t q, const ColumnLight& cl, const std::vector<double>& x) const
+    {
+        const double eps = x[nn + 3];
+        double f = 0.0;
+        for (int ch = 0; ch < 3; ++ch) {
+            const float o = target.rgb[3 * q + ch];
+            if (!std::isfinite(o) || target.channel_weight[ch] == 0.0f) continue;
+            const double r = x[nn + ch] * (cl.A[ch] + eps * cl.B[ch]) - o;
+            f += target.channel_weight[ch] * r * r;
+        }
+        return f;
+    }
+
+    double dPenalty(size_t q, double D) const
+    {
+        return lowerPenalty(D, 0.0, s.penalty) + upperPenalty(tauScale * std::max(D, 0.0) * wmax[q], tauMax, 100.0 * s.penalty);
+    }
+
+    double colourPenalty(const std::vector<double>& x) const
+    {
+        double f = 0.0;
+        for (int ch = 0; ch < 3; ++ch) f += boundPenalty(x[nn + ch], 0.0, 1.0, colourWeight);
+        return f + lowerPenalty(x[nn + 3], 0.0, colourWeight);
+    }
+
+    // Full objective; refreshes the cache where D changed (or everywhere when `useCache` is false).
+    double objective(const std::vector<double>& x, bool useCache)
+    {
+        std::vector<double> per(nn);
+        tbb::parallel_for(size_t(0), nn, [&](size_t q) {
+            if (!useCache || float(x[q]) != Dc[q]) {
+                ab[q] = march(q, x[q]);
+                Dc[q] = float(x[q]);
+            }
+            per[q] = dataCost(q, ab[q], x) + dPenalty(q, x[q]);
+        });
+        double f = 0.0;
+        for (double v : per) f += v; // a fixed order: deterministic whatever the threads
+        return f + colourPenalty(x);
+    }
+};
+
+} // namespace
+
+FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std::vector<float>& D0,
+                    const ColourParams& c0, const ModelParams& model, const FitSettings& s, int level,
+                    double t_offset, const std::function<void(const ConvergencePoint&)>& progress)
+{
+    const int n = cols.n;
+    const size_t nn = size_t(n) * n;
+    if (target.n != n || target.rgb.size() != 3 * nn) throw InputError("fit target and shape differ in size");
+    if (D0.size() != nn) throw InputError("initial dust map size differs from the shape's");
+    Problem pb(target, cols, s, model);
+    const auto t0 = Clock::now();
+    const auto seconds = [&] { return t_offset + std::chrono::duration<double>(Clock::now() - t0).count(); };
+
+    std::vector<double> x(nn + 4);
+    for (size_t q = 0; q < nn; ++q) x[q] = D0[q];
+    for (int ch = 0; ch < 3; ++ch) x[nn + ch] = c0.star_color[ch];
+    x[nn + 3] = c0.direct_emission;
+
+    FitOutcome out;
+    std::vector<double> steps(nn + 4, 0.25);
+    for (int ch = 0; ch < 4; ++ch) steps[nn + ch] = 0.05;
+
+    SeparableProblem sp;
+    sp.num_params = int(nn + 4);
+    sp.global_params = {int(nn), int(nn + 1), int(nn + 2), int(nn + 3)};
+    sp.colours = gridColouring(n, n, 1, 1); // footprints are single pixels: one colour, all in parallel
+    const bool cache = !s.dense || s.dense_cache;
+    sp.objective = [&](const std::vector<double>& v) { return pb.objective(v, cache); };
+    sp.local_objective = [&](int g, const std::vector<double>& v, const std::vector<double>& xx, ThreadContext*) {
+        return pb.dataCost(size_t(g), pb.march(size_t(g), v[0]), xx) + pb.dPenalty(size_t(g), v[0]);
+    };
+    sp.commit = [&](const std::vector<int>& changed, const std::vector<double>& xx) {
+        tbb::parallel_for(size_t(0), changed.size(), [&](size_t k) {
+            const size_t q = size_t(changed[k]);
+            if (q >= nn) return;
+            pb.ab[q] = pb.march(q, xx[q]);
+            pb.Dc[q] = float(xx[q]);
+        });
+    };
+
+    const auto record = [&](int sweep, double f) {
+        ConvergencePoint cp{level, n, sweep, f, pb.marches.load(), seconds()};
+        out.convergence.push_back(cp);
+        if (progress) progress(cp);
+    };
+
+    out.objective_start = pb.objective(x, true);
+    record(0, out.objective_start);
+    if (!s.dense) {
+        // The colours first, with D held (cheap: cached columns), so the first sweep starts sensible.
+        PowellSettings gs;
+        gs.ftol = 1e-6;
+        gs.max_iterations = 30;
+        gs.steps = {0.05, 0.05, 0.05, 0.05};
+        std::vector<double> xc(x.begin() + nn, x.end());
+        const FitResult g = powellMinimize(
+            [&](const std::vector<double>& c) {
+                std::copy(c.begin(), c.end(), x.begin() + nn);
+                return pb.objective(x, true);
+            },
+            xc, gs);
+        std::copy(g.x.begin(), g.x.end(), x.begin() + nn);
+        out.objective_evaluations += g.evaluations;
+
+        SeparableSettings ss;
+        ss.ftol = s.ftol;
+        ss.max_sweeps = s.max_sweeps;
+        ss.steps = steps;
+        ss.line.rel_tol = s.d_tol;
+        ss.line.abs_tol = s.d_tol;
+        ss.global.ftol = 1e-6;
+        ss.global.max_iterations = 20;
+        ss.global.line.rel_tol = 1e-4;
+        ss.threads = s.threads;
+        const SeparableResult r = minimizeSeparable(sp, x, ss, [&](const IterationReport& it) {
+            record(it.iteration, it.f);
+            return true;
+        });
+        x = r.x;
+        out.objective = r.f;
+        out.iterations = r.iterations;
+        out.objective_evaluations += r.objective_evaluations;
+        out.status = toString(r.status);
+    } else {
+        PowellSettings ps;
+        ps.ftol = s.ftol;
+        ps.max_iterations = s.max_sweeps;
+        ps.steps = steps;
+        const FitResult r = minimizeDense(sp, x, ps, [&](const IterationReport& it) {
+            record(it.iteration, it.f);
+            return true;
+        });
+        x = r.x;
+        out.objective = r.f;
+        out.iterations = r.iterations;
+        out.objective_evaluations += r.evaluations;
+        out.status = toString(r.status);
+    }
+    out.D.resize(nn);
+    for (size_t q = 0; q < nn; ++q) out.D[q] = float(std::max(0.0, x[q]));
+    out.colours.star_color = glm::vec3(float(x[nn]), float(x[nn + 1]), float(x[nn + 2]));
+    out.colours.direct_emission = x[nn + 3];
+    out.column_marches = pb.marches.load();
+    return out;
+}
+
+} // namespace galaxy

@@ -1,0 +1,269 @@
+// The reconstruction's output folder: see writeReconOutputs in recon.h.
+#include "galaxy/recon/recon.h"
+
+#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/error.h"
+#include "galaxy/vdb/volume_io.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace galaxy {
+namespace {
+
+namespace fs = std::filesystem;
+
+ImageRGB finite(ImageRGB img)
+{
+    for (float& v : img.rgb) if (!std::isfinite(v)) v = 0.0f;
+    return img;
+}
+
+ImageRGB grey(const std::vector<float>& m, int n)
+{
+    ImageRGB img(n, n);
+    for (size_t q = 0; q < m.size(); ++q) img.rgb[3 * q] = img.rgb[3 * q + 1] = img.rgb[3 * q + 2] = m[q];
+    return img;
+}
+
+double percentileAbs(const std::vector<float>& v, double p)
+{
+    std::vector<float> a;
+    a.reserve(v.size());
+    for (float x : v) if (std::isfinite(x)) a.push_back(std::abs(x));
+    if (a.empty()) return 0.0;
+    const size_t k = std::min(a.size() - 1, size_t(p * (a.size() - 1)));
+    std::nth_element(a.begin(), a.begin() + k, a.end());
+    return a[k];
+}
+
+// Signed residual as a diverging map (linear values, shown through the display transform): red where the
+// render is brighter than the input, blue where darker, white for 0; luminance of the three channels averaged.
+ImageRGB divergingResidual(const ImageRGB& res, double& scale)
+{
+    std::vector<float> lum(size_t(res.width) * res.height);
+    for (size_t q = 0; q < lum.size(); ++q) lum[q] = (res.rgb[3 * q] + res.rgb[3 * q + 1] + res.rgb[3 * q + 2]) / 3.0f;
+    scale = std::max(1e-12, percentileAbs(lum, 0.99));
+    ImageRGB out(res.width, res.height);
+    for (size_t q = 0; q < lum.size(); ++q) {
+        if (!std::isfinite(lum[q])) continue;
+        const float u = float(std::clamp(lum[q] / scale, -1.0, 1.0));
+        const float a = 1.0f - std::abs(u);
+        out.rgb[3 * q] = u > 0 ? 1.0f : a;
+        out.rgb[3 * q + 1] = a;
+        out.rgb[3 * q + 2] = u < 0 ? 1.0f : a;
+        for (int c = 0; c < 3; ++c) out.rgb[3 * q + c] *= 0.8f;
+    }
+    return out;
+}
+
+// Dust map through a perceptual ramp (black - purple - orange - yellow), 0 .. its 99.5th percentile.
+ImageRGB dustRamp(const std::vector<float>& D, int n, double& scale)
+{
+    scale = std::max(1e-12, percentileAbs(D, 0.995));
+    static const float stops[5][3] = {{0, 0, 0}, {0.15f, 0.02f, 0.3f}, {0.65f, 0.1f, 0.25f}, {0.95f, 0.45f, 0.05f}, {1.0f, 0.95f, 0.5f}};
+    ImageRGB out(n, n);
+    for (size_t q = 0; q < D.size(); ++q) {
+        const double u = std::clamp(D[q] / scale, 0.0, 1.0) * 4.0;
+        const int k = std::min(3, int(u));
+        const float f = float(u - k);
+        for (int c = 0; c < 3; ++c) {
+            const float v = stops[k][c] + (stops[k + 1][c] - stops[k][c]) * f;
+            out.rgb[3 * q + c] = v * v; // the ramp is defined display-referred; square ~ sRGB decode
+        }
+    }
+    return out;
+}
+
+std::string svgConvergence(const nlohmann::json& conv)
+{
+    const double W = 640, H = 320, ml = 70, mr = 20, mt = 20, mb = 45;
+    double xmax = 0, ymin = 1e300, ymax = -1e300;
+    for (const auto& c : conv) {
+        xmax = std::max(xmax, c["seconds"].get<double>());
+        const double y = std::log10(std::max(1e-300, c["objective"].get<double>()));
+        ymin = std::min(ymin, y);
+        ymax = std::max(ymax, y);
+    }
+    if (!(xmax > 0)) xmax = 1;
+    if (!(ymax > ymin)) { ymin -= 0.5; ymax += 0.5; }
+    ymin = std::floor(ymin * 2) / 2;
+    ymax = std::ceil(ymax * 2) / 2;
+    const auto X = [&](double x) { return ml + (W - ml - mr) * x / xmax; };
+    const auto Y = [&](double y) { return mt + (H - mt - mb) * (ymax - y) / (ymax - ymin); };
+    std::ostringstream s;
+    s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H << "' font-family='sans-serif' font-size='12'>\n";
+    s << "<rect x='" << ml << "' y='" << mt << "' width='" << W - ml - mr << "' height='" << H - mt - mb << "' fill='none' stroke='#888'/>\n";
+    for (double y = ymin; y <= ymax + 1e-9; y += 0.5) {
+        s << "<line x1='" << ml << "' x2='" << W - mr << "' y1='" << Y(y) << "' y2='" << Y(y) << "' stroke='#ddd'/>";
+        s << "<text x='" << ml - 6 << "' y='" << Y(y) + 4 << "' text-anchor='end'>1e" << y << "</text>\n";
+    }
+    for (int k = 0; k <= 5; ++k) {
+        const double x = xmax * k / 5;
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.3g", x);
+        s << "<text x='" << X(x) << "' y='" << H - mb + 16 << "' text-anchor='middle'>" << buf << "</text>\n";
+    }
+    s << "<text x='" << (ml + W - mr) / 2 << "' y='" << H - 8 << "' text-anchor='middle'>fit time (s)</text>\n";
+    s << "<text x='14' y='" << (mt + H - mb) / 2 << "' transform='rotate(-90 14 " << (mt + H - mb) / 2
+      << ")' text-anchor='middle'>objective (SSD + penalties)</text>\n";
+    static const char* colours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728"};
+    int level = -1;
+    std::string pts;
+    const auto flush = [&] {
+        if (!pts.empty())
+            s << "<polyline fill='none' stroke='" << colours[std::max(0, level) % 4] << "' stroke-width='2' points='" << pts << "'/>\n";
+        pts.clear();
+    };
+    for (const auto& c : conv) {
+        if (c["level"].get<int>() != level) {
+            flush();
+            level = c["level"].get<int>();
+            s << "<text x='" << X(c["seconds"].get<double>()) + 4 << "' y='" << Y(std::log10(std::max(1e-300, c["objective"].get<double>()))) - 6
+              << "' fill='" << colours[level % 4] << "'>" << c["n"].get<int>() << "&#178;</text>\n";
+        }
+        const double x = X(c["seconds"].get<double>()), y = Y(std::log10(std::max(1e-300, c["objective"].get<double>())));
+        pts += std::to_string(x) + "," + std::to_string(y) + " ";
+        s << "<circle cx='" << x << "' cy='" << y << "' r='2.5' fill='" << colours[level % 4] << "'/>";
+    }
+    flush();
+    s << "</svg>\n";
+    return s.str();
+}
+
+std::string fmt(double v, const char* f = "%.4g")
+{
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, v);
+    return buf;
+}
+
+void writeText(const fs::path& p, const std::string& text)
+{
+    std::ofstream o(p);
+    o << text;
+    o.close();
+    if (!o) throw IoError(p.string(), "cannot write");
+}
+
+} // namespace
+
+void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display)
+{
+    const fs::path target = fs::path(dir).lexically_normal();
+    const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
+    std::error_code ec;
+    fs::create_directories(parent, ec);
+    if (ec) throw IoError(parent.string(), "cannot create the output's parent folder: " + ec.message());
+    const fs::path tmp = parent / ("." + target.filename().string() + ".tmp-" + std::to_string(::getpid()));
+    fs::remove_all(tmp, ec);
+    fs::create_directories(tmp, ec);
+    if (ec) throw IoError(tmp.string(), "cannot create: " + ec.message());
+    try {
+        const int n = r.n;
+        writeVolume((tmp / "galaxy.vdb").string(), r.volume);
+        const ImageAttributes attrs{{"source", "galaxyvdb recon"}};
+        writeExr((tmp / "deprojected.exr").string(), finite(r.deprojected), false, attrs);
+        writeExr((tmp / "render_initial.exr").string(), r.render_initial, false, attrs);
+        writeExr((tmp / "render_final.exr").string(), r.render_final, false, attrs);
+        writeExr((tmp / "residual.exr").string(), finite(r.residual), false, attrs);
+        writeExr((tmp / "render_60.exr").string(), r.render_60, false, attrs);
+        writeExr((tmp / "dust_map.exr").string(), grey(r.D, n), false, {{"source", "galaxyvdb recon"}, {"unit", "V-band face-on optical depth"}});
+        writeExr((tmp / "star_map.exr").string(), grey(r.S, n), false, {{"source", "galaxyvdb recon"}, {"unit", "face-on star light (normalised)"}});
+
+        // Figures: input and render with one exposure, so they compare.
+        DisplayOptions d = display;
+        d.exposure_stops = autoExposureStops(finite(r.deprojected)) + display.exposure_stops;
+        writeDisplayPng((tmp / "input.png").string(), finite(r.deprojected), d);
+        writeDisplayPng((tmp / "render.png").string(), r.render_final, d);
+        writeDisplayPng((tmp / "render_initial.png").string(), r.render_initial, d);
+        DisplayOptions d60 = display;
+        d60.exposure_stops = autoExposureStops(r.render_60) + display.exposure_stops;
+        writeDisplayPng((tmp / "render_60.png").string(), r.render_60, d60);
+        DisplayOptions plain = display;
+        plain.exposure_stops = 0;
+        double resScale = 0, dustScale = 0;
+        writeDisplayPng((tmp / "difference.png").string(), divergingResidual(r.residual, resScale), plain);
+        writeDisplayPng((tmp / "dust.png").string(), dustRamp(r.D, n, dustScale), plain);
+
+        nlohmann::json j = r.report;
+        j["vdb_file_bytes"] = std::uintmax_t(fs::file_size(tmp / "galaxy.vdb"));
+        writeText(tmp / "fit.json", j.dump(2) + "\n");
+
+        const auto& fit = j["fit"];
+        const auto& dp = j["deprojection"];
+        std::ostringstream h;
+        h << "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>galaxyvdb reconstruction: "
+          << fs::path(j["inputs"]["visible"].get<std::string>()).filename().string() << "</title>\n"
+          << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
+             "figure{display:inline-block;margin:0 12px 12px 0;vertical-align:top}figure img{width:250px;image-rendering:pixelated;border:1px solid #ccc}"
+             "figcaption{font-size:13px;max-width:250px}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left}</style>\n"
+          << "</head><body>\n<h1>Reconstruction of " << j["inputs"]["visible"].get<std::string>() << "</h1>\n"
+          << "<p>galaxyvdb recon, " << j["date"].get<std::string>() << ". In the manner of the paper's Figs. 6 and 8.</p>\n";
+        h << "<figure><img src='input.png'><figcaption>(a) visible image, sky and stars removed, de-projected to face-on ("
+          << n << "&#178;)</figcaption></figure>\n";
+        h << "<figure><img src='render.png'><figcaption>(b) face-on rendering of the reconstructed volume (reference CPU ray-marcher), same exposure</figcaption></figure>\n";
+        h << "<figure><img src='difference.png'><figcaption>(c) difference (b) &minus; (a): red brighter, blue darker; full scale &plusmn;"
+          << fmt(resScale) << " (99th percentile)</figcaption></figure>\n";
+        h << "<figure><img src='dust.png'><figcaption>(d) dust map D (face-on V optical depth), 0 to " << fmt(dustScale)
+          << "</figcaption></figure>\n";
+        h << "<figure><img src='render_initial.png'><figcaption>initial guess (" << j["bands"]["initial_dust"].get<std::string>()
+          << ")</figcaption></figure>\n";
+        h << "<figure><img src='render_60.png'><figcaption>the volume at 60&deg; inclination (ortho)</figcaption></figure>\n";
+        h << "<h2>Convergence</h2>\n" << svgConvergence(fit["convergence"]);
+        h << "<h2>Numbers</h2>\n<table>\n";
+        const auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << v << "</td></tr>\n"; };
+        row("PSNR (R, G, B)", fmt(fit["psnr_db"][0].get<double>(), "%.2f") + ", " + fmt(fit["psnr_db"][1].get<double>(), "%.2f") + ", " +
+                                  fmt(fit["psnr_db"][2].get<double>(), "%.2f") + " dB");
+        row("SSD (R, G, B)", fmt(fit["ssd"][0].get<double>()) + ", " + fmt(fit["ssd"][1].get<double>()) + ", " + fmt(fit["ssd"][2].get<double>()));
+        row("mode, quality", fit["mode"].get<std::string>() + ", " + fit["quality"].get<std::string>());
+        row("map, levels, depth", std::to_string(n) + "&#178;, " + std::to_string(fit["levels"].get<int>()) + ", " +
+                                      std::to_string(fit["depth_voxels"].get<int>()) + " voxels");
+        row("sweeps, column marches", std::to_string(fit["iterations"].get<int>()) + ", " + std::to_string(fit["column_marches"].get<std::int64_t>()));
+        row("centre (px), PA, axis ratio, inclination",
+            fmt(dp["center_px"][0].get<double>(), "%.1f") + ", " + fmt(dp["center_px"][1].get<double>(), "%.1f") + "; " +
+                fmt(dp["position_angle_deg"].get<double>(), "%.1f") + "&deg;; " + fmt(dp["axis_ratio"].get<double>(), "%.3f") + "; " +
+                fmt(dp["inclination_deg"].get<double>(), "%.1f") + "&deg;");
+        row("position angle convention", dp["position_angle_convention"].get<std::string>());
+        row("star light, initial dust", j["bands"]["star_light"].get<std::string>() + "; " + j["bands"]["initial_dust"].get<std::string>());
+        const auto& pr = j["parameters"];
+        row("star colour s, direct emission &epsilon;",
+            fmt(pr["star_color"][0].get<double>(), "%.3f") + ", " + fmt(pr["star_color"][1].get<double>(), "%.3f") + ", " +
+                fmt(pr["star_color"][2].get<double>(), "%.3f") + "; " + fmt(pr["direct_emission"].get<double>(), "%.3f"));
+        row("active voxels (density, illumination, dense box)",
+            std::to_string(j["active_voxels"]["density"].get<std::int64_t>()) + ", " +
+                std::to_string(j["active_voxels"]["illumination"].get<std::int64_t>()) + ", " +
+                std::to_string(j["active_voxels"]["dense_equivalent"].get<std::int64_t>()));
+        row("galaxy.vdb size", fmt(j["vdb_file_bytes"].get<double>() / 1e6, "%.2f") + " MB");
+        row("wall time (s)", fmt(j["wall_seconds"]["total"].get<double>(), "%.2f"));
+        h << "</table>\n<p>Files: <a href='galaxy.vdb'>galaxy.vdb</a>, <a href='fit.json'>fit.json</a>, EXR maps (deprojected, "
+             "render_initial, render_final, residual, render_60, dust_map, star_map).</p>\n</body></html>\n";
+        writeText(tmp / "report.html", h.str());
+    } catch (...) {
+        fs::remove_all(tmp, ec);
+        throw;
+    }
+    // Swap the finished folder in; an existing one is replaced only now.
+    const fs::path old = parent / ("." + target.filename().string() + ".old-" + std::to_string(::getpid()));
+    const bool had = fs::exists(target);
+    if (had) {
+        fs::rename(target, old, ec);
+        if (ec) { fs::remove_all(tmp, ec); throw IoError(target.string(), "cannot replace: " + ec.message()); }
+    }
+    fs::rename(tmp, target, ec);
+    if (ec) {
+        std::error_code e3;
+        if (had) fs::rename(old, target, e3);
+        fs::remove_all(tmp, e3);
+        throw IoError(target.string(), "cannot move the outputs in place: " + ec.message());
+    }
+    if (had) fs::remove_all(old, ec);
+}
+
+} // namespace galaxy

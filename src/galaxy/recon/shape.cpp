@@ -1,0 +1,250 @@
+// The generic shape (MODEL.md §8): see shape.h for the geometry and the profiles.
+#include "galaxy/recon/shape.h"
+
+#include "galaxy/core/error.h"
+
+#include <openvdb/tools/Dense.h>
+#include <tbb/parallel_for.h>
+
+#include <glm/gtc/noise.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace galaxy {
+namespace {
+
+double fbm(const glm::vec3& p, int octaves)
+{
+    double s = 0.0, a = 0.5;
+    glm::vec3 q = p;
+    for (int o = 0; o < octaves; ++o) {
+        s += a * glm::perlin(q);
+        q *= 2.03f;
+        a *= 0.5;
+    }
+    return s; // about [-1, 1]
+}
+
+// Texel centre in kpc (x right, y up), the map centre at the origin.
+glm::dvec2 texelCentre(int i, int j, int n, double l)
+{
+    return {(i + 0.5 - 0.5 * n) * l, (0.5 * n - j - 0.5) * l};
+}
+
+double zCentre(int k, int nz, double l) { return (k - nz / 2 + 0.5) * l; }
+
+void checkMaps(const FaceOnMaps& m)
+{
+    const size_t nn = size_t(m.n) * m.n;
+    if (m.n < 2) throw InputError("face-on maps need at least 2 x 2 texels");
+    if (m.D.size() != nn || m.S.size() != nn) throw InputError("face-on maps D and S must hold n x n texels");
+    if (!m.B.empty() && m.B.size() != nn) throw InputError("the bulge map must hold n x n texels");
+    for (size_t t = 0; t < nn; ++t) {
+        if (!(m.D[t] >= 0.0f) || !std::isfinite(m.D[t])) throw InputError("dust map values must be finite and >= 0");
+        if (!(m.S[t] >= 0.0f) || !std::isfinite(m.S[t])) throw InputError("star map values must be finite and >= 0");
+    }
+}
+
+void checkOptions(const ShapeOptions& o)
+{
+    for (double v : {o.radius_kpc, o.dust_height_kpc, o.star_height_kpc, o.bulge_flattening, o.noise_scale_kpc})
+        if (!(v > 0.0) || !std::isfinite(v)) throw InputError("shape lengths and the bulge flattening must be positive");
+    if (!(o.dust_noise >= 0.0 && o.dust_noise < 1.0) || !(o.star_noise >= 0.0 && o.star_noise < 1.0))
+        throw InputError("noise amplitudes must be in [0, 1)");
+    if (o.depth < 0 || o.depth % 2 != 0) throw InputError("depth must be an even number of voxels (0: automatic)");
+    if (!(o.active_fraction >= 0.0 && o.active_fraction < 1.0)) throw InputError("active fraction must be in [0, 1)");
+}
+
+} // namespace
+
+void estimateBulge(FaceOnMaps& maps, const ShapeOptions& opt)
+{
+    const int n = maps.n;
+    maps.B.assign(size_t(n) * n, 0.0f);
+    maps.bulge_radius_kpc = 0.0;
+    if (!opt.bulge) return;
+    const double l = shapeVoxelSize(n, opt), R = opt.radius_kpc;
+    // Azimuthal median profile in rings one texel wide.
+    const int rings = n / 2;
+    std::vector<std::vector<float>> ring(rings);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const int r = int(glm::length(texelCentre(i, j, n, l)) / l);
+            if (r < rings) ring[r].push_back(maps.S[size_t(j) * n + i]);
+        }
+    std::vector<double> prof(rings, 0.0);
+    for (int r = 0; r < rings; ++r) {
+        auto& v = ring[r];
+        if (v.empty()) continue;
+        std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+        prof[r] = v[v.size() / 2];
+    }
+    // Exponential disk fitted (least squares on ln S) between 0.25 R and 0.6 R.
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    int cnt = 0;
+    for (int r = int(0.25 * rings); r <= int(0.6 * rings); ++r) {
+        if (!(prof[r] > 0.0)) continue;
+        const double x = (r + 0.5) * l, y = std::log(prof[r]);
+        sx += x; sy += y; sxx += x * x; sxy += x * y;
+        ++cnt;
+    }
+    if (cnt < 3) return;
+    const double det = cnt * sxx - sx * sx;
+    if (!(std::abs(det) > 0.0)) return;
+    const double slope = (cnt * sxy - sx * sy) / det, icpt = (sy - slope * sx) / cnt;
+    const auto disk = [&](double r) { return std::exp(icpt + slope * r); };
+    std::vector<double> excess(rings, 0.0);
+    for (int r = 0; r < rings; ++r) excess[r] = prof[r] - disk((r + 0.5) * l);
+    // A bulge only where the centre stands clearly above the disk; it ends where the excess fades.
+    if (!(excess[0] > 0.2 * prof[0])) return;
+    int rb = 0;
+    const int rmax = std::max(1, int(0.3 * R / l));
+    while (rb + 1 < std::min(rings, rmax) && excess[rb + 1] > 0.05 * excess[0]) ++rb;
+    maps.bulge_radius_kpc = (rb + 1.0) * l;
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const double rr = glm::length(texelCentre(i, j, n, l)) / l - 0.5;
+            if (rr >= rb + 1) continue;
+            // Linear interpolation of the excess between ring centres, tapered to 0 at r_b.
+            const double u = std::clamp(rr, 0.0, double(rb));
+            const int r0 = std::min(int(u), rb), r1 = std::min(r0 + 1, rb);
+            double e = excess[r0] + (excess[r1] - excess[r0]) * (u - r0);
+            e *= std::clamp((rb + 1 - rr), 0.0, 1.0);
+            const size_t t = size_t(j) * n + i;
+            maps.B[t] = float(std::clamp(e, 0.0, double(maps.S[t])));
+        }
+}
+
+int shapeDepth(int n, const FaceOnMaps& maps, const ShapeOptions& opt)
+{
+    if (opt.depth > 0) return opt.depth;
+    const double l = shapeVoxelSize(n, opt);
+    const double half = std::max({5.0 * opt.star_height_kpc, 5.0 * opt.dust_height_kpc,
+                                  opt.bulge_flattening * maps.bulge_radius_kpc + opt.star_height_kpc});
+    const int K = std::max(2, int(std::ceil(half / l)));
+    return 2 * K;
+}
+
+ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
+{
+    checkOptions(opt);
+    checkMaps(maps);
+    const int n = maps.n;
+    ShapeColumns c;
+    c.n = n;
+    c.nz = shapeDepth(n, maps, opt);
+    c.voxel_kpc = shapeVoxelSize(n, opt);
+    const int nz = c.nz;
+    const double l = c.voxel_kpc;
+    c.w.assign(size_t(n) * n * nz, 0.0f);
+    c.L.assign(size_t(n) * n * nz, 0.0f);
+
+    // Seeded noise: glm::perlin is a fixed function, so the seed picks offsets into it.
+    std::mt19937_64 rng(opt.seed);
+    std::uniform_real_distribution<double> off(-1000.0, 1000.0);
+    const glm::vec3 offD(off(rng), off(rng), off(rng)), offS(off(rng), off(rng), off(rng));
+    const bool haveB = !maps.B.empty();
+
+    tbb::parallel_for(0, n, [&](int j) {
+        std::vector<double> gd(nz), gs(nz), gb(nz);
+        for (int i = 0; i < n; ++i) {
+            const size_t t = size_t(j) * n + i;
+            const glm::dvec2 p = texelCentre(i, j, n, l);
+            const double r = glm::length(p);
+            double sd = 0, ss = 0, sb = 0;
+            const double H = opt.bulge_flattening * std::sqrt(std::max(0.0, maps.bulge_radius_kpc * maps.bulge_radius_kpc - r * r));
+            for (int k = 0; k < nz; ++k) {
+                const double z = zCentre(k, nz, l);
+                const glm::vec3 q(float(p.x), float(p.y), float(z));
+                const double nd = std::max(0.05, 1.0 + opt.dust_noise * fbm(q / float(opt.noise_scale_kpc) + offD, 3));
+                const double ns = std::max(0.05, 1.0 + opt.star_noise * fbm(q / float(opt.noise_scale_kpc) + offS, 3));
+                gd[k] = std::exp(-std::abs(z) / opt.dust_height_kpc) * nd;
+                gs[k] = std::exp(-std::abs(z) / opt.star_height_kpc) * ns;
+                gb[k] = H > 0.0 ? std::sqrt(std::max(0.0, 1.0 - (z / H) * (z / H))) : 0.0;
+                sd += gd[k]; ss += gs[k]; sb += gb[k];
+            }
+            if (!(sb > 0.0)) { // a spheroid thinner than a voxel: its light in the two mid-plane voxels
+                gb.assign(nz, 0.0);
+                gb[nz / 2 - 1] = gb[nz / 2] = 0.5;
+                sb = 1.0;
+            }
+            const double Sd = haveB ? std::max(0.0, double(maps.S[t]) - maps.B[t]) : maps.S[t];
+            const double Bt = haveB ? maps.B[t] : 0.0;
+            float* w = c.w.data() + t * nz;
+            float* L = c.L.data() + t * nz;
+            for (int k = 0; k < nz; ++k) {
+                w[k] = float(gd[k] / (sd * l));
+                L[k] = float(Sd * gs[k] / ss + Bt * gb[k] / sb);
+            }
+        }
+    });
+    return c;
+}
+
+Bounds shapeBounds(const ShapeColumns& cols)
+{
+    Bounds b;
+    const double h = 0.5 * cols.n * cols.voxel_kpc, hz = 0.5 * cols.nz * cols.voxel_kpc;
+    b.min = openvdb::Vec3d(-h, -h, -hz);
+    b.max = openvdb::Vec3d(h, h, hz);
+    b.empty = false;
+    return b;
+}
+
+GalaxyVolume buildVolume(const FaceOnMaps& maps, const ShapeColumns& cols, const ShapeOptions& opt,
+                         const ModelParams& model)
+{
+    checkOptions(opt);
+    checkMaps(maps);
+    if (cols.n != maps.n) throw InputError("shape columns and maps differ in size");
+    initVdb();
+    const int n = cols.n, nz = cols.nz;
+    const double l = cols.voxel_kpc;
+    // Index box: x, y in [-n/2, n/2), z in [-nz/2, nz/2).
+    const openvdb::CoordBBox box(openvdb::Coord(-n / 2, -n / 2, -nz / 2), openvdb::Coord(n - n / 2 - 1, n - n / 2 - 1, nz - nz / 2 - 1));
+    using Dense = openvdb::tools::Dense<float, openvdb::tools::LayoutZYX>;
+    Dense kappa(box, 0.0f), light(box, 0.0f);
+    float kPeak = 0, lPeak = 0;
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const size_t t = size_t(j) * n + i;
+            const float* w = cols.wColumn(t);
+            const float* L = cols.LColumn(t);
+            const openvdb::Coord base(i - n / 2, n / 2 - 1 - j, -nz / 2);
+            for (int k = 0; k < nz; ++k) {
+                const openvdb::Coord ijk = base.offsetBy(0, 0, k);
+                const float kv = maps.D[t] * w[k];
+                kappa.setValue(ijk, kv);
+                light.setValue(ijk, L[k]);
+                kPeak = std::max(kPeak, kv);
+                lPeak = std::max(lPeak, L[k]);
+            }
+        }
+    const auto sparsify = [&](Dense& d, float peak) {
+        const float cut = float(opt.active_fraction) * peak;
+        for (size_t q = 0; q < d.valueCount(); ++q)
+            if (d.data()[q] <= cut) d.data()[q] = 0.0f;
+    };
+    sparsify(kappa, kPeak);
+    sparsify(light, lPeak);
+
+    openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(l);
+    xf->postTranslate(openvdb::Vec3d(0.5 * l));
+    GalaxyVolume vol;
+    vol.density = openvdb::FloatGrid::create(0.0f);
+    vol.illumination = openvdb::FloatGrid::create(0.0f);
+    for (auto [grid, dense] : {std::pair{vol.density, &kappa}, std::pair{vol.illumination, &light}}) {
+        grid->setTransform(xf);
+        openvdb::tools::copyFromDense(*dense, *grid, 0.0f);
+        grid->tree().prune();
+    }
+    vol.density->setName("density");
+    vol.illumination->setName("illumination");
+    zeroInactiveValues(vol);
+    vol.model = model;
+    return vol;
+}
+
+} // namespace galaxy

@@ -1,0 +1,134 @@
+// galaxyvdb recon: images of a spiral galaxy -> a sparse dust and star-light volume (paper §5-6).
+#include "commands.h"
+
+#include "galaxy/core/error.h"
+#include "galaxy/recon/recon.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <array>
+#include <sstream>
+#include <stdexcept>
+
+namespace galaxyvdb {
+
+namespace {
+
+// Progress on stderr: one updating line with stage, bar and ETA on a terminal; plain lines otherwise
+// (on every stage change and every fit sweep).
+class ReconProgressPrinter {
+public:
+    explicit ReconProgressPrinter(bool quiet) : mQuiet(quiet), mTty(::isatty(2) != 0), mStart(now()) {}
+    void operator()(const galaxy::ReconProgress& p)
+    {
+        if (mQuiet) return;
+        const double el = now() - mStart;
+        const double eta = p.fraction > 0.02 ? el * (1.0 - p.fraction) / p.fraction : 0.0;
+        if (mTty) {
+            const int w = int(p.fraction * 30 + 0.5);
+            std::fprintf(stderr, "\r\033[Krecon %-10s [%-30s] %3d%% %6.1fs ETA %5.1fs  %s", p.stage.c_str(),
+                         std::string(size_t(w), '#').c_str(), int(p.fraction * 100), el, eta, p.detail.c_str());
+            if (p.stage == "done") std::fprintf(stderr, "\n");
+        } else if (p.stage != mLast || !p.detail.empty()) {
+            std::fprintf(stderr, "recon: %s %3d%% (%.1fs, ETA %.1fs)%s%s\n", p.stage.c_str(), int(p.fraction * 100), el, eta,
+                         p.detail.empty() ? "" : ": ", p.detail.c_str());
+        }
+        mLast = p.stage;
+        std::fflush(stderr);
+    }
+
+private:
+    static double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+    bool mQuiet, mTty;
+    double mStart;
+    std::string mLast;
+};
+
+std::array<double, 2> parseCentre(const std::string& s)
+{
+    const auto comma = s.find(',');
+    try {
+        if (comma == std::string::npos) throw std::invalid_argument("no comma");
+        size_t a = 0, b = 0;
+        const double x = std::stod(s.substr(0, comma), &a), y = std::stod(s.substr(comma + 1), &b);
+        if (a != comma || b != s.size() - comma - 1) throw std::invalid_argument("trailing text");
+        return {x, y};
+    } catch (const std::exception&) {
+        throw galaxy::InputError("--center expects X,Y in input pixels, got '" + s + "'");
+    }
+}
+
+} // namespace
+
+void addReconCommand(CLI::App& app, Runner& run)
+{
+    struct Opts {
+        galaxy::ReconOptions r;
+        std::string out, quality = "standard", centre, colorspace, ocio;
+        double inclination = -1, pa = -1, maxIncl = 80.0, q0 = 0.2;
+        std::uint64_t seed = 1;
+        bool quiet = false, dense = false, keepStars = false;
+    };
+    auto o = std::make_shared<Opts>();
+    CLI::App* c = app.add_subcommand("recon", "Reconstruct a 3D galaxy volume from images (analysis-by-synthesis)");
+    c->add_option("--visible", o->r.visible, "Visible-light image (FITS, PNG, JPEG, TIFF, EXR; RGB or single band)")->required();
+    c->add_option("--stars", o->r.stars, "Near-IR star-light image on the same pixel grid (e.g. Spitzer 3.6 um)");
+    c->add_option("--dust", o->r.dust, "Mid/far-IR dust image(s) on the same grid (e.g. 8 and 24 um), summed; repeatable");
+    c->add_option("--dust-weights", o->r.dust_weights, "One weight per --dust image")->delimiter(',');
+    c->add_option("-o,--output", o->out, "Output folder (galaxy.vdb, EXR maps, fit.json, report.html)")->required();
+    c->add_option("--inclination", o->inclination, "Override the measured inclination (degrees, 0 = face-on)");
+    c->add_option("--pa", o->pa, "Override the measured position angle (degrees, CCW as displayed from image +x)");
+    c->add_option("--center", o->centre, "Override the measured centre: X,Y in input pixels (column, row from the top)");
+    c->add_option("--max-inclination", o->maxIncl, "Refuse to de-project beyond this inclination (degrees)")->capture_default_str();
+    c->add_option("--q0", o->q0, "Intrinsic disk flattening for the inclination (0 = thin disk)")->capture_default_str();
+    c->add_option("--quality", o->quality, "draft | standard | final")->capture_default_str();
+    c->add_option("--map-res", o->r.map_res, "Dust-map texels across (default by quality: 128, 256, 512)");
+    c->add_option("--depth", o->r.depth, "Voxels along the rotation axis (even; default: 5 stellar scale heights and the bulge)");
+    c->add_option("--seed", o->seed, "Seed of the procedural noise")->capture_default_str();
+    c->add_option("--threads", o->r.threads, "Threads (0 = all cores)")->capture_default_str();
+    c->add_option("--radius-kpc", o->r.shape.radius_kpc, "Assumed half-width of the face-on map (kpc)")->capture_default_str();
+    c->add_option("--albedo", o->r.albedo, "Dust albedo in (0, 1]")->capture_default_str();
+    c->add_option("--colorspace", o->colorspace, "Input colour space override ('linear' or an OCIO colour space)");
+    c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's)");
+    c->add_flag("--dense", o->dense, "Paper-faithful dense Powell over all parameters (slow; use a coarse --map-res such as 16)");
+    c->add_flag("--keep-stars", o->keepStars, "Do not remove foreground stars");
+    c->add_flag("-q,--quiet", o->quiet, "No progress output");
+    c->callback([&run, o] { run = [o] {
+        galaxy::ReconOptions r = o->r;
+        r.quality = galaxy::parseQuality(o->quality);
+        r.shape.seed = o->seed;
+        r.dense = o->dense;
+        r.input.colorspace = o->colorspace;
+        r.input.config = o->ocio;
+        r.preprocess.remove_stars = !o->keepStars;
+        auto& dp = r.preprocess.deproject;
+        dp.max_inclination_deg = o->maxIncl;
+        dp.q0 = o->q0;
+        if (o->inclination >= 0) dp.inclination_deg = o->inclination;
+        if (o->pa >= 0) dp.pa_deg = o->pa;
+        if (!o->centre.empty()) dp.centre = parseCentre(o->centre);
+        limitThreads(r.threads);
+        ReconProgressPrinter printer(o->quiet);
+        galaxy::ReconResult res = galaxy::reconstruct(r, [&](const galaxy::ReconProgress& p) { printer(p); });
+        res.volume.provenance["command_line"] = commandLine();
+        galaxy::DisplayOptions d;
+        d.config = o->ocio;
+        galaxy::writeReconOutputs(o->out, res, d);
+        if (!o->quiet) {
+            const auto& f = res.report["fit"];
+            const auto& g = res.report["deprojection"];
+            std::fprintf(stderr,
+                         "recon: %s: inclination %.1f deg, PA %.1f deg, map %d^2, PSNR %.2f/%.2f/%.2f dB, %.1f s -> %s/report.html\n",
+                         o->r.visible.c_str(), g["inclination_deg"].get<double>(), g["position_angle_deg"].get<double>(), res.n,
+                         f["psnr_db"][0].get<double>(), f["psnr_db"][1].get<double>(), f["psnr_db"][2].get<double>(),
+                         res.report["wall_seconds"]["total"].get<double>(), o->out.c_str());
+        }
+        return 0;
+    }; });
+}
+
+} // namespace galaxyvdb

@@ -1,0 +1,154 @@
+// The reconstruction end to end (recon/recon.h) and its parts (recon/shape.h, recon/fit_maps.h), each
+// against an independent truth: the reference ray-marcher for the column model, the known geometry and
+// the noise-free synthetic galaxy for the round trip, exact equality for determinism.
+#include "galaxy/core/error.h"
+#include "galaxy/image/image_io.h"
+#include "galaxy/recon/recon.h"
+#include "galaxy/render/raymarch.h"
+#include "galaxy/synth/synth.h"
+#include "galaxy/vdb/volume_io.h"
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+using namespace galaxy;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A synthetic galaxy seen at a known inclination and position angle, with its star light on the same grid.
+struct SyntheticObservation {
+    std::string visible, stars;
+    double inclination = 50.0, pa = 30.0;
+};
+
+const SyntheticObservation& observation()
+{
+    static const SyntheticObservation o = [] {
+        SyntheticObservation ob;
+        const std::string dir = test::scratchDir("recon_synthetic");
+        SynthOptions so;
+        so.resolution = 128;
+        const SynthResult g = synthesizeGalaxy(so, {.entries = 41, .photons = 20000});
+        CameraSpec cam;
+        cam.width = cam.height = 256;
+        cam.inclination_deg = ob.inclination;
+        cam.roll_deg = -ob.pa; // the line of nodes appears at -roll from the image +x axis (camera.h frame)
+        const Bounds b = activeWorldBounds(g.volume);
+        ob.visible = dir + "/visible.exr";
+        writeExr(ob.visible, RayMarcher(g.volume).render(Camera(cam, b)), false);
+        // Star light alone: no dust, direct light only, white.
+        GalaxyVolume stars = g.volume;
+        stars.density = openvdb::FloatGrid::create(0.0f);
+        stars.density->setTransform(g.volume.density->transform().copy());
+        stars.model.direct_emission = 1.0;
+        stars.model.star_color = glm::vec3(1.0f);
+        ob.stars = dir + "/stars.exr";
+        writeExr(ob.stars, RayMarcher(stars).render(Camera(cam, b)), false);
+        return ob;
+    }();
+    return o;
+}
+
+ReconOptions syntheticOptions()
+{
+    ReconOptions r;
+    r.visible = observation().visible;
+    r.stars = observation().stars;
+    r.quality = Quality::Draft;
+    r.table = {.entries = 41, .photons = 20000};
+    r.preprocess.deproject.q0 = 0.0; // the synthetic disk is thin
+    return r;
+}
+
+const ReconResult& syntheticRecon()
+{
+    static const ReconResult r = reconstruct(syntheticOptions());
+    return r;
+}
+
+} // namespace
+
+TEST(Recon, ColumnModelMatchesTheReferenceRayMarcher)
+{
+    // The fit's per-column march against RayMarcher on the volume built from the same columns.
+    const ModelParams& model = test::fastModel();
+    FaceOnMaps maps;
+    maps.n = 24;
+    maps.D.resize(24 * 24);
+    maps.S.resize(24 * 24);
+    for (int j = 0; j < 24; ++j)
+        for (int i = 0; i < 24; ++i) {
+            const double r = std::hypot(i - 11.5, j - 11.5) / 12.0;
+            maps.D[j * 24 + i] = float(3.0 * std::exp(-2.0 * r) * (1.0 + 0.5 * std::sin(i * 0.7)));
+            maps.S[j * 24 + i] = float(std::exp(-3.0 * r));
+        }
+    ShapeOptions so;
+    so.radius_kpc = 6.0; // voxel 0.5 kpc: the dust is thinner than a voxel, the stars a few voxels thick
+    so.active_fraction = 0.0;
+    estimateBulge(maps, so);
+    const ShapeColumns cols = buildColumns(maps, so);
+    ModelParams m = model;
+    m.star_color = glm::vec3(0.9f, 0.8f, 0.7f);
+    m.direct_emission = 0.3;
+    const GalaxyVolume vol = buildVolume(maps, cols, so, m);
+    CameraSpec face;
+    face.width = face.height = 24;
+    const ImageRGB ref = RayMarcher(vol).render(Camera(face, shapeBounds(cols)));
+    const std::vector<float> col = renderColumns(cols, maps.D, {m.star_color, m.direct_emission}, m, 1e-4f);
+    double maxRel = 0, peak = 0;
+    for (float v : ref.rgb) peak = std::max(peak, double(v));
+    for (size_t q = 0; q < col.size(); ++q) maxRel = std::max(maxRel, std::abs(double(col[q]) - ref.rgb[q]) / peak);
+    std::printf("column model vs RayMarcher: max |diff| / peak = %.2e\n", maxRel);
+    EXPECT_GT(peak, 0.0);
+    EXPECT_LT(maxRel, 1e-5);
+}
+
+TEST(Recon, ShapeKeepsTheFaceOnColumnIntegrals)
+{
+    // sum_k kappa_V l = D and sum_k L_ill = S for every column, whatever the noise and scale heights.
+    FaceOnMaps maps;
+    maps.n = 16;
+    maps.D.assign(256, 0.0f);
+    maps.S.assign(256, 0.0f);
+    for (int t = 0; t < 256; ++t) {
+        maps.D[t] = 0.1f * (t % 17);
+        maps.S[t] = 0.05f * (t % 13);
+    }
+    ShapeOptions so;
+    so.radius_kpc = 4.0;
+    so.dust_noise = 0.9;
+    so.star_noise = 0.5;
+    estimateBulge(maps, so);
+    const ShapeColumns c = buildColumns(maps, so);
+    for (int t = 0; t < 256; ++t) {
+        double dz = 0, sz = 0;
+        for (int k = 0; k < c.nz; ++k) {
+            dz += maps.D[t] * c.wColumn(t)[k] * c.voxel_kpc;
+            sz += c.LColumn(t)[k];
+        }
+        ASSERT_NEAR(dz, maps.D[t], 1e-5 * (1 + maps.D[t]));
+        ASSERT_NEAR(sz, maps.S[t], 1e-5 * (1 + maps.S[t]));
+    }
+}
+
+TEST(Recon, SyntheticRoundTripRecoversGeometryAndImage)
+{
+    const ReconResult& r = syntheticRecon();
+    const auto& g = r.report["deprojection"];
+    const auto& f = r.report["fit"];
+    std::printf("synthetic: inclination %.2f (true %.1f), PA %.2f (true %.1f), PSNR %.2f %.2f %.2f dB, %.2f s\n",
+                g["inclination_deg"].get<double>(), observation().inclination, g["position_angle_deg"].get<double>(),
+                observation().pa, f["psnr_db"][0].get<double>(), f["psnr_db"][1].get<double>(), f["psnr_db"][2].get<double>(),
+                r.report["wall_seconds"]["total"].get<double>());
+    EXPECT_NEAR(g["inclination_deg"].get<double>(), observation().inclination, 2.0);
+    EXPECT_NEAR(g["position_angle_deg"].get<double>(), observation().pa, 3.0);
+    for (int c = 0; c < 3; ++c) EXPECT_GE(f["psnr_db"][c].get<double>(), 40.0) << "channel " << c;
+    // The reported PSNR is the reference renderer's, recomputed here from the images.
+    const glm::dvec3 p = psnr(r.render_final, r.deprojected);
+    EXPECT_NEAR(p.x, f["psnr_db"][0].get<double>(), 1e-9);
+}
