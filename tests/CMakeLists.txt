@@ -27,6 +27,9 @@ add_test(NAME Shaders.FullscreenVertexShaderValidates COMMAND ${GLSLANG_VALIDATO
 add_test(NAME Cli.ErrorsAndOutputs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/cli_tmp)
 
+add_test(NAME Cli.ReconEndToEnd
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/recon_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/recon_cli_tmp)
+
 # The shipped colour config passes ociocheck.
 find_program(OCIOCHECK ociocheck REQUIRED)
 add_test(NAME Color.ConfigPassesOciocheck COMMAND ${OCIOCHECK} --iconfig ${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio)

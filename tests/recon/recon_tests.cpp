@@ -152,3 +152,116 @@ TEST(Recon, SyntheticRoundTripRecoversGeometryAndImage)
     const glm::dvec3 p = psnr(r.render_final, r.deprojected);
     EXPECT_NEAR(p.x, f["psnr_db"][0].get<double>(), 1e-9);
 }
+
+namespace {
+
+// Voxel-by-voxel equality of two float grids (values and topology).
+bool sameGrid(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b)
+{
+    if (a.activeVoxelCount() != b.activeVoxelCount()) return false;
+    auto acc = b.getConstAccessor();
+    for (auto it = a.cbeginValueOn(); it; ++it) {
+        if (!acc.isValueOn(it.getCoord()) || acc.getValue(it.getCoord()) != *it) return false;
+    }
+    return true;
+}
+
+} // namespace
+
+TEST(Recon, SameInputsAndSeedGiveAnIdenticalVolume)
+{
+    // A second run, on one thread instead of all: the same grids and metadata (the date aside), and after
+    // writing, the same file content read back.
+    ReconOptions o = syntheticOptions();
+    o.threads = 1;
+    const ReconResult b = reconstruct(o);
+    const ReconResult& a = syntheticRecon();
+    EXPECT_TRUE(sameGrid(*a.volume.density, *b.volume.density));
+    EXPECT_TRUE(sameGrid(*a.volume.illumination, *b.volume.illumination));
+    auto pa = a.volume.provenance, pb = b.volume.provenance;
+    pa.erase("date");
+    pb.erase("date");
+    EXPECT_EQ(pa, pb);
+    EXPECT_EQ(a.volume.model.star_color, b.volume.model.star_color);
+    EXPECT_EQ(a.volume.model.direct_emission, b.volume.model.direct_emission);
+    const std::string dir = test::scratchDir("recon_determinism");
+    writeVolume(dir + "/a.vdb", a.volume);
+    writeVolume(dir + "/b.vdb", b.volume);
+    const GalaxyVolume ra = readVolume(dir + "/a.vdb"), rb = readVolume(dir + "/b.vdb");
+    EXPECT_TRUE(sameGrid(*ra.density, *rb.density));
+    EXPECT_TRUE(sameGrid(*ra.illumination, *rb.illumination));
+    // A different seed changes the noise, hence the grids.
+    o.shape.seed = 2;
+    const ReconResult c = reconstruct(o);
+    EXPECT_FALSE(sameGrid(*a.volume.density, *c.volume.density));
+}
+
+TEST(Recon, BlanksNegativeSkyAndSaturationAreHandled)
+{
+    // The synthetic observation with NaN blanks (scattered pixels and a block), a negative sky offset and
+    // a clipped (saturated) core: the reconstruction runs, its outputs are finite, the geometry holds.
+    ImageRGB img = readExr(observation().visible);
+    float peak = 0;
+    for (float v : img.rgb) peak = std::max(peak, v);
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            float* p = img.at(x, y);
+            for (int c = 0; c < 3; ++c) p[c] = std::min(p[c], 0.3f * peak) - 0.002f * peak; // saturated core, sky < 0
+            if ((x * 7 + y * 13) % 97 == 0 || (x > 20 && x < 30 && y > 200 && y < 215))
+                p[0] = p[1] = p[2] = std::numeric_limits<float>::quiet_NaN();
+        }
+    const std::string path = test::scratchDir("recon_blanks") + "/visible.exr";
+    writeExr(path, img, false);
+    ReconOptions o = syntheticOptions();
+    o.visible = path;
+    const ReconResult r = reconstruct(o);
+    const auto& g = r.report["deprojection"];
+    EXPECT_NEAR(g["inclination_deg"].get<double>(), observation().inclination, 4.0);
+    EXPECT_NEAR(g["position_angle_deg"].get<double>(), observation().pa, 5.0);
+    for (float v : r.render_final.rgb) ASSERT_TRUE(std::isfinite(v));
+    for (float v : r.D) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f);
+    for (int c = 0; c < 3; ++c) EXPECT_GT(r.report["fit"]["psnr_db"][c].get<double>(), 30.0);
+}
+
+TEST(Recon, BadInputIsAClearError)
+{
+    const std::string dir = test::scratchDir("recon_bad");
+    const auto expectError = [&](ReconOptions o, const std::string& needle) {
+        try {
+            reconstruct(o);
+            ADD_FAILURE() << "no error for " << needle;
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+        }
+    };
+    ReconOptions o = syntheticOptions();
+    o.stars.clear();
+    // All zero.
+    writeExr(dir + "/zero.exr", ImageRGB(64, 64), false);
+    o.visible = dir + "/zero.exr";
+    expectError(o, "zero.exr");
+    // Noise without a galaxy.
+    ImageRGB noise(64, 64);
+    std::uint32_t h = 1;
+    for (float& v : noise.rgb) { h = h * 1664525u + 1013904223u; v = float(h >> 8) / float(1u << 24); }
+    writeExr(dir + "/noise.exr", noise, false);
+    o.visible = dir + "/noise.exr";
+    expectError(o, "noise.exr");
+    // Bands of different sizes.
+    o.visible = observation().visible;
+    o.stars = dir + "/noise.exr";
+    expectError(o, "noise.exr");
+    // Unreadable.
+    o.stars.clear();
+    o.visible = dir + "/missing.png";
+    expectError(o, "missing.png");
+    // Beyond the edge-on limit: an override of 85 degrees names the limit and the override.
+    o.visible = observation().visible;
+    o.preprocess.deproject.inclination_deg = 85.0;
+    expectError(o, "80");
+    // Dust weights that do not match the images.
+    o.preprocess.deproject.inclination_deg.reset();
+    o.dust = {observation().stars};
+    o.dust_weights = {1.0, 2.0};
+    expectError(o, "dust weight");
+}

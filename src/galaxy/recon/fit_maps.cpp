@@ -168,11 +168,28 @@ FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std
     SeparableProblem sp;
     sp.num_params = int(nn + 4);
     sp.global_params = {int(nn), int(nn + 1), int(nn + 2), int(nn + 3)};
-    sp.colours = gridColouring(n, n, 1, 1); // footprints are single pixels: one colour, all in parallel
+    // Only texels with star light behind them and data in front are fitted; the others keep D0 (the
+    // face-on image does not depend on their D, and a flat line search would wander).
+    std::vector<int> texel;
+    for (size_t q = 0; q < nn; ++q) {
+        const float* L = cols.LColumn(q);
+        bool light = false, data = false;
+        for (int k = 0; k < cols.nz && !light; ++k) light = L[k] > 0.0f;
+        for (int ch = 0; ch < 3; ++ch) data = data || (std::isfinite(target.rgb[3 * q + ch]) && target.channel_weight[ch] > 0);
+        if (light && data) texel.push_back(int(q));
+    }
+    sp.groups.resize(texel.size());
+    std::vector<int> colour(texel.size());
+    for (size_t g = 0; g < texel.size(); ++g) {
+        sp.groups[g] = {texel[g]};
+        colour[g] = int(g);
+    }
+    sp.colours = {colour}; // footprints are single pixels: one colour, all line searches in parallel
     const bool cache = !s.dense || s.dense_cache;
     sp.objective = [&](const std::vector<double>& v) { return pb.objective(v, cache); };
     sp.local_objective = [&](int g, const std::vector<double>& v, const std::vector<double>& xx, ThreadContext*) {
-        return pb.dataCost(size_t(g), pb.march(size_t(g), v[0]), xx) + pb.dPenalty(size_t(g), v[0]);
+        const size_t q = size_t(texel[size_t(g)]);
+        return pb.dataCost(q, pb.march(q, v[0]), xx) + pb.dPenalty(q, v[0]);
     };
     sp.commit = [&](const std::vector<int>& changed, const std::vector<double>& xx) {
         tbb::parallel_for(size_t(0), changed.size(), [&](size_t k) {

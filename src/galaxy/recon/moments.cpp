@@ -183,8 +183,8 @@ Geometry galaxyGeometry(const Moments& m, const DeprojectOptions& opt, const std
     if (g.inclination_deg > opt.max_inclination_deg) {
         throw InputError(path + ": inclination " + fmt(g.inclination_deg) + " deg (axis ratio " + fmt(m.axis_ratio) +
                          ") is beyond the de-projection limit of " + fmt(opt.max_inclination_deg) +
-                         " deg (too close to edge-on to de-project); raise the limit (DeprojectOptions::max_inclination_deg) "
-                         "or override the inclination (DeprojectOptions::inclination_deg) if you know better");
+                         " deg (too close to edge-on to de-project); raise the limit (" + opt.limit_name + ") "
+                         "or override the inclination (" + opt.override_name + ") if you know better");
     }
     return g;
 }

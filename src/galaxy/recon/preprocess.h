@@ -131,6 +131,8 @@ struct DeprojectOptions {
     std::optional<std::array<double, 2>> centre;///< override the measured centre (x, y) px
     double q0 = 0.2;                            ///< intrinsic flattening; 0 is the thin disk
     double max_inclination_deg = 80.0;          ///< beyond this, de-projection is refused (ill-conditioned)
+    std::string limit_name = "DeprojectOptions::max_inclination_deg"; ///< how the error names the limit (a CLI flag)
+    std::string override_name = "DeprojectOptions::inclination_deg";  ///< and the override
     std::optional<double> crop_radius_px;       ///< override the face-on crop radius
     double crop_quantile = 0.99;                ///< crop radius: this quantile of the region's face-on radii...
     double crop_margin = 1.15;                  ///< ...times this

@@ -70,7 +70,7 @@ Preset preset(Quality q)
 {
     switch (q) {
     case Quality::Draft: return {128, 1e-3, 6, 3e-3};
-    case Quality::Standard: return {256, 1e-4, 12, 1e-3};
+    case Quality::Standard: return {256, 5e-4, 12, 1e-3};
     case Quality::Final: return {512, 1e-5, 30, 1e-4};
     }
     return {256, 1e-4, 12, 1e-3};
@@ -199,6 +199,7 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     const std::vector<Preprocessed> pre = preprocessBands(bands, 0, opt.preprocess);
     stages["preprocess"] = since(ts);
 
+    ts = Clock::now();
     ReconResult R;
     R.visible = pre[0];
     const Band& fv = pre[0].deprojection.face_on;
@@ -235,6 +236,17 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
         starSource = mono ? "visible image (single band)" : "visible image, red channel";
     }
     for (float& v : Sfull) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
+    // Star light below twice the band's sky noise is sky, not galaxy: no stars (and no voxels) there.
+    {
+        const SkyEstimate& sky = pre[size_t(iStars >= 0 ? iStars : 0)].sky;
+        double sigma = 0;
+        if (iStars >= 0) {
+            for (double v : sky.sigma) sigma += v / sky.sigma.size();
+        } else {
+            sigma = sky.sigma.empty() ? 0.0 : sky.sigma[0];
+        }
+        for (float& v : Sfull) if (v < 2.0 * sigma) v = 0.0f;
+    }
     const double sScale = std::max(1e-30, percentile(Sfull, 0.999));
     for (float& v : Sfull) v = float(v / sScale);
 
@@ -280,9 +292,12 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
         dustSource = "constant 0.3 over the disk (single-band visible, no dust band)";
     }
 
-    // No data, no dust: texels outside the input's footprint keep D = 0.
+    // No data or no star light behind it, no dust: the face-on image cannot constrain D there, and an
+    // unconstrained dust sheet would only darken oblique views. Such texels keep D = 0.
     for (size_t q = 0; q < D0.size(); ++q)
-        if (!std::isfinite(obsFull[3 * q]) && !std::isfinite(obsFull[3 * q + 1]) && !std::isfinite(obsFull[3 * q + 2])) D0[q] = 0.0f;
+        if (Sfull[q] <= 0.0f ||
+            (!std::isfinite(obsFull[3 * q]) && !std::isfinite(obsFull[3 * q + 1]) && !std::isfinite(obsFull[3 * q + 2])))
+            D0[q] = 0.0f;
 
     // Bulge out of S at full resolution (its shape is carried down to the coarse levels).
     FaceOnMaps full;
@@ -298,10 +313,11 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     c0.star_color = glm::vec3(0.9f);
     c0.direct_emission = 0.4;
     const FitTarget targetFull{n, obsFull, mono ? glm::vec3(0, 1, 0) : glm::vec3(1)};
+    ShapeOptions sFull = so;
+    sFull.depth = opt.depth;
+    ShapeColumns colsFull = buildColumns(full, sFull);
     {
-        ShapeOptions sd = so;
-        sd.depth = opt.depth;
-        const ShapeColumns cols = buildColumns(full, sd);
+        const ShapeColumns& cols = colsFull;
         const std::vector<float> img = renderColumns(cols, D0, {glm::vec3(1.0f), 0.4}, model0, float(opt.t_min));
         double num = 0, den = 0;
         for (size_t q = 0; q < img.size(); ++q) {
@@ -313,7 +329,10 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
         if (!(k > 0) || !std::isfinite(k)) throw InputError(opt.visible + ": the model cannot match this image (no light in the disk)");
         for (float& v : full.S) v = float(v * k);
         for (float& v : full.B) v = float(v * k);
+        for (float& v : colsFull.L) v = float(v * k); // L_ill is linear in S and B
     }
+
+    stages["maps_and_shape"] = since(ts);
 
     // ---- fit, coarse to fine ----
     ts = Clock::now();
@@ -343,7 +362,7 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
         maps.D = Dl;
         ShapeOptions sl = so;
         sl.depth = opt.depth > 0 ? std::max(2, 2 * int(std::lround(0.5 * opt.depth * nl / n))) : 0;
-        cols = buildColumns(maps, sl);
+        cols = nl == n ? colsFull : buildColumns(maps, sl);
         FitTarget tl{nl, nl == n ? obsFull : resampleSquare(obsFull, n, 3, nl), targetFull.channel_weight};
         const double span = 0.85 / levels;
         const FitOutcome o = fitLevel(tl, cols, Dl, colours, model0, fs, L, since(ts), [&](const ConvergencePoint& cp) {
@@ -375,11 +394,7 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     model.direct_emission = colours.direct_emission;
     FaceOnMaps fin = full;
     fin.D = D;
-    {
-        ShapeOptions sd = so;
-        sd.depth = opt.depth;
-        cols = buildColumns(fin, sd);
-    }
+    cols = colsFull;
     R.volume = buildVolume(fin, cols, so, model);
     stages["volume"] = since(ts);
 

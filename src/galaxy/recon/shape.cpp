@@ -147,6 +147,40 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
     const glm::vec3 offD(off(rng), off(rng), off(rng)), offS(off(rng), off(rng), off(rng));
     const bool haveB = !maps.B.empty();
 
+    // The noise is smooth on the voxel scale, so it is evaluated on a lattice of spacing noise_scale / 8
+    // (finer than its highest octave's features by 2) and interpolated trilinearly; directly where the
+    // voxels are coarser than that lattice.
+    const double sp = opt.noise_scale_kpc / 8.0;
+    const bool lattice = l < sp;
+    const double halfXY = 0.5 * n * l + sp, halfZ = 0.5 * nz * l + sp;
+    const int lx = lattice ? int(std::ceil(2 * halfXY / sp)) + 2 : 0, lz = lattice ? int(std::ceil(2 * halfZ / sp)) + 2 : 0;
+    std::vector<float> latD, latS;
+    const auto noiseAt = [&](const glm::vec3& q, const glm::vec3& o, double amp) {
+        return std::max(0.05, 1.0 + amp * fbm(q / float(opt.noise_scale_kpc) + o, 3));
+    };
+    if (lattice) {
+        latD.resize(size_t(lx) * lx * lz);
+        latS.resize(latD.size());
+        tbb::parallel_for(0, lx, [&](int a) {
+            for (int b = 0; b < lx; ++b)
+                for (int cz = 0; cz < lz; ++cz) {
+                    const glm::vec3 q(float(-halfXY + a * sp), float(-halfXY + b * sp), float(-halfZ + cz * sp));
+                    const size_t idx = (size_t(a) * lx + b) * lz + cz;
+                    latD[idx] = float(noiseAt(q, offD, opt.dust_noise));
+                    latS[idx] = float(noiseAt(q, offS, opt.star_noise));
+                }
+        });
+    }
+    const auto sampleLattice = [&](const std::vector<float>& lat, const glm::dvec3& q) {
+        const double u = (q.x + halfXY) / sp, v = (q.y + halfXY) / sp, w = (q.z + halfZ) / sp;
+        const int a = std::clamp(int(u), 0, lx - 2), b = std::clamp(int(v), 0, lx - 2), cz = std::clamp(int(w), 0, lz - 2);
+        const double fu = u - a, fv = v - b, fw = w - cz;
+        const auto at = [&](int da, int db, int dc) { return double(lat[(size_t(a + da) * lx + (b + db)) * lz + (cz + dc)]); };
+        const auto lerp = [](double x, double y, double f) { return x + (y - x) * f; };
+        return lerp(lerp(lerp(at(0, 0, 0), at(0, 0, 1), fw), lerp(at(0, 1, 0), at(0, 1, 1), fw), fv),
+                    lerp(lerp(at(1, 0, 0), at(1, 0, 1), fw), lerp(at(1, 1, 0), at(1, 1, 1), fw), fv), fu);
+    };
+
     tbb::parallel_for(0, n, [&](int j) {
         std::vector<double> gd(nz), gs(nz), gb(nz);
         for (int i = 0; i < n; ++i) {
@@ -158,8 +192,8 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
             for (int k = 0; k < nz; ++k) {
                 const double z = zCentre(k, nz, l);
                 const glm::vec3 q(float(p.x), float(p.y), float(z));
-                const double nd = std::max(0.05, 1.0 + opt.dust_noise * fbm(q / float(opt.noise_scale_kpc) + offD, 3));
-                const double ns = std::max(0.05, 1.0 + opt.star_noise * fbm(q / float(opt.noise_scale_kpc) + offS, 3));
+                const double nd = lattice ? sampleLattice(latD, glm::dvec3(p.x, p.y, z)) : noiseAt(q, offD, opt.dust_noise);
+                const double ns = lattice ? sampleLattice(latS, glm::dvec3(p.x, p.y, z)) : noiseAt(q, offS, opt.star_noise);
                 gd[k] = std::exp(-std::abs(z) / opt.dust_height_kpc) * nd;
                 gs[k] = std::exp(-std::abs(z) / opt.star_height_kpc) * ns;
                 gb[k] = H > 0.0 ? std::sqrt(std::max(0.0, 1.0 - (z / H) * (z / H))) : 0.0;
@@ -206,22 +240,27 @@ GalaxyVolume buildVolume(const FaceOnMaps& maps, const ShapeColumns& cols, const
     const openvdb::CoordBBox box(openvdb::Coord(-n / 2, -n / 2, -nz / 2), openvdb::Coord(n - n / 2 - 1, n - n / 2 - 1, nz - nz / 2 - 1));
     using Dense = openvdb::tools::Dense<float, openvdb::tools::LayoutZYX>;
     Dense kappa(box, 0.0f), light(box, 0.0f);
-    float kPeak = 0, lPeak = 0;
-    for (int j = 0; j < n; ++j)
+    // LayoutZYX: z varies fastest, so a voxel column is contiguous in the dense buffers.
+    float* kd = kappa.data();
+    float* ld = light.data();
+    const size_t xs = kappa.xStride(), ys = kappa.yStride();
+    tbb::parallel_for(0, n, [&](int j) {
         for (int i = 0; i < n; ++i) {
             const size_t t = size_t(j) * n + i;
             const float* w = cols.wColumn(t);
             const float* L = cols.LColumn(t);
-            const openvdb::Coord base(i - n / 2, n / 2 - 1 - j, -nz / 2);
+            const size_t off = size_t(i) * xs + size_t(n - 1 - j) * ys; // index x = i - n/2, y = n/2 - 1 - j
             for (int k = 0; k < nz; ++k) {
-                const openvdb::Coord ijk = base.offsetBy(0, 0, k);
-                const float kv = maps.D[t] * w[k];
-                kappa.setValue(ijk, kv);
-                light.setValue(ijk, L[k]);
-                kPeak = std::max(kPeak, kv);
-                lPeak = std::max(lPeak, L[k]);
+                kd[off + k] = maps.D[t] * w[k];
+                ld[off + k] = L[k];
             }
         }
+    });
+    float kPeak = 0, lPeak = 0;
+    for (size_t q = 0; q < kappa.valueCount(); ++q) {
+        kPeak = std::max(kPeak, kd[q]);
+        lPeak = std::max(lPeak, ld[q]);
+    }
     const auto sparsify = [&](Dense& d, float peak) {
         const float cut = float(opt.active_fraction) * peak;
         for (size_t q = 0; q < d.valueCount(); ++q)

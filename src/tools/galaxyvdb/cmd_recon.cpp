@@ -107,6 +107,8 @@ void addReconCommand(CLI::App& app, Runner& run)
         r.preprocess.remove_stars = !o->keepStars;
         auto& dp = r.preprocess.deproject;
         dp.max_inclination_deg = o->maxIncl;
+        dp.limit_name = "--max-inclination DEG";
+        dp.override_name = "--inclination DEG";
         dp.q0 = o->q0;
         if (o->inclination >= 0) dp.inclination_deg = o->inclination;
         if (o->pa >= 0) dp.pa_deg = o->pa;

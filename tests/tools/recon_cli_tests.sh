@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# galaxyvdb recon end to end: the output folder is complete and valid; bad input gives a clear error
+# naming the file, a non-zero exit, and no output (an existing output folder is left as it was).
+# Usage: recon_cli_tests.sh GALAXYVDB SCRATCH_DIR
+set -u
+bin=$1; dir=$2
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
+pass=0; fail=0
+ok()   { pass=$((pass+1)); }
+bad()  { fail=$((fail+1)); echo "FAIL: $*"; }
+expect_error() {
+  local name=$1 pattern=$2; shift 2
+  local before after
+  before=$(find . -path ./stamp -prune -o ! -name out.txt ! -name err.txt -print | sort)
+  if "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
+  after=$(find . -path ./stamp -prune -o ! -name out.txt ! -name err.txt -print | sort)
+  grep -qE -- "$pattern" err.txt || { bad "$name: stderr '$(cat err.txt)' lacks /$pattern/"; return; }
+  [ "$before" = "$after" ] || { bad "$name: left files: $(comm -13 <(echo "$before") <(echo "$after"))"; return; }
+  ok
+}
+touch stamp
+
+"$bin" recon --help >/dev/null 2>&1 && ok || bad "recon --help"
+# A synthetic galaxy seen at 45 degrees, as an 8-bit sRGB picture (linearised through OCIO on input).
+"$bin" synth -o g.vdb --resolution 64 --table-photons 2000 >/dev/null 2>&1 || bad "synth"
+"$bin" render g.vdb -o v.exr --png v.png --inclination 45 --roll -20 --width 128 --height 128 -q || bad "render"
+"$bin" recon --visible v.png -o out --quality draft --map-res 32 >recon.log 2>&1 && ok || { bad "recon: $(tail -3 recon.log)"; }
+for f in galaxy.vdb fit.json report.html deprojected.exr render_initial.exr render_final.exr residual.exr dust_map.exr \
+         star_map.exr render_60.exr input.png render.png difference.png dust.png render_60.png; do
+  [ -s "out/$f" ] && ok || bad "recon output $f missing"
+done
+grep -q "recon: fit" recon.log && ok || bad "recon progress lines"
+"$bin" info out/galaxy.vdb --json > info.json && /usr/bin/python3 - <<'PY' && ok || bad "recon outputs: galaxy.vdb or fit.json content"
+import json, sys
+info = json.load(open("info.json"))
+fit = json.load(open("out/fit.json"))
+assert info["galaxy_volume"]["valid"], info
+for k in ("ssd", "psnr_db", "iterations", "objective_evaluations", "column_marches", "convergence"):
+    assert k in fit["fit"], k
+for k in ("center_px", "position_angle_deg", "position_angle_convention", "axis_ratio", "inclination_deg"):
+    assert k in fit["deprojection"], k
+assert abs(fit["deprojection"]["inclination_deg"] - 45) < 4, fit["deprojection"]
+assert abs(fit["deprojection"]["position_angle_deg"] - 20) < 5, fit["deprojection"]
+assert min(fit["fit"]["psnr_db"]) > 30, fit["fit"]["psnr_db"]
+for k in ("read", "preprocess", "fit", "volume", "render", "total"):
+    assert k in fit["wall_seconds"], k
+assert fit["active_voxels"]["density"] > 0 and fit["vdb_file_bytes"] > 0
+PY
+grep -q "<svg" out/report.html && grep -q "difference.png" out/report.html && ok || bad "report.html figures"
+rm -f out.txt err.txt
+
+# Bad input: each a clear error naming the file, no output, and the existing out/ untouched.
+sum_before=$(cd out && sha1sum * | sha1sum)
+oiiotool --create 64x64 3 -d uint8 -o zero.png
+oiiotool --pattern noise:type=uniform:min=0:max=1 64x64 3 -d uint8 -o noise.png
+oiiotool --pattern constant:color=0.5,0.5,0.5 100x80 3 -d uint8 -o small.png
+echo "not an image" > text.png
+"$bin" render g.vdb -o edge.exr --inclination 88 --width 128 --height 128 -q
+expect_error "all-zero image" "zero.png" "$bin" recon --visible zero.png -o out2 -q
+expect_error "no galaxy" "noise.png.*(galaxy|signal)" "$bin" recon --visible noise.png -o out2 -q
+expect_error "bands of different sizes" "small.png" "$bin" recon --visible v.png --stars small.png -o out2 -q
+expect_error "unreadable file" "text.png" "$bin" recon --visible text.png -o out2 -q
+expect_error "missing file" "nope.png" "$bin" recon --visible nope.png -o out2 -q
+expect_error "edge-on beyond the limit" "80.*--(max-)?inclination|--(max-)?inclination.*80" "$bin" recon --visible edge.exr -o out2 -q
+expect_error "bad centre" "--center" "$bin" recon --visible v.png --center 12 -o out2 -q
+expect_error "bad quality" "quality" "$bin" recon --visible v.png --quality best -o out2 -q
+expect_error "failure over an existing output" "zero.png" "$bin" recon --visible zero.png -o out -q
+[ "$(cd out && sha1sum * | sha1sum)" = "$sum_before" ] && ok || bad "existing output changed by a failed run"
+ls -a | grep -q "\.tmp-" && bad "temporary folder left behind" || ok
+
+echo "recon CLI: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]
