@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The main job: set up, build, and run galaxyvdb on the bundled sample. Until the reconstruction
-# lands, the sample is the synthetic galaxy: make it, then render it face-on and at 60 degrees to
-# linear EXR and display-referred PNG (through the project's OpenColorIO config) in out/demo/.
+# The main job: set up, build, and reconstruct the bundled sample, the M81 photograph in tests/data/m81
+# (credits there), into out/demo/m81/: galaxy.vdb (sparse OpenVDB dust and star-light grids), the EXR
+# maps, fit.json and report.html (open it in a browser). Then a perspective view of the volume at 65 deg
+# through the reference ray-marcher. Nothing interactive opens.
 # Usage: bash pipeline/demo.sh [OUT_DIR]
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
@@ -10,8 +11,8 @@ galaxyvdb_install
 galaxyvdb_build -DGALAXYVDB_BUILD_TESTS=OFF
 bin=$GALAXYVDB_BUILD/src/galaxyvdb
 mkdir -p "$out"
-"$bin" synth -o "$out/synthetic_galaxy.vdb" --seed 1 --resolution 256
-"$bin" info "$out/synthetic_galaxy.vdb"
-"$bin" render "$out/synthetic_galaxy.vdb" -o "$out/face_on.exr" --png "$out/face_on.png"
-"$bin" render "$out/synthetic_galaxy.vdb" -o "$out/inclined_60.exr" --png "$out/inclined_60.png" --inclination 60
-echo "galaxyvdb demo: wrote $out/{synthetic_galaxy.vdb,face_on.exr,face_on.png,inclined_60.exr,inclined_60.png}"
+"$bin" recon --visible "$GALAXYVDB_ROOT/tests/data/m81/m81-vasey.png" -o "$out/m81" --quality standard
+"$bin" info "$out/m81/galaxy.vdb"
+"$bin" render "$out/m81/galaxy.vdb" -o "$out/m81_perspective_65.exr" --png "$out/m81_perspective_65.png" \
+    --camera perspective --inclination 65 --azimuth 20 --distance 32 --fov 50 --width 768 --height 512 -q
+echo "galaxyvdb demo: wrote $out/m81/ (galaxy.vdb, fit.json, report.html, EXR maps) and $out/m81_perspective_65.{exr,png}"
