@@ -9,6 +9,7 @@
 #include "galaxy/vdb/volume_io.h"
 #include "test_util.h"
 
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,7 +23,7 @@ namespace {
 
 // A synthetic galaxy seen at a known inclination and position angle, with its star light on the same grid.
 struct SyntheticObservation {
-    std::string visible, stars;
+    std::string visible, stars, dust;
     double inclination = 50.0, pa = 30.0;
 };
 
@@ -49,6 +50,12 @@ const SyntheticObservation& observation()
         stars.model.star_color = glm::vec3(1.0f);
         ob.stars = dir + "/stars.exr";
         writeExr(ob.stars, RayMarcher(stars).render(Camera(cam, b)), false);
+        // "Dust emission": the dust itself glowing, no extinction (what an 8/24 um image shows).
+        GalaxyVolume glow = stars;
+        glow.illumination = g.volume.density->deepCopy();
+        glow.illumination->setName("illumination");
+        ob.dust = dir + "/dust.exr";
+        writeExr(ob.dust, RayMarcher(glow).render(Camera(cam, b)), false);
         return ob;
     }();
     return o;
@@ -264,4 +271,44 @@ TEST(Recon, BadInputIsAClearError)
     o.dust = {observation().stars};
     o.dust_weights = {1.0, 2.0};
     expectError(o, "dust weight");
+}
+
+TEST(Recon, DustBandGivesABetterStartThanTheColourExcess)
+{
+    // The multi-band path: a dust image on the same grid initialises D; its initial render is closer to
+    // the input than the colour-excess guess, and the fit still reaches the same quality.
+    ReconOptions o = syntheticOptions();
+    o.dust = {observation().dust};
+    const ReconResult r = reconstruct(o);
+    const ReconResult& ce = syntheticRecon();
+    EXPECT_NE(r.report["bands"]["initial_dust"].get<std::string>().find("dust bands"), std::string::npos);
+    EXPECT_NE(ce.report["bands"]["initial_dust"].get<std::string>().find("colour excess"), std::string::npos);
+    const glm::dvec3 pd = psnr(r.render_initial, r.deprojected), pc = psnr(ce.render_initial, ce.deprojected);
+    std::printf("initial PSNR (G): dust band %.2f dB, colour excess %.2f dB; final %.2f dB\n", pd.y, pc.y,
+                r.report["fit"]["psnr_db"][1].get<double>());
+    EXPECT_GT(pd.y, pc.y);
+    for (int c = 0; c < 3; ++c) EXPECT_GE(r.report["fit"]["psnr_db"][c].get<double>(), 40.0);
+}
+
+TEST(Recon, SingleBandVisibleFitsOneChannelWithAGreyStarColour)
+{
+    // A monochrome visible image (the G channel of the observation): PSNR only for G, a grey star colour.
+    ImageRGB img = readExr(observation().visible);
+    const std::string path = test::scratchDir("recon_mono") + "/v.exr";
+    {
+        std::vector<float> g(size_t(img.width) * img.height);
+        for (size_t q = 0; q < g.size(); ++q) g[q] = img.rgb[3 * q + 1];
+        auto out = OIIO::ImageOutput::create(path);
+        ASSERT_TRUE(out && out->open(path, OIIO::ImageSpec(img.width, img.height, 1, OIIO::TypeDesc::FLOAT)));
+        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, g.data()));
+        out->close();
+    }
+    ASSERT_EQ(readBand(path).channels, 1);
+    ReconOptions o = syntheticOptions();
+    o.visible = path;
+    const ReconResult r = reconstruct(o);
+    const glm::vec3 s = r.volume.model.star_color;
+    EXPECT_EQ(s.x, s.y);
+    EXPECT_EQ(s.z, s.y);
+    EXPECT_GE(r.report["fit"]["psnr_db"][1].get<double>(), 35.0);
 }

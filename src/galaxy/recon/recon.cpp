@@ -49,7 +49,8 @@ glm::dvec3 psnr(const ImageRGB& a, const ImageRGB& ref)
             se += double(x - r) * (x - r);
             ++cnt;
         }
-        const double mse = cnt ? se / cnt : 0.0;
+        if (cnt == 0) { out[ch] = std::numeric_limits<double>::quiet_NaN(); continue; }
+        const double mse = se / cnt;
         out[ch] = mse > 0 ? 10.0 * std::log10(peak * peak / mse) : std::numeric_limits<double>::infinity();
     }
     return out;
@@ -380,6 +381,7 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
         D = o.D;
         colours = o.colours;
         colours.star_color = glm::max(colours.star_color, glm::vec3(0.0f));
+        if (mono) colours.star_color = glm::vec3(colours.star_color.y); // a single band says nothing of colour: grey
         colours.direct_emission = std::max(0.0, colours.direct_emission);
     }
     total.D = D;
@@ -462,8 +464,8 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
                 {"map_res", n},
                 {"levels", levels},
                 {"depth_voxels", cols.nz},
-                {"ssd", {ssd.x, ssd.y, ssd.z}},
-                {"psnr_db", {p.x, p.y, p.z}},
+                {"ssd", mono ? nlohmann::json{nullptr, ssd.y, nullptr} : nlohmann::json{ssd.x, ssd.y, ssd.z}},
+                {"psnr_db", mono ? nlohmann::json{nullptr, p.y, nullptr} : nlohmann::json{p.x, p.y, p.z}},
                 {"ssd_units", "visible image normalised by its 99.9th luminance percentile"},
                 {"objective_start", total.objective_start},
                 {"objective", total.objective},
@@ -504,8 +506,8 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     pv["star_light_source"] = starSource;
     pv["initial_dust_source"] = dustSource;
     pv["deprojection"] = j["deprojection"].dump();
-    pv["fit_psnr_db"] = nlohmann::json({p.x, p.y, p.z}).dump();
-    pv["fit_ssd"] = nlohmann::json({ssd.x, ssd.y, ssd.z}).dump();
+    pv["fit_psnr_db"] = j["fit"]["psnr_db"].dump();
+    pv["fit_ssd"] = j["fit"]["ssd"].dump();
     pv["fit_mode"] = j["fit"]["mode"];
     pv["quality"] = toString(opt.quality);
     pv["seed"] = std::to_string(so.seed);

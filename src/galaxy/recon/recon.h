@@ -81,7 +81,8 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
 void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display = {});
 
 /// PSNR (dB) of `a` against reference `ref` per channel over pixels finite in both: 10 log10(peak^2 / MSE),
-/// peak = the reference channel's maximum. Infinity for identical images.
+/// peak = the reference channel's maximum. Infinity for identical images, NaN for a channel with no
+/// finite pixel (the unused channels of a single-band fit).
 glm::dvec3 psnr(const ImageRGB& a, const ImageRGB& ref);
 
 } // namespace galaxy

@@ -219,9 +219,12 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
         h << "<h2>Convergence</h2>\n" << svgConvergence(fit["convergence"]);
         h << "<h2>Numbers</h2>\n<table>\n";
         const auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << v << "</td></tr>\n"; };
-        row("PSNR (R, G, B)", fmt(fit["psnr_db"][0].get<double>(), "%.2f") + ", " + fmt(fit["psnr_db"][1].get<double>(), "%.2f") + ", " +
-                                  fmt(fit["psnr_db"][2].get<double>(), "%.2f") + " dB");
-        row("SSD (R, G, B)", fmt(fit["ssd"][0].get<double>()) + ", " + fmt(fit["ssd"][1].get<double>()) + ", " + fmt(fit["ssd"][2].get<double>()));
+        const auto num = [](const nlohmann::json& v, const char* f) {
+            return v.is_null() || std::isnan(v.get<double>()) ? std::string("&ndash;") : fmt(v.get<double>(), f);
+        };
+        row("PSNR (R, G, B)", num(fit["psnr_db"][0], "%.2f") + ", " + num(fit["psnr_db"][1], "%.2f") + ", " +
+                                  num(fit["psnr_db"][2], "%.2f") + " dB");
+        row("SSD (R, G, B)", num(fit["ssd"][0], "%.4g") + ", " + num(fit["ssd"][1], "%.4g") + ", " + num(fit["ssd"][2], "%.4g"));
         row("mode, quality", fit["mode"].get<std::string>() + ", " + fit["quality"].get<std::string>());
         row("map, levels, depth", std::to_string(n) + "&#178;, " + std::to_string(fit["levels"].get<int>()) + ", " +
                                       std::to_string(fit["depth_voxels"].get<int>()) + " voxels");

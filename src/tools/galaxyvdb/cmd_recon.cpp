@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -60,6 +61,20 @@ std::array<double, 2> parseCentre(const std::string& s)
     } catch (const std::exception&) {
         throw galaxy::InputError("--center expects X,Y in input pixels, got '" + s + "'");
     }
+}
+
+// "44.81/51.84/43.82", or just the G value for a single-band fit (R and B are null in fit.json).
+std::string psnrText(const nlohmann::json& p)
+{
+    const auto missing = [](const nlohmann::json& v) { return v.is_null() || std::isnan(v.get<double>()); };
+    char buf[64];
+    if (missing(p[0]) || missing(p[2])) {
+        if (missing(p[1])) return "n/a";
+        std::snprintf(buf, sizeof buf, "%.2f (single band)", p[1].get<double>());
+        return buf;
+    }
+    std::snprintf(buf, sizeof buf, "%.2f/%.2f/%.2f", p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+    return buf;
 }
 
 } // namespace
@@ -124,9 +139,9 @@ void addReconCommand(CLI::App& app, Runner& run)
             const auto& f = res.report["fit"];
             const auto& g = res.report["deprojection"];
             std::fprintf(stderr,
-                         "recon: %s: inclination %.1f deg, PA %.1f deg, map %d^2, PSNR %.2f/%.2f/%.2f dB, %.1f s -> %s/report.html\n",
+                         "recon: %s: inclination %.1f deg, PA %.1f deg, map %d^2, PSNR %s dB, %.1f s -> %s/report.html\n",
                          o->r.visible.c_str(), g["inclination_deg"].get<double>(), g["position_angle_deg"].get<double>(), res.n,
-                         f["psnr_db"][0].get<double>(), f["psnr_db"][1].get<double>(), f["psnr_db"][2].get<double>(),
+                         psnrText(f["psnr_db"]).c_str(),
                          res.report["wall_seconds"]["total"].get<double>(), o->out.c_str());
         }
         return 0;
