@@ -28,7 +28,8 @@ add_test(NAME Cli.ErrorsAndOutputs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/cli_tmp)
 
 add_test(NAME Cli.ReconEndToEnd
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/recon_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/recon_cli_tmp)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/recon_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/recon_cli_tmp
+          ${PROJECT_SOURCE_DIR}/tests/data)
 
 # The shipped colour config passes ociocheck.
 find_program(OCIOCHECK ociocheck REQUIRED)

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # galaxyvdb recon end to end: the output folder is complete and valid; bad input gives a clear error
 # naming the file, a non-zero exit, and no output (an existing output folder is left as it was).
-# Usage: recon_cli_tests.sh GALAXYVDB SCRATCH_DIR
+# Usage: recon_cli_tests.sh GALAXYVDB SCRATCH_DIR TEST_DATA_DIR
 set -u
-bin=$1; dir=$2
+bin=$1; dir=$2; data=$3
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
 pass=0; fail=0
 ok()   { pass=$((pass+1)); }
@@ -67,6 +67,13 @@ expect_error "bad quality" "quality" "$bin" recon --visible v.png --quality best
 expect_error "failure over an existing output" "zero.png" "$bin" recon --visible zero.png -o out -q
 [ "$(cd out && sha1sum * | sha1sum)" = "$sum_before" ] && ok || bad "existing output changed by a failed run"
 ls -a | grep -q "\.tmp-" && bad "temporary folder left behind" || ok
+
+# Interrupted (SIGINT, as Ctrl-C) in the middle of the bundled M81's reconstruction: an error, no output
+# folder and no temporary folder.
+"$bin" recon --visible "$data/m81/m81-vasey.png" -o intr -q 2>intr.err & pid=$!
+sleep 3; kill -INT $pid; wait $pid; rc=$?
+[ $rc -ne 0 ] && grep -q "interrupted" intr.err && ok || bad "interrupt: rc $rc, stderr '$(cat intr.err)'"
+[ ! -e intr ] && ! ls -a | grep -q "\.intr\." && ok || bad "interrupt left output: $(ls -a | grep intr)"
 
 echo "recon CLI: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

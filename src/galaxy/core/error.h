@@ -27,4 +27,10 @@ public:
     using Error::Error;
 };
 
+/// Long work stopped on request (e.g. Ctrl-C); whatever it was writing has been removed.
+class Cancelled : public Error {
+public:
+    Cancelled() : Error("interrupted; no output written") {}
+};
+
 } // namespace galaxy

@@ -236,7 +236,7 @@ FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std
         ss.threads = s.threads;
         const SeparableResult r = minimizeSeparable(sp, x, ss, [&](const IterationReport& it) {
             record(it.iteration, it.f);
-            return true;
+            return !(s.cancel && s.cancel->load());
         });
         x = r.x;
         out.objective = r.f;
@@ -250,7 +250,7 @@ FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std
         ps.steps = steps;
         const FitResult r = minimizeDense(sp, x, ps, [&](const IterationReport& it) {
             record(it.iteration, it.f);
-            return true;
+            return !(s.cancel && s.cancel->load());
         });
         x = r.x;
         out.objective = r.f;
@@ -258,6 +258,7 @@ FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std
         out.objective_evaluations += r.evaluations;
         out.status = toString(r.status);
     }
+    if (s.cancel && s.cancel->load()) throw Cancelled();
     out.D.resize(nn);
     for (size_t q = 0; q < nn; ++q) out.D[q] = float(std::max(0.0, x[q]));
     out.colours.star_color = glm::vec3(float(x[nn]), float(x[nn + 1]), float(x[nn + 2]));

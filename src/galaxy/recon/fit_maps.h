@@ -27,6 +27,7 @@
 
 #include <glm/vec3.hpp>
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -65,6 +66,7 @@ struct FitSettings {
     double penalty = 10.0;     ///< penalty weight per texel (colour penalties are scaled by the texel count)
     bool dense_cache = false;  ///< dense mode: re-march only texels whose D changed (false: every pixel, as the paper)
     int threads = 0;
+    const std::atomic<bool>* cancel = nullptr; ///< set (e.g. from a signal handler) to stop; fitLevel throws Cancelled
 };
 
 struct ConvergencePoint {

@@ -170,6 +170,7 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     const auto since = [&](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
     nlohmann::json stages = nlohmann::json::object();
     const auto report = [&](const std::string& stage, double f, const std::string& detail = {}) {
+        if (opt.cancel && opt.cancel->load()) throw Cancelled();
         if (progress) progress({stage, f, detail});
     };
     std::unique_ptr<tbb::global_control> limit;
@@ -344,6 +345,7 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     fs.d_tol = ps.d_tol;
     fs.t_min = opt.t_min;
     fs.threads = opt.threads;
+    fs.cancel = opt.cancel;
     FitOutcome total;
     std::vector<float> D = D0;
     ColourParams colours = c0;

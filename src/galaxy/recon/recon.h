@@ -26,6 +26,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <atomic>
 #include <functional>
 #include <string>
 #include <vector>
@@ -52,6 +53,7 @@ struct ReconOptions {
     bool dense = false;                  ///< the paper-faithful dense Powell, one level (meant for map_res <= 32)
     int threads = 0;
     double t_min = 1e-4;
+    const std::atomic<bool>* cancel = nullptr; ///< set to stop (reconstruct throws Cancelled)
 };
 
 struct ReconProgress {
@@ -78,7 +80,9 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
 /// Writes dir/galaxy.vdb, the EXR maps (deprojected, render_initial, render_final, residual, dust_map,
 /// star_map), fit.json and report.html with its PNG figures. Everything is written into a temporary
 /// sibling folder that replaces `dir` only when complete; on failure `dir` is left as it was.
-void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display = {});
+/// `cancel`, when set during the write, stops it (Cancelled) and removes the temporary folder.
+void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display = {},
+                       const std::atomic<bool>* cancel = nullptr);
 
 /// PSNR (dB) of `a` against reference `ref` per channel over pixels finite in both: 10 log10(peak^2 / MSE),
 /// peak = the reference channel's maximum. Infinity for identical images, NaN for a channel with no

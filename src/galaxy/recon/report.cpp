@@ -154,8 +154,12 @@ void writeText(const fs::path& p, const std::string& text)
 
 } // namespace
 
-void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display)
+void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display,
+                       const std::atomic<bool>* cancel)
 {
+    const auto check = [&] {
+        if (cancel && cancel->load()) throw Cancelled();
+    };
     const fs::path target = fs::path(dir).lexically_normal();
     const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
     std::error_code ec;
@@ -167,33 +171,48 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
     if (ec) throw IoError(tmp.string(), "cannot create: " + ec.message());
     try {
         const int n = r.n;
+        check();
         writeVolume((tmp / "galaxy.vdb").string(), r.volume);
         const ImageAttributes attrs{{"source", "galaxyvdb recon"}};
+        check();
         writeExr((tmp / "deprojected.exr").string(), finite(r.deprojected), false, attrs);
+        check();
         writeExr((tmp / "render_initial.exr").string(), r.render_initial, false, attrs);
+        check();
         writeExr((tmp / "render_final.exr").string(), r.render_final, false, attrs);
+        check();
         writeExr((tmp / "residual.exr").string(), finite(r.residual), false, attrs);
+        check();
         writeExr((tmp / "render_60.exr").string(), r.render_60, false, attrs);
+        check();
         writeExr((tmp / "dust_map.exr").string(), grey(r.D, n), false, {{"source", "galaxyvdb recon"}, {"unit", "V-band face-on optical depth"}});
+        check();
         writeExr((tmp / "star_map.exr").string(), grey(r.S, n), false, {{"source", "galaxyvdb recon"}, {"unit", "face-on star light (normalised)"}});
 
         // Figures: input and render with one exposure, so they compare.
         DisplayOptions d = display;
         d.exposure_stops = autoExposureStops(finite(r.deprojected)) + display.exposure_stops;
+        check();
         writeDisplayPng((tmp / "input.png").string(), finite(r.deprojected), d);
+        check();
         writeDisplayPng((tmp / "render.png").string(), r.render_final, d);
+        check();
         writeDisplayPng((tmp / "render_initial.png").string(), r.render_initial, d);
         DisplayOptions d60 = display;
         d60.exposure_stops = autoExposureStops(r.render_60) + display.exposure_stops;
+        check();
         writeDisplayPng((tmp / "render_60.png").string(), r.render_60, d60);
         DisplayOptions plain = display;
         plain.exposure_stops = 0;
         double resScale = 0, dustScale = 0;
+        check();
         writeDisplayPng((tmp / "difference.png").string(), divergingResidual(r.residual, resScale), plain);
+        check();
         writeDisplayPng((tmp / "dust.png").string(), dustRamp(r.D, n, dustScale), plain);
 
         nlohmann::json j = r.report;
         j["vdb_file_bytes"] = std::uintmax_t(fs::file_size(tmp / "galaxy.vdb"));
+        check();
         writeText(tmp / "fit.json", j.dump(2) + "\n");
 
         const auto& fit = j["fit"];
@@ -247,11 +266,13 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
         row("wall time (s)", fmt(j["wall_seconds"]["total"].get<double>(), "%.2f"));
         h << "</table>\n<p>Files: <a href='galaxy.vdb'>galaxy.vdb</a>, <a href='fit.json'>fit.json</a>, EXR maps (deprojected, "
              "render_initial, render_final, residual, render_60, dust_map, star_map).</p>\n</body></html>\n";
+        check();
         writeText(tmp / "report.html", h.str());
     } catch (...) {
         fs::remove_all(tmp, ec);
         throw;
     }
+    check();
     // Swap the finished folder in; an existing one is replaced only now.
     const fs::path old = parent / ("." + target.filename().string() + ".old-" + std::to_string(::getpid()));
     const bool had = fs::exists(target);

@@ -6,7 +6,9 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -77,6 +79,10 @@ std::string psnrText(const nlohmann::json& p)
     return buf;
 }
 
+// Ctrl-C / SIGTERM: the library stops at its next check and removes what it was writing.
+std::atomic<bool> gCancel{false};
+extern "C" void onSignal(int) { gCancel.store(true); }
+
 } // namespace
 
 void addReconCommand(CLI::App& app, Runner& run)
@@ -129,12 +135,15 @@ void addReconCommand(CLI::App& app, Runner& run)
         if (o->pa >= 0) dp.pa_deg = o->pa;
         if (!o->centre.empty()) dp.centre = parseCentre(o->centre);
         limitThreads(r.threads);
+        r.cancel = &gCancel;
+        std::signal(SIGINT, onSignal);
+        std::signal(SIGTERM, onSignal);
         ReconProgressPrinter printer(o->quiet);
         galaxy::ReconResult res = galaxy::reconstruct(r, [&](const galaxy::ReconProgress& p) { printer(p); });
         res.volume.provenance["command_line"] = commandLine();
         galaxy::DisplayOptions d;
         d.config = o->ocio;
-        galaxy::writeReconOutputs(o->out, res, d);
+        galaxy::writeReconOutputs(o->out, res, d, &gCancel);
         if (!o->quiet) {
             const auto& f = res.report["fit"];
             const auto& g = res.report["deprojection"];
