@@ -3,21 +3,9 @@
 # file, a non-zero exit and no partial output. Usage: cli_tests.sh GALAXYVDB SCRATCH_DIR
 set -u
 bin=$1; dir=$2
+lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
-pass=0; fail=0
-ok()   { pass=$((pass+1)); }
-bad()  { fail=$((fail+1)); echo "FAIL: $*"; }
-# expect_error NAME PATTERN CMD...: non-zero exit, stderr matches PATTERN, no new files appear
-expect_error() {
-  local name=$1 pattern=$2; shift 2
-  local before after
-  before=$(find . -type f ! -name out.txt ! -name err.txt | sort)
-  if "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
-  after=$(find . -type f ! -name out.txt ! -name err.txt | sort)
-  grep -qE -- "$pattern" err.txt || { bad "$name: stderr '$(cat err.txt)' lacks /$pattern/"; return; }
-  [ "$before" = "$after" ] || { bad "$name: left files: $(comm -13 <(echo "$before") <(echo "$after"))"; return; }
-  ok
-}
+source "$lib"
 
 for c in synth render info table; do
   "$bin" $c --help >/dev/null 2>&1 && ok || bad "$c --help"
@@ -47,5 +35,4 @@ expect_error "info not a vdb" "galaxyvdb info: text.vdb: not a VDB file" "$bin" 
 head -c 3000 g.vdb > cut.vdb
 expect_error "render truncated" "cut.vdb: .*truncated" "$bin" render cut.vdb -o x.exr
 
-echo "$pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish "CLI"

@@ -4,21 +4,9 @@
 # Usage: recon_cli_tests.sh GALAXYVDB SCRATCH_DIR TEST_DATA_DIR
 set -u
 bin=$1; dir=$2; data=$3
+lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
-pass=0; fail=0
-ok()   { pass=$((pass+1)); }
-bad()  { fail=$((fail+1)); echo "FAIL: $*"; }
-expect_error() {
-  local name=$1 pattern=$2; shift 2
-  local before after
-  before=$(find . -path ./stamp -prune -o ! -name out.txt ! -name err.txt -print | sort)
-  if "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
-  after=$(find . -path ./stamp -prune -o ! -name out.txt ! -name err.txt -print | sort)
-  grep -qE -- "$pattern" err.txt || { bad "$name: stderr '$(cat err.txt)' lacks /$pattern/"; return; }
-  [ "$before" = "$after" ] || { bad "$name: left files: $(comm -13 <(echo "$before") <(echo "$after"))"; return; }
-  ok
-}
-touch stamp
+source "$lib"
 
 "$bin" recon --help >/dev/null 2>&1 && ok || bad "recon --help"
 # A synthetic galaxy seen at 45 degrees, as an 8-bit sRGB picture (linearised through OCIO on input).
@@ -75,5 +63,4 @@ sleep 3; kill -INT $pid; wait $pid; rc=$?
 [ $rc -ne 0 ] && grep -q "interrupted" intr.err && ok || bad "interrupt: rc $rc, stderr '$(cat intr.err)'"
 [ ! -e intr ] && ! ls -a | grep -q "\.intr\." && ok || bad "interrupt left output: $(ls -a | grep intr)"
 
-echo "recon CLI: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish "recon CLI"

@@ -206,6 +206,18 @@ FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std
         if (progress) progress(cp);
     };
 
+    const IterationCallback onIteration = [&](const IterationReport& it) {
+        record(it.iteration, it.f);
+        return !(s.cancel && s.cancel->load());
+    };
+    const auto take = [&](const FitResult& r, std::int64_t evaluations) {
+        x = r.x;
+        out.objective = r.f;
+        out.iterations = r.iterations;
+        out.objective_evaluations += evaluations;
+        out.status = toString(r.status);
+    };
+
     out.objective_start = pb.objective(x, true);
     record(0, out.objective_start);
     if (!s.dense) {
@@ -234,29 +246,15 @@ FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std
         ss.global.max_iterations = 20;
         ss.global.line.rel_tol = 1e-4;
         ss.threads = s.threads;
-        const SeparableResult r = minimizeSeparable(sp, x, ss, [&](const IterationReport& it) {
-            record(it.iteration, it.f);
-            return !(s.cancel && s.cancel->load());
-        });
-        x = r.x;
-        out.objective = r.f;
-        out.iterations = r.iterations;
-        out.objective_evaluations += r.objective_evaluations;
-        out.status = toString(r.status);
+        const SeparableResult r = minimizeSeparable(sp, x, ss, onIteration);
+        take(r, r.objective_evaluations);
     } else {
         PowellSettings ps;
         ps.ftol = s.ftol;
         ps.max_iterations = s.max_sweeps;
         ps.steps = steps;
-        const FitResult r = minimizeDense(sp, x, ps, [&](const IterationReport& it) {
-            record(it.iteration, it.f);
-            return !(s.cancel && s.cancel->load());
-        });
-        x = r.x;
-        out.objective = r.f;
-        out.iterations = r.iterations;
-        out.objective_evaluations += r.evaluations;
-        out.status = toString(r.status);
+        const FitResult r = minimizeDense(sp, x, ps, onIteration);
+        take(r, r.evaluations);
     }
     if (s.cancel && s.cancel->load()) throw Cancelled();
     out.D.resize(nn);

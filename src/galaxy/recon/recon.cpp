@@ -72,7 +72,7 @@ Preset preset(Quality q)
     switch (q) {
     case Quality::Draft: return {128, 1e-3, 6, 3e-3};
     case Quality::Standard: return {256, 5e-4, 12, 1e-3};
-    case Quality::Final: return {512, 1e-5, 30, 1e-4};
+    case Quality::Final: return {512, 2e-4, 20, 3e-4};
     }
     return {256, 1e-4, 12, 1e-3};
 }

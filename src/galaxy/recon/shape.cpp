@@ -2,6 +2,7 @@
 #include "galaxy/recon/shape.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/synth/noise.h"
 
 #include <openvdb/tools/Dense.h>
 #include <tbb/parallel_for.h>
@@ -15,17 +16,6 @@
 namespace galaxy {
 namespace {
 
-double fbm(const glm::vec3& p, int octaves)
-{
-    double s = 0.0, a = 0.5;
-    glm::vec3 q = p;
-    for (int o = 0; o < octaves; ++o) {
-        s += a * glm::perlin(q);
-        q *= 2.03f;
-        a *= 0.5;
-    }
-    return s; // about [-1, 1]
-}
 
 // Texel centre in kpc (x right, y up), the map centre at the origin.
 glm::dvec2 texelCentre(int i, int j, int n, double l)

@@ -1,6 +1,7 @@
 #include "galaxy/synth/synth.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/synth/noise.h"
 #include "galaxy/model/extinction.h"
 
 #include <glm/gtc/noise.hpp>
@@ -29,17 +30,6 @@ double armProfile(double r, double theta, int arms, double pitchRad, double phas
     return std::pow(c, sharpness);
 }
 
-double fbm(const glm::vec3& p, int octaves)
-{
-    double s = 0.0, a = 0.5;
-    glm::vec3 q = p;
-    for (int o = 0; o < octaves; ++o) {
-        s += a * glm::perlin(q);
-        q *= 2.03f;
-        a *= 0.5;
-    }
-    return s; // about [-1, 1]
-}
 
 } // namespace
 
