@@ -93,6 +93,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         double inclination = -1, pa = -1, maxIncl = 80.0, q0 = 0.2;
         std::uint64_t seed = 1;
         bool quiet = false, dense = false, keepStars = false;
+        std::string moments = "intensity";
     };
     auto o = std::make_shared<Opts>();
     CLI::App* c = app.add_subcommand("recon", "Reconstruct a 3D galaxy volume from images (analysis-by-synthesis)");
@@ -117,6 +118,8 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's)");
     c->add_flag("--dense", o->dense, "Paper-faithful dense Powell over all parameters (slow; use a coarse --map-res such as 16)");
     c->add_flag("--keep-stars", o->keepStars, "Do not remove foreground stars");
+    c->add_option("--moments", o->moments, "Shape measured from the 'intensity'-weighted light or the outer 'isophote' (region weight 1)")
+        ->capture_default_str();
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o] { run = [o] {
         galaxy::ReconOptions r = o->r;
@@ -126,6 +129,9 @@ void addReconCommand(CLI::App& app, Runner& run)
         r.input.colorspace = o->colorspace;
         r.input.config = o->ocio;
         r.preprocess.remove_stars = !o->keepStars;
+        if (o->moments != "intensity" && o->moments != "isophote")
+            throw galaxy::InputError("--moments must be 'intensity' or 'isophote', got '" + o->moments + "'");
+        r.preprocess.moments.isophote = o->moments == "isophote";
         auto& dp = r.preprocess.deproject;
         dp.max_inclination_deg = o->maxIncl;
         dp.limit_name = "--max-inclination DEG";
