@@ -11,6 +11,7 @@ GALAXYVDB_PACKAGES=(
   libglm-dev libtbb-dev libcli11-dev nlohmann-json3-dev
   libcfitsio-dev glslang-tools libgtest-dev libbenchmark-dev
   libepoxy-dev libegl-dev libglfw3-dev libegl-mesa0 libgl1-mesa-dri xvfb xauth
+  ffmpeg
 )
 
 galaxyvdb_install() {

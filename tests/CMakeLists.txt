@@ -27,6 +27,11 @@ add_test(NAME Shaders.FullscreenVertexShaderValidates COMMAND ${GLSLANG_VALIDATO
 add_test(NAME Cli.ErrorsAndOutputs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/cli_tmp)
 
+# Fly-bys and grading end to end: sequences, resuming, frame ranges, the domemaster overlay, OCIO.
+add_test(NAME Cli.FlybyAndGrade
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/flyby_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/flyby_cli_tmp)
+set_tests_properties(Cli.FlybyAndGrade PROPERTIES TIMEOUT 600)
+
 # The shipped colour config passes ociocheck.
 find_program(OCIOCHECK ociocheck REQUIRED)
 add_test(NAME Color.ConfigPassesOciocheck COMMAND ${OCIOCHECK} --iconfig ${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio)

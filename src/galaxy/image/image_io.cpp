@@ -8,6 +8,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -32,11 +33,12 @@ void writeWithOiio(const std::string& path, const OIIO::ImageSpec& spec, OIIO::T
 
 } // namespace
 
-void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs)
+void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs, bool dateTime)
 {
     OIIO::ImageSpec spec(img.width, img.height, 3, half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
     spec.channelnames = {"R", "G", "B"};
     spec.attribute("compression", "zip");
+    if (!dateTime) spec.attribute("DateTime", ""); // an empty value: OpenImageIO writes no DateTime
     for (const auto& [k, v] : attrs) spec.attribute("galaxyvdb:" + k, v);
     if (!half) {
         writeWithOiio(path, spec, OIIO::TypeDesc::FLOAT, img.rgb.data());
@@ -107,7 +109,27 @@ OCIO::ConstProcessorRcPtr displayProcessor(const DisplayOptions& opt)
             if (opt.view == v) found = true;
         }
         if (!found) throw InputError("OCIO display '" + opt.display + "' has no view '" + opt.view + "' (available: " + views + ")");
-        return config->getProcessor(src, opt.display.c_str(), opt.view.c_str(), OCIO::TRANSFORM_DIR_FORWARD);
+        if (opt.look.empty())
+            return config->getProcessor(src, opt.display.c_str(), opt.view.c_str(), OCIO::TRANSFORM_DIR_FORWARD);
+        if (!config->getLook(opt.look.c_str())) {
+            std::string looks;
+            for (int i = 0; i < config->getNumLooks(); ++i) looks += std::string(i ? ", " : "") + config->getLookNameByIndex(i);
+            throw InputError("OCIO config " + cfgPath + " has no look '" + opt.look + "' (available: " +
+                             (looks.empty() ? "none" : looks) + ")");
+        }
+        // The look in scene-linear, then the display/view (the view's own looks still apply).
+        auto look = OCIO::LookTransform::Create();
+        look->setSrc(src);
+        look->setDst(src);
+        look->setLooks(opt.look.c_str());
+        auto dv = OCIO::DisplayViewTransform::Create();
+        dv->setSrc(src);
+        dv->setDisplay(opt.display.c_str());
+        dv->setView(opt.view.c_str());
+        auto group = OCIO::GroupTransform::Create();
+        group->appendTransform(look);
+        group->appendTransform(dv);
+        return config->getProcessor(group);
     } catch (const OCIO::Exception& e) {
         throw IoError(cfgPath, std::string("OpenColorIO: ") + e.what());
     }
@@ -128,16 +150,41 @@ void applyDisplayTransform(ImageRGB& img, const DisplayOptions& opt)
 
 void writeDisplayPng(const std::string& path, const ImageRGB& img, const DisplayOptions& opt)
 {
+    writeDisplayImage(path, img, opt, 8);
+}
+
+void writeQuantized(const std::string& path, int width, int height, int channels, const std::vector<float>& values,
+                    int bits, const std::string& colorspace)
+{
+    if (bits != 8 && bits != 16) throw InputError(path + ": bit depth must be 8 or 16, got " + std::to_string(bits));
+    if (channels < 1 || channels > 4 || values.size() != size_t(width) * height * channels)
+        throw InputError(path + ": image buffer does not match its size");
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+    if (ext != ".png" && ext != ".tif" && ext != ".tiff")
+        throw InputError(path + ": display-referred images are written as .png, .tif or .tiff");
+    auto q = [](float v) { return std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f; };
+    OIIO::ImageSpec spec(width, height, channels, bits == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
+    if (channels == 4) spec.alpha_channel = 3;
+    spec.attribute("oiio:ColorSpace", colorspace);
+    if (ext != ".png") spec.attribute("compression", "zip");
+    if (bits == 8) {
+        std::vector<unsigned char> px(values.size());
+        for (size_t i = 0; i < px.size(); ++i) px[i] = (unsigned char)std::lround(q(values[i]) * 255.0f);
+        writeWithOiio(path, spec, OIIO::TypeDesc::UINT8, px.data());
+    } else {
+        std::vector<unsigned short> px(values.size());
+        for (size_t i = 0; i < px.size(); ++i) px[i] = (unsigned short)std::lround(double(q(values[i])) * 65535.0);
+        writeWithOiio(path, spec, OIIO::TypeDesc::UINT16, px.data());
+    }
+}
+
+void writeDisplayImage(const std::string& path, const ImageRGB& img, const DisplayOptions& opt, int bits)
+{
+    if (bits != 8 && bits != 16) throw InputError(path + ": bit depth must be 8 or 16, got " + std::to_string(bits));
     ImageRGB display = img;
     applyDisplayTransform(display, opt);
-    std::vector<unsigned char> bytes(display.rgb.size());
-    for (size_t i = 0; i < bytes.size(); ++i) {
-        const float v = std::isfinite(display.rgb[i]) ? std::clamp(display.rgb[i], 0.0f, 1.0f) : 0.0f;
-        bytes[i] = (unsigned char)std::lround(v * 255.0f);
-    }
-    OIIO::ImageSpec spec(img.width, img.height, 3, OIIO::TypeDesc::UINT8);
-    spec.attribute("oiio:ColorSpace", "sRGB");
-    writeWithOiio(path, spec, OIIO::TypeDesc::UINT8, bytes.data());
+    writeQuantized(path, img.width, img.height, 3, display.rgb, bits, opt.display);
 }
 
 } // namespace galaxy

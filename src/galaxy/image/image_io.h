@@ -1,6 +1,9 @@
 #pragma once
-// Linear RGB images and their files: scene-linear EXR through OpenImageIO, display-referred PNG
+// Linear RGB images and their files: scene-linear EXR through OpenImageIO, display-referred PNG/TIFF
 // through OpenColorIO (the project's config in pipeline/ocio/, or $OCIO). No hard-coded gamma.
+//
+//   galaxy::DisplayOptions d;  d.display = "Display P3"; d.view = "Filmic"; d.look = "High Contrast";
+//   galaxy::writeDisplayImage("out/frame_00001.png", galaxy::readExr("frame_00001.exr"), d, 16);
 #include <map>
 #include <string>
 #include <vector>
@@ -22,7 +25,10 @@ struct ImageRGB {
 using ImageAttributes = std::map<std::string, std::string>;
 
 /// Writes a linear EXR (half or float, zip). Half clamps to +-65504 first. Atomic (temp + rename).
-void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs = {});
+/// `dateTime` false leaves out the DateTime header OpenImageIO adds, so that writing the same image
+/// again gives the same bytes (resumable sequences).
+void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs = {},
+              bool dateTime = true);
 
 /// Reads an EXR's first three channels (tests, grading). Throws IoError.
 ImageRGB readExr(const std::string& path, ImageAttributes* attrs = nullptr);
@@ -31,6 +37,7 @@ struct DisplayOptions {
     std::string config;              ///< OCIO config file; empty: $OCIO, else the project's config
     std::string display = "sRGB";
     std::string view = "Standard";
+    std::string look{};              ///< an OCIO look applied in scene-linear before the view; empty: none
     double exposure_stops = 0.0;     ///< applied in scene-linear before the display transform
 };
 
@@ -46,5 +53,15 @@ void applyDisplayTransform(ImageRGB& img, const DisplayOptions& opt);
 
 /// Display-referred 8-bit PNG: exposure, OCIO display/view, quantise. Atomic.
 void writeDisplayPng(const std::string& path, const ImageRGB& img, const DisplayOptions& opt);
+
+/// Display-referred image: exposure, look, OCIO display/view, quantise to `bits` (8 or 16) and write
+/// in the format of the extension (.png, .tif, .tiff). Atomic. Throws InputError (bad bits or
+/// extension, unknown display/view/look) or IoError.
+void writeDisplayImage(const std::string& path, const ImageRGB& img, const DisplayOptions& opt, int bits);
+
+/// Writes display-referred values in [0, 1] (clamped; NaN -> 0), `channels` 1..4 interleaved, rounded
+/// to `bits` (8 or 16) unsigned integers, as PNG or TIFF by extension. Atomic.
+void writeQuantized(const std::string& path, int width, int height, int channels, const std::vector<float>& values,
+                    int bits, const std::string& colorspace = "sRGB");
 
 } // namespace galaxy

@@ -7,8 +7,8 @@
 
 namespace galaxy {
 
-/// scene_linear -> display/view for `opt` (exposure not included). Throws InputError for an unknown
-/// display or view (listing the available ones) and IoError for an unreadable config.
+/// scene_linear -> [look ->] display/view for `opt` (exposure not included). Throws InputError for an
+/// unknown display, view or look (listing the available ones) and IoError for an unreadable config.
 OCIO_NAMESPACE::ConstProcessorRcPtr displayProcessor(const DisplayOptions& opt);
 
 } // namespace galaxy

@@ -100,6 +100,19 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
         mFov = spec.fov_deg < 0.0 ? 180.0 : spec.fov_deg;
         if (!(mFov > 0.0 && mFov <= 360.0)) throw InputError("fisheye fov must be in (0, 360] degrees");
     }
+    mFront = -mBack;
+    mZenith = mUp;
+    if (spec.type == CameraType::Fisheye && spec.dome) {
+        if (!(spec.dome_tilt_deg >= 0.0 && spec.dome_tilt_deg <= 90.0))
+            throw InputError("dome tilt must be in [0, 90] degrees");
+        // Pitch the axis up from the front by 90 - tilt about the right vector: the front goes to
+        // the bottom of the frame, the zenith towards its top (MODEL.md §9, the fulldome convention).
+        const double ct = std::cos(rad(spec.dome_tilt_deg)), st = std::sin(rad(spec.dome_tilt_deg));
+        const glm::dvec3 f = mFront, u = mZenith;
+        const glm::dvec3 axis = ct * u + st * f;
+        mUp = st * u - ct * f;
+        mBack = -axis;
+    }
 }
 
 CameraRay Camera::ray(double px, double py) const
@@ -147,8 +160,16 @@ std::string Camera::describe() const
     std::ostringstream os;
     os << cameraTypeName(mSpec.type) << " " << mSpec.width << "x" << mSpec.height << " inclination "
        << mSpec.inclination_deg << " azimuth " << mSpec.azimuth_deg << " roll " << mSpec.roll_deg;
-    if (mSpec.type == CameraType::Ortho) os << " extent " << mOrthoW << "x" << mOrthoH;
-    else os << " fov " << mFov << " position (" << mPosition.x << ", " << mPosition.y << ", " << mPosition.z << ")";
+    if (mSpec.type == CameraType::Ortho) {
+        os << " extent " << mOrthoW << "x" << mOrthoH;
+        return os.str();
+    }
+    os << " fov " << mFov << " position (" << mPosition.x << ", " << mPosition.y << ", " << mPosition.z << ")";
+    if (mSpec.explicit_pose) {
+        os << " look_at (" << mSpec.look_at.x << ", " << mSpec.look_at.y << ", " << mSpec.look_at.z << ") up ("
+           << mSpec.up_hint.x << ", " << mSpec.up_hint.y << ", " << mSpec.up_hint.z << ")";
+    }
+    if (mSpec.type == CameraType::Fisheye && mSpec.dome) os << " domemaster tilt " << mSpec.dome_tilt_deg;
     return os.str();
 }
 

@@ -10,6 +10,19 @@
 // Face-on ortho with no azimuth and roll maps the image exactly onto the x-y extent of the bounds
 // (voxel faces): image x = world x, row 0 = largest world y (the fit's view). Any other ortho view
 // frames the projected bounds with square pixels, centred.
+//
+// Domemaster (fisheye with `dome = true`, the fulldome convention, MODEL.md §9): the view direction
+// (position -> look-at, or the orbit's) is the *front* of the dome and the up vector its zenith. The
+// fisheye axis is pitched up from the front by 90 - dome_tilt_deg, so the front lies at the bottom of
+// the square frame, (90 - tilt) degrees from the centre, and image right is the audience's right
+// (the frame is seen from inside the dome, not mirrored). Tilt 0: the axis is the zenith and the
+// front is on the bottom rim (a level dome); tilt 15 (the default): a dome tilted 15 degrees forward,
+// whose audience horizon is level with the world's; tilt 90 is the plain fisheye aimed at the target.
+//
+//   galaxy::CameraSpec s;
+//   s.type = galaxy::CameraType::Fisheye; s.width = s.height = 2048;
+//   s.dome = true; s.dome_tilt_deg = 15.0;
+//   s.explicit_pose = true; s.position = {0, -30, 5}; s.look_at = {0, 0, 0};
 #include "galaxy/vdb/volume.h"
 
 #include <glm/vec3.hpp>
@@ -34,6 +47,9 @@ struct CameraSpec {
     /// inclination/azimuth/distance orbit; roll still applies about the view axis.
     bool explicit_pose = false;
     glm::dvec3 position{0.0}, look_at{0.0}, up_hint{0.0, 0.0, 1.0};
+    /// Fisheye only: domemaster orientation (see above); tilt in [0, 90] degrees.
+    bool dome = false;
+    double dome_tilt_deg = 15.0;
 };
 
 struct CameraRay {
@@ -51,7 +67,7 @@ public:
 
     const CameraSpec& spec() const { return mSpec; }
     glm::dvec3 position() const { return mPosition; }
-    glm::dvec3 forward() const { return -mBack; }
+    glm::dvec3 forward() const { return -mBack; } ///< the fisheye's axis (a domemaster's, tilted)
     glm::dvec3 right() const { return mRight; }
     glm::dvec3 up() const { return mUp; }
     /// Ortho only: world extent covered by the image along right and up.
@@ -59,12 +75,17 @@ public:
     double orthoHeight() const { return mOrthoH; }
     /// Perspective: vertical fov; fisheye: full fov; radians (0 for ortho).
     double fovRadians() const;
+    /// The view direction before a domemaster's pitch (the front of the dome); forward() otherwise.
+    glm::dvec3 front() const { return mFront; }
+    /// The up vector before a domemaster's pitch (the zenith of the dome); up() otherwise.
+    glm::dvec3 zenith() const { return mZenith; }
     /// A one-line description for image metadata.
     std::string describe() const;
 
 private:
     CameraSpec mSpec;
     glm::dvec3 mCenter{0.0}, mPosition{0.0}, mRight{1, 0, 0}, mUp{0, 1, 0}, mBack{0, 0, 1};
+    glm::dvec3 mFront{0, 0, -1}, mZenith{0, 1, 0};
     double mOrthoW = 1.0, mOrthoH = 1.0, mFov = 0.0, mDepth = 0.0;
 };
 

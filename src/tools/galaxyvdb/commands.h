@@ -18,6 +18,8 @@ void addRenderCommand(CLI::App& app, Runner& run);
 void addInfoCommand(CLI::App& app, Runner& run);
 void addTableCommand(CLI::App& app, Runner& run);
 void addViewCommand(CLI::App& app, Runner& run);
+void addFlybyCommand(CLI::App& app, Runner& run);
+void addGradeCommand(CLI::App& app, Runner& run);
 
 /// The camera and march flags shared by `render` and `view` (same names, same meaning).
 struct CameraOptions {

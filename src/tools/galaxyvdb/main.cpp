@@ -78,6 +78,8 @@ int main(int argc, char** argv)
     galaxyvdb::addInfoCommand(app, run);
     galaxyvdb::addTableCommand(app, run);
     galaxyvdb::addViewCommand(app, run);
+    galaxyvdb::addFlybyCommand(app, run);
+    galaxyvdb::addGradeCommand(app, run);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

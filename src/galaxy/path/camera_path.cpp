@@ -1,0 +1,372 @@
+#include "galaxy/path/camera_path.h"
+
+#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/error.h"
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/constants.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace galaxy {
+
+namespace {
+
+using json = nlohmann::json;
+
+const char* kFormat = "galaxyvdb-camera-path";
+
+bool finite3(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+double rad(double deg) { return deg * glm::pi<double>() / 180.0; }
+
+// ---- Splines ----
+
+// One segment P1 -> P2 of a Catmull-Rom spline with knot exponent alpha (0 uniform, 0.5 centripetal),
+// u in [0, 1] (Barry-Goldman's pyramidal form). Coincident neighbours are replaced by reflected
+// phantom points, so the knot intervals never vanish.
+glm::dvec3 catmullRom(glm::dvec3 p0, const glm::dvec3& p1, const glm::dvec3& p2, glm::dvec3 p3, double u, double alpha)
+{
+    const double l12 = glm::length(p2 - p1);
+    if (!(l12 > 0.0)) return p1;
+    if (!(glm::length(p1 - p0) > 1e-12 * l12)) p0 = 2.0 * p1 - p2;
+    if (!(glm::length(p3 - p2) > 1e-12 * l12)) p3 = 2.0 * p2 - p1;
+    if (u <= 0.0) return p1;
+    if (u >= 1.0) return p2;
+    const double t0 = 0.0;
+    const double t1 = t0 + std::pow(glm::length(p1 - p0), alpha);
+    const double t2 = t1 + std::pow(l12, alpha);
+    const double t3 = t2 + std::pow(glm::length(p3 - p2), alpha);
+    const double t = t1 + u * (t2 - t1);
+    const glm::dvec3 a1 = ((t1 - t) * p0 + (t - t0) * p1) / (t1 - t0);
+    const glm::dvec3 a2 = ((t2 - t) * p1 + (t - t1) * p2) / (t2 - t1);
+    const glm::dvec3 a3 = ((t3 - t) * p2 + (t - t2) * p3) / (t3 - t2);
+    const glm::dvec3 b1 = ((t2 - t) * a1 + (t - t0) * a2) / (t2 - t0);
+    const glm::dvec3 b2 = ((t3 - t) * a2 + (t - t1) * a3) / (t3 - t1);
+    return ((t2 - t) * b1 + (t - t1) * b2) / (t2 - t1);
+}
+
+// Monotone cubic Hermite (Fritsch-Carlson) tangent at keyframe k of the fov curve.
+double fovTangent(const std::vector<CameraKey>& k, size_t i)
+{
+    const size_t n = k.size();
+    auto secant = [&](size_t a) { return (k[a + 1].fov_deg - k[a].fov_deg) / (k[a + 1].time - k[a].time); };
+    if (i == 0) return secant(0);
+    if (i == n - 1) return secant(n - 2);
+    const double d0 = secant(i - 1), d1 = secant(i);
+    if (d0 * d1 <= 0.0) return 0.0;
+    // Harmonic-mean style limit keeps the curve monotone between keyframes.
+    const double m = 0.5 * (d0 + d1);
+    return std::copysign(std::min({std::abs(m), 3.0 * std::abs(d0), 3.0 * std::abs(d1)}), m);
+}
+
+// ---- JSON ----
+
+[[noreturn]] void bad(const std::string& source, const std::string& what) { throw InputError(source + ": " + what); }
+
+glm::dvec3 vec3At(const json& j, const char* key, const std::string& where, const std::string& source)
+{
+    const json& v = j.at(key);
+    if (!v.is_array() || v.size() != 3) bad(source, where + ": '" + key + "' must be an array of 3 numbers");
+    glm::dvec3 r;
+    for (int c = 0; c < 3; ++c) {
+        if (!v[c].is_number()) bad(source, where + ": '" + key + "' must be an array of 3 numbers");
+        r[c] = v[c].get<double>();
+    }
+    return r;
+}
+
+double numberAt(const json& j, const char* key, const std::string& where, const std::string& source)
+{
+    const json& v = j.at(key);
+    // nlohmann parses NaN/Infinity literals as errors; null is what dump() writes for them.
+    if (!v.is_number()) bad(source, where + ": '" + key + "' must be a number");
+    return v.get<double>();
+}
+
+nlohmann::ordered_json vecJson(const glm::dvec3& v) { return nlohmann::ordered_json::array({v.x, v.y, v.z}); }
+
+} // namespace
+
+void validateCameraPath(const CameraPath& path, const std::string& source)
+{
+    const auto& k = path.keys;
+    if (k.size() < 2) bad(source, "a camera path needs at least 2 keyframes, got " + std::to_string(k.size()));
+    int withFov = 0;
+    for (size_t i = 0; i < k.size(); ++i) {
+        const std::string where = "keyframe " + std::to_string(i);
+        if (!std::isfinite(k[i].time)) bad(source, where + ": time is not finite");
+        if (!finite3(k[i].position) || !finite3(k[i].look_at) || !finite3(k[i].up) || std::isnan(k[i].fov_deg))
+            bad(source, where + ": position, look_at, up and fov must be finite");
+        if (i > 0 && !(k[i].time > k[i - 1].time)) {
+            std::ostringstream os;
+            os << where << ": times must increase strictly (" << k[i - 1].time << " then " << k[i].time << ")";
+            bad(source, os.str());
+        }
+        if (!(glm::length(k[i].up) > 0.0)) bad(source, where + ": up must not be zero");
+        if (!(glm::length(k[i].position - k[i].look_at) > 0.0)) bad(source, where + ": position and look_at coincide");
+        if (k[i].fov_deg >= 0.0) {
+            ++withFov;
+            if (!(k[i].fov_deg > 0.0 && k[i].fov_deg <= 360.0)) bad(source, where + ": fov must be in (0, 360] degrees");
+        }
+    }
+    if (withFov != 0 && withFov != int(k.size())) bad(source, "give fov at every keyframe or at none");
+    if (path.loop && (k.front().position != k.back().position || k.front().look_at != k.back().look_at ||
+                      k.front().up != k.back().up)) {
+        bad(source, "a loop's last keyframe must repeat the first (position, look_at, up)");
+    }
+}
+
+CameraPath parseCameraPath(const std::string& text, const std::string& source)
+{
+    json j;
+    try {
+        j = json::parse(text);
+    } catch (const json::exception& e) { // syntax errors, and numbers beyond double's range
+        bad(source, std::string("bad JSON: ") + e.what());
+    }
+    if (!j.is_object()) bad(source, "a camera path must be a JSON object");
+    if (j.contains("format") && j["format"] != kFormat) bad(source, std::string("format must be '") + kFormat + "'");
+    if (j.contains("version") && !(j["version"].is_number_integer() && j["version"].get<int>() == 1))
+        bad(source, "unsupported version (this reader knows version 1)");
+    if (!j.contains("keyframes")) bad(source, "missing key 'keyframes'");
+    if (!j["keyframes"].is_array()) bad(source, "'keyframes' must be an array");
+    CameraPath path;
+    if (j.contains("name")) {
+        if (!j["name"].is_string()) bad(source, "'name' must be a string");
+        path.name = j["name"].get<std::string>();
+    }
+    if (j.contains("loop")) {
+        if (!j["loop"].is_boolean()) bad(source, "'loop' must be true or false");
+        path.loop = j["loop"].get<bool>();
+    }
+    for (size_t i = 0; i < j["keyframes"].size(); ++i) {
+        const json& kj = j["keyframes"][i];
+        const std::string where = "keyframe " + std::to_string(i);
+        if (!kj.is_object()) bad(source, where + ": must be an object");
+        for (const char* key : {"time", "position", "look_at"})
+            if (!kj.contains(key)) bad(source, where + ": missing key '" + key + "'");
+        CameraKey k;
+        k.time = numberAt(kj, "time", where, source);
+        k.position = vec3At(kj, "position", where, source);
+        k.look_at = vec3At(kj, "look_at", where, source);
+        if (kj.contains("up")) k.up = vec3At(kj, "up", where, source);
+        if (kj.contains("fov")) k.fov_deg = numberAt(kj, "fov", where, source);
+        path.keys.push_back(k);
+    }
+    validateCameraPath(path, source);
+    return path;
+}
+
+CameraPath loadCameraPath(const std::string& file)
+{
+    std::ifstream in(file, std::ios::binary);
+    if (!in) throw IoError(file, "cannot open camera path (missing or unreadable)");
+    std::ostringstream os;
+    os << in.rdbuf();
+    if (in.bad()) throw IoError(file, "cannot read camera path");
+    return parseCameraPath(os.str(), file);
+}
+
+std::string cameraPathJson(const CameraPath& path)
+{
+    // Key order as documented, one keyframe per line (ordered_json keeps insertion order).
+    nlohmann::ordered_json head;
+    head["format"] = kFormat;
+    head["version"] = 1;
+    head["name"] = path.name;
+    head["loop"] = path.loop;
+    head["units"] = "kpc, Z-up, seconds";
+    head["interpolation"] = "centripetal Catmull-Rom (position, look_at), uniform Catmull-Rom (up), monotone cubic (fov)";
+    std::string text = head.dump(2);
+    text.erase(text.size() - 2); // drop "\n}"
+    text += ",\n  \"keyframes\": [\n";
+    for (size_t i = 0; i < path.keys.size(); ++i) {
+        const CameraKey& k = path.keys[i];
+        nlohmann::ordered_json kj;
+        kj["time"] = k.time;
+        kj["position"] = vecJson(k.position);
+        kj["look_at"] = vecJson(k.look_at);
+        kj["up"] = vecJson(k.up);
+        kj["fov"] = k.fov_deg;
+        text += "    " + kj.dump() + (i + 1 < path.keys.size() ? ",\n" : "\n");
+    }
+    return text + "  ]\n}\n";
+}
+
+void saveCameraPath(const std::string& file, const CameraPath& path)
+{
+    validateCameraPath(path, file);
+    AtomicFile out(file);
+    {
+        std::ofstream o(out.tempPath(), std::ios::binary);
+        if (!o) throw IoError(file, "cannot open for writing");
+        o << cameraPathJson(path);
+        o.flush();
+        if (!o) throw IoError(file, "cannot write");
+    }
+    out.commit();
+}
+
+CameraKey evaluateCameraPath(const CameraPath& path, double t)
+{
+    const auto& k = path.keys;
+    if (k.empty()) throw InputError("camera path has no keyframes");
+    if (k.size() == 1) return k.front();
+    const size_t n = k.size();
+    if (path.loop && path.duration() > 0.0) {
+        t = path.startTime() + std::fmod(t - path.startTime(), path.duration());
+        if (t < path.startTime()) t += path.duration();
+    }
+    if (!(t > k.front().time)) return k.front();
+    if (!(t < k.back().time)) return k.back();
+    // Segment i: k[i].time <= t < k[i + 1].time
+    const size_t i = size_t(std::upper_bound(k.begin(), k.end(), t, [](double v, const CameraKey& a) { return v < a.time; }) -
+                            k.begin()) - 1;
+    if (t == k[i].time) return k[i];
+    const size_t i0 = i > 0 ? i - 1 : (path.loop ? n - 2 : i);
+    const size_t i3 = i + 2 < n ? i + 2 : (path.loop ? 1 : i + 1);
+    const CameraKey &a = k[i], &b = k[i + 1];
+    const double dt = b.time - a.time;
+    const double u = (t - a.time) / dt;
+    // The end segments of an open path: i0 == i (or i3 == i + 1) makes catmullRom use the phantom point.
+    CameraKey r;
+    r.time = t;
+    r.position = catmullRom(k[i0].position, a.position, b.position, k[i3].position, u, 0.5);
+    r.look_at = catmullRom(k[i0].look_at, a.look_at, b.look_at, k[i3].look_at, u, 0.5);
+    const glm::dvec3 up = catmullRom(k[i0].up, a.up, b.up, k[i3].up, u, 0.0);
+    r.up = glm::length(up) > 1e-9 ? glm::normalize(up) : (u < 0.5 ? a.up : b.up);
+    if (a.fov_deg < 0.0) {
+        r.fov_deg = -1.0;
+    } else {
+        // Cubic Hermite with monotone tangents.
+        const double m0 = fovTangent(k, i) * dt, m1 = fovTangent(k, i + 1) * dt;
+        const double u2 = u * u, u3 = u2 * u;
+        r.fov_deg = (2 * u3 - 3 * u2 + 1) * a.fov_deg + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * b.fov_deg +
+                    (u3 - u2) * m1;
+    }
+    return r;
+}
+
+CameraSpec cameraSpecAt(const CameraPath& path, double t, const CameraSpec& base)
+{
+    const CameraKey k = evaluateCameraPath(path, t);
+    CameraSpec s = base;
+    s.explicit_pose = true;
+    s.position = k.position;
+    s.look_at = k.look_at;
+    s.up_hint = k.up;
+    if (k.fov_deg >= 0.0) s.fov_deg = k.fov_deg;
+    return s;
+}
+
+// ---- Presets ----
+
+std::vector<std::string> presetNames() { return {"orbit", "approach", "flythrough", "dome-tour"}; }
+
+bool isPresetName(const std::string& name)
+{
+    const auto names = presetNames();
+    return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+CameraPath makePresetPath(const std::string& name, const Bounds& bounds, const PresetOptions& opt)
+{
+    if (!isPresetName(name)) {
+        std::string list;
+        for (const auto& p : presetNames()) list += (list.empty() ? "" : ", ") + p;
+        throw InputError("unknown camera path preset '" + name + "' (presets: " + list + "; or give a path file)");
+    }
+    if (bounds.empty) throw InputError("the volume has no active voxels: no bounds to build a camera path from");
+    if (!std::isfinite(opt.inclination_deg)) throw InputError("orbit inclination must be finite");
+    if (std::isnan(opt.duration_s) || (opt.duration_s >= 0.0 && !(opt.duration_s > 0.0)) || std::isinf(opt.duration_s))
+        throw InputError("path duration must be positive");
+    const openvdb::Vec3d cv = bounds.center(), sz = bounds.size();
+    const glm::dvec3 c(cv.x(), cv.y(), cv.z());
+    const double R = 0.5 * std::max({sz.x(), sz.y(), 1e-9}); // disk radius
+    const double halfDiag = 0.5 * glm::length(glm::dvec3(sz.x(), sz.y(), sz.z()));
+    const glm::dvec3 zUp(0.0, 0.0, 1.0);
+
+    CameraPath p;
+    p.name = name;
+    auto duration = [&](double d) { return opt.duration_s > 0.0 ? opt.duration_s : d; };
+    // The back axis of the render camera at (azimuth, inclination): Rz(az) Rx(inc) (0, 0, 1).
+    auto back = [](double azDeg, double incDeg) {
+        const double a = rad(azDeg), i = rad(incDeg);
+        return glm::dvec3(std::sin(a) * std::sin(i), -std::cos(a) * std::sin(i), std::cos(i));
+    };
+
+    if (name == "orbit") {
+        // A full turn at the render camera's default distance; up = the orbit camera's up, so the
+        // pole (inclination 0) works too. Closed: the last keyframe repeats the first.
+        const int n = 16;
+        const double T = duration(24.0), d = 2.5 * halfDiag;
+        const double inc = rad(opt.inclination_deg);
+        for (int k = 0; k <= n; ++k) {
+            const int kk = k % n;
+            const double az = 360.0 * kk / n, a = rad(az);
+            CameraKey key;
+            key.time = T * k / n;
+            key.position = c + d * back(az, opt.inclination_deg);
+            key.look_at = c;
+            key.up = glm::dvec3(-std::sin(a) * std::cos(inc), std::cos(a) * std::cos(inc), std::sin(inc));
+            p.keys.push_back(key);
+        }
+        p.loop = true;
+    } else if (name == "approach") {
+        // From 12 R to 0.4 R from the centre, geometric in distance at constant time steps (the
+        // speed falls with the distance), swinging from inclination 50 into the mid-plane.
+        const int n = 9;
+        const double T = duration(20.0);
+        for (int k = 0; k < n; ++k) {
+            const double s = double(k) / (n - 1);
+            const double dist = 12.0 * R * std::pow(0.4 / 12.0, s);
+            CameraKey key;
+            key.time = T * s;
+            key.position = c + dist * back(-40.0 + 40.0 * s, 50.0 + 40.0 * s);
+            key.look_at = c;
+            key.up = zUp;
+            p.keys.push_back(key);
+        }
+    } else if (name == "flythrough") {
+        // A straight track 30 degrees to the disk plane, crossing the mid-plane at 0.35 R from the
+        // centre, from 1.5 R above the plane to 1.5 R below; looking ahead, turned a little towards c.
+        const int n = 7;
+        const double T = duration(16.0), L = 3.0 * R;
+        const double e = rad(30.0), h = rad(20.0);
+        const glm::dvec3 v(std::cos(e) * std::sin(h), std::cos(e) * std::cos(h), -std::sin(e));
+        const glm::dvec3 cross = c + glm::dvec3(0.35 * R, 0.0, 0.0);
+        for (int k = 0; k < n; ++k) {
+            const double s = 2.0 * k / (n - 1) - 1.0;
+            CameraKey key;
+            key.time = T * (s + 1.0) / 2.0;
+            key.position = cross + s * L * v;
+            key.look_at = 0.7 * (key.position + R * v) + 0.3 * c;
+            key.up = zUp;
+            p.keys.push_back(key);
+        }
+    } else { // dome-tour
+        // Slow and level for a dome: half a circle at 1.4 R, descending from 0.6 R to 0.15 R above
+        // the mid-plane, up = +z (no roll), looking at the centre.
+        const int n = 9;
+        const double T = duration(40.0);
+        for (int k = 0; k < n; ++k) {
+            const double s = double(k) / (n - 1);
+            const double a = rad(-90.0 + 180.0 * s);
+            const double height = R * (0.6 - 0.45 * s * s * (3.0 - 2.0 * s));
+            CameraKey key;
+            key.time = T * s;
+            key.position = c + glm::dvec3(1.4 * R * std::cos(a), 1.4 * R * std::sin(a), height);
+            key.look_at = c;
+            key.up = zUp;
+            p.keys.push_back(key);
+        }
+    }
+    validateCameraPath(p, "preset '" + name + "'");
+    return p;
+}
+
+} // namespace galaxy

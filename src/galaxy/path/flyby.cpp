@@ -1,0 +1,73 @@
+#include "galaxy/path/flyby.h"
+
+#include "galaxy/core/error.h"
+#include "galaxy/image/image_io.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <system_error>
+
+namespace galaxy {
+
+namespace fs = std::filesystem;
+
+double flybyFrameTime(const CameraPath& path, int k, int frames, double fps)
+{
+    if (frames < 1) throw InputError("a fly-by needs at least 1 frame");
+    if (k < 1 || k > frames) throw InputError("frame " + std::to_string(k) + " is outside 1.." + std::to_string(frames));
+    if (fps > 0.0) return path.startTime() + (k - 1) / fps;
+    if (frames == 1) return path.startTime();
+    const double steps = path.loop ? frames : frames - 1;
+    return path.startTime() + path.duration() * (k - 1) / steps;
+}
+
+int flybyFrameCount(const CameraPath& path, double fps)
+{
+    if (!(fps > 0.0) || !std::isfinite(fps)) throw InputError("fps must be positive");
+    const double n = std::floor(path.duration() * fps + 1e-9);
+    if (n > 1e7) throw InputError("too many frames (duration x fps above 1e7)");
+    return int(n) + (path.loop ? 0 : 1);
+}
+
+std::string flybyFrameName(int k)
+{
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "frame_%05d.exr", k);
+    return buf;
+}
+
+bool flybyFrameComplete(const std::string& file, int width, int height, const std::string& signature)
+{
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) return false;
+    try {
+        ImageAttributes attrs;
+        const ImageRGB img = readExr(file, &attrs); // reads every pixel: a damaged file fails here
+        if (img.width != width || img.height != height) return false;
+        const auto it = attrs.find("flyby");
+        return it != attrs.end() && it->second == signature;
+    } catch (const Error&) {
+        return false;
+    }
+}
+
+int removeStaleFrameTemps(const std::string& dir, int first, int last)
+{
+    int removed = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+        const std::string n = e.path().filename().string();
+        // AtomicFile's temporary of frame_KKKKK.exr: ".frame_KKKKK.tmp<pid>.exr"
+        int k = 0;
+        char tail[8] = {0};
+        if (n.size() < 20 || n.rfind(".frame_", 0) != 0 || n.substr(n.size() - 4) != ".exr") continue;
+        if (std::sscanf(n.c_str(), ".frame_%5d.tm%1[p]", &k, tail) != 2) continue;
+        if (k < first || k > last) continue;
+        std::error_code rc;
+        if (fs::remove(e.path(), rc)) ++removed;
+    }
+    return removed;
+}
+
+} // namespace galaxy

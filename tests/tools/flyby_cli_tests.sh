@@ -1,0 +1,127 @@
+#!/usr/bin/env bash
+# galaxyvdb flyby and grade end to end: sequences, path.json, resuming after a kill (or a deleted,
+# truncated frame and a stale temporary) gives the same bytes as an uninterrupted run, frame ranges,
+# the domemaster overlay, grading, and clear errors with no partial output.
+# Usage: flyby_cli_tests.sh GALAXYVDB SCRATCH_DIR
+set -u
+bin=$1; dir=$2
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
+pass=0; fail=0
+ok()   { pass=$((pass+1)); }
+bad()  { fail=$((fail+1)); echo "FAIL: $*"; }
+# expect_error NAME PATTERN CMD...: non-zero exit, stderr matches PATTERN, no new files appear
+expect_error() {
+  local name=$1 pattern=$2; shift 2
+  local before after
+  before=$(find . ! -name out.txt ! -name err.txt | sort)
+  if "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
+  after=$(find . ! -name out.txt ! -name err.txt | sort)
+  grep -qE -- "$pattern" err.txt || { bad "$name: stderr '$(cat err.txt)' lacks /$pattern/"; return; }
+  [ "$before" = "$after" ] || { bad "$name: left files: $(comm -13 <(echo "$before") <(echo "$after"))"; return; }
+  ok
+}
+same_frames() { # same_frames DIR_A DIR_B N: frame_00001..N byte-identical
+  local k f
+  for k in $(seq 1 "$3"); do
+    f=$(printf 'frame_%05d.exr' "$k")
+    cmp -s "$1/$f" "$2/$f" || return 1
+  done
+}
+
+for c in flyby grade; do "$bin" $c --help >/dev/null 2>&1 && ok || bad "$c --help"; done
+"$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && [ -s g.vdb ] || { bad "synth"; exit 1; }
+F=(--width 40 --height 24 --threads 2)
+
+# A sequence, its path.json, and the same frames again from that file.
+"$bin" flyby g.vdb -o ref --path orbit --frames 6 "${F[@]}" 2>log.txt \
+  && [ "$(ls ref/frame_*.exr | wc -l)" -eq 6 ] && [ -s ref/path.json ] && ok || bad "flyby orbit: $(cat log.txt)"
+grep -q "ETA" log.txt && ok || bad "progress with ETA on stderr"
+/usr/bin/python3 -c "import json; j=json.load(open('ref/path.json')); assert j['format']=='galaxyvdb-camera-path' and len(j['keyframes'])==17 and j['loop']" \
+  && ok || bad "path.json content"
+oiiotool --info -v ref/frame_00003.exr 2>/dev/null | grep -q "galaxyvdb:flyby" && ok || bad "frames carry their signature"
+oiiotool --info ref/frame_00001.exr 2>/dev/null | grep -q "40 x  *24" && ok || bad "frame size"
+cmp -s ref/frame_00001.exr ref/frame_00002.exr && bad "frames 1 and 2 identical (camera not moving)" || ok
+"$bin" flyby g.vdb -o fromfile --path ref/path.json --frames 6 "${F[@]}" -q && same_frames ref fromfile 6 \
+  && ok || bad "path file gives the preset's frames"
+
+# Resume, simulated: delete one frame, truncate another, leave a stale temporary.
+cp -r ref resumed
+rm resumed/frame_00002.exr
+head -c 200 ref/frame_00004.exr > resumed/frame_00004.exr
+echo partial > resumed/.frame_00005.tmp99999.exr
+"$bin" flyby g.vdb -o resumed --path orbit --frames 6 "${F[@]}" 2>log.txt
+grep -q "2 rendered, 4 already complete" log.txt && ok || bad "resume re-renders exactly the missing and damaged frames: $(cat log.txt)"
+same_frames ref resumed 6 && ok || bad "resumed frames are byte-identical"
+[ -z "$(ls -A resumed | grep '^\.frame_')" ] && ok || bad "stale temporary removed"
+
+# Resume after a real kill mid-sequence.
+"$bin" flyby g.vdb -o killed --path orbit --frames 6 --width 160 --height 96 --threads 1 -q &
+pid=$!
+for _ in $(seq 1 600); do [ -e killed/frame_00002.exr ] && break; sleep 0.05; done
+kill -9 "$pid" 2>/dev/null; wait "$pid" 2>/dev/null
+n=$(ls killed/frame_*.exr 2>/dev/null | wc -l)
+[ "$n" -ge 1 ] && [ "$n" -lt 6 ] && ok || bad "kill mid-sequence left $n frames"
+"$bin" flyby g.vdb -o killed --path orbit --frames 6 --width 160 --height 96 --threads 2 -q \
+  && "$bin" flyby g.vdb -o unkilled --path orbit --frames 6 --width 160 --height 96 --threads 2 -q \
+  && same_frames killed unkilled 6 && ok || bad "killed + resumed = uninterrupted"
+[ -z "$(ls -A killed | grep '^\.frame_')" ] && ok || bad "no temporaries after resuming"
+
+# Changed settings re-render instead of mixing frames.
+cp -r ref restep
+"$bin" flyby g.vdb -o restep --path orbit --frames 6 "${F[@]}" --step 2 2>log.txt
+grep -q "6 rendered, 0 already complete" log.txt && ok || bad "changed step re-renders: $(cat log.txt)"
+
+# Frame ranges: two halves = the whole.
+"$bin" flyby g.vdb -o split --path flythrough --frames 5 "${F[@]}" --start 1 --end 2 -q \
+  && "$bin" flyby g.vdb -o split --path flythrough --frames 5 "${F[@]}" --start 3 -q \
+  && "$bin" flyby g.vdb -o whole --path flythrough --frames 5 "${F[@]}" -q \
+  && same_frames split whole 5 && ok || bad "split range = whole"
+"$bin" flyby g.vdb -o fps --path approach --fps 0.5 "${F[@]}" -q && [ "$(ls fps/frame_*.exr | wc -l)" -eq 11 ] \
+  && ok || bad "--fps without --frames covers the path (20 s at 0.5 fps = 11 frames)"
+
+# Domemaster and overlay.
+"$bin" flyby g.vdb -o dome --path dome-tour --frames 2 --camera fisheye --width 64 --height 64 --overlay --threads 2 -q \
+  && [ -s dome/overlay.png ] && oiiotool --info dome/overlay.png | grep -q "64 x  *64, 4 channel" \
+  && oiiotool --info -v dome/frame_00001.exr | grep -q "domemaster tilt 15" && ok || bad "domemaster + overlay"
+"$bin" flyby g.vdb -o pathonly --path dome-tour --path-only && [ -s pathonly/path.json ] && [ -z "$(ls pathonly | grep frame_)" ] \
+  && ok || bad "--path-only"
+
+# Grading.
+"$bin" grade ref/frame_0000[1-3].exr -o png -q && [ "$(ls png/*.png | wc -l)" -eq 3 ] \
+  && oiiotool --info png/frame_00001.png | grep -q "uint8" && ok || bad "grade to 8-bit PNG"
+"$bin" grade ref/frame_00001.exr -o tif --bits 16 --format tif --display "Display P3" --view Filmic --look "High Contrast" --exposure 2 -q \
+  && oiiotool --info tif/frame_00001.tif | grep -q "uint16" && ok || bad "grade to 16-bit TIFF"
+"$bin" grade ref/frame_00001.exr -o png2 -q && cmp -s png/frame_00001.png png2/frame_00001.png && ok || bad "grading twice is identical"
+if [ -n "$(command -v ffmpeg)" ]; then
+  "$bin" grade ref/frame_*.exr -o mov --movie mov/orbit.mp4 --fps 6 -q && [ -s mov/orbit.mp4 ] && ok || bad "--movie"
+else
+  echo "note: ffmpeg not installed, --movie encoding not exercised"
+fi
+
+rm -f out.txt err.txt log.txt
+echo '{"keyframes": [' > broken.json
+echo '{"keyframes": [{"time": 0, "position": [0, 1, 0], "look_at": [0, 0, 0]}]}' > one.json
+mkdir -p err_out
+echo 'not an image' > text.exr
+expect_error "bad path JSON" "galaxyvdb flyby: broken.json: bad JSON" "$bin" flyby g.vdb -o err_out --path broken.json --frames 2
+expect_error "one keyframe" "one.json: a camera path needs at least 2 keyframes" "$bin" flyby g.vdb -o err_out --path one.json --frames 2
+expect_error "unknown preset/file" "galaxyvdb flyby: spiral: cannot open camera path" "$bin" flyby g.vdb -o err_out --path spiral --frames 2
+expect_error "missing volume" "galaxyvdb flyby: nope.vdb: no such file" "$bin" flyby nope.vdb -o err_out --path orbit --frames 2
+expect_error "no frame count" "give --frames N" "$bin" flyby g.vdb -o err_out --path orbit
+expect_error "bad range" "frame range 3..9 is not within 1..4" "$bin" flyby g.vdb -o err_out --path orbit --frames 4 --start 3 --end 9
+expect_error "non-square dome" "a domemaster frame is square" "$bin" flyby g.vdb -o err_out --path orbit --frames 2 --camera fisheye --width 64 --height 32
+expect_error "overlay without dome" "--overlay needs --camera fisheye" "$bin" flyby g.vdb -o err_out --path orbit --frames 2 --overlay
+expect_error "ortho flyby" "perspective or fisheye" "$bin" flyby g.vdb -o err_out --path orbit --frames 2 --camera ortho
+expect_error "bad tilt" "dome tilt must be in \[0, 90\]" "$bin" flyby g.vdb -o err_out --path orbit --frames 2 --camera fisheye --width 16 --height 16 --tilt 120
+expect_error "grade unknown view" "has no view 'ACES' \(available: Standard, Filmic, Raw\)" "$bin" grade ref/frame_00001.exr -o err_out --view ACES
+expect_error "grade unknown display" "has no display 'Rec.2020' \(available: sRGB, Display P3\)" "$bin" grade ref/frame_00001.exr -o err_out --display Rec.2020
+expect_error "grade unknown look" "has no look 'Punchy' \(available: High Contrast, Low Contrast\)" "$bin" grade ref/frame_00001.exr -o err_out --look Punchy
+expect_error "grade bad bits" "--bits must be 8 or 16" "$bin" grade ref/frame_00001.exr -o err_out --bits 12
+expect_error "grade missing input" "galaxyvdb grade: nope.exr: no such file" "$bin" grade nope.exr -o err_out
+expect_error "grade not an exr" "galaxyvdb grade: text.exr: cannot open image" "$bin" grade text.exr -o err_out
+expect_error "movie without ffmpeg" "needs ffmpeg, which is not on PATH \(install the Debian package ffmpeg\)" \
+  env GALAXYVDB_FFMPEG=/nonexistent/ffmpeg "$bin" grade ref/frame_00001.exr -o err_out --movie err_out/m.mp4
+expect_error "grade with an \$OCIO that does not exist" "no-such.ocio" env OCIO="$dir/no-such.ocio" "$bin" grade ref/frame_00001.exr -o err_out
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
