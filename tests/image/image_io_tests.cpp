@@ -75,15 +75,15 @@ TEST(Ocio, UnknownDisplayOrViewListsTheAvailableOnes)
         applyDisplayTransform(img, d);
         FAIL();
     } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("no display 'Dome' (available: sRGB)"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("no display 'Dome' (available: sRGB, Display P3)"), std::string::npos) << e.what();
     }
     d.display = "sRGB";
-    d.view = "Filmic";
+    d.view = "ACES"; // (the config gained a Filmic view and a Display P3 display in issue 5)
     try {
         applyDisplayTransform(img, d);
         FAIL();
     } catch (const InputError& e) {
-        EXPECT_NE(std::string(e.what()).find("(available: Standard, Raw)"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("(available: Standard, Filmic, Raw)"), std::string::npos) << e.what();
     }
 }
 
