@@ -83,6 +83,14 @@ grep -q "6 rendered, 0 already complete" log.txt && ok || bad "changed step re-r
 "$bin" flyby g.vdb -o dome --path dome-tour --frames 2 --camera fisheye --width 64 --height 64 --overlay --threads 2 -q \
   && [ -s dome/overlay.png ] && oiiotool --info dome/overlay.png | grep -q "64 x  *64, 4 channel" \
   && oiiotool --info -v dome/frame_00001.exr | grep -q "domemaster tilt 15" && ok || bad "domemaster + overlay"
+cat > fov45.json <<'JSON'
+{"keyframes": [{"time": 0, "position": [0, -20, 5], "look_at": [0, 0, 0], "fov": 45},
+               {"time": 1, "position": [0, -15, 5], "look_at": [0, 0, 0], "fov": 45}]}
+JSON
+"$bin" flyby g.vdb -o dome45 --path fov45.json --frames 1 --camera fisheye --width 16 --height 16 -q \
+  && oiiotool --info -v dome45/frame_00001.exr | grep -q "fov 180 " && ok || bad "a domemaster ignores the path's perspective fov"
+"$bin" flyby g.vdb -o persp45 --path fov45.json --frames 1 --width 16 --height 16 --fov 30 -q \
+  && oiiotool --info -v persp45/frame_00001.exr | grep -q "fov 30 " && ok || bad "--fov overrides the path's fov"
 "$bin" flyby g.vdb -o pathonly --path dome-tour --path-only && [ -s pathonly/path.json ] && [ -z "$(ls pathonly | grep frame_)" ] \
   && ok || bad "--path-only"
 

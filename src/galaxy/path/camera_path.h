@@ -18,8 +18,8 @@
 //   }
 //
 // `time`, `position` and `look_at` are required; `up` defaults to [0, 0, 1] (it need not be unit or
-// orthogonal to the view: it is orthogonalised against it), `fov` (degrees; the perspective vertical
-// fov, or the fisheye's full fov) defaults to -1, "the camera's default". At least two keyframes,
+// orthogonal to the view: it is orthogonalised against it), `fov` (degrees, the perspective vertical
+// fov; a fly-by's domemaster keeps its own fixed fov) defaults to -1, "the camera's default". At least two keyframes,
 // strictly increasing times, every number finite. Unknown keys are ignored (room for extensions).
 //
 // Interpolation: position and look_at follow centripetal Catmull-Rom splines (alpha = 0.5: no cusps

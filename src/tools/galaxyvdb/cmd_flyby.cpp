@@ -54,7 +54,7 @@ void addFlybyCommand(CLI::App& app, Runner& run)
     c->add_option("--camera", o->camera, "perspective | fisheye (fisheye = domemaster)")->capture_default_str();
     c->add_option("--width", o->width, "Frame width (default 1280 perspective, 1024 fisheye)");
     c->add_option("--height", o->height, "Frame height (default 720 perspective, 1024 fisheye)");
-    c->add_option("--fov", o->fov, "Field of view in degrees, replacing the path's (perspective vertical, default 45; fisheye 180)");
+    c->add_option("--fov", o->fov, "Field of view in degrees: perspective vertical, replacing the path's (default: the path's, else 45); fisheye full (default 180, the path's is ignored)");
     c->add_option("--tilt", o->tilt, "Domemaster: dome tilt in degrees (0 = level dome, front on the bottom rim)")->capture_default_str();
     c->add_flag("--overlay", o->overlay, "Domemaster: also write DIR/overlay.png (circle, horizon, front, 10-degree rings)");
     c->add_option("--start", o->start, "First frame to render (1-based; for splitting across machines)")->capture_default_str();
@@ -103,6 +103,7 @@ void addFlybyCommand(CLI::App& app, Runner& run)
                                      " is not within 1.." + std::to_string(frames));
         auto specAt = [&](int k) {
             galaxy::CameraSpec s = galaxy::cameraSpecAt(path, galaxy::flybyFrameTime(path, k, frames, o->fps), base);
+            if (fisheye) s.fov_deg = -1.0; // a path's fov is the perspective one; domes have a fixed fov
             if (o->fov > 0.0) s.fov_deg = o->fov;
             return s;
         };
