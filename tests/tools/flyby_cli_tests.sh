@@ -5,6 +5,7 @@
 # Usage: flyby_cli_tests.sh GALAXYVDB SCRATCH_DIR
 set -u
 bin=$1; dir=$2
+src=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd) # the repository (for blender/)
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
 pass=0; fail=0
 ok()   { pass=$((pass+1)); }
@@ -76,6 +77,16 @@ grep -q "6 rendered, 0 already complete" log.txt && ok || bad "changed step re-r
   && "$bin" flyby g.vdb -o split --path flythrough --frames 5 "${F[@]}" --start 3 -q \
   && "$bin" flyby g.vdb -o whole --path flythrough --frames 5 "${F[@]}" -q \
   && same_frames split whole 5 && ok || bad "split range = whole"
+# The pure-Python reader for Blender (blender/galaxyvdb_camera_path.py) follows the same camera.
+for k in 1 2 3 4 5; do
+  t=$(oiiotool --info -v "whole/$(printf 'frame_%05d.exr' "$k")" | sed -n 's/.*galaxyvdb:time_s: "\(.*\)"/\1/p')
+  cpp=$(oiiotool --info -v "whole/$(printf 'frame_%05d.exr' "$k")" | sed -n 's/.*galaxyvdb:camera: .*position (\([^)]*\)).*/\1/p')
+  python3 "$src/blender/galaxyvdb_camera_path.py" whole/path.json "$t" | python3 -c "
+import json, sys
+p = json.loads(sys.stdin.read())['position']; c = [float(v) for v in '$cpp'.split(',')]
+sys.exit(0 if all(abs(a - b) <= 1e-5 * max(1.0, abs(b)) for a, b in zip(p, c)) else 1)" \
+    && ok || bad "Python path reader at frame $k (t = $t): C++ position ($cpp)"
+done
 "$bin" flyby g.vdb -o fps --path approach --fps 0.5 "${F[@]}" -q && [ "$(ls fps/frame_*.exr | wc -l)" -eq 11 ] \
   && ok || bad "--fps without --frames covers the path (20 s at 0.5 fps = 11 frames)"
 
