@@ -113,6 +113,11 @@ JSON
 "$bin" grade ref/frame_00001.exr -o png2 -q && cmp -s png/frame_00001.png png2/frame_00001.png && ok || bad "grading twice is identical"
 if [ -n "$(command -v ffmpeg)" ]; then
   "$bin" grade ref/frame_*.exr -o mov --movie mov/orbit.mp4 --fps 6 -q && [ -s mov/orbit.mp4 ] && ok || bad "--movie"
+  ffprobe -v error -show_entries stream=codec_name,nb_frames,pix_fmt -of compact mov/orbit.mp4 \
+    | grep -q "codec_name=h264|pix_fmt=yuv420p|nb_frames=6" && ok || bad "movie: 6 H.264 yuv420p frames"
+  [ -z "$(ls -A mov | grep '^\.')" ] && ok || bad "movie: no scratch files left"
+  "$bin" flyby g.vdb -o odd --path orbit --frames 2 --width 21 --height 13 -q && "$bin" grade odd/frame_*.exr -o odd --movie odd/odd.mp4 -q \
+    && ffprobe -v error -show_entries stream=width,height -of compact odd/odd.mp4 | grep -q "width=22|height=14" && ok || bad "movie pads odd sizes"
 else
   echo "note: ffmpeg not installed, --movie encoding not exercised"
 fi
