@@ -79,6 +79,8 @@ int main(int argc, char** argv)
     galaxyvdb::addTableCommand(app, run);
     galaxyvdb::addViewCommand(app, run);
     galaxyvdb::addReconCommand(app, run);
+    galaxyvdb::addFlybyCommand(app, run);
+    galaxyvdb::addGradeCommand(app, run);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
