@@ -27,6 +27,15 @@ add_test(NAME Shaders.FullscreenVertexShaderValidates COMMAND ${GLSLANG_VALIDATO
 add_test(NAME Cli.ErrorsAndOutputs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/cli_tmp)
 
+# The GLSL viewer's CLI on llvmpipe: errors (no display, OpenGL < 4.3, GPU memory limit, bad VDBs),
+# headless frames against the CPU render; and a real window under Xvfb (skipped without xvfb-run).
+add_test(NAME Cli.ViewErrorsAndHeadless
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/view_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/view_cli_tmp headless)
+add_test(NAME Cli.ViewWindowUnderXvfb
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/view_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/view_window_tmp window)
+set_tests_properties(Cli.ViewErrorsAndHeadless Cli.ViewWindowUnderXvfb PROPERTIES TIMEOUT 300)
+set_tests_properties(Cli.ViewWindowUnderXvfb PROPERTIES SKIP_RETURN_CODE 77)
+
 # The shipped colour config passes ociocheck.
 find_program(OCIOCHECK ociocheck REQUIRED)
 add_test(NAME Color.ConfigPassesOciocheck COMMAND ${OCIOCHECK} --iconfig ${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio)

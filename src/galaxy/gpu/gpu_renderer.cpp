@@ -8,6 +8,7 @@
 
 #include <epoxy/gl.h>
 
+#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -51,13 +52,16 @@ GpuRenderer::GpuRenderer(const GalaxyVolume& vol, const MarchSettings& settings,
     // Sparse grids in one storage buffer, checked against the device's limit.
     im.nano = buildNanoBuffer(vol);
     im.bytes = im.nano.words.size() * 4;
-    GLint64 maxBlock = 0;
-    glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &maxBlock);
+    GLint64 deviceBlock = 0;
+    glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &deviceBlock);
+    GLint64 maxBlock = deviceBlock;
     if (maxStorageBytes > 0) maxBlock = std::min<GLint64>(maxBlock, GLint64(maxStorageBytes));
     if (GLint64(im.bytes) > maxBlock) {
         std::ostringstream os;
         os << "the grids need " << im.bytes << " bytes on the GPU, more than the shader storage block limit of "
-           << maxBlock << " bytes; reduce the resolution or render on the CPU (galaxyvdb render)";
+           << maxBlock << " bytes";
+        if (maxBlock < deviceBlock) os << " (lowered from the device's " << deviceBlock << ")";
+        os << "; reduce the resolution or render on the CPU (galaxyvdb render)";
         throw GpuError(os.str());
     }
 
@@ -130,6 +134,22 @@ void GpuRenderer::draw(const Camera& cam, int w, int h, float scale)
     glBindVertexArray(im.vao);
     glDrawArrays(GL_TRIANGLES, 0, 3);
     checkGl("ray marching");
+}
+
+std::vector<double> GpuRenderer::timeFrames(const Camera& cam, int n)
+{
+    const int W = cam.spec().width, H = cam.spec().height;
+    FloatTarget target(W, H);
+    target.bind();
+    glFinish();
+    std::vector<double> ms;
+    for (int i = 0; i < n; ++i) {
+        const auto t0 = std::chrono::steady_clock::now();
+        draw(cam, W, H, 1.0f);
+        glFinish();
+        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return ms;
 }
 
 ImageRGB GpuRenderer::render(const Camera& cam)

@@ -12,6 +12,7 @@
 #include "galaxy/vdb/volume.h"
 
 #include <memory>
+#include <vector>
 
 namespace galaxy {
 
@@ -31,6 +32,11 @@ public:
     /// Draws into the currently bound framebuffer, whose viewport is (w, h) pixels; each target pixel
     /// covers `scale` image pixels (scale > 1: a coarse preview). Used by the viewer.
     void draw(const Camera& cam, int w, int h, float scale);
+
+    /// Benchmarking: draws the camera's full frame `n` times into an offscreen float target, each
+    /// followed by glFinish, and returns the wall time of each frame in milliseconds (draw + finish;
+    /// no read-back). Call once beforehand to exclude the driver's first-draw compilation.
+    std::vector<double> timeFrames(const Camera& cam, int n);
 
     void setStep(double step);
     double step() const;

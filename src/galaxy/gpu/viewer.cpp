@@ -86,7 +86,7 @@ void runViewer(const GalaxyVolume& vol, const ViewerOptions& opt)
     std::cerr << "galaxyvdb view: " << requireGl43() << "\n";
 
     const Bounds bounds = activeWorldBounds(vol);
-    GpuRenderer gpu(vol, opt.march);
+    GpuRenderer gpu(vol, opt.march, opt.max_gpu_bytes);
     DisplayPass display(opt.display);
     ViewState view;
     view.spec = opt.camera;
@@ -211,6 +211,9 @@ void runViewer(const GalaxyVolume& vol, const ViewerOptions& opt)
             touch();
         }
         const bool moving = lastInput >= 0.0 && now - lastInput < 0.2;
+        // --exit-after-frames: keep drawing full frames until the count is reached (a resting camera
+        // would otherwise draw one frame and then only wait for events, never reaching the count).
+        if (opt.exit_after_frames > 0 && !moving) dirty = true;
         if (dirty || (coarse && !moving)) {
             // Progressive refinement: quarter resolution while the camera moves.
             coarse = moving;
@@ -227,6 +230,8 @@ void runViewer(const GalaxyVolume& vol, const ViewerOptions& opt)
             frameMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
             dirty = false;
             if (!coarse) ++fullFrames;
+            if (opt.exit_after_frames > 0 && !coarse)
+                std::cerr << "galaxyvdb view: frame " << fullFrames << ": " << fw << "x" << fh << " in " << frameMs << " ms\n";
             char title[256];
             std::snprintf(title, sizeof title, "galaxyvdb view - %s %.1f ms (%.0f fps) - step %.3g - exposure %+.1f%s",
                           cameraTypeName(s.type).c_str(), frameMs, 1000.0 / std::max(frameMs, 1e-3), gpu.step(),

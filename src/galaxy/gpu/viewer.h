@@ -11,6 +11,7 @@
 #include "galaxy/render/raymarch.h"
 #include "galaxy/vdb/volume.h"
 
+#include <cstddef>
 #include <string>
 
 namespace galaxy {
@@ -21,6 +22,7 @@ struct ViewerOptions {
     DisplayOptions display;
     std::string screenshot = "galaxyvdb_screenshot.exr"; ///< P writes here (numbered if it exists)
     int exit_after_frames = 0; ///< > 0: render that many full frames, screenshot, quit (tests)
+    std::size_t max_gpu_bytes = 0; ///< > 0: refuse grids larger than this (GpuRenderer's maxStorageBytes)
 };
 
 /// Runs until the window closes. Throws GpuError with a clear message when there is no display or no

@@ -7,10 +7,12 @@
 #include "galaxy/gpu/viewer.h"
 #include "galaxy/vdb/volume_io.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <vector>
 
 namespace galaxyvdb {
 
@@ -22,13 +24,21 @@ void addViewCommand(CLI::App& app, Runner& run)
         bool headless = false, half = false, quiet = false;
         double exposure = std::numeric_limits<double>::quiet_NaN();
         galaxy::DisplayOptions display;
-        int exitAfter = 0;
+        int exitAfter = 0, bench = 0;
+        double gpuLimitMb = 0.0;
     };
     auto o = std::make_shared<Opts>();
-    CLI::App* c = app.add_subcommand("view", "GLSL viewer: interactive window, or --headless -o OUT.exr");
+    CLI::App* c = app.add_subcommand(
+        "view",
+        "GLSL viewer (OpenGL 4.3+): an interactive window, or one frame without a display with --headless -o OUT.exr.\n"
+        "The camera flags mean what they mean for render; the window opens at --width x --height, and the\n"
+        "default ortho face-on camera starts the window as perspective at inclination 50 (orbiting needs a\n"
+        "perspective view). Keys: left drag orbit (fly: look), scroll zoom (fly: speed), F orbit/fly,\n"
+        "W A S D Q E fly, [ ] step /2 x2, - = exposure -1/+1 stop, C cycle camera, R reset, P screenshot,\n"
+        "Esc quit. The title bar shows the frame time. No display or no OpenGL 4.3 is an error (exit 1).");
     c->add_option("input", o->in, "Input VDB file")->required();
     c->add_flag("--headless", o->headless, "Render one frame without a display (EGL) to -o");
-    c->add_option("-o,--output", o->out, "Headless: output linear EXR");
+    c->add_option("-o,--output", o->out, "Headless: output linear EXR (required unless --bench)");
     addCameraOptions(c, o->cam);
     c->add_flag("--half", o->half, "Headless: write a half-float EXR");
     c->add_option("--png", o->png, "Headless: also write a PNG through OpenColorIO's GPU path");
@@ -37,11 +47,23 @@ void addViewCommand(CLI::App& app, Runner& run)
     c->add_option("--view", o->display.view, "OCIO view")->capture_default_str();
     c->add_option("--ocio", o->display.config, "OCIO config (default: $OCIO, else the project's)");
     c->add_option("--screenshot", o->screenshot, "Interactive: where P saves a linear EXR")->capture_default_str();
-    c->add_option("--exit-after-frames", o->exitAfter, "Interactive: quit after N full frames, saving a screenshot");
+    c->add_option("--exit-after-frames", o->exitAfter, "Interactive: quit after N full frames, saving a screenshot")
+        ->check(CLI::NonNegativeNumber);
+    c->add_option("--gpu-memory-limit", o->gpuLimitMb,
+                  "Refuse grids needing more than this many MiB of GPU storage (default: the device's "
+                  "shader storage block limit)")
+        ->check(CLI::PositiveNumber);
+    c->add_option("--bench", o->bench,
+                  "Headless: time N frames after one warm-up frame (draw + glFinish, no read-back) and print "
+                  "them to stdout, with the set-up time (NanoVDB conversion, shader compile, upload) apart")
+        ->check(CLI::PositiveNumber);
     c->add_flag("-q,--quiet", o->quiet, "Less output");
     c->callback([&run, o] { run = [o] {
         finishCameraOptions(o->cam);
-        if (o->headless && o->out.empty()) throw galaxy::InputError("--headless needs -o OUT.exr");
+        if (o->headless && o->out.empty() && o->bench == 0) throw galaxy::InputError("--headless needs -o OUT.exr");
+        if (!o->headless && !o->out.empty()) throw galaxy::InputError("-o is for --headless (interactive: --screenshot)");
+        if (!o->headless && (o->bench > 0 || !o->png.empty())) throw galaxy::InputError("--bench and --png need --headless");
+        const std::size_t gpuLimit = std::size_t(o->gpuLimitMb * 1024.0 * 1024.0);
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb view: " << o->in << ": warning: " << w << "\n";
         if (!o->headless) {
@@ -56,13 +78,35 @@ void addViewCommand(CLI::App& app, Runner& run)
             v.display.exposure_stops = std::isnan(o->exposure) ? 0.0 : o->exposure;
             v.screenshot = o->screenshot;
             v.exit_after_frames = o->exitAfter;
+            v.max_gpu_bytes = gpuLimit;
             galaxy::runViewer(vol, v);
             return 0;
         }
         galaxy::HeadlessGl gl;
         if (!o->quiet) std::cerr << "galaxyvdb view: " << gl.description() << "\n";
         const galaxy::Camera cam(o->cam.spec, galaxy::activeWorldBounds(vol));
-        galaxy::GpuRenderer gpu(vol, o->cam.march);
+        const auto tSetup = std::chrono::steady_clock::now();
+        galaxy::GpuRenderer gpu(vol, o->cam.march, gpuLimit);
+        const double setupMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tSetup).count();
+        // The display transform is built (and the OCIO display/view checked) before anything is written.
+        std::unique_ptr<galaxy::DisplayPass> pass;
+        if (!o->png.empty()) pass = std::make_unique<galaxy::DisplayPass>(o->display);
+        if (o->bench > 0) {
+            const std::vector<double> warm = gpu.timeFrames(cam, 1);
+            std::vector<double> ms = gpu.timeFrames(cam, o->bench);
+            std::cout << "gl: " << gl.description() << "\n"
+                      << "camera: " << cam.describe() << "\n"
+                      << "size: " << cam.spec().width << "x" << cam.spec().height << "\n"
+                      << "gpu_bytes: " << gpu.gpuBytes() << "\n"
+                      << "setup_ms: " << setupMs << "\n"
+                      << "first_frame_ms: " << warm[0] << "\n"
+                      << "frame_ms:";
+            for (double m : ms) std::cout << " " << m;
+            std::sort(ms.begin(), ms.end());
+            const size_t n = ms.size();
+            std::cout << "\nmedian_ms: " << (n % 2 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2])) << "\n";
+            if (o->out.empty()) return 0;
+        }
         const auto t0 = std::chrono::steady_clock::now();
         const galaxy::ImageRGB img = gpu.render(cam);
         const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -70,9 +114,8 @@ void addViewCommand(CLI::App& app, Runner& run)
                          {{"camera", cam.describe()}, {"renderer", "galaxyvdb view --headless (GLSL)"}, {"gl", gl.description()},
                           {"source", o->in}, {"step_voxels", std::to_string(o->cam.march.step)}, {"command_line", commandLine()}});
         if (!o->png.empty()) {
-            galaxy::DisplayPass pass(o->display);
             const double ev = std::isnan(o->exposure) ? galaxy::autoExposureStops(img) : o->exposure;
-            galaxy::ImageRGB d = pass.apply(img, ev);
+            galaxy::ImageRGB d = pass->apply(img, ev);
             galaxy::DisplayOptions raw = o->display;
             raw.view = "Raw"; // already display-referred: quantise only
             galaxy::writeDisplayPng(o->png, d, {.config = raw.config, .display = raw.display, .view = "Raw"});
