@@ -11,28 +11,41 @@ namespace galaxy {
 
 namespace {
 
+bool isSoftwareDevice(EGLDeviceEXT dev)
+{
+    const char* ext = eglQueryDeviceStringEXT(dev, EGL_EXTENSIONS);
+    return ext && std::strstr(ext, "EGL_MESA_device_software");
+}
+
+EGLDisplay openDevice(bool hardware, std::string& tried)
+{
+    if (!epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_platform_device") ||
+        !epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_enumeration"))
+        return EGL_NO_DISPLAY;
+    EGLDeviceEXT devices[16];
+    EGLint n = 0;
+    if (!eglQueryDevicesEXT(16, devices, &n)) return EGL_NO_DISPLAY;
+    for (EGLint i = 0; i < n; ++i) {
+        if (isSoftwareDevice(devices[i]) == hardware) continue;
+        EGLDisplay d = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
+        if (d != EGL_NO_DISPLAY && eglInitialize(d, nullptr, nullptr)) return d;
+        tried += hardware ? " device (failed)" : " software device (failed)";
+    }
+    return EGL_NO_DISPLAY;
+}
+
 EGLDisplay openDisplay(std::string& tried)
 {
-    // Mesa: the surfaceless platform needs no display server.
+    // A hardware GPU through the device platform first (NVIDIA; with libglvnd, Mesa's surfaceless
+    // platform is also offered there and would give the llvmpipe software renderer).
+    if (EGLDisplay d = openDevice(true, tried); d != EGL_NO_DISPLAY) return d;
+    // Mesa: the surfaceless platform needs no display server (llvmpipe, or a Mesa GPU driver).
     if (epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_MESA_platform_surfaceless")) {
         EGLDisplay d = eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
         if (d != EGL_NO_DISPLAY && eglInitialize(d, nullptr, nullptr)) return d;
         tried += " surfaceless (failed)";
     }
-    // NVIDIA: the device platform.
-    if (epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_platform_device") &&
-        epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_enumeration")) {
-        EGLDeviceEXT devices[16];
-        EGLint n = 0;
-        if (eglQueryDevicesEXT(16, devices, &n)) {
-            for (EGLint i = 0; i < n; ++i) {
-                EGLDisplay d = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
-                if (d != EGL_NO_DISPLAY && eglInitialize(d, nullptr, nullptr)) return d;
-            }
-        }
-        tried += " device (failed)";
-    }
-    return EGL_NO_DISPLAY;
+    return openDevice(false, tried);
 }
 
 } // namespace

@@ -1,6 +1,7 @@
 #pragma once
-// OpenGL contexts for the GPU renderer: headless through EGL (Mesa's surfaceless platform, or the
-// device platform on NVIDIA), with no display. Windows come from GLFW (viewer.h).
+// OpenGL contexts for the GPU renderer: headless through EGL, with no display: a hardware GPU through
+// the device platform first (NVIDIA), else Mesa's surfaceless platform (llvmpipe on a machine with no
+// GPU), else a software device. Windows come from GLFW (viewer.h).
 //
 //   galaxy::HeadlessGl gl;          // throws GpuError with a clear message when EGL/GL 4.3 is missing
 //   std::cout << gl.description();  // "OpenGL 4.5 (Core Profile) Mesa 22.3.6, llvmpipe ..."
