@@ -85,7 +85,7 @@ rm -f help.txt
   && [ -s v.png ] && ok || bad "view --headless"
 "$bin" render g.vdb -o r.exr --camera perspective --inclination 60 --width 64 --height 64 -q || bad "render"
 same_image "headless perspective vs CPU render" v.exr r.exr
-oiiotool --info -v v.exr 2>/dev/null | grep -q "galaxyvdb:gl: OpenGL" && ok || bad "EXR names the GL renderer"
+oiiotool --info -v v.exr 2>/dev/null | grep -q "galaxyvdb:gl: \"\?OpenGL" && ok || bad "EXR names the GL renderer"
 "$bin" view g.vdb --headless -o o.exr --width 48 --height 40 -q && "$bin" render g.vdb -o ro.exr --width 48 --height 40 -q \
   && same_image "headless ortho vs CPU render" o.exr ro.exr || bad "ortho headless"
 "$bin" view g.vdb --headless --bench 2 --width 32 --height 32 >bench.txt 2>/dev/null \

@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <functional>
 #include <iostream>
+#include <memory>
 
 namespace galaxy {
 
@@ -79,7 +80,10 @@ void runViewer(const GalaxyVolume& vol, const ViewerOptions& opt)
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
     glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
     glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-    GLFWwindow* win = glfwCreateWindow(opt.camera.width, opt.camera.height, "galaxyvdb view", nullptr, nullptr);
+    // Owned here so that it outlives (is destroyed after) the GL objects below, which need its context.
+    const std::unique_ptr<GLFWwindow, void (*)(GLFWwindow*)> window(
+        glfwCreateWindow(opt.camera.width, opt.camera.height, "galaxyvdb view", nullptr, nullptr), glfwDestroyWindow);
+    GLFWwindow* win = window.get();
     if (!win) throw GpuError("cannot open an OpenGL 4.3 window (" + gGlfwError + ")");
     glfwMakeContextCurrent(win);
     glfwSwapInterval(0);
@@ -247,7 +251,6 @@ void runViewer(const GalaxyVolume& vol, const ViewerOptions& opt)
         }
         if (!dirty && !coarse) glfwWaitEventsTimeout(0.05);
     }
-    glfwDestroyWindow(win);
 }
 
 } // namespace galaxy
