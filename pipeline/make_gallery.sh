@@ -12,4 +12,7 @@ mkdir -p "$gal"
 "$bin" render "$tmp/g.vdb" -o "$tmp/i.exr" --png "$gal/synth_inclined_60.png" --inclination 60 --width 384 --height 384 -q
 "$bin" render "$tmp/g.vdb" -o "$tmp/p.exr" --png "$gal/synth_perspective_70.png" --camera perspective \
   --inclination 70 --azimuth 30 --distance 22 --fov 60 --width 384 --height 384 -q
+# The GLSL viewer's headless frame (EGL; llvmpipe without a GPU): perspective at 60 degrees, 512^2.
+"$bin" view "$tmp/g.vdb" --headless -o "$tmp/v.exr" --png "$gal/view_headless.png" --camera perspective \
+  --inclination 60 --width 512 --height 512 -q
 echo "wrote $gal/*.png"

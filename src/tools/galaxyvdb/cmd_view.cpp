@@ -42,7 +42,7 @@ void addViewCommand(CLI::App& app, Runner& run)
     addCameraOptions(c, o->cam);
     c->add_flag("--half", o->half, "Headless: write a half-float EXR");
     c->add_option("--png", o->png, "Headless: also write a PNG through OpenColorIO's GPU path");
-    c->add_option("--exposure", o->exposure, "Exposure in stops (default: automatic)");
+    c->add_option("--exposure", o->exposure, "Exposure in stops (headless PNG default: automatic; window default: 0)");
     c->add_option("--display", o->display.display, "OCIO display")->capture_default_str();
     c->add_option("--view", o->display.view, "OCIO view")->capture_default_str();
     c->add_option("--ocio", o->display.config, "OCIO config (default: $OCIO, else the project's)");
