@@ -44,7 +44,7 @@ expect_error "synth bad resolution" "resolution must be a multiple of 8" "$bin" 
 expect_error "table bad albedo" "albedo must be in \(0, 1\], got 0" "$bin" table -o t.csv --albedo 0
 expect_error "table albedo above one" "albedo must be in \(0, 1\], got 1.5" "$bin" table -o t.csv --albedo 1.5
 expect_error "info not a vdb" "galaxyvdb info: text.vdb: not a VDB file" "$bin" info text.vdb
-head -c 3000 g.vdb > cut.vdb
+head -c $(( $(stat -c %s g.vdb) / 2 )) g.vdb > cut.vdb # in the grids' data: a cut in the header can make OpenVDB allocate gigabytes
 expect_error "render truncated" "cut.vdb: .*truncated" "$bin" render cut.vdb -o x.exr
 
 echo "$pass passed, $fail failed"

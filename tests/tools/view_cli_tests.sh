@@ -11,6 +11,7 @@
 # OpenGL below 4.3 is simulated with Mesa's MESA_GL_VERSION_OVERRIDE=3.3 (llvmpipe then refuses a 4.3
 # core context); on other drivers the variable is ignored and that check is skipped.
 set -u
+ulimit -f 102400 # no runaway output: files written by this script stay under 100 MiB
 bin=$1; dir=$2; mode=${3:-headless}
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
 pass=0; fail=0
@@ -21,7 +22,7 @@ expect_error() {
   local name=$1 pattern=$2; shift 2
   local before after
   before=$(find . -type f ! -name out.txt ! -name err.txt | sort)
-  if "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
+  if timeout -k 5 120 "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
   after=$(find . -type f ! -name out.txt ! -name err.txt | sort)
   grep -qE -- "$pattern" err.txt || { bad "$name: stderr '$(cat err.txt)' lacks /$pattern/"; return; }
   [ "$before" = "$after" ] || { bad "$name: left files: $(comm -13 <(echo "$before") <(echo "$after"))"; return; }
@@ -109,7 +110,7 @@ expect_error "bad GPU memory limit" "gpu-memory-limit" "$bin" view g.vdb --headl
 expect_error "view missing file" "galaxyvdb view: nope.vdb: no such file" "$bin" view nope.vdb --headless -o x.exr
 expect_error "view not a vdb" "galaxyvdb view: text.vdb: not a VDB file" "$bin" view text.vdb --headless -o x.exr
 expect_error "view not a vdb (window)" "galaxyvdb view: text.vdb: not a VDB file" "$bin" view text.vdb
-head -c 3000 g.vdb > cut.vdb
+head -c $(( $(stat -c %s g.vdb) / 2 )) g.vdb > cut.vdb # in the grids' data, past the header
 expect_error "view truncated" "cut.vdb: .*truncated" "$bin" view cut.vdb --headless -o x.exr
 expect_error "headless without -o" "--headless needs -o OUT.exr" "$bin" view g.vdb --headless
 expect_error "-o without --headless" "-o is for --headless" "$bin" view g.vdb -o x.exr

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <openvdb/io/File.h>
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -316,6 +317,20 @@ struct OpenedFile {
     openvdb::MetaMap::Ptr meta;
 };
 
+/// OpenVDB's message, whitespace runs collapsed and cut to a readable length (a corrupt file can make
+/// it quote a "grid type" of gigabytes of garbage).
+std::string brief(const char* what)
+{
+    std::string out;
+    for (const char* c = what; *c && out.size() < 240; ++c) {
+        const bool space = std::isspace(static_cast<unsigned char>(*c)) || !std::isprint(static_cast<unsigned char>(*c));
+        if (space && (out.empty() || out.back() == ' ')) continue;
+        out += space ? ' ' : *c;
+    }
+    if (out.size() >= 240) out += "...";
+    return out;
+}
+
 OpenedFile openAll(const std::string& path)
 {
     initVdb();
@@ -332,14 +347,14 @@ OpenedFile openAll(const std::string& path)
     } catch (const openvdb::ArithmeticError& e) {
         throw IoError(path, std::string("a grid has a non-invertible transform (") + e.what() + ")");
     } catch (const openvdb::IoError& e) {
-        std::string what = e.what();
+        const std::string what = brief(e.what());
         if (what.find("not a VDB") != std::string::npos || what.find("magic") != std::string::npos)
             throw IoError(path, "not a VDB file");
         throw IoError(path, "cannot read as VDB (" + what + "); the file may be truncated or corrupt");
     } catch (const openvdb::Exception& e) {
-        throw IoError(path, std::string("cannot read as VDB (") + e.what() + "); the file may be truncated or corrupt");
+        throw IoError(path, "cannot read as VDB (" + brief(e.what()) + "); the file may be truncated or corrupt");
     } catch (const std::exception& e) {
-        throw IoError(path, std::string("cannot read as VDB (") + e.what() + "); the file may be truncated or corrupt");
+        throw IoError(path, "cannot read as VDB (" + brief(e.what()) + "); the file may be truncated or corrupt");
     }
     return r;
 }
