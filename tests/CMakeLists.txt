@@ -27,6 +27,9 @@ add_test(NAME Shaders.FullscreenVertexShaderValidates COMMAND ${GLSLANG_VALIDATO
 add_test(NAME Cli.ErrorsAndOutputs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/cli_tmp)
 
+add_test(NAME Cli.ReconEndToEnd
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/recon_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/recon_cli_tmp)
+
 # The GLSL viewer's CLI on llvmpipe: errors (no display, OpenGL < 4.3, GPU memory limit, bad VDBs),
 # headless frames against the CPU render; and a real window under Xvfb (skipped without xvfb-run).
 add_test(NAME Cli.ViewErrorsAndHeadless

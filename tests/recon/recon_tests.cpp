@@ -1,0 +1,314 @@
+// The reconstruction end to end (recon/recon.h) and its parts (recon/shape.h, recon/fit_maps.h), each
+// against an independent truth: the reference ray-marcher for the column model, the known geometry and
+// the noise-free synthetic galaxy for the round trip, exact equality for determinism.
+#include "galaxy/core/error.h"
+#include "galaxy/image/image_io.h"
+#include "galaxy/recon/recon.h"
+#include "galaxy/render/raymarch.h"
+#include "galaxy/synth/synth.h"
+#include "galaxy/vdb/volume_io.h"
+#include "test_util.h"
+
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+using namespace galaxy;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A synthetic galaxy seen at a known inclination and position angle, with its star light on the same grid.
+struct SyntheticObservation {
+    std::string visible, stars, dust;
+    double inclination = 50.0, pa = 30.0;
+};
+
+const SyntheticObservation& observation()
+{
+    static const SyntheticObservation o = [] {
+        SyntheticObservation ob;
+        const std::string dir = test::scratchDir("recon_synthetic");
+        SynthOptions so;
+        so.resolution = 128;
+        const SynthResult g = synthesizeGalaxy(so, {.entries = 41, .photons = 20000});
+        CameraSpec cam;
+        cam.width = cam.height = 256;
+        cam.inclination_deg = ob.inclination;
+        cam.roll_deg = -ob.pa; // the line of nodes appears at -roll from the image +x axis (camera.h frame)
+        const Bounds b = activeWorldBounds(g.volume);
+        ob.visible = dir + "/visible.exr";
+        writeExr(ob.visible, RayMarcher(g.volume).render(Camera(cam, b)), false);
+        // Star light alone: no dust, direct light only, white.
+        GalaxyVolume stars = g.volume;
+        stars.density = openvdb::FloatGrid::create(0.0f);
+        stars.density->setTransform(g.volume.density->transform().copy());
+        stars.model.direct_emission = 1.0;
+        stars.model.star_color = glm::vec3(1.0f);
+        ob.stars = dir + "/stars.exr";
+        writeExr(ob.stars, RayMarcher(stars).render(Camera(cam, b)), false);
+        // "Dust emission": the dust itself glowing, no extinction (what an 8/24 um image shows).
+        GalaxyVolume glow = stars;
+        glow.illumination = g.volume.density->deepCopy();
+        glow.illumination->setName("illumination");
+        ob.dust = dir + "/dust.exr";
+        writeExr(ob.dust, RayMarcher(glow).render(Camera(cam, b)), false);
+        return ob;
+    }();
+    return o;
+}
+
+ReconOptions syntheticOptions()
+{
+    ReconOptions r;
+    r.visible = observation().visible;
+    r.stars = observation().stars;
+    r.quality = Quality::Draft;
+    r.table = {.entries = 41, .photons = 20000};
+    r.preprocess.deproject.q0 = 0.0; // the synthetic disk is thin
+    return r;
+}
+
+const ReconResult& syntheticRecon()
+{
+    static const ReconResult r = reconstruct(syntheticOptions());
+    return r;
+}
+
+} // namespace
+
+TEST(Recon, ColumnModelMatchesTheReferenceRayMarcher)
+{
+    // The fit's per-column march against RayMarcher on the volume built from the same columns.
+    const ModelParams& model = test::fastModel();
+    FaceOnMaps maps;
+    maps.n = 24;
+    maps.D.resize(24 * 24);
+    maps.S.resize(24 * 24);
+    for (int j = 0; j < 24; ++j)
+        for (int i = 0; i < 24; ++i) {
+            const double r = std::hypot(i - 11.5, j - 11.5) / 12.0;
+            maps.D[j * 24 + i] = float(3.0 * std::exp(-2.0 * r) * (1.0 + 0.5 * std::sin(i * 0.7)));
+            maps.S[j * 24 + i] = float(std::exp(-3.0 * r));
+        }
+    ShapeOptions so;
+    so.radius_kpc = 6.0; // voxel 0.5 kpc: the dust is thinner than a voxel, the stars a few voxels thick
+    so.active_fraction = 0.0;
+    estimateBulge(maps, so);
+    const ShapeColumns cols = buildColumns(maps, so);
+    ModelParams m = model;
+    m.star_color = glm::vec3(0.9f, 0.8f, 0.7f);
+    m.direct_emission = 0.3;
+    const GalaxyVolume vol = buildVolume(maps, cols, so, m);
+    CameraSpec face;
+    face.width = face.height = 24;
+    const ImageRGB ref = RayMarcher(vol).render(Camera(face, shapeBounds(cols)));
+    const std::vector<float> col = renderColumns(cols, maps.D, {m.star_color, m.direct_emission}, m, 1e-4f);
+    double maxRel = 0, peak = 0;
+    for (float v : ref.rgb) peak = std::max(peak, double(v));
+    for (size_t q = 0; q < col.size(); ++q) maxRel = std::max(maxRel, std::abs(double(col[q]) - ref.rgb[q]) / peak);
+    std::printf("column model vs RayMarcher: max |diff| / peak = %.2e\n", maxRel);
+    EXPECT_GT(peak, 0.0);
+    EXPECT_LT(maxRel, 1e-5);
+}
+
+TEST(Recon, ShapeKeepsTheFaceOnColumnIntegrals)
+{
+    // sum_k kappa_V l = D and sum_k L_ill = S for every column, whatever the noise and scale heights.
+    FaceOnMaps maps;
+    maps.n = 16;
+    maps.D.assign(256, 0.0f);
+    maps.S.assign(256, 0.0f);
+    for (int t = 0; t < 256; ++t) {
+        maps.D[t] = 0.1f * (t % 17);
+        maps.S[t] = 0.05f * (t % 13);
+    }
+    ShapeOptions so;
+    so.radius_kpc = 4.0;
+    so.dust_noise = 0.9;
+    so.star_noise = 0.5;
+    estimateBulge(maps, so);
+    const ShapeColumns c = buildColumns(maps, so);
+    for (int t = 0; t < 256; ++t) {
+        double dz = 0, sz = 0;
+        for (int k = 0; k < c.nz; ++k) {
+            dz += maps.D[t] * c.wColumn(t)[k] * c.voxel_kpc;
+            sz += c.LColumn(t)[k];
+        }
+        ASSERT_NEAR(dz, maps.D[t], 1e-5 * (1 + maps.D[t]));
+        ASSERT_NEAR(sz, maps.S[t], 1e-5 * (1 + maps.S[t]));
+    }
+}
+
+TEST(Recon, SyntheticRoundTripRecoversGeometryAndImage)
+{
+    const ReconResult& r = syntheticRecon();
+    const auto& g = r.report["deprojection"];
+    const auto& f = r.report["fit"];
+    std::printf("synthetic: inclination %.2f (true %.1f), PA %.2f (true %.1f), PSNR %.2f %.2f %.2f dB, %.2f s\n",
+                g["inclination_deg"].get<double>(), observation().inclination, g["position_angle_deg"].get<double>(),
+                observation().pa, f["psnr_db"][0].get<double>(), f["psnr_db"][1].get<double>(), f["psnr_db"][2].get<double>(),
+                r.report["wall_seconds"]["total"].get<double>());
+    EXPECT_NEAR(g["inclination_deg"].get<double>(), observation().inclination, 2.0);
+    EXPECT_NEAR(g["position_angle_deg"].get<double>(), observation().pa, 3.0);
+    for (int c = 0; c < 3; ++c) EXPECT_GE(f["psnr_db"][c].get<double>(), 40.0) << "channel " << c;
+    // The reported PSNR is the reference renderer's, recomputed here from the images.
+    const glm::dvec3 p = psnr(r.render_final, r.deprojected);
+    EXPECT_NEAR(p.x, f["psnr_db"][0].get<double>(), 1e-9);
+}
+
+namespace {
+
+// Voxel-by-voxel equality of two float grids (values and topology).
+bool sameGrid(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b)
+{
+    if (a.activeVoxelCount() != b.activeVoxelCount()) return false;
+    auto acc = b.getConstAccessor();
+    for (auto it = a.cbeginValueOn(); it; ++it) {
+        if (!acc.isValueOn(it.getCoord()) || acc.getValue(it.getCoord()) != *it) return false;
+    }
+    return true;
+}
+
+} // namespace
+
+TEST(Recon, SameInputsAndSeedGiveAnIdenticalVolume)
+{
+    // A second run, on one thread instead of all: the same grids and metadata (the date aside), and after
+    // writing, the same file content read back.
+    ReconOptions o = syntheticOptions();
+    o.threads = 1;
+    const ReconResult b = reconstruct(o);
+    const ReconResult& a = syntheticRecon();
+    EXPECT_TRUE(sameGrid(*a.volume.density, *b.volume.density));
+    EXPECT_TRUE(sameGrid(*a.volume.illumination, *b.volume.illumination));
+    auto pa = a.volume.provenance, pb = b.volume.provenance;
+    pa.erase("date");
+    pb.erase("date");
+    EXPECT_EQ(pa, pb);
+    EXPECT_EQ(a.volume.model.star_color, b.volume.model.star_color);
+    EXPECT_EQ(a.volume.model.direct_emission, b.volume.model.direct_emission);
+    const std::string dir = test::scratchDir("recon_determinism");
+    writeVolume(dir + "/a.vdb", a.volume);
+    writeVolume(dir + "/b.vdb", b.volume);
+    const GalaxyVolume ra = readVolume(dir + "/a.vdb"), rb = readVolume(dir + "/b.vdb");
+    EXPECT_TRUE(sameGrid(*ra.density, *rb.density));
+    EXPECT_TRUE(sameGrid(*ra.illumination, *rb.illumination));
+    // A different seed changes the noise, hence the grids.
+    o.shape.seed = 2;
+    const ReconResult c = reconstruct(o);
+    EXPECT_FALSE(sameGrid(*a.volume.density, *c.volume.density));
+}
+
+TEST(Recon, BlanksNegativeSkyAndSaturationAreHandled)
+{
+    // The synthetic observation with NaN blanks (scattered pixels and a block), a negative sky offset and
+    // a clipped (saturated) core: the reconstruction runs, its outputs are finite, the geometry holds.
+    ImageRGB img = readExr(observation().visible);
+    float peak = 0;
+    for (float v : img.rgb) peak = std::max(peak, v);
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            float* p = img.at(x, y);
+            for (int c = 0; c < 3; ++c) p[c] = std::min(p[c], 0.3f * peak) - 0.002f * peak; // saturated core, sky < 0
+            if ((x * 7 + y * 13) % 97 == 0 || (x > 20 && x < 30 && y > 200 && y < 215))
+                p[0] = p[1] = p[2] = std::numeric_limits<float>::quiet_NaN();
+        }
+    const std::string path = test::scratchDir("recon_blanks") + "/visible.exr";
+    writeExr(path, img, false);
+    ReconOptions o = syntheticOptions();
+    o.visible = path;
+    const ReconResult r = reconstruct(o);
+    const auto& g = r.report["deprojection"];
+    EXPECT_NEAR(g["inclination_deg"].get<double>(), observation().inclination, 4.0);
+    EXPECT_NEAR(g["position_angle_deg"].get<double>(), observation().pa, 5.0);
+    for (float v : r.render_final.rgb) ASSERT_TRUE(std::isfinite(v));
+    for (float v : r.D) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f);
+    for (int c = 0; c < 3; ++c) EXPECT_GT(r.report["fit"]["psnr_db"][c].get<double>(), 30.0);
+}
+
+TEST(Recon, BadInputIsAClearError)
+{
+    const std::string dir = test::scratchDir("recon_bad");
+    const auto expectError = [&](ReconOptions o, const std::string& needle) {
+        try {
+            reconstruct(o);
+            ADD_FAILURE() << "no error for " << needle;
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+        }
+    };
+    ReconOptions o = syntheticOptions();
+    o.stars.clear();
+    // All zero.
+    writeExr(dir + "/zero.exr", ImageRGB(64, 64), false);
+    o.visible = dir + "/zero.exr";
+    expectError(o, "zero.exr");
+    // Noise without a galaxy.
+    ImageRGB noise(64, 64);
+    std::uint32_t h = 1;
+    for (float& v : noise.rgb) { h = h * 1664525u + 1013904223u; v = float(h >> 8) / float(1u << 24); }
+    writeExr(dir + "/noise.exr", noise, false);
+    o.visible = dir + "/noise.exr";
+    expectError(o, "noise.exr");
+    // Bands of different sizes.
+    o.visible = observation().visible;
+    o.stars = dir + "/noise.exr";
+    expectError(o, "noise.exr");
+    // Unreadable.
+    o.stars.clear();
+    o.visible = dir + "/missing.png";
+    expectError(o, "missing.png");
+    // Beyond the edge-on limit: an override of 85 degrees names the limit and the override.
+    o.visible = observation().visible;
+    o.preprocess.deproject.inclination_deg = 85.0;
+    expectError(o, "80");
+    // Dust weights that do not match the images.
+    o.preprocess.deproject.inclination_deg.reset();
+    o.dust = {observation().stars};
+    o.dust_weights = {1.0, 2.0};
+    expectError(o, "dust weight");
+}
+
+TEST(Recon, DustBandGivesABetterStartThanTheColourExcess)
+{
+    // The multi-band path: a dust image on the same grid initialises D; its initial render is closer to
+    // the input than the colour-excess guess, and the fit still reaches the same quality.
+    ReconOptions o = syntheticOptions();
+    o.dust = {observation().dust};
+    const ReconResult r = reconstruct(o);
+    const ReconResult& ce = syntheticRecon();
+    EXPECT_NE(r.report["bands"]["initial_dust"].get<std::string>().find("dust bands"), std::string::npos);
+    EXPECT_NE(ce.report["bands"]["initial_dust"].get<std::string>().find("colour excess"), std::string::npos);
+    const glm::dvec3 pd = psnr(r.render_initial, r.deprojected), pc = psnr(ce.render_initial, ce.deprojected);
+    std::printf("initial PSNR (G): dust band %.2f dB, colour excess %.2f dB; final %.2f dB\n", pd.y, pc.y,
+                r.report["fit"]["psnr_db"][1].get<double>());
+    EXPECT_GT(pd.y, pc.y);
+    for (int c = 0; c < 3; ++c) EXPECT_GE(r.report["fit"]["psnr_db"][c].get<double>(), 40.0);
+}
+
+TEST(Recon, SingleBandVisibleFitsOneChannelWithAGreyStarColour)
+{
+    // A monochrome visible image (the G channel of the observation): PSNR only for G, a grey star colour.
+    ImageRGB img = readExr(observation().visible);
+    const std::string path = test::scratchDir("recon_mono") + "/v.exr";
+    {
+        std::vector<float> g(size_t(img.width) * img.height);
+        for (size_t q = 0; q < g.size(); ++q) g[q] = img.rgb[3 * q + 1];
+        auto out = OIIO::ImageOutput::create(path);
+        ASSERT_TRUE(out && out->open(path, OIIO::ImageSpec(img.width, img.height, 1, OIIO::TypeDesc::FLOAT)));
+        ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, g.data()));
+        out->close();
+    }
+    ASSERT_EQ(readBand(path).channels, 1);
+    ReconOptions o = syntheticOptions();
+    o.visible = path;
+    const ReconResult r = reconstruct(o);
+    const glm::vec3 s = r.volume.model.star_color;
+    EXPECT_EQ(s.x, s.y);
+    EXPECT_EQ(s.z, s.y);
+    EXPECT_GE(r.report["fit"]["psnr_db"][1].get<double>(), 35.0);
+}
