@@ -15,6 +15,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <string>
+
+#include <unistd.h>
 
 using namespace galaxy;
 namespace fs = std::filesystem;
@@ -31,7 +34,8 @@ const SyntheticObservation& observation()
 {
     static const SyntheticObservation o = [] {
         SyntheticObservation ob;
-        const std::string dir = test::scratchDir("recon_synthetic");
+        // One folder per process: ctest -j runs the cases as parallel processes, each building this.
+        const std::string dir = test::scratchDir("recon_synthetic_" + std::to_string(::getpid()));
         SynthOptions so;
         so.resolution = 128;
         const SynthResult g = synthesizeGalaxy(so, {.entries = 41, .photons = 20000});
