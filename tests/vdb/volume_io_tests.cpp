@@ -234,6 +234,26 @@ TEST(VolumeIo, TruncatedFileIsAClearError)
     }
 }
 
+TEST(VolumeIo, EveryTruncationIsCaughtBeforeOpenVdbReadsIt)
+{
+    // Cut anywhere (densely through the header, metadata and grid descriptors, then every ~0.5%): always
+    // the same clear error, found by the container walk before OpenVDB trusts a garbage length (which
+    // made it allocate gigabytes for a "string" at some cuts).
+    const std::string dir = test::scratchDir("vdb_truncated_all");
+    writeVolume(dir + "/full.vdb", sampleVolume());
+    const std::uintmax_t size = fs::file_size(dir + "/full.vdb");
+    std::vector<std::uintmax_t> cuts;
+    for (std::uintmax_t k = 8; k < std::min<std::uintmax_t>(size, 1200); k += 3) cuts.push_back(k);
+    for (std::uintmax_t k = 1200; k < size; k += std::max<std::uintmax_t>(1, size / 200)) cuts.push_back(k);
+    cuts.push_back(size - 1);
+    for (std::uintmax_t keep : cuts) {
+        fs::copy_file(dir + "/full.vdb", dir + "/cut.vdb", fs::copy_options::overwrite_existing);
+        fs::resize_file(dir + "/cut.vdb", keep);
+        const std::string e = readError(dir + "/cut.vdb");
+        ASSERT_NE(e.find("truncated or corrupt VDB file"), std::string::npos) << "kept " << keep << " of " << size << ": " << e;
+    }
+}
+
 TEST(VolumeIo, NotAVdbIsAClearError)
 {
     const std::string dir = test::scratchDir("vdb_text");

@@ -14,6 +14,7 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <set>
 #include <sstream>
@@ -331,12 +332,77 @@ std::string brief(const char* what)
     return out;
 }
 
+// Walks the container structure of a VDB file (OpenVDB's io::Archive/File layout: header, file-level
+// metadata, grid descriptors with their end offsets) checking every length and offset against the file
+// size, before OpenVDB reads it. OpenVDB trusts the lengths it reads, so a truncated or corrupt file can
+// make it allocate gigabytes for a "string"; this turns such a file into a clear error instead. Only
+// files of format version >= 222 (OpenVDB 3+) are walked; older ones go to OpenVDB as they are.
+void checkContainer(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw IoError(path, "cannot open for reading");
+    in.seekg(0, std::ios::end);
+    const std::uint64_t size = std::uint64_t(in.tellg());
+    in.seekg(0);
+    const auto corrupt = [&](const std::string& what) {
+        throw IoError(path, "truncated or corrupt VDB file (" + what + ", file of " + std::to_string(size) + " bytes)");
+    };
+    const auto pos = [&] { return std::uint64_t(in.tellg()); };
+    const auto need = [&](std::uint64_t n, const char* what) {
+        if (!in || pos() + n > size) corrupt(std::string(what) + " runs past the end");
+    };
+    const auto u32 = [&](const char* what) {
+        need(4, what);
+        std::uint32_t v = 0;
+        in.read(reinterpret_cast<char*>(&v), 4);
+        return v;
+    };
+    const auto i64 = [&](const char* what) {
+        need(8, what);
+        std::int64_t v = 0;
+        in.read(reinterpret_cast<char*>(&v), 8);
+        return v;
+    };
+    const auto skip = [&](std::uint64_t n, const char* what) {
+        need(n, what);
+        in.seekg(std::streamoff(n), std::ios::cur);
+    };
+    if (size < 8) throw IoError(path, "not a VDB file");
+    if (i64("magic number") != std::int64_t(openvdb::OPENVDB_MAGIC)) throw IoError(path, "not a VDB file");
+    const std::uint32_t version = u32("file version");
+    if (version < 222) return;
+    u32("library major version");
+    u32("library minor version");
+    need(1, "grid offsets flag");
+    char hasOffsets = 0;
+    in.read(&hasOffsets, 1);
+    skip(36, "file UUID");
+    const std::uint32_t nMeta = u32("metadata count");
+    for (std::uint32_t i = 0; i < nMeta; ++i) {
+        skip(u32("metadata name length"), "metadata name");
+        skip(u32("metadata type length"), "metadata type");
+        skip(u32("metadata value length"), "metadata value");
+    }
+    if (!hasOffsets) return;
+    const std::uint32_t nGrids = u32("grid count");
+    for (std::uint32_t g = 0; g < nGrids; ++g) {
+        skip(u32("grid name length"), "grid name");
+        skip(u32("grid type length"), "grid type");
+        skip(u32("instance parent length"), "instance parent name");
+        const std::int64_t gridPos = i64("grid offset"), blockPos = i64("block offset"), endPos = i64("end offset");
+        if (gridPos < std::int64_t(pos()) || blockPos < gridPos || endPos < blockPos || std::uint64_t(endPos) > size)
+            corrupt("grid " + std::to_string(g + 1) + " of " + std::to_string(nGrids) + " ends at byte " + std::to_string(endPos));
+        in.seekg(endPos);
+    }
+}
+
 OpenedFile openAll(const std::string& path)
 {
     initVdb();
     std::error_code ec;
     if (!fs::exists(path, ec)) throw IoError(path, "no such file");
     if (!fs::is_regular_file(path, ec)) throw IoError(path, "not a regular file");
+    checkContainer(path);
     OpenedFile r;
     try {
         openvdb::io::File file(path);
