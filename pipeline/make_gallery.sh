@@ -22,3 +22,17 @@ for f in input render difference dust render_60; do cp "$tmp/m81/$f.png" "$gal/m
 "$bin" render "$tmp/m81/galaxy.vdb" -o "$tmp/m81p.exr" --png "$gal/m81_perspective_65.png" --camera perspective \
   --inclination 65 --azimuth 20 --distance 32 --fov 50 --width 768 --height 512 -q
 echo "wrote $gal/m81_*.png"
+# Fly-by frames of the synthetic galaxy, graded through the project's OCIO config: frame 2 of an 8-frame
+# orbit (perspective, Filmic view) and frame 4 of an 8-frame dome-tour (1024^2 domemaster, tilt 15,
+# Standard view), with the dome's alignment overlay.
+"$bin" synth -o "$tmp/g256.vdb" --seed 1 --resolution 256 >/dev/null
+"$bin" flyby "$tmp/g256.vdb" -o "$tmp/orbit" --path orbit --frames 8 --start 2 --end 2 --camera perspective \
+  --width 768 --height 432 -q
+"$bin" grade "$tmp/orbit/frame_00002.exr" -o "$tmp/orbit_graded" --view Filmic --auto-exposure -q
+cp "$tmp/orbit_graded/frame_00002.png" "$gal/flyby_orbit_filmic.png"
+"$bin" flyby "$tmp/g256.vdb" -o "$tmp/dome" --path dome-tour --frames 8 --start 4 --end 4 --camera fisheye \
+  --width 1024 --height 1024 --overlay -q
+"$bin" grade "$tmp/dome/frame_00004.exr" -o "$tmp/dome_graded" --auto-exposure -q
+oiiotool "$tmp/dome_graded/frame_00004.png" --resize 512x512 -o "$gal/flyby_domemaster.png"
+oiiotool "$tmp/dome/overlay.png" --resize 512x512 -o "$gal/flyby_dome_overlay.png"
+echo "wrote $gal/flyby_*.png"
