@@ -56,15 +56,16 @@ same_frames ref resumed 6 && ok || bad "resumed frames are byte-identical"
 [ -z "$(ls -A resumed | grep '^\.frame_')" ] && ok || bad "stale temporary removed"
 
 # Resume after a real kill mid-sequence.
-"$bin" flyby g.vdb -o killed --path orbit --frames 6 --width 160 --height 96 --threads 1 -q &
+# 40 frames, killed once the second exists: however fast the machine, most are still to come.
+"$bin" flyby g.vdb -o killed --path orbit --frames 40 --width 160 --height 96 --threads 1 -q &
 pid=$!
-for _ in $(seq 1 600); do [ -e killed/frame_00002.exr ] && break; sleep 0.05; done
+for _ in $(seq 1 600); do [ -e killed/frame_00002.exr ] && break; sleep 0.02; done
 kill -9 "$pid" 2>/dev/null; wait "$pid" 2>/dev/null
 n=$(ls killed/frame_*.exr 2>/dev/null | wc -l)
-[ "$n" -ge 1 ] && [ "$n" -lt 6 ] && ok || bad "kill mid-sequence left $n frames"
-"$bin" flyby g.vdb -o killed --path orbit --frames 6 --width 160 --height 96 --threads 2 -q \
-  && "$bin" flyby g.vdb -o unkilled --path orbit --frames 6 --width 160 --height 96 --threads 2 -q \
-  && same_frames killed unkilled 6 && ok || bad "killed + resumed = uninterrupted"
+[ "$n" -ge 1 ] && [ "$n" -lt 40 ] && ok || bad "kill mid-sequence left $n frames"
+"$bin" flyby g.vdb -o killed --path orbit --frames 40 --width 160 --height 96 --threads 2 -q \
+  && "$bin" flyby g.vdb -o unkilled --path orbit --frames 40 --width 160 --height 96 --threads 2 -q \
+  && same_frames killed unkilled 40 && ok || bad "killed + resumed = uninterrupted"
 [ -z "$(ls -A killed | grep '^\.frame_')" ] && ok || bad "no temporaries after resuming"
 
 # Changed settings re-render instead of mixing frames.
@@ -129,7 +130,7 @@ mkdir -p err_out
 echo 'not an image' > text.exr
 expect_error "bad path JSON" "galaxyvdb flyby: broken.json: bad JSON" "$bin" flyby g.vdb -o err_out --path broken.json --frames 2
 expect_error "one keyframe" "one.json: a camera path needs at least 2 keyframes" "$bin" flyby g.vdb -o err_out --path one.json --frames 2
-expect_error "unknown preset/file" "galaxyvdb flyby: spiral: cannot open camera path" "$bin" flyby g.vdb -o err_out --path spiral --frames 2
+expect_error "unknown preset/file" "galaxyvdb flyby: --path spiral: neither a preset \(orbit, .*\) nor an existing camera path file" "$bin" flyby g.vdb -o err_out --path spiral --frames 2
 expect_error "missing volume" "galaxyvdb flyby: nope.vdb: no such file" "$bin" flyby nope.vdb -o err_out --path orbit --frames 2
 expect_error "no frame count" "give --frames N" "$bin" flyby g.vdb -o err_out --path orbit
 expect_error "bad range" "frame range 3..9 is not within 1..4" "$bin" flyby g.vdb -o err_out --path orbit --frames 4 --start 3 --end 9

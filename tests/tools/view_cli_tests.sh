@@ -120,5 +120,26 @@ expect_error "headless into missing folder" "no/x.exr: output folder 'no' does n
 expect_error "headless bad OCIO display" "galaxyvdb view: .*(display|Nope)" \
   "$bin" view g.vdb --headless -o x.exr --png x.png --display Nope -q
 
+# Camera paths headless on the GPU: the same frames (names, count, cameras) as the CPU fly-by, each
+# matching the CPU frame; a rerun resumes (skips every complete frame).
+if timeout -k 5 300 "$bin" view g.vdb --headless --path orbit --frames 3 -o gseq --camera perspective \
+     --width 48 --height 48 -q 2>err.txt; then
+  [ -s gseq/frame_00001.exr ] && [ -s gseq/frame_00003.exr ] && [ ! -e gseq/frame_00004.exr ] && [ -s gseq/path.json ] \
+    && ok || bad "view --path: frames: $(ls gseq)"
+  "$bin" flyby g.vdb -o cseq --path orbit --frames 3 --camera perspective --width 48 --height 48 -q || bad "flyby (CPU)"
+  for k in 1 2 3; do same_image "view --path frame $k vs CPU flyby" "gseq/frame_0000$k.exr" "cseq/frame_0000$k.exr"; done
+  oiiotool --info -v gseq/frame_00002.exr 2>/dev/null | grep -q "GLSL" && ok || bad "view --path frames name the GLSL renderer"
+  timeout -k 5 300 "$bin" view g.vdb --headless --path orbit --frames 3 -o gseq --camera perspective \
+     --width 48 --height 48 2>resume.txt && grep -q "0 rendered, 3 already complete" resume.txt && ok \
+    || bad "view --path resume: $(cat resume.txt)"
+  "$bin" view g.vdb --headless --path dome-tour --frames 2 --end 1 -o gdome --camera fisheye --width 48 --height 48 -q \
+    && "$bin" flyby g.vdb -o cdome --path dome-tour --frames 2 --end 1 --camera fisheye --width 48 --height 48 -q \
+    && same_image "view --path domemaster vs CPU" gdome/frame_00001.exr cdome/frame_00001.exr || bad "view --path domemaster"
+else
+  bad "view --path: $(tail -3 err.txt)"
+fi
+expect_error "view --path needs --headless" "--headless" "$bin" view g.vdb --path orbit --frames 2
+expect_error "view --path bad preset" "neither a preset \(orbit" "$bin" view g.vdb --headless --path spiral --frames 2 -o bad
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -8,6 +8,8 @@
 #include "commands.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/gpu/gl_context.h"
+#include "galaxy/gpu/gpu_renderer.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/path/camera_path.h"
 #include "galaxy/path/flyby.h"
@@ -34,15 +36,7 @@ double secondsSince(std::chrono::steady_clock::time_point t0)
 
 void addFlybyCommand(CLI::App& app, Runner& run)
 {
-    struct Opts {
-        std::string in, out, path, camera = "perspective";
-        int frames = 0, start = 1, end = -1, threads = 0, width = -1, height = -1;
-        double fps = 0.0, fov = -1.0, tilt = 15.0;
-        galaxy::PresetOptions preset;
-        galaxy::MarchSettings march;
-        bool half = false, noSkip = false, quiet = false, overlay = false, pathOnly = false;
-    };
-    auto o = std::make_shared<Opts>();
+    auto o = std::make_shared<FlybyJob>();
     CLI::App* c = app.add_subcommand("flyby", "Render a camera path (preset or JSON file) to an EXR sequence, resumably");
     c->add_option("input", o->in, "Input VDB file")->required();
     c->add_option("-o,--output", o->out, "Output folder (created if missing): frame_00001.exr, ..., path.json")->required();
@@ -68,7 +62,15 @@ void addFlybyCommand(CLI::App& app, Runner& run)
     c->add_flag("--path-only", o->pathOnly, "Only write DIR/path.json (the resolved path, e.g. for Blender or the viewer)");
     c->add_option("--threads", o->threads, "Threads (0 = all cores)")->capture_default_str();
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
-    c->callback([&run, o] { run = [o] {
+    c->add_flag("--gpu", o->gpu, "Render with the GLSL ray-marcher headless (EGL) instead of the CPU reference");
+    c->callback([&run, o] { run = [o] { return runFlyby(*o); }; });
+}
+
+int runFlyby(const FlybyJob& job)
+{
+    {
+        FlybyJob copy = job;
+        FlybyJob* o = &copy;
         namespace fs = std::filesystem;
         limitThreads(o->threads);
         o->march.skip_empty = !o->noSkip;
@@ -91,6 +93,11 @@ void addFlybyCommand(CLI::App& app, Runner& run)
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb flyby: " << o->in << ": warning: " << w << "\n";
         const galaxy::Bounds bounds = galaxy::activeWorldBounds(vol);
+        if (!galaxy::isPresetName(o->path) && !fs::exists(o->path)) {
+            std::string names;
+            for (const auto& p : galaxy::presetNames()) names += (names.empty() ? "" : ", ") + p;
+            throw galaxy::InputError("--path " + o->path + ": neither a preset (" + names + ") nor an existing camera path file");
+        }
         const galaxy::CameraPath path = galaxy::isPresetName(o->path) ? galaxy::makePresetPath(o->path, bounds, o->preset)
                                                                       : galaxy::loadCameraPath(o->path);
         // Check everything before writing anything.
@@ -109,14 +116,22 @@ void addFlybyCommand(CLI::App& app, Runner& run)
         };
         if (!o->pathOnly) galaxy::Camera(specAt(first), bounds); // a bad camera spec throws here
         std::unique_ptr<galaxy::RayMarcher> marcher;            // ... and bad march settings here
-        if (!o->pathOnly) marcher = std::make_unique<galaxy::RayMarcher>(vol, o->march);
+        std::unique_ptr<galaxy::HeadlessGl> gl;                 // ... or no OpenGL 4.3 / a too large grid
+        std::unique_ptr<galaxy::GpuRenderer> gpu;
+        if (!o->pathOnly && !o->gpu) marcher = std::make_unique<galaxy::RayMarcher>(vol, o->march);
+        if (!o->pathOnly && o->gpu) {
+            gl = std::make_unique<galaxy::HeadlessGl>();
+            gpu = std::make_unique<galaxy::GpuRenderer>(vol, o->march, o->gpu_limit_bytes);
+            if (!o->quiet) std::cerr << "flyby: GLSL ray-marcher on " << gl->description() << "\n";
+        }
+        const auto renderFrame = [&](const galaxy::Camera& cam) { return gpu ? gpu->render(cam) : marcher->render(cam); };
+        const std::string renderer = o->gpu ? "glsl" : "cpu";
         std::error_code ec;
         fs::create_directories(o->out, ec);
         if (!fs::is_directory(o->out)) throw galaxy::IoError(o->out, "cannot create the output folder: " + ec.message());
         galaxy::saveCameraPath((fs::path(o->out) / "path.json").string(), path);
         if (o->pathOnly) return 0;
 
-        const galaxy::RayMarcher& rm = *marcher;
         if (o->overlay) {
             const galaxy::Camera cam(specAt(first), bounds);
             galaxy::writeQuantized((fs::path(o->out) / "overlay.png").string(), base.width, base.height, 4,
@@ -139,14 +154,14 @@ void addFlybyCommand(CLI::App& app, Runner& run)
             std::ostringstream sig;
             sig << "frame " << k << "/" << frames << " t " << t << "; " << cam.describe() << "; step "
                 << o->march.step << " t_min " << o->march.t_min << " skip " << o->march.skip_empty << " half " << o->half
-                << "; " << source;
+                << "; " << source << "; renderer " << renderer;
             const std::string file = (fs::path(o->out) / galaxy::flybyFrameName(k)).string();
             if (galaxy::flybyFrameComplete(file, base.width, base.height, sig.str())) {
                 ++skipped;
                 continue;
             }
             const auto tf = std::chrono::steady_clock::now();
-            const galaxy::ImageRGB img = rm.render(cam);
+            const galaxy::ImageRGB img = renderFrame(cam);
             std::ostringstream ts;
             ts << t;
             // No timings or command line in the header: a resumed frame is bitwise the same file.
@@ -156,6 +171,7 @@ void addFlybyCommand(CLI::App& app, Runner& run)
                               {"model", model.str()},
                               {"source", source},
                               {"frame", std::to_string(k)},
+                              {"renderer", o->gpu ? "galaxyvdb GLSL ray-marcher (" + gl->description() + ")" : "galaxyvdb CPU reference ray-marcher"},
                               {"time_s", ts.str()},
                               {"step_voxels", std::to_string(o->march.step)},
                               {"t_min", std::to_string(o->march.t_min)},
@@ -174,7 +190,7 @@ void addFlybyCommand(CLI::App& app, Runner& run)
                          frames, rendered, skipped, secondsSince(t0), o->out.c_str());
         }
         return 0;
-    }; });
+    }
 }
 
 } // namespace galaxyvdb

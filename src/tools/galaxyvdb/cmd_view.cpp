@@ -25,6 +25,9 @@ void addViewCommand(CLI::App& app, Runner& run)
         double exposure = std::numeric_limits<double>::quiet_NaN();
         galaxy::DisplayOptions display;
         int exitAfter = 0, bench = 0;
+        std::string path;
+        int frames = 0, start = 1, end = -1;
+        double fps = 0.0, tilt = 15.0, duration = -1.0;
         double gpuLimitMb = 0.0;
     };
     auto o = std::make_shared<Opts>();
@@ -57,6 +60,15 @@ void addViewCommand(CLI::App& app, Runner& run)
                   "Headless: time N frames after one warm-up frame (draw + glFinish, no read-back) and print "
                   "them to stdout, with the set-up time (NanoVDB conversion, shader compile, upload) apart")
         ->check(CLI::PositiveNumber);
+    c->add_option("--path", o->path,
+                  "Headless: render a camera path (a preset of flyby, or a JSON file) as a frame sequence into the "
+                  "folder -o, resumably, as `galaxyvdb flyby --gpu` (perspective, or fisheye = domemaster)");
+    c->add_option("--frames", o->frames, "--path: number of frames");
+    c->add_option("--fps", o->fps, "--path: frames per second on the path's clock");
+    c->add_option("--start", o->start, "--path: first frame to render")->capture_default_str();
+    c->add_option("--end", o->end, "--path: last frame to render (default: the last)");
+    c->add_option("--tilt", o->tilt, "--path with --camera fisheye: dome tilt in degrees")->capture_default_str();
+    c->add_option("--duration", o->duration, "--path with a preset: its duration in seconds");
     c->add_flag("-q,--quiet", o->quiet, "Less output");
     c->callback([&run, o] { run = [o] {
         finishCameraOptions(o->cam);
@@ -64,6 +76,32 @@ void addViewCommand(CLI::App& app, Runner& run)
         if (!o->headless && !o->out.empty()) throw galaxy::InputError("-o is for --headless (interactive: --screenshot)");
         if (!o->headless && (o->bench > 0 || !o->png.empty())) throw galaxy::InputError("--bench and --png need --headless");
         const std::size_t gpuLimit = std::size_t(o->gpuLimitMb * 1024.0 * 1024.0);
+        if (!o->path.empty()) {
+            if (!o->headless) throw galaxy::InputError("--path renders frames headless: add --headless -o DIR");
+            if (o->bench > 0 || !o->png.empty()) throw galaxy::InputError("--path writes EXR frames only (grade them for PNG)");
+            FlybyJob job;
+            job.in = o->in;
+            job.out = o->out;
+            job.path = o->path;
+            job.camera = o->cam.spec.type == galaxy::CameraType::Fisheye ? "fisheye" : "perspective";
+            job.frames = o->frames;
+            job.fps = o->fps;
+            job.start = o->start;
+            job.end = o->end;
+            job.width = o->cam.spec.width;
+            job.height = o->cam.spec.height;
+            job.fov = o->cam.spec.fov_deg;
+            job.tilt = o->tilt;
+            if (o->cam.spec.inclination_deg != 0.0) job.preset.inclination_deg = o->cam.spec.inclination_deg;
+            job.preset.duration_s = o->duration;
+            job.march = o->cam.march;
+            job.noSkip = !o->cam.march.skip_empty;
+            job.half = o->half;
+            job.quiet = o->quiet;
+            job.gpu = true;
+            job.gpu_limit_bytes = gpuLimit;
+            return runFlyby(job);
+        }
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb view: " << o->in << ": warning: " << w << "\n";
         if (!o->headless) {

@@ -2,6 +2,7 @@
 // Subcommands of the galaxyvdb tool. Each registers its options on `app` and sets `run`, which main
 // calls inside its one try/catch. Commands parse, call the library and report; no physics here.
 #include "galaxy/render/camera.h"
+#include "galaxy/path/camera_path.h"
 #include "galaxy/render/raymarch.h"
 
 #include <CLI/CLI.hpp>
@@ -31,6 +32,20 @@ struct CameraOptions {
 void addCameraOptions(CLI::App* c, CameraOptions& o);
 /// Parses the camera type into spec (throws InputError).
 void finishCameraOptions(CameraOptions& o);
+
+/// A fly-by as `galaxyvdb flyby` runs it (and `galaxyvdb view --headless --path`, with gpu set).
+struct FlybyJob {
+    std::string in, out, path, camera = "perspective";
+    int frames = 0, start = 1, end = -1, threads = 0, width = -1, height = -1;
+    double fps = 0.0, fov = -1.0, tilt = 15.0;
+    galaxy::PresetOptions preset;
+    galaxy::MarchSettings march;
+    bool half = false, noSkip = false, quiet = false, overlay = false, pathOnly = false;
+    bool gpu = false;                 ///< the GLSL ray-marcher (EGL, headless) instead of the CPU reference
+    std::size_t gpu_limit_bytes = 0;  ///< gpu: refuse grids larger than this (0: the device's limit)
+};
+/// Renders (or resumes) the sequence; throws galaxy errors.
+int runFlyby(const FlybyJob& job);
 
 /// Progress on stderr: a bar on a terminal, plain lines (every 10%) otherwise.
 class Progress {
