@@ -4,6 +4,16 @@
 
 namespace galaxy::test {
 
+Bounds box(double x0, double y0, double z0, double x1, double y1, double z1)
+{
+    Bounds b;
+    b.min = {x0, y0, z0};
+    b.max = {x1, y1, z1};
+    b.empty = false;
+    return b;
+}
+
+
 std::string scratchDir(const std::string& name)
 {
     namespace fs = std::filesystem;

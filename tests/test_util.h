@@ -6,6 +6,9 @@
 
 namespace galaxy::test {
 
+/// Non-empty world bounds from two corners.
+Bounds box(double x0, double y0, double z0, double x1, double y1, double z1);
+
 /// A fresh, empty scratch folder for one test (under the build tree).
 std::string scratchDir(const std::string& name);
 

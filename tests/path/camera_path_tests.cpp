@@ -16,14 +16,7 @@
 using namespace galaxy;
 
 namespace {
-Bounds box(double x0, double y0, double z0, double x1, double y1, double z1)
-{
-    Bounds b;
-    b.min = {x0, y0, z0};
-    b.max = {x1, y1, z1};
-    b.empty = false;
-    return b;
-}
+using test::box;
 // A disk-like box: 20 x 20 x 5 kpc, off the origin so that nothing relies on a centred galaxy.
 Bounds disk() { return box(-9.0, -11.0, -1.5, 11.0, 9.0, 3.5); }
 bool inside(const Bounds& b, const glm::dvec3& p)

@@ -3,6 +3,8 @@
 #include "galaxy/render/camera.h"
 
 #include <glm/geometric.hpp>
+#include "test_util.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,14 +12,7 @@
 using namespace galaxy;
 
 namespace {
-Bounds box(double x0, double y0, double z0, double x1, double y1, double z1)
-{
-    Bounds b;
-    b.min = {x0, y0, z0};
-    b.max = {x1, y1, z1};
-    b.empty = false;
-    return b;
-}
+using test::box;
 double angleDeg(const glm::dvec3& a, const glm::dvec3& b)
 {
     return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0)) * 180.0 / M_PI;

@@ -15,14 +15,7 @@
 using namespace galaxy;
 
 namespace {
-Bounds box(double x0, double y0, double z0, double x1, double y1, double z1)
-{
-    Bounds b;
-    b.min = {x0, y0, z0};
-    b.max = {x1, y1, z1};
-    b.empty = false;
-    return b;
-}
+using test::box;
 const double kPi = 3.14159265358979323846;
 double rad(double d) { return d * kPi / 180.0; }
 

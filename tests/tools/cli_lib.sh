@@ -1,7 +1,8 @@
 # Shared by the CLI test scripts (source it after cd-ing into the scratch folder): counters and
 #   ok; bad MESSAGE                     count a pass / report a failure
-#   expect_error NAME PATTERN CMD...    CMD exits non-zero, its stderr matches PATTERN (ERE), and no file
-#                                       or folder appears or disappears (no partial output)
+#   expect_error NAME PATTERN CMD...    CMD exits non-zero (within $EXPECT_TIMEOUT s, default 120), its
+#                                       stderr matches PATTERN (ERE), and no file or folder appears or
+#                                       disappears (no partial output)
 #   finish NAME                         print the tally; exit status 0 only when nothing failed
 pass=0; fail=0
 ok()   { pass=$((pass+1)); }
@@ -10,7 +11,7 @@ expect_error() {
   local name=$1 pattern=$2; shift 2
   local before after
   before=$(find . ! -name out.txt ! -name err.txt | sort)
-  if "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
+  if timeout -k 5 "${EXPECT_TIMEOUT:-120}" "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
   after=$(find . ! -name out.txt ! -name err.txt | sort)
   grep -qE -- "$pattern" err.txt || { bad "$name: stderr '$(cat err.txt)' lacks /$pattern/"; return; }
   [ "$before" = "$after" ] || { bad "$name: left files: $(comm -13 <(echo "$before") <(echo "$after"))"; return; }

@@ -6,21 +6,9 @@
 set -u
 bin=$1; dir=$2
 src=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd) # the repository (for blender/)
+lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
-pass=0; fail=0
-ok()   { pass=$((pass+1)); }
-bad()  { fail=$((fail+1)); echo "FAIL: $*"; }
-# expect_error NAME PATTERN CMD...: non-zero exit, stderr matches PATTERN, no new files appear
-expect_error() {
-  local name=$1 pattern=$2; shift 2
-  local before after
-  before=$(find . ! -name out.txt ! -name err.txt | sort)
-  if "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
-  after=$(find . ! -name out.txt ! -name err.txt | sort)
-  grep -qE -- "$pattern" err.txt || { bad "$name: stderr '$(cat err.txt)' lacks /$pattern/"; return; }
-  [ "$before" = "$after" ] || { bad "$name: left files: $(comm -13 <(echo "$before") <(echo "$after"))"; return; }
-  ok
-}
+source "$lib"
 same_frames() { # same_frames DIR_A DIR_B N: frame_00001..N byte-identical
   local k f
   for k in $(seq 1 "$3"); do

@@ -13,21 +13,9 @@
 set -u
 ulimit -f 102400 # no runaway output: files written by this script stay under 100 MiB
 bin=$1; dir=$2; mode=${3:-headless}
+lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
-pass=0; fail=0
-ok()   { pass=$((pass+1)); }
-bad()  { fail=$((fail+1)); echo "FAIL: $*"; }
-# expect_error NAME PATTERN CMD...: non-zero exit, stderr matches PATTERN, no new files appear
-expect_error() {
-  local name=$1 pattern=$2; shift 2
-  local before after
-  before=$(find . -type f ! -name out.txt ! -name err.txt | sort)
-  if timeout -k 5 120 "$@" >out.txt 2>err.txt; then bad "$name: exit 0"; return; fi
-  after=$(find . -type f ! -name out.txt ! -name err.txt | sort)
-  grep -qE -- "$pattern" err.txt || { bad "$name: stderr '$(cat err.txt)' lacks /$pattern/"; return; }
-  [ "$before" = "$after" ] || { bad "$name: left files: $(comm -13 <(echo "$before") <(echo "$after"))"; return; }
-  ok
-}
+source "$lib"
 # same_image NAME A.exr B.exr: both exist, same size, max |A - B| <= 3% of B's peak (any channel)
 same_image() {
   local name=$1 a=$2 b=$3 peak

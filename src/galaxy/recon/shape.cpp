@@ -228,8 +228,7 @@ GalaxyVolume buildVolume(const FaceOnMaps& maps, const ShapeColumns& cols, const
     const double l = cols.voxel_kpc;
     // Index box: x, y in [-n/2, n/2), z in [-nz/2, nz/2).
     const openvdb::CoordBBox box(openvdb::Coord(-n / 2, -n / 2, -nz / 2), openvdb::Coord(n - n / 2 - 1, n - n / 2 - 1, nz - nz / 2 - 1));
-    using Dense = openvdb::tools::Dense<float, openvdb::tools::LayoutZYX>;
-    Dense kappa(box, 0.0f), light(box, 0.0f);
+    DenseGrid kappa(box, 0.0f), light(box, 0.0f);
     // LayoutZYX: z varies fastest, so a voxel column is contiguous in the dense buffers.
     float* kd = kappa.data();
     float* ld = light.data();
@@ -246,32 +245,7 @@ GalaxyVolume buildVolume(const FaceOnMaps& maps, const ShapeColumns& cols, const
             }
         }
     });
-    float kPeak = 0, lPeak = 0;
-    for (size_t q = 0; q < kappa.valueCount(); ++q) {
-        kPeak = std::max(kPeak, kd[q]);
-        lPeak = std::max(lPeak, ld[q]);
-    }
-    const auto sparsify = [&](Dense& d, float peak) {
-        const float cut = float(opt.active_fraction) * peak;
-        for (size_t q = 0; q < d.valueCount(); ++q)
-            if (d.data()[q] <= cut) d.data()[q] = 0.0f;
-    };
-    sparsify(kappa, kPeak);
-    sparsify(light, lPeak);
-
-    openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(l);
-    xf->postTranslate(openvdb::Vec3d(0.5 * l));
-    GalaxyVolume vol;
-    vol.density = openvdb::FloatGrid::create(0.0f);
-    vol.illumination = openvdb::FloatGrid::create(0.0f);
-    for (auto [grid, dense] : {std::pair{vol.density, &kappa}, std::pair{vol.illumination, &light}}) {
-        grid->setTransform(xf);
-        openvdb::tools::copyFromDense(*dense, *grid, 0.0f);
-        grid->tree().prune();
-    }
-    vol.density->setName("density");
-    vol.illumination->setName("illumination");
-    zeroInactiveValues(vol);
+    GalaxyVolume vol = volumeFromDense(kappa, light, l, opt.active_fraction);
     vol.model = model;
     return vol;
 }

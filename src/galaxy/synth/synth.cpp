@@ -60,7 +60,7 @@ SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table
 
     // Index i in [-N/2, N/2), voxel centre at (i + 0.5) l: the domain is [-R, R]^2 x [-R/4, R/4].
     const openvdb::CoordBBox bbox(openvdb::Coord(-N / 2, -N / 2, -NZ / 2), openvdb::Coord(N / 2 - 1, N / 2 - 1, NZ / 2 - 1));
-    openvdb::tools::Dense<float, openvdb::tools::LayoutZYX> kappa(bbox, 0.0f), light(bbox, 0.0f);
+    DenseGrid kappa(bbox, 0.0f), light(bbox, 0.0f);
     const size_t xs = kappa.xStride(), ys = kappa.yStride();
     auto centre = [&](int i) { return (i + 0.5) * l; };
 
@@ -116,30 +116,8 @@ SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table
     });
 
     // Only voxels that can contribute are active (MODEL.md §2): threshold at 1e-4 of each peak.
-    auto sparsify = [](openvdb::tools::Dense<float, openvdb::tools::LayoutZYX>& dense) {
-        float peak = 0.0f;
-        const size_t n = dense.valueCount();
-        for (size_t i = 0; i < n; ++i) peak = std::max(peak, dense.data()[i]);
-        const float cut = 1e-4f * peak;
-        for (size_t i = 0; i < n; ++i)
-            if (dense.data()[i] < cut) dense.data()[i] = 0.0f;
-    };
-    sparsify(kappa);
-    sparsify(light);
-
-    openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(l);
-    xf->postTranslate(openvdb::Vec3d(0.5 * l));
+    out.volume = volumeFromDense(kappa, light, l, 1e-4);
     GalaxyVolume& vol = out.volume;
-    vol.density = openvdb::FloatGrid::create(0.0f);
-    vol.illumination = openvdb::FloatGrid::create(0.0f);
-    for (auto [grid, dense] : {std::pair{vol.density, &kappa}, std::pair{vol.illumination, &light}}) {
-        grid->setTransform(xf);
-        openvdb::tools::copyFromDense(*dense, *grid, 0.0f);
-        grid->tree().prune();
-    }
-    vol.density->setName("density");
-    vol.illumination->setName("illumination");
-    zeroInactiveValues(vol);
 
     vol.model = ModelParams::defaults(opt.albedo, table);
     vol.model.star_color = opt.star_color;

@@ -5,6 +5,7 @@
 #include "galaxy/model/model_params.h"
 
 #include <openvdb/openvdb.h>
+#include <openvdb/tools/Dense.h>
 
 #include <map>
 #include <string>
@@ -30,6 +31,15 @@ struct GalaxyVolume {
 /// Sets every inactive voxel and tile to 0 (the background): renderers sample through the tree and
 /// must see exactly 0 where nothing is active.
 void zeroInactiveValues(GalaxyVolume& vol);
+
+/// Dense voxel blocks (z fastest, so a voxel column is contiguous) from which builders make the grids.
+using DenseGrid = openvdb::tools::Dense<float, openvdb::tools::LayoutZYX>;
+
+/// The density and illumination grids of a volume from dense blocks of the same index box, with voxel
+/// size l and voxel centres at (index + 0.5) l: values below `active_fraction` of each block's peak become
+/// inactive (MODEL.md §2, only voxels that can contribute are stored; the blocks are modified), the
+/// trees are pruned and inactive values are 0. The model is left at its defaults.
+GalaxyVolume volumeFromDense(DenseGrid& kappa, DenseGrid& light, double voxel_size, double active_fraction);
 
 /// World-space axis-aligned bounds (MODEL.md §9 uses the faces of the active voxels).
 struct Bounds {

@@ -45,6 +45,34 @@ void zeroInactiveValues(GalaxyVolume& vol)
     if (vol.emission) zeroInactive(*vol.emission);
 }
 
+GalaxyVolume volumeFromDense(DenseGrid& kappa, DenseGrid& light, double voxel_size, double active_fraction)
+{
+    initVdb();
+    const auto sparsify = [&](DenseGrid& d) {
+        float peak = 0.0f;
+        for (size_t q = 0; q < d.valueCount(); ++q) peak = std::max(peak, d.data()[q]);
+        const float cut = float(active_fraction) * peak;
+        for (size_t q = 0; q < d.valueCount(); ++q)
+            if (d.data()[q] < cut) d.data()[q] = 0.0f;
+    };
+    sparsify(kappa);
+    sparsify(light);
+    openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform(voxel_size);
+    xf->postTranslate(openvdb::Vec3d(0.5 * voxel_size));
+    GalaxyVolume vol;
+    vol.density = openvdb::FloatGrid::create(0.0f);
+    vol.illumination = openvdb::FloatGrid::create(0.0f);
+    for (auto [grid, dense] : {std::pair{vol.density, &kappa}, std::pair{vol.illumination, &light}}) {
+        grid->setTransform(xf);
+        openvdb::tools::copyFromDense(*dense, *grid, 0.0f); // values equal to the background stay inactive
+        grid->tree().prune();
+    }
+    vol.density->setName("density");
+    vol.illumination->setName("illumination");
+    zeroInactiveValues(vol);
+    return vol;
+}
+
 Bounds activeWorldBounds(const GalaxyVolume& vol)
 {
     Bounds b;
