@@ -33,6 +33,6 @@ cp "$tmp/orbit_graded/frame_00002.png" "$gal/flyby_orbit_filmic.png"
 "$bin" flyby "$tmp/g256.vdb" -o "$tmp/dome" --path dome-tour --frames 8 --start 4 --end 4 --camera fisheye \
   --width 1024 --height 1024 --overlay -q
 "$bin" grade "$tmp/dome/frame_00004.exr" -o "$tmp/dome_graded" --auto-exposure -q
-oiiotool "$tmp/dome_graded/frame_00004.png" --resize 512x512 -o "$gal/flyby_domemaster.png"
-oiiotool "$tmp/dome/overlay.png" --resize 512x512 -o "$gal/flyby_dome_overlay.png"
+oiiotool --nosoftwareattrib "$tmp/dome_graded/frame_00004.png" --resize 512x512 -o "$gal/flyby_domemaster.png"
+oiiotool --nosoftwareattrib "$tmp/dome/overlay.png" --resize 512x512 -o "$gal/flyby_dome_overlay.png"
 echo "wrote $gal/flyby_*.png"
