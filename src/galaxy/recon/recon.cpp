@@ -350,7 +350,6 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     std::vector<float> D = D0;
     ColourParams colours = c0;
     ShapeColumns cols;
-    std::vector<float> renderInitial;
     for (int L = 0; L < levels; ++L) {
         const int nl = n >> (levels - 1 - L);
         FaceOnMaps maps;
