@@ -13,7 +13,7 @@ source "$lib"
 "$bin" synth -o g.vdb --resolution 64 --table-photons 2000 >/dev/null 2>&1 || bad "synth"
 "$bin" render g.vdb -o v.exr --png v.png --inclination 45 --roll -20 --width 128 --height 128 -q || bad "render"
 "$bin" recon --visible v.png -o out --quality draft --map-res 32 >recon.log 2>&1 && ok || { bad "recon: $(tail -3 recon.log)"; }
-for f in galaxy.vdb fit.json report.html deprojected.exr render_initial.exr render_final.exr residual.exr dust_map.exr \
+for f in galaxy.vdb fit.json report.html geometry.png deprojected.exr render_initial.exr render_final.exr residual.exr dust_map.exr \
          star_map.exr render_60.exr input.png render.png difference.png dust.png render_60.png; do
   [ -s "out/$f" ] && ok || bad "recon output $f missing"
 done

@@ -204,6 +204,7 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     ts = Clock::now();
     ReconResult R;
     R.visible = pre[0];
+    R.visible_input = bands[0];
     const Band& fv = pre[0].deprojection.face_on;
     const int F = fv.width;
     const Preset ps = preset(opt.quality);

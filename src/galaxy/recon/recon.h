@@ -68,6 +68,7 @@ struct ReconResult {
     ImageRGB deprojected;                ///< the fit's target (normalised units, NaN outside the input)
     ImageRGB render_initial, render_final, residual, render_60;
     std::vector<float> D, S;             ///< final dust map (V optical depth) and star map (n^2)
+    Band visible_input;                  ///< the visible band as read (linear), for the report's geometry figure
     Preprocessed visible;                ///< pre-processing of the visible band (face-on image, geometry, stars)
     FitOutcome fit;                      ///< all levels (convergence concatenated)
     nlohmann::json report;               ///< the content of fit.json

@@ -81,6 +81,53 @@ ImageRGB dustRamp(const std::vector<float>& D, int n, double& scale)
     return out;
 }
 
+// The photograph as read, display-referred, with what pre-processing found drawn over it: the disk's
+// outline at the crop radius (ellipse of axis ratio cos i along the PA, yellow), its major axis and
+// centre (cyan) and the removed foreground stars (green circles).
+ImageRGB geometryFigure(const ReconResult& r, const DisplayOptions& display)
+{
+    const Band& b = r.visible_input;
+    ImageRGB img(b.width, b.height);
+    for (size_t q = 0; q < b.pixelCount(); ++q)
+        for (int c = 0; c < 3; ++c) {
+            const float v = b.data[q * b.channels + (b.channels == 1 ? 0 : c)];
+            img.rgb[3 * q + c] = std::isfinite(v) ? std::max(0.0f, v - float(r.visible.sky.level[b.channels == 1 ? 0 : c])) : 0.0f;
+        }
+    DisplayOptions d = display;
+    d.exposure_stops = autoExposureStops(img) + display.exposure_stops;
+    applyDisplayTransform(img, d);
+    const auto dot = [&](double x, double y, const glm::vec3& col, int rad) {
+        for (int dy = -rad; dy <= rad; ++dy)
+            for (int dx = -rad; dx <= rad; ++dx) {
+                const int px = int(std::lround(x)) + dx, py = int(std::lround(y)) + dy;
+                if (px < 0 || py < 0 || px >= img.width || py >= img.height) continue;
+                float* p = img.at(px, py);
+                p[0] = col.r; p[1] = col.g; p[2] = col.b;
+            }
+    };
+    const Geometry& g = r.visible.deprojection.geometry;
+    const double pa = g.pa_deg * M_PI / 180.0, a = r.visible.deprojection.radius_px;
+    const double bminor = a * std::cos(g.inclination_deg * M_PI / 180.0);
+    const glm::dvec2 u(std::cos(pa), -std::sin(pa)), v(std::sin(pa), std::cos(pa)), c(g.cx, g.cy);
+    const int thick = std::max(0, std::min(img.width, img.height) / 400);
+    for (int k = 0; k < 4000; ++k) {
+        const double t = 2.0 * M_PI * k / 4000.0;
+        const glm::dvec2 p = c + a * std::cos(t) * u + bminor * std::sin(t) * v;
+        dot(p.x, p.y, {1.0f, 0.85f, 0.1f}, thick);
+    }
+    for (int k = -1000; k <= 1000; ++k) {
+        const glm::dvec2 p = c + (a * k / 1000.0) * u;
+        dot(p.x, p.y, {0.2f, 0.9f, 1.0f}, thick);
+    }
+    dot(c.x, c.y, {0.2f, 0.9f, 1.0f}, 2 + thick);
+    for (const auto& st : r.visible.stars.stars)
+        for (int k = 0; k < 48; ++k) {
+            const double t = 2.0 * M_PI * k / 48.0;
+            dot(st.x + 6.0 * std::cos(t), st.y + 6.0 * std::sin(t), {0.2f, 1.0f, 0.3f}, 0);
+        }
+    return img;
+}
+
 std::string svgConvergence(const nlohmann::json& conv)
 {
     const double W = 640, H = 320, ml = 70, mr = 20, mt = 20, mb = 45;
@@ -202,6 +249,11 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
         d60.exposure_stops = autoExposureStops(r.render_60) + display.exposure_stops;
         check();
         writeDisplayPng((tmp / "render_60.png").string(), r.render_60, d60);
+        if (r.visible_input.width > 0) {
+            check();
+            const ImageRGB g = geometryFigure(r, display); // display-referred already: quantise only
+            writeQuantized((tmp / "geometry.png").string(), g.width, g.height, 3, g.rgb, 8);
+        }
         DisplayOptions plain = display;
         plain.exposure_stops = 0;
         double resScale = 0, dustScale = 0;
@@ -225,6 +277,10 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
              "figcaption{font-size:13px;max-width:250px}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left}</style>\n"
           << "</head><body>\n<h1>Reconstruction of " << j["inputs"]["visible"].get<std::string>() << "</h1>\n"
           << "<p>galaxyvdb recon, " << j["date"].get<std::string>() << ". In the manner of the paper's Figs. 6 and 8.</p>\n";
+        if (r.visible_input.width > 0)
+            h << "<figure><img src='geometry.png'><figcaption>the photograph with the measured geometry: centre and major axis "
+                 "(cyan), the disk at the crop radius (yellow), "
+              << r.visible.stars.stars.size() << " foreground stars removed (green)</figcaption></figure><br>\n";
         h << "<figure><img src='input.png'><figcaption>(a) visible image, sky and stars removed, de-projected to face-on ("
           << n << "&#178;)</figcaption></figure>\n";
         h << "<figure><img src='render.png'><figcaption>(b) face-on rendering of the reconstructed volume (reference CPU ray-marcher), same exposure</figcaption></figure>\n";
