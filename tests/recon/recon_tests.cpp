@@ -316,3 +316,26 @@ TEST(Recon, SingleBandVisibleFitsOneChannelWithAGreyStarColour)
     EXPECT_EQ(s.z, s.y);
     EXPECT_GE(r.report["fit"]["psnr_db"][1].get<double>(), 35.0);
 }
+
+TEST(Recon, IsophoteMomentsHoldThePositionAngleOfALowInclinationDisk)
+{
+    // At 30 degrees the spiral arms pull the intensity-weighted moments off the line of nodes; the outer
+    // isophote (--moments isophote) keeps the PA within 3 degrees (intensity: about 6.6 here).
+    SynthOptions so;
+    so.resolution = 128;
+    const SynthResult g = synthesizeGalaxy(so, {.entries = 41, .photons = 20000});
+    CameraSpec cam;
+    cam.width = cam.height = 256;
+    cam.inclination_deg = 30.0;
+    cam.roll_deg = -150.0; // PA 150
+    const std::string path = test::scratchDir("recon_isophote") + "/v.exr";
+    writeExr(path, RayMarcher(g.volume).render(Camera(cam, activeWorldBounds(g.volume))), false);
+    PreprocessOptions po;
+    po.moments.isophote = true;
+    po.deproject.q0 = 0.0;
+    const Preprocessed p = preprocess(readBand(path), po);
+    std::printf("isophote moments at i = 30, PA = 150: i %.2f, PA %.2f\n", p.deprojection.geometry.inclination_deg,
+                p.deprojection.geometry.pa_deg);
+    EXPECT_NEAR(p.deprojection.geometry.pa_deg, 150.0, 3.0);
+    EXPECT_NEAR(p.deprojection.geometry.inclination_deg, 30.0, 2.0);
+}
