@@ -7,14 +7,9 @@
 
 using namespace galaxy;
 using galaxy::test::Profile;
+using galaxy::test::paDifference;
 
 namespace {
-
-double paDifference(double a, double b)
-{
-    double d = std::fmod(std::abs(a - b), 180.0);
-    return std::min(d, 180.0 - d);
-}
 
 struct EllipseCase {
     Profile profile;

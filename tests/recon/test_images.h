@@ -54,4 +54,11 @@ inline void addSkyAndNoise(Band& b, double sky, double sigma, unsigned seed)
     for (float& v : b.data) v += float(sky + (sigma > 0 ? n(rng) : 0.0));
 }
 
+/// Difference of two position angles in degrees, modulo 180 (an axis has no direction), in [0, 90].
+inline double paDifference(double a, double b)
+{
+    double d = std::fmod(std::abs(a - b), 180.0);
+    return std::min(d, 180.0 - d);
+}
+
 } // namespace galaxy::test
