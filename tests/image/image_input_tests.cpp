@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <numbers>
 
 using namespace galaxy;
 
@@ -187,6 +188,112 @@ TEST(Fits, TruncatedFileIsAnIoErrorNamingIt)
     }
 }
 
+namespace {
+
+// The pixel scale readBand finds in a 2x2 float FITS image whose header gets `keys`
+double fitsPixelScale(const std::string& name, const std::function<void(fitsfile*, int*)>& keys)
+{
+    const std::string p = test::scratchDir("fitswcs") + "/" + name + ".fits";
+    writeFits<float>(p, FLOAT_IMG, TFLOAT, 2, 2, {1, 2, 3, 4}, keys);
+    return readBand(p).pixel_scale_arcsec;
+}
+
+void writeDouble(fitsfile* f, const char* key, double v, int* st) { fits_write_key(f, TDOUBLE, key, &v, "", st); }
+void writeText(fitsfile* f, const char* key, const char* v, int* st) { fits_write_key(f, TSTRING, key, (void*)v, "", st); }
+
+} // namespace
+
+TEST(Fits, CdeltGivesArcsecPerPixel)
+{
+    const double scale = fitsPixelScale("cdelt", [](fitsfile* f, int* st) {
+        writeDouble(f, "CDELT1", -1e-4, st); // RA increases to the left
+        writeDouble(f, "CDELT2", 1e-4, st);
+        writeText(f, "CUNIT1", "deg", st);
+        writeText(f, "CUNIT2", "deg", st);
+    });
+    EXPECT_NEAR(scale, 0.36, 0.36e-9);
+}
+
+TEST(Fits, RotatedCdMatrixGivesArcsecPerPixel)
+{
+    const double scale = fitsPixelScale("cd", [](fitsfile* f, int* st) {
+        const double s = 0.5 / 3600, t = 30 * std::numbers::pi / 180;
+        writeDouble(f, "CD1_1", -s * std::cos(t), st);
+        writeDouble(f, "CD1_2", s * std::sin(t), st);
+        writeDouble(f, "CD2_1", s * std::sin(t), st);
+        writeDouble(f, "CD2_2", s * std::cos(t), st);
+    });
+    EXPECT_NEAR(scale, 0.5, 0.5e-9);
+}
+
+TEST(Fits, PcMatrixDeterminantScalesCdelt)
+{
+    const double scale = fitsPixelScale("pc", [](fitsfile* f, int* st) {
+        writeDouble(f, "CDELT1", 1e-4, st);
+        writeDouble(f, "CDELT2", 1e-4, st);
+        writeDouble(f, "PC1_1", 2.0, st); // det PC = 2 * 3 - 1 * 2 = 4: pixels twice as wide each way
+        writeDouble(f, "PC1_2", 1.0, st);
+        writeDouble(f, "PC2_1", 2.0, st);
+        writeDouble(f, "PC2_2", 3.0, st);
+    });
+    EXPECT_NEAR(scale, 0.72, 0.72e-9);
+}
+
+TEST(Fits, DegreeUnitIsCaseInsensitive)
+{
+    const double scale = fitsPixelScale("deg", [](fitsfile* f, int* st) {
+        writeDouble(f, "CDELT1", 1e-4, st);
+        writeDouble(f, "CDELT2", 1e-4, st);
+        writeText(f, "CUNIT1", "DEG", st);
+        writeText(f, "CUNIT2", "Deg", st);
+    });
+    EXPECT_NEAR(scale, 0.36, 0.36e-9);
+}
+
+TEST(Fits, NoWcsGivesUnknownPixelScale)
+{
+    EXPECT_EQ(fitsPixelScale("nowcs", {}), 0.0);
+}
+
+// CDELT1 = 'abc': cfitsio pushes conversion messages when it reads that as a number
+void writeTextCdelt(fitsfile* f, int* st)
+{
+    writeText(f, "CDELT1", "abc", st);
+    writeDouble(f, "CDELT2", 1e-4, st);
+}
+
+TEST(Fits, NonNumericCdeltGivesUnknownPixelScale)
+{
+    EXPECT_EQ(fitsPixelScale("cdelttext", writeTextCdelt), 0.0);
+}
+
+TEST(Fits, UnreadableWcsKeywordsLeaveNoCfitsioMessages)
+{
+    fits_clear_errmsg();
+    fitsPixelScale("cdeltstack", writeTextCdelt);
+    char line[FLEN_ERRMSG] = {0};
+    EXPECT_EQ(fits_read_errmsg(line), 0) << line;
+}
+
+TEST(Fits, ZeroCdeltGivesUnknownPixelScale)
+{
+    const double scale = fitsPixelScale("cdelt0", [](fitsfile* f, int* st) {
+        writeDouble(f, "CDELT1", 0.0, st);
+        writeDouble(f, "CDELT2", 1e-4, st);
+    });
+    EXPECT_EQ(scale, 0.0);
+}
+
+TEST(Fits, UnitOtherThanDegreesGivesUnknownPixelScale)
+{
+    const double scale = fitsPixelScale("arcsec", [](fitsfile* f, int* st) {
+        writeDouble(f, "CDELT1", 0.36, st);
+        writeDouble(f, "CDELT2", 0.36, st);
+        writeText(f, "CUNIT1", "arcsec", st);
+    });
+    EXPECT_EQ(scale, 0.0);
+}
+
 TEST(Png, Srgb118LinearisesToEighteenPercent)
 {
     const std::string p = test::scratchDir("png118") + "/g.png";
@@ -198,6 +305,13 @@ TEST(Png, Srgb118LinearisesToEighteenPercent)
     EXPECT_NEAR(b.at(1, 0, 0), 1.0f, 1e-5);
     EXPECT_NEAR(b.at(1, 0, 1), 0.0f, 1e-6);
     EXPECT_EQ(b.saturated, 1u); // the pixel with a channel at 255
+}
+
+TEST(Png, PixelScaleIsUnknown)
+{
+    const std::string p = test::scratchDir("pngscale") + "/g.png";
+    writePng8(p, 1, 1, 1, {51});
+    EXPECT_EQ(readBand(p).pixel_scale_arcsec, 0.0);
 }
 
 TEST(Png, PaletteImageReadsAsRgb)
@@ -297,4 +411,11 @@ TEST(Input, LuminanceUsesRec709Weights)
     EXPECT_NEAR(luminance(b).data[0], 0.2126f, 1e-7);
     b.data = {0.5f, 0.5f, 0.5f};
     EXPECT_NEAR(luminance(b).data[0], 0.5f, 1e-6);
+}
+
+TEST(Input, LuminanceKeepsThePixelScale)
+{
+    Band b(1, 1, 3);
+    b.pixel_scale_arcsec = 0.492;
+    EXPECT_EQ(luminance(b).pixel_scale_arcsec, 0.492);
 }

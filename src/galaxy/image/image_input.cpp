@@ -13,6 +13,8 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
+#include <type_traits>
 
 namespace OCIO = OCIO_NAMESPACE;
 
@@ -26,6 +28,12 @@ std::string lowercase(std::string s)
 {
     for (char& c : s) c = char(std::tolower((unsigned char)c));
     return s;
+}
+
+std::string trim(const std::string& s)
+{
+    const size_t a = s.find_first_not_of(" \t"), b = s.find_last_not_of(" \t");
+    return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
 }
 
 // cfitsio's status text plus its error-message stack
@@ -48,6 +56,47 @@ struct FitsCloser {
         if (f) fits_close_file(f, &status);
     }
 };
+
+// A header keyword's value, or nothing when it is absent or unreadable (not a number); cfitsio's messages
+// about it are taken back off its error stack, so a later error reports only itself
+template <typename T>
+std::optional<T> readFitsKey(fitsfile* f, const char* name)
+{
+    int status = 0;
+    std::optional<T> out;
+    fits_write_errmark();
+    if constexpr (std::is_same_v<T, std::string>) {
+        char text[FLEN_VALUE] = {0};
+        if (!fits_read_key(f, TSTRING, name, text, nullptr, &status)) out = std::string(text);
+    } else {
+        double v = 0;
+        if (!fits_read_key(f, TDOUBLE, name, &v, nullptr, &status)) out = v;
+    }
+    fits_clear_errmark();
+    return out;
+}
+
+// Arcsec per pixel of the current HDU's WCS (FITS WCS paper I, Greisen & Calabretta 2002):
+// the pixel area is |det CD|, or |CDELT1 CDELT2 det PC|, square degrees; 0 when absent or unusable
+double wcsPixelScaleArcsec(fitsfile* f)
+{
+    for (const char* key : {"CUNIT1", "CUNIT2"}) {
+        const std::optional<std::string> unit = readFitsKey<std::string>(f, key);
+        if (unit && trim(lowercase(*unit)) != "deg") return 0.0;
+    }
+    const auto key = [&](const char* name) { return readFitsKey<double>(f, name); };
+    const auto cd11 = key("CD1_1"), cd12 = key("CD1_2"), cd21 = key("CD2_1"), cd22 = key("CD2_2");
+    double area = 0.0;
+    if (cd11 || cd12 || cd21 || cd22) {
+        // The CD matrix wins over CDELT/PC; its missing elements are 0
+        area = cd11.value_or(0.0) * cd22.value_or(0.0) - cd12.value_or(0.0) * cd21.value_or(0.0);
+    } else if (const auto c1 = key("CDELT1"), c2 = key("CDELT2"); c1 && c2) {
+        const double pcDet = key("PC1_1").value_or(1.0) * key("PC2_2").value_or(1.0) - key("PC1_2").value_or(0.0) * key("PC2_1").value_or(0.0);
+        area = *c1 * *c2 * pcDet;
+    }
+    const double scale = std::sqrt(std::abs(area)) * 3600.0;
+    return std::isfinite(scale) && scale > 0.0 ? scale : 0.0;
+}
 
 // Converts band from colour space `from` to the config's scene_linear role, keeping NaN blanks
 void convertToSceneLinear(Band& band, const std::string& from, const std::string& configPath)
@@ -162,6 +211,7 @@ Band readFits(const std::string& path)
     Band band(w, h, nc);
     band.path = path;
     band.colorspace = "linear";
+    band.pixel_scale_arcsec = wcsPixelScaleArcsec(file.f);
     const size_t plane = size_t(w) * h;
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)
@@ -203,6 +253,7 @@ Band luminance(const Band& band)
     out.path = band.path;
     out.colorspace = band.colorspace;
     out.saturated = band.saturated;
+    out.pixel_scale_arcsec = band.pixel_scale_arcsec;
     // Rec.709 luma: the primaries of the scene_linear space (lin_rec709); NaN propagates
     for (size_t i = 0; i < band.pixelCount(); ++i) {
         const float* p = &band.data[i * band.channels];

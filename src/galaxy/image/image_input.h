@@ -9,6 +9,11 @@
 //   that holds an image: 8/16/32/64-bit integer and 32/64-bit float, BSCALE/BZERO applied, BLANK
 //   values and NaNs become NaN. FITS stores row 0 at the bottom; rows are flipped to our convention.
 //   (OpenImageIO 2.4's FITS reader drops a row and ignores the scaling keywords: not used.)
+//   Band::pixel_scale_arcsec comes from that HDU's WCS (Greisen & Calabretta 2002, FITS WCS paper I):
+//   sqrt(|det CD|) degrees when any CDi_j is present (missing elements 0), else
+//   sqrt(|CDELT1 CDELT2 det PC|) (PCi_j default to the identity): the geometric mean for non-square
+//   pixels. It stays 0 (unknown, not an error) without a CD matrix or both CDELTs, for a CUNIT1/2
+//   other than 'deg', or for a zero or non-finite scale. Other formats carry no pixel scale (0).
 // - Everything else goes through OpenImageIO (PNG incl. palette PNGs, JPEG, TIFF, EXR, ...), first
 //   subimage. Palette images arrive as RGB; an alpha channel is dropped.
 // - Colour: integer PNG/JPEG/TIFF/... files are display-encoded and are converted from the OCIO colour
@@ -30,6 +35,7 @@ struct Band {
     std::string path;             ///< the file it came from (named in every error about it)
     std::string colorspace;       ///< colour space it was converted from, or "linear"
     size_t saturated = 0;         ///< pixels with some channel at the file's maximum code value
+    double pixel_scale_arcsec = 0; ///< arcsec per pixel from the file's WCS (0: unknown)
 
     Band() = default;
     Band(int w, int h, int c) : width(w), height(h), channels(c), data(size_t(w) * h * c, 0.0f) {}
