@@ -52,7 +52,11 @@ TEST(M81, DozensOfStarsAreRemovedAndLittleElse)
 
 TEST(M81, FaceOnImageIsRound)
 {
-    const Moments f = measureMoments(m81().deprojection.face_on);
+    // The disk's outline (unit weight over the region), not its light: M81's bulge is rounder than its disk, so
+    // stretched with the disk it is elongated across, and it dominates intensity-weighted moments.
+    MomentOptions o;
+    o.isophote = true;
+    const Moments f = measureMoments(m81().deprojection.face_on, o);
     std::printf("M81 face-on: q %.3f\n", f.axis_ratio);
     EXPECT_GT(f.axis_ratio, 0.9);
 }

@@ -59,8 +59,9 @@ TEST(Sky, NegativeSkyIsSubtractedNotFatal)
     const Preprocessed p = preprocess(b);
     EXPECT_NEAR(p.sky.level[0], -3.0, 1e-3);
     const Moments m0 = measureMoments(truth);
-    EXPECT_NEAR(p.moments.cx, m0.cx, 0.02);
-    EXPECT_NEAR(p.moments.axis_ratio, 0.6, 2e-3);
+    EXPECT_NEAR(p.raw_moments.cx, m0.cx, 0.02);
+    EXPECT_NEAR(p.raw_moments.axis_ratio, 0.6, 2e-3);
+    EXPECT_NEAR(p.moments.axis_ratio, 0.6, 5e-3); // the isophote ellipses' geometry
 }
 
 TEST(Stars, RemovalRecoversTheStarFreeMoments)

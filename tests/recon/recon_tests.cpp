@@ -72,7 +72,8 @@ ReconOptions syntheticOptions()
     r.stars = observation().stars;
     r.quality = Quality::Draft;
     r.table = {.entries = 41, .photons = 20000};
-    r.preprocess.deproject.q0 = 0.0; // the synthetic disk is thin
+    // q0 stays at its default, 0.2: the synthetic disk's h_z / h_R is about 0.1, so its isophotes are rounder than
+    // cos i (with q0 = 0 the inclination comes out 47 instead of 50 degrees).
     return r;
 }
 
@@ -332,6 +333,7 @@ TEST(Recon, IsophoteMomentsHoldThePositionAngleOfALowInclinationDisk)
     writeExr(path, RayMarcher(g.volume).render(Camera(cam, activeWorldBounds(g.volume))), false);
     PreprocessOptions po;
     po.moments.isophote = true;
+    po.ellipse_geometry = false; // the moments' geometry (--moments isophote), not the isophote ellipses
     po.deproject.q0 = 0.0;
     const Preprocessed p = preprocess(readBand(path), po);
     std::printf("isophote moments at i = 30, PA = 150: i %.2f, PA %.2f\n", p.deprojection.geometry.inclination_deg,

@@ -52,7 +52,7 @@ expect_error "missing file" "nope.png" "$bin" recon --visible nope.png -o out2 -
 expect_error "edge-on beyond the limit" "80.*--(max-)?inclination|--(max-)?inclination.*80" "$bin" recon --visible edge.exr -o out2 -q
 expect_error "bad centre" "--center" "$bin" recon --visible v.png --center 12 -o out2 -q
 expect_error "bad quality" "quality" "$bin" recon --visible v.png --quality best -o out2 -q
-expect_error "bad moments" "--moments must be 'intensity' or 'isophote'" "$bin" recon --visible v.png --moments median -o out2 -q
+expect_error "bad moments" "--moments must be 'ellipses', 'intensity' or 'isophote'" "$bin" recon --visible v.png --moments median -o out2 -q
 expect_error "failure over an existing output" "zero.png" "$bin" recon --visible zero.png -o out -q
 [ "$(cd out && sha1sum * | sha1sum)" = "$sum_before" ] && ok || bad "existing output changed by a failed run"
 ls -a | grep -q "\.tmp-" && bad "temporary folder left behind" || ok

@@ -125,6 +125,19 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
     return d;
 }
 
+Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySegment& seg, const DeprojectOptions& opt)
+{
+    if (seg.weight.empty()) return deproject(band, m, opt);
+    if (seg.width != band.width || seg.height != band.height) throw InputError(band.path + ": the segment was measured on another grid");
+    // Only the galaxy's light: the band times the segment's weight (NaN stays NaN), cropped at the map radius.
+    Band galaxy = band;
+    for (size_t i = 0; i < galaxy.pixelCount(); ++i)
+        for (int c = 0; c < galaxy.channels; ++c) galaxy.data[i * galaxy.channels + c] *= seg.weight[i];
+    DeprojectOptions o = opt;
+    if (!o.crop_radius_px) o.crop_radius_px = seg.map_radius_px;
+    return deproject(galaxy, m, o);
+}
+
 Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
 {
     checkHasSignal(band);
@@ -138,7 +151,17 @@ Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
     if (!opt.remove_stars) so.nsigma = std::numeric_limits<double>::infinity(); // blanks are still filled
     p.stars = removeStars(p.cleaned, so);
     p.moments = measureMoments(p.cleaned, opt.moments);
-    p.deprojection = deproject(p.cleaned, p.moments, opt.deproject);
+    p.raw_moments = p.moments;
+    if (opt.segment_galaxy) {
+        p.segment = segmentGalaxy(p.cleaned, p.moments, opt.segment);
+        if (opt.ellipse_geometry && p.segment.ellipse_geometry) {
+            p.moments.cx = p.segment.cx;
+            p.moments.cy = p.segment.cy;
+            p.moments.pa_deg = p.segment.pa_deg;
+            p.moments.axis_ratio = p.segment.axis_ratio;
+        }
+    }
+    p.deprojection = deprojectGalaxy(p.cleaned, p.moments, p.segment, opt.deproject);
     return p;
 }
 
@@ -162,7 +185,9 @@ std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t
         p.stars = removeStars(p.cleaned, so);
         // One geometry and crop for all bands: those of the reference
         p.moments = ref;
-        p.deprojection = deproject(p.cleaned, ref, opt.deproject);
+        p.raw_moments = out[reference].raw_moments;
+        p.segment = out[reference].segment;
+        p.deprojection = deprojectGalaxy(p.cleaned, ref, p.segment, opt.deproject);
     }
     return out;
 }

@@ -115,7 +115,8 @@ struct Problem {
 
     double dPenalty(size_t q, double D) const
     {
-        return lowerPenalty(D, 0.0, s.penalty) + upperPenalty(tauScale * std::max(D, 0.0) * wmax[q], tauMax, 100.0 * s.penalty);
+        return lowerPenalty(D, 0.0, s.penalty) + upperPenalty(tauScale * std::max(D, 0.0) * wmax[q], tauMax, 100.0 * s.penalty) +
+               (s.d_max > 0.0 ? upperPenalty(D, s.d_max, 100.0 * s.penalty) : 0.0);
     }
 
     double colourPenalty(const std::vector<double>& x) const

@@ -12,7 +12,7 @@
 //
 // The objective: SSD between s (A + epsilon B) and the image over valid pixels (NaN = outside the input),
 // plus the paper's penalties (fit/penalty.h): D < 0, a voxel's scattering depth a r_B kappa_V l beyond the
-// P table's tau_max, star colours outside [0, 1], epsilon < 0.
+// P table's tau_max, D beyond d_max (when set), star colours outside [0, 1], epsilon < 0.
 //
 // Two optimisers on that objective:
 // - separable (the default): each texel's D changes only its own pixel, so all texels are line-searched
@@ -64,6 +64,7 @@ struct FitSettings {
     double d_tol = 1e-3;       ///< line-search tolerance on D (relative, plus this absolute)
     double t_min = 1e-4;
     double penalty = 10.0;     ///< penalty weight per texel (colour penalties are scaled by the texel count)
+    double d_max = 0.0;        ///< > 0: D above this (face-on V optical depth) is penalised too (a texel's dust bounded)
     bool dense_cache = false;  ///< dense mode: re-march only texels whose D changed (false: every pixel, as the paper)
     int threads = 0;
     const std::atomic<bool>* cancel = nullptr; ///< set (e.g. from a signal handler) to stop; fitLevel throws Cancelled

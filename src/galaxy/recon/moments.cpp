@@ -1,5 +1,6 @@
 // Geometric moments up to second order and the disk geometry they imply (paper §5).
 #include "galaxy/core/error.h"
+#include "galaxy/recon/filters.h"
 #include "galaxy/recon/preprocess.h"
 
 #include <tbb/blocked_range.h>
@@ -19,38 +20,6 @@ std::string fmt(double v, int digits = 3)
     s.precision(digits);
     s << v;
     return s.str();
-}
-
-// Box blur of half-width r (separable), NaN ignored; NaN where the whole window is NaN
-std::vector<float> boxBlur(const std::vector<float>& img, int w, int h, int r)
-{
-    std::vector<double> sum(img.size(), 0.0), cnt(img.size(), 0.0);
-    std::vector<double> rs(img.size(), 0.0), rc(img.size(), 0.0);
-    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
-        for (int y = rows.begin(); y < rows.end(); ++y)
-            for (int x = 0; x < w; ++x) {
-                double s = 0.0, c = 0.0;
-                for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) {
-                    const float v = img[size_t(y) * w + xx];
-                    if (!std::isnan(v)) s += v, c += 1.0;
-                }
-                rs[size_t(y) * w + x] = s;
-                rc[size_t(y) * w + x] = c;
-            }
-    });
-    std::vector<float> out(img.size());
-    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
-        for (int y = rows.begin(); y < rows.end(); ++y)
-            for (int x = 0; x < w; ++x) {
-                double s = 0.0, c = 0.0;
-                for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
-                    s += rs[size_t(yy) * w + x];
-                    c += rc[size_t(yy) * w + x];
-                }
-                out[size_t(y) * w + x] = c > 0.0 ? float(s / c) : std::numeric_limits<float>::quiet_NaN();
-            }
-    });
-    return out;
 }
 
 } // namespace

@@ -121,6 +121,57 @@ struct Moments {
 /// and for one without a galaxy (blurred peak below min_peak_sigma, or a too-small region).
 Moments measureMoments(const Band& band, const MomentOptions& opt = {});
 
+// ---- The galaxy itself: segmentation, outer isophote, isophote ellipses ------------------------------
+
+struct SegmentOptions {
+    int smooth_radius = 0;          ///< box-blur half-width for peaks, saddles and isophotes (px); 0: min(w, h) / 100, >= 2
+    double threshold_sigma = 3.0;   ///< the galaxy and other sources: blurred pixels above this many blurred-noise sigmas
+    double deblend_contrast = 0.3;  ///< a second peak whose prominence (peak - saddle) is at least this fraction of its
+                                    ///< height above the threshold, and...
+    double min_source_fraction = 0.002; ///< ...whose area at the saddle is at least this fraction of the image, is its own source
+    double edge_sigma = 1.0;        ///< the outer isophote: where the azimuthal median reaches this many sky sigmas...
+    double edge_fraction = 0.003;   ///< ...or this fraction of the profile's centre, whichever is higher
+    double margin = 1.1;            ///< map radius = outer isophote's semi-major axis x margin; the weight fades to 0 there
+    double inner = 0.3, outer = 0.85; ///< isophote ellipses are fitted between these fractions of the outer radius
+    int isophotes = 12;             ///< ellipse fits in that range, evenly spaced in radius
+    int rays = 90;                  ///< directions sampled per isophote
+};
+
+/// One isophote ellipse (least-squares conic through the isophote's outermost crossing on each ray).
+struct IsophoteEllipse {
+    double level = 0;                 ///< blurred luminance of the isophote
+    double sma_px = 0;                ///< semi-major axis
+    double cx = 0, cy = 0, pa_deg = 0, axis_ratio = 1;
+    int points = 0;                   ///< rays that crossed the isophote inside the galaxy
+};
+
+/// The main galaxy, told apart from the sky, the picture's border and other galaxies.
+struct GalaxySegment {
+    int width = 0, height = 0;
+    /// Per pixel: 0 sky, 1 the galaxy, 2 another extended source (a companion: masked), 3 outside the picture (NaN).
+    std::vector<uint8_t> label;
+    /// Per pixel in [0, 1]: how much of the pixel's light belongs to the reconstructed galaxy. 1 inside, fading to 0
+    /// at the galaxy region's edge, at the map radius and toward the picture's border; 0 on other sources.
+    std::vector<float> weight;
+    int smooth_radius = 0;
+    int companions = 0;               ///< other extended sources found (and masked)
+    double outer_radius_px = 0;       ///< semi-major axis of the outer isophote (where the profile meets the sky)
+    double map_radius_px = 0;         ///< outer_radius_px x margin: the face-on map's half-width
+    std::vector<IsophoteEllipse> ellipses;
+    /// The geometry from the ellipses: the median centre, and the axis ratio and PA of their mean ellipticity vector
+    /// (1 - q^2) / (1 + q^2) (cos 2 PA, sin 2 PA); uncertainties: the scatter of one fit (1.4826 MAD for the centre;
+    /// the ellipticity vectors' standard deviation, propagated, for q and the PA).
+    bool ellipse_geometry = false;    ///< false: too few fits; the moments' geometry stands
+    double cx = 0, cy = 0, pa_deg = 0, axis_ratio = 1;
+    double cx_sigma = 0, cy_sigma = 0, pa_sigma_deg = 0, axis_ratio_sigma = 0;
+    std::vector<std::string> notes;   ///< warnings for the report (nearly face-on, disturbed, few fits)
+};
+
+/// Segments the sky-subtracted, star-cleaned band `band` around the brightest extended source; `m` supplies the
+/// starting centre and shape. Deblending: persistence of the blurred image's peaks (a source whose prominence and area
+/// pass the options' limits is not part of the galaxy). Never throws for a valid band.
+GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOptions& opt = {});
+
 // ---- Inclination and de-projection ---------------------------------------------------------------
 
 enum class ResampleFilter { Lanczos3, Bicubic };
@@ -164,6 +215,10 @@ struct Deprojection {
 /// for the crop radius (unless overridden).
 Deprojection deproject(const Band& band, const Moments& m, const DeprojectOptions& opt = {});
 
+/// deproject() of the band times the segment's weight, cropped at the segment's map radius (unless
+/// opt.crop_radius_px overrides it); plain deproject() when the segment is empty.
+Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySegment& seg, const DeprojectOptions& opt);
+
 // ---- The whole chain -----------------------------------------------------------------------------
 
 struct PreprocessOptions {
@@ -171,6 +226,9 @@ struct PreprocessOptions {
     bool remove_stars = true;
     StarOptions stars;
     MomentOptions moments;
+    SegmentOptions segment;
+    bool segment_galaxy = true;  ///< segment the galaxy (mask companions, map radius from the outer isophote, fade)
+    bool ellipse_geometry = true;///< geometry from isophote ellipses (false: from the moments)
     DeprojectOptions deproject;
 };
 
@@ -178,8 +236,10 @@ struct Preprocessed {
     Band cleaned; ///< sky-subtracted, star-removed input (input orientation)
     SkyEstimate sky;
     StarMask stars;
-    Moments moments;
-    Deprojection deprojection;
+    Moments moments;          ///< as measured; with ellipse geometry its centre, PA and axis ratio are the ellipses'
+    Moments raw_moments;      ///< the moments before the ellipse geometry replaced them
+    GalaxySegment segment;    ///< empty when segment_galaxy is false
+    Deprojection deprojection;///< of the cleaned band times the segment's weight
 };
 
 /// Sky, stars, moments, geometry, de-projection of one band.

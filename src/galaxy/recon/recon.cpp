@@ -3,6 +3,7 @@
 
 #include "galaxy/core/error.h"
 #include "galaxy/render/camera.h"
+#include "galaxy/recon/observed.h"
 #include "galaxy/render/raymarch.h"
 
 #include <tbb/global_control.h>
@@ -57,8 +58,6 @@ glm::dvec3 psnr(const ImageRGB& a, const ImageRGB& ref)
 }
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 // Quality presets: map resolution, levels floor, stopping tolerance, sweeps per level.
 struct Preset {
@@ -164,103 +163,127 @@ std::string isoDate()
 
 } // namespace
 
-ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress)
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+
+void checkPositive(const std::optional<double>& v, const std::string& what)
 {
-    const auto t0 = Clock::now();
-    const auto since = [&](Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); };
-    nlohmann::json stages = nlohmann::json::object();
-    const auto report = [&](const std::string& stage, double f, const std::string& detail = {}) {
-        if (opt.cancel && opt.cancel->load()) throw Cancelled();
-        if (progress) progress({stage, f, detail});
-    };
-    std::unique_ptr<tbb::global_control> limit;
-    if (opt.threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
+    if (v && !(*v > 0.0 && std::isfinite(*v)))
+        throw InputError(what + " must be a positive number, got " + std::to_string(*v));
+}
+
+void validateOptions(const ReconOptions& opt)
+{
     if (opt.visible.empty()) throw InputError("a visible image is required (--visible)");
     validateAlbedo(opt.albedo);
     if (opt.depth < 0 || opt.depth % 2) throw InputError("depth must be an even number of voxels");
     if (!opt.dust_weights.empty() && opt.dust_weights.size() != opt.dust.size())
         throw InputError("give one dust weight per dust image (" + std::to_string(opt.dust.size()) + " images, " +
                          std::to_string(opt.dust_weights.size()) + " weights)");
+    checkPositive(opt.distance_mpc, "the distance (--distance-mpc)");
+    checkPositive(opt.pixel_scale_arcsec, "the pixel scale (--pixel-scale-arcsec)");
+    if (!(opt.radius_kpc >= 0.0) || !std::isfinite(opt.radius_kpc))
+        throw InputError("the map radius (--radius-kpc) must be a positive number of kpc, got " + std::to_string(opt.radius_kpc));
+    checkPositive(opt.scale_length_kpc, "the assumed disk scale length (--scale-length-kpc)");
+    checkPositive(opt.thickness_ratio, "the thickness ratio h_R / h_z (--thickness-ratio)");
+    checkPositive(opt.dust_to_star_height, "the dust-to-star scale height ratio");
+}
 
-    // ---- read ----
-    auto ts = Clock::now();
-    report("read", 0.0);
-    std::vector<Band> bands;
-    bands.push_back(readBand(opt.visible, opt.input));
-    const int iStars = opt.stars.empty() ? -1 : int(bands.size());
-    if (!opt.stars.empty()) bands.push_back(readBand(opt.stars, opt.input));
-    const int iDust = int(bands.size());
-    for (const auto& d : opt.dust) bands.push_back(readBand(d, opt.input));
-    checkSameGrid(bands);
-    for (const Band& b : bands) checkHasSignal(b);
-    stages["read"] = since(ts);
+// ---- Stage: inputs ----------------------------------------------------------------------------------------
 
-    // ---- pre-process ----
-    ts = Clock::now();
-    report("preprocess", 0.03);
-    const std::vector<Preprocessed> pre = preprocessBands(bands, 0, opt.preprocess);
-    stages["preprocess"] = since(ts);
+struct Inputs {
+    std::vector<Band> bands; ///< visible, then stars (if any), then dust
+    int iStars = -1, iDust = 1;
+};
 
-    ts = Clock::now();
-    ReconResult R;
-    R.visible = pre[0];
-    R.visible_input = bands[0];
+Inputs readInputs(const ReconOptions& opt)
+{
+    Inputs in;
+    in.bands.push_back(readBand(opt.visible, opt.input));
+    if (!opt.stars.empty()) {
+        in.iStars = int(in.bands.size());
+        in.bands.push_back(readBand(opt.stars, opt.input));
+    }
+    in.iDust = int(in.bands.size());
+    for (const auto& d : opt.dust) in.bands.push_back(readBand(d, opt.input));
+    checkSameGrid(in.bands);
+    for (const Band& b : in.bands) checkHasSignal(b);
+    return in;
+}
+
+// ---- Stage: face-on maps on the fit grid ----------------------------------------------------------------
+
+struct Maps {
+    int n = 0, F = 0, levels = 1;
+    bool mono = false;
+    double visScale = 1;       ///< the visible image's 99.9th luminance percentile
+    double brightness = 1;     ///< cos i: observed surface brightness to face-on radiance
+    std::vector<float> obs;    ///< 3 n^2: the fit's target, normalised face-on radiance, NaN outside the input
+    std::vector<float> S;      ///< n^2 star light, normalised
+    std::vector<float> D0;     ///< n^2 initial dust
+    std::string starSource, dustSource;
+};
+
+Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre, const ModelParams& model0)
+{
+    Maps M;
     const Band& fv = pre[0].deprojection.face_on;
     const int F = fv.width;
+    M.F = F;
     const Preset ps = preset(opt.quality);
     int n = opt.map_res > 0 ? opt.map_res : ps.map_res;
     if (n < 8) throw InputError("map resolution must be at least 8 texels, got " + std::to_string(n));
     n = std::min(n, F);
     n -= n % 4;
     if (n < 8) throw InputError(opt.visible + ": the galaxy is too small after cropping (" + std::to_string(F) + " px)");
-    int levels = 1;
     if (!opt.dense)
-        while ((n >> levels) >= 32 && (n >> levels) % 2 == 0 && levels < 4) ++levels;
-    R.n = n;
+        while ((n >> M.levels) >= 32 && (n >> M.levels) % 2 == 0 && M.levels < 4) ++M.levels;
+    M.n = n;
 
-    // ---- maps on the fit grid ----
-    const bool mono = fv.channels == 1;
+    M.mono = fv.channels == 1;
     std::vector<float> visRGB(size_t(F) * F * 3);
     for (size_t q = 0; q < size_t(F) * F; ++q)
-        for (int ch = 0; ch < 3; ++ch) visRGB[3 * q + ch] = fv.data[q * fv.channels + (mono ? 0 : ch)];
-    std::vector<float> obsFull = resampleSquare(visRGB, F, 3, n);
-    const double visScale = std::max(1e-30, percentile(channelOf(luminance(fv), 0), 0.999));
-    for (float& v : obsFull) v = float(v / visScale);
+        for (int ch = 0; ch < 3; ++ch) visRGB[3 * q + ch] = fv.data[q * fv.channels + (M.mono ? 0 : ch)];
+    M.obs = resampleSquare(visRGB, F, 3, n);
+    M.visScale = std::max(1e-30, percentile(channelOf(luminance(fv), 0), 0.999));
+    // The photograph sees the disk through a path 1/cos i longer than face-on: an optically thin disk's face-on
+    // radiance is the observed surface brightness times cos i.
+    M.brightness = std::cos(pre[0].deprojection.geometry.inclination_deg * M_PI / 180.0);
+    for (float& v : M.obs) v = float(v / M.visScale * M.brightness);
 
     // Star light: the stars band, else the visible image's reddest channel (least extinguished).
-    std::string starSource, dustSource;
-    std::vector<float> Sfull;
-    if (iStars >= 0) {
-        const Band lum = luminance(pre[size_t(iStars)].deprojection.face_on);
-        Sfull = resampleSquare(lum.data, F, 1, n);
-        starSource = "stars band " + opt.stars;
+    if (in.iStars >= 0) {
+        const Band lum = luminance(pre[size_t(in.iStars)].deprojection.face_on);
+        M.S = resampleSquare(lum.data, F, 1, n);
+        M.starSource = "stars band " + opt.stars;
     } else {
-        Sfull = resampleSquare(channelOf(fv, 0), F, 1, n);
-        starSource = mono ? "visible image (single band)" : "visible image, red channel";
+        M.S = resampleSquare(channelOf(fv, 0), F, 1, n);
+        M.starSource = M.mono ? "visible image (single band)" : "visible image, red channel";
     }
-    for (float& v : Sfull) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
+    for (float& v : M.S) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
     // Star light below twice the band's sky noise is sky, not galaxy: no stars (and no voxels) there.
     {
-        const SkyEstimate& sky = pre[size_t(iStars >= 0 ? iStars : 0)].sky;
+        const SkyEstimate& sky = pre[size_t(in.iStars >= 0 ? in.iStars : 0)].sky;
         double sigma = 0;
-        if (iStars >= 0) {
+        if (in.iStars >= 0) {
             for (double v : sky.sigma) sigma += v / sky.sigma.size();
         } else {
             sigma = sky.sigma.empty() ? 0.0 : sky.sigma[0];
         }
-        for (float& v : Sfull) if (v < 2.0 * sigma) v = 0.0f;
+        for (float& v : M.S) if (v < 2.0 * sigma) v = 0.0f;
     }
-    const double sScale = std::max(1e-30, percentile(Sfull, 0.999));
-    for (float& v : Sfull) v = float(v / sScale);
+    const double sScale = std::max(1e-30, percentile(M.S, 0.999));
+    for (float& v : M.S) v = float(v / sScale);
 
     // Initial dust: the dust bands summed, else the colour excess of the visible image, else constant.
-    const ModelParams model0 = ModelParams::defaults(opt.albedo, opt.table);
-    std::vector<float> D0(size_t(n) * n, 0.0f);
+    M.D0.assign(size_t(n) * n, 0.0f);
     const float sCut = 0.01f;
     if (!opt.dust.empty()) {
         std::vector<float> sum(size_t(n) * n, 0.0f);
         for (size_t k = 0; k < opt.dust.size(); ++k) {
-            const Band lum = luminance(pre[size_t(iDust) + k].deprojection.face_on);
+            const Band lum = luminance(pre[size_t(in.iDust) + k].deprojection.face_on);
             const std::vector<float> m = resampleSquare(lum.data, F, 1, n);
             const double w = opt.dust_weights.empty() ? 1.0 : opt.dust_weights[k];
             for (size_t q = 0; q < m.size(); ++q)
@@ -269,77 +292,155 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
         // Intensity proportional to the optical depth (paper §5); the scale puts the 90th percentile of the
         // disk at tau_V = 1 and is then fitted.
         std::vector<float> disk;
-        for (size_t q = 0; q < sum.size(); ++q) if (Sfull[q] > sCut) disk.push_back(sum[q]);
+        for (size_t q = 0; q < sum.size(); ++q) if (M.S[q] > sCut) disk.push_back(sum[q]);
         const double p90 = std::max(1e-30, percentile(disk, 0.9));
-        for (size_t q = 0; q < sum.size(); ++q) D0[q] = float(std::min(5.0, sum[q] / p90));
-        dustSource = "dust bands";
-        for (const auto& d : opt.dust) dustSource += " " + d;
-    } else if (!mono) {
+        for (size_t q = 0; q < sum.size(); ++q) M.D0[q] = float(std::min(5.0, sum[q] / p90));
+        M.dustSource = "dust bands";
+        for (const auto& d : opt.dust) M.dustSource += " " + d;
+    } else if (!M.mono) {
         // Colour excess: R/B reddened by exp((r_B - r_R) tau) over the bluest 10% of the disk.
         const double dr = model0.extinction_ratio.z - model0.extinction_ratio.x;
         std::vector<float> ratio(size_t(n) * n, std::numeric_limits<float>::quiet_NaN());
         std::vector<float> disk;
         for (size_t q = 0; q < ratio.size(); ++q) {
-            const float r = obsFull[3 * q], b = obsFull[3 * q + 2];
-            if (Sfull[q] > 0.05f && r > 0 && b > 0 && std::isfinite(r) && std::isfinite(b)) {
+            const float r = M.obs[3 * q], b = M.obs[3 * q + 2];
+            if (M.S[q] > 0.05f && r > 0 && b > 0 && std::isfinite(r) && std::isfinite(b)) {
                 ratio[q] = r / b;
                 disk.push_back(ratio[q]);
             }
         }
         const double ref = percentile(disk, 0.1);
         for (size_t q = 0; q < ratio.size(); ++q)
-            if (std::isfinite(ratio[q]) && ref > 0) D0[q] = float(std::clamp(std::log(ratio[q] / ref) / dr, 0.0, 5.0));
-        dustSource = "colour excess of the visible image";
+            if (std::isfinite(ratio[q]) && ref > 0) M.D0[q] = float(std::clamp(std::log(ratio[q] / ref) / dr, 0.0, 5.0));
+        M.dustSource = "colour excess of the visible image";
     } else {
-        for (size_t q = 0; q < D0.size(); ++q) D0[q] = Sfull[q] > sCut ? 0.3f : 0.0f;
-        dustSource = "constant 0.3 over the disk (single-band visible, no dust band)";
+        for (size_t q = 0; q < M.D0.size(); ++q) M.D0[q] = M.S[q] > sCut ? 0.3f : 0.0f;
+        M.dustSource = "constant 0.3 over the disk (single-band visible, no dust band)";
     }
-
     // No data or no star light behind it, no dust: the face-on image cannot constrain D there, and an
     // unconstrained dust sheet would only darken oblique views. Such texels keep D = 0.
-    for (size_t q = 0; q < D0.size(); ++q)
-        if (Sfull[q] <= 0.0f ||
-            (!std::isfinite(obsFull[3 * q]) && !std::isfinite(obsFull[3 * q + 1]) && !std::isfinite(obsFull[3 * q + 2])))
-            D0[q] = 0.0f;
+    for (size_t q = 0; q < M.D0.size(); ++q)
+        if (M.S[q] <= 0.0f ||
+            (!std::isfinite(M.obs[3 * q]) && !std::isfinite(M.obs[3 * q + 1]) && !std::isfinite(M.obs[3 * q + 2])))
+            M.D0[q] = 0.0f;
+    return M;
+}
 
-    // Bulge out of S at full resolution (its shape is carried down to the coarse levels).
-    FaceOnMaps full;
-    full.n = n;
-    full.D = D0;
-    full.S = Sfull;
+// ---- Stage: physical scale and the shape scaled to the galaxy -------------------------------------------
+
+struct Scale {
+    double kpc_per_px = 0;          ///< one face-on pixel (input pixel along the major axis)
+    double map_radius_kpc = 0;      ///< the map's half-width
+    double h_R_px = 0, h_R_kpc = 0; ///< measured disk scale length
+    bool h_R_measured = false;
+    double pixel_scale_arcsec = 0;  ///< 0: unknown
+    std::string pixel_scale_source; ///< "WCS of FILE", "--pixel-scale-arcsec" or ""
+    std::string method;             ///< "distance", "map radius" or "scale length"
+    std::string note;               ///< one line for the file's metadata
+};
+
+Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M)
+{
+    Scale sc;
+    const double halfPx = 0.5 * M.F; // the map square spans F face-on pixels
+    const DiskProfile dp = fitDiskProfile(M.S, M.n);
+    sc.h_R_measured = dp.ok && dp.scale_texels < 2.0 * M.n;
+    // Without a measurable disk (a flat or rising profile) the map's half-width is taken as 4 scale lengths.
+    sc.h_R_px = sc.h_R_measured ? dp.scale_texels * M.F / M.n : halfPx / 4.0;
+    if (opt.pixel_scale_arcsec) {
+        sc.pixel_scale_arcsec = *opt.pixel_scale_arcsec;
+        sc.pixel_scale_source = "--pixel-scale-arcsec";
+    } else if (visible.pixel_scale_arcsec > 0.0) {
+        sc.pixel_scale_arcsec = visible.pixel_scale_arcsec;
+        sc.pixel_scale_source = "WCS of " + visible.path;
+    }
+    char buf[256];
+    if (opt.distance_mpc) {
+        if (!(sc.pixel_scale_arcsec > 0.0))
+            throw InputError(opt.visible + ": --distance-mpc needs the pixel scale, and the file has no WCS (CDELT or CD "
+                             "keywords): pass --pixel-scale-arcsec");
+        constexpr double kArcsecPerRadian = 206264.806247;
+        sc.kpc_per_px = *opt.distance_mpc * 1e3 * sc.pixel_scale_arcsec / kArcsecPerRadian;
+        sc.method = "distance";
+        std::snprintf(buf, sizeof buf, "kpc from the distance %.4g Mpc and the pixel scale %.4g arcsec/px (%s)", *opt.distance_mpc,
+                      sc.pixel_scale_arcsec, sc.pixel_scale_source.c_str());
+    } else if (opt.radius_kpc > 0.0) {
+        sc.kpc_per_px = opt.radius_kpc / halfPx;
+        sc.method = "map radius";
+        std::snprintf(buf, sizeof buf, "kpc scaled from an assumed map half-width of %.4g kpc (the distance is unknown)", opt.radius_kpc);
+    } else {
+        sc.kpc_per_px = opt.scale_length_kpc / sc.h_R_px;
+        sc.method = "scale length";
+        std::snprintf(buf, sizeof buf, "kpc scaled from the %s disk scale length taken to be %.4g kpc (the distance is unknown)",
+                      sc.h_R_measured ? "measured" : "(unmeasurable; map half-width / 4)", opt.scale_length_kpc);
+    }
+    sc.note = buf;
+    sc.map_radius_kpc = sc.kpc_per_px * halfPx;
+    sc.h_R_kpc = sc.h_R_px * sc.kpc_per_px;
+    return sc;
+}
+
+// Scale heights from the disk's own scale length (issue 8 item 4): h_s = h_R / thickness_ratio, the dust's a
+// fraction of that; the noise's feature size half a scale length.
+ShapeOptions scaledShape(const ReconOptions& opt, const Scale& sc)
+{
     ShapeOptions so = opt.shape;
+    so.radius_kpc = sc.map_radius_kpc;
+    so.star_height_kpc = sc.h_R_kpc / opt.thickness_ratio;
+    so.dust_height_kpc = so.star_height_kpc * opt.dust_to_star_height;
+    so.noise_scale_kpc = 0.5 * sc.h_R_kpc;
+    return so;
+}
+
+// ---- Stage: the fit, coarse to fine ---------------------------------------------------------------------
+
+struct Fitted {
+    FitOutcome total;
+    FitSettings fs;
+    ColourParams c0;
+    FaceOnMaps full;       ///< S, B, C at the final resolution (S scaled by the gauge), D = the fitted map
+    ShapeColumns colsFull;
+};
+
+Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0,
+                       const std::function<void(const std::string&, double, const std::string&)>& report)
+{
+    const int n = M.n;
+    Fitted R;
+    FaceOnMaps& full = R.full;
+    full.n = n;
+    full.D = M.D0;
+    full.S = M.S;
+    // Bulge and compact sources out of S at full resolution (their shapes are carried down to the coarse levels).
     estimateBulge(full, so);
+    estimateCompact(full, so);
 
     // Gauge: the star colour and S's scale are one degree of freedom; scale S so that a grey s = 0.9 with
     // epsilon = 0.4 fits the image brightness best (least squares) for the initial dust.
-    ColourParams c0;
-    c0.star_color = glm::vec3(0.9f);
-    c0.direct_emission = 0.4;
-    const FitTarget targetFull{n, obsFull, mono ? glm::vec3(0, 1, 0) : glm::vec3(1)};
+    R.c0.star_color = glm::vec3(0.9f);
+    R.c0.direct_emission = 0.4;
+    const FitTarget targetFull{n, M.obs, M.mono ? glm::vec3(0, 1, 0) : glm::vec3(1)};
     ShapeOptions sFull = so;
     sFull.depth = opt.depth;
-    ShapeColumns colsFull = buildColumns(full, sFull);
+    R.colsFull = buildColumns(full, sFull);
     {
-        const ShapeColumns& cols = colsFull;
-        const std::vector<float> img = renderColumns(cols, D0, {glm::vec3(1.0f), 0.4}, model0, float(opt.t_min));
+        const std::vector<float> img = renderColumns(R.colsFull, M.D0, {glm::vec3(1.0f), 0.4}, model0, float(opt.t_min));
         double num = 0, den = 0;
         for (size_t q = 0; q < img.size(); ++q) {
-            if (!std::isfinite(obsFull[q]) || targetFull.channel_weight[int(q % 3)] == 0) continue;
-            num += double(obsFull[q]) * img[q];
+            if (!std::isfinite(M.obs[q]) || targetFull.channel_weight[int(q % 3)] == 0) continue;
+            num += double(M.obs[q]) * img[q];
             den += double(img[q]) * img[q];
         }
         const double k = den > 0 ? num / den / 0.9 : 1.0;
         if (!(k > 0) || !std::isfinite(k)) throw InputError(opt.visible + ": the model cannot match this image (no light in the disk)");
         for (float& v : full.S) v = float(v * k);
         for (float& v : full.B) v = float(v * k);
-        for (float& v : colsFull.L) v = float(v * k); // L_ill is linear in S and B
+        for (float& v : full.C) v = float(v * k);
+        for (float& v : R.colsFull.L) v = float(v * k); // L_ill is linear in S, B and C
     }
 
-    stages["maps_and_shape"] = since(ts);
-
-    // ---- fit, coarse to fine ----
-    ts = Clock::now();
-    FitSettings fs;
+    const Preset ps = preset(opt.quality);
+    FitSettings& fs = R.fs;
     fs.dense = opt.dense;
     fs.ftol = ps.ftol;
     fs.max_sweeps = opt.dense ? std::max(ps.sweeps, 3) : ps.sweeps;
@@ -347,27 +448,40 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     fs.t_min = opt.t_min;
     fs.threads = opt.threads;
     fs.cancel = opt.cancel;
-    FitOutcome total;
-    std::vector<float> D = D0;
-    ColourParams colours = c0;
-    ShapeColumns cols;
+    fs.d_max = opt.d_max;
+    FitOutcome& total = R.total;
+    std::vector<float> D = M.D0;
+    ColourParams colours = R.c0;
+    const auto ts = Clock::now();
+    const int levels = M.levels;
     for (int L = 0; L < levels; ++L) {
         const int nl = n >> (levels - 1 - L);
         FaceOnMaps maps;
         maps.n = nl;
-        maps.S = nl == n ? full.S : resampleSquare(full.S, n, 1, nl);
-        maps.B = nl == n ? full.B : resampleSquare(full.B, n, 1, nl);
+        const auto down = [&](const std::vector<float>& v) { return nl == n ? v : resampleSquare(v, n, 1, nl); };
+        maps.S = down(full.S);
+        maps.B = down(full.B);
+        if (!full.C.empty()) maps.C = down(full.C);
         maps.bulge_radius_kpc = full.bulge_radius_kpc;
         for (float& v : maps.S) v = std::isfinite(v) ? v : 0.0f;
         for (size_t q = 0; q < maps.B.size(); ++q) maps.B[q] = std::isfinite(maps.B[q]) ? std::min(maps.B[q], maps.S[q]) : 0.0f;
-        std::vector<float> Dl = L == 0 ? (nl == n ? D0 : resampleSquare(D0, n, 1, nl)) : upsample(D, n >> (levels - L), nl);
+        for (size_t q = 0; q < maps.C.size(); ++q)
+            maps.C[q] = std::isfinite(maps.C[q]) ? std::clamp(maps.C[q], 0.0f, maps.S[q] - maps.B[q]) : 0.0f;
+        std::vector<float> Dl = L == 0 ? down(M.D0) : upsample(D, n >> (levels - L), nl);
         for (float& v : Dl) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
         maps.D = Dl;
+        // The final level splits the dust it starts from into a smooth disk and a thin layer (shape.h); the split
+        // stays fixed while D is fitted, so the fitted columns are the volume's.
+        if (nl == n) {
+            splitDust(maps, so);
+            full.F = maps.F;
+        }
         ShapeOptions sl = so;
         sl.depth = opt.depth > 0 ? std::max(2, 2 * int(std::lround(0.5 * opt.depth * nl / n))) : 0;
-        cols = nl == n ? colsFull : buildColumns(maps, sl);
-        FitTarget tl{nl, nl == n ? obsFull : resampleSquare(obsFull, n, 3, nl), targetFull.channel_weight};
-        const double span = 0.85 / levels;
+        if (nl == n) R.colsFull = buildColumns(maps, sl); // S, B and C carry the gauge already
+        const ShapeColumns cols = nl == n ? R.colsFull : buildColumns(maps, sl);
+        FitTarget tl{nl, nl == n ? M.obs : resampleSquare(M.obs, n, 3, nl), targetFull.channel_weight};
+        const double span = 0.8 / levels;
         const FitOutcome o = fitLevel(tl, cols, Dl, colours, model0, fs, L, since(ts), [&](const ConvergencePoint& cp) {
             report("fit", 0.08 + span * (L + std::min(1.0, cp.sweep / double(fs.max_sweeps))),
                    "level " + std::to_string(L + 1) + "/" + std::to_string(levels) + " (" + std::to_string(nl) + "^2), sweep " +
@@ -383,117 +497,260 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
         D = o.D;
         colours = o.colours;
         colours.star_color = glm::max(colours.star_color, glm::vec3(0.0f));
-        if (mono) colours.star_color = glm::vec3(colours.star_color.y); // a single band says nothing of colour: grey
+        if (M.mono) colours.star_color = glm::vec3(colours.star_color.y); // a single band says nothing of colour: grey
         colours.direct_emission = std::max(0.0, colours.direct_emission);
     }
     total.D = D;
     total.colours = colours;
-    stages["fit"] = since(ts);
+    full.D = D;
+    return R;
+}
 
-    // ---- volume ----
-    ts = Clock::now();
-    report("volume", 0.93);
-    ModelParams model = model0;
-    model.star_color = colours.star_color;
-    model.direct_emission = colours.direct_emission;
-    FaceOnMaps fin = full;
-    fin.D = D;
-    cols = colsFull;
-    R.volume = buildVolume(fin, cols, so, model);
-    stages["volume"] = since(ts);
+// ---- Stage: checks with the reference ray-marcher -------------------------------------------------------
 
-    // ---- renders with the reference ray-marcher ----
-    ts = Clock::now();
-    report("render", 0.95);
-    R.deprojected = toImage(obsFull, n);
-    R.render_initial = toImage(renderColumns(cols, D0, c0, model0, float(opt.t_min)), n);
+// The visible input as the observed view is compared with it: sky-subtracted, stars removed, normalised; NaN
+// outside the picture and on masked companions.
+ImageRGB observedTarget(const Preprocessed& vis, double visScale)
+{
+    const Band& b = vis.cleaned;
+    ImageRGB t(b.width, b.height);
+    for (size_t q = 0; q < b.pixelCount(); ++q) {
+        const bool masked = !vis.segment.label.empty() && vis.segment.label[q] == 2;
+        for (int c = 0; c < 3; ++c) {
+            const float v = b.data[q * b.channels + (b.channels == 1 ? 0 : c)];
+            t.rgb[3 * q + c] = masked || !std::isfinite(v) ? std::numeric_limits<float>::quiet_NaN() : float(v / visScale);
+        }
+    }
+    return t;
+}
+
+void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc)
+{
+    R.deprojected = toImage(M.obs, M.n);
+    R.render_initial = toImage(renderColumns(fit.colsFull, M.D0, fit.c0, ModelParams::defaults(opt.albedo, opt.table), float(opt.t_min)), M.n);
     MarchSettings ms;
     ms.t_min = opt.t_min;
     const RayMarcher rm(R.volume, ms);
     CameraSpec face;
-    face.width = face.height = n;
-    R.render_final = rm.render(Camera(face, shapeBounds(cols)));
-    CameraSpec incl = face;
-    incl.inclination_deg = 60.0;
-    incl.width = incl.height = std::min(512, std::max(256, n));
-    R.render_60 = rm.render(Camera(incl, activeWorldBounds(R.volume)));
-    R.residual = ImageRGB(n, n);
+    face.width = face.height = M.n;
+    R.render_final = rm.render(Camera(face, shapeBounds(fit.colsFull)));
+    const Bounds active = activeWorldBounds(R.volume);
+    const auto oblique = [&](double incl) {
+        CameraSpec c = face;
+        c.inclination_deg = incl;
+        c.width = std::min(512, std::max(256, M.n));
+        c.height = incl >= 80.0 ? c.width / 2 : c.width;
+        return rm.render(Camera(c, active));
+    };
+    R.render_60 = oblique(60.0);
+    R.render_80 = oblique(80.0);
+    R.render_edge_on = oblique(90.0);
+    R.residual = ImageRGB(M.n, M.n);
     for (size_t q = 0; q < R.residual.rgb.size(); ++q) R.residual.rgb[q] = R.render_final.rgb[q] - R.deprojected.rgb[q];
-    stages["render"] = since(ts);
+    // The observed view: the volume as the telescope saw it.
+    const Band& in = R.visible_input;
+    R.kpc_per_px = sc.kpc_per_px;
+    R.observed = renderObserved(rm, R.visible.deprojection.geometry, sc.kpc_per_px, in.width, in.height, active);
+    R.observed_target = observedTarget(R.visible, M.visScale);
+}
 
-    R.D = D;
-    R.S = fin.S;
+// PSNR and SSD of a render against its target, with the unused channels of a single-band fit left out.
+void scores(const ImageRGB& render, const ImageRGB& target, bool mono, glm::dvec3& p, glm::dvec3& ssd)
+{
+    ImageRGB a = render, t = target;
+    if (mono)
+        for (size_t q = 0; q < t.rgb.size(); ++q)
+            if (q % 3 != 1) t.rgb[q] = a.rgb[q] = std::numeric_limits<float>::quiet_NaN();
+    p = psnr(a, t);
+    ssd = glm::dvec3(0.0);
+    for (size_t q = 0; q < t.rgb.size(); ++q)
+        if (std::isfinite(t.rgb[q]) && std::isfinite(a.rgb[q])) ssd[int(q % 3)] += double(a.rgb[q] - t.rgb[q]) * (a.rgb[q] - t.rgb[q]);
+}
+
+nlohmann::json channels(const glm::dvec3& v, bool mono)
+{
+    return mono ? nlohmann::json{nullptr, v.y, nullptr} : nlohmann::json{v.x, v.y, v.z};
+}
+
+// Light-weighted thickness of the star light: z_rms / r_rms over the illumination grid (an exponential disk with
+// h_R / h_z = 7.3 gives sqrt(2) h_z / (sqrt(6) h_R) = 0.079).
+double thicknessRatio(const GalaxyVolume& vol)
+{
+    double s = 0, z2 = 0, r2 = 0;
+    const openvdb::math::Transform& xf = vol.illumination->transform();
+    for (auto it = vol.illumination->cbeginValueOn(); it; ++it) {
+        const openvdb::Vec3d p = xf.indexToWorld(it.getCoord());
+        const double w = *it;
+        s += w, z2 += w * p.z() * p.z(), r2 += w * (p.x() * p.x() + p.y() * p.y());
+    }
+    return s > 0 && r2 > 0 ? std::sqrt(z2 / r2) : 0.0;
+}
+
+} // namespace
+
+ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress)
+{
+    const auto t0 = Clock::now();
+    nlohmann::json stages = nlohmann::json::object();
+    const auto report = [&](const std::string& stage, double f, const std::string& detail = {}) {
+        if (opt.cancel && opt.cancel->load()) throw Cancelled();
+        if (progress) progress({stage, f, detail});
+    };
+    std::unique_ptr<tbb::global_control> limit;
+    if (opt.threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
+    validateOptions(opt);
+
+    auto ts = Clock::now();
+    report("read", 0.0);
+    const Inputs in = readInputs(opt);
+    stages["read"] = since(ts);
+
+    ts = Clock::now();
+    report("preprocess", 0.03);
+    const std::vector<Preprocessed> pre = preprocessBands(in.bands, 0, opt.preprocess);
+    stages["preprocess"] = since(ts);
+
+    ts = Clock::now();
+    ReconResult R;
+    R.visible = pre[0];
+    R.visible_input = in.bands[0];
+    const ModelParams model0 = ModelParams::defaults(opt.albedo, opt.table);
+    const Maps M = faceOnMaps(opt, in, pre, model0);
+    const int n = M.n;
+    R.n = n;
+    const Scale sc = physicalScale(opt, in.bands[0], M);
+    const ShapeOptions so = scaledShape(opt, sc);
+    stages["maps_and_shape"] = since(ts);
+
+    ts = Clock::now();
+    Fitted fit = fitCoarseToFine(opt, M, so, model0, report);
+    const FitOutcome& total = fit.total;
+    const ColourParams& colours = total.colours;
+    stages["fit"] = since(ts);
+
+    ts = Clock::now();
+    report("volume", 0.9);
+    ModelParams model = model0;
+    model.star_color = colours.star_color;
+    model.direct_emission = colours.direct_emission;
+    R.volume = buildVolume(fit.full, fit.colsFull, so, model);
+    stages["volume"] = since(ts);
+
+    ts = Clock::now();
+    report("render", 0.93);
+    renderChecks(R, opt, M, fit, sc);
+    stages["render"] = since(ts);
+    R.D = total.D;
+    R.S = fit.full.S;
     R.fit = total;
+    const ShapeColumns& cols = fit.colsFull;
 
     // ---- numbers ----
-    ImageRGB masked = R.render_final, target = R.deprojected;
-    if (mono)
-        for (size_t q = 0; q < target.rgb.size(); ++q)
-            if (q % 3 != 1) target.rgb[q] = masked.rgb[q] = std::numeric_limits<float>::quiet_NaN();
-    const glm::dvec3 p = psnr(masked, target);
-    glm::dvec3 ssd(0.0);
-    for (size_t q = 0; q < target.rgb.size(); ++q)
-        if (std::isfinite(target.rgb[q]) && std::isfinite(masked.rgb[q]))
-            ssd[int(q % 3)] += double(masked.rgb[q] - target.rgb[q]) * (masked.rgb[q] - target.rgb[q]);
-    const Geometry& g = pre[0].deprojection.geometry;
-    const auto volStats = [&] {
-        return nlohmann::json{{"density", R.volume.density->activeVoxelCount()},
-                              {"illumination", R.volume.illumination->activeVoxelCount()},
-                              {"dense_equivalent", std::int64_t(n) * n * cols.nz}};
-    };
+    glm::dvec3 p, ssd, po, ssdo;
+    scores(R.render_final, R.deprojected, M.mono, p, ssd);
+    scores(R.observed, R.observed_target, M.mono, po, ssdo);
+    const Preprocessed& vis = pre[0];
+    const Geometry& g = vis.deprojection.geometry;
+    const GalaxySegment& seg = vis.segment;
+    const double q0 = opt.preprocess.deproject.q0;
+    const auto inclOf = [&](double q) { return inclinationFromAxisRatio(std::clamp(q, 0.0, 1.0), q0); };
+    const double inclSigma = seg.ellipse_geometry && !opt.preprocess.deproject.inclination_deg
+                                 ? 0.5 * std::abs(inclOf(g.axis_ratio - seg.axis_ratio_sigma) - inclOf(g.axis_ratio + seg.axis_ratio_sigma))
+                                 : 0.0;
     nlohmann::json conv = nlohmann::json::array();
     for (const auto& c : total.convergence)
         conv.push_back({{"level", c.level}, {"n", c.n}, {"sweep", c.sweep}, {"objective", c.objective},
                         {"column_marches", c.evaluations}, {"seconds", c.seconds}});
+    nlohmann::json ellipses = nlohmann::json::array();
+    for (const auto& e : seg.ellipses)
+        ellipses.push_back({{"sma_px", e.sma_px}, {"level", e.level}, {"center_px", {e.cx, e.cy}}, {"position_angle_deg", e.pa_deg},
+                            {"axis_ratio", e.axis_ratio}, {"points", e.points}});
+    const bool ellipseMethod = opt.preprocess.segment_galaxy && opt.preprocess.ellipse_geometry && seg.ellipse_geometry;
     nlohmann::json j;
     j["galaxyvdb"] = "recon";
     j["date"] = isoDate();
     j["inputs"] = {{"visible", opt.visible}, {"stars", opt.stars}, {"dust", opt.dust}, {"dust_weights", opt.dust_weights}};
-    j["bands"] = {{"star_light", starSource}, {"initial_dust", dustSource}, {"single_band_visible", mono}};
+    j["bands"] = {{"star_light", M.starSource}, {"initial_dust", M.dustSource}, {"single_band_visible", M.mono}};
     j["deprojection"] = {{"center_px", {g.cx, g.cy}},
                          {"center_convention", "input pixels: x = column, y = row (row 0 at the top), pixel centres at integers"},
                          {"position_angle_deg", g.pa_deg},
                          {"position_angle_convention", "major axis, counter-clockwise as displayed from the image +x axis (right) toward up; in [0, 180)"},
                          {"axis_ratio", g.axis_ratio},
                          {"inclination_deg", g.inclination_deg},
-                         {"q0", opt.preprocess.deproject.q0},
-                         {"face_on_px", F},
-                         {"crop_radius_px", pre[0].deprojection.radius_px},
-                         {"stars_removed", pre[0].stars.stars.size()},
-                         {"sky_level", pre[0].sky.level}};
+                         {"geometry_method", ellipseMethod ? "isophote ellipses" : (opt.preprocess.moments.isophote ? "isophote moments" : "intensity moments")},
+                         {"uncertainty", {{"center_px", {seg.cx_sigma, seg.cy_sigma}}, {"position_angle_deg", seg.pa_sigma_deg},
+                                          {"axis_ratio", seg.axis_ratio_sigma}, {"inclination_deg", inclSigma},
+                                          {"meaning", "scatter (1.4826 MAD) of the isophote-ellipse fits; 0 where not measured"}}},
+                         {"moments", {{"center_px", {vis.raw_moments.cx, vis.raw_moments.cy}}, {"position_angle_deg", vis.raw_moments.pa_deg},
+                                      {"axis_ratio", vis.raw_moments.axis_ratio}}},
+                         {"ellipses", ellipses},
+                         {"notes", seg.notes},
+                         {"q0", q0},
+                         {"face_on_px", M.F},
+                         {"crop_radius_px", vis.deprojection.radius_px},
+                         {"outer_isophote_px", seg.outer_radius_px},
+                         {"companions_masked", seg.companions},
+                         {"stars_removed", vis.stars.stars.size()},
+                         {"sky_level", vis.sky.level}};
+    j["scale"] = {{"method", sc.method},
+                  {"kpc_per_px", sc.kpc_per_px},
+                  {"map_radius_kpc", sc.map_radius_kpc},
+                  {"disk_scale_length_px", sc.h_R_px},
+                  {"disk_scale_length_kpc", sc.h_R_kpc},
+                  {"disk_scale_length_measured", sc.h_R_measured},
+                  {"pixel_scale_arcsec", sc.pixel_scale_arcsec > 0 ? nlohmann::json(sc.pixel_scale_arcsec) : nlohmann::json(nullptr)},
+                  {"pixel_scale_source", sc.pixel_scale_source},
+                  {"distance_mpc", opt.distance_mpc ? nlohmann::json(*opt.distance_mpc) : nlohmann::json(nullptr)},
+                  {"note", sc.note}};
     j["fit"] = {{"mode", opt.dense ? "dense" : "separable"},
                 {"quality", toString(opt.quality)},
                 {"map_res", n},
-                {"levels", levels},
+                {"levels", M.levels},
                 {"depth_voxels", cols.nz},
-                {"ssd", mono ? nlohmann::json{nullptr, ssd.y, nullptr} : nlohmann::json{ssd.x, ssd.y, ssd.z}},
-                {"psnr_db", mono ? nlohmann::json{nullptr, p.y, nullptr} : nlohmann::json{p.x, p.y, p.z}},
-                {"ssd_units", "visible image normalised by its 99.9th luminance percentile"},
+                {"ssd", channels(ssd, M.mono)},
+                {"psnr_db", channels(p, M.mono)},
+                {"observed_psnr_db", channels(po, M.mono)},
+                {"observed_ssd", channels(ssdo, M.mono)},
+                {"observed_note", "the volume rendered at the measured geometry onto the visible input's pixel grid, against the "
+                                  "input with sky and stars removed (masked companions left out), in the input's normalised units"},
+                {"ssd_units", "face-on radiance: the visible image normalised by its 99.9th luminance percentile, times cos i"},
                 {"objective_start", total.objective_start},
                 {"objective", total.objective},
                 {"iterations", total.iterations},
                 {"objective_evaluations", total.objective_evaluations},
                 {"column_marches", total.column_marches},
                 {"status", total.status},
-                {"ftol", fs.ftol},
-                {"max_sweeps_per_level", fs.max_sweeps},
+                {"ftol", fit.fs.ftol},
+                {"max_sweeps_per_level", fit.fs.max_sweeps},
                 {"convergence", conv}};
     j["parameters"] = {{"star_color", {colours.star_color.x, colours.star_color.y, colours.star_color.z}},
                        {"direct_emission", colours.direct_emission},
                        {"albedo", opt.albedo},
-                       {"radius_kpc_assumed", so.radius_kpc},
                        {"voxel_kpc", cols.voxel_kpc},
                        {"dust_height_kpc", so.dust_height_kpc},
                        {"star_height_kpc", so.star_height_kpc},
-                       {"bulge_radius_kpc", full.bulge_radius_kpc},
+                       {"thickness_ratio", opt.thickness_ratio},
+                       {"profile_cutoff_heights", so.cutoff},
+                       {"bulge_radius_kpc", fit.full.bulge_radius_kpc},
                        {"bulge_flattening", so.bulge_flattening},
+                       {"small_scale_light_fraction", [&] {
+                            double c = 0, t = 0;
+                            for (size_t q = 0; q < fit.full.S.size(); ++q) t += fit.full.S[q], c += fit.full.C.empty() ? 0.0 : std::abs(fit.full.C[q]);
+                            return t > 0 ? c / t : 0.0;
+                        }()},
                        {"dust_noise", so.dust_noise},
                        {"star_noise", so.star_noise},
+                       {"noise_scale_kpc", so.noise_scale_kpc},
                        {"seed", so.seed},
                        {"t_min", opt.t_min},
-                       {"visible_scale", visScale},
-                       {"dust_max", *std::max_element(D.begin(), D.end())}};
-    j["active_voxels"] = volStats();
+                       {"visible_scale", M.visScale},
+                       {"brightness_cos_i", M.brightness},
+                       {"dust_max", *std::max_element(total.D.begin(), total.D.end())}};
+    j["shape_check"] = {{"light_weighted_z_rms_over_r_rms", thicknessRatio(R.volume)},
+                        {"exponential_disk_expectation", 1.0 / (std::sqrt(3.0) * opt.thickness_ratio)}};
+    j["active_voxels"] = {{"density", R.volume.density->activeVoxelCount()},
+                          {"illumination", R.volume.illumination->activeVoxelCount()},
+                          {"dense_equivalent", std::int64_t(n) * n * cols.nz}};
     j["wall_seconds"] = stages;
     j["wall_seconds"]["total"] = since(t0);
     j["threads"] = opt.threads;
@@ -505,16 +762,20 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     pv["input_visible"] = opt.visible;
     if (!opt.stars.empty()) pv["input_stars"] = opt.stars;
     if (!opt.dust.empty()) pv["input_dust"] = nlohmann::json(opt.dust).dump();
-    pv["star_light_source"] = starSource;
-    pv["initial_dust_source"] = dustSource;
-    pv["deprojection"] = j["deprojection"].dump();
+    pv["star_light_source"] = M.starSource;
+    pv["initial_dust_source"] = M.dustSource;
+    nlohmann::json dpv = j["deprojection"];
+    dpv.erase("ellipses");
+    pv["deprojection"] = dpv.dump();
+    pv["scale"] = j["scale"].dump();
     pv["fit_psnr_db"] = j["fit"]["psnr_db"].dump();
+    pv["fit_observed_psnr_db"] = j["fit"]["observed_psnr_db"].dump();
     pv["fit_ssd"] = j["fit"]["ssd"].dump();
     pv["fit_mode"] = j["fit"]["mode"];
     pv["quality"] = toString(opt.quality);
     pv["seed"] = std::to_string(so.seed);
-    pv["length_unit_note"] = "kpc scaled from an assumed map half-width of " + std::to_string(so.radius_kpc) +
-                             " kpc (the distance is unknown)";
+    pv["length_unit_note"] = sc.note;
+    pv["length_scale_method"] = sc.method;
     R.report = j;
     report("done", 1.0);
     return R;

@@ -6,17 +6,23 @@
 //   galaxy::ReconResult r = galaxy::reconstruct(opt, [](const galaxy::ReconProgress& p) { ... });
 //   galaxy::writeReconOutputs("out/m81", r);       // galaxy.vdb, EXR maps, fit.json, report.html
 //
-// Stages: read the bands (image/image_input.h); sky, stars, moments, geometry and face-on de-projection
-// (recon/preprocess.h), the geometry measured on the visible image and applied to every band; the face-on
-// maps on the fit's n x n grid (area-averaged); the star light S (the stars band, else the visible image's
-// reddest channel) and the initial dust map (the dust bands, else the colour excess of the visible image,
-// else a constant); the bulge taken out of S; the fit (recon/fit_maps.h), coarse to fine; the volume
-// (recon/shape.h); the reference ray-marcher's face-on render of that volume, which gives the reported
-// SSD and PSNR, and a 60 degree view.
+// Stages (each a function in recon.cpp): read the bands (image/image_input.h); pre-process (recon/preprocess.h:
+// sky, stars, the galaxy segmented from its companions and the picture's border, the geometry from isophote
+// ellipses, the face-on de-projection of the galaxy's light), measured on the visible image and applied to every
+// band; the face-on maps on the fit's n x n grid (area-averaged): the star light S (the stars band, else the
+// visible image's reddest channel) and the initial dust map (the dust bands, else the colour excess of the visible
+// image, else a constant); the physical scale; the shape scaled to the galaxy (recon/shape.h: scale heights from
+// the measured disk scale length, the bulge and the compact sources out of S); the fit (recon/fit_maps.h), coarse
+// to fine; the volume; the checks with the reference ray-marcher: the face-on render (SSD, PSNR), oblique views at
+// 60, 80 and 90 degrees, and the observed view on the input's own pixel grid (observed PSNR, recon/observed.h).
 //
-// Units: the distance is unknown, so the map square's half-width is assumed to be radius_kpc (15 kpc by
-// default) and the file says so. Input values are normalised by the 99.9th percentile of the visible
-// image's luminance; SSD is reported in those units, PSNR against each channel's peak.
+// Units. Lengths are kpc: real kpc when the distance is known (ReconOptions::distance_mpc with the file's WCS pixel
+// scale or pixel_scale_arcsec); otherwise the measured disk scale length h_R is taken to be scale_length_kpc (3 kpc
+// by default), or the map's half-width radius_kpc when that is given; the file says which. Input values are
+// normalised by the 99.9th percentile of the visible image's luminance and multiplied by cos i, the face-on
+// radiance of an optically thin disk seen at inclination i (its path through the disk is 1/cos i longer), so that
+// the volume seen at the observed geometry reproduces the input in the input's normalised units. SSD is reported in
+// those face-on units, PSNR against each channel's peak.
 #include "galaxy/image/image_input.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/recon/fit_maps.h"
@@ -28,6 +34,7 @@
 
 #include <atomic>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,7 +54,14 @@ struct ReconOptions {
     Quality quality = Quality::Standard;
     int map_res = 0;                     ///< texels across the map (0: by quality); capped at the face-on image
     int depth = 0;                       ///< voxels along z at the final level (even; 0: automatic)
-    ShapeOptions shape;                  ///< seed, scale heights, noise
+    ShapeOptions shape;                  ///< seed, noise, bulge; its lengths are set from the scale below
+    std::optional<double> distance_mpc;  ///< the galaxy's distance: lengths in real kpc (needs a pixel scale)
+    std::optional<double> pixel_scale_arcsec; ///< overrides the visible file's WCS pixel scale
+    double radius_kpc = 0;               ///< > 0 (and no distance): the map's half-width is this (an assumption)
+    double scale_length_kpc = 3.0;       ///< otherwise: the measured disk scale length h_R is this (an assumption)
+    double thickness_ratio = 7.3;        ///< h_R / h_z of the stellar disk (mean of edge-on spirals, Kregel et al. 2002)
+    double dust_to_star_height = 0.5;    ///< the dust's scale height over the stars' (MODEL.md §8)
+    double d_max = 5.0;                  ///< bound of a texel's face-on V optical depth in the fit (0: none)
     double albedo = 0.6;
     PTableOptions table;
     bool dense = false;                  ///< the paper-faithful dense Powell, one level (meant for map_res <= 32)
@@ -67,6 +81,10 @@ struct ReconResult {
     int n = 0;                           ///< map texels across
     ImageRGB deprojected;                ///< the fit's target (normalised units, NaN outside the input)
     ImageRGB render_initial, render_final, residual, render_60;
+    ImageRGB render_80, render_edge_on;  ///< oblique checks (ortho, 80 and 90 degrees)
+    ImageRGB observed;                   ///< the volume at the measured geometry on the input's pixel grid
+    ImageRGB observed_target;            ///< the input it is compared with (cleaned, normalised; NaN where not compared)
+    double kpc_per_px = 0;               ///< face-on pixel (input pixel along the major axis) in kpc
     std::vector<float> D, S;             ///< final dust map (V optical depth) and star map (n^2)
     Band visible_input;                  ///< the visible band as read (linear), for the report's geometry figure
     Preprocessed visible;                ///< pre-processing of the visible band (face-on image, geometry, stars)

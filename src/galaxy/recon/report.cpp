@@ -120,6 +120,19 @@ ImageRGB geometryFigure(const ReconResult& r, const DisplayOptions& display)
         dot(p.x, p.y, {0.2f, 0.9f, 1.0f}, thick);
     }
     dot(c.x, c.y, {0.2f, 0.9f, 1.0f}, 2 + thick);
+    // The isophote ellipses the geometry came from (magenta), and the masked companions (tinted red).
+    for (const auto& e : r.visible.segment.ellipses) {
+        const double ep = e.pa_deg * M_PI / 180.0;
+        const glm::dvec2 eu(std::cos(ep), -std::sin(ep)), ev(std::sin(ep), std::cos(ep)), ec(e.cx, e.cy);
+        for (int k = 0; k < 1500; ++k) {
+            const double t = 2.0 * M_PI * k / 1500.0;
+            const glm::dvec2 p = ec + e.sma_px * std::cos(t) * eu + e.sma_px * e.axis_ratio * std::sin(t) * ev;
+            dot(p.x, p.y, {1.0f, 0.3f, 0.9f}, 0);
+        }
+    }
+    const auto& lab = r.visible.segment.label;
+    for (size_t q = 0; q < lab.size() && q < size_t(img.width) * img.height; ++q)
+        if (lab[q] == 2) img.rgb[3 * q] = std::min(1.0f, 0.5f + img.rgb[3 * q]);
     for (const auto& st : r.visible.stars.stars)
         for (int k = 0; k < 48; ++k) {
             const double t = 2.0 * M_PI * k / 48.0;
@@ -231,6 +244,12 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
         writeExr((tmp / "residual.exr").string(), finite(r.residual), false, attrs);
         check();
         writeExr((tmp / "render_60.exr").string(), r.render_60, false, attrs);
+        if (r.observed.width > 0) {
+            check();
+            writeExr((tmp / "observed.exr").string(), r.observed, false,
+                     {{"source", "galaxyvdb recon"}, {"view", "the volume at the measured geometry on the visible input's pixel grid"},
+                      {"unit", "the visible input normalised by its 99.9th luminance percentile"}});
+        }
         check();
         writeExr((tmp / "dust_map.exr").string(), grey(r.D, n), false, {{"source", "galaxyvdb recon"}, {"unit", "V-band face-on optical depth"}});
         check();
@@ -249,6 +268,17 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
         d60.exposure_stops = autoExposureStops(r.render_60) + display.exposure_stops;
         check();
         writeDisplayPng((tmp / "render_60.png").string(), r.render_60, d60);
+        // The oblique checks share the 60 degree view's exposure, so that they compare.
+        if (r.render_80.width > 0) writeDisplayPng((tmp / "render_80.png").string(), r.render_80, d60);
+        if (r.render_edge_on.width > 0) writeDisplayPng((tmp / "render_edge_on.png").string(), r.render_edge_on, d60);
+        if (r.observed.width > 0) {
+            // The observed view and the input it is compared with, one exposure (the input's).
+            DisplayOptions dobs = display;
+            dobs.exposure_stops = autoExposureStops(finite(r.observed_target)) + display.exposure_stops;
+            check();
+            writeDisplayPng((tmp / "observed_input.png").string(), finite(r.observed_target), dobs);
+            writeDisplayPng((tmp / "observed.png").string(), r.observed, dobs);
+        }
         if (r.visible_input.width > 0) {
             check();
             const ImageRGB g = geometryFigure(r, display); // display-referred already: quantise only
@@ -269,6 +299,9 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
 
         const auto& fit = j["fit"];
         const auto& dp = j["deprojection"];
+        const auto num = [](const nlohmann::json& v, const char* f) {
+            return v.is_null() || std::isnan(v.get<double>()) ? std::string("&ndash;") : fmt(v.get<double>(), f);
+        };
         std::ostringstream h;
         h << "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>galaxyvdb reconstruction: "
           << fs::path(j["inputs"]["visible"].get<std::string>()).filename().string() << "</title>\n"
@@ -279,7 +312,8 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
           << "<p>galaxyvdb recon, " << j["date"].get<std::string>() << ". In the manner of the paper's Figs. 6 and 8.</p>\n";
         if (r.visible_input.width > 0)
             h << "<figure><img src='geometry.png'><figcaption>the photograph with the measured geometry: centre and major axis "
-                 "(cyan), the disk at the crop radius (yellow), "
+                 "(cyan), the isophote ellipses it was fitted from (magenta), the disk at the map radius (yellow), other galaxies "
+                 "masked (red tint), "
               << r.visible.stars.stars.size() << " foreground stars removed (green)</figcaption></figure><br>\n";
         h << "<figure><img src='input.png'><figcaption>(a) visible image, sky and stars removed, de-projected to face-on ("
           << n << "&#178;)</figcaption></figure>\n";
@@ -290,24 +324,53 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
           << "</figcaption></figure>\n";
         h << "<figure><img src='render_initial.png'><figcaption>initial guess (" << j["bands"]["initial_dust"].get<std::string>()
           << ")</figcaption></figure>\n";
+        if (r.observed.width > 0) {
+            h << "<h2>The observed view: the 3D model where the photograph is the truth</h2>\n"
+              << "<figure><img src='observed_input.png'><figcaption>the input (sky and stars removed), as observed</figcaption></figure>\n"
+              << "<figure><img src='observed.png'><figcaption>the volume rendered at the measured geometry onto the input's pixel grid, "
+                 "same exposure; PSNR "
+              << num(fit["observed_psnr_db"][0], "%.2f") << ", " << num(fit["observed_psnr_db"][1], "%.2f") << ", "
+              << num(fit["observed_psnr_db"][2], "%.2f") << " dB (face-on fit: " << num(fit["psnr_db"][1], "%.2f")
+              << " dB in G)</figcaption></figure>\n";
+        }
+        h << "<h2>Angles the photograph never saw</h2>\n";
         h << "<figure><img src='render_60.png'><figcaption>the volume at 60&deg; inclination (ortho)</figcaption></figure>\n";
+        if (r.render_80.width > 0)
+            h << "<figure><img src='render_80.png'><figcaption>at 80&deg;, same exposure</figcaption></figure>\n";
+        if (r.render_edge_on.width > 0)
+            h << "<figure><img src='render_edge_on.png'><figcaption>edge-on (90&deg;), same exposure</figcaption></figure>\n";
+        if (!dp["notes"].empty()) {
+            h << "<p><b>Geometry notes:</b></p><ul>\n";
+            for (const auto& note : dp["notes"]) h << "<li>" << note.get<std::string>() << "</li>\n";
+            h << "</ul>\n";
+        }
         h << "<h2>Convergence</h2>\n" << svgConvergence(fit["convergence"]);
         h << "<h2>Numbers</h2>\n<table>\n";
         const auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << v << "</td></tr>\n"; };
-        const auto num = [](const nlohmann::json& v, const char* f) {
-            return v.is_null() || std::isnan(v.get<double>()) ? std::string("&ndash;") : fmt(v.get<double>(), f);
-        };
-        row("PSNR (R, G, B)", num(fit["psnr_db"][0], "%.2f") + ", " + num(fit["psnr_db"][1], "%.2f") + ", " +
+        row("PSNR face-on fit (R, G, B)", num(fit["psnr_db"][0], "%.2f") + ", " + num(fit["psnr_db"][1], "%.2f") + ", " +
                                   num(fit["psnr_db"][2], "%.2f") + " dB");
+        row("PSNR observed view (R, G, B)", num(fit["observed_psnr_db"][0], "%.2f") + ", " + num(fit["observed_psnr_db"][1], "%.2f") +
+                                                ", " + num(fit["observed_psnr_db"][2], "%.2f") +
+                                                " dB (30 dB and more: hard to tell apart by eye; below 20: visibly different)");
+        const auto& scl = j["scale"];
+        row("scale", fmt(scl["kpc_per_px"].get<double>(), "%.4g") + " kpc/px, map half-width " +
+                         fmt(scl["map_radius_kpc"].get<double>(), "%.3g") + " kpc, disk scale length " +
+                         fmt(scl["disk_scale_length_kpc"].get<double>(), "%.3g") + " kpc; " + scl["note"].get<std::string>());
+        row("thickness (light-weighted z_rms / r_rms)", fmt(j["shape_check"]["light_weighted_z_rms_over_r_rms"].get<double>(), "%.3f") +
+                                                            " (an exponential disk of h_R / h_z = " +
+                                                            fmt(j["parameters"]["thickness_ratio"].get<double>(), "%.2g") + ": " +
+                                                            fmt(j["shape_check"]["exponential_disk_expectation"].get<double>(), "%.3f") + ")");
         row("SSD (R, G, B)", num(fit["ssd"][0], "%.4g") + ", " + num(fit["ssd"][1], "%.4g") + ", " + num(fit["ssd"][2], "%.4g"));
         row("mode, quality", fit["mode"].get<std::string>() + ", " + fit["quality"].get<std::string>());
         row("map, levels, depth", std::to_string(n) + "&#178;, " + std::to_string(fit["levels"].get<int>()) + ", " +
                                       std::to_string(fit["depth_voxels"].get<int>()) + " voxels");
         row("sweeps, column marches", std::to_string(fit["iterations"].get<int>()) + ", " + std::to_string(fit["column_marches"].get<std::int64_t>()));
-        row("centre (px), PA, axis ratio, inclination",
+        const auto& un = dp["uncertainty"];
+        row("centre (px), PA, axis ratio, inclination (" + dp["geometry_method"].get<std::string>() + ")",
             fmt(dp["center_px"][0].get<double>(), "%.1f") + ", " + fmt(dp["center_px"][1].get<double>(), "%.1f") + "; " +
-                fmt(dp["position_angle_deg"].get<double>(), "%.1f") + "&deg;; " + fmt(dp["axis_ratio"].get<double>(), "%.3f") + "; " +
-                fmt(dp["inclination_deg"].get<double>(), "%.1f") + "&deg;");
+                fmt(dp["position_angle_deg"].get<double>(), "%.1f") + "&plusmn;" + fmt(un["position_angle_deg"].get<double>(), "%.1f") +
+                "&deg;; " + fmt(dp["axis_ratio"].get<double>(), "%.3f") + "&plusmn;" + fmt(un["axis_ratio"].get<double>(), "%.3f") + "; " +
+                fmt(dp["inclination_deg"].get<double>(), "%.1f") + "&plusmn;" + fmt(un["inclination_deg"].get<double>(), "%.1f") + "&deg;");
         row("position angle convention", dp["position_angle_convention"].get<std::string>());
         row("star light, initial dust", j["bands"]["star_light"].get<std::string>() + "; " + j["bands"]["initial_dust"].get<std::string>());
         const auto& pr = j["parameters"];
@@ -321,7 +384,7 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
         row("galaxy.vdb size", fmt(j["vdb_file_bytes"].get<double>() / 1e6, "%.2f") + " MB");
         row("wall time (s)", fmt(j["wall_seconds"]["total"].get<double>(), "%.2f"));
         h << "</table>\n<p>Files: <a href='galaxy.vdb'>galaxy.vdb</a>, <a href='fit.json'>fit.json</a>, EXR maps (deprojected, "
-             "render_initial, render_final, residual, render_60, dust_map, star_map).</p>\n</body></html>\n";
+             "render_initial, render_final, residual, render_60, dust_map, star_map, observed).</p>\n</body></html>\n";
         check();
         writeText(tmp / "report.html", h.str());
     } catch (...) {

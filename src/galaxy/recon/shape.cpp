@@ -2,6 +2,7 @@
 #include "galaxy/recon/shape.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/recon/filters.h"
 #include "galaxy/synth/noise.h"
 
 #include <openvdb/tools/Dense.h>
@@ -25,12 +26,21 @@ glm::dvec2 texelCentre(int i, int j, int n, double l)
 
 double zCentre(int k, int nz, double l) { return (k - nz / 2 + 0.5) * l; }
 
+// 1 below `cutoff` scale heights, 0 beyond cutoff + 1, smoothstep between (u = |z| / h).
+double cutoffTaper(double u, double cutoff)
+{
+    const double t = std::clamp(u - cutoff, 0.0, 1.0);
+    return 1.0 - t * t * (3.0 - 2.0 * t);
+}
+
 void checkMaps(const FaceOnMaps& m)
 {
     const size_t nn = size_t(m.n) * m.n;
     if (m.n < 2) throw InputError("face-on maps need at least 2 x 2 texels");
     if (m.D.size() != nn || m.S.size() != nn) throw InputError("face-on maps D and S must hold n x n texels");
     if (!m.B.empty() && m.B.size() != nn) throw InputError("the bulge map must hold n x n texels");
+    if (!m.C.empty() && m.C.size() != nn) throw InputError("the compact-source map must hold n x n texels");
+    if (!m.F.empty() && m.F.size() != nn) throw InputError("the thin-dust fraction map must hold n x n texels");
     for (size_t t = 0; t < nn; ++t) {
         if (!(m.D[t] >= 0.0f) || !std::isfinite(m.D[t])) throw InputError("dust map values must be finite and >= 0");
         if (!(m.S[t] >= 0.0f) || !std::isfinite(m.S[t])) throw InputError("star map values must be finite and >= 0");
@@ -45,9 +55,43 @@ void checkOptions(const ShapeOptions& o)
         throw InputError("noise amplitudes must be in [0, 1)");
     if (o.depth < 0 || o.depth % 2 != 0) throw InputError("depth must be an even number of voxels (0: automatic)");
     if (!(o.active_fraction >= 0.0 && o.active_fraction < 1.0)) throw InputError("active fraction must be in [0, 1)");
+    if (!(o.cutoff > 0.0) || !std::isfinite(o.cutoff)) throw InputError("the profiles' cutoff must be a positive number of scale heights");
+    if (!(o.thin_height_voxels > 0.0) || !std::isfinite(o.thin_height_voxels)) throw InputError("the small-scale layer's height must be positive");
 }
 
 } // namespace
+
+DiskProfile fitDiskProfile(const std::vector<float>& S, int n, double inner, double outer)
+{
+    DiskProfile d;
+    const int rings = n / 2;
+    std::vector<std::vector<float>> ring(static_cast<size_t>(rings));
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const int r = int(glm::length(texelCentre(i, j, n, 1.0)));
+            if (r < rings) ring[size_t(r)].push_back(S[size_t(j) * n + i]);
+        }
+    d.ring.assign(size_t(rings), 0.0);
+    for (int r = 0; r < rings; ++r)
+        if (!ring[size_t(r)].empty()) d.ring[size_t(r)] = median(ring[size_t(r)]);
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    int cnt = 0;
+    for (int r = int(inner * rings); r <= int(outer * rings) && r < rings; ++r) {
+        if (!(d.ring[size_t(r)] > 0.0)) continue;
+        const double x = r + 0.5, y = std::log(d.ring[size_t(r)]);
+        sx += x; sy += y; sxx += x * x; sxy += x * y;
+        ++cnt;
+    }
+    if (cnt < 3) return d;
+    const double det = cnt * sxx - sx * sx;
+    if (!(std::abs(det) > 0.0)) return d;
+    const double slope = (cnt * sxy - sx * sy) / det;
+    if (!(slope < 0.0)) return d; // not a declining disk
+    d.ok = true;
+    d.scale_texels = -1.0 / slope;
+    d.intercept = (sy - slope * sx) / cnt;
+    return d;
+}
 
 void estimateBulge(FaceOnMaps& maps, const ShapeOptions& opt)
 {
@@ -56,35 +100,11 @@ void estimateBulge(FaceOnMaps& maps, const ShapeOptions& opt)
     maps.bulge_radius_kpc = 0.0;
     if (!opt.bulge) return;
     const double l = shapeVoxelSize(n, opt), R = opt.radius_kpc;
-    // Azimuthal median profile in rings one texel wide.
     const int rings = n / 2;
-    std::vector<std::vector<float>> ring(rings);
-    for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-            const int r = int(glm::length(texelCentre(i, j, n, l)) / l);
-            if (r < rings) ring[r].push_back(maps.S[size_t(j) * n + i]);
-        }
-    std::vector<double> prof(rings, 0.0);
-    for (int r = 0; r < rings; ++r) {
-        auto& v = ring[r];
-        if (v.empty()) continue;
-        std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-        prof[r] = v[v.size() / 2];
-    }
-    // Exponential disk fitted (least squares on ln S) between 0.25 R and 0.6 R.
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    int cnt = 0;
-    for (int r = int(0.25 * rings); r <= int(0.6 * rings); ++r) {
-        if (!(prof[r] > 0.0)) continue;
-        const double x = (r + 0.5) * l, y = std::log(prof[r]);
-        sx += x; sy += y; sxx += x * x; sxy += x * y;
-        ++cnt;
-    }
-    if (cnt < 3) return;
-    const double det = cnt * sxx - sx * sx;
-    if (!(std::abs(det) > 0.0)) return;
-    const double slope = (cnt * sxy - sx * sy) / det, icpt = (sy - slope * sx) / cnt;
-    const auto disk = [&](double r) { return std::exp(icpt + slope * r); };
+    const DiskProfile dp = fitDiskProfile(maps.S, n);
+    if (!dp.ok) return;
+    const std::vector<double>& prof = dp.ring;
+    const auto disk = [&](double r_kpc) { return dp.at(r_kpc / l); };
     std::vector<double> excess(rings, 0.0);
     for (int r = 0; r < rings; ++r) excess[r] = prof[r] - disk((r + 0.5) * l);
     // A bulge only where the centre stands clearly above the disk; it ends where the excess fades.
@@ -107,11 +127,34 @@ void estimateBulge(FaceOnMaps& maps, const ShapeOptions& opt)
         }
 }
 
+void estimateCompact(FaceOnMaps& maps, const ShapeOptions& opt)
+{
+    maps.C.clear();
+    if (opt.compact_radius <= 0) return;
+    const int n = maps.n;
+    std::vector<float> disk(size_t(n) * n);
+    for (size_t t = 0; t < disk.size(); ++t) disk[t] = std::max(0.0f, maps.S[t] - (maps.B.empty() ? 0.0f : maps.B[t]));
+    const std::vector<float> med = medianFilter(disk, n, n, opt.compact_radius);
+    maps.C.assign(disk.size(), 0.0f);
+    for (size_t t = 0; t < disk.size(); ++t)
+        if (std::isfinite(med[t])) maps.C[t] = disk[t] - std::max(0.0f, med[t]); // signed: knots > 0, gaps < 0
+}
+
+void splitDust(FaceOnMaps& maps, const ShapeOptions& opt)
+{
+    const int n = maps.n, r = std::max(1, opt.dust_smooth_radius);
+    const std::vector<float> smooth = boxBlur(boxBlur(maps.D, n, n, r), n, n, r);
+    maps.F.assign(maps.D.size(), 0.0f);
+    for (size_t t = 0; t < maps.D.size(); ++t)
+        if (maps.D[t] > 0.0f && std::isfinite(smooth[t])) maps.F[t] = float(std::clamp(1.0 - double(smooth[t]) / maps.D[t], -1.0, 1.0));
+}
+
 int shapeDepth(int n, const FaceOnMaps& maps, const ShapeOptions& opt)
 {
     if (opt.depth > 0) return opt.depth;
     const double l = shapeVoxelSize(n, opt);
-    const double half = std::max({5.0 * opt.star_height_kpc, 5.0 * opt.dust_height_kpc,
+    const double reach = opt.cutoff + 1.0; // the profiles are 0 beyond this many scale heights
+    const double half = std::max({std::min(5.0, reach) * opt.star_height_kpc, std::min(5.0, reach) * opt.dust_height_kpc,
                                   opt.bulge_flattening * maps.bulge_radius_kpc + opt.star_height_kpc});
     const int K = std::max(2, int(std::ceil(half / l)));
     return 2 * K;
@@ -135,7 +178,7 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
     std::mt19937_64 rng(opt.seed);
     std::uniform_real_distribution<double> off(-1000.0, 1000.0);
     const glm::vec3 offD(off(rng), off(rng), off(rng)), offS(off(rng), off(rng), off(rng));
-    const bool haveB = !maps.B.empty();
+    const bool haveB = !maps.B.empty(), haveC = !maps.C.empty(), haveF = !maps.F.empty();
 
     // The noise is smooth on the voxel scale, so it is evaluated on a lattice of spacing noise_scale / 8
     // (finer than its highest octave's features by 2) and interpolated trilinearly; directly where the
@@ -172,35 +215,53 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
     };
 
     tbb::parallel_for(0, n, [&](int j) {
-        std::vector<double> gd(nz), gs(nz), gb(nz);
+        std::vector<double> gd(nz), gs(nz), gb(nz), gc(nz), gt(nz);
         for (int i = 0; i < n; ++i) {
             const size_t t = size_t(j) * n + i;
             const glm::dvec2 p = texelCentre(i, j, n, l);
             const double r = glm::length(p);
-            double sd = 0, ss = 0, sb = 0;
+            double sd = 0, ss = 0, sb = 0, sc = 0, st = 0;
             const double H = opt.bulge_flattening * std::sqrt(std::max(0.0, maps.bulge_radius_kpc * maps.bulge_radius_kpc - r * r));
             for (int k = 0; k < nz; ++k) {
                 const double z = zCentre(k, nz, l);
                 const glm::vec3 q(float(p.x), float(p.y), float(z));
                 const double nd = lattice ? sampleLattice(latD, glm::dvec3(p.x, p.y, z)) : noiseAt(q, offD, opt.dust_noise);
                 const double ns = lattice ? sampleLattice(latS, glm::dvec3(p.x, p.y, z)) : noiseAt(q, offS, opt.star_noise);
-                gd[k] = std::exp(-std::abs(z) / opt.dust_height_kpc) * nd;
-                gs[k] = std::exp(-std::abs(z) / opt.star_height_kpc) * ns;
+                gd[k] = std::exp(-std::abs(z) / opt.dust_height_kpc) * cutoffTaper(std::abs(z) / opt.dust_height_kpc, opt.cutoff) * nd;
+                gs[k] = std::exp(-std::abs(z) / opt.star_height_kpc) * cutoffTaper(std::abs(z) / opt.star_height_kpc, opt.cutoff) * ns;
                 gb[k] = H > 0.0 ? std::sqrt(std::max(0.0, 1.0 - (z / H) * (z / H))) : 0.0;
-                sd += gd[k]; ss += gs[k]; sb += gb[k];
+                // The small-scale layer (C and F): as thick as its features are wide, about a texel.
+                const double ht = std::min(opt.thin_height_voxels * l, opt.dust_height_kpc);
+                gt[k] = std::exp(-std::abs(z) / ht) * cutoffTaper(std::abs(z) / ht, opt.cutoff);
+                gc[k] = gt[k];
+                sd += gd[k]; ss += gs[k]; sb += gb[k]; sc += gc[k]; st += gt[k];
             }
-            if (!(sb > 0.0)) { // a spheroid thinner than a voxel: its light in the two mid-plane voxels
-                gb.assign(nz, 0.0);
-                gb[nz / 2 - 1] = gb[nz / 2] = 0.5;
-                sb = 1.0;
-            }
+            // A profile thinner than a voxel (a spheroid, or a layer cut off within half a voxel): its content in the
+            // two mid-plane voxels.
+            for (auto [g, sum] : {std::pair{&gb, &sb}, {&gd, &sd}, {&gs, &ss}, {&gc, &sc}, {&gt, &st}})
+                if (!(*sum > 0.0)) {
+                    g->assign(nz, 0.0);
+                    (*g)[nz / 2 - 1] = (*g)[nz / 2] = 0.5;
+                    *sum = 1.0;
+                }
             const double Sd = haveB ? std::max(0.0, double(maps.S[t]) - maps.B[t]) : maps.S[t];
             const double Bt = haveB ? maps.B[t] : 0.0;
+            const double Ct = haveC ? std::clamp(double(maps.C[t]), -Sd, Sd) : 0.0;
+            const double Ft = haveF ? std::clamp(double(maps.F[t]), -1.0, 1.0) : 0.0;
             float* w = c.w.data() + t * nz;
             float* L = c.L.data() + t * nz;
+            // Smooth part in the thick profile, small-scale part (either sign) in the thin one; where a deficit would
+            // make a voxel negative it is cut at 0 and the column renormalised, so the column integrals stay exact.
+            std::vector<double> wd(nz), ld(nz);
+            double swd = 0, sld = 0;
             for (int k = 0; k < nz; ++k) {
-                w[k] = float(gd[k] / (sd * l));
-                L[k] = float(Sd * gs[k] / ss + Bt * gb[k] / sb);
+                wd[k] = std::max(0.0, (1.0 - Ft) * gd[k] / sd + Ft * gt[k] / st);
+                ld[k] = std::max(0.0, (Sd - Ct) * gs[k] / ss + Ct * gc[k] / sc);
+                swd += wd[k], sld += ld[k];
+            }
+            for (int k = 0; k < nz; ++k) {
+                w[k] = float((swd > 0.0 ? wd[k] / swd : gd[k] / sd) / l);
+                L[k] = float((sld > 0.0 ? ld[k] * Sd / sld : Sd * gs[k] / ss) + Bt * gb[k] / sb);
             }
         }
     });

@@ -1,5 +1,6 @@
 // Sky background and foreground-star removal (paper §5 pre-processing; reconstruction issue item 3).
 #include "galaxy/core/error.h"
+#include "galaxy/recon/filters.h"
 #include "galaxy/recon/preprocess.h"
 
 #include <tbb/blocked_range.h>
@@ -14,38 +15,6 @@ namespace galaxy {
 namespace {
 
 constexpr double kMadToSigma = 1.4826; // sigma of a Gaussian per median absolute deviation
-
-// Median of v (reorders v); v must not be empty
-double median(std::vector<float>& v)
-{
-    const size_t k = v.size() / 2;
-    std::nth_element(v.begin(), v.begin() + k, v.end());
-    const double hi = v[k];
-    if (v.size() % 2) return hi;
-    const double lo = *std::max_element(v.begin(), v.begin() + k);
-    return 0.5 * (lo + hi);
-}
-
-// Median filter of a single-channel image over a (2r+1)^2 window, NaN ignored (NaN where all are)
-std::vector<float> medianFilter(const std::vector<float>& img, int w, int h, int r)
-{
-    std::vector<float> out(img.size(), std::numeric_limits<float>::quiet_NaN());
-    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
-        std::vector<float> win;
-        win.reserve(size_t(2 * r + 1) * (2 * r + 1));
-        for (int y = rows.begin(); y < rows.end(); ++y)
-            for (int x = 0; x < w; ++x) {
-                win.clear();
-                for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy)
-                    for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) {
-                        const float v = img[size_t(yy) * w + xx];
-                        if (!std::isnan(v)) win.push_back(v);
-                    }
-                if (!win.empty()) out[size_t(y) * w + x] = float(median(win));
-            }
-    });
-    return out;
-}
 
 // Local robust sigma, 1.4826 x the median of |r| over a (2 rad + 1)^2 window, evaluated on a coarse
 // grid (every rad/4 pixels) and taken from the nearest grid node; at least `floor`

@@ -92,8 +92,9 @@ void addReconCommand(CLI::App& app, Runner& run)
         std::string out, quality = "standard", centre, colorspace, ocio;
         double inclination = -1, pa = -1, maxIncl = 80.0, q0 = 0.2;
         std::uint64_t seed = 1;
-        bool quiet = false, dense = false, keepStars = false;
-        std::string moments = "intensity";
+        bool quiet = false, dense = false, keepStars = false, noSegment = false;
+        std::string moments = "ellipses";
+        double distance = -1, pixelScale = -1;
     };
     auto o = std::make_shared<Opts>();
     CLI::App* c = app.add_subcommand("recon", "Reconstruct a 3D galaxy volume from images (analysis-by-synthesis)");
@@ -112,16 +113,22 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_option("--depth", o->r.depth, "Voxels along the rotation axis (even; default: 5 stellar scale heights and the bulge)");
     c->add_option("--seed", o->seed, "Seed of the procedural noise")->capture_default_str();
     c->add_option("--threads", o->r.threads, "Threads (0 = all cores)")->capture_default_str();
-    c->add_option("--radius-kpc", o->r.shape.radius_kpc, "Assumed half-width of the face-on map (kpc)")->capture_default_str();
+    c->add_option("--distance-mpc", o->distance, "Distance of the galaxy (Mpc): lengths in real kpc, with the file's WCS pixel scale or --pixel-scale-arcsec");
+    c->add_option("--pixel-scale-arcsec", o->pixelScale, "Pixel scale (arcsec per pixel) for images without a WCS; overrides the WCS");
+    c->add_option("--radius-kpc", o->r.radius_kpc, "Without a distance: assume the map's half-width is this many kpc (default: scale from the disk scale length)");
+    c->add_option("--scale-length-kpc", o->r.scale_length_kpc, "Without a distance: assume the measured disk scale length h_R is this long (kpc)")->capture_default_str();
+    c->add_option("--thickness-ratio", o->r.thickness_ratio, "h_R / h_z of the stellar disk (the dust's h_z is half the stars')")->capture_default_str();
+    c->add_flag("--no-segment", o->noSegment, "Do not segment the galaxy (no companion mask; the map radius from the moments' region)");
     c->add_option("--albedo", o->r.albedo, "Dust albedo in (0, 1]")->capture_default_str();
     c->add_option("--colorspace", o->colorspace, "Input colour space override ('linear' or an OCIO colour space)");
     c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's)");
     c->add_flag("--dense", o->dense, "Paper-faithful dense Powell over all parameters (slow; use a coarse --map-res such as 16)");
     c->add_flag("--keep-stars", o->keepStars, "Do not remove foreground stars");
-    c->add_option("--moments", o->moments, "Shape measured from the 'intensity'-weighted light or the outer 'isophote' (region weight 1)")
+    c->add_option("--moments", o->moments, "Geometry from isophote 'ellipses' fitted over the outer disk, or from the moments of the "
+                                           "'intensity'-weighted light or of the 'isophote' region (weight 1)")
         ->capture_default_str();
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
-    c->callback([&run, o] { run = [o] {
+    c->callback([&run, o, c] { run = [o, c] {
         galaxy::ReconOptions r = o->r;
         r.quality = galaxy::parseQuality(o->quality);
         r.shape.seed = o->seed;
@@ -129,9 +136,14 @@ void addReconCommand(CLI::App& app, Runner& run)
         r.input.colorspace = o->colorspace;
         r.input.config = o->ocio;
         r.preprocess.remove_stars = !o->keepStars;
-        if (o->moments != "intensity" && o->moments != "isophote")
-            throw galaxy::InputError("--moments must be 'intensity' or 'isophote', got '" + o->moments + "'");
+        if (o->moments != "ellipses" && o->moments != "intensity" && o->moments != "isophote")
+            throw galaxy::InputError("--moments must be 'ellipses', 'intensity' or 'isophote', got '" + o->moments + "'");
         r.preprocess.moments.isophote = o->moments == "isophote";
+        r.preprocess.ellipse_geometry = o->moments == "ellipses";
+        r.preprocess.segment_galaxy = !o->noSegment;
+        // Given at all, a distance or pixel scale must be valid: 0, negative or NaN is an error, not "unset".
+        if (c->count("--distance-mpc")) r.distance_mpc = o->distance;
+        if (c->count("--pixel-scale-arcsec")) r.pixel_scale_arcsec = o->pixelScale;
         auto& dp = r.preprocess.deproject;
         dp.max_inclination_deg = o->maxIncl;
         dp.limit_name = "--max-inclination DEG";
@@ -154,9 +166,11 @@ void addReconCommand(CLI::App& app, Runner& run)
             const auto& f = res.report["fit"];
             const auto& g = res.report["deprojection"];
             std::fprintf(stderr,
-                         "recon: %s: inclination %.1f deg, PA %.1f deg, map %d^2, PSNR %s dB, %.1f s -> %s/report.html\n",
+                         "recon: %s: inclination %.1f deg, PA %.1f deg, map %d^2 (%.3g kpc/px, %s), PSNR face-on %s dB, "
+                         "observed %s dB, %.1f s -> %s/report.html\n",
                          o->r.visible.c_str(), g["inclination_deg"].get<double>(), g["position_angle_deg"].get<double>(), res.n,
-                         psnrText(f["psnr_db"]).c_str(),
+                         res.kpc_per_px, res.report["scale"]["method"].get<std::string>().c_str(), psnrText(f["psnr_db"]).c_str(),
+                         psnrText(f["observed_psnr_db"]).c_str(),
                          res.report["wall_seconds"]["total"].get<double>(), o->out.c_str());
         }
         return 0;

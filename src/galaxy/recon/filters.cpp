@@ -1,0 +1,74 @@
+// Small image filters: see filters.h.
+#include "galaxy/recon/filters.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace galaxy {
+
+std::vector<float> boxBlur(const std::vector<float>& img, int w, int h, int r)
+{
+    std::vector<double> sum(img.size(), 0.0), cnt(img.size(), 0.0);
+    std::vector<double> rs(img.size(), 0.0), rc(img.size(), 0.0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
+        for (int y = rows.begin(); y < rows.end(); ++y)
+            for (int x = 0; x < w; ++x) {
+                double s = 0.0, c = 0.0;
+                for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) {
+                    const float v = img[size_t(y) * w + xx];
+                    if (!std::isnan(v)) s += v, c += 1.0;
+                }
+                rs[size_t(y) * w + x] = s;
+                rc[size_t(y) * w + x] = c;
+            }
+    });
+    std::vector<float> out(img.size());
+    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
+        for (int y = rows.begin(); y < rows.end(); ++y)
+            for (int x = 0; x < w; ++x) {
+                double s = 0.0, c = 0.0;
+                for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
+                    s += rs[size_t(yy) * w + x];
+                    c += rc[size_t(yy) * w + x];
+                }
+                out[size_t(y) * w + x] = c > 0.0 ? float(s / c) : std::numeric_limits<float>::quiet_NaN();
+            }
+    });
+    return out;
+}
+
+double median(std::vector<float>& v)
+{
+    const size_t k = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + k, v.end());
+    const double hi = v[k];
+    if (v.size() % 2) return hi;
+    const double lo = *std::max_element(v.begin(), v.begin() + k);
+    return 0.5 * (lo + hi);
+}
+
+std::vector<float> medianFilter(const std::vector<float>& img, int w, int h, int r)
+{
+    std::vector<float> out(img.size(), std::numeric_limits<float>::quiet_NaN());
+    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
+        std::vector<float> win;
+        win.reserve(size_t(2 * r + 1) * (2 * r + 1));
+        for (int y = rows.begin(); y < rows.end(); ++y)
+            for (int x = 0; x < w; ++x) {
+                win.clear();
+                for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy)
+                    for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) {
+                        const float v = img[size_t(yy) * w + xx];
+                        if (!std::isnan(v)) win.push_back(v);
+                    }
+                if (!win.empty()) out[size_t(y) * w + x] = float(median(win));
+            }
+    });
+    return out;
+}
+
+} // namespace galaxy

@@ -1,0 +1,527 @@
+// The galaxy itself (reconstruction issue 8, items 1-2): segmentation with deblending, the outer isophote
+// that sets the map radius, the soft weight that fades the galaxy out, and the isophote-ellipse geometry.
+//
+// Steps (each a function below):
+//   1. Sources: the blurred luminance above the sky noise, split into sources by peak persistence (a union-find
+//      flood from the brightest pixel down; where two sources meet, the fainter one keeps its identity only if
+//      its prominence and its area are significant: a companion galaxy does, an arm knot does not).
+//   2. The galaxy is the source with the most light; other significant sources are companions (masked).
+//   3. Outer isophote: the azimuthal median profile in elliptical rings reaches the sky noise.
+//   4. Isophote ellipses between inner and outer fractions of that radius: on each of `rays` rays from the centre,
+//      the isophote's crossing (where the blurred light falls below the level and stays below for a smoothing
+//      length); rays blocked by a companion or the picture's border are dropped; a conic is fitted by linear least
+//      squares with one round of outlier rejection. The median of the fits is the geometry, their scatter the
+//      uncertainty.
+//   5. The weight: the galaxy region (blurred, so it fades), times a taper from the outer isophote to the map
+//      radius, times a fade toward the picture's border, zero on companions.
+#include "galaxy/recon/filters.h"
+#include "galaxy/recon/preprocess.h"
+
+#include <glm/vec2.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <optional>
+#include <sstream>
+
+namespace galaxy {
+
+namespace {
+
+constexpr double kMadToSigma = 1.4826;
+constexpr double kDeg = 180.0 / M_PI;
+
+double medianOf(std::vector<double> v)
+{
+    if (v.empty()) return 0.0;
+    const size_t k = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + k, v.end());
+    return v[k];
+}
+
+double madSigma(const std::vector<double>& v, double centre)
+{
+    std::vector<double> d;
+    for (double x : v) d.push_back(std::abs(x - centre));
+    return kMadToSigma * medianOf(d);
+}
+
+// Signed difference a - b of two axis angles (degrees, modulo 180), in [-90, 90).
+double axisDelta(double a, double b)
+{
+    double d = std::fmod(a - b, 180.0);
+    if (d < -90.0) d += 180.0;
+    if (d >= 90.0) d -= 180.0;
+    return d;
+}
+
+std::string fmt(double v, int digits = 3)
+{
+    std::ostringstream s;
+    s.precision(digits);
+    s << v;
+    return s.str();
+}
+
+struct Ellipse {
+    double cx, cy, pa_deg, q;
+    // Elliptical radius (semi-major-axis units) of image point (x, y).
+    double radius(double x, double y) const
+    {
+        const double pa = pa_deg / kDeg, dx = x - cx, dyUp = cy - y;
+        const double u = dx * std::cos(pa) + dyUp * std::sin(pa), v = -dx * std::sin(pa) + dyUp * std::cos(pa);
+        return std::hypot(u, v / std::max(q, 1e-3));
+    }
+};
+
+// ---- 1-2. Sources by peak persistence ------------------------------------------------------------------
+
+struct UnionFind {
+    std::vector<int> parent;
+    int find(int a)
+    {
+        while (parent[size_t(a)] != a) a = parent[size_t(a)] = parent[size_t(parent[size_t(a)])];
+        return a;
+    }
+};
+
+// Labels of the blurred image's sources (component root per pixel, -1 below the threshold) and the main one.
+struct Sources {
+    std::vector<int> root; ///< per pixel
+    int main = -1;
+    std::vector<int> companions; ///< roots of other significant sources
+};
+
+Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, const SegmentOptions& opt)
+{
+    const size_t n = size_t(w) * h;
+    std::vector<int> order;
+    for (size_t i = 0; i < n; ++i)
+        if (std::isfinite(Lb[i]) && Lb[i] > thr) order.push_back(int(i));
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return Lb[size_t(a)] > Lb[size_t(b)]; });
+    UnionFind uf{std::vector<int>(n, -1)};
+    std::vector<double> peak(n, 0.0), flux(n, 0.0);
+    std::vector<size_t> area(n, 0);
+    const size_t minArea = std::max<size_t>(25, size_t(opt.min_source_fraction * double(n)));
+    for (int p : order) {
+        const double v = Lb[size_t(p)];
+        const int x = p % w, y = p / w;
+        int roots[8], nr = 0;
+        for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1); ++yy)
+            for (int xx = std::max(0, x - 1); xx <= std::min(w - 1, x + 1); ++xx) {
+                const int q = yy * w + xx;
+                if (q == p || uf.parent[size_t(q)] < 0) continue;
+                const int r = uf.find(q);
+                if (std::find(roots, roots + nr, r) == roots + nr) roots[nr++] = r;
+            }
+        uf.parent[size_t(p)] = p;
+        if (nr == 0) {
+            peak[size_t(p)] = v, area[size_t(p)] = 1, flux[size_t(p)] = v - thr;
+            continue;
+        }
+        for (int a = 1; a < nr; ++a) // brightest peak first (insertion sort of at most 8)
+            for (int b = a; b > 0 && peak[size_t(roots[b])] > peak[size_t(roots[b - 1])]; --b) std::swap(roots[b], roots[b - 1]);
+        int top = roots[0];
+        uf.parent[size_t(p)] = top;
+        area[size_t(top)] += 1;
+        flux[size_t(top)] += v - thr;
+        for (int k = 1; k < nr; ++k) {
+            const int o = roots[k];
+            const double prominence = peak[size_t(o)] - v, height = peak[size_t(o)] - thr;
+            if (prominence >= opt.deblend_contrast * height && area[size_t(o)] >= minArea) continue; // its own source
+            uf.parent[size_t(o)] = top;
+            area[size_t(top)] += area[size_t(o)];
+            flux[size_t(top)] += flux[size_t(o)];
+        }
+    }
+    Sources s;
+    s.root.assign(n, -1);
+    double best = -1.0;
+    for (int p : order) {
+        const int r = uf.find(p);
+        s.root[size_t(p)] = r;
+        if (r == p && flux[size_t(r)] > best) best = flux[size_t(r)], s.main = r;
+    }
+    for (int p : order)
+        if (uf.find(p) == p && p != s.main && area[size_t(p)] >= minArea) s.companions.push_back(p);
+    return s;
+}
+
+// ---- 3. Profiles in elliptical rings -------------------------------------------------------------------
+
+// Azimuthal median of img over pixels allowed by `use`, in rings of width dr (ring k: [k dr, (k+1) dr)).
+std::vector<double> ringMedians(const std::vector<float>& img, const std::vector<uint8_t>& use, int w, int h,
+                                const Ellipse& e, double dr, int rings)
+{
+    std::vector<std::vector<double>> ring(static_cast<size_t>(rings));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (!use[i] || !std::isfinite(img[i])) continue;
+            const int k = int(e.radius(x, y) / dr);
+            if (k < rings) ring[size_t(k)].push_back(img[i]);
+        }
+    std::vector<double> out(size_t(rings), std::numeric_limits<double>::quiet_NaN());
+    for (int k = 0; k < rings; ++k)
+        if (ring[size_t(k)].size() >= 3) out[size_t(k)] = medianOf(ring[size_t(k)]);
+    return out;
+}
+
+// Radius where the profile first falls below `floor` (linear interpolation between ring centres).
+double edgeRadius(const std::vector<double>& prof, double dr, double floor)
+{
+    for (size_t k = 1; k < prof.size(); ++k) {
+        if (!std::isfinite(prof[k])) continue;
+        if (prof[k] < floor) {
+            const double a = std::isfinite(prof[k - 1]) ? prof[k - 1] : floor;
+            const double f = a > prof[k] ? std::clamp((a - floor) / (a - prof[k]), 0.0, 1.0) : 0.0;
+            return (double(k) - 0.5 + f) * dr;
+        }
+    }
+    return (double(prof.size()) - 0.5) * dr;
+}
+
+// Linear interpolation of the ring profile at radius r.
+double profileAt(const std::vector<double>& prof, double dr, double r)
+{
+    const double u = r / dr - 0.5;
+    const int k0 = std::clamp(int(std::floor(u)), 0, int(prof.size()) - 1), k1 = std::min(k0 + 1, int(prof.size()) - 1);
+    const double f = std::clamp(u - k0, 0.0, 1.0);
+    return prof[size_t(k0)] + (prof[size_t(k1)] - prof[size_t(k0)]) * f;
+}
+
+// ---- 4. Isophote ellipses ------------------------------------------------------------------------------
+
+// Least-squares conic A x^2 + B xy + C y^2 + D x + E y = 1 through points (x, yUp) relative to (ox, oy), scaled by s.
+bool fitConic(const std::vector<glm::dvec2>& pts, const std::vector<bool>& keep, Ellipse& out, double ox, double oy, double s)
+{
+    double M[5][5] = {}, b[5] = {};
+    int cnt = 0;
+    for (size_t k = 0; k < pts.size(); ++k) {
+        if (!keep[k]) continue;
+        const double x = (pts[k].x - ox) / s, y = (pts[k].y - oy) / s;
+        const double row[5] = {x * x, x * y, y * y, x, y};
+        for (int i = 0; i < 5; ++i) {
+            b[i] += row[i];
+            for (int j = 0; j < 5; ++j) M[i][j] += row[i] * row[j];
+        }
+        ++cnt;
+    }
+    if (cnt < 8) return false;
+    // Gaussian elimination with partial pivoting.
+    for (int c = 0; c < 5; ++c) {
+        int piv = c;
+        for (int r = c + 1; r < 5; ++r) if (std::abs(M[r][c]) > std::abs(M[piv][c])) piv = r;
+        if (!(std::abs(M[piv][c]) > 1e-14)) return false;
+        std::swap(M[c], M[piv]);
+        std::swap(b[c], b[piv]);
+        for (int r = c + 1; r < 5; ++r) {
+            const double f = M[r][c] / M[c][c];
+            for (int j = c; j < 5; ++j) M[r][j] -= f * M[c][j];
+            b[r] -= f * b[c];
+        }
+    }
+    double p[5];
+    for (int c = 4; c >= 0; --c) {
+        double acc = b[c];
+        for (int j = c + 1; j < 5; ++j) acc -= M[c][j] * p[j];
+        p[c] = acc / M[c][c];
+    }
+    const double A = p[0], B = p[1], C = p[2], D = p[3], E = p[4];
+    const double det = 4 * A * C - B * B;
+    if (!(det > 0.0)) return false; // not an ellipse
+    const double x0 = (B * E - 2 * C * D) / det, y0 = (B * D - 2 * A * E) / det;
+    const double K = 1.0 - (A * x0 * x0 + B * x0 * y0 + C * y0 * y0 + D * x0 + E * y0);
+    const double tr = A + C, rad = std::sqrt(std::max(0.0, 0.25 * (A - C) * (A - C) + 0.25 * B * B));
+    const double l1 = 0.5 * tr - rad, l2 = 0.5 * tr + rad; // l1 <= l2: l1 belongs to the major axis
+    if (!(l1 > 0.0) || !(K > 0.0)) return false;
+    // Major-axis direction: eigenvector of l1 of [[A, B/2], [B/2, C]].
+    const double ex = std::abs(B) > 1e-300 ? 0.5 * B : (A <= C ? 1.0 : 0.0);
+    const double ey = std::abs(B) > 1e-300 ? l1 - A : (A <= C ? 0.0 : 1.0);
+    double pa = std::atan2(ey, ex) * kDeg;
+    pa = std::fmod(std::fmod(pa, 180.0) + 180.0, 180.0);
+    out.cx = ox + x0 * s;
+    out.cy = -(oy + y0 * s); // back from y-up to rows
+    out.pa_deg = pa;
+    out.q = std::sqrt(l1 / l2);
+    return true;
+}
+
+std::optional<IsophoteEllipse> fitIsophote(const std::vector<float>& Lb, const std::vector<uint8_t>& label, int w, int h,
+                                           const Ellipse& start, double level, double sma, int smooth, int rays)
+{
+    const double tmax = 2.0 * sma + 4.0 * smooth;
+    std::vector<glm::dvec2> pts;
+    const auto sample = [&](double x, double y, double& v) {
+        const int xi = int(std::lround(x)), yi = int(std::lround(y));
+        if (xi < 0 || yi < 0 || xi >= w || yi >= h) return uint8_t(3);
+        const size_t i = size_t(yi) * w + xi;
+        v = Lb[i];
+        return std::isfinite(v) ? label[i] : uint8_t(3);
+    };
+    for (int j = 0; j < rays; ++j) {
+        const double th = 2.0 * M_PI * (j + 0.5) / rays;
+        const double dx = std::cos(th), dy = -std::sin(th);
+        double prev = 0.0, below = 0.0, tcross = -1.0;
+        bool blocked = false;
+        for (double t = 0.0; t <= tmax; t += 0.5) {
+            double v = 0.0;
+            const uint8_t lab = sample(start.cx + t * dx, start.cy + t * dy, v);
+            if (lab >= 2) { blocked = tcross < 0.0 || below < smooth; break; }
+            if (v >= level) {
+                below = 0.0;
+                tcross = -1.0;
+            } else {
+                if (tcross < 0.0) tcross = t > 0.0 && prev > v ? t - 0.5 + 0.5 * (prev - level) / (prev - v) : t;
+                below += 0.5;
+                if (below >= 2.0 * smooth) break;
+            }
+            prev = v;
+        }
+        if (blocked || tcross <= 0.0) continue;
+        pts.push_back({start.cx + tcross * dx, -(start.cy + tcross * dy)}); // y up for the conic
+    }
+    if (pts.size() < size_t(std::max(12, rays / 3))) return std::nullopt;
+    std::vector<bool> keep(pts.size(), true);
+    Ellipse e{};
+    for (int round = 0; round < 3; ++round) {
+        if (!fitConic(pts, keep, e, start.cx, -start.cy, std::max(1.0, sma))) return std::nullopt;
+        std::vector<double> res;
+        for (const auto& p : pts) res.push_back(e.radius(p.x, -p.y));
+        const double med = medianOf(res), sig = std::max(0.01 * med, madSigma(res, med));
+        int kept = 0;
+        for (size_t k = 0; k < pts.size(); ++k) kept += (keep[k] = std::abs(res[k] - med) <= 3.0 * sig) ? 1 : 0;
+        if (kept < 12) return std::nullopt;
+    }
+    IsophoteEllipse out;
+    out.level = level;
+    out.cx = e.cx;
+    out.cy = e.cy;
+    out.pa_deg = e.pa_deg;
+    out.axis_ratio = e.q;
+    out.points = int(std::count(keep.begin(), keep.end(), true));
+    // The semi-major axis: the median elliptical radius of the points kept, in the fitted frame.
+    std::vector<double> rr;
+    for (size_t k = 0; k < pts.size(); ++k) if (keep[k]) rr.push_back(e.radius(pts[k].x, -pts[k].y));
+    out.sma_px = medianOf(rr);
+    return out;
+}
+
+// The picture's exterior: pixels connected to the frame's edge through NaN blanks or through a constant fill (every
+// channel at its minimum, as the black frame around a rotated or cropped photograph). A fill region smaller than 0.5%
+// of the picture is sky that happens to be clipped, not a frame. Fill pixels of the exterior are labelled 3.
+std::vector<uint8_t> pictureExterior(const Band& band, std::vector<uint8_t>& label)
+{
+    const int w = band.width, h = band.height, nc = band.channels;
+    const size_t n = band.pixelCount();
+    std::vector<float> lo(size_t(nc), std::numeric_limits<float>::infinity());
+    for (size_t i = 0; i < n; ++i)
+        for (int c = 0; c < nc; ++c) {
+            const float v = band.data[i * nc + c];
+            if (std::isfinite(v)) lo[size_t(c)] = std::min(lo[size_t(c)], v);
+        }
+    std::vector<uint8_t> fill(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+        bool f = true, blank = false;
+        for (int c = 0; c < nc; ++c) {
+            const float v = band.data[i * nc + c];
+            blank |= !std::isfinite(v);
+            f &= v == lo[size_t(c)];
+        }
+        fill[i] = blank ? 2 : (f ? 1 : 0);
+    }
+    // Flood from the frame's edge through fill and blanks.
+    std::vector<uint8_t> ext(n, 0);
+    std::vector<size_t> stack;
+    const auto seed = [&](int x, int y) {
+        const size_t i = size_t(y) * w + x;
+        if (fill[i] && !ext[i]) ext[i] = 1, stack.push_back(i);
+    };
+    for (int x = 0; x < w; ++x) seed(x, 0), seed(x, h - 1);
+    for (int y = 0; y < h; ++y) seed(0, y), seed(w - 1, y);
+    size_t fillCount = 0;
+    while (!stack.empty()) {
+        const size_t i = stack.back();
+        stack.pop_back();
+        fillCount += fill[i] == 1;
+        const int x = int(i % w), y = int(i / w);
+        if (x > 0) seed(x - 1, y);
+        if (x + 1 < w) seed(x + 1, y);
+        if (y > 0) seed(x, y - 1);
+        if (y + 1 < h) seed(x, y + 1);
+    }
+    const bool frame = double(fillCount) >= 0.005 * double(n);
+    for (size_t i = 0; i < n; ++i) {
+        if (ext[i] && fill[i] == 1 && !frame) ext[i] = 0;
+        if (ext[i] && fill[i] == 1) label[i] = 3;
+    }
+    return ext;
+}
+
+} // namespace
+
+GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOptions& opt)
+{
+    const int w = band.width, h = band.height;
+    const size_t n = band.pixelCount();
+    GalaxySegment g;
+    g.width = w;
+    g.height = h;
+    const std::vector<float> L = luminance(band).data;
+    const int r = opt.smooth_radius > 0 ? opt.smooth_radius : std::max(2, std::min(w, h) / 100);
+    g.smooth_radius = r;
+    const std::vector<float> Lb = boxBlur(boxBlur(L, w, h, r), w, h, r); // a tent kernel: no box-shaped artefacts
+
+    // Noise of the blurred and of the plain image (sky already subtracted).
+    Band bb(w, h, 1), lb(w, h, 1);
+    bb.data = Lb;
+    bb.path = lb.path = band.path;
+    lb.data = L;
+    const SkyEstimate skyB = estimateSky(bb), skyL = estimateSky(lb);
+    double peak = 0.0;
+    for (float v : Lb) if (std::isfinite(v)) peak = std::max(peak, double(v));
+    const double sigmaB = std::max(skyB.sigma[0], 1e-4 * peak), sigmaL = std::max(skyL.sigma[0], 1e-4 * peak);
+    const double thr = skyB.level[0] + opt.threshold_sigma * sigmaB;
+
+    // 1-2. Sources.
+    const Sources src = findSources(Lb, w, h, thr, opt);
+    g.label.assign(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+        if (!std::isfinite(L[i])) g.label[i] = 3;
+        else if (src.root[i] >= 0 && src.root[i] == src.main) g.label[i] = 1;
+        else if (src.root[i] >= 0 && std::find(src.companions.begin(), src.companions.end(), src.root[i]) != src.companions.end())
+            g.label[i] = 2;
+    }
+    g.companions = int(src.companions.size());
+    const std::vector<uint8_t> exterior = pictureExterior(band, g.label);
+
+    // Starting geometry: unit-weight moments of the galaxy region (the moments of the whole picture are pulled by
+    // companions); the measured moments when the region is degenerate.
+    Ellipse e{m.cx, m.cy, m.pa_deg, std::max(m.axis_ratio, 0.05)};
+    {
+        double s0 = 0, sx = 0, sy = 0;
+        for (size_t i = 0; i < n; ++i) if (g.label[i] == 1) s0 += 1, sx += double(i % w), sy += double(i / w);
+        if (s0 >= 25) {
+            const double cx = sx / s0, cy = sy / s0;
+            double xx = 0, yy = 0, xy = 0;
+            for (size_t i = 0; i < n; ++i) {
+                if (g.label[i] != 1) continue;
+                const double dx = double(i % w) - cx, dyUp = cy - double(i / w);
+                xx += dx * dx, yy += dyUp * dyUp, xy += dx * dyUp;
+            }
+            const double half = 0.5 * (xx + yy), rad = std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
+            const double l1 = half + rad, l2 = std::max(0.0, half - rad);
+            double pa = 0.5 * std::atan2(2.0 * xy, xx - yy) * kDeg;
+            e = {cx, cy, std::fmod(pa + 180.0, 180.0), l1 > 0 ? std::max(0.05, std::sqrt(l2 / l1)) : 1.0};
+        }
+    }
+
+    // 3. Outer isophote from the plain image (not the companions' pixels, not outside the picture).
+    std::vector<uint8_t> use(n);
+    for (size_t i = 0; i < n; ++i) use[i] = g.label[i] <= 1;
+    const double dr = std::max(1.0, 0.5 * r);
+    const int rings = int(std::ceil(std::hypot(w, h) / dr)) + 1;
+    const auto outerRadius = [&](const Ellipse& el) {
+        const std::vector<double> prof = ringMedians(L, use, w, h, el, dr, rings);
+        const double centre = std::isfinite(prof[0]) ? prof[0] : 0.0;
+        return edgeRadius(prof, dr, std::max(opt.edge_sigma * sigmaL, opt.edge_fraction * centre));
+    };
+    g.outer_radius_px = outerRadius(e);
+
+    // 4. Isophote ellipses over the outer disk.
+    if (g.outer_radius_px > 4.0 * r) {
+        // Isophotes on a lighter blur than the segmentation's: a round kernel makes inclined isophotes rounder.
+        const int ri = std::max(1, r / 2);
+        const std::vector<float> Li = boxBlur(boxBlur(L, w, h, ri), w, h, ri);
+        const std::vector<double> profB = ringMedians(Li, use, w, h, e, dr, rings);
+        const int N = std::max(1, opt.isophotes);
+        for (int k = 0; k < N; ++k) {
+            const double a = g.outer_radius_px * (opt.inner + (opt.outer - opt.inner) * (N == 1 ? 0.5 : double(k) / (N - 1)));
+            const double level = profileAt(profB, dr, a);
+            if (!(level > thr)) continue;
+            if (auto fit = fitIsophote(Li, g.label, w, h, e, level, a, r, opt.rays)) g.ellipses.push_back(*fit);
+        }
+    }
+    if (g.ellipses.size() >= 3) {
+        // Shape: the mean ellipticity vector e = (1 - q^2) / (1 + q^2) (cos 2 PA, sin 2 PA) of the fits. Spiral arms
+        // distort each isophote along a direction that winds with radius; in the mean the distortions largely
+        // cancel, while a median of (q, PA) pairs would keep them.
+        std::vector<double> cx, cy, e1, e2;
+        for (const auto& el : g.ellipses) {
+            cx.push_back(el.cx), cy.push_back(el.cy);
+            const double q2 = el.axis_ratio * el.axis_ratio, chi = (1.0 - q2) / (1.0 + q2), a = 2.0 * el.pa_deg / kDeg;
+            e1.push_back(chi * std::cos(a)), e2.push_back(chi * std::sin(a));
+        }
+        const double m1 = std::accumulate(e1.begin(), e1.end(), 0.0) / e1.size(), m2 = std::accumulate(e2.begin(), e2.end(), 0.0) / e2.size();
+        double var = 0.0;
+        for (size_t k = 0; k < e1.size(); ++k) var += 0.5 * ((e1[k] - m1) * (e1[k] - m1) + (e2[k] - m2) * (e2[k] - m2));
+        const double sigmaE = std::sqrt(var / std::max<size_t>(1, e1.size() - 1)); // scatter of one fit, per component
+        const double chi = std::min(std::hypot(m1, m2), 0.999);
+        g.ellipse_geometry = true;
+        g.cx = medianOf(cx), g.cy = medianOf(cy);
+        g.axis_ratio = std::sqrt((1.0 - chi) / (1.0 + chi));
+        g.pa_deg = std::fmod(0.5 * std::atan2(m2, m1) * kDeg + 180.0, 180.0);
+        g.cx_sigma = madSigma(cx, g.cx), g.cy_sigma = madSigma(cy, g.cy);
+        // Propagated: dq/dchi = -q / ((1 - chi)(1 + chi)); the PA's spread is sigma_e / (2 chi) radians.
+        g.axis_ratio_sigma = sigmaE * g.axis_ratio / ((1.0 - chi) * (1.0 + chi));
+        g.pa_sigma_deg = std::min(90.0, sigmaE / std::max(2.0 * chi, 1e-9) * kDeg);
+        if (g.axis_ratio > 0.93)
+            g.notes.push_back("nearly face-on (axis ratio " + fmt(g.axis_ratio) + "): the position angle is poorly defined (+-" +
+                              fmt(g.pa_sigma_deg, 2) + " deg) and matters little");
+        else if (g.pa_sigma_deg > 10.0 || g.axis_ratio_sigma > 0.08)
+            g.notes.push_back("the isophotes twist or change shape with radius (PA scatter " + fmt(g.pa_sigma_deg, 2) +
+                              " deg, axis-ratio scatter " + fmt(g.axis_ratio_sigma, 2) +
+                              "): strong arms, a bar, a warp or a disturbed galaxy; the geometry is uncertain, check it or override it");
+        e = {g.cx, g.cy, g.pa_deg, std::max(0.05, g.axis_ratio)};
+        g.outer_radius_px = outerRadius(e);
+    } else {
+        g.notes.push_back("only " + std::to_string(g.ellipses.size()) +
+                          " isophote ellipses could be fitted: the geometry comes from the moments");
+        g.cx = e.cx, g.cy = e.cy, g.pa_deg = e.pa_deg, g.axis_ratio = e.q;
+    }
+    if (g.companions > 0)
+        g.notes.push_back(std::to_string(g.companions) + (g.companions == 1 ? " other galaxy or extended source" : " other galaxies or extended sources") +
+                          " found next to the galaxy and masked");
+    g.map_radius_px = std::max(4.0, g.outer_radius_px * opt.margin);
+    // Where the picture ends inside the galaxy (its frame's edge, or the blank or constant fill around it), the map
+    // stops there, so that the volume fades at an ellipse instead of ending at the picture's straight border.
+    double touch = std::numeric_limits<double>::infinity();
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const bool edge = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+            if (edge || exterior[size_t(y) * w + x]) touch = std::min(touch, e.radius(x, y));
+        }
+    if (touch < g.map_radius_px && touch > 8.0 * r) {
+        g.notes.push_back("the galaxy reaches the picture's border: the map stops at " + fmt(touch, 4) + " px (the outer isophote is at " +
+                          fmt(g.outer_radius_px, 4) + " px); the disk beyond the picture is not reconstructed");
+        g.map_radius_px = touch;
+        g.outer_radius_px = std::min(g.outer_radius_px, touch / opt.margin);
+    }
+
+    // 5. The weight.
+    std::vector<float> inside(n), other(n);
+    for (size_t i = 0; i < n; ++i) inside[i] = g.label[i] == 1 ? 1.0f : 0.0f, other[i] = g.label[i] == 2 ? 1.0f : 0.0f;
+    const std::vector<float> wIn = boxBlur(boxBlur(inside, w, h, r), w, h, r), wOther = boxBlur(other, w, h, r);
+    g.weight.assign(n, 0.0f);
+    const double r0 = g.outer_radius_px, r1 = g.map_radius_px;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (g.label[i] >= 2) continue;
+            const double re = e.radius(x, y);
+            const double t = std::clamp((re - r0) / std::max(1e-9, r1 - r0), 0.0, 1.0);
+            const double taper = 1.0 - t * t * (3.0 - 2.0 * t);
+            const double border = std::clamp(double(std::min({x, y, w - 1 - x, h - 1 - y})) / r, 0.0, 1.0);
+            g.weight[i] = float(std::clamp(double(wIn[i]), 0.0, 1.0) * (1.0 - std::clamp(double(wOther[i]), 0.0, 1.0)) * taper * border);
+        }
+    // Near NaN blanks: fade over the smoothing length too.
+    std::vector<float> valid(n);
+    for (size_t i = 0; i < n; ++i) valid[i] = g.label[i] == 3 ? 0.0f : 1.0f;
+    const std::vector<float> vb = boxBlur(valid, w, h, r);
+    for (size_t i = 0; i < n; ++i) g.weight[i] *= float(std::clamp(2.0 * vb[i] - 1.0, 0.0, 1.0));
+    return g;
+}
+
+} // namespace galaxy

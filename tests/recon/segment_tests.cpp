@@ -1,0 +1,138 @@
+// The galaxy told apart from its picture (recon/preprocess.h, segmentGalaxy): companions and the picture's border
+// masked, the map radius from the outer isophote, and the geometry from isophote ellipses, against synthetic spirals
+// of known centre, position angle and inclination.
+#include "galaxy/recon/preprocess.h"
+#include "recon/test_images.h"
+
+#include <gtest/gtest.h>
+
+using namespace galaxy;
+using galaxy::test::paDifference;
+
+namespace {
+
+// A spiral with a companion, field stars and a rotated picture border, sky-subtracted by preprocess().
+struct Scene {
+    test::SpiralSpec spec;
+    double comp_x = 0, comp_y = 0;
+    Preprocessed pre;
+};
+
+Scene makeScene(double incl, double pa, bool companion = true, bool border = true, double arms = 0.15)
+{
+    Scene s;
+    s.spec.inclination_deg = incl;
+    s.spec.pa_deg = pa;
+    s.spec.arms = arms;
+    Band b = test::spiralImage(s.spec);
+    if (companion) {
+        // Beyond the disk's end along the major axis, as NGC 5195 sits at the end of M51's arm.
+        const double a = pa * M_PI / 180.0, d = 5.2 * s.spec.h;
+        s.comp_x = s.spec.cx + d * std::cos(a + 0.4);
+        s.comp_y = s.spec.cy - d * std::sin(a + 0.4);
+        test::addCompanion(b, s.comp_x, s.comp_y, 0.6, 6.0);
+    }
+    for (int k = 0; k < 12; ++k) test::addStar(b, 30 + 29.0 * k, 40 + (97 * k) % 320, 0.5 + 0.1 * k, 1.2);
+    test::addSkyAndNoise(b, 0.05, 0.002, 7);
+    if (border) test::blankOutsideRotatedFrame(b, 12.0, 18.0);
+    s.pre = preprocess(b);
+    return s;
+}
+
+} // namespace
+
+TEST(Segment, GeometryWithinTwoDegreesForInclinations20To70)
+{
+    for (double incl : {20.0, 35.0, 50.0, 70.0})
+        for (double pa : {30.0, 115.0}) {
+            const Scene s = makeScene(incl, pa);
+            const Geometry& g = s.pre.deprojection.geometry;
+            EXPECT_NEAR(g.inclination_deg, incl, 2.0) << "i " << incl << " pa " << pa;
+            EXPECT_LT(paDifference(g.pa_deg, pa), 3.0) << "i " << incl << " pa " << pa << " got " << g.pa_deg;
+            EXPECT_NEAR(g.cx, s.spec.cx, 1.5);
+            EXPECT_NEAR(g.cy, s.spec.cy, 1.5);
+            EXPECT_TRUE(s.pre.segment.ellipse_geometry);
+            EXPECT_GE(s.pre.segment.ellipses.size(), 6u);
+        }
+}
+
+TEST(Segment, StrongArmsStillGiveTheGeometryAtModerateInclination)
+{
+    // Arms of 30% amplitude distort every isophote along a direction that winds with radius; the mean ellipticity
+    // over the outer disk cancels most of it.
+    for (double incl : {50.0, 70.0}) {
+        const Scene s = makeScene(incl, 150.0, true, true, 0.3);
+        EXPECT_NEAR(s.pre.deprojection.geometry.inclination_deg, incl, 2.0);
+        EXPECT_LT(paDifference(s.pre.deprojection.geometry.pa_deg, 150.0), 3.0);
+    }
+}
+
+TEST(Segment, CompanionIsMaskedAndCarriesNoWeight)
+{
+    const Scene s = makeScene(40.0, 60.0);
+    const GalaxySegment& g = s.pre.segment;
+    EXPECT_GE(g.companions, 1);
+    const size_t at = size_t(std::lround(s.comp_y)) * g.width + size_t(std::lround(s.comp_x));
+    EXPECT_EQ(g.label[at], 2);
+    EXPECT_EQ(g.weight[at], 0.0f);
+    // The galaxy's centre belongs to the galaxy, with full weight.
+    const size_t c = size_t(std::lround(s.spec.cy)) * g.width + size_t(std::lround(s.spec.cx));
+    EXPECT_EQ(g.label[c], 1);
+    EXPECT_NEAR(g.weight[c], 1.0f, 1e-6);
+}
+
+TEST(Segment, MomentsOfThePictureArePulledByTheCompanionEllipsesAreNot)
+{
+    const Scene s = makeScene(30.0, 100.0);
+    // The raw intensity moments include the companion; the ellipses do not.
+    const double truthQ = s.spec.apparentAxisRatio();
+    EXPECT_LT(std::abs(s.pre.segment.axis_ratio - truthQ), 0.02);
+    EXPECT_GT(std::abs(s.pre.raw_moments.axis_ratio - truthQ), std::abs(s.pre.segment.axis_ratio - truthQ));
+}
+
+TEST(Segment, MapRadiusHugsTheDiskNotThePicture)
+{
+    // The outer isophote is where the profile falls to max(1 sky sigma, 0.3% of its centre): the centre is 2 (disk and
+    // bulge), the sky noise 0.002, so at h ln(1 / 0.006) = 128 px; a radius from the picture would be 200 px or more.
+    const Scene s = makeScene(45.0, 20.0, false, false);
+    const double edge = s.spec.h * std::log(1.0 / 0.006);
+    EXPECT_GT(s.pre.segment.outer_radius_px, 0.8 * edge);
+    EXPECT_LT(s.pre.segment.outer_radius_px, 1.1 * edge);
+    EXPECT_NEAR(s.pre.segment.map_radius_px, 1.1 * s.pre.segment.outer_radius_px, 1e-9);
+    EXPECT_NEAR(s.pre.deprojection.radius_px, s.pre.segment.map_radius_px, 1e-9);
+}
+
+TEST(Segment, WeightFadesSmoothlyToZeroAtTheMapRadiusAndTheBorder)
+{
+    const Scene s = makeScene(45.0, 20.0, false, true);
+    const GalaxySegment& g = s.pre.segment;
+    // No pixel outside the picture or beyond the map radius carries weight; steps between neighbours are small.
+    float maxStep = 0.0f;
+    for (int y = 0; y < g.height; ++y)
+        for (int x = 0; x + 1 < g.width; ++x) {
+            const size_t i = size_t(y) * g.width + x;
+            if (g.label[i] == 3) {
+                EXPECT_EQ(g.weight[i], 0.0f);
+            }
+            if (g.label[i] != 3 && g.label[i + 1] != 3) maxStep = std::max(maxStep, std::abs(g.weight[i + 1] - g.weight[i]));
+        }
+    EXPECT_LT(maxStep, 0.35f);
+    // The face-on crop: every pixel beyond the map radius is dark, once past the resampling filter's reach (Lanczos-3:
+    // 3 input pixels, stretched by 1 / cos i across the minor axis).
+    const Band& f = s.pre.deprojection.face_on;
+    const int N = f.width / 2;
+    const double reach = 3.0 / std::cos(45.0 * M_PI / 180.0) + 1.0;
+    for (int y = 0; y < f.height; ++y)
+        for (int x = 0; x < f.width; ++x)
+            if (std::hypot(x - N, y - N) > s.pre.segment.map_radius_px + reach && std::isfinite(f.at(x, y))) {
+                EXPECT_LT(std::abs(f.at(x, y)), 1e-6f); // of a peak near 2
+            }
+}
+
+TEST(Segment, NearlyFaceOnGeometryIsFlaggedUncertain)
+{
+    const Scene s = makeScene(8.0, 30.0, false, false);
+    ASSERT_FALSE(s.pre.segment.notes.empty());
+    EXPECT_NE(s.pre.segment.notes[0].find("nearly face-on"), std::string::npos) << s.pre.segment.notes[0];
+    EXPECT_LT(s.pre.deprojection.geometry.inclination_deg, 14.0);
+}
