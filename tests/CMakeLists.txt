@@ -36,6 +36,15 @@ add_test(NAME Cli.FlybyAndGrade
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/flyby_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/flyby_cli_tmp)
 set_tests_properties(Cli.FlybyAndGrade PROPERTIES TIMEOUT 600)
 
+# Nothing lost, nothing partial (issue 10): foreign folders survive folder outputs unless --force,
+# bad options and oversized jobs are refused before any output, -o is .exr, grade takes EXRs only.
+foreach(part FolderOutputs)
+  add_test(NAME Cli.Safety.${part}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/safety_cli_tests.sh $<TARGET_FILE:galaxyvdb>
+            ${CMAKE_CURRENT_BINARY_DIR}/safety_cli_tmp/${part} ${part})
+endforeach()
+set_tests_properties(Cli.Safety.FolderOutputs PROPERTIES TIMEOUT 600)
+
 # The GLSL viewer's CLI on llvmpipe: errors (no display, OpenGL < 4.3, GPU memory limit, bad VDBs),
 # headless frames against the CPU render; and a real window under Xvfb (skipped without xvfb-run).
 add_test(NAME Cli.ViewErrorsAndHeadless

@@ -104,7 +104,7 @@ if [ -n "$(command -v ffmpeg)" ]; then
   "$bin" grade ref/frame_*.exr -o mov --movie mov/orbit.mp4 --fps 6 -q && [ -s mov/orbit.mp4 ] && ok || bad "--movie"
   ffprobe -v error -show_entries stream=codec_name,nb_frames,pix_fmt -of compact mov/orbit.mp4 \
     | grep -q "codec_name=h264|pix_fmt=yuv420p|nb_frames=6" && ok || bad "movie: 6 H.264 yuv420p frames"
-  [ -z "$(ls -A mov | grep '^\.')" ] && ok || bad "movie: no scratch files left"
+  [ -z "$(ls -A mov | grep '^\.' | grep -vx '\.galaxyvdb')" ] && ok || bad "movie: no scratch files left (the folder's .galaxyvdb marker aside)"
   "$bin" flyby g.vdb -o odd --path orbit --frames 2 --width 21 --height 13 -q && "$bin" grade odd/frame_*.exr -o odd --movie odd/odd.mp4 -q \
     && ffprobe -v error -show_entries stream=width,height -of compact odd/odd.mp4 | grep -q "width=22|height=14" && ok || bad "movie pads odd sizes"
 else

@@ -1,8 +1,9 @@
 // The reconstruction's output folder: see writeReconOutputs in recon.h.
 #include "galaxy/recon/recon.h"
 
-#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/error.h"
+#include "galaxy/recon/report.h"
 #include "galaxy/vdb/volume_io.h"
 
 #include <unistd.h>
@@ -204,19 +205,19 @@ void writeText(const fs::path& p, const std::string& text)
 void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display,
                        const std::atomic<bool>* cancel)
 {
+    writeReconOutputs(dir, r, display, cancel, /*force=*/false);
+}
+
+void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display,
+                       const std::atomic<bool>* cancel, bool force)
+{
     const auto check = [&] {
         if (cancel && cancel->load()) throw Cancelled();
     };
-    const fs::path target = fs::path(dir).lexically_normal();
-    const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
-    std::error_code ec;
-    fs::create_directories(parent, ec);
-    if (ec) throw IoError(parent.string(), "cannot create the output's parent folder: " + ec.message());
-    const fs::path tmp = parent / ("." + target.filename().string() + ".tmp-" + std::to_string(::getpid()));
-    fs::remove_all(tmp, ec);
-    fs::create_directories(tmp, ec);
-    if (ec) throw IoError(tmp.string(), "cannot create: " + ec.message());
-    try {
+    // Built in a sibling folder that replaces `dir` whole when complete, and only a folder recon wrote.
+    AtomicDir out(dir, "recon", force);
+    const fs::path tmp = out.tempPath();
+    {
         const int n = r.n;
         check();
         writeVolume((tmp / "galaxy.vdb").string(), r.volume);
@@ -324,26 +325,9 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
              "render_initial, render_final, residual, render_60, dust_map, star_map).</p>\n</body></html>\n";
         check();
         writeText(tmp / "report.html", h.str());
-    } catch (...) {
-        fs::remove_all(tmp, ec);
-        throw;
-    }
+    } // on an exception `out` removes the temporary folder
     check();
-    // Swap the finished folder in; an existing one is replaced only now.
-    const fs::path old = parent / ("." + target.filename().string() + ".old-" + std::to_string(::getpid()));
-    const bool had = fs::exists(target);
-    if (had) {
-        fs::rename(target, old, ec);
-        if (ec) { fs::remove_all(tmp, ec); throw IoError(target.string(), "cannot replace: " + ec.message()); }
-    }
-    fs::rename(tmp, target, ec);
-    if (ec) {
-        std::error_code e3;
-        if (had) fs::rename(old, target, e3);
-        fs::remove_all(tmp, e3);
-        throw IoError(target.string(), "cannot move the outputs in place: " + ec.message());
-    }
-    if (had) fs::remove_all(old, ec);
+    out.commit(); // swap the finished folder in; an existing one is replaced only now
 }
 
 } // namespace galaxy

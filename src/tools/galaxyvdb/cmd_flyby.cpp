@@ -7,6 +7,7 @@
 //   galaxyvdb flyby g.vdb -o dome --path my_path.json --frames 960 --start 1 --end 480   # machine 1 of 2
 #include "commands.h"
 
+#include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/error.h"
 #include "galaxy/gpu/gl_context.h"
 #include "galaxy/gpu/gpu_renderer.h"
@@ -61,6 +62,7 @@ void addFlybyCommand(CLI::App& app, Runner& run)
     c->add_flag("--no-skip", o->noSkip, "March the whole bounds (no empty-space skipping)");
     c->add_flag("--path-only", o->pathOnly, "Only write DIR/path.json (the resolved path, e.g. for Blender or the viewer)");
     c->add_option("--threads", o->threads, "Threads (0 = all cores)")->capture_default_str();
+    c->add_flag("--force", o->force, "Write into the output folder even if galaxyvdb did not write it (nothing in it is deleted)");
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->add_flag("--gpu", o->gpu, "Render with the GLSL ray-marcher headless (EGL) instead of the CPU reference");
     c->callback([&run, o] { run = [o] { return runFlyby(*o); }; });
@@ -88,6 +90,7 @@ int runFlyby(const FlybyJob& job)
         base.dome = fisheye;
         base.dome_tilt_deg = o->tilt;
         if (o->overlay && !fisheye) throw galaxy::InputError("--overlay needs --camera fisheye (a domemaster)");
+        galaxy::OutputDir outDir(o->out, "flyby", o->force); // a folder galaxyvdb did not write is refused here
 
         // Volume and path.
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
@@ -126,9 +129,7 @@ int runFlyby(const FlybyJob& job)
         }
         const auto renderFrame = [&](const galaxy::Camera& cam) { return gpu ? gpu->render(cam) : marcher->render(cam); };
         const std::string renderer = o->gpu ? "glsl" : "cpu";
-        std::error_code ec;
-        fs::create_directories(o->out, ec);
-        if (!fs::is_directory(o->out)) throw galaxy::IoError(o->out, "cannot create the output folder: " + ec.message());
+        outDir.create();
         galaxy::saveCameraPath((fs::path(o->out) / "path.json").string(), path);
         if (o->pathOnly) return 0;
 

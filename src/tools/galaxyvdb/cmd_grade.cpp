@@ -6,6 +6,7 @@
 //   galaxyvdb grade fly/frame_*.exr -o fly/png --movie fly/fly.mp4 --fps 24
 #include "commands.h"
 
+#include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/error.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/image/movie.h"
@@ -28,7 +29,7 @@ void addGradeCommand(CLI::App& app, Runner& run)
         galaxy::DisplayOptions display;
         int bits = 8;
         double fps = 24.0;
-        bool autoExposure = false, quiet = false;
+        bool autoExposure = false, quiet = false, force = false;
     };
     auto o = std::make_shared<Opts>();
     CLI::App* c = app.add_subcommand("grade", "Linear EXRs -> display-referred PNG/TIFF (OpenColorIO), optionally an MP4");
@@ -45,6 +46,7 @@ void addGradeCommand(CLI::App& app, Runner& run)
     c->add_option("--config", o->display.config, "OCIO config (default: $OCIO, else the project's pipeline/ocio/config.ocio)");
     c->add_option("--movie", o->movie, "Also encode the graded frames into this MP4 with ffmpeg");
     c->add_option("--fps", o->fps, "Movie frame rate")->capture_default_str();
+    c->add_flag("--force", o->force, "Write into the output folder even if galaxyvdb did not write it (nothing in it is deleted)");
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o] { run = [o] {
         namespace fs = std::filesystem;
@@ -68,9 +70,8 @@ void addGradeCommand(CLI::App& app, Runner& run)
             if (!names.insert(name).second) throw galaxy::InputError(f + ": two inputs would both be graded to " + name);
             outputs.push_back((fs::path(o->out) / name).string());
         }
-        std::error_code ec;
-        fs::create_directories(o->out, ec);
-        if (!fs::is_directory(o->out)) throw galaxy::IoError(o->out, "cannot create the output folder: " + ec.message());
+        galaxy::OutputDir outDir(o->out, "grade", o->force); // a folder galaxyvdb did not write is refused here
+        outDir.create();
 
         galaxy::DisplayOptions d = o->display;
         for (size_t i = 0; i < o->in.size(); ++i) {

@@ -2,7 +2,9 @@
 #include "commands.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/core/atomic_dir.h"
 #include "galaxy/recon/recon.h"
+#include "galaxy/recon/report.h"
 
 #include <unistd.h>
 
@@ -92,7 +94,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         std::string out, quality = "standard", centre, colorspace, ocio;
         double inclination = -1, pa = -1, maxIncl = 80.0, q0 = 0.2;
         std::uint64_t seed = 1;
-        bool quiet = false, dense = false, keepStars = false;
+        bool quiet = false, dense = false, keepStars = false, force = false;
         std::string moments = "intensity";
     };
     auto o = std::make_shared<Opts>();
@@ -120,8 +122,10 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_flag("--keep-stars", o->keepStars, "Do not remove foreground stars");
     c->add_option("--moments", o->moments, "Shape measured from the 'intensity'-weighted light or the outer 'isophote' (region weight 1)")
         ->capture_default_str();
+    c->add_flag("--force", o->force, "Replace the output folder even if galaxyvdb recon did not write it (its files are lost)");
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o] { run = [o] {
+        galaxy::checkReplaceableDir(o->out, "recon", o->force); // before the work, not after it
         galaxy::ReconOptions r = o->r;
         r.quality = galaxy::parseQuality(o->quality);
         r.shape.seed = o->seed;
@@ -149,7 +153,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         res.volume.provenance["command_line"] = commandLine();
         galaxy::DisplayOptions d;
         d.config = o->ocio;
-        galaxy::writeReconOutputs(o->out, res, d, &gCancel);
+        galaxy::writeReconOutputs(o->out, res, d, &gCancel, o->force);
         if (!o->quiet) {
             const auto& f = res.report["fit"];
             const auto& g = res.report["deprojection"];

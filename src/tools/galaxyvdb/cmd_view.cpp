@@ -1,6 +1,7 @@
 // galaxyvdb view: the GLSL viewer, interactive (GLFW window) or headless (EGL, no display).
 #include "commands.h"
 
+#include "galaxy/core/error.h"
 #include "galaxy/gpu/display_pass.h"
 #include "galaxy/gpu/gl_context.h"
 #include "galaxy/gpu/gpu_renderer.h"
@@ -21,7 +22,7 @@ void addViewCommand(CLI::App& app, Runner& run)
     struct Opts {
         std::string in, out, png, screenshot = "galaxyvdb_screenshot.exr";
         CameraOptions cam;
-        bool headless = false, half = false, quiet = false;
+        bool headless = false, half = false, quiet = false, force = false;
         double exposure = std::numeric_limits<double>::quiet_NaN();
         galaxy::DisplayOptions display;
         int exitAfter = 0, bench = 0;
@@ -69,6 +70,7 @@ void addViewCommand(CLI::App& app, Runner& run)
     c->add_option("--end", o->end, "--path: last frame to render (default: the last)");
     c->add_option("--tilt", o->tilt, "--path with --camera fisheye: dome tilt in degrees")->capture_default_str();
     c->add_option("--duration", o->duration, "--path with a preset: its duration in seconds");
+    c->add_flag("--force", o->force, "--path: write into the folder -o even if galaxyvdb did not write it (nothing in it is deleted)");
     c->add_flag("-q,--quiet", o->quiet, "Less output");
     c->callback([&run, o] { run = [o] {
         finishCameraOptions(o->cam);
@@ -100,8 +102,10 @@ void addViewCommand(CLI::App& app, Runner& run)
             job.quiet = o->quiet;
             job.gpu = true;
             job.gpu_limit_bytes = gpuLimit;
+            job.force = o->force;
             return runFlyby(job);
         }
+        if (o->force) throw galaxy::InputError("--force is for --path (a folder of frames)");
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb view: " << o->in << ": warning: " << w << "\n";
         if (!o->headless) {

@@ -1,0 +1,211 @@
+#include "galaxy/core/atomic_dir.h"
+
+#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/error.h"
+
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <system_error>
+#include <vector>
+
+namespace galaxy {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// "out/m81/" and "out/./m81" name the folder "out/m81".
+fs::path folderPath(const std::string& dir)
+{
+    if (dir.empty()) throw InputError("the output folder's name is empty");
+    fs::path p = fs::path(dir).lexically_normal();
+    if (p.filename().empty() && p.has_parent_path() && p != p.root_path()) p = p.parent_path();
+    return p;
+}
+
+// Files a fly-by writes (and AtomicFile's temporaries of them), for folders from before the marker.
+bool isFlybyName(const std::string& n)
+{
+    static const std::regex names(R"(path\.json|overlay\.png|frame_[0-9]{5,}\.exr|\.(frame_[0-9]{5,}|path|overlay)\.tmp[0-9]+\.(exr|json|png))");
+    return std::regex_match(n, names);
+}
+
+// "notes.txt, sub, todo.md, ..." (sorted, the first three).
+std::string someEntries(const fs::path& dir)
+{
+    std::vector<std::string> names;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec)) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    std::string s;
+    for (size_t i = 0; i < names.size() && i < 3; ++i) s += (i ? ", " : "") + names[i];
+    if (names.size() > 3) s += ", ...";
+    return s;
+}
+
+enum class Use { Replace, InPlace };
+
+// Throws IoError unless `dir` may be used; returns true for a foreign folder taken with `force`.
+bool checkOutputDir(const fs::path& dir, const std::string& command, Use use, bool force)
+{
+    std::error_code ec;
+    const fs::file_status st = fs::status(dir, ec);
+    if (!fs::exists(st)) return false;
+    if (!fs::is_directory(st)) throw IoError(dir.string(), "exists and is not a folder; choose another output folder");
+    if (fs::is_empty(dir, ec) && !ec) return false;
+    const std::string owner = outputDirCommand(dir.string());
+    if (use == Use::Replace ? owner == command : !owner.empty()) return false;
+    if (force) return true;
+    const std::string action = use == Use::Replace ? "replace it" : "write into it anyway";
+    if (!owner.empty()) {
+        throw IoError(dir.string(), "not written by galaxyvdb " + command + " (it holds the output of galaxyvdb " + owner +
+                                        ", which " + command + " would delete); pass --force to " + action);
+    }
+    throw IoError(dir.string(), "this folder is not empty and was not written by galaxyvdb (it holds " + someEntries(dir) +
+                                    "); pass --force to " + action);
+}
+
+} // namespace
+
+std::string outputDirCommand(const std::string& dir)
+{
+    const fs::path d(dir);
+    std::error_code ec;
+    if (std::ifstream m(d / kOutputDirMarker); m) {
+        std::string line;
+        std::getline(m, line);
+        if (line.rfind("galaxyvdb ", 0) == 0) {
+            std::string cmd = line.substr(10);
+            cmd.erase(std::find_if(cmd.begin(), cmd.end(), [](unsigned char c) { return std::isspace(c); }), cmd.end());
+            if (!cmd.empty()) return cmd;
+        }
+    }
+    // Written before the marker: recon's fit.json names its generator.
+    if (fs::is_regular_file(d / "fit.json", ec)) {
+        std::ifstream f(d / "fit.json");
+        const nlohmann::json j = nlohmann::json::parse(f, nullptr, /*allow_exceptions=*/false);
+        if (j.is_object() && j.contains("galaxyvdb") && j["galaxyvdb"] == "recon") return "recon";
+    }
+    // ... and a fly-by's folder holds its path.json and nothing but the files it writes.
+    if (fs::is_regular_file(d / "path.json", ec)) {
+        bool all = true;
+        for (const auto& e : fs::directory_iterator(d, ec)) {
+            if (!e.is_regular_file() || !isFlybyName(e.path().filename().string())) {
+                all = false;
+                break;
+            }
+        }
+        if (all && !ec) return "flyby";
+    }
+    return {};
+}
+
+void markOutputDir(const std::string& dir, const std::string& command)
+{
+    const std::string file = (fs::path(dir) / kOutputDirMarker).string();
+    AtomicFile out(file);
+    {
+        std::ofstream o(out.tempPath());
+        o << "galaxyvdb " << command << "\n"
+          << "This folder was written by galaxyvdb. galaxyvdb replaces a folder, or writes into one, only when it holds this file.\n";
+        o.close();
+        if (!o) throw IoError(file, "cannot write");
+    }
+    out.commit();
+}
+
+void checkReplaceableDir(const std::string& dir, const std::string& command, bool force)
+{
+    checkOutputDir(folderPath(dir), command, Use::Replace, force);
+}
+
+AtomicDir::AtomicDir(std::string dir, std::string command, bool force)
+    : mCommand(std::move(command)), mForce(force)
+{
+    const fs::path target = folderPath(dir);
+    mPath = target.string();
+    checkOutputDir(target, mCommand, Use::Replace, mForce);
+    const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
+    std::error_code ec;
+    fs::create_directories(parent, ec);
+    if (ec) throw IoError(parent.string(), "cannot create the output's parent folder: " + ec.message());
+    const fs::path tmp = parent / ("." + target.filename().string() + ".tmp-" + std::to_string(::getpid()));
+    mTemp = tmp.string();
+    fs::remove_all(tmp, ec);
+    fs::create_directories(tmp, ec);
+    if (ec) throw IoError(mTemp, "cannot create: " + ec.message());
+}
+
+AtomicDir::~AtomicDir()
+{
+    if (!mCommitted) {
+        std::error_code ec;
+        fs::remove_all(mTemp, ec);
+    }
+}
+
+void AtomicDir::commit()
+{
+    markOutputDir(mTemp, mCommand);
+    const fs::path target(mPath);
+    checkOutputDir(target, mCommand, Use::Replace, mForce); // it may have changed while we worked
+    std::error_code ec;
+    if (!fs::exists(fs::symlink_status(target, ec))) {
+        fs::rename(mTemp, target, ec);
+        if (ec) throw IoError(mPath, "cannot move the outputs in place: " + ec.message());
+        mCommitted = true;
+        return;
+    }
+    // One atomic exchange: `dir` is at every moment either the old folder or the new one.
+    if (::renameat2(AT_FDCWD, mTemp.c_str(), AT_FDCWD, mPath.c_str(), RENAME_EXCHANGE) == 0) {
+        mCommitted = true;
+        fs::remove_all(mTemp, ec); // now the old folder; a failure leaves it hidden beside the output
+        return;
+    }
+    const int err = errno;
+    if (err != EINVAL && err != ENOSYS && err != ENOTSUP && err != EOPNOTSUPP)
+        throw IoError(mPath, std::string("cannot replace: ") + std::strerror(err));
+    // The file system cannot exchange: move the old folder aside, the new one in, then delete the old.
+    const fs::path old = target.parent_path() / ("." + target.filename().string() + ".old-" + std::to_string(::getpid()));
+    fs::rename(target, old, ec);
+    if (ec) throw IoError(mPath, "cannot replace: " + ec.message());
+    fs::rename(mTemp, target, ec);
+    if (ec) {
+        std::error_code e2;
+        fs::rename(old, target, e2);
+        throw IoError(mPath, "cannot move the outputs in place: " + ec.message());
+    }
+    mCommitted = true;
+    fs::remove_all(old, ec);
+}
+
+OutputDir::OutputDir(std::string dir, std::string command, bool force) : mCommand(std::move(command))
+{
+    const fs::path p = folderPath(dir);
+    mPath = p.string();
+    mMark = !checkOutputDir(p, mCommand, Use::InPlace, force);
+}
+
+void OutputDir::create()
+{
+    std::error_code ec;
+    fs::create_directories(mPath, ec);
+    if (!fs::is_directory(mPath)) throw IoError(mPath, "cannot create the output folder: " + ec.message());
+    if (!mMark || fs::exists(fs::path(mPath) / kOutputDirMarker, ec)) return;
+    // A folder from before the marker keeps its recognised owner (a recon folder stays recon's).
+    const std::string owner = outputDirCommand(mPath);
+    markOutputDir(mPath, owner.empty() ? mCommand : owner);
+}
+
+} // namespace galaxy

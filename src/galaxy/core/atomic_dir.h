@@ -1,0 +1,70 @@
+#pragma once
+// Folder outputs that never destroy what galaxyvdb did not write.
+//
+// Every folder galaxyvdb writes holds a marker file, DIR/.galaxyvdb, whose first line is
+// "galaxyvdb <command>". A folder may then be written over only when it is missing, empty, or was
+// written by galaxyvdb; any other non-empty folder is refused (IoError naming it) unless `force`.
+//
+//   AtomicDir out("out/m81", "recon", force);   // refuses a foreign folder here, before any work
+//   writeFiles(out.tempPath());                 // a sibling folder on the same file system
+//   out.commit();                               // marks it and swaps it in; the old folder goes only now
+//
+//   OutputDir frames("fly", "flyby", force);    // a folder written in place, file by file (resumable)
+//   frames.create();                            // creates and marks it, after every other check
+#include <string>
+
+namespace galaxy {
+
+/// The marker file's name inside every folder galaxyvdb writes.
+inline constexpr const char* kOutputDirMarker = ".galaxyvdb";
+
+/// The command named by DIR's marker ("recon", "flyby", ...), or, for folders written before the
+/// marker existed, the command recognised from its files (recon: fit.json with "galaxyvdb": "recon";
+/// flyby: only path.json, overlay.png and frame_NNNNN.exr files). Empty when not galaxyvdb's.
+std::string outputDirCommand(const std::string& dir);
+
+/// Writes the marker naming `command` into `dir` (an existing folder). Throws IoError.
+void markOutputDir(const std::string& dir, const std::string& command);
+
+/// The check AtomicDir's constructor makes, alone, creating nothing: to refuse before long work.
+void checkReplaceableDir(const std::string& dir, const std::string& command, bool force = false);
+
+/// A folder output built aside and swapped in whole: on failure or cancellation `dir` is as it was.
+/// Replaces only a folder that `command` itself wrote (replacing deletes everything in it), or any
+/// folder with `force`. Throws IoError naming `dir` when it may not be replaced.
+class AtomicDir {
+public:
+    AtomicDir(std::string dir, std::string command, bool force = false);
+    ~AtomicDir(); ///< removes an uncommitted temporary folder
+    AtomicDir(const AtomicDir&) = delete;
+    AtomicDir& operator=(const AtomicDir&) = delete;
+
+    const std::string& tempPath() const { return mTemp; }
+    const std::string& path() const { return mPath; }
+    /// Marks the temporary folder, checks `dir` again (it may have changed meanwhile) and swaps the
+    /// two atomically (renameat2 RENAME_EXCHANGE; two renames where the file system lacks it), then
+    /// removes the old contents. Throws IoError; `dir` is then left as it was.
+    void commit();
+
+private:
+    std::string mPath, mTemp, mCommand;
+    bool mForce, mCommitted = false;
+};
+
+/// A folder written in place, file by file, that a later run resumes or adds to (flyby frames, grade
+/// images): nothing is deleted, files of the same name are overwritten. Accepts a missing or empty
+/// folder or any folder galaxyvdb wrote; another non-empty folder is refused unless `force`.
+class OutputDir {
+public:
+    /// Checks only (throws IoError naming `dir`); nothing is created yet.
+    OutputDir(std::string dir, std::string command, bool force = false);
+    /// Creates the folder if missing and marks it (a foreign folder taken with force stays unmarked).
+    void create();
+    const std::string& path() const { return mPath; }
+
+private:
+    std::string mPath, mCommand;
+    bool mMark = true;
+};
+
+} // namespace galaxy

@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# Nothing lost (issue 10): a folder galaxyvdb did not write survives every folder output unless
+# --force.
+# Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
+#   PART: FolderOutputs
+set -u
+bin=$1; dir=$2; part=$3
+lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
+source "$lib"
+
+"$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && [ -s g.vdb ] || { echo "FAIL: synth"; exit 1; }
+F=(--width 24 --height 16 --threads 2 -q)
+# foreign NAME: a folder of someone else's (notes.txt, sub/a.txt)
+foreign() { mkdir -p "$1/sub"; echo mine > "$1/notes.txt"; echo "also mine" > "$1/sub/a.txt"; }
+intact() { [ "$(cat "$1/notes.txt")" = mine ] && [ "$(cat "$1/sub/a.txt")" = "also mine" ]; }
+
+case $part in
+FolderOutputs)
+  "$bin" render g.vdb -o v.exr --png v.png --inclination 40 --width 64 --height 64 -q || bad "render the recon input"
+  R=(--visible v.png --quality draft --map-res 16 -q)
+  rm -f out.txt err.txt
+  # recon: a foreign folder is refused before the work and left as it was.
+  foreign mine
+  expect_error "recon -o a foreign folder" "galaxyvdb recon: mine: .*not written by galaxyvdb.*notes.txt, sub.*; pass --force to replace it" \
+    "$bin" recon "${R[@]}" -o mine
+  intact mine && ok || bad "recon changed a foreign folder"
+  # ... an empty or missing folder is fine, and recon replaces its own folder whole.
+  mkdir empty
+  "$bin" recon "${R[@]}" -o empty && [ -s empty/fit.json ] && ok || bad "recon -o an empty folder"
+  "$bin" recon "${R[@]}" -o own && [ -s own/fit.json ] && [ -s own/.galaxyvdb ] && ok || bad "recon -o a new folder"
+  echo stale > own/stale.txt
+  "$bin" recon "${R[@]}" -o own && [ -s own/galaxy.vdb ] && [ ! -e own/stale.txt ] && ok || bad "recon replaces its own folder"
+  # ... and one written before the marker (fit.json says "galaxyvdb": "recon").
+  cp -r own legacy && rm legacy/.galaxyvdb && echo stale > legacy/stale.txt
+  "$bin" recon "${R[@]}" -o legacy && [ ! -e legacy/stale.txt ] && ok || bad "recon replaces an unmarked recon folder"
+  # --force replaces a foreign folder, atomically (no temporary or old folder left beside it).
+  foreign forced
+  "$bin" recon "${R[@]}" -o forced --force && [ -s forced/fit.json ] && [ ! -e forced/notes.txt ] && ok || bad "recon --force"
+  ls -a | grep -qE "\.forced\.(tmp|old)-" && bad "recon --force left a temporary folder" || ok
+  # A file is not a folder, with or without --force.
+  echo "a file" > afile
+  expect_error "recon -o a file" "afile: exists and is not a folder" "$bin" recon "${R[@]}" -o afile --force
+
+  # flyby: refuses a foreign folder, writes into it with --force (deleting nothing) ...
+  foreign fmine
+  expect_error "flyby -o a foreign folder" "galaxyvdb flyby: fmine: .*not written by galaxyvdb.*; pass --force to write into it anyway" \
+    "$bin" flyby g.vdb -o fmine --path orbit --frames 2 "${F[@]}"
+  "$bin" flyby g.vdb -o fmine --path orbit --frames 2 "${F[@]}" --force && [ -s fmine/frame_00002.exr ] && intact fmine \
+    && ok || bad "flyby --force writes into a foreign folder, deleting nothing"
+  # ... resumes in its own folder, also one written before the marker.
+  "$bin" flyby g.vdb -o fly --path orbit --frames 3 "${F[@]}" && [ -s fly/.galaxyvdb ] || bad "flyby"
+  "$bin" flyby g.vdb -o fly --path orbit --frames 3 --width 24 --height 16 --threads 2 2>log.txt \
+    && grep -q "0 rendered, 3 already complete" log.txt && ok || bad "flyby resumes in its own folder: $(cat log.txt)"
+  cp -r fly oldfly && rm oldfly/.galaxyvdb
+  "$bin" flyby g.vdb -o oldfly --path orbit --frames 3 --width 24 --height 16 --threads 2 2>log.txt \
+    && grep -q "0 rendered, 3 already complete" log.txt && ok || bad "flyby resumes in an unmarked fly-by folder: $(cat log.txt)"
+  # view --headless --path is a fly-by: the same rule, checked before OpenGL starts.
+  rm -f out.txt err.txt log.txt
+  foreign vmine
+  expect_error "view --headless --path -o a foreign folder" "galaxyvdb view: vmine: .*not written by galaxyvdb.*pass --force" \
+    "$bin" view g.vdb --headless --path orbit --frames 2 -o vmine --width 16 --height 16 -q
+  intact vmine && ok || bad "view --path changed a foreign folder"
+
+  # grade: refuses a foreign folder; writes beside a fly-by's frames; --force writes into a foreign one.
+  foreign gmine
+  expect_error "grade -o a foreign folder" "galaxyvdb grade: gmine: .*not written by galaxyvdb.*pass --force to write into it anyway" \
+    "$bin" grade fly/frame_00001.exr -o gmine -q
+  "$bin" grade fly/frame_00001.exr -o fly -q && [ -s fly/frame_00001.png ] && ok || bad "grade into a fly-by folder"
+  "$bin" grade fly/frame_00001.exr -o graded -q && "$bin" grade fly/frame_00002.exr -o graded -q \
+    && [ -s graded/frame_00001.png ] && [ -s graded/frame_00002.png ] && ok || bad "grade twice into its own folder"
+  "$bin" grade fly/frame_00001.exr -o gmine --force -q && [ -s gmine/frame_00001.png ] && intact gmine \
+    && ok || bad "grade --force writes into a foreign folder, deleting nothing"
+  ;;
+
+
+
+
+
+
+*) echo "unknown part '$part'"; exit 2 ;;
+esac
+
+finish "safety CLI ($part)"
