@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Nothing lost (issue 10): a folder galaxyvdb did not write survives every folder output unless
-# --force.
+# Nothing lost, nothing partial (issue 10): a folder galaxyvdb did not write survives every folder
+# output unless --force; a bad option is refused before any output.
 # Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
-#   PART: FolderOutputs
+#   PART: FolderOutputs | NothingPartial
 set -u
 bin=$1; dir=$2; part=$3
 lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
@@ -73,6 +73,23 @@ FolderOutputs)
     && ok || bad "grade --force writes into a foreign folder, deleting nothing"
   ;;
 
+NothingPartial)
+  "$bin" render g.vdb -o ref.exr "${F[@]}" || bad "render"
+  mkdir -p err_out
+  expect_error "render: a bad --view writes no EXR" "has no view 'Filmicc'" \
+    "$bin" render g.vdb -o y.exr --png y.png --view Filmicc "${F[@]}"
+  expect_error "render: a bad --display writes no EXR" "has no display 'Rec.2020'" \
+    "$bin" render g.vdb -o y.exr --png y.png --display Rec.2020 "${F[@]}"
+  expect_error "render: a bad --png extension writes no EXR" "y.jpg: display-referred images are written as .png, .tif or .tiff" \
+    "$bin" render g.vdb -o y.exr --png y.jpg "${F[@]}"
+  expect_error "render: --png into a missing folder writes no EXR" "no/y.png: output folder 'no' does not exist" \
+    "$bin" render g.vdb -o y.exr --png no/y.png "${F[@]}"
+  expect_error "grade: --movie into a missing folder writes no image" "no/m.mp4: output folder 'no' does not exist" \
+    "$bin" grade ref.exr -o graded --movie no/m.mp4 -q
+  expect_error "grade: a bad --view writes nothing" "has no view 'Filmicc'" "$bin" grade ref.exr -o graded --view Filmicc -q
+  expect_error "view --headless: a bad --view writes nothing" "has no view 'Filmicc'" \
+    "$bin" view g.vdb --headless -o y.exr --png y.png --view Filmicc --width 16 --height 16 -q
+  ;;
 
 
 

@@ -31,7 +31,25 @@ void writeWithOiio(const std::string& path, const OIIO::ImageSpec& spec, OIIO::T
     out.commit();
 }
 
+// The lower-case extension of a display-referred image's path; InputError unless .png, .tif, .tiff.
+std::string displayExtension(const std::string& path)
+{
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+    if (ext != ".png" && ext != ".tif" && ext != ".tiff")
+        throw InputError(path + ": display-referred images are written as .png, .tif or .tiff");
+    return ext;
+}
+
 } // namespace
+
+void checkDisplayOptions(const DisplayOptions& opt) { displayProcessor(opt); }
+
+void checkDisplayImagePath(const std::string& path)
+{
+    displayExtension(path);
+    AtomicFile{path}; // throws IoError when the folder does not exist; creates nothing
+}
 
 void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs, bool dateTime)
 {
@@ -159,10 +177,7 @@ void writeQuantized(const std::string& path, int width, int height, int channels
     if (bits != 8 && bits != 16) throw InputError(path + ": bit depth must be 8 or 16, got " + std::to_string(bits));
     if (channels < 1 || channels > 4 || values.size() != size_t(width) * height * channels)
         throw InputError(path + ": image buffer does not match its size");
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
-    if (ext != ".png" && ext != ".tif" && ext != ".tiff")
-        throw InputError(path + ": display-referred images are written as .png, .tif or .tiff");
+    const std::string ext = displayExtension(path);
     auto q = [](float v) { return std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f; };
     OIIO::ImageSpec spec(width, height, channels, bits == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
     if (channels == 4) spec.alpha_channel = 3;

@@ -44,6 +44,14 @@ struct DisplayOptions {
 /// The OCIO config that DisplayOptions{} resolves to.
 std::string defaultOcioConfigPath();
 
+/// Checks `opt` before any work starts: InputError for an unknown display, view or look (listing the
+/// available ones), IoError for an unreadable OCIO config.
+void checkDisplayOptions(const DisplayOptions& opt);
+
+/// Checks before any work starts that writeDisplayImage can write `path`: a .png, .tif or .tiff
+/// extension (else InputError) in an existing folder (else IoError).
+void checkDisplayImagePath(const std::string& path);
+
 /// Scene-linear scale that maps the 99.5th percentile of max(R,G,B) over non-black pixels to 0.8,
 /// as exposure in stops (0 for an all-black image).
 double autoExposureStops(const ImageRGB& img);

@@ -7,6 +7,7 @@
 #include "commands.h"
 
 #include "galaxy/core/atomic_dir.h"
+#include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/image/movie.h"
@@ -61,6 +62,12 @@ void addGradeCommand(CLI::App& app, Runner& run)
                 throw galaxy::InputError(o->movie + ": --movie needs ffmpeg, which is not on PATH (install the Debian "
                                          "package ffmpeg); nothing was written");
             if (!(o->fps > 0.0) || !std::isfinite(o->fps)) throw galaxy::InputError("--fps must be positive");
+            // Its folder exists, or is the output folder (created below).
+            const auto folder = [](fs::path p) {
+                p = p.lexically_normal();
+                return p.filename().empty() && p.has_parent_path() ? p.parent_path() : p;
+            };
+            if (folder(fs::path(o->movie).parent_path()) != folder(o->out)) galaxy::AtomicFile{o->movie};
         }
         std::set<std::string> names;
         std::vector<std::string> outputs;

@@ -2,11 +2,14 @@
 // display-referred PNG through OpenColorIO).
 #include "commands.h"
 
+#include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
+#include "galaxy/image/image_io.h"
 #include "galaxy/render/raymarch.h"
 #include "galaxy/vdb/volume_io.h"
 
 #include <chrono>
+#include <cmath>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -57,6 +60,17 @@ void addRenderCommand(CLI::App& app, Runner& run)
         limitThreads(o->threads);
         finishCameraOptions(o->cam);
         o->cam.march.skip_empty = !o->noSkip;
+        // Check everything before any work or output: nothing is written when one of them is wrong.
+        galaxy::AtomicFile{o->out}; // its folder exists (creates nothing)
+        galaxy::DisplayOptions d;
+        if (!o->png.empty()) {
+            galaxy::checkDisplayImagePath(o->png);
+            d.config = o->ocio;
+            d.display = o->display;
+            d.view = o->view;
+            galaxy::checkDisplayOptions(d);
+            if (std::isinf(o->exposure)) throw galaxy::InputError("--exposure must be finite");
+        }
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb render: " << o->in << ": warning: " << w << "\n";
         const galaxy::Camera cam(o->cam.spec, galaxy::activeWorldBounds(vol));
@@ -79,10 +93,6 @@ void addRenderCommand(CLI::App& app, Runner& run)
                                       {"units", "linear, scene-referred (lin_rec709)"}};
         galaxy::writeExr(o->out, img, o->half, attrs);
         if (!o->png.empty()) {
-            galaxy::DisplayOptions d;
-            d.config = o->ocio;
-            d.display = o->display;
-            d.view = o->view;
             d.exposure_stops = std::isnan(o->exposure) ? galaxy::autoExposureStops(img) : o->exposure;
             galaxy::writeDisplayPng(o->png, img, d);
         }

@@ -1,11 +1,13 @@
 // galaxyvdb view: the GLSL viewer, interactive (GLFW window) or headless (EGL, no display).
 #include "commands.h"
 
+#include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
 #include "galaxy/gpu/display_pass.h"
 #include "galaxy/gpu/gl_context.h"
 #include "galaxy/gpu/gpu_renderer.h"
 #include "galaxy/gpu/viewer.h"
+#include "galaxy/image/image_io.h"
 #include "galaxy/vdb/volume_io.h"
 
 #include <algorithm>
@@ -106,6 +108,14 @@ void addViewCommand(CLI::App& app, Runner& run)
             return runFlyby(job);
         }
         if (o->force) throw galaxy::InputError("--force is for --path (a folder of frames)");
+        // Check everything before any work or output: nothing is written when one of them is wrong.
+        if (!o->out.empty()) {
+            galaxy::AtomicFile{o->out}; // its folder exists (creates nothing)
+        }
+        if (!o->png.empty()) {
+            galaxy::checkDisplayImagePath(o->png);
+            galaxy::checkDisplayOptions(o->display);
+        }
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb view: " << o->in << ": warning: " << w << "\n";
         if (!o->headless) {
