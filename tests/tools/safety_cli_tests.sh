@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Nothing lost, nothing partial (issue 10): a folder galaxyvdb did not write survives every folder
-# output unless --force; a bad option is refused before any output.
+# output unless --force; a bad option or a job too large for memory is refused before any output.
 # Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
-#   PART: FolderOutputs | NothingPartial
+#   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation
 set -u
 bin=$1; dir=$2; part=$3
 lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
@@ -14,6 +14,9 @@ F=(--width 24 --height 16 --threads 2 -q)
 # foreign NAME: a folder of someone else's (notes.txt, sub/a.txt)
 foreign() { mkdir -p "$1/sub"; echo mine > "$1/notes.txt"; echo "also mine" > "$1/sub/a.txt"; }
 intact() { [ "$(cat "$1/notes.txt")" = mine ] && [ "$(cat "$1/sub/a.txt")" = "also mine" ]; }
+# Address space for the memory tests: ordinary jobs fit, a 65536^2 image (48 GiB of floats) does not.
+# (A command, not a function: expect_error runs it through timeout.)
+limited=(bash -c 'ulimit -v 8388608 && exec "$@"' limited)
 
 case $part in
 FolderOutputs)
@@ -84,6 +87,10 @@ NothingPartial)
     "$bin" render g.vdb -o y.exr --png y.jpg "${F[@]}"
   expect_error "render: --png into a missing folder writes no EXR" "no/y.png: output folder 'no' does not exist" \
     "$bin" render g.vdb -o y.exr --png no/y.png "${F[@]}"
+  expect_error "flyby 65536^2 leaves no path.json" "needs about .* of memory" \
+    "${limited[@]}" "$bin" flyby g.vdb -o big --path orbit --frames 2 --width 65536 --height 65536 -q
+  expect_error "flyby 65536^2 into its folder leaves no path.json" "needs about .* of memory" \
+    "${limited[@]}" "$bin" flyby g.vdb -o err_out --path orbit --frames 2 --width 65536 --height 65536 -q
   expect_error "grade: --movie into a missing folder writes no image" "no/m.mp4: output folder 'no' does not exist" \
     "$bin" grade ref.exr -o graded --movie no/m.mp4 -q
   expect_error "grade: a bad --view writes nothing" "has no view 'Filmicc'" "$bin" grade ref.exr -o graded --view Filmicc -q
@@ -91,6 +98,27 @@ NothingPartial)
     "$bin" view g.vdb --headless -o y.exr --png y.png --view Filmicc --width 16 --height 16 -q
   ;;
 
+MemoryBeforeAllocation)
+  "${limited[@]}" "$bin" render g.vdb -o small.exr --png small.png "${F[@]}" && [ -s small.exr ] \
+    && ok || bad "an ordinary render fits the memory limit of these tests"
+  rm -f out.txt err.txt
+  expect_error "render 65536^2 is refused before allocating" \
+    "galaxyvdb render: a render of 65536x65536 \(image buffers\) needs about [0-9.]+ GiB of memory, but only [0-9.]+ [GM]iB is available \(.*MemAvailable.*\)" \
+    "${limited[@]}" "$bin" render g.vdb -o big.exr --width 65536 --height 65536 -q
+  grep -q "bad_alloc" err.txt && bad "render: bad_alloc" || ok
+  expect_error "render --png 65536^2 is refused" "needs about .* of memory" \
+    "${limited[@]}" "$bin" render g.vdb -o big.exr --png big.png --width 65536 --height 65536 -q
+  expect_error "flyby 65536^2 is refused before allocating" \
+    "galaxyvdb flyby: a fly-by frame of 65536x65536 \(image buffers\) needs about .* of memory, but only .* is available" \
+    "${limited[@]}" "$bin" flyby g.vdb -o big --path orbit --frames 2 --width 65536 --height 65536 -q
+  expect_error "flyby --gpu 65536^2 is refused before OpenGL" "needs about .* of memory" \
+    "${limited[@]}" "$bin" flyby g.vdb -o big --path orbit --frames 2 --width 65536 --height 65536 --gpu -q
+  expect_error "view --headless 65536^2 is refused before OpenGL" \
+    "galaxyvdb view: a headless frame of 65536x65536 \(image buffers\) needs about .* of memory" \
+    "${limited[@]}" "$bin" view g.vdb --headless -o big.exr --width 65536 --height 65536 -q
+  expect_error "view --headless --path 65536^2 is refused" "needs about .* of memory" \
+    "${limited[@]}" "$bin" view g.vdb --headless --path orbit --frames 2 -o big --width 65536 --height 65536 -q
+  ;;
 
 
 

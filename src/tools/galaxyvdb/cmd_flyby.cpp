@@ -18,6 +18,7 @@
 #include "galaxy/render/raymarch.h"
 #include "galaxy/vdb/volume_io.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -118,6 +119,13 @@ int runFlyby(const FlybyJob& job)
             return s;
         };
         if (!o->pathOnly) galaxy::Camera(specAt(first), bounds); // a bad camera spec throws here
+        if (!o->pathOnly) {
+            // Per frame: the image (12 bytes a pixel), the GPU's RGBA read-back, half's clamped copy,
+            // writer slack; the overlay's RGBA floats and 8-bit copy.
+            double bpp = (o->gpu ? 12.0 + 16.0 : 12.0) + (o->half ? 12.0 : 0.0) + 4.0;
+            if (o->overlay) bpp = std::max(bpp, 20.0);
+            requireImageMemory("a fly-by frame", base.width, base.height, bpp);
+        }
         std::unique_ptr<galaxy::RayMarcher> marcher;            // ... and bad march settings here
         std::unique_ptr<galaxy::HeadlessGl> gl;                 // ... or no OpenGL 4.3 / a too large grid
         std::unique_ptr<galaxy::GpuRenderer> gpu;

@@ -75,6 +75,8 @@ void addRenderCommand(CLI::App& app, Runner& run)
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb render: " << o->in << ": warning: " << w << "\n";
         const galaxy::Camera cam(o->cam.spec, galaxy::activeWorldBounds(vol));
         const galaxy::RayMarcher rm(vol, o->cam.march);
+        // The image (12 bytes a pixel), a working copy for --half or --png, writer slack.
+        requireImageMemory("a render", o->cam.spec.width, o->cam.spec.height, 12.0 + (o->half || !o->png.empty() ? 12.0 : 0.0) + 4.0);
         Progress p("render", o->quiet);
         const auto t0 = std::chrono::steady_clock::now();
         const galaxy::ImageRGB img = rm.render(cam, [&p](double f) { p(f); });

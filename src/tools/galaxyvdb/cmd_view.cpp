@@ -116,6 +116,12 @@ void addViewCommand(CLI::App& app, Runner& run)
             galaxy::checkDisplayImagePath(o->png);
             galaxy::checkDisplayOptions(o->display);
         }
+        if (o->headless) {
+            // The GPU's RGBA read-back and the image (16 + 12 bytes a pixel), half's clamped copy, the
+            // PNG's display pass (RGBA up and back, its result, 8 bits), slack.
+            const double bpp = 16.0 + 12.0 + (o->half ? 12.0 : 0.0) + (o->png.empty() ? 0.0 : 16.0 + 16.0 + 12.0 + 3.0) + 4.0;
+            requireImageMemory("a headless frame", o->cam.spec.width, o->cam.spec.height, bpp);
+        }
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb view: " << o->in << ": warning: " << w << "\n";
         if (!o->headless) {

@@ -61,6 +61,10 @@ private:
     double mStart;
 };
 
+/// Memory before allocation: refuses (InputError, naming the estimate and the available memory) an
+/// image job whose buffers, `bytesPerPixel` for each of width x height pixels, would not fit.
+void requireImageMemory(const std::string& what, int width, int height, double bytesPerPixel);
+
 /// "a b c" from argv, for provenance.
 std::string commandLine();
 void setCommandLine(int argc, char** argv);

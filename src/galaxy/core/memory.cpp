@@ -1,0 +1,76 @@
+#include "galaxy/core/memory.h"
+
+#include "galaxy/core/error.h"
+
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace galaxy {
+
+namespace {
+
+// A "Key:   123 kB" line of a /proc file, in bytes; 0 when missing.
+std::uint64_t procKiB(const char* file, const std::string& key)
+{
+    std::ifstream in(file);
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.rfind(key + ":", 0) != 0) continue;
+        std::istringstream s(line.substr(key.size() + 1));
+        std::uint64_t kib = 0;
+        s >> kib;
+        return kib * 1024;
+    }
+    return 0;
+}
+
+} // namespace
+
+AvailableMemory availableMemory()
+{
+    AvailableMemory a;
+    const std::uint64_t memAvailable = procKiB("/proc/meminfo", "MemAvailable");
+    if (memAvailable > 0) {
+        a.bytes = memAvailable;
+        a.source = "MemAvailable in /proc/meminfo";
+    }
+    rlimit lim{};
+    if (::getrlimit(RLIMIT_AS, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY) {
+        const std::uint64_t mapped = procKiB("/proc/self/status", "VmSize");
+        const std::uint64_t left = lim.rlim_cur > mapped ? std::uint64_t(lim.rlim_cur) - mapped : 0;
+        if (memAvailable == 0 || left < memAvailable) {
+            a.bytes = left;
+            a.source = "address space left under ulimit -v" +
+                       (memAvailable > 0 ? "; MemAvailable in /proc/meminfo is " + formatBytes(memAvailable) : std::string());
+        }
+    }
+    return a;
+}
+
+std::string formatBytes(std::uint64_t bytes)
+{
+    const char* units[] = {"bytes", "KiB", "MiB", "GiB", "TiB"};
+    double v = double(bytes);
+    int u = 0;
+    while (v >= 1024.0 && u < 4) {
+        v /= 1024.0;
+        ++u;
+    }
+    char buf[32];
+    if (u == 0) std::snprintf(buf, sizeof buf, "%llu bytes", static_cast<unsigned long long>(bytes));
+    else std::snprintf(buf, sizeof buf, v < 10.0 ? "%.1f %s" : "%.0f %s", v, units[u]);
+    return buf;
+}
+
+void requireMemory(std::uint64_t bytes, const std::string& what, const std::string& hint)
+{
+    const AvailableMemory a = availableMemory();
+    if (a.source.empty() || bytes <= a.bytes) return;
+    throw InputError(what + " needs about " + formatBytes(bytes) + " of memory, but only " + formatBytes(a.bytes) +
+                     " is available (" + a.source + ")" + (hint.empty() ? "" : "; " + hint));
+}
+
+} // namespace galaxy

@@ -1,0 +1,27 @@
+#pragma once
+// Memory before allocation: what this process can still allocate, and a check that refuses a job
+// (InputError, with the estimate and what is available) before it allocates its buffers.
+//
+//   galaxy::requireMemory(std::uint64_t(w) * h * 28, "a 65536x65536 render", "choose a smaller --width/--height");
+#include <cstdint>
+#include <string>
+
+namespace galaxy {
+
+struct AvailableMemory {
+    std::uint64_t bytes = 0; ///< 0: unknown (no /proc/meminfo and no limit)
+    std::string source;      ///< where the figure comes from, for messages
+};
+
+/// MemAvailable from /proc/meminfo, lowered to the address space left under a limit (ulimit -v,
+/// RLIMIT_AS) when that is smaller: the limit minus what the process has mapped already (VmSize).
+AvailableMemory availableMemory();
+
+/// "1.5 GiB", "640 MiB", "12 KiB".
+std::string formatBytes(std::uint64_t bytes);
+
+/// Throws InputError "<what> needs about X of memory, but only Y is available (<source>); <hint>"
+/// when `bytes` exceeds the available memory. Does nothing when that is unknown.
+void requireMemory(std::uint64_t bytes, const std::string& what, const std::string& hint = {});
+
+} // namespace galaxy
