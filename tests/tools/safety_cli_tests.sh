@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Nothing lost, nothing partial (issue 10): a folder galaxyvdb did not write survives every folder
-# output unless --force; a bad option or a job too large for memory is refused before any output.
+# output unless --force; a bad option or a job too large for memory is refused before any output;
+# `render -o` takes .exr only.
 # Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
-#   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation
+#   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation | RenderOutputIsExr
 set -u
 bin=$1; dir=$2; part=$3
 lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
@@ -120,6 +121,14 @@ MemoryBeforeAllocation)
     "${limited[@]}" "$bin" view g.vdb --headless --path orbit --frames 2 -o big --width 65536 --height 65536 -q
   ;;
 
+RenderOutputIsExr)
+  expect_error "render -o shot.png" "galaxyvdb render: shot.png: -o writes a scene-linear EXR .*--png shot.png" \
+    "$bin" render g.vdb -o shot.png "${F[@]}"
+  expect_error "render -o shot.tif" "shot.tif: -o writes a scene-linear EXR" "$bin" render g.vdb -o shot.tif "${F[@]}"
+  expect_error "view --headless -o shot.png" "galaxyvdb view: shot.png: -o writes a scene-linear EXR" \
+    "$bin" view g.vdb --headless -o shot.png --width 16 --height 16 -q
+  "$bin" render g.vdb -o shot.EXR "${F[@]}" && [ -s shot.EXR ] && ok || bad "render -o shot.EXR (any case)"
+  ;;
 
 
 

@@ -45,7 +45,7 @@ void addRenderCommand(CLI::App& app, Runner& run)
     auto o = std::make_shared<Opts>();
     CLI::App* c = app.add_subcommand("render", "Render a galaxy VDB with the reference CPU ray-marcher");
     c->add_option("input", o->in, "Input VDB file")->required();
-    c->add_option("-o,--output", o->out, "Output linear EXR")->required();
+    c->add_option("-o,--output", o->out, "Output scene-linear EXR (.exr; for a PNG use --png)")->required();
     addCameraOptions(c, o->cam);
     c->add_flag("--half", o->half, "Write a half-float EXR");
     c->add_flag("--no-skip", o->noSkip, "March the whole bounds (no empty-space skipping)");
@@ -61,6 +61,7 @@ void addRenderCommand(CLI::App& app, Runner& run)
         finishCameraOptions(o->cam);
         o->cam.march.skip_empty = !o->noSkip;
         // Check everything before any work or output: nothing is written when one of them is wrong.
+        checkExrOutput(o->out);
         galaxy::AtomicFile{o->out}; // its folder exists (creates nothing)
         galaxy::DisplayOptions d;
         if (!o->png.empty()) {

@@ -110,6 +110,7 @@ void addViewCommand(CLI::App& app, Runner& run)
         if (o->force) throw galaxy::InputError("--force is for --path (a folder of frames)");
         // Check everything before any work or output: nothing is written when one of them is wrong.
         if (!o->out.empty()) {
+            checkExrOutput(o->out);
             galaxy::AtomicFile{o->out}; // its folder exists (creates nothing)
         }
         if (!o->png.empty()) {

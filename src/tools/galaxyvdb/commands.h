@@ -65,6 +65,10 @@ private:
 /// image job whose buffers, `bytesPerPixel` for each of width x height pixels, would not fit.
 void requireImageMemory(const std::string& what, int width, int height, double bytesPerPixel);
 
+/// `-o` of render and view --headless writes a linear EXR: any other extension is an InputError that
+/// points to --png for a display-referred picture.
+void checkExrOutput(const std::string& path);
+
 /// "a b c" from argv, for provenance.
 std::string commandLine();
 void setCommandLine(int argc, char** argv);

@@ -4,7 +4,10 @@
 #include "galaxy/core/error.h"
 #include "galaxy/core/memory.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 
 namespace galaxyvdb {
 
@@ -15,6 +18,16 @@ void requireImageMemory(const std::string& what, int width, int height, double b
     galaxy::requireMemory(std::uint64_t(bytes),
                           what + " of " + std::to_string(width) + "x" + std::to_string(height) + " (image buffers)",
                           "choose a smaller --width/--height");
+}
+
+void checkExrOutput(const std::string& path)
+{
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext == ".exr") return;
+    throw galaxy::InputError(path + ": -o writes a scene-linear EXR and needs the extension .exr; for a display-referred "
+                                    "picture add --png " + std::filesystem::path(path).replace_extension(".png").string() +
+                                    " (with -o " + std::filesystem::path(path).replace_extension(".exr").string() + ")");
 }
 
 } // namespace galaxyvdb
