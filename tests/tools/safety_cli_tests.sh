@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Nothing lost, nothing partial (issue 10): a folder galaxyvdb did not write survives every folder
 # output unless --force; a bad option or a job too large for memory is refused before any output;
-# `render -o` takes .exr only.
+# `render -o` takes .exr only; `grade` takes EXRs only.
 # Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
-#   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation | RenderOutputIsExr
+#   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation | RenderOutputIsExr | GradeRefusesNonExr
 set -u
 bin=$1; dir=$2; part=$3
 lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
@@ -130,6 +130,16 @@ RenderOutputIsExr)
   "$bin" render g.vdb -o shot.EXR "${F[@]}" && [ -s shot.EXR ] && ok || bad "render -o shot.EXR (any case)"
   ;;
 
+GradeRefusesNonExr)
+  "$bin" render g.vdb -o f.exr --png f.png "${F[@]}" || bad "render"
+  cp f.png disguised.exr; cp f.png other.png
+  rm -f out.txt err.txt
+  expect_error "grade a PNG" "galaxyvdb grade: f.png: not an OpenEXR file but png; a scene-linear EXR is needed" \
+    "$bin" grade f.png -o graded -q
+  expect_error "grade a PNG named .exr" "disguised.exr: not an OpenEXR file but png" "$bin" grade disguised.exr -o graded -q
+  expect_error "grade an EXR and a PNG writes nothing" "other.png: not an OpenEXR file" "$bin" grade f.exr other.png -o graded -q
+  "$bin" grade f.exr -o graded -q && [ -s graded/f.png ] && ok || bad "grade an EXR"
+  ;;
 
 
 *) echo "unknown part '$part'"; exit 2 ;;

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 
 namespace OCIO = OCIO_NAMESPACE;
 
@@ -67,10 +68,27 @@ void writeExr(const std::string& path, const ImageRGB& img, bool half, const Ima
     writeWithOiio(path, spec, OIIO::TypeDesc::FLOAT, clamped.data());
 }
 
-ImageRGB readExr(const std::string& path, ImageAttributes* attrs)
+namespace {
+
+std::unique_ptr<OIIO::ImageInput> openExr(const std::string& path)
 {
     auto in = OIIO::ImageInput::open(path);
     if (!in) throw IoError(path, "cannot open image: " + OIIO::geterror());
+    const std::string format = in->format_name();
+    if (format != "openexr") {
+        throw IoError(path, "not an OpenEXR file but " + format + "; a scene-linear EXR is needed (galaxyvdb render -o, "
+                            "flyby frames), not a display-referred picture");
+    }
+    return in;
+}
+
+} // namespace
+
+void checkExrInput(const std::string& path) { openExr(path); }
+
+ImageRGB readExr(const std::string& path, ImageAttributes* attrs)
+{
+    auto in = openExr(path);
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.nchannels < 3) throw IoError(path, "expected an RGB image, found " + std::to_string(spec.nchannels) + " channel(s)");
     ImageRGB img(spec.width, spec.height);

@@ -30,7 +30,8 @@ using ImageAttributes = std::map<std::string, std::string>;
 void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs = {},
               bool dateTime = true);
 
-/// Reads an EXR's first three channels (tests, grading). Throws IoError.
+/// Reads an EXR's first three channels (tests, grading). Throws IoError, also for a file of another
+/// format (a PNG is display-referred: reading it as scene-linear would be wrong without a word).
 ImageRGB readExr(const std::string& path, ImageAttributes* attrs = nullptr);
 
 struct DisplayOptions {
@@ -43,6 +44,10 @@ struct DisplayOptions {
 
 /// The OCIO config that DisplayOptions{} resolves to.
 std::string defaultOcioConfigPath();
+
+/// Checks before any work starts that `path` is an OpenEXR file that readExr reads (its header only).
+/// Throws IoError naming the file, and the format it has instead.
+void checkExrInput(const std::string& path);
 
 /// Checks `opt` before any work starts: InputError for an unknown display, view or look (listing the
 /// available ones), IoError for an unreadable OCIO config.

@@ -34,7 +34,7 @@ void addGradeCommand(CLI::App& app, Runner& run)
     };
     auto o = std::make_shared<Opts>();
     CLI::App* c = app.add_subcommand("grade", "Linear EXRs -> display-referred PNG/TIFF (OpenColorIO), optionally an MP4");
-    c->add_option("inputs", o->in, "Input linear EXR files (in frame order)")->required();
+    c->add_option("inputs", o->in, "Input scene-linear EXR files (in frame order; not PNGs)")->required();
     c->add_option("-o,--output", o->out, "Output folder (created if missing): <input name>.png|tif")->required();
     c->add_option("--display", o->display.display, "OCIO display")->capture_default_str();
     c->add_option("--view", o->display.view, "OCIO view")->capture_default_str();
@@ -73,6 +73,7 @@ void addGradeCommand(CLI::App& app, Runner& run)
         std::vector<std::string> outputs;
         for (const auto& f : o->in) {
             if (!fs::is_regular_file(f)) throw galaxy::IoError(f, "no such file");
+            galaxy::checkExrInput(f); // a PNG is display-referred already: grading it again would be wrong
             const std::string name = fs::path(f).stem().string() + "." + o->format;
             if (!names.insert(name).second) throw galaxy::InputError(f + ": two inputs would both be graded to " + name);
             outputs.push_back((fs::path(o->out) / name).string());
