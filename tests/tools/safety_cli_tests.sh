@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Nothing lost, nothing partial (issue 10): a folder galaxyvdb did not write survives every folder
 # output unless --force; a bad option or a job too large for memory is refused before any output;
-# `render -o` takes .exr only; `grade` takes EXRs only.
+# `render -o` takes .exr only; `grade` takes EXRs only; an --inclination beyond the limit names it.
 # Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
-#   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation | RenderOutputIsExr | GradeRefusesNonExr
+#   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation | RenderOutputIsExr |
+#         GradeRefusesNonExr | InclinationLimit
 set -u
 bin=$1; dir=$2; part=$3
 lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
@@ -141,6 +142,16 @@ GradeRefusesNonExr)
   "$bin" grade f.exr -o graded -q && [ -s graded/f.png ] && ok || bad "grade an EXR"
   ;;
 
+InclinationLimit)
+  "$bin" render g.vdb -o v.exr --png v.png --inclination 40 --width 64 --height 64 -q || bad "render"
+  rm -f out.txt err.txt
+  expect_error "--inclination beyond --max-inclination" \
+    "v.png: the given inclination 85 deg \(--inclination DEG\) exceeds the de-projection limit of 80 deg \(--max-inclination DEG\)" \
+    "$bin" recon --visible v.png --inclination 85 -o out -q
+  grep -q "override the inclination" err.txt && bad "the message still tells the user to pass --inclination" || ok
+  expect_error "--inclination beyond a lowered --max-inclination" "the given inclination 50 deg .* exceeds the de-projection limit of 45 deg" \
+    "$bin" recon --visible v.png --inclination 50 --max-inclination 45 -o out -q
+  ;;
 
 *) echo "unknown part '$part'"; exit 2 ;;
 esac

@@ -181,6 +181,10 @@ Geometry galaxyGeometry(const Moments& m, const DeprojectOptions& opt, const std
     }
     // De-projection stretches the minor axis by 1/cos i: ill-conditioned toward edge-on
     if (g.inclination_deg > opt.max_inclination_deg) {
+        if (opt.inclination_deg)
+            throw InputError(path + ": the given inclination " + fmt(g.inclination_deg) + " deg (" + opt.override_name +
+                             ") exceeds the de-projection limit of " + fmt(opt.max_inclination_deg) + " deg (" + opt.limit_name +
+                             "); raise the limit to de-project this close to edge-on");
         throw InputError(path + ": inclination " + fmt(g.inclination_deg) + " deg (axis ratio " + fmt(m.axis_ratio) +
                          ") is beyond the de-projection limit of " + fmt(opt.max_inclination_deg) +
                          " deg (too close to edge-on to de-project); raise the limit (" + opt.limit_name + ") "
