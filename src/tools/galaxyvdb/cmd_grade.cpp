@@ -6,6 +6,8 @@
 //   galaxyvdb grade fly/frame_*.exr -o fly/png --movie fly/fly.mp4 --fps 24
 #include "commands.h"
 
+#include "galaxy/core/atomic_dir.h"
+#include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/image/movie.h"
@@ -28,11 +30,11 @@ void addGradeCommand(CLI::App& app, Runner& run)
         galaxy::DisplayOptions display;
         int bits = 8;
         double fps = 24.0;
-        bool autoExposure = false, quiet = false;
+        bool autoExposure = false, quiet = false, force = false;
     };
     auto o = std::make_shared<Opts>();
     CLI::App* c = app.add_subcommand("grade", "Linear EXRs -> display-referred PNG/TIFF (OpenColorIO), optionally an MP4");
-    c->add_option("inputs", o->in, "Input linear EXR files (in frame order)")->required();
+    c->add_option("inputs", o->in, "Input scene-linear EXR files (in frame order; not PNGs)")->required();
     c->add_option("-o,--output", o->out, "Output folder (created if missing): <input name>.png|tif")->required();
     c->add_option("--display", o->display.display, "OCIO display")->capture_default_str();
     c->add_option("--view", o->display.view, "OCIO view")->capture_default_str();
@@ -45,6 +47,7 @@ void addGradeCommand(CLI::App& app, Runner& run)
     c->add_option("--config", o->display.config, "OCIO config (default: $OCIO, else the project's pipeline/ocio/config.ocio)");
     c->add_option("--movie", o->movie, "Also encode the graded frames into this MP4 with ffmpeg");
     c->add_option("--fps", o->fps, "Movie frame rate")->capture_default_str();
+    c->add_flag("--force", o->force, "Write into the output folder even if galaxyvdb did not write it (nothing in it is deleted)");
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o] { run = [o] {
         namespace fs = std::filesystem;
@@ -59,18 +62,24 @@ void addGradeCommand(CLI::App& app, Runner& run)
                 throw galaxy::InputError(o->movie + ": --movie needs ffmpeg, which is not on PATH (install the Debian "
                                          "package ffmpeg); nothing was written");
             if (!(o->fps > 0.0) || !std::isfinite(o->fps)) throw galaxy::InputError("--fps must be positive");
+            // Its folder exists, or is the output folder (created below).
+            const auto folder = [](fs::path p) {
+                p = p.lexically_normal();
+                return p.filename().empty() && p.has_parent_path() ? p.parent_path() : p;
+            };
+            if (folder(fs::path(o->movie).parent_path()) != folder(o->out)) galaxy::AtomicFile{o->movie};
         }
         std::set<std::string> names;
         std::vector<std::string> outputs;
         for (const auto& f : o->in) {
             if (!fs::is_regular_file(f)) throw galaxy::IoError(f, "no such file");
+            galaxy::checkExrInput(f); // a PNG is display-referred already: grading it again would be wrong
             const std::string name = fs::path(f).stem().string() + "." + o->format;
             if (!names.insert(name).second) throw galaxy::InputError(f + ": two inputs would both be graded to " + name);
             outputs.push_back((fs::path(o->out) / name).string());
         }
-        std::error_code ec;
-        fs::create_directories(o->out, ec);
-        if (!fs::is_directory(o->out)) throw galaxy::IoError(o->out, "cannot create the output folder: " + ec.message());
+        galaxy::OutputDir outDir(o->out, "grade", o->force); // a folder galaxyvdb did not write is refused here
+        outDir.create();
 
         galaxy::DisplayOptions d = o->display;
         for (size_t i = 0; i < o->in.size(); ++i) {

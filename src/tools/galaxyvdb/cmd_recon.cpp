@@ -2,7 +2,9 @@
 #include "commands.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/core/atomic_dir.h"
 #include "galaxy/recon/recon.h"
+#include "galaxy/recon/report.h"
 
 #include <unistd.h>
 
@@ -92,7 +94,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         std::string out, quality = "standard", centre, colorspace, ocio;
         double inclination = -1, pa = -1, maxIncl = 80.0, q0 = 0.2;
         std::uint64_t seed = 1;
-        bool quiet = false, dense = false, keepStars = false, noSegment = false;
+        bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false;
         std::string moments = "ellipses";
         double distance = -1, pixelScale = -1;
     };
@@ -127,8 +129,10 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_option("--moments", o->moments, "Geometry from isophote 'ellipses' fitted over the outer disk, or from the moments of the "
                                            "'intensity'-weighted light or of the 'isophote' region (weight 1)")
         ->capture_default_str();
+    c->add_flag("--force", o->force, "Replace the output folder even if galaxyvdb recon did not write it (its files are lost)");
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o, c] { run = [o, c] {
+        galaxy::checkReplaceableDir(o->out, "recon", o->force); // before the work, not after it
         galaxy::ReconOptions r = o->r;
         r.quality = galaxy::parseQuality(o->quality);
         r.shape.seed = o->seed;
@@ -161,7 +165,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         res.volume.provenance["command_line"] = commandLine();
         galaxy::DisplayOptions d;
         d.config = o->ocio;
-        galaxy::writeReconOutputs(o->out, res, d, &gCancel);
+        galaxy::writeReconOutputs(o->out, res, d, &gCancel, o->force);
         if (!o->quiet) {
             const auto& f = res.report["fit"];
             const auto& g = res.report["deprojection"];

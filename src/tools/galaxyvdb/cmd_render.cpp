@@ -2,11 +2,14 @@
 // display-referred PNG through OpenColorIO).
 #include "commands.h"
 
+#include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
+#include "galaxy/image/image_io.h"
 #include "galaxy/render/raymarch.h"
 #include "galaxy/vdb/volume_io.h"
 
 #include <chrono>
+#include <cmath>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -42,7 +45,7 @@ void addRenderCommand(CLI::App& app, Runner& run)
     auto o = std::make_shared<Opts>();
     CLI::App* c = app.add_subcommand("render", "Render a galaxy VDB with the reference CPU ray-marcher");
     c->add_option("input", o->in, "Input VDB file")->required();
-    c->add_option("-o,--output", o->out, "Output linear EXR")->required();
+    c->add_option("-o,--output", o->out, "Output scene-linear EXR (.exr; for a PNG use --png)")->required();
     addCameraOptions(c, o->cam);
     c->add_flag("--half", o->half, "Write a half-float EXR");
     c->add_flag("--no-skip", o->noSkip, "March the whole bounds (no empty-space skipping)");
@@ -57,10 +60,24 @@ void addRenderCommand(CLI::App& app, Runner& run)
         limitThreads(o->threads);
         finishCameraOptions(o->cam);
         o->cam.march.skip_empty = !o->noSkip;
+        // Check everything before any work or output: nothing is written when one of them is wrong.
+        checkExrOutput(o->out);
+        galaxy::AtomicFile{o->out}; // its folder exists (creates nothing)
+        galaxy::DisplayOptions d;
+        if (!o->png.empty()) {
+            galaxy::checkDisplayImagePath(o->png);
+            d.config = o->ocio;
+            d.display = o->display;
+            d.view = o->view;
+            galaxy::checkDisplayOptions(d);
+            if (std::isinf(o->exposure)) throw galaxy::InputError("--exposure must be finite");
+        }
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb render: " << o->in << ": warning: " << w << "\n";
         const galaxy::Camera cam(o->cam.spec, galaxy::activeWorldBounds(vol));
         const galaxy::RayMarcher rm(vol, o->cam.march);
+        // The image (12 bytes a pixel), a working copy for --half or --png, writer slack.
+        requireImageMemory("a render", o->cam.spec.width, o->cam.spec.height, 12.0 + (o->half || !o->png.empty() ? 12.0 : 0.0) + 4.0);
         Progress p("render", o->quiet);
         const auto t0 = std::chrono::steady_clock::now();
         const galaxy::ImageRGB img = rm.render(cam, [&p](double f) { p(f); });
@@ -79,10 +96,6 @@ void addRenderCommand(CLI::App& app, Runner& run)
                                       {"units", "linear, scene-referred (lin_rec709)"}};
         galaxy::writeExr(o->out, img, o->half, attrs);
         if (!o->png.empty()) {
-            galaxy::DisplayOptions d;
-            d.config = o->ocio;
-            d.display = o->display;
-            d.view = o->view;
             d.exposure_stops = std::isnan(o->exposure) ? galaxy::autoExposureStops(img) : o->exposure;
             galaxy::writeDisplayPng(o->png, img, d);
         }

@@ -1,10 +1,13 @@
 // galaxyvdb view: the GLSL viewer, interactive (GLFW window) or headless (EGL, no display).
 #include "commands.h"
 
+#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/error.h"
 #include "galaxy/gpu/display_pass.h"
 #include "galaxy/gpu/gl_context.h"
 #include "galaxy/gpu/gpu_renderer.h"
 #include "galaxy/gpu/viewer.h"
+#include "galaxy/image/image_io.h"
 #include "galaxy/vdb/volume_io.h"
 
 #include <algorithm>
@@ -21,7 +24,7 @@ void addViewCommand(CLI::App& app, Runner& run)
     struct Opts {
         std::string in, out, png, screenshot = "galaxyvdb_screenshot.exr";
         CameraOptions cam;
-        bool headless = false, half = false, quiet = false;
+        bool headless = false, half = false, quiet = false, force = false;
         double exposure = std::numeric_limits<double>::quiet_NaN();
         galaxy::DisplayOptions display;
         int exitAfter = 0, bench = 0;
@@ -69,6 +72,7 @@ void addViewCommand(CLI::App& app, Runner& run)
     c->add_option("--end", o->end, "--path: last frame to render (default: the last)");
     c->add_option("--tilt", o->tilt, "--path with --camera fisheye: dome tilt in degrees")->capture_default_str();
     c->add_option("--duration", o->duration, "--path with a preset: its duration in seconds");
+    c->add_flag("--force", o->force, "--path: write into the folder -o even if galaxyvdb did not write it (nothing in it is deleted)");
     c->add_flag("-q,--quiet", o->quiet, "Less output");
     c->callback([&run, o] { run = [o] {
         finishCameraOptions(o->cam);
@@ -100,7 +104,24 @@ void addViewCommand(CLI::App& app, Runner& run)
             job.quiet = o->quiet;
             job.gpu = true;
             job.gpu_limit_bytes = gpuLimit;
+            job.force = o->force;
             return runFlyby(job);
+        }
+        if (o->force) throw galaxy::InputError("--force is for --path (a folder of frames)");
+        // Check everything before any work or output: nothing is written when one of them is wrong.
+        if (!o->out.empty()) {
+            checkExrOutput(o->out);
+            galaxy::AtomicFile{o->out}; // its folder exists (creates nothing)
+        }
+        if (!o->png.empty()) {
+            galaxy::checkDisplayImagePath(o->png);
+            galaxy::checkDisplayOptions(o->display);
+        }
+        if (o->headless) {
+            // The GPU's RGBA read-back and the image (16 + 12 bytes a pixel), half's clamped copy, the
+            // PNG's display pass (RGBA up and back, its result, 8 bits), slack.
+            const double bpp = 16.0 + 12.0 + (o->half ? 12.0 : 0.0) + (o->png.empty() ? 0.0 : 16.0 + 16.0 + 12.0 + 3.0) + 4.0;
+            requireImageMemory("a headless frame", o->cam.spec.width, o->cam.spec.height, bpp);
         }
         const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
         for (const auto& w : vol.warnings) std::cerr << "galaxyvdb view: " << o->in << ": warning: " << w << "\n";

@@ -41,6 +41,7 @@ struct FlybyJob {
     galaxy::PresetOptions preset;
     galaxy::MarchSettings march;
     bool half = false, noSkip = false, quiet = false, overlay = false, pathOnly = false;
+    bool force = false;               ///< write into an output folder galaxyvdb did not write
     bool gpu = false;                 ///< the GLSL ray-marcher (EGL, headless) instead of the CPU reference
     std::size_t gpu_limit_bytes = 0;  ///< gpu: refuse grids larger than this (0: the device's limit)
 };
@@ -59,6 +60,14 @@ private:
     int mLastDecile = -1, mLastWidth = -1;
     double mStart;
 };
+
+/// Memory before allocation: refuses (InputError, naming the estimate and the available memory) an
+/// image job whose buffers, `bytesPerPixel` for each of width x height pixels, would not fit.
+void requireImageMemory(const std::string& what, int width, int height, double bytesPerPixel);
+
+/// `-o` of render and view --headless writes a linear EXR: any other extension is an InputError that
+/// points to --png for a display-referred picture.
+void checkExrOutput(const std::string& path);
 
 /// "a b c" from argv, for provenance.
 std::string commandLine();

@@ -1,0 +1,159 @@
+#!/usr/bin/env bash
+# Nothing lost, nothing partial (issue 10): a folder galaxyvdb did not write survives every folder
+# output unless --force; a bad option or a job too large for memory is refused before any output;
+# `render -o` takes .exr only; `grade` takes EXRs only; an --inclination beyond the limit names it.
+# Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
+#   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation | RenderOutputIsExr |
+#         GradeRefusesNonExr | InclinationLimit
+set -u
+bin=$1; dir=$2; part=$3
+lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
+source "$lib"
+
+"$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && [ -s g.vdb ] || { echo "FAIL: synth"; exit 1; }
+F=(--width 24 --height 16 --threads 2 -q)
+# foreign NAME: a folder of someone else's (notes.txt, sub/a.txt)
+foreign() { mkdir -p "$1/sub"; echo mine > "$1/notes.txt"; echo "also mine" > "$1/sub/a.txt"; }
+intact() { [ "$(cat "$1/notes.txt")" = mine ] && [ "$(cat "$1/sub/a.txt")" = "also mine" ]; }
+# Address space for the memory tests: ordinary jobs fit, a 65536^2 image (48 GiB of floats) does not.
+# (A command, not a function: expect_error runs it through timeout.)
+limited=(bash -c 'ulimit -v 8388608 && exec "$@"' limited)
+
+case $part in
+FolderOutputs)
+  "$bin" render g.vdb -o v.exr --png v.png --inclination 40 --width 64 --height 64 -q || bad "render the recon input"
+  R=(--visible v.png --quality draft --map-res 16 -q)
+  rm -f out.txt err.txt
+  # recon: a foreign folder is refused before the work and left as it was.
+  foreign mine
+  expect_error "recon -o a foreign folder" "galaxyvdb recon: mine: .*not written by galaxyvdb.*notes.txt, sub.*; pass --force to replace it" \
+    "$bin" recon "${R[@]}" -o mine
+  intact mine && ok || bad "recon changed a foreign folder"
+  # ... an empty or missing folder is fine, and recon replaces its own folder whole.
+  mkdir empty
+  "$bin" recon "${R[@]}" -o empty && [ -s empty/fit.json ] && ok || bad "recon -o an empty folder"
+  "$bin" recon "${R[@]}" -o own && [ -s own/fit.json ] && [ -s own/.galaxyvdb ] && ok || bad "recon -o a new folder"
+  echo stale > own/stale.txt
+  "$bin" recon "${R[@]}" -o own && [ -s own/galaxy.vdb ] && [ ! -e own/stale.txt ] && ok || bad "recon replaces its own folder"
+  # ... and one written before the marker (fit.json says "galaxyvdb": "recon").
+  cp -r own legacy && rm legacy/.galaxyvdb && echo stale > legacy/stale.txt
+  "$bin" recon "${R[@]}" -o legacy && [ ! -e legacy/stale.txt ] && ok || bad "recon replaces an unmarked recon folder"
+  # --force replaces a foreign folder, atomically (no temporary or old folder left beside it).
+  foreign forced
+  "$bin" recon "${R[@]}" -o forced --force && [ -s forced/fit.json ] && [ ! -e forced/notes.txt ] && ok || bad "recon --force"
+  ls -a | grep -qE "\.forced\.(tmp|old)-" && bad "recon --force left a temporary folder" || ok
+  # A file is not a folder, with or without --force.
+  echo "a file" > afile
+  expect_error "recon -o a file" "afile: exists and is not a folder" "$bin" recon "${R[@]}" -o afile --force
+
+  # flyby: refuses a foreign folder, writes into it with --force (deleting nothing) ...
+  foreign fmine
+  expect_error "flyby -o a foreign folder" "galaxyvdb flyby: fmine: .*not written by galaxyvdb.*; pass --force to write into it anyway" \
+    "$bin" flyby g.vdb -o fmine --path orbit --frames 2 "${F[@]}"
+  "$bin" flyby g.vdb -o fmine --path orbit --frames 2 "${F[@]}" --force && [ -s fmine/frame_00002.exr ] && intact fmine \
+    && ok || bad "flyby --force writes into a foreign folder, deleting nothing"
+  # ... resumes in its own folder, also one written before the marker.
+  "$bin" flyby g.vdb -o fly --path orbit --frames 3 "${F[@]}" && [ -s fly/.galaxyvdb ] || bad "flyby"
+  "$bin" flyby g.vdb -o fly --path orbit --frames 3 --width 24 --height 16 --threads 2 2>log.txt \
+    && grep -q "0 rendered, 3 already complete" log.txt && ok || bad "flyby resumes in its own folder: $(cat log.txt)"
+  cp -r fly oldfly && rm oldfly/.galaxyvdb
+  "$bin" flyby g.vdb -o oldfly --path orbit --frames 3 --width 24 --height 16 --threads 2 2>log.txt \
+    && grep -q "0 rendered, 3 already complete" log.txt && ok || bad "flyby resumes in an unmarked fly-by folder: $(cat log.txt)"
+  # view --headless --path is a fly-by: the same rule, checked before OpenGL starts.
+  rm -f out.txt err.txt log.txt
+  foreign vmine
+  expect_error "view --headless --path -o a foreign folder" "galaxyvdb view: vmine: .*not written by galaxyvdb.*pass --force" \
+    "$bin" view g.vdb --headless --path orbit --frames 2 -o vmine --width 16 --height 16 -q
+  intact vmine && ok || bad "view --path changed a foreign folder"
+
+  # grade: refuses a foreign folder; writes beside a fly-by's frames; --force writes into a foreign one.
+  foreign gmine
+  expect_error "grade -o a foreign folder" "galaxyvdb grade: gmine: .*not written by galaxyvdb.*pass --force to write into it anyway" \
+    "$bin" grade fly/frame_00001.exr -o gmine -q
+  "$bin" grade fly/frame_00001.exr -o fly -q && [ -s fly/frame_00001.png ] && ok || bad "grade into a fly-by folder"
+  "$bin" grade fly/frame_00001.exr -o graded -q && "$bin" grade fly/frame_00002.exr -o graded -q \
+    && [ -s graded/frame_00001.png ] && [ -s graded/frame_00002.png ] && ok || bad "grade twice into its own folder"
+  "$bin" grade fly/frame_00001.exr -o gmine --force -q && [ -s gmine/frame_00001.png ] && intact gmine \
+    && ok || bad "grade --force writes into a foreign folder, deleting nothing"
+  ;;
+
+NothingPartial)
+  "$bin" render g.vdb -o ref.exr "${F[@]}" || bad "render"
+  mkdir -p err_out
+  expect_error "render: a bad --view writes no EXR" "has no view 'Filmicc'" \
+    "$bin" render g.vdb -o y.exr --png y.png --view Filmicc "${F[@]}"
+  expect_error "render: a bad --display writes no EXR" "has no display 'Rec.2020'" \
+    "$bin" render g.vdb -o y.exr --png y.png --display Rec.2020 "${F[@]}"
+  expect_error "render: a bad --png extension writes no EXR" "y.jpg: display-referred images are written as .png, .tif or .tiff" \
+    "$bin" render g.vdb -o y.exr --png y.jpg "${F[@]}"
+  expect_error "render: --png into a missing folder writes no EXR" "no/y.png: output folder 'no' does not exist" \
+    "$bin" render g.vdb -o y.exr --png no/y.png "${F[@]}"
+  expect_error "flyby 65536^2 leaves no path.json" "needs about .* of memory" \
+    "${limited[@]}" "$bin" flyby g.vdb -o big --path orbit --frames 2 --width 65536 --height 65536 -q
+  expect_error "flyby 65536^2 into its folder leaves no path.json" "needs about .* of memory" \
+    "${limited[@]}" "$bin" flyby g.vdb -o err_out --path orbit --frames 2 --width 65536 --height 65536 -q
+  expect_error "grade: --movie into a missing folder writes no image" "no/m.mp4: output folder 'no' does not exist" \
+    "$bin" grade ref.exr -o graded --movie no/m.mp4 -q
+  expect_error "grade: a bad --view writes nothing" "has no view 'Filmicc'" "$bin" grade ref.exr -o graded --view Filmicc -q
+  expect_error "view --headless: a bad --view writes nothing" "has no view 'Filmicc'" \
+    "$bin" view g.vdb --headless -o y.exr --png y.png --view Filmicc --width 16 --height 16 -q
+  ;;
+
+MemoryBeforeAllocation)
+  "${limited[@]}" "$bin" render g.vdb -o small.exr --png small.png "${F[@]}" && [ -s small.exr ] \
+    && ok || bad "an ordinary render fits the memory limit of these tests"
+  rm -f out.txt err.txt
+  expect_error "render 65536^2 is refused before allocating" \
+    "galaxyvdb render: a render of 65536x65536 \(image buffers\) needs about [0-9.]+ GiB of memory, but only [0-9.]+ [GM]iB is available \(.*MemAvailable.*\)" \
+    "${limited[@]}" "$bin" render g.vdb -o big.exr --width 65536 --height 65536 -q
+  grep -q "bad_alloc" err.txt && bad "render: bad_alloc" || ok
+  expect_error "render --png 65536^2 is refused" "needs about .* of memory" \
+    "${limited[@]}" "$bin" render g.vdb -o big.exr --png big.png --width 65536 --height 65536 -q
+  expect_error "flyby 65536^2 is refused before allocating" \
+    "galaxyvdb flyby: a fly-by frame of 65536x65536 \(image buffers\) needs about .* of memory, but only .* is available" \
+    "${limited[@]}" "$bin" flyby g.vdb -o big --path orbit --frames 2 --width 65536 --height 65536 -q
+  expect_error "flyby --gpu 65536^2 is refused before OpenGL" "needs about .* of memory" \
+    "${limited[@]}" "$bin" flyby g.vdb -o big --path orbit --frames 2 --width 65536 --height 65536 --gpu -q
+  expect_error "view --headless 65536^2 is refused before OpenGL" \
+    "galaxyvdb view: a headless frame of 65536x65536 \(image buffers\) needs about .* of memory" \
+    "${limited[@]}" "$bin" view g.vdb --headless -o big.exr --width 65536 --height 65536 -q
+  expect_error "view --headless --path 65536^2 is refused" "needs about .* of memory" \
+    "${limited[@]}" "$bin" view g.vdb --headless --path orbit --frames 2 -o big --width 65536 --height 65536 -q
+  ;;
+
+RenderOutputIsExr)
+  expect_error "render -o shot.png" "galaxyvdb render: shot.png: -o writes a scene-linear EXR .*--png shot.png" \
+    "$bin" render g.vdb -o shot.png "${F[@]}"
+  expect_error "render -o shot.tif" "shot.tif: -o writes a scene-linear EXR" "$bin" render g.vdb -o shot.tif "${F[@]}"
+  expect_error "view --headless -o shot.png" "galaxyvdb view: shot.png: -o writes a scene-linear EXR" \
+    "$bin" view g.vdb --headless -o shot.png --width 16 --height 16 -q
+  "$bin" render g.vdb -o shot.EXR "${F[@]}" && [ -s shot.EXR ] && ok || bad "render -o shot.EXR (any case)"
+  ;;
+
+GradeRefusesNonExr)
+  "$bin" render g.vdb -o f.exr --png f.png "${F[@]}" || bad "render"
+  cp f.png disguised.exr; cp f.png other.png
+  rm -f out.txt err.txt
+  expect_error "grade a PNG" "galaxyvdb grade: f.png: not an OpenEXR file but png; a scene-linear EXR is needed" \
+    "$bin" grade f.png -o graded -q
+  expect_error "grade a PNG named .exr" "disguised.exr: not an OpenEXR file but png" "$bin" grade disguised.exr -o graded -q
+  expect_error "grade an EXR and a PNG writes nothing" "other.png: not an OpenEXR file" "$bin" grade f.exr other.png -o graded -q
+  "$bin" grade f.exr -o graded -q && [ -s graded/f.png ] && ok || bad "grade an EXR"
+  ;;
+
+InclinationLimit)
+  "$bin" render g.vdb -o v.exr --png v.png --inclination 40 --width 64 --height 64 -q || bad "render"
+  rm -f out.txt err.txt
+  expect_error "--inclination beyond --max-inclination" \
+    "v.png: the given inclination 85 deg \(--inclination DEG\) exceeds the de-projection limit of 80 deg \(--max-inclination DEG\)" \
+    "$bin" recon --visible v.png --inclination 85 -o out -q
+  grep -q "override the inclination" err.txt && bad "the message still tells the user to pass --inclination" || ok
+  expect_error "--inclination beyond a lowered --max-inclination" "the given inclination 50 deg .* exceeds the de-projection limit of 45 deg" \
+    "$bin" recon --visible v.png --inclination 50 --max-inclination 45 -o out -q
+  ;;
+
+*) echo "unknown part '$part'"; exit 2 ;;
+esac
+
+finish "safety CLI ($part)"
