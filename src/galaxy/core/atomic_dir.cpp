@@ -140,7 +140,10 @@ AtomicDir::AtomicDir(std::string dir, std::string command, bool force)
     std::error_code ec;
     fs::create_directories(parent, ec);
     if (ec) throw IoError(parent.string(), "cannot create the output's parent folder: " + ec.message());
-    const fs::path tmp = parent / ("." + target.filename().string() + ".tmp-" + std::to_string(::getpid()));
+    std::string name = "."; // built by appending: GCC 12's -Wrestrict misfires on "." + std::string
+    name += target.filename().string();
+    name += ".tmp-" + std::to_string(::getpid());
+    const fs::path tmp = parent / name;
     mTemp = tmp.string();
     fs::remove_all(tmp, ec);
     fs::create_directories(tmp, ec);
