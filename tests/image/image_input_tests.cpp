@@ -2,6 +2,7 @@
 #include "galaxy/core/error.h"
 #include "galaxy/image/image_input.h"
 #include "galaxy/image/image_io.h"
+#include "test_fits.h"
 #include "test_util.h"
 
 #include <OpenImageIO/imageio.h>
@@ -18,27 +19,6 @@
 using namespace galaxy;
 
 namespace {
-
-// Creates a FITS file with one 2D image of the given BITPIX; `keys` run before the pixels are written
-// (with scaling switched off, so `raw` holds the stored values).
-template <typename T>
-void writeFits(const std::string& path, int bitpix, int datatype, int w, int h, const std::vector<T>& raw,
-               const std::function<void(fitsfile*, int*)>& keys = {})
-{
-    fitsfile* f = nullptr;
-    int status = 0;
-    std::remove(path.c_str());
-    ASSERT_EQ(fits_create_file(&f, path.c_str(), &status), 0);
-    long naxes[2] = {w, h};
-    ASSERT_EQ(fits_create_img(f, bitpix, 2, naxes, &status), 0);
-    if (keys) keys(f, &status);
-    ASSERT_EQ(status, 0);
-    fits_set_bscale(f, 1.0, 0.0, &status); // write stored values as given
-    if (bitpix != FLOAT_IMG && bitpix != DOUBLE_IMG) fits_set_imgnull(f, 0, &status);
-    long first[2] = {1, 1};
-    ASSERT_EQ(fits_write_pix(f, datatype, first, long(raw.size()), (void*)raw.data(), &status), 0);
-    ASSERT_EQ(fits_close_file(f, &status), 0);
-}
 
 // sRGB decoding (IEC 61966-2-1), the independent truth for the OCIO conversion
 double srgbToLinear(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
@@ -90,7 +70,7 @@ TEST(Fits, EightBitValuesAndRowFlip)
 {
     const std::string p = test::scratchDir("fits8") + "/a.fits";
     // Stored row 0 (FITS y = 1) is the bottom of the image
-    writeFits<uint8_t>(p, BYTE_IMG, TBYTE, 3, 2, {1, 2, 3, 250, 251, 252});
+    test::writeFits<uint8_t>(p, BYTE_IMG, TBYTE, 3, 2, {1, 2, 3, 250, 251, 252});
     const Band b = readBand(p);
     ASSERT_EQ(b.width, 3);
     ASSERT_EQ(b.height, 2);
@@ -106,7 +86,7 @@ TEST(Fits, SixteenBitUnsignedViaBzero)
 {
     const std::string p = test::scratchDir("fits16") + "/u.fits";
     // Unsigned 16-bit: BITPIX 16 with BZERO 32768, stored value = value - 32768
-    writeFits<int16_t>(p, SHORT_IMG, TSHORT, 2, 1, {int16_t(-32768), int16_t(32767)}, [](fitsfile* f, int* st) {
+    test::writeFits<int16_t>(p, SHORT_IMG, TSHORT, 2, 1, {int16_t(-32768), int16_t(32767)}, [](fitsfile* f, int* st) {
         double bzero = 32768.0, bscale = 1.0;
         fits_write_key(f, TDOUBLE, "BZERO", &bzero, "unsigned", st);
         fits_write_key(f, TDOUBLE, "BSCALE", &bscale, "", st);
@@ -119,7 +99,7 @@ TEST(Fits, SixteenBitUnsignedViaBzero)
 TEST(Fits, ThirtyTwoBitIntegerWithBscale)
 {
     const std::string p = test::scratchDir("fits32") + "/s.fits";
-    writeFits<int32_t>(p, LONG_IMG, TINT, 2, 2, {-4, 0, 7, 2000000000}, [](fitsfile* f, int* st) {
+    test::writeFits<int32_t>(p, LONG_IMG, TINT, 2, 2, {-4, 0, 7, 2000000000}, [](fitsfile* f, int* st) {
         double bzero = 10.0, bscale = 0.5;
         fits_write_key(f, TDOUBLE, "BSCALE", &bscale, "", st);
         fits_write_key(f, TDOUBLE, "BZERO", &bzero, "", st);
@@ -135,7 +115,7 @@ TEST(Fits, FloatNaNIsBlank)
 {
     const std::string p = test::scratchDir("fitsf") + "/f.fits";
     const float nan = std::numeric_limits<float>::quiet_NaN();
-    writeFits<float>(p, FLOAT_IMG, TFLOAT, 3, 1, {-1.5f, nan, 3.25e7f});
+    test::writeFits<float>(p, FLOAT_IMG, TFLOAT, 3, 1, {-1.5f, nan, 3.25e7f});
     const Band b = readBand(p);
     EXPECT_EQ(b.at(0, 0), -1.5f);
     EXPECT_TRUE(std::isnan(b.at(1, 0)));
@@ -145,7 +125,7 @@ TEST(Fits, FloatNaNIsBlank)
 TEST(Fits, IntegerBlankBecomesNaN)
 {
     const std::string p = test::scratchDir("fitsblank") + "/b.fits";
-    writeFits<int16_t>(p, SHORT_IMG, TSHORT, 2, 2, {5, -999, 6, 7}, [](fitsfile* f, int* st) {
+    test::writeFits<int16_t>(p, SHORT_IMG, TSHORT, 2, 2, {5, -999, 6, 7}, [](fitsfile* f, int* st) {
         int blank = -999;
         fits_write_key(f, TINT, "BLANK", &blank, "undefined", st);
     });
@@ -178,7 +158,7 @@ TEST(Fits, FirstImageHduAfterAnEmptyPrimary)
 TEST(Fits, TruncatedFileIsAnIoErrorNamingIt)
 {
     const std::string p = test::scratchDir("fitsbad") + "/cut.fits";
-    writeFits<float>(p, FLOAT_IMG, TFLOAT, 64, 64, std::vector<float>(64 * 64, 1.0f));
+    test::writeFits<float>(p, FLOAT_IMG, TFLOAT, 64, 64, std::vector<float>(64 * 64, 1.0f));
     std::filesystem::resize_file(p, 3000); // header intact, pixels missing
     try {
         readBand(p);
@@ -194,7 +174,7 @@ namespace {
 double fitsPixelScale(const std::string& name, const std::function<void(fitsfile*, int*)>& keys)
 {
     const std::string p = test::scratchDir("fitswcs") + "/" + name + ".fits";
-    writeFits<float>(p, FLOAT_IMG, TFLOAT, 2, 2, {1, 2, 3, 4}, keys);
+    test::writeFits<float>(p, FLOAT_IMG, TFLOAT, 2, 2, {1, 2, 3, 4}, keys);
     return readBand(p).pixel_scale_arcsec;
 }
 

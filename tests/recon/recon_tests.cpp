@@ -7,6 +7,8 @@
 #include "galaxy/render/raymarch.h"
 #include "galaxy/synth/synth.h"
 #include "galaxy/vdb/volume_io.h"
+#include "recon/test_images.h"
+#include "test_fits.h"
 #include "test_util.h"
 
 #include <OpenImageIO/imageio.h>
@@ -340,4 +342,251 @@ TEST(Recon, IsophoteMomentsHoldThePositionAngleOfALowInclinationDisk)
                 p.deprojection.geometry.pa_deg);
     EXPECT_NEAR(p.deprojection.geometry.pa_deg, 150.0, 3.0);
     EXPECT_NEAR(p.deprojection.geometry.inclination_deg, 30.0, 2.0);
+}
+
+// ---- The reconstruction in 3D (issue 8): scale, thickness, oblique views, the observed view, the galaxy's extent ----
+
+namespace {
+
+// The synthetic observation's true pixel scale: the ortho camera frames the synthetic volume's projected bounds.
+double observationKpcPerPx()
+{
+    SynthOptions so;
+    so.resolution = 128;
+    static const double k = [&] {
+        const SynthResult g = synthesizeGalaxy(so, {.entries = 41, .photons = 20000});
+        CameraSpec cam;
+        cam.width = cam.height = 256;
+        cam.inclination_deg = observation().inclination;
+        cam.roll_deg = -observation().pa;
+        return Camera(cam, activeWorldBounds(g.volume)).orthoWidth() / cam.width;
+    }();
+    return k;
+}
+
+const SynthResult& truthGalaxy()
+{
+    static const SynthResult g = [] {
+        SynthOptions so;
+        so.resolution = 128;
+        return synthesizeGalaxy(so, {.entries = 41, .photons = 20000});
+    }();
+    return g;
+}
+
+// Reconstruction of the synthetic observation in real kpc (its distance and pixel scale given) with the truth's own
+// thickness ratio h_R / h_z = 3.5 / 0.35.
+const ReconResult& scaledRecon()
+{
+    static const ReconResult r = [] {
+        ReconOptions o = syntheticOptions();
+        o.pixel_scale_arcsec = 1.0;
+        o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
+        o.thickness_ratio = SynthOptions{}.disk_scale_kpc / SynthOptions{}.star_height_kpc;
+        return reconstruct(o);
+    }();
+    return r;
+}
+
+// Perspective view from a fixed pose, the same for any volume (the framing does not depend on its bounds).
+ImageRGB viewFrom(const GalaxyVolume& v, double incl_deg)
+{
+    CameraSpec c;
+    c.type = CameraType::Perspective;
+    c.width = 160;
+    c.height = 96;
+    c.fov_deg = 40.0;
+    c.explicit_pose = true;
+    const double a = incl_deg * M_PI / 180.0, d = 45.0;
+    c.position = {0.0, -d * std::sin(a), d * std::cos(a)};
+    c.look_at = {0.0, 0.0, 0.0};
+    c.up_hint = incl_deg > 89.0 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+    return RayMarcher(v).render(Camera(c, activeWorldBounds(v)));
+}
+
+// PSNR of `a` against `ref` after the least-squares gain that best matches their brightness (the reconstruction's
+// units are the input's normalised ones, the truth's its own).
+double gainPsnrG(const ImageRGB& a, const ImageRGB& ref)
+{
+    double num = 0, den = 0;
+    for (size_t q = 0; q < a.rgb.size(); ++q) num += double(a.rgb[q]) * ref.rgb[q], den += double(a.rgb[q]) * a.rgb[q];
+    ImageRGB s = a;
+    for (float& v : s.rgb) v = float(v * (den > 0 ? num / den : 1.0));
+    return psnr(s, ref).y;
+}
+
+} // namespace
+
+TEST(Recon3d, DistanceAndPixelScaleGiveRealKpc)
+{
+    const ReconResult& r = scaledRecon();
+    const auto& s = r.report["scale"];
+    EXPECT_EQ(s["method"].get<std::string>(), "distance");
+    EXPECT_NEAR(r.kpc_per_px, observationKpcPerPx(), 1e-9 * observationKpcPerPx());
+    // The measured disk scale length is the synthetic disk's 3.5 kpc (stars band: its exponential, tapered at the edge).
+    std::printf("scale: %.4f kpc/px, h_R %.2f kpc (truth 3.5), map half-width %.2f kpc\n", r.kpc_per_px,
+                s["disk_scale_length_kpc"].get<double>(), s["map_radius_kpc"].get<double>());
+    EXPECT_NEAR(s["disk_scale_length_kpc"].get<double>(), 3.5, 0.7);
+    EXPECT_NE(r.volume.provenance.at("length_unit_note").find("distance"), std::string::npos);
+}
+
+TEST(Recon3d, WithoutADistanceTheScaleLengthIsAssumed)
+{
+    const ReconResult& r = syntheticRecon();
+    const auto& s = r.report["scale"];
+    EXPECT_EQ(s["method"].get<std::string>(), "scale length");
+    EXPECT_NEAR(s["disk_scale_length_kpc"].get<double>(), 3.0, 1e-9);
+    EXPECT_NEAR(s["kpc_per_px"].get<double>() * s["disk_scale_length_px"].get<double>(), 3.0, 1e-9);
+    EXPECT_NE(r.volume.provenance.at("length_unit_note").find("assumed"), std::string::npos);
+}
+
+TEST(Recon3d, BadDistanceOrPixelScaleIsRefused)
+{
+    for (double bad : {0.0, -3.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+        ReconOptions o = syntheticOptions();
+        o.distance_mpc = bad;
+        try {
+            reconstruct(o);
+            ADD_FAILURE() << "distance " << bad << " accepted";
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find("--distance-mpc"), std::string::npos) << e.what();
+        }
+        o.distance_mpc = 10.0;
+        o.pixel_scale_arcsec = bad;
+        EXPECT_THROW(reconstruct(o), InputError);
+    }
+    // A distance without any pixel scale (an EXR has no WCS) names the missing piece.
+    ReconOptions o = syntheticOptions();
+    o.distance_mpc = 10.0;
+    try {
+        reconstruct(o);
+        ADD_FAILURE() << "distance without a pixel scale accepted";
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("--pixel-scale-arcsec"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Recon3d, FitsWcsGivesThePixelScale)
+{
+    // The synthetic observation's G channel as FITS with CDELT = 1 arcsec: with --distance-mpc the kpc match.
+    const ImageRGB img = readExr(observation().visible);
+    std::vector<float> g(size_t(img.width) * img.height);
+    for (int y = 0; y < img.height; ++y) // FITS row 0 is the bottom
+        for (int x = 0; x < img.width; ++x) g[size_t(img.height - 1 - y) * img.width + x] = img.at(x, y)[1];
+    const std::string path = test::scratchDir("recon_wcs") + "/v.fits";
+    test::writeFits<float>(path, FLOAT_IMG, TFLOAT, img.width, img.height, g, [](fitsfile* f, int* st) {
+        double c1 = -1.0 / 3600.0, c2 = 1.0 / 3600.0;
+        fits_write_key(f, TDOUBLE, "CDELT1", &c1, nullptr, st);
+        fits_write_key(f, TDOUBLE, "CDELT2", &c2, nullptr, st);
+    });
+    ReconOptions o = syntheticOptions();
+    o.visible = path;
+    o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
+    const ReconResult r = reconstruct(o);
+    EXPECT_NEAR(r.kpc_per_px, observationKpcPerPx(), 1e-9 * observationKpcPerPx());
+    EXPECT_NE(r.report["scale"]["pixel_scale_source"].get<std::string>().find("WCS"), std::string::npos);
+}
+
+TEST(Recon3d, ThicknessFollowsTheDiskWithin20Percent)
+{
+    // A clean exponential disk, h_R = 3 kpc and h_z = 0.3 kpc, dust-free, tapered to 0 at 5.5 h_R, seen at 50 degrees;
+    // reconstructed with its distance known and the thickness ratio 10. Light-weighted z_rms / r_rms of the star
+    // light, reconstruction against the truth (both measured on their grids the same way).
+    const double hR = 3.0, hz = 0.3, l = 0.125;
+    const int n = 256, nz = 48;
+    const openvdb::CoordBBox box(openvdb::Coord(-n / 2, -n / 2, -nz / 2), openvdb::Coord(n / 2 - 1, n / 2 - 1, nz / 2 - 1));
+    DenseGrid kappa(box, 0.0f), light(box, 0.0f);
+    for (int x = box.min().x(); x <= box.max().x(); ++x)
+        for (int y = box.min().y(); y <= box.max().y(); ++y)
+            for (int z = box.min().z(); z <= box.max().z(); ++z) {
+                const double r = std::hypot((x + 0.5) * l, (y + 0.5) * l), u = std::clamp((r - 4.5 * hR) / hR, 0.0, 1.0);
+                const double taper = 1.0 - u * u * (3.0 - 2.0 * u);
+                light.setValue(openvdb::Coord(x, y, z), float(std::exp(-r / hR - std::abs((z + 0.5) * l) / hz) * taper));
+            }
+    GalaxyVolume truth = volumeFromDense(kappa, light, l, 1e-5);
+    truth.model = test::fastModel();
+    truth.model.direct_emission = 1.0;
+    CameraSpec cam;
+    cam.width = cam.height = 256;
+    cam.inclination_deg = 50.0;
+    cam.roll_deg = -20.0;
+    const Camera camera(cam, activeWorldBounds(truth));
+    const std::string path = test::scratchDir("recon_thickness") + "/v.exr";
+    writeExr(path, RayMarcher(truth).render(camera), false);
+    ReconOptions o;
+    o.visible = path;
+    o.quality = Quality::Draft;
+    o.table = {.entries = 41, .photons = 20000};
+    o.pixel_scale_arcsec = 1.0;
+    o.distance_mpc = camera.orthoWidth() / cam.width * 206264.806247 / 1e3;
+    o.thickness_ratio = hR / hz;
+    const ReconResult r = reconstruct(o);
+    const double want = lightThicknessRatio(truth), got = lightThicknessRatio(r.volume);
+    std::printf("thickness z_rms / r_rms: truth %.4f, reconstruction %.4f (h_R measured %.2f kpc)\n", want, got,
+                r.report["scale"]["disk_scale_length_kpc"].get<double>());
+    EXPECT_NEAR(got, want, 0.2 * want);
+    EXPECT_NEAR(r.report["scale"]["disk_scale_length_kpc"].get<double>(), hR, 0.15 * hR);
+}
+
+TEST(Recon3d, ObliqueViewsMatchTheTruth)
+{
+    // The views the photograph never saw: 75 degrees and edge-on, truth and reconstruction through the same camera.
+    for (double incl : {75.0, 90.0}) {
+        const ImageRGB t = viewFrom(truthGalaxy().volume, incl), r = viewFrom(scaledRecon().volume, incl);
+        const double p = gainPsnrG(r, t);
+        std::printf("oblique %.0f deg: PSNR (G, gain-matched) %.2f dB\n", incl, p);
+        EXPECT_GT(p, 22.0) << incl;
+    }
+}
+
+TEST(Recon3d, ObservedViewReproducesTheInput)
+{
+    const ReconResult& r = syntheticRecon();
+    EXPECT_EQ(r.observed.width, r.visible_input.width);
+    EXPECT_EQ(r.observed.height, r.visible_input.height);
+    const auto& po = r.report["fit"]["observed_psnr_db"];
+    std::printf("observed view PSNR %.2f %.2f %.2f dB\n", po[0].get<double>(), po[1].get<double>(), po[2].get<double>());
+    for (int c = 0; c < 3; ++c) EXPECT_GT(po[c].get<double>(), 30.0);
+    // The reported number is the observed render's against its target.
+    EXPECT_NEAR(psnr(r.observed, r.observed_target).y, po[1].get<double>(), 1e-9);
+}
+
+TEST(Recon3d, NoActiveColumnOutsideTheGalaxy)
+{
+    // A spiral with a companion: no voxel beyond the map radius, none above the companion.
+    test::SpiralSpec sp;
+    sp.inclination_deg = 40.0;
+    sp.pa_deg = 60.0;
+    Band b = test::spiralImage(sp);
+    const double a = sp.pa_deg * M_PI / 180.0, d = 5.2 * sp.h;
+    const double compX = sp.cx + d * std::cos(a + 0.4), compY = sp.cy - d * std::sin(a + 0.4);
+    test::addCompanion(b, compX, compY, 0.6, 6.0);
+    test::addSkyAndNoise(b, 0.05, 0.002, 3);
+    ImageRGB img(b.width, b.height);
+    for (size_t q = 0; q < b.pixelCount(); ++q) img.rgb[3 * q] = img.rgb[3 * q + 1] = img.rgb[3 * q + 2] = b.data[q];
+    const std::string path = test::scratchDir("recon_extent") + "/v.exr";
+    writeExr(path, img, false);
+    ReconOptions o;
+    o.visible = path;
+    o.quality = Quality::Draft;
+    o.table = {.entries = 41, .photons = 20000};
+    const ReconResult r = reconstruct(o);
+    const double R = r.report["scale"]["map_radius_kpc"].get<double>(), l = r.volume.voxelSize();
+    // The companion's centre on the disk plane (observed.h's frame, inverted).
+    const Geometry& g = r.visible.deprojection.geometry;
+    const double pa = g.pa_deg * M_PI / 180.0, ci = std::cos(g.inclination_deg * M_PI / 180.0);
+    const double dx = compX - g.cx, dy = g.cy - compY;
+    const glm::dvec2 comp((dx * std::cos(pa) + dy * std::sin(pa)) * r.kpc_per_px, (-dx * std::sin(pa) + dy * std::cos(pa)) * r.kpc_per_px / ci);
+    size_t beyond = 0, onCompanion = 0;
+    for (auto grid : {r.volume.density, r.volume.illumination})
+        for (auto it = grid->cbeginValueOn(); it; ++it) {
+            const openvdb::Vec3d p = grid->transform().indexToWorld(it.getCoord());
+            const double rho = std::hypot(p.x(), p.y());
+            beyond += rho > R + 2 * l;
+            onCompanion += std::hypot(p.x() - comp.x, p.y() - comp.y) < 2.0 * 6.0 * r.kpc_per_px;
+        }
+    std::printf("map radius %.2f kpc, companion at (%.2f, %.2f) kpc: %zu voxels beyond, %zu on it\n", R, comp.x, comp.y, beyond, onCompanion);
+    EXPECT_GE(r.report["deprojection"]["companions_masked"].get<int>(), 1);
+    EXPECT_EQ(beyond, 0u);
+    EXPECT_EQ(onCompanion, 0u);
 }

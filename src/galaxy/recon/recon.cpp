@@ -57,6 +57,19 @@ glm::dvec3 psnr(const ImageRGB& a, const ImageRGB& ref)
     return out;
 }
 
+double lightThicknessRatio(const GalaxyVolume& vol)
+{
+    double s = 0, z2 = 0, r2 = 0;
+    const openvdb::math::Transform& xf = vol.illumination->transform();
+    for (auto it = vol.illumination->cbeginValueOn(); it; ++it) {
+        const openvdb::Vec3d p = xf.indexToWorld(it.getCoord());
+        const double w = *it;
+        s += w, z2 += w * p.z() * p.z(), r2 += w * (p.x() * p.x() + p.y() * p.y());
+    }
+    return s > 0 && r2 > 0 ? std::sqrt(z2 / r2) : 0.0;
+}
+
+
 namespace {
 
 // Quality presets: map resolution, levels floor, stopping tolerance, sweeps per level.
@@ -371,7 +384,7 @@ Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M)
     } else {
         sc.kpc_per_px = opt.scale_length_kpc / sc.h_R_px;
         sc.method = "scale length";
-        std::snprintf(buf, sizeof buf, "kpc scaled from the %s disk scale length taken to be %.4g kpc (the distance is unknown)",
+        std::snprintf(buf, sizeof buf, "kpc scaled from the %s disk scale length, assumed to be %.4g kpc (the distance is unknown)",
                       sc.h_R_measured ? "measured" : "(unmeasurable; map half-width / 4)", opt.scale_length_kpc);
     }
     sc.note = buf;
@@ -572,20 +585,6 @@ nlohmann::json channels(const glm::dvec3& v, bool mono)
     return mono ? nlohmann::json{nullptr, v.y, nullptr} : nlohmann::json{v.x, v.y, v.z};
 }
 
-// Light-weighted thickness of the star light: z_rms / r_rms over the illumination grid (an exponential disk with
-// h_R / h_z = 7.3 gives sqrt(2) h_z / (sqrt(6) h_R) = 0.079).
-double thicknessRatio(const GalaxyVolume& vol)
-{
-    double s = 0, z2 = 0, r2 = 0;
-    const openvdb::math::Transform& xf = vol.illumination->transform();
-    for (auto it = vol.illumination->cbeginValueOn(); it; ++it) {
-        const openvdb::Vec3d p = xf.indexToWorld(it.getCoord());
-        const double w = *it;
-        s += w, z2 += w * p.z() * p.z(), r2 += w * (p.x() * p.x() + p.y() * p.y());
-    }
-    return s > 0 && r2 > 0 ? std::sqrt(z2 / r2) : 0.0;
-}
-
 } // namespace
 
 ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress)
@@ -746,7 +745,7 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
                        {"visible_scale", M.visScale},
                        {"brightness_cos_i", M.brightness},
                        {"dust_max", *std::max_element(total.D.begin(), total.D.end())}};
-    j["shape_check"] = {{"light_weighted_z_rms_over_r_rms", thicknessRatio(R.volume)},
+    j["shape_check"] = {{"light_weighted_z_rms_over_r_rms", lightThicknessRatio(R.volume)},
                         {"exponential_disk_expectation", 1.0 / (std::sqrt(3.0) * opt.thickness_ratio)}};
     j["active_voxels"] = {{"density", R.volume.density->activeVoxelCount()},
                           {"illumination", R.volume.illumination->activeVoxelCount()},

@@ -108,4 +108,9 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
 /// finite pixel (the unused channels of a single-band fit).
 glm::dvec3 psnr(const ImageRGB& a, const ImageRGB& ref);
 
+/// Light-weighted thickness of a volume's star light: z_rms / r_rms over the illumination grid's active voxels about
+/// the origin (an exponential disk of scale length h_R and height h_z gives sqrt(2) h_z / (sqrt(6) h_R) =
+/// h_z / (sqrt(3) h_R): 0.079 for h_R / h_z = 7.3).
+double lightThicknessRatio(const GalaxyVolume& vol);
+
 } // namespace galaxy
