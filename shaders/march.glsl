@@ -26,6 +26,8 @@ uniform float u_step;        // voxels
 uniform float u_t_min;
 uniform uint u_density_addr; // byte offsets of the grids in the storage buffer
 uniform uint u_illum_addr;
+uniform uint u_color_addr;   // the star-colour map (Vec3f), when u_has_color is 1
+uniform int u_has_color;
 
 layout(location = 0) out vec4 o_color;
 
@@ -99,6 +101,29 @@ float gx_trilinear(inout pnanovdb_readaccessor_t acc, vec3 p)
     return mix(a, b, w.x);
 }
 
+vec3 gx_read3(inout pnanovdb_readaccessor_t acc, ivec3 ijk)
+{
+    pnanovdb_buf_t buf = pnanovdb_buf_t(0u);
+    pnanovdb_address_t a = pnanovdb_readaccessor_get_value_address(PNANOVDB_GRID_TYPE_VEC3F, buf, acc, ijk);
+    return vec3(pnanovdb_read_float(buf, a), pnanovdb_read_float(buf, pnanovdb_address_offset(a, 4u)),
+                pnanovdb_read_float(buf, pnanovdb_address_offset(a, 8u)));
+}
+
+// The star-colour map, trilinear as openvdb::tools::BoxSampler (its background is (1, 1, 1)).
+vec3 gx_trilinear3(inout pnanovdb_readaccessor_t acc, vec3 p)
+{
+    vec3 f = floor(p);
+    ivec3 i = ivec3(f);
+    vec3 w = p - f;
+    vec3 v000 = gx_read3(acc, i), v001 = gx_read3(acc, i + ivec3(0, 0, 1));
+    vec3 v010 = gx_read3(acc, i + ivec3(0, 1, 0)), v011 = gx_read3(acc, i + ivec3(0, 1, 1));
+    vec3 v100 = gx_read3(acc, i + ivec3(1, 0, 0)), v101 = gx_read3(acc, i + ivec3(1, 0, 1));
+    vec3 v110 = gx_read3(acc, i + ivec3(1, 1, 0)), v111 = gx_read3(acc, i + ivec3(1, 1, 1));
+    vec3 a = mix(mix(v000, v001, w.z), mix(v010, v011, w.z), w.y);
+    vec3 b = mix(mix(v100, v101, w.z), mix(v110, v111, w.z), w.y);
+    return mix(a, b, w.x);
+}
+
 pnanovdb_readaccessor_t gx_accessor(uint addr)
 {
     pnanovdb_buf_t buf = pnanovdb_buf_t(0u);
@@ -127,6 +152,7 @@ void main()
         pnanovdb_buf_t buf = pnanovdb_buf_t(0u);
         pnanovdb_readaccessor_t accD = gx_accessor(u_density_addr);
         pnanovdb_readaccessor_t accI = gx_accessor(u_illum_addr);
+        pnanovdb_readaccessor_t accC = gx_accessor(u_has_color != 0 ? u_color_addr : u_illum_addr);
         float ds = u_step * gx_model.voxel.x;
         int k = 0;
         for (int guard = 0; guard < 1000000; ++guard) {
@@ -149,7 +175,8 @@ void main()
             }
             float kappa = gx_trilinear(accD, p);
             float Lill = gx_trilinear(accI, p);
-            gx_march_sample(kappa, Lill, ds, gx_model, T, L);
+            if (u_has_color != 0) gx_march_sample_tinted(kappa, Lill, gx_trilinear3(accC, p), ds, gx_model, T, L);
+            else gx_march_sample(kappa, Lill, ds, gx_model, T, L);
             if (gx_max_transmittance(T) < u_t_min) break;
             k += 1;
         }

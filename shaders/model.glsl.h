@@ -82,8 +82,20 @@ GX_FN vec3 gx_kappa(float kappa_V, GX_IN(GxModel) m)
     return vec3(m.ratio_albedo.x, m.ratio_albedo.y, m.ratio_albedo.z) * kappa_V;
 }
 
-/// j_c = s_c * L_ill * (P(sigma_c * l) + epsilon) / l: scattered plus direct star light per unit
-/// length (MODEL.md §4, paper eq. 1).
+/// j_c = s_c * c_c * L_ill * (P(sigma_c * l) + epsilon) / l with the star-colour map c (MODEL.md §2, §4; 1
+/// where the volume has none): scattered plus direct star light per unit length (paper eq. 1).
+GX_FN vec3 gx_source_tinted(GX_PTABLE_PARAM float kappa_V, float L_ill, vec3 tint, GX_IN(GxModel) m)
+{
+    float l = m.voxel.x;
+    vec3 pi_sct = gx_kappa(kappa_V, m) * (m.ratio_albedo.w * l); // scattering depth of a voxel
+    vec3 P = vec3(gx_p_lookup(GX_PTABLE_PASS pi_sct.x, m), gx_p_lookup(GX_PTABLE_PASS pi_sct.y, m),
+                  gx_p_lookup(GX_PTABLE_PASS pi_sct.z, m));
+    vec3 s = vec3(m.star_eps.x, m.star_eps.y, m.star_eps.z) * tint;
+    return s * (L_ill / l) * (P + vec3(m.star_eps.w));
+}
+
+/// The same without a star-colour map (c = 1), kept separate so that single-colour volumes render bit for bit
+/// as before the map existed.
 GX_FN vec3 gx_source(GX_PTABLE_PARAM float kappa_V, float L_ill, GX_IN(GxModel) m)
 {
     float l = m.voxel.x;
@@ -108,6 +120,13 @@ GX_FN void gx_march_sample(GX_PTABLE_PARAM float kappa_V, float L_ill, float ds,
                            GX_INOUT(vec3) T, GX_INOUT(vec3) L)
 {
     gx_integrate_segment(gx_kappa(kappa_V, m), gx_source(GX_PTABLE_PASS kappa_V, L_ill, m), ds, T, L);
+}
+
+/// One sample of a volume with a star-colour map: `tint` is c at the step's midpoint.
+GX_FN void gx_march_sample_tinted(GX_PTABLE_PARAM float kappa_V, float L_ill, vec3 tint, float ds, GX_IN(GxModel) m,
+                                  GX_INOUT(vec3) T, GX_INOUT(vec3) L)
+{
+    gx_integrate_segment(gx_kappa(kappa_V, m), gx_source_tinted(GX_PTABLE_PASS kappa_V, L_ill, tint, m), ds, T, L);
 }
 
 /// max_c T_c, compared against t_min for early ray termination.

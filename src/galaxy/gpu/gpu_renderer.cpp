@@ -131,6 +131,8 @@ void GpuRenderer::draw(const Camera& cam, int w, int h, float scale)
     glUniform1f(glGetUniformLocation(p, "u_t_min"), float(im.settings.t_min));
     glUniform1ui(glGetUniformLocation(p, "u_density_addr"), im.nano.density_offset);
     glUniform1ui(glGetUniformLocation(p, "u_illum_addr"), im.nano.illumination_offset);
+    glUniform1ui(glGetUniformLocation(p, "u_color_addr"), im.nano.star_color_offset);
+    glUniform1i(glGetUniformLocation(p, "u_has_color"), im.nano.has_star_color ? 1 : 0);
     glBindVertexArray(im.vao);
     glDrawArrays(GL_TRIANGLES, 0, 3);
     checkGl("ray marching");

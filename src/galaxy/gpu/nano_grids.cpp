@@ -23,13 +23,20 @@ NanoBuffer buildNanoBuffer(const GalaxyVolume& vol)
     dens->tree().topologyUnion(mask->tree());
     auto dHandle = nanovdb::openToNanoVDB(*dens);
     auto iHandle = nanovdb::openToNanoVDB(*vol.illumination);
-    const size_t dSize = (dHandle.size() + 31) / 32 * 32, iSize = (iHandle.size() + 31) / 32 * 32;
-    if (dSize + iSize > 0xffffffffull) throw InputError("the grids need more than 4 GiB on the GPU");
-    out.words.assign((dSize + iSize) / 4, 0u);
-    std::memcpy(out.words.data(), dHandle.data(), dHandle.size());
-    std::memcpy(reinterpret_cast<char*>(out.words.data()) + dSize, iHandle.data(), iHandle.size());
+    nanovdb::GridHandle<nanovdb::HostBuffer> cHandle;
+    if (vol.star_color_map) cHandle = nanovdb::openToNanoVDB(*vol.star_color_map);
+    const auto aligned = [](size_t n) { return (n + 31) / 32 * 32; };
+    const size_t dSize = aligned(dHandle.size()), iSize = aligned(iHandle.size()), cSize = aligned(cHandle.size());
+    if (dSize + iSize + cSize > 0xffffffffull) throw InputError("the grids need more than 4 GiB on the GPU");
+    out.words.assign((dSize + iSize + cSize) / 4, 0u);
+    char* base = reinterpret_cast<char*>(out.words.data());
+    std::memcpy(base, dHandle.data(), dHandle.size());
+    std::memcpy(base + dSize, iHandle.data(), iHandle.size());
+    if (cSize) std::memcpy(base + dSize + iSize, cHandle.data(), cHandle.size());
     out.density_offset = 0;
     out.illumination_offset = std::uint32_t(dSize);
+    out.star_color_offset = std::uint32_t(dSize + iSize);
+    out.has_star_color = cSize > 0;
     return out;
 }
 

@@ -9,15 +9,17 @@
 namespace galaxy {
 
 struct NanoBuffer {
-    std::vector<std::uint32_t> words; ///< both grids, each 32-byte aligned
+    std::vector<std::uint32_t> words; ///< the grids, each 32-byte aligned
     std::uint32_t density_offset = 0; ///< byte offsets of the grids in `words`
     std::uint32_t illumination_offset = 0;
+    std::uint32_t star_color_offset = 0; ///< the star-colour map (Vec3f), when has_star_color
+    bool has_star_color = false;
     openvdb::CoordBBox march_box;     ///< marchBounds() of the march mask
     bool empty = true;                ///< nothing active: every ray is black
 };
 
 /// Converts density (with its topology widened to the march mask, so that the tree itself tells the
-/// shader where samples are zero) and illumination to NanoVDB.
+/// shader where samples are zero), illumination and the star-colour map (if any) to NanoVDB.
 NanoBuffer buildNanoBuffer(const GalaxyVolume& vol);
 
 } // namespace galaxy

@@ -3,6 +3,7 @@
 
 #include "galaxy/core/error.h"
 #include "galaxy/render/camera.h"
+#include "galaxy/recon/filters.h"
 #include "galaxy/recon/observed.h"
 #include "galaxy/render/raymarch.h"
 
@@ -519,6 +520,66 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     return R;
 }
 
+// ---- Stage: the star-colour map -------------------------------------------------------------------------
+
+// Colour where it is (issue 8 item 5). Face-on, each pixel sees one column and the radiance is linear in the star
+// colour, so a per-texel colour multiplier m_c scales that texel's render exactly. m is the weighted least-squares
+// multiplier of the render toward the image, smoothed at the scale of the arms (a tent of half-width smooth), pulled
+// toward 1 where the signal is low (regularisation lambda relative to the disk's typical weight), and made
+// luminance-neutral (Rec.709 weights), so that it carries colour only and leaves brightness to S and D.
+struct ColourMap {
+    std::vector<float> m;      ///< 3 n^2, empty when not worth writing
+    double max_deviation = 0;  ///< max_c,t |m - 1|
+    double psnr_g_single = 0;  ///< face-on PSNR (G) with one star colour, for comparison
+};
+
+ColourMap estimateColourMap(const Maps& M, const Fitted& fit, const ModelParams& model0, double t_min)
+{
+    ColourMap out;
+    if (M.mono) return out;
+    const int n = M.n;
+    const size_t nn = size_t(n) * n;
+    const std::vector<float> pred = renderColumns(fit.colsFull, fit.total.D, fit.total.colours, model0, float(t_min));
+    const int r = std::max(2, n / 128);
+    std::vector<std::vector<float>> N(3, std::vector<float>(nn)), Q(3, std::vector<float>(nn));
+    for (size_t t = 0; t < nn; ++t)
+        for (int c = 0; c < 3; ++c) {
+            const float o = M.obs[3 * t + c], p = pred[3 * t + c];
+            const bool ok = std::isfinite(o) && std::isfinite(p);
+            N[size_t(c)][t] = ok ? o * p : 0.0f;
+            Q[size_t(c)][t] = ok ? p * p : 0.0f;
+        }
+    std::vector<float> m(3 * nn, 1.0f);
+    for (int c = 0; c < 3; ++c) {
+        const std::vector<float> Ns = boxBlur(boxBlur(N[size_t(c)], n, n, r), n, n, r), Qs = boxBlur(boxBlur(Q[size_t(c)], n, n, r), n, n, r);
+        const double ref = std::max(1e-30, 0.05 * percentile(Qs, 0.9)); // lambda * the disk's typical weight
+        for (size_t t = 0; t < nn; ++t) m[3 * t + c] = float((Ns[t] + ref) / (Qs[t] + ref));
+    }
+    for (size_t t = 0; t < nn; ++t) {
+        const double lum = 0.2126 * m[3 * t] + 0.7152 * m[3 * t + 1] + 0.0722 * m[3 * t + 2];
+        for (int c = 0; c < 3; ++c) {
+            m[3 * t + c] = float(std::clamp(m[3 * t + c] / std::max(lum, 1e-6), 0.2, 5.0));
+            out.max_deviation = std::max(out.max_deviation, std::abs(double(m[3 * t + c]) - 1.0));
+        }
+    }
+    out.psnr_g_single = psnr(toImage(pred, n), toImage(M.obs, n)).y;
+    if (out.max_deviation > 0.02) out.m = std::move(m); // one colour fits within 2%: no map
+    return out;
+}
+
+// The map on the volume's voxels: each voxel takes its column's (texel (i, j) is index x = i - n/2, y = n/2 - 1 - j).
+void attachColourMap(GalaxyVolume& vol, const ColourMap& cm, int n)
+{
+    if (cm.m.empty()) return;
+    const double l = vol.voxelSize();
+    setStarColorMap(vol, [&](const openvdb::Vec3d& p) {
+        const int i = std::clamp(int(std::lround(p.x() / l - 0.5)) + n / 2, 0, n - 1);
+        const int j = std::clamp(n / 2 - 1 - int(std::lround(p.y() / l - 0.5)), 0, n - 1);
+        const float* c = &cm.m[3 * (size_t(j) * n + i)];
+        return openvdb::Vec3s(c[0], c[1], c[2]);
+    });
+}
+
 // ---- Stage: checks with the reference ray-marcher -------------------------------------------------------
 
 // The visible input as the observed view is compared with it: sky-subtracted, stars removed, normalised; NaN
@@ -633,6 +694,8 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     model.star_color = colours.star_color;
     model.direct_emission = colours.direct_emission;
     R.volume = buildVolume(fit.full, fit.colsFull, so, model);
+    const ColourMap cmap = opt.colour_map ? estimateColourMap(M, fit, model0, opt.t_min) : ColourMap{};
+    attachColourMap(R.volume, cmap, n);
     stages["volume"] = since(ts);
 
     ts = Clock::now();
@@ -745,6 +808,10 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
                        {"visible_scale", M.visScale},
                        {"brightness_cos_i", M.brightness},
                        {"dust_max", *std::max_element(total.D.begin(), total.D.end())}};
+    j["star_color_map"] = {{"written", !cmap.m.empty()},
+                           {"max_deviation", cmap.max_deviation},
+                           {"face_on_psnr_db_g_single_colour", cmap.m.empty() ? nlohmann::json(nullptr) : nlohmann::json(cmap.psnr_g_single)},
+                           {"meaning", "per-texel multiplier of star_color (luminance-neutral), grid 'star_color_map'"}};
     j["shape_check"] = {{"light_weighted_z_rms_over_r_rms", lightThicknessRatio(R.volume)},
                         {"exponential_disk_expectation", 1.0 / (std::sqrt(3.0) * opt.thickness_ratio)}};
     j["active_voxels"] = {{"density", R.volume.density->activeVoxelCount()},

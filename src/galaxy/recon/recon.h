@@ -62,6 +62,7 @@ struct ReconOptions {
     double thickness_ratio = 7.3;        ///< h_R / h_z of the stellar disk (mean of edge-on spirals, Kregel et al. 2002)
     double dust_to_star_height = 0.5;    ///< the dust's scale height over the stars' (MODEL.md §8)
     double d_max = 5.0;                  ///< bound of a texel's face-on V optical depth in the fit (0: none)
+    bool colour_map = true;              ///< fit a star-colour map (grid star_color_map) instead of one star colour
     double albedo = 0.6;
     PTableOptions table;
     bool dense = false;                  ///< the paper-faithful dense Powell, one level (meant for map_res <= 32)

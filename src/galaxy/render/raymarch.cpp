@@ -23,6 +23,7 @@ using MaskIntersector = openvdb::tools::VolumeRayIntersector<openvdb::BoolGrid, 
 
 struct RayMarcher::Impl {
     openvdb::FloatGrid::ConstPtr density, illumination;
+    openvdb::Vec3SGrid::ConstPtr tint; // the star-colour map, or null
     openvdb::math::Transform::ConstPtr xform;
     double l = 1.0; // voxel size, world units
     MarchSettings settings;
@@ -39,11 +40,13 @@ struct RayMarcher::Impl {
     struct Tracer {
         const Impl& im;
         openvdb::FloatGrid::ConstAccessor dAcc, iAcc;
+        std::unique_ptr<openvdb::Vec3SGrid::ConstAccessor> cAcc;
         std::unique_ptr<MaskIntersector> inter;
         std::uint64_t rays = 0, samples = 0, early = 0;
 
         explicit Tracer(const Impl& impl)
             : im(impl), dAcc(impl.density->getConstAccessor()), iAcc(impl.illumination->getConstAccessor()),
+              cAcc(impl.tint ? std::make_unique<openvdb::Vec3SGrid::ConstAccessor>(impl.tint->getConstAccessor()) : nullptr),
               inter(impl.master ? std::make_unique<MaskIntersector>(*impl.master) : nullptr) {}
         ~Tracer()
         {
@@ -58,7 +61,12 @@ struct RayMarcher::Impl {
             const openvdb::Vec3d p = ray(tm);
             const float kappa = openvdb::tools::BoxSampler::sample(dAcc, p);
             const float Lill = openvdb::tools::BoxSampler::sample(iAcc, p);
-            gx::gx_march_sample(im.ptable(), kappa, Lill, float(h * im.l), im.model, T, L);
+            if (cAcc) {
+                const openvdb::Vec3s c = openvdb::tools::BoxSampler::sample(*cAcc, p);
+                gx::gx_march_sample_tinted(im.ptable(), kappa, Lill, gx::vec3(c.x(), c.y(), c.z()), float(h * im.l), im.model, T, L);
+            } else {
+                gx::gx_march_sample(im.ptable(), kappa, Lill, float(h * im.l), im.model, T, L);
+            }
             ++samples;
             return gx::gx_max_transmittance(T) >= float(im.settings.t_min);
         }
@@ -137,6 +145,7 @@ RayMarcher::RayMarcher(const GalaxyVolume& vol, const MarchSettings& settings) :
     Impl& im = *mImpl;
     im.density = vol.density;
     im.illumination = vol.illumination;
+    im.tint = vol.star_color_map;
     im.xform = vol.density->transformPtr();
     if (!im.xform->hasUniformScale()) throw InputError("the grids need cubic voxels");
     im.l = vol.voxelSize();
@@ -233,9 +242,17 @@ openvdb::Vec3SGrid::Ptr bakeEmission(const GalaxyVolume& vol)
     leaves.foreach([&](openvdb::Vec3STree::LeafNodeType& leaf, size_t) {
         auto dAcc = vol.density->getConstAccessor();
         auto iAcc = vol.illumination->getConstAccessor();
+        std::unique_ptr<openvdb::Vec3SGrid::ConstAccessor> cAcc;
+        if (vol.star_color_map) cAcc = std::make_unique<openvdb::Vec3SGrid::ConstAccessor>(vol.star_color_map->getConstAccessor());
         for (auto it = leaf.beginValueOn(); it; ++it) {
             const openvdb::Coord ijk = it.getCoord();
-            const gx::vec3 j = gx::gx_source(ptable, dAcc.getValue(ijk), iAcc.getValue(ijk), model);
+            gx::vec3 j;
+            if (cAcc) {
+                const openvdb::Vec3s c = cAcc->getValue(ijk);
+                j = gx::gx_source_tinted(ptable, dAcc.getValue(ijk), iAcc.getValue(ijk), gx::vec3(c.x(), c.y(), c.z()), model);
+            } else {
+                j = gx::gx_source(ptable, dAcc.getValue(ijk), iAcc.getValue(ijk), model);
+            }
             it.setValue(openvdb::Vec3s(j.x, j.y, j.z));
         }
     });

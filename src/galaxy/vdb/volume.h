@@ -7,6 +7,7 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Dense.h>
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -20,6 +21,9 @@ struct GalaxyVolume {
     openvdb::FloatGrid::Ptr density;      ///< kappa_V per world unit (kpc^-1), >= 0
     openvdb::FloatGrid::Ptr illumination; ///< L_ill, linear, >= 0
     openvdb::Vec3SGrid::Ptr emission;     ///< optional: j_c baked per channel
+    /// optional: the star-colour map c(x), a per-voxel multiplier of star_color (MODEL.md §2); background (1, 1, 1),
+    /// so that it is neutral wherever it is not stored. Null: one star colour for the whole galaxy.
+    openvdb::Vec3SGrid::Ptr star_color_map;
     ModelParams model;
     std::string length_unit = "kpc";
     std::map<std::string, std::string> provenance; ///< written as string metadata "provenance_<key>"
@@ -40,6 +44,10 @@ using DenseGrid = openvdb::tools::Dense<float, openvdb::tools::LayoutZYX>;
 /// inactive (MODEL.md §2, only voxels that can contribute are stored; the blocks are modified), the
 /// trees are pruned and inactive values are 0. The model is left at its defaults.
 GalaxyVolume volumeFromDense(DenseGrid& kappa, DenseGrid& light, double voxel_size, double active_fraction);
+
+/// A star-colour map (MODEL.md §2) on the topology of vol.illumination: c(x) = colour(world x), background (1, 1, 1).
+/// `colour` must return finite components >= 0. Replaces vol.star_color_map.
+void setStarColorMap(GalaxyVolume& vol, const std::function<openvdb::Vec3s(const openvdb::Vec3d&)>& colour);
 
 /// World-space axis-aligned bounds (MODEL.md §9 uses the faces of the active voxels).
 struct Bounds {

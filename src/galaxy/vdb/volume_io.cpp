@@ -43,6 +43,9 @@ void zeroInactiveValues(GalaxyVolume& vol)
     if (vol.density) zeroInactive(*vol.density);
     if (vol.illumination) zeroInactive(*vol.illumination);
     if (vol.emission) zeroInactive(*vol.emission);
+    // The star-colour map is neutral (1) wherever it is not stored.
+    if (vol.star_color_map)
+        for (auto it = vol.star_color_map->tree().beginValueOff(); it; ++it) it.setValue(openvdb::Vec3s(1.0f));
 }
 
 GalaxyVolume volumeFromDense(DenseGrid& kappa, DenseGrid& light, double voxel_size, double active_fraction)
@@ -71,6 +74,20 @@ GalaxyVolume volumeFromDense(DenseGrid& kappa, DenseGrid& light, double voxel_si
     vol.illumination->setName("illumination");
     zeroInactiveValues(vol);
     return vol;
+}
+
+void setStarColorMap(GalaxyVolume& vol, const std::function<openvdb::Vec3s(const openvdb::Vec3d&)>& colour)
+{
+    initVdb();
+    auto grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(1.0f));
+    grid->setTransform(vol.illumination->transform().copy());
+    grid->setName("star_color_map");
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    grid->tree().topologyUnion(vol.illumination->tree());
+    grid->tree().voxelizeActiveTiles();
+    const openvdb::math::Transform& xf = grid->transform();
+    for (auto it = grid->beginValueOn(); it; ++it) it.setValue(colour(xf.indexToWorld(it.getCoord())));
+    vol.star_color_map = grid;
 }
 
 Bounds activeWorldBounds(const GalaxyVolume& vol)
@@ -233,10 +250,15 @@ void checkTransform(const std::string& path, const openvdb::GridBase& g)
 }
 
 template<typename GridT>
-void checkValues(const std::string& path, const GridT& g)
+void checkValues(const std::string& path, const GridT& g, bool unitBackground = false)
 {
     const auto bg = g.background();
-    if (!openvdb::math::isZero(bg)) throw IoError(path, "grid '" + g.getName() + "' has a non-zero background");
+    if (unitBackground) {
+        if (!openvdb::math::isExactlyEqual(bg, typename GridT::ValueType(1)))
+            throw IoError(path, "grid '" + g.getName() + "' must have the background (1, 1, 1) (a neutral star colour)");
+    } else if (!openvdb::math::isZero(bg)) {
+        throw IoError(path, "grid '" + g.getName() + "' has a non-zero background");
+    }
     for (auto it = g.cbeginValueOn(); it; ++it) {
         const auto v = *it;
         bool bad = false;
@@ -271,6 +293,10 @@ void writeVolume(const std::string& path, const GalaxyVolume& vol, const WriteOp
         checkTransform(path, *vol.emission);
         checkValues(path, *vol.emission);
     }
+    if (vol.star_color_map) {
+        checkTransform(path, *vol.star_color_map);
+        checkValues(path, *vol.star_color_map, true);
+    }
 
     openvdb::GridPtrVec grids;
     auto prepare = [&](openvdb::GridBase::Ptr g, const char* name) {
@@ -283,6 +309,7 @@ void writeVolume(const std::string& path, const GalaxyVolume& vol, const WriteOp
     prepare(vol.density->copyGrid(), "density");
     prepare(vol.illumination->copyGrid(), "illumination");
     if (vol.emission) prepare(vol.emission->copyGrid(), "emission");
+    if (vol.star_color_map) prepare(vol.star_color_map->copyGrid(), "star_color_map");
 
     openvdb::MetaMap meta;
     const ModelParams& m = vol.model;
@@ -322,7 +349,7 @@ namespace {
 
 template<typename GridT>
 typename GridT::Ptr requireGrid(const std::string& path, const openvdb::GridPtrVec& grids,
-                                 const std::string& name, bool optional)
+                                 const std::string& name, bool optional, bool unitBackground = false)
 {
     for (const auto& g : grids) {
         if (g->getName() != name) continue;
@@ -332,7 +359,7 @@ typename GridT::Ptr requireGrid(const std::string& path, const openvdb::GridPtrV
                                     openvdb::typeNameAsString<typename GridT::ValueType>());
         }
         checkTransform(path, *typed);
-        checkValues(path, *typed);
+        checkValues(path, *typed, unitBackground);
         return typed;
     }
     if (optional) return nullptr;
@@ -462,10 +489,12 @@ GalaxyVolume readVolume(const std::string& path)
     vol.density = requireGrid<openvdb::FloatGrid>(path, f.grids, "density", false);
     vol.illumination = requireGrid<openvdb::FloatGrid>(path, f.grids, "illumination", false);
     vol.emission = requireGrid<openvdb::Vec3SGrid>(path, f.grids, "emission", true);
+    vol.star_color_map = requireGrid<openvdb::Vec3SGrid>(path, f.grids, "star_color_map", true, true);
     zeroInactiveValues(vol);
     const openvdb::math::Transform& xf = vol.density->transform();
-    if (vol.illumination->transform() != xf || (vol.emission && vol.emission->transform() != xf)) {
-        throw IoError(path, "grids 'density' and 'illumination' (and 'emission') must share one transform");
+    if (vol.illumination->transform() != xf || (vol.emission && vol.emission->transform() != xf) ||
+        (vol.star_color_map && vol.star_color_map->transform() != xf)) {
+        throw IoError(path, "grids 'density' and 'illumination' (and 'emission', 'star_color_map') must share one transform");
     }
 
     // Model parameters (MODEL.md §7): missing keys fall back to the defaults and are reported.

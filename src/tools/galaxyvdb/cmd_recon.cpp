@@ -94,7 +94,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         std::string out, quality = "standard", centre, colorspace, ocio;
         double inclination = -1, pa = -1, maxIncl = 80.0, q0 = 0.2;
         std::uint64_t seed = 1;
-        bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false;
+        bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false, singleColour = false;
         std::string moments = "ellipses";
         double distance = -1, pixelScale = -1;
     };
@@ -120,6 +120,7 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_option("--radius-kpc", o->r.radius_kpc, "Without a distance: assume the map's half-width is this many kpc (default: scale from the disk scale length)");
     c->add_option("--scale-length-kpc", o->r.scale_length_kpc, "Without a distance: assume the measured disk scale length h_R is this long (kpc)")->capture_default_str();
     c->add_option("--thickness-ratio", o->r.thickness_ratio, "h_R / h_z of the stellar disk (the dust's h_z is half the stars')")->capture_default_str();
+    c->add_flag("--single-colour", o->singleColour, "One star colour for the whole galaxy (no star-colour map)");
     c->add_flag("--no-segment", o->noSegment, "Do not segment the galaxy (no companion mask; the map radius from the moments' region)");
     c->add_option("--albedo", o->r.albedo, "Dust albedo in (0, 1]")->capture_default_str();
     c->add_option("--colorspace", o->colorspace, "Input colour space override ('linear' or an OCIO colour space)");
@@ -145,6 +146,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         r.preprocess.moments.isophote = o->moments == "isophote";
         r.preprocess.ellipse_geometry = o->moments == "ellipses";
         r.preprocess.segment_galaxy = !o->noSegment;
+        r.colour_map = !o->singleColour;
         // Given at all, a distance or pixel scale must be valid: 0, negative or NaN is an error, not "unset".
         if (c->count("--distance-mpc")) r.distance_mpc = o->distance;
         if (c->count("--pixel-scale-arcsec")) r.pixel_scale_arcsec = o->pixelScale;
