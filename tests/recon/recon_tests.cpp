@@ -590,3 +590,45 @@ TEST(Recon3d, NoActiveColumnOutsideTheGalaxy)
     EXPECT_EQ(beyond, 0u);
     EXPECT_EQ(onCompanion, 0u);
 }
+
+TEST(Recon3d, StarColourMapRecoversATwoColourGalaxy)
+{
+    // The synthetic galaxy with a red centre and blue outer disk (star-colour map ratio B/R 0.46 inside 2 kpc, 1.75
+    // beyond 6 kpc), seen at 50 degrees: the reconstructed map's B/R contrast between the two regions is the truth's
+    // within 25% (dust reddening and the map's smoothing share the colour), and it beats one star colour face-on.
+    GalaxyVolume truth = truthGalaxy().volume;
+    const auto colour = [](double r) {
+        const float t = float(std::clamp((r - 2.0) / 4.0, 0.0, 1.0));
+        return openvdb::Vec3s(1.3f - 0.5f * t, 1.0f, 0.6f + 0.8f * t);
+    };
+    setStarColorMap(truth, [&](const openvdb::Vec3d& p) { return colour(std::hypot(p.x(), p.y())); });
+    CameraSpec cam;
+    cam.width = cam.height = 256;
+    cam.inclination_deg = observation().inclination;
+    cam.roll_deg = -observation().pa;
+    const std::string path = test::scratchDir("recon_two_colour") + "/v.exr";
+    writeExr(path, RayMarcher(truth).render(Camera(cam, activeWorldBounds(truth))), false);
+    ReconOptions o = syntheticOptions();
+    o.visible = path;
+    o.stars.clear();
+    o.pixel_scale_arcsec = 1.0;
+    o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
+    const ReconResult r = reconstruct(o);
+    ASSERT_TRUE(r.volume.star_color_map);
+    double inner = 0, outer = 0;
+    size_t ni = 0, no = 0;
+    for (auto it = r.volume.star_color_map->cbeginValueOn(); it; ++it) {
+        const openvdb::Vec3d p = r.volume.star_color_map->transform().indexToWorld(it.getCoord());
+        const double rho = std::hypot(p.x(), p.y()), br = double((*it)[2]) / std::max(1e-6f, (*it)[0]);
+        if (rho < 2.0) inner += br, ++ni;
+        if (rho > 6.0 && rho < 9.0) outer += br, ++no;
+    }
+    ASSERT_GT(ni, 0u);
+    ASSERT_GT(no, 0u);
+    const double got = (outer / no) / (inner / ni), want = (1.4 / 0.8) / (0.6 / 1.3);
+    std::printf("two-colour galaxy: B/R contrast outer/inner %.2f (truth %.2f); face-on PSNR G %.2f dB, one colour %.2f dB\n", got,
+                want, r.report["fit"]["psnr_db"][1].get<double>(),
+                r.report["star_color_map"]["face_on_psnr_db_g_single_colour"].get<double>());
+    EXPECT_NEAR(got, want, 0.25 * want);
+    EXPECT_GT(r.report["fit"]["psnr_db"][1].get<double>(), r.report["star_color_map"]["face_on_psnr_db_g_single_colour"].get<double>());
+}

@@ -552,7 +552,7 @@ ColourMap estimateColourMap(const Maps& M, const Fitted& fit, const ModelParams&
     std::vector<float> m(3 * nn, 1.0f);
     for (int c = 0; c < 3; ++c) {
         const std::vector<float> Ns = boxBlur(boxBlur(N[size_t(c)], n, n, r), n, n, r), Qs = boxBlur(boxBlur(Q[size_t(c)], n, n, r), n, n, r);
-        const double ref = std::max(1e-30, 0.05 * percentile(Qs, 0.9)); // lambda * the disk's typical weight
+        const double ref = std::max(1e-30, 0.005 * percentile(Qs, 0.9)); // lambda * the disk's typical weight
         for (size_t t = 0; t < nn; ++t) m[3 * t + c] = float((Ns[t] + ref) / (Qs[t] + ref));
     }
     for (size_t t = 0; t < nn; ++t) {

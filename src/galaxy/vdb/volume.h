@@ -45,7 +45,8 @@ using DenseGrid = openvdb::tools::Dense<float, openvdb::tools::LayoutZYX>;
 /// trees are pruned and inactive values are 0. The model is left at its defaults.
 GalaxyVolume volumeFromDense(DenseGrid& kappa, DenseGrid& light, double voxel_size, double active_fraction);
 
-/// A star-colour map (MODEL.md §2) on the topology of vol.illumination: c(x) = colour(world x), background (1, 1, 1).
+/// A star-colour map (MODEL.md §2) on the topology of vol.illumination dilated by one voxel (the trilinear support):
+/// c(x) = colour(world x), background (1, 1, 1).
 /// `colour` must return finite components >= 0. Replaces vol.star_color_map.
 void setStarColorMap(GalaxyVolume& vol, const std::function<openvdb::Vec3s(const openvdb::Vec3d&)>& colour);
 

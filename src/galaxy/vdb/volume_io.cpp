@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 #include <openvdb/io/File.h>
+#include <openvdb/tools/Morphology.h>
 
 #include <cctype>
 #include <charconv>
@@ -84,6 +85,8 @@ void setStarColorMap(GalaxyVolume& vol, const std::function<openvdb::Vec3s(const
     grid->setName("star_color_map");
     grid->setGridClass(openvdb::GRID_FOG_VOLUME);
     grid->tree().topologyUnion(vol.illumination->tree());
+    // One voxel wider than the star light: every trilinear sample with light in it sees the map, not the background.
+    openvdb::tools::dilateActiveValues(grid->tree(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
     grid->tree().voxelizeActiveTiles();
     const openvdb::math::Transform& xf = grid->transform();
     for (auto it = grid->beginValueOn(); it; ++it) it.setValue(colour(xf.indexToWorld(it.getCoord())));
