@@ -124,11 +124,13 @@ Moments measureMoments(const Band& band, const MomentOptions& opt = {});
 // ---- The galaxy itself: segmentation, outer isophote, isophote ellipses ------------------------------
 
 struct SegmentOptions {
-    int smooth_radius = 0;          ///< box-blur half-width for peaks, saddles and isophotes (px); 0: min(w, h) / 100, >= 2
+    int smooth_radius = 0;          ///< box-blur half-width for the noise and the isophotes (px); 0: min(w, h) / 100, >= 2
+    int deblend_radius = 0;         ///< box-blur half-width for peaks and saddles (px); 0: smooth_radius
     double threshold_sigma = 3.0;   ///< the galaxy and other sources: blurred pixels above this many blurred-noise sigmas
-    double deblend_contrast = 0.3;  ///< a second peak whose prominence (peak - saddle) is at least this fraction of its
+    double deblend_contrast = 0.7;  ///< a second peak whose prominence (peak - saddle) is at least this fraction of its
                                     ///< height above the threshold, and...
-    double min_source_fraction = 0.002; ///< ...whose area at the saddle is at least this fraction of the image, is its own source
+    double min_source_fraction = 0.002; ///< ...whose area at the saddle is at least this fraction of the image, and...
+    double min_source_roundness = 0.5;  ///< ...whose shape there is this round (minor/major), is its own source (arms are not)
     double edge_sigma = 1.0;        ///< the outer isophote: where the azimuthal median reaches this many sky sigmas...
     double edge_fraction = 0.003;   ///< ...or this fraction of the profile's centre, whichever is higher
     double margin = 1.1;            ///< map radius = outer isophote's semi-major axis x margin; the weight fades to 0 there

@@ -20,6 +20,7 @@
 #include <glm/vec2.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -46,15 +47,6 @@ double madSigma(const std::vector<double>& v, double centre)
     std::vector<double> d;
     for (double x : v) d.push_back(std::abs(x - centre));
     return kMadToSigma * medianOf(d);
-}
-
-// Signed difference a - b of two axis angles (degrees, modulo 180), in [-90, 90).
-double axisDelta(double a, double b)
-{
-    double d = std::fmod(a - b, 180.0);
-    if (d < -90.0) d += 180.0;
-    if (d >= 90.0) d -= 180.0;
-    return d;
 }
 
 std::string fmt(double v, int digits = 3)
@@ -104,6 +96,25 @@ Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, cons
     UnionFind uf{std::vector<int>(n, -1)};
     std::vector<double> peak(n, 0.0), flux(n, 0.0);
     std::vector<size_t> area(n, 0);
+    // Unit-weight moments of each component (sums of x, y, xx, yy, xy): a companion galaxy is round-ish, a chunk of
+    // spiral arm cut off at a saddle is elongated.
+    std::vector<std::array<double, 5>> mom(n, std::array<double, 5>{});
+    const auto addPixel = [&](int root, int px) {
+        const double x = px % w, y = px / w;
+        auto& m = mom[size_t(root)];
+        m[0] += x, m[1] += y, m[2] += x * x, m[3] += y * y, m[4] += x * y;
+    };
+    const auto merge = [&](int into, int from) {
+        for (int c = 0; c < 5; ++c) mom[size_t(into)][size_t(c)] += mom[size_t(from)][size_t(c)];
+    };
+    const auto roundness = [&](int root) {
+        const double a = double(area[size_t(root)]);
+        const auto& m = mom[size_t(root)];
+        const double cx = m[0] / a, cy = m[1] / a;
+        const double xx = m[2] / a - cx * cx, yy = m[3] / a - cy * cy, xy = m[4] / a - cx * cy;
+        const double half = 0.5 * (xx + yy), rad = std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
+        return half + rad > 0.0 ? std::sqrt(std::max(0.0, half - rad) / (half + rad)) : 1.0;
+    };
     const size_t minArea = std::max<size_t>(25, size_t(opt.min_source_fraction * double(n)));
     for (int p : order) {
         const double v = Lb[size_t(p)];
@@ -119,6 +130,7 @@ Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, cons
         uf.parent[size_t(p)] = p;
         if (nr == 0) {
             peak[size_t(p)] = v, area[size_t(p)] = 1, flux[size_t(p)] = v - thr;
+            addPixel(p, p);
             continue;
         }
         for (int a = 1; a < nr; ++a) // brightest peak first (insertion sort of at most 8)
@@ -127,13 +139,17 @@ Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, cons
         uf.parent[size_t(p)] = top;
         area[size_t(top)] += 1;
         flux[size_t(top)] += v - thr;
+        addPixel(top, p);
         for (int k = 1; k < nr; ++k) {
             const int o = roots[k];
             const double prominence = peak[size_t(o)] - v, height = peak[size_t(o)] - thr;
-            if (prominence >= opt.deblend_contrast * height && area[size_t(o)] >= minArea) continue; // its own source
+            if (prominence >= opt.deblend_contrast * height && area[size_t(o)] >= minArea &&
+                roundness(o) >= opt.min_source_roundness)
+                continue; // its own source
             uf.parent[size_t(o)] = top;
             area[size_t(top)] += area[size_t(o)];
             flux[size_t(top)] += flux[size_t(o)];
+            merge(top, o);
         }
     }
     Sources s;
@@ -385,8 +401,15 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
     const double sigmaB = std::max(skyB.sigma[0], 1e-4 * peak), sigmaL = std::max(skyL.sigma[0], 1e-4 * peak);
     const double thr = skyB.level[0] + opt.threshold_sigma * sigmaB;
 
-    // 1-2. Sources.
-    const Sources src = findSources(Lb, w, h, thr, opt);
+    // 1-2. Sources (on the same blur unless deblend_radius says otherwise).
+    const int rd = opt.deblend_radius > 0 ? opt.deblend_radius : r;
+    const std::vector<float> Ld = rd == r ? Lb : boxBlur(boxBlur(L, w, h, rd), w, h, rd);
+    Band bd(w, h, 1);
+    bd.data = Ld;
+    bd.path = band.path;
+    const SkyEstimate skyD = estimateSky(bd);
+    const double thrD = skyD.level[0] + opt.threshold_sigma * std::max(skyD.sigma[0], 1e-4 * peak);
+    const Sources src = findSources(Ld, w, h, std::min(thr, thrD), opt);
     g.label.assign(n, 0);
     for (size_t i = 0; i < n; ++i) {
         if (!std::isfinite(L[i])) g.label[i] = 3;
