@@ -403,13 +403,14 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
 
     // 1-2. Sources (on the same blur unless deblend_radius says otherwise).
     const int rd = opt.deblend_radius > 0 ? opt.deblend_radius : r;
-    const std::vector<float> Ld = rd == r ? Lb : boxBlur(boxBlur(L, w, h, rd), w, h, rd);
-    Band bd(w, h, 1);
-    bd.data = Ld;
-    bd.path = band.path;
-    const SkyEstimate skyD = estimateSky(bd);
-    const double thrD = skyD.level[0] + opt.threshold_sigma * std::max(skyD.sigma[0], 1e-4 * peak);
-    const Sources src = findSources(Ld, w, h, std::min(thr, thrD), opt);
+    const Sources src = [&] {
+        if (rd == r) return findSources(Lb, w, h, thr, opt);
+        Band bd(w, h, 1);
+        bd.data = boxBlur(boxBlur(L, w, h, rd), w, h, rd);
+        bd.path = band.path;
+        const SkyEstimate skyD = estimateSky(bd);
+        return findSources(bd.data, w, h, skyD.level[0] + opt.threshold_sigma * std::max(skyD.sigma[0], 1e-4 * peak), opt);
+    }();
     g.label.assign(n, 0);
     for (size_t i = 0; i < n; ++i) {
         if (!std::isfinite(L[i])) g.label[i] = 3;
