@@ -35,4 +35,11 @@ expect_error "info not a vdb" "galaxyvdb info: text.vdb: not a VDB file" "$bin" 
 head -c $(( $(stat -c %s g.vdb) / 2 )) g.vdb > cut.vdb # in the grids' data: a cut in the header can make OpenVDB allocate gigabytes
 expect_error "render truncated" "cut.vdb: .*truncated" "$bin" render cut.vdb -o x.exr
 
+# Flag errors: the documented "galaxyvdb <cmd>: <what is wrong>" format, the nearest flag suggested, the missing
+# required option named.
+expect_error "misspelt flag" "^galaxyvdb render: unknown option --widht; did you mean --width\?" "$bin" render g.vdb -o x.exr --widht 8
+expect_error "misspelt flag with =" "galaxyvdb recon: unknown option --inclinaton; did you mean --inclination\?" "$bin" recon --visible v.png -o r --inclinaton=30
+expect_error "unknown flag, nothing near" "^galaxyvdb synth: unknown option --frobnicate \(see --help\)" "$bin" synth -o s.vdb --frobnicate
+expect_error "missing required option" "^galaxyvdb recon: --visible is required" "$bin" recon -o r
+
 finish "CLI"

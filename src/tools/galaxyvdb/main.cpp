@@ -7,10 +7,13 @@
 #include <tbb/global_control.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <string>
+#include <vector>
 
 namespace galaxyvdb {
 
@@ -20,6 +23,46 @@ std::unique_ptr<tbb::global_control> gThreads;
 double nowSeconds()
 {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+// Levenshtein distance (small strings: flag names).
+size_t editDistance(const std::string& a, const std::string& b)
+{
+    std::vector<size_t> row(b.size() + 1);
+    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (size_t i = 1; i <= a.size(); ++i) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= b.size(); ++j) {
+            const size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+            diag = up;
+        }
+    }
+    return row[b.size()];
+}
+
+// The first "--name" on the command line that the subcommand does not know, with the nearest known flag: "" when
+// every flag is known. Checked before CLI11 parses, so a misspelt flag is reported as such, not as a missing one.
+std::string unknownFlag(const CLI::App& sub, int argc, char** argv, int first)
+{
+    std::vector<std::string> names;
+    for (const CLI::Option* o : sub.get_options())
+        for (const std::string& n : o->get_lnames()) names.push_back(n);
+    for (int i = first; i < argc; ++i) {
+        const std::string t = argv[i];
+        if (t == "--") break;
+        if (t.size() < 3 || t.compare(0, 2, "--") != 0) continue;
+        const std::string name = t.substr(2, t.find('=') == std::string::npos ? std::string::npos : t.find('=') - 2);
+        if (std::find(names.begin(), names.end(), name) != names.end()) continue;
+        std::string best;
+        size_t bestD = 4; // suggest only what is within 3 edits
+        for (const std::string& n : names) {
+            const size_t d = editDistance(name, n);
+            if (d < bestD) bestD = d, best = n;
+        }
+        return "unknown option --" + name + (best.empty() ? "" : "; did you mean --" + best + "?") + " (see --help)";
+    }
+    return "";
 }
 } // namespace
 
@@ -81,10 +124,24 @@ int main(int argc, char** argv)
     galaxyvdb::addReconCommand(app, run);
     galaxyvdb::addFlybyCommand(app, run);
     galaxyvdb::addGradeCommand(app, run);
+    if (argc > 1) {
+        for (const CLI::App* sub : app.get_subcommands({})) {
+            if (sub->get_name() != argv[1]) continue;
+            const std::string unknown = galaxyvdb::unknownFlag(*sub, argc, argv, 2);
+            if (!unknown.empty()) {
+                std::cerr << "galaxyvdb " << sub->get_name() << ": " << unknown << "\n";
+                return 2;
+            }
+        }
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        if (e.get_exit_code() == 0) return app.exit(e); // --help, --version
+        // The documented format: "galaxyvdb <cmd>: <what is wrong>".
+        const std::string cmd = app.get_subcommands().empty() ? "" : " " + app.get_subcommands().front()->get_name();
+        std::cerr << "galaxyvdb" << cmd << ": " << e.what() << " (see galaxyvdb" << cmd << " --help)\n";
+        return e.get_exit_code();
     }
     const std::string cmd = app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name();
     try {
