@@ -18,6 +18,14 @@ oiiotool --info -v f.exr 2>/dev/null | grep -q "galaxyvdb:camera" && ok || bad "
 oiiotool --info f.exr 2>/dev/null | grep -q "40 x  *30" && ok || bad "EXR size"
 "$bin" info g.vdb --json > info.json && /usr/bin/python3 -c "import json,sys; j=json.load(open('info.json')); sys.exit(0 if j['galaxy_volume']['valid'] and len(j['grids'])==2 else 1)" && ok || bad "info --json"
 "$bin" info g.vdb | grep -q "grid 'density'" && ok || bad "info text"
+# info --json: numbers as numbers, vec3 as arrays, the whole P table (synth's default: 101 entries, P(0) = 0).
+"$bin" info g.vdb --json > info.json && /usr/bin/python3 -c "
+import json, sys
+m = json.load(open('info.json'))['metadata']
+ok = isinstance(m['albedo'], float) and m['albedo'] == 0.6 and isinstance(m['model_version'], int)
+ok = ok and len(m['star_color']) == 3 and all(isinstance(x, float) for x in m['star_color'])
+ok = ok and len(m['p_table']) == 101 and m['p_table'][0] == 0 and all(isinstance(x, float) for x in m['p_table'])
+sys.exit(0 if ok else 1)" && ok || bad "info --json typed metadata"
 "$bin" table -o p.csv --entries 5 --photons 1000 2>/dev/null && [ "$(head -1 p.csv)" = "tau,P" ] && [ "$(wc -l < p.csv)" -eq 6 ] && ok || bad "table"
 rm -f out.txt err.txt
 

@@ -567,11 +567,40 @@ nlohmann::json describeVolumeFile(const std::string& path)
         }
         j["grids"].push_back(gj);
     }
+    // Metadata as JSON values: numbers as numbers (full precision), vec3 as arrays, the P table as an array of
+    // numbers, strings that hold JSON (provenance such as the de-projection) as that JSON, other strings as strings.
     nlohmann::json mj = nlohmann::json::object();
     for (auto it = f.meta->beginMeta(); it != f.meta->endMeta(); ++it) {
-        std::string s = it->second->str();
-        if (it->first == "p_table" && s.size() > 80) s = s.substr(0, 77) + "...";
-        mj[it->first] = s;
+        const openvdb::Metadata& m = *it->second;
+        const std::string type = m.typeName();
+        nlohmann::json v;
+        if (type == "float") v = static_cast<const openvdb::FloatMetadata&>(m).value();
+        else if (type == "double") v = static_cast<const openvdb::DoubleMetadata&>(m).value();
+        else if (type == "int32") v = static_cast<const openvdb::Int32Metadata&>(m).value();
+        else if (type == "int64") v = static_cast<const openvdb::Int64Metadata&>(m).value();
+        else if (type == "bool") v = static_cast<const openvdb::BoolMetadata&>(m).value();
+        else if (type == "vec3s") { const auto& x = static_cast<const openvdb::Vec3SMetadata&>(m).value(); v = {x.x(), x.y(), x.z()}; }
+        else if (type == "vec3d") { const auto& x = static_cast<const openvdb::Vec3DMetadata&>(m).value(); v = {x.x(), x.y(), x.z()}; }
+        else if (type == "string") {
+            const std::string s = static_cast<const openvdb::StringMetadata&>(m).value();
+            if (it->first == "p_table") {
+                v = nlohmann::json::array();
+                std::istringstream in(s);
+                for (std::string tok; std::getline(in, tok, ',');) {
+                    char* end = nullptr;
+                    const double d = std::strtod(tok.c_str(), &end);
+                    v.push_back(end && *end == '\0' && !tok.empty() ? nlohmann::json(d) : nlohmann::json(tok));
+                }
+            } else if (!s.empty() && (s.front() == '{' || s.front() == '[')) {
+                v = nlohmann::json::parse(s, nullptr, false);
+                if (v.is_discarded()) v = s;
+            } else {
+                v = s;
+            }
+        } else {
+            v = m.str();
+        }
+        mj[it->first] = v;
     }
     j["metadata"] = mj;
     try {

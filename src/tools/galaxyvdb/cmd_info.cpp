@@ -6,6 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cstdio>
+
 #include <iostream>
 #include <memory>
 
@@ -40,7 +43,23 @@ void addInfoCommand(CLI::App& app, Runner& run)
             std::cout << "\n";
         }
         std::cout << "  metadata:\n";
-        for (const auto& [k, v] : j["metadata"].items()) std::cout << "    " << k << " = " << v.get<std::string>() << "\n";
+        for (const auto& [k, v] : j["metadata"].items()) {
+            // Short: strings as they are, other values as compact JSON, long ones cut (--json has them whole).
+            std::string t = v.is_string() ? v.get<std::string>() : v.dump();
+            const auto num = [](const nlohmann::json& x) {
+                char b[32];
+                std::snprintf(b, sizeof b, "%.6g", x.get<double>());
+                return std::string(b);
+            };
+            if (v.is_number_float()) t = num(v);
+            if (v.is_array() && !v.empty() && std::all_of(v.begin(), v.end(), [](const nlohmann::json& x) { return x.is_number(); })) {
+                t = "[";
+                for (size_t i = 0; i < v.size(); ++i) t += (i ? ", " : "") + num(v[i]);
+                t += "]";
+            }
+            if (t.size() > 100) t = t.substr(0, 97) + "...";
+            std::cout << "    " << k << " = " << t << "\n";
+        }
         const auto& gv = j["galaxy_volume"];
         if (gv["valid"].get<bool>()) {
             std::cout << "  valid galaxy volume\n";
