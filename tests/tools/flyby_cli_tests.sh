@@ -100,6 +100,10 @@ JSON
 "$bin" grade ref/frame_00001.exr -o tif --bits 16 --format tif --display "Display P3" --view Filmic --look "High Contrast" --exposure 2 -q \
   && oiiotool --info tif/frame_00001.tif | grep -q "uint16" && ok || bad "grade to 16-bit TIFF"
 "$bin" grade ref/frame_00001.exr -o png2 -q && cmp -s png/frame_00001.png png2/frame_00001.png && ok || bad "grading twice is identical"
+# One flag name for the colour config, as in render, recon and view; the old --config still works, the same.
+cfg=$(cd "$(dirname "${BASH_SOURCE[0]}")/../../pipeline/ocio" && pwd)/config.ocio
+"$bin" grade ref/frame_00001.exr -o png3 --ocio "$cfg" -q && cmp -s png/frame_00001.png png3/frame_00001.png && ok || bad "grade --ocio"
+"$bin" grade ref/frame_00001.exr -o png4 --config "$cfg" -q && cmp -s png/frame_00001.png png4/frame_00001.png && ok || bad "grade --config (old name)"
 if [ -n "$(command -v ffmpeg)" ]; then
   "$bin" grade ref/frame_*.exr -o mov --movie mov/orbit.mp4 --fps 6 -q && [ -s mov/orbit.mp4 ] && ok || bad "--movie"
   ffprobe -v error -show_entries stream=codec_name,nb_frames,pix_fmt -of compact mov/orbit.mp4 \
