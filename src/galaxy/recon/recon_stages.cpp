@@ -24,8 +24,6 @@ Preset preset(Quality q)
     return {256, 1e-4, 12, 1e-3};
 }
 
-// Area-weighted resampling of an F x F image (c channels) onto an n x n grid covering the same square.
-// NaN pixels are left out; a texel with less than half its area covered by finite pixels is NaN.
 std::vector<float> resampleSquare(const std::vector<float>& src, int F, int c, int n)
 {
     std::vector<float> dst(size_t(n) * n * c, std::numeric_limits<float>::quiet_NaN());
@@ -56,7 +54,6 @@ std::vector<float> resampleSquare(const std::vector<float>& src, int F, int c, i
     return dst;
 }
 
-// Bilinear upsampling of an m x m map to n x n (texel centres aligned on the same square).
 std::vector<float> upsample(const std::vector<float>& src, int m, int n)
 {
     std::vector<float> dst(size_t(n) * n);
@@ -285,8 +282,6 @@ Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M)
     return sc;
 }
 
-// Scale heights from the disk's own scale length (issue 8 item 4): h_s = h_R / thickness_ratio, the dust's a
-// fraction of that; the noise's feature size half a scale length.
 ShapeOptions scaledShape(const ReconOptions& opt, const Scale& sc)
 {
     ShapeOptions so = opt.shape;
@@ -441,7 +436,6 @@ ColourMap estimateColourMap(const Maps& M, const Fitted& fit, const ModelParams&
     return out;
 }
 
-// The map on the volume's voxels: each voxel takes its column's (texel (i, j) is index x = i - n/2, y = n/2 - 1 - j).
 void attachColourMap(GalaxyVolume& vol, const ColourMap& cm, int n)
 {
     if (cm.m.empty()) return;
@@ -456,8 +450,6 @@ void attachColourMap(GalaxyVolume& vol, const ColourMap& cm, int n)
 
 // ---- Stage: checks with the reference ray-marcher -------------------------------------------------------
 
-// The visible input as the observed view is compared with it: sky-subtracted, stars removed, normalised; NaN
-// outside the picture and on masked companions.
 ImageRGB observedTarget(const Preprocessed& vis, double visScale)
 {
     const Band& b = vis.cleaned;
@@ -502,7 +494,6 @@ void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const 
     R.observed_target = observedTarget(R.visible, M.visScale);
 }
 
-// PSNR and SSD of a render against its target, with the unused channels of a single-band fit left out.
 void scores(const ImageRGB& render, const ImageRGB& target, bool mono, glm::dvec3& p, glm::dvec3& ssd)
 {
     ImageRGB a = render, t = target;

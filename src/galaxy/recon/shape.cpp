@@ -215,12 +215,12 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
     };
 
     tbb::parallel_for(0, n, [&](int j) {
-        std::vector<double> gd(nz), gs(nz), gb(nz), gc(nz), gt(nz);
+        std::vector<double> gd(nz), gs(nz), gb(nz), gt(nz);
         for (int i = 0; i < n; ++i) {
             const size_t t = size_t(j) * n + i;
             const glm::dvec2 p = texelCentre(i, j, n, l);
             const double r = glm::length(p);
-            double sd = 0, ss = 0, sb = 0, sc = 0, st = 0;
+            double sd = 0, ss = 0, sb = 0, st = 0;
             const double H = opt.bulge_flattening * std::sqrt(std::max(0.0, maps.bulge_radius_kpc * maps.bulge_radius_kpc - r * r));
             for (int k = 0; k < nz; ++k) {
                 const double z = zCentre(k, nz, l);
@@ -230,15 +230,14 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
                 gd[k] = std::exp(-std::abs(z) / opt.dust_height_kpc) * cutoffTaper(std::abs(z) / opt.dust_height_kpc, opt.cutoff) * nd;
                 gs[k] = std::exp(-std::abs(z) / opt.star_height_kpc) * cutoffTaper(std::abs(z) / opt.star_height_kpc, opt.cutoff) * ns;
                 gb[k] = H > 0.0 ? std::sqrt(std::max(0.0, 1.0 - (z / H) * (z / H))) : 0.0;
-                // The small-scale layer (C and F): as thick as its features are wide, about a texel.
+                // The small-scale layer (C and F share it): as thick as its features are wide, about a texel.
                 const double ht = std::min(opt.thin_height_voxels * l, opt.dust_height_kpc);
                 gt[k] = std::exp(-std::abs(z) / ht) * cutoffTaper(std::abs(z) / ht, opt.cutoff);
-                gc[k] = gt[k];
-                sd += gd[k]; ss += gs[k]; sb += gb[k]; sc += gc[k]; st += gt[k];
+                sd += gd[k]; ss += gs[k]; sb += gb[k]; st += gt[k];
             }
             // A profile thinner than a voxel (a spheroid, or a layer cut off within half a voxel): its content in the
             // two mid-plane voxels.
-            for (auto [g, sum] : {std::pair{&gb, &sb}, {&gd, &sd}, {&gs, &ss}, {&gc, &sc}, {&gt, &st}})
+            for (auto [g, sum] : {std::pair{&gb, &sb}, {&gd, &sd}, {&gs, &ss}, {&gt, &st}})
                 if (!(*sum > 0.0)) {
                     g->assign(nz, 0.0);
                     (*g)[nz / 2 - 1] = (*g)[nz / 2] = 0.5;
@@ -256,7 +255,7 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
             double swd = 0, sld = 0;
             for (int k = 0; k < nz; ++k) {
                 wd[k] = std::max(0.0, (1.0 - Ft) * gd[k] / sd + Ft * gt[k] / st);
-                ld[k] = std::max(0.0, (Sd - Ct) * gs[k] / ss + Ct * gc[k] / sc);
+                ld[k] = std::max(0.0, (Sd - Ct) * gs[k] / ss + Ct * gt[k] / st);
                 swd += wd[k], sld += ld[k];
             }
             for (int k = 0; k < nz; ++k) {
