@@ -173,7 +173,8 @@ namespace {
 // The pixel scale readBand finds in a 2x2 float FITS image whose header gets `keys`
 double fitsPixelScale(const std::string& name, const std::function<void(fitsfile*, int*)>& keys)
 {
-    const std::string p = test::scratchDir("fitswcs") + "/" + name + ".fits";
+    // One folder per case: ctest -j runs the cases as parallel processes, and scratchDir empties its folder.
+    const std::string p = test::scratchDir("fitswcs_" + name) + "/" + name + ".fits";
     test::writeFits<float>(p, FLOAT_IMG, TFLOAT, 2, 2, {1, 2, 3, 4}, keys);
     return readBand(p).pixel_scale_arcsec;
 }
