@@ -28,3 +28,5 @@ target_link_libraries(galaxy PUBLIC OpenVDB::openvdb TBB::tbb glm::glm
 file(GLOB GALAXYVDB_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/galaxyvdb/*.cpp)
 add_executable(galaxyvdb ${GALAXYVDB_TOOL_SOURCES})
 target_link_libraries(galaxyvdb PRIVATE galaxy CLI11::CLI11 nlohmann_json::nlohmann_json)
+# The Blender add-on folder that `galaxyvdb blender render` runs (found beside an install first).
+target_compile_definitions(galaxyvdb PRIVATE GALAXYVDB_BLENDER_DIR="${PROJECT_SOURCE_DIR}/blender")

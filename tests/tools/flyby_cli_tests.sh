@@ -66,11 +66,11 @@ grep -q "6 rendered, 0 already complete" log.txt && ok || bad "changed step re-r
   && "$bin" flyby g.vdb -o split --path flythrough --frames 5 "${F[@]}" --start 3 -q \
   && "$bin" flyby g.vdb -o whole --path flythrough --frames 5 "${F[@]}" -q \
   && same_frames split whole 5 && ok || bad "split range = whole"
-# The pure-Python reader for Blender (blender/galaxyvdb_camera_path.py) follows the same camera.
+# The pure-Python reader for Blender (blender/galaxyvdb/camera_path.py) follows the same camera.
 for k in 1 2 3 4 5; do
   t=$(oiiotool --info -v "whole/$(printf 'frame_%05d.exr' "$k")" | sed -n 's/.*galaxyvdb:time_s: "\(.*\)"/\1/p')
   cpp=$(oiiotool --info -v "whole/$(printf 'frame_%05d.exr' "$k")" | sed -n 's/.*galaxyvdb:camera: .*position (\([^)]*\)).*/\1/p')
-  python3 "$src/blender/galaxyvdb_camera_path.py" whole/path.json "$t" | python3 -c "
+  python3 "$src/blender/galaxyvdb/camera_path.py" whole/path.json "$t" | python3 -c "
 import json, sys
 p = json.loads(sys.stdin.read())['position']; c = [float(v) for v in '$cpp'.split(',')]
 sys.exit(0 if all(abs(a - b) <= 1e-5 * max(1.0, abs(b)) for a, b in zip(p, c)) else 1)" \

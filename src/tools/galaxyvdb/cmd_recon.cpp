@@ -5,6 +5,7 @@
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/recon/recon.h"
 #include "galaxy/recon/report.h"
+#include "galaxy/render/raymarch.h"
 
 #include <unistd.h>
 
@@ -94,7 +95,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         std::string out, quality = "standard", centre, colorspace, ocio;
         double inclination = -1, pa = -1, maxIncl = 80.0, q0 = 0.2;
         std::uint64_t seed = 1;
-        bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false, singleColour = false;
+        bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false, singleColour = false, bakeEmission = false;
         std::string moments = "ellipses";
         double distance = -1, pixelScale = -1;
     };
@@ -127,6 +128,7 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's)");
     c->add_flag("--dense", o->dense, "Paper-faithful dense Powell over all parameters (slow; use a coarse --map-res such as 16)");
     c->add_flag("--keep-stars", o->keepStars, "Do not remove foreground stars");
+    c->add_flag("--bake-emission", o->bakeEmission, "Also write the vec3 'emission' grid (j_c baked per channel, for Blender's match material)");
     c->add_option("--moments", o->moments, "Geometry from isophote 'ellipses' fitted over the outer disk, or from the moments of the "
                                            "'intensity'-weighted light or of the 'isophote' region (weight 1)")
         ->capture_default_str();
@@ -167,6 +169,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         res.volume.provenance["command_line"] = commandLine();
         galaxy::DisplayOptions d;
         d.config = o->ocio;
+        if (o->bakeEmission) res.volume.emission = galaxy::bakeEmission(res.volume);
         galaxy::writeReconOutputs(o->out, res, d, &gCancel, o->force);
         if (!o->quiet) {
             const auto& f = res.report["fit"];

@@ -22,6 +22,8 @@ void addViewCommand(CLI::App& app, Runner& run);
 void addReconCommand(CLI::App& app, Runner& run);
 void addFlybyCommand(CLI::App& app, Runner& run);
 void addGradeCommand(CLI::App& app, Runner& run);
+void addBakeCommand(CLI::App& app, Runner& run);
+void addBlenderCommand(CLI::App& app, Runner& run);
 
 /// The camera and march flags shared by `render` and `view` (same names, same meaning).
 struct CameraOptions {

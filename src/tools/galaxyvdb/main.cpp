@@ -124,12 +124,19 @@ int main(int argc, char** argv)
     galaxyvdb::addReconCommand(app, run);
     galaxyvdb::addFlybyCommand(app, run);
     galaxyvdb::addGradeCommand(app, run);
+    galaxyvdb::addBakeCommand(app, run);
+    galaxyvdb::addBlenderCommand(app, run);
     if (argc > 1) {
         for (const CLI::App* sub : app.get_subcommands({})) {
             if (sub->get_name() != argv[1]) continue;
-            const std::string unknown = galaxyvdb::unknownFlag(*sub, argc, argv, 2);
+            std::string name = sub->get_name();
+            int first = 2;
+            if (argc > 2) // a nested subcommand ("blender render") checks its own flags
+                for (const CLI::App* nested : sub->get_subcommands({}))
+                    if (nested->get_name() == argv[2]) sub = nested, name += " " + nested->get_name(), first = 3;
+            const std::string unknown = galaxyvdb::unknownFlag(*sub, argc, argv, first);
             if (!unknown.empty()) {
-                std::cerr << "galaxyvdb " << sub->get_name() << ": " << unknown << "\n";
+                std::cerr << "galaxyvdb " << name << ": " << unknown << "\n";
                 return 2;
             }
         }
@@ -143,7 +150,9 @@ int main(int argc, char** argv)
         std::cerr << "galaxyvdb" << cmd << ": " << e.what() << " (see galaxyvdb" << cmd << " --help)\n";
         return e.get_exit_code();
     }
-    const std::string cmd = app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name();
+    std::string cmd = app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name();
+    if (!cmd.empty() && !app.get_subcommands().front()->get_subcommands().empty())
+        cmd += " " + app.get_subcommands().front()->get_subcommands().front()->get_name();
     try {
         return run();
     } catch (const galaxy::Error& e) {

@@ -3,11 +3,11 @@ README "Camera paths", for the Blender add-on and scripts. Same interpolation as
 (centripetal Catmull-Rom for position and look_at, uniform for up, monotone cubic for fov, loops
 wrap, ends hold), so a Blender camera keyed from it follows `galaxyvdb flyby`'s camera.
 
-    import galaxyvdb_camera_path as gcp
+    from galaxyvdb import camera_path as gcp
     path = gcp.load("fly/path.json")
     pose = gcp.evaluate(path, 2.5)   # {"time", "position", "look_at", "up", "fov"}
 
-    python3 blender/galaxyvdb_camera_path.py fly/path.json 0 2.5 5    # poses as JSON lines
+    python3 blender/galaxyvdb/camera_path.py fly/path.json 0 2.5 5    # poses as JSON lines
 """
 import json
 import math
@@ -134,7 +134,7 @@ def evaluate(path, t):
 
 if __name__ == "__main__":
     if len(sys.argv) < 3:
-        sys.exit("usage: galaxyvdb_camera_path.py PATH.json T [T...]")
+        sys.exit("usage: camera_path.py PATH.json T [T...]")
     try:
         p = load(sys.argv[1])
     except (OSError, PathError) as e:

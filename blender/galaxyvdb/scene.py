@@ -1,0 +1,269 @@
+"""The bpy side of the add-on: a galaxyvdb volume as a Blender Volume object with its materials,
+cameras from galaxyvdb camera records, and Cycles settings for still and sequence renders.
+
+The values come from the pure-Python modules (metadata, shading, cameras), which are tested without
+Blender; this file only wires them into Blender's data.
+"""
+import math
+import os
+
+import bpy
+
+from . import cameras, metadata, shading
+
+
+def _attribute(nodes, name, x, y):
+    n = nodes.new("ShaderNodeAttribute")
+    n.attribute_name = name
+    n.location = (x, y)
+    return n
+
+
+def _dust_nodes(mat, dust, x=-300, y=200):
+    """Density attribute * scale -> Volume Absorption (and Volume Scatter) -> an Add chain."""
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    dens = _attribute(nodes, "density", x - 400, y)
+    mul = nodes.new("ShaderNodeMath")
+    mul.operation = "MULTIPLY"
+    mul.inputs[1].default_value = dust.density_scale
+    mul.location = (x - 200, y)
+    mul.label = "kappa = r_max * density"
+    links.new(dens.outputs["Fac"], mul.inputs[0])
+    absorb = nodes.new("ShaderNodeVolumeAbsorption")
+    absorb.inputs["Color"].default_value = (*dust.absorption_color, 1.0)
+    absorb.location = (x, y)
+    links.new(mul.outputs[0], absorb.inputs["Density"])
+    out = absorb.outputs[0]
+    if any(c > 0 for c in dust.scatter_color):
+        scatter = nodes.new("ShaderNodeVolumeScatter")
+        scatter.inputs["Color"].default_value = (*dust.scatter_color, 1.0)
+        scatter.inputs["Anisotropy"].default_value = 0.0
+        scatter.location = (x, y - 200)
+        links.new(mul.outputs[0], scatter.inputs["Density"])
+        add = nodes.new("ShaderNodeAddShader")
+        add.location = (x + 200, y - 100)
+        links.new(out, add.inputs[0])
+        links.new(scatter.outputs[0], add.inputs[1])
+        out = add.outputs[0]
+    return out
+
+
+def _new_material(name):
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    nodes = mat.node_tree.nodes
+    for n in list(nodes):
+        if n.type != "OUTPUT_MATERIAL":
+            nodes.remove(n)
+    output = next(n for n in nodes if n.type == "OUTPUT_MATERIAL")
+    output.location = (600, 0)
+    return mat, output
+
+
+def match_material(meta, grids, name="galaxyvdb match"):
+    """MODEL.md exactly, for Cycles with volume bounces 0: absorption r_c kappa_V + the baked emission."""
+    if "emission" not in grids:
+        raise metadata.GalaxyVdbError(f"{meta.path}: the match material needs the 'emission' grid: "
+                                      "bake it with `galaxyvdb bake IN.vdb -o OUT.vdb` (or recon/synth --bake-emission)")
+    mat, output = _new_material(name)
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    dust = _dust_nodes(mat, shading.match_dust(meta))
+    em_attr = _attribute(nodes, "emission", -300, -200)
+    emit = nodes.new("ShaderNodeEmission")
+    emit.inputs["Strength"].default_value = 1.0
+    emit.location = (0, -200)
+    links.new(em_attr.outputs["Color"], emit.inputs["Color"])
+    add = nodes.new("ShaderNodeAddShader")
+    add.location = (400, 0)
+    links.new(dust, add.inputs[0])
+    links.new(emit.outputs[0], add.inputs[1])
+    links.new(add.outputs[0], output.inputs["Volume"])
+    mat["galaxyvdb_material"] = "match"
+    return mat
+
+
+def physical_material(meta, grids, voxel_size, star_emission=1.0, name="galaxyvdb physical"):
+    """Stars emit k s c(x) L_ill / l; dust absorbs and scatters with the file's albedo (path traced)."""
+    mat, output = _new_material(name)
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    dust = _dust_nodes(mat, shading.physical_dust(meta))
+    ill = _attribute(nodes, "illumination", -700, -300)
+    scale = nodes.new("ShaderNodeVectorMath")
+    scale.operation = "SCALE"
+    scale.inputs[0].default_value = shading.physical_emission_color(meta, voxel_size, star_emission)
+    scale.location = (-400, -300)
+    scale.label = "k s L_ill / l"
+    links.new(ill.outputs["Fac"], scale.inputs["Scale"])
+    colour = scale.outputs["Vector"]
+    if "star_color_map" in grids:
+        cmap = _attribute(nodes, "star_color_map", -700, -500)
+        tint = nodes.new("ShaderNodeVectorMath")
+        tint.operation = "MULTIPLY"
+        tint.location = (-200, -400)
+        links.new(colour, tint.inputs[0])
+        links.new(cmap.outputs["Vector"], tint.inputs[1])
+        colour = tint.outputs["Vector"]
+    emit = nodes.new("ShaderNodeEmission")
+    emit.inputs["Strength"].default_value = 1.0
+    emit.location = (0, -300)
+    links.new(colour, emit.inputs["Color"])
+    add = nodes.new("ShaderNodeAddShader")
+    add.location = (400, 0)
+    links.new(dust, add.inputs[0])
+    links.new(emit.outputs[0], add.inputs[1])
+    links.new(add.outputs[0], output.inputs["Volume"])
+    mat["galaxyvdb_material"] = "physical"
+    mat["galaxyvdb_star_emission"] = star_emission
+    return mat
+
+
+def import_volume(path, scale=1.0, material="match", star_emission=1.0, step=1.0, context=None):
+    """Loads a galaxyvdb VDB as a Volume object in kpc (times `scale` Blender units per kpc) with the
+    chosen material ('match', 'physical' or None). Returns the object; raises GalaxyVdbError (missing
+    file or grid, not a galaxyvdb file, unreadable file, python3-openvdb missing)."""
+    if not scale > 0:
+        raise metadata.GalaxyVdbError(f"{path}: Blender units per kpc must be positive, got {scale}")
+    if material not in (None,) + shading.MATERIALS:
+        raise metadata.GalaxyVdbError(f"unknown material '{material}' (expected match or physical)")
+    path = os.path.abspath(path)
+    meta = metadata.read(path)
+    name = os.path.splitext(os.path.basename(path))[0]
+    vol = bpy.data.volumes.new(name)
+    vol.filepath = path
+    if not vol.grids.load():
+        msg = vol.grids.error_message
+        bpy.data.volumes.remove(vol)
+        raise metadata.GalaxyVdbError(f"{path}: Blender cannot load the grids ({msg})")
+    grids = {g.name: g for g in vol.grids}
+    missing = [g for g in metadata.REQUIRED_GRIDS if g not in grids]
+    if missing:
+        bpy.data.volumes.remove(vol)
+        raise metadata.GalaxyVdbError(f"{path}: missing grid(s) {', '.join(missing)}: not a galaxyvdb volume")
+    voxel_size, bounds = grid_geometry(path)
+    extent = math.dist(bounds[0], bounds[1])
+    st = shading.volume_settings(voxel_size, extent, step)
+    vol.render.clipping = st["clipping"]
+    vol.render.precision = st["precision"]
+    vol.render.space = st["space"]
+    vol.render.step_size = st["step_size"]
+    obj = bpy.data.objects.new(name, vol)
+    obj.scale = (scale, scale, scale)
+    # Cycles samples a VDB value at the middle of its voxel cell [i, i + 1] in index space, OpenVDB
+    # (and galaxyvdb's renderers) at index i: measured as a half-voxel shift of the whole image.
+    # Moving the object back by half a voxel puts every value where OpenVDB's transform puts it.
+    obj.location = tuple(-0.5 * voxel_size * scale for _ in range(3))
+    (context or bpy.context).scene.collection.objects.link(obj)
+    try:
+        if material == "match":
+            vol.materials.append(match_material(meta, grids))
+        elif material == "physical":
+            vol.materials.append(physical_material(meta, grids, voxel_size, star_emission))
+    except metadata.GalaxyVdbError:
+        bpy.data.objects.remove(obj)
+        bpy.data.volumes.remove(vol)
+        raise
+    obj["galaxyvdb_file"] = path
+    obj["galaxyvdb_voxel_size_kpc"] = voxel_size
+    obj["galaxyvdb_units_per_kpc"] = scale
+    obj["galaxyvdb_bounds_kpc"] = [list(bounds[0]), list(bounds[1])]
+    for k in ("albedo", "direct_emission", "length_unit"):
+        obj["galaxyvdb_" + k] = getattr(meta, k)
+    obj["galaxyvdb_extinction_ratio"] = list(meta.extinction_ratio)
+    obj["galaxyvdb_star_color"] = list(meta.star_color)
+    for w in meta.warnings:
+        print(f"galaxyvdb: {path}: warning: {w}")
+    return obj, meta, st
+
+
+def grid_geometry(path):
+    """Voxel size (kpc) and world bounds of the active voxels' faces of all grids (as the C++ Bounds),
+    from the grids' file metadata (pyopenvdb reads it without loading the trees)."""
+    vdb = metadata._pyopenvdb()
+    try:
+        grids = vdb.readAllGridMetadata(path)
+    except Exception as e:
+        raise metadata.GalaxyVdbError(f"{path}: cannot read the grids' metadata ({e})") from None
+    lo, hi, vs = [math.inf] * 3, [-math.inf] * 3, None
+    for g in grids:
+        if g.name not in ("density", "illumination", "emission", "star_color_map") or "file_bbox_min" not in g:
+            continue
+        if int(g["file_voxel_count"]) == 0:
+            continue
+        vs = g.transform.voxelSize()[0]
+        imin, imax = g["file_bbox_min"], g["file_bbox_max"]
+        a = g.transform.indexToWorld(tuple(c - 0.5 for c in imin))
+        b = g.transform.indexToWorld(tuple(c + 0.5 for c in imax))
+        for i in range(3):
+            lo[i], hi[i] = min(lo[i], a[i], b[i]), max(hi[i], a[i], b[i])
+    if vs is None:
+        raise metadata.GalaxyVdbError(f"{path}: the volume has no active voxels")
+    return vs, (tuple(lo), tuple(hi))
+
+
+def set_camera(scene, rec, scale=1.0, name="galaxyvdb camera"):
+    """Creates (or updates) the scene camera from a galaxyvdb camera record."""
+    import mathutils
+
+    cam = scene.camera
+    if cam is None or cam.name != name:
+        cam = bpy.data.objects.new(name, bpy.data.cameras.new(name))
+        scene.collection.objects.link(cam)
+        scene.camera = cam
+    s = cameras.blender_camera(rec, scale)
+    cam.matrix_world = mathutils.Matrix(cameras.matrix_world(rec, scale))
+    d = cam.data
+    d.type = s["type"]
+    d.clip_start, d.clip_end = s["clip_start"], s["clip_end"]
+    if s["type"] == "ORTHO":
+        d.sensor_fit = s["sensor_fit"]
+        d.ortho_scale = s["ortho_scale"]
+    elif s["type"] == "PERSP":
+        d.sensor_fit = s["sensor_fit"]
+        d.angle_y = s["angle_y"]
+    else:
+        d.cycles.panorama_type = s["panorama_type"]
+        d.cycles.fisheye_fov = s["fisheye_fov"]
+    scene.render.resolution_x, scene.render.resolution_y = s["resolution"]
+    scene.render.resolution_percentage = 100
+    scene.render.pixel_aspect_x, scene.render.pixel_aspect_y = s["pixel_aspect"]
+    return cam
+
+
+def setup_cycles(scene, samples=64, bounces=0, max_steps=1024, threads=0, seed=0):
+    """Cycles CPU, black world, no denoising, a 1-pixel box filter, linear float EXR output, exposure 0.
+
+    Cycles averages each pixel over its area (measured: a narrower filter width changes nothing),
+    where galaxyvdb render samples the pixel centre; compare the two with galaxyvdb render at a
+    multiple of the size, box-averaged down (tests/blender)."""
+    scene.render.engine = "CYCLES"
+    c = scene.cycles
+    c.device = "CPU"
+    c.samples = samples
+    c.use_denoising = False
+    c.use_adaptive_sampling = False
+    c.max_bounces = bounces
+    c.volume_bounces = bounces
+    c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = c.transparent_max_bounces = 0
+    c.volume_step_rate = 1.0
+    c.volume_max_steps = max_steps
+    c.filter_width = 1.0
+    c.seed = seed
+    c.pixel_filter_type = "BOX"
+    scene.render.threads_mode = "FIXED" if threads > 0 else "AUTO"
+    if threads > 0:
+        scene.render.threads = threads
+    world = scene.world or bpy.data.worlds.new("galaxyvdb black")
+    scene.world = world
+    world.use_nodes = True
+    bg = world.node_tree.nodes.get("Background")
+    if bg:
+        bg.inputs["Strength"].default_value = 0.0
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    scene.render.film_transparent = False
+    im = scene.render.image_settings
+    im.file_format = "OPEN_EXR"
+    im.color_mode = "RGB"
+    im.color_depth = "32"
+    im.exr_codec = "ZIP"
+    scene.render.use_file_extension = False

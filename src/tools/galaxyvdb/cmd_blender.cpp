@@ -1,0 +1,317 @@
+// galaxyvdb blender render: the same shot as `galaxyvdb render` (a still) or `galaxyvdb flyby` (a
+// sequence), rendered by Blender's Cycles headless with the add-on in blender/ (the "match" or the
+// "physical" material), into DIR/frame_00001.exr, ... as flyby names them.
+//
+//   galaxyvdb blender render g.vdb -o shot --camera perspective --inclination 60 --width 1280 --height 720
+//   galaxyvdb blender render g.vdb -o dome --camera fisheye --path dome-tour --frames 240 --start 1 --end 120
+//
+// Every camera is computed here, by galaxy::Camera, and handed to Blender as a record (position and
+// the right/up/back frame), so both renderers share one definition of every camera convention. Blender
+// writes each frame into a staging folder inside DIR; only a frame Blender finished is written, as a
+// linear EXR with galaxyvdb's attributes, temp-and-rename. A missing Blender, a Blender error or a bad
+// file leaves no frame.
+#include "commands.h"
+
+#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/atomic_dir.h"
+#include "galaxy/core/error.h"
+#include "galaxy/image/image_io.h"
+#include "galaxy/path/camera_path.h"
+#include "galaxy/path/flyby.h"
+#include "galaxy/render/camera.h"
+#include "galaxy/render/raymarch.h"
+#include "galaxy/vdb/volume_io.h"
+
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+extern char** environ;
+
+namespace galaxyvdb {
+namespace {
+namespace fs = std::filesystem;
+
+struct BlenderJob {
+    std::string in, out, material = "match", path, ocio, blender;
+    CameraOptions cam;
+    int frames = 0, start = 1, end = -1, samples = 64, bounces = -1, threads = 0, seed = 0;
+    double fps = 0.0, tilt = 15.0, starEmission = 1.0;
+    galaxy::PresetOptions preset;
+    bool half = false, quiet = false, force = false, jobOnly = false;
+};
+
+bool executable(const fs::path& p)
+{
+    std::error_code ec;
+    return fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0;
+}
+
+/// `$GALAXYVDB_BLENDER`, else `blender` on PATH; InputError saying how to get one.
+std::string findBlender(const std::string& given)
+{
+    const char* env = std::getenv("GALAXYVDB_BLENDER");
+    const std::string want = !given.empty() ? given : (env && *env ? env : "");
+    if (!want.empty()) {
+        if (!executable(want)) throw galaxy::InputError("Blender '" + want + "' (--blender or $GALAXYVDB_BLENDER) is not an executable file");
+        return want;
+    }
+    if (const char* path = std::getenv("PATH")) {
+        std::stringstream ss(path);
+        for (std::string dir; std::getline(ss, dir, ':');)
+            if (!dir.empty() && executable(fs::path(dir) / "blender")) return (fs::path(dir) / "blender").string();
+    }
+    throw galaxy::InputError("Blender not found: install it (Debian: apt-get install blender python3-openvdb) or set "
+                             "$GALAXYVDB_BLENDER to its executable");
+}
+
+/// The add-on folder: $GALAXYVDB_ADDON_DIR, else <prefix>/share/galaxyvdb/blender beside the
+/// installed binary, else the source tree's blender/.
+std::string findAddon()
+{
+    std::vector<fs::path> candidates;
+    if (const char* env = std::getenv("GALAXYVDB_ADDON_DIR"); env && *env) candidates.emplace_back(env);
+    std::error_code ec;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "galaxyvdb" / "blender");
+    candidates.emplace_back(GALAXYVDB_BLENDER_DIR);
+    for (const auto& c : candidates)
+        if (fs::is_regular_file(c / "galaxyvdb_render.py", ec) && fs::is_directory(c / "galaxyvdb", ec)) return c.string();
+    throw galaxy::InputError("the galaxyvdb Blender add-on (galaxyvdb_render.py and galaxyvdb/) was not found; set "
+                             "$GALAXYVDB_ADDON_DIR to the project's blender/ folder");
+}
+
+nlohmann::json vec(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
+
+/// The camera record of blender/galaxyvdb/cameras.py, from galaxyvdb's own camera.
+nlohmann::json cameraRecord(const galaxy::Camera& c)
+{
+    const galaxy::CameraSpec& s = c.spec();
+    return {{"type", galaxy::cameraTypeName(s.type)}, {"width", s.width}, {"height", s.height},
+            {"position", vec(c.position())}, {"right", vec(c.right())}, {"up", vec(c.up())}, {"back", vec(-c.forward())},
+            {"ortho_width", c.orthoWidth()}, {"ortho_height", c.orthoHeight()},
+            {"fov_deg", c.fovRadians() * 180.0 / 3.14159265358979323846}};
+}
+
+/// Runs argv with `env` added, stdout to `log`; returns the exit status (128 + signal when killed).
+int runProcess(const std::vector<std::string>& argv, const std::vector<std::string>& env, const std::string& log)
+{
+    std::vector<std::string> envs = env;
+    for (char** e = environ; *e; ++e) {
+        const std::string kv = *e;
+        bool overridden = false;
+        for (const auto& x : env) overridden |= kv.compare(0, x.find('=') + 1, x, 0, x.find('=') + 1) == 0;
+        if (!overridden) envs.push_back(kv);
+    }
+    std::vector<char*> a, e;
+    for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
+    for (const auto& s : envs) e.push_back(const_cast<char*>(s.c_str()));
+    a.push_back(nullptr);
+    e.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    pid_t pid = 0;
+    const int rc = posix_spawn(&pid, argv[0].c_str(), &fa, nullptr, a.data(), e.data());
+    posix_spawn_file_actions_destroy(&fa);
+    if (rc != 0) throw galaxy::IoError(argv[0], std::string("cannot start: ") + std::strerror(rc));
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
+    if (WIFEXITED(status)) return WEXITSTATUS(status);
+    return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+std::string tail(const std::string& file, int lines)
+{
+    std::ifstream in(file);
+    std::vector<std::string> all;
+    for (std::string l; std::getline(in, l);) all.push_back(l);
+    std::string out;
+    for (size_t i = all.size() > size_t(lines) ? all.size() - lines : 0; i < all.size(); ++i) out += "\n  " + all[i];
+    return out;
+}
+
+/// Removes the staging folder however the command ends.
+struct Staging {
+    fs::path dir;
+    ~Staging()
+    {
+        std::error_code ec;
+        if (!dir.empty()) fs::remove_all(dir, ec);
+    }
+};
+
+/// The frames to render: one still from the camera flags, or a sequence along --path as flyby.
+std::vector<std::pair<int, galaxy::Camera>> planFrames(BlenderJob& o, const galaxy::Bounds& bounds, int& total)
+{
+    std::vector<std::pair<int, galaxy::Camera>> frames;
+    galaxy::CameraSpec base = o.cam.spec;
+    base.type = galaxy::parseCameraType(o.cam.camera);
+    const bool fisheye = base.type == galaxy::CameraType::Fisheye;
+    if (o.path.empty()) {
+        if (o.frames > 0 || o.fps > 0.0) throw galaxy::InputError("--frames and --fps need --path");
+        if (fisheye && base.width != base.height)
+            throw galaxy::InputError("Cycles' fisheye frame is square: give --width equal to --height");
+        total = 1;
+        frames.emplace_back(1, galaxy::Camera(base, bounds));
+        return frames;
+    }
+    if (base.type == galaxy::CameraType::Ortho) throw galaxy::InputError("a --path camera is perspective or fisheye, not ortho");
+    if (fisheye && base.width != base.height)
+        throw galaxy::InputError("a domemaster frame is square, got " + std::to_string(base.width) + "x" + std::to_string(base.height));
+    base.dome = fisheye;
+    base.dome_tilt_deg = o.tilt;
+    if (!galaxy::isPresetName(o.path) && !fs::exists(o.path))
+        throw galaxy::InputError("--path " + o.path + ": neither a preset nor an existing camera path file");
+    o.preset.inclination_deg = o.cam.spec.inclination_deg != 0.0 ? o.cam.spec.inclination_deg : o.preset.inclination_deg;
+    const galaxy::CameraPath path = galaxy::isPresetName(o.path) ? galaxy::makePresetPath(o.path, bounds, o.preset)
+                                                                 : galaxy::loadCameraPath(o.path);
+    if (o.fps < 0.0 || !std::isfinite(o.fps)) throw galaxy::InputError("--fps must be positive");
+    total = o.frames > 0 ? o.frames : (o.fps > 0.0 ? galaxy::flybyFrameCount(path, o.fps) : 0);
+    if (total < 1) throw galaxy::InputError("give --frames N (>= 1) or --fps F with --path");
+    const int last = o.end < 0 ? total : o.end;
+    if (o.start < 1 || last > total || o.start > last)
+        throw galaxy::InputError("frame range " + std::to_string(o.start) + ".." + std::to_string(last) + " is not within 1.." +
+                                 std::to_string(total));
+    for (int k = o.start; k <= last; ++k) {
+        galaxy::CameraSpec s = galaxy::cameraSpecAt(path, galaxy::flybyFrameTime(path, k, total, o.fps), base);
+        if (fisheye) s.fov_deg = -1.0;
+        if (o.cam.spec.fov_deg > 0.0) s.fov_deg = o.cam.spec.fov_deg;
+        frames.emplace_back(k, galaxy::Camera(s, bounds));
+    }
+    return frames;
+}
+
+int runBlenderRender(BlenderJob o)
+{
+    limitThreads(o.threads);
+    if (o.material != "match" && o.material != "physical")
+        throw galaxy::InputError("--material must be match or physical, got '" + o.material + "'");
+    if (o.samples < 1) throw galaxy::InputError("--samples must be >= 1");
+    if (o.bounces < 0) o.bounces = o.material == "match" ? 0 : 8;
+    if (o.material == "match" && o.bounces != 0)
+        std::cerr << "galaxyvdb blender render: warning: the match material reproduces galaxyvdb's model only with --bounces 0\n";
+    if (!(o.cam.march.step > 0.0)) throw galaxy::InputError("--step must be positive");
+    if (!(o.starEmission >= 0.0)) throw galaxy::InputError("--star-emission must be >= 0");
+    const std::string blender = o.jobOnly ? std::string() : findBlender(o.blender);
+    const std::string addon = findAddon();
+    const std::string ocio = !o.ocio.empty() ? o.ocio : galaxy::defaultOcioConfigPath();
+    if (!fs::is_regular_file(ocio)) // Blender aborts (SIGABRT) on a missing $OCIO file: check it first
+        throw galaxy::InputError("OCIO config " + ocio + " not found (--ocio or $OCIO)");
+    galaxy::OutputDir outDir(o.out, "blender render", o.force);
+
+    galaxy::GalaxyVolume vol = galaxy::readVolume(o.in);
+    for (const auto& w : vol.warnings) std::cerr << "galaxyvdb blender render: " << o.in << ": warning: " << w << "\n";
+    const galaxy::Bounds bounds = galaxy::activeWorldBounds(vol);
+    int total = 0;
+    const auto frames = planFrames(o, bounds, total);
+    const galaxy::CameraSpec& s0 = frames.front().second.spec();
+    requireImageMemory("a Cycles frame", s0.width, s0.height, 16.0 * 3 + 12.0 + 4.0); // Blender's RGBA passes, ours
+
+    outDir.create();
+    Staging staging{fs::path(o.out) / ".blender_staging"};
+    fs::remove_all(staging.dir);
+    fs::create_directories(staging.dir);
+    std::string volumePath = fs::absolute(o.in).string();
+    if (o.material == "match" && !vol.emission) { // the match material reads the baked j_c
+        vol.emission = galaxy::bakeEmission(vol);
+        volumePath = fs::absolute(staging.dir / "baked.vdb").string();
+        galaxy::writeVolume(volumePath, vol);
+    }
+    nlohmann::json job = {{"volume", volumePath}, {"material", o.material}, {"samples", o.samples},
+                          {"bounces", o.bounces}, {"step", o.cam.march.step}, {"star_emission", o.starEmission},
+                          {"threads", o.threads}, {"seed", o.seed}, {"frames", nlohmann::json::array()}};
+    for (const auto& [k, cam] : frames) {
+        job["frames"].push_back({{"frame", k}, {"file", fs::absolute(staging.dir / galaxy::flybyFrameName(k)).string()},
+                                 {"camera", cameraRecord(cam)}});
+    }
+    const std::string jobFile = (staging.dir / "job.json").string();
+    std::ofstream(jobFile) << job.dump(1) << "\n";
+    if (o.jobOnly) {
+        galaxy::AtomicFile f((fs::path(o.out) / "job.json").string());
+        std::ofstream(f.tempPath()) << job.dump(1) << "\n";
+        f.commit();
+        return 0;
+    }
+
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!o.quiet) std::cerr << "blender: Cycles, " << o.material << " material, " << frames.size() << " frame(s), " << o.samples
+                            << " samples, " << o.bounces << " bounces (" << blender << ")\n";
+    const std::string log = (staging.dir / "blender.log").string();
+    const int rc = runProcess({blender, "-b", "--factory-startup", "--python-exit-code", "1", "-P",
+                               (fs::path(addon) / "galaxyvdb_render.py").string(), "--", jobFile},
+                              {"OCIO=" + fs::absolute(ocio).string()}, log);
+    if (rc != 0) {
+        throw galaxy::Error("Blender failed (exit status " + std::to_string(rc) + "); no frame written. The end of its log:" +
+                            tail(log, 12));
+    }
+    std::ostringstream renderer;
+    renderer << "Cycles (Blender, galaxyvdb add-on), material " << o.material << ", " << o.samples << " samples, "
+             << o.bounces << " bounces";
+    for (const auto& [k, cam] : frames) {
+        const fs::path staged = staging.dir / galaxy::flybyFrameName(k);
+        const galaxy::ImageRGB img = galaxy::readExr(staged.string());
+        if (img.width != cam.spec().width || img.height != cam.spec().height)
+            throw galaxy::Error("Blender wrote a " + std::to_string(img.width) + "x" + std::to_string(img.height) + " frame " +
+                                std::to_string(k) + ", not the requested size");
+        galaxy::writeExr((fs::path(o.out) / galaxy::flybyFrameName(k)).string(), img, o.half,
+                         {{"camera", cam.describe()}, {"renderer", renderer.str()}, {"source", o.in},
+                          {"frame", std::to_string(k)}, {"frames", std::to_string(total)},
+                          {"command_line", commandLine()}, {"units", "linear, scene-referred (lin_rec709)"}});
+    }
+    if (!o.quiet) {
+        std::fprintf(stderr, "blender: %zu frame(s) in %.1f s -> %s\n", frames.size(),
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), o.out.c_str());
+    }
+    return 0;
+}
+
+} // namespace
+
+void addBlenderCommand(CLI::App& app, Runner& run)
+{
+    auto o = std::make_shared<BlenderJob>();
+    CLI::App* b = app.add_subcommand("blender", "Blender/Cycles: headless renders with the galaxyvdb add-on (blender/)");
+    b->require_subcommand(1);
+    CLI::App* c = b->add_subcommand("render", "Render a still or a camera path with Cycles, as galaxyvdb render/flyby would");
+    c->add_option("input", o->in, "Input VDB file")->required();
+    c->add_option("-o,--output", o->out, "Output folder: frame_00001.exr, ... (linear EXR, as flyby names them)")->required();
+    addCameraOptions(c, o->cam);
+    c->add_option("--material", o->material, "match (galaxyvdb's model, bounces 0) | physical (path-traced scattering)")->capture_default_str();
+    c->add_option("--path", o->path, "A camera path: a preset (orbit, approach, flythrough, dome-tour) or a JSON file");
+    c->add_option("--frames", o->frames, "Frames along --path (or --fps)");
+    c->add_option("--fps", o->fps, "Frames per second on the path's clock");
+    c->add_option("--start", o->start, "First frame to render (1-based)")->capture_default_str();
+    c->add_option("--end", o->end, "Last frame to render (default: the last)");
+    c->add_option("--tilt", o->tilt, "Domemaster tilt in degrees (fisheye with --path)")->capture_default_str();
+    c->add_option("--duration", o->preset.duration_s, "Presets: the path's duration in seconds");
+    c->add_option("--samples", o->samples, "Cycles samples per pixel")->capture_default_str();
+    c->add_option("--bounces", o->bounces, "Cycles volume bounces (default: 0 for match, 8 for physical)");
+    c->add_option("--star-emission", o->starEmission, "physical: the stars' emission, in L_ill per voxel length")->capture_default_str();
+    c->add_option("--seed", o->seed, "Cycles seed")->capture_default_str();
+    c->add_option("--ocio", o->ocio, "OCIO config passed to Blender as $OCIO (default: $OCIO, else the project's)");
+    c->add_option("--blender", o->blender, "Blender executable (default: $GALAXYVDB_BLENDER, else blender on PATH)");
+    c->add_option("--threads", o->threads, "Threads (0 = all cores)")->capture_default_str();
+    c->add_flag("--half", o->half, "Write half-float EXRs");
+    c->add_flag("--job-only", o->jobOnly, "Only write DIR/job.json (the cameras and settings Blender would get)");
+    c->add_flag("--force", o->force, "Write into an output folder galaxyvdb did not write (nothing in it is deleted)");
+    c->add_flag("-q,--quiet", o->quiet, "No progress output");
+    c->callback([&run, o] { run = [o] { return runBlenderRender(*o); }; });
+}
+
+} // namespace galaxyvdb
