@@ -12,6 +12,7 @@ GALAXYVDB_PACKAGES=(
   libcfitsio-dev glslang-tools libgtest-dev libbenchmark-dev
   libepoxy-dev libegl-dev libglfw3-dev libegl-mesa0 libgl1-mesa-dri xvfb xauth
   ffmpeg
+  blender python3-openvdb python3-numpy python3-openimageio
 )
 
 galaxyvdb_install() {

@@ -62,3 +62,13 @@ set_tests_properties(Color.ConfigPassesOciocheck PROPERTIES PASS_REGULAR_EXPRESS
 if(GALAXYVDB_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# Blender/Cycles (issue 9): the add-on in headless Blender and plain Python, Cycles' match material
+# against the CPU reference, the physical material, the domemaster fisheye, bad input. Skipped (77)
+# only without Blender; pipeline/common.sh installs blender and python3-openvdb.
+foreach(part addon parity physical fisheye errors)
+  add_test(NAME Blender.${part}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/blender_cli_tests.sh $<TARGET_FILE:galaxyvdb>
+            ${CMAKE_CURRENT_BINARY_DIR}/blender_tmp/${part} ${PROJECT_SOURCE_DIR} ${part})
+  set_tests_properties(Blender.${part} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endforeach()

@@ -101,6 +101,21 @@ def _fov_tangent(k, i):
     return math.copysign(min(abs(m), 3 * abs(d0), 3 * abs(d1)), m)
 
 
+def frame_time(path, k, frames, fps=0.0):
+    """Time of frame k (1-based) of `frames`, as `galaxyvdb flyby` spaces them (src/galaxy/path/flyby.h):
+    start + (k-1)/fps with fps > 0; else evenly over the path, (k-1)/(frames-1) x duration, or for a
+    loop (k-1)/frames x duration so the sequence repeats seamlessly; one frame: the start."""
+    if frames < 1 or not 1 <= k <= frames:
+        raise PathError(f"frame {k} is outside 1..{frames}")
+    keys = path["keyframes"]
+    start, duration = keys[0]["time"], keys[-1]["time"] - keys[0]["time"]
+    if fps > 0:
+        return start + (k - 1) / fps
+    if frames == 1:
+        return start
+    return start + duration * (k - 1) / (frames if path["loop"] else frames - 1)
+
+
 def evaluate(path, t):
     k, loop = path["keyframes"], path["loop"]
     n, start, end = len(k), k[0]["time"], k[-1]["time"]

@@ -12,13 +12,11 @@ from . import camera_path, cameras, metadata, scene
 
 def load_camera_path(bl_scene, path_file, frames, fps=24.0, dome=False, dome_tilt_deg=15.0, scale=1.0, name="galaxyvdb path camera"):
     """Keys a camera on frames 1..frames along a galaxyvdb camera path, spread over the path's duration
-    as `galaxyvdb flyby --frames` spreads them (frame k at t = t0 + (k - 1) / (frames - 1) * duration).
+    as `galaxyvdb flyby --frames` spreads them (camera_path.frame_time).
     Domemasters: the 180-degree equidistant fisheye with the flyby's tilt. Returns the camera object."""
     path = camera_path.load(path_file)
     if frames < 1:
         raise ValueError("frames must be >= 1")
-    keys = path["keyframes"]
-    t0, t1 = keys[0]["time"], keys[-1]["time"]
     cam = bpy.data.objects.new(name, bpy.data.cameras.new(name))
     bl_scene.collection.objects.link(cam)
     bl_scene.camera = cam
@@ -31,8 +29,7 @@ def load_camera_path(bl_scene, path_file, frames, fps=24.0, dome=False, dome_til
         cam.data.sensor_fit = "VERTICAL"
     cam.data.clip_start, cam.data.clip_end = 1e-4 * scale, 1e6 * scale
     for k in range(1, frames + 1):
-        t = t0 if frames == 1 else t0 + (k - 1) / (frames - 1) * (t1 - t0)
-        pose = camera_path.evaluate(path, t)
+        pose = camera_path.evaluate(path, camera_path.frame_time(path, k, frames))
         r, u, b = cameras.pose_frame(pose["position"], pose["look_at"], pose["up"], 0.0, dome_tilt_deg if dome else None)
         cam.matrix_world = mathutils.Matrix(cameras.matrix_world({"right": r, "up": u, "back": b, "position": pose["position"]}, scale))
         cam.keyframe_insert("location", frame=k)

@@ -1,0 +1,144 @@
+"""The add-on inside headless Blender: registers, imports a small volume with the right bounds, grids
+and material values, and refuses bad files with a clear error.
+
+    blender -b --factory-startup --python-exit-code 1 -P tests/blender/blender_addon_tests.py -- ADDON_DIR GOOD.vdb SCRATCH
+(GOOD.vdb: a galaxyvdb volume with an emission grid, e.g. `galaxyvdb synth --bake-emission`.)
+"""
+import os
+import sys
+import unittest
+
+ADDON, GOOD, SCRATCH = sys.argv[sys.argv.index("--") + 1:][:3]
+sys.path.insert(0, ADDON)
+
+import bpy  # noqa: E402
+import pyopenvdb  # noqa: E402
+
+import galaxyvdb  # noqa: E402
+from galaxyvdb import metadata, shading  # noqa: E402
+
+
+def fresh():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+
+
+class Addon(unittest.TestCase):
+    def test_registers_its_operators(self):
+        galaxyvdb.register()
+        try:
+            self.assertTrue(hasattr(bpy.ops.import_scene, "galaxyvdb"))
+            self.assertTrue(hasattr(bpy.ops.galaxyvdb, "camera_path"))
+            fresh()
+            self.assertEqual(bpy.ops.import_scene.galaxyvdb(filepath=GOOD, units_per_kpc=2.0), {"FINISHED"})
+            self.assertEqual(len([o for o in bpy.context.scene.objects if o.type == "VOLUME"]), 1)
+        finally:
+            galaxyvdb.unregister()
+
+    def test_world_bounds_are_the_grids_bounds_times_the_scale(self):
+        fresh()
+        scale = 2.5
+        obj, meta, st = galaxyvdb.import_volume(GOOD, scale, "match")
+        bpy.context.view_layer.update()
+        # Independent: the active voxels' faces from pyopenvdb's own grids (the C++ Bounds rule).
+        lo, hi = [1e30] * 3, [-1e30] * 3
+        for name in ("density", "illumination"):
+            g = pyopenvdb.read(GOOD, name)
+            a, b = g.evalActiveVoxelBoundingBox()
+            wa = g.transform.indexToWorld(tuple(c - 0.5 for c in a))
+            wb = g.transform.indexToWorld(tuple(c + 0.5 for c in b))
+            lo = [min(x, y) for x, y in zip(lo, wa)]
+            hi = [max(x, y) for x, y in zip(hi, wb)]
+        import mathutils
+        # Where Blender puts each voxel's value: Cycles samples a value at its cell's centre, index
+        # + 0.5 through the grid's matrix; it must land where OpenVDB's transform puts the voxel, times
+        # the scale, so that the rendered volume fills exactly the grid's bounds in kpc x scale.
+        g = next(g for g in obj.data.grids if g.name == "density")
+        ref = pyopenvdb.read(GOOD, "density")
+        for ijk in ((0, 0, 0), (5, -3, 2)):
+            got = obj.matrix_world @ g.matrix_object @ mathutils.Vector(tuple(c + 0.5 for c in ijk))
+            want = ref.transform.indexToWorld(ijk)
+            for i in range(3):
+                self.assertAlmostEqual(got[i], want[i] * scale, places=4)
+        self.assertEqual(tuple(obj.scale), (scale, scale, scale))
+        for i, c in enumerate(obj["galaxyvdb_bounds_kpc"][0]):
+            self.assertAlmostEqual(c, lo[i], places=4)
+
+    def test_grids_and_match_material_are_what_the_metadata_says(self):
+        fresh()
+        obj, meta, st = galaxyvdb.import_volume(GOOD, 1.0, "match")
+        vol = obj.data
+        self.assertEqual({g.name for g in vol.grids} >= {"density", "illumination", "emission"}, True)
+        self.assertEqual(vol.render.clipping, 0.0)
+        self.assertEqual(vol.render.space, "OBJECT")
+        self.assertEqual(vol.render.precision, "FULL")
+        nodes = vol.materials[0].node_tree.nodes
+        absorb = next(n for n in nodes if n.bl_idname == "ShaderNodeVolumeAbsorption")  # Volume Absorption
+        scale = next(n for n in nodes if n.bl_idname == "ShaderNodeMath").inputs[1].default_value
+        md = pyopenvdb.readMetadata(GOOD)
+        for c in range(3):
+            self.assertAlmostEqual((1 - absorb.inputs["Color"].default_value[c]) * scale, md["extinction_ratio"][c], places=5)
+        attrs = {n.attribute_name for n in nodes if n.bl_idname == "ShaderNodeAttribute"}
+        self.assertEqual(attrs, {"density", "emission"})
+
+    def test_physical_material(self):
+        fresh()
+        obj, meta, st = galaxyvdb.import_volume(GOOD, 1.0, "physical", star_emission=2.0)
+        nodes = obj.data.materials[0].node_tree.nodes
+        scatter = next(n for n in nodes if n.bl_idname == "ShaderNodeVolumeScatter")
+        absorb = next(n for n in nodes if n.bl_idname == "ShaderNodeVolumeAbsorption")
+        scale = next(n for n in nodes if n.bl_idname == "ShaderNodeMath").inputs[1].default_value
+        md = pyopenvdb.readMetadata(GOOD)
+        for c in range(3):
+            s = scatter.inputs["Color"].default_value[c] * scale
+            a = (1 - absorb.inputs["Color"].default_value[c]) * scale
+            self.assertAlmostEqual(s + a, md["extinction_ratio"][c], places=5)
+            self.assertAlmostEqual(s / (s + a), md["albedo"], places=5)
+        em = next(n for n in nodes if n.bl_idname == "ShaderNodeVectorMath" and n.operation == "SCALE").inputs[0].default_value
+        vs = obj["galaxyvdb_voxel_size_kpc"]
+        for c in range(3):
+            self.assertAlmostEqual(em[c], 2.0 * md["star_color"][c] / vs, places=4)
+
+    def test_bad_files_are_refused_clearly(self):
+        fresh()
+        with self.assertRaisesRegex(metadata.GalaxyVdbError, "no such file"):
+            galaxyvdb.import_volume(os.path.join(SCRATCH, "nope.vdb"))
+        garbage = os.path.join(SCRATCH, "garbage.vdb")
+        with open(garbage, "wb") as f:
+            f.write(b"\0garbage" * 64)
+        with self.assertRaisesRegex(metadata.GalaxyVdbError, "cannot read as VDB"):
+            galaxyvdb.import_volume(garbage)
+        # A VDB without galaxyvdb metadata (a plain smoke grid).
+        g = pyopenvdb.FloatGrid()
+        g.name = "density"
+        g.getAccessor().setValueOn((0, 0, 0), 1.0)
+        foreign = os.path.join(SCRATCH, "smoke.vdb")
+        pyopenvdb.write(foreign, grids=[g])
+        with self.assertRaisesRegex(metadata.GalaxyVdbError, "not a galaxyvdb volume"):
+            galaxyvdb.import_volume(foreign)
+        # galaxyvdb metadata, but no illumination grid.
+        partial = os.path.join(SCRATCH, "no_illumination.vdb")
+        pyopenvdb.write(partial, grids=[g], metadata=dict(pyopenvdb.readMetadata(GOOD)))
+        with self.assertRaisesRegex(metadata.GalaxyVdbError, "missing grid\\(s\\) illumination"):
+            galaxyvdb.import_volume(partial)
+        # The match material needs the baked emission.
+        ill = pyopenvdb.FloatGrid()
+        ill.name = "illumination"
+        ill.getAccessor().setValueOn((0, 0, 0), 1.0)
+        unbaked = os.path.join(SCRATCH, "unbaked.vdb")
+        pyopenvdb.write(unbaked, grids=[g, ill], metadata=dict(pyopenvdb.readMetadata(GOOD)))
+        with self.assertRaisesRegex(metadata.GalaxyVdbError, "galaxyvdb bake"):
+            galaxyvdb.import_volume(unbaked, material="match")
+        self.assertEqual(len(bpy.data.volumes), 0)  # nothing half-imported is left behind
+        galaxyvdb.register()
+        try:
+            with self.assertRaisesRegex(RuntimeError, "garbage.vdb: cannot read as VDB"):  # the operator's ERROR report
+                bpy.ops.import_scene.galaxyvdb(filepath=garbage)
+        finally:
+            galaxyvdb.unregister()
+
+
+if __name__ == "__main__":
+    os.makedirs(SCRATCH, exist_ok=True)
+    result = unittest.main(argv=[sys.argv[0], "-v"], exit=False).result
+    if not result.wasSuccessful():
+        raise SystemExit(1)

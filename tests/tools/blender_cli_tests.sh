@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# Blender/Cycles end to end (issue 9): the add-on in headless Blender, `galaxyvdb blender render`
+# against `galaxyvdb render` (the CPU reference), the physical material, the domemaster fisheye, and
+# bad input. Skips (77) only when Blender is not installed.
+#   blender_cli_tests.sh GALAXYVDB SCRATCH SRC PART   PART: addon | parity | physical | fisheye | errors
+set -uo pipefail
+G=$1; T=$2; SRC=$3; PART=$4
+PY=/usr/bin/python3 # Debian's modules (pyopenvdb, OpenImageIO, numpy) load only under this Python
+BLENDER=${GALAXYVDB_BLENDER:-$(command -v blender || true)}
+if [ -z "$BLENDER" ]; then echo "SKIP: Blender is not installed (apt-get install blender python3-openvdb)"; exit 77; fi
+rm -rf "$T"; mkdir -p "$T"; cd "$T" || exit 1
+source "$SRC/tests/tools/cli_lib.sh"
+IMG="$PY $SRC/tests/blender/images.py"
+
+"$G" synth -o s.vdb --resolution 64 --bake-emission --table-photons 20000 -q 2>/dev/null || "$G" synth -o s.vdb --resolution 64 --bake-emission --table-photons 20000 >/dev/null 2>&1
+
+case $PART in
+addon)
+  "$BLENDER" -b --factory-startup --python-exit-code 1 -P "$SRC/tests/blender/blender_addon_tests.py" -- \
+    "$SRC/blender" "$T/s.vdb" "$T/addon" >addon.log 2>&1 && ok || { tail -30 addon.log; bad "add-on tests in Blender"; }
+  $PY "$SRC/tests/blender/test_addon_pure.py" "$G" "$T/pure" >pure.log 2>&1 && ok || { tail -30 pure.log; bad "pure-Python add-on tests"; }
+  ;;
+parity)
+  # Cycles averages each pixel over its area; galaxyvdb render samples pixel centres: the reference is
+  # galaxyvdb render at 4x the size, box-averaged to 64x64 (images.py).
+  "$G" render s.vdb -o ref_face.exr --width 256 --height 256 -q
+  "$G" blender render s.vdb -o face --width 64 --height 64 --samples 16 -q 2>blender_face.err || { cat blender_face.err; bad "blender render face-on"; }
+  $IMG relrms ref_face.exr face/frame_00001.exr 0.02 && ok || bad "face-on ortho 64x64: Cycles match vs galaxyvdb render above 2% relative RMS"
+  "$G" render s.vdb -o ref_p60.exr --camera perspective --inclination 60 --width 256 --height 256 -q
+  "$G" blender render s.vdb -o p60 --camera perspective --inclination 60 --width 64 --height 64 --samples 16 -q 2>/dev/null || bad "blender render perspective"
+  $IMG relrms ref_p60.exr p60/frame_00001.exr 0.02 && ok || bad "perspective 60 degrees 64x64: above 2% relative RMS"
+  # A file without the emission grid is baked on the fly, in the output's staging folder, then removed.
+  "$G" synth -o plain.vdb --resolution 64 --table-photons 20000 >/dev/null 2>&1
+  "$G" blender render plain.vdb -o plain --width 64 --height 64 --samples 16 -q 2>/dev/null || bad "blender render of an unbaked file"
+  $IMG relrms ref_face.exr plain/frame_00001.exr 0.02 >/dev/null && ok || bad "unbaked file: not the same image"
+  [ "$(ls -A plain)" = "$(printf '.galaxyvdb\nframe_00001.exr')" ] && ok || bad "plain/ holds $(ls -A plain | tr '\n' ' ')"
+  # The frames carry galaxyvdb's attributes, like flyby's.
+  oiiotool --info -v face/frame_00001.exr | grep -q "galaxyvdb:renderer.*Cycles" && ok || bad "frame lacks galaxyvdb:renderer"
+  ;;
+physical)
+  "$G" blender render s.vdb -o phys --material physical --width 64 --height 64 --samples 32 -q 2>/dev/null || bad "physical render"
+  "$G" blender render s.vdb -o match --width 64 --height 64 --samples 16 -q 2>/dev/null || bad "match render"
+  out=$($IMG compare match/frame_00001.exr phys/frame_00001.exr) && ok || bad "physical frame unreadable or not finite"
+  echo "physical vs match: $out"
+  # Plausible: brighter than match (the stars emit L_ill per voxel length, more than the match model's
+  # (eps + P) L_ill), but not wildly (both see the same dust).
+  echo "$out" | $PY -c "import sys,re; v=[float(x) for x in re.findall(r'R ([0-9.]+) G ([0-9.]+) B ([0-9.]+)', sys.stdin.read())[0]]; sys.exit(0 if all(1.0 < x < 20.0 for x in v) else 1)" \
+    && ok || bad "physical brightness not in (1, 20) x match: $out"
+  ;;
+fisheye)
+  # Three blobs around the camera: red in front (+y), green on its left (-x), blue at the zenith (+z).
+  "$G" synth -o tpl.vdb --resolution 16 --table-photons 2000 >/dev/null 2>&1
+  $PY "$SRC/tests/blender/make_blobs.py" blobs.vdb tpl.vdb || bad "make_blobs"
+  cat > still.json <<'EOF'
+{"name": "still", "keyframes": [{"time": 0, "position": [0, 0, 0], "look_at": [0, 1, 0], "up": [0, 0, 1], "fov": 60},
+ {"time": 1, "position": [0, 0, 0.0001], "look_at": [0, 1, 0.0001], "up": [0, 0, 1], "fov": 60}]}
+EOF
+  "$G" flyby blobs.vdb -o cpu --camera fisheye --path still.json --frames 1 --width 128 --height 128 -q || bad "flyby fisheye"
+  "$G" blender render blobs.vdb -o cyc --camera fisheye --path still.json --frames 1 --width 128 --height 128 --samples 16 -q 2>/dev/null || bad "blender fisheye"
+  $IMG centroids cpu/frame_00001.exr cyc/frame_00001.exr 1.0 && ok || bad "fisheye blobs more than 1 px apart"
+  # And where the domemaster convention puts them (tilt 15): front below the centre, left on the left
+  # rim, the zenith 15 degrees above the centre (r = theta / 90 x 64 px).
+  $PY - cyc/frame_00001.exr <<'EOF' && ok || bad "fisheye blobs not where the dome convention puts them"
+import sys, numpy as np, OpenImageIO as oiio
+a = oiio.ImageBuf(sys.argv[1]).get_pixels(oiio.FLOAT)[..., :3]
+y, x = np.mgrid[0:128, 0:128] + 0.5
+c = [((a[..., k] * x).sum() / a[..., k].sum(), (a[..., k] * y).sum() / a[..., k].sum()) for k in range(3)]
+want = [(64, 64 + 75 / 90 * 64), (64 - 64, 64), (64, 64 - 15 / 90 * 64)]  # red, green (rim), blue
+err = [np.hypot(g[0] - w[0], g[1] - w[1]) for g, w in zip(c, want)]
+print("dome positions", [tuple(round(v, 1) for v in g) for g in c], "errors px", [round(e, 1) for e in err])
+sys.exit(0 if err[0] < 2 and err[2] < 2 and err[1] < 4 else 1)  # green sits half outside the rim
+EOF
+  ;;
+errors)
+  expect_error "no blender" "Blender '.*nope' .* is not an executable" env GALAXYVDB_BLENDER=$T/nope "$G" blender render s.vdb -o e1
+  expect_error "no blender on PATH" "Blender not found" env -u GALAXYVDB_BLENDER PATH=/nonexistent "$G" blender render s.vdb -o e2
+  expect_error "missing OCIO" "OCIO config .*missing.ocio not found" env OCIO=$T/missing.ocio "$G" blender render s.vdb -o e3
+  printf 'garbage' > bad.vdb
+  expect_error "bad VDB" "bad.vdb: not a VDB file" "$G" blender render bad.vdb -o e4
+  $PY -c "
+import pyopenvdb as v; g = v.FloatGrid(); g.name = 'density'; g.getAccessor().setValueOn((0, 0, 0), 1.0)
+v.write('noill.vdb', grids=[g], metadata=dict(v.readMetadata('s.vdb')))"
+  expect_error "missing grid" "noill.vdb: .*illumination" "$G" blender render noill.vdb -o e5
+  expect_error "bad material" "--material must be match or physical" "$G" blender render s.vdb -o e6 --material glass
+  expect_error "non-square fisheye" "square" "$G" blender render s.vdb -o e7 --camera fisheye --width 64 --height 32
+  expect_error "frames without path" "--frames and --fps need --path" "$G" blender render s.vdb -o e8 --frames 3
+  expect_error "unknown flag" "galaxyvdb blender render: unknown option --sample; did you mean --samples" "$G" blender render s.vdb -o e9 --sample 3
+  # Blender itself failing (a fake Blender that exits 1): a clear message and no frame.
+  printf '#!/bin/sh\necho "Error: Cycles exploded" >&2\nexit 1\n' > fake-blender; chmod +x fake-blender
+  mkdir -p e10; "$G" flyby s.vdb -o e10 --path orbit --path-only -q # a galaxyvdb folder: it may be written into
+  before=$(ls -A e10)
+  if GALAXYVDB_BLENDER=$T/fake-blender "$G" blender render s.vdb -o e10 --width 32 --height 32 -q 2>err.txt; then bad "fake blender: exit 0"; else ok; fi
+  grep -q "Blender failed (exit status 1); no frame written" err.txt && ok || bad "fake blender: message '$(cat err.txt)'"
+  [ "$(ls -A e10)" = "$before" ] && ok || bad "fake blender left: $(ls -A e10 | tr '\n' ' ')"
+  # A foreign folder is refused.
+  mkdir -p mine; echo keep > mine/notes.txt
+  expect_error "foreign folder" "not written by galaxyvdb" "$G" blender render s.vdb -o mine
+  ;;
+*) echo "unknown part $PART"; exit 2 ;;
+esac
+finish "blender $PART"
