@@ -19,6 +19,16 @@ addon)
   "$BLENDER" -b --factory-startup --python-exit-code 1 -P "$SRC/tests/blender/blender_addon_tests.py" -- \
     "$SRC/blender" "$T/s.vdb" "$T/addon" >addon.log 2>&1 && ok || { tail -30 addon.log; bad "add-on tests in Blender"; }
   $PY "$SRC/tests/blender/test_addon_pure.py" "$G" "$T/pure" >pure.log 2>&1 && ok || { tail -30 pure.log; bad "pure-Python add-on tests"; }
+  # The zip installs and enables in a Blender as a user would (Preferences > Add-ons > Install), here
+  # into a private user folder, and its import operator works.
+  bash "$SRC/pipeline/addon_zip.sh" "$T/addon.zip" >/dev/null || bad "addon_zip.sh"
+  BLENDER_USER_SCRIPTS=$T/user_scripts BLENDER_USER_CONFIG=$T/user_config "$BLENDER" -b --factory-startup --python-exit-code 1 --python-expr "
+import bpy
+bpy.ops.preferences.addon_install(filepath='$T/addon.zip')
+bpy.ops.preferences.addon_enable(module='galaxyvdb')
+bpy.ops.import_scene.galaxyvdb(filepath='$T/s.vdb')
+assert [o.type for o in bpy.context.scene.objects].count('VOLUME') == 1
+" >zip.log 2>&1 && ok || { tail -20 zip.log; bad "the add-on zip does not install and import"; }
   ;;
 parity)
   # Cycles averages each pixel over its area; galaxyvdb render samples pixel centres: the reference is
@@ -34,6 +44,12 @@ parity)
   "$G" blender render plain.vdb -o plain --width 64 --height 64 --samples 16 -q 2>/dev/null || bad "blender render of an unbaked file"
   $IMG relrms ref_face.exr plain/frame_00001.exr 0.02 >/dev/null && ok || bad "unbaked file: not the same image"
   [ "$(ls -A plain)" = "$(printf '.galaxyvdb\nframe_00001.exr')" ] && ok || bad "plain/ holds $(ls -A plain | tr '\n' ' ')"
+  # galaxyvdb bake adds the same emission grid synth --bake-emission writes: the same Cycles image.
+  "$G" bake plain.vdb -o baked.vdb -q || bad "bake"
+  "$G" info --json baked.vdb | $PY -c "import json,sys; g={x['name']: x for x in json.load(sys.stdin)['grids']}; sys.exit(0 if g['emission']['type'] == 'vec3s' and g['emission']['active_voxels'] >= g['illumination']['active_voxels'] else 1)" \
+    && ok || bad "bake: no vec3 emission grid over the illumination's voxels"
+  "$G" blender render baked.vdb -o baked --width 64 --height 64 --samples 16 -q 2>/dev/null || bad "blender render of a baked file"
+  $IMG relrms face/frame_00001.exr baked/frame_00001.exr 0.001 >/dev/null && ok || bad "baked file: not the image of synth --bake-emission"
   # The frames carry galaxyvdb's attributes, like flyby's.
   oiiotool --info -v face/frame_00001.exr | grep -q "galaxyvdb:renderer.*Cycles" && ok || bad "frame lacks galaxyvdb:renderer"
   ;;

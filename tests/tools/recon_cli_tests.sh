@@ -12,7 +12,7 @@ source "$lib"
 # A synthetic galaxy seen at 45 degrees, as an 8-bit sRGB picture (linearised through OCIO on input).
 "$bin" synth -o g.vdb --resolution 64 --table-photons 2000 >/dev/null 2>&1 || bad "synth"
 "$bin" render g.vdb -o v.exr --png v.png --inclination 45 --roll -20 --width 128 --height 128 -q || bad "render"
-"$bin" recon --visible v.png -o out --quality draft --map-res 32 >recon.log 2>&1 && ok || { bad "recon: $(tail -3 recon.log)"; }
+"$bin" recon --visible v.png -o out --quality draft --map-res 32 --bake-emission >recon.log 2>&1 && ok || { bad "recon: $(tail -3 recon.log)"; }
 for f in galaxy.vdb fit.json report.html geometry.png deprojected.exr render_initial.exr render_final.exr residual.exr dust_map.exr \
          star_map.exr render_60.exr input.png render.png difference.png dust.png render_60.png; do
   [ -s "out/$f" ] && ok || bad "recon output $f missing"
@@ -23,6 +23,7 @@ import json, sys
 info = json.load(open("info.json"))
 fit = json.load(open("out/fit.json"))
 assert info["galaxy_volume"]["valid"], info
+assert any(g["name"] == "emission" and g["type"] == "vec3s" for g in info["grids"]), "recon --bake-emission: no emission grid"
 for k in ("ssd", "psnr_db", "iterations", "objective_evaluations", "column_marches", "convergence"):
     assert k in fit["fit"], k
 for k in ("center_px", "position_angle_deg", "position_angle_convention", "axis_ratio", "inclination_deg"):
