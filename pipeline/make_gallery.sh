@@ -36,3 +36,27 @@ cp "$tmp/orbit_graded/frame_00002.png" "$gal/flyby_orbit_filmic.png"
 oiiotool --nosoftwareattrib "$tmp/dome_graded/frame_00004.png" --resize 512x512 -o "$gal/flyby_domemaster.png"
 oiiotool --nosoftwareattrib "$tmp/dome/overlay.png" --resize 512x512 -o "$gal/flyby_dome_overlay.png"
 echo "wrote $gal/flyby_*.png"
+
+# Blender/Cycles (skipped without Blender): the reconstructed M81 in perspective, rendered by the CPU
+# reference, by Cycles with the match material (bounces 0) and with the physical one (8 bounces), and
+# a Cycles domemaster (frame 4 of an 8-frame dome-tour, 512^2). CPU and match share one exposure (the
+# CPU frame's); physical, 3.4x brighter, gets its own.
+if command -v blender >/dev/null || [ -n "${GALAXYVDB_BLENDER:-}" ]; then
+  m81=$tmp/m81/galaxy.vdb
+  cam=(--camera perspective --inclination 65 --azimuth 20 --distance 32 --fov 50 --width 576 --height 384)
+  "$bin" bake "$m81" -o "$tmp/m81b.vdb" -q
+  "$bin" render "$tmp/m81b.vdb" -o "$tmp/cpu.exr" "${cam[@]}" -q
+  "$bin" blender render "$tmp/m81b.vdb" -o "$tmp/match" "${cam[@]}" --samples 16 -q
+  "$bin" blender render "$tmp/m81b.vdb" -o "$tmp/physical" "${cam[@]}" --material physical --samples 64 -q
+  cp "$tmp/match/frame_00001.exr" "$tmp/match.exr"
+  "$bin" grade "$tmp/cpu.exr" "$tmp/match.exr" -o "$tmp/g_cm" --auto-exposure -q
+  "$bin" grade "$tmp/physical/frame_00001.exr" -o "$tmp/g_p" --auto-exposure -q
+  cp "$tmp/g_cm/cpu.png" "$gal/m81_cycles_cpu.png"
+  cp "$tmp/g_cm/match.png" "$gal/m81_cycles_match.png"
+  cp "$tmp/g_p/frame_00001.png" "$gal/m81_cycles_physical.png"
+  "$bin" blender render "$tmp/m81b.vdb" -o "$tmp/bdome" --camera fisheye --path dome-tour --frames 8 --start 4 --end 4 \
+    --width 512 --height 512 --samples 16 -q
+  "$bin" grade "$tmp/bdome/frame_00004.exr" -o "$tmp/g_d" --auto-exposure -q
+  cp "$tmp/g_d/frame_00004.png" "$gal/m81_cycles_dome.png"
+  echo "wrote $gal/m81_cycles_*.png"
+fi
