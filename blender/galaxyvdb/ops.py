@@ -10,7 +10,8 @@ from bpy_extras.io_utils import ImportHelper
 from . import camera_path, cameras, metadata, scene
 
 
-def load_camera_path(bl_scene, path_file, frames, fps=24.0, dome=False, dome_tilt_deg=15.0, scale=1.0, name="galaxyvdb path camera"):
+def load_camera_path(bl_scene, path_file, frames, fps=24.0, dome=False, dome_tilt_deg=15.0, scale=1.0,
+                     name="galaxyvdb path camera", default_fov_deg=45.0):
     """Keys a camera on frames 1..frames along a galaxyvdb camera path, spread over the path's duration
     as `galaxyvdb flyby --frames` spreads them (camera_path.frame_time).
     Domemasters: the 180-degree equidistant fisheye with the flyby's tilt. Returns the camera object."""
@@ -35,7 +36,8 @@ def load_camera_path(bl_scene, path_file, frames, fps=24.0, dome=False, dome_til
         cam.keyframe_insert("location", frame=k)
         cam.keyframe_insert("rotation_euler", frame=k)
         if not dome:
-            cam.data.angle_y = math.radians(pose["fov"])
+            # A key's fov < 0 means "the camera's own" (galaxyvdb's default 45 degrees), as in cameraSpecAt.
+            cam.data.angle_y = math.radians(pose["fov"] if pose["fov"] >= 0 else default_fov_deg)
             cam.data.keyframe_insert("lens", frame=k)
     bl_scene.frame_start, bl_scene.frame_end = 1, frames
     bl_scene.render.fps = max(1, int(round(fps)))

@@ -1,14 +1,17 @@
 """The add-on inside headless Blender: registers, imports a small volume with the right bounds, grids
 and material values, and refuses bad files with a clear error.
 
-    blender -b --factory-startup --python-exit-code 1 -P tests/blender/blender_addon_tests.py -- ADDON_DIR GOOD.vdb SCRATCH
-(GOOD.vdb: a galaxyvdb volume with an emission grid, e.g. `galaxyvdb synth --bake-emission`.)
+    blender -b --factory-startup --python-exit-code 1 -P tests/blender/blender_addon_tests.py -- \
+        ADDON_DIR GOOD.vdb SCRATCH PATH.json JOBS_DIR
+(GOOD.vdb: a galaxyvdb volume with an emission grid, e.g. `galaxyvdb synth --bake-emission`; PATH.json:
+`galaxyvdb flyby GOOD.vdb --path orbit --path-only`'s; JOBS_DIR/{perspective,fisheye}/job.json:
+`galaxyvdb blender render GOOD.vdb --path PATH.json --frames 5 --job-only` for those cameras.)
 """
 import os
 import sys
 import unittest
 
-ADDON, GOOD, SCRATCH = sys.argv[sys.argv.index("--") + 1:][:3]
+ADDON, GOOD, SCRATCH, PATH_JSON, JOBS = sys.argv[sys.argv.index("--") + 1:][:5]
 sys.path.insert(0, ADDON)
 
 import bpy  # noqa: E402
@@ -97,6 +100,28 @@ class Addon(unittest.TestCase):
         vs = obj["galaxyvdb_voxel_size_kpc"]
         for c in range(3):
             self.assertAlmostEqual(em[c], 2.0 * md["star_color"][c] / vs, places=4)
+
+    def test_camera_path_keys_the_cameras_galaxyvdb_computes(self):
+        import json
+        import math
+        for cam, dome in (("perspective", False), ("fisheye", True)):
+            fresh()
+            with open(os.path.join(JOBS, cam, "job.json")) as f:
+                records = json.load(f)["frames"]
+            scale = 2.0
+            obj = galaxyvdb.load_camera_path(bpy.context.scene, PATH_JSON, frames=5, dome=dome, scale=scale)
+            for fr in records:
+                bpy.context.scene.frame_set(fr["frame"])
+                m, rec = obj.matrix_world, fr["camera"]
+                for i in range(3):
+                    self.assertAlmostEqual(m[i][3], rec["position"][i] * scale, places=4)
+                    for col, key in ((0, "right"), (1, "up"), (2, "back")):
+                        self.assertAlmostEqual(m[i][col], rec[key][i], places=4, msg=f"{cam} frame {fr['frame']} {key}")
+                if dome:
+                    self.assertEqual(obj.data.cycles.panorama_type, "FISHEYE_EQUIDISTANT")
+                    self.assertAlmostEqual(obj.data.cycles.fisheye_fov, math.pi, places=6)
+                else:
+                    self.assertAlmostEqual(math.degrees(obj.data.angle_y), rec["fov_deg"], places=3)
 
     def test_bad_files_are_refused_clearly(self):
         fresh()

@@ -16,8 +16,13 @@ IMG="$PY $SRC/tests/blender/images.py"
 
 case $PART in
 addon)
+  "$G" flyby s.vdb -o orbit --path orbit --path-only -q || bad "flyby --path-only"
+  for cam in perspective fisheye; do
+    "$G" blender render s.vdb -o "jobs/$cam" --camera $cam --path orbit/path.json --frames 5 --width 64 --height 64 --job-only -q \
+      || bad "blender render --job-only $cam"
+  done
   "$BLENDER" -b --factory-startup --python-exit-code 1 -P "$SRC/tests/blender/blender_addon_tests.py" -- \
-    "$SRC/blender" "$T/s.vdb" "$T/addon" >addon.log 2>&1 && ok || { tail -30 addon.log; bad "add-on tests in Blender"; }
+    "$SRC/blender" "$T/s.vdb" "$T/addon" "$T/orbit/path.json" "$T/jobs" >addon.log 2>&1 && ok || { tail -30 addon.log; bad "add-on tests in Blender"; }
   $PY "$SRC/tests/blender/test_addon_pure.py" "$G" "$T/pure" >pure.log 2>&1 && ok || { tail -30 pure.log; bad "pure-Python add-on tests"; }
   # The zip installs and enables in a Blender as a user would (Preferences > Add-ons > Install), here
   # into a private user folder, and its import operator works.
