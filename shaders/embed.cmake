@@ -6,6 +6,7 @@ function(read_text var file)
   set(${var} "${text}" PARENT_SCOPE)
 endfunction()
 read_text(MODEL ${SHADER_DIR}/model.glsl.h)
+read_text(CAMERA ${SHADER_DIR}/camera.glsl.h)
 read_text(PTABLE ${SHADER_DIR}/ptable.glsl)
 read_text(MARCH ${SHADER_DIR}/march.glsl)
 read_text(VERT ${SHADER_DIR}/fullscreen.vert)
@@ -29,6 +30,7 @@ chunks(C_PRELUDE "${PRELUDE}")
 chunks(C_PNANO "${PNANO}")
 chunks(C_PTABLE "${PTABLE}")
 chunks(C_MODEL "${MODEL}")
+chunks(C_CAMERA "${CAMERA}")
 chunks(C_MARCH "${MARCH}")
 chunks(C_VERT "${VERT}")
 chunks(C_DISPLAY "${DISPLAY}")
@@ -39,6 +41,7 @@ inline const char* const kPrelude =\n${C_PRELUDE};
 inline const char* const kPNanoVDB =\n${C_PNANO};
 inline const char* const kPTable =\n${C_PTABLE};
 inline const char* const kModel =\n${C_MODEL};
+inline const char* const kCamera =\n${C_CAMERA};
 inline const char* const kMarch =\n${C_MARCH};
 inline const char* const kFullscreenVert =\n${C_VERT};
 inline const char* const kDisplayFrag =\n${C_DISPLAY};
@@ -46,4 +49,4 @@ inline const char* const kDisplayFrag =\n${C_DISPLAY};
 ")
 file(COPY_FILE ${OUT_HEADER}.tmp ${OUT_HEADER} ONLY_IF_DIFFERENT)
 file(REMOVE ${OUT_HEADER}.tmp)
-file(WRITE ${OUT_ASSEMBLED} "${PRELUDE}${PNANO}\n${PTABLE}\n${MODEL}\n${MARCH}")
+file(WRITE ${OUT_ASSEMBLED} "${PRELUDE}${PNANO}\n${PTABLE}\n${MODEL}\n${CAMERA}\n${MARCH}")

@@ -1,6 +1,7 @@
 // galaxyvdb GLSL ray-marcher (fragment stage), the GPU twin of src/galaxy/render/raymarch.cpp.
 // The loader (src/galaxy/gpu/shader_sources) assembles, in order: `#version 450`, GX_GLSL and
-// PNANOVDB_GLSL defines, the NanoVDB storage buffer, PNanoVDB.h, ptable.glsl, model.glsl.h, this file.
+// PNANOVDB_GLSL defines, the NanoVDB storage buffer, PNanoVDB.h, ptable.glsl, model.glsl.h,
+// camera.glsl.h, this file.
 //
 // Same model, same steps as the CPU reference: rays are clipped to the same index-space box, steps
 // are anchored at the entry and sampled at their midpoints with trilinear interpolation, and each
@@ -10,56 +11,18 @@
 
 layout(std140, binding = 0) uniform ModelBlock { GxModel gx_model; };
 
-uniform int u_camera_type;   // 0 ortho, 1 perspective, 2 fisheye
-uniform vec2 u_size;         // full image size in pixels
-uniform vec2 u_pixel_scale;  // image pixels per render-target pixel (progressive refinement)
-uniform vec3 u_cam_pos;
-uniform vec3 u_cam_right;
-uniform vec3 u_cam_up;
-uniform vec3 u_cam_back;
-uniform vec2 u_ortho_extent; // world width and height covered by an ortho image
-uniform float u_fov;         // radians: perspective vertical fov, fisheye full fov
-uniform mat4 u_world_to_index;
-uniform vec3 u_box_min;      // index-space bounds of the marched region (as the CPU intersector)
-uniform vec3 u_box_max;
-uniform float u_step;        // voxels
-uniform float u_t_min;
-uniform uint u_density_addr; // byte offsets of the grids in the storage buffer
-uniform uint u_illum_addr;
-uniform uint u_color_addr;   // the star-colour map (Vec3f), when u_has_color is 1
-uniform int u_has_color;
+// Per frame, one block (src/galaxy/gpu/gpu_renderer.cpp fills its C++ mirror, FrameBlock): the camera
+// of camera.glsl.h, as galaxy::Camera built it, and the march's settings.
+struct GxMarch {
+    mat4 world_to_index;
+    vec4 box_min_step;  // xyz: index-space bounds of the marched region (as the CPU intersector); w: step (voxels)
+    vec4 box_max_tmin;  // xyz: upper bounds; w: t_min
+    uvec4 grids;        // x, y, z: byte offsets of density, illumination, star-colour map; w: 1 with the map
+    vec4 pixel_scale;   // xy: image pixels per render-target pixel (progressive refinement)
+};
+layout(std140, binding = 1) uniform FrameBlock { GxCamera gx_camera; GxMarch gx_march; };
 
 layout(location = 0) out vec4 o_color;
-
-// Camera rays, exactly as galaxy::Camera::ray (src/galaxy/render/camera.cpp).
-bool gx_camera_ray(vec2 px, out vec3 origin, out vec3 dir)
-{
-    float W = u_size.x, H = u_size.y;
-    origin = u_cam_pos;
-    if (u_camera_type == 0) {
-        float u = (px.x / W - 0.5) * u_ortho_extent.x, v = (0.5 - px.y / H) * u_ortho_extent.y;
-        origin = u_cam_pos + u * u_cam_right + v * u_cam_up;
-        dir = -u_cam_back;
-        return true;
-    }
-    if (u_camera_type == 1) {
-        float t = tan(0.5 * u_fov);
-        float u = (2.0 * px.x / W - 1.0) * t * (W / H), v = (1.0 - 2.0 * px.y / H) * t;
-        dir = normalize(-u_cam_back + u * u_cam_right + v * u_cam_up);
-        return true;
-    }
-    float s = min(W, H);
-    float u = (2.0 * px.x - W) / s, v = (H - 2.0 * px.y) / s;
-    float rr = sqrt(u * u + v * v);
-    if (rr > 1.0) {
-        dir = vec3(0.0);
-        return false;
-    }
-    float theta = rr * 0.5 * u_fov;
-    float cu = rr > 0.0 ? u / rr : 0.0, cv = rr > 0.0 ? v / rr : 0.0;
-    dir = normalize(cos(theta) * -u_cam_back + sin(theta) * (cu * u_cam_right + cv * u_cam_up));
-    return true;
-}
 
 // Slab clip against [bmin, bmax], as openvdb::math::Ray::intersects.
 bool gx_clip(vec3 o, vec3 d, vec3 bmin, vec3 bmax, out float t0, out float t1)
@@ -137,26 +100,26 @@ pnanovdb_readaccessor_t gx_accessor(uint addr)
 
 void main()
 {
-    vec2 frag_px = gl_FragCoord.xy * u_pixel_scale;
-    vec2 px = vec2(frag_px.x, u_size.y - frag_px.y); // image row 0 at the top, as the CPU
+    vec2 frag_px = gl_FragCoord.xy * gx_march.pixel_scale.xy;
+    vec2 px = vec2(frag_px.x, gx_camera.size.y - frag_px.y); // image row 0 at the top, as the CPU
     vec3 o, d;
-    if (!gx_camera_ray(px, o, d)) {
+    if (!gx_camera_ray(px, gx_camera, o, d)) {
         o_color = vec4(0.0, 0.0, 0.0, 1.0);
         return;
     }
-    vec3 oi = (u_world_to_index * vec4(o, 1.0)).xyz;
-    vec3 di = normalize((u_world_to_index * vec4(d, 0.0)).xyz);
+    vec3 oi = (gx_march.world_to_index * vec4(o, 1.0)).xyz;
+    vec3 di = normalize((gx_march.world_to_index * vec4(d, 0.0)).xyz);
     float ts, te;
     vec3 T = vec3(1.0), L = vec3(0.0);
-    if (gx_clip(oi, di, u_box_min, u_box_max, ts, te)) {
+    if (gx_clip(oi, di, gx_march.box_min_step.xyz, gx_march.box_max_tmin.xyz, ts, te)) {
         pnanovdb_buf_t buf = pnanovdb_buf_t(0u);
-        pnanovdb_readaccessor_t accD = gx_accessor(u_density_addr);
-        pnanovdb_readaccessor_t accI = gx_accessor(u_illum_addr);
-        pnanovdb_readaccessor_t accC = gx_accessor(u_has_color != 0 ? u_color_addr : u_illum_addr);
-        float ds = u_step * gx_model.voxel.x;
+        pnanovdb_readaccessor_t accD = gx_accessor(gx_march.grids.x);
+        pnanovdb_readaccessor_t accI = gx_accessor(gx_march.grids.y);
+        pnanovdb_readaccessor_t accC = gx_accessor(gx_march.grids.w != 0u ? gx_march.grids.z : gx_march.grids.y);
+        float ds = gx_march.box_min_step.w * gx_model.voxel.x;
         int k = 0;
         for (int guard = 0; guard < 1000000; ++guard) {
-            float tm = ts + (float(k) + 0.5) * u_step;
+            float tm = ts + (float(k) + 0.5) * gx_march.box_min_step.w;
             if (tm > te) break;
             vec3 p = oi + tm * di;
             ivec3 ijk = ivec3(floor(p));
@@ -170,14 +133,14 @@ void main()
                     float face = di[a] > 0.0 ? base[a] + float(dim) : base[a];
                     texit = min(texit, (face - oi[a]) / di[a]);
                 }
-                k = max(k + 1, int(ceil((texit - ts) / u_step - 0.5 - 1e-3)));
+                k = max(k + 1, int(ceil((texit - ts) / gx_march.box_min_step.w - 0.5 - 1e-3)));
                 continue;
             }
             float kappa = gx_trilinear(accD, p);
             float Lill = gx_trilinear(accI, p);
-            if (u_has_color != 0) gx_march_sample_tinted(kappa, Lill, gx_trilinear3(accC, p), ds, gx_model, T, L);
+            if (gx_march.grids.w != 0u) gx_march_sample_tinted(kappa, Lill, gx_trilinear3(accC, p), ds, gx_model, T, L);
             else gx_march_sample(kappa, Lill, ds, gx_model, T, L);
-            if (gx_max_transmittance(T) < u_t_min) break;
+            if (gx_max_transmittance(T) < gx_march.box_max_tmin.w) break;
             k += 1;
         }
     }

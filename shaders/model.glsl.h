@@ -54,10 +54,10 @@ struct GxModel {
 /// cancellation of 1 - e^-x.
 GX_FN float gx_phi(float x)
 {
-    if (x < 0.1) {
-        return 1.0 - x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (1.0 / 120.0))));
+    if (x < 0.1f) { // float literals: C++ and GLSL evaluate this in the same (float) precision
+        return 1.0f - x * (0.5f - x * (1.0f / 6.0f - x * (1.0f / 24.0f - x * (1.0f / 120.0f))));
     }
-    return (1.0 - exp(-x)) / x;
+    return (1.0f - exp(-x)) / x;
 }
 
 GX_FN vec3 gx_phi3(vec3 x)
@@ -82,14 +82,21 @@ GX_FN vec3 gx_kappa(float kappa_V, GX_IN(GxModel) m)
     return vec3(m.ratio_albedo.x, m.ratio_albedo.y, m.ratio_albedo.z) * kappa_V;
 }
 
+/// P(pi_sct,c) per channel: the fraction of the light arriving at a voxel that it scatters toward the
+/// observer, at its scattering depth pi_sct,c = a * kappa_c * l (MODEL.md §4, paper eq. 1).
+GX_FN vec3 gx_voxel_p(GX_PTABLE_PARAM float kappa_V, GX_IN(GxModel) m)
+{
+    vec3 pi_sct = gx_kappa(kappa_V, m) * (m.ratio_albedo.w * m.voxel.x);
+    return vec3(gx_p_lookup(GX_PTABLE_PASS pi_sct.x, m), gx_p_lookup(GX_PTABLE_PASS pi_sct.y, m),
+                gx_p_lookup(GX_PTABLE_PASS pi_sct.z, m));
+}
+
 /// j_c = s_c * c_c * L_ill * (P(sigma_c * l) + epsilon) / l with the star-colour map c (MODEL.md §2, §4; 1
 /// where the volume has none): scattered plus direct star light per unit length (paper eq. 1).
 GX_FN vec3 gx_source_tinted(GX_PTABLE_PARAM float kappa_V, float L_ill, vec3 tint, GX_IN(GxModel) m)
 {
     float l = m.voxel.x;
-    vec3 pi_sct = gx_kappa(kappa_V, m) * (m.ratio_albedo.w * l); // scattering depth of a voxel
-    vec3 P = vec3(gx_p_lookup(GX_PTABLE_PASS pi_sct.x, m), gx_p_lookup(GX_PTABLE_PASS pi_sct.y, m),
-                  gx_p_lookup(GX_PTABLE_PASS pi_sct.z, m));
+    vec3 P = gx_voxel_p(GX_PTABLE_PASS kappa_V, m);
     vec3 s = vec3(m.star_eps.x, m.star_eps.y, m.star_eps.z) * tint;
     return s * (L_ill / l) * (P + vec3(m.star_eps.w));
 }
@@ -99,9 +106,7 @@ GX_FN vec3 gx_source_tinted(GX_PTABLE_PARAM float kappa_V, float L_ill, vec3 tin
 GX_FN vec3 gx_source(GX_PTABLE_PARAM float kappa_V, float L_ill, GX_IN(GxModel) m)
 {
     float l = m.voxel.x;
-    vec3 pi_sct = gx_kappa(kappa_V, m) * (m.ratio_albedo.w * l); // scattering depth of a voxel
-    vec3 P = vec3(gx_p_lookup(GX_PTABLE_PASS pi_sct.x, m), gx_p_lookup(GX_PTABLE_PASS pi_sct.y, m),
-                  gx_p_lookup(GX_PTABLE_PASS pi_sct.z, m));
+    vec3 P = gx_voxel_p(GX_PTABLE_PASS kappa_V, m);
     vec3 s = vec3(m.star_eps.x, m.star_eps.y, m.star_eps.z);
     return s * (L_ill / l) * (P + vec3(m.star_eps.w));
 }

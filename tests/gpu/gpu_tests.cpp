@@ -7,6 +7,7 @@
 #include "galaxy/synth/synth.h"
 #include "test_util.h"
 
+#include <epoxy/gl.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -62,6 +63,9 @@ protected:
         GpuRenderer gpu(v, {.step = step});
         const ImageRGB g = gpu.render(cam);
         const ImageRGB c = RayMarcher(v, {.step = step}).render(cam);
+        // Two black images would agree perfectly: the reference must show the galaxy.
+        EXPECT_GT(*std::max_element(c.rgb.begin(), c.rgb.end()), 1e-6f) << "the CPU reference is black";
+        EXPECT_GT(*std::max_element(g.rgb.begin(), g.rgb.end()), 1e-6f) << "the GPU image is black";
         return compare(g, c);
     }
 };
@@ -72,8 +76,12 @@ std::unique_ptr<SynthResult> Gpu::sGalaxy;
 
 TEST_F(Gpu, ContextIsOpenGl43OrNewer)
 {
+    GLint major = 0, minor = 0;
+    glGetIntegerv(GL_MAJOR_VERSION, &major);
+    glGetIntegerv(GL_MINOR_VERSION, &minor);
+    std::printf("%s (OpenGL %d.%d)\n", sGl->description().c_str(), major, minor);
+    EXPECT_TRUE(major > 4 || (major == 4 && minor >= 3)) << "OpenGL " << major << "." << minor;
     EXPECT_NE(sGl->description().find("OpenGL"), std::string::npos);
-    std::printf("%s\n", sGl->description().c_str());
 }
 
 TEST_F(Gpu, OrthoFaceOnMatchesTheCpuReference)
@@ -137,10 +145,27 @@ TEST_F(Gpu, HomogeneousSlabGivesTheAnalyticRadiance)
     s.width = s.height = 4;
     const Camera cam(s, activeWorldBounds(v));
     const ImageRGB g = GpuRenderer(v, {.step = 1.0, .t_min = 0.0}).render(cam);
-    const ImageRGB c = RayMarcher(v, {.step = 1.0, .t_min = 0.0}).render(cam);
-    // The centre pixels' rays cross the full depth, D = 16 world units, plus the fades at the faces;
-    // the CPU reference is checked analytically in raymarch_tests; here GPU == CPU.
-    for (size_t i = 0; i < g.rgb.size(); ++i) EXPECT_NEAR(g.rgb[i], c.rgb[i], 1e-5 * c.rgb[i]);
+    // The march box is the leaf-node bounds of the dilated topology (8-voxel blocks), so each ray's
+    // steps are anchored on a voxel face and their midpoints fall on voxel faces: the trilinear samples
+    // are the cube's values inside (31 steps), half of them on the cube's two faces (one step each),
+    // 0 outside; the pixel centres sit 4 voxels or more inside the x-y faces. MODEL.md's segment rule
+    // then gives, per channel, in closed form:
+    //   L = j_h l phi(k_h l) + e^{-k_h l} j / k (1 - e^{-31 k l}) + e^{-k_h l - 31 k l} j_h l phi(k_h l).
+    const double kV = 0.2, L = 1.5, l = 0.5;
+    const auto phi = [](double x) { return x > 0 ? -std::expm1(-x) / x : 1.0; };
+    for (int c = 0; c < 3; ++c) {
+        const auto source = [&](double kappaV, double light) {
+            const double P = m.p_table.lookup(m.albedo * m.extinction_ratio[c] * kappaV * l);
+            return m.star_color[c] * light * (P + m.direct_emission) / l;
+        };
+        const double k = m.extinction_ratio[c] * kV, kh = 0.5 * k;
+        const double j = source(kV, L), jh = source(0.5 * kV, 0.5 * L);
+        const double face = jh * l * phi(kh * l);
+        const double want = face + std::exp(-kh * l) * j / k * (1.0 - std::exp(-31.0 * k * l)) +
+                            std::exp(-kh * l - 31.0 * k * l) * face;
+        ASSERT_GT(want, 0.1);
+        for (int p = 0; p < 16; ++p) EXPECT_NEAR(g.rgb[3 * p + c], want, 2e-5 * want) << "pixel " << p << " channel " << c;
+    }
 }
 
 TEST_F(Gpu, EmptyVolumeIsBlack)

@@ -60,8 +60,10 @@ ls -a | grep -q "\.tmp-" && bad "temporary folder left behind" || ok
 
 # Interrupted (SIGINT, as Ctrl-C) in the middle of the bundled M81's reconstruction: an error, no output
 # folder and no temporary folder.
-"$bin" recon --visible "$data/m81/m81-vasey.png" -o intr -q 2>intr.err & pid=$!
-sleep 3; kill -INT $pid; wait $pid; rc=$?
+# Interrupted once its first progress line is out (not after a fixed sleep, which a fast machine outruns).
+"$bin" recon --visible "$data/m81/m81-vasey.png" -o intr 2>intr.err & pid=$!
+for i in $(seq 600); do grep -q "^recon: " intr.err 2>/dev/null && break; sleep 0.1; done
+kill -INT $pid; wait $pid; rc=$?
 [ $rc -ne 0 ] && grep -q "interrupted" intr.err && ok || bad "interrupt: rc $rc, stderr '$(cat intr.err)'"
 [ ! -e intr ] && ! ls -a | grep -q "\.intr\." && ok || bad "interrupt left output: $(ls -a | grep intr)"
 

@@ -17,7 +17,7 @@ namespace galaxy {
 struct GpuRenderer::Impl {
     MarchSettings settings;
     gx::GxModel model;
-    GLuint program = 0, vao = 0, ssbo = 0, ubo = 0, ptable = 0;
+    GLuint program = 0, vao = 0, ssbo = 0, ubo = 0, frameUbo = 0, ptable = 0;
     std::size_t bytes = 0;
     NanoBuffer nano;
     openvdb::Mat4d worldToIndex;
@@ -28,21 +28,32 @@ struct GpuRenderer::Impl {
         glDeleteVertexArrays(1, &vao);
         glDeleteBuffers(1, &ssbo);
         glDeleteBuffers(1, &ubo);
+        glDeleteBuffers(1, &frameUbo);
         glDeleteTextures(1, &ptable);
     }
 };
 
+// The C++ mirror of march.glsl's FrameBlock (std140): the camera block of shaders/camera.glsl.h in
+// float, then GxMarch.
+struct GpuRenderer::FrameBlock {
+    glm::vec4 camera[5];
+    float world_to_index[16]; // column-major, as a GLSL mat4
+    glm::vec4 box_min_step, box_max_tmin;
+    glm::uvec4 grids;
+    glm::vec4 pixel_scale;
+};
+static_assert(sizeof(GpuRenderer::FrameBlock) == 208, "FrameBlock must match march.glsl's std140 layout");
+
 std::string marchFragmentSource()
 {
     return std::string(shader_text::kPrelude) + shader_text::kPNanoVDB + "\n" + shader_text::kPTable + "\n" +
-           shader_text::kModel + "\n" + shader_text::kMarch;
+           shader_text::kModel + "\n" + shader_text::kCamera + "\n" + shader_text::kMarch;
 }
 
 GpuRenderer::GpuRenderer(const GalaxyVolume& vol, const MarchSettings& settings, std::size_t maxStorageBytes)
     : mImpl(std::make_unique<Impl>())
 {
-    if (!(settings.step > 0.0) || !std::isfinite(settings.step)) throw InputError("step must be a positive number of voxels");
-    if (!(settings.t_min >= 0.0 && settings.t_min < 1.0)) throw InputError("t_min must be in [0, 1)");
+    settings.validate();
     vol.model.validate();
     Impl& im = *mImpl;
     im.settings = settings;
@@ -76,6 +87,9 @@ GpuRenderer::GpuRenderer(const GalaxyVolume& vol, const MarchSettings& settings,
     glGenBuffers(1, &im.ubo);
     glBindBuffer(GL_UNIFORM_BUFFER, im.ubo);
     glBufferData(GL_UNIFORM_BUFFER, sizeof(gx::GxModel), &im.model, GL_STATIC_DRAW);
+    glGenBuffers(1, &im.frameUbo);
+    glBindBuffer(GL_UNIFORM_BUFFER, im.frameUbo);
+    glBufferData(GL_UNIFORM_BUFFER, sizeof(FrameBlock), nullptr, GL_DYNAMIC_DRAW);
     glGenTextures(1, &im.ptable);
     glBindTexture(GL_TEXTURE_1D, im.ptable);
     glTexImage1D(GL_TEXTURE_1D, 0, GL_R32F, GLsizei(vol.model.p_table.P.size()), 0, GL_RED, GL_FLOAT,
@@ -89,11 +103,30 @@ GpuRenderer::~GpuRenderer() = default;
 
 void GpuRenderer::setStep(double step)
 {
-    if (!(step > 0.0)) throw InputError("step must be positive");
-    mImpl->settings.step = step;
+    MarchSettings s = mImpl->settings;
+    s.step = step;
+    s.validate();
+    mImpl->settings = s;
 }
 double GpuRenderer::step() const { return mImpl->settings.step; }
 std::size_t GpuRenderer::gpuBytes() const { return mImpl->bytes; }
+
+GpuRenderer::FrameBlock GpuRenderer::frameBlock(const Camera& cam, float scale) const
+{
+    const Impl& im = *mImpl;
+    FrameBlock b{};
+    const gxc::GxCamera& c = cam.gxCamera();
+    const glm::dvec4 rows[5] = {c.position_type, c.right_fov, c.up_width, c.back_height, c.size};
+    for (int i = 0; i < 5; ++i) b.camera[i] = glm::vec4(rows[i]);
+    for (int i = 0; i < 16; ++i) b.world_to_index[i] = float(im.worldToIndex.asPointer()[i]); // row-vector = column-major
+    const openvdb::CoordBBox& box = im.nano.march_box;
+    b.box_min_step = glm::vec4(box.min().x(), box.min().y(), box.min().z(), float(im.settings.step));
+    b.box_max_tmin = glm::vec4(box.max().x(), box.max().y(), box.max().z(), float(im.settings.t_min));
+    b.grids = glm::uvec4(im.nano.density_offset, im.nano.illumination_offset, im.nano.star_color_offset,
+                         im.nano.has_star_color ? 1u : 0u);
+    b.pixel_scale = glm::vec4(scale, scale, 0.0f, 0.0f);
+    return b;
+}
 
 void GpuRenderer::draw(const Camera& cam, int w, int h, float scale)
 {
@@ -110,29 +143,10 @@ void GpuRenderer::draw(const Camera& cam, int w, int h, float scale)
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, im.ubo);
     glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_1D, im.ptable);
-    const CameraSpec& s = cam.spec();
-    auto v3 = [&](const char* n, const glm::dvec3& v) { glUniform3f(glGetUniformLocation(p, n), float(v.x), float(v.y), float(v.z)); };
-    glUniform1i(glGetUniformLocation(p, "u_camera_type"), int(s.type));
-    glUniform2f(glGetUniformLocation(p, "u_size"), float(s.width), float(s.height));
-    glUniform2f(glGetUniformLocation(p, "u_pixel_scale"), scale, scale);
-    v3("u_cam_pos", cam.position());
-    v3("u_cam_right", cam.right());
-    v3("u_cam_up", cam.up());
-    v3("u_cam_back", -cam.forward());
-    glUniform2f(glGetUniformLocation(p, "u_ortho_extent"), float(cam.orthoWidth()), float(cam.orthoHeight()));
-    glUniform1f(glGetUniformLocation(p, "u_fov"), float(cam.fovRadians()));
-    float m[16];
-    for (int i = 0; i < 16; ++i) m[i] = float(im.worldToIndex.asPointer()[i]); // row-vector matrix = GLSL column-major
-    glUniformMatrix4fv(glGetUniformLocation(p, "u_world_to_index"), 1, GL_FALSE, m);
-    const openvdb::CoordBBox& b = im.nano.march_box;
-    glUniform3f(glGetUniformLocation(p, "u_box_min"), float(b.min().x()), float(b.min().y()), float(b.min().z()));
-    glUniform3f(glGetUniformLocation(p, "u_box_max"), float(b.max().x()), float(b.max().y()), float(b.max().z()));
-    glUniform1f(glGetUniformLocation(p, "u_step"), float(im.settings.step));
-    glUniform1f(glGetUniformLocation(p, "u_t_min"), float(im.settings.t_min));
-    glUniform1ui(glGetUniformLocation(p, "u_density_addr"), im.nano.density_offset);
-    glUniform1ui(glGetUniformLocation(p, "u_illum_addr"), im.nano.illumination_offset);
-    glUniform1ui(glGetUniformLocation(p, "u_color_addr"), im.nano.star_color_offset);
-    glUniform1i(glGetUniformLocation(p, "u_has_color"), im.nano.has_star_color ? 1 : 0);
+    const FrameBlock block = frameBlock(cam, scale);
+    glBindBuffer(GL_UNIFORM_BUFFER, im.frameUbo);
+    glBufferSubData(GL_UNIFORM_BUFFER, 0, sizeof(FrameBlock), &block);
+    glBindBufferBase(GL_UNIFORM_BUFFER, 1, im.frameUbo);
     glBindVertexArray(im.vao);
     glDrawArrays(GL_TRIANGLES, 0, 3);
     checkGl("ray marching");

@@ -42,9 +42,12 @@ public:
     double step() const;
     std::size_t gpuBytes() const;
 
+    struct FrameBlock; ///< march.glsl's per-frame uniform block: the camera (shaders/camera.glsl.h) and the march
+
 private:
     struct Impl;
     std::unique_ptr<Impl> mImpl;
+    FrameBlock frameBlock(const Camera& cam, float scale) const;
 };
 
 } // namespace galaxy

@@ -3,6 +3,7 @@
 #include "galaxy/core/error.h"
 #include "galaxy/recon/preprocess.h"
 
+#include <glm/trigonometric.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -75,8 +76,8 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
     Deprojection d;
     d.geometry = galaxyGeometry(m, opt, band.path);
     const Geometry& g = d.geometry;
-    const double pa = g.pa_deg * M_PI / 180.0, cp = std::cos(pa), sp = std::sin(pa);
-    const double cosi = std::cos(g.inclination_deg * M_PI / 180.0);
+    const double pa = glm::radians(g.pa_deg), cp = std::cos(pa), sp = std::sin(pa);
+    const double cosi = std::cos(glm::radians(g.inclination_deg));
 
     // Crop radius: a quantile of the face-on radii of the galaxy region, with a margin
     if (opt.crop_radius_px) {

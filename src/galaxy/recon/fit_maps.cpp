@@ -16,8 +16,7 @@ namespace galaxy {
 ColumnLight columnRadiance(const float* w, const float* L, int nz, float D, const gx::GxModel& m,
                            const gx::GxPTable& table, float t_min)
 {
-    const gx::vec3 ratio(m.ratio_albedo.x, m.ratio_albedo.y, m.ratio_albedo.z);
-    const float a = m.ratio_albedo.w, l = m.voxel.x;
+    const float l = m.voxel.x;
     D = std::max(D, 0.0f);
     gx::vec3 T(1.0f), A(0.0f), B(0.0f);
     // Sample j sits halfway between voxel nz - j (above) and nz - 1 - j (below); outside the column the
@@ -27,11 +26,11 @@ ColumnLight columnRadiance(const float* w, const float* L, int nz, float D, cons
         const float wm = 0.5f * ((up < nz ? w[up] : 0.0f) + (lo >= 0 ? w[lo] : 0.0f));
         const float Lm = 0.5f * ((up < nz ? L[up] : 0.0f) + (lo >= 0 ? L[lo] : 0.0f));
         const float kV = D * wm;
-        const gx::vec3 kappa = ratio * kV, x = kappa * l;
+        // One voxel-long step of the shared model (gx_integrate_segment with j = L P / l and j = L / l,
+        // ds = l), kept as the two parts the fit weighs by s and s epsilon.
+        const gx::vec3 x = gx::gx_kappa(kV, m) * l;
         const gx::vec3 phi = gx::gx_phi3(x);
-        const gx::vec3 pis = kappa * (a * l);
-        const gx::vec3 P(gx::gx_p_lookup(table, pis.x, m), gx::gx_p_lookup(table, pis.y, m),
-                         gx::gx_p_lookup(table, pis.z, m));
+        const gx::vec3 P = gx::gx_voxel_p(table, kV, m);
         A += T * Lm * P * phi;
         B += T * Lm * phi;
         T *= gx::exp(-x);

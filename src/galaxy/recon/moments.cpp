@@ -3,6 +3,7 @@
 #include "galaxy/recon/filters.h"
 #include "galaxy/recon/preprocess.h"
 
+#include <glm/trigonometric.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -122,7 +123,7 @@ Moments measureMoments(const Band& band, const MomentOptions& opt)
     m.major_px = std::sqrt(l1);
     m.minor_px = std::sqrt(l2);
     m.axis_ratio = l1 > 0.0 ? std::sqrt(l2 / l1) : 1.0;
-    double pa = 0.5 * std::atan2(2.0 * mxyUp, m.mxx - m.myy) * 180.0 / M_PI;
+    double pa = 0.5 * glm::degrees(std::atan2(2.0 * mxyUp, m.mxx - m.myy));
     if (pa < 0.0) pa += 180.0;
     m.pa_deg = pa >= 180.0 ? pa - 180.0 : pa;
     return m;
@@ -133,7 +134,7 @@ double inclinationFromAxisRatio(double q, double q0)
     if (q >= 1.0) return 0.0;
     if (q <= q0) return 90.0;
     const double c2 = (q * q - q0 * q0) / (1.0 - q0 * q0);
-    return std::acos(std::sqrt(std::clamp(c2, 0.0, 1.0))) * 180.0 / M_PI;
+    return glm::degrees(std::acos(std::sqrt(std::clamp(c2, 0.0, 1.0))));
 }
 
 Geometry galaxyGeometry(const Moments& m, const DeprojectOptions& opt, const std::string& path)

@@ -3,6 +3,7 @@
 
 #include "galaxy/core/error.h"
 
+#include <glm/trigonometric.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -13,7 +14,7 @@ namespace galaxy {
 void observedRay(const Geometry& g, double kpc_per_px, const Bounds& bounds, double x, double y, glm::dvec3& origin,
                  glm::dvec3& dir)
 {
-    const double pa = g.pa_deg * M_PI / 180.0, inc = g.inclination_deg * M_PI / 180.0;
+    const double pa = glm::radians(g.pa_deg), inc = glm::radians(g.inclination_deg);
     const double ci = std::cos(inc), si = std::sin(inc);
     // Undo the position angle: picture offsets (right, up) to sky coordinates along and across the major axis.
     const double dx = x - g.cx, dyUp = g.cy - y;

@@ -7,6 +7,7 @@
 #include "galaxy/render/camera.h"
 #include "galaxy/render/raymarch.h"
 
+#include <glm/trigonometric.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -162,7 +163,7 @@ Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Pre
     M.visScale = std::max(1e-30, percentile(channelOf(luminance(fv), 0), 0.999));
     // The photograph sees the disk through a path 1/cos i longer than face-on: an optically thin disk's face-on
     // radiance is the observed surface brightness times cos i.
-    M.brightness = std::cos(pre[0].deprojection.geometry.inclination_deg * M_PI / 180.0);
+    M.brightness = std::cos(glm::radians(pre[0].deprojection.geometry.inclination_deg));
     for (float& v : M.obs) v = float(v / M.visScale * M.brightness);
 
     // Star light: the stars band, else the visible image's reddest channel (least extinguished).

@@ -2,6 +2,7 @@
 
 #include "galaxy/core/error.h"
 
+#include <glm/trigonometric.hpp>
 #include <glm/geometric.hpp>
 #include <glm/gtc/constants.hpp>
 
@@ -32,7 +33,6 @@ std::string cameraTypeName(CameraType t)
 namespace {
 glm::dmat3 rotX(double a) { return glm::dmat3(1, 0, 0, 0, std::cos(a), std::sin(a), 0, -std::sin(a), std::cos(a)); }
 glm::dmat3 rotZ(double a) { return glm::dmat3(std::cos(a), std::sin(a), 0, -std::sin(a), std::cos(a), 0, 0, 0, 1); }
-double rad(double deg) { return deg * glm::pi<double>() / 180.0; }
 } // namespace
 
 Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
@@ -45,7 +45,7 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
         if (!std::isfinite(a)) throw InputError("camera angles must be finite");
     if (bounds.empty) throw InputError("the volume has no active voxels: nothing to frame");
 
-    const glm::dmat3 R = rotZ(rad(spec.azimuth_deg)) * rotX(rad(spec.inclination_deg)) * rotZ(rad(spec.roll_deg));
+    const glm::dmat3 R = rotZ(glm::radians(spec.azimuth_deg)) * rotX(glm::radians(spec.inclination_deg)) * rotZ(glm::radians(spec.roll_deg));
     mRight = R * glm::dvec3(1, 0, 0);
     mUp = R * glm::dvec3(0, 1, 0);
     mBack = R * glm::dvec3(0, 0, 1);
@@ -73,6 +73,7 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
         }
         mDepth = radius + 1.0 * std::max(sz.z(), 1e-6); // start every ray outside the bounds
         mPosition = mCenter + mBack * mDepth;
+        buildBlock();
         return;
     }
     if (spec.explicit_pose) {
@@ -83,7 +84,7 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
         if (!(glm::length(r) > 1e-9)) r = glm::cross(std::abs(b.z) < 0.9 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0), b);
         r = glm::normalize(r);
         const glm::dvec3 u = glm::cross(b, r);
-        const double cr = std::cos(rad(spec.roll_deg)), sr = std::sin(rad(spec.roll_deg));
+        const double cr = std::cos(glm::radians(spec.roll_deg)), sr = std::sin(glm::radians(spec.roll_deg));
         mBack = b;
         mRight = cr * r + sr * u;
         mUp = -sr * r + cr * u;
@@ -107,53 +108,33 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
             throw InputError("dome tilt must be in [0, 90] degrees");
         // Pitch the axis up from the front by 90 - tilt about the right vector: the front goes to
         // the bottom of the frame, the zenith towards its top (MODEL.md §9, the fulldome convention).
-        const double ct = std::cos(rad(spec.dome_tilt_deg)), st = std::sin(rad(spec.dome_tilt_deg));
+        const double ct = std::cos(glm::radians(spec.dome_tilt_deg)), st = std::sin(glm::radians(spec.dome_tilt_deg));
         const glm::dvec3 f = mFront, u = mZenith;
         const glm::dvec3 axis = ct * u + st * f;
         mUp = st * u - ct * f;
         mBack = -axis;
     }
+    buildBlock();
 }
 
 CameraRay Camera::ray(double px, double py) const
 {
     CameraRay r;
-    const double W = mSpec.width, H = mSpec.height;
-    switch (mSpec.type) {
-    case CameraType::Ortho: {
-        const double u = (px / W - 0.5) * mOrthoW, v = (0.5 - py / H) * mOrthoH;
-        r.origin = mPosition + u * mRight + v * mUp;
-        r.dir = -mBack;
-        r.valid = true;
-        break;
-    }
-    case CameraType::Perspective: {
-        const double t = std::tan(0.5 * rad(mFov));
-        const double u = (2.0 * px / W - 1.0) * t * (W / H), v = (1.0 - 2.0 * py / H) * t;
-        r.origin = mPosition;
-        r.dir = glm::normalize(-mBack + u * mRight + v * mUp);
-        r.valid = true;
-        break;
-    }
-    case CameraType::Fisheye: {
-        // Equidistant azimuthal: the angle from the axis is proportional to the radius in the
-        // inscribed circle; the rim is at fov/2.
-        const double s = std::min(W, H);
-        const double u = (2.0 * px - W) / s, v = (H - 2.0 * py) / s;
-        const double rr = std::sqrt(u * u + v * v);
-        if (rr > 1.0) return r;
-        const double theta = rr * 0.5 * rad(mFov);
-        const double cu = rr > 0.0 ? u / rr : 0.0, cv = rr > 0.0 ? v / rr : 0.0;
-        r.origin = mPosition;
-        r.dir = glm::normalize(std::cos(theta) * -mBack + std::sin(theta) * (cu * mRight + cv * mUp));
-        r.valid = true;
-        break;
-    }
-    }
+    r.valid = gxc::gx_camera_ray(gxc::vec2(px, py), mGx, r.origin, r.dir); // shaders/camera.glsl.h, as the GPU
     return r;
 }
 
-double Camera::fovRadians() const { return rad(mFov); }
+void Camera::buildBlock()
+{
+    const double type = mSpec.type == CameraType::Ortho ? 0.0 : (mSpec.type == CameraType::Perspective ? 1.0 : 2.0);
+    mGx.position_type = glm::dvec4(mPosition, type);
+    mGx.right_fov = glm::dvec4(mRight, glm::radians(mFov));
+    mGx.up_width = glm::dvec4(mUp, mOrthoW);
+    mGx.back_height = glm::dvec4(mBack, mOrthoH);
+    mGx.size = glm::dvec4(mSpec.width, mSpec.height, 0.0, 0.0);
+}
+
+double Camera::fovRadians() const { return glm::radians(mFov); }
 
 std::string Camera::describe() const
 {

@@ -24,6 +24,7 @@
 //   s.dome = true; s.dome_tilt_deg = 15.0;
 //   s.explicit_pose = true; s.position = {0, -30, 5}; s.look_at = {0, 0, 0};
 #include "galaxy/vdb/volume.h"
+#include "shaders/camera.glsl.h"
 
 #include <glm/vec3.hpp>
 #include <glm/mat3x3.hpp>
@@ -81,12 +82,16 @@ public:
     glm::dvec3 zenith() const { return mZenith; }
     /// A one-line description for image metadata.
     std::string describe() const;
+    /// The camera block of shaders/camera.glsl.h that ray() evaluates (and the GPU receives).
+    const gxc::GxCamera& gxCamera() const { return mGx; }
 
 private:
     CameraSpec mSpec;
     glm::dvec3 mCenter{0.0}, mPosition{0.0}, mRight{1, 0, 0}, mUp{0, 1, 0}, mBack{0, 0, 1};
     glm::dvec3 mFront{0, 0, -1}, mZenith{0, 1, 0};
     double mOrthoW = 1.0, mOrthoH = 1.0, mFov = 0.0, mDepth = 0.0;
+    gxc::GxCamera mGx{};
+    void buildBlock();
 };
 
 } // namespace galaxy

@@ -138,8 +138,7 @@ openvdb::CoordBBox marchBounds(const openvdb::BoolGrid& mask)
 RayMarcher::RayMarcher(const GalaxyVolume& vol, const MarchSettings& settings) : mImpl(std::make_unique<Impl>())
 {
     if (!vol.density || !vol.illumination) throw InputError("the volume needs density and illumination grids");
-    if (!(settings.step > 0.0) || !std::isfinite(settings.step)) throw InputError("step must be a positive number of voxels");
-    if (!(settings.t_min >= 0.0 && settings.t_min < 1.0)) throw InputError("t_min must be in [0, 1)");
+    settings.validate();
     if (settings.tile < 1) throw InputError("tile must be >= 1 pixel");
     vol.model.validate();
     Impl& im = *mImpl;
@@ -224,6 +223,12 @@ ImageRGB RayMarcher::render(const Camera& cam, const std::function<void(double)>
 MarchStats RayMarcher::stats() const
 {
     return {mImpl->rays.load(), mImpl->samples.load(), mImpl->early.load()};
+}
+
+void MarchSettings::validate() const
+{
+    if (!(step > 0.0) || !std::isfinite(step)) throw InputError("step must be a positive number of voxels");
+    if (!(t_min >= 0.0 && t_min < 1.0)) throw InputError("t_min must be in [0, 1)");
 }
 
 openvdb::Vec3SGrid::Ptr bakeEmission(const GalaxyVolume& vol)

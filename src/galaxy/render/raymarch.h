@@ -26,6 +26,8 @@ struct MarchSettings {
     double t_min = 1e-4;   ///< stop when max_c T_c falls below this
     bool skip_empty = true; ///< false marches the whole bounds (for tests and benchmarks)
     int tile = 16;          ///< tile edge in pixels for the parallel loop
+    /// Throws InputError unless step is positive and finite and t_min in [0, 1): every renderer calls it.
+    void validate() const;
 };
 
 struct MarchStats {

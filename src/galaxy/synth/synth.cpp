@@ -4,6 +4,7 @@
 #include "galaxy/synth/noise.h"
 #include "galaxy/model/extinction.h"
 
+#include <glm/trigonometric.hpp>
 #include <glm/gtc/noise.hpp>
 #include <openvdb/tools/Dense.h>
 #include <tbb/parallel_for.h>
@@ -56,7 +57,7 @@ SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table
     std::mt19937_64 rng(opt.seed);
     std::uniform_real_distribution<float> U(0.0f, 1000.0f);
     const glm::vec3 dustOff(U(rng), U(rng), U(rng)), starOff(U(rng), U(rng), U(rng));
-    const double pitch = opt.pitch_deg * M_PI / 180.0;
+    const double pitch = glm::radians(opt.pitch_deg);
 
     // Index i in [-N/2, N/2), voxel centre at (i + 0.5) l: the domain is [-R, R]^2 x [-R/4, R/4].
     const openvdb::CoordBBox bbox(openvdb::Coord(-N / 2, -N / 2, -NZ / 2), openvdb::Coord(N / 2 - 1, N / 2 - 1, NZ / 2 - 1));

@@ -22,6 +22,7 @@
 #include "galaxy/render/raymarch.h"
 #include "galaxy/vdb/volume_io.h"
 
+#include <glm/trigonometric.hpp>
 #include <nlohmann/json.hpp>
 
 #include <fcntl.h>
@@ -105,7 +106,7 @@ nlohmann::json cameraRecord(const galaxy::Camera& c)
     return {{"type", galaxy::cameraTypeName(s.type)}, {"width", s.width}, {"height", s.height},
             {"position", vec(c.position())}, {"right", vec(c.right())}, {"up", vec(c.up())}, {"back", vec(-c.forward())},
             {"ortho_width", c.orthoWidth()}, {"ortho_height", c.orthoHeight()},
-            {"fov_deg", c.fovRadians() * 180.0 / 3.14159265358979323846}};
+            {"fov_deg", glm::degrees(c.fovRadians())}};
 }
 
 /// Runs argv with `env` added, stdout to `log`; returns the exit status (128 + signal when killed).
