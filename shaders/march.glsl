@@ -1,5 +1,6 @@
 // galaxyvdb GLSL ray-marcher (fragment stage), the GPU twin of src/galaxy/render/raymarch.cpp.
-// The loader (src/galaxy/gpu/shader_sources) assembles, in order: `#version 450`, GX_GLSL and
+// The loader (marchFragmentSource in src/galaxy/gpu/gpu_renderer.cpp, from the text shaders/embed.cmake
+// embeds) assembles, in order: `#version 450`, GX_GLSL and
 // PNANOVDB_GLSL defines, the NanoVDB storage buffer, PNanoVDB.h, ptable.glsl, model.glsl.h,
 // camera.glsl.h, this file.
 //

@@ -58,7 +58,8 @@ double fovTangent(const std::vector<CameraKey>& k, size_t i)
     if (i == n - 1) return secant(n - 2);
     const double d0 = secant(i - 1), d1 = secant(i);
     if (d0 * d1 <= 0.0) return 0.0;
-    // Harmonic-mean style limit keeps the curve monotone between keyframes.
+    // The mean of the neighbouring secants, clamped to three times either (Fritsch-Carlson's condition
+    // alpha, beta <= 3), keeps each piece monotone between keyframes.
     const double m = 0.5 * (d0 + d1);
     return std::copysign(std::min({std::abs(m), 3.0 * std::abs(d0), 3.0 * std::abs(d1)}), m);
 }

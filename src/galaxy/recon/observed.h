@@ -1,5 +1,5 @@
 #pragma once
-// The observed view (reconstruction issue 8, item 6): the reconstructed volume rendered as the telescope saw the
+// The observed view: the reconstructed volume rendered as the telescope saw the
 // galaxy, onto the input picture's own pixel grid, so that the 3D model is checked where the photograph is the
 // truth (a face-on fit can be near perfect while the 3D shape is wrong).
 //

@@ -56,7 +56,7 @@ struct Fitted {
     ShapeColumns colsFull;
 };
 
-// Colour where it is (issue 8 item 5). Face-on, each pixel sees one column and the radiance is linear in the star
+// Colour where it is. Face-on, each pixel sees one column and the radiance is linear in the star
 // colour, so a per-texel colour multiplier m_c scales that texel's render exactly. m is the weighted least-squares
 // multiplier of the render toward the image, smoothed at the scale of the arms (a tent of half-width smooth), pulled
 // toward 1 where the signal is low (regularisation lambda relative to the disk's typical weight), and made
@@ -92,7 +92,7 @@ Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Pre
 
 Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M);
 
-// Scale heights from the disk's own scale length (issue 8 item 4): h_s = h_R / thickness_ratio, the dust's a
+// Scale heights from the disk's own scale length: h_s = h_R / thickness_ratio, the dust's a
 // fraction of that; the noise's feature size half a scale length.
 ShapeOptions scaledShape(const ReconOptions& opt, const Scale& sc);
 

@@ -1,4 +1,4 @@
-// The galaxy itself (reconstruction issue 8, items 1-2): segmentation with deblending, the outer isophote
+// The galaxy itself: segmentation with deblending, the outer isophote
 // that sets the map radius, the soft weight that fades the galaxy out, and the isophote-ellipse geometry.
 //
 // Steps (each a function below):

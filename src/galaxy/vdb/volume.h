@@ -1,7 +1,8 @@
 #pragma once
 // A galaxy volume in memory: the sparse grids of MODEL.md §2 plus the model parameters and
-// provenance that travel in the file's metadata (§7). OpenVDB types appear only in this module and
-// in the render and synth implementations.
+// provenance that travel in the file's metadata (§7). The grids are OpenVDB grids, so OpenVDB types
+// reach every module that builds or reads a volume (vdb, render, synth, recon, path through Bounds,
+// gpu); files are read and written only here (volume_io.h).
 #include "galaxy/model/model_params.h"
 
 #include <openvdb/openvdb.h>
@@ -26,7 +27,7 @@ struct GalaxyVolume {
     openvdb::Vec3SGrid::Ptr star_color_map;
     ModelParams model;
     std::string length_unit = "kpc";
-    std::map<std::string, std::string> provenance; ///< written as string metadata "provenance_<key>"
+    std::map<std::string, std::string> provenance; ///< written as string metadata under the bare key (e.g. "generator")
     std::vector<std::string> warnings;             ///< e.g. metadata keys that fell back to defaults
 
     double voxelSize() const { return density->transform().voxelSize()[0]; }
