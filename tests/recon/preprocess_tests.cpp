@@ -91,7 +91,7 @@ TEST(Stars, StarPixelsAreReplacedNearTheSmoothLight)
     const StarMask mask = removeStars(starry);
     for (const InjectedStar& s : kStars) {
         const int x = int(std::lround(s.x)), y = int(std::lround(s.y));
-        EXPECT_EQ(mask.mask[size_t(y) * starry.width + x], 1) << s.x << "," << s.y;
+        EXPECT_EQ(mask.mask[size_t(y) * starry.width + x], StarMask::StarRemoved) << s.x << "," << s.y;
         // The star's peak was amplitude above the galaxy; what is left is the galaxy (+ noise, 0.002)
         const double smooth = test::profileValue(Profile::Gaussian, test::ellipticalRadius(x, y, 128.4, 127.6, 35.0, 0.6), 22.0, 1.0);
         EXPECT_NEAR(starry.at(x, y), smooth, 0.01 + 0.02 * smooth) << s.x << "," << s.y;

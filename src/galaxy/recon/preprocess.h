@@ -78,8 +78,10 @@ struct StarMask {
         double peak = 0;     ///< excess over the smooth light at the peak
         int pixels = 0;      ///< masked pixels
     };
+    /// What removeStars did to a pixel (the values of `mask`).
+    enum Pixel : uint8_t { Kept = 0, StarRemoved = 1, BlankInpainted = 2, BlankZeroed = 3 };
     int width = 0, height = 0;
-    std::vector<uint8_t> mask; ///< per pixel: 0 kept, 1 star (inpainted), 2 NaN blank inpainted, 3 NaN blank set to 0
+    std::vector<uint8_t> mask; ///< per pixel, a Pixel: kept, a star (inpainted), a NaN blank inpainted or set to 0
     std::vector<Star> stars;
     size_t star_pixels = 0, blanks_inpainted = 0, blanks_zeroed = 0;
 };

@@ -158,28 +158,27 @@ void subtractSky(Band& band, const SkyEstimate& sky)
         for (int c = 0; c < band.channels; ++c) band.data[i * band.channels + c] -= float(sky.level[c]);
 }
 
-StarMask removeStars(Band& band, const StarOptions& opt)
+namespace {
+
+const int kDx8[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, kDy8[8] = {0, 0, -1, 1, -1, -1, 1, 1};
+
+// Blanks (NaN in any channel): small holes inside the image are marked for inpainting, large or
+// edge-touching blank regions are set to 0 (the subtracted sky).
+void classifyBlanks(Band& band, size_t maxArea, StarMask& sm)
 {
     const int w = band.width, h = band.height, nc = band.channels;
     const size_t n = band.pixelCount();
-    StarMask sm;
-    sm.width = w;
-    sm.height = h;
-    sm.mask.assign(n, 0);
-    const int dx8[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, dy8[8] = {0, 0, -1, 1, -1, -1, 1, 1};
-    const int maxR = std::max(1, opt.max_radius);
-    const size_t maxArea = size_t(std::ceil(M_PI * maxR * maxR));
-
-    // Blanks: small holes inside the image are inpainted, large or edge-touching blank regions get 0
-    std::vector<uint8_t> blank(n, 0);
+    enum : uint8_t { kFinite = 0, kBlank = 1, kVisited = 2 }; // flood-fill state, apart from the mask's codes
+    std::vector<uint8_t> blank(n, kFinite);
     for (size_t i = 0; i < n; ++i)
-        for (int c = 0; c < nc; ++c) blank[i] |= !std::isfinite(band.data[i * nc + c]);
+        for (int c = 0; c < nc; ++c)
+            if (!std::isfinite(band.data[i * nc + c])) blank[i] = kBlank;
     std::vector<size_t> stack, comp;
     for (size_t s = 0; s < n; ++s) {
-        if (blank[s] != 1) continue;
+        if (blank[s] != kBlank) continue;
         comp.clear();
         stack.assign(1, s);
-        blank[s] = 2;
+        blank[s] = kVisited;
         bool edge = false;
         while (!stack.empty()) {
             const size_t i = stack.back();
@@ -188,127 +187,171 @@ StarMask removeStars(Band& band, const StarOptions& opt)
             const int x = int(i % w), y = int(i / w);
             edge = edge || x == 0 || y == 0 || x == w - 1 || y == h - 1;
             for (int k = 0; k < 4; ++k) {
-                const int xx = x + dx8[k], yy = y + dy8[k];
+                const int xx = x + kDx8[k], yy = y + kDy8[k];
                 if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
                 const size_t j = size_t(yy) * w + xx;
-                if (blank[j] == 1) {
-                    blank[j] = 2;
+                if (blank[j] == kBlank) {
+                    blank[j] = kVisited;
                     stack.push_back(j);
                 }
             }
         }
-        const uint8_t what = (!edge && comp.size() <= maxArea) ? 2 : 3;
+        const StarMask::Pixel what = (!edge && comp.size() <= maxArea) ? StarMask::BlankInpainted : StarMask::BlankZeroed;
         for (size_t i : comp) {
             sm.mask[i] = what;
-            if (what == 3)
+            if (what == StarMask::BlankZeroed)
                 for (int c = 0; c < nc; ++c) band.data[i * nc + c] = 0.0f;
         }
-        (what == 2 ? sm.blanks_inpainted : sm.blanks_zeroed) += comp.size();
+        (what == StarMask::BlankInpainted ? sm.blanks_inpainted : sm.blanks_zeroed) += comp.size();
     }
+}
 
-    // Detection on the luminance: excess over the median-filtered (smooth) light
+// The luminance's excess R over its median-filtered (smooth) light S, the local noise of R, and the
+// brightest smooth pixel (the nucleus).
+struct Excess {
+    std::vector<float> R, S, sigma;
+    size_t nucleus = 0;
+    float smax = 0.0f;
+};
+
+Excess luminanceExcess(const Band& band, const StarMask& sm, const StarOptions& opt)
+{
+    const int w = band.width, h = band.height;
+    const size_t n = band.pixelCount();
+    Excess e;
     std::vector<float> L = luminance(band).data;
     for (size_t i = 0; i < n; ++i)
-        if (sm.mask[i] == 2) L[i] = std::numeric_limits<float>::quiet_NaN();
-    const std::vector<float> S = medianFilter(L, w, h, std::max(1, opt.median_radius));
-    size_t nucleus = 0;
+        if (sm.mask[i] == StarMask::BlankInpainted) L[i] = std::numeric_limits<float>::quiet_NaN();
+    e.S = medianFilter(L, w, h, std::max(1, opt.median_radius));
     float smax = -std::numeric_limits<float>::infinity();
     for (size_t i = 0; i < n; ++i)
-        if (S[i] > smax) smax = S[i], nucleus = i;
-    if (!(smax > 0.0f)) smax = 0.0f;
-    std::vector<float> R(n, 0.0f);
-    for (size_t i = 0; i < n; ++i) R[i] = std::isnan(L[i]) || std::isnan(S[i]) ? 0.0f : L[i] - S[i];
+        if (e.S[i] > smax) smax = e.S[i], e.nucleus = i;
+    e.smax = smax > 0.0f ? smax : 0.0f;
+    e.R.assign(n, 0.0f);
+    for (size_t i = 0; i < n; ++i) e.R[i] = std::isnan(L[i]) || std::isnan(e.S[i]) ? 0.0f : L[i] - e.S[i];
     // Noise: the local robust sigma of the excess (the galaxy's own texture counts as noise, so arm
     // knots are not taken for stars), floored for quantised black skies
-    const std::vector<float> sigma = localSigma(R, w, h, 2 * std::max(1, opt.median_radius), float(opt.sigma_floor * smax));
+    e.sigma = localSigma(e.R, w, h, 2 * std::max(1, opt.median_radius), float(opt.sigma_floor * e.smax));
+    return e;
+}
 
-    // Seeds: local maxima of the excess above the noise and contrast limits, away from the nucleus
-    const double nx = double(nucleus % w), ny = double(nucleus / w);
+// Seeds: local maxima of the excess above the noise and contrast limits, away from the nucleus,
+// brightest first.
+std::vector<size_t> starSeeds(const Excess& e, int w, int h, const StarOptions& opt)
+{
+    const double nx = double(e.nucleus % w), ny = double(e.nucleus / w);
     std::vector<size_t> seeds;
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
-            const double r = R[i];
-            if (!(r > opt.nsigma * sigma[i] && r > opt.contrast * std::max(0.0f, S[i]))) continue;
+            const double r = e.R[i];
+            if (!(r > opt.nsigma * e.sigma[i] && r > opt.contrast * std::max(0.0f, e.S[i]))) continue;
             if (std::hypot(x - nx, y - ny) < opt.nucleus_radius) continue;
             bool isMax = true;
             for (int k = 0; k < 8 && isMax; ++k) {
-                const int xx = x + dx8[k], yy = y + dy8[k];
+                const int xx = x + kDx8[k], yy = y + kDy8[k];
                 if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-                const float o = R[size_t(yy) * w + xx];
+                const float o = e.R[size_t(yy) * w + xx];
                 isMax = o < r || (o == r && size_t(yy) * w + xx > i); // one seed on a plateau
             }
             if (isMax) seeds.push_back(i);
         }
-    std::sort(seeds.begin(), seeds.end(), [&](size_t a, size_t b) { return R[a] > R[b]; });
+    std::sort(seeds.begin(), seeds.end(), [&](size_t a, size_t b) { return e.R[a] > e.R[b]; });
+    return seeds;
+}
 
-    // Each star: the connected excess above its wing level, within max_radius of its peak; an excess
-    // that fills most of that disk is extended galaxy light, not a star
+// The connected excess above the star's wing level within maxR of its peak s; empty when it is not a
+// star: it fills most of that disk (extended galaxy light) or is elongated (knots along an arm; a star
+// is round, a point source through a round PSF).
+std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm, int w, int h, int maxR, size_t maxArea,
+                                  const StarOptions& opt, std::vector<uint8_t>& visit)
+{
     constexpr double kWingFraction = 0.03; // of the peak excess
-    std::vector<uint8_t> visit(n, 0);
-    for (size_t s : seeds) {
-        if (sm.mask[s]) continue;
-        const int sx = int(s % w), sy = int(s / w);
-        const double lo = std::max(2.0 * double(sigma[s]), kWingFraction * R[s]);
-        comp.clear();
-        stack.assign(1, s);
-        visit[s] = 1;
-        while (!stack.empty()) {
-            const size_t i = stack.back();
-            stack.pop_back();
-            comp.push_back(i);
-            const int x = int(i % w), y = int(i / w);
-            for (int k = 0; k < 8; ++k) {
-                const int xx = x + dx8[k], yy = y + dy8[k];
-                if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-                if ((xx - sx) * (xx - sx) + (yy - sy) * (yy - sy) > maxR * maxR) continue;
-                const size_t j = size_t(yy) * w + xx;
-                if (visit[j] || sm.mask[j] == 3 || !(R[j] > lo)) continue;
-                visit[j] = 1;
-                stack.push_back(j);
-            }
+    const int sx = int(s % w), sy = int(s / w);
+    const double lo = std::max(2.0 * double(e.sigma[s]), kWingFraction * e.R[s]);
+    std::vector<size_t> comp, stack(1, s);
+    visit[s] = 1;
+    while (!stack.empty()) {
+        const size_t i = stack.back();
+        stack.pop_back();
+        comp.push_back(i);
+        const int x = int(i % w), y = int(i / w);
+        for (int k = 0; k < 8; ++k) {
+            const int xx = x + kDx8[k], yy = y + kDy8[k];
+            if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+            if ((xx - sx) * (xx - sx) + (yy - sy) * (yy - sy) > maxR * maxR) continue;
+            const size_t j = size_t(yy) * w + xx;
+            if (visit[j] || sm.mask[j] == StarMask::BlankZeroed || !(e.R[j] > lo)) continue;
+            visit[j] = 1;
+            stack.push_back(j);
         }
-        for (size_t i : comp) visit[i] = 0;
-        if (comp.size() > size_t(0.6 * double(maxArea))) continue;
-        // A star is round (a point source through a round PSF); knots along an arm are elongated
-        if (comp.size() >= 5) {
-            double s0 = 0, s1x = 0, s1y = 0, sxx = 0, syy = 0, sxy = 0;
-            for (size_t i : comp) {
-                const double wt = R[i], x = double(i % w) - sx, y = double(i / w) - sy;
-                s0 += wt, s1x += wt * x, s1y += wt * y, sxx += wt * x * x, syy += wt * y * y, sxy += wt * x * y;
-            }
-            const double mx = s1x / s0, my = s1y / s0;
-            const double a = sxx / s0 - mx * mx, c = syy / s0 - my * my, b = sxy / s0 - mx * my;
-            const double rad = std::sqrt(0.25 * (a - c) * (a - c) + b * b), l1 = 0.5 * (a + c) + rad, l2 = 0.5 * (a + c) - rad;
-            if (!(l1 > 0.0) || std::sqrt(std::max(0.0, l2) / l1) < opt.min_roundness) continue;
-        }
-
-        // Grow by `grow` pixels for the halo
-        StarMask::Star star;
-        star.x = sx;
-        star.y = sy;
-        star.peak = R[s];
-        const int g = std::max(0, opt.grow);
+    }
+    for (size_t i : comp) visit[i] = 0;
+    if (comp.size() > size_t(0.6 * double(maxArea))) return {};
+    if (comp.size() >= 5) {
+        double s0 = 0, s1x = 0, s1y = 0, sxx = 0, syy = 0, sxy = 0;
         for (size_t i : comp) {
-            const int x = int(i % w), y = int(i / w);
-            for (int yy = std::max(0, y - g); yy <= std::min(h - 1, y + g); ++yy)
-                for (int xx = std::max(0, x - g); xx <= std::min(w - 1, x + g); ++xx) {
-                    if ((xx - x) * (xx - x) + (yy - y) * (yy - y) > g * g) continue;
-                    uint8_t& m = sm.mask[size_t(yy) * w + xx];
-                    if (m == 0) {
-                        m = 1;
-                        ++star.pixels;
-                    }
-                }
+            const double wt = e.R[i], x = double(i % w) - sx, y = double(i / w) - sy;
+            s0 += wt, s1x += wt * x, s1y += wt * y, sxx += wt * x * x, syy += wt * y * y, sxy += wt * x * y;
         }
-        sm.star_pixels += star.pixels;
-        sm.stars.push_back(star);
+        const double mx = s1x / s0, my = s1y / s0;
+        const double a = sxx / s0 - mx * mx, c = syy / s0 - my * my, b = sxy / s0 - mx * my;
+        const double rad = std::sqrt(0.25 * (a - c) * (a - c) + b * b), l1 = 0.5 * (a + c) + rad, l2 = 0.5 * (a + c) - rad;
+        if (!(l1 > 0.0) || std::sqrt(std::max(0.0, l2) / l1) < opt.min_roundness) return {};
+    }
+    return comp;
+}
+
+// Marks the star's pixels, grown by `grow` pixels for the halo, as StarMask::StarRemoved.
+void markStar(size_t s, const std::vector<size_t>& comp, const Excess& e, int w, int h, int grow, StarMask& sm)
+{
+    StarMask::Star star;
+    star.x = double(s % w);
+    star.y = double(s / w);
+    star.peak = e.R[s];
+    const int g = std::max(0, grow);
+    for (size_t i : comp) {
+        const int x = int(i % w), y = int(i / w);
+        for (int yy = std::max(0, y - g); yy <= std::min(h - 1, y + g); ++yy)
+            for (int xx = std::max(0, x - g); xx <= std::min(w - 1, x + g); ++xx) {
+                if ((xx - x) * (xx - x) + (yy - y) * (yy - y) > g * g) continue;
+                uint8_t& m = sm.mask[size_t(yy) * w + xx];
+                if (m == StarMask::Kept) {
+                    m = StarMask::StarRemoved;
+                    ++star.pixels;
+                }
+            }
+    }
+    sm.star_pixels += star.pixels;
+    sm.stars.push_back(star);
+}
+
+} // namespace
+
+StarMask removeStars(Band& band, const StarOptions& opt)
+{
+    const int w = band.width, h = band.height;
+    const size_t n = band.pixelCount();
+    StarMask sm;
+    sm.width = w;
+    sm.height = h;
+    sm.mask.assign(n, StarMask::Kept);
+    const int maxR = std::max(1, opt.max_radius);
+    const size_t maxArea = size_t(std::ceil(M_PI * maxR * maxR));
+
+    classifyBlanks(band, maxArea, sm);
+    const Excess e = luminanceExcess(band, sm, opt);
+    std::vector<uint8_t> visit(n, 0);
+    for (size_t s : starSeeds(e, w, h, opt)) {
+        if (sm.mask[s] != StarMask::Kept) continue;
+        const std::vector<size_t> comp = starComponent(s, e, sm, w, h, maxR, maxArea, opt, visit);
+        if (!comp.empty()) markStar(s, comp, e, w, h, opt.grow, sm);
     }
 
     // Replace stars and small blanks from their surroundings
     std::vector<size_t> holes;
     for (size_t i = 0; i < n; ++i)
-        if (sm.mask[i] == 1 || sm.mask[i] == 2) holes.push_back(i);
+        if (sm.mask[i] == StarMask::StarRemoved || sm.mask[i] == StarMask::BlankInpainted) holes.push_back(i);
     inpaint(band, holes);
     return sm;
 }
