@@ -12,6 +12,7 @@ GALAXYVDB_PACKAGES=(
   libcfitsio-dev glslang-tools libgtest-dev libbenchmark-dev
   libepoxy-dev libegl-dev libglfw3-dev libegl-mesa0 libgl1-mesa-dri xvfb xauth
   ffmpeg
+  libtomlplusplus-dev slurm-wlm munge  # batch: the catalogue (TOML) and the Slurm test's cluster
 )
 
 galaxyvdb_install() {

@@ -24,6 +24,9 @@ target_compile_definitions(galaxy PUBLIC
 target_link_libraries(galaxy PUBLIC OpenVDB::openvdb TBB::tbb glm::glm
   PRIVATE OpenImageIO::OpenImageIO PkgConfig::OCIO PkgConfig::CFITSIO nlohmann_json::nlohmann_json
           PkgConfig::EPOXY PkgConfig::GLFW)
+# The batch catalogue (galaxy/batch/) is TOML, read through toml++ (Debian: libtomlplusplus-dev).
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+target_link_libraries(galaxy PRIVATE PkgConfig::TOMLPP)
 
 file(GLOB GALAXYVDB_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/galaxyvdb/*.cpp)
 add_executable(galaxyvdb ${GALAXYVDB_TOOL_SOURCES})

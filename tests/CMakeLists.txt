@@ -62,3 +62,16 @@ set_tests_properties(Color.ConfigPassesOciocheck PROPERTIES PASS_REGULAR_EXPRESS
 if(GALAXYVDB_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# Batch (issue 11): a catalogue of three small synthetic galaxies on this machine (outputs, resume after SIGKILL,
+# a changed option, a bad input), and on a private single-node Slurm cluster the test starts and stops itself
+# (skipped, exit 77, only when Slurm is not installed).
+foreach(part run kill change bad)
+  add_test(NAME Cli.Batch.Local.${part}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/batch_cli_tests.sh $<TARGET_FILE:galaxyvdb>
+            ${CMAKE_CURRENT_BINARY_DIR}/batch_cli_tmp/${part} ${part})
+  set_tests_properties(Cli.Batch.Local.${part} PROPERTIES TIMEOUT 900)
+endforeach()
+add_test(NAME Cli.Batch.Slurm
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/batch_slurm_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/batch_slurm_tmp)
+set_tests_properties(Cli.Batch.Slurm PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

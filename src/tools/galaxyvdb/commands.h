@@ -22,6 +22,7 @@ void addViewCommand(CLI::App& app, Runner& run);
 void addReconCommand(CLI::App& app, Runner& run);
 void addFlybyCommand(CLI::App& app, Runner& run);
 void addGradeCommand(CLI::App& app, Runner& run);
+void addBatchCommand(CLI::App& app, Runner& run); // issue 11: catalogues, locally or on Slurm
 
 /// The camera and march flags shared by `render` and `view` (same names, same meaning).
 struct CameraOptions {

@@ -124,6 +124,7 @@ int main(int argc, char** argv)
     galaxyvdb::addReconCommand(app, run);
     galaxyvdb::addFlybyCommand(app, run);
     galaxyvdb::addGradeCommand(app, run);
+    galaxyvdb::addBatchCommand(app, run);
     if (argc > 1) {
         for (const CLI::App* sub : app.get_subcommands({})) {
             if (sub->get_name() != argv[1]) continue;

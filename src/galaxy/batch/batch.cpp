@@ -1,0 +1,328 @@
+// One galaxy of a batch, step by step (batch.h): its state, what it needs, the recon, render and flyby
+// sub-processes, and the local scheduler that runs the galaxies in parallel.
+#include "galaxy/batch/batch.h"
+
+#include "galaxy/batch/batch_state.h"
+#include "galaxy/batch/process.h"
+#include "galaxy/core/atomic_dir.h"
+#include "galaxy/core/error.h"
+#include "galaxy/path/flyby.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+namespace galaxy {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// A step that failed: its message is the galaxy's error.
+struct StepFailed {
+    std::string what;
+};
+
+void runStep(const std::vector<std::string>& argv, const std::string& log, const std::string& step)
+{
+    const ProcessResult r = runProcess(argv, log);
+    if (r.ok()) return;
+    const std::string line = lastErrorLine(log);
+    throw StepFailed{line.empty() ? "galaxyvdb " + step + ": " + r.describe() + " (see " + log + ")" : line};
+}
+
+std::string argValue(const std::vector<std::string>& args, const std::string& flag)
+{
+    const auto it = std::find(args.begin(), args.end(), flag);
+    return it != args.end() && it + 1 != args.end() ? *(it + 1) : "";
+}
+
+std::vector<std::string> reconArgv(const CatalogGalaxy& g, const BatchOptions& o, const std::string& out, int threads)
+{
+    std::vector<std::string> a{o.exe, "recon", "--visible", g.visible};
+    if (!g.stars.empty()) a.insert(a.end(), {"--stars", g.stars});
+    for (const std::string& d : g.dust) a.insert(a.end(), {"--dust", d});
+    a.insert(a.end(), {"-o", out, "--threads", std::to_string(threads)});
+    a.insert(a.end(), g.recon_args.begin(), g.recon_args.end());
+    if (o.force) a.push_back("--force");
+    return a;
+}
+
+std::vector<std::string> flybyArgv(const CatalogGalaxy& g, const RenderPlan& r, const BatchOptions& o, const std::string& out,
+                                   int threads, int first, int last)
+{
+    std::vector<std::string> a{o.exe, "flyby", out + "/galaxy.vdb", "-o", out + "/flyby", "--path", r.flyby,
+                               "--frames", std::to_string(r.frames), "--start", std::to_string(first), "--end",
+                               std::to_string(last), "--threads", std::to_string(threads)};
+    if (r.dome > 0) a.insert(a.end(), {"--camera", "fisheye", "--width", std::to_string(r.dome), "--height", std::to_string(r.dome)});
+    else a.insert(a.end(), {"--width", std::to_string(r.flyby_width), "--height", std::to_string(r.flyby_height)});
+    if (o.force) a.push_back("--force");
+    (void)g;
+    return a;
+}
+
+void renderStills(const CatalogGalaxy& g, const RenderPlan& r, const BatchOptions& o, const std::string& out, int threads,
+                  const std::string& log)
+{
+    fs::remove_all(out + "/stills");
+    fs::remove_all(out + "/flyby"); // frames of another plan must not mix with this one's
+    if (r.stills.empty()) return;
+    fs::create_directories(out + "/stills");
+    const std::string ocio = argValue(g.recon_args, "--ocio");
+    for (double inc : r.stills) {
+        const std::string base = out + "/stills/" + stillName(inc);
+        std::vector<std::string> a{o.exe, "render", out + "/galaxy.vdb", "-o", base + ".exr", "--png", base + ".png",
+                                   "--inclination", std::to_string(inc), "--width", std::to_string(r.still_size),
+                                   "--height", std::to_string(r.still_size), "--threads", std::to_string(threads), "-q"};
+        if (!ocio.empty()) a.insert(a.end(), {"--ocio", ocio});
+        runStep(a, log, "render");
+    }
+}
+
+bool framesComplete(const std::string& out, const RenderPlan& r)
+{
+    for (int k = 1; k <= r.frames; ++k)
+        if (!fs::exists(out + "/flyby/" + flybyFrameName(k))) return false;
+    return true;
+}
+
+// Ranges of frames with a frame missing in out/flyby (all of them when `out` is empty), at most `chunk` long (0: one
+// range of all the frames).
+std::vector<std::pair<int, int>> missingChunks(const std::string& out, const RenderPlan& r, int chunk)
+{
+    std::vector<std::pair<int, int>> ranges;
+    const int step = chunk > 0 ? chunk : std::max(1, r.frames);
+    for (int a = 1; a <= r.frames; a += step) {
+        const int b = std::min(r.frames, a + step - 1);
+        for (int k = a; k <= b; ++k)
+            if (out.empty() || !fs::exists(out + "/flyby/" + flybyFrameName(k))) {
+                ranges.emplace_back(a, b);
+                break;
+            }
+    }
+    return ranges;
+}
+
+GalaxyOutcome outcomeOf(const std::string& dir, const std::string& name, const std::string& status, double seconds,
+                        const std::string& error)
+{
+    GalaxyOutcome g;
+    g.name = name;
+    g.status = status;
+    g.seconds = seconds;
+    g.error = error;
+    readFitNumbers(dir, g);
+    return g;
+}
+
+} // namespace
+
+GalaxyNeeds galaxyNeeds(const Catalog& c, size_t index, const std::string& dir, int chunk)
+{
+    const CatalogGalaxy& g = c.galaxies[index];
+    const std::string out = dir + "/" + g.name;
+    const GalaxyState st = readState(dir, g.name);
+    GalaxyNeeds n;
+    n.recon = st.recon_key != reconKey(g) || !fs::exists(out + "/galaxy.vdb") || !fs::exists(out + "/fit.json") ||
+              !fs::exists(out + "/report.html");
+    n.stills = n.recon || st.stills_key != rendersKey(g, c.renders);
+    for (double inc : c.renders.stills)
+        if (!fs::exists(out + "/stills/" + stillName(inc) + ".png")) n.stills = true;
+    // New stills clear the fly-by folder: then every frame is to render.
+    if (c.renders.hasFlyby()) n.frame_chunks = missingChunks(n.stills ? "" : out, c.renders, chunk);
+    return n;
+}
+
+GalaxyOutcome runGalaxy(const Catalog& c, size_t index, const BatchOptions& o, int threads, bool flyby)
+{
+    const CatalogGalaxy& g = c.galaxies[index];
+    const std::string out = o.out + "/" + g.name, log = o.out + "/logs/" + g.name + ".log";
+    const double t0 = now();
+    const GalaxyNeeds need = galaxyNeeds(c, index, o.out);
+    GalaxyState st = readState(o.out, g.name);
+    if (!need.any()) {
+        if (st.status != "ok") st.status = "ok", writeState(o.out, g.name, st);
+        return outcomeOf(out, g.name, "skipped", 0, "");
+    }
+    st.status = "running";
+    st.run = readPlanRun(o.out);
+    st.error.clear();
+    writeState(o.out, g.name, st);
+    try {
+        if (need.recon) {
+            runStep(reconArgv(g, o, out, threads), log, "recon");
+            st.recon_key = reconKey(g);
+            st.stills_key.clear();
+            writeState(o.out, g.name, st);
+        }
+        if (need.stills) {
+            renderStills(g, c.renders, o, out, threads, log);
+            st.stills_key = rendersKey(g, c.renders);
+        }
+        if (flyby && c.renders.hasFlyby()) {
+            for (const auto& [a, b] : missingChunks(out, c.renders, 0)) runStep(flybyArgv(g, c.renders, o, out, threads, a, b), log, "flyby");
+        }
+        st.status = flyby || !c.renders.hasFlyby() ? "ok" : "rendering";
+        st.seconds = now() - t0;
+        writeState(o.out, g.name, st);
+        return outcomeOf(out, g.name, "ok", st.seconds, "");
+    } catch (const StepFailed& e) {
+        st.status = "failed";
+        st.error = e.what;
+    } catch (const Error& e) {
+        st.status = "failed";
+        st.error = e.what();
+    }
+    st.seconds = now() - t0;
+    writeState(o.out, g.name, st);
+    return outcomeOf(out, g.name, "failed", st.seconds, st.error);
+}
+
+GalaxyOutcome runFlybyChunk(const Catalog& c, size_t index, const BatchOptions& o, int threads, int first, int last)
+{
+    const CatalogGalaxy& g = c.galaxies[index];
+    const std::string out = o.out + "/" + g.name, log = o.out + "/logs/" + g.name + ".log";
+    const double t0 = now();
+    ChunkState ch;
+    ch.run = readPlanRun(o.out);
+    ch.first = first;
+    ch.last = last;
+    const GalaxyState st = readState(o.out, g.name);
+    if (st.status == "failed" || st.stills_key != rendersKey(g, c.renders)) {
+        ch.status = "failed";
+        ch.error = "galaxyvdb batch: " + g.name + ": no fly-by: its reconstruction or stills did not complete" +
+                   (st.error.empty() ? "" : " (" + st.error + ")");
+    } else {
+        try {
+            runStep(flybyArgv(g, c.renders, o, out, threads, first, last), log, "flyby");
+            ch.status = "ok";
+        } catch (const StepFailed& e) {
+            ch.status = "failed";
+            ch.error = e.what;
+        }
+    }
+    ch.seconds = now() - t0;
+    writeChunkState(o.out, g.name, ch);
+    return outcomeOf(out, g.name, ch.status, ch.seconds, ch.error);
+}
+
+std::pair<int, int> splitThreads(int budget, int jobs, int galaxies)
+{
+    if (budget <= 0) budget = int(std::max(1u, std::thread::hardware_concurrency()));
+    if (jobs <= 0) jobs = budget;
+    jobs = std::max(1, std::min(jobs, std::max(1, galaxies)));
+    return {jobs, std::max(1, budget / jobs)};
+}
+
+std::vector<GalaxyOutcome> runBatchLocal(const Catalog& c, const BatchOptions& o,
+                                         const std::function<void(const BatchProgress&)>& progress)
+{
+    prepareBatchDir(o.out, o.force);
+    std::vector<GalaxyNeeds> needs;
+    for (size_t i = 0; i < c.galaxies.size(); ++i) needs.push_back(galaxyNeeds(c, i, o.out));
+    writePlan(c, o.out, "local", needs);
+    std::vector<GalaxyOutcome> outcomes(c.galaxies.size());
+    std::vector<size_t> queue;
+    for (size_t i = 0; i < c.galaxies.size(); ++i) {
+        if (needs[i].any()) queue.push_back(i);
+        else outcomes[i] = runGalaxy(c, i, o, 1, true); // skipped (marks a lagging state ok)
+    }
+    const auto [jobs, threads] = splitThreads(o.threads, o.jobs, int(queue.size()));
+    std::mutex m;
+    std::condition_variable cv;
+    size_t next = 0;
+    std::vector<size_t> finished;
+    bool stop = false;
+    BatchProgress p;
+    p.left = int(queue.size());
+    p.skipped = int(c.galaxies.size() - queue.size());
+    p.done = p.skipped;
+    if (progress) progress(p);
+    std::vector<std::thread> workers;
+    for (int w = 0; w < jobs; ++w) {
+        workers.emplace_back([&, threads = threads] {
+            for (;;) {
+                size_t i;
+                {
+                    std::lock_guard<std::mutex> lock(m);
+                    if (stop || next >= queue.size()) return;
+                    i = queue[next++];
+                }
+                GalaxyOutcome r = runGalaxy(c, i, o, threads, true);
+                std::lock_guard<std::mutex> lock(m);
+                outcomes[i] = std::move(r);
+                finished.push_back(i);
+                cv.notify_all();
+            }
+        });
+    }
+    // Report each galaxy as it finishes; stop the children when asked to.
+    double worked = 0;
+    int nWorked = 0;
+    size_t reported = 0;
+    for (;;) {
+        std::unique_lock<std::mutex> lock(m);
+        cv.wait_for(lock, std::chrono::milliseconds(200));
+        if (o.cancel && o.cancel->load() && !stop) {
+            stop = true;
+            terminateChildren();
+        }
+        for (; reported < finished.size(); ++reported) {
+            const GalaxyOutcome& r = outcomes[finished[reported]];
+            worked += r.seconds;
+            ++nWorked;
+            p.done++;
+            p.failed += r.status == "failed";
+            p.skipped += r.status == "skipped";
+            p.left = int(queue.size() - std::min(next, queue.size()));
+            p.running = int(std::min(next, queue.size()) - finished.size());
+            p.eta_seconds = worked / nWorked * double(p.left + p.running) / double(jobs);
+            p.finished = &r;
+            if (progress && !stop) progress(p);
+        }
+        if (finished.size() == queue.size() || (stop && finished.size() == std::min(next, queue.size()))) break;
+    }
+    for (auto& w : workers) w.join();
+    if (stop) throw Cancelled();
+    writeSummary(o.out, outcomes);
+    return outcomes;
+}
+
+GalaxyOutcome finishGalaxy(const Catalog& c, size_t index, const std::string& dir)
+{
+    const CatalogGalaxy& g = c.galaxies[index];
+    const std::string out = dir + "/" + g.name, run = readPlanRun(dir);
+    if (!planNeedsWork(dir, g.name)) return outcomeOf(out, g.name, "skipped", 0, "");
+    GalaxyState st = readState(dir, g.name);
+    double seconds = st.run == run ? st.seconds : 0.0;
+    std::string chunkError;
+    for (const ChunkState& ch : readChunkStates(dir, g.name)) {
+        if (ch.run != run) continue;
+        seconds += ch.seconds;
+        if (ch.status != "ok" && chunkError.empty()) chunkError = ch.error;
+    }
+    if (st.status == "failed") return outcomeOf(out, g.name, "failed", seconds, st.error);
+    const bool stillsOk = st.recon_key == reconKey(g) && st.stills_key == rendersKey(g, c.renders);
+    if (stillsOk && (!c.renders.hasFlyby() || framesComplete(out, c.renders))) {
+        st.status = "ok";
+        writeState(dir, g.name, st);
+        return outcomeOf(out, g.name, "ok", seconds, "");
+    }
+    std::string error = !chunkError.empty() ? chunkError
+                        : !stillsOk         ? "galaxyvdb batch: " + g.name + ": the reconstruction task did not finish (see logs/)"
+                                            : "galaxyvdb batch: " + g.name + ": fly-by frames missing (see logs/)";
+    st.status = "failed";
+    st.error = error;
+    writeState(dir, g.name, st);
+    return outcomeOf(out, g.name, "failed", seconds, error);
+}
+
+} // namespace galaxy

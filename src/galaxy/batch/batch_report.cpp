@@ -1,0 +1,212 @@
+// A batch's reports (batch.h): summary.json, index.html, the summary table and the status read from the folder.
+#include "galaxy/batch/batch.h"
+
+#include "galaxy/batch/batch_state.h"
+#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/error.h"
+#include "galaxy/path/flyby.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace galaxy {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void writeText(const std::string& path, const std::string& text)
+{
+    AtomicFile f(path);
+    {
+        std::ofstream out(f.tempPath());
+        out << text;
+        if (!out) throw IoError(path, "cannot write");
+    }
+    f.commit();
+}
+
+nlohmann::json readJsonFile(const std::string& path)
+{
+    std::ifstream in(path);
+    if (!in) return nlohmann::json();
+    try {
+        return nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception&) {
+        return nlohmann::json();
+    }
+}
+
+std::string html(const std::string& s)
+{
+    std::string o;
+    for (char c : s) {
+        if (c == '<') o += "&lt;";
+        else if (c == '>') o += "&gt;";
+        else if (c == '&') o += "&amp;";
+        else if (c == '"') o += "&quot;";
+        else o += c;
+    }
+    return o;
+}
+
+std::string fmt(const char* f, double v)
+{
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, v);
+    return buf;
+}
+
+// The picture shown for a galaxy: its first still, else the recon's 60-degree view, else its face-on render.
+std::string thumbnail(const std::string& dir, const std::string& name)
+{
+    std::error_code ec;
+    std::vector<std::string> stills;
+    for (const auto& e : fs::directory_iterator(dir + "/" + name + "/stills", ec))
+        if (e.path().extension() == ".png") stills.push_back(e.path().filename().string());
+    std::sort(stills.begin(), stills.end());
+    if (!stills.empty()) return name + "/stills/" + stills.front();
+    for (const char* f : {"render_60.png", "render.png"})
+        if (fs::exists(dir + "/" + name + "/" + f)) return name + "/" + f;
+    return "";
+}
+
+int framesOnDisk(const std::string& dir, const std::string& name, int frames)
+{
+    int n = 0;
+    for (int k = 1; k <= frames; ++k) n += fs::exists(dir + "/" + name + "/flyby/" + flybyFrameName(k));
+    return n;
+}
+
+std::string indexHtml(const std::string& dir, const std::vector<GalaxyOutcome>& outcomes)
+{
+    std::ostringstream h;
+    int ok = 0, failed = 0, skipped = 0;
+    for (const auto& g : outcomes) ok += g.status == "ok", failed += g.status == "failed", skipped += g.status == "skipped";
+    h << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>galaxyvdb batch</title><style>\n"
+         "body{font-family:sans-serif;background:#111;color:#ddd;margin:1.5em}a{color:#9cf}\n"
+         ".grid{display:flex;flex-wrap:wrap;gap:14px}.card{background:#1c1c1c;padding:8px;width:220px;border-radius:4px}\n"
+         ".card img{width:220px;height:220px;object-fit:contain;background:#000;display:block}\n"
+         ".failed{color:#f88}.skipped{color:#aaa}.ok{color:#8e8}.err{font-size:11px;color:#f99;word-wrap:break-word}\n"
+         "td{padding:0 6px 0 0;font-size:12px}</style></head><body>\n";
+    h << "<h1>galaxyvdb batch</h1><p>" << outcomes.size() << " galaxies: " << ok << " ok, " << skipped << " skipped (up to date), "
+      << failed << " failed. <a href=\"summary.json\">summary.json</a></p>\n<div class=\"grid\">\n";
+    for (const auto& g : outcomes) {
+        const std::string thumb = thumbnail(dir, g.name), report = g.name + "/report.html";
+        const bool hasReport = fs::exists(dir + "/" + report);
+        h << "<div class=\"card\">";
+        if (hasReport) h << "<a href=\"" << html(report) << "\">";
+        if (!thumb.empty()) h << "<img src=\"" << html(thumb) << "\" alt=\"" << html(g.name) << "\">";
+        else h << "<div style=\"width:220px;height:220px;background:#000\"></div>";
+        if (hasReport) h << "</a>";
+        h << "<div><b>" << html(g.name) << "</b> <span class=\"" << g.status << "\">" << g.status << "</span></div><table>";
+        if (!std::isnan(g.psnr_db)) h << "<tr><td>PSNR</td><td>" << fmt("%.2f dB", g.psnr_db) << "</td></tr>";
+        if (g.active_voxels >= 0) h << "<tr><td>voxels</td><td>" << g.active_voxels << "</td></tr>";
+        if (g.vdb_bytes >= 0) h << "<tr><td>VDB</td><td>" << fmt("%.2f MB", double(g.vdb_bytes) / 1e6) << "</td></tr>";
+        if (g.status != "skipped") h << "<tr><td>time</td><td>" << fmt("%.1f s", g.seconds) << "</td></tr>";
+        if (fs::exists(dir + "/" + g.name + "/flyby")) h << "<tr><td>fly-by</td><td><a href=\"" << html(g.name) << "/flyby/\">frames</a></td></tr>";
+        h << "</table>";
+        if (!g.error.empty()) h << "<div class=\"err\">" << html(g.error) << "</div>";
+        h << "</div>\n";
+    }
+    h << "</div></body></html>\n";
+    return h.str();
+}
+
+} // namespace
+
+void readFitNumbers(const std::string& dir, GalaxyOutcome& g)
+{
+    g.psnr_db = std::numeric_limits<double>::quiet_NaN();
+    const nlohmann::json j = readJsonFile(dir + "/fit.json");
+    if (!j.is_object()) return;
+    double sum = 0;
+    int n = 0;
+    if (j.contains("fit") && j["fit"].contains("psnr_db") && j["fit"]["psnr_db"].is_array())
+        for (const auto& v : j["fit"]["psnr_db"])
+            if (v.is_number() && std::isfinite(v.get<double>())) sum += v.get<double>(), ++n;
+    if (n) g.psnr_db = sum / n;
+    if (j.contains("active_voxels") && j["active_voxels"].contains("density")) g.active_voxels = j["active_voxels"]["density"].get<std::int64_t>();
+    if (j.contains("vdb_file_bytes")) g.vdb_bytes = j["vdb_file_bytes"].get<std::int64_t>();
+}
+
+void writeSummary(const std::string& dir, const std::vector<GalaxyOutcome>& outcomes)
+{
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& g : outcomes) {
+        list.push_back({{"name", g.name},
+                        {"status", g.status},
+                        {"seconds", std::round(g.seconds * 1000.0) / 1000.0},
+                        {"psnr_db", std::isnan(g.psnr_db) ? nlohmann::json() : nlohmann::json(g.psnr_db)},
+                        {"active_voxels", g.active_voxels < 0 ? nlohmann::json() : nlohmann::json(g.active_voxels)},
+                        {"vdb_bytes", g.vdb_bytes < 0 ? nlohmann::json() : nlohmann::json(g.vdb_bytes)},
+                        {"error", g.error.empty() ? nlohmann::json() : nlohmann::json(g.error)}});
+    }
+    writeText(dir + "/summary.json", list.dump(2) + "\n");
+    writeText(dir + "/index.html", indexHtml(dir, outcomes));
+}
+
+std::string summaryTable(const std::vector<GalaxyOutcome>& outcomes)
+{
+    std::ostringstream s;
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "%-20s %-8s %9s %9s %12s %10s  %s\n", "galaxy", "status", "seconds", "PSNR dB", "voxels", "VDB MB", "error");
+    s << buf;
+    for (const auto& g : outcomes) {
+        std::snprintf(buf, sizeof buf, "%-20s %-8s %9.1f %9s %12s %10s  %s\n", g.name.c_str(), g.status.c_str(), g.seconds,
+                      std::isnan(g.psnr_db) ? "-" : fmt("%.2f", g.psnr_db).c_str(),
+                      g.active_voxels < 0 ? "-" : std::to_string(g.active_voxels).c_str(),
+                      g.vdb_bytes < 0 ? "-" : fmt("%.2f", double(g.vdb_bytes) / 1e6).c_str(), g.error.c_str());
+        s << buf;
+    }
+    return s.str();
+}
+
+std::string batchStatus(const std::string& dir)
+{
+    const nlohmann::json plan = readJsonFile(dir + "/plan.json");
+    if (!plan.is_object() || !plan.contains("galaxies")) throw IoError(dir, "not a batch folder (no plan.json)");
+    const std::string run = plan.value("run", "");
+    const int frames = plan.value("frames_per_galaxy", 0);
+    int done = 0, running = 0, left = 0, failed = 0, worked = 0, framesDone = 0, framesAll = 0;
+    std::ostringstream rows;
+    char buf[512];
+    for (const auto& g : plan["galaxies"]) {
+        const std::string name = g.value("name", ""), action = g.value("action", "");
+        const GalaxyState st = readState(dir, name);
+        std::string shown;
+        if (action == "skip") shown = "skipped", ++done;
+        else if (st.run != run || st.status.empty()) shown = "waiting", ++left;
+        else if (st.status == "ok") shown = "ok", ++done, ++worked;
+        else if (st.status == "failed") shown = "failed", ++failed, ++done;
+        else shown = st.status, ++running; // running, or rendering its fly-by
+        const int f = frames > 0 ? framesOnDisk(dir, name, frames) : 0;
+        framesDone += f, framesAll += frames;
+        std::snprintf(buf, sizeof buf, "  %-20s %-10s %s %s\n", name.c_str(), shown.c_str(),
+                      frames > 0 ? (std::to_string(f) + "/" + std::to_string(frames) + " frames").c_str() : "",
+                      st.status == "failed" && st.run == run ? st.error.c_str() : "");
+        rows << buf;
+    }
+    std::ostringstream s;
+    s << "batch " << dir << ": " << plan.value("mode", "?") << " run started " << plan.value("started", "?") << ", catalogue "
+      << plan.value("catalog", "?") << "\n";
+    s << plan["galaxies"].size() << " galaxies: " << done << " done (" << failed << " failed), " << running << " running, " << left
+      << " left";
+    if (framesAll > 0) s << "; fly-by frames " << framesDone << "/" << framesAll;
+    const double epoch = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    const double elapsed = epoch - plan.value("started_epoch", epoch);
+    if (worked > 0 && left + running > 0) s << "; ETA " << fmt("%.0f s", elapsed / worked * (left + running));
+    else if (left + running == 0) s << "; finished";
+    s << "\n" << rows.str();
+    return s.str();
+}
+
+} // namespace galaxy

@@ -1,0 +1,170 @@
+// A batch's state files (batch_state.h) and its plan.
+#include "galaxy/batch/batch_state.h"
+
+#include "galaxy/batch/batch.h"
+#include "galaxy/core/atomic_dir.h"
+#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/error.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+
+namespace galaxy {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+nlohmann::json readJson(const std::string& path)
+{
+    std::ifstream in(path);
+    if (!in) return nlohmann::json();
+    try {
+        return nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception&) {
+        return nlohmann::json(); // a state written by a killed run is never partial (temp + rename); be lenient anyway
+    }
+}
+
+void writeJson(const std::string& path, const nlohmann::json& j)
+{
+    AtomicFile f(path);
+    {
+        std::ofstream out(f.tempPath());
+        out << j.dump(2) << "\n";
+        if (!out) throw IoError(path, "cannot write");
+    }
+    f.commit();
+}
+
+std::string utcNow()
+{
+    const std::time_t t = std::time(nullptr);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+    return buf;
+}
+
+std::string str(const nlohmann::json& j, const char* key)
+{
+    return j.is_object() && j.contains(key) && j[key].is_string() ? j[key].get<std::string>() : "";
+}
+double num(const nlohmann::json& j, const char* key)
+{
+    return j.is_object() && j.contains(key) && j[key].is_number() ? j[key].get<double>() : 0.0;
+}
+
+} // namespace
+
+GalaxyState readState(const std::string& dir, const std::string& name)
+{
+    const nlohmann::json j = readJson(dir + "/status/" + name + ".json");
+    GalaxyState s;
+    s.status = str(j, "status");
+    s.recon_key = str(j, "recon_key");
+    s.stills_key = str(j, "stills_key");
+    s.run = str(j, "run");
+    s.seconds = num(j, "seconds");
+    s.error = str(j, "error");
+    return s;
+}
+
+void writeState(const std::string& dir, const std::string& name, const GalaxyState& s)
+{
+    writeJson(dir + "/status/" + name + ".json", {{"name", name},
+                                                  {"status", s.status},
+                                                  {"recon_key", s.recon_key},
+                                                  {"stills_key", s.stills_key},
+                                                  {"run", s.run},
+                                                  {"seconds", s.seconds},
+                                                  {"error", s.error},
+                                                  {"updated", utcNow()}});
+}
+
+void writeChunkState(const std::string& dir, const std::string& name, const ChunkState& s)
+{
+    const std::string file = dir + "/status/" + name + ".frames_" + std::to_string(s.first) + "-" + std::to_string(s.last) + ".json";
+    writeJson(file, {{"name", name}, {"run", s.run}, {"status", s.status}, {"first", s.first}, {"last", s.last},
+                     {"seconds", s.seconds}, {"error", s.error}, {"updated", utcNow()}});
+}
+
+std::vector<ChunkState> readChunkStates(const std::string& dir, const std::string& name)
+{
+    std::vector<ChunkState> out;
+    std::error_code ec;
+    const std::string prefix = name + ".frames_";
+    for (const auto& e : fs::directory_iterator(dir + "/status", ec)) {
+        const std::string f = e.path().filename().string();
+        if (f.rfind(prefix, 0) != 0 || e.path().extension() != ".json") continue;
+        const nlohmann::json j = readJson(e.path().string());
+        ChunkState s;
+        s.run = str(j, "run");
+        s.status = str(j, "status");
+        s.error = str(j, "error");
+        s.first = int(num(j, "first"));
+        s.last = int(num(j, "last"));
+        s.seconds = num(j, "seconds");
+        out.push_back(s);
+    }
+    return out;
+}
+
+std::string readPlanRun(const std::string& dir) { return str(readJson(dir + "/plan.json"), "run"); }
+
+bool planNeedsWork(const std::string& dir, const std::string& name)
+{
+    const nlohmann::json j = readJson(dir + "/plan.json");
+    if (!j.is_object() || !j.contains("galaxies")) return true;
+    for (const auto& g : j["galaxies"])
+        if (str(g, "name") == name) return str(g, "action") != "skip";
+    return true;
+}
+
+void writePlan(const Catalog& c, const std::string& dir, const std::string& mode, const std::vector<GalaxyNeeds>& needs)
+{
+    const double epoch = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    nlohmann::json gs = nlohmann::json::array();
+    for (size_t i = 0; i < c.galaxies.size(); ++i) {
+        const GalaxyNeeds& n = needs[i];
+        nlohmann::json chunks = nlohmann::json::array();
+        for (const auto& [a, b] : n.frame_chunks) chunks.push_back({a, b});
+        gs.push_back({{"name", c.galaxies[i].name},
+                      {"action", !n.any() ? "skip" : n.recon ? "recon" : n.stills ? "renders" : "frames"},
+                      {"frame_chunks", chunks}});
+    }
+    writeJson(dir + "/plan.json", {{"catalog", c.path},
+                                   {"mode", mode},
+                                   {"run", utcNow() + "-" + std::to_string(long(std::fmod(epoch, 1.0) * 1e6))},
+                                   {"started", utcNow()},
+                                   {"started_epoch", epoch},
+                                   {"frames_per_galaxy", c.renders.hasFlyby() ? c.renders.frames : 0},
+                                   {"galaxies", gs}});
+}
+
+void prepareBatchDir(const std::string& dir, bool force)
+{
+    OutputDir out(dir, "batch", force);
+    out.create();
+    std::error_code ec;
+    fs::create_directories(dir + "/status", ec);
+    fs::create_directories(dir + "/logs", ec);
+    if (ec) throw IoError(dir, "cannot create status/ and logs/: " + ec.message());
+}
+
+std::string stillName(double inclination)
+{
+    char buf[48];
+    if (inclination == std::floor(inclination)) std::snprintf(buf, sizeof buf, "still_%03d", int(inclination));
+    else std::snprintf(buf, sizeof buf, "still_%05.1f", inclination);
+    std::string s = buf;
+    for (char& ch : s)
+        if (ch == '.') ch = 'p';
+    return s;
+}
+
+} // namespace galaxy

@@ -1,0 +1,39 @@
+#pragma once
+// The files that record a batch's progress in its folder (batch.h): per galaxy DIR/status/NAME.json, per fly-by
+// frame range DIR/status/NAME.frames_FIRST-LAST.json, and DIR/plan.json. Every write is temp + rename.
+#include <string>
+#include <vector>
+
+namespace galaxy {
+
+struct GalaxyState {
+    std::string status;     ///< "" (never run) | running | rendering (fly-by frames pending) | ok | failed
+    std::string recon_key;  ///< reconKey() of the reconstruction in DIR/NAME (set when it completed)
+    std::string stills_key; ///< rendersKey() of the stills (set when they completed and the fly-by folder was cleared)
+    std::string run;        ///< the plan's run id of the last work on it
+    double seconds = 0;     ///< of that work (recon and stills; locally the fly-by too)
+    std::string error;
+};
+GalaxyState readState(const std::string& dir, const std::string& name); ///< empty when missing or unreadable
+void writeState(const std::string& dir, const std::string& name, const GalaxyState& s);
+
+struct ChunkState {
+    std::string run, status, error;
+    int first = 0, last = 0;
+    double seconds = 0;
+};
+void writeChunkState(const std::string& dir, const std::string& name, const ChunkState& s);
+std::vector<ChunkState> readChunkStates(const std::string& dir, const std::string& name);
+
+/// The run id in DIR/plan.json ("" without one).
+std::string readPlanRun(const std::string& dir);
+/// Whether DIR/plan.json lists work for the galaxy (true without a plan).
+bool planNeedsWork(const std::string& dir, const std::string& name);
+
+/// Creates DIR (marked "batch"; a foreign non-empty folder is refused unless force) with status/ and logs/.
+void prepareBatchDir(const std::string& dir, bool force);
+
+/// "still_060" for inclination 60 (fractions: "still_012p5").
+std::string stillName(double inclination);
+
+} // namespace galaxy

@@ -1,0 +1,179 @@
+// A batch on Slurm (slurm.h): the job scripts, their submission with sbatch, and the collect step.
+#include "galaxy/batch/slurm.h"
+
+#include "galaxy/batch/batch_state.h"
+#include "galaxy/batch/process.h"
+#include "galaxy/core/atomic_file.h"
+#include "galaxy/core/error.h"
+
+#include <nlohmann/json.hpp>
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace galaxy {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Single-quoted for bash.
+std::string quote(const std::string& s)
+{
+    std::string o = "'";
+    for (char c : s) o += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return o + "'";
+}
+
+std::string arrayList(const std::vector<int>& idx)
+{
+    std::string s;
+    for (int i : idx) s += (s.empty() ? "" : ",") + std::to_string(i);
+    return s;
+}
+
+void writeScript(const std::string& path, const std::string& text)
+{
+    AtomicFile f(path);
+    {
+        std::ofstream out(f.tempPath());
+        out << text;
+        if (!out) throw IoError(path, "cannot write");
+    }
+    fs::permissions(f.tempPath(), fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec, fs::perm_options::add);
+    f.commit();
+}
+
+// One job script: the #SBATCH header, then the batch tool's task.
+std::string script(const std::string& job, const std::string& array, int cpus, const SlurmOptions& s, const BatchOptions& o,
+                   const std::string& catalog, const std::string& task)
+{
+    const std::string logs = fs::absolute(o.out + "/slurm/logs").lexically_normal().string();
+    std::ostringstream t;
+    t << "#!/bin/bash\n# Written by galaxyvdb batch --slurm; submit.sh submits the three jobs again.\n";
+    t << "#SBATCH --job-name=galaxyvdb-" << job << "\n";
+    if (!array.empty()) t << "#SBATCH --array=" << array << "\n";
+    t << "#SBATCH --cpus-per-task=" << cpus << "\n#SBATCH --ntasks=1\n";
+    t << "#SBATCH --output=" << logs << "/" << job << (array.empty() ? "_%j.out" : "_%A_%a.out") << "\n";
+    if (!s.partition.empty()) t << "#SBATCH --partition=" << s.partition << "\n";
+    if (!s.time.empty()) t << "#SBATCH --time=" << s.time << "\n";
+    t << "set -eu\nexec " << quote(o.exe) << " batch " << quote(catalog) << " -o " << quote(fs::absolute(o.out).lexically_normal().string())
+      << " " << task << (o.force ? " --force" : "") << "\n";
+    return t.str();
+}
+
+// sbatch --parsable [--dependency=afterany:DEP] SCRIPT -> the job id.
+std::string sbatch(const std::string& exe, const std::string& scriptPath, const std::string& dependency, const std::string& outFile)
+{
+    std::vector<std::string> argv{exe, "--parsable"};
+    if (!dependency.empty()) argv.push_back("--dependency=afterany:" + dependency);
+    argv.push_back(scriptPath);
+    fs::remove(outFile);
+    const ProcessResult r = runProcess(argv, outFile);
+    std::ifstream in(outFile);
+    std::string line, last, all;
+    while (std::getline(in, line))
+        if (!line.empty()) last = line, all += (all.empty() ? "" : "; ") + line;
+    const std::string id = last.substr(0, last.find(';'));
+    if (!r.ok() || id.empty() || id.find_first_not_of("0123456789") != std::string::npos)
+        throw IoError(scriptPath, "sbatch refused the job (" + r.describe() + "): " + all);
+    return id;
+}
+
+} // namespace
+
+std::string findProgram(const std::string& program)
+{
+    const char* path = std::getenv("PATH");
+    std::stringstream dirs(path ? path : "");
+    std::string d;
+    while (std::getline(dirs, d, ':')) {
+        const fs::path p = fs::path(d.empty() ? "." : d) / program;
+        if (::access(p.c_str(), X_OK) == 0) return p.string();
+    }
+    return "";
+}
+
+SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const SlurmOptions& s)
+{
+    const std::string sb = findProgram("sbatch");
+    if (sb.empty()) throw IoError("sbatch", "not found on PATH: --slurm needs Slurm's client commands (Debian: slurm-client)");
+    if (s.cpus_per_task < 1) throw InputError("--cpus-per-task must be at least 1");
+    prepareBatchDir(o.out, o.force);
+    const std::string dir = o.out + "/slurm";
+    fs::create_directories(dir + "/logs");
+    std::vector<GalaxyNeeds> needs;
+    std::vector<int> recon;
+    int chunks = 0;
+    for (size_t i = 0; i < c.galaxies.size(); ++i) {
+        needs.push_back(galaxyNeeds(c, i, o.out, c.renders.chunk));
+        if (needs[i].recon || needs[i].stills) recon.push_back(int(i));
+        chunks += int(needs[i].frame_chunks.size());
+    }
+    writePlan(c, o.out, "slurm", needs);
+    const std::string threads = " --threads \"${SLURM_CPUS_PER_TASK:-" + std::to_string(s.cpus_per_task) + "}\"";
+    writeScript(dir + "/recon.sbatch", script("recon", arrayList(recon), s.cpus_per_task, s, o, c.path,
+                                              "--task recon --index \"$SLURM_ARRAY_TASK_ID\"" + threads));
+    writeScript(dir + "/flyby.sbatch", script("flyby", chunks ? "0-" + std::to_string(chunks - 1) : "", s.cpus_per_task, s, o, c.path,
+                                              "--task flyby --index \"$SLURM_ARRAY_TASK_ID\"" + threads));
+    writeScript(dir + "/collect.sbatch", script("collect", "", 1, s, o, c.path, "--task collect"));
+    SlurmSubmission r;
+    r.recon_tasks = int(recon.size());
+    r.flyby_tasks = chunks;
+    std::string submit = "#!/bin/bash\n# Submits this plan's jobs again (galaxyvdb batch --slurm plans a new run).\nset -eu\ncd \"$(dirname \"$0\")\"\n";
+    std::string dep;
+    if (!recon.empty()) {
+        r.recon_job = dep = sbatch(sb, dir + "/recon.sbatch", "", dir + "/.sbatch.out");
+        submit += "recon=$(sbatch --parsable recon.sbatch); echo \"recon $recon\"\n";
+    }
+    if (chunks > 0) {
+        r.flyby_job = sbatch(sb, dir + "/flyby.sbatch", dep, dir + "/.sbatch.out");
+        submit += std::string("flyby=$(sbatch --parsable ") + (dep.empty() ? "" : "--dependency=afterany:$recon ") +
+                  "flyby.sbatch); echo \"flyby $flyby\"\n";
+        dep = r.flyby_job;
+    }
+    r.collect_job = sbatch(sb, dir + "/collect.sbatch", dep, dir + "/.sbatch.out");
+    submit += std::string("sbatch --parsable ") +
+              (chunks > 0 ? "--dependency=afterany:$flyby " : !recon.empty() ? "--dependency=afterany:$recon " : "") + "collect.sbatch\n";
+    fs::remove(dir + "/.sbatch.out");
+    writeScript(dir + "/submit.sh", submit);
+    std::ofstream(dir + "/jobs.json") << nlohmann::json{{"recon", r.recon_job}, {"flyby", r.flyby_job}, {"collect", r.collect_job},
+                                                        {"run", readPlanRun(o.out)}}.dump(2) << "\n";
+    return r;
+}
+
+PlannedChunk plannedChunk(const Catalog& c, const std::string& dir, int k)
+{
+    std::ifstream in(dir + "/plan.json");
+    nlohmann::json plan;
+    try {
+        plan = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception&) {
+        throw IoError(dir + "/plan.json", "missing or unreadable");
+    }
+    int n = 0;
+    for (const auto& g : plan["galaxies"]) {
+        for (const auto& ch : g["frame_chunks"]) {
+            if (n++ != k) continue;
+            const std::string name = g["name"].get<std::string>();
+            for (size_t i = 0; i < c.galaxies.size(); ++i)
+                if (c.galaxies[i].name == name) return {i, ch[0].get<int>(), ch[1].get<int>()};
+            throw InputError(dir + "/plan.json: galaxy '" + name + "' is not in the catalogue");
+        }
+    }
+    throw InputError(dir + "/plan.json: no fly-by chunk " + std::to_string(k) + " (" + std::to_string(n) + " planned)");
+}
+
+std::vector<GalaxyOutcome> collectBatch(const Catalog& c, const std::string& dir)
+{
+    std::vector<GalaxyOutcome> out;
+    for (size_t i = 0; i < c.galaxies.size(); ++i) out.push_back(finishGalaxy(c, i, dir));
+    writeSummary(dir, out);
+    return out;
+}
+
+} // namespace galaxy
