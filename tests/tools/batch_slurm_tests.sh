@@ -20,7 +20,7 @@ source "$here/batch_lib.sh"
 # ---- The private cluster ---------------------------------------------------------------------------------------
 c=$dir/cluster
 mkdir -p "$c/munge" "$c/state" "$c/spool" "$c/log"
-chmod 700 "$c/munge"
+chmod 755 "$c/munge"  # munged wants its socket folder executable for all
 dd if=/dev/urandom of="$c/munge/munge.key" bs=1 count=1024 status=none
 chmod 400 "$c/munge/munge.key"
 me=$(id -un); munge_user=$me
@@ -135,6 +135,7 @@ done
 before=$(stamps sout)
 timeout -k 5 60 "$bin" batch cat.toml -o sout --slurm --cpus-per-task 1 >resubmit.out 2>&1 && ok || bad "resubmit: $(cat resubmit.out)"
 grep -qE "recon job - \(0 tasks\), fly-by job - \(0 tasks\), collect job [0-9]+" resubmit.out && ok || bad "resubmit jobs: $(cat resubmit.out)"
+[ ! -e sout/slurm/recon.sbatch ] && [ ! -e sout/slurm/flyby.sbatch ] && ok || bad "resubmit: scripts of jobs with nothing to do"
 wait_idle 120 && ok || bad "collect still queued"
 check_summary sout "g1=skipped g2=skipped g3=skipped" && ok || bad "resubmitted: not all skipped"
 [ "$before" = "$(stamps sout)" ] && ok || bad "resubmission rewrote outputs"

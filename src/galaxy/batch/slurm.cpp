@@ -116,10 +116,15 @@ SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const Slurm
     }
     writePlan(c, o.out, "slurm", needs);
     const std::string threads = " --threads \"${SLURM_CPUS_PER_TASK:-" + std::to_string(s.cpus_per_task) + "}\"";
-    writeScript(dir + "/recon.sbatch", script("recon", arrayList(recon), s.cpus_per_task, s, o, c.path,
-                                              "--task recon --index \"$SLURM_ARRAY_TASK_ID\"" + threads));
-    writeScript(dir + "/flyby.sbatch", script("flyby", chunks ? "0-" + std::to_string(chunks - 1) : "", s.cpus_per_task, s, o, c.path,
-                                              "--task flyby --index \"$SLURM_ARRAY_TASK_ID\"" + threads));
+    // Only this plan's scripts: a job with nothing to do has none.
+    fs::remove(dir + "/recon.sbatch");
+    fs::remove(dir + "/flyby.sbatch");
+    if (!recon.empty())
+        writeScript(dir + "/recon.sbatch", script("recon", arrayList(recon), s.cpus_per_task, s, o, c.path,
+                                                  "--task recon --index \"$SLURM_ARRAY_TASK_ID\"" + threads));
+    if (chunks > 0)
+        writeScript(dir + "/flyby.sbatch", script("flyby", "0-" + std::to_string(chunks - 1), s.cpus_per_task, s, o, c.path,
+                                                  "--task flyby --index \"$SLURM_ARRAY_TASK_ID\"" + threads));
     writeScript(dir + "/collect.sbatch", script("collect", "", 1, s, o, c.path, "--task collect"));
     SlurmSubmission r;
     r.recon_tasks = int(recon.size());
