@@ -88,7 +88,10 @@ TEST(Catalog, UnknownKeyNamesTheGalaxyAndTheKey)
     const std::string e = problems(s, "[[galaxy]]\nname = \"a\"\nvisible = \"data/a.png\"\nmapres = 32\n");
     EXPECT_NE(e.find("galaxy 'a': key 'mapres': unknown key"), std::string::npos) << e;
     const std::string d = problems(s, "[defaults]\nqualty = \"draft\"\n[[galaxy]]\nname = \"a\"\nvisible = \"data/a.png\"\n");
-    EXPECT_NE(d.find("[defaults]: key 'qualty': unknown key"), std::string::npos) << d;
+    EXPECT_NE(d.find("[defaults]: key 'qualty': unknown key (not a recon option or 'renders'; did you mean 'quality'?)"),
+              std::string::npos) << d;
+    const std::string v = problems(s, "[[galaxy]]\nname = \"a\"\nvisibel = \"data/a.png\"\n");
+    EXPECT_NE(v.find("galaxy 'a': key 'visibel': unknown key (not a recon option; did you mean 'visible'?)"), std::string::npos) << v;
     const std::string t = problems(s, "galaxies = 1\n[[galaxy]]\nname = \"a\"\nvisible = \"data/a.png\"\n");
     EXPECT_NE(t.find("top level: key 'galaxies': unknown key"), std::string::npos) << t;
 }

@@ -8,101 +8,15 @@
 set -u
 bin=$1; dir=$2
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-export PATH="$PATH:/usr/sbin:/sbin"
-for p in munged slurmctld slurmd sbatch squeue sinfo scancel; do
-  command -v "$p" >/dev/null || { echo "SKIP: Slurm is not installed (no $p; Debian packages slurm-wlm and munge)"; exit 77; }
-done
+source "$here/batch_slurm_cluster.sh"
+if missing=$(slurm_missing); then echo "SKIP: Slurm is not installed ($missing; Debian packages slurm-wlm and munge)"; exit 77; fi
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
 dir=$(pwd)
 source "$here/cli_lib.sh"
 source "$here/batch_lib.sh"
 
 # ---- The private cluster ---------------------------------------------------------------------------------------
-c=$dir/cluster
-mkdir -p "$c/munge" "$c/state" "$c/spool" "$c/log"
-chmod 755 "$c/munge"  # munged wants its socket folder executable for all
-dd if=/dev/urandom of="$c/munge/munge.key" bs=1 count=1024 status=none
-chmod 400 "$c/munge/munge.key"
-me=$(id -un); munge_user=$me
-if [ "$(id -u)" -eq 0 ] && id munge >/dev/null 2>&1; then munge_user=munge; chown -R munge: "$c/munge"; fi
-socket=$c/munge/munge.socket
-port=$((20000 + RANDOM % 20000))
-
-stop_pid() { # pid file: TERM, up to 10 s, then KILL; a zombie counts as stopped
-  local f=$1 pid state _
-  [ -s "$f" ] || return 0
-  pid=$(cat "$f")
-  kill -TERM "$pid" 2>/dev/null
-  for _ in $(seq 50); do
-    state=$(awk '/^State:/ {print $2}' "/proc/$pid/status" 2>/dev/null)
-    [ -z "$state" ] || [ "$state" = Z ] && return 0
-    sleep 0.2
-  done
-  kill -KILL "$pid" 2>/dev/null
-}
-cleanup() {
-  [ -n "${SLURM_CONF:-}" ] && timeout -k 2 10 scancel --quiet --user="$me" >/dev/null 2>&1
-  stop_pid "$c/slurmd.pid"; stop_pid "$c/slurmctld.pid"; stop_pid "$c/munge/munged.pid"
-}
-trap cleanup EXIT
-trap 'exit 1' INT TERM
-
-cat > "$c/slurm.conf" <<EOF
-ClusterName=galaxyvdbtest
-SlurmctldHost=localhost
-SlurmctldPort=$port
-SlurmdPort=$((port + 1))
-SlurmUser=$me
-SlurmdUser=$me
-AuthType=auth/munge
-CredType=cred/munge
-AuthInfo=socket=$socket
-StateSaveLocation=$c/state
-SlurmdSpoolDir=$c/spool
-SlurmctldPidFile=$c/slurmctld.pid
-SlurmdPidFile=$c/slurmd.pid
-SlurmctldLogFile=$c/log/slurmctld.log
-SlurmdLogFile=$c/log/slurmd.log
-ProctrackType=proctrack/linuxproc
-TaskPlugin=task/none
-SelectType=select/cons_tres
-SelectTypeParameters=CR_CPU
-SchedulerType=sched/backfill
-AccountingStorageType=accounting_storage/none
-JobCompType=jobcomp/none
-JobAcctGatherType=jobacct_gather/none
-MpiDefault=none
-ReturnToService=2
-NodeName=localhost NodeAddr=127.0.0.1 CPUs=$(nproc) State=UNKNOWN
-PartitionName=test Nodes=localhost Default=YES MaxTime=60 State=UP
-EOF
-export SLURM_CONF=$c/slurm.conf
-
-if [ "$munge_user" = "$me" ]; then run_munge=(); else run_munge=(runuser -u "$munge_user" --); fi
-timeout 20 "${run_munge[@]}" munged --socket="$socket" --key-file="$c/munge/munge.key" --pid-file="$c/munge/munged.pid" \
-  --log-file="$c/munge/munged.log" --seed-file="$c/munge/munged.seed" $([ "$munge_user" = root ] && echo --force) \
-  || { echo "FAIL: munged did not start: $(tail -3 "$c/munge/munged.log" 2>/dev/null)"; exit 1; }
-timeout 10 munge -n --socket="$socket" | timeout 10 unmunge --socket="$socket" >/dev/null \
-  || { echo "FAIL: munge credentials do not round-trip"; exit 1; }
-timeout 30 slurmctld -c -f "$SLURM_CONF" || { echo "FAIL: slurmctld: $(tail -5 "$c/log/slurmctld.log")"; exit 1; }
-timeout 30 slurmd -N localhost -f "$SLURM_CONF" || { echo "FAIL: slurmd: $(tail -5 "$c/log/slurmd.log")"; exit 1; }
-idle=""
-for _ in $(seq 60); do
-  idle=$(timeout 10 sinfo -h -N -o %T 2>/dev/null)
-  case "$idle" in idle*|mix*) break;; esac
-  sleep 0.5
-done
-case "$idle" in idle*|mix*) ok;; *) echo "FAIL: the node is not idle ('$idle'): $(tail -5 "$c/log/slurmd.log")"; exit 1;; esac
-
-# Waits (at most $1 s) until the private cluster has no jobs left.
-wait_idle() {
-  local deadline=$((SECONDS + $1))
-  while [ $SECONDS -lt $deadline ]; do
-    [ -z "$(timeout 10 squeue -h -o %i 2>/dev/null)" ] && return 0
-    sleep 1
-  done
-  return 1
-}
+cluster_start "$dir" >cluster.msg 2>&1 && ok || { echo "FAIL: the private Slurm cluster did not start: $(cat cluster.msg)"; exit 1; }
 
 # ---- The batch --------------------------------------------------------------------------------------------------
 make_galaxies "$bin" || { bad "synthetic galaxies"; finish "batch Slurm"; exit 1; }

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -65,15 +66,22 @@ std::string fmt(const char* f, double v)
     return buf;
 }
 
-// The picture shown for a galaxy: its first still, else the recon's 60-degree view, else its face-on render.
+// The picture shown for a galaxy: its still nearest 60 degrees (a view that shows the disk in 3D), else the recon's
+// 60-degree view, else its face-on render.
 std::string thumbnail(const std::string& dir, const std::string& name)
 {
     std::error_code ec;
-    std::vector<std::string> stills;
-    for (const auto& e : fs::directory_iterator(dir + "/" + name + "/stills", ec))
-        if (e.path().extension() == ".png") stills.push_back(e.path().filename().string());
-    std::sort(stills.begin(), stills.end());
-    if (!stills.empty()) return name + "/stills/" + stills.front();
+    std::string best;
+    double bestOff = 1e9;
+    for (const auto& e : fs::directory_iterator(dir + "/" + name + "/stills", ec)) {
+        const std::string f = e.path().stem().string(); // still_060, still_012p5
+        if (e.path().extension() != ".png" || f.rfind("still_", 0) != 0) continue;
+        std::string num = f.substr(6);
+        std::replace(num.begin(), num.end(), 'p', '.');
+        const double off = std::abs(std::atof(num.c_str()) - 60.0);
+        if (off < bestOff || (off == bestOff && f < best)) bestOff = off, best = e.path().filename().string();
+    }
+    if (!best.empty()) return name + "/stills/" + best;
     for (const char* f : {"render_60.png", "render.png"})
         if (fs::exists(dir + "/" + name + "/" + f)) return name + "/" + f;
     return "";

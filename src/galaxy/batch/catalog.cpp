@@ -6,6 +6,7 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -170,6 +171,34 @@ std::optional<std::vector<std::string>> reconArgs(const CatalogKey& k, const tom
     return std::nullopt;
 }
 
+// Levenshtein distance (short key names).
+size_t editDistance(const std::string& a, const std::string& b)
+{
+    std::vector<size_t> row(b.size() + 1);
+    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (size_t i = 1; i <= a.size(); ++i) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= b.size(); ++j) {
+            const size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+            diag = up;
+        }
+    }
+    return row[b.size()];
+}
+
+// "; did you mean 'inclination'?" for the nearest known key within 3 edits, else "".
+std::string suggestion(const std::string& key, std::vector<std::string> known)
+{
+    for (const auto& k : catalogReconKeys()) known.push_back(k.name);
+    std::string best;
+    size_t bestD = 4;
+    for (const std::string& k : known)
+        if (const size_t d = editDistance(key, k); d < bestD) bestD = d, best = k;
+    return best.empty() ? "" : "; did you mean '" + best + "'?";
+}
+
 const CatalogKey* findKey(const std::string& name)
 {
     for (const CatalogKey& k : catalogReconKeys())
@@ -300,7 +329,8 @@ CatalogGalaxy readGalaxy(const toml::table& t, size_t index, const ReconValues& 
     std::vector<std::string> rest;
     ReconValues v = reconValues(t, base, p, where, rest);
     for (const std::string& k : rest)
-        if (k != "name" && k != "visible" && k != "stars" && k != "dust") p.add(where, k, "unknown key (not a recon option)");
+        if (k != "name" && k != "visible" && k != "stars" && k != "dust")
+            p.add(where, k, "unknown key (not a recon option" + suggestion(k, {"name", "visible", "stars", "dust"}) + ")");
     readInputs(t, base, g, p, where);
     ReconValues merged = defaults;
     for (auto& [k, a] : v) merged[k] = a;
@@ -340,7 +370,7 @@ ReconValues readDefaults(const toml::table& root, const fs::path& base, Catalog&
     for (const std::string& k : rest) {
         if (k == "renders" && (*t)[k].is_table()) c.renders = readRenders(*(*t)[k].as_table(), p);
         else if (k == "name" || k == "visible" || k == "stars" || k == "dust") p.add("[defaults]", k, "belongs in a [[galaxy]] table");
-        else p.add("[defaults]", k, "unknown key (not a recon option or 'renders')");
+        else p.add("[defaults]", k, "unknown key (not a recon option or 'renders'" + suggestion(k, {"renders"}) + ")");
     }
     return v;
 }
