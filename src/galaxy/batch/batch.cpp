@@ -291,7 +291,7 @@ std::vector<GalaxyOutcome> runBatchLocal(const Catalog& c, const BatchOptions& o
         if (finished.size() == queue.size() || (stop && finished.size() == std::min(next, queue.size()))) break;
     }
     for (auto& w : workers) w.join();
-    if (stop) throw Cancelled();
+    if (stop) throw Error("interrupted; the galaxies completed so far are kept, and a rerun resumes the rest");
     writeSummary(o.out, outcomes);
     return outcomes;
 }

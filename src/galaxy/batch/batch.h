@@ -67,7 +67,7 @@ struct BatchProgress {
 
 /// Runs the whole catalogue on this machine: galaxies in parallel, jobs x threads within the budget. Creates DIR
 /// (refusing a foreign folder unless force), writes plan.json, the galaxies, summary.json and index.html.
-/// Throws Cancelled when `cancel` is set (the children are stopped).
+/// Throws Error when `cancel` is set (the children are stopped; complete galaxies stay, a rerun resumes).
 std::vector<GalaxyOutcome> runBatchLocal(const Catalog& c, const BatchOptions& o,
                                          const std::function<void(const BatchProgress&)>& progress = {});
 
