@@ -1,7 +1,8 @@
 # A private single-node Slurm cluster in a folder (the Slurm test and pipeline/bench_batch.sh): its own munged
 # (key, socket), slurmctld and slurmd (config, ports, state, logs, pid files), all under DIR/cluster. Source it.
 #   slurm_missing             prints what is missing and returns 0 when Slurm or munge is not installed
-#   cluster_start DIR         starts it (exports SLURM_CONF; a trap stops it on exit); non-zero with a message on failure
+#   cluster_start DIR [SECS]  starts it (exports SLURM_CONF; a trap stops it on exit; with SECS a detached watchdog
+#                             also stops it after SECS seconds, should this shell be killed); non-zero with a message
 #   cluster_stop              scancels everything, stops the daemons by their pid files (TERM, then KILL after 10 s)
 #   wait_idle SECONDS [POLL]  waits until no job is left (at most SECONDS; POLL seconds between looks, default 1)
 export PATH="$PATH:/usr/sbin:/sbin"
@@ -31,6 +32,7 @@ cluster_stop() {
   [ -n "${cluster_dir:-}" ] || return 0
   timeout -k 2 10 scancel --quiet --user="$(id -un)" >/dev/null 2>&1
   stop_pid "$cluster_dir/slurmd.pid"; stop_pid "$cluster_dir/slurmctld.pid"; stop_pid "$cluster_dir/munge/munged.pid"
+  [ -s "$cluster_dir/watchdog.pid" ] && kill -TERM -- "-$(cat "$cluster_dir/watchdog.pid")" 2>/dev/null # its group: it and its sleep
   cluster_dir=""
 }
 
@@ -81,6 +83,11 @@ cluster_start() {
   socket=$c/munge/munge.socket
   cluster_write_conf "$c" "$socket" $((20000 + RANDOM % 20000)) "$me"
   export SLURM_CONF=$c/slurm.conf
+  if [ -n "${2:-}" ]; then # the daemons never outlive a killed test by more than SECS
+    setsid bash -c 'sleep "$1"; for f in "$2/slurmd.pid" "$2/slurmctld.pid" "$2/munge/munged.pid"; do
+      [ -s "$f" ] && kill -KILL "$(cat "$f")" 2>/dev/null; done' watchdog "$2" "$c" </dev/null >/dev/null 2>&1 &
+    echo $! > "$c/watchdog.pid"
+  fi
   local run_munge=()
   [ "$munge_user" = "$me" ] || run_munge=(runuser -u "$munge_user" --)
   timeout 20 "${run_munge[@]}" munged --socket="$socket" --key-file="$c/munge/munge.key" --pid-file="$c/munge/munged.pid" \

@@ -16,7 +16,7 @@ source "$here/cli_lib.sh"
 source "$here/batch_lib.sh"
 
 # ---- The private cluster ---------------------------------------------------------------------------------------
-cluster_start "$dir" >cluster.msg 2>&1 && ok || { echo "FAIL: the private Slurm cluster did not start: $(cat cluster.msg)"; exit 1; }
+cluster_start "$dir" 840 >cluster.msg 2>&1 && ok  # ctest's timeout is 900 s || { echo "FAIL: the private Slurm cluster did not start: $(cat cluster.msg)"; exit 1; }
 
 # ---- The batch --------------------------------------------------------------------------------------------------
 make_galaxies "$bin" || { bad "synthetic galaxies"; finish "batch Slurm"; exit 1; }
