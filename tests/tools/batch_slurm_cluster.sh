@@ -31,7 +31,8 @@ stop_pid() { # pid file: TERM, up to 10 s, then KILL; a zombie (unreaped in a co
 cluster_stop() {
   [ -n "${cluster_dir:-}" ] || return 0
   timeout -k 2 10 scancel --quiet --user="$(id -un)" >/dev/null 2>&1
-  stop_pid "$cluster_dir/slurmd.pid"; stop_pid "$cluster_dir/slurmctld.pid"; stop_pid "$cluster_dir/munge/munged.pid"
+  stop_pid "$cluster_dir/slurmd.pid"; stop_pid "$cluster_dir/slurmctld.pid"; stop_pid "$cluster_munge/munged.pid"
+  [ "$cluster_munge" = "$cluster_dir/munge" ] || rm -rf "$cluster_munge"
   [ -s "$cluster_dir/watchdog.pid" ] && kill -TERM -- "-$(cat "$cluster_dir/watchdog.pid")" 2>/dev/null # its group: it and its sleep
   cluster_dir=""
 }
@@ -70,29 +71,36 @@ EOF
 
 cluster_start() {
   [ -n "$1" ] || { echo "cluster_start: no folder"; return 1; }
-  local c=$1/cluster me munge_user socket idle _
+  local c=$1/cluster me munge_user socket idle _ m
   cluster_dir=$c
+  cluster_munge=$c/munge
   trap cluster_stop EXIT
   trap 'exit 1' INT TERM
   mkdir -p "$c/munge" "$c/state" "$c/spool" "$c/log" || return 1
-  chmod 755 "$c/munge"  # munged wants its socket folder executable for all
-  dd if=/dev/urandom of="$c/munge/munge.key" bs=1 count=1024 status=none
-  chmod 400 "$c/munge/munge.key"
   me=$(id -un); munge_user=$me
-  if [ "$(id -u)" -eq 0 ] && id munge >/dev/null 2>&1; then munge_user=munge; chown -R munge: "$c/munge"; fi
-  socket=$c/munge/munge.socket
+  if [ "$(id -u)" -eq 0 ] && id munge >/dev/null 2>&1; then
+    munge_user=munge
+    # munged runs as munge: where it cannot reach the folder (a checkout under /root), its files go to a temporary one.
+    runuser -u munge -- test -x "$c/munge" || cluster_munge=$(mktemp -d "${TMPDIR:-/tmp}/galaxyvdb-munge.XXXXXX")
+  fi
+  m=$cluster_munge
+  chmod 755 "$m"  # munged wants its socket folder executable for all
+  dd if=/dev/urandom of="$m/munge.key" bs=1 count=1024 status=none
+  chmod 400 "$m/munge.key"
+  [ "$munge_user" = "$me" ] || chown -R munge: "$m"
+  socket=$m/munge.socket
   cluster_write_conf "$c" "$socket" $((20000 + RANDOM % 20000)) "$me"
   export SLURM_CONF=$c/slurm.conf
   if [ -n "${2:-}" ]; then # the daemons never outlive a killed test by more than SECS
-    setsid bash -c 'sleep "$1"; for f in "$2/slurmd.pid" "$2/slurmctld.pid" "$2/munge/munged.pid"; do
-      [ -s "$f" ] && kill -KILL "$(cat "$f")" 2>/dev/null; done' watchdog "$2" "$c" </dev/null >/dev/null 2>&1 &
+    setsid bash -c 'sleep "$1"; for f in "$2/slurmd.pid" "$2/slurmctld.pid" "$3/munged.pid"; do
+      [ -s "$f" ] && kill -KILL "$(cat "$f")" 2>/dev/null; done' watchdog "$2" "$c" "$m" </dev/null >/dev/null 2>&1 &
     echo $! > "$c/watchdog.pid"
   fi
   local run_munge=()
   [ "$munge_user" = "$me" ] || run_munge=(runuser -u "$munge_user" --)
-  timeout 20 "${run_munge[@]}" munged --socket="$socket" --key-file="$c/munge/munge.key" --pid-file="$c/munge/munged.pid" \
-    --log-file="$c/munge/munged.log" --seed-file="$c/munge/munged.seed" $([ "$munge_user" = root ] && echo --force) \
-    || { echo "munged did not start: $(tail -3 "$c/munge/munged.log" 2>/dev/null)"; return 1; }
+  timeout 20 "${run_munge[@]}" munged --socket="$socket" --key-file="$m/munge.key" --pid-file="$m/munged.pid" \
+    --log-file="$m/munged.log" --seed-file="$m/munged.seed" $([ "$munge_user" = root ] && echo --force) \
+    || { echo "munged did not start: $(tail -3 "$m/munged.log" 2>/dev/null)"; return 1; }
   timeout 10 munge -n --socket="$socket" | timeout 10 unmunge --socket="$socket" >/dev/null \
     || { echo "munge credentials do not round-trip"; return 1; }
   timeout 30 slurmctld -c -f "$SLURM_CONF" || { echo "slurmctld: $(tail -5 "$c/log/slurmctld.log")"; return 1; }
