@@ -13,6 +13,7 @@ GALAXYVDB_PACKAGES=(
   libepoxy-dev libegl-dev libglfw3-dev libegl-mesa0 libgl1-mesa-dri xvfb xauth
   ffmpeg
   blender python3-openvdb python3-numpy python3-openimageio
+  libtomlplusplus-dev slurm-wlm munge  # batch: the catalogue (TOML) and the Slurm test's cluster
 )
 
 galaxyvdb_install() {

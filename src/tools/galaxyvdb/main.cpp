@@ -126,6 +126,7 @@ int main(int argc, char** argv)
     galaxyvdb::addGradeCommand(app, run);
     galaxyvdb::addBakeCommand(app, run);
     galaxyvdb::addBlenderCommand(app, run);
+    galaxyvdb::addBatchCommand(app, run);
     if (argc > 1) {
         for (const CLI::App* sub : app.get_subcommands({})) {
             if (sub->get_name() != argv[1]) continue;
