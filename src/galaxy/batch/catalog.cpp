@@ -413,6 +413,7 @@ const std::vector<CatalogKey>& catalogReconKeys()
         {"ocio", V::Path, 0, 0, false, false, {}},
         {"dense", V::Flag, 0, 0, false, false, {}},
         {"keep-stars", V::Flag, 0, 0, false, false, {}},
+        {"bake-emission", V::Flag, 0, 0, false, false, {}},
         {"moments", V::Text, 0, 0, false, false, {"ellipses", "intensity", "isophote"}},
     };
     return keys;
