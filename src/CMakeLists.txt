@@ -19,8 +19,7 @@ add_custom_command(
 add_custom_target(galaxy_shaders DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/generated/galaxy/gpu/shader_text.h)
 add_dependencies(galaxy galaxy_shaders)
 target_compile_definitions(galaxy PUBLIC
-  GALAXYVDB_VERSION="${PROJECT_VERSION}"
-  GALAXYVDB_OCIO_CONFIG="${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio")
+  GALAXYVDB_VERSION="${PROJECT_VERSION}")
 target_link_libraries(galaxy PUBLIC OpenVDB::openvdb TBB::tbb glm::glm
   PRIVATE OpenImageIO::OpenImageIO PkgConfig::OCIO PkgConfig::CFITSIO nlohmann_json::nlohmann_json
           PkgConfig::EPOXY PkgConfig::GLFW)
@@ -28,3 +27,21 @@ target_link_libraries(galaxy PUBLIC OpenVDB::openvdb TBB::tbb glm::glm
 file(GLOB GALAXYVDB_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/galaxyvdb/*.cpp)
 add_executable(galaxyvdb ${GALAXYVDB_TOOL_SOURCES})
 target_link_libraries(galaxyvdb PRIVATE galaxy CLI11::CLI11 nlohmann_json::nlohmann_json)
+
+# Data the binary finds beside itself, at <bin>/../share/galaxyvdb (galaxy/core/data_dir.h): the
+# OpenColorIO config, the Blender add-on, the GLSL sources (also embedded, for reference). Copied into
+# the build tree's share/galaxyvdb (build/src/galaxyvdb finds build/share/galaxyvdb) and installed by
+# `cmake --install` into <prefix>/bin and <prefix>/share/galaxyvdb, the same layout.
+set(GALAXYVDB_DATA_FILES pipeline/ocio/config.ocio)
+file(GLOB _luts RELATIVE ${PROJECT_SOURCE_DIR} CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/pipeline/ocio/luts/*)
+file(GLOB_RECURSE _blender RELATIVE ${PROJECT_SOURCE_DIR} CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/blender/*)
+list(FILTER _blender EXCLUDE REGEX "__pycache__|\\.pyc$")
+file(GLOB _shaders RELATIVE ${PROJECT_SOURCE_DIR} CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*)
+list(FILTER _shaders EXCLUDE REGEX "\\.cmake$")
+foreach(f ${GALAXYVDB_DATA_FILES} ${_luts} ${_blender} ${_shaders})
+  string(REGEX REPLACE "^pipeline/" "" dest ${f})
+  configure_file(${PROJECT_SOURCE_DIR}/${f} ${PROJECT_BINARY_DIR}/share/galaxyvdb/${dest} COPYONLY)
+  get_filename_component(dest_dir ${dest} DIRECTORY)
+  install(FILES ${PROJECT_SOURCE_DIR}/${f} DESTINATION share/galaxyvdb/${dest_dir})
+endforeach()
+install(TARGETS galaxyvdb RUNTIME DESTINATION bin)

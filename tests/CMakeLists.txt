@@ -38,12 +38,18 @@ set_tests_properties(Cli.FlybyAndGrade PROPERTIES TIMEOUT 600)
 
 # Nothing lost, nothing partial (issue 10): foreign folders survive folder outputs unless --force,
 # bad options and oversized jobs are refused before any output, -o is .exr, grade takes EXRs only.
-foreach(part FolderOutputs NothingPartial MemoryBeforeAllocation RenderOutputIsExr GradeRefusesNonExr InclinationLimit)
+foreach(part FolderOutputs NothingPartial MemoryBeforeAllocation RenderOutputIsExr GradeRefusesNonExr InclinationLimit
+             FrameProvenance FpsAgree DomeSubject)
   add_test(NAME Cli.Safety.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/safety_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/safety_cli_tmp/${part} ${part})
 endforeach()
 set_tests_properties(Cli.Safety.FolderOutputs PROPERTIES TIMEOUT 600)
+# `cmake --install` into a scratch prefix, moved, finds its data; every README command runs; the report reads.
+add_test(NAME Cli.Install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/install_tests.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_tmp)
+add_test(NAME Cli.ReadmeCommands
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/readme_commands_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/readme_tmp)
+set_tests_properties(Cli.ReadmeCommands PROPERTIES TIMEOUT 600)
 
 # The GLSL viewer's CLI on llvmpipe: errors (no display, OpenGL < 4.3, GPU memory limit, bad VDBs),
 # headless frames against the CPU render; and a real window under Xvfb (skipped without xvfb-run).

@@ -6,6 +6,10 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <glm/mat3x3.hpp>
+#include <glm/matrix.hpp>
+
+#include <cmath>
 #include <filesystem>
 
 using namespace galaxy;
@@ -110,4 +114,64 @@ TEST(Ocio, AutoExposureMapsTheBrightPercentileToPointEight)
     for (size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = 2.0f;
     EXPECT_NEAR(autoExposureStops(img), std::log2(0.4), 1e-9);
     EXPECT_EQ(autoExposureStops(ImageRGB(4, 4)), 0.0);
+}
+
+namespace {
+// RGB -> XYZ of primaries and white given as x, y (red, green, blue, white), white scaled to Y = 1.
+glm::dmat3 rgbToXyz(const double c[8])
+{
+    glm::dmat3 m;
+    for (int i = 0; i < 3; ++i) m[i] = glm::dvec3(c[2 * i] / c[2 * i + 1], 1.0, (1.0 - c[2 * i] - c[2 * i + 1]) / c[2 * i + 1]);
+    const glm::dvec3 w(c[6] / c[7], 1.0, (1.0 - c[6] - c[7]) / c[7]);
+    const glm::dvec3 s = glm::inverse(m) * w;
+    for (int i = 0; i < 3; ++i) m[i] *= s[i];
+    return m;
+}
+double srgbDecode(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
+} // namespace
+
+// The EXR's chromaticities are the primaries the config's own conversions are built on: the Rec.709 -> P3-D65
+// matrix computed from them and P3's published chromaticities (SMPTE EG 432-1) is what the config's
+// Display P3 / Standard transform does (its sRGB encoding undone).
+TEST(Exr, ChromaticitiesAreTheScenelinearSpaceOfTheConfig)
+{
+    const std::string dir = test::scratchDir("exr_chroma");
+    writeExr(dir + "/c.exr", ImageRGB(2, 2), false);
+    auto in = OIIO::ImageInput::open(dir + "/c.exr");
+    ASSERT_TRUE(in);
+    const OIIO::ParamValue* p = in->spec().find_attribute("chromaticities", OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, 8));
+    ASSERT_NE(p, nullptr);
+    double c[8];
+    for (int i = 0; i < 8; ++i) c[i] = static_cast<const float*>(p->data())[i];
+    for (int i = 0; i < 8; ++i) EXPECT_EQ(float(c[i]), kSceneLinearChromaticities[i]);
+    EXPECT_NEAR(c[6], 0.3127, 1e-6); // D65
+    EXPECT_NEAR(c[7], 0.3290, 1e-6);
+
+    const double p3[8] = {0.680, 0.320, 0.265, 0.690, 0.150, 0.060, 0.3127, 0.3290};
+    const glm::dmat3 toP3 = glm::inverse(rgbToXyz(p3)) * rgbToXyz(c);
+    DisplayOptions d;
+    d.config = GALAXYVDB_OCIO_CONFIG_FILE;
+    d.display = "Display P3";
+    ImageRGB img(3, 1);
+    for (int i = 0; i < 3; ++i) img.at(i, 0)[i] = 0.5f;
+    applyDisplayTransform(img, d);
+    for (int i = 0; i < 3; ++i)
+        for (int ch = 0; ch < 3; ++ch)
+            EXPECT_NEAR(srgbDecode(img.at(i, 0)[ch]) / 0.5, toP3[i][ch], 2e-4) << "input " << i << " channel " << ch;
+}
+
+TEST(Exr, FramesPerSecondIsWrittenAsTheStandardRationalAndReadBack)
+{
+    const std::string dir = test::scratchDir("exr_fps");
+    writeExr(dir + "/none.exr", ImageRGB(2, 2), false);
+    EXPECT_EQ(exrFramesPerSecond(dir + "/none.exr"), 0.0);
+    for (const double fps : {24.0, 30000.0 / 1001.0, 12.5, 0.15}) {
+        writeExr(dir + "/f.exr", ImageRGB(2, 2), false, {}, false, fps);
+        EXPECT_NEAR(exrFramesPerSecond(dir + "/f.exr"), fps, 1e-9 * fps);
+        auto in = OIIO::ImageInput::open(dir + "/f.exr");
+        const OIIO::ParamValue* r = in->spec().find_attribute("FramesPerSecond", OIIO::TypeRational);
+        ASSERT_NE(r, nullptr) << fps;
+        const int* q = static_cast<const int*>(r->data());
+        EXPECT_NEAR(double(q[0]) / q[1], fps, 1e-3 * fps) << q[0] << "/" << q[1];
+    }
 }

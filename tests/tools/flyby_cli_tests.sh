@@ -16,6 +16,14 @@ same_frames() { # same_frames DIR_A DIR_B N: frame_00001..N byte-identical
     cmp -s "$1/$f" "$2/$f" || return 1
   done
 }
+same_pixels() { # same_pixels DIR_A DIR_B N: frame_00001..N with identical pixels and the same galaxyvdb:flyby signature
+  local k f
+  for k in $(seq 1 "$3"); do
+    f=$(printf 'frame_%05d.exr' "$k")
+    idiff -fail 0 -warn 0 "$1/$f" "$2/$f" >/dev/null 2>&1 || return 1
+    [ "$(oiiotool --info -v "$1/$f" | grep galaxyvdb:flyby)" = "$(oiiotool --info -v "$2/$f" | grep galaxyvdb:flyby)" ] || return 1
+  done
+}
 
 for c in flyby grade; do "$bin" $c --help >/dev/null 2>&1 && ok || bad "$c --help"; done
 "$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && [ -s g.vdb ] || { bad "synth"; exit 1; }
@@ -30,7 +38,8 @@ grep -q "ETA" log.txt && ok || bad "progress with ETA on stderr"
 oiiotool --info -v ref/frame_00003.exr 2>/dev/null | grep -q "galaxyvdb:flyby" && ok || bad "frames carry their signature"
 oiiotool --info ref/frame_00001.exr 2>/dev/null | grep -q "40 x  *24" && ok || bad "frame size"
 cmp -s ref/frame_00001.exr ref/frame_00002.exr && bad "frames 1 and 2 identical (camera not moving)" || ok
-"$bin" flyby g.vdb -o fromfile --path ref/path.json --frames 6 "${F[@]}" -q && same_frames ref fromfile 6 \
+# (The same pixels and signature: the frames' command lines differ, --path orbit and --path ref/path.json.)
+"$bin" flyby g.vdb -o fromfile --path ref/path.json --frames 6 "${F[@]}" -q && same_pixels ref fromfile 6 \
   && ok || bad "path file gives the preset's frames"
 
 # Resume, simulated: delete one frame, truncate another, leave a stale temporary.
@@ -124,7 +133,7 @@ expect_error "bad path JSON" "galaxyvdb flyby: broken.json: bad JSON" "$bin" fly
 expect_error "one keyframe" "one.json: a camera path needs at least 2 keyframes" "$bin" flyby g.vdb -o err_out --path one.json --frames 2
 expect_error "unknown preset/file" "galaxyvdb flyby: --path spiral: neither a preset \(orbit, .*\) nor an existing camera path file" "$bin" flyby g.vdb -o err_out --path spiral --frames 2
 expect_error "missing volume" "galaxyvdb flyby: nope.vdb: no such file" "$bin" flyby nope.vdb -o err_out --path orbit --frames 2
-expect_error "no frame count" "give --frames N" "$bin" flyby g.vdb -o err_out --path orbit
+expect_error "negative frame count" "--frames must be at least 1" "$bin" flyby g.vdb -o err_out --path orbit --frames -1
 expect_error "bad range" "frame range 3..9 is not within 1..4" "$bin" flyby g.vdb -o err_out --path orbit --frames 4 --start 3 --end 9
 expect_error "non-square dome" "a domemaster frame is square" "$bin" flyby g.vdb -o err_out --path orbit --frames 2 --camera fisheye --width 64 --height 32
 expect_error "overlay without dome" "--overlay needs --camera fisheye" "$bin" flyby g.vdb -o err_out --path orbit --frames 2 --overlay

@@ -4,7 +4,7 @@
 # `render -o` takes .exr only; `grade` takes EXRs only; an --inclination beyond the limit names it.
 # Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
 #   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation | RenderOutputIsExr |
-#         GradeRefusesNonExr | InclinationLimit
+#         GradeRefusesNonExr | InclinationLimit | FrameProvenance | FpsAgree | DomeSubject
 set -u
 bin=$1; dir=$2; part=$3
 lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
@@ -151,6 +151,71 @@ InclinationLimit)
   grep -q "override the inclination" err.txt && bad "the message still tells the user to pass --inclination" || ok
   expect_error "--inclination beyond a lowered --max-inclination" "the given inclination 50 deg .* exceeds the de-projection limit of 45 deg" \
     "$bin" recon --visible v.png --inclination 50 --max-inclination 45 -o out -q
+  ;;
+
+FrameProvenance)
+  # Item 12: every EXR the tools write carries the scene-linear chromaticities (Rec.709, D65); fly-by frames
+  # carry their command line like render's (without -o, the range and threads: split frames stay identical).
+  chroma="chromaticities: 0.64, 0.33, 0.3, 0.6, 0.15, 0.06, 0.3127, 0.329"
+  "$bin" render g.vdb -o r.exr "${F[@]}" || bad "render"
+  "$bin" flyby g.vdb -o fly --path orbit --frames 3 "${F[@]}" || bad "flyby"
+  "$bin" render g.vdb -o v.exr --png v.png --inclination 40 --width 64 --height 64 -q || bad "render the recon input"
+  "$bin" recon --visible v.png --quality draft --map-res 16 -o rec -q || bad "recon"
+  exrs=(r.exr fly/frame_00001.exr rec/render_final.exr rec/dust_map.exr rec/perspective.exr)
+  if "$bin" view g.vdb --headless -o view.exr --width 16 --height 16 >/dev/null 2>&1; then exrs+=(view.exr)
+  else echo "note: no headless OpenGL here, view's EXR not checked"; fi
+  for f in "${exrs[@]}"; do
+    oiiotool --info -v "$f" 2>/dev/null | grep -qF "$chroma" && ok || bad "$f lacks the Rec.709/D65 chromaticities"
+  done
+  oiiotool --info -v fly/frame_00002.exr | grep -qF 'galaxyvdb:command_line: "galaxyvdb flyby g.vdb --path orbit --frames 3 --width 24 --height 16"' \
+    && ok || bad "flyby frames carry the command line: $(oiiotool --info -v fly/frame_00002.exr | grep command_line)"
+  "$bin" flyby g.vdb -o fly2 --path orbit --frames 3 "${F[@]}" --start 2 --end 2 && cmp -s fly/frame_00002.exr fly2/frame_00002.exr \
+    && ok || bad "a frame of a split range is byte-identical to the whole run's"
+  # The default OCIO config is found beside the binary, not through a source path compiled in.
+  src=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+  grep -qaF "$src/pipeline/ocio" "$bin" && bad "the binary holds the source tree's OCIO path" || ok
+  ;;
+
+FpsAgree)
+  # Item 7: one default rate (24) for flyby and grade; grade's movie takes the frames' own rate.
+  "$bin" flyby --help | grep -q "default: 24" && "$bin" grade --help | grep -q "else 24" && ok || bad "--help states the one default"
+  "$bin" flyby g.vdb -o f12 --path orbit --fps 0.5 "${F[@]}" || bad "flyby --fps 0.5"
+  [ "$(ls f12/frame_*.exr | wc -l)" -eq 12 ] && ok || bad "24 s orbit at 0.5 fps: 12 frames"
+  oiiotool --info -v f12/frame_00001.exr | grep -q "FramesPerSecond: 1/2" && ok || bad "frames carry framesPerSecond 1/2"
+  "$bin" flyby g.vdb -o fdef --path approach --duration 0.25 "${F[@]}" || bad "flyby with no --frames or --fps"
+  [ "$(ls fdef/frame_*.exr | wc -l)" -eq 7 ] && oiiotool --info -v fdef/frame_00001.exr | grep -q 'galaxyvdb:fps: "24"' \
+    && ok || bad "no --frames or --fps: 24 fps on the path's clock (0.25 s: 7 frames)"
+  if [ -n "$(command -v ffmpeg)" ]; then
+    "$bin" grade f12/frame_*.exr -o g12 --movie g12/m.mp4 -q \
+      && ffprobe -v error -show_entries stream=r_frame_rate -of csv=p=0 g12/m.mp4 | grep -qx "1/2" && ok || bad "grade takes the frames' 0.5 fps"
+    "$bin" grade f12/frame_0000[1-3].exr -o g30 --movie g30/m.mp4 --fps 30 -q \
+      && ffprobe -v error -show_entries stream=r_frame_rate -of csv=p=0 g30/m.mp4 | grep -qx "30/1" && ok || bad "grade --fps overrides"
+  else echo "note: ffmpeg not installed, movie rates not checked"; fi
+  ;;
+
+DomeSubject)
+  # Item 14: presets on a domemaster are aimed at the sweet spot (the rendered position is tested in
+  # tests/path/dome_subject_tests.cpp); --subject-elevation aims any path, and is checked before any output.
+  "$bin" flyby g.vdb -o dome --path dome-tour --camera fisheye --path-only -q || bad "dome path"
+  "$bin" flyby g.vdb -o persp --path dome-tour --path-only -q || bad "perspective path"
+  "$bin" flyby g.vdb -o aimed --path persp/path.json --subject-elevation 40 --path-only -q || bad "a path file aimed"
+  python3 - dome/path.json persp/path.json aimed/path.json <<'PY' && ok || bad "dome-tour on a dome is aimed 40 degrees, a perspective one not"
+import json, math, sys
+def elev(path_file, subject_file):
+    keys, subj = json.load(open(path_file))["keyframes"], json.load(open(subject_file))["keyframes"]
+    out = []
+    for k, s in zip(keys, subj):
+        d = [a - b for a, b in zip(s["look_at"], k["position"])]
+        f = [a - b for a, b in zip(k["look_at"], k["position"])]
+        cos = sum(a * b for a, b in zip(d, f)) / math.dist(s["look_at"], k["position"]) / math.dist(k["look_at"], k["position"])
+        out.append(math.degrees(math.acos(min(1.0, cos))))
+    return out
+assert all(abs(e) < 1e-3 for e in elev("persp/path.json", "persp/path.json"))
+assert all(abs(e - 40) < 1e-3 for e in elev("dome/path.json", "persp/path.json")), elev("dome/path.json", "persp/path.json")
+assert all(abs(e - 40) < 1e-3 for e in elev("aimed/path.json", "persp/path.json"))
+PY
+  expect_error "--subject-elevation 90" "subject elevation must be within \(-90, 90\) degrees" \
+    "$bin" flyby g.vdb -o bad --path orbit --frames 2 --subject-elevation 90
   ;;
 
 *) echo "unknown part '$part'"; exit 2 ;;

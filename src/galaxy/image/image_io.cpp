@@ -1,6 +1,7 @@
 #include "galaxy/image/image_io.h"
 
 #include "galaxy/core/atomic_file.h"
+#include "galaxy/core/data_dir.h"
 #include "galaxy/core/error.h"
 #include "galaxy/image/ocio_util.h"
 
@@ -10,9 +11,11 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <numeric>
 
 namespace OCIO = OCIO_NAMESPACE;
 
@@ -52,13 +55,40 @@ void checkDisplayImagePath(const std::string& path)
     AtomicFile{path}; // throws IoError when the folder does not exist; creates nothing
 }
 
-void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs, bool dateTime)
+namespace {
+
+// fps as a rational: n/1, NTSC's n*1000/1001, else millihertz reduced.
+void rationalFps(double fps, int r[2])
+{
+    const double ntsc = fps * 1001.0 / 1000.0;
+    if (std::abs(fps - std::round(fps)) < 1e-9) r[0] = int(std::lround(fps)), r[1] = 1;
+    else if (std::abs(ntsc - std::round(ntsc)) < 1e-6) r[0] = int(std::lround(ntsc)) * 1000, r[1] = 1001;
+    else {
+        r[0] = int(std::lround(fps * 1000.0)), r[1] = 1000;
+        const int g = std::gcd(r[0], r[1]);
+        r[0] /= g, r[1] /= g;
+    }
+}
+
+} // namespace
+
+void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs, bool dateTime,
+              double framesPerSecond)
 {
     OIIO::ImageSpec spec(img.width, img.height, 3, half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
     spec.channelnames = {"R", "G", "B"};
     spec.attribute("compression", "zip");
+    spec.attribute("chromaticities", OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, 8), kSceneLinearChromaticities);
     if (!dateTime) spec.attribute("DateTime", ""); // an empty value: OpenImageIO writes no DateTime
     for (const auto& [k, v] : attrs) spec.attribute("galaxyvdb:" + k, v);
+    if (framesPerSecond > 0.0 && std::isfinite(framesPerSecond)) {
+        int r[2];
+        rationalFps(framesPerSecond, r);
+        spec.attribute("FramesPerSecond", OIIO::TypeRational, r);
+        char buf[32];
+        std::snprintf(buf, sizeof buf, "%.10g", framesPerSecond);
+        spec.attribute("galaxyvdb:fps", std::string(buf));
+    }
     if (!half) {
         writeWithOiio(path, spec, OIIO::TypeDesc::FLOAT, img.rgb.data());
         return;
@@ -86,6 +116,25 @@ std::unique_ptr<OIIO::ImageInput> openExr(const std::string& path)
 
 void checkExrInput(const std::string& path) { openExr(path); }
 
+double exrFramesPerSecond(const std::string& path)
+{
+    auto in = openExr(path);
+    const OIIO::ImageSpec& spec = in->spec();
+    const std::string tagged = spec.get_string_attribute("galaxyvdb:fps");
+    if (!tagged.empty()) {
+        char* end = nullptr;
+        const double fps = std::strtod(tagged.c_str(), &end);
+        if (end == tagged.c_str() || *end || !(fps > 0.0) || !std::isfinite(fps))
+            throw IoError(path, "galaxyvdb:fps is not a positive number: '" + tagged + "'");
+        return fps;
+    }
+    if (const OIIO::ParamValue* p = spec.find_attribute("FramesPerSecond", OIIO::TypeRational)) {
+        const int* r = static_cast<const int*>(p->data());
+        if (r[0] > 0 && r[1] > 0) return double(r[0]) / double(r[1]);
+    }
+    return 0.0;
+}
+
 ImageRGB readExr(const std::string& path, ImageAttributes* attrs)
 {
     auto in = openExr(path);
@@ -107,7 +156,14 @@ ImageRGB readExr(const std::string& path, ImageAttributes* attrs)
 std::string defaultOcioConfigPath()
 {
     if (const char* env = std::getenv("OCIO"); env && *env) return env;
-    return GALAXYVDB_OCIO_CONFIG;
+    // Beside the binary, installed or in the build tree (galaxy/core/data_dir.h); no source path compiled in.
+    const std::string cfg = (std::filesystem::path(dataDir()) / "ocio" / "config.ocio").string();
+    std::error_code ec;
+    if (dataDir().empty() || !std::filesystem::is_regular_file(cfg, ec))
+        throw IoError(cfg, "the project's OpenColorIO config is not there (galaxyvdb looks for it in "
+                           "<bin>/../share/galaxyvdb/ocio, where cmake --install and the build tree put it); "
+                           "pass --ocio CONFIG or set $OCIO");
+    return cfg;
 }
 
 double autoExposureStops(const ImageRGB& img)

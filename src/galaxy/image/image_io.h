@@ -24,11 +24,21 @@ struct ImageRGB {
 /// Header attributes written as strings, prefixed "galaxyvdb:".
 using ImageAttributes = std::map<std::string, std::string>;
 
-/// Writes a linear EXR (half or float, zip). Half clamps to +-65504 first. Atomic (temp + rename).
-/// `dateTime` false leaves out the DateTime header OpenImageIO adds, so that writing the same image
-/// again gives the same bytes (resumable sequences).
+/// The scene-linear space of the project's OCIO config (lin_rec709) as OpenEXR's standard
+/// `chromaticities` attribute: red, green, blue and white x, y (Rec.709 primaries, D65 white).
+inline constexpr float kSceneLinearChromaticities[8] = {0.64f, 0.33f, 0.30f, 0.60f, 0.15f, 0.06f, 0.3127f, 0.3290f};
+
+/// Writes a linear EXR (half or float, zip) with `chromaticities` (kSceneLinearChromaticities). Half
+/// clamps to +-65504 first. Atomic (temp + rename). `dateTime` false leaves out the DateTime header
+/// OpenImageIO adds, so that writing the same image again gives the same bytes (resumable sequences).
+/// `framesPerSecond` > 0 (a frame of a sequence) adds OpenEXR's standard `framesPerSecond` rational
+/// and `galaxyvdb:fps`.
 void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs = {},
-              bool dateTime = true);
+              bool dateTime = true, double framesPerSecond = 0.0);
+
+/// The frame rate an EXR carries (`galaxyvdb:fps`, else the standard `framesPerSecond`); 0 if none.
+/// Throws IoError for a file that is not an EXR.
+double exrFramesPerSecond(const std::string& path);
 
 /// Reads an EXR's first three channels (tests, grading). Throws IoError, also for a file of another
 /// format (a PNG is display-referred: reading it as scene-linear would be wrong without a word).

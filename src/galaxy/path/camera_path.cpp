@@ -263,6 +263,27 @@ CameraSpec cameraSpecAt(const CameraPath& path, double t, const CameraSpec& base
     return s;
 }
 
+CameraPath aimSubject(const CameraPath& path, double elevation_deg)
+{
+    if (!std::isfinite(elevation_deg) || std::abs(elevation_deg) >= 90.0)
+        throw InputError("subject elevation must be within (-90, 90) degrees, got " + std::to_string(elevation_deg));
+    if (elevation_deg == 0.0) return path;
+    const double e = rad(elevation_deg);
+    CameraPath out = path;
+    for (CameraKey& k : out.keys) {
+        // The view direction and the up orthogonalised against it.
+        const double dist = glm::length(k.look_at - k.position);
+        const glm::dvec3 d = (k.look_at - k.position) / dist;
+        glm::dvec3 p = k.up - glm::dot(k.up, d) * d;
+        if (glm::length(p) < 1e-12) throw InputError("keyframe at t = " + std::to_string(k.time) + ": up is along the view");
+        p = glm::normalize(p);
+        const glm::dvec3 f = std::cos(e) * d - std::sin(e) * p;
+        k.up = std::sin(e) * d + std::cos(e) * p;
+        k.look_at = k.position + dist * f;
+    }
+    return out;
+}
+
 // ---- Presets ----
 
 std::vector<std::string> presetNames() { return {"orbit", "approach", "flythrough", "dome-tour"}; }

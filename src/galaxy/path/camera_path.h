@@ -89,6 +89,19 @@ struct PresetOptions {
     double duration_s = -1.0;      ///< < 0: the preset's own (orbit 24 s, approach 20 s, flythrough 16 s, dome-tour 40 s)
 };
 
+/// The elevation at which presets show their subject on a dome: the sweet spot of a tilted dome is about
+/// 30-60 degrees above the front horizon, where the audience looks without craning.
+inline constexpr double kDomeSubjectElevationDeg = 40.0;
+
+/// The path re-aimed so that each keyframe's look_at (the subject) is seen `elevation_deg` above the
+/// view direction, in the plane of the view and the keyframe's up: the new view direction F and up U
+/// are the old direction D and its orthogonalised up P turned down by the elevation e (F = cos e D -
+/// sin e P, U = sin e D + cos e P, so D = cos e F + sin e U), look_at = position + F |old look_at -
+/// position|. On a domemaster the view direction is the front and up the zenith, so the subject sits
+/// e above the front horizon; on a perspective frame e above the centre. 0 returns the path unchanged.
+/// Throws InputError unless |elevation_deg| < 90.
+CameraPath aimSubject(const CameraPath& path, double elevation_deg);
+
 /// Names of the presets: orbit, approach, flythrough, dome-tour.
 std::vector<std::string> presetNames();
 bool isPresetName(const std::string& name);

@@ -12,6 +12,11 @@ namespace galaxy {
 
 namespace fs = std::filesystem;
 
+double defaultSubjectElevation(bool preset, bool domemaster)
+{
+    return preset && domemaster ? kDomeSubjectElevationDeg : 0.0;
+}
+
 double flybyFrameTime(const CameraPath& path, int k, int frames, double fps)
 {
     if (frames < 1) throw InputError("a fly-by needs at least 1 frame");

@@ -21,6 +21,15 @@
 
 namespace galaxy {
 
+/// The one default frame rate of the tools: a fly-by's frames on the path's clock (flyby, view --path)
+/// and a movie of frames that carry no rate of their own (grade).
+inline constexpr double kDefaultFps = 24.0;
+
+/// The subject elevation (aimSubject) of a fly-by given none: a preset on a domemaster is aimed at the
+/// dome's sweet spot (kDomeSubjectElevationDeg above the front horizon); a perspective frame keeps its
+/// subject centred and a path file is rendered as written (0).
+double defaultSubjectElevation(bool preset, bool domemaster);
+
 /// Time (seconds on the path's clock) of frame k (1-based) of `frames`. fps > 0: start + (k-1)/fps.
 /// Otherwise the frames spread evenly over the path: start + (k-1)/(frames-1) x duration, or for a
 /// loop (k-1)/frames x duration, so that the sequence repeats seamlessly; one frame: the start.

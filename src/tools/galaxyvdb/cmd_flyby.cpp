@@ -34,6 +34,31 @@ double secondsSince(std::chrono::steady_clock::time_point t0)
 {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
+
+// The command line for the frames' galaxyvdb:command_line: the program's name without its folder, and
+// without the options that do not change a frame (the output folder, the frame range, threads, quiet,
+// force), so that a sequence resumed or split across machines is still byte-identical.
+std::string frameCommandLine(const std::vector<std::string>& args)
+{
+    static const std::vector<std::string> withValue = {"-o", "--output", "--start", "--end", "--threads"};
+    static const std::vector<std::string> flags = {"-q", "--quiet", "--force"};
+    const auto in = [](const std::vector<std::string>& v, const std::string& a) {
+        return std::find(v.begin(), v.end(), a) != v.end();
+    };
+    std::string line;
+    for (size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        const std::string name = a.substr(0, a.find('='));
+        if (in(flags, a)) continue;
+        if (in(withValue, name)) {
+            if (name == a) ++i; // "--start 3"; "--start=3" is one word
+            continue;
+        }
+        const std::string word = i == 0 ? std::filesystem::path(a).filename().string() : a;
+        line += (line.empty() ? "" : " ") + word;
+    }
+    return line;
+}
 } // namespace
 
 void addFlybyCommand(CLI::App& app, Runner& run)
@@ -45,13 +70,18 @@ void addFlybyCommand(CLI::App& app, Runner& run)
     std::string presets;
     for (const auto& p : galaxy::presetNames()) presets += (presets.empty() ? "" : ", ") + p;
     c->add_option("--path", o->path, "A preset (" + presets + ") or a camera path JSON file")->required();
-    c->add_option("--frames", o->frames, "Number of frames (default with --fps: the path's duration x fps)");
-    c->add_option("--fps", o->fps, "Frames per second on the path's clock (default: spread --frames over the path)");
+    c->add_option("--frames", o->frames, "Number of frames (default: the path's duration x fps); alone, spread evenly over the path");
+    c->add_option("--fps", o->fps, "Frames per second on the path's clock, written into the frames for grade (default: 24; "
+                                   "--frames alone spreads the frames over the path and tags them 24)");
     c->add_option("--camera", o->camera, "perspective | fisheye (fisheye = domemaster)")->capture_default_str();
     c->add_option("--width", o->width, "Frame width (default 1280 perspective, 1024 fisheye)");
     c->add_option("--height", o->height, "Frame height (default 720 perspective, 1024 fisheye)");
     c->add_option("--fov", o->fov, "Field of view in degrees: perspective vertical, replacing the path's (default: the path's, else 45); fisheye full (default 180, the path's is ignored)");
     c->add_option("--tilt", o->tilt, "Domemaster: dome tilt in degrees (0 = level dome, front on the bottom rim)")->capture_default_str();
+    c->add_option("--subject-elevation", o->subjectElevation,
+                  "Aim the path so that its look-at point (the subject) is DEG above the view direction: on a "
+                  "domemaster above the front horizon, on a perspective frame above the centre (default: presets "
+                  "on a domemaster 40, the dome's sweet spot; otherwise 0, the path as it is)");
     c->add_flag("--overlay", o->overlay, "Domemaster: also write DIR/overlay.png (circle, horizon, front, 10-degree rings)");
     c->add_option("--start", o->start, "First frame to render (1-based; for splitting across machines)")->capture_default_str();
     c->add_option("--end", o->end, "Last frame to render (default: the last)");
@@ -102,18 +132,26 @@ int runFlyby(const FlybyJob& job)
             for (const auto& p : galaxy::presetNames()) names += (names.empty() ? "" : ", ") + p;
             throw galaxy::InputError("--path " + o->path + ": neither a preset (" + names + ") nor an existing camera path file");
         }
-        const galaxy::CameraPath path = galaxy::isPresetName(o->path) ? galaxy::makePresetPath(o->path, bounds, o->preset)
-                                                                      : galaxy::loadCameraPath(o->path);
+        const bool preset = galaxy::isPresetName(o->path);
+        const double elevation = !std::isnan(o->subjectElevation) ? o->subjectElevation
+                                                                  : galaxy::defaultSubjectElevation(preset, fisheye);
+        // Aimed once, in the keyframes: path.json holds the path as rendered (render it again with the default 0).
+        const galaxy::CameraPath path = galaxy::aimSubject(
+            preset ? galaxy::makePresetPath(o->path, bounds, o->preset) : galaxy::loadCameraPath(o->path), elevation);
         // Check everything before writing anything.
         if (o->fps < 0.0 || !std::isfinite(o->fps)) throw galaxy::InputError("--fps must be positive");
-        const int frames = o->frames > 0 ? o->frames : (o->fps > 0.0 ? galaxy::flybyFrameCount(path, o->fps) : 0);
-        if (frames < 1 && !o->pathOnly) throw galaxy::InputError("give --frames N (>= 1) or --fps F");
+        if (o->frames < 0) throw galaxy::InputError("--frames must be at least 1");
+        // Frames on the path's clock at --fps (default 24), or --frames alone spread over the path.
+        const double clockFps = o->frames > 0 && o->fps == 0.0 ? 0.0 : (o->fps > 0.0 ? o->fps : galaxy::kDefaultFps);
+        const double playFps = clockFps > 0.0 ? clockFps : galaxy::kDefaultFps; // tagged in every frame, for grade
+        const int frames = o->frames > 0 ? o->frames : galaxy::flybyFrameCount(path, clockFps);
+        if (frames < 1 && !o->pathOnly) throw galaxy::InputError("the path is shorter than one frame at " + std::to_string(clockFps) + " fps; give --frames N");
         const int first = o->start, last = o->end < 0 ? frames : o->end;
         if (!o->pathOnly && (first < 1 || last > frames || first > last))
             throw galaxy::InputError("frame range " + std::to_string(first) + ".." + std::to_string(last) +
                                      " is not within 1.." + std::to_string(frames));
         auto specAt = [&](int k) {
-            galaxy::CameraSpec s = galaxy::cameraSpecAt(path, galaxy::flybyFrameTime(path, k, frames, o->fps), base);
+            galaxy::CameraSpec s = galaxy::cameraSpecAt(path, galaxy::flybyFrameTime(path, k, frames, clockFps), base);
             if (fisheye) s.fov_deg = -1.0; // a path's fov is the perspective one; domes have a fixed fov
             if (o->fov > 0.0) s.fov_deg = o->fov;
             return s;
@@ -137,6 +175,7 @@ int runFlyby(const FlybyJob& job)
         }
         const auto renderFrame = [&](const galaxy::Camera& cam) { return gpu ? gpu->render(cam) : marcher->render(cam); };
         const std::string renderer = o->gpu ? "glsl" : "cpu";
+        const std::string commandLine = frameCommandLine(commandArgs());
         outDir.create();
         galaxy::saveCameraPath((fs::path(o->out) / "path.json").string(), path);
         if (o->pathOnly) return 0;
@@ -158,7 +197,7 @@ int runFlyby(const FlybyJob& job)
         int rendered = 0, skipped = 0;
         const int todo = last - first + 1;
         for (int k = first; k <= last; ++k) {
-            const double t = galaxy::flybyFrameTime(path, k, frames, o->fps);
+            const double t = galaxy::flybyFrameTime(path, k, frames, clockFps);
             const galaxy::Camera cam(specAt(k), bounds);
             std::ostringstream sig;
             sig << "frame " << k << "/" << frames << " t " << t << "; " << cam.describe() << "; step "
@@ -173,7 +212,8 @@ int runFlyby(const FlybyJob& job)
             const galaxy::ImageRGB img = renderFrame(cam);
             std::ostringstream ts;
             ts << t;
-            // No timings or command line in the header: a resumed frame is bitwise the same file.
+            // No timings in the header, and the command line without -o, the range and threads: a resumed
+            // frame, or one rendered on another machine of a split, is bitwise the same file.
             galaxy::writeExr(file, img, o->half,
                              {{"flyby", sig.str()},
                               {"camera", cam.describe()},
@@ -184,8 +224,9 @@ int runFlyby(const FlybyJob& job)
                               {"time_s", ts.str()},
                               {"step_voxels", std::to_string(o->march.step)},
                               {"t_min", std::to_string(o->march.t_min)},
-                              {"units", "linear, scene-referred (lin_rec709)"}},
-                             /*dateTime=*/false);
+                              {"units", "linear, scene-referred (lin_rec709)"},
+                              {"command_line", commandLine}},
+                             /*dateTime=*/false, playFps);
             ++rendered;
             if (!o->quiet) {
                 const double el = secondsSince(t0), per = el / rendered;

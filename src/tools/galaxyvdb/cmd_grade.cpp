@@ -12,6 +12,7 @@
 #include "galaxy/image/image_io.h"
 #include "galaxy/image/movie.h"
 #include "galaxy/image/ocio_util.h"
+#include "galaxy/path/flyby.h"
 
 #include <cmath>
 #include <cstdio>
@@ -29,7 +30,7 @@ void addGradeCommand(CLI::App& app, Runner& run)
         std::string out, movie, format = "png";
         galaxy::DisplayOptions display;
         int bits = 8;
-        double fps = 24.0;
+        double fps = 0.0; // 0: the frames' own (galaxyvdb:fps / framesPerSecond), else galaxy::kDefaultFps
         bool autoExposure = false, quiet = false, force = false;
     };
     auto o = std::make_shared<Opts>();
@@ -46,7 +47,7 @@ void addGradeCommand(CLI::App& app, Runner& run)
     c->add_option("--format", o->format, "png | tif")->capture_default_str();
     c->add_option("--ocio,--config", o->display.config, "OCIO config, as in render, recon and view (--config: the old name) (default: $OCIO, else the project's pipeline/ocio/config.ocio)");
     c->add_option("--movie", o->movie, "Also encode the graded frames into this MP4 with ffmpeg");
-    c->add_option("--fps", o->fps, "Movie frame rate")->capture_default_str();
+    c->add_option("--fps", o->fps, "Movie frame rate (default: the rate the first frame carries, as flyby writes it, else 24)");
     c->add_flag("--force", o->force, "Write into the output folder even if galaxyvdb did not write it (nothing in it is deleted)");
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o] { run = [o] {
@@ -61,7 +62,7 @@ void addGradeCommand(CLI::App& app, Runner& run)
             if (galaxy::ffmpegPath().empty())
                 throw galaxy::InputError(o->movie + ": --movie needs ffmpeg, which is not on PATH (install the Debian "
                                          "package ffmpeg); nothing was written");
-            if (!(o->fps > 0.0) || !std::isfinite(o->fps)) throw galaxy::InputError("--fps must be positive");
+            if (o->fps < 0.0 || !std::isfinite(o->fps)) throw galaxy::InputError("--fps must be positive");
             // Its folder exists, or is the output folder (created below).
             const auto folder = [](fs::path p) {
                 p = p.lexically_normal();
@@ -78,6 +79,9 @@ void addGradeCommand(CLI::App& app, Runner& run)
             if (!names.insert(name).second) throw galaxy::InputError(f + ": two inputs would both be graded to " + name);
             outputs.push_back((fs::path(o->out) / name).string());
         }
+        double fps = o->fps; // the movie's: --fps, else the frames' own, else the tools' default
+        if (!o->movie.empty() && fps == 0.0) fps = galaxy::exrFramesPerSecond(o->in.front());
+        if (!o->movie.empty() && fps == 0.0) fps = galaxy::kDefaultFps;
         galaxy::OutputDir outDir(o->out, "grade", o->force); // a folder galaxyvdb did not write is refused here
         outDir.create();
 
@@ -90,8 +94,8 @@ void addGradeCommand(CLI::App& app, Runner& run)
                 std::fprintf(stderr, "grade: %zu/%zu %s\n", i + 1, o->in.size(), outputs[i].c_str());
         }
         if (!o->movie.empty()) {
-            galaxy::encodeMovie(outputs, o->fps, o->movie);
-            if (!o->quiet) std::fprintf(stderr, "grade: wrote %s (%zu frames at %g fps)\n", o->movie.c_str(), outputs.size(), o->fps);
+            galaxy::encodeMovie(outputs, fps, o->movie);
+            if (!o->quiet) std::fprintf(stderr, "grade: wrote %s (%zu frames at %g fps)\n", o->movie.c_str(), outputs.size(), fps);
         }
         return 0;
     }; });

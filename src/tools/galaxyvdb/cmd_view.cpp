@@ -67,7 +67,7 @@ void addViewCommand(CLI::App& app, Runner& run)
                   "Headless: render a camera path (a preset of flyby, or a JSON file) as a frame sequence into the "
                   "folder -o, resumably, as `galaxyvdb flyby --gpu` (perspective, or fisheye = domemaster)");
     c->add_option("--frames", o->frames, "--path: number of frames");
-    c->add_option("--fps", o->fps, "--path: frames per second on the path's clock");
+    c->add_option("--fps", o->fps, "--path: frames per second on the path's clock (default 24, as flyby)");
     c->add_option("--start", o->start, "--path: first frame to render")->capture_default_str();
     c->add_option("--end", o->end, "--path: last frame to render (default: the last)");
     c->add_option("--tilt", o->tilt, "--path with --camera fisheye: dome tilt in degrees")->capture_default_str();

@@ -7,8 +7,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace galaxyvdb {
 
@@ -38,6 +40,7 @@ struct FlybyJob {
     std::string in, out, path, camera = "perspective";
     int frames = 0, start = 1, end = -1, threads = 0, width = -1, height = -1;
     double fps = 0.0, fov = -1.0, tilt = 15.0;
+    double subjectElevation = std::nan(""); ///< degrees; NaN: a preset on a dome 40 (the sweet spot), else 0
     galaxy::PresetOptions preset;
     galaxy::MarchSettings march;
     bool half = false, noSkip = false, quiet = false, overlay = false, pathOnly = false;
@@ -69,8 +72,9 @@ void requireImageMemory(const std::string& what, int width, int height, double b
 /// points to --png for a display-referred picture.
 void checkExrOutput(const std::string& path);
 
-/// "a b c" from argv, for provenance.
+/// "a b c" from argv, for provenance; commandArgs() the words themselves.
 std::string commandLine();
+const std::vector<std::string>& commandArgs();
 void setCommandLine(int argc, char** argv);
 
 /// Limits TBB's threads for the rest of the process (0 = all cores).

@@ -19,6 +19,7 @@ namespace galaxyvdb {
 
 namespace {
 std::string gCommandLine;
+std::vector<std::string> gCommandArgs;
 std::unique_ptr<tbb::global_control> gThreads;
 double nowSeconds()
 {
@@ -67,9 +68,10 @@ std::string unknownFlag(const CLI::App& sub, int argc, char** argv, int first)
 } // namespace
 
 std::string commandLine() { return gCommandLine; }
+const std::vector<std::string>& commandArgs() { return gCommandArgs; }
 void setCommandLine(int argc, char** argv)
 {
-    for (int i = 0; i < argc; ++i) gCommandLine += (i ? " " : "") + std::string(argv[i]);
+    for (int i = 0; i < argc; ++i) gCommandLine += (i ? " " : "") + std::string(argv[i]), gCommandArgs.push_back(argv[i]);
 }
 
 void limitThreads(int n)
