@@ -4,7 +4,7 @@
 # `render -o` takes .exr only; `grade` takes EXRs only; an --inclination beyond the limit names it.
 # Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
 #   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation | RenderOutputIsExr |
-#         GradeRefusesNonExr | InclinationLimit | FrameProvenance | FpsAgree | DomeSubject
+#         GradeRefusesNonExr | InclinationLimit | FrameProvenance | FpsAgree | DomeSubject | ReconEta
 set -u
 bin=$1; dir=$2; part=$3
 lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
@@ -216,6 +216,26 @@ assert all(abs(e - 40) < 1e-3 for e in elev("aimed/path.json", "persp/path.json"
 PY
   expect_error "--subject-elevation 90" "subject elevation must be within \(-90, 90\) degrees" \
     "$bin" flyby g.vdb -o bad --path orbit --frames 2 --subject-elevation 90
+  ;;
+
+ReconEta)
+  # Item 10: the ETA comes from the stages' expected times: from the fit on, elapsed + ETA predicts the
+  # run's time within a factor of 2.5 (the linear split of the stages predicted 4x at the fit's start).
+  m81=$(cd "$(dirname "${BASH_SOURCE[0]}")/../data/m81" && pwd)/m81-vasey.png
+  "$bin" recon --visible "$m81" --quality draft --threads 2 -o eta 2>eta.log || bad "recon: $(cat eta.log)"
+  python3 - eta.log <<'PY' && ok || bad "the ETA from the fit on: $(cat eta.log)"
+import re, sys
+lines = [re.match(r"recon: (\w+)\s+(\d+)% \(([\d.]+)s, ETA ([\d.]+)s\)", l) for l in open(sys.argv[1])]
+lines = [m for m in lines if m]
+total = float([m for m in lines if m.group(1) == "done"][-1].group(3))
+fit_on = False
+for m in lines:
+    fit_on = fit_on or m.group(1) == "fit"
+    if not fit_on or m.group(1) == "done": continue
+    predicted = float(m.group(3)) + float(m.group(4))
+    print("%s %s%%: elapsed %s + ETA %s = %.1f s predicted, %.1f s actual" % (m.group(1), m.group(2), m.group(3), m.group(4), predicted, total))
+    assert total / 2.5 <= predicted <= total * 2.5, m.group(0)
+PY
   ;;
 
 *) echo "unknown part '$part'"; exit 2 ;;

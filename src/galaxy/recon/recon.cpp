@@ -97,6 +97,52 @@ nlohmann::json channels(const glm::dvec3& v, bool mono)
 
 } // namespace
 
+namespace {
+
+// The run's progress as the fraction of its expected time, stage by stage, so that an ETA of elapsed x (1 - f) / f
+// holds from the first stages on (a linear split of the stages made the early ETA 4x too long: 8%, ETA 89 s, done
+// in 22 s). Costs in seconds on the machine they were measured on (M81, 512^2, at draft, standard and final, 2
+// cores; only their ratios matter): reading, pre-processing, the face-on maps and the observed view grow with the
+// input's pixels P (1.0, 3.0 and 4.3 s per 512^2); the fit with the levels' texels (2.7e-5 s per texel and sweep,
+// about 3 sweeps a level); the volume with n^2 x depth (1e-7 s); the oblique checks with their pixels (1.6e-5 s).
+class ProgressPlan {
+public:
+    ProgressPlan(double inputPixels, int n, int levels, int depth)
+    {
+        const double P = inputPixels / (512.0 * 512.0);
+        double fit = 0.0;
+        for (int L = 0; L < levels; ++L) fit += std::pow(double(n >> (levels - 1 - L)), 2.0);
+        const double w = std::min(512, std::max(256, n));
+        mCost = {{"read", 0.03 * P},      {"preprocess", 1.0 * P},  {"maps_and_shape", 3.0 * P},
+                 {"fit", 2.7e-5 * 3.0 * fit}, {"volume", 1e-7 * n * n * depth}, {"render", 4.3 * P + 1.6e-5 * 2.0 * w * w}};
+    }
+    /// The fraction of the run done `within` (0..1) of the way through `stage`.
+    double at(const std::string& stage, double within = 0.0) const
+    {
+        double before = 0.0, total = 0.0, self = 0.0;
+        bool seen = false;
+        for (const auto& [name, cost] : mCost) {
+            if (name == stage) seen = true, self = cost;
+            else if (!seen) before += cost;
+            total += cost;
+        }
+        return std::clamp((before + std::clamp(within, 0.0, 1.0) * self) / total, 0.0, 1.0);
+    }
+private:
+    std::vector<std::pair<std::string, double>> mCost;
+};
+
+// The map resolution and depth a run will have, before its maps are made (the face-on image can cap them).
+ProgressPlan initialPlan(const ReconOptions& opt, double inputPixels)
+{
+    const int n = opt.map_res > 0 ? opt.map_res : (opt.quality == Quality::Draft ? 128 : opt.quality == Quality::Standard ? 256 : 512);
+    int levels = 1;
+    while (!opt.dense && (n >> levels) >= 32 && (n >> levels) % 2 == 0 && levels < 4) ++levels; // as faceOnMaps
+    return ProgressPlan(inputPixels, n, levels, opt.depth > 0 ? opt.depth : std::max(2, n / 6));
+}
+
+} // namespace
+
 ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress)
 {
     const auto t0 = Clock::now();
@@ -113,9 +159,10 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     report("read", 0.0);
     const Inputs in = readInputs(opt);
     stages["read"] = since(ts);
+    ProgressPlan plan = initialPlan(opt, double(in.bands[0].width) * in.bands[0].height);
 
     ts = Clock::now();
-    report("preprocess", 0.03);
+    report("preprocess", plan.at("preprocess"));
     const std::vector<Preprocessed> pre = preprocessBands(in.bands, 0, opt.preprocess);
     stages["preprocess"] = since(ts);
 
@@ -130,15 +177,18 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     const Scale sc = physicalScale(opt, in.bands[0], M);
     const ShapeOptions so = scaledShape(opt, sc);
     stages["maps_and_shape"] = since(ts);
+    plan = ProgressPlan(double(in.bands[0].width) * in.bands[0].height, n, M.levels, so.depth > 0 ? so.depth : std::max(2, n / 6));
 
     ts = Clock::now();
-    Fitted fit = fitCoarseToFine(opt, M, so, model0, report);
+    Fitted fit = fitCoarseToFine(opt, M, so, model0, [&](const std::string& stage, double f, const std::string& detail) {
+        report(stage, plan.at("fit", f), detail);
+    });
     const FitOutcome& total = fit.total;
     const ColourParams& colours = total.colours;
     stages["fit"] = since(ts);
 
     ts = Clock::now();
-    report("volume", 0.9);
+    report("volume", plan.at("volume"));
     ModelParams model = model0;
     model.star_color = colours.star_color;
     model.direct_emission = colours.direct_emission;
@@ -148,7 +198,7 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     stages["volume"] = since(ts);
 
     ts = Clock::now();
-    report("render", 0.93);
+    report("render", plan.at("render"));
     renderChecks(R, opt, M, fit, sc);
     stages["render"] = since(ts);
     R.D = total.D;

@@ -374,9 +374,13 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
         if (nl == n) R.colsFull = buildColumns(maps, sl); // S, B and C carry the gauge already
         const ShapeColumns cols = nl == n ? R.colsFull : buildColumns(maps, sl);
         FitTarget tl{nl, nl == n ? M.obs : resampleSquare(M.obs, n, 3, nl), targetFull.channel_weight};
-        const double span = 0.8 / levels;
+        // The fit's own progress: a level costs as its texels (4x the one before), about 3 sweeps each.
+        double done = 0.0, all = 0.0;
+        for (int l = 0; l < levels; ++l) (l < L ? done : all) += std::pow(double(n >> (levels - 1 - l)), 2.0);
+        all += done;
+        const double expectedSweeps = std::min(3, std::max(1, fs.max_sweeps));
         const FitOutcome o = fitLevel(tl, cols, Dl, colours, model0, fs, L, since(ts), [&](const ConvergencePoint& cp) {
-            report("fit", 0.08 + span * (L + std::min(1.0, cp.sweep / double(fs.max_sweeps))),
+            report("fit", (done + double(nl) * nl * std::min(0.95, cp.sweep / expectedSweeps)) / all,
                    "level " + std::to_string(L + 1) + "/" + std::to_string(levels) + " (" + std::to_string(nl) + "^2), sweep " +
                        std::to_string(cp.sweep) + ", objective " + std::to_string(cp.objective));
         });

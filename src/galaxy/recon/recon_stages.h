@@ -96,6 +96,7 @@ Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M)
 // fraction of that; the noise's feature size half a scale length.
 ShapeOptions scaledShape(const ReconOptions& opt, const Scale& sc);
 
+// `report(stage, f, detail)` gets the fit's own progress f in [0, 1) (the levels weighted by their texels).
 Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0,
                        const std::function<void(const std::string&, double, const std::string&)>& report);
 
