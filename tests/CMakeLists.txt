@@ -39,7 +39,7 @@ set_tests_properties(Cli.FlybyAndGrade PROPERTIES TIMEOUT 600)
 # Nothing lost, nothing partial (issue 10): foreign folders survive folder outputs unless --force,
 # bad options and oversized jobs are refused before any output, -o is .exr, grade takes EXRs only.
 foreach(part FolderOutputs NothingPartial MemoryBeforeAllocation RenderOutputIsExr GradeRefusesNonExr InclinationLimit
-             FrameProvenance FpsAgree DomeSubject ReconEta)
+             FrameProvenance FpsAgree DomeSubject ReconEta Report)
   add_test(NAME Cli.Safety.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/safety_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/safety_cli_tmp/${part} ${part})

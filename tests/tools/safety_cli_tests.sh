@@ -4,7 +4,7 @@
 # `render -o` takes .exr only; `grade` takes EXRs only; an --inclination beyond the limit names it.
 # Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
 #   PART: FolderOutputs | NothingPartial | MemoryBeforeAllocation | RenderOutputIsExr |
-#         GradeRefusesNonExr | InclinationLimit | FrameProvenance | FpsAgree | DomeSubject | ReconEta
+#         GradeRefusesNonExr | InclinationLimit | FrameProvenance | FpsAgree | DomeSubject | ReconEta | Report
 set -u
 bin=$1; dir=$2; part=$3
 lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
@@ -236,6 +236,40 @@ for m in lines:
     print("%s %s%%: elapsed %s + ETA %s = %.1f s predicted, %.1f s actual" % (m.group(1), m.group(2), m.group(3), m.group(4), predicted, total))
     assert total / 2.5 <= predicted <= total * 2.5, m.group(0)
 PY
+  ;;
+
+Report)
+  # Item 15: report.html reads for a producer: the convergence plot per texel with plain tick labels (read
+  # back from the SVG against fit.json), what a PSNR means, the dust scale a percentile, an oblique view
+  # and a perspective preview.
+  "$bin" render g.vdb -o v.exr --png v.png --inclination 40 --width 96 --height 96 -q || bad "render the recon input"
+  "$bin" recon --visible v.png --quality draft --map-res 64 -o rep -q || bad "recon"
+  python3 - rep/report.html rep/fit.json <<'PY' && ok || bad "the convergence plot: objective per texel on a plainly labelled log axis"
+import json, math, re, sys
+h, fit = open(sys.argv[1]).read(), json.load(open(sys.argv[2]))["fit"]
+svg = re.search(r"<svg.*?</svg>", h, re.S).group(0)
+ticks = [(float(y), t) for y, t in re.findall(r"<line x1='[\d.]+' x2='[\d.]+' y1='([\d.]+)' y2='[\d.]+' stroke='#ddd'/>"
+                                             r"<text x='[\d.]+' y='[\d.]+' text-anchor='end'>([^<]*)</text>", svg)]
+assert len(ticks) >= 2, ticks
+for _, t in ticks:
+    assert re.fullmatch(r"\d+(\.\d+)?(e[-+]?\d+)?", t), "not a plain number: " + t
+    m = float(t) / 10 ** math.floor(math.log10(float(t)))
+    assert min(abs(m - k) for k in (1, 2, 5)) < 1e-9, "not 1, 2 or 5 x 10^k: " + t
+(y0, t0), (y1, t1) = ticks[0], ticks[-1]
+value = lambda y: 10 ** (math.log10(float(t0)) + (y - y0) / (y1 - y0) * (math.log10(float(t1)) - math.log10(float(t0))))
+pts = [tuple(map(float, p.split(","))) for line in re.findall(r"points='([^']*)'", svg) for p in line.split()]
+conv = fit["convergence"]
+assert len(pts) == len(conv), (len(pts), len(conv))
+for (x, y), c in zip(pts, conv):
+    want = c["objective"] / c["n"] ** 2
+    assert abs(value(y) / want - 1) < 0.01, (value(y), want, c)
+PY
+  grep -q "PSNR (peak signal-to-noise ratio, in dB)" rep/report.html && grep -q "Above 40 dB the two are indistinguishable" rep/report.html \
+    && ok || bad "the report says what a PSNR means"
+  grep -q "the 99.5th percentile of D" rep/report.html && ok || bad "the dust caption says its maximum is a percentile"
+  grep -q "<img src='render_60.png'><figcaption>an oblique view" rep/report.html && ok || bad "an oblique view"
+  grep -q "<img src='perspective.png'" rep/report.html && oiiotool --info rep/perspective.png | grep -q "384 x  *256" \
+    && ok || bad "a perspective preview"
   ;;
 
 *) echo "unknown part '$part'"; exit 2 ;;

@@ -4,6 +4,8 @@
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/error.h"
 #include "galaxy/recon/report.h"
+#include "galaxy/render/camera.h"
+#include "galaxy/render/raymarch.h"
 #include "galaxy/vdb/volume_io.h"
 
 #include <unistd.h>
@@ -19,6 +21,13 @@ namespace galaxy {
 namespace {
 
 namespace fs = std::filesystem;
+
+std::string fmt(double v, const char* f = "%.4g")
+{
+    char buf[64];
+    std::snprintf(buf, sizeof buf, f, v);
+    return buf;
+}
 
 ImageRGB finite(ImageRGB img)
 {
@@ -142,38 +151,84 @@ ImageRGB geometryFigure(const ReconResult& r, const DisplayOptions& display)
     return img;
 }
 
+// Tick values of a log axis over [10^lo, 10^hi]: 1, 2, 5 x 10^k over a span of up to three decades, else
+// the decades only (every other one over more than six).
+std::vector<double> logTicks(double lo, double hi)
+{
+    std::vector<double> t;
+    const double span = hi - lo;
+    const int step = span > 6.0 ? 2 : 1;
+    for (int k = int(std::floor(lo)) - 1; k <= int(std::ceil(hi)); ++k) {
+        if (k % step) continue;
+        for (const double m : span > 3.0 ? std::vector<double>{1.0} : std::vector<double>{1.0, 2.0, 5.0}) {
+            const double v = m * std::pow(10.0, k), lv = std::log10(v);
+            if (lv >= lo - 1e-9 && lv <= hi + 1e-9) t.push_back(v);
+        }
+    }
+    return t;
+}
+
+// 1, 2 or 5 x 10^k, the nearest at or above `raw`.
+double niceStep(double raw)
+{
+    if (!(raw > 0.0)) return 1.0;
+    const double p = std::pow(10.0, std::floor(std::log10(raw)));
+    for (const double m : {1.0, 2.0, 5.0})
+        if (m * p >= raw * (1.0 - 1e-9)) return m * p;
+    return 10.0 * p;
+}
+
+// "0.0002", "5e-5", "1e+6", "1.5": the shortest plain number (%g without exponent zero padding).
+std::string tickLabel(double v)
+{
+    std::string t = fmt(std::abs(v) < 1e-12 ? 0.0 : v, "%.3g");
+    const size_t e = t.find('e');
+    if (e != std::string::npos) {
+        size_t d = e + 2;
+        while (d + 1 < t.size() && t[d] == '0') t.erase(d, 1);
+    }
+    return t;
+}
+
+// The objective per texel of its level (the levels have 4x as many texels each: a raw sum rises from
+// level to level), on a log axis.
+double perTexel(const nlohmann::json& c)
+{
+    const double n = c["n"].get<double>();
+    return std::max(1e-300, c["objective"].get<double>() / std::max(1.0, n * n));
+}
+
 std::string svgConvergence(const nlohmann::json& conv)
 {
     const double W = 640, H = 320, ml = 70, mr = 20, mt = 20, mb = 45;
     double xmax = 0, ymin = 1e300, ymax = -1e300;
     for (const auto& c : conv) {
         xmax = std::max(xmax, c["seconds"].get<double>());
-        const double y = std::log10(std::max(1e-300, c["objective"].get<double>()));
+        const double y = std::log10(perTexel(c));
         ymin = std::min(ymin, y);
         ymax = std::max(ymax, y);
     }
     if (!(xmax > 0)) xmax = 1;
     if (!(ymax > ymin)) { ymin -= 0.5; ymax += 0.5; }
-    ymin = std::floor(ymin * 2) / 2;
-    ymax = std::ceil(ymax * 2) / 2;
+    const double pad = 0.05 * (ymax - ymin);
+    ymin -= pad;
+    ymax += pad;
     const auto X = [&](double x) { return ml + (W - ml - mr) * x / xmax; };
     const auto Y = [&](double y) { return mt + (H - mt - mb) * (ymax - y) / (ymax - ymin); };
     std::ostringstream s;
     s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W << "' height='" << H << "' font-family='sans-serif' font-size='12'>\n";
     s << "<rect x='" << ml << "' y='" << mt << "' width='" << W - ml - mr << "' height='" << H - mt - mb << "' fill='none' stroke='#888'/>\n";
-    for (double y = ymin; y <= ymax + 1e-9; y += 0.5) {
-        s << "<line x1='" << ml << "' x2='" << W - mr << "' y1='" << Y(y) << "' y2='" << Y(y) << "' stroke='#ddd'/>";
-        s << "<text x='" << ml - 6 << "' y='" << Y(y) + 4 << "' text-anchor='end'>1e" << y << "</text>\n";
+    for (const double v : logTicks(ymin, ymax)) {
+        const double y = Y(std::log10(v));
+        s << "<line x1='" << ml << "' x2='" << W - mr << "' y1='" << y << "' y2='" << y << "' stroke='#ddd'/>";
+        s << "<text x='" << ml - 6 << "' y='" << y + 4 << "' text-anchor='end'>" << tickLabel(v) << "</text>\n";
     }
-    for (int k = 0; k <= 5; ++k) {
-        const double x = xmax * k / 5;
-        char buf[32];
-        std::snprintf(buf, sizeof buf, "%.3g", x);
-        s << "<text x='" << X(x) << "' y='" << H - mb + 16 << "' text-anchor='middle'>" << buf << "</text>\n";
-    }
+    const double xstep = niceStep(xmax / 5.0);
+    for (double x = 0.0; x <= xmax * (1.0 + 1e-9); x += xstep)
+        s << "<text x='" << X(x) << "' y='" << H - mb + 16 << "' text-anchor='middle'>" << tickLabel(x) << "</text>\n";
     s << "<text x='" << (ml + W - mr) / 2 << "' y='" << H - 8 << "' text-anchor='middle'>fit time (s)</text>\n";
     s << "<text x='14' y='" << (mt + H - mb) / 2 << "' transform='rotate(-90 14 " << (mt + H - mb) / 2
-      << ")' text-anchor='middle'>objective (SSD + penalties)</text>\n";
+      << ")' text-anchor='middle'>objective per texel</text>\n";
     static const char* colours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728"};
     int level = -1;
     std::string pts;
@@ -183,13 +238,12 @@ std::string svgConvergence(const nlohmann::json& conv)
         pts.clear();
     };
     for (const auto& c : conv) {
+        const double x = X(c["seconds"].get<double>()), y = Y(std::log10(perTexel(c)));
         if (c["level"].get<int>() != level) {
             flush();
             level = c["level"].get<int>();
-            s << "<text x='" << X(c["seconds"].get<double>()) + 4 << "' y='" << Y(std::log10(std::max(1e-300, c["objective"].get<double>()))) - 6
-              << "' fill='" << colours[level % 4] << "'>" << c["n"].get<int>() << "&#178;</text>\n";
+            s << "<text x='" << x + 4 << "' y='" << y - 6 << "' fill='" << colours[level % 4] << "'>" << c["n"].get<int>() << "&#178;</text>\n";
         }
-        const double x = X(c["seconds"].get<double>()), y = Y(std::log10(std::max(1e-300, c["objective"].get<double>())));
         pts += std::to_string(x) + "," + std::to_string(y) + " ";
         s << "<circle cx='" << x << "' cy='" << y << "' r='2.5' fill='" << colours[level % 4] << "'/>";
     }
@@ -198,11 +252,20 @@ std::string svgConvergence(const nlohmann::json& conv)
     return s.str();
 }
 
-std::string fmt(double v, const char* f = "%.4g")
+
+// A perspective preview, as a viewer or a fly-by first shows the volume: inclination 65, azimuth 20, 45 degrees
+// vertical fov, 3:2, at 1.7 x the bounds' half-diagonal (the disk fills the frame's width).
+ImageRGB perspectivePreview(const GalaxyVolume& vol)
 {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, f, v);
-    return buf;
+    const Bounds b = activeWorldBounds(vol);
+    CameraSpec c;
+    c.type = CameraType::Perspective;
+    c.width = 384;
+    c.height = 256;
+    c.inclination_deg = 65.0;
+    c.azimuth_deg = 20.0;
+    c.distance = 1.7 * 0.5 * b.size().length();
+    return RayMarcher(vol).render(Camera(c, b));
 }
 
 void writeText(const fs::path& p, const std::string& text)
@@ -269,6 +332,12 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
         d60.exposure_stops = autoExposureStops(r.render_60) + display.exposure_stops;
         check();
         writeDisplayPng((tmp / "render_60.png").string(), r.render_60, d60);
+        check();
+        const ImageRGB persp = perspectivePreview(r.volume);
+        writeExr((tmp / "perspective.exr").string(), persp, false, attrs);
+        DisplayOptions dpersp = display;
+        dpersp.exposure_stops = autoExposureStops(persp) + display.exposure_stops;
+        writeDisplayPng((tmp / "perspective.png").string(), persp, dpersp);
         // The oblique checks share the 60 degree view's exposure, so that they compare.
         if (r.render_80.width > 0) writeDisplayPng((tmp / "render_80.png").string(), r.render_80, d60);
         if (r.render_edge_on.width > 0) writeDisplayPng((tmp / "render_edge_on.png").string(), r.render_edge_on, d60);
@@ -310,7 +379,12 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
              "figure{display:inline-block;margin:0 12px 12px 0;vertical-align:top}figure img{width:250px;image-rendering:pixelated;border:1px solid #ccc}"
              "figcaption{font-size:13px;max-width:250px}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left}</style>\n"
           << "</head><body>\n<h1>Reconstruction of " << j["inputs"]["visible"].get<std::string>() << "</h1>\n"
-          << "<p>galaxyvdb recon, " << j["date"].get<std::string>() << ". In the manner of the paper's Figs. 6 and 8.</p>\n";
+          << "<p>galaxyvdb recon, " << j["date"].get<std::string>() << ". In the manner of the paper's Figs. 6 and 8.</p>\n"
+          << "<p><b>Reading the numbers.</b> PSNR (peak signal-to-noise ratio, in dB) compares a render with its "
+             "target: 20 log<sub>10</sub>(the target's peak / the RMS difference), per channel; higher is closer. Above 40 dB the two are "
+             "indistinguishable, 30&ndash;40 dB hard to tell apart by eye, 20&ndash;30 dB visibly different in "
+             "places, below 20 dB clearly different. The face-on fit is what the optimiser minimised; the observed "
+             "view is the honest check of the 3D model.</p>\n";
         if (r.visible_input.width > 0)
             h << "<figure><img src='geometry.png'><figcaption>the photograph with the measured geometry: centre and major axis "
                  "(cyan), the isophote ellipses it was fitted from (magenta), the disk at the map radius (yellow), other galaxies "
@@ -322,7 +396,7 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
         h << "<figure><img src='difference.png'><figcaption>(c) difference (b) &minus; (a): red brighter, blue darker; full scale &plusmn;"
           << fmt(resScale) << " (99th percentile)</figcaption></figure>\n";
         h << "<figure><img src='dust.png'><figcaption>(d) dust map D (face-on V optical depth), 0 to " << fmt(dustScale)
-          << "</figcaption></figure>\n";
+          << " (the 99.5th percentile of D; the few texels above it are drawn at full colour)</figcaption></figure>\n";
         h << "<figure><img src='render_initial.png'><figcaption>initial guess (" << j["bands"]["initial_dust"].get<std::string>()
           << ")</figcaption></figure>\n";
         if (r.observed.width > 0) {
@@ -335,21 +409,25 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
               << " dB in G)</figcaption></figure>\n";
         }
         h << "<h2>Angles the photograph never saw</h2>\n";
-        h << "<figure><img src='render_60.png'><figcaption>the volume at 60&deg; inclination (ortho)</figcaption></figure>\n";
+        h << "<figure><img src='render_60.png'><figcaption>an oblique view: the volume at 60&deg; inclination (ortho)</figcaption></figure>\n";
         if (r.render_80.width > 0)
             h << "<figure><img src='render_80.png'><figcaption>at 80&deg;, same exposure</figcaption></figure>\n";
         if (r.render_edge_on.width > 0)
             h << "<figure><img src='render_edge_on.png'><figcaption>edge-on (90&deg;), same exposure</figcaption></figure>\n";
+        h << "<figure><img src='perspective.png' style='width:375px'><figcaption style='max-width:375px'>a perspective preview "
+             "(inclination 65&deg;, azimuth 20&deg;, 45&deg; field of view), as a fly-by or the viewer would show it</figcaption></figure>\n";
         if (!dp["notes"].empty()) {
             h << "<p><b>Geometry notes:</b></p><ul>\n";
             for (const auto& note : dp["notes"]) h << "<li>" << note.get<std::string>() << "</li>\n";
             h << "</ul>\n";
         }
-        h << "<h2>Convergence</h2>\n" << svgConvergence(fit["convergence"]);
+        h << "<h2>Convergence</h2>\n<p>The fit's objective (the squared difference to the target plus penalties) per "
+             "texel of each level, over the fit's time; the fit runs coarse to fine, each level (colour, labelled with its "
+             "size) starting from the one before.</p>\n" << svgConvergence(fit["convergence"]);
         h << "<h2>Numbers</h2>\n<table>\n";
         const auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << v << "</td></tr>\n"; };
         row("PSNR face-on fit (R, G, B)", num(fit["psnr_db"][0], "%.2f") + ", " + num(fit["psnr_db"][1], "%.2f") + ", " +
-                                  num(fit["psnr_db"][2], "%.2f") + " dB");
+                                  num(fit["psnr_db"][2], "%.2f") + " dB (higher is closer; above 40: indistinguishable)");
         row("PSNR observed view (R, G, B)", num(fit["observed_psnr_db"][0], "%.2f") + ", " + num(fit["observed_psnr_db"][1], "%.2f") +
                                                 ", " + num(fit["observed_psnr_db"][2], "%.2f") +
                                                 " dB (30 dB and more: hard to tell apart by eye; below 20: visibly different)");
@@ -385,7 +463,7 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
         row("galaxy.vdb size", fmt(j["vdb_file_bytes"].get<double>() / 1e6, "%.2f") + " MB");
         row("wall time (s)", fmt(j["wall_seconds"]["total"].get<double>(), "%.2f"));
         h << "</table>\n<p>Files: <a href='galaxy.vdb'>galaxy.vdb</a>, <a href='fit.json'>fit.json</a>, EXR maps (deprojected, "
-             "render_initial, render_final, residual, render_60, dust_map, star_map, observed).</p>\n</body></html>\n";
+             "render_initial, render_final, residual, render_60, perspective, dust_map, star_map, observed).</p>\n</body></html>\n";
         check();
         writeText(tmp / "report.html", h.str());
     } // on an exception `out` removes the temporary folder
