@@ -15,7 +15,7 @@ unset OCIO
 cmake --install "$build" --prefix "$dir/prefix" >install.log 2>&1 && ok || { bad "cmake --install: $(cat install.log)"; exit 1; }
 mv prefix moved # the install, moved: it must not depend on where it was installed
 for f in bin/galaxyvdb share/galaxyvdb/ocio/config.ocio share/galaxyvdb/ocio/luts/filmic.spi1d \
-         share/galaxyvdb/shaders/model.glsl.h share/galaxyvdb/blender/galaxyvdb_camera_path.py; do
+         share/galaxyvdb/shaders/model.glsl.h share/galaxyvdb/blender/galaxyvdb_render.py share/galaxyvdb/blender/galaxyvdb/__init__.py; do
   [ -s "moved/$f" ] && ok || bad "installed $f missing"
 done
 bin=$dir/moved/bin/galaxyvdb
