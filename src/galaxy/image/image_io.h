@@ -1,6 +1,7 @@
 #pragma once
 // Linear RGB images and their files: scene-linear EXR through OpenImageIO, display-referred PNG/TIFF
-// through OpenColorIO (the project's config in pipeline/ocio/, or $OCIO). No hard-coded gamma.
+// through OpenColorIO (the project's config, pipeline/ocio/ installed beside the binary as
+// <bin>/../share/galaxyvdb/ocio/, or $OCIO). No hard-coded gamma.
 //
 //   galaxy::DisplayOptions d;  d.display = "Display P3"; d.view = "Filmic"; d.look = "High Contrast";
 //   galaxy::writeDisplayImage("out/frame_00001.png", galaxy::readExr("frame_00001.exr"), d, 16);
@@ -45,14 +46,16 @@ double exrFramesPerSecond(const std::string& path);
 ImageRGB readExr(const std::string& path, ImageAttributes* attrs = nullptr);
 
 struct DisplayOptions {
-    std::string config;              ///< OCIO config file; empty: $OCIO, else the project's config
+    std::string config;              ///< OCIO config file; empty: defaultOcioConfigPath()
     std::string display = "sRGB";
     std::string view = "Standard";
     std::string look{};              ///< an OCIO look applied in scene-linear before the view; empty: none
     double exposure_stops = 0.0;     ///< applied in scene-linear before the display transform
 };
 
-/// The OCIO config that DisplayOptions{} resolves to.
+/// The OCIO config that DisplayOptions{} resolves to: $OCIO, else the project's beside the binary
+/// (galaxy/core/data_dir.h: <bin>/../share/galaxyvdb/ocio/config.ocio). Throws IoError, naming where it
+/// looked, when that is missing.
 std::string defaultOcioConfigPath();
 
 /// Checks before any work starts that `path` is an OpenEXR file that readExr reads (its header only).

@@ -53,7 +53,7 @@ void addRenderCommand(CLI::App& app, Runner& run)
     c->add_option("--exposure", o->exposure, "PNG exposure in stops (default: automatic)");
     c->add_option("--display", o->display, "OCIO display for the PNG")->capture_default_str();
     c->add_option("--view", o->view, "OCIO view for the PNG")->capture_default_str();
-    c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's pipeline/ocio/config.ocio)");
+    c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's config beside the binary, <bin>/../share/galaxyvdb/ocio/config.ocio)");
     c->add_option("--threads", o->threads, "Threads (0 = all cores)")->capture_default_str();
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o] { run = [o] {
