@@ -48,5 +48,3 @@ foreach(f ${GALAXYVDB_DATA_FILES} ${_luts} ${_blender} ${_shaders})
   install(FILES ${PROJECT_SOURCE_DIR}/${f} DESTINATION share/galaxyvdb/${dest_dir})
 endforeach()
 install(TARGETS galaxyvdb RUNTIME DESTINATION bin)
-# The Blender add-on folder that `galaxyvdb blender render` runs (found beside the binary first: <bin>/../share/galaxyvdb/blender).
-target_compile_definitions(galaxyvdb PRIVATE GALAXYVDB_BLENDER_DIR="${PROJECT_SOURCE_DIR}/blender")

@@ -119,12 +119,15 @@ class Cameras(unittest.TestCase):
             run("blender", "render", cls.vdb, "-o", out, "--camera", cam, "--path", "orbit", "--frames", "5", "--job-only", "--force", *size)
             with open(os.path.join(out, "job.json")) as f:
                 cls.records[cam] = json.load(f)["frames"]
-        run("flyby", cls.vdb, "-o", os.path.join(SCRATCH, "path_orbit"), "--path", "orbit", "--path-only", "--force")
+            # flyby's own resolved path for the same camera (a domemaster's preset is aimed at the dome's
+            # sweet spot): blender render must follow the same path.
+            run("flyby", cls.vdb, "-o", os.path.join(SCRATCH, "path_" + cam), "--camera", cam, "--path", "orbit",
+                "--path-only", "--force", *size)
 
     def test_path_poses_give_the_cpp_frames(self):
         from galaxyvdb import camera_path
-        path = camera_path.load(os.path.join(SCRATCH, "path_orbit", "path.json"))
         for cam, dome in (("perspective", None), ("fisheye", 15.0)):
+            path = camera_path.load(os.path.join(SCRATCH, "path_" + cam, "path.json"))
             for fr in self.records[cam]:
                 k = fr["frame"]
                 pose = camera_path.evaluate(path, camera_path.frame_time(path, k, 5))

@@ -46,7 +46,8 @@ for no, line in enumerate(text.splitlines(), 1):
             commands.append((no, block, cmd.strip(), comment.strip()))
     elif lang is None:
         for m in re.finditer(r"`(galaxyvdb ([a-z-]+) ([^`-][^`]*))`", line):
-            if "<" not in m.group(3) and "[" not in m.group(3) and " -" in m.group(3):
+            # Placeholders (<X>, [OPTIONS], "...", a $VARIABLE of a job script) are prose, not commands.
+            if not any(t in m.group(3) for t in ("<", "[", "...", "$")) and " -" in m.group(3):
                 commands.append((no, -no, m.group(1), ""))
 
 # ---- small sizes ----

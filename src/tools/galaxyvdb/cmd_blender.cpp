@@ -14,6 +14,7 @@
 
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/atomic_dir.h"
+#include "galaxy/core/data_dir.h"
 #include "galaxy/core/error.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/path/camera_path.h"
@@ -39,6 +40,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -53,6 +55,7 @@ struct BlenderJob {
     CameraOptions cam;
     int frames = 0, start = 1, end = -1, samples = 64, bounces = -1, threads = 0, seed = 0;
     double fps = 0.0, tilt = 15.0, starEmission = 1.0;
+    double subjectElevation = std::numeric_limits<double>::quiet_NaN(); ///< NaN: flyby's default
     galaxy::PresetOptions preset;
     bool half = false, quiet = false, force = false, jobOnly = false;
 };
@@ -81,20 +84,16 @@ std::string findBlender(const std::string& given)
                              "$GALAXYVDB_BLENDER to its executable");
 }
 
-/// The add-on folder: $GALAXYVDB_ADDON_DIR, else <prefix>/share/galaxyvdb/blender beside the
-/// installed binary, else the source tree's blender/.
+/// The add-on folder: $GALAXYVDB_ADDON_DIR, else <bin>/../share/galaxyvdb/blender (galaxy/core/data_dir.h:
+/// an install, or the build tree's copy).
 std::string findAddon()
 {
-    std::vector<fs::path> candidates;
-    if (const char* env = std::getenv("GALAXYVDB_ADDON_DIR"); env && *env) candidates.emplace_back(env);
+    const char* env = std::getenv("GALAXYVDB_ADDON_DIR");
+    const fs::path dir = env && *env ? fs::path(env) : fs::path(galaxy::dataDir()) / "blender";
     std::error_code ec;
-    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-    if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "galaxyvdb" / "blender");
-    candidates.emplace_back(GALAXYVDB_BLENDER_DIR);
-    for (const auto& c : candidates)
-        if (fs::is_regular_file(c / "galaxyvdb_render.py", ec) && fs::is_directory(c / "galaxyvdb", ec)) return c.string();
-    throw galaxy::InputError("the galaxyvdb Blender add-on (galaxyvdb_render.py and galaxyvdb/) was not found; set "
-                             "$GALAXYVDB_ADDON_DIR to the project's blender/ folder");
+    if (fs::is_regular_file(dir / "galaxyvdb_render.py", ec) && fs::is_directory(dir / "galaxyvdb", ec)) return dir.string();
+    throw galaxy::InputError("the galaxyvdb Blender add-on (galaxyvdb_render.py and galaxyvdb/) is not in " + dir.string() +
+                             "; reinstall (cmake --install) or set $GALAXYVDB_ADDON_DIR to the project's blender/ folder");
 }
 
 nlohmann::json vec(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
@@ -180,11 +179,17 @@ std::vector<std::pair<int, galaxy::Camera>> planFrames(BlenderJob& o, const gala
     if (!galaxy::isPresetName(o.path) && !fs::exists(o.path))
         throw galaxy::InputError("--path " + o.path + ": neither a preset nor an existing camera path file");
     o.preset.inclination_deg = o.cam.spec.inclination_deg != 0.0 ? o.cam.spec.inclination_deg : o.preset.inclination_deg;
-    const galaxy::CameraPath path = galaxy::isPresetName(o.path) ? galaxy::makePresetPath(o.path, bounds, o.preset)
-                                                                 : galaxy::loadCameraPath(o.path);
+    // The path, frame count and clock exactly as `galaxyvdb flyby` makes them (aim, fps default 24).
+    const bool preset = galaxy::isPresetName(o.path);
+    const double elevation = !std::isnan(o.subjectElevation) ? o.subjectElevation : galaxy::defaultSubjectElevation(preset, fisheye);
+    const galaxy::CameraPath path = galaxy::aimSubject(
+        preset ? galaxy::makePresetPath(o.path, bounds, o.preset) : galaxy::loadCameraPath(o.path), elevation);
     if (o.fps < 0.0 || !std::isfinite(o.fps)) throw galaxy::InputError("--fps must be positive");
-    total = o.frames > 0 ? o.frames : (o.fps > 0.0 ? galaxy::flybyFrameCount(path, o.fps) : 0);
-    if (total < 1) throw galaxy::InputError("give --frames N (>= 1) or --fps F with --path");
+    if (o.frames < 0) throw galaxy::InputError("--frames must be at least 1");
+    const double clockFps = o.frames > 0 && o.fps == 0.0 ? 0.0 : (o.fps > 0.0 ? o.fps : galaxy::kDefaultFps);
+    o.fps = clockFps;
+    total = o.frames > 0 ? o.frames : galaxy::flybyFrameCount(path, clockFps);
+    if (total < 1) throw galaxy::InputError("the path is shorter than one frame at " + std::to_string(clockFps) + " fps; give --frames N");
     const int last = o.end < 0 ? total : o.end;
     if (o.start < 1 || last > total || o.start > last)
         throw galaxy::InputError("frame range " + std::to_string(o.start) + ".." + std::to_string(last) + " is not within 1.." +
@@ -273,7 +278,8 @@ int runBlenderRender(BlenderJob o)
         galaxy::writeExr((fs::path(o.out) / galaxy::flybyFrameName(k)).string(), img, o.half,
                          {{"camera", cam.describe()}, {"renderer", renderer.str()}, {"source", o.in},
                           {"frame", std::to_string(k)}, {"frames", std::to_string(total)},
-                          {"command_line", commandLine()}, {"units", "linear, scene-referred (lin_rec709)"}});
+                          {"command_line", commandLine()}, {"units", "linear, scene-referred (lin_rec709)"}},
+                         /*dateTime=*/true, o.path.empty() ? 0.0 : (o.fps > 0.0 ? o.fps : galaxy::kDefaultFps));
     }
     if (!o.quiet) {
         std::fprintf(stderr, "blender: %zu frame(s) in %.1f s -> %s\n", frames.size(),
@@ -295,11 +301,13 @@ void addBlenderCommand(CLI::App& app, Runner& run)
     addCameraOptions(c, o->cam);
     c->add_option("--material", o->material, "match (galaxyvdb's model, bounces 0) | physical (path-traced scattering)")->capture_default_str();
     c->add_option("--path", o->path, "A camera path: a preset (orbit, approach, flythrough, dome-tour) or a JSON file");
-    c->add_option("--frames", o->frames, "Frames along --path (or --fps)");
-    c->add_option("--fps", o->fps, "Frames per second on the path's clock");
+    c->add_option("--frames", o->frames, "Frames along --path (default: the path's duration x fps); alone, spread evenly over the path");
+    c->add_option("--fps", o->fps, "Frames per second on the path's clock (default 24), as flyby");
     c->add_option("--start", o->start, "First frame to render (1-based)")->capture_default_str();
     c->add_option("--end", o->end, "Last frame to render (default: the last)");
     c->add_option("--tilt", o->tilt, "Domemaster tilt in degrees (fisheye with --path)")->capture_default_str();
+    c->add_option("--subject-elevation", o->subjectElevation,
+                  "Aim the path's look-at point DEG above the view direction, as flyby (default: presets on a domemaster 40, else 0)");
     c->add_option("--duration", o->preset.duration_s, "Presets: the path's duration in seconds");
     c->add_option("--samples", o->samples, "Cycles samples per pixel")->capture_default_str();
     c->add_option("--bounces", o->bounces, "Cycles volume bounces (default: 0 for match, 8 for physical)");
