@@ -13,6 +13,8 @@
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <cmath>
 #include <cstdio>
@@ -153,18 +155,18 @@ TEST(Recon, ShapeKeepsTheFaceOnColumnIntegrals)
 TEST(Recon, SyntheticRoundTripRecoversGeometryAndImage)
 {
     const ReconResult& r = syntheticRecon();
-    const auto& g = r.report["deprojection"];
-    const auto& f = r.report["fit"];
+    const auto& g = r.report.deprojection;
+    const auto& f = r.report.fit;
     std::printf("synthetic: inclination %.2f (true %.1f), PA %.2f (true %.1f), PSNR %.2f %.2f %.2f dB, %.2f s\n",
-                g["inclination_deg"].get<double>(), observation().inclination, g["position_angle_deg"].get<double>(),
-                observation().pa, f["psnr_db"][0].get<double>(), f["psnr_db"][1].get<double>(), f["psnr_db"][2].get<double>(),
-                r.report["wall_seconds"]["total"].get<double>());
-    EXPECT_NEAR(g["inclination_deg"].get<double>(), observation().inclination, 2.0);
-    EXPECT_NEAR(g["position_angle_deg"].get<double>(), observation().pa, 3.0);
-    for (int c = 0; c < 3; ++c) EXPECT_GE(f["psnr_db"][c].get<double>(), 40.0) << "channel " << c;
+                g.inclination_deg, observation().inclination, g.position_angle_deg,
+                observation().pa, f.psnr_db[0], f.psnr_db[1], f.psnr_db[2],
+                r.report.total_seconds);
+    EXPECT_NEAR(g.inclination_deg, observation().inclination, 2.0);
+    EXPECT_NEAR(g.position_angle_deg, observation().pa, 3.0);
+    for (int c = 0; c < 3; ++c) EXPECT_GE(f.psnr_db[c], 40.0) << "channel " << c;
     // The reported PSNR is the reference renderer's, recomputed here from the images.
     const glm::dvec3 p = psnr(r.render_final, r.deprojected);
-    EXPECT_NEAR(p.x, f["psnr_db"][0].get<double>(), 1e-9);
+    EXPECT_NEAR(p.x, f.psnr_db[0], 1e-9);
 }
 
 namespace {
@@ -210,6 +212,60 @@ TEST(Recon, SameInputsAndSeedGiveAnIdenticalVolume)
     EXPECT_FALSE(sameGrid(*a.volume.density, *c.volume.density));
 }
 
+TEST(Recon, AThreadCountOfItsOwnLeavesTheCallersSettingAlone)
+{
+    // threads = 1 runs the stages in an arena of one thread: inside the call the arena has one slot while the
+    // process-wide limit stays the caller's (a tbb::global_control would have set it to 1 for every thread), and
+    // after it both are as before.
+    const int arenaBefore = tbb::this_task_arena::max_concurrency();
+    const size_t limitBefore = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
+    ReconOptions o = syntheticOptions();
+    o.map_res = 16;
+    o.threads = 1;
+    int insideArena = -1;
+    size_t insideLimit = 0;
+    const ReconResult r = reconstruct(o, [&](const ReconProgress&) {
+        insideArena = tbb::this_task_arena::max_concurrency();
+        insideLimit = tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
+    });
+    EXPECT_EQ(insideArena, 1);
+    EXPECT_EQ(insideLimit, limitBefore);
+    EXPECT_EQ(tbb::this_task_arena::max_concurrency(), arenaBefore);
+    EXPECT_EQ(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism), limitBefore);
+    EXPECT_EQ(r.report.threads, 1);
+}
+
+TEST(Recon, TheReportReadsBackFromItsJson)
+{
+    // fit.json's text through the typed reader and back: the same text, field for field.
+    const ReconReport& rep = syntheticRecon().report;
+    const std::string text = toJson(rep).dump(2);
+    const ReconReport back = reconReportFromJson(nlohmann::json::parse(text));
+    EXPECT_EQ(toJson(back).dump(2), text);
+    EXPECT_EQ(back.fit.psnr_db, rep.fit.psnr_db);
+    EXPECT_EQ(back.deprojection.ellipses.size(), rep.deprojection.ellipses.size());
+    ASSERT_FALSE(back.fit.convergence.empty());
+    EXPECT_EQ(back.fit.convergence.back().evaluations, rep.fit.convergence.back().evaluations);
+    EXPECT_EQ(back.total_seconds, rep.total_seconds);
+    EXPECT_EQ(back.stage_seconds, rep.stage_seconds);
+    EXPECT_EQ(nlohmann::json::parse(text)["galaxyvdb"], "recon"); // what an output folder is recognised by
+
+    // A channel that was not fitted is null in the file and NaN read back; a missing key keeps its default.
+    ReconReport mono;
+    mono.fit.psnr_db = {ReconReport::none, 31.5, ReconReport::none};
+    const nlohmann::json j = nlohmann::json::parse(toJson(mono).dump());
+    EXPECT_TRUE(j["fit"]["psnr_db"][0].is_null());
+    EXPECT_EQ(j["fit"]["psnr_db"][1], 31.5);
+    EXPECT_FALSE(j.contains("vdb_file_bytes"));
+    const ReconReport m = reconReportFromJson(j);
+    EXPECT_TRUE(std::isnan(m.fit.psnr_db[0]) && std::isnan(m.fit.psnr_db[2]));
+    EXPECT_EQ(m.fit.psnr_db[1], 31.5);
+    const ReconReport partial = reconReportFromJson(nlohmann::json::parse(R"({"fit": {"map_res": 64}})"));
+    EXPECT_EQ(partial.fit.map_res, 64);
+    EXPECT_EQ(partial.active_voxels.density, -1);
+    EXPECT_EQ(partial.vdb_file_bytes, -1);
+}
+
 TEST(Recon, BlanksNegativeSkyAndSaturationAreHandled)
 {
     // The synthetic observation with NaN blanks (scattered pixels and a block), a negative sky offset and
@@ -229,12 +285,12 @@ TEST(Recon, BlanksNegativeSkyAndSaturationAreHandled)
     ReconOptions o = syntheticOptions();
     o.visible = path;
     const ReconResult r = reconstruct(o);
-    const auto& g = r.report["deprojection"];
-    EXPECT_NEAR(g["inclination_deg"].get<double>(), observation().inclination, 4.0);
-    EXPECT_NEAR(g["position_angle_deg"].get<double>(), observation().pa, 5.0);
+    const auto& g = r.report.deprojection;
+    EXPECT_NEAR(g.inclination_deg, observation().inclination, 4.0);
+    EXPECT_NEAR(g.position_angle_deg, observation().pa, 5.0);
     for (float v : r.render_final.rgb) ASSERT_TRUE(std::isfinite(v));
     for (float v : r.D) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f);
-    for (int c = 0; c < 3; ++c) EXPECT_GT(r.report["fit"]["psnr_db"][c].get<double>(), 30.0);
+    for (int c = 0; c < 3; ++c) EXPECT_GT(r.report.fit.psnr_db[c], 30.0);
 }
 
 TEST(Recon, BadInputIsAClearError)
@@ -288,13 +344,13 @@ TEST(Recon, DustBandGivesABetterStartThanTheColourExcess)
     o.dust = {observation().dust};
     const ReconResult r = reconstruct(o);
     const ReconResult& ce = syntheticRecon();
-    EXPECT_NE(r.report["bands"]["initial_dust"].get<std::string>().find("dust bands"), std::string::npos);
-    EXPECT_NE(ce.report["bands"]["initial_dust"].get<std::string>().find("colour excess"), std::string::npos);
+    EXPECT_NE(r.report.bands.initial_dust.find("dust bands"), std::string::npos);
+    EXPECT_NE(ce.report.bands.initial_dust.find("colour excess"), std::string::npos);
     const glm::dvec3 pd = psnr(r.render_initial, r.deprojected), pc = psnr(ce.render_initial, ce.deprojected);
     std::printf("initial PSNR (G): dust band %.2f dB, colour excess %.2f dB; final %.2f dB\n", pd.y, pc.y,
-                r.report["fit"]["psnr_db"][1].get<double>());
+                r.report.fit.psnr_db[1]);
     EXPECT_GT(pd.y, pc.y);
-    for (int c = 0; c < 3; ++c) EXPECT_GE(r.report["fit"]["psnr_db"][c].get<double>(), 40.0);
+    for (int c = 0; c < 3; ++c) EXPECT_GE(r.report.fit.psnr_db[c], 40.0);
 }
 
 TEST(Recon, SingleBandVisibleFitsOneChannelWithAGreyStarColour)
@@ -317,7 +373,7 @@ TEST(Recon, SingleBandVisibleFitsOneChannelWithAGreyStarColour)
     const glm::vec3 s = r.volume.model.star_color;
     EXPECT_EQ(s.x, s.y);
     EXPECT_EQ(s.z, s.y);
-    EXPECT_GE(r.report["fit"]["psnr_db"][1].get<double>(), 35.0);
+    EXPECT_GE(r.report.fit.psnr_db[1], 35.0);
 }
 
 TEST(Recon, IsophoteMomentsHoldThePositionAngleOfALowInclinationDisk)
@@ -420,23 +476,23 @@ double gainPsnrG(const ImageRGB& a, const ImageRGB& ref)
 TEST(Recon3d, DistanceAndPixelScaleGiveRealKpc)
 {
     const ReconResult& r = scaledRecon();
-    const auto& s = r.report["scale"];
-    EXPECT_EQ(s["method"].get<std::string>(), "distance");
+    const auto& s = r.report.scale;
+    EXPECT_EQ(s.method, "distance");
     EXPECT_NEAR(r.kpc_per_px, observationKpcPerPx(), 1e-9 * observationKpcPerPx());
     // The measured disk scale length is the synthetic disk's 3.5 kpc (stars band: its exponential, tapered at the edge).
     std::printf("scale: %.4f kpc/px, h_R %.2f kpc (truth 3.5), map half-width %.2f kpc\n", r.kpc_per_px,
-                s["disk_scale_length_kpc"].get<double>(), s["map_radius_kpc"].get<double>());
-    EXPECT_NEAR(s["disk_scale_length_kpc"].get<double>(), 3.5, 0.7);
+                s.disk_scale_length_kpc, s.map_radius_kpc);
+    EXPECT_NEAR(s.disk_scale_length_kpc, 3.5, 0.7);
     EXPECT_NE(r.volume.provenance.at("length_unit_note").find("distance"), std::string::npos);
 }
 
 TEST(Recon3d, WithoutADistanceTheScaleLengthIsAssumed)
 {
     const ReconResult& r = syntheticRecon();
-    const auto& s = r.report["scale"];
-    EXPECT_EQ(s["method"].get<std::string>(), "scale length");
-    EXPECT_NEAR(s["disk_scale_length_kpc"].get<double>(), 3.0, 1e-9);
-    EXPECT_NEAR(s["kpc_per_px"].get<double>() * s["disk_scale_length_px"].get<double>(), 3.0, 1e-9);
+    const auto& s = r.report.scale;
+    EXPECT_EQ(s.method, "scale length");
+    EXPECT_NEAR(s.disk_scale_length_kpc, 3.0, 1e-9);
+    EXPECT_NEAR(s.kpc_per_px * s.disk_scale_length_px, 3.0, 1e-9);
     EXPECT_NE(r.volume.provenance.at("length_unit_note").find("assumed"), std::string::npos);
 }
 
@@ -484,7 +540,7 @@ TEST(Recon3d, FitsWcsGivesThePixelScale)
     o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
     const ReconResult r = reconstruct(o);
     EXPECT_NEAR(r.kpc_per_px, observationKpcPerPx(), 1e-9 * observationKpcPerPx());
-    EXPECT_NE(r.report["scale"]["pixel_scale_source"].get<std::string>().find("WCS"), std::string::npos);
+    EXPECT_NE(r.report.scale.pixel_scale_source.find("WCS"), std::string::npos);
 }
 
 TEST(Recon3d, ThicknessFollowsTheDiskWithin20Percent)
@@ -523,9 +579,9 @@ TEST(Recon3d, ThicknessFollowsTheDiskWithin20Percent)
     const ReconResult r = reconstruct(o);
     const double want = lightThicknessRatio(truth), got = lightThicknessRatio(r.volume);
     std::printf("thickness z_rms / r_rms: truth %.4f, reconstruction %.4f (h_R measured %.2f kpc)\n", want, got,
-                r.report["scale"]["disk_scale_length_kpc"].get<double>());
+                r.report.scale.disk_scale_length_kpc);
     EXPECT_NEAR(got, want, 0.2 * want);
-    EXPECT_NEAR(r.report["scale"]["disk_scale_length_kpc"].get<double>(), hR, 0.15 * hR);
+    EXPECT_NEAR(r.report.scale.disk_scale_length_kpc, hR, 0.15 * hR);
 }
 
 TEST(Recon3d, ObliqueViewsMatchTheTruth)
@@ -544,11 +600,11 @@ TEST(Recon3d, ObservedViewReproducesTheInput)
     const ReconResult& r = syntheticRecon();
     EXPECT_EQ(r.observed.width, r.visible_input.width);
     EXPECT_EQ(r.observed.height, r.visible_input.height);
-    const auto& po = r.report["fit"]["observed_psnr_db"];
-    std::printf("observed view PSNR %.2f %.2f %.2f dB\n", po[0].get<double>(), po[1].get<double>(), po[2].get<double>());
-    for (int c = 0; c < 3; ++c) EXPECT_GT(po[c].get<double>(), 30.0);
+    const auto& po = r.report.fit.observed_psnr_db;
+    std::printf("observed view PSNR %.2f %.2f %.2f dB\n", po[0], po[1], po[2]);
+    for (int c = 0; c < 3; ++c) EXPECT_GT(po[c], 30.0);
     // The reported number is the observed render's against its target.
-    EXPECT_NEAR(psnr(r.observed, r.observed_target).y, po[1].get<double>(), 1e-9);
+    EXPECT_NEAR(psnr(r.observed, r.observed_target).y, po[1], 1e-9);
 }
 
 TEST(Recon3d, NoActiveColumnOutsideTheGalaxy)
@@ -571,7 +627,7 @@ TEST(Recon3d, NoActiveColumnOutsideTheGalaxy)
     o.quality = Quality::Draft;
     o.table = {.entries = 41, .photons = 20000};
     const ReconResult r = reconstruct(o);
-    const double R = r.report["scale"]["map_radius_kpc"].get<double>(), l = r.volume.voxelSize();
+    const double R = r.report.scale.map_radius_kpc, l = r.volume.voxelSize();
     // The companion's centre on the disk plane (observed.h's frame, inverted).
     const Geometry& g = r.visible.deprojection.geometry;
     const double pa = g.pa_deg * M_PI / 180.0, ci = std::cos(g.inclination_deg * M_PI / 180.0);
@@ -586,7 +642,7 @@ TEST(Recon3d, NoActiveColumnOutsideTheGalaxy)
             onCompanion += std::hypot(p.x() - comp.x, p.y() - comp.y) < 2.0 * 6.0 * r.kpc_per_px;
         }
     std::printf("map radius %.2f kpc, companion at (%.2f, %.2f) kpc: %zu voxels beyond, %zu on it\n", R, comp.x, comp.y, beyond, onCompanion);
-    EXPECT_GE(r.report["deprojection"]["companions_masked"].get<int>(), 1);
+    EXPECT_GE(r.report.deprojection.companions_masked, 1);
     EXPECT_EQ(beyond, 0u);
     EXPECT_EQ(onCompanion, 0u);
 }
@@ -627,8 +683,8 @@ TEST(Recon3d, StarColourMapRecoversATwoColourGalaxy)
     ASSERT_GT(no, 0u);
     const double got = (outer / no) / (inner / ni), want = (1.4 / 0.8) / (0.6 / 1.3);
     std::printf("two-colour galaxy: B/R contrast outer/inner %.2f (truth %.2f); face-on PSNR G %.2f dB, one colour %.2f dB\n", got,
-                want, r.report["fit"]["psnr_db"][1].get<double>(),
-                r.report["star_color_map"]["face_on_psnr_db_g_single_colour"].get<double>());
+                want, r.report.fit.psnr_db[1],
+                r.report.star_colour_map.face_on_psnr_db_g_single_colour);
     EXPECT_NEAR(got, want, 0.25 * want);
-    EXPECT_GT(r.report["fit"]["psnr_db"][1].get<double>(), r.report["star_color_map"]["face_on_psnr_db_g_single_colour"].get<double>());
+    EXPECT_GT(r.report.fit.psnr_db[1], r.report.star_colour_map.face_on_psnr_db_g_single_colour);
 }

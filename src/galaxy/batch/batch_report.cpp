@@ -5,6 +5,7 @@
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
 #include "galaxy/path/flyby.h"
+#include "galaxy/recon/recon_report.h"
 
 #include <nlohmann/json.hpp>
 
@@ -136,14 +137,19 @@ void readFitNumbers(const std::string& dir, GalaxyOutcome& g)
     g.psnr_db = std::numeric_limits<double>::quiet_NaN();
     const nlohmann::json j = readJsonFile(dir + "/fit.json");
     if (!j.is_object()) return;
+    ReconReport rep;
+    try {
+        rep = reconReportFromJson(j);
+    } catch (const nlohmann::json::exception&) {
+        return; // not recon's fit.json: the numbers stay unknown
+    }
     double sum = 0;
     int n = 0;
-    if (j.contains("fit") && j["fit"].contains("psnr_db") && j["fit"]["psnr_db"].is_array())
-        for (const auto& v : j["fit"]["psnr_db"])
-            if (v.is_number() && std::isfinite(v.get<double>())) sum += v.get<double>(), ++n;
+    for (const double v : rep.fit.psnr_db)
+        if (std::isfinite(v)) sum += v, ++n;
     if (n) g.psnr_db = sum / n;
-    if (j.contains("active_voxels") && j["active_voxels"].contains("density")) g.active_voxels = j["active_voxels"]["density"].get<std::int64_t>();
-    if (j.contains("vdb_file_bytes")) g.vdb_bytes = j["vdb_file_bytes"].get<std::int64_t>();
+    if (rep.active_voxels.density >= 0) g.active_voxels = rep.active_voxels.density;
+    if (rep.vdb_file_bytes >= 0) g.vdb_bytes = rep.vdb_file_bytes;
 }
 
 void writeSummary(const std::string& dir, const std::vector<GalaxyOutcome>& outcomes)

@@ -50,7 +50,7 @@ std::vector<float> renderColumns(const ShapeColumns& cols, const std::vector<flo
     tbb::parallel_for(size_t(0), nn, [&](size_t t) {
         const ColumnLight cl = columnRadiance(cols.wColumn(t), cols.LColumn(t), cols.nz, D[t], m, tab, t_min);
         for (int ch = 0; ch < 3; ++ch)
-            out[3 * t + ch] = c.star_color[ch] * (cl.A[ch] + float(c.direct_emission) * cl.B[ch]);
+            out[3 * t + ch] = c.star_colour[ch] * (cl.A[ch] + float(c.direct_emission) * cl.B[ch]);
     });
     return out;
 }
@@ -62,7 +62,7 @@ using Clock = std::chrono::steady_clock;
 struct Problem {
     const FitTarget& target;
     const ShapeColumns& cols;
-    const FitSettings& s;
+    const MapFitSettings& s;
     gx::GxModel m;
     gx::GxPTable tab;
     size_t nn = 0;
@@ -74,7 +74,7 @@ struct Problem {
     std::vector<ColumnLight> ab;
     std::atomic<std::int64_t> marches{0};
 
-    Problem(const FitTarget& t, const ShapeColumns& c, const FitSettings& st, const ModelParams& model)
+    Problem(const FitTarget& t, const ShapeColumns& c, const MapFitSettings& st, const ModelParams& model)
         : target(t), cols(c), s(st), m(model.gxModel(c.voxel_kpc)), tab(model.gxTable())
     {
         nn = size_t(c.n) * c.n;
@@ -142,11 +142,90 @@ struct Problem {
     }
 };
 
+// Only texels with star light behind them and data in front are fitted; the others keep D0 (the face-on image does not
+// depend on their D, and a flat line search would wander).
+std::vector<int> fittedTexels(const FitTarget& target, const ShapeColumns& cols)
+{
+    std::vector<int> texel;
+    for (size_t q = 0; q < size_t(cols.n) * cols.n; ++q) {
+        const float* L = cols.LColumn(q);
+        bool light = false, data = false;
+        for (int k = 0; k < cols.nz && !light; ++k) light = L[k] > 0.0f;
+        for (int ch = 0; ch < 3; ++ch) data = data || (std::isfinite(target.rgb[3 * q + ch]) && target.channel_weight[ch] > 0);
+        if (light && data) texel.push_back(int(q));
+    }
+    return texel;
+}
+
+// The map as fit/separable.h sees it: one group per fitted texel, the four colour parameters global. `pb` and
+// `texel` are referenced by the problem's functions and must outlive it.
+SeparableProblem separableProblem(Problem& pb, const std::vector<int>& texel, size_t nn, bool cache)
+{
+    SeparableProblem sp;
+    sp.num_params = int(nn + 4);
+    sp.global_params = {int(nn), int(nn + 1), int(nn + 2), int(nn + 3)};
+    sp.groups.resize(texel.size());
+    std::vector<int> colour(texel.size());
+    for (size_t g = 0; g < texel.size(); ++g) {
+        sp.groups[g] = {texel[g]};
+        colour[g] = int(g);
+    }
+    sp.colours = {colour}; // footprints are single pixels: one colour, all line searches in parallel
+    sp.objective = [&pb, cache](const std::vector<double>& v) { return pb.objective(v, cache); };
+    sp.local_objective = [&pb, &texel](int g, const std::vector<double>& v, const std::vector<double>& xx, ThreadContext*) {
+        const size_t q = size_t(texel[size_t(g)]);
+        return pb.dataCost(q, pb.march(q, v[0]), xx) + pb.dPenalty(q, v[0]);
+    };
+    sp.commit = [&pb, nn](const std::vector<int>& changed, const std::vector<double>& xx) {
+        tbb::parallel_for(size_t(0), changed.size(), [&](size_t k) {
+            const size_t q = size_t(changed[k]);
+            if (q >= nn) return;
+            pb.ab[q] = pb.march(q, xx[q]);
+            pb.Dc[q] = float(xx[q]);
+        });
+    };
+    return sp;
+}
+
+// The colours first, with D held (cheap: cached columns), so that the first sweep starts sensible. Returns the
+// objective evaluations spent.
+std::int64_t fitColoursFirst(Problem& pb, std::vector<double>& x, size_t nn)
+{
+    PowellSettings gs;
+    gs.ftol = 1e-6;
+    gs.max_iterations = 30;
+    gs.steps = {0.05, 0.05, 0.05, 0.05};
+    std::vector<double> xc(x.begin() + nn, x.end());
+    const FitResult g = powellMinimize(
+        [&](const std::vector<double>& c) {
+            std::copy(c.begin(), c.end(), x.begin() + nn);
+            return pb.objective(x, true);
+        },
+        xc, gs);
+    std::copy(g.x.begin(), g.x.end(), x.begin() + nn);
+    return g.evaluations;
+}
+
+SeparableSettings separableSettings(const MapFitSettings& s, const std::vector<double>& steps)
+{
+    SeparableSettings ss;
+    ss.ftol = s.ftol;
+    ss.max_sweeps = s.max_sweeps;
+    ss.steps = steps;
+    ss.line.rel_tol = s.d_tol;
+    ss.line.abs_tol = s.d_tol;
+    ss.global.ftol = 1e-6;
+    ss.global.max_iterations = 20;
+    ss.global.line.rel_tol = 1e-4;
+    ss.threads = s.threads;
+    return ss;
+}
+
 } // namespace
 
-FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std::vector<float>& D0,
-                    const ColourParams& c0, const ModelParams& model, const FitSettings& s, int level,
-                    double t_offset, const std::function<void(const ConvergencePoint&)>& progress)
+MapFitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std::vector<float>& D0,
+                       const ColourParams& c0, const ModelParams& model, const MapFitSettings& s, int level,
+                       double t_offset, const std::function<void(const ConvergencePoint&)>& progress)
 {
     const int n = cols.n;
     const size_t nn = size_t(n) * n;
@@ -158,54 +237,20 @@ FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std
 
     std::vector<double> x(nn + 4);
     for (size_t q = 0; q < nn; ++q) x[q] = D0[q];
-    for (int ch = 0; ch < 3; ++ch) x[nn + ch] = c0.star_color[ch];
+    for (int ch = 0; ch < 3; ++ch) x[nn + ch] = c0.star_colour[ch];
     x[nn + 3] = c0.direct_emission;
 
-    FitOutcome out;
+    MapFitOutcome out;
     std::vector<double> steps(nn + 4, 0.25);
     for (int ch = 0; ch < 4; ++ch) steps[nn + ch] = 0.05;
-
-    SeparableProblem sp;
-    sp.num_params = int(nn + 4);
-    sp.global_params = {int(nn), int(nn + 1), int(nn + 2), int(nn + 3)};
-    // Only texels with star light behind them and data in front are fitted; the others keep D0 (the
-    // face-on image does not depend on their D, and a flat line search would wander).
-    std::vector<int> texel;
-    for (size_t q = 0; q < nn; ++q) {
-        const float* L = cols.LColumn(q);
-        bool light = false, data = false;
-        for (int k = 0; k < cols.nz && !light; ++k) light = L[k] > 0.0f;
-        for (int ch = 0; ch < 3; ++ch) data = data || (std::isfinite(target.rgb[3 * q + ch]) && target.channel_weight[ch] > 0);
-        if (light && data) texel.push_back(int(q));
-    }
-    sp.groups.resize(texel.size());
-    std::vector<int> colour(texel.size());
-    for (size_t g = 0; g < texel.size(); ++g) {
-        sp.groups[g] = {texel[g]};
-        colour[g] = int(g);
-    }
-    sp.colours = {colour}; // footprints are single pixels: one colour, all line searches in parallel
-    const bool cache = !s.dense || s.dense_cache;
-    sp.objective = [&](const std::vector<double>& v) { return pb.objective(v, cache); };
-    sp.local_objective = [&](int g, const std::vector<double>& v, const std::vector<double>& xx, ThreadContext*) {
-        const size_t q = size_t(texel[size_t(g)]);
-        return pb.dataCost(q, pb.march(q, v[0]), xx) + pb.dPenalty(q, v[0]);
-    };
-    sp.commit = [&](const std::vector<int>& changed, const std::vector<double>& xx) {
-        tbb::parallel_for(size_t(0), changed.size(), [&](size_t k) {
-            const size_t q = size_t(changed[k]);
-            if (q >= nn) return;
-            pb.ab[q] = pb.march(q, xx[q]);
-            pb.Dc[q] = float(xx[q]);
-        });
-    };
+    const std::vector<int> texel = fittedTexels(target, cols);
+    const SeparableProblem sp = separableProblem(pb, texel, nn, !s.dense || s.dense_cache);
 
     const auto record = [&](int sweep, double f) {
         ConvergencePoint cp{level, n, sweep, f, pb.marches.load(), seconds()};
         out.convergence.push_back(cp);
         if (progress) progress(cp);
     };
-
     const IterationCallback onIteration = [&](const IterationReport& it) {
         record(it.iteration, it.f);
         return !(s.cancel && s.cancel->load());
@@ -221,32 +266,8 @@ FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std
     out.objective_start = pb.objective(x, true);
     record(0, out.objective_start);
     if (!s.dense) {
-        // The colours first, with D held (cheap: cached columns), so the first sweep starts sensible.
-        PowellSettings gs;
-        gs.ftol = 1e-6;
-        gs.max_iterations = 30;
-        gs.steps = {0.05, 0.05, 0.05, 0.05};
-        std::vector<double> xc(x.begin() + nn, x.end());
-        const FitResult g = powellMinimize(
-            [&](const std::vector<double>& c) {
-                std::copy(c.begin(), c.end(), x.begin() + nn);
-                return pb.objective(x, true);
-            },
-            xc, gs);
-        std::copy(g.x.begin(), g.x.end(), x.begin() + nn);
-        out.objective_evaluations += g.evaluations;
-
-        SeparableSettings ss;
-        ss.ftol = s.ftol;
-        ss.max_sweeps = s.max_sweeps;
-        ss.steps = steps;
-        ss.line.rel_tol = s.d_tol;
-        ss.line.abs_tol = s.d_tol;
-        ss.global.ftol = 1e-6;
-        ss.global.max_iterations = 20;
-        ss.global.line.rel_tol = 1e-4;
-        ss.threads = s.threads;
-        const SeparableResult r = minimizeSeparable(sp, x, ss, onIteration);
+        out.objective_evaluations += fitColoursFirst(pb, x, nn);
+        const SeparableResult r = minimizeSeparable(sp, x, separableSettings(s, steps), onIteration);
         take(r, r.objective_evaluations);
     } else {
         PowellSettings ps;
@@ -259,7 +280,7 @@ FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std
     if (s.cancel && s.cancel->load()) throw Cancelled();
     out.D.resize(nn);
     for (size_t q = 0; q < nn; ++q) out.D[q] = float(std::max(0.0, x[q]));
-    out.colours.star_color = glm::vec3(float(x[nn]), float(x[nn + 1]), float(x[nn + 2]));
+    out.colours.star_colour = glm::vec3(float(x[nn]), float(x[nn + 1]), float(x[nn + 2]));
     out.colours.direct_emission = x[nn + 3];
     out.column_marches = pb.marches.load();
     return out;

@@ -46,7 +46,7 @@ ColumnLight columnRadiance(const float* w, const float* L, int nz, float D, cons
                            const gx::GxPTable& table, float t_min);
 
 struct ColourParams {
-    glm::vec3 star_color{0.9f};
+    glm::vec3 star_colour{0.9f};
     double direct_emission = 0.4;
 };
 
@@ -57,7 +57,7 @@ struct FitTarget {
     glm::vec3 channel_weight{1.0f};  ///< (0, 1, 0) for a single-band (V) image
 };
 
-struct FitSettings {
+struct MapFitSettings {
     bool dense = false;        ///< the paper-faithful dense Powell (one level)
     double ftol = 1e-4;        ///< relative decrease per sweep (iteration) below which a level stops
     int max_sweeps = 15;       ///< per level (dense: Powell iterations)
@@ -77,7 +77,7 @@ struct ConvergencePoint {
     double seconds = 0;             ///< since the fit started
 };
 
-struct FitOutcome {
+struct MapFitOutcome {
     std::vector<float> D;           ///< fitted map (n^2)
     ColourParams colours;
     double objective_start = 0, objective = 0;
@@ -93,8 +93,8 @@ std::vector<float> renderColumns(const ShapeColumns& cols, const std::vector<flo
                                  const ModelParams& model, float t_min);
 
 /// Fits D (starting from D0) and the colours on one level. `progress` gets each sweep.
-FitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std::vector<float>& D0,
-                    const ColourParams& c0, const ModelParams& model, const FitSettings& s, int level,
+MapFitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const std::vector<float>& D0,
+                    const ColourParams& c0, const ModelParams& model, const MapFitSettings& s, int level,
                     double t_offset, const std::function<void(const ConvergencePoint&)>& progress = {});
 
 } // namespace galaxy

@@ -8,7 +8,7 @@
 #include "galaxy/recon/observed.h"
 #include "galaxy/render/raymarch.h"
 
-#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,6 +16,7 @@
 #include <ctime>
 #include <cstdlib>
 #include <limits>
+#include <map>
 #include <memory>
 
 namespace galaxy {
@@ -89,15 +90,11 @@ std::string isoDate()
 }
 
 
-nlohmann::json channels(const glm::dvec3& v, bool mono)
-{
-    return mono ? nlohmann::json{nullptr, v.y, nullptr} : nlohmann::json{v.x, v.y, v.z};
-}
-
-
 } // namespace
 
 namespace {
+
+using namespace recon_detail;
 
 // The run's progress as the fraction of its expected time, stage by stage, so that an ETA of elapsed x (1 - f) / f
 // holds from the first stages on (a linear split of the stages made the early ETA 4x too long: 8%, ETA 89 s, done
@@ -141,18 +138,182 @@ ProgressPlan initialPlan(const ReconOptions& opt, double inputPixels)
     return ProgressPlan(inputPixels, n, levels, opt.depth > 0 ? opt.depth : std::max(2, n / 6));
 }
 
-} // namespace
+// ---- the report (fit.json, recon_report.h) ----
 
-ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress)
+ReconReport::Channels channels(const glm::dvec3& v, bool mono)
+{
+    return mono ? ReconReport::Channels{ReconReport::none, v.y, ReconReport::none} : ReconReport::Channels{v.x, v.y, v.z};
+}
+
+ReconReport::Deprojection deprojectionReport(const ReconOptions& opt, const Preprocessed& vis, const Maps& M)
+{
+    const Geometry& g = vis.deprojection.geometry;
+    const GalaxySegment& seg = vis.segment;
+    const double q0 = opt.preprocess.deproject.q0;
+    const auto inclOf = [&](double q) { return inclinationFromAxisRatio(std::clamp(q, 0.0, 1.0), q0); };
+    const bool ellipseMethod = opt.preprocess.segment_galaxy && opt.preprocess.ellipse_geometry && seg.ellipse_geometry;
+    ReconReport::Deprojection d;
+    d.centre_px = {g.cx, g.cy};
+    d.position_angle_deg = g.pa_deg;
+    d.axis_ratio = g.axis_ratio;
+    d.inclination_deg = g.inclination_deg;
+    d.geometry_method = ellipseMethod ? "isophote ellipses" : (opt.preprocess.moments.isophote ? "isophote moments" : "intensity moments");
+    d.uncertainty.centre_px = {seg.cx_sigma, seg.cy_sigma};
+    d.uncertainty.position_angle_deg = seg.pa_sigma_deg;
+    d.uncertainty.axis_ratio = seg.axis_ratio_sigma;
+    d.uncertainty.inclination_deg =
+        seg.ellipse_geometry && !opt.preprocess.deproject.inclination_deg
+            ? 0.5 * std::abs(inclOf(g.axis_ratio - seg.axis_ratio_sigma) - inclOf(g.axis_ratio + seg.axis_ratio_sigma))
+            : 0.0;
+    d.moments.centre_px = {vis.raw_moments.cx, vis.raw_moments.cy};
+    d.moments.position_angle_deg = vis.raw_moments.pa_deg;
+    d.moments.axis_ratio = vis.raw_moments.axis_ratio;
+    d.ellipses = seg.ellipses;
+    d.notes = seg.notes;
+    d.q0 = q0;
+    d.face_on_px = M.F;
+    d.crop_radius_px = vis.deprojection.radius_px;
+    d.outer_isophote_px = seg.outer_radius_px;
+    d.companions_masked = seg.companions;
+    d.stars_removed = vis.stars.stars.size();
+    d.sky_level = vis.sky.level;
+    return d;
+}
+
+ReconReport::Scale scaleReport(const ReconOptions& opt, const Scale& sc)
+{
+    ReconReport::Scale s;
+    s.method = sc.method;
+    s.kpc_per_px = sc.kpc_per_px;
+    s.map_radius_kpc = sc.map_radius_kpc;
+    s.disk_scale_length_px = sc.h_R_px;
+    s.disk_scale_length_kpc = sc.h_R_kpc;
+    s.disk_scale_length_measured = sc.h_R_measured;
+    if (sc.pixel_scale_arcsec > 0) s.pixel_scale_arcsec = sc.pixel_scale_arcsec;
+    s.pixel_scale_source = sc.pixel_scale_source;
+    if (opt.distance_mpc) s.distance_mpc = *opt.distance_mpc;
+    s.note = sc.note;
+    return s;
+}
+
+// The scores of the face-on fit and of the observed view (PSNR, SSD) and the optimiser's record.
+ReconReport::Fit fitReport(const ReconOptions& opt, const ReconResult& R, const Maps& M, const Fitted& fit)
+{
+    glm::dvec3 p, ssd, po, ssdo;
+    scores(R.render_final, R.deprojected, M.mono, p, ssd);
+    scores(R.observed, R.observed_target, M.mono, po, ssdo);
+    const MapFitOutcome& total = fit.total;
+    ReconReport::Fit f;
+    f.mode = opt.dense ? "dense" : "separable";
+    f.quality = toString(opt.quality);
+    f.map_res = M.n;
+    f.levels = M.levels;
+    f.depth_voxels = fit.colsFull.nz;
+    f.ssd = channels(ssd, M.mono);
+    f.psnr_db = channels(p, M.mono);
+    f.observed_psnr_db = channels(po, M.mono);
+    f.observed_ssd = channels(ssdo, M.mono);
+    f.objective_start = total.objective_start;
+    f.objective = total.objective;
+    f.iterations = total.iterations;
+    f.objective_evaluations = total.objective_evaluations;
+    f.column_marches = total.column_marches;
+    f.status = total.status;
+    f.ftol = fit.fs.ftol;
+    f.max_sweeps_per_level = fit.fs.max_sweeps;
+    f.convergence = total.convergence;
+    return f;
+}
+
+ReconReport::Parameters parametersReport(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const Fitted& fit)
+{
+    const ColourParams& colours = fit.total.colours;
+    ReconReport::Parameters q;
+    q.star_colour = {colours.star_colour.x, colours.star_colour.y, colours.star_colour.z};
+    q.direct_emission = colours.direct_emission;
+    q.albedo = opt.albedo;
+    q.voxel_kpc = fit.colsFull.voxel_kpc;
+    q.dust_height_kpc = so.dust_height_kpc;
+    q.star_height_kpc = so.star_height_kpc;
+    q.thickness_ratio = opt.thickness_ratio;
+    q.profile_cutoff_heights = so.cutoff;
+    q.bulge_radius_kpc = fit.full.bulge_radius_kpc;
+    q.bulge_flattening = so.bulge_flattening;
+    double c = 0, t = 0;
+    for (size_t k = 0; k < fit.full.S.size(); ++k) t += fit.full.S[k], c += fit.full.C.empty() ? 0.0 : std::abs(fit.full.C[k]);
+    q.small_scale_light_fraction = t > 0 ? c / t : 0.0;
+    q.dust_noise = so.dust_noise;
+    q.star_noise = so.star_noise;
+    q.noise_scale_kpc = so.noise_scale_kpc;
+    q.seed = so.seed;
+    q.t_min = opt.t_min;
+    q.visible_scale = M.visScale;
+    q.brightness_cos_i = M.brightness;
+    q.dust_max = *std::max_element(fit.total.D.begin(), fit.total.D.end());
+    return q;
+}
+
+// What the run measured: everything but the timings.
+ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Preprocessed& vis, const Maps& M, const Scale& sc,
+                       const ShapeOptions& so, const Fitted& fit, const ColourMap& cmap)
+{
+    ReconReport rep;
+    rep.date = isoDate();
+    rep.inputs = {opt.visible, opt.stars, opt.dust, opt.dust_weights};
+    rep.bands.star_light = M.starSource;
+    rep.bands.initial_dust = M.dustSource;
+    rep.bands.single_band_visible = M.mono;
+    rep.deprojection = deprojectionReport(opt, vis, M);
+    rep.scale = scaleReport(opt, sc);
+    rep.fit = fitReport(opt, R, M, fit);
+    rep.parameters = parametersReport(opt, M, so, fit);
+    rep.star_colour_map.written = !cmap.m.empty();
+    rep.star_colour_map.max_deviation = cmap.max_deviation;
+    if (!cmap.m.empty()) rep.star_colour_map.face_on_psnr_db_g_single_colour = cmap.psnr_g_single;
+    rep.shape_check.light_weighted_z_rms_over_r_rms = lightThicknessRatio(R.volume);
+    rep.shape_check.exponential_disk_expectation = 1.0 / (std::sqrt(3.0) * opt.thickness_ratio);
+    rep.active_voxels.density = std::int64_t(R.volume.density->activeVoxelCount());
+    rep.active_voxels.illumination = std::int64_t(R.volume.illumination->activeVoxelCount());
+    rep.active_voxels.dense_equivalent = std::int64_t(M.n) * M.n * fit.colsFull.nz;
+    rep.threads = opt.threads;
+    return rep;
+}
+
+// Provenance in the file (MODEL.md §7): the report's geometry, scale and scores.
+void setProvenance(GalaxyVolume& vol, const ReconReport& rep, const ReconOptions& opt, const ShapeOptions& so)
+{
+    const nlohmann::json j = toJson(rep);
+    auto& pv = vol.provenance;
+    pv["generator"] = "galaxyvdb recon";
+    pv["date"] = rep.date;
+    pv["input_visible"] = opt.visible;
+    if (!opt.stars.empty()) pv["input_stars"] = opt.stars;
+    if (!opt.dust.empty()) pv["input_dust"] = nlohmann::json(opt.dust).dump();
+    pv["star_light_source"] = rep.bands.star_light;
+    pv["initial_dust_source"] = rep.bands.initial_dust;
+    nlohmann::json dpv = j["deprojection"];
+    dpv.erase("ellipses");
+    pv["deprojection"] = dpv.dump();
+    pv["scale"] = j["scale"].dump();
+    pv["fit_psnr_db"] = j["fit"]["psnr_db"].dump();
+    pv["fit_observed_psnr_db"] = j["fit"]["observed_psnr_db"].dump();
+    pv["fit_ssd"] = j["fit"]["ssd"].dump();
+    pv["fit_mode"] = rep.fit.mode;
+    pv["quality"] = toString(opt.quality);
+    pv["seed"] = std::to_string(so.seed);
+    pv["length_unit_note"] = rep.scale.note;
+    pv["length_scale_method"] = rep.scale.method;
+}
+
+// The stages in the caller's arena (reconstruct picks it).
+ReconResult runStages(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress)
 {
     const auto t0 = Clock::now();
-    nlohmann::json stages = nlohmann::json::object();
+    std::map<std::string, double> stages;
     const auto report = [&](const std::string& stage, double f, const std::string& detail = {}) {
         if (opt.cancel && opt.cancel->load()) throw Cancelled();
         if (progress) progress({stage, f, detail});
     };
-    std::unique_ptr<tbb::global_control> limit;
-    if (opt.threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, opt.threads);
     validateOptions(opt);
 
     auto ts = Clock::now();
@@ -172,178 +333,52 @@ ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const 
     R.visible_input = in.bands[0];
     const ModelParams model0 = ModelParams::defaults(opt.albedo, opt.table);
     const Maps M = faceOnMaps(opt, in, pre, model0);
-    const int n = M.n;
-    R.n = n;
+    R.n = M.n;
     const Scale sc = physicalScale(opt, in.bands[0], M);
     const ShapeOptions so = scaledShape(opt, sc);
     stages["maps_and_shape"] = since(ts);
-    plan = ProgressPlan(double(in.bands[0].width) * in.bands[0].height, n, M.levels, so.depth > 0 ? so.depth : std::max(2, n / 6));
+    plan = ProgressPlan(double(in.bands[0].width) * in.bands[0].height, M.n, M.levels, so.depth > 0 ? so.depth : std::max(2, M.n / 6));
 
     ts = Clock::now();
     Fitted fit = fitCoarseToFine(opt, M, so, model0, [&](const std::string& stage, double f, const std::string& detail) {
         report(stage, plan.at("fit", f), detail);
     });
-    const FitOutcome& total = fit.total;
-    const ColourParams& colours = total.colours;
     stages["fit"] = since(ts);
 
     ts = Clock::now();
     report("volume", plan.at("volume"));
     ModelParams model = model0;
-    model.star_color = colours.star_color;
-    model.direct_emission = colours.direct_emission;
+    model.star_color = fit.total.colours.star_colour;
+    model.direct_emission = fit.total.colours.direct_emission;
     R.volume = buildVolume(fit.full, fit.colsFull, so, model);
     const ColourMap cmap = opt.colour_map ? estimateColourMap(M, fit, model0, opt.t_min) : ColourMap{};
-    attachColourMap(R.volume, cmap, n);
+    attachColourMap(R.volume, cmap, M.n);
     stages["volume"] = since(ts);
 
     ts = Clock::now();
     report("render", plan.at("render"));
     renderChecks(R, opt, M, fit, sc);
     stages["render"] = since(ts);
-    R.D = total.D;
+    R.D = fit.total.D;
     R.S = fit.full.S;
-    R.fit = total;
-    const ShapeColumns& cols = fit.colsFull;
+    R.fit = fit.total;
 
-    // ---- numbers ----
-    glm::dvec3 p, ssd, po, ssdo;
-    scores(R.render_final, R.deprojected, M.mono, p, ssd);
-    scores(R.observed, R.observed_target, M.mono, po, ssdo);
-    const Preprocessed& vis = pre[0];
-    const Geometry& g = vis.deprojection.geometry;
-    const GalaxySegment& seg = vis.segment;
-    const double q0 = opt.preprocess.deproject.q0;
-    const auto inclOf = [&](double q) { return inclinationFromAxisRatio(std::clamp(q, 0.0, 1.0), q0); };
-    const double inclSigma = seg.ellipse_geometry && !opt.preprocess.deproject.inclination_deg
-                                 ? 0.5 * std::abs(inclOf(g.axis_ratio - seg.axis_ratio_sigma) - inclOf(g.axis_ratio + seg.axis_ratio_sigma))
-                                 : 0.0;
-    nlohmann::json conv = nlohmann::json::array();
-    for (const auto& c : total.convergence)
-        conv.push_back({{"level", c.level}, {"n", c.n}, {"sweep", c.sweep}, {"objective", c.objective},
-                        {"column_marches", c.evaluations}, {"seconds", c.seconds}});
-    nlohmann::json ellipses = nlohmann::json::array();
-    for (const auto& e : seg.ellipses)
-        ellipses.push_back({{"sma_px", e.sma_px}, {"level", e.level}, {"center_px", {e.cx, e.cy}}, {"position_angle_deg", e.pa_deg},
-                            {"axis_ratio", e.axis_ratio}, {"points", e.points}});
-    const bool ellipseMethod = opt.preprocess.segment_galaxy && opt.preprocess.ellipse_geometry && seg.ellipse_geometry;
-    nlohmann::json j;
-    j["galaxyvdb"] = "recon";
-    j["date"] = isoDate();
-    j["inputs"] = {{"visible", opt.visible}, {"stars", opt.stars}, {"dust", opt.dust}, {"dust_weights", opt.dust_weights}};
-    j["bands"] = {{"star_light", M.starSource}, {"initial_dust", M.dustSource}, {"single_band_visible", M.mono}};
-    j["deprojection"] = {{"center_px", {g.cx, g.cy}},
-                         {"center_convention", "input pixels: x = column, y = row (row 0 at the top), pixel centres at integers"},
-                         {"position_angle_deg", g.pa_deg},
-                         {"position_angle_convention", "major axis, counter-clockwise as displayed from the image +x axis (right) toward up; in [0, 180)"},
-                         {"axis_ratio", g.axis_ratio},
-                         {"inclination_deg", g.inclination_deg},
-                         {"geometry_method", ellipseMethod ? "isophote ellipses" : (opt.preprocess.moments.isophote ? "isophote moments" : "intensity moments")},
-                         {"uncertainty", {{"center_px", {seg.cx_sigma, seg.cy_sigma}}, {"position_angle_deg", seg.pa_sigma_deg},
-                                          {"axis_ratio", seg.axis_ratio_sigma}, {"inclination_deg", inclSigma},
-                                          {"meaning", "scatter (1.4826 MAD) of the isophote-ellipse fits; 0 where not measured"}}},
-                         {"moments", {{"center_px", {vis.raw_moments.cx, vis.raw_moments.cy}}, {"position_angle_deg", vis.raw_moments.pa_deg},
-                                      {"axis_ratio", vis.raw_moments.axis_ratio}}},
-                         {"ellipses", ellipses},
-                         {"notes", seg.notes},
-                         {"q0", q0},
-                         {"face_on_px", M.F},
-                         {"crop_radius_px", vis.deprojection.radius_px},
-                         {"outer_isophote_px", seg.outer_radius_px},
-                         {"companions_masked", seg.companions},
-                         {"stars_removed", vis.stars.stars.size()},
-                         {"sky_level", vis.sky.level}};
-    j["scale"] = {{"method", sc.method},
-                  {"kpc_per_px", sc.kpc_per_px},
-                  {"map_radius_kpc", sc.map_radius_kpc},
-                  {"disk_scale_length_px", sc.h_R_px},
-                  {"disk_scale_length_kpc", sc.h_R_kpc},
-                  {"disk_scale_length_measured", sc.h_R_measured},
-                  {"pixel_scale_arcsec", sc.pixel_scale_arcsec > 0 ? nlohmann::json(sc.pixel_scale_arcsec) : nlohmann::json(nullptr)},
-                  {"pixel_scale_source", sc.pixel_scale_source},
-                  {"distance_mpc", opt.distance_mpc ? nlohmann::json(*opt.distance_mpc) : nlohmann::json(nullptr)},
-                  {"note", sc.note}};
-    j["fit"] = {{"mode", opt.dense ? "dense" : "separable"},
-                {"quality", toString(opt.quality)},
-                {"map_res", n},
-                {"levels", M.levels},
-                {"depth_voxels", cols.nz},
-                {"ssd", channels(ssd, M.mono)},
-                {"psnr_db", channels(p, M.mono)},
-                {"observed_psnr_db", channels(po, M.mono)},
-                {"observed_ssd", channels(ssdo, M.mono)},
-                {"observed_note", "the volume rendered at the measured geometry onto the visible input's pixel grid, against the "
-                                  "input with sky and stars removed (masked companions left out), in the input's normalised units"},
-                {"ssd_units", "face-on radiance: the visible image normalised by its 99.9th luminance percentile, times cos i"},
-                {"objective_start", total.objective_start},
-                {"objective", total.objective},
-                {"iterations", total.iterations},
-                {"objective_evaluations", total.objective_evaluations},
-                {"column_marches", total.column_marches},
-                {"status", total.status},
-                {"ftol", fit.fs.ftol},
-                {"max_sweeps_per_level", fit.fs.max_sweeps},
-                {"convergence", conv}};
-    j["parameters"] = {{"star_color", {colours.star_color.x, colours.star_color.y, colours.star_color.z}},
-                       {"direct_emission", colours.direct_emission},
-                       {"albedo", opt.albedo},
-                       {"voxel_kpc", cols.voxel_kpc},
-                       {"dust_height_kpc", so.dust_height_kpc},
-                       {"star_height_kpc", so.star_height_kpc},
-                       {"thickness_ratio", opt.thickness_ratio},
-                       {"profile_cutoff_heights", so.cutoff},
-                       {"bulge_radius_kpc", fit.full.bulge_radius_kpc},
-                       {"bulge_flattening", so.bulge_flattening},
-                       {"small_scale_light_fraction", [&] {
-                            double c = 0, t = 0;
-                            for (size_t q = 0; q < fit.full.S.size(); ++q) t += fit.full.S[q], c += fit.full.C.empty() ? 0.0 : std::abs(fit.full.C[q]);
-                            return t > 0 ? c / t : 0.0;
-                        }()},
-                       {"dust_noise", so.dust_noise},
-                       {"star_noise", so.star_noise},
-                       {"noise_scale_kpc", so.noise_scale_kpc},
-                       {"seed", so.seed},
-                       {"t_min", opt.t_min},
-                       {"visible_scale", M.visScale},
-                       {"brightness_cos_i", M.brightness},
-                       {"dust_max", *std::max_element(total.D.begin(), total.D.end())}};
-    j["star_color_map"] = {{"written", !cmap.m.empty()},
-                           {"max_deviation", cmap.max_deviation},
-                           {"face_on_psnr_db_g_single_colour", cmap.m.empty() ? nlohmann::json(nullptr) : nlohmann::json(cmap.psnr_g_single)},
-                           {"meaning", "per-texel multiplier of star_color (luminance-neutral), grid 'star_color_map'"}};
-    j["shape_check"] = {{"light_weighted_z_rms_over_r_rms", lightThicknessRatio(R.volume)},
-                        {"exponential_disk_expectation", 1.0 / (std::sqrt(3.0) * opt.thickness_ratio)}};
-    j["active_voxels"] = {{"density", R.volume.density->activeVoxelCount()},
-                          {"illumination", R.volume.illumination->activeVoxelCount()},
-                          {"dense_equivalent", std::int64_t(n) * n * cols.nz}};
-    j["wall_seconds"] = stages;
-    j["wall_seconds"]["total"] = since(t0);
-    j["threads"] = opt.threads;
-
-    // Provenance in the file (MODEL.md §7).
-    auto& pv = R.volume.provenance;
-    pv["generator"] = "galaxyvdb recon";
-    pv["date"] = j["date"].get<std::string>();
-    pv["input_visible"] = opt.visible;
-    if (!opt.stars.empty()) pv["input_stars"] = opt.stars;
-    if (!opt.dust.empty()) pv["input_dust"] = nlohmann::json(opt.dust).dump();
-    pv["star_light_source"] = M.starSource;
-    pv["initial_dust_source"] = M.dustSource;
-    nlohmann::json dpv = j["deprojection"];
-    dpv.erase("ellipses");
-    pv["deprojection"] = dpv.dump();
-    pv["scale"] = j["scale"].dump();
-    pv["fit_psnr_db"] = j["fit"]["psnr_db"].dump();
-    pv["fit_observed_psnr_db"] = j["fit"]["observed_psnr_db"].dump();
-    pv["fit_ssd"] = j["fit"]["ssd"].dump();
-    pv["fit_mode"] = j["fit"]["mode"];
-    pv["quality"] = toString(opt.quality);
-    pv["seed"] = std::to_string(so.seed);
-    pv["length_unit_note"] = sc.note;
-    pv["length_scale_method"] = sc.method;
-    R.report = j;
+    R.report = makeReport(opt, R, pre[0], M, sc, so, fit, cmap);
+    R.report.stage_seconds = stages;
+    R.report.total_seconds = since(t0);
+    setProvenance(R.volume, R.report, opt, so);
     report("done", 1.0);
     return R;
+}
+
+} // namespace
+
+ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress)
+{
+    // A thread count of its own runs in an arena of that size, leaving the process's setting as it was.
+    if (opt.threads <= 0) return runStages(opt, progress);
+    tbb::task_arena arena(opt.threads);
+    return arena.execute([&] { return runStages(opt, progress); });
 }
 
 } // namespace galaxy

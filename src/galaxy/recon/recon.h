@@ -6,7 +6,7 @@
 //   galaxy::ReconResult r = galaxy::reconstruct(opt, [](const galaxy::ReconProgress& p) { ... });
 //   galaxy::writeReconOutputs("out/m81", r);       // galaxy.vdb, EXR maps, fit.json, report.html
 //
-// Stages (each a function in recon.cpp): read the bands (image/image_input.h); pre-process (recon/preprocess.h:
+// Stages (each a function in recon_stages.cpp, run in order by recon.cpp): read the bands (image/image_input.h); pre-process (recon/preprocess.h:
 // sky, stars, the galaxy segmented from its companions and the picture's border, the geometry from isophote
 // ellipses, the face-on de-projection of the galaxy's light), measured on the visible image and applied to every
 // band; the face-on maps on the fit's n x n grid (area-averaged): the star light S (the stars band, else the
@@ -27,10 +27,9 @@
 #include "galaxy/image/image_io.h"
 #include "galaxy/recon/fit_maps.h"
 #include "galaxy/recon/preprocess.h"
+#include "galaxy/recon/recon_report.h"
 #include "galaxy/recon/shape.h"
 #include "galaxy/vdb/volume.h"
-
-#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <functional>
@@ -66,7 +65,7 @@ struct ReconOptions {
     double albedo = 0.6;
     PTableOptions table;
     bool dense = false;                  ///< the paper-faithful dense Powell, one level (meant for map_res <= 32)
-    int threads = 0;
+    int threads = 0;                     ///< > 0: run in a TBB arena of this many threads (0: the caller's setting)
     double t_min = 1e-4;
     const std::atomic<bool>* cancel = nullptr; ///< set to stop (reconstruct throws Cancelled)
 };
@@ -89,8 +88,8 @@ struct ReconResult {
     std::vector<float> D, S;             ///< final dust map (V optical depth) and star map (n^2)
     Band visible_input;                  ///< the visible band as read (linear), for the report's geometry figure
     Preprocessed visible;                ///< pre-processing of the visible band (face-on image, geometry, stars)
-    FitOutcome fit;                      ///< all levels (convergence concatenated)
-    nlohmann::json report;               ///< the content of fit.json
+    MapFitOutcome fit;                      ///< all levels (convergence concatenated)
+    ReconReport report;                  ///< what fit.json says (recon_report.h; vdb_file_bytes unset)
 };
 
 /// Throws InputError / IoError naming the file for bad input (unreadable, no galaxy, bands of different

@@ -311,7 +311,7 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
 
     // Gauge: the star colour and S's scale are one degree of freedom; scale S so that a grey s = 0.9 with
     // epsilon = 0.4 fits the image brightness best (least squares) for the initial dust.
-    R.c0.star_color = glm::vec3(0.9f);
+    R.c0.star_colour = glm::vec3(0.9f);
     R.c0.direct_emission = 0.4;
     const FitTarget targetFull{n, M.obs, M.mono ? glm::vec3(0, 1, 0) : glm::vec3(1)};
     ShapeOptions sFull = so;
@@ -334,7 +334,7 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     }
 
     const Preset ps = preset(opt.quality);
-    FitSettings& fs = R.fs;
+    MapFitSettings& fs = R.fs;
     fs.dense = opt.dense;
     fs.ftol = ps.ftol;
     fs.max_sweeps = opt.dense ? std::max(ps.sweeps, 3) : ps.sweeps;
@@ -343,7 +343,7 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     fs.threads = opt.threads;
     fs.cancel = opt.cancel;
     fs.d_max = opt.d_max;
-    FitOutcome& total = R.total;
+    MapFitOutcome& total = R.total;
     std::vector<float> D = M.D0;
     ColourParams colours = R.c0;
     const auto ts = Clock::now();
@@ -380,7 +380,7 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
         for (int l = 0; l < levels; ++l) (l < L ? done : all) += std::pow(double(n >> (levels - 1 - l)), 2.0);
         all += done;
         const double expectedSweeps = std::min(3, std::max(1, fs.max_sweeps));
-        const FitOutcome o = fitLevel(tl, cols, Dl, colours, model0, fs, L, since(ts), [&](const ConvergencePoint& cp) {
+        const MapFitOutcome o = fitLevel(tl, cols, Dl, colours, model0, fs, L, since(ts), [&](const ConvergencePoint& cp) {
             report("fit", (done + double(nl) * nl * std::min(0.95, cp.sweep / expectedSweeps)) / all,
                    "level " + std::to_string(L + 1) + "/" + std::to_string(levels) + " (" + std::to_string(nl) + "^2), sweep " +
                        std::to_string(cp.sweep) + ", objective " + std::to_string(cp.objective));
@@ -394,8 +394,8 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
         total.convergence.insert(total.convergence.end(), o.convergence.begin(), o.convergence.end());
         D = o.D;
         colours = o.colours;
-        colours.star_color = glm::max(colours.star_color, glm::vec3(0.0f));
-        if (M.mono) colours.star_color = glm::vec3(colours.star_color.y); // a single band says nothing of colour: grey
+        colours.star_colour = glm::max(colours.star_colour, glm::vec3(0.0f));
+        if (M.mono) colours.star_colour = glm::vec3(colours.star_colour.y); // a single band says nothing of colour: grey
         colours.direct_emission = std::max(0.0, colours.direct_emission);
     }
     total.D = D;

@@ -49,8 +49,8 @@ struct Scale {
 };
 
 struct Fitted {
-    FitOutcome total;
-    FitSettings fs;
+    MapFitOutcome total;
+    MapFitSettings fs;
     ColourParams c0;
     FaceOnMaps full;       ///< S, B, C at the final resolution (S scaled by the gauge), D = the fitted map
     ShapeColumns colsFull;

@@ -192,18 +192,18 @@ std::string tickLabel(double v)
 
 // The objective per texel of its level (the levels have 4x as many texels each: a raw sum rises from
 // level to level), on a log axis.
-double perTexel(const nlohmann::json& c)
+double perTexel(const ConvergencePoint& c)
 {
-    const double n = c["n"].get<double>();
-    return std::max(1e-300, c["objective"].get<double>() / std::max(1.0, n * n));
+    const double n = c.n;
+    return std::max(1e-300, c.objective / std::max(1.0, n * n));
 }
 
-std::string svgConvergence(const nlohmann::json& conv)
+std::string svgConvergence(const std::vector<ConvergencePoint>& conv)
 {
     const double W = 640, H = 320, ml = 70, mr = 20, mt = 20, mb = 45;
     double xmax = 0, ymin = 1e300, ymax = -1e300;
     for (const auto& c : conv) {
-        xmax = std::max(xmax, c["seconds"].get<double>());
+        xmax = std::max(xmax, c.seconds);
         const double y = std::log10(perTexel(c));
         ymin = std::min(ymin, y);
         ymax = std::max(ymax, y);
@@ -238,11 +238,11 @@ std::string svgConvergence(const nlohmann::json& conv)
         pts.clear();
     };
     for (const auto& c : conv) {
-        const double x = X(c["seconds"].get<double>()), y = Y(std::log10(perTexel(c)));
-        if (c["level"].get<int>() != level) {
+        const double x = X(c.seconds), y = Y(std::log10(perTexel(c)));
+        if (c.level != level) {
             flush();
-            level = c["level"].get<int>();
-            s << "<text x='" << x + 4 << "' y='" << y - 6 << "' fill='" << colours[level % 4] << "'>" << c["n"].get<int>() << "&#178;</text>\n";
+            level = c.level;
+            s << "<text x='" << x + 4 << "' y='" << y - 6 << "' fill='" << colours[level % 4] << "'>" << c.n << "&#178;</text>\n";
         }
         pts += std::to_string(x) + "," + std::to_string(y) + " ";
         s << "<circle cx='" << x << "' cy='" << y << "' r='2.5' fill='" << colours[level % 4] << "'/>";
@@ -276,6 +276,217 @@ void writeText(const fs::path& p, const std::string& text)
     if (!o) throw IoError(p.string(), "cannot write");
 }
 
+// Throws Cancelled once `cancel` is set: called between the files.
+struct Check {
+    const std::atomic<bool>* cancel;
+    void operator()() const
+    {
+        if (cancel && cancel->load()) throw Cancelled();
+    }
+};
+
+// galaxy.vdb and the EXR maps (linear values).
+void writeVolumeAndMaps(const fs::path& tmp, const ReconResult& r, const Check& check)
+{
+    check();
+    writeVolume((tmp / "galaxy.vdb").string(), r.volume);
+    const ImageAttributes attrs{{"source", "galaxyvdb recon"}};
+    check();
+    writeExr((tmp / "deprojected.exr").string(), finite(r.deprojected), false, attrs);
+    check();
+    writeExr((tmp / "render_initial.exr").string(), r.render_initial, false, attrs);
+    check();
+    writeExr((tmp / "render_final.exr").string(), r.render_final, false, attrs);
+    check();
+    writeExr((tmp / "residual.exr").string(), finite(r.residual), false, attrs);
+    check();
+    writeExr((tmp / "render_60.exr").string(), r.render_60, false, attrs);
+    if (r.observed.width > 0) {
+        check();
+        writeExr((tmp / "observed.exr").string(), r.observed, false,
+                 {{"source", "galaxyvdb recon"}, {"view", "the volume at the measured geometry on the visible input's pixel grid"},
+                  {"unit", "the visible input normalised by its 99.9th luminance percentile"}});
+    }
+    check();
+    writeExr((tmp / "dust_map.exr").string(), grey(r.D, r.n), false, {{"source", "galaxyvdb recon"}, {"unit", "V-band face-on optical depth"}});
+    check();
+    writeExr((tmp / "star_map.exr").string(), grey(r.S, r.n), false, {{"source", "galaxyvdb recon"}, {"unit", "face-on star light (normalised)"}});
+}
+
+// The full scales of the two false-colour figures, for their captions.
+struct FigureScales {
+    double residual = 0, dust = 0;
+};
+
+// A display figure with its own exposure (auto-exposed on `img`, plus the user's).
+DisplayOptions exposedFor(const ImageRGB& img, const DisplayOptions& display)
+{
+    DisplayOptions d = display;
+    d.exposure_stops = autoExposureStops(img) + display.exposure_stops;
+    return d;
+}
+
+// The perspective preview (EXR and PNG) and the PNG figures of report.html.
+FigureScales writeFigures(const fs::path& tmp, const ReconResult& r, const DisplayOptions& display, const Check& check)
+{
+    // Input and render with one exposure, so they compare.
+    const DisplayOptions d = exposedFor(finite(r.deprojected), display);
+    check();
+    writeDisplayPng((tmp / "input.png").string(), finite(r.deprojected), d);
+    check();
+    writeDisplayPng((tmp / "render.png").string(), r.render_final, d);
+    check();
+    writeDisplayPng((tmp / "render_initial.png").string(), r.render_initial, d);
+    const DisplayOptions d60 = exposedFor(r.render_60, display);
+    check();
+    writeDisplayPng((tmp / "render_60.png").string(), r.render_60, d60);
+    check();
+    const ImageRGB persp = perspectivePreview(r.volume);
+    writeExr((tmp / "perspective.exr").string(), persp, false, {{"source", "galaxyvdb recon"}});
+    writeDisplayPng((tmp / "perspective.png").string(), persp, exposedFor(persp, display));
+    // The oblique checks share the 60 degree view's exposure, so that they compare.
+    if (r.render_80.width > 0) writeDisplayPng((tmp / "render_80.png").string(), r.render_80, d60);
+    if (r.render_edge_on.width > 0) writeDisplayPng((tmp / "render_edge_on.png").string(), r.render_edge_on, d60);
+    if (r.observed.width > 0) {
+        // The observed view and the input it is compared with, one exposure (the input's).
+        const DisplayOptions dobs = exposedFor(finite(r.observed_target), display);
+        check();
+        writeDisplayPng((tmp / "observed_input.png").string(), finite(r.observed_target), dobs);
+        writeDisplayPng((tmp / "observed.png").string(), r.observed, dobs);
+    }
+    if (r.visible_input.width > 0) {
+        check();
+        const ImageRGB g = geometryFigure(r, display); // display-referred already: quantise only
+        writeQuantized((tmp / "geometry.png").string(), g.width, g.height, 3, g.rgb, 8);
+    }
+    DisplayOptions plain = display;
+    plain.exposure_stops = 0;
+    FigureScales sc;
+    check();
+    writeDisplayPng((tmp / "difference.png").string(), divergingResidual(r.residual, sc.residual), plain);
+    check();
+    writeDisplayPng((tmp / "dust.png").string(), dustRamp(r.D, r.n, sc.dust), plain);
+    return sc;
+}
+
+// A number for the page: "&ndash;" for a missing one (NaN).
+std::string num(double v, const char* f) { return std::isnan(v) ? std::string("&ndash;") : fmt(v, f); }
+
+std::string channelsText(const ReconReport::Channels& c, const char* f)
+{
+    return num(c[0], f) + ", " + num(c[1], f) + ", " + num(c[2], f);
+}
+
+// report.html's head, the reading guide and the figures of the face-on fit and the observed view.
+void htmlFaceOn(std::ostringstream& h, const ReconResult& r, const ReconReport& rep, const FigureScales& scales)
+{
+    const std::string& visible = rep.inputs.visible;
+    h << "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>galaxyvdb reconstruction: "
+      << fs::path(visible).filename().string() << "</title>\n"
+      << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
+         "figure{display:inline-block;margin:0 12px 12px 0;vertical-align:top}figure img{width:250px;image-rendering:pixelated;border:1px solid #ccc}"
+         "figcaption{font-size:13px;max-width:250px}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left}</style>\n"
+      << "</head><body>\n<h1>Reconstruction of " << visible << "</h1>\n"
+      << "<p>galaxyvdb recon, " << rep.date << ". In the manner of the paper's Figs. 6 and 8.</p>\n"
+      << "<p><b>Reading the numbers.</b> PSNR (peak signal-to-noise ratio, in dB) compares a render with its "
+         "target: 20 log<sub>10</sub>(the target's peak / the RMS difference), per channel; higher is closer. Above 40 dB the two are "
+         "indistinguishable, 30&ndash;40 dB hard to tell apart by eye, 20&ndash;30 dB visibly different in "
+         "places, below 20 dB clearly different. The face-on fit is what the optimiser minimised; the observed "
+         "view is the honest check of the 3D model.</p>\n";
+    if (r.visible_input.width > 0)
+        h << "<figure><img src='geometry.png'><figcaption>the photograph with the measured geometry: centre and major axis "
+             "(cyan), the isophote ellipses it was fitted from (magenta), the disk at the map radius (yellow), other galaxies "
+             "masked (red tint), "
+          << r.visible.stars.stars.size() << " foreground stars removed (green)</figcaption></figure><br>\n";
+    h << "<figure><img src='input.png'><figcaption>(a) visible image, sky and stars removed, de-projected to face-on ("
+      << r.n << "&#178;)</figcaption></figure>\n";
+    h << "<figure><img src='render.png'><figcaption>(b) face-on rendering of the reconstructed volume (reference CPU ray-marcher), same exposure</figcaption></figure>\n";
+    h << "<figure><img src='difference.png'><figcaption>(c) difference (b) &minus; (a): red brighter, blue darker; full scale &plusmn;"
+      << fmt(scales.residual) << " (99th percentile)</figcaption></figure>\n";
+    h << "<figure><img src='dust.png'><figcaption>(d) dust map D (face-on V optical depth), 0 to " << fmt(scales.dust)
+      << " (the 99.5th percentile of D; the few texels above it are drawn at full colour)</figcaption></figure>\n";
+    h << "<figure><img src='render_initial.png'><figcaption>initial guess (" << rep.bands.initial_dust << ")</figcaption></figure>\n";
+    if (r.observed.width > 0) {
+        h << "<h2>The observed view: the 3D model where the photograph is the truth</h2>\n"
+          << "<figure><img src='observed_input.png'><figcaption>the input (sky and stars removed), as observed</figcaption></figure>\n"
+          << "<figure><img src='observed.png'><figcaption>the volume rendered at the measured geometry onto the input's pixel grid, "
+             "same exposure; PSNR "
+          << channelsText(rep.fit.observed_psnr_db, "%.2f") << " dB (face-on fit: " << num(rep.fit.psnr_db[1], "%.2f")
+          << " dB in G)</figcaption></figure>\n";
+    }
+}
+
+// The oblique views, the geometry notes and the convergence plot.
+void htmlObliqueAndConvergence(std::ostringstream& h, const ReconResult& r, const ReconReport& rep)
+{
+    h << "<h2>Angles the photograph never saw</h2>\n";
+    h << "<figure><img src='render_60.png'><figcaption>an oblique view: the volume at 60&deg; inclination (ortho)</figcaption></figure>\n";
+    if (r.render_80.width > 0)
+        h << "<figure><img src='render_80.png'><figcaption>at 80&deg;, same exposure</figcaption></figure>\n";
+    if (r.render_edge_on.width > 0)
+        h << "<figure><img src='render_edge_on.png'><figcaption>edge-on (90&deg;), same exposure</figcaption></figure>\n";
+    h << "<figure><img src='perspective.png' style='width:375px'><figcaption style='max-width:375px'>a perspective preview "
+         "(inclination 65&deg;, azimuth 20&deg;, 45&deg; field of view), as a fly-by or the viewer would show it</figcaption></figure>\n";
+    if (!rep.deprojection.notes.empty()) {
+        h << "<p><b>Geometry notes:</b></p><ul>\n";
+        for (const auto& note : rep.deprojection.notes) h << "<li>" << note << "</li>\n";
+        h << "</ul>\n";
+    }
+    h << "<h2>Convergence</h2>\n<p>The fit's objective (the squared difference to the target plus penalties) per "
+         "texel of each level, over the fit's time; the fit runs coarse to fine, each level (colour, labelled with its "
+         "size) starting from the one before.</p>\n" << svgConvergence(rep.fit.convergence);
+}
+
+// The table of numbers at the end of report.html.
+void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport& rep)
+{
+    const auto& fit = rep.fit;
+    const auto& dp = rep.deprojection;
+    const auto& scl = rep.scale;
+    h << "<h2>Numbers</h2>\n<table>\n";
+    const auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << v << "</td></tr>\n"; };
+    row("PSNR face-on fit (R, G, B)", channelsText(fit.psnr_db, "%.2f") + " dB (higher is closer; above 40: indistinguishable)");
+    row("PSNR observed view (R, G, B)", channelsText(fit.observed_psnr_db, "%.2f") +
+                                            " dB (30 dB and more: hard to tell apart by eye; below 20: visibly different)");
+    row("scale", fmt(scl.kpc_per_px, "%.4g") + " kpc/px, map half-width " + fmt(scl.map_radius_kpc, "%.3g") +
+                     " kpc, disk scale length " + fmt(scl.disk_scale_length_kpc, "%.3g") + " kpc; " + scl.note);
+    row("thickness (light-weighted z_rms / r_rms)", fmt(rep.shape_check.light_weighted_z_rms_over_r_rms, "%.3f") +
+                                                        " (an exponential disk of h_R / h_z = " +
+                                                        fmt(rep.parameters.thickness_ratio, "%.2g") + ": " +
+                                                        fmt(rep.shape_check.exponential_disk_expectation, "%.3f") + ")");
+    row("SSD (R, G, B)", channelsText(fit.ssd, "%.4g"));
+    row("mode, quality", fit.mode + ", " + fit.quality);
+    row("map, levels, depth", std::to_string(r.n) + "&#178;, " + std::to_string(fit.levels) + ", " +
+                                  std::to_string(fit.depth_voxels) + " voxels");
+    row("sweeps, column marches", std::to_string(fit.iterations) + ", " + std::to_string(fit.column_marches));
+    const auto& un = dp.uncertainty;
+    row("centre (px), PA, axis ratio, inclination (" + dp.geometry_method + ")",
+        fmt(dp.centre_px[0], "%.1f") + ", " + fmt(dp.centre_px[1], "%.1f") + "; " + fmt(dp.position_angle_deg, "%.1f") +
+            "&plusmn;" + fmt(un.position_angle_deg, "%.1f") + "&deg;; " + fmt(dp.axis_ratio, "%.3f") + "&plusmn;" +
+            fmt(un.axis_ratio, "%.3f") + "; " + fmt(dp.inclination_deg, "%.1f") + "&plusmn;" + fmt(un.inclination_deg, "%.1f") + "&deg;");
+    row("position angle convention", dp.position_angle_convention);
+    row("star light, initial dust", rep.bands.star_light + "; " + rep.bands.initial_dust);
+    const auto& pr = rep.parameters;
+    row("star colour s, direct emission &epsilon;", fmt(pr.star_colour[0], "%.3f") + ", " + fmt(pr.star_colour[1], "%.3f") + ", " +
+                                                        fmt(pr.star_colour[2], "%.3f") + "; " + fmt(pr.direct_emission, "%.3f"));
+    row("active voxels (density, illumination, dense box)", std::to_string(rep.active_voxels.density) + ", " +
+                                                                std::to_string(rep.active_voxels.illumination) + ", " +
+                                                                std::to_string(rep.active_voxels.dense_equivalent));
+    row("galaxy.vdb size", fmt(double(rep.vdb_file_bytes) / 1e6, "%.2f") + " MB");
+    row("wall time (s)", fmt(rep.total_seconds, "%.2f"));
+    h << "</table>\n<p>Files: <a href='galaxy.vdb'>galaxy.vdb</a>, <a href='fit.json'>fit.json</a>, EXR maps (deprojected, "
+         "render_initial, render_final, residual, render_60, perspective, dust_map, star_map, observed).</p>\n</body></html>\n";
+}
+
+std::string reportHtml(const ReconResult& r, const ReconReport& rep, const FigureScales& scales)
+{
+    std::ostringstream h;
+    htmlFaceOn(h, r, rep, scales);
+    htmlObliqueAndConvergence(h, r, rep);
+    htmlNumbers(h, r, rep);
+    return h.str();
+}
+
 } // namespace
 
 void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display,
@@ -287,185 +498,19 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
 void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display,
                        const std::atomic<bool>* cancel, bool force)
 {
-    const auto check = [&] {
-        if (cancel && cancel->load()) throw Cancelled();
-    };
+    const Check check{cancel};
     // Built in a sibling folder that replaces `dir` whole when complete, and only a folder recon wrote.
     AtomicDir out(dir, "recon", force);
     const fs::path tmp = out.tempPath();
     {
-        const int n = r.n;
+        writeVolumeAndMaps(tmp, r, check);
+        const FigureScales scales = writeFigures(tmp, r, display, check);
+        ReconReport rep = r.report;
+        rep.vdb_file_bytes = std::int64_t(fs::file_size(tmp / "galaxy.vdb"));
         check();
-        writeVolume((tmp / "galaxy.vdb").string(), r.volume);
-        const ImageAttributes attrs{{"source", "galaxyvdb recon"}};
+        writeText(tmp / "fit.json", toJson(rep).dump(2) + "\n");
         check();
-        writeExr((tmp / "deprojected.exr").string(), finite(r.deprojected), false, attrs);
-        check();
-        writeExr((tmp / "render_initial.exr").string(), r.render_initial, false, attrs);
-        check();
-        writeExr((tmp / "render_final.exr").string(), r.render_final, false, attrs);
-        check();
-        writeExr((tmp / "residual.exr").string(), finite(r.residual), false, attrs);
-        check();
-        writeExr((tmp / "render_60.exr").string(), r.render_60, false, attrs);
-        if (r.observed.width > 0) {
-            check();
-            writeExr((tmp / "observed.exr").string(), r.observed, false,
-                     {{"source", "galaxyvdb recon"}, {"view", "the volume at the measured geometry on the visible input's pixel grid"},
-                      {"unit", "the visible input normalised by its 99.9th luminance percentile"}});
-        }
-        check();
-        writeExr((tmp / "dust_map.exr").string(), grey(r.D, n), false, {{"source", "galaxyvdb recon"}, {"unit", "V-band face-on optical depth"}});
-        check();
-        writeExr((tmp / "star_map.exr").string(), grey(r.S, n), false, {{"source", "galaxyvdb recon"}, {"unit", "face-on star light (normalised)"}});
-
-        // Figures: input and render with one exposure, so they compare.
-        DisplayOptions d = display;
-        d.exposure_stops = autoExposureStops(finite(r.deprojected)) + display.exposure_stops;
-        check();
-        writeDisplayPng((tmp / "input.png").string(), finite(r.deprojected), d);
-        check();
-        writeDisplayPng((tmp / "render.png").string(), r.render_final, d);
-        check();
-        writeDisplayPng((tmp / "render_initial.png").string(), r.render_initial, d);
-        DisplayOptions d60 = display;
-        d60.exposure_stops = autoExposureStops(r.render_60) + display.exposure_stops;
-        check();
-        writeDisplayPng((tmp / "render_60.png").string(), r.render_60, d60);
-        check();
-        const ImageRGB persp = perspectivePreview(r.volume);
-        writeExr((tmp / "perspective.exr").string(), persp, false, attrs);
-        DisplayOptions dpersp = display;
-        dpersp.exposure_stops = autoExposureStops(persp) + display.exposure_stops;
-        writeDisplayPng((tmp / "perspective.png").string(), persp, dpersp);
-        // The oblique checks share the 60 degree view's exposure, so that they compare.
-        if (r.render_80.width > 0) writeDisplayPng((tmp / "render_80.png").string(), r.render_80, d60);
-        if (r.render_edge_on.width > 0) writeDisplayPng((tmp / "render_edge_on.png").string(), r.render_edge_on, d60);
-        if (r.observed.width > 0) {
-            // The observed view and the input it is compared with, one exposure (the input's).
-            DisplayOptions dobs = display;
-            dobs.exposure_stops = autoExposureStops(finite(r.observed_target)) + display.exposure_stops;
-            check();
-            writeDisplayPng((tmp / "observed_input.png").string(), finite(r.observed_target), dobs);
-            writeDisplayPng((tmp / "observed.png").string(), r.observed, dobs);
-        }
-        if (r.visible_input.width > 0) {
-            check();
-            const ImageRGB g = geometryFigure(r, display); // display-referred already: quantise only
-            writeQuantized((tmp / "geometry.png").string(), g.width, g.height, 3, g.rgb, 8);
-        }
-        DisplayOptions plain = display;
-        plain.exposure_stops = 0;
-        double resScale = 0, dustScale = 0;
-        check();
-        writeDisplayPng((tmp / "difference.png").string(), divergingResidual(r.residual, resScale), plain);
-        check();
-        writeDisplayPng((tmp / "dust.png").string(), dustRamp(r.D, n, dustScale), plain);
-
-        nlohmann::json j = r.report;
-        j["vdb_file_bytes"] = std::uintmax_t(fs::file_size(tmp / "galaxy.vdb"));
-        check();
-        writeText(tmp / "fit.json", j.dump(2) + "\n");
-
-        const auto& fit = j["fit"];
-        const auto& dp = j["deprojection"];
-        const auto num = [](const nlohmann::json& v, const char* f) {
-            return v.is_null() || std::isnan(v.get<double>()) ? std::string("&ndash;") : fmt(v.get<double>(), f);
-        };
-        std::ostringstream h;
-        h << "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>galaxyvdb reconstruction: "
-          << fs::path(j["inputs"]["visible"].get<std::string>()).filename().string() << "</title>\n"
-          << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
-             "figure{display:inline-block;margin:0 12px 12px 0;vertical-align:top}figure img{width:250px;image-rendering:pixelated;border:1px solid #ccc}"
-             "figcaption{font-size:13px;max-width:250px}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left}</style>\n"
-          << "</head><body>\n<h1>Reconstruction of " << j["inputs"]["visible"].get<std::string>() << "</h1>\n"
-          << "<p>galaxyvdb recon, " << j["date"].get<std::string>() << ". In the manner of the paper's Figs. 6 and 8.</p>\n"
-          << "<p><b>Reading the numbers.</b> PSNR (peak signal-to-noise ratio, in dB) compares a render with its "
-             "target: 20 log<sub>10</sub>(the target's peak / the RMS difference), per channel; higher is closer. Above 40 dB the two are "
-             "indistinguishable, 30&ndash;40 dB hard to tell apart by eye, 20&ndash;30 dB visibly different in "
-             "places, below 20 dB clearly different. The face-on fit is what the optimiser minimised; the observed "
-             "view is the honest check of the 3D model.</p>\n";
-        if (r.visible_input.width > 0)
-            h << "<figure><img src='geometry.png'><figcaption>the photograph with the measured geometry: centre and major axis "
-                 "(cyan), the isophote ellipses it was fitted from (magenta), the disk at the map radius (yellow), other galaxies "
-                 "masked (red tint), "
-              << r.visible.stars.stars.size() << " foreground stars removed (green)</figcaption></figure><br>\n";
-        h << "<figure><img src='input.png'><figcaption>(a) visible image, sky and stars removed, de-projected to face-on ("
-          << n << "&#178;)</figcaption></figure>\n";
-        h << "<figure><img src='render.png'><figcaption>(b) face-on rendering of the reconstructed volume (reference CPU ray-marcher), same exposure</figcaption></figure>\n";
-        h << "<figure><img src='difference.png'><figcaption>(c) difference (b) &minus; (a): red brighter, blue darker; full scale &plusmn;"
-          << fmt(resScale) << " (99th percentile)</figcaption></figure>\n";
-        h << "<figure><img src='dust.png'><figcaption>(d) dust map D (face-on V optical depth), 0 to " << fmt(dustScale)
-          << " (the 99.5th percentile of D; the few texels above it are drawn at full colour)</figcaption></figure>\n";
-        h << "<figure><img src='render_initial.png'><figcaption>initial guess (" << j["bands"]["initial_dust"].get<std::string>()
-          << ")</figcaption></figure>\n";
-        if (r.observed.width > 0) {
-            h << "<h2>The observed view: the 3D model where the photograph is the truth</h2>\n"
-              << "<figure><img src='observed_input.png'><figcaption>the input (sky and stars removed), as observed</figcaption></figure>\n"
-              << "<figure><img src='observed.png'><figcaption>the volume rendered at the measured geometry onto the input's pixel grid, "
-                 "same exposure; PSNR "
-              << num(fit["observed_psnr_db"][0], "%.2f") << ", " << num(fit["observed_psnr_db"][1], "%.2f") << ", "
-              << num(fit["observed_psnr_db"][2], "%.2f") << " dB (face-on fit: " << num(fit["psnr_db"][1], "%.2f")
-              << " dB in G)</figcaption></figure>\n";
-        }
-        h << "<h2>Angles the photograph never saw</h2>\n";
-        h << "<figure><img src='render_60.png'><figcaption>an oblique view: the volume at 60&deg; inclination (ortho)</figcaption></figure>\n";
-        if (r.render_80.width > 0)
-            h << "<figure><img src='render_80.png'><figcaption>at 80&deg;, same exposure</figcaption></figure>\n";
-        if (r.render_edge_on.width > 0)
-            h << "<figure><img src='render_edge_on.png'><figcaption>edge-on (90&deg;), same exposure</figcaption></figure>\n";
-        h << "<figure><img src='perspective.png' style='width:375px'><figcaption style='max-width:375px'>a perspective preview "
-             "(inclination 65&deg;, azimuth 20&deg;, 45&deg; field of view), as a fly-by or the viewer would show it</figcaption></figure>\n";
-        if (!dp["notes"].empty()) {
-            h << "<p><b>Geometry notes:</b></p><ul>\n";
-            for (const auto& note : dp["notes"]) h << "<li>" << note.get<std::string>() << "</li>\n";
-            h << "</ul>\n";
-        }
-        h << "<h2>Convergence</h2>\n<p>The fit's objective (the squared difference to the target plus penalties) per "
-             "texel of each level, over the fit's time; the fit runs coarse to fine, each level (colour, labelled with its "
-             "size) starting from the one before.</p>\n" << svgConvergence(fit["convergence"]);
-        h << "<h2>Numbers</h2>\n<table>\n";
-        const auto row = [&](const std::string& k, const std::string& v) { h << "<tr><th>" << k << "</th><td>" << v << "</td></tr>\n"; };
-        row("PSNR face-on fit (R, G, B)", num(fit["psnr_db"][0], "%.2f") + ", " + num(fit["psnr_db"][1], "%.2f") + ", " +
-                                  num(fit["psnr_db"][2], "%.2f") + " dB (higher is closer; above 40: indistinguishable)");
-        row("PSNR observed view (R, G, B)", num(fit["observed_psnr_db"][0], "%.2f") + ", " + num(fit["observed_psnr_db"][1], "%.2f") +
-                                                ", " + num(fit["observed_psnr_db"][2], "%.2f") +
-                                                " dB (30 dB and more: hard to tell apart by eye; below 20: visibly different)");
-        const auto& scl = j["scale"];
-        row("scale", fmt(scl["kpc_per_px"].get<double>(), "%.4g") + " kpc/px, map half-width " +
-                         fmt(scl["map_radius_kpc"].get<double>(), "%.3g") + " kpc, disk scale length " +
-                         fmt(scl["disk_scale_length_kpc"].get<double>(), "%.3g") + " kpc; " + scl["note"].get<std::string>());
-        row("thickness (light-weighted z_rms / r_rms)", fmt(j["shape_check"]["light_weighted_z_rms_over_r_rms"].get<double>(), "%.3f") +
-                                                            " (an exponential disk of h_R / h_z = " +
-                                                            fmt(j["parameters"]["thickness_ratio"].get<double>(), "%.2g") + ": " +
-                                                            fmt(j["shape_check"]["exponential_disk_expectation"].get<double>(), "%.3f") + ")");
-        row("SSD (R, G, B)", num(fit["ssd"][0], "%.4g") + ", " + num(fit["ssd"][1], "%.4g") + ", " + num(fit["ssd"][2], "%.4g"));
-        row("mode, quality", fit["mode"].get<std::string>() + ", " + fit["quality"].get<std::string>());
-        row("map, levels, depth", std::to_string(n) + "&#178;, " + std::to_string(fit["levels"].get<int>()) + ", " +
-                                      std::to_string(fit["depth_voxels"].get<int>()) + " voxels");
-        row("sweeps, column marches", std::to_string(fit["iterations"].get<int>()) + ", " + std::to_string(fit["column_marches"].get<std::int64_t>()));
-        const auto& un = dp["uncertainty"];
-        row("centre (px), PA, axis ratio, inclination (" + dp["geometry_method"].get<std::string>() + ")",
-            fmt(dp["center_px"][0].get<double>(), "%.1f") + ", " + fmt(dp["center_px"][1].get<double>(), "%.1f") + "; " +
-                fmt(dp["position_angle_deg"].get<double>(), "%.1f") + "&plusmn;" + fmt(un["position_angle_deg"].get<double>(), "%.1f") +
-                "&deg;; " + fmt(dp["axis_ratio"].get<double>(), "%.3f") + "&plusmn;" + fmt(un["axis_ratio"].get<double>(), "%.3f") + "; " +
-                fmt(dp["inclination_deg"].get<double>(), "%.1f") + "&plusmn;" + fmt(un["inclination_deg"].get<double>(), "%.1f") + "&deg;");
-        row("position angle convention", dp["position_angle_convention"].get<std::string>());
-        row("star light, initial dust", j["bands"]["star_light"].get<std::string>() + "; " + j["bands"]["initial_dust"].get<std::string>());
-        const auto& pr = j["parameters"];
-        row("star colour s, direct emission &epsilon;",
-            fmt(pr["star_color"][0].get<double>(), "%.3f") + ", " + fmt(pr["star_color"][1].get<double>(), "%.3f") + ", " +
-                fmt(pr["star_color"][2].get<double>(), "%.3f") + "; " + fmt(pr["direct_emission"].get<double>(), "%.3f"));
-        row("active voxels (density, illumination, dense box)",
-            std::to_string(j["active_voxels"]["density"].get<std::int64_t>()) + ", " +
-                std::to_string(j["active_voxels"]["illumination"].get<std::int64_t>()) + ", " +
-                std::to_string(j["active_voxels"]["dense_equivalent"].get<std::int64_t>()));
-        row("galaxy.vdb size", fmt(j["vdb_file_bytes"].get<double>() / 1e6, "%.2f") + " MB");
-        row("wall time (s)", fmt(j["wall_seconds"]["total"].get<double>(), "%.2f"));
-        h << "</table>\n<p>Files: <a href='galaxy.vdb'>galaxy.vdb</a>, <a href='fit.json'>fit.json</a>, EXR maps (deprojected, "
-             "render_initial, render_final, residual, render_60, perspective, dust_map, star_map, observed).</p>\n</body></html>\n";
-        check();
-        writeText(tmp / "report.html", h.str());
+        writeText(tmp / "report.html", reportHtml(r, rep, scales));
     } // on an exception `out` removes the temporary folder
     check();
     out.commit(); // swap the finished folder in; an existing one is replaced only now

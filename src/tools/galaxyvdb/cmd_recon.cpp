@@ -68,17 +68,16 @@ std::array<double, 2> parseCentre(const std::string& s)
     }
 }
 
-// "44.81/51.84/43.82", or just the G value for a single-band fit (R and B are null in fit.json).
-std::string psnrText(const nlohmann::json& p)
+// "44.81/51.84/43.82", or just the G value for a single-band fit (R and B are NaN: null in fit.json).
+std::string psnrText(const galaxy::ReconReport::Channels& p)
 {
-    const auto missing = [](const nlohmann::json& v) { return v.is_null() || std::isnan(v.get<double>()); };
     char buf[64];
-    if (missing(p[0]) || missing(p[2])) {
-        if (missing(p[1])) return "n/a";
-        std::snprintf(buf, sizeof buf, "%.2f (single band)", p[1].get<double>());
+    if (std::isnan(p[0]) || std::isnan(p[2])) {
+        if (std::isnan(p[1])) return "n/a";
+        std::snprintf(buf, sizeof buf, "%.2f (single band)", p[1]);
         return buf;
     }
-    std::snprintf(buf, sizeof buf, "%.2f/%.2f/%.2f", p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+    std::snprintf(buf, sizeof buf, "%.2f/%.2f/%.2f", p[0], p[1], p[2]);
     return buf;
 }
 
@@ -172,15 +171,13 @@ void addReconCommand(CLI::App& app, Runner& run)
         if (o->bakeEmission) res.volume.emission = galaxy::bakeEmission(res.volume);
         galaxy::writeReconOutputs(o->out, res, d, &gCancel, o->force);
         if (!o->quiet) {
-            const auto& f = res.report["fit"];
-            const auto& g = res.report["deprojection"];
+            const galaxy::ReconReport& rep = res.report;
             std::fprintf(stderr,
                          "recon: %s: inclination %.1f deg, PA %.1f deg, map %d^2 (%.3g kpc/px, %s), PSNR face-on %s dB, "
                          "observed %s dB, %.1f s -> %s/report.html\n",
-                         o->r.visible.c_str(), g["inclination_deg"].get<double>(), g["position_angle_deg"].get<double>(), res.n,
-                         res.kpc_per_px, res.report["scale"]["method"].get<std::string>().c_str(), psnrText(f["psnr_db"]).c_str(),
-                         psnrText(f["observed_psnr_db"]).c_str(),
-                         res.report["wall_seconds"]["total"].get<double>(), o->out.c_str());
+                         o->r.visible.c_str(), rep.deprojection.inclination_deg, rep.deprojection.position_angle_deg, res.n,
+                         res.kpc_per_px, rep.scale.method.c_str(), psnrText(rep.fit.psnr_db).c_str(),
+                         psnrText(rep.fit.observed_psnr_db).c_str(), rep.total_seconds, o->out.c_str());
         }
         return 0;
     }; });

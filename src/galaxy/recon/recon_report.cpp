@@ -1,0 +1,279 @@
+// fit.json <-> ReconReport: see recon_report.h. Each struct's keys are listed once, in its visit(), which both the
+// writer and the reader walk.
+#include "galaxy/recon/recon_report.h"
+
+#include <cmath>
+#include <type_traits>
+
+namespace galaxy {
+namespace {
+
+using json = nlohmann::json;
+
+// Writes each field into a JSON object (NaN becomes null when dumped).
+struct Writer {
+    json& j;
+    template <class T> void value(const char* k, const T& v) { j[k] = v; }
+    void pair(const char* k, double a, double b) { j[k] = {a, b}; }
+    template <class S> void object(const char* k, const S& s);
+    template <class S> void list(const char* k, const std::vector<S>& v);
+};
+
+// Reads each field that the object has; null reads as NaN.
+struct Reader {
+    const json& j;
+    static void get(const json& v, double& out) { out = v.is_null() ? ReconReport::none : v.get<double>(); }
+    template <class T> static void get(const json& v, T& out) { out = v.get<T>(); }
+    template <size_t N> static void get(const json& v, std::array<double, N>& out)
+    {
+        for (size_t c = 0; c < N && c < v.size(); ++c) get(v[c], out[c]);
+    }
+    template <class T> void value(const char* k, T& v)
+    {
+        if (j.contains(k)) get(j[k], v);
+    }
+    void pair(const char* k, double& a, double& b)
+    {
+        if (j.contains(k) && j[k].size() == 2) get(j[k][0], a), get(j[k][1], b);
+    }
+    template <class S> void object(const char* k, S& s);
+    template <class S> void list(const char* k, std::vector<S>& v);
+};
+
+// Each section of the file is one template, walked by the writer (S const) and by the reader.
+template <class S, class T> using If = std::enable_if_t<std::is_same_v<std::remove_const_t<S>, T>, int>;
+
+template <class Io, class E, If<E, IsophoteEllipse> = 0> void visit(Io& io, E& e)
+{
+    io.value("sma_px", e.sma_px);
+    io.value("level", e.level);
+    io.pair("center_px", e.cx, e.cy);
+    io.value("position_angle_deg", e.pa_deg);
+    io.value("axis_ratio", e.axis_ratio);
+    io.value("points", e.points);
+}
+
+template <class Io, class P, If<P, ConvergencePoint> = 0> void visit(Io& io, P& c)
+{
+    io.value("level", c.level);
+    io.value("n", c.n);
+    io.value("sweep", c.sweep);
+    io.value("objective", c.objective);
+    io.value("column_marches", c.evaluations);
+    io.value("seconds", c.seconds);
+}
+
+template <class Io, class S, If<S, ReconReport::Inputs> = 0> void visit(Io& io, S& s)
+{
+    io.value("visible", s.visible);
+    io.value("stars", s.stars);
+    io.value("dust", s.dust);
+    io.value("dust_weights", s.dust_weights);
+}
+
+template <class Io, class S, If<S, ReconReport::Bands> = 0> void visit(Io& io, S& s)
+{
+    io.value("star_light", s.star_light);
+    io.value("initial_dust", s.initial_dust);
+    io.value("single_band_visible", s.single_band_visible);
+}
+
+template <class Io, class S, If<S, ReconReport::Deprojection::Uncertainty> = 0> void visit(Io& io, S& s)
+{
+    io.value("center_px", s.centre_px);
+    io.value("position_angle_deg", s.position_angle_deg);
+    io.value("axis_ratio", s.axis_ratio);
+    io.value("inclination_deg", s.inclination_deg);
+    io.value("meaning", s.meaning);
+}
+template <class Io, class S, If<S, ReconReport::Deprojection::Moments> = 0> void visit(Io& io, S& s)
+{
+    io.value("center_px", s.centre_px);
+    io.value("position_angle_deg", s.position_angle_deg);
+    io.value("axis_ratio", s.axis_ratio);
+}
+
+template <class Io, class S, If<S, ReconReport::Deprojection> = 0> void visit(Io& io, S& s)
+{
+    io.value("center_px", s.centre_px);
+    io.value("center_convention", s.centre_convention);
+    io.value("position_angle_deg", s.position_angle_deg);
+    io.value("position_angle_convention", s.position_angle_convention);
+    io.value("axis_ratio", s.axis_ratio);
+    io.value("inclination_deg", s.inclination_deg);
+    io.value("geometry_method", s.geometry_method);
+    io.object("uncertainty", s.uncertainty);
+    io.object("moments", s.moments);
+    io.list("ellipses", s.ellipses);
+    io.value("notes", s.notes);
+    io.value("q0", s.q0);
+    io.value("face_on_px", s.face_on_px);
+    io.value("crop_radius_px", s.crop_radius_px);
+    io.value("outer_isophote_px", s.outer_isophote_px);
+    io.value("companions_masked", s.companions_masked);
+    io.value("stars_removed", s.stars_removed);
+    io.value("sky_level", s.sky_level);
+}
+
+template <class Io, class S, If<S, ReconReport::Scale> = 0> void visit(Io& io, S& s)
+{
+    io.value("method", s.method);
+    io.value("kpc_per_px", s.kpc_per_px);
+    io.value("map_radius_kpc", s.map_radius_kpc);
+    io.value("disk_scale_length_px", s.disk_scale_length_px);
+    io.value("disk_scale_length_kpc", s.disk_scale_length_kpc);
+    io.value("disk_scale_length_measured", s.disk_scale_length_measured);
+    io.value("pixel_scale_arcsec", s.pixel_scale_arcsec);
+    io.value("pixel_scale_source", s.pixel_scale_source);
+    io.value("distance_mpc", s.distance_mpc);
+    io.value("note", s.note);
+}
+
+template <class Io, class S, If<S, ReconReport::Fit> = 0> void visit(Io& io, S& s)
+{
+    io.value("mode", s.mode);
+    io.value("quality", s.quality);
+    io.value("map_res", s.map_res);
+    io.value("levels", s.levels);
+    io.value("depth_voxels", s.depth_voxels);
+    io.value("ssd", s.ssd);
+    io.value("psnr_db", s.psnr_db);
+    io.value("observed_psnr_db", s.observed_psnr_db);
+    io.value("observed_ssd", s.observed_ssd);
+    io.value("observed_note", s.observed_note);
+    io.value("ssd_units", s.ssd_units);
+    io.value("objective_start", s.objective_start);
+    io.value("objective", s.objective);
+    io.value("iterations", s.iterations);
+    io.value("objective_evaluations", s.objective_evaluations);
+    io.value("column_marches", s.column_marches);
+    io.value("status", s.status);
+    io.value("ftol", s.ftol);
+    io.value("max_sweeps_per_level", s.max_sweeps_per_level);
+    io.list("convergence", s.convergence);
+}
+
+template <class Io, class S, If<S, ReconReport::Parameters> = 0> void visit(Io& io, S& s)
+{
+    io.value("star_color", s.star_colour);
+    io.value("direct_emission", s.direct_emission);
+    io.value("albedo", s.albedo);
+    io.value("voxel_kpc", s.voxel_kpc);
+    io.value("dust_height_kpc", s.dust_height_kpc);
+    io.value("star_height_kpc", s.star_height_kpc);
+    io.value("thickness_ratio", s.thickness_ratio);
+    io.value("profile_cutoff_heights", s.profile_cutoff_heights);
+    io.value("bulge_radius_kpc", s.bulge_radius_kpc);
+    io.value("bulge_flattening", s.bulge_flattening);
+    io.value("small_scale_light_fraction", s.small_scale_light_fraction);
+    io.value("dust_noise", s.dust_noise);
+    io.value("star_noise", s.star_noise);
+    io.value("noise_scale_kpc", s.noise_scale_kpc);
+    io.value("seed", s.seed);
+    io.value("t_min", s.t_min);
+    io.value("visible_scale", s.visible_scale);
+    io.value("brightness_cos_i", s.brightness_cos_i);
+    io.value("dust_max", s.dust_max);
+}
+
+template <class Io, class S, If<S, ReconReport::StarColourMap> = 0> void visit(Io& io, S& s)
+{
+    io.value("written", s.written);
+    io.value("max_deviation", s.max_deviation);
+    io.value("face_on_psnr_db_g_single_colour", s.face_on_psnr_db_g_single_colour);
+    io.value("meaning", s.meaning);
+}
+
+template <class Io, class S, If<S, ReconReport::ShapeCheck> = 0> void visit(Io& io, S& s)
+{
+    io.value("light_weighted_z_rms_over_r_rms", s.light_weighted_z_rms_over_r_rms);
+    io.value("exponential_disk_expectation", s.exponential_disk_expectation);
+}
+
+template <class Io, class S, If<S, ReconReport::ActiveVoxels> = 0> void visit(Io& io, S& s)
+{
+    io.value("density", s.density);
+    io.value("illumination", s.illumination);
+    io.value("dense_equivalent", s.dense_equivalent);
+}
+
+template <class S> void Writer::object(const char* k, const S& s)
+{
+    Writer w{j[k] = json::object()};
+    visit(w, s);
+}
+
+template <class S> void Writer::list(const char* k, const std::vector<S>& v)
+{
+    json a = json::array();
+    for (const S& e : v) {
+        json o = json::object();
+        Writer w{o};
+        visit(w, e);
+        a.push_back(std::move(o));
+    }
+    j[k] = std::move(a);
+}
+
+template <class S> void Reader::object(const char* k, S& s)
+{
+    if (!j.contains(k) || !j[k].is_object()) return;
+    Reader r{j[k]};
+    visit(r, s);
+}
+
+template <class S> void Reader::list(const char* k, std::vector<S>& v)
+{
+    if (!j.contains(k) || !j[k].is_array()) return;
+    v.assign(j[k].size(), S{});
+    for (size_t q = 0; q < v.size(); ++q) {
+        Reader r{j[k][q]};
+        visit(r, v[q]);
+    }
+}
+
+template <class Io, class R> void visitReport(Io& io, R& r)
+{
+    io.value("galaxyvdb", r.generator);
+    io.value("date", r.date);
+    io.object("inputs", r.inputs);
+    io.object("bands", r.bands);
+    io.object("deprojection", r.deprojection);
+    io.object("scale", r.scale);
+    io.object("fit", r.fit);
+    io.object("parameters", r.parameters);
+    io.object("star_color_map", r.star_colour_map);
+    io.object("shape_check", r.shape_check);
+    io.object("active_voxels", r.active_voxels);
+    io.value("threads", r.threads);
+}
+
+} // namespace
+
+json toJson(const ReconReport& r)
+{
+    json j = json::object();
+    Writer w{j};
+    visitReport(w, r);
+    json& ws = j["wall_seconds"] = json(r.stage_seconds);
+    ws["total"] = r.total_seconds;
+    if (r.vdb_file_bytes >= 0) j["vdb_file_bytes"] = r.vdb_file_bytes;
+    return j;
+}
+
+ReconReport reconReportFromJson(const json& j)
+{
+    ReconReport r;
+    if (!j.is_object()) return r;
+    Reader rd{j};
+    visitReport(rd, r);
+    if (j.contains("wall_seconds") && j["wall_seconds"].is_object())
+        for (const auto& [k, v] : j["wall_seconds"].items()) {
+            if (k == "total") Reader::get(v, r.total_seconds);
+            else Reader::get(v, r.stage_seconds[k]);
+        }
+    if (j.contains("vdb_file_bytes")) Reader::get(j["vdb_file_bytes"], r.vdb_file_bytes);
+    return r;
+}
+
+} // namespace galaxy

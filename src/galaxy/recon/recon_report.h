@@ -1,0 +1,136 @@
+#pragma once
+// What a reconstruction measured, as a struct: reconstruct() fills it, writeReconOutputs() writes it as fit.json
+// and reads its fields for report.html, the CLI prints from it, galaxy/batch reads fit.json back into it.
+//
+//   galaxy::ReconResult r = galaxy::reconstruct(opt);
+//   double g = r.report.fit.psnr_db[1];                       // face-on PSNR in G
+//   nlohmann::json j = galaxy::toJson(r.report);              // the content of fit.json
+//   galaxy::ReconReport back = galaxy::reconReportFromJson(j); // keys missing from j keep their defaults
+//
+// The JSON keys are spelled once, in recon_report.cpp. A number that is not there is NaN here and null in the file:
+// the R and B channels of a single-band fit, an unknown pixel scale or distance, PSNR of identical images.
+#include "galaxy/recon/fit_maps.h"
+#include "galaxy/recon/preprocess.h"
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace galaxy {
+
+struct ReconReport {
+    static constexpr double none = std::numeric_limits<double>::quiet_NaN();
+    using Channels = std::array<double, 3>; ///< R, G, B (NaN: not fitted)
+
+    std::string generator = "recon";        ///< key "galaxyvdb": what wrote the file (galaxy/core/atomic_dir.h checks it)
+    std::string date;                       ///< ISO 8601 UTC (SOURCE_DATE_EPOCH when set)
+
+    struct Inputs {
+        std::string visible, stars;
+        std::vector<std::string> dust;
+        std::vector<double> dust_weights;
+    } inputs;
+
+    struct Bands {
+        std::string star_light, initial_dust; ///< where S and the initial dust map came from
+        bool single_band_visible = false;
+    } bands;
+
+    struct Deprojection {
+        std::array<double, 2> centre_px{0.0, 0.0};
+        std::string centre_convention = "input pixels: x = column, y = row (row 0 at the top), pixel centres at integers";
+        double position_angle_deg = 0;
+        std::string position_angle_convention =
+            "major axis, counter-clockwise as displayed from the image +x axis (right) toward up; in [0, 180)";
+        double axis_ratio = 1, inclination_deg = 0;
+        std::string geometry_method;        ///< "isophote ellipses", "isophote moments" or "intensity moments"
+        struct Uncertainty {
+            std::array<double, 2> centre_px{0.0, 0.0};
+            double position_angle_deg = 0, axis_ratio = 0, inclination_deg = 0;
+            std::string meaning = "scatter (1.4826 MAD) of the isophote-ellipse fits; 0 where not measured";
+        } uncertainty;
+        struct Moments {                     ///< the moments' geometry, before the ellipses replaced it
+            std::array<double, 2> centre_px{0.0, 0.0};
+            double position_angle_deg = 0, axis_ratio = 1;
+        } moments;
+        std::vector<IsophoteEllipse> ellipses;
+        std::vector<std::string> notes;     ///< warnings (nearly face-on, disturbed, few fits)
+        double q0 = 0;
+        int face_on_px = 0;
+        double crop_radius_px = 0, outer_isophote_px = 0;
+        int companions_masked = 0;
+        std::size_t stars_removed = 0;
+        std::vector<double> sky_level;      ///< per channel
+    } deprojection;
+
+    struct Scale {
+        std::string method;                 ///< "distance", "map radius" or "scale length"
+        double kpc_per_px = 0, map_radius_kpc = 0;
+        double disk_scale_length_px = 0, disk_scale_length_kpc = 0;
+        bool disk_scale_length_measured = false;
+        double pixel_scale_arcsec = none;   ///< NaN: unknown
+        std::string pixel_scale_source;
+        double distance_mpc = none;         ///< NaN: not given
+        std::string note;
+    } scale;
+
+    struct Fit {
+        std::string mode, quality;          ///< "dense" | "separable"; "draft" | "standard" | "final"
+        int map_res = 0, levels = 0, depth_voxels = 0;
+        Channels ssd{none, none, none}, psnr_db{none, none, none};
+        Channels observed_psnr_db{none, none, none}, observed_ssd{none, none, none};
+        std::string observed_note = "the volume rendered at the measured geometry onto the visible input's pixel grid, against the "
+                                    "input with sky and stars removed (masked companions left out), in the input's normalised units";
+        std::string ssd_units = "face-on radiance: the visible image normalised by its 99.9th luminance percentile, times cos i";
+        double objective_start = 0, objective = 0;
+        int iterations = 0;
+        std::int64_t objective_evaluations = 0, column_marches = 0;
+        std::string status;
+        double ftol = 0;
+        int max_sweeps_per_level = 0;
+        std::vector<ConvergencePoint> convergence;
+    } fit;
+
+    struct Parameters {
+        std::array<double, 3> star_colour{0.0, 0.0, 0.0};
+        double direct_emission = 0, albedo = 0, voxel_kpc = 0, dust_height_kpc = 0, star_height_kpc = 0;
+        double thickness_ratio = 0, profile_cutoff_heights = 0, bulge_radius_kpc = 0, bulge_flattening = 0;
+        double small_scale_light_fraction = 0, dust_noise = 0, star_noise = 0, noise_scale_kpc = 0;
+        std::uint64_t seed = 0;
+        double t_min = 0, visible_scale = 0, brightness_cos_i = 0, dust_max = 0;
+    } parameters;
+
+    struct StarColourMap {
+        bool written = false;
+        double max_deviation = 0;
+        double face_on_psnr_db_g_single_colour = none; ///< NaN: no map written
+        std::string meaning = "per-texel multiplier of star_color (luminance-neutral), grid 'star_color_map'";
+    } star_colour_map;
+
+    struct ShapeCheck {
+        double light_weighted_z_rms_over_r_rms = 0, exponential_disk_expectation = 0;
+    } shape_check;
+
+    struct ActiveVoxels {                    ///< < 0: not counted
+        std::int64_t density = -1, illumination = -1, dense_equivalent = -1;
+    } active_voxels;
+
+    std::map<std::string, double> stage_seconds; ///< wall time of each stage (read, preprocess, ..., render)
+    double total_seconds = 0;
+    int threads = 0;
+    std::int64_t vdb_file_bytes = -1;        ///< galaxy.vdb's size, set by writeReconOutputs (< 0: not written, left out)
+};
+
+/// fit.json's content.
+nlohmann::json toJson(const ReconReport& r);
+
+/// The inverse of toJson; keys that are missing (an older or partial file) keep the struct's defaults, null reads as
+/// NaN. Throws nlohmann::json::exception for a key of the wrong type.
+ReconReport reconReportFromJson(const nlohmann::json& j);
+
+} // namespace galaxy
