@@ -139,34 +139,14 @@ Inputs readInputs(const ReconOptions& opt)
 // ---- Stage: face-on maps on the fit grid ----------------------------------------------------------------
 
 
-Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre, const ModelParams& model0)
+namespace {
+
+// The star light S on the map: the stars band, else the visible image's reddest channel (least extinguished), 0 below
+// twice the sky noise, normalised by its 99.9th percentile.
+void starLightMap(Maps& M, const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre)
 {
-    Maps M;
     const Band& fv = pre[0].deprojection.face_on;
-    const int F = fv.width;
-    M.F = F;
-    const Preset ps = preset(opt.quality);
-    int n = opt.map_res > 0 ? opt.map_res : ps.map_res;
-    if (n < 8) throw InputError("map resolution must be at least 8 texels, got " + std::to_string(n));
-    n = std::min(n, F);
-    n -= n % 4;
-    if (n < 8) throw InputError(opt.visible + ": the galaxy is too small after cropping (" + std::to_string(F) + " px)");
-    if (!opt.dense)
-        while ((n >> M.levels) >= 32 && (n >> M.levels) % 2 == 0 && M.levels < 4) ++M.levels;
-    M.n = n;
-
-    M.mono = fv.channels == 1;
-    std::vector<float> visRGB(size_t(F) * F * 3);
-    for (size_t q = 0; q < size_t(F) * F; ++q)
-        for (int ch = 0; ch < 3; ++ch) visRGB[3 * q + ch] = fv.data[q * fv.channels + (M.mono ? 0 : ch)];
-    M.obs = resampleSquare(visRGB, F, 3, n);
-    M.visScale = std::max(1e-30, percentile(channelOf(luminance(fv), 0), 0.999));
-    // The photograph sees the disk through a path 1/cos i longer than face-on: an optically thin disk's face-on
-    // radiance is the observed surface brightness times cos i.
-    M.brightness = std::cos(glm::radians(pre[0].deprojection.geometry.inclination_deg));
-    for (float& v : M.obs) v = float(v / M.visScale * M.brightness);
-
-    // Star light: the stars band, else the visible image's reddest channel (least extinguished).
+    const int F = M.F, n = M.n;
     if (in.iStars >= 0) {
         const Band lum = luminance(pre[size_t(in.iStars)].deprojection.face_on);
         M.S = resampleSquare(lum.data, F, 1, n);
@@ -189,8 +169,13 @@ Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Pre
     }
     const double sScale = std::max(1e-30, percentile(M.S, 0.999));
     for (float& v : M.S) v = float(v / sScale);
+}
 
-    // Initial dust: the dust bands summed, else the colour excess of the visible image, else constant.
+// The initial dust map D0: the dust bands summed, else the colour excess of the visible image, else constant.
+void initialDustMap(Maps& M, const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre,
+                    const ModelParams& model0)
+{
+    const int F = M.F, n = M.n;
     M.D0.assign(size_t(n) * n, 0.0f);
     const float sCut = 0.01f;
     if (!opt.dust.empty()) {
@@ -236,6 +221,39 @@ Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Pre
         if (M.S[q] <= 0.0f ||
             (!std::isfinite(M.obs[3 * q]) && !std::isfinite(M.obs[3 * q + 1]) && !std::isfinite(M.obs[3 * q + 2])))
             M.D0[q] = 0.0f;
+}
+
+} // namespace
+
+Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre, const ModelParams& model0)
+{
+    Maps M;
+    const Band& fv = pre[0].deprojection.face_on;
+    const int F = fv.width;
+    M.F = F;
+    const Preset ps = preset(opt.quality);
+    int n = opt.map_res > 0 ? opt.map_res : ps.map_res;
+    if (n < 8) throw InputError("map resolution must be at least 8 texels, got " + std::to_string(n));
+    n = std::min(n, F);
+    n -= n % 4;
+    if (n < 8) throw InputError(opt.visible + ": the galaxy is too small after cropping (" + std::to_string(F) + " px)");
+    if (!opt.dense)
+        while ((n >> M.levels) >= 32 && (n >> M.levels) % 2 == 0 && M.levels < 4) ++M.levels;
+    M.n = n;
+
+    M.mono = fv.channels == 1;
+    std::vector<float> visRGB(size_t(F) * F * 3);
+    for (size_t q = 0; q < size_t(F) * F; ++q)
+        for (int ch = 0; ch < 3; ++ch) visRGB[3 * q + ch] = fv.data[q * fv.channels + (M.mono ? 0 : ch)];
+    M.obs = resampleSquare(visRGB, F, 3, n);
+    M.visScale = std::max(1e-30, percentile(channelOf(luminance(fv), 0), 0.999));
+    // The photograph sees the disk through a path 1/cos i longer than face-on: an optically thin disk's face-on
+    // radiance is the observed surface brightness times cos i.
+    M.brightness = std::cos(glm::radians(pre[0].deprojection.geometry.inclination_deg));
+    for (float& v : M.obs) v = float(v / M.visScale * M.brightness);
+
+    starLightMap(M, opt, in, pre);
+    initialDustMap(M, opt, in, pre, model0);
     return M;
 }
 

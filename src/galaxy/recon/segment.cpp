@@ -376,6 +376,144 @@ std::vector<uint8_t> pictureExterior(const Band& band, std::vector<uint8_t>& lab
     return ext;
 }
 
+// Per pixel: 0 sky, 1 the galaxy, 2 another source, 3 outside the picture (NaN).
+std::vector<uint8_t> sourceLabels(const std::vector<float>& L, const Sources& src)
+{
+    const size_t n = L.size();
+    std::vector<uint8_t> label(n, 0);
+    for (size_t i = 0; i < n; ++i) {
+        if (!std::isfinite(L[i])) label[i] = 3;
+        else if (src.root[i] >= 0 && src.root[i] == src.main) label[i] = 1;
+        else if (src.root[i] >= 0 && std::find(src.companions.begin(), src.companions.end(), src.root[i]) != src.companions.end())
+            label[i] = 2;
+    }
+    return label;
+}
+
+// Starting geometry: unit-weight moments of the galaxy region (the moments of the whole picture are pulled by
+// companions); the measured moments when the region is degenerate.
+Ellipse regionEllipse(const GalaxySegment& g, const Moments& m)
+{
+    const int w = g.width;
+    const size_t n = g.label.size();
+    Ellipse e{m.cx, m.cy, m.pa_deg, std::max(m.axis_ratio, 0.05)};
+    double s0 = 0, sx = 0, sy = 0;
+    for (size_t i = 0; i < n; ++i) if (g.label[i] == 1) s0 += 1, sx += double(i % w), sy += double(i / w);
+    if (s0 >= 25) {
+        const double cx = sx / s0, cy = sy / s0;
+        double xx = 0, yy = 0, xy = 0;
+        for (size_t i = 0; i < n; ++i) {
+            if (g.label[i] != 1) continue;
+            const double dx = double(i % w) - cx, dyUp = cy - double(i / w);
+            xx += dx * dx, yy += dyUp * dyUp, xy += dx * dyUp;
+        }
+        const double half = 0.5 * (xx + yy), rad = std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
+        const double l1 = half + rad, l2 = std::max(0.0, half - rad);
+        double pa = 0.5 * std::atan2(2.0 * xy, xx - yy) * kDeg;
+        e = {cx, cy, std::fmod(pa + 180.0, 180.0), l1 > 0 ? std::max(0.05, std::sqrt(l2 / l1)) : 1.0};
+    }
+    return e;
+}
+
+// 4. Isophote ellipses over the outer disk, between opt.inner and opt.outer of the outer radius, starting from `e`.
+void fitIsophotes(GalaxySegment& g, const std::vector<float>& L, const std::vector<uint8_t>& use, const Ellipse& e,
+                  double dr, int rings, double thr, const SegmentOptions& opt)
+{
+    const int w = g.width, h = g.height, r = g.smooth_radius;
+    // Isophotes on a lighter blur than the segmentation's: a round kernel makes inclined isophotes rounder.
+    const int ri = std::max(1, r / 2);
+    const std::vector<float> Li = boxBlur(boxBlur(L, w, h, ri), w, h, ri);
+    const std::vector<double> profB = ringMedians(Li, use, w, h, e, dr, rings);
+    const int N = std::max(1, opt.isophotes);
+    for (int k = 0; k < N; ++k) {
+        const double a = g.outer_radius_px * (opt.inner + (opt.outer - opt.inner) * (N == 1 ? 0.5 : double(k) / (N - 1)));
+        const double level = profileAt(profB, dr, a);
+        if (!(level > thr)) continue;
+        if (auto fit = fitIsophote(Li, g.label, w, h, e, level, a, r, opt.rays)) g.ellipses.push_back(*fit);
+    }
+}
+
+// The geometry from three or more isophote ellipses (g.ellipses): centre, axis ratio, PA and their scatter, with notes.
+void ellipseGeometry(GalaxySegment& g)
+{
+    // Shape: the mean ellipticity vector e = (1 - q^2) / (1 + q^2) (cos 2 PA, sin 2 PA) of the fits. Spiral arms
+    // distort each isophote along a direction that winds with radius; in the mean the distortions largely
+    // cancel, while a median of (q, PA) pairs would keep them.
+    std::vector<double> cx, cy, e1, e2;
+    for (const auto& el : g.ellipses) {
+        cx.push_back(el.cx), cy.push_back(el.cy);
+        const double q2 = el.axis_ratio * el.axis_ratio, chi = (1.0 - q2) / (1.0 + q2), a = 2.0 * el.pa_deg / kDeg;
+        e1.push_back(chi * std::cos(a)), e2.push_back(chi * std::sin(a));
+    }
+    const double m1 = std::accumulate(e1.begin(), e1.end(), 0.0) / e1.size(), m2 = std::accumulate(e2.begin(), e2.end(), 0.0) / e2.size();
+    double var = 0.0;
+    for (size_t k = 0; k < e1.size(); ++k) var += 0.5 * ((e1[k] - m1) * (e1[k] - m1) + (e2[k] - m2) * (e2[k] - m2));
+    const double sigmaE = std::sqrt(var / std::max<size_t>(1, e1.size() - 1)); // scatter of one fit, per component
+    const double chi = std::min(std::hypot(m1, m2), 0.999);
+    g.ellipse_geometry = true;
+    g.cx = medianOf(cx), g.cy = medianOf(cy);
+    g.axis_ratio = std::sqrt((1.0 - chi) / (1.0 + chi));
+    g.pa_deg = std::fmod(0.5 * std::atan2(m2, m1) * kDeg + 180.0, 180.0);
+    g.cx_sigma = madSigma(cx, g.cx), g.cy_sigma = madSigma(cy, g.cy);
+    // Propagated: dq/dchi = -q / ((1 - chi)(1 + chi)); the PA's spread is sigma_e / (2 chi) radians.
+    g.axis_ratio_sigma = sigmaE * g.axis_ratio / ((1.0 - chi) * (1.0 + chi));
+    g.pa_sigma_deg = std::min(90.0, sigmaE / std::max(2.0 * chi, 1e-9) * kDeg);
+    if (g.axis_ratio > 0.93)
+        g.notes.push_back("nearly face-on (axis ratio " + fmt(g.axis_ratio) + "): the position angle is poorly defined (+-" +
+                          fmt(g.pa_sigma_deg, 2) + " deg) and matters little");
+    else if (g.pa_sigma_deg > 10.0 || g.axis_ratio_sigma > 0.08)
+        g.notes.push_back("the isophotes twist or change shape with radius (PA scatter " + fmt(g.pa_sigma_deg, 2) +
+                          " deg, axis-ratio scatter " + fmt(g.axis_ratio_sigma, 2) +
+                          "): strong arms, a bar, a warp or a disturbed galaxy; the geometry is uncertain, check it or override it");
+}
+
+// Where the picture ends inside the galaxy (its frame's edge, or the blank or constant fill around it), the map
+// stops there, so that the volume fades at an ellipse instead of ending at the picture's straight border.
+void stopAtPictureBorder(GalaxySegment& g, const Ellipse& e, const std::vector<uint8_t>& exterior, double margin)
+{
+    const int w = g.width, h = g.height, r = g.smooth_radius;
+    double touch = std::numeric_limits<double>::infinity();
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const bool edge = x == 0 || y == 0 || x == w - 1 || y == h - 1;
+            if (edge || exterior[size_t(y) * w + x]) touch = std::min(touch, e.radius(x, y));
+        }
+    if (touch < g.map_radius_px && touch > 8.0 * r) {
+        g.notes.push_back("the galaxy reaches the picture's border: the map stops at " + fmt(touch, 4) + " px (the outer isophote is at " +
+                          fmt(g.outer_radius_px, 4) + " px); the disk beyond the picture is not reconstructed");
+        g.map_radius_px = touch;
+        g.outer_radius_px = std::min(g.outer_radius_px, touch / margin);
+    }
+}
+
+// 5. The weight: the galaxy region blurred, less the other sources, tapered between the outer and the map radius,
+// toward the picture's border and near NaN blanks.
+void segmentWeight(GalaxySegment& g, const Ellipse& e)
+{
+    const int w = g.width, h = g.height, r = g.smooth_radius;
+    const size_t n = g.label.size();
+    std::vector<float> inside(n), other(n);
+    for (size_t i = 0; i < n; ++i) inside[i] = g.label[i] == 1 ? 1.0f : 0.0f, other[i] = g.label[i] == 2 ? 1.0f : 0.0f;
+    const std::vector<float> wIn = boxBlur(boxBlur(inside, w, h, r), w, h, r), wOther = boxBlur(other, w, h, r);
+    g.weight.assign(n, 0.0f);
+    const double r0 = g.outer_radius_px, r1 = g.map_radius_px;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (g.label[i] >= 2) continue;
+            const double re = e.radius(x, y);
+            const double t = std::clamp((re - r0) / std::max(1e-9, r1 - r0), 0.0, 1.0);
+            const double taper = 1.0 - t * t * (3.0 - 2.0 * t);
+            const double border = std::clamp(double(std::min({x, y, w - 1 - x, h - 1 - y})) / r, 0.0, 1.0);
+            g.weight[i] = float(std::clamp(double(wIn[i]), 0.0, 1.0) * (1.0 - std::clamp(double(wOther[i]), 0.0, 1.0)) * taper * border);
+        }
+    // Near NaN blanks: fade over the smoothing length too.
+    std::vector<float> valid(n);
+    for (size_t i = 0; i < n; ++i) valid[i] = g.label[i] == 3 ? 0.0f : 1.0f;
+    const std::vector<float> vb = boxBlur(valid, w, h, r);
+    for (size_t i = 0; i < n; ++i) g.weight[i] *= float(std::clamp(2.0 * vb[i] - 1.0, 0.0, 1.0));
+}
+
 } // namespace
 
 GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOptions& opt)
@@ -411,36 +549,10 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
         const SkyEstimate skyD = estimateSky(bd);
         return findSources(bd.data, w, h, skyD.level[0] + opt.threshold_sigma * std::max(skyD.sigma[0], 1e-4 * peak), opt);
     }();
-    g.label.assign(n, 0);
-    for (size_t i = 0; i < n; ++i) {
-        if (!std::isfinite(L[i])) g.label[i] = 3;
-        else if (src.root[i] >= 0 && src.root[i] == src.main) g.label[i] = 1;
-        else if (src.root[i] >= 0 && std::find(src.companions.begin(), src.companions.end(), src.root[i]) != src.companions.end())
-            g.label[i] = 2;
-    }
+    g.label = sourceLabels(L, src);
     g.companions = int(src.companions.size());
     const std::vector<uint8_t> exterior = pictureExterior(band, g.label);
-
-    // Starting geometry: unit-weight moments of the galaxy region (the moments of the whole picture are pulled by
-    // companions); the measured moments when the region is degenerate.
-    Ellipse e{m.cx, m.cy, m.pa_deg, std::max(m.axis_ratio, 0.05)};
-    {
-        double s0 = 0, sx = 0, sy = 0;
-        for (size_t i = 0; i < n; ++i) if (g.label[i] == 1) s0 += 1, sx += double(i % w), sy += double(i / w);
-        if (s0 >= 25) {
-            const double cx = sx / s0, cy = sy / s0;
-            double xx = 0, yy = 0, xy = 0;
-            for (size_t i = 0; i < n; ++i) {
-                if (g.label[i] != 1) continue;
-                const double dx = double(i % w) - cx, dyUp = cy - double(i / w);
-                xx += dx * dx, yy += dyUp * dyUp, xy += dx * dyUp;
-            }
-            const double half = 0.5 * (xx + yy), rad = std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
-            const double l1 = half + rad, l2 = std::max(0.0, half - rad);
-            double pa = 0.5 * std::atan2(2.0 * xy, xx - yy) * kDeg;
-            e = {cx, cy, std::fmod(pa + 180.0, 180.0), l1 > 0 ? std::max(0.05, std::sqrt(l2 / l1)) : 1.0};
-        }
-    }
+    Ellipse e = regionEllipse(g, m);
 
     // 3. Outer isophote from the plain image (not the companions' pixels, not outside the picture).
     std::vector<uint8_t> use(n);
@@ -454,50 +566,9 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
     };
     g.outer_radius_px = outerRadius(e);
 
-    // 4. Isophote ellipses over the outer disk.
-    if (g.outer_radius_px > 4.0 * r) {
-        // Isophotes on a lighter blur than the segmentation's: a round kernel makes inclined isophotes rounder.
-        const int ri = std::max(1, r / 2);
-        const std::vector<float> Li = boxBlur(boxBlur(L, w, h, ri), w, h, ri);
-        const std::vector<double> profB = ringMedians(Li, use, w, h, e, dr, rings);
-        const int N = std::max(1, opt.isophotes);
-        for (int k = 0; k < N; ++k) {
-            const double a = g.outer_radius_px * (opt.inner + (opt.outer - opt.inner) * (N == 1 ? 0.5 : double(k) / (N - 1)));
-            const double level = profileAt(profB, dr, a);
-            if (!(level > thr)) continue;
-            if (auto fit = fitIsophote(Li, g.label, w, h, e, level, a, r, opt.rays)) g.ellipses.push_back(*fit);
-        }
-    }
+    if (g.outer_radius_px > 4.0 * r) fitIsophotes(g, L, use, e, dr, rings, thr, opt);
     if (g.ellipses.size() >= 3) {
-        // Shape: the mean ellipticity vector e = (1 - q^2) / (1 + q^2) (cos 2 PA, sin 2 PA) of the fits. Spiral arms
-        // distort each isophote along a direction that winds with radius; in the mean the distortions largely
-        // cancel, while a median of (q, PA) pairs would keep them.
-        std::vector<double> cx, cy, e1, e2;
-        for (const auto& el : g.ellipses) {
-            cx.push_back(el.cx), cy.push_back(el.cy);
-            const double q2 = el.axis_ratio * el.axis_ratio, chi = (1.0 - q2) / (1.0 + q2), a = 2.0 * el.pa_deg / kDeg;
-            e1.push_back(chi * std::cos(a)), e2.push_back(chi * std::sin(a));
-        }
-        const double m1 = std::accumulate(e1.begin(), e1.end(), 0.0) / e1.size(), m2 = std::accumulate(e2.begin(), e2.end(), 0.0) / e2.size();
-        double var = 0.0;
-        for (size_t k = 0; k < e1.size(); ++k) var += 0.5 * ((e1[k] - m1) * (e1[k] - m1) + (e2[k] - m2) * (e2[k] - m2));
-        const double sigmaE = std::sqrt(var / std::max<size_t>(1, e1.size() - 1)); // scatter of one fit, per component
-        const double chi = std::min(std::hypot(m1, m2), 0.999);
-        g.ellipse_geometry = true;
-        g.cx = medianOf(cx), g.cy = medianOf(cy);
-        g.axis_ratio = std::sqrt((1.0 - chi) / (1.0 + chi));
-        g.pa_deg = std::fmod(0.5 * std::atan2(m2, m1) * kDeg + 180.0, 180.0);
-        g.cx_sigma = madSigma(cx, g.cx), g.cy_sigma = madSigma(cy, g.cy);
-        // Propagated: dq/dchi = -q / ((1 - chi)(1 + chi)); the PA's spread is sigma_e / (2 chi) radians.
-        g.axis_ratio_sigma = sigmaE * g.axis_ratio / ((1.0 - chi) * (1.0 + chi));
-        g.pa_sigma_deg = std::min(90.0, sigmaE / std::max(2.0 * chi, 1e-9) * kDeg);
-        if (g.axis_ratio > 0.93)
-            g.notes.push_back("nearly face-on (axis ratio " + fmt(g.axis_ratio) + "): the position angle is poorly defined (+-" +
-                              fmt(g.pa_sigma_deg, 2) + " deg) and matters little");
-        else if (g.pa_sigma_deg > 10.0 || g.axis_ratio_sigma > 0.08)
-            g.notes.push_back("the isophotes twist or change shape with radius (PA scatter " + fmt(g.pa_sigma_deg, 2) +
-                              " deg, axis-ratio scatter " + fmt(g.axis_ratio_sigma, 2) +
-                              "): strong arms, a bar, a warp or a disturbed galaxy; the geometry is uncertain, check it or override it");
+        ellipseGeometry(g);
         e = {g.cx, g.cy, g.pa_deg, std::max(0.05, g.axis_ratio)};
         g.outer_radius_px = outerRadius(e);
     } else {
@@ -509,42 +580,8 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
         g.notes.push_back(std::to_string(g.companions) + (g.companions == 1 ? " other galaxy or extended source" : " other galaxies or extended sources") +
                           " found next to the galaxy and masked");
     g.map_radius_px = std::max(4.0, g.outer_radius_px * opt.margin);
-    // Where the picture ends inside the galaxy (its frame's edge, or the blank or constant fill around it), the map
-    // stops there, so that the volume fades at an ellipse instead of ending at the picture's straight border.
-    double touch = std::numeric_limits<double>::infinity();
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const bool edge = x == 0 || y == 0 || x == w - 1 || y == h - 1;
-            if (edge || exterior[size_t(y) * w + x]) touch = std::min(touch, e.radius(x, y));
-        }
-    if (touch < g.map_radius_px && touch > 8.0 * r) {
-        g.notes.push_back("the galaxy reaches the picture's border: the map stops at " + fmt(touch, 4) + " px (the outer isophote is at " +
-                          fmt(g.outer_radius_px, 4) + " px); the disk beyond the picture is not reconstructed");
-        g.map_radius_px = touch;
-        g.outer_radius_px = std::min(g.outer_radius_px, touch / opt.margin);
-    }
-
-    // 5. The weight.
-    std::vector<float> inside(n), other(n);
-    for (size_t i = 0; i < n; ++i) inside[i] = g.label[i] == 1 ? 1.0f : 0.0f, other[i] = g.label[i] == 2 ? 1.0f : 0.0f;
-    const std::vector<float> wIn = boxBlur(boxBlur(inside, w, h, r), w, h, r), wOther = boxBlur(other, w, h, r);
-    g.weight.assign(n, 0.0f);
-    const double r0 = g.outer_radius_px, r1 = g.map_radius_px;
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const size_t i = size_t(y) * w + x;
-            if (g.label[i] >= 2) continue;
-            const double re = e.radius(x, y);
-            const double t = std::clamp((re - r0) / std::max(1e-9, r1 - r0), 0.0, 1.0);
-            const double taper = 1.0 - t * t * (3.0 - 2.0 * t);
-            const double border = std::clamp(double(std::min({x, y, w - 1 - x, h - 1 - y})) / r, 0.0, 1.0);
-            g.weight[i] = float(std::clamp(double(wIn[i]), 0.0, 1.0) * (1.0 - std::clamp(double(wOther[i]), 0.0, 1.0)) * taper * border);
-        }
-    // Near NaN blanks: fade over the smoothing length too.
-    std::vector<float> valid(n);
-    for (size_t i = 0; i < n; ++i) valid[i] = g.label[i] == 3 ? 0.0f : 1.0f;
-    const std::vector<float> vb = boxBlur(valid, w, h, r);
-    for (size_t i = 0; i < n; ++i) g.weight[i] *= float(std::clamp(2.0 * vb[i] - 1.0, 0.0, 1.0));
+    stopAtPictureBorder(g, e, exterior, opt.margin);
+    segmentWeight(g, e);
     return g;
 }
 

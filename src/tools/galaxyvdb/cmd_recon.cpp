@@ -81,6 +81,58 @@ std::string psnrText(const galaxy::ReconReport::Channels& p)
     return buf;
 }
 
+struct ReconCliOptions {
+    galaxy::ReconOptions r;
+    std::string out, quality = "standard", centre, colorspace, ocio;
+    double inclination = -1, pa = -1, maxIncl = 80.0, q0 = 0.2;
+    std::uint64_t seed = 1;
+    bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false, singleColour = false, bakeEmission = false;
+    std::string moments = "ellipses";
+    double distance = -1, pixelScale = -1;
+};
+
+// The library's options from the command line's (`c` says which were given).
+galaxy::ReconOptions toReconOptions(const ReconCliOptions& o, const CLI::App& c)
+{
+    galaxy::ReconOptions r = o.r;
+    r.quality = galaxy::parseQuality(o.quality);
+    r.shape.seed = o.seed;
+    r.dense = o.dense;
+    r.input.colorspace = o.colorspace;
+    r.input.config = o.ocio;
+    r.preprocess.remove_stars = !o.keepStars;
+    if (o.moments != "ellipses" && o.moments != "intensity" && o.moments != "isophote")
+        throw galaxy::InputError("--moments must be 'ellipses', 'intensity' or 'isophote', got '" + o.moments + "'");
+    r.preprocess.moments.isophote = o.moments == "isophote";
+    r.preprocess.ellipse_geometry = o.moments == "ellipses";
+    r.preprocess.segment_galaxy = !o.noSegment;
+    r.colour_map = !o.singleColour;
+    // Given at all, a distance or pixel scale must be valid: 0, negative or NaN is an error, not "unset".
+    if (c.count("--distance-mpc")) r.distance_mpc = o.distance;
+    if (c.count("--pixel-scale-arcsec")) r.pixel_scale_arcsec = o.pixelScale;
+    auto& dp = r.preprocess.deproject;
+    dp.max_inclination_deg = o.maxIncl;
+    dp.limit_name = "--max-inclination DEG";
+    dp.override_name = "--inclination DEG";
+    dp.q0 = o.q0;
+    if (o.inclination >= 0) dp.inclination_deg = o.inclination;
+    if (o.pa >= 0) dp.pa_deg = o.pa;
+    if (!o.centre.empty()) dp.centre = parseCentre(o.centre);
+    return r;
+}
+
+// The one-line summary on stderr at the end.
+void printSummary(const ReconCliOptions& o, const galaxy::ReconResult& res)
+{
+    const galaxy::ReconReport& rep = res.report;
+    std::fprintf(stderr,
+                 "recon: %s: inclination %.1f deg, PA %.1f deg, map %d^2 (%.3g kpc/px, %s), PSNR face-on %s dB, "
+                 "observed %s dB, %.1f s -> %s/report.html\n",
+                 o.r.visible.c_str(), rep.deprojection.inclination_deg, rep.deprojection.position_angle_deg, res.n,
+                 res.kpc_per_px, rep.scale.method.c_str(), psnrText(rep.fit.psnr_db).c_str(),
+                 psnrText(rep.fit.observed_psnr_db).c_str(), rep.total_seconds, o.out.c_str());
+}
+
 // Ctrl-C / SIGTERM: the library stops at its next check and removes what it was writing.
 std::atomic<bool> gCancel{false};
 extern "C" void onSignal(int) { gCancel.store(true); }
@@ -89,16 +141,7 @@ extern "C" void onSignal(int) { gCancel.store(true); }
 
 void addReconCommand(CLI::App& app, Runner& run)
 {
-    struct Opts {
-        galaxy::ReconOptions r;
-        std::string out, quality = "standard", centre, colorspace, ocio;
-        double inclination = -1, pa = -1, maxIncl = 80.0, q0 = 0.2;
-        std::uint64_t seed = 1;
-        bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false, singleColour = false, bakeEmission = false;
-        std::string moments = "ellipses";
-        double distance = -1, pixelScale = -1;
-    };
-    auto o = std::make_shared<Opts>();
+    auto o = std::make_shared<ReconCliOptions>();
     CLI::App* c = app.add_subcommand("recon", "Reconstruct a 3D galaxy volume from images (analysis-by-synthesis)");
     c->add_option("--visible", o->r.visible, "Visible-light image (FITS, PNG, JPEG, TIFF, EXR; RGB or single band)")->required();
     c->add_option("--stars", o->r.stars, "Near-IR star-light image on the same pixel grid (e.g. Spitzer 3.6 um)");
@@ -135,30 +178,7 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o, c] { run = [o, c] {
         galaxy::checkReplaceableDir(o->out, "recon", o->force); // before the work, not after it
-        galaxy::ReconOptions r = o->r;
-        r.quality = galaxy::parseQuality(o->quality);
-        r.shape.seed = o->seed;
-        r.dense = o->dense;
-        r.input.colorspace = o->colorspace;
-        r.input.config = o->ocio;
-        r.preprocess.remove_stars = !o->keepStars;
-        if (o->moments != "ellipses" && o->moments != "intensity" && o->moments != "isophote")
-            throw galaxy::InputError("--moments must be 'ellipses', 'intensity' or 'isophote', got '" + o->moments + "'");
-        r.preprocess.moments.isophote = o->moments == "isophote";
-        r.preprocess.ellipse_geometry = o->moments == "ellipses";
-        r.preprocess.segment_galaxy = !o->noSegment;
-        r.colour_map = !o->singleColour;
-        // Given at all, a distance or pixel scale must be valid: 0, negative or NaN is an error, not "unset".
-        if (c->count("--distance-mpc")) r.distance_mpc = o->distance;
-        if (c->count("--pixel-scale-arcsec")) r.pixel_scale_arcsec = o->pixelScale;
-        auto& dp = r.preprocess.deproject;
-        dp.max_inclination_deg = o->maxIncl;
-        dp.limit_name = "--max-inclination DEG";
-        dp.override_name = "--inclination DEG";
-        dp.q0 = o->q0;
-        if (o->inclination >= 0) dp.inclination_deg = o->inclination;
-        if (o->pa >= 0) dp.pa_deg = o->pa;
-        if (!o->centre.empty()) dp.centre = parseCentre(o->centre);
+        galaxy::ReconOptions r = toReconOptions(*o, *c);
         limitThreads(r.threads);
         r.cancel = &gCancel;
         std::signal(SIGINT, onSignal);
@@ -170,15 +190,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         d.config = o->ocio;
         if (o->bakeEmission) res.volume.emission = galaxy::bakeEmission(res.volume);
         galaxy::writeReconOutputs(o->out, res, d, &gCancel, o->force);
-        if (!o->quiet) {
-            const galaxy::ReconReport& rep = res.report;
-            std::fprintf(stderr,
-                         "recon: %s: inclination %.1f deg, PA %.1f deg, map %d^2 (%.3g kpc/px, %s), PSNR face-on %s dB, "
-                         "observed %s dB, %.1f s -> %s/report.html\n",
-                         o->r.visible.c_str(), rep.deprojection.inclination_deg, rep.deprojection.position_angle_deg, res.n,
-                         res.kpc_per_px, rep.scale.method.c_str(), psnrText(rep.fit.psnr_db).c_str(),
-                         psnrText(rep.fit.observed_psnr_db).c_str(), rep.total_seconds, o->out.c_str());
-        }
+        if (!o->quiet) printSummary(*o, res);
         return 0;
     }; });
 }
