@@ -10,6 +10,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 option(GALAXYVDB_BUILD_TESTS "Build the tests" ON)
 option(GALAXYVDB_BUILD_BENCH "Build the benchmarks (target bench)" ON)
+# OFF: the CPU tools only (a render farm or CI without EGL/GLFW): no src/galaxy/gpu, no `view`, no
+# `flyby --gpu` (both a clear error), no GPU tests.
+option(GALAXYVDB_WITH_GPU "Build the GLSL viewer and GPU fly-bys (needs libepoxy, EGL and GLFW)" ON)
 
 # Dependencies, all from Debian 12 (see ../README.md). Workarounds for Debian's packaging:
 # OpenVDB ships a Find module only; TBB must be found first.
@@ -27,8 +30,12 @@ pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO>=2.1)
 # FITS through cfitsio (OpenImageIO 2.4's FITS reader drops a row and ignores BSCALE/BZERO/BLANK).
 pkg_check_modules(CFITSIO REQUIRED IMPORTED_TARGET cfitsio)
 # OpenGL 4.3+ through libepoxy (EGL for headless, GLFW for windows).
-pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
-pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+if(GALAXYVDB_WITH_GPU)
+  pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+  pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+else()
+  message(STATUS "GALAXYVDB_WITH_GPU=OFF: building without the GPU module (no view, no flyby --gpu)")
+endif()
 find_package(glm REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)

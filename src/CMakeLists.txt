@@ -1,6 +1,9 @@
 # One core library (a folder per module) and one thin CLI.
 # Every module folder under galaxy/ is part of the core library (new modules need no edit here).
 file(GLOB GALAXY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/galaxy/*/*.cpp)
+if(NOT GALAXYVDB_WITH_GPU)
+  list(FILTER GALAXY_SOURCES EXCLUDE REGEX "/galaxy/gpu/") # and with it every use of EGL, GLFW, epoxy
+endif()
 add_library(galaxy STATIC ${GALAXY_SOURCES})
 target_include_directories(galaxy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
@@ -21,8 +24,10 @@ add_dependencies(galaxy galaxy_shaders)
 target_compile_definitions(galaxy PUBLIC
   GALAXYVDB_VERSION="${PROJECT_VERSION}")
 target_link_libraries(galaxy PUBLIC OpenVDB::openvdb TBB::tbb glm::glm
-  PRIVATE OpenImageIO::OpenImageIO PkgConfig::OCIO PkgConfig::CFITSIO nlohmann_json::nlohmann_json
-          PkgConfig::EPOXY PkgConfig::GLFW)
+  PRIVATE OpenImageIO::OpenImageIO PkgConfig::OCIO PkgConfig::CFITSIO nlohmann_json::nlohmann_json)
+if(GALAXYVDB_WITH_GPU)
+  target_link_libraries(galaxy PRIVATE PkgConfig::EPOXY PkgConfig::GLFW)
+endif()
 # The batch catalogue (galaxy/batch/) is TOML, read through toml++ (Debian: libtomlplusplus-dev).
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 target_link_libraries(galaxy PRIVATE PkgConfig::TOMLPP)
@@ -30,6 +35,8 @@ target_link_libraries(galaxy PRIVATE PkgConfig::TOMLPP)
 file(GLOB GALAXYVDB_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/galaxyvdb/*.cpp)
 add_executable(galaxyvdb ${GALAXYVDB_TOOL_SOURCES})
 target_link_libraries(galaxyvdb PRIVATE galaxy CLI11::CLI11 nlohmann_json::nlohmann_json)
+# 1: `view` and `flyby --gpu` (galaxy/gpu); 0: both are a clear error.
+target_compile_definitions(galaxyvdb PRIVATE GALAXYVDB_WITH_GPU=$<BOOL:${GALAXYVDB_WITH_GPU}>)
 
 # Data the binary finds beside itself, at <bin>/../share/galaxyvdb (galaxy/core/data_dir.h): the
 # OpenColorIO config, the Blender add-on, the GLSL sources (also embedded, for reference). Copied into

@@ -3,6 +3,11 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 file(GLOB GALAXY_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_tests.cpp)
+if(NOT GALAXYVDB_WITH_GPU)
+  list(FILTER GALAXY_TEST_SOURCES EXCLUDE REGEX "/gpu/")
+  message(STATUS "GALAXYVDB_WITH_GPU=OFF: skipping the GPU tests (tests/gpu: Gpu.*, ViewController.*; Cli.View*; "
+                 "the view and flyby --gpu checks of Cli.Safety.*); Cli.NoGpu checks the tool's error instead")
+endif()
 add_executable(galaxy_tests ${GALAXY_TEST_SOURCES} test_util.cpp)
 target_include_directories(galaxy_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(galaxy_tests PRIVATE galaxy GTest::gtest_main OpenImageIO::OpenImageIO)
@@ -43,6 +48,8 @@ foreach(part FolderOutputs NothingPartial MemoryBeforeAllocation RenderOutputIsE
   add_test(NAME Cli.Safety.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/safety_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/safety_cli_tmp/${part} ${part})
+  # Without GPU support the view and flyby --gpu checks are skipped (each says so).
+  set_tests_properties(Cli.Safety.${part} PROPERTIES ENVIRONMENT GALAXYVDB_WITH_GPU=$<IF:$<BOOL:${GALAXYVDB_WITH_GPU}>,ON,OFF>)
 endforeach()
 set_tests_properties(Cli.Safety.FolderOutputs PROPERTIES TIMEOUT 600)
 # `cmake --install` into a scratch prefix, moved, finds its data; every README command runs; the report reads.
@@ -51,14 +58,20 @@ add_test(NAME Cli.ReadmeCommands
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/readme_commands_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/readme_tmp)
 set_tests_properties(Cli.ReadmeCommands PROPERTIES TIMEOUT 600)
 
-# The GLSL viewer's CLI on llvmpipe: errors (no display, OpenGL < 4.3, GPU memory limit, bad VDBs),
-# headless frames against the CPU render; and a real window under Xvfb (skipped without xvfb-run).
-add_test(NAME Cli.ViewErrorsAndHeadless
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/view_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/view_cli_tmp headless)
-add_test(NAME Cli.ViewWindowUnderXvfb
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/view_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/view_window_tmp window)
-set_tests_properties(Cli.ViewErrorsAndHeadless Cli.ViewWindowUnderXvfb PROPERTIES TIMEOUT 300)
-set_tests_properties(Cli.ViewWindowUnderXvfb PROPERTIES SKIP_RETURN_CODE 77)
+if(GALAXYVDB_WITH_GPU)
+  # The GLSL viewer's CLI on llvmpipe: errors (no display, OpenGL < 4.3, GPU memory limit, bad VDBs),
+  # headless frames against the CPU render; and a real window under Xvfb (skipped without xvfb-run).
+  add_test(NAME Cli.ViewErrorsAndHeadless
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/view_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/view_cli_tmp headless)
+  add_test(NAME Cli.ViewWindowUnderXvfb
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/view_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/view_window_tmp window)
+  set_tests_properties(Cli.ViewErrorsAndHeadless Cli.ViewWindowUnderXvfb PROPERTIES TIMEOUT 300)
+  set_tests_properties(Cli.ViewWindowUnderXvfb PROPERTIES SKIP_RETURN_CODE 77)
+else()
+  # Built without GPU support: `view` and `flyby --gpu` say so, exit 1 and write nothing.
+  add_test(NAME Cli.NoGpu
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/nogpu_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/nogpu_tmp)
+endif()
 
 # The shipped colour config passes ociocheck.
 find_program(OCIOCHECK ociocheck REQUIRED)

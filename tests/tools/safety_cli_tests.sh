@@ -19,6 +19,14 @@ intact() { [ "$(cat "$1/notes.txt")" = mine ] && [ "$(cat "$1/sub/a.txt")" = "al
 # Address space for the memory tests: ordinary jobs fit, a 65536^2 image (48 GiB of floats) does not.
 # (A command, not a function: expect_error runs it through timeout.)
 limited=(bash -c 'ulimit -v 8388608 && exec "$@"' limited)
+# gpu_expect_error NAME PATTERN CMD...: expect_error for a check of `view` or `flyby --gpu`; in a build
+# without GPU support (ctest sets GALAXYVDB_WITH_GPU=OFF) CMD must instead refuse, naming the build option.
+gpu_expect_error() {
+  if [ "${GALAXYVDB_WITH_GPU:-ON}" = OFF ]; then
+    local name=$1; shift 2
+    expect_error "$name (built without GPU support)" "built without GPU support \(GALAXYVDB_WITH_GPU=OFF\)" "$@"
+  else expect_error "$@"; fi
+}
 
 case $part in
 FolderOutputs)
@@ -63,7 +71,7 @@ FolderOutputs)
   # view --headless --path is a fly-by: the same rule, checked before OpenGL starts.
   rm -f out.txt err.txt log.txt
   foreign vmine
-  expect_error "view --headless --path -o a foreign folder" "galaxyvdb view: vmine: .*not written by galaxyvdb.*pass --force" \
+  gpu_expect_error "view --headless --path -o a foreign folder" "galaxyvdb view: vmine: .*not written by galaxyvdb.*pass --force" \
     "$bin" view g.vdb --headless --path orbit --frames 2 -o vmine --width 16 --height 16 -q
   intact vmine && ok || bad "view --path changed a foreign folder"
 
@@ -96,7 +104,7 @@ NothingPartial)
   expect_error "grade: --movie into a missing folder writes no image" "no/m.mp4: output folder 'no' does not exist" \
     "$bin" grade ref.exr -o graded --movie no/m.mp4 -q
   expect_error "grade: a bad --view writes nothing" "has no view 'Filmicc'" "$bin" grade ref.exr -o graded --view Filmicc -q
-  expect_error "view --headless: a bad --view writes nothing" "has no view 'Filmicc'" \
+  gpu_expect_error "view --headless: a bad --view writes nothing" "has no view 'Filmicc'" \
     "$bin" view g.vdb --headless -o y.exr --png y.png --view Filmicc --width 16 --height 16 -q
   ;;
 
@@ -113,12 +121,12 @@ MemoryBeforeAllocation)
   expect_error "flyby 65536^2 is refused before allocating" \
     "galaxyvdb flyby: a fly-by frame of 65536x65536 \(image buffers\) needs about .* of memory, but only .* is available" \
     "${limited[@]}" "$bin" flyby g.vdb -o big --path orbit --frames 2 --width 65536 --height 65536 -q
-  expect_error "flyby --gpu 65536^2 is refused before OpenGL" "needs about .* of memory" \
+  gpu_expect_error "flyby --gpu 65536^2 is refused before OpenGL" "needs about .* of memory" \
     "${limited[@]}" "$bin" flyby g.vdb -o big --path orbit --frames 2 --width 65536 --height 65536 --gpu -q
-  expect_error "view --headless 65536^2 is refused before OpenGL" \
+  gpu_expect_error "view --headless 65536^2 is refused before OpenGL" \
     "galaxyvdb view: a headless frame of 65536x65536 \(image buffers\) needs about .* of memory" \
     "${limited[@]}" "$bin" view g.vdb --headless -o big.exr --width 65536 --height 65536 -q
-  expect_error "view --headless --path 65536^2 is refused" "needs about .* of memory" \
+  gpu_expect_error "view --headless --path 65536^2 is refused" "needs about .* of memory" \
     "${limited[@]}" "$bin" view g.vdb --headless --path orbit --frames 2 -o big --width 65536 --height 65536 -q
   ;;
 
@@ -126,7 +134,7 @@ RenderOutputIsExr)
   expect_error "render -o shot.png" "galaxyvdb render: shot.png: -o writes a scene-linear EXR .*--png shot.png" \
     "$bin" render g.vdb -o shot.png "${F[@]}"
   expect_error "render -o shot.tif" "shot.tif: -o writes a scene-linear EXR" "$bin" render g.vdb -o shot.tif "${F[@]}"
-  expect_error "view --headless -o shot.png" "galaxyvdb view: shot.png: -o writes a scene-linear EXR" \
+  gpu_expect_error "view --headless -o shot.png" "galaxyvdb view: shot.png: -o writes a scene-linear EXR" \
     "$bin" view g.vdb --headless -o shot.png --width 16 --height 16 -q
   "$bin" render g.vdb -o shot.EXR "${F[@]}" && [ -s shot.EXR ] && ok || bad "render -o shot.EXR (any case)"
   ;;

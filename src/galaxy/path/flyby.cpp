@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <sstream>
 #include <system_error>
 
 namespace galaxy {
@@ -73,6 +74,15 @@ int removeStaleFrameTemps(const std::string& dir, int first, int last)
         if (fs::remove(e.path(), rc)) ++removed;
     }
     return removed;
+}
+
+std::string flybySignature(const FrameSignature& s)
+{
+    std::ostringstream sig;
+    sig << "frame " << s.frame << "/" << s.frames << " t " << s.time_s << "; " << s.camera << "; step " << s.march.step
+        << " t_min " << s.march.t_min << " skip " << s.march.skip_empty << " half " << s.half << "; " << s.source
+        << "; renderer " << s.renderer;
+    return sig.str();
 }
 
 } // namespace galaxy

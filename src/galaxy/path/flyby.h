@@ -13,9 +13,16 @@
 //       const double t = galaxy::flybyFrameTime(path, k, frames, fps);
 //       const std::string f = dir + "/" + galaxy::flybyFrameName(k);
 //       if (galaxy::flybyFrameComplete(f, w, h, signature)) continue;
-//       ...render, writeExr(f, img, half, {{"flyby", signature}, ...});
+//       ...renderer.render(cam), writeExr(f, img, half, {{"flyby", signature}, ...});
 //   }
+//
+// The frames come from a FrameRenderer: the CPU reference (CpuFrameRenderer, here) or the GLSL
+// ray-marcher (GpuFrameRenderer, galaxy/gpu/gpu_frame_renderer.h); the tool picks one.
+#include "galaxy/image/image_io.h"
 #include "galaxy/path/camera_path.h"
+#include "galaxy/render/camera.h"
+#include "galaxy/render/raymarch.h"
+#include "galaxy/vdb/volume.h"
 
 #include <string>
 
@@ -47,5 +54,42 @@ bool flybyFrameComplete(const std::string& file, int width, int height, const st
 
 /// Removes the AtomicFile temporaries of frames first..last in `dir`; returns how many.
 int removeStaleFrameTemps(const std::string& dir, int first, int last);
+
+/// Renders a fly-by's frames, one camera at a time.
+class FrameRenderer {
+public:
+    virtual ~FrameRenderer() = default;
+    virtual ImageRGB render(const Camera& cam) = 0;
+    /// One word for the frame signature: "cpu" or "glsl" (frames of different renderers never mix).
+    virtual std::string name() const = 0;
+    /// The frames' galaxyvdb:renderer attribute, e.g. "galaxyvdb CPU reference ray-marcher".
+    virtual std::string description() const = 0;
+};
+
+/// The reference CPU ray-marcher (galaxy/render/raymarch.h). Throws for bad march settings.
+class CpuFrameRenderer final : public FrameRenderer {
+public:
+    CpuFrameRenderer(const GalaxyVolume& vol, const MarchSettings& march) : mMarcher(vol, march) {}
+    ImageRGB render(const Camera& cam) override { return mMarcher.render(cam); }
+    std::string name() const override { return "cpu"; }
+    std::string description() const override { return "galaxyvdb CPU reference ray-marcher"; }
+
+private:
+    RayMarcher mMarcher;
+};
+
+/// What makes a frame on disk the frame to render (its galaxyvdb:flyby attribute): everything that
+/// changes its pixels, and nothing that does not (the output folder, the range, threads).
+struct FrameSignature {
+    int frame = 1, frames = 1;
+    double time_s = 0.0;
+    std::string camera;   ///< Camera::describe()
+    MarchSettings march;
+    bool half = false;
+    std::string source;   ///< the volume's file name and size
+    std::string renderer; ///< FrameRenderer::name()
+};
+/// "frame 3/240 t 0.0833333; <camera>; step 1 t_min 0.0001 skip 1 half 0; <source>; renderer cpu".
+std::string flybySignature(const FrameSignature& s);
 
 } // namespace galaxy

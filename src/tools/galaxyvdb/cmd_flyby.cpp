@@ -9,8 +9,9 @@
 
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/error.h"
-#include "galaxy/gpu/gl_context.h"
-#include "galaxy/gpu/gpu_renderer.h"
+#if GALAXYVDB_WITH_GPU
+#include "galaxy/gpu/gpu_frame_renderer.h"
+#endif
 #include "galaxy/image/image_io.h"
 #include "galaxy/path/camera_path.h"
 #include "galaxy/path/flyby.h"
@@ -99,148 +100,204 @@ void addFlybyCommand(CLI::App& app, Runner& run)
     c->callback([&run, o] { run = [o] { return runFlyby(*o); }; });
 }
 
-int runFlyby(const FlybyJob& job)
-{
+namespace {
+// The sequence to render, resolved and checked before anything is written.
+struct FlybyPlan {
+    galaxy::CameraSpec base; // type and size; the pose comes from the path at each frame
+    bool fisheye = false;
+    galaxy::CameraPath path;
+    double clockFps = 0.0, playFps = galaxy::kDefaultFps;
+    int frames = 0, first = 1, last = 1;
+    double fov = -1.0;
+
+    double time(int k) const { return galaxy::flybyFrameTime(path, k, frames, clockFps); }
+    galaxy::CameraSpec specAt(int k) const
     {
-        FlybyJob copy = job;
-        FlybyJob* o = &copy;
-        namespace fs = std::filesystem;
-        limitThreads(o->threads);
-        o->march.skip_empty = !o->noSkip;
-
-        // Camera.
-        galaxy::CameraSpec base;
-        base.type = galaxy::parseCameraType(o->camera);
-        if (base.type == galaxy::CameraType::Ortho) throw galaxy::InputError("flyby cameras are perspective or fisheye, not ortho");
-        const bool fisheye = base.type == galaxy::CameraType::Fisheye;
-        base.width = o->width > 0 ? o->width : (fisheye ? 1024 : 1280);
-        base.height = o->height > 0 ? o->height : (fisheye ? 1024 : 720);
-        if (fisheye && base.width != base.height)
-            throw galaxy::InputError("a domemaster frame is square (1024, 2048, 4096...), got " + std::to_string(base.width) +
-                                     "x" + std::to_string(base.height));
-        base.dome = fisheye;
-        base.dome_tilt_deg = o->tilt;
-        if (o->overlay && !fisheye) throw galaxy::InputError("--overlay needs --camera fisheye (a domemaster)");
-        galaxy::OutputDir outDir(o->out, "flyby", o->force); // a folder galaxyvdb did not write is refused here
-
-        // Volume and path.
-        const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
-        for (const auto& w : vol.warnings) std::cerr << "galaxyvdb flyby: " << o->in << ": warning: " << w << "\n";
-        const galaxy::Bounds bounds = galaxy::activeWorldBounds(vol);
-        if (!galaxy::isPresetName(o->path) && !fs::exists(o->path)) {
-            std::string names;
-            for (const auto& p : galaxy::presetNames()) names += (names.empty() ? "" : ", ") + p;
-            throw galaxy::InputError("--path " + o->path + ": neither a preset (" + names + ") nor an existing camera path file");
-        }
-        const bool preset = galaxy::isPresetName(o->path);
-        const double elevation = !std::isnan(o->subjectElevation) ? o->subjectElevation
-                                                                  : galaxy::defaultSubjectElevation(preset, fisheye);
-        // Aimed once, in the keyframes: path.json holds the path as rendered (render it again with the default 0).
-        const galaxy::CameraPath path = galaxy::aimSubject(
-            preset ? galaxy::makePresetPath(o->path, bounds, o->preset) : galaxy::loadCameraPath(o->path), elevation);
-        // Check everything before writing anything.
-        if (o->fps < 0.0 || !std::isfinite(o->fps)) throw galaxy::InputError("--fps must be positive");
-        if (o->frames < 0) throw galaxy::InputError("--frames must be at least 1");
-        // Frames on the path's clock at --fps (default 24), or --frames alone spread over the path.
-        const double clockFps = o->frames > 0 && o->fps == 0.0 ? 0.0 : (o->fps > 0.0 ? o->fps : galaxy::kDefaultFps);
-        const double playFps = clockFps > 0.0 ? clockFps : galaxy::kDefaultFps; // tagged in every frame, for grade
-        const int frames = o->frames > 0 ? o->frames : galaxy::flybyFrameCount(path, clockFps);
-        if (frames < 1 && !o->pathOnly) throw galaxy::InputError("the path is shorter than one frame at " + std::to_string(clockFps) + " fps; give --frames N");
-        const int first = o->start, last = o->end < 0 ? frames : o->end;
-        if (!o->pathOnly && (first < 1 || last > frames || first > last))
-            throw galaxy::InputError("frame range " + std::to_string(first) + ".." + std::to_string(last) +
-                                     " is not within 1.." + std::to_string(frames));
-        auto specAt = [&](int k) {
-            galaxy::CameraSpec s = galaxy::cameraSpecAt(path, galaxy::flybyFrameTime(path, k, frames, clockFps), base);
-            if (fisheye) s.fov_deg = -1.0; // a path's fov is the perspective one; domes have a fixed fov
-            if (o->fov > 0.0) s.fov_deg = o->fov;
-            return s;
-        };
-        if (!o->pathOnly) galaxy::Camera(specAt(first), bounds); // a bad camera spec throws here
-        if (!o->pathOnly) {
-            // Per frame: the image (12 bytes a pixel), the GPU's RGBA read-back, half's clamped copy,
-            // writer slack; the overlay's RGBA floats and 8-bit copy.
-            double bpp = (o->gpu ? 12.0 + 16.0 : 12.0) + (o->half ? 12.0 : 0.0) + 4.0;
-            if (o->overlay) bpp = std::max(bpp, 20.0);
-            requireImageMemory("a fly-by frame", base.width, base.height, bpp);
-        }
-        std::unique_ptr<galaxy::RayMarcher> marcher;            // ... and bad march settings here
-        std::unique_ptr<galaxy::HeadlessGl> gl;                 // ... or no OpenGL 4.3 / a too large grid
-        std::unique_ptr<galaxy::GpuRenderer> gpu;
-        if (!o->pathOnly && !o->gpu) marcher = std::make_unique<galaxy::RayMarcher>(vol, o->march);
-        if (!o->pathOnly && o->gpu) {
-            gl = std::make_unique<galaxy::HeadlessGl>();
-            gpu = std::make_unique<galaxy::GpuRenderer>(vol, o->march, o->gpu_limit_bytes);
-            if (!o->quiet) std::cerr << "flyby: GLSL ray-marcher on " << gl->description() << "\n";
-        }
-        const auto renderFrame = [&](const galaxy::Camera& cam) { return gpu ? gpu->render(cam) : marcher->render(cam); };
-        const std::string renderer = o->gpu ? "glsl" : "cpu";
-        const std::string commandLine = frameCommandLine(commandArgs());
-        outDir.create();
-        galaxy::saveCameraPath((fs::path(o->out) / "path.json").string(), path);
-        if (o->pathOnly) return 0;
-
-        if (o->overlay) {
-            const galaxy::Camera cam(specAt(first), bounds);
-            galaxy::writeQuantized((fs::path(o->out) / "overlay.png").string(), base.width, base.height, 4,
-                                   galaxy::domeOverlay(cam), 8);
-        }
-        const int stale = galaxy::removeStaleFrameTemps(o->out, first, last);
-        if (stale > 0 && !o->quiet) std::cerr << "flyby: removed " << stale << " temporary file(s) of an interrupted run\n";
-
-        // The source's name and size, not its path: machines sharing a sequence may mount it elsewhere.
-        const std::string source = fs::path(o->in).filename().string() + " (" + std::to_string(fs::file_size(o->in)) + " bytes)";
-        std::ostringstream model;
-        model << "albedo " << vol.model.albedo << " r_v " << vol.model.r_v << " direct_emission " << vol.model.direct_emission
-              << " p_table " << vol.model.p_table.P.size() << " entries";
-        const auto t0 = std::chrono::steady_clock::now();
-        int rendered = 0, skipped = 0;
-        const int todo = last - first + 1;
-        for (int k = first; k <= last; ++k) {
-            const double t = galaxy::flybyFrameTime(path, k, frames, clockFps);
-            const galaxy::Camera cam(specAt(k), bounds);
-            std::ostringstream sig;
-            sig << "frame " << k << "/" << frames << " t " << t << "; " << cam.describe() << "; step "
-                << o->march.step << " t_min " << o->march.t_min << " skip " << o->march.skip_empty << " half " << o->half
-                << "; " << source << "; renderer " << renderer;
-            const std::string file = (fs::path(o->out) / galaxy::flybyFrameName(k)).string();
-            if (galaxy::flybyFrameComplete(file, base.width, base.height, sig.str())) {
-                ++skipped;
-                continue;
-            }
-            const auto tf = std::chrono::steady_clock::now();
-            const galaxy::ImageRGB img = renderFrame(cam);
-            std::ostringstream ts;
-            ts << t;
-            // No timings in the header, and the command line without -o, the range and threads: a resumed
-            // frame, or one rendered on another machine of a split, is bitwise the same file.
-            galaxy::writeExr(file, img, o->half,
-                             {{"flyby", sig.str()},
-                              {"camera", cam.describe()},
-                              {"model", model.str()},
-                              {"source", source},
-                              {"frame", std::to_string(k)},
-                              {"renderer", o->gpu ? "galaxyvdb GLSL ray-marcher (" + gl->description() + ")" : "galaxyvdb CPU reference ray-marcher"},
-                              {"time_s", ts.str()},
-                              {"step_voxels", std::to_string(o->march.step)},
-                              {"t_min", std::to_string(o->march.t_min)},
-                              {"units", "linear, scene-referred (lin_rec709)"},
-                              {"command_line", commandLine}},
-                             /*dateTime=*/false, playFps);
-            ++rendered;
-            if (!o->quiet) {
-                const double el = secondsSince(t0), per = el / rendered;
-                const int left = todo - rendered - skipped;
-                std::fprintf(stderr, "flyby: frame %d/%d (t = %.3f s) %.2f s; %d left, ETA %.1f s\n", k, frames, t,
-                             secondsSince(tf), left, per * left);
-            }
-        }
-        if (!o->quiet) {
-            std::fprintf(stderr, "flyby: frames %d..%d of %d: %d rendered, %d already complete, %.1f s -> %s\n", first, last,
-                         frames, rendered, skipped, secondsSince(t0), o->out.c_str());
-        }
-        return 0;
+        galaxy::CameraSpec s = galaxy::cameraSpecAt(path, time(k), base);
+        if (fisheye) s.fov_deg = -1.0; // a path's fov is the perspective one; domes have a fixed fov
+        if (fov > 0.0) s.fov_deg = fov;
+        return s;
     }
+};
+
+galaxy::CameraSpec frameCamera(const FlybyJob& job)
+{
+    galaxy::CameraSpec base;
+    base.type = galaxy::parseCameraType(job.camera);
+    if (base.type == galaxy::CameraType::Ortho) throw galaxy::InputError("flyby cameras are perspective or fisheye, not ortho");
+    const bool fisheye = base.type == galaxy::CameraType::Fisheye;
+    base.width = job.width > 0 ? job.width : (fisheye ? 1024 : 1280);
+    base.height = job.height > 0 ? job.height : (fisheye ? 1024 : 720);
+    if (fisheye && base.width != base.height)
+        throw galaxy::InputError("a domemaster frame is square (1024, 2048, 4096...), got " + std::to_string(base.width) +
+                                 "x" + std::to_string(base.height));
+    base.dome = fisheye;
+    base.dome_tilt_deg = job.tilt;
+    if (job.overlay && !fisheye) throw galaxy::InputError("--overlay needs --camera fisheye (a domemaster)");
+    return base;
+}
+
+galaxy::CameraPath loadPath(const FlybyJob& job, const galaxy::Bounds& bounds, bool fisheye)
+{
+    const bool preset = galaxy::isPresetName(job.path);
+    if (!preset && !std::filesystem::exists(job.path)) {
+        std::string names;
+        for (const auto& p : galaxy::presetNames()) names += (names.empty() ? "" : ", ") + p;
+        throw galaxy::InputError("--path " + job.path + ": neither a preset (" + names + ") nor an existing camera path file");
+    }
+    const double elevation = !std::isnan(job.subjectElevation) ? job.subjectElevation
+                                                               : galaxy::defaultSubjectElevation(preset, fisheye);
+    // Aimed once, in the keyframes: path.json holds the path as rendered (render it again with the default 0).
+    return galaxy::aimSubject(preset ? galaxy::makePresetPath(job.path, bounds, job.preset) : galaxy::loadCameraPath(job.path),
+                              elevation);
+}
+
+FlybyPlan planFlyby(const FlybyJob& job, const galaxy::CameraSpec& base, const galaxy::Bounds& bounds)
+{
+    FlybyPlan p;
+    p.base = base;
+    p.fisheye = base.type == galaxy::CameraType::Fisheye;
+    p.fov = job.fov;
+    p.path = loadPath(job, bounds, p.fisheye);
+    // Check everything before writing anything.
+    if (job.fps < 0.0 || !std::isfinite(job.fps)) throw galaxy::InputError("--fps must be positive");
+    if (job.frames < 0) throw galaxy::InputError("--frames must be at least 1");
+    // Frames on the path's clock at --fps (default 24), or --frames alone spread over the path.
+    p.clockFps = job.frames > 0 && job.fps == 0.0 ? 0.0 : (job.fps > 0.0 ? job.fps : galaxy::kDefaultFps);
+    p.playFps = p.clockFps > 0.0 ? p.clockFps : galaxy::kDefaultFps; // tagged in every frame, for grade
+    p.frames = job.frames > 0 ? job.frames : galaxy::flybyFrameCount(p.path, p.clockFps);
+    if (p.frames < 1 && !job.pathOnly)
+        throw galaxy::InputError("the path is shorter than one frame at " + std::to_string(p.clockFps) + " fps; give --frames N");
+    p.first = job.start;
+    p.last = job.end < 0 ? p.frames : job.end;
+    if (!job.pathOnly && (p.first < 1 || p.last > p.frames || p.first > p.last))
+        throw galaxy::InputError("frame range " + std::to_string(p.first) + ".." + std::to_string(p.last) +
+                                 " is not within 1.." + std::to_string(p.frames));
+    if (!job.pathOnly) galaxy::Camera(p.specAt(p.first), bounds); // a bad camera spec throws here
+    return p;
+}
+
+// The CPU reference, or with --gpu the GLSL ray-marcher; bad march settings, no OpenGL 4.3 or too large
+// grids throw here, before anything is written.
+std::unique_ptr<galaxy::FrameRenderer> makeRenderer(const FlybyJob& job, const galaxy::GalaxyVolume& vol)
+{
+    if (!job.gpu) return std::make_unique<galaxy::CpuFrameRenderer>(vol, job.march);
+#if GALAXYVDB_WITH_GPU
+    auto gpu = std::make_unique<galaxy::GpuFrameRenderer>(vol, job.march, job.gpu_limit_bytes);
+    if (!job.quiet) std::cerr << "flyby: GLSL ray-marcher on " << gpu->gl() << "\n";
+    return gpu;
+#else
+    throw galaxy::InputError(std::string("--gpu: ") + kNoGpu);
+#endif
+}
+
+// The frames' attributes besides the signature: no timings, and the command line without -o, the range
+// and threads, so that a resumed frame, or one rendered on another machine of a split, is bitwise the same file.
+struct FrameHeader {
+    std::string source, model, commandLine, renderer;
+};
+
+FrameHeader frameHeader(const FlybyJob& job, const galaxy::GalaxyVolume& vol, const galaxy::FrameRenderer& r)
+{
+    namespace fs = std::filesystem;
+    FrameHeader h;
+    // The source's name and size, not its path: machines sharing a sequence may mount it elsewhere.
+    h.source = fs::path(job.in).filename().string() + " (" + std::to_string(fs::file_size(job.in)) + " bytes)";
+    std::ostringstream model;
+    model << "albedo " << vol.model.albedo << " r_v " << vol.model.r_v << " direct_emission " << vol.model.direct_emission
+          << " p_table " << vol.model.p_table.P.size() << " entries";
+    h.model = model.str();
+    h.commandLine = frameCommandLine(commandArgs());
+    h.renderer = r.description();
+    return h;
+}
+
+// Renders the frames of the plan's range that are not complete on disk; prints progress unless quiet.
+void renderFrames(const FlybyJob& job, const FlybyPlan& plan, const galaxy::Bounds& bounds, galaxy::FrameRenderer& renderer,
+                  const FrameHeader& header)
+{
+    namespace fs = std::filesystem;
+    const auto t0 = std::chrono::steady_clock::now();
+    int rendered = 0, skipped = 0;
+    const int todo = plan.last - plan.first + 1;
+    for (int k = plan.first; k <= plan.last; ++k) {
+        const double t = plan.time(k);
+        const galaxy::Camera cam(plan.specAt(k), bounds);
+        const std::string sig = galaxy::flybySignature(
+            {.frame = k, .frames = plan.frames, .time_s = t, .camera = cam.describe(), .march = job.march, .half = job.half,
+             .source = header.source, .renderer = renderer.name()});
+        const std::string file = (fs::path(job.out) / galaxy::flybyFrameName(k)).string();
+        if (galaxy::flybyFrameComplete(file, plan.base.width, plan.base.height, sig)) {
+            ++skipped;
+            continue;
+        }
+        const auto tf = std::chrono::steady_clock::now();
+        const galaxy::ImageRGB img = renderer.render(cam);
+        std::ostringstream ts;
+        ts << t;
+        galaxy::writeExr(file, img, job.half,
+                         {{"flyby", sig},
+                          {"camera", cam.describe()},
+                          {"model", header.model},
+                          {"source", header.source},
+                          {"frame", std::to_string(k)},
+                          {"renderer", header.renderer},
+                          {"time_s", ts.str()},
+                          {"step_voxels", std::to_string(job.march.step)},
+                          {"t_min", std::to_string(job.march.t_min)},
+                          {"units", "linear, scene-referred (lin_rec709)"},
+                          {"command_line", header.commandLine}},
+                         /*dateTime=*/false, plan.playFps);
+        ++rendered;
+        if (!job.quiet) {
+            const double el = secondsSince(t0), per = el / rendered;
+            const int left = todo - rendered - skipped;
+            std::fprintf(stderr, "flyby: frame %d/%d (t = %.3f s) %.2f s; %d left, ETA %.1f s\n", k, plan.frames, t,
+                         secondsSince(tf), left, per * left);
+        }
+    }
+    if (!job.quiet)
+        std::fprintf(stderr, "flyby: frames %d..%d of %d: %d rendered, %d already complete, %.1f s -> %s\n", plan.first,
+                     plan.last, plan.frames, rendered, skipped, secondsSince(t0), job.out.c_str());
+}
+} // namespace
+
+int runFlyby(const FlybyJob& given)
+{
+    namespace fs = std::filesystem;
+#if !GALAXYVDB_WITH_GPU
+    if (given.gpu) throw galaxy::InputError(std::string("--gpu: ") + kNoGpu);
+#endif
+    FlybyJob job = given;
+    job.march.skip_empty = !job.noSkip;
+    limitThreads(job.threads);
+    const galaxy::CameraSpec base = frameCamera(job);
+    galaxy::OutputDir outDir(job.out, "flyby", job.force); // a folder galaxyvdb did not write is refused here
+
+    const galaxy::GalaxyVolume vol = galaxy::readVolume(job.in);
+    for (const auto& w : vol.warnings) std::cerr << "galaxyvdb flyby: " << job.in << ": warning: " << w << "\n";
+    const galaxy::Bounds bounds = galaxy::activeWorldBounds(vol);
+    const FlybyPlan plan = planFlyby(job, base, bounds);
+    std::unique_ptr<galaxy::FrameRenderer> renderer;
+    if (!job.pathOnly) {
+        // Per frame: the image (12 bytes a pixel), the GPU's RGBA read-back, half's clamped copy,
+        // writer slack; the overlay's RGBA floats and 8-bit copy.
+        double bpp = (job.gpu ? 12.0 + 16.0 : 12.0) + (job.half ? 12.0 : 0.0) + 4.0;
+        if (job.overlay) bpp = std::max(bpp, 20.0);
+        requireImageMemory("a fly-by frame", base.width, base.height, bpp);
+        renderer = makeRenderer(job, vol);
+    }
+    outDir.create();
+    galaxy::saveCameraPath((fs::path(job.out) / "path.json").string(), plan.path);
+    if (job.pathOnly) return 0;
+
+    if (job.overlay)
+        galaxy::writeQuantized((fs::path(job.out) / "overlay.png").string(), base.width, base.height, 4,
+                               galaxy::domeOverlay(galaxy::Camera(plan.specAt(plan.first), bounds)), 8);
+    const int stale = galaxy::removeStaleFrameTemps(job.out, plan.first, plan.last);
+    if (stale > 0 && !job.quiet) std::cerr << "flyby: removed " << stale << " temporary file(s) of an interrupted run\n";
+    renderFrames(job, plan, bounds, *renderer, frameHeader(job, vol, *renderer));
+    return 0;
 }
 
 } // namespace galaxyvdb

@@ -16,11 +16,14 @@ namespace galaxyvdb {
 
 using Runner = std::function<int()>;
 
+/// What `view` and `flyby --gpu` say in a build configured with -DGALAXYVDB_WITH_GPU=OFF (exit 1).
+inline constexpr const char* kNoGpu = "built without GPU support (GALAXYVDB_WITH_GPU=OFF)";
+
 void addSynthCommand(CLI::App& app, Runner& run);
 void addRenderCommand(CLI::App& app, Runner& run);
 void addInfoCommand(CLI::App& app, Runner& run);
 void addTableCommand(CLI::App& app, Runner& run);
-void addViewCommand(CLI::App& app, Runner& run);
+void addViewCommand(CLI::App& app, Runner& run); ///< registers nothing when built without GPU support
 void addReconCommand(CLI::App& app, Runner& run);
 void addFlybyCommand(CLI::App& app, Runner& run);
 void addGradeCommand(CLI::App& app, Runner& run);

@@ -129,6 +129,10 @@ int main(int argc, char** argv)
     galaxyvdb::addBakeCommand(app, run);
     galaxyvdb::addBlenderCommand(app, run);
     galaxyvdb::addBatchCommand(app, run);
+    if (!GALAXYVDB_WITH_GPU && argc > 1 && std::string(argv[1]) == "view") {
+        std::cerr << "galaxyvdb view: " << galaxyvdb::kNoGpu << "\n";
+        return 1;
+    }
     if (argc > 1) {
         for (const CLI::App* sub : app.get_subcommands({})) {
             if (sub->get_name() != argv[1]) continue;
