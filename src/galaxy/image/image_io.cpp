@@ -3,6 +3,7 @@
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/data_dir.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/stats.h"
 #include "galaxy/image/ocio_util.h"
 
 #include <OpenColorIO/OpenColorIO.h>
@@ -175,9 +176,7 @@ double autoExposureStops(const ImageRGB& img)
         if (v > 0.0f && std::isfinite(v)) m.push_back(v);
     }
     if (m.empty()) return 0.0;
-    const size_t k = std::min(m.size() - 1, size_t(0.995 * double(m.size())));
-    std::nth_element(m.begin(), m.begin() + k, m.end());
-    return std::log2(0.8 / m[k]);
+    return std::log2(0.8 / quantile(std::move(m), 0.995));
 }
 
 OCIO::ConstProcessorRcPtr displayProcessor(const DisplayOptions& opt)

@@ -1,6 +1,7 @@
 // Face-on de-projection and crop (paper §5: "center, rotate and de-project the images"), and the
 // pre-processing chain.
 #include "galaxy/core/error.h"
+#include "galaxy/core/stats.h"
 #include "galaxy/recon/preprocess.h"
 
 #include <glm/trigonometric.hpp>
@@ -91,12 +92,7 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
             r.push_back(std::hypot(u, v / cosi));
         }
         const double q = std::clamp(opt.crop_quantile, 0.0, 1.0);
-        double rq = 0.0;
-        if (!r.empty()) {
-            const size_t k = std::min(r.size() - 1, size_t(q * double(r.size())));
-            std::nth_element(r.begin(), r.begin() + k, r.end());
-            rq = r[k];
-        }
+        const double rq = quantile(std::move(r), q);
         d.radius_px = std::max(2.0, rq * opt.crop_margin);
     }
     if (!(d.radius_px > 0.0) || d.radius_px > 1e5) throw InputError(band.path + ": crop radius " + std::to_string(d.radius_px) + " px is not usable");

@@ -41,15 +41,6 @@ std::vector<float> boxBlur(const std::vector<float>& img, int w, int h, int r)
     return out;
 }
 
-double median(std::vector<float>& v)
-{
-    const size_t k = v.size() / 2;
-    std::nth_element(v.begin(), v.begin() + k, v.end());
-    const double hi = v[k];
-    if (v.size() % 2) return hi;
-    const double lo = *std::max_element(v.begin(), v.begin() + k);
-    return 0.5 * (lo + hi);
-}
 
 std::vector<float> medianFilter(const std::vector<float>& img, int w, int h, int r)
 {
@@ -65,7 +56,7 @@ std::vector<float> medianFilter(const std::vector<float>& img, int w, int h, int
                         const float v = img[size_t(yy) * w + xx];
                         if (!std::isnan(v)) win.push_back(v);
                     }
-                if (!win.empty()) out[size_t(y) * w + x] = float(median(win));
+                if (!win.empty()) out[size_t(y) * w + x] = float(medianInPlace(win));
             }
     });
     return out;

@@ -2,8 +2,8 @@
 #include "galaxy/recon/shape.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/model/noise.h"
 #include "galaxy/recon/filters.h"
-#include "galaxy/synth/noise.h"
 
 #include <openvdb/tools/Dense.h>
 #include <tbb/parallel_for.h>
@@ -73,7 +73,7 @@ DiskProfile fitDiskProfile(const std::vector<float>& S, int n, double inner, dou
         }
     d.ring.assign(size_t(rings), 0.0);
     for (int r = 0; r < rings; ++r)
-        if (!ring[size_t(r)].empty()) d.ring[size_t(r)] = median(ring[size_t(r)]);
+        if (!ring[size_t(r)].empty()) d.ring[size_t(r)] = medianInPlace(ring[size_t(r)]);
     double sx = 0, sy = 0, sxx = 0, sxy = 0;
     int cnt = 0;
     for (int r = int(inner * rings); r <= int(outer * rings) && r < rings; ++r) {

@@ -31,7 +31,7 @@ std::vector<float> localSigma(const std::vector<float>& r, int w, int h, int rad
                 win.clear();
                 for (int yy = std::max(0, y - rad); yy <= std::min(h - 1, y + rad); ++yy)
                     for (int xx = std::max(0, x - rad); xx <= std::min(w - 1, x + rad); ++xx) win.push_back(std::abs(r[size_t(yy) * w + xx]));
-                if (!win.empty()) grid[size_t(gy) * gw + gx] = std::max(floor, float(kMadToSigma * median(win)));
+                if (!win.empty()) grid[size_t(gy) * gw + gx] = std::max(floor, float(kMadToSigma * medianInPlace(win)));
             }
     });
     std::vector<float> out(r.size());
@@ -135,16 +135,16 @@ SkyEstimate estimateSky(const Band& band, const SkyOptions& opt)
         // Sigma-clipped median: iterate median and robust sigma, drop pixels beyond clip_sigma
         double level = 0.0, sigma = 0.0;
         for (int it = 0; it < opt.max_iterations; ++it) {
-            level = median(vals);
+            level = medianInPlace(vals);
             dev.resize(vals.size());
             for (size_t i = 0; i < vals.size(); ++i) dev[i] = float(std::abs(vals[i] - level));
-            sigma = kMadToSigma * median(dev);
+            sigma = kMadToSigma * medianInPlace(dev);
             const double lim = opt.clip_sigma * sigma;
             const size_t before = vals.size();
             std::erase_if(vals, [&](float v) { return std::abs(v - level) > lim; });
             if (vals.size() == before || vals.empty()) break;
         }
-        if (!vals.empty()) level = median(vals); // the median of the kept pixels
+        if (!vals.empty()) level = medianInPlace(vals); // the median of the kept pixels
         sky.level.push_back(level);
         sky.sigma.push_back(sigma);
         if (c == 0) sky.samples = vals.size();

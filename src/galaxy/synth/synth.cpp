@@ -1,7 +1,7 @@
 #include "galaxy/synth/synth.h"
 
 #include "galaxy/core/error.h"
-#include "galaxy/synth/noise.h"
+#include "galaxy/model/noise.h"
 #include "galaxy/model/extinction.h"
 
 #include <glm/trigonometric.hpp>

@@ -3,10 +3,13 @@
 
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/stats.h"
+#if GALAXYVDB_WITH_GPU
 #include "galaxy/gpu/display_pass.h"
 #include "galaxy/gpu/gl_context.h"
 #include "galaxy/gpu/gpu_renderer.h"
 #include "galaxy/gpu/viewer.h"
+#endif
 #include "galaxy/image/image_io.h"
 #include "galaxy/vdb/volume_io.h"
 
@@ -19,6 +22,9 @@
 
 namespace galaxyvdb {
 
+#if !GALAXYVDB_WITH_GPU
+void addViewCommand(CLI::App&, Runner&) {} // main answers `view` with kNoGpu
+#else
 void addViewCommand(CLI::App& app, Runner& run)
 {
     struct Opts {
@@ -161,9 +167,7 @@ void addViewCommand(CLI::App& app, Runner& run)
                       << "first_frame_ms: " << warm[0] << "\n"
                       << "frame_ms:";
             for (double m : ms) std::cout << " " << m;
-            std::sort(ms.begin(), ms.end());
-            const size_t n = ms.size();
-            std::cout << "\nmedian_ms: " << (n % 2 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2])) << "\n";
+            std::cout << "\nmedian_ms: " << galaxy::median(ms) << "\n";
             if (o->out.empty()) return 0;
         }
         const auto t0 = std::chrono::steady_clock::now();
@@ -186,5 +190,6 @@ void addViewCommand(CLI::App& app, Runner& run)
         return 0;
     }; });
 }
+#endif
 
 } // namespace galaxyvdb

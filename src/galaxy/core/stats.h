@@ -1,0 +1,47 @@
+#pragma once
+// Order statistics: the library's one median and one quantile (std::nth_element, O(n)).
+//
+//   const double m = galaxy::median(values);          // takes a copy
+//   const double w = galaxy::medianInPlace(window);   // reorders `window` (no copy: filters' inner loops)
+//   const double p99 = galaxy::quantile(values, 0.99); // takes a copy, leaves out NaN and infinities
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <vector>
+
+namespace galaxy {
+
+/// The median of v: its middle value, or for an even size the mean of the two middle values; 0 for an
+/// empty v. Reorders v. v should hold no NaN (NaN has no rank).
+template <class T>
+double medianInPlace(std::vector<T>& v)
+{
+    if (v.empty()) return 0.0;
+    const std::size_t k = v.size() / 2;
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+    const double hi = double(v[k]);
+    if (v.size() % 2) return hi;
+    return 0.5 * (double(*std::max_element(v.begin(), v.begin() + std::ptrdiff_t(k))) + hi);
+}
+
+/// medianInPlace of a copy of v.
+template <class T>
+double median(std::vector<T> v)
+{
+    return medianInPlace(v);
+}
+
+/// The p-quantile (p in [0, 1], clamped) of the finite values of v: the order statistic of rank
+/// floor(p (n - 1)) among the n finite values, a value of v (no interpolation; numpy's "lower"); 0 when
+/// none is finite.
+template <class T>
+double quantile(std::vector<T> v, double p)
+{
+    v.erase(std::remove_if(v.begin(), v.end(), [](T x) { return !std::isfinite(double(x)); }), v.end());
+    if (v.empty()) return 0.0;
+    const std::size_t k = std::min(v.size() - 1, std::size_t(std::clamp(p, 0.0, 1.0) * double(v.size() - 1)));
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+    return double(v[k]);
+}
+
+} // namespace galaxy

@@ -1,0 +1,41 @@
+// The library's median and quantile (galaxy/core/stats.h) against values counted by hand.
+#include "galaxy/core/stats.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+using galaxy::median;
+using galaxy::medianInPlace;
+using galaxy::quantile;
+
+TEST(Stats, MedianIsTheMiddleOrTheMeanOfTheTwoMiddleValues)
+{
+    EXPECT_DOUBLE_EQ(median(std::vector<double>{3.0, 1.0, 2.0}), 2.0);
+    EXPECT_DOUBLE_EQ(median(std::vector<float>{4.0f, 1.0f, 3.0f, 2.0f}), 2.5);
+    EXPECT_DOUBLE_EQ(median(std::vector<int>{7}), 7.0);
+    EXPECT_DOUBLE_EQ(median(std::vector<double>{}), 0.0);
+    std::vector<double> v{5.0, 9.0, 1.0, 7.0, 3.0, 8.0};
+    const std::vector<double> kept = v;
+    EXPECT_DOUBLE_EQ(median(v), 6.0); // (5 + 7) / 2
+    EXPECT_EQ(v, kept);               // median takes a copy
+    EXPECT_DOUBLE_EQ(medianInPlace(v), 6.0);
+}
+
+TEST(Stats, QuantileIsTheLowerOrderStatisticOfTheFiniteValues)
+{
+    std::vector<float> v;
+    for (int i = 100; i >= 0; --i) v.push_back(float(i)); // 0 .. 100, 101 values
+    EXPECT_DOUBLE_EQ(quantile(v, 0.0), 0.0);
+    EXPECT_DOUBLE_EQ(quantile(v, 1.0), 100.0);
+    EXPECT_DOUBLE_EQ(quantile(v, 0.99), 99.0);
+    EXPECT_DOUBLE_EQ(quantile(v, 0.255), 25.0); // rank floor(25.5): no interpolation
+    EXPECT_DOUBLE_EQ(quantile(v, 2.0), 100.0);  // p clamped
+    v.push_back(std::numeric_limits<float>::quiet_NaN());
+    v.push_back(std::numeric_limits<float>::infinity());
+    EXPECT_DOUBLE_EQ(quantile(v, 1.0), 100.0); // NaN and infinity left out
+    EXPECT_DOUBLE_EQ(quantile(v, 0.5), 50.0);
+    EXPECT_DOUBLE_EQ(quantile(std::vector<double>{std::nan("")}, 0.5), 0.0);
+}
