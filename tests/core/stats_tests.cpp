@@ -8,6 +8,7 @@
 #include <vector>
 
 using galaxy::median;
+using galaxy::orderStatistic;
 using galaxy::medianInPlace;
 using galaxy::quantile;
 
@@ -38,4 +39,12 @@ TEST(Stats, QuantileIsTheLowerOrderStatisticOfTheFiniteValues)
     EXPECT_DOUBLE_EQ(quantile(v, 1.0), 100.0); // NaN and infinity left out
     EXPECT_DOUBLE_EQ(quantile(v, 0.5), 50.0);
     EXPECT_DOUBLE_EQ(quantile(std::vector<double>{std::nan("")}, 0.5), 0.0);
+}
+
+TEST(Stats, OrderStatisticIsTheKthSmallest)
+{
+    std::vector<int> v{9, 2, 7, 4, 5};
+    EXPECT_EQ(orderStatistic(v, 0), 2);
+    EXPECT_EQ(orderStatistic(v, 2), 5);
+    EXPECT_EQ(orderStatistic(v, 4), 9);
 }

@@ -4,12 +4,21 @@
 //   const double m = galaxy::median(values);          // takes a copy
 //   const double w = galaxy::medianInPlace(window);   // reorders `window` (no copy: filters' inner loops)
 //   const double p99 = galaxy::quantile(values, 0.99); // takes a copy, leaves out NaN and infinities
+//   const double r = galaxy::orderStatistic(values, k); // the k-th smallest (the others build on it)
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <vector>
 
 namespace galaxy {
+
+/// The k-th smallest value of v (k = 0: the smallest; k < v.size()). Reorders v (std::nth_element).
+template <class T>
+T orderStatistic(std::vector<T>& v, std::size_t k)
+{
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+    return v[k];
+}
 
 /// The median of v: its middle value, or for an even size the mean of the two middle values; 0 for an
 /// empty v. Reorders v. v should hold no NaN (NaN has no rank).
@@ -18,8 +27,7 @@ double medianInPlace(std::vector<T>& v)
 {
     if (v.empty()) return 0.0;
     const std::size_t k = v.size() / 2;
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-    const double hi = double(v[k]);
+    const double hi = double(orderStatistic(v, k));
     if (v.size() % 2) return hi;
     return 0.5 * (double(*std::max_element(v.begin(), v.begin() + std::ptrdiff_t(k))) + hi);
 }
@@ -39,9 +47,7 @@ double quantile(std::vector<T> v, double p)
 {
     v.erase(std::remove_if(v.begin(), v.end(), [](T x) { return !std::isfinite(double(x)); }), v.end());
     if (v.empty()) return 0.0;
-    const std::size_t k = std::min(v.size() - 1, std::size_t(std::clamp(p, 0.0, 1.0) * double(v.size() - 1)));
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-    return double(v[k]);
+    return double(orderStatistic(v, std::size_t(std::clamp(p, 0.0, 1.0) * double(v.size() - 1))));
 }
 
 } // namespace galaxy

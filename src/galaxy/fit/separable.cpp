@@ -201,6 +201,149 @@ std::vector<std::vector<int>> gridColouring(int width, int height, int spacing_x
     return colours;
 }
 
+namespace {
+
+// One run of minimizeSeparable: the colour sweeps' scratch and counters, step by step.
+class Sweeper {
+public:
+    Sweeper(const SeparableProblem& pb, const Layout& L, const SeparableSettings& s, const std::vector<double>& x0)
+        : mPb(pb), mL(L), mS(s), mX(x0), mArena(s.threads > 0 ? s.threads : tbb::task_arena::automatic),
+          mContexts(pb.make_context), mNewValues(L.groups.size()), mGroupEvals(L.groups.size(), 0)
+    {
+    }
+    SeparableResult run(const IterationCallback& callback);
+
+private:
+    double fullObjective();
+    void searchGroup(int g);
+    void sweepColour(const std::vector<int>& colour);
+    double globalStep();
+    void commit(const std::vector<int>& changed)
+    {
+        if (mPb.commit && !changed.empty()) mPb.commit(changed, mX);
+    }
+
+    const SeparableProblem& mPb;
+    const Layout& mL;
+    const SeparableSettings& mS;
+    SeparableResult mR;
+    std::vector<double> mX;
+    tbb::task_arena mArena;
+    ContextPool mContexts;
+    std::vector<std::vector<double>> mNewValues; // per group: its search's result, written back after the colour
+    std::vector<std::int64_t> mGroupEvals;
+};
+
+double Sweeper::fullObjective()
+{
+    ++mR.objective_evaluations;
+    const double y = mPb.objective(mX);
+    if (!std::isfinite(y)) throw InputError("objective returned " + std::to_string(y));
+    return y;
+}
+
+// Minimises group g's local objective from x (read only), into mNewValues[g] and mGroupEvals[g]:
+// one parameter by bracket + Brent from its current value, several by a dense Powell on the group.
+void Sweeper::searchGroup(int g)
+{
+    PooledContext pooled(mContexts);
+    ThreadContext* ctx = pooled.ctx.get();
+    const std::vector<int>& idx = mL.groups[g];
+    std::vector<double> values(idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) values[k] = mX[idx[k]];
+    if (idx.size() == 1) {
+        int calls = 0;
+        auto local = [&](double v) {
+            ++calls;
+            values[0] = v;
+            return mPb.local_objective(g, values, mX, ctx);
+        };
+        const double v0 = values[0];
+        const LineMinimum m = lineMinimize(local, v0, stepOf(mS.steps, idx[0]), mS.line);
+        mNewValues[g] = {m.x};
+        mGroupEvals[g] = calls;
+        return;
+    }
+    PowellSettings ps = mS.group;
+    ps.steps.resize(idx.size());
+    for (std::size_t k = 0; k < idx.size(); ++k) ps.steps[k] = stepOf(mS.steps, idx[k]);
+    auto local = [&](const std::vector<double>& v) { return mPb.local_objective(g, v, mX, ctx); };
+    const FitResult fr = powellMinimize(local, values, ps);
+    mNewValues[g] = fr.x;
+    mGroupEvals[g] = fr.evaluations;
+}
+
+// One colour's groups in parallel from the same x, then written back in group order.
+void Sweeper::sweepColour(const std::vector<int>& colour)
+{
+    mArena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, colour.size()), [&](const tbb::blocked_range<std::size_t>& range) {
+            for (std::size_t i = range.begin(); i != range.end(); ++i) searchGroup(colour[i]);
+        });
+    });
+    std::vector<int> changed;
+    for (int g : colour) {
+        mR.local_evaluations += mGroupEvals[g];
+        const std::vector<int>& idx = mL.groups[g];
+        for (std::size_t k = 0; k < idx.size(); ++k) {
+            if (mNewValues[g][k] != mX[idx[k]]) {
+                mX[idx[k]] = mNewValues[g][k];
+                changed.push_back(idx[k]);
+            }
+        }
+    }
+    commit(changed);
+}
+
+// The global parameters by dense Powell on the full objective (or, without any, f(x) itself); returns f(x).
+double Sweeper::globalStep()
+{
+    if (mPb.global_params.empty()) return fullObjective();
+    const std::vector<double> before = mX;
+    const FitResult gr = powellOver(mPb.objective, mPb.global_params, mX, mS.global, mS.steps, {});
+    mR.objective_evaluations += gr.evaluations;
+    std::vector<int> changed;
+    for (int p : mPb.global_params)
+        if (mX[p] != before[p]) changed.push_back(p);
+    commit(changed);
+    return gr.f;
+}
+
+SeparableResult Sweeper::run(const IterationCallback& callback)
+{
+    double f = fullObjective();
+    mR.f_start = f;
+    mR.f_previous = f;
+    mR.status = FitStatus::MaxIterations;
+    for (mR.iterations = 0; mR.iterations < mS.max_sweeps;) {
+        const double fp = f;
+        for (const std::vector<int>& colour : mL.colours) sweepColour(colour);
+        f = globalStep();
+        ++mR.iterations;
+        mR.f_previous = fp;
+        if (mS.monotone_slack >= 0.0 && f > fp + mS.monotone_slack * std::fabs(fp) + mS.tiny)
+            throw Error("minimizeSeparable: sweep " + std::to_string(mR.iterations) + " raised the objective from " +
+                        std::to_string(fp) + " to " + std::to_string(f) +
+                        ": groups of one colour interact, or the local objective disagrees with the full one");
+        mR.evaluations = mR.local_evaluations + mR.objective_evaluations;
+        const bool converged = relativeDecreaseBelow(fp, f, mS.ftol, mS.tiny);
+        if (callback && !callback(IterationReport{mR.iterations, f, fp, mR.evaluations, &mX})) {
+            mR.status = converged ? FitStatus::Converged : FitStatus::Stopped;
+            break;
+        }
+        if (converged) {
+            mR.status = FitStatus::Converged;
+            break;
+        }
+    }
+    mR.x = std::move(mX);
+    mR.f = f;
+    mR.evaluations = mR.local_evaluations + mR.objective_evaluations;
+    return std::move(mR);
+}
+
+} // namespace
+
 SeparableResult minimizeSeparable(const SeparableProblem& pb, const std::vector<double>& x0,
                                   const SeparableSettings& s, const IterationCallback& callback)
 {
@@ -208,124 +351,7 @@ SeparableResult minimizeSeparable(const SeparableProblem& pb, const std::vector<
     checkSteps(s.steps, pb.num_params);
     if (!(s.ftol > 0.0) || !(s.tiny >= 0.0) || s.max_sweeps < 1 || s.threads < 0)
         throw InputError("separable settings: need ftol > 0, tiny >= 0, max_sweeps >= 1, threads >= 0");
-
-    SeparableResult r;
-    std::vector<double> x = x0;
-    auto full = [&](const std::vector<double>& v) {
-        ++r.objective_evaluations;
-        const double y = pb.objective(v);
-        if (!std::isfinite(y))
-            throw InputError("objective returned " + std::to_string(y));
-        return y;
-    };
-
-    tbb::task_arena arena(s.threads > 0 ? s.threads : tbb::task_arena::automatic);
-    ContextPool contexts(pb.make_context);
-    std::vector<std::vector<double>> newValues(L.groups.size());
-    std::vector<std::int64_t> groupEvals(L.groups.size(), 0);
-
-    // Minimise group g's local objective from x (read only), into newValues[g] and groupEvals[g].
-    auto searchGroup = [&](int g) {
-        PooledContext pooled(contexts);
-        ThreadContext* ctx = pooled.ctx.get();
-        const std::vector<int>& idx = L.groups[g];
-        std::vector<double> values(idx.size());
-        for (std::size_t k = 0; k < idx.size(); ++k)
-            values[k] = x[idx[k]];
-        if (idx.size() == 1) {
-            // One parameter: bracket + Brent from its current value.
-            int calls = 0;
-            auto local = [&](double v) {
-                ++calls;
-                values[0] = v;
-                return pb.local_objective(g, values, x, ctx);
-            };
-            const double v0 = values[0];
-            const LineMinimum m = lineMinimize(local, v0, stepOf(s.steps, idx[0]), s.line);
-            newValues[g] = {m.x};
-            groupEvals[g] = calls;
-        } else {
-            // Several: a dense Powell on the group.
-            PowellSettings ps = s.group;
-            ps.steps.resize(idx.size());
-            for (std::size_t k = 0; k < idx.size(); ++k)
-                ps.steps[k] = stepOf(s.steps, idx[k]);
-            auto local = [&](const std::vector<double>& v) { return pb.local_objective(g, v, x, ctx); };
-            const FitResult fr = powellMinimize(local, values, ps);
-            newValues[g] = fr.x;
-            groupEvals[g] = fr.evaluations;
-        }
-    };
-
-    double f = full(x);
-    r.f_start = f;
-    r.f_previous = f;
-    r.status = FitStatus::MaxIterations;
-    for (r.iterations = 0; r.iterations < s.max_sweeps;) {
-        const double fp = f;
-        // Sweep the colours, each colour's groups in parallel from the same x.
-        for (const std::vector<int>& colour : L.colours) {
-            arena.execute([&] {
-                tbb::parallel_for(tbb::blocked_range<std::size_t>(0, colour.size()),
-                                  [&](const tbb::blocked_range<std::size_t>& range) {
-                                      for (std::size_t i = range.begin(); i != range.end(); ++i)
-                                          searchGroup(colour[i]);
-                                  });
-            });
-            // Write back in group order; count; tell the caller.
-            std::vector<int> changed;
-            for (int g : colour) {
-                r.local_evaluations += groupEvals[g];
-                const std::vector<int>& idx = L.groups[g];
-                for (std::size_t k = 0; k < idx.size(); ++k) {
-                    if (newValues[g][k] != x[idx[k]]) {
-                        x[idx[k]] = newValues[g][k];
-                        changed.push_back(idx[k]);
-                    }
-                }
-            }
-            if (pb.commit && !changed.empty())
-                pb.commit(changed, x);
-        }
-        // The global parameters, by dense Powell on the full objective; its f is f(x).
-        if (!pb.global_params.empty()) {
-            const std::vector<double> before = x;
-            const FitResult gr = powellOver(pb.objective, pb.global_params, x, s.global, s.steps, {});
-            r.objective_evaluations += gr.evaluations;
-            f = gr.f;
-            std::vector<int> changed;
-            for (int p : pb.global_params)
-                if (x[p] != before[p])
-                    changed.push_back(p);
-            if (pb.commit && !changed.empty())
-                pb.commit(changed, x);
-        } else {
-            f = full(x);
-        }
-        ++r.iterations;
-        r.f_previous = fp;
-        if (s.monotone_slack >= 0.0 && f > fp + s.monotone_slack * std::fabs(fp) + s.tiny)
-            throw Error("minimizeSeparable: sweep " + std::to_string(r.iterations) + " raised the objective from " +
-                        std::to_string(fp) + " to " + std::to_string(f) +
-                        ": groups of one colour interact, or the local objective disagrees with the full one");
-        r.evaluations = r.local_evaluations + r.objective_evaluations;
-        const bool converged = relativeDecreaseBelow(fp, f, s.ftol, s.tiny);
-        if (callback) {
-            const IterationReport rep{r.iterations, f, fp, r.evaluations, &x};
-            if (!callback(rep)) {
-                r.status = converged ? FitStatus::Converged : FitStatus::Stopped;
-                break;
-            }
-        }
-        if (converged) {
-            r.status = FitStatus::Converged;
-            break;
-        }
-    }
-    r.x = std::move(x);
-    r.f = f;
-    r.evaluations = r.local_evaluations + r.objective_evaluations;
-    return r;
+    return Sweeper(pb, L, s, x0).run(callback);
 }
 
 FitResult minimizeDense(const SeparableProblem& pb, const std::vector<double>& x0, const PowellSettings& s,

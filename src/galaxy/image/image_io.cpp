@@ -176,7 +176,8 @@ double autoExposureStops(const ImageRGB& img)
         if (v > 0.0f && std::isfinite(v)) m.push_back(v);
     }
     if (m.empty()) return 0.0;
-    return std::log2(0.8 / quantile(std::move(m), 0.995));
+    // The order statistic of rank floor(0.995 n) (core/stats.h's quantile takes floor(0.995 (n - 1))).
+    return std::log2(0.8 / orderStatistic(m, std::min(m.size() - 1, std::size_t(0.995 * double(m.size())))));
 }
 
 OCIO::ConstProcessorRcPtr displayProcessor(const DisplayOptions& opt)

@@ -92,7 +92,8 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
             r.push_back(std::hypot(u, v / cosi));
         }
         const double q = std::clamp(opt.crop_quantile, 0.0, 1.0);
-        const double rq = quantile(std::move(r), q);
+        // The order statistic of rank floor(q n) (core/stats.h's quantile takes floor(q (n - 1))).
+        const double rq = r.empty() ? 0.0 : orderStatistic(r, std::min(r.size() - 1, std::size_t(q * double(r.size()))));
         d.radius_px = std::max(2.0, rq * opt.crop_margin);
     }
     if (!(d.radius_px > 0.0) || d.radius_px > 1e5) throw InputError(band.path + ": crop radius " + std::to_string(d.radius_px) + " px is not usable");

@@ -34,11 +34,14 @@ namespace {
 constexpr double kMadToSigma = 1.4826;
 constexpr double kDeg = 180.0 / M_PI;
 
+// The median as the segmentation has always taken it: for an even count the upper of the two middle values.
+double medianOf(std::vector<double> v) { return v.empty() ? 0.0 : orderStatistic(v, v.size() / 2); }
+
 double madSigma(const std::vector<double>& v, double centre)
 {
     std::vector<double> d;
     for (double x : v) d.push_back(std::abs(x - centre));
-    return kMadToSigma * median(d);
+    return kMadToSigma * medianOf(d);
 }
 
 std::string fmt(double v, int digits = 3)
@@ -173,7 +176,7 @@ std::vector<double> ringMedians(const std::vector<float>& img, const std::vector
         }
     std::vector<double> out(size_t(rings), std::numeric_limits<double>::quiet_NaN());
     for (int k = 0; k < rings; ++k)
-        if (ring[size_t(k)].size() >= 3) out[size_t(k)] = median(ring[size_t(k)]);
+        if (ring[size_t(k)].size() >= 3) out[size_t(k)] = medianOf(ring[size_t(k)]);
     return out;
 }
 
@@ -298,7 +301,7 @@ std::optional<IsophoteEllipse> fitIsophote(const std::vector<float>& Lb, const s
         if (!fitConic(pts, keep, e, start.cx, -start.cy, std::max(1.0, sma))) return std::nullopt;
         std::vector<double> res;
         for (const auto& p : pts) res.push_back(e.radius(p.x, -p.y));
-        const double med = median(res), sig = std::max(0.01 * med, madSigma(res, med));
+        const double med = medianOf(res), sig = std::max(0.01 * med, madSigma(res, med));
         int kept = 0;
         for (size_t k = 0; k < pts.size(); ++k) kept += (keep[k] = std::abs(res[k] - med) <= 3.0 * sig) ? 1 : 0;
         if (kept < 12) return std::nullopt;
@@ -313,7 +316,7 @@ std::optional<IsophoteEllipse> fitIsophote(const std::vector<float>& Lb, const s
     // The semi-major axis: the median elliptical radius of the points kept, in the fitted frame.
     std::vector<double> rr;
     for (size_t k = 0; k < pts.size(); ++k) if (keep[k]) rr.push_back(e.radius(pts[k].x, -pts[k].y));
-    out.sma_px = median(rr);
+    out.sma_px = medianOf(rr);
     return out;
 }
 
@@ -476,7 +479,7 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
         const double sigmaE = std::sqrt(var / std::max<size_t>(1, e1.size() - 1)); // scatter of one fit, per component
         const double chi = std::min(std::hypot(m1, m2), 0.999);
         g.ellipse_geometry = true;
-        g.cx = median(cx), g.cy = median(cy);
+        g.cx = medianOf(cx), g.cy = medianOf(cy);
         g.axis_ratio = std::sqrt((1.0 - chi) / (1.0 + chi));
         g.pa_deg = std::fmod(0.5 * std::atan2(m2, m1) * kDeg + 180.0, 180.0);
         g.cx_sigma = madSigma(cx, g.cx), g.cy_sigma = madSigma(cy, g.cy);

@@ -25,20 +25,159 @@ namespace galaxyvdb {
 #if !GALAXYVDB_WITH_GPU
 void addViewCommand(CLI::App&, Runner&) {} // main answers `view` with kNoGpu
 #else
+namespace {
+
+// The options of `galaxyvdb view`.
+struct Opts {
+    std::string in, out, png, screenshot = "galaxyvdb_screenshot.exr";
+    CameraOptions cam;
+    bool headless = false, half = false, quiet = false, force = false;
+    double exposure = std::numeric_limits<double>::quiet_NaN();
+    galaxy::DisplayOptions display;
+    int exitAfter = 0, bench = 0;
+    std::string path;
+    int frames = 0, start = 1, end = -1;
+    double fps = 0.0, tilt = 15.0, duration = -1.0;
+    double gpuLimitMb = 0.0;
+};
+
+// --headless --path: the frames of a camera path as `flyby --gpu` renders them.
+int runViewPath(const Opts& o, std::size_t gpuLimit)
+{
+    if (!o.headless) throw galaxy::InputError("--path renders frames headless: add --headless -o DIR");
+    if (o.bench > 0 || !o.png.empty()) throw galaxy::InputError("--path writes EXR frames only (grade them for PNG)");
+    FlybyJob job;
+    job.in = o.in;
+    job.out = o.out;
+    job.path = o.path;
+    job.camera = o.cam.spec.type == galaxy::CameraType::Fisheye ? "fisheye" : "perspective";
+    job.frames = o.frames;
+    job.fps = o.fps;
+    job.start = o.start;
+    job.end = o.end;
+    job.width = o.cam.spec.width;
+    job.height = o.cam.spec.height;
+    job.fov = o.cam.spec.fov_deg;
+    job.tilt = o.tilt;
+    if (o.cam.spec.inclination_deg != 0.0) job.preset.inclination_deg = o.cam.spec.inclination_deg;
+    job.preset.duration_s = o.duration;
+    job.march = o.cam.march;
+    job.noSkip = !o.cam.march.skip_empty;
+    job.half = o.half;
+    job.quiet = o.quiet;
+    job.gpu = true;
+    job.gpu_limit_bytes = gpuLimit;
+    job.force = o.force;
+    return runFlyby(job);
+}
+
+// The interactive window (galaxy/gpu/viewer.h).
+void runViewWindow(const Opts& o, const galaxy::GalaxyVolume& vol, std::size_t gpuLimit)
+{
+    galaxy::ViewerOptions v;
+    v.camera = o.cam.spec;
+    if (v.camera.type == galaxy::CameraType::Ortho && v.camera.inclination_deg == 0.0) {
+        v.camera.type = galaxy::CameraType::Perspective; // orbiting starts from a perspective view
+        v.camera.inclination_deg = 50.0;
+    }
+    v.march = o.cam.march;
+    v.display = o.display;
+    v.display.exposure_stops = std::isnan(o.exposure) ? 0.0 : o.exposure;
+    v.screenshot = o.screenshot;
+    v.exit_after_frames = o.exitAfter;
+    v.max_gpu_bytes = gpuLimit;
+    galaxy::runViewer(vol, v);
+}
+
+// --bench N: N frames timed after a warm-up one, to stdout.
+void printBench(galaxy::GpuRenderer& gpu, const galaxy::HeadlessGl& gl, const galaxy::Camera& cam, int frames, double setupMs)
+{
+    const std::vector<double> warm = gpu.timeFrames(cam, 1);
+    std::vector<double> ms = gpu.timeFrames(cam, frames);
+    std::cout << "gl: " << gl.description() << "\n"
+              << "camera: " << cam.describe() << "\n"
+              << "size: " << cam.spec().width << "x" << cam.spec().height << "\n"
+              << "gpu_bytes: " << gpu.gpuBytes() << "\n"
+              << "setup_ms: " << setupMs << "\n"
+              << "first_frame_ms: " << warm[0] << "\n"
+              << "frame_ms:";
+    for (double m : ms) std::cout << " " << m;
+    std::cout << "\nmedian_ms: " << galaxy::median(ms) << "\n";
+}
+
+// One frame headless (EGL) to -o, and its --png through OpenColorIO's GPU path; or --bench.
+int runViewHeadless(const Opts& o, const galaxy::GalaxyVolume& vol, std::size_t gpuLimit)
+{
+    galaxy::HeadlessGl gl;
+    if (!o.quiet) std::cerr << "galaxyvdb view: " << gl.description() << "\n";
+    const galaxy::Camera cam(o.cam.spec, galaxy::activeWorldBounds(vol));
+    const auto tSetup = std::chrono::steady_clock::now();
+    galaxy::GpuRenderer gpu(vol, o.cam.march, gpuLimit);
+    const double setupMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tSetup).count();
+    // The display transform is built (and the OCIO display/view checked) before anything is written.
+    std::unique_ptr<galaxy::DisplayPass> pass;
+    if (!o.png.empty()) pass = std::make_unique<galaxy::DisplayPass>(o.display);
+    if (o.bench > 0) {
+        printBench(gpu, gl, cam, o.bench, setupMs);
+        if (o.out.empty()) return 0;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const galaxy::ImageRGB img = gpu.render(cam);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    galaxy::writeExr(o.out, img, o.half,
+                     {{"camera", cam.describe()}, {"renderer", "galaxyvdb view --headless (GLSL)"}, {"gl", gl.description()},
+                      {"source", o.in}, {"step_voxels", std::to_string(o.cam.march.step)}, {"command_line", commandLine()}});
+    if (!o.png.empty()) {
+        const double ev = std::isnan(o.exposure) ? galaxy::autoExposureStops(img) : o.exposure;
+        galaxy::ImageRGB d = pass->apply(img, ev);
+        galaxy::DisplayOptions raw = o.display;
+        raw.view = "Raw"; // already display-referred: quantise only
+        galaxy::writeDisplayPng(o.png, d, {.config = raw.config, .display = raw.display, .view = "Raw"});
+    }
+    if (!o.quiet) {
+        std::cerr << "view: " << img.width << "x" << img.height << " in " << secs * 1000.0 << " ms, "
+                  << gpu.gpuBytes() << " bytes of grids on the GPU\n";
+    }
+    return 0;
+}
+
+int runView(Opts& o)
+{
+    finishCameraOptions(o.cam);
+    if (o.headless && o.out.empty() && o.bench == 0) throw galaxy::InputError("--headless needs -o OUT.exr");
+    if (!o.headless && !o.out.empty()) throw galaxy::InputError("-o is for --headless (interactive: --screenshot)");
+    if (!o.headless && (o.bench > 0 || !o.png.empty())) throw galaxy::InputError("--bench and --png need --headless");
+    const std::size_t gpuLimit = std::size_t(o.gpuLimitMb * 1024.0 * 1024.0);
+    if (!o.path.empty()) return runViewPath(o, gpuLimit);
+    if (o.force) throw galaxy::InputError("--force is for --path (a folder of frames)");
+    // Check everything before any work or output: nothing is written when one of them is wrong.
+    if (!o.out.empty()) {
+        checkExrOutput(o.out);
+        galaxy::AtomicFile{o.out}; // its folder exists (creates nothing)
+    }
+    if (!o.png.empty()) {
+        galaxy::checkDisplayImagePath(o.png);
+        galaxy::checkDisplayOptions(o.display);
+    }
+    if (o.headless) {
+        // The GPU's RGBA read-back and the image (16 + 12 bytes a pixel), half's clamped copy, the
+        // PNG's display pass (RGBA up and back, its result, 8 bits), slack.
+        const double bpp = 16.0 + 12.0 + (o.half ? 12.0 : 0.0) + (o.png.empty() ? 0.0 : 16.0 + 16.0 + 12.0 + 3.0) + 4.0;
+        requireImageMemory("a headless frame", o.cam.spec.width, o.cam.spec.height, bpp);
+    }
+    const galaxy::GalaxyVolume vol = galaxy::readVolume(o.in);
+    for (const auto& w : vol.warnings) std::cerr << "galaxyvdb view: " << o.in << ": warning: " << w << "\n";
+    if (!o.headless) {
+        runViewWindow(o, vol, gpuLimit);
+        return 0;
+    }
+    return runViewHeadless(o, vol, gpuLimit);
+}
+
+} // namespace
+
 void addViewCommand(CLI::App& app, Runner& run)
 {
-    struct Opts {
-        std::string in, out, png, screenshot = "galaxyvdb_screenshot.exr";
-        CameraOptions cam;
-        bool headless = false, half = false, quiet = false, force = false;
-        double exposure = std::numeric_limits<double>::quiet_NaN();
-        galaxy::DisplayOptions display;
-        int exitAfter = 0, bench = 0;
-        std::string path;
-        int frames = 0, start = 1, end = -1;
-        double fps = 0.0, tilt = 15.0, duration = -1.0;
-        double gpuLimitMb = 0.0;
-    };
     auto o = std::make_shared<Opts>();
     CLI::App* c = app.add_subcommand(
         "view",
@@ -80,115 +219,7 @@ void addViewCommand(CLI::App& app, Runner& run)
     c->add_option("--duration", o->duration, "--path with a preset: its duration in seconds");
     c->add_flag("--force", o->force, "--path: write into the folder -o even if galaxyvdb did not write it (nothing in it is deleted)");
     c->add_flag("-q,--quiet", o->quiet, "Less output");
-    c->callback([&run, o] { run = [o] {
-        finishCameraOptions(o->cam);
-        if (o->headless && o->out.empty() && o->bench == 0) throw galaxy::InputError("--headless needs -o OUT.exr");
-        if (!o->headless && !o->out.empty()) throw galaxy::InputError("-o is for --headless (interactive: --screenshot)");
-        if (!o->headless && (o->bench > 0 || !o->png.empty())) throw galaxy::InputError("--bench and --png need --headless");
-        const std::size_t gpuLimit = std::size_t(o->gpuLimitMb * 1024.0 * 1024.0);
-        if (!o->path.empty()) {
-            if (!o->headless) throw galaxy::InputError("--path renders frames headless: add --headless -o DIR");
-            if (o->bench > 0 || !o->png.empty()) throw galaxy::InputError("--path writes EXR frames only (grade them for PNG)");
-            FlybyJob job;
-            job.in = o->in;
-            job.out = o->out;
-            job.path = o->path;
-            job.camera = o->cam.spec.type == galaxy::CameraType::Fisheye ? "fisheye" : "perspective";
-            job.frames = o->frames;
-            job.fps = o->fps;
-            job.start = o->start;
-            job.end = o->end;
-            job.width = o->cam.spec.width;
-            job.height = o->cam.spec.height;
-            job.fov = o->cam.spec.fov_deg;
-            job.tilt = o->tilt;
-            if (o->cam.spec.inclination_deg != 0.0) job.preset.inclination_deg = o->cam.spec.inclination_deg;
-            job.preset.duration_s = o->duration;
-            job.march = o->cam.march;
-            job.noSkip = !o->cam.march.skip_empty;
-            job.half = o->half;
-            job.quiet = o->quiet;
-            job.gpu = true;
-            job.gpu_limit_bytes = gpuLimit;
-            job.force = o->force;
-            return runFlyby(job);
-        }
-        if (o->force) throw galaxy::InputError("--force is for --path (a folder of frames)");
-        // Check everything before any work or output: nothing is written when one of them is wrong.
-        if (!o->out.empty()) {
-            checkExrOutput(o->out);
-            galaxy::AtomicFile{o->out}; // its folder exists (creates nothing)
-        }
-        if (!o->png.empty()) {
-            galaxy::checkDisplayImagePath(o->png);
-            galaxy::checkDisplayOptions(o->display);
-        }
-        if (o->headless) {
-            // The GPU's RGBA read-back and the image (16 + 12 bytes a pixel), half's clamped copy, the
-            // PNG's display pass (RGBA up and back, its result, 8 bits), slack.
-            const double bpp = 16.0 + 12.0 + (o->half ? 12.0 : 0.0) + (o->png.empty() ? 0.0 : 16.0 + 16.0 + 12.0 + 3.0) + 4.0;
-            requireImageMemory("a headless frame", o->cam.spec.width, o->cam.spec.height, bpp);
-        }
-        const galaxy::GalaxyVolume vol = galaxy::readVolume(o->in);
-        for (const auto& w : vol.warnings) std::cerr << "galaxyvdb view: " << o->in << ": warning: " << w << "\n";
-        if (!o->headless) {
-            galaxy::ViewerOptions v;
-            v.camera = o->cam.spec;
-            if (v.camera.type == galaxy::CameraType::Ortho && v.camera.inclination_deg == 0.0) {
-                v.camera.type = galaxy::CameraType::Perspective; // orbiting starts from a perspective view
-                v.camera.inclination_deg = 50.0;
-            }
-            v.march = o->cam.march;
-            v.display = o->display;
-            v.display.exposure_stops = std::isnan(o->exposure) ? 0.0 : o->exposure;
-            v.screenshot = o->screenshot;
-            v.exit_after_frames = o->exitAfter;
-            v.max_gpu_bytes = gpuLimit;
-            galaxy::runViewer(vol, v);
-            return 0;
-        }
-        galaxy::HeadlessGl gl;
-        if (!o->quiet) std::cerr << "galaxyvdb view: " << gl.description() << "\n";
-        const galaxy::Camera cam(o->cam.spec, galaxy::activeWorldBounds(vol));
-        const auto tSetup = std::chrono::steady_clock::now();
-        galaxy::GpuRenderer gpu(vol, o->cam.march, gpuLimit);
-        const double setupMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tSetup).count();
-        // The display transform is built (and the OCIO display/view checked) before anything is written.
-        std::unique_ptr<galaxy::DisplayPass> pass;
-        if (!o->png.empty()) pass = std::make_unique<galaxy::DisplayPass>(o->display);
-        if (o->bench > 0) {
-            const std::vector<double> warm = gpu.timeFrames(cam, 1);
-            std::vector<double> ms = gpu.timeFrames(cam, o->bench);
-            std::cout << "gl: " << gl.description() << "\n"
-                      << "camera: " << cam.describe() << "\n"
-                      << "size: " << cam.spec().width << "x" << cam.spec().height << "\n"
-                      << "gpu_bytes: " << gpu.gpuBytes() << "\n"
-                      << "setup_ms: " << setupMs << "\n"
-                      << "first_frame_ms: " << warm[0] << "\n"
-                      << "frame_ms:";
-            for (double m : ms) std::cout << " " << m;
-            std::cout << "\nmedian_ms: " << galaxy::median(ms) << "\n";
-            if (o->out.empty()) return 0;
-        }
-        const auto t0 = std::chrono::steady_clock::now();
-        const galaxy::ImageRGB img = gpu.render(cam);
-        const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        galaxy::writeExr(o->out, img, o->half,
-                         {{"camera", cam.describe()}, {"renderer", "galaxyvdb view --headless (GLSL)"}, {"gl", gl.description()},
-                          {"source", o->in}, {"step_voxels", std::to_string(o->cam.march.step)}, {"command_line", commandLine()}});
-        if (!o->png.empty()) {
-            const double ev = std::isnan(o->exposure) ? galaxy::autoExposureStops(img) : o->exposure;
-            galaxy::ImageRGB d = pass->apply(img, ev);
-            galaxy::DisplayOptions raw = o->display;
-            raw.view = "Raw"; // already display-referred: quantise only
-            galaxy::writeDisplayPng(o->png, d, {.config = raw.config, .display = raw.display, .view = "Raw"});
-        }
-        if (!o->quiet) {
-            std::cerr << "view: " << img.width << "x" << img.height << " in " << secs * 1000.0 << " ms, "
-                      << gpu.gpuBytes() << " bytes of grids on the GPU\n";
-        }
-        return 0;
-    }; });
+    c->callback([&run, o] { run = [o] { return runView(*o); }; });
 }
 #endif
 
