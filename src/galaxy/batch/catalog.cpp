@@ -2,6 +2,7 @@
 #include "galaxy/batch/catalog.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/core/nearest_name.h"
 #include "galaxy/path/camera_path.h"
 
 #include <toml++/toml.h>
@@ -171,31 +172,11 @@ std::optional<std::vector<std::string>> reconArgs(const CatalogKey& k, const tom
     return std::nullopt;
 }
 
-// Levenshtein distance (short key names).
-size_t editDistance(const std::string& a, const std::string& b)
-{
-    std::vector<size_t> row(b.size() + 1);
-    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-    for (size_t i = 1; i <= a.size(); ++i) {
-        size_t diag = row[0];
-        row[0] = i;
-        for (size_t j = 1; j <= b.size(); ++j) {
-            const size_t up = row[j];
-            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-            diag = up;
-        }
-    }
-    return row[b.size()];
-}
-
 // "; did you mean 'inclination'?" for the nearest known key within 3 edits, else "".
 std::string suggestion(const std::string& key, std::vector<std::string> known)
 {
     for (const auto& k : catalogReconKeys()) known.push_back(k.name);
-    std::string best;
-    size_t bestD = 4;
-    for (const std::string& k : known)
-        if (const size_t d = editDistance(key, k); d < bestD) bestD = d, best = k;
+    const std::string best = nearestName(key, known);
     return best.empty() ? "" : "; did you mean '" + best + "'?";
 }
 

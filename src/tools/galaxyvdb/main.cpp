@@ -3,6 +3,7 @@
 #include "commands.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/core/nearest_name.h"
 
 #include <tbb/global_control.h>
 #include <unistd.h>
@@ -25,23 +26,6 @@ double nowSeconds()
 {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
-// Levenshtein distance (small strings: flag names).
-size_t editDistance(const std::string& a, const std::string& b)
-{
-    std::vector<size_t> row(b.size() + 1);
-    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-    for (size_t i = 1; i <= a.size(); ++i) {
-        size_t diag = row[0];
-        row[0] = i;
-        for (size_t j = 1; j <= b.size(); ++j) {
-            const size_t up = row[j];
-            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-            diag = up;
-        }
-    }
-    return row[b.size()];
-}
-
 // The first "--name" on the command line that the subcommand does not know, with the nearest known flag: "" when
 // every flag is known. Checked before CLI11 parses, so a misspelt flag is reported as such, not as a missing one.
 std::string unknownFlag(const CLI::App& sub, int argc, char** argv, int first)
@@ -55,12 +39,7 @@ std::string unknownFlag(const CLI::App& sub, int argc, char** argv, int first)
         if (t.size() < 3 || t.compare(0, 2, "--") != 0) continue;
         const std::string name = t.substr(2, t.find('=') == std::string::npos ? std::string::npos : t.find('=') - 2);
         if (std::find(names.begin(), names.end(), name) != names.end()) continue;
-        std::string best;
-        size_t bestD = 4; // suggest only what is within 3 edits
-        for (const std::string& n : names) {
-            const size_t d = editDistance(name, n);
-            if (d < bestD) bestD = d, best = n;
-        }
+        const std::string best = galaxy::nearestName(name, names); // within 3 edits
         return "unknown option --" + name + (best.empty() ? "" : "; did you mean --" + best + "?") + " (see --help)";
     }
     return "";
