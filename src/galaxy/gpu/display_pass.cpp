@@ -28,6 +28,89 @@ struct DisplayPass::Impl {
     }
 };
 
+namespace {
+
+using TextureUnits = std::vector<std::pair<GLenum, GLint>>; // target, unit
+
+// A bound LUT texture with OCIO's interpolation, clamped at the edges.
+GLuint newLut(GLenum target, OCIO::Interpolation interp)
+{
+    GLuint t = 0;
+    glGenTextures(1, &t);
+    glBindTexture(target, t);
+    const GLint f = interp == OCIO::INTERP_NEAREST ? GL_NEAREST : GL_LINEAR;
+    glTexParameteri(target, GL_TEXTURE_MIN_FILTER, f);
+    glTexParameteri(target, GL_TEXTURE_MAG_FILTER, f);
+    glTexParameteri(target, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(target, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    if (target == GL_TEXTURE_3D) glTexParameteri(target, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+    return t;
+}
+
+// OCIO's LUT textures (3D, then 1D/2D) from unit 1 up (OCIO's ociodisplay example does the same).
+void addLuts(GLuint program, const OCIO::GpuShaderDescRcPtr& desc, std::vector<GLuint>& textures, TextureUnits& units)
+{
+    GLint unit = 1;
+    for (unsigned i = 0; i < desc->getNum3DTextures(); ++i, ++unit) {
+        const char *tex = nullptr, *sampler = nullptr;
+        unsigned edge = 0;
+        OCIO::Interpolation interp = OCIO::INTERP_LINEAR;
+        desc->get3DTexture(i, tex, sampler, edge, interp);
+        const float* values = nullptr;
+        desc->get3DTextureValues(i, values);
+        textures.push_back(newLut(GL_TEXTURE_3D, interp));
+        glTexImage3D(GL_TEXTURE_3D, 0, GL_RGB32F, GLsizei(edge), GLsizei(edge), GLsizei(edge), 0, GL_RGB, GL_FLOAT, values);
+        glUniform1i(glGetUniformLocation(program, sampler), unit);
+        units.push_back({GL_TEXTURE_3D, unit});
+    }
+    for (unsigned i = 0; i < desc->getNumTextures(); ++i, ++unit) {
+        const char *tex = nullptr, *sampler = nullptr;
+        unsigned w = 0, h = 0;
+        OCIO::GpuShaderDesc::TextureType channel = OCIO::GpuShaderDesc::TEXTURE_RGB_CHANNEL;
+        OCIO::Interpolation interp = OCIO::INTERP_LINEAR;
+        desc->getTexture(i, tex, sampler, w, h, channel, interp);
+        const float* values = nullptr;
+        desc->getTextureValues(i, values);
+        const bool red = channel == OCIO::GpuShaderDesc::TEXTURE_RED_CHANNEL;
+        const GLenum target = h > 1 ? GL_TEXTURE_2D : GL_TEXTURE_1D;
+        textures.push_back(newLut(target, interp));
+        if (target == GL_TEXTURE_2D) {
+            glTexImage2D(target, 0, red ? GL_R32F : GL_RGB32F, GLsizei(w), GLsizei(h), 0, red ? GL_RED : GL_RGB, GL_FLOAT, values);
+        } else {
+            glTexImage1D(target, 0, red ? GL_R32F : GL_RGB32F, GLsizei(w), 0, red ? GL_RED : GL_RGB, GL_FLOAT, values);
+        }
+        glUniform1i(glGetUniformLocation(program, sampler), unit);
+        units.push_back({target, unit});
+    }
+}
+
+// Setters for OCIO's uniforms (dynamic properties such as exposure in some configs), run before each draw.
+void addUniforms(GLuint program, const OCIO::GpuShaderDescRcPtr& desc, std::vector<std::function<void()>>& uniforms)
+{
+    for (unsigned i = 0; i < desc->getNumUniforms(); ++i) {
+        OCIO::GpuShaderDesc::UniformData data;
+        const char* name = desc->getUniform(i, data);
+        const GLint loc = glGetUniformLocation(program, name);
+        if (loc < 0) continue;
+        switch (data.m_type) {
+        case OCIO::UNIFORM_DOUBLE: uniforms.push_back([loc, g = data.m_getDouble] { glUniform1f(loc, float(g())); }); break;
+        case OCIO::UNIFORM_BOOL: uniforms.push_back([loc, g = data.m_getBool] { glUniform1i(loc, g() ? 1 : 0); }); break;
+        case OCIO::UNIFORM_FLOAT3:
+            uniforms.push_back([loc, g = data.m_getFloat3] { const auto v = g(); glUniform3f(loc, v[0], v[1], v[2]); });
+            break;
+        case OCIO::UNIFORM_VECTOR_FLOAT:
+            uniforms.push_back([loc, d = data.m_vectorFloat] { glUniform1fv(loc, GLsizei(d.m_getSize()), d.m_getVector()); });
+            break;
+        case OCIO::UNIFORM_VECTOR_INT:
+            uniforms.push_back([loc, d = data.m_vectorInt] { glUniform1iv(loc, GLsizei(d.m_getSize()), d.m_getVector()); });
+            break;
+        default: throw GpuError(std::string("unsupported OCIO uniform type for '") + name + "'");
+        }
+    }
+}
+
+} // namespace
+
 DisplayPass::DisplayPass(const DisplayOptions& opt) : mImpl(std::make_unique<Impl>())
 {
     Impl& im = *mImpl;
@@ -42,76 +125,8 @@ DisplayPass::DisplayPass(const DisplayOptions& opt) : mImpl(std::make_unique<Imp
     glGenVertexArrays(1, &im.vao);
     glUseProgram(im.program);
     glUniform1i(glGetUniformLocation(im.program, "u_linear"), 0);
-
-    // LUT textures from units 1 up (OCIO's ociodisplay example does the same).
-    GLint unit = 1;
-    for (unsigned i = 0; i < desc->getNum3DTextures(); ++i, ++unit) {
-        const char *tex = nullptr, *sampler = nullptr;
-        unsigned edge = 0;
-        OCIO::Interpolation interp = OCIO::INTERP_LINEAR;
-        desc->get3DTexture(i, tex, sampler, edge, interp);
-        const float* values = nullptr;
-        desc->get3DTextureValues(i, values);
-        GLuint t = 0;
-        glGenTextures(1, &t);
-        glBindTexture(GL_TEXTURE_3D, t);
-        const GLint f = interp == OCIO::INTERP_NEAREST ? GL_NEAREST : GL_LINEAR;
-        glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MIN_FILTER, f);
-        glTexParameteri(GL_TEXTURE_3D, GL_TEXTURE_MAG_FILTER, f);
-        for (GLenum w : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) glTexParameteri(GL_TEXTURE_3D, w, GL_CLAMP_TO_EDGE);
-        glTexImage3D(GL_TEXTURE_3D, 0, GL_RGB32F, GLsizei(edge), GLsizei(edge), GLsizei(edge), 0, GL_RGB, GL_FLOAT, values);
-        glUniform1i(glGetUniformLocation(im.program, sampler), unit);
-        im.textures.push_back(t);
-        im.textureUnits.push_back({GL_TEXTURE_3D, unit});
-    }
-    for (unsigned i = 0; i < desc->getNumTextures(); ++i, ++unit) {
-        const char *tex = nullptr, *sampler = nullptr;
-        unsigned w = 0, h = 0;
-        OCIO::GpuShaderDesc::TextureType channel = OCIO::GpuShaderDesc::TEXTURE_RGB_CHANNEL;
-        OCIO::Interpolation interp = OCIO::INTERP_LINEAR;
-        desc->getTexture(i, tex, sampler, w, h, channel, interp);
-        const float* values = nullptr;
-        desc->getTextureValues(i, values);
-        const bool red = channel == OCIO::GpuShaderDesc::TEXTURE_RED_CHANNEL;
-        const GLenum target = h > 1 ? GL_TEXTURE_2D : GL_TEXTURE_1D;
-        GLuint t = 0;
-        glGenTextures(1, &t);
-        glBindTexture(target, t);
-        const GLint f = interp == OCIO::INTERP_NEAREST ? GL_NEAREST : GL_LINEAR;
-        glTexParameteri(target, GL_TEXTURE_MIN_FILTER, f);
-        glTexParameteri(target, GL_TEXTURE_MAG_FILTER, f);
-        glTexParameteri(target, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-        glTexParameteri(target, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-        if (target == GL_TEXTURE_2D) {
-            glTexImage2D(target, 0, red ? GL_R32F : GL_RGB32F, GLsizei(w), GLsizei(h), 0, red ? GL_RED : GL_RGB, GL_FLOAT, values);
-        } else {
-            glTexImage1D(target, 0, red ? GL_R32F : GL_RGB32F, GLsizei(w), 0, red ? GL_RED : GL_RGB, GL_FLOAT, values);
-        }
-        glUniform1i(glGetUniformLocation(im.program, sampler), unit);
-        im.textures.push_back(t);
-        im.textureUnits.push_back({target, unit});
-    }
-    // Uniforms (dynamic properties such as exposure in some configs).
-    for (unsigned i = 0; i < desc->getNumUniforms(); ++i) {
-        OCIO::GpuShaderDesc::UniformData data;
-        const char* name = desc->getUniform(i, data);
-        const GLint loc = glGetUniformLocation(im.program, name);
-        if (loc < 0) continue;
-        switch (data.m_type) {
-        case OCIO::UNIFORM_DOUBLE: im.uniforms.push_back([loc, g = data.m_getDouble] { glUniform1f(loc, float(g())); }); break;
-        case OCIO::UNIFORM_BOOL: im.uniforms.push_back([loc, g = data.m_getBool] { glUniform1i(loc, g() ? 1 : 0); }); break;
-        case OCIO::UNIFORM_FLOAT3:
-            im.uniforms.push_back([loc, g = data.m_getFloat3] { const auto v = g(); glUniform3f(loc, v[0], v[1], v[2]); });
-            break;
-        case OCIO::UNIFORM_VECTOR_FLOAT:
-            im.uniforms.push_back([loc, d = data.m_vectorFloat] { glUniform1fv(loc, GLsizei(d.m_getSize()), d.m_getVector()); });
-            break;
-        case OCIO::UNIFORM_VECTOR_INT:
-            im.uniforms.push_back([loc, d = data.m_vectorInt] { glUniform1iv(loc, GLsizei(d.m_getSize()), d.m_getVector()); });
-            break;
-        default: throw GpuError(std::string("unsupported OCIO uniform type for '") + name + "'");
-        }
-    }
+    addLuts(im.program, desc, im.textures, im.textureUnits);
+    addUniforms(im.program, desc, im.uniforms);
     checkGl("building the OpenColorIO display shader");
 }
 
