@@ -32,9 +32,17 @@ double armProfile(double r, double theta, int arms, double pitchRad, double phas
 }
 
 
-} // namespace
+// The grid and the seeded noise offsets of one synthesis.
+struct SynthGrid {
+    const SynthOptions& opt;
+    int N, NZ;     // voxels across, voxels high
+    double l;      // voxel size (kpc)
+    double pitch;  // radians
+    glm::vec3 dustOff, starOff;
+    double centre(int i) const { return (i + 0.5) * l; } // of voxel index i in [-N/2, N/2)
+};
 
-SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table)
+void checkSynthOptions(const SynthOptions& opt)
 {
     if (opt.resolution < 16 || opt.resolution > 2048 || opt.resolution % 8 != 0) {
         throw InputError("resolution must be a multiple of 8 in 16..2048, got " + std::to_string(opt.resolution));
@@ -44,6 +52,63 @@ SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table
     for (double v : {opt.radius_kpc, opt.disk_scale_kpc, opt.dust_scale_kpc, opt.dust_height_kpc, opt.star_height_kpc,
                      opt.bulge_radius_kpc, opt.bulge_flattening})
         if (!(v > 0.0)) throw InputError("synthetic galaxy lengths must be positive");
+}
+
+// Column (ix, iy): its face-on S and D (into out) and its voxels of kappa (kc) and light (lc); gd and gs
+// are scratch of NZ values.
+void synthColumn(const SynthGrid& g, int ix, int iy, std::vector<double>& gd, std::vector<double>& gs, SynthResult& out,
+                 float* kc, float* lc)
+{
+    const double x = g.centre(ix - g.N / 2), y = g.centre(iy - g.N / 2);
+    const double r = std::hypot(x, y), theta = std::atan2(y, x);
+    const double edge = 1.0 - smoothstep(0.55 * g.opt.radius_kpc, 0.97 * g.opt.radius_kpc, r);
+    // Face-on maps (MODEL.md §8)
+    const double starArm = armProfile(r, theta, g.opt.arms, g.pitch, 0.0, 3.0);
+    const double dustArm = armProfile(r, theta, g.opt.arms, g.pitch, -0.55, 6.0);
+    const glm::vec3 p2(float(x / 1.2), float(y / 1.2), 0.0f);
+    const double starNoise = 1.0 + 0.25 * fbm(p2 + g.starOff, 3);
+    const double S = std::exp(-r / g.opt.disk_scale_kpc) * (0.6 + 0.8 * starArm) * starNoise * edge;
+    const double hole = 1.0 - std::exp(-std::pow(r / 1.6, 2.0)); // little dust in the bulge
+    const double D = g.opt.tau_arm * std::exp(-r / g.opt.dust_scale_kpc) * (0.08 + dustArm) * hole * edge;
+
+    // Vertical weights with per-column renormalised noise: sum(gd) * l == 1, sum(gs) == 1.
+    const double hd = g.opt.dust_height_kpc * (1.0 + 0.5 * r / g.opt.radius_kpc); // mild flaring
+    const double hs = g.opt.star_height_kpc * (1.0 + 0.5 * r / g.opt.radius_kpc);
+    double sd = 0.0, ss = 0.0;
+    for (int iz = 0; iz < g.NZ; ++iz) {
+        const double z = g.centre(iz - g.NZ / 2);
+        const double base = std::abs(z) < 6.0 * hd ? std::exp(-std::abs(z) / hd) : 0.0;
+        const glm::vec3 p3(float(x / 0.9), float(y / 0.9), float(z / 0.3));
+        const double n = std::max(0.0, 1.0 + g.opt.noise_amplitude * 2.0 * fbm(p3 + g.dustOff, 3));
+        gd[iz] = base * n;
+        gs[iz] = std::abs(z) < 6.0 * hs ? std::exp(-std::abs(z) / hs) : 0.0;
+        sd += gd[iz];
+        ss += gs[iz];
+    }
+    // A column whose noise vanished everywhere falls back to the smooth profile.
+    if (sd <= 0.0) {
+        for (int iz = 0; iz < g.NZ; ++iz) {
+            const double z = g.centre(iz - g.NZ / 2);
+            gd[iz] = std::abs(z) < 6.0 * hd ? std::exp(-std::abs(z) / hd) : 0.0;
+            sd += gd[iz];
+        }
+    }
+    out.D[size_t(iy) * g.N + ix] = float(D);
+    out.S[size_t(iy) * g.N + ix] = float(S);
+    for (int iz = 0; iz < g.NZ; ++iz) {
+        const double z = g.centre(iz - g.NZ / 2);
+        kc[iz] = float(D * gd[iz] / (sd * g.l));
+        const double rho = std::sqrt(x * x + y * y + std::pow(z / g.opt.bulge_flattening, 2.0));
+        const double bulge = g.opt.bulge_brightness * std::exp(-2.0 * std::pow(rho / g.opt.bulge_radius_kpc, 0.7));
+        lc[iz] = float(S * gs[iz] / ss + bulge * g.l);
+    }
+}
+
+} // namespace
+
+SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table)
+{
+    checkSynthOptions(opt);
     initVdb();
 
     SynthResult out;
@@ -57,63 +122,17 @@ SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table
     std::mt19937_64 rng(opt.seed);
     std::uniform_real_distribution<float> U(0.0f, 1000.0f);
     const glm::vec3 dustOff(U(rng), U(rng), U(rng)), starOff(U(rng), U(rng), U(rng));
-    const double pitch = glm::radians(opt.pitch_deg);
+    const SynthGrid g{opt, N, NZ, l, glm::radians(opt.pitch_deg), dustOff, starOff};
 
     // Index i in [-N/2, N/2), voxel centre at (i + 0.5) l: the domain is [-R, R]^2 x [-R/4, R/4].
     const openvdb::CoordBBox bbox(openvdb::Coord(-N / 2, -N / 2, -NZ / 2), openvdb::Coord(N / 2 - 1, N / 2 - 1, NZ / 2 - 1));
     DenseGrid kappa(bbox, 0.0f), light(bbox, 0.0f);
     const size_t xs = kappa.xStride(), ys = kappa.yStride();
-    auto centre = [&](int i) { return (i + 0.5) * l; };
-
     tbb::parallel_for(0, N, [&](int iy) {
         std::vector<double> gd(NZ), gs(NZ);
-        for (int ix = 0; ix < N; ++ix) {
-            const double x = centre(ix - N / 2), y = centre(iy - N / 2);
-            const double r = std::hypot(x, y), theta = std::atan2(y, x);
-            const double edge = 1.0 - smoothstep(0.55 * opt.radius_kpc, 0.97 * opt.radius_kpc, r);
-            // Face-on maps (MODEL.md §8)
-            const double starArm = armProfile(r, theta, opt.arms, pitch, 0.0, 3.0);
-            const double dustArm = armProfile(r, theta, opt.arms, pitch, -0.55, 6.0);
-            const glm::vec3 p2(float(x / 1.2), float(y / 1.2), 0.0f);
-            const double starNoise = 1.0 + 0.25 * fbm(p2 + starOff, 3);
-            const double S = std::exp(-r / opt.disk_scale_kpc) * (0.6 + 0.8 * starArm) * starNoise * edge;
-            const double hole = 1.0 - std::exp(-std::pow(r / 1.6, 2.0)); // little dust in the bulge
-            const double D = opt.tau_arm * std::exp(-r / opt.dust_scale_kpc) * (0.08 + dustArm) * hole * edge;
-
-            // Vertical weights with per-column renormalised noise: sum(gd) * l == 1, sum(gs) == 1.
-            const double hd = opt.dust_height_kpc * (1.0 + 0.5 * r / opt.radius_kpc); // mild flaring
-            const double hs = opt.star_height_kpc * (1.0 + 0.5 * r / opt.radius_kpc);
-            double sd = 0.0, ss = 0.0;
-            for (int iz = 0; iz < NZ; ++iz) {
-                const double z = centre(iz - NZ / 2);
-                const double base = std::abs(z) < 6.0 * hd ? std::exp(-std::abs(z) / hd) : 0.0;
-                const glm::vec3 p3(float(x / 0.9), float(y / 0.9), float(z / 0.3));
-                const double n = std::max(0.0, 1.0 + opt.noise_amplitude * 2.0 * fbm(p3 + dustOff, 3));
-                gd[iz] = base * n;
-                gs[iz] = std::abs(z) < 6.0 * hs ? std::exp(-std::abs(z) / hs) : 0.0;
-                sd += gd[iz];
-                ss += gs[iz];
-            }
-            // A column whose noise vanished everywhere falls back to the smooth profile.
-            if (sd <= 0.0) {
-                for (int iz = 0; iz < NZ; ++iz) {
-                    const double z = centre(iz - NZ / 2);
-                    gd[iz] = std::abs(z) < 6.0 * hd ? std::exp(-std::abs(z) / hd) : 0.0;
-                    sd += gd[iz];
-                }
-            }
-            out.D[size_t(iy) * N + ix] = float(D);
-            out.S[size_t(iy) * N + ix] = float(S);
-            float* kc = kappa.data() + size_t(ix) * xs + size_t(iy) * ys;
-            float* lc = light.data() + size_t(ix) * xs + size_t(iy) * ys;
-            for (int iz = 0; iz < NZ; ++iz) {
-                const double z = centre(iz - NZ / 2);
-                kc[iz] = float(D * gd[iz] / (sd * l));
-                const double rho = std::sqrt(x * x + y * y + std::pow(z / opt.bulge_flattening, 2.0));
-                const double bulge = opt.bulge_brightness * std::exp(-2.0 * std::pow(rho / opt.bulge_radius_kpc, 0.7));
-                lc[iz] = float(S * gs[iz] / ss + bulge * l);
-            }
-        }
+        for (int ix = 0; ix < N; ++ix)
+            synthColumn(g, ix, iy, gd, gs, out, kappa.data() + size_t(ix) * xs + size_t(iy) * ys,
+                        light.data() + size_t(ix) * xs + size_t(iy) * ys);
     });
 
     // Only voxels that can contribute are active (MODEL.md §2): threshold at 1e-4 of each peak.
