@@ -5,7 +5,8 @@
 //
 // Controls: left drag orbit (fly mode: look around); scroll zoom (fly: speed); F orbit/fly; W A S D
 // move, Q E down/up (fly); [ ] halve/double the step; - = exposure down/up one stop; C cycle camera
-// (perspective, fisheye, ortho); R reset; P screenshot (linear EXR); Esc quit.
+// (perspective, fisheye, ortho); R reset; P screenshot (linear EXR); Esc quit. What each input does to
+// the camera is galaxy/gpu/view_controller.h (no window needed); viewer.cpp is the GLFW loop around it.
 #include "galaxy/image/image_io.h"
 #include "galaxy/render/camera.h"
 #include "galaxy/render/raymarch.h"
