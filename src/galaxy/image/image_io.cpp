@@ -3,6 +3,7 @@
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/data_dir.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/stats.h"
 #include "galaxy/image/ocio_util.h"
 
 #include <OpenColorIO/OpenColorIO.h>
@@ -175,9 +176,8 @@ double autoExposureStops(const ImageRGB& img)
         if (v > 0.0f && std::isfinite(v)) m.push_back(v);
     }
     if (m.empty()) return 0.0;
-    const size_t k = std::min(m.size() - 1, size_t(0.995 * double(m.size())));
-    std::nth_element(m.begin(), m.begin() + k, m.end());
-    return std::log2(0.8 / m[k]);
+    // The order statistic of rank floor(0.995 n) (core/stats.h's quantile takes floor(0.995 (n - 1))).
+    return std::log2(0.8 / orderStatistic(m, std::min(m.size() - 1, std::size_t(0.995 * double(m.size())))));
 }
 
 OCIO::ConstProcessorRcPtr displayProcessor(const DisplayOptions& opt)

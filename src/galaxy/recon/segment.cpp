@@ -34,13 +34,8 @@ namespace {
 constexpr double kMadToSigma = 1.4826;
 constexpr double kDeg = 180.0 / M_PI;
 
-double medianOf(std::vector<double> v)
-{
-    if (v.empty()) return 0.0;
-    const size_t k = v.size() / 2;
-    std::nth_element(v.begin(), v.begin() + k, v.end());
-    return v[k];
-}
+// The median as the segmentation has always taken it: for an even count the upper of the two middle values.
+double medianOf(std::vector<double> v) { return v.empty() ? 0.0 : orderStatistic(v, v.size() / 2); }
 
 double madSigma(const std::vector<double>& v, double centre)
 {
