@@ -50,19 +50,22 @@ float gx_read(inout pnanovdb_readaccessor_t acc, ivec3 ijk)
     return pnanovdb_read_float(buf, pnanovdb_readaccessor_get_value_address(PNANOVDB_GRID_TYPE_FLOAT, buf, acc, ijk));
 }
 
-// Trilinear interpolation in index space, as openvdb::tools::BoxSampler.
+// Trilinear interpolation in index space, as openvdb::tools::BoxSampler: corner k of the cell at
+// floor(p) is offset (k >> 2, k >> 1 & 1, k & 1) and weighs the product of (1 - w) or w per axis.
+ivec3 gx_corner(int k) { return ivec3(k >> 2, (k >> 1) & 1, k & 1); }
+float gx_corner_weight(vec3 w, ivec3 o)
+{
+    vec3 f = mix(vec3(1.0) - w, w, vec3(o));
+    return f.x * f.y * f.z;
+}
+
 float gx_trilinear(inout pnanovdb_readaccessor_t acc, vec3 p)
 {
-    vec3 f = floor(p);
-    ivec3 i = ivec3(f);
-    vec3 w = p - f;
-    float v000 = gx_read(acc, i), v001 = gx_read(acc, i + ivec3(0, 0, 1));
-    float v010 = gx_read(acc, i + ivec3(0, 1, 0)), v011 = gx_read(acc, i + ivec3(0, 1, 1));
-    float v100 = gx_read(acc, i + ivec3(1, 0, 0)), v101 = gx_read(acc, i + ivec3(1, 0, 1));
-    float v110 = gx_read(acc, i + ivec3(1, 1, 0)), v111 = gx_read(acc, i + ivec3(1, 1, 1));
-    float a = mix(mix(v000, v001, w.z), mix(v010, v011, w.z), w.y);
-    float b = mix(mix(v100, v101, w.z), mix(v110, v111, w.z), w.y);
-    return mix(a, b, w.x);
+    ivec3 i = ivec3(floor(p));
+    vec3 w = p - floor(p);
+    float r = 0.0;
+    for (int k = 0; k < 8; ++k) r += gx_corner_weight(w, gx_corner(k)) * gx_read(acc, i + gx_corner(k));
+    return r;
 }
 
 vec3 gx_read3(inout pnanovdb_readaccessor_t acc, ivec3 ijk)
@@ -73,19 +76,14 @@ vec3 gx_read3(inout pnanovdb_readaccessor_t acc, ivec3 ijk)
                 pnanovdb_read_float(buf, pnanovdb_address_offset(a, 8u)));
 }
 
-// The star-colour map, trilinear as openvdb::tools::BoxSampler (its background is (1, 1, 1)).
+// The star-colour map, trilinear as gx_trilinear (its background is (1, 1, 1)).
 vec3 gx_trilinear3(inout pnanovdb_readaccessor_t acc, vec3 p)
 {
-    vec3 f = floor(p);
-    ivec3 i = ivec3(f);
-    vec3 w = p - f;
-    vec3 v000 = gx_read3(acc, i), v001 = gx_read3(acc, i + ivec3(0, 0, 1));
-    vec3 v010 = gx_read3(acc, i + ivec3(0, 1, 0)), v011 = gx_read3(acc, i + ivec3(0, 1, 1));
-    vec3 v100 = gx_read3(acc, i + ivec3(1, 0, 0)), v101 = gx_read3(acc, i + ivec3(1, 0, 1));
-    vec3 v110 = gx_read3(acc, i + ivec3(1, 1, 0)), v111 = gx_read3(acc, i + ivec3(1, 1, 1));
-    vec3 a = mix(mix(v000, v001, w.z), mix(v010, v011, w.z), w.y);
-    vec3 b = mix(mix(v100, v101, w.z), mix(v110, v111, w.z), w.y);
-    return mix(a, b, w.x);
+    ivec3 i = ivec3(floor(p));
+    vec3 w = p - floor(p);
+    vec3 r = vec3(0.0);
+    for (int k = 0; k < 8; ++k) r += gx_corner_weight(w, gx_corner(k)) * gx_read3(acc, i + gx_corner(k));
+    return r;
 }
 
 pnanovdb_readaccessor_t gx_accessor(uint addr)

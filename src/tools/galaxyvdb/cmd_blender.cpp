@@ -203,6 +203,29 @@ std::vector<std::pair<int, galaxy::Camera>> planFrames(BlenderJob& o, const gala
     return frames;
 }
 
+/// Each frame Blender finished, checked (its size) and written as DIR/frame_NNNNN.exr with galaxyvdb's
+/// attributes, temp and rename: a wrong or unreadable frame throws before it is written, and every
+/// frame written is complete.
+void writeFrames(const BlenderJob& o, const std::vector<std::pair<int, galaxy::Camera>>& frames, const fs::path& staging,
+                 int total)
+{
+    std::ostringstream renderer;
+    renderer << "Cycles (Blender, galaxyvdb add-on), material " << o.material << ", " << o.samples << " samples, "
+             << o.bounces << " bounces";
+    for (const auto& [k, cam] : frames) {
+        const fs::path staged = staging / galaxy::flybyFrameName(k);
+        const galaxy::ImageRGB img = galaxy::readExr(staged.string());
+        if (img.width != cam.spec().width || img.height != cam.spec().height)
+            throw galaxy::Error("Blender wrote a " + std::to_string(img.width) + "x" + std::to_string(img.height) + " frame " +
+                                std::to_string(k) + ", not the requested size");
+        galaxy::writeExr((fs::path(o.out) / galaxy::flybyFrameName(k)).string(), img, o.half,
+                         {{"camera", cam.describe()}, {"renderer", renderer.str()}, {"source", o.in},
+                          {"frame", std::to_string(k)}, {"frames", std::to_string(total)},
+                          {"command_line", commandLine()}, {"units", "linear, scene-referred (lin_rec709)"}},
+                         /*dateTime=*/true, o.path.empty() ? 0.0 : (o.fps > 0.0 ? o.fps : galaxy::kDefaultFps));
+    }
+}
+
 int runBlenderRender(BlenderJob o)
 {
     limitThreads(o.threads);
@@ -266,21 +289,7 @@ int runBlenderRender(BlenderJob o)
         throw galaxy::Error("Blender failed (exit status " + std::to_string(rc) + "); no frame written. The end of its log:" +
                             tail(log, 12));
     }
-    std::ostringstream renderer;
-    renderer << "Cycles (Blender, galaxyvdb add-on), material " << o.material << ", " << o.samples << " samples, "
-             << o.bounces << " bounces";
-    for (const auto& [k, cam] : frames) {
-        const fs::path staged = staging.dir / galaxy::flybyFrameName(k);
-        const galaxy::ImageRGB img = galaxy::readExr(staged.string());
-        if (img.width != cam.spec().width || img.height != cam.spec().height)
-            throw galaxy::Error("Blender wrote a " + std::to_string(img.width) + "x" + std::to_string(img.height) + " frame " +
-                                std::to_string(k) + ", not the requested size");
-        galaxy::writeExr((fs::path(o.out) / galaxy::flybyFrameName(k)).string(), img, o.half,
-                         {{"camera", cam.describe()}, {"renderer", renderer.str()}, {"source", o.in},
-                          {"frame", std::to_string(k)}, {"frames", std::to_string(total)},
-                          {"command_line", commandLine()}, {"units", "linear, scene-referred (lin_rec709)"}},
-                         /*dateTime=*/true, o.path.empty() ? 0.0 : (o.fps > 0.0 ? o.fps : galaxy::kDefaultFps));
-    }
+    writeFrames(o, frames, staging.dir, total);
     if (!o.quiet) {
         std::fprintf(stderr, "blender: %zu frame(s) in %.1f s -> %s\n", frames.size(),
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), o.out.c_str());
