@@ -19,6 +19,26 @@ def _attribute(nodes, name, x, y):
     return n
 
 
+def _add_shaders(mat, a, b, location):
+    """An Add Shader node of the sockets a and b; returns its output."""
+    add = mat.node_tree.nodes.new("ShaderNodeAddShader")
+    add.location = location
+    mat.node_tree.links.new(a, add.inputs[0])
+    mat.node_tree.links.new(b, add.inputs[1])
+    return add.outputs[0]
+
+
+def _finish(mat, output, dust, colour, kind, y):
+    """Volume Emission of the colour socket (strength 1, per unit length) plus the dust, into the output."""
+    emit = mat.node_tree.nodes.new("ShaderNodeEmission")
+    emit.inputs["Strength"].default_value = 1.0
+    emit.location = (0, y)
+    mat.node_tree.links.new(colour, emit.inputs["Color"])
+    mat.node_tree.links.new(_add_shaders(mat, dust, emit.outputs[0], (400, 0)), output.inputs["Volume"])
+    mat["galaxyvdb_material"] = kind
+    return mat
+
+
 def _dust_nodes(mat, dust, x=-300, y=200):
     """Density attribute * scale -> Volume Absorption (and Volume Scatter) -> an Add chain."""
     nodes, links = mat.node_tree.nodes, mat.node_tree.links
@@ -40,11 +60,7 @@ def _dust_nodes(mat, dust, x=-300, y=200):
         scatter.inputs["Anisotropy"].default_value = 0.0
         scatter.location = (x, y - 200)
         links.new(mul.outputs[0], scatter.inputs["Density"])
-        add = nodes.new("ShaderNodeAddShader")
-        add.location = (x + 200, y - 100)
-        links.new(out, add.inputs[0])
-        links.new(scatter.outputs[0], add.inputs[1])
-        out = add.outputs[0]
+        out = _add_shaders(mat, out, scatter.outputs[0], (x + 200, y - 100))
     return out
 
 
@@ -69,17 +85,7 @@ def match_material(meta, grids, name="galaxyvdb match"):
     nodes, links = mat.node_tree.nodes, mat.node_tree.links
     dust = _dust_nodes(mat, shading.match_dust(meta))
     em_attr = _attribute(nodes, "emission", -300, -200)
-    emit = nodes.new("ShaderNodeEmission")
-    emit.inputs["Strength"].default_value = 1.0
-    emit.location = (0, -200)
-    links.new(em_attr.outputs["Color"], emit.inputs["Color"])
-    add = nodes.new("ShaderNodeAddShader")
-    add.location = (400, 0)
-    links.new(dust, add.inputs[0])
-    links.new(emit.outputs[0], add.inputs[1])
-    links.new(add.outputs[0], output.inputs["Volume"])
-    mat["galaxyvdb_material"] = "match"
-    return mat
+    return _finish(mat, output, dust, em_attr.outputs["Color"], "match", -200)
 
 
 def physical_material(meta, grids, voxel_size, star_emission=1.0, name="galaxyvdb physical"):
@@ -103,18 +109,8 @@ def physical_material(meta, grids, voxel_size, star_emission=1.0, name="galaxyvd
         links.new(colour, tint.inputs[0])
         links.new(cmap.outputs["Vector"], tint.inputs[1])
         colour = tint.outputs["Vector"]
-    emit = nodes.new("ShaderNodeEmission")
-    emit.inputs["Strength"].default_value = 1.0
-    emit.location = (0, -300)
-    links.new(colour, emit.inputs["Color"])
-    add = nodes.new("ShaderNodeAddShader")
-    add.location = (400, 0)
-    links.new(dust, add.inputs[0])
-    links.new(emit.outputs[0], add.inputs[1])
-    links.new(add.outputs[0], output.inputs["Volume"])
-    mat["galaxyvdb_material"] = "physical"
     mat["galaxyvdb_star_emission"] = star_emission
-    return mat
+    return _finish(mat, output, dust, colour, "physical", -300)
 
 
 def import_volume(path, scale=1.0, material="match", star_emission=1.0, step=1.0, context=None):

@@ -226,6 +226,20 @@ void writeFrames(const BlenderJob& o, const std::vector<std::pair<int, galaxy::C
     }
 }
 
+/// The job galaxyvdb_render.py reads: the volume, the settings and every frame's camera record, each
+/// frame rendered to frameDir/frame_NNNNN.exr.
+nlohmann::json jobJson(const BlenderJob& o, const std::vector<std::pair<int, galaxy::Camera>>& frames,
+                       const std::string& volumePath, const fs::path& frameDir)
+{
+    nlohmann::json job = {{"volume", volumePath}, {"material", o.material}, {"samples", o.samples},
+                          {"bounces", o.bounces}, {"step", o.cam.march.step}, {"star_emission", o.starEmission},
+                          {"threads", o.threads}, {"seed", o.seed}, {"frames", nlohmann::json::array()}};
+    for (const auto& [k, cam] : frames)
+        job["frames"].push_back({{"frame", k}, {"file", (frameDir / galaxy::flybyFrameName(k)).string()},
+                                 {"camera", cameraRecord(cam)}});
+    return job;
+}
+
 int runBlenderRender(BlenderJob o)
 {
     limitThreads(o.threads);
@@ -235,7 +249,7 @@ int runBlenderRender(BlenderJob o)
     if (o.bounces < 0) o.bounces = o.material == "match" ? 0 : 8;
     if (o.material == "match" && o.bounces != 0)
         std::cerr << "galaxyvdb blender render: warning: the match material reproduces galaxyvdb's model only with --bounces 0\n";
-    if (!(o.cam.march.step > 0.0)) throw galaxy::InputError("--step must be positive");
+    o.cam.march.validate(); // --step (and --tmin), as the other renderers check them
     if (!(o.starEmission >= 0.0)) throw galaxy::InputError("--star-emission must be >= 0");
     const std::string blender = o.jobOnly ? std::string() : findBlender(o.blender);
     const std::string addon = findAddon();
@@ -253,30 +267,26 @@ int runBlenderRender(BlenderJob o)
     requireImageMemory("a Cycles frame", s0.width, s0.height, 16.0 * 3 + 12.0 + 4.0); // Blender's RGBA passes, ours
 
     outDir.create();
-    Staging staging{fs::path(o.out) / ".blender_staging"};
-    fs::remove_all(staging.dir);
-    fs::create_directories(staging.dir);
-    std::string volumePath = fs::absolute(o.in).string();
-    if (o.material == "match" && !vol.emission) { // the match material reads the baked j_c
-        vol.emission = galaxy::bakeEmission(vol);
-        volumePath = fs::absolute(staging.dir / "baked.vdb").string();
-        galaxy::writeVolume(volumePath, vol);
-    }
-    nlohmann::json job = {{"volume", volumePath}, {"material", o.material}, {"samples", o.samples},
-                          {"bounces", o.bounces}, {"step", o.cam.march.step}, {"star_emission", o.starEmission},
-                          {"threads", o.threads}, {"seed", o.seed}, {"frames", nlohmann::json::array()}};
-    for (const auto& [k, cam] : frames) {
-        job["frames"].push_back({{"frame", k}, {"file", fs::absolute(staging.dir / galaxy::flybyFrameName(k)).string()},
-                                 {"camera", cameraRecord(cam)}});
-    }
-    const std::string jobFile = (staging.dir / "job.json").string();
-    std::ofstream(jobFile) << job.dump(1) << "\n";
-    if (o.jobOnly) {
+    const bool bake = o.material == "match" && !vol.emission; // the match material reads the baked j_c
+    if (o.jobOnly) { // what Blender would get, nothing baked or staged: frame files as they will be named
+        nlohmann::json job = jobJson(o, frames, fs::absolute(o.in).string(), fs::absolute(o.out));
+        job["bake_emission"] = bake;
         galaxy::AtomicFile f((fs::path(o.out) / "job.json").string());
         std::ofstream(f.tempPath()) << job.dump(1) << "\n";
         f.commit();
         return 0;
     }
+    Staging staging{fs::path(o.out) / ".blender_staging"};
+    fs::remove_all(staging.dir);
+    fs::create_directories(staging.dir);
+    std::string volumePath = fs::absolute(o.in).string();
+    if (bake) {
+        vol.emission = galaxy::bakeEmission(vol);
+        volumePath = fs::absolute(staging.dir / "baked.vdb").string();
+        galaxy::writeVolume(volumePath, vol);
+    }
+    const std::string jobFile = (staging.dir / "job.json").string();
+    std::ofstream(jobFile) << jobJson(o, frames, volumePath, fs::absolute(staging.dir)).dump(1) << "\n";
 
     const auto t0 = std::chrono::steady_clock::now();
     if (!o.quiet) std::cerr << "blender: Cycles, " << o.material << " material, " << frames.size() << " frame(s), " << o.samples
