@@ -113,6 +113,9 @@ v.write('noill.vdb', grids=[g], metadata=dict(v.readMetadata('s.vdb')))"
   if GALAXYVDB_BLENDER=$T/fake-blender "$G" blender render s.vdb -o e10 --width 32 --height 32 -q 2>err.txt; then bad "fake blender: exit 0"; else ok; fi
   grep -q "Blender failed (exit status 1); no frame written" err.txt && ok || bad "fake blender: message '$(cat err.txt)'"
   [ "$(ls -A e10)" = "$before" ] && ok || bad "fake blender left: $(ls -A e10 | tr '\n' ' ')"
+  # ... and into a new folder: nothing is left, not even the folder.
+  expect_error "fake blender, new folder" "Blender failed" env GALAXYVDB_BLENDER=$T/fake-blender "$G" blender render s.vdb -o e11 --width 32 --height 32 -q
+  [ ! -e e11 ] && ok || bad "fake blender left the new folder e11"
   # A foreign folder is refused.
   mkdir -p mine; echo keep > mine/notes.txt
   expect_error "foreign folder" "not written by galaxyvdb" "$G" blender render s.vdb -o mine

@@ -146,6 +146,18 @@ std::string tail(const std::string& file, int lines)
     return out;
 }
 
+/// A folder this command created: removed again (with the marker, nothing else is in it yet) when the
+/// command fails before its first frame, so that a failure leaves no output at all.
+struct CreatedDir {
+    fs::path dir;
+    bool created = false, keep = false;
+    ~CreatedDir()
+    {
+        std::error_code ec;
+        if (created && !keep) fs::remove_all(dir, ec);
+    }
+};
+
 /// Removes the staging folder however the command ends.
 struct Staging {
     fs::path dir;
@@ -266,6 +278,7 @@ int runBlenderRender(BlenderJob o)
     const galaxy::CameraSpec& s0 = frames.front().second.spec();
     requireImageMemory("a Cycles frame", s0.width, s0.height, 16.0 * 3 + 12.0 + 4.0); // Blender's RGBA passes, ours
 
+    CreatedDir fresh{o.out, !fs::exists(o.out)};
     outDir.create();
     const bool bake = o.material == "match" && !vol.emission; // the match material reads the baked j_c
     if (o.jobOnly) { // what Blender would get, nothing baked or staged: frame files as they will be named
@@ -274,6 +287,7 @@ int runBlenderRender(BlenderJob o)
         galaxy::AtomicFile f((fs::path(o.out) / "job.json").string());
         std::ofstream(f.tempPath()) << job.dump(1) << "\n";
         f.commit();
+        fresh.keep = true;
         return 0;
     }
     Staging staging{fs::path(o.out) / ".blender_staging"};
@@ -299,6 +313,7 @@ int runBlenderRender(BlenderJob o)
         throw galaxy::Error("Blender failed (exit status " + std::to_string(rc) + "); no frame written. The end of its log:" +
                             tail(log, 12));
     }
+    fresh.keep = true; // from here on frames are written, each complete
     writeFrames(o, frames, staging.dir, total);
     if (!o.quiet) {
         std::fprintf(stderr, "blender: %zu frame(s) in %.1f s -> %s\n", frames.size(),
