@@ -16,8 +16,8 @@ namespace {
 Bounds box()
 {
     Bounds b;
-    b.min = openvdb::Vec3d(-1.0);
-    b.max = openvdb::Vec3d(1.0);
+    b.min = glm::dvec3(-1.0);
+    b.max = glm::dvec3(1.0);
     b.empty = false;
     return b;
 }

@@ -21,9 +21,8 @@ using test::box;
 Bounds disk() { return box(-9.0, -11.0, -1.5, 11.0, 9.0, 3.5); }
 bool inside(const Bounds& b, const glm::dvec3& p)
 {
-    return p.x > b.min.x() && p.x < b.max.x() && p.y > b.min.y() && p.y < b.max.y() && p.z > b.min.z() && p.z < b.max.z();
+    return p.x > b.min.x && p.x < b.max.x && p.y > b.min.y && p.y < b.max.y && p.z > b.min.z && p.z < b.max.z;
 }
-glm::dvec3 centre(const Bounds& b) { return {b.center().x(), b.center().y(), b.center().z()}; }
 
 CameraPath zigzag()
 {
@@ -210,7 +209,7 @@ TEST(CameraPathPreset, OrbitStaysOutsideTheBoundsLookingAtTheCentre)
     PresetOptions opt;
     opt.inclination_deg = 75.0;
     const CameraPath p = makePresetPath("orbit", b, opt);
-    const glm::dvec3 c = centre(b);
+    const glm::dvec3 c = b.centre();
     const double halfDiag = 0.5 * std::sqrt(20.0 * 20.0 + 20.0 * 20.0 + 5.0 * 5.0);
     for (int s = 0; s <= 1000; ++s) {
         const CameraKey k = evaluateCameraPath(p, p.duration() * s / 1000.0);
@@ -234,7 +233,7 @@ TEST(CameraPathPreset, FlythroughCrossesTheDiskPlaneWithinTheBounds)
 {
     const Bounds b = disk();
     const CameraPath p = makePresetPath("flythrough", b);
-    const glm::dvec3 c = centre(b);
+    const glm::dvec3 c = b.centre();
     EXPECT_FALSE(inside(b, p.keys.front().position));
     EXPECT_FALSE(inside(b, p.keys.back().position));
     int crossings = 0;
@@ -256,7 +255,7 @@ TEST(CameraPathPreset, ApproachComesFromFarAwayIntoTheDisk)
 {
     const Bounds b = disk();
     const CameraPath p = makePresetPath("approach", b);
-    const glm::dvec3 c = centre(b);
+    const glm::dvec3 c = b.centre();
     EXPECT_GT(glm::length(p.keys.front().position - c), 10.0 * 10.0); // 12 R, R = 10
     EXPECT_TRUE(inside(b, p.keys.back().position));
     EXPECT_NEAR(p.keys.back().position.z, c.z, 1e-9); // in the mid-plane
@@ -272,7 +271,7 @@ TEST(CameraPathPreset, DomeTourIsLevelAndKeepsTheGalaxyInFront)
 {
     const Bounds b = disk();
     const CameraPath p = makePresetPath("dome-tour", b);
-    const glm::dvec3 c = centre(b);
+    const glm::dvec3 c = b.centre();
     for (int s = 0; s <= 500; ++s) {
         const CameraKey k = evaluateCameraPath(p, p.duration() * s / 500.0);
         EXPECT_NEAR(glm::length(k.up - glm::dvec3(0, 0, 1)), 0.0, 1e-12); // no roll

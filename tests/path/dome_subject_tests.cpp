@@ -23,7 +23,6 @@ using namespace galaxy;
 namespace {
 constexpr double kDeg = 180.0 / glm::pi<double>();
 Bounds disk() { return test::box(-9.0, -11.0, -1.5, 11.0, 9.0, 3.5); }
-glm::dvec3 centre(const Bounds& b) { return {b.center().x(), b.center().y(), b.center().z()}; }
 
 CameraSpec domeSpec(int size = 512, double tilt = 15.0)
 {
@@ -122,7 +121,7 @@ TEST(DomeSubject, OrbitAndDomeTourKeepTheWholeGalaxyInsideTheCircleAboveTheHoriz
             // The disk's rim (radius 10 about the centre, in the mid-plane) and the centre.
             for (int a = 0; a < 36; ++a) {
                 const double phi = a * 10.0 / kDeg;
-                const glm::dvec3 p = centre(b) + glm::dvec3(10.0 * std::cos(phi), 10.0 * std::sin(phi), 0.0);
+                const glm::dvec3 p = b.centre() + glm::dvec3(10.0 * std::cos(phi), 10.0 * std::sin(phi), 0.0);
                 EXPECT_LT(project(cam, p).z, 1.0) << name << " t " << t << " rim " << a * 10;
                 EXPECT_GT(elevationDeg(cam, p), 0.0) << name << " t " << t << " rim " << a * 10;
             }

@@ -49,8 +49,7 @@ void ViewController::toggleFly()
         const glm::dvec3 f = c.forward();
         mState.yaw = std::atan2(f.y, f.x);
         mState.pitch = std::asin(std::clamp(f.z, -1.0, 1.0));
-        const openvdb::Vec3d size = mBounds.size();
-        mState.speed = 0.01 * glm::length(glm::dvec3(size.x(), size.y(), size.z()));
+        mState.speed = 0.01 * glm::length(mBounds.size());
     }
     mState.fly = !mState.fly;
     if (mState.fly && mState.spec.type == CameraType::Ortho) mState.spec.type = CameraType::Perspective;
@@ -91,8 +90,7 @@ void ViewController::scroll(double dy)
     }
     if (mState.spec.distance < 0.0) { // the camera's default distance, made explicit
         const Camera c(camera(), mBounds);
-        const openvdb::Vec3d ctr = mBounds.center();
-        mState.spec.distance = glm::length(c.position() - glm::dvec3(ctr.x(), ctr.y(), ctr.z()));
+        mState.spec.distance = glm::length(c.position() - mBounds.centre());
     }
     mState.spec.distance *= std::pow(0.9, dy);
     mChanged = true;

@@ -11,7 +11,7 @@
 //   view.drag(dx, dy);
 //   if (view.takeChanged()) redraw(view.camera(), view.step());
 #include "galaxy/render/camera.h"
-#include "galaxy/vdb/volume.h"
+#include "galaxy/core/bounds.h"
 
 #include <glm/vec3.hpp>
 

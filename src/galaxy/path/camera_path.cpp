@@ -306,10 +306,9 @@ CameraPath makePresetPath(const std::string& name, const Bounds& bounds, const P
     if (!std::isfinite(opt.inclination_deg)) throw InputError("orbit inclination must be finite");
     if (std::isnan(opt.duration_s) || (opt.duration_s >= 0.0 && !(opt.duration_s > 0.0)) || std::isinf(opt.duration_s))
         throw InputError("path duration must be positive");
-    const openvdb::Vec3d cv = bounds.center(), sz = bounds.size();
-    const glm::dvec3 c(cv.x(), cv.y(), cv.z());
-    const double R = 0.5 * std::max({sz.x(), sz.y(), 1e-9}); // disk radius
-    const double halfDiag = 0.5 * glm::length(glm::dvec3(sz.x(), sz.y(), sz.z()));
+    const glm::dvec3 c = bounds.centre(), sz = bounds.size();
+    const double R = 0.5 * std::max({sz.x, sz.y, 1e-9}); // disk radius
+    const double halfDiag = 0.5 * glm::length(sz);
     const glm::dvec3 zUp(0.0, 0.0, 1.0);
 
     CameraPath p;

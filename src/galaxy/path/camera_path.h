@@ -33,7 +33,7 @@
 //   galaxy::CameraSpec spec;  spec.type = galaxy::CameraType::Perspective;
 //   galaxy::Camera cam(galaxy::cameraSpecAt(path, 2.5, spec), bounds);
 #include "galaxy/render/camera.h"
-#include "galaxy/vdb/volume.h"
+#include "galaxy/core/bounds.h"
 
 #include <glm/vec3.hpp>
 

@@ -23,8 +23,7 @@ void observedRay(const Geometry& g, double kpc_per_px, const Bounds& bounds, dou
     // The sky point on the plane through the origin perpendicular to the view, then back along the view.
     const glm::dvec3 onSky(u, v * ci, v * si);
     dir = glm::dvec3(0.0, si, -ci);
-    const glm::dvec3 size(bounds.size().x(), bounds.size().y(), bounds.size().z());
-    const double back = 2.0 * glm::length(size) + 1.0;
+    const double back = 2.0 * glm::length(bounds.size()) + 1.0;
     origin = onSky - back * dir;
 }
 

@@ -160,6 +160,116 @@ int shapeDepth(int n, const FaceOnMaps& maps, const ShapeOptions& opt)
     return 2 * K;
 }
 
+namespace {
+
+// A multiplicative noise field 1 + amp fbm(q / noise_scale + offset), at least 0.05. The noise is smooth on the
+// voxel scale, so where the voxels are finer than noise_scale / 8 (finer than the highest octave's features by 2)
+// it is evaluated once on a lattice of that spacing and interpolated trilinearly; directly elsewhere.
+class NoiseField {
+public:
+    NoiseField(const ShapeOptions& opt, const glm::vec3& offset, double amp, double halfXY_voxels, double halfZ_voxels, double l)
+        : mScale(opt.noise_scale_kpc), mOffset(offset), mAmp(amp), mSp(opt.noise_scale_kpc / 8.0)
+    {
+        if (!(l < mSp)) return;
+        mHalfXY = halfXY_voxels * l + mSp;
+        mHalfZ = halfZ_voxels * l + mSp;
+        mLx = int(std::ceil(2 * mHalfXY / mSp)) + 2;
+        mLz = int(std::ceil(2 * mHalfZ / mSp)) + 2;
+        mLattice.resize(size_t(mLx) * mLx * mLz);
+        tbb::parallel_for(0, mLx, [&](int a) {
+            for (int b = 0; b < mLx; ++b)
+                for (int c = 0; c < mLz; ++c) {
+                    const glm::vec3 q(float(-mHalfXY + a * mSp), float(-mHalfXY + b * mSp), float(-mHalfZ + c * mSp));
+                    mLattice[(size_t(a) * mLx + b) * mLz + c] = float(direct(q));
+                }
+        });
+    }
+
+    double at(const glm::dvec3& q) const { return mLattice.empty() ? direct(glm::vec3(q)) : interpolated(q); }
+
+private:
+    double direct(const glm::vec3& q) const { return std::max(0.05, 1.0 + mAmp * fbm(q / float(mScale) + mOffset, 3)); }
+
+    double interpolated(const glm::dvec3& q) const
+    {
+        const double u = (q.x + mHalfXY) / mSp, v = (q.y + mHalfXY) / mSp, w = (q.z + mHalfZ) / mSp;
+        const int a = std::clamp(int(u), 0, mLx - 2), b = std::clamp(int(v), 0, mLx - 2), c = std::clamp(int(w), 0, mLz - 2);
+        const double fu = u - a, fv = v - b, fw = w - c;
+        const auto at = [&](int da, int db, int dc) { return double(mLattice[(size_t(a + da) * mLx + (b + db)) * mLz + (c + dc)]); };
+        const auto lerp = [](double x, double y, double f) { return x + (y - x) * f; };
+        return lerp(lerp(lerp(at(0, 0, 0), at(0, 0, 1), fw), lerp(at(0, 1, 0), at(0, 1, 1), fw), fv),
+                    lerp(lerp(at(1, 0, 0), at(1, 0, 1), fw), lerp(at(1, 1, 0), at(1, 1, 1), fw), fv), fu);
+    }
+
+    double mScale;
+    glm::vec3 mOffset;
+    double mAmp, mSp;
+    double mHalfXY = 0.0, mHalfZ = 0.0;
+    int mLx = 0, mLz = 0;
+    std::vector<float> mLattice;
+};
+
+// The vertical profiles of one column (unnormalised, with their sums): the dust disk (d), the star disk (s), the
+// bulge spheroid (b) and the small-scale layer (t) that C and F share.
+struct ColumnProfiles {
+    std::vector<double> d, s, b, t;
+    double sd = 0, ss = 0, sb = 0, st = 0;
+};
+
+void columnProfiles(const glm::dvec2& p, int nz, double l, double bulgeRadius, const ShapeOptions& opt, const NoiseField& dustNoise,
+                    const NoiseField& starNoise, ColumnProfiles& g)
+{
+    g.d.assign(nz, 0.0), g.s.assign(nz, 0.0), g.b.assign(nz, 0.0), g.t.assign(nz, 0.0);
+    g.sd = g.ss = g.sb = g.st = 0.0;
+    const double r = glm::length(p);
+    const double H = opt.bulge_flattening * std::sqrt(std::max(0.0, bulgeRadius * bulgeRadius - r * r));
+    // The small-scale layer: as thick as its features are wide, about a texel.
+    const double ht = std::min(opt.thin_height_voxels * l, opt.dust_height_kpc);
+    for (int k = 0; k < nz; ++k) {
+        const double z = zCentre(k, nz, l);
+        const glm::dvec3 q(p.x, p.y, z);
+        g.d[k] = std::exp(-std::abs(z) / opt.dust_height_kpc) * cutoffTaper(std::abs(z) / opt.dust_height_kpc, opt.cutoff) * dustNoise.at(q);
+        g.s[k] = std::exp(-std::abs(z) / opt.star_height_kpc) * cutoffTaper(std::abs(z) / opt.star_height_kpc, opt.cutoff) * starNoise.at(q);
+        g.b[k] = H > 0.0 ? std::sqrt(std::max(0.0, 1.0 - (z / H) * (z / H))) : 0.0;
+        g.t[k] = std::exp(-std::abs(z) / ht) * cutoffTaper(std::abs(z) / ht, opt.cutoff);
+        g.sd += g.d[k], g.ss += g.s[k], g.sb += g.b[k], g.st += g.t[k];
+    }
+    // A profile thinner than a voxel (a spheroid, or a layer cut off within half a voxel): its content in the two
+    // mid-plane voxels.
+    for (auto [v, sum] : {std::pair{&g.b, &g.sb}, {&g.d, &g.sd}, {&g.s, &g.ss}, {&g.t, &g.st}})
+        if (!(*sum > 0.0)) {
+            v->assign(nz, 0.0);
+            (*v)[nz / 2 - 1] = (*v)[nz / 2] = 0.5;
+            *sum = 1.0;
+        }
+}
+
+// One column's w (per kpc, integrating to 1) and L_ill: the smooth part of the dust and stars in the thick profiles,
+// the small-scale part (either sign) in the thin one; where a deficit would make a voxel negative it is cut at 0
+// and the column renormalised, so the column integrals stay exact.
+void fillColumn(const FaceOnMaps& maps, size_t t, const ColumnProfiles& g, double l, float* w, float* L)
+{
+    const int nz = int(g.d.size());
+    const bool haveB = !maps.B.empty();
+    const double Sd = haveB ? std::max(0.0, double(maps.S[t]) - maps.B[t]) : maps.S[t];
+    const double Bt = haveB ? maps.B[t] : 0.0;
+    const double Ct = maps.C.empty() ? 0.0 : std::clamp(double(maps.C[t]), -Sd, Sd);
+    const double Ft = maps.F.empty() ? 0.0 : std::clamp(double(maps.F[t]), -1.0, 1.0);
+    std::vector<double> wd(nz), ld(nz);
+    double swd = 0, sld = 0;
+    for (int k = 0; k < nz; ++k) {
+        wd[k] = std::max(0.0, (1.0 - Ft) * g.d[k] / g.sd + Ft * g.t[k] / g.st);
+        ld[k] = std::max(0.0, (Sd - Ct) * g.s[k] / g.ss + Ct * g.t[k] / g.st);
+        swd += wd[k], sld += ld[k];
+    }
+    for (int k = 0; k < nz; ++k) {
+        w[k] = float((swd > 0.0 ? wd[k] / swd : g.d[k] / g.sd) / l);
+        L[k] = float((sld > 0.0 ? ld[k] * Sd / sld : Sd * g.s[k] / g.ss) + Bt * g.b[k] / g.sb);
+    }
+}
+
+} // namespace
+
 ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
 {
     checkOptions(opt);
@@ -178,90 +288,15 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
     std::mt19937_64 rng(opt.seed);
     std::uniform_real_distribution<double> off(-1000.0, 1000.0);
     const glm::vec3 offD(off(rng), off(rng), off(rng)), offS(off(rng), off(rng), off(rng));
-    const bool haveB = !maps.B.empty(), haveC = !maps.C.empty(), haveF = !maps.F.empty();
-
-    // The noise is smooth on the voxel scale, so it is evaluated on a lattice of spacing noise_scale / 8
-    // (finer than its highest octave's features by 2) and interpolated trilinearly; directly where the
-    // voxels are coarser than that lattice.
-    const double sp = opt.noise_scale_kpc / 8.0;
-    const bool lattice = l < sp;
-    const double halfXY = 0.5 * n * l + sp, halfZ = 0.5 * nz * l + sp;
-    const int lx = lattice ? int(std::ceil(2 * halfXY / sp)) + 2 : 0, lz = lattice ? int(std::ceil(2 * halfZ / sp)) + 2 : 0;
-    std::vector<float> latD, latS;
-    const auto noiseAt = [&](const glm::vec3& q, const glm::vec3& o, double amp) {
-        return std::max(0.05, 1.0 + amp * fbm(q / float(opt.noise_scale_kpc) + o, 3));
-    };
-    if (lattice) {
-        latD.resize(size_t(lx) * lx * lz);
-        latS.resize(latD.size());
-        tbb::parallel_for(0, lx, [&](int a) {
-            for (int b = 0; b < lx; ++b)
-                for (int cz = 0; cz < lz; ++cz) {
-                    const glm::vec3 q(float(-halfXY + a * sp), float(-halfXY + b * sp), float(-halfZ + cz * sp));
-                    const size_t idx = (size_t(a) * lx + b) * lz + cz;
-                    latD[idx] = float(noiseAt(q, offD, opt.dust_noise));
-                    latS[idx] = float(noiseAt(q, offS, opt.star_noise));
-                }
-        });
-    }
-    const auto sampleLattice = [&](const std::vector<float>& lat, const glm::dvec3& q) {
-        const double u = (q.x + halfXY) / sp, v = (q.y + halfXY) / sp, w = (q.z + halfZ) / sp;
-        const int a = std::clamp(int(u), 0, lx - 2), b = std::clamp(int(v), 0, lx - 2), cz = std::clamp(int(w), 0, lz - 2);
-        const double fu = u - a, fv = v - b, fw = w - cz;
-        const auto at = [&](int da, int db, int dc) { return double(lat[(size_t(a + da) * lx + (b + db)) * lz + (cz + dc)]); };
-        const auto lerp = [](double x, double y, double f) { return x + (y - x) * f; };
-        return lerp(lerp(lerp(at(0, 0, 0), at(0, 0, 1), fw), lerp(at(0, 1, 0), at(0, 1, 1), fw), fv),
-                    lerp(lerp(at(1, 0, 0), at(1, 0, 1), fw), lerp(at(1, 1, 0), at(1, 1, 1), fw), fv), fu);
-    };
+    const NoiseField dustNoise(opt, offD, opt.dust_noise, 0.5 * n, 0.5 * nz, l);
+    const NoiseField starNoise(opt, offS, opt.star_noise, 0.5 * n, 0.5 * nz, l);
 
     tbb::parallel_for(0, n, [&](int j) {
-        std::vector<double> gd(nz), gs(nz), gb(nz), gt(nz);
+        ColumnProfiles g;
         for (int i = 0; i < n; ++i) {
             const size_t t = size_t(j) * n + i;
-            const glm::dvec2 p = texelCentre(i, j, n, l);
-            const double r = glm::length(p);
-            double sd = 0, ss = 0, sb = 0, st = 0;
-            const double H = opt.bulge_flattening * std::sqrt(std::max(0.0, maps.bulge_radius_kpc * maps.bulge_radius_kpc - r * r));
-            for (int k = 0; k < nz; ++k) {
-                const double z = zCentre(k, nz, l);
-                const glm::vec3 q(float(p.x), float(p.y), float(z));
-                const double nd = lattice ? sampleLattice(latD, glm::dvec3(p.x, p.y, z)) : noiseAt(q, offD, opt.dust_noise);
-                const double ns = lattice ? sampleLattice(latS, glm::dvec3(p.x, p.y, z)) : noiseAt(q, offS, opt.star_noise);
-                gd[k] = std::exp(-std::abs(z) / opt.dust_height_kpc) * cutoffTaper(std::abs(z) / opt.dust_height_kpc, opt.cutoff) * nd;
-                gs[k] = std::exp(-std::abs(z) / opt.star_height_kpc) * cutoffTaper(std::abs(z) / opt.star_height_kpc, opt.cutoff) * ns;
-                gb[k] = H > 0.0 ? std::sqrt(std::max(0.0, 1.0 - (z / H) * (z / H))) : 0.0;
-                // The small-scale layer (C and F share it): as thick as its features are wide, about a texel.
-                const double ht = std::min(opt.thin_height_voxels * l, opt.dust_height_kpc);
-                gt[k] = std::exp(-std::abs(z) / ht) * cutoffTaper(std::abs(z) / ht, opt.cutoff);
-                sd += gd[k]; ss += gs[k]; sb += gb[k]; st += gt[k];
-            }
-            // A profile thinner than a voxel (a spheroid, or a layer cut off within half a voxel): its content in the
-            // two mid-plane voxels.
-            for (auto [g, sum] : {std::pair{&gb, &sb}, {&gd, &sd}, {&gs, &ss}, {&gt, &st}})
-                if (!(*sum > 0.0)) {
-                    g->assign(nz, 0.0);
-                    (*g)[nz / 2 - 1] = (*g)[nz / 2] = 0.5;
-                    *sum = 1.0;
-                }
-            const double Sd = haveB ? std::max(0.0, double(maps.S[t]) - maps.B[t]) : maps.S[t];
-            const double Bt = haveB ? maps.B[t] : 0.0;
-            const double Ct = haveC ? std::clamp(double(maps.C[t]), -Sd, Sd) : 0.0;
-            const double Ft = haveF ? std::clamp(double(maps.F[t]), -1.0, 1.0) : 0.0;
-            float* w = c.w.data() + t * nz;
-            float* L = c.L.data() + t * nz;
-            // Smooth part in the thick profile, small-scale part (either sign) in the thin one; where a deficit would
-            // make a voxel negative it is cut at 0 and the column renormalised, so the column integrals stay exact.
-            std::vector<double> wd(nz), ld(nz);
-            double swd = 0, sld = 0;
-            for (int k = 0; k < nz; ++k) {
-                wd[k] = std::max(0.0, (1.0 - Ft) * gd[k] / sd + Ft * gt[k] / st);
-                ld[k] = std::max(0.0, (Sd - Ct) * gs[k] / ss + Ct * gt[k] / st);
-                swd += wd[k], sld += ld[k];
-            }
-            for (int k = 0; k < nz; ++k) {
-                w[k] = float((swd > 0.0 ? wd[k] / swd : gd[k] / sd) / l);
-                L[k] = float((sld > 0.0 ? ld[k] * Sd / sld : Sd * gs[k] / ss) + Bt * gb[k] / sb);
-            }
+            columnProfiles(texelCentre(i, j, n, l), nz, l, maps.bulge_radius_kpc, opt, dustNoise, starNoise, g);
+            fillColumn(maps, t, g, l, c.w.data() + t * nz, c.L.data() + t * nz);
         }
     });
     return c;
@@ -271,8 +306,8 @@ Bounds shapeBounds(const ShapeColumns& cols)
 {
     Bounds b;
     const double h = 0.5 * cols.n * cols.voxel_kpc, hz = 0.5 * cols.nz * cols.voxel_kpc;
-    b.min = openvdb::Vec3d(-h, -h, -hz);
-    b.max = openvdb::Vec3d(h, h, hz);
+    b.min = glm::dvec3(-h, -h, -hz);
+    b.max = glm::dvec3(h, h, hz);
     b.empty = false;
     return b;
 }

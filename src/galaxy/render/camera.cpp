@@ -49,21 +49,21 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
     mRight = R * glm::dvec3(1, 0, 0);
     mUp = R * glm::dvec3(0, 1, 0);
     mBack = R * glm::dvec3(0, 0, 1);
-    const openvdb::Vec3d c = bounds.center(), sz = bounds.size();
-    mCenter = glm::dvec3(c.x(), c.y(), c.z());
-    const double radius = 0.5 * glm::length(glm::dvec3(sz.x(), sz.y(), sz.z()));
+    const glm::dvec3 sz = bounds.size();
+    mCenter = bounds.centre();
+    const double radius = 0.5 * glm::length(sz);
 
     if (spec.type == CameraType::Ortho) {
         const bool faceOn = spec.inclination_deg == 0.0 && spec.azimuth_deg == 0.0 && spec.roll_deg == 0.0;
         if (faceOn) {
-            mOrthoW = sz.x();
-            mOrthoH = sz.y();
+            mOrthoW = sz.x;
+            mOrthoH = sz.y;
         } else {
             // Frame the projected bounds with square pixels.
             double hw = 0.0, hh = 0.0;
             for (int k = 0; k < 8; ++k) {
-                const glm::dvec3 p((k & 1) ? bounds.max.x() : bounds.min.x(), (k & 2) ? bounds.max.y() : bounds.min.y(),
-                                   (k & 4) ? bounds.max.z() : bounds.min.z());
+                const glm::dvec3 p((k & 1) ? bounds.max.x : bounds.min.x, (k & 2) ? bounds.max.y : bounds.min.y,
+                                   (k & 4) ? bounds.max.z : bounds.min.z);
                 hw = std::max(hw, std::abs(glm::dot(p - mCenter, mRight)));
                 hh = std::max(hh, std::abs(glm::dot(p - mCenter, mUp)));
             }
@@ -71,7 +71,7 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
             if (2 * hw / (2 * hh) > aspect) { mOrthoW = 2 * hw; mOrthoH = 2 * hw / aspect; }
             else { mOrthoH = 2 * hh; mOrthoW = 2 * hh * aspect; }
         }
-        mDepth = radius + 1.0 * std::max(sz.z(), 1e-6); // start every ray outside the bounds
+        mDepth = radius + 1.0 * std::max(sz.z, 1e-6); // start every ray outside the bounds
         mPosition = mCenter + mBack * mDepth;
         buildBlock();
         return;

@@ -23,7 +23,7 @@
 //   s.type = galaxy::CameraType::Fisheye; s.width = s.height = 2048;
 //   s.dome = true; s.dome_tilt_deg = 15.0;
 //   s.explicit_pose = true; s.position = {0, -30, 5}; s.look_at = {0, 0, 0};
-#include "galaxy/vdb/volume.h"
+#include "galaxy/core/bounds.h"
 #include "shaders/camera.glsl.h"
 
 #include <glm/vec3.hpp>

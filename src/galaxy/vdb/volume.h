@@ -1,8 +1,9 @@
 #pragma once
 // A galaxy volume in memory: the sparse grids of MODEL.md §2 plus the model parameters and
 // provenance that travel in the file's metadata (§7). The grids are OpenVDB grids, so OpenVDB types
-// reach every module that builds or reads a volume (vdb, render, synth, recon, path through Bounds,
-// gpu); files are read and written only here (volume_io.h).
+// reach every module that builds or reads a volume (vdb, render, synth, recon, path/flyby, gpu), but not the
+// cameras and paths, which frame core/bounds.h; files are read and written only here (volume_io.h).
+#include "galaxy/core/bounds.h"
 #include "galaxy/model/model_params.h"
 
 #include <openvdb/openvdb.h>
@@ -50,14 +51,6 @@ GalaxyVolume volumeFromDense(DenseGrid& kappa, DenseGrid& light, double voxel_si
 /// c(x) = colour(world x), background (1, 1, 1).
 /// `colour` must return finite components >= 0. Replaces vol.star_color_map.
 void setStarColorMap(GalaxyVolume& vol, const std::function<openvdb::Vec3s(const openvdb::Vec3d&)>& colour);
-
-/// World-space axis-aligned bounds (MODEL.md §9 uses the faces of the active voxels).
-struct Bounds {
-    openvdb::Vec3d min{0.0}, max{0.0};
-    bool empty = true;
-    openvdb::Vec3d center() const { return 0.5 * (min + max); }
-    openvdb::Vec3d size() const { return max - min; }
-};
 
 /// World bounds of the faces of the active voxels (and active tiles) of all grids of `vol`.
 Bounds activeWorldBounds(const GalaxyVolume& vol);

@@ -112,13 +112,13 @@ Bounds activeWorldBounds(const GalaxyVolume& vol)
     const openvdb::Vec3d lo = ibox.min().asVec3d() - openvdb::Vec3d(0.5);
     const openvdb::Vec3d hi = ibox.max().asVec3d() + openvdb::Vec3d(0.5);
     const openvdb::math::Transform& xf = vol.density->transform();
-    b.min = openvdb::Vec3d(std::numeric_limits<double>::max());
-    b.max = openvdb::Vec3d(-std::numeric_limits<double>::max());
+    b.min = glm::dvec3(std::numeric_limits<double>::max());
+    b.max = glm::dvec3(-std::numeric_limits<double>::max());
     for (int c = 0; c < 8; ++c) {
         const openvdb::Vec3d p((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z());
         const openvdb::Vec3d w = xf.indexToWorld(p);
-        b.min = openvdb::math::minComponent(b.min, w);
-        b.max = openvdb::math::maxComponent(b.max, w);
+        b.min = glm::min(b.min, glm::dvec3(w.x(), w.y(), w.z()));
+        b.max = glm::max(b.max, glm::dvec3(w.x(), w.y(), w.z()));
     }
     b.empty = false;
     return b;
