@@ -4,7 +4,7 @@
 #include "galaxy/core/error.h"
 
 #include <glm/geometric.hpp>
-#include <glm/gtc/constants.hpp>
+#include <glm/trigonometric.hpp>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -21,7 +21,6 @@ using json = nlohmann::json;
 const char* kFormat = "galaxyvdb-camera-path";
 
 bool finite3(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-double rad(double deg) { return deg * glm::pi<double>() / 180.0; }
 
 // ---- Splines ----
 
@@ -269,7 +268,7 @@ CameraPath aimSubject(const CameraPath& path, double elevation_deg)
     if (!std::isfinite(elevation_deg) || std::abs(elevation_deg) >= 90.0)
         throw InputError("subject elevation must be within (-90, 90) degrees, got " + std::to_string(elevation_deg));
     if (elevation_deg == 0.0) return path;
-    const double e = rad(elevation_deg);
+    const double e = glm::radians(elevation_deg);
     CameraPath out = path;
     for (CameraKey& k : out.keys) {
         // The view direction and the up orthogonalised against it.
@@ -295,6 +294,97 @@ bool isPresetName(const std::string& name)
     return std::find(names.begin(), names.end(), name) != names.end();
 }
 
+namespace {
+
+// What every preset is built from: the bounds' centre, the disk radius and half the bounds' diagonal.
+struct PresetFrame {
+    glm::dvec3 c;
+    double R, halfDiag;
+};
+
+const glm::dvec3 kZUp(0.0, 0.0, 1.0);
+
+// The back axis of the render camera at (azimuth, inclination): Rz(az) Rx(inc) (0, 0, 1).
+glm::dvec3 backAxis(double azDeg, double incDeg)
+{
+    const double a = glm::radians(azDeg), i = glm::radians(incDeg);
+    return glm::dvec3(std::sin(a) * std::sin(i), -std::cos(a) * std::sin(i), std::cos(i));
+}
+
+// A full turn at the render camera's default distance; up = the orbit camera's up, so the pole (inclination 0)
+// works too. Closed: the last keyframe repeats the first.
+void orbitKeys(const PresetFrame& f, double T, double inclination_deg, CameraPath& p)
+{
+    const int n = 16;
+    const double d = 2.5 * f.halfDiag, inc = glm::radians(inclination_deg);
+    for (int k = 0; k <= n; ++k) {
+        const double az = 360.0 * (k % n) / n, a = glm::radians(az);
+        CameraKey key;
+        key.time = T * k / n;
+        key.position = f.c + d * backAxis(az, inclination_deg);
+        key.look_at = f.c;
+        key.up = glm::dvec3(-std::sin(a) * std::cos(inc), std::cos(a) * std::cos(inc), std::sin(inc));
+        p.keys.push_back(key);
+    }
+    p.loop = true;
+}
+
+// From 12 R to 0.4 R from the centre, geometric in distance at constant time steps (the speed falls with the
+// distance), swinging from inclination 50 into the mid-plane.
+void approachKeys(const PresetFrame& f, double T, CameraPath& p)
+{
+    const int n = 9;
+    for (int k = 0; k < n; ++k) {
+        const double s = double(k) / (n - 1);
+        const double dist = 12.0 * f.R * std::pow(0.4 / 12.0, s);
+        CameraKey key;
+        key.time = T * s;
+        key.position = f.c + dist * backAxis(-40.0 + 40.0 * s, 50.0 + 40.0 * s);
+        key.look_at = f.c;
+        key.up = kZUp;
+        p.keys.push_back(key);
+    }
+}
+
+// A straight track 30 degrees to the disk plane, crossing the mid-plane at 0.35 R from the centre, from 1.5 R above
+// the plane to 1.5 R below; looking ahead, turned a little towards the centre.
+void flythroughKeys(const PresetFrame& f, double T, CameraPath& p)
+{
+    const int n = 7;
+    const double L = 3.0 * f.R, e = glm::radians(30.0), h = glm::radians(20.0);
+    const glm::dvec3 v(std::cos(e) * std::sin(h), std::cos(e) * std::cos(h), -std::sin(e));
+    const glm::dvec3 cross = f.c + glm::dvec3(0.35 * f.R, 0.0, 0.0);
+    for (int k = 0; k < n; ++k) {
+        const double s = 2.0 * k / (n - 1) - 1.0;
+        CameraKey key;
+        key.time = T * (s + 1.0) / 2.0;
+        key.position = cross + s * L * v;
+        key.look_at = 0.7 * (key.position + f.R * v) + 0.3 * f.c;
+        key.up = kZUp;
+        p.keys.push_back(key);
+    }
+}
+
+// Slow and level for a dome: half a circle at 1.4 R, descending from 0.6 R to 0.15 R above the mid-plane,
+// up = +z (no roll), looking at the centre.
+void domeTourKeys(const PresetFrame& f, double T, CameraPath& p)
+{
+    const int n = 9;
+    for (int k = 0; k < n; ++k) {
+        const double s = double(k) / (n - 1);
+        const double a = glm::radians(-90.0 + 180.0 * s);
+        const double height = f.R * (0.6 - 0.45 * s * s * (3.0 - 2.0 * s));
+        CameraKey key;
+        key.time = T * s;
+        key.position = f.c + glm::dvec3(1.4 * f.R * std::cos(a), 1.4 * f.R * std::sin(a), height);
+        key.look_at = f.c;
+        key.up = kZUp;
+        p.keys.push_back(key);
+    }
+}
+
+} // namespace
+
 CameraPath makePresetPath(const std::string& name, const Bounds& bounds, const PresetOptions& opt)
 {
     if (!isPresetName(name)) {
@@ -306,86 +396,16 @@ CameraPath makePresetPath(const std::string& name, const Bounds& bounds, const P
     if (!std::isfinite(opt.inclination_deg)) throw InputError("orbit inclination must be finite");
     if (std::isnan(opt.duration_s) || (opt.duration_s >= 0.0 && !(opt.duration_s > 0.0)) || std::isinf(opt.duration_s))
         throw InputError("path duration must be positive");
-    const glm::dvec3 c = bounds.centre(), sz = bounds.size();
-    const double R = 0.5 * std::max({sz.x, sz.y, 1e-9}); // disk radius
-    const double halfDiag = 0.5 * glm::length(sz);
-    const glm::dvec3 zUp(0.0, 0.0, 1.0);
+    const glm::dvec3 sz = bounds.size();
+    const PresetFrame f{bounds.centre(), 0.5 * std::max({sz.x, sz.y, 1e-9}), 0.5 * glm::length(sz)};
+    const auto duration = [&](double d) { return opt.duration_s > 0.0 ? opt.duration_s : d; };
 
     CameraPath p;
     p.name = name;
-    auto duration = [&](double d) { return opt.duration_s > 0.0 ? opt.duration_s : d; };
-    // The back axis of the render camera at (azimuth, inclination): Rz(az) Rx(inc) (0, 0, 1).
-    auto back = [](double azDeg, double incDeg) {
-        const double a = rad(azDeg), i = rad(incDeg);
-        return glm::dvec3(std::sin(a) * std::sin(i), -std::cos(a) * std::sin(i), std::cos(i));
-    };
-
-    if (name == "orbit") {
-        // A full turn at the render camera's default distance; up = the orbit camera's up, so the
-        // pole (inclination 0) works too. Closed: the last keyframe repeats the first.
-        const int n = 16;
-        const double T = duration(24.0), d = 2.5 * halfDiag;
-        const double inc = rad(opt.inclination_deg);
-        for (int k = 0; k <= n; ++k) {
-            const int kk = k % n;
-            const double az = 360.0 * kk / n, a = rad(az);
-            CameraKey key;
-            key.time = T * k / n;
-            key.position = c + d * back(az, opt.inclination_deg);
-            key.look_at = c;
-            key.up = glm::dvec3(-std::sin(a) * std::cos(inc), std::cos(a) * std::cos(inc), std::sin(inc));
-            p.keys.push_back(key);
-        }
-        p.loop = true;
-    } else if (name == "approach") {
-        // From 12 R to 0.4 R from the centre, geometric in distance at constant time steps (the
-        // speed falls with the distance), swinging from inclination 50 into the mid-plane.
-        const int n = 9;
-        const double T = duration(20.0);
-        for (int k = 0; k < n; ++k) {
-            const double s = double(k) / (n - 1);
-            const double dist = 12.0 * R * std::pow(0.4 / 12.0, s);
-            CameraKey key;
-            key.time = T * s;
-            key.position = c + dist * back(-40.0 + 40.0 * s, 50.0 + 40.0 * s);
-            key.look_at = c;
-            key.up = zUp;
-            p.keys.push_back(key);
-        }
-    } else if (name == "flythrough") {
-        // A straight track 30 degrees to the disk plane, crossing the mid-plane at 0.35 R from the
-        // centre, from 1.5 R above the plane to 1.5 R below; looking ahead, turned a little towards c.
-        const int n = 7;
-        const double T = duration(16.0), L = 3.0 * R;
-        const double e = rad(30.0), h = rad(20.0);
-        const glm::dvec3 v(std::cos(e) * std::sin(h), std::cos(e) * std::cos(h), -std::sin(e));
-        const glm::dvec3 cross = c + glm::dvec3(0.35 * R, 0.0, 0.0);
-        for (int k = 0; k < n; ++k) {
-            const double s = 2.0 * k / (n - 1) - 1.0;
-            CameraKey key;
-            key.time = T * (s + 1.0) / 2.0;
-            key.position = cross + s * L * v;
-            key.look_at = 0.7 * (key.position + R * v) + 0.3 * c;
-            key.up = zUp;
-            p.keys.push_back(key);
-        }
-    } else { // dome-tour
-        // Slow and level for a dome: half a circle at 1.4 R, descending from 0.6 R to 0.15 R above
-        // the mid-plane, up = +z (no roll), looking at the centre.
-        const int n = 9;
-        const double T = duration(40.0);
-        for (int k = 0; k < n; ++k) {
-            const double s = double(k) / (n - 1);
-            const double a = rad(-90.0 + 180.0 * s);
-            const double height = R * (0.6 - 0.45 * s * s * (3.0 - 2.0 * s));
-            CameraKey key;
-            key.time = T * s;
-            key.position = c + glm::dvec3(1.4 * R * std::cos(a), 1.4 * R * std::sin(a), height);
-            key.look_at = c;
-            key.up = zUp;
-            p.keys.push_back(key);
-        }
-    }
+    if (name == "orbit") orbitKeys(f, duration(24.0), opt.inclination_deg, p);
+    else if (name == "approach") approachKeys(f, duration(20.0), p);
+    else if (name == "flythrough") flythroughKeys(f, duration(16.0), p);
+    else domeTourKeys(f, duration(40.0), p);
     validateCameraPath(p, "preset '" + name + "'");
     return p;
 }

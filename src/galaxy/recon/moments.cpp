@@ -34,40 +34,48 @@ void checkHasSignal(const Band& band)
     if (lo == hi) throw InputError(band.path + ": the image is constant (every pixel is " + fmt(lo) + "): no galaxy in it");
 }
 
-Moments measureMoments(const Band& band, const MomentOptions& opt)
-{
-    checkHasSignal(band);
-    const int w = band.width, h = band.height;
-    const size_t n = band.pixelCount();
-    const std::vector<float> L = luminance(band).data;
+namespace {
 
-    // Find the galaxy: the blurred image's peak must stand well above the blurred noise
+// The galaxy's detection: the blurred image, its sky and its brightest pixel.
+struct Detection {
+    std::vector<float> blurred;
+    double level = 0.0, sigma = 0.0, height = 0.0;
+    size_t peak = 0;
+};
+
+// Finds the galaxy: the blurred image's peak must stand well above the blurred noise.
+Detection detectPeak(const Band& band, const std::vector<float>& L, const MomentOptions& opt, Moments& m)
+{
+    const int w = band.width, h = band.height;
     Band blurred(w, h, 1);
     blurred.data = boxBlur(L, w, h, std::max(0, opt.smooth_radius));
     blurred.path = band.path;
     const SkyEstimate sky = estimateSky(blurred);
-    const double level = sky.level[0];
-    size_t peak = 0;
+    Detection d;
+    d.level = sky.level[0];
     double peakValue = -std::numeric_limits<double>::infinity();
-    for (size_t i = 0; i < n; ++i)
-        if (blurred.data[i] > peakValue) peakValue = blurred.data[i], peak = i;
-    const double height = peakValue - level;
-    if (!(height > 0.0)) throw InputError(band.path + ": no light above the sky: no galaxy in the image");
-    const double sigma = std::max(sky.sigma[0], opt.sigma_floor * height);
-    Moments m;
-    m.width = w;
-    m.height = h;
-    m.peak_sigma = height / sigma;
+    for (size_t i = 0; i < blurred.data.size(); ++i)
+        if (blurred.data[i] > peakValue) peakValue = blurred.data[i], d.peak = i;
+    d.height = peakValue - d.level;
+    if (!(d.height > 0.0)) throw InputError(band.path + ": no light above the sky: no galaxy in the image");
+    d.sigma = std::max(sky.sigma[0], opt.sigma_floor * d.height);
+    m.peak_sigma = d.height / d.sigma;
     if (m.peak_sigma < opt.min_peak_sigma) {
         throw InputError(band.path + ": no galaxy found: the brightest (blurred) feature is only " + fmt(m.peak_sigma) +
                          " noise sigmas above the sky, " + fmt(opt.min_peak_sigma) + " needed (pure noise?)");
     }
+    d.blurred = std::move(blurred.data);
+    return d;
+}
 
-    // The galaxy region: blurred pixels above the threshold, 8-connected to the peak
-    const double t = level + std::max(opt.threshold_sigma * sigma, opt.threshold_fraction * height);
-    m.region.assign(n, 0);
-    std::vector<size_t> stack(1, peak);
-    m.region[peak] = 1;
+// The galaxy region: blurred pixels above the threshold, 8-connected to the peak (m.region, m.pixels).
+void growRegion(const Band& band, const Detection& d, const MomentOptions& opt, Moments& m)
+{
+    const int w = band.width, h = band.height;
+    const double t = d.level + std::max(opt.threshold_sigma * d.sigma, opt.threshold_fraction * d.height);
+    m.region.assign(band.pixelCount(), 0);
+    std::vector<size_t> stack(1, d.peak);
+    m.region[d.peak] = 1;
     while (!stack.empty()) {
         const size_t i = stack.back();
         stack.pop_back();
@@ -76,16 +84,21 @@ Moments measureMoments(const Band& band, const MomentOptions& opt)
         for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1); ++yy)
             for (int xx = std::max(0, x - 1); xx <= std::min(w - 1, x + 1); ++xx) {
                 const size_t j = size_t(yy) * w + xx;
-                if (!m.region[j] && blurred.data[j] > t) m.region[j] = 1, stack.push_back(j);
+                if (!m.region[j] && d.blurred[j] > t) m.region[j] = 1, stack.push_back(j);
             }
     }
     if (m.pixels < opt.min_pixels) {
         throw InputError(band.path + ": no galaxy found: the region above the sky around the brightest feature has only " +
                          std::to_string(m.pixels) + " pixels, " + std::to_string(opt.min_pixels) + " needed");
     }
+}
 
-    // Zeroth and first moments, then central second moments (two passes, in double)
-    auto weight = [&](size_t i) {
+// Zeroth and first moments, then central second moments (two passes, in double), over the region.
+void regionMoments(const Band& band, const std::vector<float>& L, const MomentOptions& opt, Moments& m)
+{
+    const int w = band.width;
+    const size_t n = band.pixelCount();
+    const auto weight = [&](size_t i) {
         if (!m.region[i]) return 0.0;
         if (opt.isophote) return 1.0;
         const float v = L[i];
@@ -114,8 +127,11 @@ Moments measureMoments(const Band& band, const MomentOptions& opt)
     m.mxx = sxx / s0;
     m.myy = syy / s0;
     m.mxy = sxy / s0;
+}
 
-    // Eigen-decomposition of the 2x2 moment matrix; PA counter-clockwise from +x toward up (-y)
+// Eigen-decomposition of the 2x2 moment matrix; PA counter-clockwise from +x toward up (-y).
+void principalAxes(Moments& m)
+{
     const double mxyUp = -m.mxy;
     const double half = 0.5 * (m.mxx + m.myy);
     const double rad = std::sqrt(0.25 * (m.mxx - m.myy) * (m.mxx - m.myy) + m.mxy * m.mxy);
@@ -126,6 +142,21 @@ Moments measureMoments(const Band& band, const MomentOptions& opt)
     double pa = 0.5 * glm::degrees(std::atan2(2.0 * mxyUp, m.mxx - m.myy));
     if (pa < 0.0) pa += 180.0;
     m.pa_deg = pa >= 180.0 ? pa - 180.0 : pa;
+}
+
+} // namespace
+
+Moments measureMoments(const Band& band, const MomentOptions& opt)
+{
+    checkHasSignal(band);
+    const std::vector<float> L = luminance(band).data;
+    Moments m;
+    m.width = band.width;
+    m.height = band.height;
+    const Detection d = detectPeak(band, L, opt, m);
+    growRegion(band, d, opt, m);
+    regionMoments(band, L, opt, m);
+    principalAxes(m);
     return m;
 }
 

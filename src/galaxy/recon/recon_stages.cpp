@@ -314,8 +314,88 @@ ShapeOptions scaledShape(const ReconOptions& opt, const Scale& sc)
 // ---- Stage: the fit, coarse to fine ---------------------------------------------------------------------
 
 
-Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0,
-                       const std::function<void(const std::string&, double, const std::string&)>& report)
+namespace {
+
+using ProgressFn = std::function<void(const std::string&, double, const std::string&)>;
+
+// Gauge: the star colour and S's scale are one degree of freedom; scales S, B, C and the columns' L_ill (linear in
+// them) so that a grey s = 0.9 with epsilon = 0.4 fits the image brightness best (least squares) for the initial dust.
+void applyBrightnessGauge(const ReconOptions& opt, const Maps& M, const FitTarget& target, const ModelParams& model0, Fitted& R)
+{
+    const std::vector<float> img = renderColumns(R.colsFull, M.D0, {glm::vec3(1.0f), 0.4}, model0, float(opt.t_min));
+    double num = 0, den = 0;
+    for (size_t q = 0; q < img.size(); ++q) {
+        if (!std::isfinite(M.obs[q]) || target.channel_weight[int(q % 3)] == 0) continue;
+        num += double(M.obs[q]) * img[q];
+        den += double(img[q]) * img[q];
+    }
+    const double k = den > 0 ? num / den / 0.9 : 1.0;
+    if (!(k > 0) || !std::isfinite(k)) throw InputError(opt.visible + ": the model cannot match this image (no light in the disk)");
+    for (std::vector<float>* v : {&R.full.S, &R.full.B, &R.full.C, &R.colsFull.L})
+        for (float& x : *v) x = float(x * k);
+}
+
+MapFitSettings levelFitSettings(const ReconOptions& opt)
+{
+    const Preset ps = preset(opt.quality);
+    MapFitSettings fs;
+    fs.dense = opt.dense;
+    fs.ftol = ps.ftol;
+    fs.max_sweeps = opt.dense ? std::max(ps.sweeps, 3) : ps.sweeps;
+    fs.d_tol = ps.d_tol;
+    fs.t_min = opt.t_min;
+    fs.threads = opt.threads;
+    fs.cancel = opt.cancel;
+    fs.d_max = opt.d_max;
+    return fs;
+}
+
+// The maps of a level of nl^2 texels: S, B and C box-averaged from the full resolution (non-finite values 0; B within
+// S and C within S - B), and the dust D to start from (the previous level's, upsampled).
+FaceOnMaps levelMaps(const FaceOnMaps& full, const std::vector<float>& D0, const std::vector<float>& Dprev, int n, int levels, int L)
+{
+    const int nl = n >> (levels - 1 - L);
+    FaceOnMaps maps;
+    maps.n = nl;
+    const auto down = [&](const std::vector<float>& v) { return nl == n ? v : resampleSquare(v, n, 1, nl); };
+    maps.S = down(full.S);
+    maps.B = down(full.B);
+    if (!full.C.empty()) maps.C = down(full.C);
+    maps.bulge_radius_kpc = full.bulge_radius_kpc;
+    for (float& v : maps.S) v = std::isfinite(v) ? v : 0.0f;
+    for (size_t q = 0; q < maps.B.size(); ++q) maps.B[q] = std::isfinite(maps.B[q]) ? std::min(maps.B[q], maps.S[q]) : 0.0f;
+    for (size_t q = 0; q < maps.C.size(); ++q)
+        maps.C[q] = std::isfinite(maps.C[q]) ? std::clamp(maps.C[q], 0.0f, maps.S[q] - maps.B[q]) : 0.0f;
+    maps.D = L == 0 ? down(D0) : upsample(Dprev, n >> (levels - L), nl);
+    for (float& v : maps.D) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
+    return maps;
+}
+
+// The fit's own progress through level L: a level costs as its texels (4x the one before), about 3 sweeps each.
+double levelProgress(int n, int levels, int L, int sweep, int maxSweeps)
+{
+    double done = 0.0, all = 0.0;
+    for (int l = 0; l < levels; ++l) (l < L ? done : all) += std::pow(double(n >> (levels - 1 - l)), 2.0);
+    all += done;
+    const double nl = double(n >> (levels - 1 - L));
+    const double expectedSweeps = std::min(3, std::max(1, maxSweeps));
+    return (done + nl * nl * std::min(0.95, sweep / expectedSweeps)) / all;
+}
+
+void addLevelOutcome(const MapFitOutcome& o, bool first, MapFitOutcome& total)
+{
+    if (first) total.objective_start = o.objective_start;
+    total.objective = o.objective;
+    total.column_marches += o.column_marches;
+    total.objective_evaluations += o.objective_evaluations;
+    total.iterations += o.iterations;
+    total.status = o.status;
+    total.convergence.insert(total.convergence.end(), o.convergence.begin(), o.convergence.end());
+}
+
+} // namespace
+
+Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0, const ProgressFn& report)
 {
     const int n = M.n;
     Fitted R;
@@ -327,40 +407,15 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     estimateBulge(full, so);
     estimateCompact(full, so);
 
-    // Gauge: the star colour and S's scale are one degree of freedom; scale S so that a grey s = 0.9 with
-    // epsilon = 0.4 fits the image brightness best (least squares) for the initial dust.
     R.c0.star_colour = glm::vec3(0.9f);
     R.c0.direct_emission = 0.4;
     const FitTarget targetFull{n, M.obs, M.mono ? glm::vec3(0, 1, 0) : glm::vec3(1)};
     ShapeOptions sFull = so;
     sFull.depth = opt.depth;
     R.colsFull = buildColumns(full, sFull);
-    {
-        const std::vector<float> img = renderColumns(R.colsFull, M.D0, {glm::vec3(1.0f), 0.4}, model0, float(opt.t_min));
-        double num = 0, den = 0;
-        for (size_t q = 0; q < img.size(); ++q) {
-            if (!std::isfinite(M.obs[q]) || targetFull.channel_weight[int(q % 3)] == 0) continue;
-            num += double(M.obs[q]) * img[q];
-            den += double(img[q]) * img[q];
-        }
-        const double k = den > 0 ? num / den / 0.9 : 1.0;
-        if (!(k > 0) || !std::isfinite(k)) throw InputError(opt.visible + ": the model cannot match this image (no light in the disk)");
-        for (float& v : full.S) v = float(v * k);
-        for (float& v : full.B) v = float(v * k);
-        for (float& v : full.C) v = float(v * k);
-        for (float& v : R.colsFull.L) v = float(v * k); // L_ill is linear in S, B and C
-    }
+    applyBrightnessGauge(opt, M, targetFull, model0, R);
 
-    const Preset ps = preset(opt.quality);
-    MapFitSettings& fs = R.fs;
-    fs.dense = opt.dense;
-    fs.ftol = ps.ftol;
-    fs.max_sweeps = opt.dense ? std::max(ps.sweeps, 3) : ps.sweeps;
-    fs.d_tol = ps.d_tol;
-    fs.t_min = opt.t_min;
-    fs.threads = opt.threads;
-    fs.cancel = opt.cancel;
-    fs.d_max = opt.d_max;
+    R.fs = levelFitSettings(opt);
     MapFitOutcome& total = R.total;
     std::vector<float> D = M.D0;
     ColourParams colours = R.c0;
@@ -368,20 +423,8 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     const int levels = M.levels;
     for (int L = 0; L < levels; ++L) {
         const int nl = n >> (levels - 1 - L);
-        FaceOnMaps maps;
-        maps.n = nl;
-        const auto down = [&](const std::vector<float>& v) { return nl == n ? v : resampleSquare(v, n, 1, nl); };
-        maps.S = down(full.S);
-        maps.B = down(full.B);
-        if (!full.C.empty()) maps.C = down(full.C);
-        maps.bulge_radius_kpc = full.bulge_radius_kpc;
-        for (float& v : maps.S) v = std::isfinite(v) ? v : 0.0f;
-        for (size_t q = 0; q < maps.B.size(); ++q) maps.B[q] = std::isfinite(maps.B[q]) ? std::min(maps.B[q], maps.S[q]) : 0.0f;
-        for (size_t q = 0; q < maps.C.size(); ++q)
-            maps.C[q] = std::isfinite(maps.C[q]) ? std::clamp(maps.C[q], 0.0f, maps.S[q] - maps.B[q]) : 0.0f;
-        std::vector<float> Dl = L == 0 ? down(M.D0) : upsample(D, n >> (levels - L), nl);
-        for (float& v : Dl) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
-        maps.D = Dl;
+        FaceOnMaps maps = levelMaps(full, M.D0, D, n, levels, L);
+        const std::vector<float> Dl = maps.D;
         // The final level splits the dust it starts from into a smooth disk and a thin layer (shape.h); the split
         // stays fixed while D is fitted, so the fitted columns are the volume's.
         if (nl == n) {
@@ -393,23 +436,12 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
         if (nl == n) R.colsFull = buildColumns(maps, sl); // S, B and C carry the gauge already
         const ShapeColumns cols = nl == n ? R.colsFull : buildColumns(maps, sl);
         FitTarget tl{nl, nl == n ? M.obs : resampleSquare(M.obs, n, 3, nl), targetFull.channel_weight};
-        // The fit's own progress: a level costs as its texels (4x the one before), about 3 sweeps each.
-        double done = 0.0, all = 0.0;
-        for (int l = 0; l < levels; ++l) (l < L ? done : all) += std::pow(double(n >> (levels - 1 - l)), 2.0);
-        all += done;
-        const double expectedSweeps = std::min(3, std::max(1, fs.max_sweeps));
-        const MapFitOutcome o = fitLevel(tl, cols, Dl, colours, model0, fs, L, since(ts), [&](const ConvergencePoint& cp) {
-            report("fit", (done + double(nl) * nl * std::min(0.95, cp.sweep / expectedSweeps)) / all,
+        const MapFitOutcome o = fitLevel(tl, cols, Dl, colours, model0, R.fs, L, since(ts), [&](const ConvergencePoint& cp) {
+            report("fit", levelProgress(n, levels, L, cp.sweep, R.fs.max_sweeps),
                    "level " + std::to_string(L + 1) + "/" + std::to_string(levels) + " (" + std::to_string(nl) + "^2), sweep " +
                        std::to_string(cp.sweep) + ", objective " + std::to_string(cp.objective));
         });
-        if (L == 0) total.objective_start = o.objective_start;
-        total.objective = o.objective;
-        total.column_marches += o.column_marches;
-        total.objective_evaluations += o.objective_evaluations;
-        total.iterations += o.iterations;
-        total.status = o.status;
-        total.convergence.insert(total.convergence.end(), o.convergence.begin(), o.convergence.end());
+        addLevelOutcome(o, L == 0, total);
         D = o.D;
         colours = o.colours;
         colours.star_colour = glm::max(colours.star_colour, glm::vec3(0.0f));
