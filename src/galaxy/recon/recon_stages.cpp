@@ -2,6 +2,7 @@
 #include "galaxy/recon/recon_stages.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/core/stats.h"
 #include "galaxy/recon/filters.h"
 #include "galaxy/recon/observed.h"
 #include "galaxy/render/camera.h"
@@ -70,15 +71,6 @@ std::vector<float> upsample(const std::vector<float>& src, int m, int n)
                                            fv * ((1 - fu) * at(i0, j1) + fu * at(i1, j1)));
         }
     return dst;
-}
-
-double percentile(std::vector<float> v, double p)
-{
-    v.erase(std::remove_if(v.begin(), v.end(), [](float x) { return !std::isfinite(x); }), v.end());
-    if (v.empty()) return 0.0;
-    const size_t k = std::min(v.size() - 1, size_t(p * (v.size() - 1)));
-    std::nth_element(v.begin(), v.begin() + k, v.end());
-    return v[k];
 }
 
 ImageRGB toImage(const std::vector<float>& rgb, int n)
@@ -167,7 +159,7 @@ void starLightMap(Maps& M, const ReconOptions& opt, const Inputs& in, const std:
         }
         for (float& v : M.S) if (v < 2.0 * sigma) v = 0.0f;
     }
-    const double sScale = std::max(1e-30, percentile(M.S, 0.999));
+    const double sScale = std::max(1e-30, quantile(M.S, 0.999));
     for (float& v : M.S) v = float(v / sScale);
 }
 
@@ -191,7 +183,7 @@ void initialDustMap(Maps& M, const ReconOptions& opt, const Inputs& in, const st
         // disk at tau_V = 1 and is then fitted.
         std::vector<float> disk;
         for (size_t q = 0; q < sum.size(); ++q) if (M.S[q] > sCut) disk.push_back(sum[q]);
-        const double p90 = std::max(1e-30, percentile(disk, 0.9));
+        const double p90 = std::max(1e-30, quantile(disk, 0.9));
         for (size_t q = 0; q < sum.size(); ++q) M.D0[q] = float(std::min(5.0, sum[q] / p90));
         M.dustSource = "dust bands";
         for (const auto& d : opt.dust) M.dustSource += " " + d;
@@ -207,7 +199,7 @@ void initialDustMap(Maps& M, const ReconOptions& opt, const Inputs& in, const st
                 disk.push_back(ratio[q]);
             }
         }
-        const double ref = percentile(disk, 0.1);
+        const double ref = quantile(disk, 0.1);
         for (size_t q = 0; q < ratio.size(); ++q)
             if (std::isfinite(ratio[q]) && ref > 0) M.D0[q] = float(std::clamp(std::log(ratio[q] / ref) / dr, 0.0, 5.0));
         M.dustSource = "colour excess of the visible image";
@@ -246,7 +238,7 @@ Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Pre
     for (size_t q = 0; q < size_t(F) * F; ++q)
         for (int ch = 0; ch < 3; ++ch) visRGB[3 * q + ch] = fv.data[q * fv.channels + (M.mono ? 0 : ch)];
     M.obs = resampleSquare(visRGB, F, 3, n);
-    M.visScale = std::max(1e-30, percentile(channelOf(luminance(fv), 0), 0.999));
+    M.visScale = std::max(1e-30, quantile(channelOf(luminance(fv), 0), 0.999));
     // The photograph sees the disk through a path 1/cos i longer than face-on: an optically thin disk's face-on
     // radiance is the observed surface brightness times cos i.
     M.brightness = std::cos(glm::radians(pre[0].deprojection.geometry.inclination_deg));
@@ -476,7 +468,7 @@ ColourMap estimateColourMap(const Maps& M, const Fitted& fit, const ModelParams&
     std::vector<float> m(3 * nn, 1.0f);
     for (int c = 0; c < 3; ++c) {
         const std::vector<float> Ns = boxBlur(boxBlur(N[size_t(c)], n, n, r), n, n, r), Qs = boxBlur(boxBlur(Q[size_t(c)], n, n, r), n, n, r);
-        const double ref = std::max(1e-30, 0.005 * percentile(Qs, 0.9)); // lambda * the disk's typical weight
+        const double ref = std::max(1e-30, 0.005 * quantile(Qs, 0.9)); // lambda * the disk's typical weight
         for (size_t t = 0; t < nn; ++t) m[3 * t + c] = float((Ns[t] + ref) / (Qs[t] + ref));
     }
     for (size_t t = 0; t < nn; ++t) {

@@ -76,8 +76,6 @@ std::vector<float> resampleSquare(const std::vector<float>& src, int F, int c, i
 // Bilinear upsampling of an m x m map to n x n (texel centres aligned on the same square).
 std::vector<float> upsample(const std::vector<float>& src, int m, int n);
 
-double percentile(std::vector<float> v, double p);
-
 ImageRGB toImage(const std::vector<float>& rgb, int n);
 
 std::vector<float> channelOf(const Band& b, int ch);

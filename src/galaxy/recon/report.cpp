@@ -3,11 +3,13 @@
 
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/stats.h"
 #include "galaxy/recon/report.h"
 #include "galaxy/render/camera.h"
 #include "galaxy/render/raymarch.h"
 #include "galaxy/vdb/volume_io.h"
 
+#include <glm/trigonometric.hpp>
 #include <unistd.h>
 
 #include <algorithm>
@@ -42,15 +44,11 @@ ImageRGB grey(const std::vector<float>& m, int n)
     return img;
 }
 
-double percentileAbs(const std::vector<float>& v, double p)
+// The p-quantile of |v| over its finite values.
+double quantileAbs(std::vector<float> v, double p)
 {
-    std::vector<float> a;
-    a.reserve(v.size());
-    for (float x : v) if (std::isfinite(x)) a.push_back(std::abs(x));
-    if (a.empty()) return 0.0;
-    const size_t k = std::min(a.size() - 1, size_t(p * (a.size() - 1)));
-    std::nth_element(a.begin(), a.begin() + k, a.end());
-    return a[k];
+    for (float& x : v) x = std::abs(x);
+    return quantile(v, p);
 }
 
 // Signed residual as a diverging map (linear values, shown through the display transform): red where the
@@ -59,7 +57,7 @@ ImageRGB divergingResidual(const ImageRGB& res, double& scale)
 {
     std::vector<float> lum(size_t(res.width) * res.height);
     for (size_t q = 0; q < lum.size(); ++q) lum[q] = (res.rgb[3 * q] + res.rgb[3 * q + 1] + res.rgb[3 * q + 2]) / 3.0f;
-    scale = std::max(1e-12, percentileAbs(lum, 0.99));
+    scale = std::max(1e-12, quantileAbs(lum, 0.99));
     ImageRGB out(res.width, res.height);
     for (size_t q = 0; q < lum.size(); ++q) {
         if (!std::isfinite(lum[q])) continue;
@@ -76,7 +74,7 @@ ImageRGB divergingResidual(const ImageRGB& res, double& scale)
 // Dust map through a perceptual ramp (black - purple - orange - yellow), 0 .. its 99.5th percentile.
 ImageRGB dustRamp(const std::vector<float>& D, int n, double& scale)
 {
-    scale = std::max(1e-12, percentileAbs(D, 0.995));
+    scale = std::max(1e-12, quantileAbs(D, 0.995));
     static const float stops[5][3] = {{0, 0, 0}, {0.15f, 0.02f, 0.3f}, {0.65f, 0.1f, 0.25f}, {0.95f, 0.45f, 0.05f}, {1.0f, 0.95f, 0.5f}};
     ImageRGB out(n, n);
     for (size_t q = 0; q < D.size(); ++q) {
@@ -116,8 +114,8 @@ ImageRGB geometryFigure(const ReconResult& r, const DisplayOptions& display)
             }
     };
     const Geometry& g = r.visible.deprojection.geometry;
-    const double pa = g.pa_deg * M_PI / 180.0, a = r.visible.deprojection.radius_px;
-    const double bminor = a * std::cos(g.inclination_deg * M_PI / 180.0);
+    const double pa = glm::radians(g.pa_deg), a = r.visible.deprojection.radius_px;
+    const double bminor = a * std::cos(glm::radians(g.inclination_deg));
     const glm::dvec2 u(std::cos(pa), -std::sin(pa)), v(std::sin(pa), std::cos(pa)), c(g.cx, g.cy);
     const int thick = std::max(0, std::min(img.width, img.height) / 400);
     for (int k = 0; k < 4000; ++k) {
@@ -132,7 +130,7 @@ ImageRGB geometryFigure(const ReconResult& r, const DisplayOptions& display)
     dot(c.x, c.y, {0.2f, 0.9f, 1.0f}, 2 + thick);
     // The isophote ellipses the geometry came from (magenta), and the masked companions (tinted red).
     for (const auto& e : r.visible.segment.ellipses) {
-        const double ep = e.pa_deg * M_PI / 180.0;
+        const double ep = glm::radians(e.pa_deg);
         const glm::dvec2 eu(std::cos(ep), -std::sin(ep)), ev(std::sin(ep), std::cos(ep)), ec(e.cx, e.cy);
         for (int k = 0; k < 1500; ++k) {
             const double t = 2.0 * M_PI * k / 1500.0;

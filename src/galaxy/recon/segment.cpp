@@ -17,6 +17,7 @@
 #include "galaxy/recon/filters.h"
 #include "galaxy/recon/preprocess.h"
 
+#include <glm/trigonometric.hpp>
 #include <glm/vec2.hpp>
 
 #include <algorithm>
@@ -32,7 +33,6 @@ namespace galaxy {
 namespace {
 
 constexpr double kMadToSigma = 1.4826;
-constexpr double kDeg = 180.0 / M_PI;
 
 // The median as the segmentation has always taken it: for an even count the upper of the two middle values.
 double medianOf(std::vector<double> v) { return v.empty() ? 0.0 : orderStatistic(v, v.size() / 2); }
@@ -57,7 +57,7 @@ struct Ellipse {
     // Elliptical radius (semi-major-axis units) of image point (x, y).
     double radius(double x, double y) const
     {
-        const double pa = pa_deg / kDeg, dx = x - cx, dyUp = cy - y;
+        const double pa = glm::radians(pa_deg), dx = x - cx, dyUp = cy - y;
         const double u = dx * std::cos(pa) + dyUp * std::sin(pa), v = -dx * std::sin(pa) + dyUp * std::cos(pa);
         return std::hypot(u, v / std::max(q, 1e-3));
     }
@@ -251,7 +251,7 @@ bool fitConic(const std::vector<glm::dvec2>& pts, const std::vector<bool>& keep,
     // Major-axis direction: eigenvector of l1 of [[A, B/2], [B/2, C]].
     const double ex = std::abs(B) > 1e-300 ? 0.5 * B : (A <= C ? 1.0 : 0.0);
     const double ey = std::abs(B) > 1e-300 ? l1 - A : (A <= C ? 0.0 : 1.0);
-    double pa = std::atan2(ey, ex) * kDeg;
+    double pa = glm::degrees(std::atan2(ey, ex));
     pa = std::fmod(std::fmod(pa, 180.0) + 180.0, 180.0);
     out.cx = ox + x0 * s;
     out.cy = -(oy + y0 * s); // back from y-up to rows
@@ -404,7 +404,7 @@ Ellipse regionEllipse(const GalaxySegment& g, const Moments& m)
         }
         const double half = 0.5 * (xx + yy), rad = std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
         const double l1 = half + rad, l2 = std::max(0.0, half - rad);
-        double pa = 0.5 * std::atan2(2.0 * xy, xx - yy) * kDeg;
+        double pa = glm::degrees(0.5 * std::atan2(2.0 * xy, xx - yy));
         e = {cx, cy, std::fmod(pa + 180.0, 180.0), l1 > 0 ? std::max(0.05, std::sqrt(l2 / l1)) : 1.0};
     }
     return e;
@@ -437,7 +437,7 @@ void ellipseGeometry(GalaxySegment& g)
     std::vector<double> cx, cy, e1, e2;
     for (const auto& el : g.ellipses) {
         cx.push_back(el.cx), cy.push_back(el.cy);
-        const double q2 = el.axis_ratio * el.axis_ratio, chi = (1.0 - q2) / (1.0 + q2), a = 2.0 * el.pa_deg / kDeg;
+        const double q2 = el.axis_ratio * el.axis_ratio, chi = (1.0 - q2) / (1.0 + q2), a = glm::radians(2.0 * el.pa_deg);
         e1.push_back(chi * std::cos(a)), e2.push_back(chi * std::sin(a));
     }
     const double m1 = std::accumulate(e1.begin(), e1.end(), 0.0) / e1.size(), m2 = std::accumulate(e2.begin(), e2.end(), 0.0) / e2.size();
@@ -448,11 +448,11 @@ void ellipseGeometry(GalaxySegment& g)
     g.ellipse_geometry = true;
     g.cx = medianOf(cx), g.cy = medianOf(cy);
     g.axis_ratio = std::sqrt((1.0 - chi) / (1.0 + chi));
-    g.pa_deg = std::fmod(0.5 * std::atan2(m2, m1) * kDeg + 180.0, 180.0);
+    g.pa_deg = std::fmod(glm::degrees(0.5 * std::atan2(m2, m1)) + 180.0, 180.0);
     g.cx_sigma = madSigma(cx, g.cx), g.cy_sigma = madSigma(cy, g.cy);
     // Propagated: dq/dchi = -q / ((1 - chi)(1 + chi)); the PA's spread is sigma_e / (2 chi) radians.
     g.axis_ratio_sigma = sigmaE * g.axis_ratio / ((1.0 - chi) * (1.0 + chi));
-    g.pa_sigma_deg = std::min(90.0, sigmaE / std::max(2.0 * chi, 1e-9) * kDeg);
+    g.pa_sigma_deg = std::min(90.0, glm::degrees(sigmaE / std::max(2.0 * chi, 1e-9)));
     if (g.axis_ratio > 0.93)
         g.notes.push_back("nearly face-on (axis ratio " + fmt(g.axis_ratio) + "): the position angle is poorly defined (+-" +
                           fmt(g.pa_sigma_deg, 2) + " deg) and matters little");

@@ -7,10 +7,8 @@
 #include "galaxy/recon/report.h"
 #include "galaxy/render/raymarch.h"
 
-#include <unistd.h>
 
 #include <atomic>
-#include <chrono>
 #include <csignal>
 #include <cmath>
 #include <cstdio>
@@ -23,36 +21,6 @@
 namespace galaxyvdb {
 
 namespace {
-
-// Progress on stderr: one updating line with stage, bar and ETA on a terminal; plain lines otherwise
-// (on every stage change and every fit sweep).
-class ReconProgressPrinter {
-public:
-    explicit ReconProgressPrinter(bool quiet) : mQuiet(quiet), mTty(::isatty(2) != 0), mStart(now()) {}
-    void operator()(const galaxy::ReconProgress& p)
-    {
-        if (mQuiet) return;
-        const double el = now() - mStart;
-        const double eta = p.fraction > 0.02 ? el * (1.0 - p.fraction) / p.fraction : 0.0;
-        if (mTty) {
-            const int w = int(p.fraction * 30 + 0.5);
-            std::fprintf(stderr, "\r\033[Krecon %-10s [%-30s] %3d%% %6.1fs ETA %5.1fs  %s", p.stage.c_str(),
-                         std::string(size_t(w), '#').c_str(), int(p.fraction * 100), el, eta, p.detail.c_str());
-            if (p.stage == "done") std::fprintf(stderr, "\n");
-        } else if (p.stage != mLast || !p.detail.empty()) {
-            std::fprintf(stderr, "recon: %s %3d%% (%.1fs, ETA %.1fs)%s%s\n", p.stage.c_str(), int(p.fraction * 100), el, eta,
-                         p.detail.empty() ? "" : ": ", p.detail.c_str());
-        }
-        mLast = p.stage;
-        std::fflush(stderr);
-    }
-
-private:
-    static double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
-    bool mQuiet, mTty;
-    double mStart;
-    std::string mLast;
-};
 
 std::array<double, 2> parseCentre(const std::string& s)
 {
@@ -183,8 +151,8 @@ void addReconCommand(CLI::App& app, Runner& run)
         r.cancel = &gCancel;
         std::signal(SIGINT, onSignal);
         std::signal(SIGTERM, onSignal);
-        ReconProgressPrinter printer(o->quiet);
-        galaxy::ReconResult res = galaxy::reconstruct(r, [&](const galaxy::ReconProgress& p) { printer(p); });
+        Progress progress("recon", o->quiet);
+        galaxy::ReconResult res = galaxy::reconstruct(r, [&](const galaxy::ReconProgress& p) { progress(p.fraction, p.stage, p.detail); });
         res.volume.provenance["command_line"] = commandLine();
         galaxy::DisplayOptions d;
         d.config = o->ocio;

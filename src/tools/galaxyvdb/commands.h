@@ -57,14 +57,21 @@ struct FlybyJob {
 /// Renders (or resumes) the sequence; throws galaxy errors.
 int runFlyby(const FlybyJob& job);
 
-/// Progress on stderr: a bar on a terminal, plain lines (every 10%) otherwise.
+/// Progress on stderr, with elapsed time and ETA = elapsed (1 - f) / f (none before 2%): one updating bar on a
+/// terminal, plain lines otherwise.
 class Progress {
 public:
-    Progress(std::string stage, bool quiet);
+    Progress(std::string name, bool quiet);
+    /// A single-stage job: plain lines every 10%.
     void operator()(double fraction);
+    /// A job of named stages with details (recon): plain lines on every stage change and every detail.
+    void operator()(double fraction, const std::string& stage, const std::string& detail);
+    /// A single-stage job's closing line: "NAME: done in Xs".
     void done();
 private:
-    std::string mStage;
+    double elapsed() const;
+    static double eta(double elapsed, double fraction);
+    std::string mName, mLastStage;
     bool mQuiet, mTty;
     int mLastDecile = -1, mLastWidth = -1;
     double mStart;

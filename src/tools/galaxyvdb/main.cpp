@@ -58,26 +58,46 @@ void limitThreads(int n)
     if (n > 0) gThreads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(n));
 }
 
-Progress::Progress(std::string stage, bool quiet)
-    : mStage(std::move(stage)), mQuiet(quiet), mTty(::isatty(2) != 0), mStart(nowSeconds()) {}
+Progress::Progress(std::string name, bool quiet)
+    : mName(std::move(name)), mQuiet(quiet), mTty(::isatty(2) != 0), mStart(nowSeconds()) {}
+
+double Progress::elapsed() const { return nowSeconds() - mStart; }
+
+double Progress::eta(double el, double f) { return f > 0.02 ? el * (1.0 - f) / f : 0.0; }
 
 void Progress::operator()(double f)
 {
     if (mQuiet) return;
-    const double el = nowSeconds() - mStart;
-    const double eta = f > 0.0 ? el * (1.0 - f) / f : 0.0;
+    const double el = elapsed();
     if (mTty) {
         const int width = int(f * 30.0 + 0.5);
         if (width == mLastWidth) return;
         mLastWidth = width;
-        std::fprintf(stderr, "\r%s [%-30s] %3d%%  %.1fs, ETA %.1fs ", mStage.c_str(), std::string(width, '#').c_str(),
-                     int(f * 100.0), el, eta);
+        std::fprintf(stderr, "\r%s [%-30s] %3d%%  %.1fs, ETA %.1fs ", mName.c_str(), std::string(width, '#').c_str(),
+                     int(f * 100.0), el, eta(el, f));
     } else {
         const int decile = int(f * 10.0);
         if (decile == mLastDecile) return;
         mLastDecile = decile;
-        std::fprintf(stderr, "%s: %d%% (%.1fs, ETA %.1fs)\n", mStage.c_str(), decile * 10, el, eta);
+        std::fprintf(stderr, "%s: %d%% (%.1fs, ETA %.1fs)\n", mName.c_str(), decile * 10, el, eta(el, f));
     }
+    std::fflush(stderr);
+}
+
+void Progress::operator()(double f, const std::string& stage, const std::string& detail)
+{
+    if (mQuiet) return;
+    const double el = elapsed();
+    if (mTty) {
+        const int w = int(f * 30 + 0.5);
+        std::fprintf(stderr, "\r\033[K%s %-10s [%-30s] %3d%% %6.1fs ETA %5.1fs  %s", mName.c_str(), stage.c_str(),
+                     std::string(size_t(w), '#').c_str(), int(f * 100), el, eta(el, f), detail.c_str());
+        if (stage == "done") std::fprintf(stderr, "\n");
+    } else if (stage != mLastStage || !detail.empty()) {
+        std::fprintf(stderr, "%s: %s %3d%% (%.1fs, ETA %.1fs)%s%s\n", mName.c_str(), stage.c_str(), int(f * 100), el, eta(el, f),
+                     detail.empty() ? "" : ": ", detail.c_str());
+    }
+    mLastStage = stage;
     std::fflush(stderr);
 }
 
@@ -85,7 +105,7 @@ void Progress::done()
 {
     if (mQuiet) return;
     if (mTty) std::fprintf(stderr, "\n");
-    std::fprintf(stderr, "%s: done in %.2fs\n", mStage.c_str(), nowSeconds() - mStart);
+    std::fprintf(stderr, "%s: done in %.2fs\n", mName.c_str(), elapsed());
 }
 
 } // namespace galaxyvdb
