@@ -1,4 +1,5 @@
-// galaxyvdb cameras (MODEL.md §9): the ray through a pixel, written once for every renderer.
+// galaxyvdb cameras (MODEL.md §9): the ray through a pixel and its march interval, written once for every
+// renderer.
 //
 // Like model.glsl.h this compiles as C++ and as GLSL 4.50 (define GX_GLSL and paste the text after
 // the model header). galaxy::Camera (src/galaxy/render/camera.cpp) builds a GxCamera from its spec
@@ -23,7 +24,9 @@ using vec3 = glm::dvec3;
 using vec4 = glm::dvec4;
 using gxc_real = double;
 using glm::normalize;
+using std::abs;
 using std::cos;
+using std::max;
 using std::min;
 using std::sin;
 using std::sqrt;
@@ -82,6 +85,42 @@ GXC_FN bool gx_camera_ray(GXC_IN(vec2) px, GXC_IN(GxCamera) c, GXC_OUT(vec3) ori
     dir = normalize(cos(theta) * -back + sin(theta) * (cu * right + cv * up));
     return true;
 }
+
+// ---- The march of one ray, in the grid's index space ----------------------------------------------------
+// Both renderers map the camera ray to index space (the grid's affine transform), clip it to the march box
+// (the faces of the dilated active region's leaf nodes) and step from the entry, sampling at step midpoints.
+// What each then samples with is its own library's: OpenVDB accessors and BoxSampler on the CPU, PNanoVDB
+// reads in GLSL, with empty space skipped through each one's tree (VolumeRayIntersector; NanoVDB node dims).
+
+/// The part [t0, t1] (t0 >= 0) of the ray o + t d inside the box [bmin, bmax] (the slab method, as
+/// openvdb::math::Ray::clip); false when the ray misses it. A direction component below 1e-30 counts as 0.
+GXC_FN bool gx_clip(GXC_IN(vec3) o, GXC_IN(vec3) d, GXC_IN(vec3) bmin, GXC_IN(vec3) bmax, GXC_OUT(gxc_real) t0,
+                    GXC_OUT(gxc_real) t1)
+{
+    t0 = 0.0;
+    t1 = 3.0e38;
+    for (int i = 0; i < 3; ++i) {
+        if (abs(d[i]) < 1e-30) {
+            if (o[i] < bmin[i] || o[i] > bmax[i]) return false;
+            continue;
+        }
+        gxc_real a = (bmin[i] - o[i]) / d[i];
+        gxc_real b = (bmax[i] - o[i]) / d[i];
+        if (a > b) {
+            gxc_real tmp = a;
+            a = b;
+            b = tmp;
+        }
+        t0 = max(t0, a);
+        t1 = min(t1, b);
+        if (t0 > t1) return false;
+    }
+    return true;
+}
+
+/// The midpoint of march step k: steps of length h anchored at the entry ts, the same with and without
+/// empty-space skipping.
+GXC_FN gxc_real gx_step_midpoint(gxc_real ts, gxc_real k, gxc_real h) { return ts + (k + 0.5) * h; }
 
 #ifndef GX_GLSL
 } // namespace gxc

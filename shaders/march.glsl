@@ -4,8 +4,9 @@
 // PNANOVDB_GLSL defines, the NanoVDB storage buffer, PNanoVDB.h, ptable.glsl, model.glsl.h,
 // camera.glsl.h, this file.
 //
-// Same model, same steps as the CPU reference: rays are clipped to the same index-space box, steps
-// are anchored at the entry and sampled at their midpoints with trilinear interpolation, and each
+// Same model, same steps as the CPU reference: rays are clipped to the same index-space box and
+// stepped from the entry (camera.glsl.h's gx_clip and gx_step_midpoint, which the CPU calls too),
+// sampled at the steps' midpoints with trilinear interpolation, and each
 // step is integrated by gx_march_sample (model.glsl.h). Empty space is skipped through the NanoVDB
 // tree: where the density grid (whose topology is the dilated union of all grids) has no leaf, the
 // node's cube holds only zero samples, and the march jumps to the first midpoint past it.
@@ -24,25 +25,6 @@ struct GxMarch {
 layout(std140, binding = 1) uniform FrameBlock { GxCamera gx_camera; GxMarch gx_march; };
 
 layout(location = 0) out vec4 o_color;
-
-// Slab clip against [bmin, bmax], as openvdb::math::Ray::intersects.
-bool gx_clip(vec3 o, vec3 d, vec3 bmin, vec3 bmax, out float t0, out float t1)
-{
-    t0 = 0.0;
-    t1 = 3.0e38;
-    for (int i = 0; i < 3; ++i) {
-        if (abs(d[i]) < 1e-30) {
-            if (o[i] < bmin[i] || o[i] > bmax[i]) return false;
-            continue;
-        }
-        float a = (bmin[i] - o[i]) / d[i], b = (bmax[i] - o[i]) / d[i];
-        if (a > b) { float tmp = a; a = b; b = tmp; }
-        t0 = max(t0, a);
-        t1 = min(t1, b);
-        if (t0 > t1) return false;
-    }
-    return true;
-}
 
 float gx_read(inout pnanovdb_readaccessor_t acc, ivec3 ijk)
 {
@@ -118,7 +100,7 @@ void main()
         float ds = gx_march.box_min_step.w * gx_model.voxel.x;
         int k = 0;
         for (int guard = 0; guard < 1000000; ++guard) {
-            float tm = ts + (float(k) + 0.5) * gx_march.box_min_step.w;
+            float tm = gx_step_midpoint(ts, float(k), gx_march.box_min_step.w);
             if (tm > te) break;
             vec3 p = oi + tm * di;
             ivec3 ijk = ivec3(floor(p));

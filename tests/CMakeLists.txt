@@ -41,7 +41,7 @@ add_test(NAME Cli.FlybyAndGrade
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/flyby_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/flyby_cli_tmp)
 set_tests_properties(Cli.FlybyAndGrade PROPERTIES TIMEOUT 600)
 
-# Nothing lost, nothing partial (issue 10): foreign folders survive folder outputs unless --force,
+# Nothing lost, nothing partial: foreign folders survive folder outputs unless --force,
 # bad options and oversized jobs are refused before any output, -o is .exr, grade takes EXRs only.
 foreach(part FolderOutputs NothingPartial MemoryBeforeAllocation RenderOutputIsExr GradeRefusesNonExr InclinationLimit
              FrameProvenance FpsAgree DomeSubject ReconEta Report)
@@ -73,6 +73,11 @@ else()
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/nogpu_cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/nogpu_tmp)
 endif()
 
+# Short stages (README, Layout): no function in src/ or shaders/ longer than 80 lines without a "// long:" reason.
+find_program(PYTHON3 python3 REQUIRED)
+add_test(NAME Lint.FunctionLength
+         COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/lint/function_length.py 80 ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/shaders)
+
 # The shipped colour config passes ociocheck.
 find_program(OCIOCHECK ociocheck REQUIRED)
 add_test(NAME Color.ConfigPassesOciocheck COMMAND ${OCIOCHECK} --iconfig ${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio)
@@ -82,7 +87,7 @@ if(GALAXYVDB_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
-# Blender/Cycles (issue 9): the add-on in headless Blender and plain Python, Cycles' match material
+# Blender/Cycles: the add-on in headless Blender and plain Python, Cycles' match material
 # against the CPU reference, the physical material, the domemaster fisheye, bad input. Skipped (77)
 # only without Blender; pipeline/common.sh installs blender and python3-openvdb.
 foreach(part addon parity physical fisheye errors)
@@ -91,7 +96,7 @@ foreach(part addon parity physical fisheye errors)
             ${CMAKE_CURRENT_BINARY_DIR}/blender_tmp/${part} ${PROJECT_SOURCE_DIR} ${part})
   set_tests_properties(Blender.${part} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
-# Batch (issue 11): a catalogue of three small synthetic galaxies on this machine (outputs, resume after SIGKILL,
+# Batch: a catalogue of three small synthetic galaxies on this machine (outputs, resume after SIGKILL,
 # a changed option, a bad input), and on a private single-node Slurm cluster the test starts and stops itself
 # (skipped, exit 77, only when Slurm is not installed).
 foreach(part run kill change bad)

@@ -82,7 +82,7 @@ TEST(Ocio, UnknownDisplayOrViewListsTheAvailableOnes)
         EXPECT_NE(std::string(e.what()).find("no display 'Dome' (available: sRGB, Display P3)"), std::string::npos) << e.what();
     }
     d.display = "sRGB";
-    d.view = "ACES"; // (the config gained a Filmic view and a Display P3 display in issue 5)
+    d.view = "ACES"; // (the config has a Filmic view and a Display P3 display too)
     try {
         applyDisplayTransform(img, d);
         FAIL();

@@ -1,4 +1,4 @@
-// Where a fly-by shows its subject (issue 10, item 14): presets on a domemaster put what they look at in
+// Where a fly-by shows its subject: presets on a domemaster put what they look at in
 // the dome's sweet spot, 30-60 degrees above the front horizon, and keep the galaxy inside the circle;
 // aimSubject() puts a path's subject at any elevation. Checked geometrically (the subject projected into
 // the domemaster frame, the projection checked against Camera::ray) and on rendered frames (the

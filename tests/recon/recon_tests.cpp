@@ -400,7 +400,7 @@ TEST(Recon, IsophoteMomentsHoldThePositionAngleOfALowInclinationDisk)
     EXPECT_NEAR(p.deprojection.geometry.inclination_deg, 30.0, 2.0);
 }
 
-// ---- The reconstruction in 3D (issue 8): scale, thickness, oblique views, the observed view, the galaxy's extent ----
+// ---- The reconstruction in 3D: scale, thickness, oblique views, the observed view, the galaxy's extent ----
 
 namespace {
 

@@ -7,7 +7,12 @@
 
 #include <gtest/gtest.h>
 
+#include <openvdb/math/Ray.h>
+#include <openvdb/math/Coord.h>
+
 #include <cmath>
+#include <limits>
+#include <random>
 
 using namespace galaxy;
 
@@ -132,4 +137,36 @@ TEST(Camera, RefusesBadSpecs)
     s.fov_deg = 180.0;
     EXPECT_THROW(Camera(s, box(0, 0, 0, 1, 1, 1)), InputError);
     EXPECT_THROW(parseCameraType("pinhole"), InputError);
+}
+
+// The march interval both renderers take from camera.glsl.h, against OpenVDB's own slab clip (the function the CPU
+// used before, an independent implementation): random rays through, past and along the faces of a box, and rays
+// parallel to an axis inside and outside its slab.
+TEST(MarchClip, AgreesWithOpenVdbRayClip)
+{
+    using IndexRay = openvdb::math::Ray<double>;
+    const openvdb::CoordBBox box(openvdb::Coord(-8, -5, -3), openvdb::Coord(12, 9, 4));
+    const glm::dvec3 bmin(-8, -5, -3), bmax(12, 9, 4);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> U(-30.0, 30.0);
+    int hits = 0, misses = 0;
+    for (int k = 0; k < 4000; ++k) {
+        glm::dvec3 o(U(rng), U(rng), U(rng)), d(U(rng), U(rng), U(rng));
+        if (k % 4 == 1) d[k % 3] = 0.0;          // parallel to a face
+        if (k % 8 == 3) o = 0.5 * (bmin + bmax); // starts inside
+        d = glm::normalize(d);
+        IndexRay ray(openvdb::Vec3d(o.x, o.y, o.z), openvdb::Vec3d(d.x, d.y, d.z), 0.0, std::numeric_limits<double>::max());
+        const bool vdbHit = ray.clip(box);
+        double t0 = -1.0, t1 = -1.0;
+        const bool hit = gxc::gx_clip(o, d, bmin, bmax, t0, t1);
+        ASSERT_EQ(hit, vdbHit) << "ray " << k;
+        if (!hit) { ++misses; continue; }
+        ++hits;
+        EXPECT_NEAR(t0, ray.t0(), 1e-12 * (1.0 + ray.t0())) << "ray " << k;
+        EXPECT_NEAR(t1, ray.t1(), 1e-12 * (1.0 + ray.t1())) << "ray " << k;
+    }
+    EXPECT_GT(hits, 400);
+    EXPECT_GT(misses, 400);
+    // Midpoints: step k of length h from the entry.
+    EXPECT_DOUBLE_EQ(gxc::gx_step_midpoint(2.0, 3.0, 0.5), 3.75);
 }

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Blender/Cycles end to end (issue 9): the add-on in headless Blender, `galaxyvdb blender render`
+# Blender/Cycles end to end: the add-on in headless Blender, `galaxyvdb blender render`
 # against `galaxyvdb render` (the CPU reference), the physical material, the domemaster fisheye, and
 # bad input. Skips (77) only when Blender is not installed.
 #   blender_cli_tests.sh GALAXYVDB SCRATCH SRC PART   PART: addon | parity | physical | fisheye | errors

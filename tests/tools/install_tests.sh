@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `cmake --install` (issue 10, item 13): the binary, the OpenColorIO config, the GLSL sources and the
+# `cmake --install`: the binary, the OpenColorIO config, the GLSL sources and the
 # Blender add-on land in <prefix>/bin and <prefix>/share/galaxyvdb, where the binary finds them; the
 # install still works when moved elsewhere (nothing absolute compiled in), and without its data it says
 # where it looked instead of falling back to the source tree.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every galaxyvdb command the README shows runs (issue 10, item 11): the lines of its ```sh/```bash
+# Every galaxyvdb command the README shows runs: the lines of its ```sh/```bash
 # code blocks that start with `galaxyvdb ` (or build/src/galaxyvdb), and inline `galaxyvdb SUB INPUT ...`
 # examples, run in README order in one scratch folder at small sizes: --width/--height divided by 32
 # (at least 16), fly-by frame counts and rates divided by 200 (frame k becomes 1 + (k-1)/200, so frame

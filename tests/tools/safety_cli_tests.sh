@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Nothing lost, nothing partial (issue 10): a folder galaxyvdb did not write survives every folder
+# Nothing lost, nothing partial: a folder galaxyvdb did not write survives every folder
 # output unless --force; a bad option or a job too large for memory is refused before any output;
 # `render -o` takes .exr only; `grade` takes EXRs only; an --inclination beyond the limit names it.
 # Usage: safety_cli_tests.sh GALAXYVDB SCRATCH_DIR PART

@@ -1,4 +1,4 @@
-// VDB round trips and every bad file of the foundation issue, item 4.
+// VDB round trips and every bad file.
 #include "galaxy/core/error.h"
 #include "galaxy/vdb/volume_io.h"
 #include "test_util.h"

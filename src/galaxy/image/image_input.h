@@ -1,5 +1,5 @@
 #pragma once
-// Observed galaxy images as linear float bands (reconstruction issue, item 1).
+// Observed galaxy images as linear float bands.
 //
 //   Band v = readBand("m51/hst_f555w_v.fits", {});     // FITS through cfitsio, linear as stored
 //   Band c = readBand("m81/m81-vasey.png", {});        // 8-bit sRGB, linearised through OpenColorIO

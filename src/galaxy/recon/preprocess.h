@@ -1,5 +1,5 @@
 #pragma once
-// Pre-processing of an observed galaxy image (paper §5; reconstruction issue, item 3): sky background,
+// Pre-processing of an observed galaxy image (paper §5): sky background,
 // foreground stars, geometric moments up to second order, inclination, face-on de-projection and crop.
 //
 //   Band img = readBand("m81/m81-vasey.png");

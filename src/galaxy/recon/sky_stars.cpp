@@ -1,4 +1,4 @@
-// Sky background and foreground-star removal (paper §5 pre-processing; reconstruction issue item 3).
+// Sky background and foreground-star removal (paper §5 pre-processing).
 #include "galaxy/core/error.h"
 #include "galaxy/recon/filters.h"
 #include "galaxy/recon/preprocess.h"

@@ -50,7 +50,7 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
     mUp = R * glm::dvec3(0, 1, 0);
     mBack = R * glm::dvec3(0, 0, 1);
     const glm::dvec3 sz = bounds.size();
-    mCenter = bounds.centre();
+    mCentre = bounds.centre();
     const double radius = 0.5 * glm::length(sz);
 
     if (spec.type == CameraType::Ortho) {
@@ -64,15 +64,15 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
             for (int k = 0; k < 8; ++k) {
                 const glm::dvec3 p((k & 1) ? bounds.max.x : bounds.min.x, (k & 2) ? bounds.max.y : bounds.min.y,
                                    (k & 4) ? bounds.max.z : bounds.min.z);
-                hw = std::max(hw, std::abs(glm::dot(p - mCenter, mRight)));
-                hh = std::max(hh, std::abs(glm::dot(p - mCenter, mUp)));
+                hw = std::max(hw, std::abs(glm::dot(p - mCentre, mRight)));
+                hh = std::max(hh, std::abs(glm::dot(p - mCentre, mUp)));
             }
             const double aspect = double(spec.width) / spec.height;
             if (2 * hw / (2 * hh) > aspect) { mOrthoW = 2 * hw; mOrthoH = 2 * hw / aspect; }
             else { mOrthoH = 2 * hh; mOrthoW = 2 * hh * aspect; }
         }
         mDepth = radius + 1.0 * std::max(sz.z, 1e-6); // start every ray outside the bounds
-        mPosition = mCenter + mBack * mDepth;
+        mPosition = mCentre + mBack * mDepth;
         buildBlock();
         return;
     }
@@ -92,7 +92,7 @@ Camera::Camera(const CameraSpec& spec, const Bounds& bounds) : mSpec(spec)
     } else {
         const double dist = spec.distance < 0.0 ? 2.5 * radius : spec.distance;
         if (!(dist > 0.0) || !std::isfinite(dist)) throw InputError("camera distance must be positive");
-        mPosition = mCenter + mBack * dist;
+        mPosition = mCentre + mBack * dist;
     }
     if (spec.type == CameraType::Perspective) {
         mFov = spec.fov_deg < 0.0 ? 45.0 : spec.fov_deg;

@@ -87,7 +87,7 @@ public:
 
 private:
     CameraSpec mSpec;
-    glm::dvec3 mCenter{0.0}, mPosition{0.0}, mRight{1, 0, 0}, mUp{0, 1, 0}, mBack{0, 0, 1};
+    glm::dvec3 mCentre{0.0}, mPosition{0.0}, mRight{1, 0, 0}, mUp{0, 1, 0}, mBack{0, 0, 1};
     glm::dvec3 mFront{0, 0, -1}, mZenith{0, 1, 0};
     double mOrthoW = 1.0, mOrthoH = 1.0, mFov = 0.0, mDepth = 0.0;
     gxc::GxCamera mGx{};

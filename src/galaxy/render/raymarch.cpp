@@ -2,6 +2,7 @@
 #include "galaxy/render/raymarch.h"
 
 #include "galaxy/core/error.h"
+#include "shaders/camera.glsl.h"
 #include "shaders/model.glsl.h"
 
 #include <openvdb/tools/Interpolation.h>
@@ -32,6 +33,7 @@ struct RayMarcher::Impl {
     openvdb::BoolGrid::Ptr mask;
     std::unique_ptr<MaskIntersector> master; // null when nothing is active
     openvdb::CoordBBox box;                  // marchBounds(*mask)
+    glm::dvec3 boxMin{0.0}, boxMax{0.0};     // the same, as gx_clip's box
     mutable std::atomic<std::uint64_t> rays{0}, samples{0}, early{0};
 
     gx::GxPTable ptable() const { return {table.data(), int(table.size())}; }
@@ -85,11 +87,11 @@ struct RayMarcher::Impl {
             gx::vec3 T(1.0f), L(0.0f);
             if (!inter) return L;
             IndexRay ray = indexRay(o, d);
-            IndexRay clipped = ray;
-            if (!clipped.clip(im.box)) return L;
-            // Steps are anchored at the entry into the bounds, the same with and without skipping.
-            const double h = im.settings.step, ts = clipped.t0(), te = clipped.t1();
-            const auto midpoint = [&](std::int64_t k) { return ts + (double(k) + 0.5) * h; };
+            const openvdb::Vec3d e = ray.eye(), v = ray.dir();
+            double ts = 0.0, te = 0.0;
+            if (!gxc::gx_clip(glm::dvec3(e.x(), e.y(), e.z()), glm::dvec3(v.x(), v.y(), v.z()), im.boxMin, im.boxMax, ts, te)) return L;
+            const double h = im.settings.step;
+            const auto midpoint = [&](std::int64_t k) { return gxc::gx_step_midpoint(ts, double(k), h); };
             if (!im.settings.skip_empty) {
                 for (std::int64_t k = 0; midpoint(k) <= te; ++k) {
                     if (!sampleStep(ray, midpoint(k), h, T, L)) { ++early; break; }
@@ -156,6 +158,8 @@ RayMarcher::RayMarcher(const GalaxyVolume& vol, const MarchSettings& settings) :
     if (im.mask->activeVoxelCount() > 0) {
         im.master = std::make_unique<MaskIntersector>(*im.mask);
         im.box = marchBounds(*im.mask);
+        im.boxMin = glm::dvec3(im.box.min().x(), im.box.min().y(), im.box.min().z());
+        im.boxMax = glm::dvec3(im.box.max().x(), im.box.max().y(), im.box.max().z());
         if (im.box != im.master->bbox()) throw Error("internal: march bounds differ from the intersector's");
     }
 }
