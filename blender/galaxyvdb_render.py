@@ -7,7 +7,8 @@ The job (written by the C++ tool, which also computed every camera with galaxyvd
      "star_emission": 1.0, "threads": 0, "seed": 0,
      "frames": [{"frame": k, "file": "DIR/.staging/frame_00001.exr", "camera": {...camera record...}}]}
 
-Each frame is rendered to its "file" (the tool then writes the final frame atomically). Progress
+Each frame is rendered to a temporary name beside its "file" and renamed to it when complete (the tool
+then writes the final frame atomically, while the next one renders). Progress
 goes to stderr as `galaxyvdb-blender: frame K done (I/N) in S s`; any error is an exception, which
 --python-exit-code turns into a non-zero exit.
 """
@@ -38,10 +39,14 @@ def main(argv):
     for i, fr in enumerate(job["frames"]):
         t0 = time.time()
         gscene.set_camera(sc, fr["camera"])
-        sc.render.filepath = fr["file"]
+        # Rendered under a temporary name and renamed when complete: the tool writes each frame it finds
+        # under its final name while Cycles renders the next.
+        part = os.path.join(os.path.dirname(fr["file"]), "." + os.path.basename(fr["file"])[:-len(".exr")] + ".part.exr")
+        sc.render.filepath = part
         bpy.ops.render.render(write_still=True)
-        if not os.path.isfile(fr["file"]):
-            raise RuntimeError(f"Cycles wrote no image for frame {fr['frame']} ({fr['file']})")
+        if not os.path.isfile(part):
+            raise RuntimeError(f"Cycles wrote no image for frame {fr['frame']} ({part})")
+        os.replace(part, fr["file"])
         sys.stderr.write(f"galaxyvdb-blender: frame {fr['frame']} done ({i + 1}/{n}) in {time.time() - t0:.2f} s\n")
         sys.stderr.flush()
 

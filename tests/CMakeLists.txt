@@ -90,7 +90,7 @@ endif()
 # Blender/Cycles: the add-on in headless Blender and plain Python, Cycles' match material
 # against the CPU reference, the physical material, the domemaster fisheye, bad input. Skipped (77)
 # only without Blender; pipeline/common.sh installs blender and python3-openvdb.
-foreach(part addon parity physical fisheye errors)
+foreach(part addon parity physical fisheye errors resume)
   add_test(NAME Blender.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/blender_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/blender_tmp/${part} ${PROJECT_SOURCE_DIR} ${part})

@@ -2,7 +2,7 @@
 # Blender/Cycles end to end: the add-on in headless Blender, `galaxyvdb blender render`
 # against `galaxyvdb render` (the CPU reference), the physical material, the domemaster fisheye, and
 # bad input. Skips (77) only when Blender is not installed.
-#   blender_cli_tests.sh GALAXYVDB SCRATCH SRC PART   PART: addon | parity | physical | fisheye | errors
+#   blender_cli_tests.sh GALAXYVDB SCRATCH SRC PART   PART: addon | parity | physical | fisheye | errors | resume
 set -uo pipefail
 G=$1; T=$2; SRC=$3; PART=$4
 PY=/usr/bin/python3 # Debian's modules (pyopenvdb, OpenImageIO, numpy) load only under this Python
@@ -119,6 +119,38 @@ v.write('noill.vdb', grids=[g], metadata=dict(v.readMetadata('s.vdb')))"
   # A foreign folder is refused.
   mkdir -p mine; echo keep > mine/notes.txt
   expect_error "foreign folder" "not written by galaxyvdb" "$G" blender render s.vdb -o mine
+  ;;
+resume)
+  # A sequence renders only what is missing or was rendered otherwise (each frame's galaxyvdb:flyby signature),
+  # and frames appear while Blender renders the next; a Blender that dies keeps the frames it finished.
+  B="s.vdb -o seq --camera perspective --path orbit --frames 3 --width 32 --height 32"; A="$B --samples 4"
+  "$G" blender render $A 2>run1.err && ok || { tail -5 run1.err; bad "first run"; }
+  [ "$(ls -A seq | tr '\n' ' ')" = ".galaxyvdb frame_00001.exr frame_00002.exr frame_00003.exr " ] && ok || bad "seq holds $(ls -A seq | tr '\n' ' ')"
+  grep -q "blender: frame 1/3 written; 2 left" run1.err && ok || bad "no per-frame progress: $(grep '^blender' run1.err)"
+  md5() { md5sum "$1/frame_0000$2.exr" | cut -d' ' -f1; }
+  m1=$(md5 seq 1); m2=$(md5 seq 2); m3=$(md5 seq 3)
+  "$G" blender render $A 2>run2.err && ok || bad "second run"
+  grep -q "all 3 frame(s) already complete" run2.err && ok || bad "rerun: $(grep '^blender' run2.err)"
+  [ "$(md5 seq 1)$(md5 seq 2)$(md5 seq 3)" = "$m1$m2$m3" ] && ok || bad "rerun rewrote frames"
+  rm seq/frame_00002.exr
+  "$G" blender render $A 2>run3.err && ok || bad "third run"
+  grep -q "1 of 3 frame(s) to render" run3.err && ok || bad "after removing frame 2: $(grep '^blender' run3.err)"
+  [ "$(md5 seq 1)$(md5 seq 3)" = "$m1$m3" ] && [ -f seq/frame_00002.exr ] && ok || bad "frames 1 and 3 rewritten, or frame 2 missing"
+  "$G" blender render $B --samples 8 2>run4.err && ok || bad "run with other samples"
+  grep -q "3 of 3 frame(s) to render" run4.err && ok || bad "other samples did not re-render: $(grep '^blender' run4.err)"
+  # A Blender that finishes one frame, then dies: that frame is written (complete), the message says so, the
+  # staging folder is gone, and the next run renders the other two.
+  printf '%s\n' "#!$PY" "import json, shutil, sys, time" \
+    "job = json.load(open(sys.argv[sys.argv.index('--') + 1]))" \
+    "shutil.copy('$T/seq/frame_00001.exr', job['frames'][0]['file'])" \
+    "time.sleep(1.0)" "sys.stderr.write('Error: out of memory')" "sys.exit(3)" > dying-blender
+  chmod +x dying-blender
+  D="${A/-o seq/-o dying}"
+  if GALAXYVDB_BLENDER=$T/dying-blender "$G" blender render $D 2>dying.err; then bad "dying blender: exit 0"; else ok; fi
+  grep -q "Blender failed (exit status 3); 1 of 3 frame(s) written, each complete (a rerun renders the rest)" dying.err && ok || bad "dying blender: $(cat dying.err)"
+  [ "$(ls -A dying | tr '\n' ' ')" = ".galaxyvdb frame_00001.exr " ] && ok || bad "dying blender left $(ls -A dying | tr '\n' ' ')"
+  "$G" blender render $D 2>run5.err && ok || bad "resume after the dying blender"
+  grep -q "2 of 3 frame(s) to render" run5.err && ok || bad "resume after the dying blender: $(grep '^blender' run5.err)"
   ;;
 *) echo "unknown part $PART"; exit 2 ;;
 esac

@@ -7,9 +7,11 @@
 //
 // Every camera is computed here, by galaxy::Camera, and handed to Blender as a record (position and
 // the right/up/back frame), so both renderers share one definition of every camera convention. Blender
-// writes each frame into a staging folder inside DIR; only a frame Blender finished is written, as a
-// linear EXR with galaxyvdb's attributes, temp-and-rename. A missing Blender, a Blender error or a bad
-// file leaves no frame.
+// writes each frame into a staging folder inside DIR (temp and rename there too); each frame it finished
+// is written while it renders the next, as a linear EXR with galaxyvdb's attributes, temp-and-rename.
+// A frame carries a galaxyvdb:flyby signature (camera, settings, source, Cycles' settings), so a rerun
+// renders only the frames that are missing or were rendered otherwise, as flyby does. A missing Blender
+// or a bad file leaves no frame; a Blender error keeps the frames it finished before it.
 #include "commands.h"
 
 #include "galaxy/core/atomic_file.h"
@@ -32,6 +34,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
+#include <functional>
 #include <cstdio>
 #include <cerrno>
 #include <cmath>
@@ -108,8 +112,11 @@ nlohmann::json cameraRecord(const galaxy::Camera& c)
             {"fov_deg", glm::degrees(c.fovRadians())}};
 }
 
-/// Runs argv with `env` added, stdout to `log`; returns the exit status (128 + signal when killed).
-int runProcess(const std::vector<std::string>& argv, const std::vector<std::string>& env, const std::string& log)
+/// Runs argv with `env` added, stdout to `log`, calling `poll` about 4 times a second while it runs and once
+/// after; returns the exit status (128 + signal when killed). An exception from `poll` stops the process (SIGTERM)
+/// and is rethrown.
+int runProcess(const std::vector<std::string>& argv, const std::vector<std::string>& env, const std::string& log,
+               const std::function<void()>& poll)
 {
     std::vector<std::string> envs = env;
     for (char** e = environ; *e; ++e) {
@@ -131,7 +138,19 @@ int runProcess(const std::vector<std::string>& argv, const std::vector<std::stri
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) throw galaxy::IoError(argv[0], std::string("cannot start: ") + std::strerror(rc));
     int status = 0;
-    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
+    try {
+        for (;;) {
+            const pid_t r = ::waitpid(pid, &status, WNOHANG);
+            if (r == pid || (r < 0 && errno != EINTR)) break;
+            poll();
+            ::usleep(250000);
+        }
+        poll();
+    } catch (...) {
+        ::kill(pid, SIGTERM);
+        while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
+        throw;
+    }
     if (WIFEXITED(status)) return WEXITSTATUS(status);
     return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
 }
@@ -168,10 +187,18 @@ struct Staging {
     }
 };
 
+/// One frame of the job: its number, camera and time on the path (0 for a still).
+struct PlannedFrame {
+    int k;
+    galaxy::Camera cam;
+    double time_s;
+};
+using FramePlan = std::vector<PlannedFrame>;
+
 /// The frames to render: one still from the camera flags, or a sequence along --path as flyby.
-std::vector<std::pair<int, galaxy::Camera>> planFrames(BlenderJob& o, const galaxy::Bounds& bounds, int& total)
+FramePlan planFrames(BlenderJob& o, const galaxy::Bounds& bounds, int& total)
 {
-    std::vector<std::pair<int, galaxy::Camera>> frames;
+    FramePlan frames;
     galaxy::CameraSpec base = o.cam.spec;
     base.type = galaxy::parseCameraType(o.cam.camera);
     const bool fisheye = base.type == galaxy::CameraType::Fisheye;
@@ -180,7 +207,7 @@ std::vector<std::pair<int, galaxy::Camera>> planFrames(BlenderJob& o, const gala
         if (fisheye && base.width != base.height)
             throw galaxy::InputError("Cycles' fisheye frame is square: give --width equal to --height");
         total = 1;
-        frames.emplace_back(1, galaxy::Camera(base, bounds));
+        frames.push_back({1, galaxy::Camera(base, bounds), 0.0});
         return frames;
     }
     if (base.type == galaxy::CameraType::Ortho) throw galaxy::InputError("a --path camera is perspective or fisheye, not ortho");
@@ -207,54 +234,128 @@ std::vector<std::pair<int, galaxy::Camera>> planFrames(BlenderJob& o, const gala
         throw galaxy::InputError("frame range " + std::to_string(o.start) + ".." + std::to_string(last) + " is not within 1.." +
                                  std::to_string(total));
     for (int k = o.start; k <= last; ++k) {
-        galaxy::CameraSpec s = galaxy::cameraSpecAt(path, galaxy::flybyFrameTime(path, k, total, o.fps), base);
+        const double t = galaxy::flybyFrameTime(path, k, total, o.fps);
+        galaxy::CameraSpec s = galaxy::cameraSpecAt(path, t, base);
         if (fisheye) s.fov_deg = -1.0;
         if (o.cam.spec.fov_deg > 0.0) s.fov_deg = o.cam.spec.fov_deg;
-        frames.emplace_back(k, galaxy::Camera(s, bounds));
+        frames.push_back({k, galaxy::Camera(s, bounds), t});
     }
     return frames;
 }
 
-/// Each frame Blender finished, checked (its size) and written as DIR/frame_NNNNN.exr with galaxyvdb's
-/// attributes, temp and rename: a wrong or unreadable frame throws before it is written, and every
-/// frame written is complete.
-void writeFrames(const BlenderJob& o, const std::vector<std::pair<int, galaxy::Camera>>& frames, const fs::path& staging,
-                 int total)
-{
-    std::ostringstream renderer;
-    renderer << "Cycles (Blender, galaxyvdb add-on), material " << o.material << ", " << o.samples << " samples, "
-             << o.bounces << " bounces";
-    for (const auto& [k, cam] : frames) {
-        const fs::path staged = staging / galaxy::flybyFrameName(k);
-        const galaxy::ImageRGB img = galaxy::readExr(staged.string());
-        if (img.width != cam.spec().width || img.height != cam.spec().height)
-            throw galaxy::Error("Blender wrote a " + std::to_string(img.width) + "x" + std::to_string(img.height) + " frame " +
-                                std::to_string(k) + ", not the requested size");
-        galaxy::writeExr((fs::path(o.out) / galaxy::flybyFrameName(k)).string(), img, o.half,
-                         {{"camera", cam.describe()}, {"renderer", renderer.str()}, {"source", o.in},
-                          {"frame", std::to_string(k)}, {"frames", std::to_string(total)},
-                          {"command_line", commandLine()}, {"units", "linear, scene-referred (lin_rec709)"}},
-                         /*dateTime=*/true, o.path.empty() ? 0.0 : (o.fps > 0.0 ? o.fps : galaxy::kDefaultFps));
+/// Writes the frames Blender finished: each one, as it appears in the staging folder (Blender's script renames
+/// it there when complete), checked (its size) and written as DIR/frame_NNNNN.exr with galaxyvdb's attributes and
+/// its signature, temp and rename, then removed from the staging folder. A wrong or unreadable frame throws
+/// before it is written, and every frame written is complete.
+class FrameWriter {
+public:
+    FrameWriter(const BlenderJob& o, const FramePlan& frames, fs::path staging, int total)
+        : mJob(o), mFrames(frames), mStaging(std::move(staging)), mTotal(total), mSource(frameSource(o.in)),
+          mDone(frames.size(), false), mStart(std::chrono::steady_clock::now())
+    {
+        std::ostringstream r;
+        r << "Cycles (Blender, galaxyvdb add-on), material " << o.material << ", " << o.samples << " samples, " << o.bounces
+          << " bounces";
+        mRenderer = r.str();
     }
+
+    /// The frame's galaxyvdb:flyby signature: what changes its pixels (camera, step, half, source, and Cycles'
+    /// material, samples, bounces, seed and star emission), nothing that does not (folder, range, threads).
+    static std::string signature(const BlenderJob& o, const PlannedFrame& f, int total)
+    {
+        std::ostringstream cycles;
+        cycles << "cycles " << o.material << " samples " << o.samples << " bounces " << o.bounces << " seed " << o.seed
+               << " star_emission " << o.starEmission;
+        return galaxy::flybySignature({.frame = f.k, .frames = total, .time_s = f.time_s, .camera = f.cam.describe(),
+                                       .march = o.cam.march, .half = o.half, .source = frameSource(o.in),
+                                       .renderer = cycles.str()});
+    }
+
+    /// Writes every staged frame not written yet; returns how many are written in all.
+    int collect()
+    {
+        for (size_t i = 0; i < mFrames.size(); ++i) {
+            if (mDone[i]) continue;
+            const PlannedFrame& f = mFrames[i];
+            const fs::path staged = mStaging / galaxy::flybyFrameName(f.k);
+            if (!fs::exists(staged)) continue;
+            write(f, staged);
+            fs::remove(staged);
+            mDone[i] = true;
+            ++mWritten;
+            const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - mStart).count();
+            if (mWritten == 1) mFirst = el; // Blender's start-up and the volume's import are in the first frame
+            if (!mJob.quiet) {
+                const int left = int(mFrames.size()) - mWritten;
+                char eta[48] = "";
+                if (mWritten > 1 && left > 0) std::snprintf(eta, sizeof eta, ", ETA %.1f s", (el - mFirst) / (mWritten - 1) * left);
+                std::fprintf(stderr, "blender: frame %d/%d written; %d left, %.1f s%s\n", f.k, mTotal, left, el, eta);
+            }
+        }
+        return mWritten;
+    }
+
+    int written() const { return mWritten; }
+
+private:
+    // The source's name and size, not its path, as flyby's frames (machines of a split may mount it elsewhere).
+    static std::string frameSource(const std::string& in)
+    {
+        return fs::path(in).filename().string() + " (" + std::to_string(fs::file_size(in)) + " bytes)";
+    }
+
+    void write(const PlannedFrame& f, const fs::path& staged) const
+    {
+        const galaxy::ImageRGB img = galaxy::readExr(staged.string());
+        if (img.width != f.cam.spec().width || img.height != f.cam.spec().height)
+            throw galaxy::Error("Blender wrote a " + std::to_string(img.width) + "x" + std::to_string(img.height) + " frame " +
+                                std::to_string(f.k) + ", not the requested size");
+        galaxy::writeExr((fs::path(mJob.out) / galaxy::flybyFrameName(f.k)).string(), img, mJob.half,
+                         {{"flyby", signature(mJob, f, mTotal)}, {"camera", f.cam.describe()}, {"renderer", mRenderer},
+                          {"source", mJob.in}, {"frame", std::to_string(f.k)}, {"frames", std::to_string(mTotal)},
+                          {"command_line", commandLine()}, {"units", "linear, scene-referred (lin_rec709)"}},
+                         /*dateTime=*/true, mJob.path.empty() ? 0.0 : (mJob.fps > 0.0 ? mJob.fps : galaxy::kDefaultFps));
+    }
+
+    const BlenderJob& mJob;
+    const FramePlan& mFrames;
+    fs::path mStaging;
+    int mTotal;
+    std::string mSource, mRenderer;
+    std::vector<bool> mDone;
+    int mWritten = 0;
+    double mFirst = 0.0; ///< seconds to the first frame written
+    std::chrono::steady_clock::time_point mStart;
+};
+
+/// The planned frames not yet complete in DIR with the same signature (an interrupted or changed job resumes).
+FramePlan framesToRender(const BlenderJob& o, const FramePlan& frames, int total)
+{
+    FramePlan todo;
+    for (const PlannedFrame& f : frames) {
+        const std::string file = (fs::path(o.out) / galaxy::flybyFrameName(f.k)).string();
+        if (!galaxy::flybyFrameComplete(file, f.cam.spec().width, f.cam.spec().height, FrameWriter::signature(o, f, total)))
+            todo.push_back(f);
+    }
+    return todo;
 }
 
 /// The job galaxyvdb_render.py reads: the volume, the settings and every frame's camera record, each
 /// frame rendered to frameDir/frame_NNNNN.exr.
-nlohmann::json jobJson(const BlenderJob& o, const std::vector<std::pair<int, galaxy::Camera>>& frames,
+nlohmann::json jobJson(const BlenderJob& o, const FramePlan& frames,
                        const std::string& volumePath, const fs::path& frameDir)
 {
     nlohmann::json job = {{"volume", volumePath}, {"material", o.material}, {"samples", o.samples},
                           {"bounces", o.bounces}, {"step", o.cam.march.step}, {"star_emission", o.starEmission},
                           {"threads", o.threads}, {"seed", o.seed}, {"frames", nlohmann::json::array()}};
-    for (const auto& [k, cam] : frames)
-        job["frames"].push_back({{"frame", k}, {"file", (frameDir / galaxy::flybyFrameName(k)).string()},
-                                 {"camera", cameraRecord(cam)}});
+    for (const PlannedFrame& f : frames)
+        job["frames"].push_back({{"frame", f.k}, {"file", (frameDir / galaxy::flybyFrameName(f.k)).string()},
+                                 {"camera", cameraRecord(f.cam)}});
     return job;
 }
 
-int runBlenderRender(BlenderJob o)
+void checkJobSettings(BlenderJob& o)
 {
-    limitThreads(o.threads);
     if (o.material != "match" && o.material != "physical")
         throw galaxy::InputError("--material must be match or physical, got '" + o.material + "'");
     if (o.samples < 1) throw galaxy::InputError("--samples must be >= 1");
@@ -263,33 +364,17 @@ int runBlenderRender(BlenderJob o)
         std::cerr << "galaxyvdb blender render: warning: the match material reproduces galaxyvdb's model only with --bounces 0\n";
     o.cam.march.validate(); // --step (and --tmin), as the other renderers check them
     if (!(o.starEmission >= 0.0)) throw galaxy::InputError("--star-emission must be >= 0");
-    const std::string blender = o.jobOnly ? std::string() : findBlender(o.blender);
-    const std::string addon = findAddon();
-    const std::string ocio = !o.ocio.empty() ? o.ocio : galaxy::defaultOcioConfigPath();
-    if (!fs::is_regular_file(ocio)) // Blender aborts (SIGABRT) on a missing $OCIO file: check it first
-        throw galaxy::InputError("OCIO config " + ocio + " not found (--ocio or $OCIO)");
-    galaxy::OutputDir outDir(o.out, "blender render", o.force);
+}
 
-    galaxy::GalaxyVolume vol = galaxy::readVolume(o.in);
-    for (const auto& w : vol.warnings) std::cerr << "galaxyvdb blender render: " << o.in << ": warning: " << w << "\n";
-    const galaxy::Bounds bounds = galaxy::activeWorldBounds(vol);
-    int total = 0;
-    const auto frames = planFrames(o, bounds, total);
-    const galaxy::CameraSpec& s0 = frames.front().second.spec();
-    requireImageMemory("a Cycles frame", s0.width, s0.height, 16.0 * 3 + 12.0 + 4.0); // Blender's RGBA passes, ours
+struct BlenderTools {
+    std::string blender, addon, ocio;
+};
 
-    CreatedDir fresh{o.out, !fs::exists(o.out)};
-    outDir.create();
-    const bool bake = o.material == "match" && !vol.emission; // the match material reads the baked j_c
-    if (o.jobOnly) { // what Blender would get, nothing baked or staged: frame files as they will be named
-        nlohmann::json job = jobJson(o, frames, fs::absolute(o.in).string(), fs::absolute(o.out));
-        job["bake_emission"] = bake;
-        galaxy::AtomicFile f((fs::path(o.out) / "job.json").string());
-        std::ofstream(f.tempPath()) << job.dump(1) << "\n";
-        f.commit();
-        fresh.keep = true;
-        return 0;
-    }
+/// Blender's run over the frames to render: the baked copy when the match material needs one, the job file, the
+/// process; each frame written as soon as Blender finished it. A Blender error keeps the frames written before it.
+void renderWithBlender(const BlenderJob& o, galaxy::GalaxyVolume& vol, const FramePlan& todo, int total, bool bake,
+                       const BlenderTools& tools, CreatedDir& fresh)
+{
     Staging staging{fs::path(o.out) / ".blender_staging"};
     fs::remove_all(staging.dir);
     fs::create_directories(staging.dir);
@@ -300,25 +385,72 @@ int runBlenderRender(BlenderJob o)
         galaxy::writeVolume(volumePath, vol);
     }
     const std::string jobFile = (staging.dir / "job.json").string();
-    std::ofstream(jobFile) << jobJson(o, frames, volumePath, fs::absolute(staging.dir)).dump(1) << "\n";
+    std::ofstream(jobFile) << jobJson(o, todo, volumePath, fs::absolute(staging.dir)).dump(1) << "\n";
 
     const auto t0 = std::chrono::steady_clock::now();
-    if (!o.quiet) std::cerr << "blender: Cycles, " << o.material << " material, " << frames.size() << " frame(s), " << o.samples
-                            << " samples, " << o.bounces << " bounces (" << blender << ")\n";
+    if (!o.quiet) std::cerr << "blender: Cycles, " << o.material << " material, " << todo.size() << " of " << total
+                            << " frame(s) to render, " << o.samples << " samples, " << o.bounces << " bounces (" << tools.blender << ")\n";
+    FrameWriter writer(o, todo, staging.dir, total);
     const std::string log = (staging.dir / "blender.log").string();
-    const int rc = runProcess({blender, "-b", "--factory-startup", "--python-exit-code", "1", "-P",
-                               (fs::path(addon) / "galaxyvdb_render.py").string(), "--", jobFile},
-                              {"OCIO=" + fs::absolute(ocio).string()}, log);
+    const int rc = runProcess({tools.blender, "-b", "--factory-startup", "--python-exit-code", "1", "-P",
+                               (fs::path(tools.addon) / "galaxyvdb_render.py").string(), "--", jobFile},
+                              {"OCIO=" + fs::absolute(tools.ocio).string()}, log, [&] {
+                                  if (writer.collect() > 0) fresh.keep = true; // frames are written, each complete
+                              });
     if (rc != 0) {
-        throw galaxy::Error("Blender failed (exit status " + std::to_string(rc) + "); no frame written. The end of its log:" +
-                            tail(log, 12));
+        const std::string kept = writer.written() == 0 ? "no frame written"
+                                                       : std::to_string(writer.written()) + " of " + std::to_string(todo.size()) +
+                                                             " frame(s) written, each complete (a rerun renders the rest)";
+        throw galaxy::Error("Blender failed (exit status " + std::to_string(rc) + "); " + kept + ". The end of its log:" + tail(log, 12));
     }
-    fresh.keep = true; // from here on frames are written, each complete
-    writeFrames(o, frames, staging.dir, total);
+    if (writer.written() != int(todo.size()))
+        throw galaxy::Error("Blender exited without writing " + std::to_string(todo.size() - writer.written()) + " frame(s)");
     if (!o.quiet) {
-        std::fprintf(stderr, "blender: %zu frame(s) in %.1f s -> %s\n", frames.size(),
+        std::fprintf(stderr, "blender: %zu frame(s) in %.1f s -> %s\n", todo.size(),
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), o.out.c_str());
     }
+}
+
+int runBlenderRender(BlenderJob o)
+{
+    limitThreads(o.threads);
+    checkJobSettings(o);
+    BlenderTools tools;
+    tools.blender = o.jobOnly ? std::string() : findBlender(o.blender);
+    tools.addon = findAddon();
+    tools.ocio = !o.ocio.empty() ? o.ocio : galaxy::defaultOcioConfigPath();
+    if (!fs::is_regular_file(tools.ocio)) // Blender aborts (SIGABRT) on a missing $OCIO file: check it first
+        throw galaxy::InputError("OCIO config " + tools.ocio + " not found (--ocio or $OCIO)");
+    galaxy::OutputDir outDir(o.out, "blender render", o.force);
+
+    galaxy::GalaxyVolume vol = galaxy::readVolume(o.in);
+    for (const auto& w : vol.warnings) std::cerr << "galaxyvdb blender render: " << o.in << ": warning: " << w << "\n";
+    const galaxy::Bounds bounds = galaxy::activeWorldBounds(vol);
+    int total = 0;
+    const FramePlan frames = planFrames(o, bounds, total);
+    const galaxy::CameraSpec& s0 = frames.front().cam.spec();
+    requireImageMemory("a Cycles frame", s0.width, s0.height, 16.0 * 3 + 12.0 + 4.0); // Blender's RGBA passes, ours
+
+    CreatedDir fresh{o.out, !fs::exists(o.out)};
+    outDir.create();
+    const FramePlan todo = framesToRender(o, frames, total);
+    const bool bake = o.material == "match" && !vol.emission; // the match material reads the baked j_c
+    if (o.jobOnly) { // what Blender would get, nothing baked or staged: frame files as they will be named
+        nlohmann::json job = jobJson(o, todo, fs::absolute(o.in).string(), fs::absolute(o.out));
+        job["bake_emission"] = bake;
+        galaxy::AtomicFile f((fs::path(o.out) / "job.json").string());
+        std::ofstream(f.tempPath()) << job.dump(1) << "\n";
+        f.commit();
+        fresh.keep = true;
+        return 0;
+    }
+    if (todo.empty()) {
+        if (!o.quiet) std::fprintf(stderr, "blender: all %zu frame(s) already complete in %s (same settings); nothing to render\n",
+                                   frames.size(), o.out.c_str());
+        fresh.keep = true;
+        return 0;
+    }
+    renderWithBlender(o, vol, todo, total, bake, tools, fresh);
     return 0;
 }
 
