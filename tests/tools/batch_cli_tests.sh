@@ -74,6 +74,9 @@ if [ "$part" = all ] || [ "$part" = kill ]; then
   # Its children die with it (PR_SET_PDEATHSIG): nothing goes on writing into kout.
   for _ in $(seq 50); do ps -eo args | grep -v grep | grep -q -- "-o $dir/kout/\|-o kout/" || break; sleep 0.2; done
   ps -eo args | grep -v grep | grep -q -- "kout/g" && bad "children of the killed batch still run" || ok
+  # --status knows the killed batch's galaxy is not running any more (its process is gone).
+  "$bin" batch --status kout > kstatus.txt && grep -q "0 running, 2 left.*; stopped (the batch was killed" kstatus.txt && grep -q "g2 *interrupted" kstatus.txt && ok \
+    || bad "--status after SIGKILL: $(cat kstatus.txt)"
   g1=$(stamps kout/g1)
   timeout -k 5 600 "$bin" batch cat.toml -o kout --threads 2 >k2.out 2>k2.err && ok || bad "rerun after kill: $(tail -3 k2.err)"
   check_summary kout "g1=skipped g2=ok g3=ok" && ok || bad "rerun after kill: statuses"

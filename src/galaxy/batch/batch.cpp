@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -153,6 +155,8 @@ GalaxyOutcome runGalaxy(const Catalog& c, size_t index, const BatchOptions& o, i
         return outcomeOf(out, g.name, "skipped", 0, "");
     }
     st.status = "running";
+    st.pid = int(::getpid());
+    st.host = thisHost();
     st.run = readPlanRun(o.out);
     st.error.clear();
     writeState(o.out, g.name, st);

@@ -190,7 +190,7 @@ std::string batchStatus(const std::string& dir)
     if (!plan.is_object() || !plan.contains("galaxies")) throw IoError(dir, "not a batch folder (no plan.json)");
     const std::string run = plan.value("run", "");
     const int frames = plan.value("frames_per_galaxy", 0);
-    int done = 0, running = 0, left = 0, failed = 0, worked = 0, framesDone = 0, framesAll = 0;
+    int done = 0, running = 0, left = 0, failed = 0, worked = 0, framesDone = 0, framesAll = 0, interrupted = 0;
     std::ostringstream rows;
     char buf[512];
     for (const auto& g : plan["galaxies"]) {
@@ -201,10 +201,11 @@ std::string batchStatus(const std::string& dir)
         else if (st.run != run || st.status.empty()) shown = "waiting", ++left;
         else if (st.status == "ok") shown = "ok", ++done, ++worked;
         else if (st.status == "failed") shown = "failed", ++failed, ++done;
-        else shown = st.status, ++running; // running, or rendering its fly-by
+        else if (stateIsStale(st)) shown = "interrupted", ++left, ++interrupted; // its batch was killed: a rerun redoes it
+        else shown = st.status, ++running;                          // running, or rendering its fly-by
         const int f = frames > 0 ? framesOnDisk(dir, name, frames) : 0;
         framesDone += f, framesAll += frames;
-        std::snprintf(buf, sizeof buf, "  %-20s %-10s %s %s\n", name.c_str(), shown.c_str(),
+        std::snprintf(buf, sizeof buf, "  %-20s %-12s %s %s\n", name.c_str(), shown.c_str(),
                       frames > 0 ? (std::to_string(f) + "/" + std::to_string(frames) + " frames").c_str() : "",
                       st.status == "failed" && st.run == run ? st.error.c_str() : "");
         rows << buf;
@@ -217,7 +218,8 @@ std::string batchStatus(const std::string& dir)
     if (framesAll > 0) s << "; fly-by frames " << framesDone << "/" << framesAll;
     const double epoch = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     const double elapsed = epoch - plan.value("started_epoch", epoch);
-    if (worked > 0 && left + running > 0) s << "; ETA " << fmt("%.0f s", elapsed / worked * (left + running));
+    if (running == 0 && interrupted > 0) s << "; stopped (the batch was killed: run it again to finish)";
+    else if (worked > 0 && left + running > 0) s << "; ETA " << fmt("%.0f s", elapsed / worked * (left + running));
     else if (left + running == 0) s << "; finished";
     s << "\n" << rows.str();
     return s.str();

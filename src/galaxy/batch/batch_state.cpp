@@ -8,6 +8,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -61,6 +65,20 @@ double num(const nlohmann::json& j, const char* key)
 
 } // namespace
 
+std::string thisHost()
+{
+    char buf[256] = {};
+    if (::gethostname(buf, sizeof buf - 1) != 0) return "";
+    return buf;
+}
+
+bool stateIsStale(const GalaxyState& s)
+{
+    if (s.status != "running") return false; // "rendering" waits for fly-by jobs, not for its process
+    if (s.pid <= 0 || s.host.empty() || s.host != thisHost()) return false;
+    return ::kill(pid_t(s.pid), 0) != 0 && errno == ESRCH;
+}
+
 GalaxyState readState(const std::string& dir, const std::string& name)
 {
     const nlohmann::json j = readJson(dir + "/status/" + name + ".json");
@@ -71,6 +89,8 @@ GalaxyState readState(const std::string& dir, const std::string& name)
     s.run = str(j, "run");
     s.seconds = num(j, "seconds");
     s.error = str(j, "error");
+    s.pid = int(num(j, "pid"));
+    s.host = str(j, "host");
     return s;
 }
 
@@ -83,6 +103,8 @@ void writeState(const std::string& dir, const std::string& name, const GalaxySta
                                                   {"run", s.run},
                                                   {"seconds", s.seconds},
                                                   {"error", s.error},
+                                                  {"pid", s.pid},
+                                                  {"host", s.host},
                                                   {"updated", utcNow()}});
 }
 

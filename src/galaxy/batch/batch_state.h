@@ -13,7 +13,14 @@ struct GalaxyState {
     std::string run;        ///< the plan's run id of the last work on it
     double seconds = 0;     ///< of that work (recon and stills; locally the fly-by too)
     std::string error;
+    int pid = 0;            ///< the process that last worked on it, on `host` (alive while "running")
+    std::string host;
 };
+/// This machine's host name (gethostname), as GalaxyState::host records it.
+std::string thisHost();
+/// Whether a state says "running" but its process, on this host, is gone (a killed batch);
+/// false where that cannot be known (another host, or no pid recorded).
+bool stateIsStale(const GalaxyState& s);
 GalaxyState readState(const std::string& dir, const std::string& name); ///< empty when missing or unreadable
 void writeState(const std::string& dir, const std::string& name, const GalaxyState& s);
 
