@@ -5,6 +5,7 @@ tracer scatters the star light), and key a camera from a galaxyvdb camera path.
 Scripts:
     import galaxyvdb
     obj, meta, settings = galaxyvdb.import_volume("galaxy.vdb", scale=1.0, material="match")
+    galaxyvdb.set_material(obj, "physical")            # the sidebar's Physical button
     galaxyvdb.load_camera_path(bpy.context.scene, "fly/path.json", frames=240)
 
 The pure-Python modules (metadata, shading, cameras, camera_path) import without Blender.
@@ -26,5 +27,5 @@ except ImportError:  # plain Python: only the pure modules
     _HAVE_BPY = False
 
 if _HAVE_BPY:
-    from .scene import import_volume, set_camera, setup_cycles  # noqa: F401
+    from .scene import import_volume, set_camera, set_material, setup_cycles  # noqa: F401
     from .ops import register, unregister, load_camera_path  # noqa: F401

@@ -171,6 +171,43 @@ def import_volume(path, scale=1.0, material="match", star_emission=1.0, step=1.0
     return obj, meta, st
 
 
+def is_galaxyvdb_object(obj):
+    """Whether obj is a volume import_volume made (it carries the galaxyvdb_* properties)."""
+    return obj is not None and obj.type == "VOLUME" and "galaxyvdb_file" in obj and "galaxyvdb_voxel_size_kpc" in obj
+
+
+def set_material(obj, material, star_emission=1.0):
+    """Replaces the material of a volume import_volume made by a new 'match' or 'physical' one, built from the
+    file's metadata exactly as the import builds it (the old material is removed when nothing else uses it).
+    Raises GalaxyVdbError for an object that is not a galaxyvdb volume, an unknown material, or 'match' on a
+    file without the baked emission grid."""
+    if not is_galaxyvdb_object(obj):
+        raise metadata.GalaxyVdbError(f"{getattr(obj, 'name', 'nothing')} is not a galaxyvdb volume (import one first)")
+    if material not in shading.MATERIALS:
+        raise metadata.GalaxyVdbError(f"unknown material '{material}' (expected match or physical)")
+    meta = metadata.read(obj["galaxyvdb_file"])
+    vol = obj.data
+    vol.grids.load()
+    grids = {g.name: g for g in vol.grids}
+    if material == "match":
+        mat = match_material(meta, grids)
+    else:
+        mat = physical_material(meta, grids, obj["galaxyvdb_voxel_size_kpc"], star_emission)
+    old = list(vol.materials)
+    vol.materials.clear()
+    vol.materials.append(mat)
+    for m in old:
+        if m is not None and m.users == 0:
+            bpy.data.materials.remove(m)
+    return mat
+
+
+def material_kind(obj):
+    """'match', 'physical' or None: the galaxyvdb material on obj."""
+    mats = [m for m in getattr(obj.data, "materials", []) if m is not None]
+    return mats[0].get("galaxyvdb_material") if mats else None
+
+
 def grid_geometry(path):
     """Voxel size (kpc) and world bounds of the active voxels' faces of all grids (as the C++ Bounds),
     from the grids' file metadata (pyopenvdb reads it without loading the trees)."""

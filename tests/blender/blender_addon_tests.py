@@ -25,6 +25,47 @@ def fresh():
     bpy.ops.wm.read_factory_settings(use_empty=True)
 
 
+class _Layout:
+    """Records what a panel's draw() puts in it (background Blender draws no UI), checking each call's keywords
+    and icon against bpy.types.UILayout's own (a bad one would fail only when a user opens the sidebar)."""
+    def __init__(self, out):
+        self.out = out
+
+    @staticmethod
+    def _check(function, kw):
+        rna = bpy.types.UILayout.bl_rna.functions[function]
+        params = {p.identifier for p in rna.parameters}
+        assert set(kw) <= params, f"UILayout.{function} has no {set(kw) - params}"
+        if "icon" in kw:
+            assert kw["icon"] in rna.parameters["icon"].enum_items.keys(), f"no icon {kw['icon']}"
+
+    def column(self, **kw):
+        return self
+
+    def row(self, **kw):
+        return self
+
+    def box(self):
+        return self
+
+    def label(self, text="", **kw):
+        self._check("label", kw)
+        self.out.append(text)
+
+    def operator(self, idname, text="", **kw):
+        self._check("operator", kw)
+        assert hasattr(getattr(bpy.ops, idname.split(".")[0]), idname.split(".")[1]), f"no operator {idname}"
+        self.out.append(f"[{text or idname}]")
+        return type("Props", (), {})()
+
+
+def _draw_panel():
+    out = []
+    panel = type("P", (), {"layout": _Layout(out)})()
+    bpy.types.GALAXYVDB_PT_sidebar.draw(panel, bpy.context)
+    return out
+
+
 class Addon(unittest.TestCase):
     def test_registers_its_operators(self):
         galaxyvdb.register()
@@ -34,6 +75,46 @@ class Addon(unittest.TestCase):
             fresh()
             self.assertEqual(bpy.ops.import_scene.galaxyvdb(filepath=GOOD, units_per_kpc=2.0), {"FINISHED"})
             self.assertEqual(len([o for o in bpy.context.scene.objects if o.type == "VOLUME"]), 1)
+        finally:
+            galaxyvdb.unregister()
+
+    def test_sidebar_switches_the_material_in_one_click(self):
+        galaxyvdb.register()
+        try:
+            fresh()
+            self.assertTrue(hasattr(bpy.types, "GALAXYVDB_PT_sidebar"))
+            # Nothing selected: the material buttons are unavailable (poll), the panel says what to do.
+            self.assertFalse(bpy.ops.galaxyvdb.set_material.poll())
+            self.assertIn("Select a galaxyvdb volume", " ".join(_draw_panel()))
+            self.assertEqual(bpy.ops.import_scene.galaxyvdb(filepath=GOOD, material="match"), {"FINISHED"})
+            obj = bpy.context.active_object
+            self.assertEqual(obj.type, "VOLUME")
+            shown = " ".join(_draw_panel())
+            self.assertIn(os.path.basename(GOOD), shown)
+            self.assertIn("material: match", shown)
+            self.assertEqual(bpy.context.scene.cycles.volume_bounces, 0)
+            # Physical, as the import would have built it (the values of test_physical_material), bounces 8.
+            self.assertEqual(bpy.ops.galaxyvdb.set_material(material="physical", star_emission=2.0), {"FINISHED"})
+            self.assertEqual(len(obj.data.materials), 1)
+            nodes = obj.data.materials[0].node_tree.nodes
+            scatter = next(n for n in nodes if n.bl_idname == "ShaderNodeVolumeScatter")
+            absorb = next(n for n in nodes if n.bl_idname == "ShaderNodeVolumeAbsorption")
+            scale = next(n for n in nodes if n.bl_idname == "ShaderNodeMath").inputs[1].default_value
+            md = pyopenvdb.readMetadata(GOOD)
+            for c in range(3):
+                s = scatter.inputs["Color"].default_value[c] * scale
+                a = (1 - absorb.inputs["Color"].default_value[c]) * scale
+                self.assertAlmostEqual(s / (s + a), md["albedo"], places=5)
+            em = next(n for n in nodes if n.bl_idname == "ShaderNodeVectorMath" and n.operation == "SCALE").inputs[0].default_value
+            self.assertAlmostEqual(em[1], 2.0 * md["star_color"][1] / obj["galaxyvdb_voxel_size_kpc"], places=4)
+            self.assertEqual(bpy.context.scene.cycles.volume_bounces, 8)
+            self.assertIn("material: physical", " ".join(_draw_panel()))
+            # ... and back: the match material again, the old one gone, bounces 0.
+            self.assertEqual(bpy.ops.galaxyvdb.set_material(material="match"), {"FINISHED"})
+            attrs = {n.attribute_name for n in obj.data.materials[0].node_tree.nodes if n.bl_idname == "ShaderNodeAttribute"}
+            self.assertEqual(attrs, {"density", "emission"})
+            self.assertEqual(len([m for m in bpy.data.materials if m.get("galaxyvdb_material")]), 1)
+            self.assertEqual(bpy.context.scene.cycles.volume_bounces, 0)
         finally:
             galaxyvdb.unregister()
 
