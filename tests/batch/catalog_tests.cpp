@@ -192,6 +192,36 @@ TEST(Catalog, RendersAreValidated)
     EXPECT_EQ(c.renders.chunk, 4);
 }
 
+TEST(Catalog, AGalaxysOwnRendersReplaceTheDefaultsKeyByKey)
+{
+    Scratch s("galaxy_renders");
+    const std::string d = "[defaults.renders]\nstills = [0, 60]\nflyby = \"orbit\"\nframes = 12\nflyby-size = [64, 36]\n";
+    const galaxy::Catalog c = galaxy::loadCatalog(s.write(
+        d + "[[galaxy]]\nname = \"plain\"\nvisible = \"data/a.png\"\n" +
+        "[[galaxy]]\nname = \"dome\"\nvisible = \"data/a.png\"\n[galaxy.renders]\nflyby = \"dome-tour\"\ndome = 128\nstills = []\n" +
+        "[[galaxy]]\nname = \"still\"\nvisible = \"data/a.png\"\n[galaxy.renders]\nflyby = \"none\"\nstills = [30]\n"));
+    ASSERT_EQ(c.galaxies.size(), 3u);
+    const galaxy::RenderPlan &plain = c.galaxies[0].renders, &dome = c.galaxies[1].renders, &still = c.galaxies[2].renders;
+    EXPECT_EQ(plain.describe(), c.renders.describe());
+    EXPECT_EQ(dome.flyby, "dome-tour");
+    EXPECT_EQ(dome.frames, 12); // kept from the defaults
+    EXPECT_EQ(dome.dome, 128);
+    EXPECT_EQ(dome.flyby_width, 64);
+    EXPECT_TRUE(dome.stills.empty());
+    EXPECT_FALSE(still.hasFlyby());
+    EXPECT_EQ(still.stills, (std::vector<double>{30}));
+    // Each galaxy's renders key follows its own plan.
+    EXPECT_NE(galaxy::rendersKey(c.galaxies[1], dome), galaxy::rendersKey(c.galaxies[1], plain));
+    // Problems in a galaxy's renders name the galaxy.
+    const std::string e = problems(s, d + "[[galaxy]]\nname = \"b\"\nvisible = \"data/a.png\"\n[galaxy.renders]\nflyby = \"spiral\"\nsize = 3\n");
+    EXPECT_NE(e.find("galaxy 'b' renders: key 'flyby': 'spiral' is not one of orbit"), std::string::npos) << e;
+    EXPECT_NE(e.find("galaxy 'b' renders: key 'size': unknown key"), std::string::npos) << e;
+    const std::string f = problems(s, "[[galaxy]]\nname = \"b\"\nvisible = \"data/a.png\"\n[galaxy.renders]\nflyby = \"orbit\"\n");
+    EXPECT_NE(f.find("galaxy 'b' renders: key 'frames': missing"), std::string::npos) << f;
+    const std::string g = problems(s, "[[galaxy]]\nname = \"b\"\nvisible = \"data/a.png\"\nrenders = 3\n");
+    EXPECT_NE(g.find("galaxy 'b': key 'renders': must be a table"), std::string::npos) << g;
+}
+
 TEST(Catalog, TomlSyntaxErrorNamesTheLine)
 {
     Scratch s("syntax");

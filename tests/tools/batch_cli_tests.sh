@@ -93,6 +93,19 @@ if [ "$part" = all ] || [ "$part" = change ]; then
   check_summary cout "g1=skipped g2=ok g3=skipped" && ok || bad "changed option: statuses"
   [ "$g1" = "$(stamps cout/g1)" ] && [ "$g3" = "$(stamps cout/g3)" ] && ok || bad "changed option redid another galaxy"
   [ "$g2" != "$(stamps cout/g2)" ] && grep -q '"map_res": 16\|"n": 16' cout/g2/fit.json && ok || bad "g2 not redone with map-res 16"
+  # g3 gets renders of its own ([galaxy.renders] after its [[galaxy]]): another still and no fly-by. Only g3's
+  # renders are redone (not its reconstruction), and the others are untouched.
+  g1=$(stamps cout/g1); vdb3=$(stat -c %y cout/g3/galaxy.vdb)
+  cp cat.toml cat_before_g3.toml
+  printf '[galaxy.renders]\nstills = [30]\nflyby = "none"\n' >> cat.toml
+  timeout -k 5 600 "$bin" batch cat.toml -o cout --threads 2 >c3.out 2>c3.err && ok || bad "per-galaxy renders: $(tail -3 c3.err)"
+  check_summary cout "g1=skipped g2=skipped g3=ok" && ok || bad "per-galaxy renders: statuses"
+  [ "$g1" = "$(stamps cout/g1)" ] && [ "$vdb3" = "$(stat -c %y cout/g3/galaxy.vdb)" ] && ok || bad "per-galaxy renders redid g1 or g3's recon"
+  [ -s cout/g3/stills/still_030.png ] && [ ! -e cout/g3/stills/still_060.png ] && [ ! -e cout/g3/flyby/frame_00001.exr ] \
+    && [ -s cout/g1/stills/still_060.png ] && [ -s cout/g1/flyby/frame_00004.exr ] && ok || bad "per-galaxy renders: wrong files"
+  "$bin" batch --status cout > c3status.txt && grep -qE "g3 +ok *$" c3status.txt && grep -qE "g1 +skipped +4/4 frames" c3status.txt \
+    && ok || bad "per-galaxy renders: --status $(cat c3status.txt)"
+  mv cat_before_g3.toml cat.toml
   sed -i '/^map-res = 16/d' cat.toml
 fi
 

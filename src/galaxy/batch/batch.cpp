@@ -135,11 +135,11 @@ GalaxyNeeds galaxyNeeds(const Catalog& c, size_t index, const std::string& dir, 
     GalaxyNeeds n;
     n.recon = st.recon_key != reconKey(g) || !fs::exists(out + "/galaxy.vdb") || !fs::exists(out + "/fit.json") ||
               !fs::exists(out + "/report.html");
-    n.stills = n.recon || st.stills_key != rendersKey(g, c.renders);
-    for (double inc : c.renders.stills)
+    n.stills = n.recon || st.stills_key != rendersKey(g, g.renders);
+    for (double inc : g.renders.stills)
         if (!fs::exists(out + "/stills/" + stillName(inc) + ".png")) n.stills = true;
     // New stills clear the fly-by folder: then every frame is to render.
-    if (c.renders.hasFlyby()) n.frame_chunks = missingChunks(n.stills ? "" : out, c.renders, chunk);
+    if (g.renders.hasFlyby()) n.frame_chunks = missingChunks(n.stills ? "" : out, g.renders, chunk);
     return n;
 }
 
@@ -168,13 +168,13 @@ GalaxyOutcome runGalaxy(const Catalog& c, size_t index, const BatchOptions& o, i
             writeState(o.out, g.name, st);
         }
         if (need.stills) {
-            renderStills(g, c.renders, o, out, threads, log);
-            st.stills_key = rendersKey(g, c.renders);
+            renderStills(g, g.renders, o, out, threads, log);
+            st.stills_key = rendersKey(g, g.renders);
         }
-        if (flyby && c.renders.hasFlyby()) {
-            for (const auto& [a, b] : missingChunks(out, c.renders, 0)) runStep(flybyArgv(g, c.renders, o, out, threads, a, b), log, "flyby");
+        if (flyby && g.renders.hasFlyby()) {
+            for (const auto& [a, b] : missingChunks(out, g.renders, 0)) runStep(flybyArgv(g, g.renders, o, out, threads, a, b), log, "flyby");
         }
-        st.status = flyby || !c.renders.hasFlyby() ? "ok" : "rendering";
+        st.status = flyby || !g.renders.hasFlyby() ? "ok" : "rendering";
         st.seconds = now() - t0;
         writeState(o.out, g.name, st);
         return outcomeOf(out, g.name, "ok", st.seconds, "");
@@ -200,13 +200,13 @@ GalaxyOutcome runFlybyChunk(const Catalog& c, size_t index, const BatchOptions& 
     ch.first = first;
     ch.last = last;
     const GalaxyState st = readState(o.out, g.name);
-    if (st.status == "failed" || st.stills_key != rendersKey(g, c.renders)) {
+    if (st.status == "failed" || st.stills_key != rendersKey(g, g.renders)) {
         ch.status = "failed";
         ch.error = "galaxyvdb batch: " + g.name + ": no fly-by: its reconstruction or stills did not complete" +
                    (st.error.empty() ? "" : " (" + st.error + ")");
     } else {
         try {
-            runStep(flybyArgv(g, c.renders, o, out, threads, first, last), log, "flyby");
+            runStep(flybyArgv(g, g.renders, o, out, threads, first, last), log, "flyby");
             ch.status = "ok";
         } catch (const StepFailed& e) {
             ch.status = "failed";
@@ -314,8 +314,8 @@ GalaxyOutcome finishGalaxy(const Catalog& c, size_t index, const std::string& di
         if (ch.status != "ok" && chunkError.empty()) chunkError = ch.error;
     }
     if (st.status == "failed") return outcomeOf(out, g.name, "failed", seconds, st.error);
-    const bool stillsOk = st.recon_key == reconKey(g) && st.stills_key == rendersKey(g, c.renders);
-    if (stillsOk && (!c.renders.hasFlyby() || framesComplete(out, c.renders))) {
+    const bool stillsOk = st.recon_key == reconKey(g) && st.stills_key == rendersKey(g, g.renders);
+    if (stillsOk && (!g.renders.hasFlyby() || framesComplete(out, g.renders))) {
         st.status = "ok";
         writeState(dir, g.name, st);
         return outcomeOf(out, g.name, "ok", seconds, "");

@@ -189,7 +189,6 @@ std::string batchStatus(const std::string& dir)
     const nlohmann::json plan = readJsonFile(dir + "/plan.json");
     if (!plan.is_object() || !plan.contains("galaxies")) throw IoError(dir, "not a batch folder (no plan.json)");
     const std::string run = plan.value("run", "");
-    const int frames = plan.value("frames_per_galaxy", 0);
     int done = 0, running = 0, left = 0, failed = 0, worked = 0, framesDone = 0, framesAll = 0, interrupted = 0;
     std::ostringstream rows;
     char buf[512];
@@ -203,6 +202,7 @@ std::string batchStatus(const std::string& dir)
         else if (st.status == "failed") shown = "failed", ++failed, ++done;
         else if (stateIsStale(st)) shown = "interrupted", ++left, ++interrupted; // its batch was killed: a rerun redoes it
         else shown = st.status, ++running;                          // running, or rendering its fly-by
+        const int frames = g.value("frames", 0);
         const int f = frames > 0 ? framesOnDisk(dir, name, frames) : 0;
         framesDone += f, framesAll += frames;
         std::snprintf(buf, sizeof buf, "  %-20s %-12s %s %s\n", name.c_str(), shown.c_str(),

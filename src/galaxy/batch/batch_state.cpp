@@ -155,8 +155,10 @@ void writePlan(const Catalog& c, const std::string& dir, const std::string& mode
         const GalaxyNeeds& n = needs[i];
         nlohmann::json chunks = nlohmann::json::array();
         for (const auto& [a, b] : n.frame_chunks) chunks.push_back({a, b});
+        const RenderPlan& r = c.galaxies[i].renders;
         gs.push_back({{"name", c.galaxies[i].name},
                       {"action", !n.any() ? "skip" : n.recon ? "recon" : n.stills ? "renders" : "frames"},
+                      {"frames", r.hasFlyby() ? r.frames : 0},
                       {"frame_chunks", chunks}});
     }
     writeJson(dir + "/plan.json", {{"catalog", c.path},
@@ -164,7 +166,6 @@ void writePlan(const Catalog& c, const std::string& dir, const std::string& mode
                                    {"run", utcNow() + "-" + std::to_string(long(std::fmod(epoch, 1.0) * 1e6))},
                                    {"started", utcNow()},
                                    {"started_epoch", epoch},
-                                   {"frames_per_galaxy", c.renders.hasFlyby() ? c.renders.frames : 0},
                                    {"galaxies", gs}});
 }
 

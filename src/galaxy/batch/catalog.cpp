@@ -247,27 +247,32 @@ void readStills(const toml::node& n, RenderPlan& r, Problems& p, const std::stri
         if (auto v = numberOf(k, e, false, p, where)) r.stills.push_back(*v);
 }
 
-RenderPlan readRenders(const toml::table& t, Problems& p)
+// A renders table: `base` (the defaults' plan, or nothing) with the table's keys replaced.
+RenderPlan readRenders(const toml::table& t, RenderPlan r, Problems& p, const std::string& where)
 {
-    const std::string where = "[defaults.renders]";
-    RenderPlan r;
+    const bool hadFlyby = r.hasFlyby();
     for (auto&& [key, node] : t) {
         const std::string name(key.str());
-        if (name == "stills") readStills(node, r, p, where);
+        if (name == "stills") r.stills.clear(), readStills(node, r, p, where);
         else if (name == "still-size") r.still_size = intIn(node, name, 8, 16384, p, where).value_or(r.still_size);
-        else if (name == "frames") r.frames = intIn(node, name, 1, 1000000, p, where).value_or(0);
+        else if (name == "frames") r.frames = intIn(node, name, 1, 1000000, p, where).value_or(r.frames);
         else if (name == "flyby-size") readRenderSize(node, r, p, where);
-        else if (name == "dome") r.dome = intIn(node, name, 8, 16384, p, where).value_or(0);
-        else if (name == "chunk") r.chunk = intIn(node, name, 1, 1000000, p, where).value_or(0);
+        else if (name == "dome") r.dome = intIn(node, name, 0, 16384, p, where).value_or(r.dome);
+        else if (name == "chunk") r.chunk = intIn(node, name, 1, 1000000, p, where).value_or(r.chunk);
         else if (name == "flyby") {
-            const CatalogKey k{name, CatalogValue::Text, 0, 0, false, false, presetNames()};
-            r.flyby = textOf(k, node, p, where).value_or("");
+            std::vector<std::string> choices = presetNames();
+            choices.push_back("none");
+            const CatalogKey k{name, CatalogValue::Text, 0, 0, false, false, choices};
+            r.flyby = textOf(k, node, p, where).value_or(r.flyby);
+            if (r.flyby == "none") r.flyby.clear(), r.frames = 0;
         } else {
             p.add(where, name, "unknown key (stills, still-size, flyby, frames, flyby-size, dome, chunk)");
         }
     }
-    if (t.contains("flyby") && !t.contains("frames")) p.add(where, "frames", "missing: a fly-by needs its number of frames");
-    if (t.contains("frames") && !t.contains("flyby")) p.add(where, "flyby", "missing: frames without a fly-by preset");
+    if (!r.flyby.empty() && r.frames == 0 && !t.contains("frames"))
+        p.add(where, "frames", "missing: a fly-by needs its number of frames");
+    if (r.flyby.empty() && t.contains("frames") && !hadFlyby) p.add(where, "flyby", "missing: frames without a fly-by preset");
+    if (r.dome > 0 && r.dome < 8) p.add(where, "dome", std::to_string(r.dome) + " is out of range [8, 16384] (0: no domemaster)");
     return r;
 }
 
@@ -296,7 +301,8 @@ void readInputs(const toml::table& t, const fs::path& base, CatalogGalaxy& g, Pr
     }
 }
 
-CatalogGalaxy readGalaxy(const toml::table& t, size_t index, const ReconValues& defaults, const fs::path& base, Problems& p)
+CatalogGalaxy readGalaxy(const toml::table& t, size_t index, const ReconValues& defaults, const RenderPlan& renders,
+                         const fs::path& base, Problems& p)
 {
     CatalogGalaxy g;
     std::string where = "galaxy #" + std::to_string(index + 1);
@@ -309,9 +315,15 @@ CatalogGalaxy readGalaxy(const toml::table& t, size_t index, const ReconValues& 
     }
     std::vector<std::string> rest;
     ReconValues v = reconValues(t, base, p, where, rest);
-    for (const std::string& k : rest)
-        if (k != "name" && k != "visible" && k != "stars" && k != "dust")
-            p.add(where, k, "unknown key (not a recon option" + suggestion(k, {"name", "visible", "stars", "dust"}) + ")");
+    g.renders = renders;
+    for (const std::string& k : rest) {
+        if (k == "renders") {
+            if (const toml::table* r = t.get(k)->as_table()) g.renders = readRenders(*r, renders, p, where + " renders");
+            else p.add(where, k, "must be a table ([galaxy.renders] after the galaxy's [[galaxy]])");
+        } else if (k != "name" && k != "visible" && k != "stars" && k != "dust") {
+            p.add(where, k, "unknown key (not a recon option" + suggestion(k, {"name", "visible", "stars", "dust", "renders"}) + ")");
+        }
+    }
     readInputs(t, base, g, p, where);
     ReconValues merged = defaults;
     for (auto& [k, a] : v) merged[k] = a;
@@ -349,7 +361,7 @@ ReconValues readDefaults(const toml::table& root, const fs::path& base, Catalog&
     std::vector<std::string> rest;
     ReconValues v = reconValues(*t, base, p, "[defaults]", rest);
     for (const std::string& k : rest) {
-        if (k == "renders" && (*t)[k].is_table()) c.renders = readRenders(*(*t)[k].as_table(), p);
+        if (k == "renders" && (*t)[k].is_table()) c.renders = readRenders(*(*t)[k].as_table(), {}, p, "[defaults.renders]");
         else if (k == "name" || k == "visible" || k == "stars" || k == "dust") p.add("[defaults]", k, "belongs in a [[galaxy]] table");
         else p.add("[defaults]", k, "unknown key (not a recon option or 'renders'" + suggestion(k, {"renders"}) + ")");
     }
@@ -419,7 +431,7 @@ Catalog loadCatalog(const std::string& path)
             p.add("galaxy #" + std::to_string(i + 1), "", "must be a table ([[galaxy]])");
             continue;
         }
-        CatalogGalaxy g = readGalaxy(*t, i, defaults, base, p);
+        CatalogGalaxy g = readGalaxy(*t, i, defaults, c.renders, base, p);
         if (!g.name.empty() && !seen.emplace(g.name, i).second)
             p.add("galaxy '" + g.name + "'", "name", "duplicate name (galaxies #" + std::to_string(seen[g.name] + 1) + " and #" +
                                                          std::to_string(i + 1) + ")");

@@ -18,6 +18,8 @@
 //   visible = "data/m81.png"        # paths relative to this file
 //   stars = "data/m81_irac1.fits"   # optional; dust = ["a.fits", "b.fits"] optional
 //   inclination = 58                # geometry overrides and any recon option
+//   [galaxy.renders]                # this galaxy's renders: [defaults.renders] with these keys replaced
+//   flyby = "dome-tour"             #   ("none": no fly-by for it; stills = []: no stills)
 //
 // Every problem (a TOML syntax error, an unknown key, a missing file, a duplicate name, a bad value) is found
 // before any work starts; loadCatalog reports them all at once in one InputError, one line each, naming the
@@ -47,11 +49,12 @@ struct CatalogGalaxy {
     std::string visible, stars;           ///< absolute paths
     std::vector<std::string> dust;        ///< absolute paths
     std::vector<std::string> recon_args; ///< the recon flags (without inputs, -o, --threads): "--quality", "draft", ...
+    RenderPlan renders;                   ///< [defaults.renders] with its own [galaxy.renders] keys on top
 };
 
 struct Catalog {
     std::string path;  ///< the catalogue file
-    RenderPlan renders;
+    RenderPlan renders; ///< [defaults.renders]; each galaxy's own plan is CatalogGalaxy::renders
     std::vector<CatalogGalaxy> galaxies;
 };
 

@@ -110,7 +110,7 @@ SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const Slurm
     std::vector<int> recon;
     int chunks = 0;
     for (size_t i = 0; i < c.galaxies.size(); ++i) {
-        needs.push_back(galaxyNeeds(c, i, o.out, c.renders.chunk));
+        needs.push_back(galaxyNeeds(c, i, o.out, c.galaxies[i].renders.chunk));
         if (needs[i].recon || needs[i].stills) recon.push_back(int(i));
         chunks += int(needs[i].frame_chunks.size());
     }
