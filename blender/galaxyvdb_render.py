@@ -4,7 +4,7 @@
 
 The job (written by the C++ tool, which also computed every camera with galaxyvdb's own Camera):
     {"volume": "g.vdb", "material": "match"|"physical", "samples": S, "bounces": B, "step": 1.0,
-     "star_emission": 1.0, "threads": 0, "seed": 0,
+     "star_emission": 1.0, "threads": 0, "seed": 0, "quiet": false,
      "frames": [{"frame": k, "file": "DIR/.staging/frame_00001.exr", "camera": {...camera record...}}]}
 
 Each frame is rendered to a temporary name beside its "file" and renamed to it when complete (the tool
@@ -47,8 +47,9 @@ def main(argv):
         if not os.path.isfile(part):
             raise RuntimeError(f"Cycles wrote no image for frame {fr['frame']} ({part})")
         os.replace(part, fr["file"])
-        sys.stderr.write(f"galaxyvdb-blender: frame {fr['frame']} done ({i + 1}/{n}) in {time.time() - t0:.2f} s\n")
-        sys.stderr.flush()
+        if not job.get("quiet", False):
+            sys.stderr.write(f"galaxyvdb-blender: frame {fr['frame']} done ({i + 1}/{n}) in {time.time() - t0:.2f} s\n")
+            sys.stderr.flush()
 
 
 if __name__ == "__main__":

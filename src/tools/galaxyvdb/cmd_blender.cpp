@@ -347,7 +347,7 @@ nlohmann::json jobJson(const BlenderJob& o, const FramePlan& frames,
 {
     nlohmann::json job = {{"volume", volumePath}, {"material", o.material}, {"samples", o.samples},
                           {"bounces", o.bounces}, {"step", o.cam.march.step}, {"star_emission", o.starEmission},
-                          {"threads", o.threads}, {"seed", o.seed}, {"frames", nlohmann::json::array()}};
+                          {"threads", o.threads}, {"seed", o.seed}, {"quiet", o.quiet}, {"frames", nlohmann::json::array()}};
     for (const PlannedFrame& f : frames)
         job["frames"].push_back({{"frame", f.k}, {"file", (frameDir / galaxy::flybyFrameName(f.k)).string()},
                                  {"camera", cameraRecord(f.cam)}});
