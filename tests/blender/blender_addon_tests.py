@@ -96,17 +96,7 @@ class Addon(unittest.TestCase):
             # Physical, as the import would have built it (the values of test_physical_material), bounces 8.
             self.assertEqual(bpy.ops.galaxyvdb.set_material(material="physical", star_emission=2.0), {"FINISHED"})
             self.assertEqual(len(obj.data.materials), 1)
-            nodes = obj.data.materials[0].node_tree.nodes
-            scatter = next(n for n in nodes if n.bl_idname == "ShaderNodeVolumeScatter")
-            absorb = next(n for n in nodes if n.bl_idname == "ShaderNodeVolumeAbsorption")
-            scale = next(n for n in nodes if n.bl_idname == "ShaderNodeMath").inputs[1].default_value
-            md = pyopenvdb.readMetadata(GOOD)
-            for c in range(3):
-                s = scatter.inputs["Color"].default_value[c] * scale
-                a = (1 - absorb.inputs["Color"].default_value[c]) * scale
-                self.assertAlmostEqual(s / (s + a), md["albedo"], places=5)
-            em = next(n for n in nodes if n.bl_idname == "ShaderNodeVectorMath" and n.operation == "SCALE").inputs[0].default_value
-            self.assertAlmostEqual(em[1], 2.0 * md["star_color"][1] / obj["galaxyvdb_voxel_size_kpc"], places=4)
+            self.check_physical(obj, 2.0)
             self.assertEqual(bpy.context.scene.cycles.volume_bounces, 8)
             self.assertIn("material: physical", " ".join(_draw_panel()))
             # ... and back: the match material again, the old one gone, bounces 0.
@@ -164,9 +154,9 @@ class Addon(unittest.TestCase):
         attrs = {n.attribute_name for n in nodes if n.bl_idname == "ShaderNodeAttribute"}
         self.assertEqual(attrs, {"density", "emission"})
 
-    def test_physical_material(self):
-        fresh()
-        obj, meta, st = galaxyvdb.import_volume(GOOD, 1.0, "physical", star_emission=2.0)
+    def check_physical(self, obj, star_emission):
+        """obj's material is the physical one of the metadata: sigma_a + sigma_s = r_c kappa, sigma_s / kappa = a,
+        emission k s / l."""
         nodes = obj.data.materials[0].node_tree.nodes
         scatter = next(n for n in nodes if n.bl_idname == "ShaderNodeVolumeScatter")
         absorb = next(n for n in nodes if n.bl_idname == "ShaderNodeVolumeAbsorption")
@@ -180,7 +170,12 @@ class Addon(unittest.TestCase):
         em = next(n for n in nodes if n.bl_idname == "ShaderNodeVectorMath" and n.operation == "SCALE").inputs[0].default_value
         vs = obj["galaxyvdb_voxel_size_kpc"]
         for c in range(3):
-            self.assertAlmostEqual(em[c], 2.0 * md["star_color"][c] / vs, places=4)
+            self.assertAlmostEqual(em[c], star_emission * md["star_color"][c] / vs, places=4)
+
+    def test_physical_material(self):
+        fresh()
+        obj, meta, st = galaxyvdb.import_volume(GOOD, 1.0, "physical", star_emission=2.0)
+        self.check_physical(obj, 2.0)
 
     def test_camera_path_keys_the_cameras_galaxyvdb_computes(self):
         import json
