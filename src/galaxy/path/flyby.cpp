@@ -43,6 +43,12 @@ std::string flybyFrameName(int k)
     return buf;
 }
 
+std::string flybySourceName(const std::string& volumeFile)
+{
+    namespace fs = std::filesystem;
+    return fs::path(volumeFile).filename().string() + " (" + std::to_string(fs::file_size(volumeFile)) + " bytes)";
+}
+
 bool flybyFrameComplete(const std::string& file, int width, int height, const std::string& signature)
 {
     std::error_code ec;

@@ -52,6 +52,10 @@ std::string flybyFrameName(int k);
 /// galaxyvdb:flyby attribute equals `signature`. Never throws for a bad file (it is just incomplete).
 bool flybyFrameComplete(const std::string& file, int width, int height, const std::string& signature);
 
+/// The source of a frame as its signature names it: the volume's file name and size, not its path, so that
+/// machines sharing a sequence may mount it elsewhere ("g.vdb (752375 bytes)").
+std::string flybySourceName(const std::string& volumeFile);
+
 /// Removes the AtomicFile temporaries of frames first..last in `dir`; returns how many.
 int removeStaleFrameTemps(const std::string& dir, int first, int last);
 

@@ -416,7 +416,6 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     for (int L = 0; L < levels; ++L) {
         const int nl = n >> (levels - 1 - L);
         FaceOnMaps maps = levelMaps(full, M.D0, D, n, levels, L);
-        const std::vector<float> Dl = maps.D;
         // The final level splits the dust it starts from into a smooth disk and a thin layer (shape.h); the split
         // stays fixed while D is fitted, so the fitted columns are the volume's.
         if (nl == n) {
@@ -428,7 +427,7 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
         if (nl == n) R.colsFull = buildColumns(maps, sl); // S, B and C carry the gauge already
         const ShapeColumns cols = nl == n ? R.colsFull : buildColumns(maps, sl);
         FitTarget tl{nl, nl == n ? M.obs : resampleSquare(M.obs, n, 3, nl), targetFull.channel_weight};
-        const MapFitOutcome o = fitLevel(tl, cols, Dl, colours, model0, R.fs, L, since(ts), [&](const ConvergencePoint& cp) {
+        const MapFitOutcome o = fitLevel(tl, cols, maps.D, colours, model0, R.fs, L, since(ts), [&](const ConvergencePoint& cp) {
             report("fit", levelProgress(n, levels, L, cp.sweep, R.fs.max_sweeps),
                    "level " + std::to_string(L + 1) + "/" + std::to_string(levels) + " (" + std::to_string(nl) + "^2), sweep " +
                        std::to_string(cp.sweep) + ", objective " + std::to_string(cp.objective));

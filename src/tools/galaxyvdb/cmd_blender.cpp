@@ -250,8 +250,7 @@ FramePlan planFrames(BlenderJob& o, const galaxy::Bounds& bounds, int& total)
 class FrameWriter {
 public:
     FrameWriter(const BlenderJob& o, const FramePlan& frames, fs::path staging, int total)
-        : mJob(o), mFrames(frames), mStaging(std::move(staging)), mTotal(total), mSource(frameSource(o.in)),
-          mDone(frames.size(), false), mStart(std::chrono::steady_clock::now())
+        : mJob(o), mFrames(frames), mStaging(std::move(staging)), mTotal(total), mDone(frames.size(), false), mStart(std::chrono::steady_clock::now())
     {
         std::ostringstream r;
         r << "Cycles (Blender, galaxyvdb add-on), material " << o.material << ", " << o.samples << " samples, " << o.bounces
@@ -267,7 +266,7 @@ public:
         cycles << "cycles " << o.material << " samples " << o.samples << " bounces " << o.bounces << " seed " << o.seed
                << " star_emission " << o.starEmission;
         return galaxy::flybySignature({.frame = f.k, .frames = total, .time_s = f.time_s, .camera = f.cam.describe(),
-                                       .march = o.cam.march, .half = o.half, .source = frameSource(o.in),
+                                       .march = o.cam.march, .half = o.half, .source = galaxy::flybySourceName(o.in),
                                        .renderer = cycles.str()});
     }
 
@@ -298,12 +297,6 @@ public:
     int written() const { return mWritten; }
 
 private:
-    // The source's name and size, not its path, as flyby's frames (machines of a split may mount it elsewhere).
-    static std::string frameSource(const std::string& in)
-    {
-        return fs::path(in).filename().string() + " (" + std::to_string(fs::file_size(in)) + " bytes)";
-    }
-
     void write(const PlannedFrame& f, const fs::path& staged) const
     {
         const galaxy::ImageRGB img = galaxy::readExr(staged.string());
@@ -321,7 +314,7 @@ private:
     const FramePlan& mFrames;
     fs::path mStaging;
     int mTotal;
-    std::string mSource, mRenderer;
+    std::string mRenderer;
     std::vector<bool> mDone;
     int mWritten = 0;
     double mFirst = 0.0; ///< seconds to the first frame written

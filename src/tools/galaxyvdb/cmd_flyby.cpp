@@ -199,10 +199,8 @@ struct FrameHeader {
 
 FrameHeader frameHeader(const FlybyJob& job, const galaxy::GalaxyVolume& vol, const galaxy::FrameRenderer& r)
 {
-    namespace fs = std::filesystem;
     FrameHeader h;
-    // The source's name and size, not its path: machines sharing a sequence may mount it elsewhere.
-    h.source = fs::path(job.in).filename().string() + " (" + std::to_string(fs::file_size(job.in)) + " bytes)";
+    h.source = galaxy::flybySourceName(job.in);
     std::ostringstream model;
     model << "albedo " << vol.model.albedo << " r_v " << vol.model.r_v << " direct_emission " << vol.model.direct_emission
           << " p_table " << vol.model.p_table.P.size() << " entries";
