@@ -278,6 +278,19 @@ PY
   grep -q "<img src='render_60.png'><figcaption>an oblique view" rep/report.html && ok || bad "an oblique view"
   grep -q "<img src='perspective.png'" rep/report.html && oiiotool --info rep/perspective.png | grep -q "384 x  *256" \
     && ok || bad "a perspective preview"
+  # ... from outside the galaxy, framing all of it: a dark border round a disk that fills part of the frame.
+  /usr/bin/python3 - rep/perspective.exr <<'PY' && ok || bad "the perspective preview does not frame the galaxy from outside"
+import sys
+import numpy as np
+import OpenImageIO as oiio
+img = oiio.ImageInput.open(sys.argv[1])
+px = img.read_image("float")[:, :, :3].max(axis=2)
+img.close()
+border = np.concatenate([px[0], px[-1], px[:, 0], px[:, -1]])
+lit = (px > 0.1 * px.max()).mean()
+print(f"perspective preview: border max {border.max() / px.max():.4f} of the peak, {lit:.3f} of the frame lit")
+assert border.max() < 0.05 * px.max() and 0.03 < lit < 0.6
+PY
   ;;
 
 *) echo "unknown part '$part'"; exit 2 ;;

@@ -9,6 +9,7 @@
 #include "galaxy/render/raymarch.h"
 #include "galaxy/vdb/volume_io.h"
 
+#include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
 #include <unistd.h>
 
@@ -262,7 +263,7 @@ ImageRGB perspectivePreview(const GalaxyVolume& vol)
     c.height = 256;
     c.inclination_deg = 65.0;
     c.azimuth_deg = 20.0;
-    c.distance = 1.7 * 0.5 * b.size().length();
+    c.distance = 1.7 * 0.5 * glm::length(b.size());
     return RayMarcher(vol).render(Camera(c, b));
 }
 
