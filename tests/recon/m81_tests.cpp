@@ -1,7 +1,7 @@
 // The real M81 picture (tests/data/m81, credits there): a stretched 8-bit sRGB photograph with dozens of
 // foreground stars. Catalogue inclination about 59 deg; the image is not north-up, so the PA is checked
 // against the picture itself, where the disk runs top to bottom (PA near 90 in image axes).
-#include "galaxy/recon/preprocess.h"
+#include "galaxy/preprocess/preprocess.h"
 
 #include <gtest/gtest.h>
 

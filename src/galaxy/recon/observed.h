@@ -13,7 +13,7 @@
 //
 //   galaxy::ImageRGB obs = galaxy::renderObserved(marcher, geometry, kpc_per_px, width, height, bounds);
 #include "galaxy/image/image_io.h"
-#include "galaxy/recon/preprocess.h"
+#include "galaxy/preprocess/preprocess.h"
 #include "galaxy/render/raymarch.h"
 
 #include <glm/vec3.hpp>

@@ -4,7 +4,7 @@
 
 #include "galaxy/core/error.h"
 #include "galaxy/render/camera.h"
-#include "galaxy/recon/filters.h"
+#include "galaxy/image/filters.h"
 #include "galaxy/recon/observed.h"
 #include "galaxy/render/raymarch.h"
 
@@ -145,41 +145,6 @@ ReconReport::Channels channels(const glm::dvec3& v, bool mono)
     return mono ? ReconReport::Channels{ReconReport::none, v.y, ReconReport::none} : ReconReport::Channels{v.x, v.y, v.z};
 }
 
-ReconReport::Deprojection deprojectionReport(const ReconOptions& opt, const Preprocessed& vis, const Maps& M)
-{
-    const Geometry& g = vis.deprojection.geometry;
-    const GalaxySegment& seg = vis.segment;
-    const double q0 = opt.preprocess.deproject.q0;
-    const auto inclOf = [&](double q) { return inclinationFromAxisRatio(std::clamp(q, 0.0, 1.0), q0); };
-    const bool ellipseMethod = opt.preprocess.segment_galaxy && opt.preprocess.ellipse_geometry && seg.ellipse_geometry;
-    ReconReport::Deprojection d;
-    d.centre_px = {g.cx, g.cy};
-    d.position_angle_deg = g.pa_deg;
-    d.axis_ratio = g.axis_ratio;
-    d.inclination_deg = g.inclination_deg;
-    d.geometry_method = ellipseMethod ? "isophote ellipses" : (opt.preprocess.moments.isophote ? "isophote moments" : "intensity moments");
-    d.uncertainty.centre_px = {seg.cx_sigma, seg.cy_sigma};
-    d.uncertainty.position_angle_deg = seg.pa_sigma_deg;
-    d.uncertainty.axis_ratio = seg.axis_ratio_sigma;
-    d.uncertainty.inclination_deg =
-        seg.ellipse_geometry && !opt.preprocess.deproject.inclination_deg
-            ? 0.5 * std::abs(inclOf(g.axis_ratio - seg.axis_ratio_sigma) - inclOf(g.axis_ratio + seg.axis_ratio_sigma))
-            : 0.0;
-    d.moments.centre_px = {vis.raw_moments.cx, vis.raw_moments.cy};
-    d.moments.position_angle_deg = vis.raw_moments.pa_deg;
-    d.moments.axis_ratio = vis.raw_moments.axis_ratio;
-    d.ellipses = seg.ellipses;
-    d.notes = seg.notes;
-    d.q0 = q0;
-    d.face_on_px = M.F;
-    d.crop_radius_px = vis.deprojection.radius_px;
-    d.outer_isophote_px = seg.outer_radius_px;
-    d.companions_masked = seg.companions;
-    d.stars_removed = vis.stars.stars.size();
-    d.sky_level = vis.sky.level;
-    return d;
-}
-
 ReconReport::Scale scaleReport(const ReconOptions& opt, const Scale& sc)
 {
     ReconReport::Scale s;
@@ -263,7 +228,7 @@ ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Prep
     rep.bands.star_light = M.starSource;
     rep.bands.initial_dust = M.dustSource;
     rep.bands.single_band_visible = M.mono;
-    rep.deprojection = deprojectionReport(opt, vis, M);
+    rep.deprojection = deprojectionReport(opt.preprocess, vis, M.F);
     rep.scale = scaleReport(opt, sc);
     rep.fit = fitReport(opt, R, M, fit);
     rep.parameters = parametersReport(opt, M, so, fit);

@@ -26,7 +26,7 @@
 #include "galaxy/image/image_input.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/recon/fit_maps.h"
-#include "galaxy/recon/preprocess.h"
+#include "galaxy/preprocess/preprocess.h"
 #include "galaxy/recon/recon_report.h"
 #include "galaxy/recon/shape.h"
 #include "galaxy/vdb/volume.h"

@@ -2,6 +2,7 @@
 // writer and the reader walk.
 #include "galaxy/recon/recon_report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <type_traits>
 
@@ -51,6 +52,27 @@ template <class Io, class E, If<E, IsophoteEllipse> = 0> void visit(Io& io, E& e
     io.value("position_angle_deg", e.pa_deg);
     io.value("axis_ratio", e.axis_ratio);
     io.value("points", e.points);
+}
+
+template <class Io, class C, If<C, GeometryCue> = 0> void visit(Io& io, C& c)
+{
+    io.value("name", c.name);
+    io.value("ok", c.ok);
+    io.value("position_angle_deg", c.pa_deg);
+    io.value("axis_ratio", c.axis_ratio);
+    io.pair("ellipticity_vector", c.vector.x, c.vector.y);
+    io.value("sigma", c.sigma);
+    io.pair("radii_px", c.r0_px, c.r1_px);
+    io.value("detail", c.detail);
+}
+
+template <class Io, class B, If<B, BarEstimate> = 0> void visit(Io& io, B& b)
+{
+    io.value("found", b.found);
+    io.value("sma_px", b.radius_px);
+    io.value("ellipticity", b.ellipticity);
+    io.value("position_angle_deg", b.pa_deg);
+    io.value("end_px", b.end_px);
 }
 
 template <class Io, class P, If<P, ConvergencePoint> = 0> void visit(Io& io, P& c)
@@ -105,6 +127,10 @@ template <class Io, class S, If<S, ReconReport::Deprojection> = 0> void visit(Io
     io.object("uncertainty", s.uncertainty);
     io.object("moments", s.moments);
     io.list("ellipses", s.ellipses);
+    io.value("geometry_cue", s.geometry_cue);
+    io.list("cues", s.cues);
+    io.object("bar", s.bar);
+    io.value("disk_inner_px", s.disk_inner_px);
     io.value("notes", s.notes);
     io.value("q0", s.q0);
     io.value("face_on_px", s.face_on_px);
@@ -249,6 +275,56 @@ template <class Io, class R> void visitReport(Io& io, R& r)
 }
 
 } // namespace
+
+ReconReport::Deprojection deprojectionReport(const PreprocessOptions& opt, const Preprocessed& vis, int face_on_px)
+{
+    const Geometry& g = vis.deprojection.geometry;
+    const GalaxySegment& seg = vis.segment;
+    const double q0 = opt.deproject.q0;
+    const auto inclOf = [&](double q) { return inclinationFromAxisRatio(std::clamp(q, 0.0, 1.0), q0); };
+    const bool ellipseMethod = opt.segment_galaxy && opt.ellipse_geometry && seg.ellipse_geometry;
+    ReconReport::Deprojection d;
+    d.centre_px = {g.cx, g.cy};
+    d.position_angle_deg = g.pa_deg;
+    d.axis_ratio = g.axis_ratio;
+    d.inclination_deg = g.inclination_deg;
+    d.geometry_method = ellipseMethod ? "isophote ellipses" : (opt.moments.isophote ? "isophote moments" : "intensity moments");
+    d.uncertainty.centre_px = {seg.cx_sigma, seg.cy_sigma};
+    d.uncertainty.position_angle_deg = seg.pa_sigma_deg;
+    d.uncertainty.axis_ratio = seg.axis_ratio_sigma;
+    d.uncertainty.inclination_deg =
+        seg.ellipse_geometry && !opt.deproject.inclination_deg
+            ? 0.5 * std::abs(inclOf(g.axis_ratio - seg.axis_ratio_sigma) - inclOf(g.axis_ratio + seg.axis_ratio_sigma))
+            : 0.0;
+    d.uncertainty.meaning = "from the geometry cues: the scatter of the outer-disk ellipses and the spread between the cues; 0 where not measured";
+    d.moments.centre_px = {vis.raw_moments.cx, vis.raw_moments.cy};
+    d.moments.position_angle_deg = vis.raw_moments.pa_deg;
+    d.moments.axis_ratio = vis.raw_moments.axis_ratio;
+    d.ellipses = seg.ellipses;
+    if (ellipseMethod) {
+        d.cues = seg.cues;
+        d.geometry_cue = seg.geometry_cue;
+        d.bar = seg.bar;
+        d.disk_inner_px = seg.disk_inner_px;
+    }
+    d.notes = seg.notes;
+    d.q0 = q0;
+    d.face_on_px = face_on_px;
+    d.crop_radius_px = vis.deprojection.radius_px;
+    d.outer_isophote_px = seg.outer_radius_px;
+    d.companions_masked = seg.companions;
+    d.stars_removed = vis.stars.stars.size();
+    d.sky_level = vis.sky.level;
+    return d;
+}
+
+json toJson(const ReconReport::Deprojection& d)
+{
+    json j = json::object();
+    Writer w{j};
+    visit(w, d);
+    return j;
+}
 
 json toJson(const ReconReport& r)
 {

@@ -10,7 +10,7 @@
 // The JSON keys are spelled once, in recon_report.cpp. A number that is not there is NaN here and null in the file:
 // the R and B channels of a single-band fit, an unknown pixel scale or distance, PSNR of identical images.
 #include "galaxy/recon/fit_maps.h"
-#include "galaxy/recon/preprocess.h"
+#include "galaxy/preprocess/preprocess.h"
 
 #include <nlohmann/json.hpp>
 
@@ -59,6 +59,11 @@ struct ReconReport {
             double position_angle_deg = 0, axis_ratio = 1;
         } moments;
         std::vector<IsophoteEllipse> ellipses;
+        /// Each geometry cue's estimate (geometry_cues.cpp) and which decided ("outer isophotes + symmetry", ...).
+        std::vector<GeometryCue> cues;
+        std::string geometry_cue;
+        BarEstimate bar;
+        double disk_inner_px = 0;           ///< the outer-disk ellipses start here
         std::vector<std::string> notes;     ///< warnings (nearly face-on, disturbed, few fits)
         double q0 = 0;
         int face_on_px = 0;
@@ -125,6 +130,13 @@ struct ReconReport {
     int threads = 0;
     std::int64_t vdb_file_bytes = -1;        ///< galaxy.vdb's size, set by writeReconOutputs (< 0: not written, left out)
 };
+
+/// fit.json's "deprojection" object from pre-processing's result (also `galaxyvdb geometry --json`); face_on_px: the
+/// face-on map's size (0 where no map was made).
+ReconReport::Deprojection deprojectionReport(const PreprocessOptions& opt, const Preprocessed& vis, int face_on_px);
+
+/// The "deprojection" object alone, as fit.json writes it.
+nlohmann::json toJson(const ReconReport::Deprojection& d);
 
 /// fit.json's content.
 nlohmann::json toJson(const ReconReport& r);

@@ -3,7 +3,7 @@
 
 #include "galaxy/core/error.h"
 #include "galaxy/core/stats.h"
-#include "galaxy/recon/filters.h"
+#include "galaxy/image/filters.h"
 #include "galaxy/recon/observed.h"
 #include "galaxy/render/camera.h"
 #include "galaxy/render/raymarch.h"

@@ -90,66 +90,6 @@ ImageRGB dustRamp(const std::vector<float>& D, int n, double& scale)
     return out;
 }
 
-// The photograph as read, display-referred, with what pre-processing found drawn over it: the disk's
-// outline at the crop radius (ellipse of axis ratio cos i along the PA, yellow), its major axis and
-// centre (cyan) and the removed foreground stars (green circles).
-ImageRGB geometryFigure(const ReconResult& r, const DisplayOptions& display)
-{
-    const Band& b = r.visible_input;
-    ImageRGB img(b.width, b.height);
-    for (size_t q = 0; q < b.pixelCount(); ++q)
-        for (int c = 0; c < 3; ++c) {
-            const float v = b.data[q * b.channels + (b.channels == 1 ? 0 : c)];
-            img.rgb[3 * q + c] = std::isfinite(v) ? std::max(0.0f, v - float(r.visible.sky.level[b.channels == 1 ? 0 : c])) : 0.0f;
-        }
-    DisplayOptions d = display;
-    d.exposure_stops = autoExposureStops(img) + display.exposure_stops;
-    applyDisplayTransform(img, d);
-    const auto dot = [&](double x, double y, const glm::vec3& col, int rad) {
-        for (int dy = -rad; dy <= rad; ++dy)
-            for (int dx = -rad; dx <= rad; ++dx) {
-                const int px = int(std::lround(x)) + dx, py = int(std::lround(y)) + dy;
-                if (px < 0 || py < 0 || px >= img.width || py >= img.height) continue;
-                float* p = img.at(px, py);
-                p[0] = col.r; p[1] = col.g; p[2] = col.b;
-            }
-    };
-    const Geometry& g = r.visible.deprojection.geometry;
-    const double pa = glm::radians(g.pa_deg), a = r.visible.deprojection.radius_px;
-    const double bminor = a * std::cos(glm::radians(g.inclination_deg));
-    const glm::dvec2 u(std::cos(pa), -std::sin(pa)), v(std::sin(pa), std::cos(pa)), c(g.cx, g.cy);
-    const int thick = std::max(0, std::min(img.width, img.height) / 400);
-    for (int k = 0; k < 4000; ++k) {
-        const double t = 2.0 * M_PI * k / 4000.0;
-        const glm::dvec2 p = c + a * std::cos(t) * u + bminor * std::sin(t) * v;
-        dot(p.x, p.y, {1.0f, 0.85f, 0.1f}, thick);
-    }
-    for (int k = -1000; k <= 1000; ++k) {
-        const glm::dvec2 p = c + (a * k / 1000.0) * u;
-        dot(p.x, p.y, {0.2f, 0.9f, 1.0f}, thick);
-    }
-    dot(c.x, c.y, {0.2f, 0.9f, 1.0f}, 2 + thick);
-    // The isophote ellipses the geometry came from (magenta), and the masked companions (tinted red).
-    for (const auto& e : r.visible.segment.ellipses) {
-        const double ep = glm::radians(e.pa_deg);
-        const glm::dvec2 eu(std::cos(ep), -std::sin(ep)), ev(std::sin(ep), std::cos(ep)), ec(e.cx, e.cy);
-        for (int k = 0; k < 1500; ++k) {
-            const double t = 2.0 * M_PI * k / 1500.0;
-            const glm::dvec2 p = ec + e.sma_px * std::cos(t) * eu + e.sma_px * e.axis_ratio * std::sin(t) * ev;
-            dot(p.x, p.y, {1.0f, 0.3f, 0.9f}, 0);
-        }
-    }
-    const auto& lab = r.visible.segment.label;
-    for (size_t q = 0; q < lab.size() && q < size_t(img.width) * img.height; ++q)
-        if (lab[q] == 2) img.rgb[3 * q] = std::min(1.0f, 0.5f + img.rgb[3 * q]);
-    for (const auto& st : r.visible.stars.stars)
-        for (int k = 0; k < 48; ++k) {
-            const double t = 2.0 * M_PI * k / 48.0;
-            dot(st.x + 6.0 * std::cos(t), st.y + 6.0 * std::sin(t), {0.2f, 1.0f, 0.3f}, 0);
-        }
-    return img;
-}
-
 // Tick values of a log axis over [10^lo, 10^hi]: 1, 2, 5 x 10^k over a span of up to three decades, else
 // the decades only (every other one over more than six).
 std::vector<double> logTicks(double lo, double hi)
@@ -355,7 +295,7 @@ FigureScales writeFigures(const fs::path& tmp, const ReconResult& r, const Displ
     }
     if (r.visible_input.width > 0) {
         check();
-        const ImageRGB g = geometryFigure(r, display); // display-referred already: quantise only
+        const ImageRGB g = geometryFigure(r.visible_input, r.visible, display); // display-referred already: quantise only
         writeQuantized((tmp / "geometry.png").string(), g.width, g.height, 3, g.rgb, 8);
     }
     DisplayOptions plain = display;

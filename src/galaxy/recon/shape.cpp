@@ -3,7 +3,7 @@
 
 #include "galaxy/core/error.h"
 #include "galaxy/model/noise.h"
-#include "galaxy/recon/filters.h"
+#include "galaxy/image/filters.h"
 
 #include <openvdb/tools/Dense.h>
 #include <tbb/parallel_for.h>

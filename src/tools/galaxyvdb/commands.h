@@ -30,6 +30,7 @@ void addGradeCommand(CLI::App& app, Runner& run);
 void addBakeCommand(CLI::App& app, Runner& run);
 void addBlenderCommand(CLI::App& app, Runner& run);
 void addBatchCommand(CLI::App& app, Runner& run);
+void addGeometryCommand(CLI::App& app, Runner& run); ///< pre-processing alone: centre, PA, inclination, cues
 
 /// The camera and march flags shared by `render` and `view` (same names, same meaning).
 struct CameraOptions {

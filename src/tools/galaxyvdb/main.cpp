@@ -128,6 +128,7 @@ int main(int argc, char** argv)
     galaxyvdb::addBakeCommand(app, run);
     galaxyvdb::addBlenderCommand(app, run);
     galaxyvdb::addBatchCommand(app, run);
+    galaxyvdb::addGeometryCommand(app, run);
     if (!GALAXYVDB_WITH_GPU && argc > 1 && std::string(argv[1]) == "view") {
         std::cerr << "galaxyvdb view: " << galaxyvdb::kNoGpu << "\n";
         return 1;

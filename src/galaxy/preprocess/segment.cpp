@@ -14,8 +14,8 @@
 //      uncertainty.
 //   5. The weight: the galaxy region (blurred, so it fades), times a taper from the outer isophote to the map
 //      radius, times a fade toward the picture's border, zero on companions.
-#include "galaxy/recon/filters.h"
-#include "galaxy/recon/preprocess.h"
+#include "galaxy/image/filters.h"
+#include "galaxy/preprocess/preprocess.h"
 
 #include <glm/trigonometric.hpp>
 #include <glm/vec2.hpp>
@@ -411,55 +411,59 @@ Ellipse regionEllipse(const GalaxySegment& g, const Moments& m)
 }
 
 // 4. Isophote ellipses over the outer disk, between opt.inner and opt.outer of the outer radius, starting from `e`.
-void fitIsophotes(GalaxySegment& g, const std::vector<float>& L, const std::vector<uint8_t>& use, const Ellipse& e,
-                  double dr, int rings, double thr, const SegmentOptions& opt)
+void fitIsophotes(GalaxySegment& g, const std::vector<float>& Li, const std::vector<uint8_t>& use, const Ellipse& e,
+                  double dr, int rings, double thr, double minLevel, const SegmentOptions& opt)
 {
     const int w = g.width, h = g.height, r = g.smooth_radius;
-    // Isophotes on a lighter blur than the segmentation's: a round kernel makes inclined isophotes rounder.
-    const int ri = std::max(1, r / 2);
-    const std::vector<float> Li = boxBlur(boxBlur(L, w, h, ri), w, h, ri);
     const std::vector<double> profB = ringMedians(Li, use, w, h, e, dr, rings);
     const int N = std::max(1, opt.isophotes);
     for (int k = 0; k < N; ++k) {
         const double a = g.outer_radius_px * (opt.inner + (opt.outer - opt.inner) * (N == 1 ? 0.5 : double(k) / (N - 1)));
         const double level = profileAt(profB, dr, a);
-        if (!(level > thr)) continue;
+        if (!(level > thr) || !(level > minLevel)) continue;
         if (auto fit = fitIsophote(Li, g.label, w, h, e, level, a, r, opt.rays)) g.ellipses.push_back(*fit);
     }
 }
 
-// The geometry from three or more isophote ellipses (g.ellipses): centre, axis ratio, PA and their scatter, with notes.
-void ellipseGeometry(GalaxySegment& g)
+// The geometry from three or more isophote ellipses (g.ellipses): the median centre of all fits, the orientation from
+// the cues (geometry_cues.cpp: the outer disk's ellipses and the symmetry of the de-projected light), with notes.
+void ellipseGeometry(GalaxySegment& g, const std::vector<float>& Li, const SegmentOptions& opt)
 {
-    // Shape: the mean ellipticity vector e = (1 - q^2) / (1 + q^2) (cos 2 PA, sin 2 PA) of the fits. Spiral arms
-    // distort each isophote along a direction that winds with radius; in the mean the distortions largely
-    // cancel, while a median of (q, PA) pairs would keep them.
-    std::vector<double> cx, cy, e1, e2;
-    for (const auto& el : g.ellipses) {
-        cx.push_back(el.cx), cy.push_back(el.cy);
-        const double q2 = el.axis_ratio * el.axis_ratio, chi = (1.0 - q2) / (1.0 + q2), a = glm::radians(2.0 * el.pa_deg);
-        e1.push_back(chi * std::cos(a)), e2.push_back(chi * std::sin(a));
-    }
-    const double m1 = std::accumulate(e1.begin(), e1.end(), 0.0) / e1.size(), m2 = std::accumulate(e2.begin(), e2.end(), 0.0) / e2.size();
-    double var = 0.0;
-    for (size_t k = 0; k < e1.size(); ++k) var += 0.5 * ((e1[k] - m1) * (e1[k] - m1) + (e2[k] - m2) * (e2[k] - m2));
-    const double sigmaE = std::sqrt(var / std::max<size_t>(1, e1.size() - 1)); // scatter of one fit, per component
-    const double chi = std::min(std::hypot(m1, m2), 0.999);
+    std::vector<double> cx, cy;
+    for (const auto& el : g.ellipses) cx.push_back(el.cx), cy.push_back(el.cy);
     g.ellipse_geometry = true;
     g.cx = medianOf(cx), g.cy = medianOf(cy);
-    g.axis_ratio = std::sqrt((1.0 - chi) / (1.0 + chi));
-    g.pa_deg = std::fmod(glm::degrees(0.5 * std::atan2(m2, m1)) + 180.0, 180.0);
     g.cx_sigma = madSigma(cx, g.cx), g.cy_sigma = madSigma(cy, g.cy);
-    // Propagated: dq/dchi = -q / ((1 - chi)(1 + chi)); the PA's spread is sigma_e / (2 chi) radians.
-    g.axis_ratio_sigma = sigmaE * g.axis_ratio / ((1.0 - chi) * (1.0 + chi));
-    g.pa_sigma_deg = std::min(90.0, glm::degrees(sigmaE / std::max(2.0 * chi, 1e-9)));
+    const DiskIsophotes disk = outerDiskIsophotes(g.ellipses, g.outer_radius_px, opt.cues);
+    g.bar = disk.bar;
+    g.disk_inner_px = disk.inner_px;
+    GeometryCue a;
+    a.name = "outer isophotes";
+    a.ok = true;
+    a.vector = disk.mean;
+    a.sigma = std::max(0.02, disk.sigma);
+    fromEllipticityVector(a.vector, a.pa_deg, a.axis_ratio);
+    a.r0_px = disk.inner_px;
+    a.r1_px = g.ellipses.back().sma_px;
+    a.detail = std::to_string(disk.count) + " of " + std::to_string(g.ellipses.size()) + " ellipses agree beyond " + fmt(disk.inner_px, 4) + " px";
+    g.cues.push_back(a);
+    if (g.bar.found)
+        g.notes.push_back("a bar (or an elongated inner structure): ellipticity " + fmt(g.bar.ellipticity, 2) + " at " + fmt(g.bar.radius_px, 4) +
+                          " px, PA " + fmt(g.bar.pa_deg, 4) + " deg, ending near " + fmt(g.bar.end_px, 4) + " px; the geometry is from the disk beyond it");
+    if (opt.cues.symmetry) {
+        std::vector<uint8_t> ok(g.label.size());
+        for (size_t i = 0; i < ok.size(); ++i) ok[i] = g.label[i] <= 1 && std::isfinite(Li[i]);
+        const double r0 = std::max(0.3 * g.outer_radius_px, g.bar.found ? opt.cues.bar_margin * g.bar.end_px : 0.0);
+        const double r1 = 0.95 * g.outer_radius_px;
+        g.cues.push_back(symmetryCue(Li, ok, g.width, g.height, g.cx, g.cy, r0, r1, disk.mean, opt.cues));
+    }
+    reconcileCues(g, opt.cues);
     if (g.axis_ratio > 0.93)
         g.notes.push_back("nearly face-on (axis ratio " + fmt(g.axis_ratio) + "): the position angle is poorly defined (+-" +
                           fmt(g.pa_sigma_deg, 2) + " deg) and matters little");
     else if (g.pa_sigma_deg > 10.0 || g.axis_ratio_sigma > 0.08)
-        g.notes.push_back("the isophotes twist or change shape with radius (PA scatter " + fmt(g.pa_sigma_deg, 2) +
-                          " deg, axis-ratio scatter " + fmt(g.axis_ratio_sigma, 2) +
-                          "): strong arms, a bar, a warp or a disturbed galaxy; the geometry is uncertain, check it or override it");
+        g.notes.push_back("the geometry is uncertain (PA +-" + fmt(g.pa_sigma_deg, 2) + " deg, axis ratio +-" + fmt(g.axis_ratio_sigma, 2) +
+                          "): strong arms, a bar, a warp or a disturbed galaxy; check it or override it");
 }
 
 // Where the picture ends inside the galaxy (its frame's edge, or the blank or constant fill around it), the map
@@ -561,15 +565,19 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
     };
     g.outer_radius_px = outerRadius(e);
 
-    if (g.outer_radius_px > 4.0 * r) fitIsophotes(g, L, use, e, dr, rings, thr, opt);
+    // Isophotes on a lighter blur than the segmentation's: a round kernel makes inclined isophotes rounder.
+    const int ri = std::max(1, r / 2);
+    const std::vector<float> Li = boxBlur(boxBlur(L, w, h, ri), w, h, ri);
+    if (g.outer_radius_px > 4.0 * r) fitIsophotes(g, Li, use, e, dr, rings, thr, opt.isophote_sigma * sigmaL, opt);
     if (g.ellipses.size() >= 3) {
-        ellipseGeometry(g);
+        ellipseGeometry(g, Li, opt);
         e = {g.cx, g.cy, g.pa_deg, std::max(0.05, g.axis_ratio)};
         g.outer_radius_px = outerRadius(e);
     } else {
         g.notes.push_back("only " + std::to_string(g.ellipses.size()) +
                           " isophote ellipses could be fitted: the geometry comes from the moments");
         g.cx = e.cx, g.cy = e.cy, g.pa_deg = e.pa_deg, g.axis_ratio = e.q;
+        g.geometry_cue = "moments";
     }
     if (g.companions > 0)
         g.notes.push_back(std::to_string(g.companions) + (g.companions == 1 ? " other galaxy or extended source" : " other galaxies or extended sources") +

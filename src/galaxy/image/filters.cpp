@@ -1,5 +1,5 @@
 // Small image filters: see filters.h.
-#include "galaxy/recon/filters.h"
+#include "galaxy/image/filters.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

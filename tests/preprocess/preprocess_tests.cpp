@@ -1,6 +1,6 @@
 // Sky, star removal, bad input and de-projection (paper §5 pre-processing; preprocess.h).
 #include "galaxy/core/error.h"
-#include "galaxy/recon/preprocess.h"
+#include "galaxy/preprocess/preprocess.h"
 #include "recon/test_images.h"
 
 #include <gtest/gtest.h>

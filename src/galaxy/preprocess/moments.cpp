@@ -1,7 +1,7 @@
 // Geometric moments up to second order and the disk geometry they imply (paper §5).
 #include "galaxy/core/error.h"
-#include "galaxy/recon/filters.h"
-#include "galaxy/recon/preprocess.h"
+#include "galaxy/image/filters.h"
+#include "galaxy/preprocess/preprocess.h"
 
 #include <glm/trigonometric.hpp>
 #include <tbb/blocked_range.h>

@@ -23,6 +23,9 @@
 // galaxy, and for an inclination beyond DeprojectOptions::max_inclination_deg. NaN blanks, a negative
 // sky and saturated pixels are handled, not fatal.
 #include "galaxy/image/image_input.h"
+#include "galaxy/image/image_io.h"
+
+#include <glm/vec2.hpp>
 
 #include <array>
 #include <cstdint>
@@ -125,6 +128,18 @@ Moments measureMoments(const Band& band, const MomentOptions& opt = {});
 
 // ---- The galaxy itself: segmentation, outer isophote, isophote ellipses ------------------------------
 
+/// How the geometry cues (geometry_cues.cpp) choose the disk's orientation.
+struct GeometryCueOptions {
+    double disk_inner = 0.35;         ///< the outer-disk run of ellipses starts no further in than this fraction of the outer radius
+    double plateau_tolerance = 0.08;  ///< an ellipse joins the run when its ellipticity vector is this close to the run's mean
+    double bar_excess = 0.1;          ///< an inner ellipse this much more elongated (1 - q) than the disk is a bar
+    double bar_margin = 1.2;          ///< the symmetry cue starts this factor beyond the bar's end
+    double max_chi = 0.87;            ///< ellipticity-vector length searched (q = 0.26, i ~ 77 deg at q0 = 0.2)
+    double disagreement = 0.12;       ///< cues further apart than this (ellipticity-vector length) are reported
+    int symmetry_rings = 24, symmetry_samples = 64;
+    bool symmetry = true;             ///< false: the outer isophotes alone
+};
+
 struct SegmentOptions {
     int smooth_radius = 0;          ///< box-blur half-width for the noise and the isophotes (px); 0: min(w, h) / 100, >= 2
     int deblend_radius = 0;         ///< box-blur half-width for peaks and saddles (px); 0: smooth_radius
@@ -136,9 +151,13 @@ struct SegmentOptions {
     double edge_sigma = 1.0;        ///< the outer isophote: where the azimuthal median reaches this many sky sigmas...
     double edge_fraction = 0.003;   ///< ...or this fraction of the profile's centre, whichever is higher
     double margin = 1.1;            ///< map radius = outer isophote's semi-major axis x margin; the weight fades to 0 there
-    double inner = 0.3, outer = 0.85; ///< isophote ellipses are fitted between these fractions of the outer radius
-    int isophotes = 12;             ///< ellipse fits in that range, evenly spaced in radius
+    double inner = 0.1, outer = 0.95; ///< isophote ellipses are fitted between these fractions of the outer radius...
+    int isophotes = 24;             ///< ...this many, evenly spaced in radius (the geometry cues pick the disk's among them)
     int rays = 90;                  ///< directions sampled per isophote
+    /// ...and only isophotes at least this many sky sigmas (of one pixel) bright: fainter ones follow the noise, the
+    /// residue of removed stars and the photograph's halo more than the disk.
+    double isophote_sigma = 10.0;
+    GeometryCueOptions cues;
 };
 
 /// One isophote ellipse (least-squares conic through the isophote's outermost crossing on each ray).
@@ -148,6 +167,59 @@ struct IsophoteEllipse {
     double cx = 0, cy = 0, pa_deg = 0, axis_ratio = 1;
     int points = 0;                   ///< rays that crossed the isophote inside the galaxy
 };
+
+// ---- Geometry cues (geometry_cues.cpp) -----------------------------------------------------------------
+
+
+/// A bar found in the isophote profile: inner ellipses more elongated than the disk at one PA.
+struct BarEstimate {
+    bool found = false;
+    double radius_px = 0;      ///< semi-major axis of its most elongated ellipse
+    double ellipticity = 0;    ///< 1 - q there
+    double pa_deg = 0;
+    double end_px = 0;         ///< where the ellipticity has fallen halfway back to the disk's
+};
+
+/// One estimate of the disk's orientation.
+struct GeometryCue {
+    std::string name;          ///< "outer isophotes" or "symmetry"
+    bool ok = false;
+    double pa_deg = 0, axis_ratio = 1;
+    glm::dvec2 vector{0.0, 0.0}; ///< ellipticity vector (1 - q^2) / (1 + q^2) (cos 2 PA, sin 2 PA)
+    double sigma = 0;          ///< its uncertainty per component
+    double r0_px = 0, r1_px = 0; ///< radial range used (semi-major axis px)
+    double objective = 0;      ///< symmetry: the m = 2 power at the optimum
+    std::string detail;
+};
+
+/// The outer disk's run of isophote ellipses (the ellipses sorted by size; [first, end) agree).
+struct DiskIsophotes {
+    bool ok = false;
+    size_t first = 0;
+    int count = 0;
+    double inner_px = 0;       ///< semi-major axis of the run's innermost ellipse
+    glm::dvec2 mean{0.0, 0.0};
+    double sigma = 0;
+    BarEstimate bar;
+};
+
+glm::dvec2 ellipticityVector(double pa_deg, double q);
+void fromEllipticityVector(const glm::dvec2& e, double& pa_deg, double& q);
+
+/// Cue (a): from the outermost three ellipses inward, the run that agrees (the disk plateau), and a bar inside it.
+DiskIsophotes outerDiskIsophotes(std::vector<IsophoteEllipse> ellipses, double outer_radius_px, const GeometryCueOptions& opt = {});
+
+/// Mean over rings r0..r1 (semi-major px, de-projected at PA, q) of |A2 / A0|^2 of img's light, ok = usable pixel.
+double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
+                   double pa_deg, double q, double r0, double r1, int rings, int samples);
+
+/// Cue (b): the orientation that makes the de-projected light most axisymmetric between r0 and r1.
+GeometryCue symmetryCue(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
+                        double r0, double r1, const glm::dvec2& start, const GeometryCueOptions& opt = {});
+
+struct GalaxySegment;
+/// Sets g's PA and axis ratio (and their uncertainties) from its cues; notes a disagreement.
+void reconcileCues(GalaxySegment& g, const GeometryCueOptions& opt = {});
 
 /// The main galaxy, told apart from the sky, the picture's border and other galaxies.
 struct GalaxySegment {
@@ -169,6 +241,10 @@ struct GalaxySegment {
     double cx = 0, cy = 0, pa_deg = 0, axis_ratio = 1;
     double cx_sigma = 0, cy_sigma = 0, pa_sigma_deg = 0, axis_ratio_sigma = 0;
     std::vector<std::string> notes;   ///< warnings for the report (nearly face-on, disturbed, few fits)
+    std::vector<GeometryCue> cues;    ///< each cue's estimate (outer isophotes, symmetry)
+    std::string geometry_cue;         ///< which decided: "outer isophotes", "outer isophotes + symmetry", "moments"
+    BarEstimate bar;
+    double disk_inner_px = 0;         ///< the outer-disk ellipses start here
 };
 
 /// Segments the sky-subtracted, star-cleaned band `band` around the brightest extended source; `m` supplies the
@@ -252,5 +328,10 @@ Preprocessed preprocess(const Band& band, const PreprocessOptions& opt = {});
 /// Several bands of one galaxy on one grid (checkSameGrid): each band gets its own sky and star
 /// removal; the geometry and crop measured on bands[reference] are applied to all.
 std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t reference, const PreprocessOptions& opt = {});
+
+/// The photograph (display-referred through `display`) with what pre-processing found: the disk's outline at the
+/// crop radius (yellow), centre and major axis (cyan), the isophote ellipses (magenta), a bar (orange), masked
+/// companions (red tint) and removed stars (green circles).
+ImageRGB geometryFigure(const Band& input, const Preprocessed& p, const DisplayOptions& display);
 
 } // namespace galaxy

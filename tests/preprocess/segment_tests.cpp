@@ -1,7 +1,7 @@
 // The galaxy told apart from its picture (recon/preprocess.h, segmentGalaxy): companions and the picture's border
 // masked, the map radius from the outer isophote, and the geometry from isophote ellipses, against synthetic spirals
 // of known centre, position angle and inclination.
-#include "galaxy/recon/preprocess.h"
+#include "galaxy/preprocess/preprocess.h"
 #include "recon/test_images.h"
 
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
 // Geometric moments, inclination and the edge-on limit (paper §5; preprocess.h), against analytic ellipses.
 #include "galaxy/core/error.h"
-#include "galaxy/recon/preprocess.h"
+#include "galaxy/preprocess/preprocess.h"
 #include "recon/test_images.h"
 
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // Sky background and foreground-star removal (paper §5 pre-processing).
 #include "galaxy/core/error.h"
-#include "galaxy/recon/filters.h"
-#include "galaxy/recon/preprocess.h"
+#include "galaxy/image/filters.h"
+#include "galaxy/preprocess/preprocess.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>

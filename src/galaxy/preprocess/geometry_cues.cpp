@@ -1,0 +1,269 @@
+// Inclination and PA from several cues, reconciled (preprocess.h, "Geometry cues").
+//
+// Why more than one cue: the isophote ellipses of a real photograph are pulled by a bar (a constant-PA,
+// high-ellipticity stretch of the inner disk), by the arms (a distortion that winds with radius) and, near the
+// faint edge, by the sky. Each cue below is blind to a different one of these:
+//   (a) the outer disk: the isophote ellipses beyond the inner structure (bulge, bar, ring), i.e. the outermost
+//       run of ellipses that agree with each other, averaged as ellipticity vectors (the arms' distortions wind
+//       and largely cancel);
+//   (b) symmetry: the (PA, axis ratio) under which the de-projected light is most axisymmetric outside the bar
+//       (minimum m = 2 Fourier power of the rings, normalised by their m = 0 term; Grosbol 1985, Barbera et
+//       al. 2004). It is invariant under any monotonic stretch of the photograph, as the isophotes are.
+// The two are reconciled in ellipticity-vector space; their spread is part of the uncertainty, and the report
+// says when they disagree.
+#include "galaxy/image/filters.h"
+#include "galaxy/preprocess/preprocess.h"
+
+#include <glm/trigonometric.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numeric>
+#include <sstream>
+
+namespace galaxy {
+
+namespace {
+
+std::string fmt(double v, int digits = 3)
+{
+    std::ostringstream s;
+    s.precision(digits);
+    s << v;
+    return s.str();
+}
+
+} // namespace
+
+glm::dvec2 ellipticityVector(double pa_deg, double q)
+{
+    const double q2 = q * q, chi = (1.0 - q2) / (1.0 + q2), a = glm::radians(2.0 * pa_deg);
+    return {chi * std::cos(a), chi * std::sin(a)};
+}
+
+void fromEllipticityVector(const glm::dvec2& e, double& pa_deg, double& q)
+{
+    const double chi = std::min(std::hypot(e.x, e.y), 0.999);
+    q = std::sqrt((1.0 - chi) / (1.0 + chi));
+    pa_deg = std::fmod(glm::degrees(0.5 * std::atan2(e.y, e.x)) + 360.0, 180.0);
+}
+
+// ---- (a) the outer disk ----------------------------------------------------------------------------------
+
+namespace {
+
+// Mean and per-component scatter of the ellipticity vectors of ellipses [first, last).
+void meanVector(const std::vector<IsophoteEllipse>& el, size_t first, size_t last, glm::dvec2& mean, double& sigma)
+{
+    mean = {0.0, 0.0};
+    for (size_t k = first; k < last; ++k) mean += ellipticityVector(el[k].pa_deg, el[k].axis_ratio);
+    const double n = double(last - first);
+    mean /= n;
+    double var = 0.0;
+    for (size_t k = first; k < last; ++k) {
+        const glm::dvec2 d = ellipticityVector(el[k].pa_deg, el[k].axis_ratio) - mean;
+        var += 0.5 * (d.x * d.x + d.y * d.y);
+    }
+    sigma = std::sqrt(var / std::max(1.0, n - 1.0));
+}
+
+} // namespace
+
+DiskIsophotes outerDiskIsophotes(std::vector<IsophoteEllipse> el, double outer_radius_px, const GeometryCueOptions& opt)
+{
+    DiskIsophotes out;
+    std::sort(el.begin(), el.end(), [](const auto& a, const auto& b) { return a.sma_px < b.sma_px; });
+    if (el.size() < 3) return out;
+    // The outer run: from the outermost three inward, while each next ellipse agrees with the run's mean (the disk
+    // plateau); the first one that does not marks the end of the inner structure.
+    const size_t n = el.size();
+    size_t first = n - 3;
+    glm::dvec2 mean;
+    double sigma = 0.0;
+    meanVector(el, first, n, mean, sigma);
+    while (first > 0) {
+        const glm::dvec2 d = ellipticityVector(el[first - 1].pa_deg, el[first - 1].axis_ratio) - mean;
+        if (std::hypot(d.x, d.y) > std::max(opt.plateau_tolerance, 3.0 * sigma)) break;
+        if (el[first - 1].sma_px < opt.disk_inner * outer_radius_px) break;
+        --first;
+        meanVector(el, first, n, mean, sigma);
+    }
+    out.ok = true;
+    out.first = first;
+    out.inner_px = el[first].sma_px;
+    out.mean = mean;
+    out.sigma = sigma;
+    out.count = int(n - first);
+    // A bar: inside the plateau, ellipses more elongated than the disk by opt.bar_excess at a nearly constant PA.
+    double best = 0.0;
+    for (size_t k = 0; k < first; ++k) {
+        const double eps = 1.0 - el[k].axis_ratio, epsDisk = 1.0 - std::sqrt((1.0 - std::min(0.999, std::hypot(mean.x, mean.y))) /
+                                                                       (1.0 + std::min(0.999, std::hypot(mean.x, mean.y))));
+        if (eps - epsDisk >= opt.bar_excess && eps > best) {
+            best = eps;
+            out.bar = {true, el[k].sma_px, eps, el[k].pa_deg};
+        }
+    }
+    if (out.bar.found) {
+        // The bar ends where the ellipticity has fallen halfway back from its peak toward the disk's.
+        double end = out.bar.radius_px;
+        for (size_t k = 0; k < first; ++k)
+            if (el[k].sma_px > out.bar.radius_px) {
+                end = el[k].sma_px;
+                const double epsDisk = 1.0 - std::sqrt((1.0 - std::hypot(mean.x, mean.y)) / (1.0 + std::hypot(mean.x, mean.y)));
+                if (1.0 - el[k].axis_ratio <= 0.5 * (out.bar.ellipticity + epsDisk)) break;
+            }
+        out.bar.end_px = std::max(end, out.bar.radius_px);
+    }
+    return out;
+}
+
+// ---- (b) symmetry of the de-projected light --------------------------------------------------------------
+
+namespace {
+
+// Bilinear sample of img (NaN where a tap is masked or outside).
+double bilinear(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double x, double y)
+{
+    const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+    if (x0 < 0 || y0 < 0 || x0 + 1 >= w || y0 + 1 >= h) return std::nan("");
+    const double fx = x - x0, fy = y - y0;
+    double acc = 0.0;
+    for (int j = 0; j < 2; ++j)
+        for (int i = 0; i < 2; ++i) {
+            const size_t p = size_t(y0 + j) * w + (x0 + i);
+            if (!ok[p]) return std::nan("");
+            acc += (i ? fx : 1.0 - fx) * (j ? fy : 1.0 - fy) * img[p];
+        }
+    return acc;
+}
+
+} // namespace
+
+double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
+                   double pa_deg, double q, double r0, double r1, int rings, int samples)
+{
+    const double pa = glm::radians(pa_deg);
+    const glm::dvec2 u(std::cos(pa), -std::sin(pa)), v(std::sin(pa), std::cos(pa)); // major, minor axis (rows down)
+    double sum = 0.0;
+    int used = 0;
+    for (int k = 0; k < rings; ++k) {
+        const double r = r0 + (r1 - r0) * (k + 0.5) / rings;
+        std::complex<double> a2 = 0.0;
+        double a0 = 0.0;
+        int cnt = 0;
+        for (int s = 0; s < samples; ++s) {
+            const double t = 2.0 * M_PI * (s + 0.5) / samples;
+            const glm::dvec2 p = glm::dvec2(cx, cy) + r * std::cos(t) * u + r * q * std::sin(t) * v;
+            const double val = bilinear(img, ok, w, h, p.x, p.y);
+            if (!std::isfinite(val)) continue;
+            a0 += val;
+            a2 += val * std::polar(1.0, -2.0 * t);
+            ++cnt;
+        }
+        if (cnt < samples * 3 / 4 || !(a0 > 0.0)) continue; // a ring cut by a mask or the border tells little
+        sum += std::norm(a2 / a0);
+        ++used;
+    }
+    return used >= std::max(2, rings / 3) ? sum / used : std::nan("");
+}
+
+GeometryCue symmetryCue(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
+                        double r0, double r1, const glm::dvec2& start, const GeometryCueOptions& opt)
+{
+    GeometryCue cue;
+    cue.name = "symmetry";
+    cue.r0_px = r0, cue.r1_px = r1;
+    if (!(r1 > r0 + 2.0)) return cue;
+    const int rings = std::clamp(int((r1 - r0) / 2.0), 4, opt.symmetry_rings);
+    const auto f = [&](const glm::dvec2& e) {
+        double pa = 0.0, q = 1.0;
+        fromEllipticityVector(e, pa, q);
+        return asymmetryM2(img, ok, w, h, cx, cy, pa, q, r0, r1, rings, opt.symmetry_samples);
+    };
+    // A grid over the disk of ellipticity vectors up to the largest inclination de-projected, then two finer ones
+    // around the best point. A grid, not a local descent: the objective has a local minimum at the bar's or the
+    // arms' own orientation, and the grid is cheap (a few thousand ring samples per point).
+    const double chiMax = opt.max_chi;
+    glm::dvec2 best = start;
+    double fBest = f(start);
+    if (!std::isfinite(fBest)) fBest = std::numeric_limits<double>::infinity();
+    double step = chiMax / 12.0, span = chiMax;
+    glm::dvec2 centre(0.0, 0.0);
+    for (int level = 0; level < 3; ++level) {
+        for (double a = -span; a <= span + 1e-12; a += step)
+            for (double b = -span; b <= span + 1e-12; b += step) {
+                const glm::dvec2 e = centre + glm::dvec2(a, b);
+                if (std::hypot(e.x, e.y) > chiMax) continue;
+                const double v = f(e);
+                if (std::isfinite(v) && v < fBest) fBest = v, best = e;
+            }
+        centre = best;
+        span = 2.0 * step;
+        step /= 5.0;
+    }
+    if (!std::isfinite(fBest)) return cue;
+    cue.ok = true;
+    fromEllipticityVector(best, cue.pa_deg, cue.axis_ratio);
+    cue.vector = best;
+    cue.objective = fBest;
+    // Uncertainty: how far the objective's floor extends (the ellipticity vectors within 10% of the minimum's
+    // value plus the face-on value's 2%, on the finest grid's neighbourhood).
+    const double f0 = f({0.0, 0.0});
+    const double tol = fBest + 0.1 * fBest + 0.02 * (std::isfinite(f0) ? f0 : fBest);
+    double spread = 0.0;
+    for (int k = 0; k < 16; ++k) {
+        const double t = 2.0 * M_PI * k / 16.0;
+        for (double d = 0.01; d < 0.5; d += 0.01) {
+            const glm::dvec2 e = best + d * glm::dvec2(std::cos(t), std::sin(t));
+            if (std::hypot(e.x, e.y) > chiMax || !(f(e) <= tol)) break;
+            spread = std::max(spread, d);
+        }
+    }
+    cue.sigma = std::max(0.01, 0.5 * spread);
+    cue.detail = "m=2 power " + fmt(fBest) + " (face-on " + fmt(f0) + ") over " + fmt(r0, 3) + "-" + fmt(r1, 3) + " px";
+    return cue;
+}
+
+// ---- reconciling -----------------------------------------------------------------------------------------
+
+void reconcileCues(GalaxySegment& g, const GeometryCueOptions& opt)
+{
+    const GeometryCue* disk = nullptr;
+    const GeometryCue* sym = nullptr;
+    for (const auto& c : g.cues) {
+        if (!c.ok) continue;
+        if (c.name == "outer isophotes") disk = &c;
+        if (c.name == "symmetry") sym = &c;
+    }
+    if (!disk) return;
+    glm::dvec2 e = disk->vector;
+    double sigma = disk->sigma;
+    g.geometry_cue = disk->name;
+    // Nearly edge-on (or beyond what de-projects): symmetry of a de-projection is ill-conditioned, the outer
+    // isophotes stand.
+    const bool edgeOn = std::hypot(e.x, e.y) >= opt.max_chi;
+    if (sym && !edgeOn) {
+        // The symmetry cue decides: it uses all of the disk's light beyond the bar at once, where an isophote follows
+        // one level, which a ring, the bar's ends or an arm can hold at one radius. On the real-photograph set
+        // (tests/data/real) it alone is within the tolerances on more galaxies than the isophotes or any mean of
+        // the two (README, "Geometry on real photographs"). The outer isophotes are its check: their gap enters the
+        // uncertainty, and a large one is reported.
+        const glm::dvec2 d = disk->vector - sym->vector;
+        const double gap = std::hypot(d.x, d.y);
+        e = sym->vector;
+        sigma = std::sqrt(sym->sigma * sym->sigma + 0.25 * gap * gap);
+        g.geometry_cue = "symmetry";
+        if (gap > opt.disagreement)
+            g.notes.push_back("the geometry cues disagree: outer isophotes PA " + fmt(disk->pa_deg, 4) + " deg, axis ratio " +
+                              fmt(disk->axis_ratio) + "; symmetry PA " + fmt(sym->pa_deg, 4) + " deg, axis ratio " +
+                              fmt(sym->axis_ratio) + " (the symmetry cue is used; check it or override it)");
+    }
+    fromEllipticityVector(e, g.pa_deg, g.axis_ratio);
+    const double chi = std::min(std::hypot(e.x, e.y), 0.999);
+    g.axis_ratio_sigma = sigma * g.axis_ratio / ((1.0 - chi) * (1.0 + chi));
+    g.pa_sigma_deg = std::min(90.0, glm::degrees(sigma / std::max(2.0 * chi, 1e-9)));
+}
+
+} // namespace galaxy

@@ -1,0 +1,65 @@
+// The pre-processing chain (paper §5): sky, stars, moments, segmentation and geometry, de-projection; one band or
+// several bands of one galaxy on one grid.
+#include "galaxy/core/error.h"
+#include "galaxy/preprocess/preprocess.h"
+
+#include <limits>
+#include <string>
+
+namespace galaxy {
+
+Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
+{
+    checkHasSignal(band);
+    Preprocessed p;
+    p.cleaned = band;
+    // Sky first, so that star contrast and thresholds are relative to zero
+    p.sky = estimateSky(band, opt.sky);
+    subtractSky(p.cleaned, p.sky);
+    // Stars (and blanks) replaced before the moments, so they bias neither the moments nor the fit
+    StarOptions so = opt.stars;
+    if (!opt.remove_stars) so.nsigma = std::numeric_limits<double>::infinity(); // blanks are still filled
+    p.stars = removeStars(p.cleaned, so);
+    p.moments = measureMoments(p.cleaned, opt.moments);
+    p.raw_moments = p.moments;
+    if (opt.segment_galaxy) {
+        p.segment = segmentGalaxy(p.cleaned, p.moments, opt.segment);
+        if (opt.ellipse_geometry && p.segment.ellipse_geometry) {
+            p.moments.cx = p.segment.cx;
+            p.moments.cy = p.segment.cy;
+            p.moments.pa_deg = p.segment.pa_deg;
+            p.moments.axis_ratio = p.segment.axis_ratio;
+        }
+    }
+    p.deprojection = deprojectGalaxy(p.cleaned, p.moments, p.segment, opt.deproject);
+    return p;
+}
+
+std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t reference, const PreprocessOptions& opt)
+{
+    if (bands.empty()) throw InputError("no bands to pre-process");
+    if (reference >= bands.size()) throw InputError("reference band " + std::to_string(reference) + " of " + std::to_string(bands.size()));
+    checkSameGrid(bands);
+    std::vector<Preprocessed> out(bands.size());
+    out[reference] = preprocess(bands[reference], opt);
+    const Moments& ref = out[reference].moments;
+    for (size_t k = 0; k < bands.size(); ++k) {
+        if (k == reference) continue;
+        Preprocessed& p = out[k];
+        checkHasSignal(bands[k]);
+        p.cleaned = bands[k];
+        p.sky = estimateSky(bands[k], opt.sky);
+        subtractSky(p.cleaned, p.sky);
+        StarOptions so = opt.stars;
+        if (!opt.remove_stars) so.nsigma = std::numeric_limits<double>::infinity();
+        p.stars = removeStars(p.cleaned, so);
+        // One geometry and crop for all bands: those of the reference
+        p.moments = ref;
+        p.raw_moments = out[reference].raw_moments;
+        p.segment = out[reference].segment;
+        p.deprojection = deprojectGalaxy(p.cleaned, ref, p.segment, opt.deproject);
+    }
+    return out;
+}
+
+} // namespace galaxy
