@@ -108,3 +108,8 @@ endforeach()
 add_test(NAME Cli.Batch.Slurm
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/batch_slurm_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/batch_slurm_tmp)
 set_tests_properties(Cli.Batch.Slurm PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+
+# The geometry on 18 real photographs against the literature (tests/data/real/galaxies.json).
+add_test(NAME Geometry.RealPhotographs
+  COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/real_geometry_tests.py $<TARGET_FILE:galaxyvdb>
+          ${PROJECT_SOURCE_DIR}/tests/data/real ${CMAKE_CURRENT_BINARY_DIR}/real_geometry_tmp)

@@ -97,7 +97,7 @@ TEST(Geometry, EdgeOnBeyondTheLimitIsRefusedNamingLimitAndOverride)
     } catch (const InputError& e) {
         const std::string w = e.what();
         EXPECT_NE(w.find("edge-on.fits"), std::string::npos) << w;
-        EXPECT_NE(w.find("limit of 80 deg"), std::string::npos) << w;
+        EXPECT_NE(w.find("limit of 75 deg"), std::string::npos) << w;
         EXPECT_NE(w.find("max_inclination_deg"), std::string::npos) << w;
     }
     DeprojectOptions o;

@@ -183,7 +183,7 @@ TEST(BadInput, EdgeOnGalaxyIsRefusedByPreprocess)
         FAIL();
     } catch (const InputError& e) {
         EXPECT_TRUE(mentions(e, "ngc891.png")) << e.what();
-        EXPECT_TRUE(mentions(e, "80 deg")) << e.what();
+        EXPECT_TRUE(mentions(e, "75 deg")) << e.what();
     }
 }
 

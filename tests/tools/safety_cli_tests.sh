@@ -154,7 +154,7 @@ InclinationLimit)
   "$bin" render g.vdb -o v.exr --png v.png --inclination 40 --width 64 --height 64 -q || bad "render"
   rm -f out.txt err.txt
   expect_error "--inclination beyond --max-inclination" \
-    "v.png: the given inclination 85 deg \(--inclination DEG\) exceeds the de-projection limit of 80 deg \(--max-inclination DEG\)" \
+    "v.png: the given inclination 85 deg \(--inclination DEG\) exceeds the de-projection limit of 75 deg \(--max-inclination DEG\)" \
     "$bin" recon --visible v.png --inclination 85 -o out -q
   grep -q "override the inclination" err.txt && bad "the message still tells the user to pass --inclination" || ok
   expect_error "--inclination beyond a lowered --max-inclination" "the given inclination 50 deg .* exceeds the de-projection limit of 45 deg" \

@@ -16,6 +16,10 @@ Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
     // Sky first, so that star contrast and thresholds are relative to zero
     p.sky = estimateSky(band, opt.sky);
     subtractSky(p.cleaned, p.sky);
+    if (opt.sky_gradient) {
+        p.sky_plane = fitSkyPlane(p.cleaned, p.sky.sigma, opt.sky_plane);
+        subtractSkyPlane(p.cleaned, p.sky_plane);
+    }
     // Stars (and blanks) replaced before the moments, so they bias neither the moments nor the fit
     StarOptions so = opt.stars;
     if (!opt.remove_stars) so.nsigma = std::numeric_limits<double>::infinity(); // blanks are still filled
@@ -50,6 +54,10 @@ std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t
         p.cleaned = bands[k];
         p.sky = estimateSky(bands[k], opt.sky);
         subtractSky(p.cleaned, p.sky);
+        if (opt.sky_gradient) {
+            p.sky_plane = fitSkyPlane(p.cleaned, p.sky.sigma, opt.sky_plane);
+            subtractSkyPlane(p.cleaned, p.sky_plane);
+        }
         StarOptions so = opt.stars;
         if (!opt.remove_stars) so.nsigma = std::numeric_limits<double>::infinity();
         p.stars = removeStars(p.cleaned, so);

@@ -61,6 +61,26 @@ SkyEstimate estimateSky(const Band& band, const SkyOptions& opt = {});
 /// band -= sky.level, per channel; NaN stays NaN.
 void subtractSky(Band& band, const SkyEstimate& sky);
 
+/// The sky's gradient, fitted after the border frame's level is subtracted (sky_plane.cpp).
+struct SkyPlaneOptions {
+    int boxes_across = 16;  ///< mesh boxes across the picture's shorter side...
+    int min_box_px = 8;     ///< ...each at least this wide
+    double clip_sigma = 2.5;///< boxes brighter than the plane by this many sigmas of the boxes' scatter hold a source
+    double min_sigma = 3.0; ///< subtracted only when its rise from the centre to a corner is this many pixel sigmas
+};
+
+/// Per channel the plane a + b x + c y (x, y in pixels) of the sky's remaining trend.
+struct SkyPlane {
+    std::vector<std::array<double, 3>> coeff;
+    int box_px = 0, boxes = 0, used = 0; ///< box width, boxes on the picture, boxes kept (the most of any channel)
+    double significance = 0;             ///< the largest channel's rise centre-to-corner, in its border pixel sigmas
+    bool applied = false;                ///< false: no gradient detected (coeff empty)
+};
+
+/// On a band whose border level is subtracted; sky_sigma: the border's pixel noise per channel (SkyEstimate::sigma).
+SkyPlane fitSkyPlane(const Band& band, const std::vector<double>& sky_sigma, const SkyPlaneOptions& opt = {});
+void subtractSkyPlane(Band& band, const SkyPlane& plane);
+
 // ---- Foreground stars and blanks -----------------------------------------------------------------
 
 struct StarOptions {
@@ -261,7 +281,7 @@ struct DeprojectOptions {
     std::optional<double> pa_deg;               ///< override the measured position angle
     std::optional<std::array<double, 2>> centre;///< override the measured centre (x, y) px
     double q0 = 0.2;                            ///< intrinsic flattening; 0 is the thin disk
-    double max_inclination_deg = 80.0;          ///< beyond this, de-projection is refused (ill-conditioned)
+    double max_inclination_deg = 75.0;          ///< beyond this, de-projection is refused (ill-conditioned; the geometry cues lose the disk)
     std::string limit_name = "DeprojectOptions::max_inclination_deg"; ///< how the error names the limit (a CLI flag)
     std::string override_name = "DeprojectOptions::inclination_deg";  ///< and the override
     std::optional<double> crop_radius_px;       ///< override the face-on crop radius
@@ -303,6 +323,8 @@ Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySeg
 
 struct PreprocessOptions {
     SkyOptions sky;
+    bool sky_gradient = true;    ///< also fit and subtract the sky's gradient (a plane over a mesh of box medians)
+    SkyPlaneOptions sky_plane;
     bool remove_stars = true;
     StarOptions stars;
     MomentOptions moments;
@@ -315,6 +337,7 @@ struct PreprocessOptions {
 struct Preprocessed {
     Band cleaned; ///< sky-subtracted, star-removed input (input orientation)
     SkyEstimate sky;
+    SkyPlane sky_plane;       ///< the gradient subtracted after sky.level (empty coeff: none)
     StarMask stars;
     Moments moments;          ///< as measured; with ellipse geometry its centre, PA and axis ratio are the ellipses'
     Moments raw_moments;      ///< the moments before the ellipse geometry replaced them

@@ -52,7 +52,7 @@ std::string psnrText(const galaxy::ReconReport::Channels& p)
 struct ReconCliOptions {
     galaxy::ReconOptions r;
     std::string out, quality = "standard", centre, colorspace, ocio;
-    double inclination = -1, pa = -1, maxIncl = 80.0, q0 = 0.2;
+    double inclination = -1, pa = -1, maxIncl = 75.0, q0 = 0.2;
     std::uint64_t seed = 1;
     bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false, singleColour = false, bakeEmission = false;
     std::string moments = "ellipses";

@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""The geometry on real photographs (tests/data/real, 18 galaxies with literature inclination and PA).
+
+Usage: real_geometry_tests.py GALAXYVDB DATA_DIR OUT_DIR [--table]
+
+Runs `galaxyvdb geometry --json` on every photograph and checks it against galaxies.json (the literature;
+README there, independent of this code):
+  - inclination within 5 deg, or the literature's uncertainty if larger, for every galaxy up to 75 deg;
+  - major axis within 10 deg (mod 180) where the literature inclination is >= 30 deg;
+  - beyond 75 deg: measured beyond 75 deg (recon refuses those).
+A galaxy in KNOWN_MISSES is one the method does not yet get right: for it the test holds the error at most
+at the bound given (a ratchet, so that no change makes it worse), and fails if it now passes (move it out).
+--table prints the README's Markdown table instead of checking.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+
+TOL_INCL, TOL_PA, EDGE_ON = 5.0, 10.0, 75.0
+
+# file: (max |d incl|, max |d PA|, why). The bounds are today's errors plus 3 deg of slack.
+KNOWN_MISSES = {
+    "n1300.png": (24.0, 40.0, "strong bar and a sky gradient: the disk beyond the bar is two arms; both cues follow the bar"),
+    "n2997.png": (20.0, 13.0, "fills the frame; the photometric disk is rounder than the kinematic 33 deg only at large radii"),
+    "n7793.png": (10.0, 17.0, "flocculent: PA 14 deg off the kinematic one (HyperLEDA's photometric PA is closer to ours)"),
+    "n4298.png": (20.0, 26.0, "the edge-on companion NGC 4302 joins the disk above the deblending contrast"),
+    "n2903oleg.png": (8.0, 13.0, "5.0 deg low: the bar's ends reach the symmetry cue's inner radius"),
+}
+
+
+def run(binary, path):
+    out = subprocess.run([binary, "geometry", path, "--json"], capture_output=True, text=True, timeout=120)
+    if out.returncode != 0:
+        raise RuntimeError(f"{path}: galaxyvdb geometry exited {out.returncode}: {out.stderr.strip()}")
+    return json.loads(out.stdout)
+
+
+def inclination(q, q0):
+    q = min(max(q, 0.0), 1.0)
+    if q <= q0:
+        return 90.0
+    return math.degrees(math.acos(math.sqrt((q * q - q0 * q0) / (1.0 - q0 * q0))))
+
+
+def check(rec, j):
+    """(passes, d_incl, d_pa, text) for one galaxy."""
+    lit, err = rec["inclination_deg"], max(TOL_INCL, rec["inclination_err_deg"])
+    d_incl = j["inclination_deg"] - lit
+    d_pa = (j["position_angle_deg"] - rec["expected_major_axis_angle_ccw_from_x_deg"] + 90.0) % 180.0 - 90.0
+    if lit > EDGE_ON:
+        ok = j["inclination_deg"] > EDGE_ON and abs(d_pa) <= TOL_PA
+        return ok, d_incl, d_pa, f"measured {j['inclination_deg']:.1f} (must be > {EDGE_ON:g})"
+    ok = abs(d_incl) <= err and (lit < 30.0 or abs(d_pa) <= TOL_PA)
+    return ok, d_incl, d_pa, f"|d incl| {abs(d_incl):.1f} <= {err:g}" + ("" if lit < 30 else f", |d PA| {abs(d_pa):.1f} <= {TOL_PA:g}")
+
+
+def cue(j, name):
+    for c in j.get("cues", []):
+        if c["name"] == name and c["ok"]:
+            return c
+    return None
+
+
+def table(galaxies, results):
+    print("| galaxy | literature i / axis | outer isophotes i / axis | symmetry i / axis | measured i / axis | decided by | |")
+    print("|---|---|---|---|---|---|---|")
+    for rec, j, (ok, _, _, _) in results:
+        q0 = j["q0"]
+        cells = []
+        for name in ("outer isophotes", "symmetry"):
+            c = cue(j, name)
+            cells.append(f"{inclination(c['axis_ratio'], q0):.1f}° / {c['position_angle_deg']:.0f}°" if c else "–")
+        lit = f"{rec['inclination_deg']:.1f}° ± {rec['inclination_err_deg']:.1f} / {rec['expected_major_axis_angle_ccw_from_x_deg']:.0f}°"
+        got = f"{j['inclination_deg']:.1f}° / {j['position_angle_deg']:.0f}°"
+        mark = "ok" if ok else ("known miss" if rec["file"] in KNOWN_MISSES else "**miss**")
+        print(f"| {rec['name']} | {lit} | {cells[0]} | {cells[1]} | {got} | {j.get('geometry_cue', '')} | {mark} |")
+
+
+def main():
+    binary, data, out_dir = sys.argv[1], sys.argv[2], sys.argv[3]
+    os.makedirs(out_dir, exist_ok=True)
+    with open(os.path.join(data, "galaxies.json")) as f:
+        galaxies = json.load(f)
+    results = []
+    for rec in galaxies:
+        j = run(binary, os.path.join(data, rec["file"]))
+        results.append((rec, j, check(rec, j)))
+    if "--table" in sys.argv:
+        table(galaxies, results)
+        return 0
+    passed = failed = 0
+    for rec, j, (ok, d_incl, d_pa, text) in results:
+        name = rec["file"]
+        if name in KNOWN_MISSES:
+            bi, bp, why = KNOWN_MISSES[name]
+            if ok:
+                print(f"FAIL: {name}: now within the tolerances ({text}): take it out of KNOWN_MISSES")
+                failed += 1
+            elif abs(d_incl) > bi or (rec["inclination_deg"] >= 30 and abs(d_pa) > bp):
+                print(f"FAIL: {name}: known miss got worse: d incl {d_incl:+.1f} (bound {bi:g}), d PA {d_pa:+.1f} (bound {bp:g})")
+                failed += 1
+            else:
+                print(f"ok (known miss, {why}): {name}: d incl {d_incl:+.1f}, d PA {d_pa:+.1f}")
+                passed += 1
+        elif ok:
+            print(f"ok: {name}: {text}")
+            passed += 1
+        else:
+            print(f"FAIL: {name}: {text} (i {j['inclination_deg']:.1f} vs {rec['inclination_deg']}, d PA {d_pa:+.1f})")
+            failed += 1
+        if j.get("seconds", 0) > 10.0:
+            print(f"FAIL: {name}: geometry took {j['seconds']:.1f} s (well under a second expected)")
+            failed += 1
+    within = sum(1 for _, _, (ok, _, _, _) in results if ok)
+    print(f"within the tolerances: {within} of {len(results)}")
+    print(f"{passed} passed, {failed} failed")
+    return 0 if failed == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
