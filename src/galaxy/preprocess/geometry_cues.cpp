@@ -176,6 +176,10 @@ GeometryCue symmetryCue(const std::vector<float>& img, const std::vector<uint8_t
     cue.name = "symmetry";
     cue.r0_px = r0, cue.r1_px = r1;
     if (!(r1 > r0 + 2.0)) return cue;
+    if (std::hypot(start.x, start.y) >= opt.max_chi) {
+        cue.detail = "not used: the isophotes are beyond the most inclined de-projection searched (nearly edge-on)";
+        return cue;
+    }
     const int rings = std::clamp(int((r1 - r0) / 2.0), 4, opt.symmetry_rings);
     const auto f = [&](const glm::dvec2& e) {
         double pa = 0.0, q = 1.0;
