@@ -328,7 +328,7 @@ TEST(Recon, BadInputIsAClearError)
     // Beyond the edge-on limit: an override of 85 degrees names the limit and the override.
     o.visible = observation().visible;
     o.preprocess.deproject.inclination_deg = 85.0;
-    expectError(o, "80");
+    expectError(o, "75");
     // Dust weights that do not match the images.
     o.preprocess.deproject.inclination_deg.reset();
     o.dust = {observation().stars};

@@ -50,7 +50,7 @@ expect_error "no galaxy" "noise.png.*(galaxy|signal)" "$bin" recon --visible noi
 expect_error "bands of different sizes" "small.png" "$bin" recon --visible v.png --stars small.png -o out2 -q
 expect_error "unreadable file" "text.png" "$bin" recon --visible text.png -o out2 -q
 expect_error "missing file" "nope.png" "$bin" recon --visible nope.png -o out2 -q
-expect_error "edge-on beyond the limit" "80.*--(max-)?inclination|--(max-)?inclination.*80" "$bin" recon --visible edge.exr -o out2 -q
+expect_error "edge-on beyond the limit" "75.*--(max-)?inclination|--(max-)?inclination.*75" "$bin" recon --visible edge.exr -o out2 -q
 expect_error "bad centre" "--center" "$bin" recon --visible v.png --center 12 -o out2 -q
 expect_error "bad quality" "quality" "$bin" recon --visible v.png --quality best -o out2 -q
 expect_error "bad moments" "--moments must be 'ellipses', 'intensity' or 'isophote'" "$bin" recon --visible v.png --moments median -o out2 -q

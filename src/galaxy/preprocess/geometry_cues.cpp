@@ -107,11 +107,12 @@ DiskIsophotes outerDiskIsophotes(std::vector<IsophoteEllipse> el, double outer_r
     }
     if (out.bar.found) {
         // The bar ends where the ellipticity has fallen halfway back from its peak toward the disk's.
+        const double chiDisk = std::min(0.999, std::hypot(mean.x, mean.y));
+        const double epsDisk = 1.0 - std::sqrt((1.0 - chiDisk) / (1.0 + chiDisk));
         double end = out.bar.radius_px;
         for (size_t k = 0; k < first; ++k)
             if (el[k].sma_px > out.bar.radius_px) {
                 end = el[k].sma_px;
-                const double epsDisk = 1.0 - std::sqrt((1.0 - std::hypot(mean.x, mean.y)) / (1.0 + std::hypot(mean.x, mean.y)));
                 if (1.0 - el[k].axis_ratio <= 0.5 * (out.bar.ellipticity + epsDisk)) break;
             }
         out.bar.end_px = std::max(end, out.bar.radius_px);
@@ -146,7 +147,7 @@ double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok
 {
     const double pa = glm::radians(pa_deg);
     const glm::dvec2 u(std::cos(pa), -std::sin(pa)), v(std::sin(pa), std::cos(pa)); // major, minor axis (rows down)
-    double sum = 0.0;
+    std::complex<double> coherent = 0.0;
     int used = 0;
     for (int k = 0; k < rings; ++k) {
         const double r = r0 + (r1 - r0) * (k + 0.5) / rings;
@@ -163,10 +164,10 @@ double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok
             ++cnt;
         }
         if (cnt < samples * 3 / 4 || !(a0 > 0.0)) continue; // a ring cut by a mask or the border tells little
-        sum += std::norm(a2 / a0);
+        coherent += a2 / a0;
         ++used;
     }
-    return used >= std::max(2, rings / 3) ? sum / used : std::nan("");
+    return used >= std::max(2, rings / 3) ? std::norm(coherent / double(used)) : std::nan("");
 }
 
 GeometryCue symmetryCue(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,

@@ -167,7 +167,8 @@ struct SegmentOptions {
     double deblend_contrast = 0.7;  ///< a second peak whose prominence (peak - saddle) is at least this fraction of its
                                     ///< height above the threshold, and...
     double min_source_fraction = 0.002; ///< ...whose area at the saddle is at least this fraction of the image, and...
-    double min_source_roundness = 0.5;  ///< ...whose shape there is this round (minor/major), is its own source (arms are not)
+    double min_source_roundness = 0.5;  ///< ...whose shape there is this round (minor/major), is its own source (arms are not);
+    double deblend_flux_fraction = 0.1; ///< ...or, less round, whose light above the saddle is this fraction of the two's together
     double edge_sigma = 1.0;        ///< the outer isophote: where the azimuthal median reaches this many sky sigmas...
     double edge_fraction = 0.003;   ///< ...or this fraction of the profile's centre, whichever is higher
     double margin = 1.1;            ///< map radius = outer isophote's semi-major axis x margin; the weight fades to 0 there
@@ -197,7 +198,7 @@ struct BarEstimate {
     double radius_px = 0;      ///< semi-major axis of its most elongated ellipse
     double ellipticity = 0;    ///< 1 - q there
     double pa_deg = 0;
-    double end_px = 0;         ///< where the ellipticity has fallen halfway back to the disk's
+    double end_px = 0;         ///< its reach: the first ellipse beyond it that agrees with the disk again
 };
 
 /// One estimate of the disk's orientation.

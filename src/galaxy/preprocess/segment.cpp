@@ -138,8 +138,11 @@ Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, cons
         for (int k = 1; k < nr; ++k) {
             const int o = roots[k];
             const double prominence = peak[size_t(o)] - v, height = peak[size_t(o)] - thr;
+            // A companion joined by a bridge carries a good share of the light above the saddle (SExtractor's contrast)
+            const double above = flux[size_t(o)] - double(area[size_t(o)]) * (v - thr);
+            const bool massive = above >= opt.deblend_flux_fraction * (flux[size_t(top)] + flux[size_t(o)]) && area[size_t(o)] >= 4 * minArea;
             if (prominence >= opt.deblend_contrast * height && area[size_t(o)] >= minArea &&
-                roundness(o) >= opt.min_source_roundness)
+                (roundness(o) >= opt.min_source_roundness || massive))
                 continue; // its own source
             uf.parent[size_t(o)] = top;
             area[size_t(top)] += area[size_t(o)];

@@ -1,0 +1,123 @@
+// The geometry cues (preprocess/geometry_cues.cpp) and the sky gradient (preprocess/sky_plane.cpp) against analytic
+// images: a thin exponential disk with a bar in its plane, seen at a known inclination and PA, and a known plane.
+#include "galaxy/preprocess/preprocess.h"
+#include "recon/test_images.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace galaxy;
+using galaxy::test::paDifference;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// A thin disk seen at inclination incl and major-axis PA pa (image axes, preprocess.h): an exponential of scale h
+// plus, in the disk's own plane, a Ferrers bar (n = 2: peak (1 - m^2)^2 for m < 1, the usual model of a bar, e.g.
+// Athanassoula 1992; peak `bar`, semi-axes bar_len and bar_len / 4) whose axis is bar_angle degrees from the line of
+// nodes. Every pixel is de-projected exactly, so the disk beyond the
+// bar is axisymmetric at (pa, incl) and nowhere else.
+Band barredDisk(double incl, double pa, double bar, double bar_angle, double h = 22.0, double bar_len = 50.0)
+{
+    Band b(400, 400, 1);
+    b.path = "barred-disk";
+    b.colorspace = "linear";
+    const double cx = 200.4, cy = 199.7, q = std::cos(incl * kDeg), ca = std::cos(pa * kDeg), sa = std::sin(pa * kDeg);
+    const double cb = std::cos(bar_angle * kDeg), sb = std::sin(bar_angle * kDeg);
+    for (int y = 0; y < b.height; ++y)
+        for (int x = 0; x < b.width; ++x) {
+            const double dx = x - cx, dyUp = cy - y;
+            const double u = dx * ca + dyUp * sa, v = (-dx * sa + dyUp * ca) / q; // in the disk's plane
+            const double r = std::hypot(u, v);
+            const double bu = u * cb + v * sb, bv = -u * sb + v * cb;
+            const double m2 = (bu * bu + 16.0 * bv * bv) / (bar_len * bar_len);
+            const double barLight = m2 < 1.0 ? bar * (1.0 - m2) * (1.0 - m2) : 0.0;
+            b.at(x, y) = float(std::exp(-r / h) + barLight);
+        }
+    return b;
+}
+
+} // namespace
+
+TEST(GeometryCues, SymmetryFindsTheDiskBeyondABar)
+{
+    // A strong bar 60 deg from the line of nodes: the inner isophotes follow it, the disk beyond it does not.
+    Band b = barredDisk(40.0, 30.0, 1.5, 60.0);
+    test::addSkyAndNoise(b, 0.01, 0.0005, 3);
+    const Preprocessed p = preprocess(b);
+    const GalaxySegment& g = p.segment;
+    ASSERT_TRUE(g.ellipse_geometry);
+    std::string cues;
+    for (const auto& c : g.cues) cues += c.name + ": PA " + std::to_string(c.pa_deg) + " q " + std::to_string(c.axis_ratio) + " r " +
+                                         std::to_string(c.r0_px) + "-" + std::to_string(c.r1_px) + "; ";
+    cues += "bar end " + std::to_string(g.bar.end_px) + " at " + std::to_string(g.bar.radius_px) + ", outer " + std::to_string(g.outer_radius_px);
+    SCOPED_TRACE(cues);
+    EXPECT_TRUE(g.bar.found) << "the bar was not found";
+    EXPECT_EQ(g.geometry_cue, "symmetry");
+    EXPECT_EQ(g.cues.size(), 2u);
+    EXPECT_LT(paDifference(g.pa_deg, 30.0), 2.0) << g.pa_deg;
+    EXPECT_NEAR(inclinationFromAxisRatio(g.axis_ratio, 0.0), 40.0, 2.0) << g.axis_ratio;
+    // The bar's ellipticity is well above the disk's (1 - cos 40 = 0.23).
+    EXPECT_GT(g.bar.ellipticity, 0.35);
+}
+
+TEST(GeometryCues, AsymmetryVanishesAtTheTrueGeometry)
+{
+    const Band b = barredDisk(55.0, 120.0, 0.0, 0.0); // no bar: a pure inclined exponential disk
+    const std::vector<uint8_t> ok(b.pixelCount(), 1);
+    const double q = std::cos(55.0 * kDeg);
+    const double atTruth = asymmetryM2(b.data, ok, b.width, b.height, 200.4, 199.7, 120.0, q, 20.0, 120.0, 20, 64);
+    const double faceOn = asymmetryM2(b.data, ok, b.width, b.height, 200.4, 199.7, 120.0, 1.0, 20.0, 120.0, 20, 64);
+    const double wrongPa = asymmetryM2(b.data, ok, b.width, b.height, 200.4, 199.7, 140.0, q, 20.0, 120.0, 20, 64);
+    EXPECT_LT(atTruth, 1e-4);
+    EXPECT_GT(faceOn, 100.0 * atTruth);
+    EXPECT_GT(wrongPa, 100.0 * atTruth);
+    const GeometryCue cue = symmetryCue(b.data, ok, b.width, b.height, 200.4, 199.7, 20.0, 120.0, {0.0, 0.0});
+    ASSERT_TRUE(cue.ok);
+    EXPECT_LT(paDifference(cue.pa_deg, 120.0), 1.0) << cue.pa_deg;
+    EXPECT_NEAR(cue.axis_ratio, q, 0.01);
+}
+
+TEST(GeometryCues, OuterRunStopsAtTheBar)
+{
+    // Ellipses as a barred disk gives them: elongated at PA 100 inside 60 px, the disk (q 0.8, PA 30) outside.
+    std::vector<IsophoteEllipse> el;
+    for (int k = 0; k < 20; ++k) {
+        IsophoteEllipse e;
+        e.sma_px = 10.0 + 8.0 * k;
+        const bool inBar = e.sma_px < 60.0;
+        e.pa_deg = inBar ? 100.0 : 30.0 + (k % 2 ? 1.5 : -1.5);
+        e.axis_ratio = inBar ? 0.45 : 0.8;
+        el.push_back(e);
+    }
+    const DiskIsophotes d = outerDiskIsophotes(el, 170.0);
+    ASSERT_TRUE(d.ok);
+    EXPECT_NEAR(d.inner_px, 66.0, 1e-9); // the first disk ellipse
+    double pa = 0.0, q = 1.0;
+    fromEllipticityVector(d.mean, pa, q);
+    EXPECT_LT(paDifference(pa, 30.0), 0.5);
+    EXPECT_NEAR(q, 0.8, 0.01);
+    EXPECT_TRUE(d.bar.found);
+    EXPECT_NEAR(d.bar.pa_deg, 100.0, 1e-9);
+}
+
+TEST(SkyPlane, RecoversAGradientAndLeavesAFlatSkyAlone)
+{
+    Band b = test::ellipseImage(300, 240, 150, 120, 20.0, 0.6, test::Profile::Exponential, 12.0, 1.0, "gradient.fits");
+    for (int y = 0; y < b.height; ++y)
+        for (int x = 0; x < b.width; ++x) b.at(x, y) += float(2e-4 * x - 1e-4 * y);
+    test::addSkyAndNoise(b, 0.0, 0.002, 5);
+    const SkyPlane p = fitSkyPlane(b, {0.002});
+    ASSERT_TRUE(p.applied) << p.significance;
+    ASSERT_EQ(p.coeff.size(), 1u);
+    EXPECT_NEAR(p.coeff[0][1], 2e-4, 0.1 * 2e-4);
+    EXPECT_NEAR(p.coeff[0][2], -1e-4, 0.1 * 1e-4);
+
+    Band flat = test::ellipseImage(300, 240, 150, 120, 20.0, 0.6, test::Profile::Exponential, 12.0, 1.0, "flat.fits");
+    test::addSkyAndNoise(flat, 0.0, 0.002, 6);
+    const SkyPlane f = fitSkyPlane(flat, {0.002});
+    EXPECT_FALSE(f.applied) << f.significance;
+    EXPECT_TRUE(f.coeff.empty());
+}
