@@ -109,7 +109,7 @@ TEST(SkyPlane, RecoversAGradientAndLeavesAFlatSkyAlone)
     for (int y = 0; y < b.height; ++y)
         for (int x = 0; x < b.width; ++x) b.at(x, y) += float(2e-4 * x - 1e-4 * y);
     test::addSkyAndNoise(b, 0.0, 0.002, 5);
-    const SkyPlane p = fitSkyPlane(b, {0.002});
+    const SkyPlane p = fitSkyPlane(b);
     ASSERT_TRUE(p.applied) << p.significance;
     ASSERT_EQ(p.coeff.size(), 1u);
     EXPECT_NEAR(p.coeff[0][1], 2e-4, 0.1 * 2e-4);
@@ -117,7 +117,7 @@ TEST(SkyPlane, RecoversAGradientAndLeavesAFlatSkyAlone)
 
     Band flat = test::ellipseImage(300, 240, 150, 120, 20.0, 0.6, test::Profile::Exponential, 12.0, 1.0, "flat.fits");
     test::addSkyAndNoise(flat, 0.0, 0.002, 6);
-    const SkyPlane f = fitSkyPlane(flat, {0.002});
+    const SkyPlane f = fitSkyPlane(flat);
     EXPECT_FALSE(f.applied) << f.significance;
     EXPECT_TRUE(f.coeff.empty());
 }

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace galaxy {
 
@@ -122,17 +123,57 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
     return d;
 }
 
+namespace {
+
+// Per channel, the median of the band in the elliptical ring just outside the map radius (the galaxy's pixels and the
+// sky's, not a companion's or the picture's exterior): what is left there of sky and halo. Taken off before the
+// weight, it makes the light fall to zero at the map radius instead of ending in a faint plateau with a rim.
+// Where the picture ends before that ring, the ring just inside the map radius; 0 where neither has 50 pixels.
+std::vector<double> edgeBackground(const Band& band, const GalaxySegment& seg)
+{
+    const double pa = glm::radians(seg.pa_deg), q = std::max(0.05, seg.axis_ratio), R = seg.map_radius_px;
+    const double width = std::max(3.0, 2.0 * seg.smooth_radius);
+    std::vector<double> out(size_t(band.channels), 0.0);
+    for (const auto& [lo, hi] : {std::pair{R, R + width}, std::pair{R - width, R}}) {
+        std::vector<std::vector<float>> vals(size_t(band.channels));
+        for (int y = 0; y < band.height; ++y)
+            for (int x = 0; x < band.width; ++x) {
+                const size_t i = size_t(y) * band.width + x;
+                if (seg.label[i] >= 2) continue;
+                const double dx = x - seg.cx, dyUp = seg.cy - y;
+                const double u = dx * std::cos(pa) + dyUp * std::sin(pa), v = -dx * std::sin(pa) + dyUp * std::cos(pa);
+                const double r = std::hypot(u, v / q);
+                if (r < lo || r >= hi) continue;
+                for (int c = 0; c < band.channels; ++c)
+                    if (std::isfinite(band.at(x, y, c))) vals[size_t(c)].push_back(band.at(x, y, c));
+            }
+        if (vals[0].size() < 50) continue;
+        for (int c = 0; c < band.channels; ++c) out[size_t(c)] = median(vals[size_t(c)]);
+        return out;
+    }
+    return out;
+}
+
+} // namespace
+
 Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySegment& seg, const DeprojectOptions& opt)
 {
     if (seg.weight.empty()) return deproject(band, m, opt);
     if (seg.width != band.width || seg.height != band.height) throw InputError(band.path + ": the segment was measured on another grid");
-    // Only the galaxy's light: the band times the segment's weight (NaN stays NaN), cropped at the map radius.
+    // Only the galaxy's light: the band less what is left at its edge, times the segment's weight (NaN stays NaN),
+    // cropped at the map radius.
+    const std::vector<double> edge = edgeBackground(band, seg);
     Band galaxy = band;
     for (size_t i = 0; i < galaxy.pixelCount(); ++i)
-        for (int c = 0; c < galaxy.channels; ++c) galaxy.data[i * galaxy.channels + c] *= seg.weight[i];
+        for (int c = 0; c < galaxy.channels; ++c) {
+            float& v = galaxy.data[i * galaxy.channels + c];
+            v = float((v - edge[size_t(c)]) * seg.weight[i]);
+        }
     DeprojectOptions o = opt;
     if (!o.crop_radius_px) o.crop_radius_px = seg.map_radius_px;
-    return deproject(galaxy, m, o);
+    Deprojection d = deproject(galaxy, m, o);
+    d.edge_background = edge;
+    return d;
 }
 
 } // namespace galaxy

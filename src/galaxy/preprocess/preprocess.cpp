@@ -17,7 +17,7 @@ Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
     p.sky = estimateSky(band, opt.sky);
     subtractSky(p.cleaned, p.sky);
     if (opt.sky_gradient) {
-        p.sky_plane = fitSkyPlane(p.cleaned, p.sky.sigma, opt.sky_plane);
+        p.sky_plane = fitSkyPlane(p.cleaned, opt.sky_plane);
         subtractSkyPlane(p.cleaned, p.sky_plane);
     }
     // Stars (and blanks) replaced before the moments, so they bias neither the moments nor the fit
@@ -55,7 +55,7 @@ std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t
         p.sky = estimateSky(bands[k], opt.sky);
         subtractSky(p.cleaned, p.sky);
         if (opt.sky_gradient) {
-            p.sky_plane = fitSkyPlane(p.cleaned, p.sky.sigma, opt.sky_plane);
+            p.sky_plane = fitSkyPlane(p.cleaned, opt.sky_plane);
             subtractSkyPlane(p.cleaned, p.sky_plane);
         }
         StarOptions so = opt.stars;

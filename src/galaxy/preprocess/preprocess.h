@@ -73,12 +73,12 @@ struct SkyPlaneOptions {
 struct SkyPlane {
     std::vector<std::array<double, 3>> coeff;
     int box_px = 0, boxes = 0, used = 0; ///< box width, boxes on the picture, boxes kept (the most of any channel)
-    double significance = 0;             ///< the largest channel's rise centre-to-corner, in its border pixel sigmas
+    double significance = 0;             ///< the largest channel's rise centre-to-corner, in its pixel sigmas
     bool applied = false;                ///< false: no gradient detected (coeff empty)
 };
 
-/// On a band whose border level is subtracted; sky_sigma: the border's pixel noise per channel (SkyEstimate::sigma).
-SkyPlane fitSkyPlane(const Band& band, const std::vector<double>& sky_sigma, const SkyPlaneOptions& opt = {});
+/// On a band whose border level is subtracted.
+SkyPlane fitSkyPlane(const Band& band, const SkyPlaneOptions& opt = {});
 void subtractSkyPlane(Band& band, const SkyPlane& plane);
 
 // ---- Foreground stars and blanks -----------------------------------------------------------------
@@ -164,11 +164,11 @@ struct SegmentOptions {
     int smooth_radius = 0;          ///< box-blur half-width for the noise and the isophotes (px); 0: min(w, h) / 100, >= 2
     int deblend_radius = 0;         ///< box-blur half-width for peaks and saddles (px); 0: smooth_radius
     double threshold_sigma = 3.0;   ///< the galaxy and other sources: blurred pixels above this many blurred-noise sigmas
-    double deblend_contrast = 0.7;  ///< a second peak whose prominence (peak - saddle) is at least this fraction of its
+    double deblend_contrast = 0.5;  ///< a second peak whose prominence (peak - saddle) is at least this fraction of its
                                     ///< height above the threshold, and...
     double min_source_fraction = 0.002; ///< ...whose area at the saddle is at least this fraction of the image, and...
-    double min_source_roundness = 0.5;  ///< ...whose shape there is this round (minor/major), is its own source (arms are not);
-    double deblend_flux_fraction = 0.1; ///< ...or, less round, whose light above the saddle is this fraction of the two's together
+    double deblend_min_contrast = 0.005;///< ...whose light above the saddle is this fraction of all light above the threshold
+                                        ///< (SExtractor's DEBLEND_MINCONT), is its own source, whatever its shape
     double edge_sigma = 1.0;        ///< the outer isophote: where the azimuthal median reaches this many sky sigmas...
     double edge_fraction = 0.003;   ///< ...or this fraction of the profile's centre, whichever is higher
     double margin = 1.1;            ///< map radius = outer isophote's semi-major axis x margin; the weight fades to 0 there
@@ -309,6 +309,7 @@ struct Deprojection {
     Geometry geometry;
     double radius_px = 0;                ///< crop radius in face-on pixels (= input pixels along the major axis)
     int crop_x0 = 0, crop_y0 = 0, crop_x1 = 0, crop_y1 = 0; ///< input-pixel box holding the crop ellipse (inclusive)
+    std::vector<double> edge_background; ///< deprojectGalaxy: per channel, what was left at the map radius (taken off)
 };
 
 /// Resamples band to face-on (rotate the major axis onto x, stretch the minor axis by 1/cos i) and crops

@@ -91,26 +91,9 @@ Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, cons
     UnionFind uf{std::vector<int>(n, -1)};
     std::vector<double> peak(n, 0.0), flux(n, 0.0);
     std::vector<size_t> area(n, 0);
-    // Unit-weight moments of each component (sums of x, y, xx, yy, xy): a companion galaxy is round-ish, a chunk of
-    // spiral arm cut off at a saddle is elongated.
-    std::vector<std::array<double, 5>> mom(n, std::array<double, 5>{});
-    const auto addPixel = [&](int root, int px) {
-        const double x = px % w, y = px / w;
-        auto& m = mom[size_t(root)];
-        m[0] += x, m[1] += y, m[2] += x * x, m[3] += y * y, m[4] += x * y;
-    };
-    const auto merge = [&](int into, int from) {
-        for (int c = 0; c < 5; ++c) mom[size_t(into)][size_t(c)] += mom[size_t(from)][size_t(c)];
-    };
-    const auto roundness = [&](int root) {
-        const double a = double(area[size_t(root)]);
-        const auto& m = mom[size_t(root)];
-        const double cx = m[0] / a, cy = m[1] / a;
-        const double xx = m[2] / a - cx * cx, yy = m[3] / a - cy * cy, xy = m[4] / a - cx * cy;
-        const double half = 0.5 * (xx + yy), rad = std::sqrt(0.25 * (xx - yy) * (xx - yy) + xy * xy);
-        return half + rad > 0.0 ? std::sqrt(std::max(0.0, half - rad) / (half + rad)) : 1.0;
-    };
     const size_t minArea = std::max<size_t>(25, size_t(opt.min_source_fraction * double(n)));
+    double total = 0.0; // the light above the threshold, against which a branch's share is judged
+    for (int p : order) total += Lb[size_t(p)] - thr;
     for (int p : order) {
         const double v = Lb[size_t(p)];
         const int x = p % w, y = p / w;
@@ -125,7 +108,6 @@ Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, cons
         uf.parent[size_t(p)] = p;
         if (nr == 0) {
             peak[size_t(p)] = v, area[size_t(p)] = 1, flux[size_t(p)] = v - thr;
-            addPixel(p, p);
             continue;
         }
         for (int a = 1; a < nr; ++a) // brightest peak first (insertion sort of at most 8)
@@ -134,20 +116,19 @@ Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, cons
         uf.parent[size_t(p)] = top;
         area[size_t(top)] += 1;
         flux[size_t(top)] += v - thr;
-        addPixel(top, p);
         for (int k = 1; k < nr; ++k) {
             const int o = roots[k];
             const double prominence = peak[size_t(o)] - v, height = peak[size_t(o)] - thr;
-            // A companion joined by a bridge carries a good share of the light above the saddle (SExtractor's contrast)
+            // Its own source: prominent, large, and carrying a share of all the light above the threshold in its
+            // light above the saddle (SExtractor's and photutils' deblending contrast), whatever its shape: a
+            // companion joined by a bridge, an edge-on neighbour. Arm segments fail the prominence (their saddles
+            // along the arm are high) or the share.
             const double above = flux[size_t(o)] - double(area[size_t(o)]) * (v - thr);
-            const bool massive = above >= opt.deblend_flux_fraction * (flux[size_t(top)] + flux[size_t(o)]) && area[size_t(o)] >= 4 * minArea;
-            if (prominence >= opt.deblend_contrast * height && area[size_t(o)] >= minArea &&
-                (roundness(o) >= opt.min_source_roundness || massive))
+            if (prominence >= opt.deblend_contrast * height && area[size_t(o)] >= minArea && above >= opt.deblend_min_contrast * total)
                 continue; // its own source
             uf.parent[size_t(o)] = top;
             area[size_t(top)] += area[size_t(o)];
             flux[size_t(top)] += flux[size_t(o)];
-            merge(top, o);
         }
     }
     Sources s;

@@ -19,11 +19,12 @@ namespace {
 constexpr double kMadToSigma = 1.4826;
 
 struct MeshBox {
-    double x, y, value;
+    double x, y, value, sigma;
 };
 
-// The sigma-clipped median of one box of channel c (NaN when too few finite pixels).
-double boxMedian(const Band& band, int c, int x0, int y0, int size, std::vector<float>& vals)
+// The sigma-clipped median of one box of channel c (NaN when too few finite pixels), and the robust sigma of its
+// pixels kept: the pixel noise, which a gradient across the picture does not inflate as it does the border's.
+double boxMedian(const Band& band, int c, int x0, int y0, int size, std::vector<float>& vals, double& sigma)
 {
     vals.clear();
     for (int y = y0; y < std::min(band.height, y0 + size); ++y)
@@ -37,7 +38,8 @@ double boxMedian(const Band& band, int c, int x0, int y0, int size, std::vector<
         level = median(vals);
         std::vector<float> dev(vals.size());
         for (size_t i = 0; i < vals.size(); ++i) dev[i] = float(std::abs(vals[i] - level));
-        const double lim = 3.0 * kMadToSigma * medianInPlace(dev);
+        sigma = kMadToSigma * medianInPlace(dev);
+        const double lim = 3.0 * sigma;
         const size_t before = vals.size();
         std::erase_if(vals, [&](float v) { return std::abs(v - level) > lim; });
         if (vals.size() == before || vals.empty()) break;
@@ -65,7 +67,7 @@ bool fitPlane(const std::vector<MeshBox>& boxes, const std::vector<bool>& keep, 
 
 } // namespace
 
-SkyPlane fitSkyPlane(const Band& band, const std::vector<double>& sky_sigma, const SkyPlaneOptions& opt)
+SkyPlane fitSkyPlane(const Band& band, const SkyPlaneOptions& opt)
 {
     SkyPlane out;
     const int w = band.width, h = band.height;
@@ -77,9 +79,10 @@ SkyPlane fitSkyPlane(const Band& band, const std::vector<double>& sky_sigma, con
         std::vector<MeshBox> boxes;
         for (int y0 = 0; y0 + size / 2 < h; y0 += size)
             for (int x0 = 0; x0 + size / 2 < w; x0 += size) {
-                const double v = boxMedian(band, c, x0, y0, size, vals);
+                double sig = 0.0;
+                const double v = boxMedian(band, c, x0, y0, size, vals, sig);
                 const double bx = x0 + 0.5 * (std::min(w, x0 + size) - x0) - 0.5, by = y0 + 0.5 * (std::min(h, y0 + size) - y0) - 0.5;
-                if (std::isfinite(v)) boxes.push_back({(bx - cx) / scale, (by - cy) / scale, v});
+                if (std::isfinite(v)) boxes.push_back({(bx - cx) / scale, (by - cy) / scale, v, sig});
             }
         glm::dvec3 p(0.0);
         std::vector<bool> keep(boxes.size(), true);
@@ -106,9 +109,15 @@ SkyPlane fitSkyPlane(const Band& band, const std::vector<double>& sky_sigma, con
         out.boxes = int(boxes.size());
         // Per pixel: a + b (x - cx) / scale + c (y - cy) / scale.
         // Only a detected gradient is subtracted: its rise from the centre to a corner is at least opt.min_sigma of the
-        // border's pixel noise (a plane fitted to a flat sky is noise, and where the galaxy fills the picture it is
+        // pixel noise (the median of the sky boxes' own) (a plane fitted to a flat sky is noise, and where the galaxy fills the picture it is
         // partly the galaxy's own light).
-        const double rise = std::abs(p.y) + std::abs(p.z), sigma = size_t(c) < sky_sigma.size() ? sky_sigma[size_t(c)] : 0.0;
+        std::vector<double> noise;
+        for (size_t k = 0; k < boxes.size(); ++k)
+            if (keep[k]) noise.push_back(boxes[k].sigma);
+        double top = 0.0;
+        for (const auto& bx : boxes) top = std::max(top, std::abs(bx.value));
+        const double rise = std::abs(p.y) + std::abs(p.z), sigma = std::max(median(noise), 1e-4 * top); // quantised skies
+
         out.significance = std::max(out.significance, sigma > 0.0 ? rise / sigma : 0.0);
         out.coeff.push_back({p.x - (p.y * cx + p.z * cy) / scale, p.y / scale, p.z / scale});
     }

@@ -139,6 +139,8 @@ template <class Io, class S, If<S, ReconReport::Deprojection> = 0> void visit(Io
     io.value("companions_masked", s.companions_masked);
     io.value("stars_removed", s.stars_removed);
     io.value("sky_level", s.sky_level);
+    io.value("sky_gradient_per_px", s.sky_gradient_per_px);
+    io.value("edge_background", s.edge_background);
 }
 
 template <class Io, class S, If<S, ReconReport::Scale> = 0> void visit(Io& io, S& s)
@@ -315,6 +317,8 @@ ReconReport::Deprojection deprojectionReport(const PreprocessOptions& opt, const
     d.companions_masked = seg.companions;
     d.stars_removed = vis.stars.stars.size();
     d.sky_level = vis.sky.level;
+    for (const auto& k : vis.sky_plane.coeff) d.sky_gradient_per_px.insert(d.sky_gradient_per_px.end(), {k[1], k[2]});
+    d.edge_background = vis.deprojection.edge_background;
     return d;
 }
 

@@ -71,6 +71,8 @@ struct ReconReport {
         int companions_masked = 0;
         std::size_t stars_removed = 0;
         std::vector<double> sky_level;      ///< per channel
+        std::vector<double> sky_gradient_per_px; ///< per channel (d/dx, d/dy) of the subtracted sky plane; empty: none detected
+        std::vector<double> edge_background;///< per channel, what was left at the map radius and taken off
     } deprojection;
 
     struct Scale {
