@@ -58,6 +58,13 @@ expect_error "failure over an existing output" "zero.png" "$bin" recon --visible
 [ "$(cd out && sha1sum * | sha1sum)" = "$sum_before" ] && ok || bad "existing output changed by a failed run"
 ls -a | grep -q "\.tmp-" && bad "temporary folder left behind" || ok
 
+# An override given at all counts: --pa -20 is the axis at 160 deg (it was once taken for "unset"); a negative
+# inclination is an error naming the value.
+"$bin" recon --visible v.png --pa -20 -o outpa --quality draft --map-res 16 -q &&
+  /usr/bin/python3 -c "import json,sys; d=json.load(open('outpa/fit.json'))['deprojection']; sys.exit(abs(d['position_angle_deg'] - 160) > 1e-9)" &&
+  ok || bad "--pa -20 did not reach the fit as 160"
+expect_error "negative inclination" "inclination -5 deg is outside \[0, 90\]" "$bin" recon --visible v.png --inclination -5 -o out3 -q
+
 # Interrupted (SIGINT, as Ctrl-C) in the middle of the bundled M81's reconstruction: an error, no output
 # folder and no temporary folder.
 # Interrupted once its first progress line is out (not after a fixed sleep, which a fast machine outruns).

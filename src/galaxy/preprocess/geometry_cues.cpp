@@ -12,6 +12,7 @@
 // The two are reconciled in ellipticity-vector space; their spread is part of the uncertainty, and the report
 // says when they disagree.
 #include "galaxy/image/filters.h"
+#include "galaxy/core/format.h"
 #include "galaxy/preprocess/preprocess.h"
 
 #include <glm/trigonometric.hpp>
@@ -23,18 +24,6 @@
 #include <sstream>
 
 namespace galaxy {
-
-namespace {
-
-std::string fmt(double v, int digits = 3)
-{
-    std::ostringstream s;
-    s.precision(digits);
-    s << v;
-    return s.str();
-}
-
-} // namespace
 
 glm::dvec2 ellipticityVector(double pa_deg, double q)
 {
@@ -227,7 +216,7 @@ GeometryCue symmetryCue(const std::vector<float>& img, const std::vector<uint8_t
         }
     }
     cue.sigma = std::max(0.01, 0.5 * spread);
-    cue.detail = "m=2 power " + fmt(fBest) + " (face-on " + fmt(f0) + ") over " + fmt(r0, 3) + "-" + fmt(r1, 3) + " px";
+    cue.detail = "m=2 power " + formatNumber(fBest) + " (face-on " + formatNumber(f0) + ") over " + formatNumber(r0, 3) + "-" + formatNumber(r1, 3) + " px";
     return cue;
 }
 
@@ -261,9 +250,9 @@ void reconcileCues(GalaxySegment& g, const GeometryCueOptions& opt)
         sigma = std::sqrt(sym->sigma * sym->sigma + 0.25 * gap * gap);
         g.geometry_cue = "symmetry";
         if (gap > opt.disagreement)
-            g.notes.push_back("the geometry cues disagree: outer isophotes PA " + fmt(disk->pa_deg, 4) + " deg, axis ratio " +
-                              fmt(disk->axis_ratio) + "; symmetry PA " + fmt(sym->pa_deg, 4) + " deg, axis ratio " +
-                              fmt(sym->axis_ratio) + " (the symmetry cue is used; check it or override it)");
+            g.notes.push_back("the geometry cues disagree: outer isophotes PA " + formatNumber(disk->pa_deg, 4) + " deg, axis ratio " +
+                              formatNumber(disk->axis_ratio) + "; symmetry PA " + formatNumber(sym->pa_deg, 4) + " deg, axis ratio " +
+                              formatNumber(sym->axis_ratio) + " (the symmetry cue is used; check it or override it)");
     }
     fromEllipticityVector(e, g.pa_deg, g.axis_ratio);
     const double chi = std::min(std::hypot(e.x, e.y), 0.999);

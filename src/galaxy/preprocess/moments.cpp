@@ -1,6 +1,7 @@
 // Geometric moments up to second order and the disk geometry they imply (paper §5).
 #include "galaxy/core/error.h"
 #include "galaxy/image/filters.h"
+#include "galaxy/core/format.h"
 #include "galaxy/preprocess/preprocess.h"
 
 #include <glm/trigonometric.hpp>
@@ -13,25 +14,13 @@
 
 namespace galaxy {
 
-namespace {
-
-std::string fmt(double v, int digits = 3)
-{
-    std::ostringstream s;
-    s.precision(digits);
-    s << v;
-    return s.str();
-}
-
-} // namespace
-
 void checkHasSignal(const Band& band)
 {
     float lo = std::numeric_limits<float>::infinity(), hi = -lo;
     for (float v : band.data)
         if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
     if (lo > hi) throw InputError(band.path + ": every pixel is blank (NaN or infinite): no image to reconstruct");
-    if (lo == hi) throw InputError(band.path + ": the image is constant (every pixel is " + fmt(lo) + "): no galaxy in it");
+    if (lo == hi) throw InputError(band.path + ": the image is constant (every pixel is " + formatNumber(lo) + "): no galaxy in it");
 }
 
 namespace {
@@ -61,8 +50,8 @@ Detection detectPeak(const Band& band, const std::vector<float>& L, const Moment
     d.sigma = std::max(sky.sigma[0], opt.sigma_floor * d.height);
     m.peak_sigma = d.height / d.sigma;
     if (m.peak_sigma < opt.min_peak_sigma) {
-        throw InputError(band.path + ": no galaxy found: the brightest (blurred) feature is only " + fmt(m.peak_sigma) +
-                         " noise sigmas above the sky, " + fmt(opt.min_peak_sigma) + " needed (pure noise?)");
+        throw InputError(band.path + ": no galaxy found: the brightest (blurred) feature is only " + formatNumber(m.peak_sigma) +
+                         " noise sigmas above the sky, " + formatNumber(opt.min_peak_sigma) + " needed (pure noise?)");
     }
     d.blurred = std::move(blurred.data);
     return d;
@@ -170,7 +159,7 @@ double inclinationFromAxisRatio(double q, double q0)
 
 Geometry galaxyGeometry(const Moments& m, const DeprojectOptions& opt, const std::string& path)
 {
-    if (!(opt.q0 >= 0.0 && opt.q0 < 1.0)) throw InputError("intrinsic flattening q0 must be in [0, 1), got " + fmt(opt.q0));
+    if (!(opt.q0 >= 0.0 && opt.q0 < 1.0)) throw InputError("intrinsic flattening q0 must be in [0, 1), got " + formatNumber(opt.q0));
     Geometry g;
     g.cx = opt.centre ? (*opt.centre)[0] : m.cx;
     g.cy = opt.centre ? (*opt.centre)[1] : m.cy;
@@ -178,16 +167,16 @@ Geometry galaxyGeometry(const Moments& m, const DeprojectOptions& opt, const std
     g.axis_ratio = m.axis_ratio;
     g.inclination_deg = opt.inclination_deg ? *opt.inclination_deg : inclinationFromAxisRatio(m.axis_ratio, opt.q0);
     if (!(g.inclination_deg >= 0.0 && g.inclination_deg <= 90.0)) {
-        throw InputError(path + ": inclination " + fmt(g.inclination_deg) + " deg is outside [0, 90]");
+        throw InputError(path + ": inclination " + formatNumber(g.inclination_deg) + " deg is outside [0, 90]");
     }
     // De-projection stretches the minor axis by 1/cos i: ill-conditioned toward edge-on
     if (g.inclination_deg > opt.max_inclination_deg) {
         if (opt.inclination_deg)
-            throw InputError(path + ": the given inclination " + fmt(g.inclination_deg) + " deg (" + opt.override_name +
-                             ") exceeds the de-projection limit of " + fmt(opt.max_inclination_deg) + " deg (" + opt.limit_name +
+            throw InputError(path + ": the given inclination " + formatNumber(g.inclination_deg) + " deg (" + opt.override_name +
+                             ") exceeds the de-projection limit of " + formatNumber(opt.max_inclination_deg) + " deg (" + opt.limit_name +
                              "); raise the limit to de-project this close to edge-on");
-        throw InputError(path + ": inclination " + fmt(g.inclination_deg) + " deg (axis ratio " + fmt(m.axis_ratio) +
-                         ") is beyond the de-projection limit of " + fmt(opt.max_inclination_deg) +
+        throw InputError(path + ": inclination " + formatNumber(g.inclination_deg) + " deg (axis ratio " + formatNumber(m.axis_ratio) +
+                         ") is beyond the de-projection limit of " + formatNumber(opt.max_inclination_deg) +
                          " deg (too close to edge-on to de-project); raise the limit (" + opt.limit_name + ") "
                          "or override the inclination (" + opt.override_name + ") if you know better");
     }

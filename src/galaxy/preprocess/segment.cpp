@@ -15,6 +15,7 @@
 //   5. The weight: the galaxy region (blurred, so it fades), times a taper from the outer isophote to the map
 //      radius, times a fade toward the picture's border, zero on companions.
 #include "galaxy/image/filters.h"
+#include "galaxy/core/format.h"
 #include "galaxy/preprocess/preprocess.h"
 
 #include <glm/trigonometric.hpp>
@@ -44,13 +45,6 @@ double madSigma(const std::vector<double>& v, double centre)
     return kMadToSigma * medianOf(d);
 }
 
-std::string fmt(double v, int digits = 3)
-{
-    std::ostringstream s;
-    s.precision(digits);
-    s << v;
-    return s.str();
-}
 
 struct Ellipse {
     double cx, cy, pa_deg, q;
@@ -429,11 +423,11 @@ void ellipseGeometry(GalaxySegment& g, const std::vector<float>& Li, const Segme
     fromEllipticityVector(a.vector, a.pa_deg, a.axis_ratio);
     a.r0_px = disk.inner_px;
     a.r1_px = g.ellipses.back().sma_px;
-    a.detail = std::to_string(disk.count) + " of " + std::to_string(g.ellipses.size()) + " ellipses agree beyond " + fmt(disk.inner_px, 4) + " px";
+    a.detail = std::to_string(disk.count) + " of " + std::to_string(g.ellipses.size()) + " ellipses agree beyond " + formatNumber(disk.inner_px, 4) + " px";
     g.cues.push_back(a);
     if (g.bar.found)
-        g.notes.push_back("a bar (or an elongated inner structure): ellipticity " + fmt(g.bar.ellipticity, 2) + " at " + fmt(g.bar.radius_px, 4) +
-                          " px, PA " + fmt(g.bar.pa_deg, 4) + " deg, ending near " + fmt(g.bar.end_px, 4) + " px; the geometry is from the disk beyond it");
+        g.notes.push_back("a bar (or an elongated inner structure): ellipticity " + formatNumber(g.bar.ellipticity, 2) + " at " + formatNumber(g.bar.radius_px, 4) +
+                          " px, PA " + formatNumber(g.bar.pa_deg, 4) + " deg, ending near " + formatNumber(g.bar.end_px, 4) + " px; the geometry is from the disk beyond it");
     if (opt.cues.symmetry) {
         std::vector<uint8_t> ok(g.label.size());
         for (size_t i = 0; i < ok.size(); ++i) ok[i] = g.label[i] <= 1 && std::isfinite(Li[i]);
@@ -443,10 +437,10 @@ void ellipseGeometry(GalaxySegment& g, const std::vector<float>& Li, const Segme
     }
     reconcileCues(g, opt.cues);
     if (g.axis_ratio > 0.93)
-        g.notes.push_back("nearly face-on (axis ratio " + fmt(g.axis_ratio) + "): the position angle is poorly defined (+-" +
-                          fmt(g.pa_sigma_deg, 2) + " deg) and matters little");
+        g.notes.push_back("nearly face-on (axis ratio " + formatNumber(g.axis_ratio) + "): the position angle is poorly defined (+-" +
+                          formatNumber(g.pa_sigma_deg, 2) + " deg) and matters little");
     else if (g.pa_sigma_deg > 10.0 || g.axis_ratio_sigma > 0.08)
-        g.notes.push_back("the geometry is uncertain (PA +-" + fmt(g.pa_sigma_deg, 2) + " deg, axis ratio +-" + fmt(g.axis_ratio_sigma, 2) +
+        g.notes.push_back("the geometry is uncertain (PA +-" + formatNumber(g.pa_sigma_deg, 2) + " deg, axis ratio +-" + formatNumber(g.axis_ratio_sigma, 2) +
                           "): strong arms, a bar, a warp or a disturbed galaxy; check it or override it");
 }
 
@@ -462,8 +456,8 @@ void stopAtPictureBorder(GalaxySegment& g, const Ellipse& e, const std::vector<u
             if (edge || exterior[size_t(y) * w + x]) touch = std::min(touch, e.radius(x, y));
         }
     if (touch < g.map_radius_px && touch > 8.0 * r) {
-        g.notes.push_back("the galaxy reaches the picture's border: the map stops at " + fmt(touch, 4) + " px (the outer isophote is at " +
-                          fmt(g.outer_radius_px, 4) + " px); the disk beyond the picture is not reconstructed");
+        g.notes.push_back("the galaxy reaches the picture's border: the map stops at " + formatNumber(touch, 4) + " px (the outer isophote is at " +
+                          formatNumber(g.outer_radius_px, 4) + " px); the disk beyond the picture is not reconstructed");
         g.map_radius_px = touch;
         g.outer_radius_px = std::min(g.outer_radius_px, touch / margin);
     }

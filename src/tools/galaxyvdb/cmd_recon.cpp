@@ -83,8 +83,9 @@ galaxy::ReconOptions toReconOptions(const ReconCliOptions& o, const CLI::App& c)
     dp.limit_name = "--max-inclination DEG";
     dp.override_name = "--inclination DEG";
     dp.q0 = o.q0;
-    if (o.inclination >= 0) dp.inclination_deg = o.inclination;
-    if (o.pa >= 0) dp.pa_deg = o.pa;
+    // Given at all, an override counts: --pa -20 is PA 160 (the library wraps it), --inclination -5 is an error.
+    if (c.count("--inclination")) dp.inclination_deg = o.inclination;
+    if (c.count("--pa")) dp.pa_deg = o.pa;
     if (!o.centre.empty()) dp.centre = parseCentre(o.centre);
     return r;
 }
