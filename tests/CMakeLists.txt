@@ -16,7 +16,7 @@ target_compile_definitions(galaxy_tests PRIVATE
   GALAXYVDB_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders"
   GALAXYVDB_OCIO_CONFIG_FILE="${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio"
   GALAXYVDB_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
-gtest_discover_tests(galaxy_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+gtest_discover_tests(galaxy_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS unit)
 
 # The shared model header must also be valid GLSL 4.50.
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
@@ -113,3 +113,19 @@ set_tests_properties(Cli.Batch.Slurm PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77 
 add_test(NAME Geometry.RealPhotographs
   COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/tools/real_geometry_tests.py $<TARGET_FILE:galaxyvdb>
           ${PROJECT_SOURCE_DIR}/tests/data/real ${CMAKE_CURRENT_BINARY_DIR}/real_geometry_tmp)
+
+# Labels (keep this block last: it labels every test added above). `ctest -L unit` is the everyday loop: the gtest
+# cases, the shader, lint and colour checks; `e2e` the CLI scripts, `blender` headless Blender, `slurm` the cluster.
+get_directory_property(GALAXY_SCRIPTED_TESTS TESTS)
+foreach(t ${GALAXY_SCRIPTED_TESTS})
+  if(t MATCHES "^Blender\\.")
+    set(label blender)
+  elseif(t MATCHES "Slurm")
+    set(label slurm)
+  elseif(t MATCHES "^(Shaders|Lint|Color)\\.")
+    set(label unit)
+  else()
+    set(label e2e)
+  endif()
+  set_tests_properties(${t} PROPERTIES LABELS ${label})
+endforeach()
