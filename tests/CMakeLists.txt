@@ -52,6 +52,14 @@ foreach(part FolderOutputs NothingPartial MemoryBeforeAllocation RenderOutputIsE
   set_tests_properties(Cli.Safety.${part} PROPERTIES ENVIRONMENT GALAXYVDB_WITH_GPU=$<IF:$<BOOL:${GALAXYVDB_WITH_GPU}>,ON,OFF>)
 endforeach()
 set_tests_properties(Cli.Safety.FolderOutputs PROPERTIES TIMEOUT 600)
+# Hostile input and faults (issue 19): values that would inject a line into a Slurm job script are refused and a
+# DIR with metacharacters works there.
+foreach(part SlurmScripts)
+  add_test(NAME Cli.Hostile.${part}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/hostile_cli_tests.sh $<TARGET_FILE:galaxyvdb>
+            ${CMAKE_CURRENT_BINARY_DIR}/hostile_cli_tmp/${part} ${part})
+  set_tests_properties(Cli.Hostile.${part} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endforeach()
 # `cmake --install` into a scratch prefix, moved, finds its data; every README command runs; the report reads.
 add_test(NAME Cli.Install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/install_tests.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_tmp)
 add_test(NAME Cli.ReadmeCommands

@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 namespace galaxy {
@@ -27,6 +28,71 @@ std::string quote(const std::string& s)
     std::string o = "'";
     for (char c : s) o += c == '\'' ? std::string("'\\''") : std::string(1, c);
     return o + "'";
+}
+
+// A value for an #SBATCH line: double-quoted, as sbatch's own parser reads it (a backslash escapes the next
+// character, quotes group, an unquoted '#' starts a comment), so that spaces and shell metacharacters stay in it.
+std::string sbatchQuote(const std::string& s)
+{
+    std::string o = "\"";
+    for (char c : s) o += c == '"' || c == '\\' ? std::string("\\") + c : std::string(1, c);
+    return o + "\"";
+}
+
+// A path inside sbatch's --output pattern, where '%' starts a replacement (%j, %A, %a) and "%%" is one '%'.
+std::string outputPatternPath(const std::string& s)
+{
+    std::string o;
+    for (char c : s) o += c == '%' ? std::string("%%") : std::string(1, c);
+    return o;
+}
+
+// The value as the message shows it: control characters spelled out (a newline as \n).
+std::string shown(const std::string& s)
+{
+    std::string o;
+    for (unsigned char c : s) {
+        if (c == '\n') o += "\\n";
+        else if (c == '\r') o += "\\r";
+        else if (c == '\t') o += "\\t";
+        else if (c < 0x20 || c == 0x7f) o += "\\x" + std::string(1, "0123456789abcdef"[c >> 4]) + "0123456789abcdef"[c & 15];
+        else o += char(c);
+    }
+    return o;
+}
+
+// Everything that goes into a job script is checked first: a newline in a value would end its #SBATCH line or
+// its command and start a line of its own (a command the job runs), so no control character is accepted.
+void checkScriptText(const std::string& option, const std::string& value)
+{
+    for (unsigned char c : value) {
+        if (c >= 0x20 && c != 0x7f) continue;
+        throw InputError(option + " '" + shown(value) + "': contains " + (c == '\n' ? "a newline" : "a control character") +
+                         ", which cannot go into a Slurm job script");
+    }
+}
+
+// The option values the job scripts carry, checked against what Slurm accepts, before anything is written.
+void checkSlurmValues(const Catalog& c, const BatchOptions& o, const SlurmOptions& s)
+{
+    checkScriptText("-o", o.out);
+    checkScriptText("the catalogue's path", c.path);
+    checkScriptText("the galaxyvdb executable's path", o.exe);
+    // sbatch's --output would read a backslash as "no replacements" and drop it from the log path.
+    if (o.out.find('\\') != std::string::npos)
+        throw InputError("-o '" + o.out + "': contains a backslash, which Slurm's --output log path cannot hold");
+    // A partition name, or a comma-separated list of them (sbatch --partition).
+    static const std::regex partition("[A-Za-z0-9_.-]+(,[A-Za-z0-9_.-]+)*");
+    if (!s.partition.empty() && !std::regex_match(s.partition, partition))
+        throw InputError("--partition '" + shown(s.partition) + "': not a Slurm partition name (letters, digits, '_', '.', '-'; "
+                         "several separated by commas)");
+    // sbatch --time: minutes, minutes:seconds, hours:minutes:seconds, days-hours, days-hours:minutes,
+    // days-hours:minutes:seconds, or UNLIMITED / INFINITE.
+    static const std::regex time("[0-9]+(:[0-9]+){0,2}|[0-9]+-[0-9]+(:[0-9]+){0,2}|UNLIMITED|INFINITE",
+                                 std::regex::icase);
+    if (!s.time.empty() && !std::regex_match(s.time, time))
+        throw InputError("--time '" + shown(s.time) + "': not a Slurm time limit (MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM, "
+                         "D-HH:MM:SS or UNLIMITED)");
 }
 
 std::string arrayList(const std::vector<int>& idx)
@@ -58,8 +124,8 @@ std::string script(const std::string& job, const std::string& array, int cpus, c
     t << "#SBATCH --job-name=galaxyvdb-" << job << "\n";
     if (!array.empty()) t << "#SBATCH --array=" << array << "\n";
     t << "#SBATCH --cpus-per-task=" << cpus << "\n#SBATCH --ntasks=1\n";
-    t << "#SBATCH --output=" << logs << "/" << job << (array.empty() ? "_%j.out" : "_%A_%a.out") << "\n";
-    if (!s.partition.empty()) t << "#SBATCH --partition=" << s.partition << "\n";
+    t << "#SBATCH --output=" << sbatchQuote(outputPatternPath(logs) + "/" + job + (array.empty() ? "_%j.out" : "_%A_%a.out")) << "\n";
+    if (!s.partition.empty()) t << "#SBATCH --partition=" << s.partition << "\n"; // checked: no quoting needed
     if (!s.time.empty()) t << "#SBATCH --time=" << s.time << "\n";
     t << "set -eu\nexec " << quote(o.exe) << " batch " << quote(catalog) << " -o " << quote(fs::absolute(o.out).lexically_normal().string())
       << " " << task << (o.force ? " --force" : "") << "\n";
@@ -100,6 +166,7 @@ std::string findProgram(const std::string& program)
 
 SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const SlurmOptions& s)
 {
+    checkSlurmValues(c, o, s); // before anything is written or submitted
     const std::string sb = findProgram("sbatch");
     if (sb.empty()) throw IoError("sbatch", "not found on PATH: --slurm needs Slurm's client commands (Debian: slurm-client)");
     if (s.cpus_per_task < 1) throw InputError("--cpus-per-task must be at least 1");

@@ -1,0 +1,113 @@
+#!/usr/bin/env bash
+# Hostile input and faults (issue 19): what a careful user's adversary would try.
+#   SlurmScripts  a newline or a shell line in -o, --partition or --time is refused before anything is written; a
+#                 DIR with spaces, quotes and shell metacharacters gives job scripts that bash accepts and that sbatch
+#                 (a stand-in on PATH that parses the #SBATCH lines as sbatch does) reads back as the real path;
+#                 the scripts run with bash write into that DIR. No Slurm cluster needed.
+# Usage: hostile_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
+set -u
+bin=$1; dir=$2; part=$3
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
+dir=$(pwd)
+source "$here/cli_lib.sh"
+
+# One small synthetic galaxy picture, v.png, and a one-galaxy draft catalogue of it.
+"$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 || { echo "FAIL: synth"; exit 1; }
+"$bin" render g.vdb -o v.exr --png v.png --inclination 30 --width 64 --height 64 -q || { echo "FAIL: render"; exit 1; }
+rm -f v.exr
+one_galaxy() { # FILE VISIBLE
+  printf '[defaults]\nquality = "draft"\nmap-res = 16\n\n[[galaxy]]\nname = "g1"\nvisible = "%s"\n' "$2" > "$1"
+}
+
+# A stand-in for sbatch: reads the script's #SBATCH lines as sbatch does (src/sbatch/opt.c, _get_argument: a backslash
+# escapes the next character, '"' or "'" quote, an unquoted '#' ends the line; the header ends at the first command),
+# logs "SCRIPT<TAB>OPTION" per argument to $FAKE_SBATCH_LOG and prints a job id.
+fake_sbatch() {
+  mkdir -p fakebin
+  cat > fakebin/sbatch <<'PY'
+#!/usr/bin/env python3
+import os, sys
+script = sys.argv[-1]
+def arguments(line):
+    out, i = [], 0
+    while i < len(line):
+        while i < len(line) and line[i].isspace(): i += 1
+        if i >= len(line): break
+        arg, q, esc = "", None, False
+        while i < len(line) and (q or not line[i].isspace()):
+            c = line[i]; i += 1
+            if esc: esc = False; arg += c
+            elif c == "\\": esc = True
+            elif q:
+                if c == q: q = None
+                else: arg += c
+            elif c in "\"'": q = c
+            elif c == "#": i = len(line); break
+            else: arg += c
+        if arg: out.append(arg)
+    return out
+with open(os.environ["FAKE_SBATCH_LOG"], "a") as log:
+    for n, line in enumerate(open(script).read().split("\n")):
+        if n == 0 and line.startswith("#!"): continue
+        if line.startswith("#SBATCH"):
+            for a in arguments(line[len("#SBATCH"):]): log.write(script + "\t" + a + "\n")
+        elif line.strip() and not line.lstrip().startswith("#"): break
+n = int(open(os.environ["FAKE_SBATCH_LOG"] + ".n").read()) if os.path.exists(os.environ["FAKE_SBATCH_LOG"] + ".n") else 100
+open(os.environ["FAKE_SBATCH_LOG"] + ".n", "w").write(str(n + 1))
+print(n)
+PY
+  chmod +x fakebin/sbatch
+}
+
+case $part in
+SlurmScripts)
+  fake_sbatch
+  export FAKE_SBATCH_LOG=$dir/sbatch.log PATH=$dir/fakebin:$PATH
+  one_galaxy cat.toml v.png
+  rm -f out.txt err.txt
+  # A newline in a value would end its #SBATCH line and start a command the job runs: refused, nothing written.
+  expect_error "newline in -o" "-o 'x\\\\ntouch PWNED;#': contains a newline" "$bin" batch cat.toml -o $'x\ntouch PWNED;#' --slurm
+  expect_error "newline in --partition" "--partition 'short\\\\ntouch PWNED': not a Slurm partition name" \
+    "$bin" batch cat.toml -o p1 --slurm --partition $'short\ntouch PWNED'
+  expect_error "shell in --partition" "--partition 'short;touch PWNED': not a Slurm partition name" \
+    "$bin" batch cat.toml -o p2 --slurm --partition 'short;touch PWNED'
+  expect_error "space in --partition" "--partition 'a b': not a Slurm partition name" "$bin" batch cat.toml -o p3 --slurm --partition 'a b'
+  expect_error "newline in --time" "--time '10\\\\ntouch PWNED': not a Slurm time limit" \
+    "$bin" batch cat.toml -o p4 --slurm --time $'10\ntouch PWNED'
+  expect_error "shell in --time" "--time '10 #': not a Slurm time limit" "$bin" batch cat.toml -o p5 --slurm --time '10 #'
+  expect_error "tab in -o" "-o 'a\\\\tb': contains a control character" "$bin" batch cat.toml -o $'a\tb' --slurm
+  [ ! -e PWNED ] && [ ! -s sbatch.log ] && ok || bad "a refused value reached a script or sbatch"
+
+  # A DIR with spaces, quotes, '#', '%', '$' and a command substitution works: the scripts pass bash -n, sbatch
+  # reads the log path back whole, and the scripts run by bash write into that DIR and nowhere else.
+  d='my out/it'"'"'s "q" #1 %p $(touch PWNED) `touch PWNED`'
+  "$bin" batch cat.toml -o "$d" --slurm --partition short,debug --time 1-02:00:00 --cpus-per-task 1 >sub.out 2>sub.err \
+    && ok || bad "submit into a DIR with metacharacters: $(cat sub.err)"
+  grep -qE "recon job 100 \(1 tasks\), fly-by job - \(0 tasks\), collect job 101" sub.out && ok || bad "job ids: $(cat sub.out)"
+  for f in recon.sbatch collect.sbatch submit.sh; do
+    bash -n "$d/slurm/$f" 2>bashn.err && ok || bad "bash -n $f: $(cat bashn.err)"
+  done
+  python3 - "$dir/$d" sbatch.log <<'PY' && ok || bad "sbatch read other #SBATCH values: $(cat sbatch.log)"
+import sys
+d, log = sys.argv[1], sys.argv[2]
+got = {}
+for line in open(log):
+    script, arg = line.rstrip("\n").split("\t")
+    got.setdefault(script.rsplit("/", 1)[1], []).append(arg)
+logs = d.replace("%", "%%") + "/slurm/logs/"  # sbatch's --output pattern: %% is one %
+assert "--output=" + logs + "recon_%A_%a.out" in got["recon.sbatch"], got
+assert "--output=" + logs + "collect_%j.out" in got["collect.sbatch"], got
+for s in ("recon.sbatch", "collect.sbatch"):
+    assert "--partition=short,debug" in got[s] and "--time=1-02:00:00" in got[s], got
+    assert all(a.startswith("--") for a in got[s]), got
+PY
+  (cd / && SLURM_ARRAY_TASK_ID=0 SLURM_CPUS_PER_TASK=1 timeout -k 5 300 bash "$dir/$d/slurm/recon.sbatch") >task.out 2>&1 \
+    && ok || bad "recon.sbatch run by bash: $(tail -3 task.out)"
+  (cd / && timeout -k 5 120 bash "$dir/$d/slurm/collect.sbatch") >collect.out 2>&1 && ok || bad "collect.sbatch: $(tail -3 collect.out)"
+  [ -s "$d/g1/report.html" ] && grep -q '"status": "ok"' "$d/summary.json" && ok || bad "the scripts did not write into '$d'"
+  [ ! -e PWNED ] && [ ! -e /PWNED ] && [ ! -e "$d/PWNED" ] && ok || bad "a command in DIR ran"
+  ;;
+*) echo "unknown part $part"; exit 2 ;;
+esac
+finish "hostile $part"
