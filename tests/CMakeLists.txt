@@ -53,8 +53,8 @@ foreach(part FolderOutputs NothingPartial MemoryBeforeAllocation RenderOutputIsE
 endforeach()
 set_tests_properties(Cli.Safety.FolderOutputs PROPERTIES TIMEOUT 600)
 # Hostile input and faults (issue 19): values that would inject a line into a Slurm job script are refused and a
-# DIR with metacharacters works there.
-foreach(part SlurmScripts)
+# DIR with metacharacters works there; user-supplied names are escaped in report.html and index.html.
+foreach(part SlurmScripts ReportHtml)
   add_test(NAME Cli.Hostile.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/hostile_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/hostile_cli_tmp/${part} ${part})

@@ -4,6 +4,7 @@
 #                 DIR with spaces, quotes and shell metacharacters gives job scripts that bash accepts and that sbatch
 #                 (a stand-in on PATH that parses the #SBATCH lines as sbatch does) reads back as the real path;
 #                 the scripts run with bash write into that DIR. No Slurm cluster needed.
+#   ReportHtml    an input file named like an HTML tag appears escaped in report.html and the batch's index.html.
 # Usage: hostile_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
 set -u
 bin=$1; dir=$2; part=$3
@@ -107,6 +108,31 @@ PY
   (cd / && timeout -k 5 120 bash "$dir/$d/slurm/collect.sbatch") >collect.out 2>&1 && ok || bad "collect.sbatch: $(tail -3 collect.out)"
   [ -s "$d/g1/report.html" ] && grep -q '"status": "ok"' "$d/summary.json" && ok || bad "the scripts did not write into '$d'"
   [ ! -e PWNED ] && [ ! -e /PWNED ] && [ ! -e "$d/PWNED" ] && ok || bad "a command in DIR ran"
+  ;;
+ReportHtml)
+  # A file named like an HTML tag: report.html shows its name as text (title, heading), never as markup.
+  h='<img src=x onerror=alert(1)>.png'
+  cp v.png "$h"
+  timeout -k 5 300 "$bin" recon --visible "$h" --quality draft --map-res 16 -o rep -q 2>recon.err && ok || bad "recon: $(cat recon.err)"
+  grep -q '<title>galaxyvdb reconstruction: &lt;img src=x onerror=alert(1)&gt;.png</title>' rep/report.html && \
+    grep -q '<h1>Reconstruction of &lt;img src=x onerror=alert(1)&gt;.png</h1>' rep/report.html && ok || bad "report.html: the name not escaped"
+  ! grep -q '<img src=x' rep/report.html && ok || bad "report.html holds the raw tag: $(grep -o '.\{40\}<img src=x.\{20\}' rep/report.html)"
+  # A --stars file of such a name (named in the table's star-light row) and one with quotes, for the attributes.
+  s=$'"\'><svg onload=alert(2)>.png'
+  cp v.png "$s"
+  timeout -k 5 300 "$bin" recon --visible v.png --stars "$s" --quality draft --map-res 16 -o rep2 -q 2>recon2.err && ok || bad "recon --stars: $(cat recon2.err)"
+  grep -qF '&quot;&#39;&gt;&lt;svg onload=alert(2)&gt;.png' rep2/report.html && ! grep -q '<svg onload' rep2/report.html \
+    && ok || bad "report.html: the stars file's name not escaped"
+  # A batch: names are plain (the catalogue refuses others), but a galaxy's error quotes its input's name; the
+  # galaxy whose input is not a picture fails, and index.html shows the message as text.
+  printf 'not a picture' > '<svg onload=alert(3)>.png'
+  one_galaxy cat.toml "$h"
+  printf '\n[[galaxy]]\nname = "g2"\nvisible = "<svg onload=alert(3)>.png"\n' >> cat.toml
+  timeout -k 5 600 "$bin" batch cat.toml -o b --threads 2 -q >batch.out 2>batch.err
+  grep -q '<svg onload=alert(3)' b/index.html && bad "index.html holds the raw tag: $(grep -o '.\{40\}<svg onload=alert(3).\{20\}' b/index.html)" || ok
+  grep -q '&lt;svg onload=alert(3)&gt;.png' b/index.html && ok || bad "index.html: no escaped error message: $(grep err b/index.html)"
+  grep -q '&lt;img src=x onerror=alert(1)&gt;.png' b/g1/report.html && ! grep -q '<img src=x' b/g1/report.html \
+    && ok || bad "the batch's g1/report.html: the name not escaped"
   ;;
 *) echo "unknown part $part"; exit 2 ;;
 esac

@@ -4,6 +4,7 @@
 #include "galaxy/batch/batch_state.h"
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/html.h"
 #include "galaxy/path/flyby.h"
 #include "galaxy/recon/recon_report.h"
 
@@ -45,19 +46,6 @@ nlohmann::json readJsonFile(const std::string& path)
     } catch (const nlohmann::json::exception&) {
         return nlohmann::json();
     }
-}
-
-std::string html(const std::string& s)
-{
-    std::string o;
-    for (char c : s) {
-        if (c == '<') o += "&lt;";
-        else if (c == '>') o += "&gt;";
-        else if (c == '&') o += "&amp;";
-        else if (c == '"') o += "&quot;";
-        else o += c;
-    }
-    return o;
 }
 
 std::string fmt(const char* f, double v)
@@ -112,18 +100,18 @@ std::string indexHtml(const std::string& dir, const std::vector<GalaxyOutcome>& 
         const std::string thumb = thumbnail(dir, g.name), report = g.name + "/report.html";
         const bool hasReport = fs::exists(dir + "/" + report);
         h << "<div class=\"card\">";
-        if (hasReport) h << "<a href=\"" << html(report) << "\">";
-        if (!thumb.empty()) h << "<img src=\"" << html(thumb) << "\" alt=\"" << html(g.name) << "\">";
+        if (hasReport) h << "<a href=\"" << htmlEscape(report) << "\">";
+        if (!thumb.empty()) h << "<img src=\"" << htmlEscape(thumb) << "\" alt=\"" << htmlEscape(g.name) << "\">";
         else h << "<div style=\"width:220px;height:220px;background:#000\"></div>";
         if (hasReport) h << "</a>";
-        h << "<div><b>" << html(g.name) << "</b> <span class=\"" << g.status << "\">" << g.status << "</span></div><table>";
+        h << "<div><b>" << htmlEscape(g.name) << "</b> <span class=\"" << htmlEscape(g.status) << "\">" << htmlEscape(g.status) << "</span></div><table>";
         if (!std::isnan(g.psnr_db)) h << "<tr><td>PSNR</td><td>" << fmt("%.2f dB", g.psnr_db) << "</td></tr>";
         if (g.active_voxels >= 0) h << "<tr><td>voxels</td><td>" << g.active_voxels << "</td></tr>";
         if (g.vdb_bytes >= 0) h << "<tr><td>VDB</td><td>" << fmt("%.2f MB", double(g.vdb_bytes) / 1e6) << "</td></tr>";
         if (g.status != "skipped") h << "<tr><td>time</td><td>" << fmt("%.1f s", g.seconds) << "</td></tr>";
-        if (fs::exists(dir + "/" + g.name + "/flyby")) h << "<tr><td>fly-by</td><td><a href=\"" << html(g.name) << "/flyby/\">frames</a></td></tr>";
+        if (fs::exists(dir + "/" + g.name + "/flyby")) h << "<tr><td>fly-by</td><td><a href=\"" << htmlEscape(g.name) << "/flyby/\">frames</a></td></tr>";
         h << "</table>";
-        if (!g.error.empty()) h << "<div class=\"err\">" << html(g.error) << "</div>";
+        if (!g.error.empty()) h << "<div class=\"err\">" << htmlEscape(g.error) << "</div>";
         h << "</div>\n";
     }
     h << "</div></body></html>\n";

@@ -3,6 +3,7 @@
 
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/html.h"
 #include "galaxy/core/stats.h"
 #include "galaxy/recon/report.h"
 #include "galaxy/render/camera.h"
@@ -321,12 +322,12 @@ void htmlFaceOn(std::ostringstream& h, const ReconResult& r, const ReconReport& 
 {
     const std::string& visible = rep.inputs.visible;
     h << "<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>galaxyvdb reconstruction: "
-      << fs::path(visible).filename().string() << "</title>\n"
+      << htmlEscape(fs::path(visible).filename().string()) << "</title>\n"
       << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}"
          "figure{display:inline-block;margin:0 12px 12px 0;vertical-align:top}figure img{width:250px;image-rendering:pixelated;border:1px solid #ccc}"
          "figcaption{font-size:13px;max-width:250px}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left}</style>\n"
-      << "</head><body>\n<h1>Reconstruction of " << visible << "</h1>\n"
-      << "<p>galaxyvdb recon, " << rep.date << ". In the manner of the paper's Figs. 6 and 8.</p>\n"
+      << "</head><body>\n<h1>Reconstruction of " << htmlEscape(visible) << "</h1>\n"
+      << "<p>galaxyvdb recon, " << htmlEscape(rep.date) << ". In the manner of the paper's Figs. 6 and 8.</p>\n"
       << "<p><b>Reading the numbers.</b> PSNR (peak signal-to-noise ratio, in dB) compares a render with its "
          "target: 20 log<sub>10</sub>(the target's peak / the RMS difference), per channel; higher is closer. Above 40 dB the two are "
          "indistinguishable, 30&ndash;40 dB hard to tell apart by eye, 20&ndash;30 dB visibly different in "
@@ -344,7 +345,7 @@ void htmlFaceOn(std::ostringstream& h, const ReconResult& r, const ReconReport& 
       << fmt(scales.residual) << " (99th percentile)</figcaption></figure>\n";
     h << "<figure><img src='dust.png'><figcaption>(d) dust map D (face-on V optical depth), 0 to " << fmt(scales.dust)
       << " (the 99.5th percentile of D; the few texels above it are drawn at full colour)</figcaption></figure>\n";
-    h << "<figure><img src='render_initial.png'><figcaption>initial guess (" << rep.bands.initial_dust << ")</figcaption></figure>\n";
+    h << "<figure><img src='render_initial.png'><figcaption>initial guess (" << htmlEscape(rep.bands.initial_dust) << ")</figcaption></figure>\n";
     if (r.observed.width > 0) {
         h << "<h2>The observed view: the 3D model where the photograph is the truth</h2>\n"
           << "<figure><img src='observed_input.png'><figcaption>the input (sky and stars removed), as observed</figcaption></figure>\n"
@@ -368,7 +369,7 @@ void htmlObliqueAndConvergence(std::ostringstream& h, const ReconResult& r, cons
          "(inclination 65&deg;, azimuth 20&deg;, 45&deg; field of view), as a fly-by or the viewer would show it</figcaption></figure>\n";
     if (!rep.deprojection.notes.empty()) {
         h << "<p><b>Geometry notes:</b></p><ul>\n";
-        for (const auto& note : rep.deprojection.notes) h << "<li>" << note << "</li>\n";
+        for (const auto& note : rep.deprojection.notes) h << "<li>" << htmlEscape(note) << "</li>\n";
         h << "</ul>\n";
     }
     h << "<h2>Convergence</h2>\n<p>The fit's objective (the squared difference to the target plus penalties) per "
@@ -388,23 +389,23 @@ void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport&
     row("PSNR observed view (R, G, B)", channelsText(fit.observed_psnr_db, "%.2f") +
                                             " dB (30 dB and more: hard to tell apart by eye; below 20: visibly different)");
     row("scale", fmt(scl.kpc_per_px, "%.4g") + " kpc/px, map half-width " + fmt(scl.map_radius_kpc, "%.3g") +
-                     " kpc, disk scale length " + fmt(scl.disk_scale_length_kpc, "%.3g") + " kpc; " + scl.note);
+                     " kpc, disk scale length " + fmt(scl.disk_scale_length_kpc, "%.3g") + " kpc; " + htmlEscape(scl.note));
     row("thickness (light-weighted z_rms / r_rms)", fmt(rep.shape_check.light_weighted_z_rms_over_r_rms, "%.3f") +
                                                         " (an exponential disk of h_R / h_z = " +
                                                         fmt(rep.parameters.thickness_ratio, "%.2g") + ": " +
                                                         fmt(rep.shape_check.exponential_disk_expectation, "%.3f") + ")");
     row("SSD (R, G, B)", channelsText(fit.ssd, "%.4g"));
-    row("mode, quality", fit.mode + ", " + fit.quality);
+    row("mode, quality", htmlEscape(fit.mode + ", " + fit.quality));
     row("map, levels, depth", std::to_string(r.n) + "&#178;, " + std::to_string(fit.levels) + ", " +
                                   std::to_string(fit.depth_voxels) + " voxels");
     row("sweeps, column marches", std::to_string(fit.iterations) + ", " + std::to_string(fit.column_marches));
     const auto& un = dp.uncertainty;
-    row("centre (px), PA, axis ratio, inclination (" + dp.geometry_method + ")",
+    row("centre (px), PA, axis ratio, inclination (" + htmlEscape(dp.geometry_method) + ")",
         fmt(dp.centre_px[0], "%.1f") + ", " + fmt(dp.centre_px[1], "%.1f") + "; " + fmt(dp.position_angle_deg, "%.1f") +
             "&plusmn;" + fmt(un.position_angle_deg, "%.1f") + "&deg;; " + fmt(dp.axis_ratio, "%.3f") + "&plusmn;" +
             fmt(un.axis_ratio, "%.3f") + "; " + fmt(dp.inclination_deg, "%.1f") + "&plusmn;" + fmt(un.inclination_deg, "%.1f") + "&deg;");
-    row("position angle convention", dp.position_angle_convention);
-    row("star light, initial dust", rep.bands.star_light + "; " + rep.bands.initial_dust);
+    row("position angle convention", htmlEscape(dp.position_angle_convention));
+    row("star light, initial dust", htmlEscape(rep.bands.star_light + "; " + rep.bands.initial_dust));
     const auto& pr = rep.parameters;
     row("star colour s, direct emission &epsilon;", fmt(pr.star_colour[0], "%.3f") + ", " + fmt(pr.star_colour[1], "%.3f") + ", " +
                                                         fmt(pr.star_colour[2], "%.3f") + "; " + fmt(pr.direct_emission, "%.3f"));
