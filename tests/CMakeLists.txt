@@ -53,8 +53,9 @@ foreach(part FolderOutputs NothingPartial MemoryBeforeAllocation RenderOutputIsE
 endforeach()
 set_tests_properties(Cli.Safety.FolderOutputs PROPERTIES TIMEOUT 600)
 # Hostile input and faults (issue 19): values that would inject a line into a Slurm job script are refused and a
-# DIR with metacharacters works there; user-supplied names are escaped in report.html and index.html.
-foreach(part SlurmScripts ReportHtml)
+# DIR with metacharacters works there; user-supplied names are escaped in report.html and index.html; on a full disk
+# (a small tmpfs; skipped, 77, unless root) state files keep their previous contents and the error says why.
+foreach(part SlurmScripts ReportHtml FullDisk)
   add_test(NAME Cli.Hostile.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/hostile_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/hostile_cli_tmp/${part} ${part})

@@ -5,10 +5,13 @@
 #                 (a stand-in on PATH that parses the #SBATCH lines as sbatch does) reads back as the real path;
 #                 the scripts run with bash write into that DIR. No Slurm cluster needed.
 #   ReportHtml    an input file named like an HTML tag appears escaped in report.html and the batch's index.html.
+#   FullDisk      on a full (small tmpfs) disk a batch's plan.json, summary.json and index.html keep their previous
+#                 contents and the error names the file and "No space left on device" (root only; else skipped, 77).
 # Usage: hostile_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
 set -u
 bin=$1; dir=$2; part=$3
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+mountpoint -q "$dir/small" 2>/dev/null && umount "$dir/small" # FullDisk's tmpfs, left by a killed run
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
 dir=$(pwd)
 source "$here/cli_lib.sh"
@@ -133,6 +136,35 @@ ReportHtml)
   grep -q '&lt;svg onload=alert(3)&gt;.png' b/index.html && ok || bad "index.html: no escaped error message: $(grep err b/index.html)"
   grep -q '&lt;img src=x onerror=alert(1)&gt;.png' b/g1/report.html && ! grep -q '<img src=x' b/g1/report.html \
     && ok || bad "the batch's g1/report.html: the name not escaped"
+  ;;
+FullDisk)
+  # A full disk: a state file that cannot be written whole is not written at all (the good one stays), and the
+  # message names the file and the reason. A small tmpfs of its own needs root: skipped otherwise, with a message.
+  [ "$(id -u)" = 0 ] || { echo "SKIP: the full-disk test mounts a small tmpfs, which needs root"; exit 77; }
+  mkdir small
+  mount -t tmpfs -o size=256k tmpfs small 2>mount.err || { echo "SKIP: cannot mount a tmpfs: $(cat mount.err)"; exit 77; }
+  trap 'umount "$dir/small"' EXIT
+  fake_sbatch
+  export FAKE_SBATCH_LOG=$dir/sbatch.log PATH=$dir/fakebin:$PATH
+  one_galaxy cat.toml v.png
+  "$bin" batch cat.toml -o small/b --slurm >s1.out 2>s1.err && ok || bad "submit: $(cat s1.err)"
+  "$bin" batch cat.toml -o small/b --task collect >c1.out 2>c1.err # g1 never ran: it fails, the summary is written
+  for f in plan.json summary.json index.html slurm/jobs.json slurm/collect.sbatch; do
+    [ -s "small/b/$f" ] && cp "small/b/$f" "good.$(basename "$f")" && ok || bad "small/b/$f not written"
+  done
+  dd if=/dev/zero of=small/fill bs=4096 >/dev/null 2>&1 # until no block is left
+  [ "$(df --output=avail small | tail -1 | tr -d ' ')" = 0 ] && ok || bad "the tmpfs is not full: $(df small)"
+  # Planning again: plan.json cannot be written. Refused, saying why; the previous plan stays and --status reads it.
+  "$bin" batch cat.toml -o small/b --slurm >s2.out 2>s2.err && bad "submit on a full disk: exit 0"
+  grep -q "small/b/plan.json: cannot write: No space left on device" s2.err && ok || bad "full disk, plan: '$(cat s2.err)'"
+  cmp -s small/b/plan.json good.plan.json && cmp -s small/b/slurm/jobs.json good.jobs.json && \
+    cmp -s small/b/slurm/collect.sbatch good.collect.sbatch && ok || bad "a full disk changed plan.json, jobs.json or the scripts"
+  "$bin" batch --status small/b >status.txt 2>&1 && grep -q "^1 galaxies:" status.txt && ok || bad "--status after a full disk: $(cat status.txt)"
+  # The collect step: summary.json and index.html stay as they were.
+  "$bin" batch cat.toml -o small/b --task collect >c2.out 2>c2.err && bad "collect on a full disk: exit 0"
+  grep -q "No space left on device" c2.err && ok || bad "full disk, collect: '$(cat c2.err)'"
+  cmp -s small/b/summary.json good.summary.json && cmp -s small/b/index.html good.index.html && ok || bad "a full disk changed summary.json or index.html"
+  [ -z "$(find small -name '.*tmp*')" ] && ok || bad "temporaries left: $(find small -name '.*tmp*')"
   ;;
 *) echo "unknown part $part"; exit 2 ;;
 esac

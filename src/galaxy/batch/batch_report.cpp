@@ -26,17 +26,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void writeText(const std::string& path, const std::string& text)
-{
-    AtomicFile f(path);
-    {
-        std::ofstream out(f.tempPath());
-        out << text;
-        if (!out) throw IoError(path, "cannot write");
-    }
-    f.commit();
-}
-
 nlohmann::json readJsonFile(const std::string& path)
 {
     std::ifstream in(path);
@@ -152,8 +141,8 @@ void writeSummary(const std::string& dir, const std::vector<GalaxyOutcome>& outc
                         {"vdb_bytes", g.vdb_bytes < 0 ? nlohmann::json() : nlohmann::json(g.vdb_bytes)},
                         {"error", g.error.empty() ? nlohmann::json() : nlohmann::json(g.error)}});
     }
-    writeText(dir + "/summary.json", list.dump(2) + "\n");
-    writeText(dir + "/index.html", indexHtml(dir, outcomes));
+    writeFileAtomically(dir + "/summary.json", list.dump(2) + "\n");
+    writeFileAtomically(dir + "/index.html", indexHtml(dir, outcomes));
 }
 
 std::string summaryTable(const std::vector<GalaxyOutcome>& outcomes)

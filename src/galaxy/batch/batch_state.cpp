@@ -35,15 +35,11 @@ nlohmann::json readJson(const std::string& path)
     }
 }
 
+// Whole or not at all, and a full disk named as such: a plan.json or state emptied by a failed write would make
+// --status call the folder "not a batch folder" and a rerun redo everything.
 void writeJson(const std::string& path, const nlohmann::json& j)
 {
-    AtomicFile f(path);
-    {
-        std::ofstream out(f.tempPath());
-        out << j.dump(2) << "\n";
-        if (!out) throw IoError(path, "cannot write");
-    }
-    f.commit();
+    writeFileAtomically(path, j.dump(2) + "\n");
 }
 
 std::string utcNow()

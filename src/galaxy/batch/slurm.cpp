@@ -104,14 +104,7 @@ std::string arrayList(const std::vector<int>& idx)
 
 void writeScript(const std::string& path, const std::string& text)
 {
-    AtomicFile f(path);
-    {
-        std::ofstream out(f.tempPath());
-        out << text;
-        if (!out) throw IoError(path, "cannot write");
-    }
-    fs::permissions(f.tempPath(), fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec, fs::perm_options::add);
-    f.commit();
+    writeFileAtomically(path, text, /*executable=*/true);
 }
 
 // One job script: the #SBATCH header, then the batch tool's task.
@@ -213,8 +206,8 @@ SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const Slurm
               (chunks > 0 ? "--dependency=afterany:$flyby " : !recon.empty() ? "--dependency=afterany:$recon " : "") + "collect.sbatch\n";
     fs::remove(dir + "/.sbatch.out");
     writeScript(dir + "/submit.sh", submit);
-    std::ofstream(dir + "/jobs.json") << nlohmann::json{{"recon", r.recon_job}, {"flyby", r.flyby_job}, {"collect", r.collect_job},
-                                                        {"run", readPlanRun(o.out)}}.dump(2) << "\n";
+    writeFileAtomically(dir + "/jobs.json", nlohmann::json{{"recon", r.recon_job}, {"flyby", r.flyby_job}, {"collect", r.collect_job},
+                                                           {"run", readPlanRun(o.out)}}.dump(2) + "\n");
     return r;
 }
 

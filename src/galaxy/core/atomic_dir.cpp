@@ -113,16 +113,9 @@ std::string outputDirCommand(const std::string& dir)
 
 void markOutputDir(const std::string& dir, const std::string& command)
 {
-    const std::string file = (fs::path(dir) / kOutputDirMarker).string();
-    AtomicFile out(file);
-    {
-        std::ofstream o(out.tempPath());
-        o << "galaxyvdb " << command << "\n"
-          << "This folder was written by galaxyvdb. galaxyvdb replaces a folder, or writes into one, only when it holds this file.\n";
-        o.close();
-        if (!o) throw IoError(file, "cannot write");
-    }
-    out.commit();
+    writeFileAtomically((fs::path(dir) / kOutputDirMarker).string(),
+                        "galaxyvdb " + command + "\n"
+                        "This folder was written by galaxyvdb. galaxyvdb replaces a folder, or writes into one, only when it holds this file.\n");
 }
 
 void checkReplaceableDir(const std::string& dir, const std::string& command, bool force)

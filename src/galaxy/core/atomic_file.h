@@ -4,6 +4,8 @@
 //   AtomicFile out(path);           // out.tempPath() is beside path, same file system
 //   writeSomething(out.tempPath());
 //   out.commit();                   // rename over path; the destructor removes an uncommitted temp
+//
+// Small files (JSON state, text, scripts) go through writeFileAtomically, which checks every step.
 #include <string>
 
 namespace galaxy {
@@ -24,5 +26,11 @@ private:
     std::string mPath, mTemp;
     bool mCommitted = false;
 };
+
+/// Writes `text` to `path` whole or not at all: a temporary beside it is written, fsynced, closed and renamed over
+/// `path` (then its folder is fsynced), every step checked. Throws IoError naming `path` with the system's reason
+/// (e.g. "No space left on device"); the temporary is removed then and `path` keeps what it held before.
+/// `executable`: the file gets execute permission (as the umask allows), for scripts.
+void writeFileAtomically(const std::string& path, const std::string& text, bool executable = false);
 
 } // namespace galaxy

@@ -200,15 +200,7 @@ std::string cameraPathJson(const CameraPath& path)
 void saveCameraPath(const std::string& file, const CameraPath& path)
 {
     validateCameraPath(path, file);
-    AtomicFile out(file);
-    {
-        std::ofstream o(out.tempPath(), std::ios::binary);
-        if (!o) throw IoError(file, "cannot open for writing");
-        o << cameraPathJson(path);
-        o.flush();
-        if (!o) throw IoError(file, "cannot write");
-    }
-    out.commit();
+    writeFileAtomically(file, cameraPathJson(path));
 }
 
 CameraKey evaluateCameraPath(const CameraPath& path, double t)

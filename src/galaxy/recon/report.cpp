@@ -2,6 +2,7 @@
 #include "galaxy/recon/recon.h"
 
 #include "galaxy/core/atomic_dir.h"
+#include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
 #include "galaxy/core/html.h"
 #include "galaxy/core/stats.h"
@@ -210,10 +211,7 @@ ImageRGB perspectivePreview(const GalaxyVolume& vol)
 
 void writeText(const fs::path& p, const std::string& text)
 {
-    std::ofstream o(p);
-    o << text;
-    o.close();
-    if (!o) throw IoError(p.string(), "cannot write");
+    writeFileAtomically(p.string(), text);
 }
 
 // Throws Cancelled once `cancel` is set: called between the files.

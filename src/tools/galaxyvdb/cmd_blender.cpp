@@ -378,7 +378,7 @@ void renderWithBlender(const BlenderJob& o, galaxy::GalaxyVolume& vol, const Fra
         galaxy::writeVolume(volumePath, vol);
     }
     const std::string jobFile = (staging.dir / "job.json").string();
-    std::ofstream(jobFile) << jobJson(o, todo, volumePath, fs::absolute(staging.dir)).dump(1) << "\n";
+    galaxy::writeFileAtomically(jobFile, jobJson(o, todo, volumePath, fs::absolute(staging.dir)).dump(1) + "\n");
 
     const auto t0 = std::chrono::steady_clock::now();
     if (!o.quiet) std::cerr << "blender: Cycles, " << o.material << " material, " << todo.size() << " of " << total
@@ -431,9 +431,7 @@ int runBlenderRender(BlenderJob o)
     if (o.jobOnly) { // what Blender would get, nothing baked or staged: frame files as they will be named
         nlohmann::json job = jobJson(o, todo, fs::absolute(o.in).string(), fs::absolute(o.out));
         job["bake_emission"] = bake;
-        galaxy::AtomicFile f((fs::path(o.out) / "job.json").string());
-        std::ofstream(f.tempPath()) << job.dump(1) << "\n";
-        f.commit();
+        galaxy::writeFileAtomically((fs::path(o.out) / "job.json").string(), job.dump(1) + "\n");
         fresh.keep = true;
         return 0;
     }

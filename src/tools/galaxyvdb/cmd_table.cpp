@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <sstream>
 
 namespace galaxyvdb {
 
@@ -31,17 +32,11 @@ void addTableCommand(CLI::App& app, Runner& run)
         limitThreads(o->threads);
         Progress p("table", false);
         const galaxy::PTableResult r = galaxy::computePTable(o->table);
-        galaxy::AtomicFile out(o->out);
-        {
-            std::ofstream f(out.tempPath());
-            if (!f) throw galaxy::IoError(o->out, "cannot open for writing");
-            f.precision(9);
-            f << "tau,P\n";
-            for (size_t i = 0; i < r.table.P.size(); ++i) f << r.table.tauAt(int(i)) << "," << r.table.P[i] << "\n";
-            f.close();
-            if (!f) throw galaxy::IoError(o->out, "write failed");
-        }
-        out.commit();
+        std::ostringstream f;
+        f.precision(9);
+        f << "tau,P\n";
+        for (size_t i = 0; i < r.table.P.size(); ++i) f << r.table.tauAt(int(i)) << "," << r.table.P[i] << "\n";
+        galaxy::writeFileAtomically(o->out, f.str());
         p.done();
         return 0;
     }; });
