@@ -54,8 +54,9 @@ endforeach()
 set_tests_properties(Cli.Safety.FolderOutputs PROPERTIES TIMEOUT 600)
 # Hostile input and faults (issue 19): values that would inject a line into a Slurm job script are refused and a
 # DIR with metacharacters works there; user-supplied names are escaped in report.html and index.html; on a full disk
-# (a small tmpfs; skipped, 77, unless root) state files keep their previous contents and the error says why.
-foreach(part SlurmScripts ReportHtml FullDisk)
+# (a small tmpfs; skipped, 77, unless root) state files keep their previous contents and the error says why; recon
+# never replaces a folder holding one of its inputs.
+foreach(part SlurmScripts ReportHtml FullDisk ForceKeepsInputs)
   add_test(NAME Cli.Hostile.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/hostile_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/hostile_cli_tmp/${part} ${part})

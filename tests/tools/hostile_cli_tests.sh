@@ -7,6 +7,7 @@
 #   ReportHtml    an input file named like an HTML tag appears escaped in report.html and the batch's index.html.
 #   FullDisk      on a full (small tmpfs) disk a batch's plan.json, summary.json and index.html keep their previous
 #                 contents and the error names the file and "No space left on device" (root only; else skipped, 77).
+#   ForceKeepsInputs  recon refuses, before any work and even with --force, an output folder that holds an input.
 # Usage: hostile_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
 set -u
 bin=$1; dir=$2; part=$3
@@ -165,6 +166,31 @@ FullDisk)
   grep -q "No space left on device" c2.err && ok || bad "full disk, collect: '$(cat c2.err)'"
   cmp -s small/b/summary.json good.summary.json && cmp -s small/b/index.html good.index.html && ok || bad "a full disk changed summary.json or index.html"
   [ -z "$(find small -name '.*tmp*')" ] && ok || bad "temporaries left: $(find small -name '.*tmp*')"
+  ;;
+ForceKeepsInputs)
+  # Replacing the output folder deletes what is in it: an input there is refused before any work, --force or not.
+  R=(--quality draft --map-res 16 -q)
+  mkdir photos && cp v.png photos/m.png && echo mine > photos/notes.txt
+  rm -f out.txt err.txt
+  expect_error "--visible inside -o, --force" "photos: holds the input photos/m.png, which replacing this folder would delete" \
+    "$bin" recon --visible photos/m.png -o photos --force "${R[@]}"
+  expect_error "--visible inside -o/, --force" "holds the input photos/./m.png" "$bin" recon --visible photos/./m.png -o photos/ --force "${R[@]}"
+  ln -s photos alias
+  expect_error "--visible through a link to -o" "holds the input alias/m.png" "$bin" recon --visible alias/m.png -o photos --force "${R[@]}"
+  expect_error "--stars inside -o" "holds the input photos/m.png" "$bin" recon --visible v.png --stars photos/m.png -o photos --force "${R[@]}"
+  expect_error "--dust inside -o" "holds the input photos/m.png" \
+    "$bin" recon --visible v.png --dust v.png --dust photos/m.png -o photos --force "${R[@]}"
+  cmp -s photos/m.png v.png && [ "$(cat photos/notes.txt)" = mine ] && ok || bad "the inputs' folder changed"
+  # A recon folder's own render as the next recon's input, into that folder: refused without --force too.
+  timeout -k 5 300 "$bin" recon --visible v.png -o r1 "${R[@]}" && ok || bad "recon r1"
+  cp r1/render.png render.copy
+  expect_error "an input inside its recon folder" "r1: holds the input r1/render.png" "$bin" recon --visible r1/render.png -o r1 "${R[@]}"
+  cmp -s r1/render.png render.copy && ok || bad "r1/render.png changed"
+  # Beside the folder or below the input's folder is fine: a folder only named alike, and an output inside photos/.
+  cp v.png r1x.png
+  timeout -k 5 300 "$bin" recon --visible r1x.png -o r1 "${R[@]}" && [ -s r1x.png ] && ok || bad "an input beside -o was refused"
+  timeout -k 5 300 "$bin" recon --visible photos/m.png -o photos/out "${R[@]}" && cmp -s photos/m.png v.png && ok \
+    || bad "an output inside the input's folder"
   ;;
 *) echo "unknown part $part"; exit 2 ;;
 esac

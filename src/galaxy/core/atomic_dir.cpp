@@ -123,6 +123,43 @@ void checkReplaceableDir(const std::string& dir, const std::string& command, boo
     checkOutputDir(folderPath(dir), command, Use::Replace, force);
 }
 
+namespace {
+
+// `p` absolute, its folders' symbolic links resolved but not its own name.
+fs::path resolvedEntry(const fs::path& p)
+{
+    const fs::path a = fs::absolute(p).lexically_normal();
+    std::error_code ec;
+    const fs::path parent = fs::weakly_canonical(a.parent_path(), ec);
+    return (ec ? a.parent_path() : parent) / a.filename();
+}
+
+// Whether `file` is below `dir` (both absolute and normal), by whole path components.
+bool isBelow(const fs::path& file, const fs::path& dir)
+{
+    auto f = file.begin();
+    for (auto d = dir.begin(); d != dir.end(); ++d, ++f) {
+        if (d->empty()) continue; // a trailing separator
+        if (f == file.end() || *f != *d) return false;
+    }
+    return f != file.end();
+}
+
+} // namespace
+
+void checkInputsOutsideDir(const std::string& dir, const std::vector<std::string>& inputs)
+{
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) return;
+    const fs::path d = fs::canonical(fs::absolute(dir), ec);
+    if (ec) return;
+    for (const std::string& in : inputs) {
+        if (in.empty() || !isBelow(resolvedEntry(in), d)) continue;
+        throw IoError(dir, "holds the input " + in + ", which replacing this folder would delete (with or without --force); "
+                           "choose another output folder or move the input out of it");
+    }
+}
+
 AtomicDir::AtomicDir(std::string dir, std::string command, bool force)
     : mCommand(std::move(command)), mForce(force)
 {

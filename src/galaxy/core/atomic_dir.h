@@ -12,6 +12,7 @@
 //   OutputDir frames("fly", "flyby", force);    // a folder written in place, file by file (resumable)
 //   frames.create();                            // creates and marks it, after every other check
 #include <string>
+#include <vector>
 
 namespace galaxy {
 
@@ -28,6 +29,12 @@ void markOutputDir(const std::string& dir, const std::string& command);
 
 /// The check AtomicDir's constructor makes, alone, creating nothing: to refuse before long work.
 void checkReplaceableDir(const std::string& dir, const std::string& command, bool force = false);
+
+/// Refuses (IoError naming `dir` and the input) when one of `inputs` lies inside `dir`, which replacing `dir` would
+/// delete, with --force or without (`recon --visible photos/m.png -o photos --force`, or a recon folder's own
+/// render.png as the next recon's input). Symbolic links to folders are followed, an input's own name is not (a
+/// link inside `dir` is itself deleted). Empty entries are ignored; a missing `dir` holds nothing.
+void checkInputsOutsideDir(const std::string& dir, const std::vector<std::string>& inputs);
 
 /// A folder output built aside and swapped in whole: on failure or cancellation `dir` is as it was.
 /// Replaces only a folder that `command` itself wrote (replacing deletes everything in it), or any

@@ -145,7 +145,12 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_flag("--force", o->force, "Replace the output folder even if galaxyvdb recon did not write it (its files are lost)");
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o, c] { run = [o, c] {
-        galaxy::checkReplaceableDir(o->out, "recon", o->force); // before the work, not after it
+        // Before the work, not after it; an input inside the folder would go with it, --force or not.
+        std::vector<std::string> inputs = o->r.dust;
+        inputs.push_back(o->r.visible);
+        inputs.push_back(o->r.stars);
+        galaxy::checkInputsOutsideDir(o->out, inputs);
+        galaxy::checkReplaceableDir(o->out, "recon", o->force);
         galaxy::ReconOptions r = toReconOptions(*o, *c);
         limitThreads(r.threads);
         r.cancel = &gCancel;
