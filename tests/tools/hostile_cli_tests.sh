@@ -1,0 +1,197 @@
+#!/usr/bin/env bash
+# Hostile input and faults (issue 19): what a careful user's adversary would try.
+#   SlurmScripts  a newline or a shell line in -o, --partition or --time is refused before anything is written; a
+#                 DIR with spaces, quotes and shell metacharacters gives job scripts that bash accepts and that sbatch
+#                 (a stand-in on PATH that parses the #SBATCH lines as sbatch does) reads back as the real path;
+#                 the scripts run with bash write into that DIR. No Slurm cluster needed.
+#   ReportHtml    an input file named like an HTML tag appears escaped in report.html and the batch's index.html.
+#   FullDisk      on a full (small tmpfs) disk a batch's plan.json, summary.json and index.html keep their previous
+#                 contents and the error names the file and "No space left on device" (root only; else skipped, 77).
+#   ForceKeepsInputs  recon refuses, before any work and even with --force, an output folder that holds an input.
+# Usage: hostile_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
+set -u
+bin=$1; dir=$2; part=$3
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+mountpoint -q "$dir/small" 2>/dev/null && umount "$dir/small" # FullDisk's tmpfs, left by a killed run
+rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
+dir=$(pwd)
+source "$here/cli_lib.sh"
+
+# One small synthetic galaxy picture, v.png, and a one-galaxy draft catalogue of it.
+"$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 || { echo "FAIL: synth"; exit 1; }
+"$bin" render g.vdb -o v.exr --png v.png --inclination 30 --width 64 --height 64 -q || { echo "FAIL: render"; exit 1; }
+rm -f v.exr
+one_galaxy() { # FILE VISIBLE
+  printf '[defaults]\nquality = "draft"\nmap-res = 16\n\n[[galaxy]]\nname = "g1"\nvisible = "%s"\n' "$2" > "$1"
+}
+
+# A stand-in for sbatch: reads the script's #SBATCH lines as sbatch does (src/sbatch/opt.c, _get_argument: a backslash
+# escapes the next character, '"' or "'" quote, an unquoted '#' ends the line; the header ends at the first command),
+# logs "SCRIPT<TAB>OPTION" per argument to $FAKE_SBATCH_LOG and prints a job id.
+fake_sbatch() {
+  mkdir -p fakebin
+  cat > fakebin/sbatch <<'PY'
+#!/usr/bin/env python3
+import os, sys
+script = sys.argv[-1]
+def arguments(line):
+    out, i = [], 0
+    while i < len(line):
+        while i < len(line) and line[i].isspace(): i += 1
+        if i >= len(line): break
+        arg, q, esc = "", None, False
+        while i < len(line) and (q or not line[i].isspace()):
+            c = line[i]; i += 1
+            if esc: esc = False; arg += c
+            elif c == "\\": esc = True
+            elif q:
+                if c == q: q = None
+                else: arg += c
+            elif c in "\"'": q = c
+            elif c == "#": i = len(line); break
+            else: arg += c
+        if arg: out.append(arg)
+    return out
+with open(os.environ["FAKE_SBATCH_LOG"], "a") as log:
+    for n, line in enumerate(open(script).read().split("\n")):
+        if n == 0 and line.startswith("#!"): continue
+        if line.startswith("#SBATCH"):
+            for a in arguments(line[len("#SBATCH"):]): log.write(script + "\t" + a + "\n")
+        elif line.strip() and not line.lstrip().startswith("#"): break
+n = int(open(os.environ["FAKE_SBATCH_LOG"] + ".n").read()) if os.path.exists(os.environ["FAKE_SBATCH_LOG"] + ".n") else 100
+open(os.environ["FAKE_SBATCH_LOG"] + ".n", "w").write(str(n + 1))
+print(n)
+PY
+  chmod +x fakebin/sbatch
+}
+
+case $part in
+SlurmScripts)
+  fake_sbatch
+  export FAKE_SBATCH_LOG=$dir/sbatch.log PATH=$dir/fakebin:$PATH
+  one_galaxy cat.toml v.png
+  rm -f out.txt err.txt
+  # A newline in a value would end its #SBATCH line and start a command the job runs: refused, nothing written.
+  expect_error "newline in -o" "-o 'x\\\\ntouch PWNED;#': contains a newline" "$bin" batch cat.toml -o $'x\ntouch PWNED;#' --slurm
+  expect_error "newline in --partition" "--partition 'short\\\\ntouch PWNED': not a Slurm partition name" \
+    "$bin" batch cat.toml -o p1 --slurm --partition $'short\ntouch PWNED'
+  expect_error "shell in --partition" "--partition 'short;touch PWNED': not a Slurm partition name" \
+    "$bin" batch cat.toml -o p2 --slurm --partition 'short;touch PWNED'
+  expect_error "space in --partition" "--partition 'a b': not a Slurm partition name" "$bin" batch cat.toml -o p3 --slurm --partition 'a b'
+  expect_error "newline in --time" "--time '10\\\\ntouch PWNED': not a Slurm time limit" \
+    "$bin" batch cat.toml -o p4 --slurm --time $'10\ntouch PWNED'
+  expect_error "shell in --time" "--time '10 #': not a Slurm time limit" "$bin" batch cat.toml -o p5 --slurm --time '10 #'
+  expect_error "tab in -o" "-o 'a\\\\tb': contains a control character" "$bin" batch cat.toml -o $'a\tb' --slurm
+  [ ! -e PWNED ] && [ ! -s sbatch.log ] && ok || bad "a refused value reached a script or sbatch"
+
+  # A DIR with spaces, quotes, '#', '%', '$' and a command substitution works: the scripts pass bash -n, sbatch
+  # reads the log path back whole, and the scripts run by bash write into that DIR and nowhere else.
+  d='my out/it'"'"'s "q" #1 %p $(touch PWNED) `touch PWNED`'
+  "$bin" batch cat.toml -o "$d" --slurm --partition short,debug --time 1-02:00:00 --cpus-per-task 1 >sub.out 2>sub.err \
+    && ok || bad "submit into a DIR with metacharacters: $(cat sub.err)"
+  grep -qE "recon job 100 \(1 tasks\), fly-by job - \(0 tasks\), collect job 101" sub.out && ok || bad "job ids: $(cat sub.out)"
+  for f in recon.sbatch collect.sbatch submit.sh; do
+    bash -n "$d/slurm/$f" 2>bashn.err && ok || bad "bash -n $f: $(cat bashn.err)"
+  done
+  python3 - "$dir/$d" sbatch.log <<'PY' && ok || bad "sbatch read other #SBATCH values: $(cat sbatch.log)"
+import sys
+d, log = sys.argv[1], sys.argv[2]
+got = {}
+for line in open(log):
+    script, arg = line.rstrip("\n").split("\t")
+    got.setdefault(script.rsplit("/", 1)[1], []).append(arg)
+logs = d.replace("%", "%%") + "/slurm/logs/"  # sbatch's --output pattern: %% is one %
+assert "--output=" + logs + "recon_%A_%a.out" in got["recon.sbatch"], got
+assert "--output=" + logs + "collect_%j.out" in got["collect.sbatch"], got
+for s in ("recon.sbatch", "collect.sbatch"):
+    assert "--partition=short,debug" in got[s] and "--time=1-02:00:00" in got[s], got
+    assert all(a.startswith("--") for a in got[s]), got
+PY
+  (cd / && SLURM_ARRAY_TASK_ID=0 SLURM_CPUS_PER_TASK=1 timeout -k 5 300 bash "$dir/$d/slurm/recon.sbatch") >task.out 2>&1 \
+    && ok || bad "recon.sbatch run by bash: $(tail -3 task.out)"
+  (cd / && timeout -k 5 120 bash "$dir/$d/slurm/collect.sbatch") >collect.out 2>&1 && ok || bad "collect.sbatch: $(tail -3 collect.out)"
+  [ -s "$d/g1/report.html" ] && grep -q '"status": "ok"' "$d/summary.json" && ok || bad "the scripts did not write into '$d'"
+  [ ! -e PWNED ] && [ ! -e /PWNED ] && [ ! -e "$d/PWNED" ] && ok || bad "a command in DIR ran"
+  ;;
+ReportHtml)
+  # A file named like an HTML tag: report.html shows its name as text (title, heading), never as markup.
+  h='<img src=x onerror=alert(1)>.png'
+  cp v.png "$h"
+  timeout -k 5 300 "$bin" recon --visible "$h" --quality draft --map-res 16 -o rep -q 2>recon.err && ok || bad "recon: $(cat recon.err)"
+  grep -q '<title>galaxyvdb reconstruction: &lt;img src=x onerror=alert(1)&gt;.png</title>' rep/report.html && \
+    grep -q '<h1>Reconstruction of &lt;img src=x onerror=alert(1)&gt;.png</h1>' rep/report.html && ok || bad "report.html: the name not escaped"
+  ! grep -q '<img src=x' rep/report.html && ok || bad "report.html holds the raw tag: $(grep -o '.\{40\}<img src=x.\{20\}' rep/report.html)"
+  # A --stars file of such a name (named in the table's star-light row) and one with quotes, for the attributes.
+  s=$'"\'><svg onload=alert(2)>.png'
+  cp v.png "$s"
+  timeout -k 5 300 "$bin" recon --visible v.png --stars "$s" --quality draft --map-res 16 -o rep2 -q 2>recon2.err && ok || bad "recon --stars: $(cat recon2.err)"
+  grep -qF '&quot;&#39;&gt;&lt;svg onload=alert(2)&gt;.png' rep2/report.html && ! grep -q '<svg onload' rep2/report.html \
+    && ok || bad "report.html: the stars file's name not escaped"
+  # A batch: names are plain (the catalogue refuses others), but a galaxy's error quotes its input's name; the
+  # galaxy whose input is not a picture fails, and index.html shows the message as text.
+  printf 'not a picture' > '<svg onload=alert(3)>.png'
+  one_galaxy cat.toml "$h"
+  printf '\n[[galaxy]]\nname = "g2"\nvisible = "<svg onload=alert(3)>.png"\n' >> cat.toml
+  timeout -k 5 600 "$bin" batch cat.toml -o b --threads 2 -q >batch.out 2>batch.err
+  grep -q '<svg onload=alert(3)' b/index.html && bad "index.html holds the raw tag: $(grep -o '.\{40\}<svg onload=alert(3).\{20\}' b/index.html)" || ok
+  grep -q '&lt;svg onload=alert(3)&gt;.png' b/index.html && ok || bad "index.html: no escaped error message: $(grep err b/index.html)"
+  grep -q '&lt;img src=x onerror=alert(1)&gt;.png' b/g1/report.html && ! grep -q '<img src=x' b/g1/report.html \
+    && ok || bad "the batch's g1/report.html: the name not escaped"
+  ;;
+FullDisk)
+  # A full disk: a state file that cannot be written whole is not written at all (the good one stays), and the
+  # message names the file and the reason. A small tmpfs of its own needs root: skipped otherwise, with a message.
+  [ "$(id -u)" = 0 ] || { echo "SKIP: the full-disk test mounts a small tmpfs, which needs root"; exit 77; }
+  mkdir small
+  mount -t tmpfs -o size=256k tmpfs small 2>mount.err || { echo "SKIP: cannot mount a tmpfs: $(cat mount.err)"; exit 77; }
+  trap 'umount "$dir/small"' EXIT
+  fake_sbatch
+  export FAKE_SBATCH_LOG=$dir/sbatch.log PATH=$dir/fakebin:$PATH
+  one_galaxy cat.toml v.png
+  "$bin" batch cat.toml -o small/b --slurm >s1.out 2>s1.err && ok || bad "submit: $(cat s1.err)"
+  "$bin" batch cat.toml -o small/b --task collect >c1.out 2>c1.err # g1 never ran: it fails, the summary is written
+  for f in plan.json summary.json index.html slurm/jobs.json slurm/collect.sbatch; do
+    [ -s "small/b/$f" ] && cp "small/b/$f" "good.$(basename "$f")" && ok || bad "small/b/$f not written"
+  done
+  dd if=/dev/zero of=small/fill bs=4096 >/dev/null 2>&1 # until no block is left
+  [ "$(df --output=avail small | tail -1 | tr -d ' ')" = 0 ] && ok || bad "the tmpfs is not full: $(df small)"
+  # Planning again: plan.json cannot be written. Refused, saying why; the previous plan stays and --status reads it.
+  "$bin" batch cat.toml -o small/b --slurm >s2.out 2>s2.err && bad "submit on a full disk: exit 0"
+  grep -q "small/b/plan.json: cannot write: No space left on device" s2.err && ok || bad "full disk, plan: '$(cat s2.err)'"
+  cmp -s small/b/plan.json good.plan.json && cmp -s small/b/slurm/jobs.json good.jobs.json && \
+    cmp -s small/b/slurm/collect.sbatch good.collect.sbatch && ok || bad "a full disk changed plan.json, jobs.json or the scripts"
+  "$bin" batch --status small/b >status.txt 2>&1 && grep -q "^1 galaxies:" status.txt && ok || bad "--status after a full disk: $(cat status.txt)"
+  # The collect step: summary.json and index.html stay as they were.
+  "$bin" batch cat.toml -o small/b --task collect >c2.out 2>c2.err && bad "collect on a full disk: exit 0"
+  grep -q "No space left on device" c2.err && ok || bad "full disk, collect: '$(cat c2.err)'"
+  cmp -s small/b/summary.json good.summary.json && cmp -s small/b/index.html good.index.html && ok || bad "a full disk changed summary.json or index.html"
+  [ -z "$(find small -name '.*tmp*')" ] && ok || bad "temporaries left: $(find small -name '.*tmp*')"
+  ;;
+ForceKeepsInputs)
+  # Replacing the output folder deletes what is in it: an input there is refused before any work, --force or not.
+  R=(--quality draft --map-res 16 -q)
+  mkdir photos && cp v.png photos/m.png && echo mine > photos/notes.txt
+  rm -f out.txt err.txt
+  expect_error "--visible inside -o, --force" "photos: holds the input photos/m.png, which replacing this folder would delete" \
+    "$bin" recon --visible photos/m.png -o photos --force "${R[@]}"
+  expect_error "--visible inside -o/, --force" "holds the input photos/./m.png" "$bin" recon --visible photos/./m.png -o photos/ --force "${R[@]}"
+  ln -s photos alias
+  expect_error "--visible through a link to -o" "holds the input alias/m.png" "$bin" recon --visible alias/m.png -o photos --force "${R[@]}"
+  expect_error "--stars inside -o" "holds the input photos/m.png" "$bin" recon --visible v.png --stars photos/m.png -o photos --force "${R[@]}"
+  expect_error "--dust inside -o" "holds the input photos/m.png" \
+    "$bin" recon --visible v.png --dust v.png --dust photos/m.png -o photos --force "${R[@]}"
+  cmp -s photos/m.png v.png && [ "$(cat photos/notes.txt)" = mine ] && ok || bad "the inputs' folder changed"
+  # A recon folder's own render as the next recon's input, into that folder: refused without --force too.
+  timeout -k 5 300 "$bin" recon --visible v.png -o r1 "${R[@]}" && ok || bad "recon r1"
+  cp r1/render.png render.copy
+  expect_error "an input inside its recon folder" "r1: holds the input r1/render.png" "$bin" recon --visible r1/render.png -o r1 "${R[@]}"
+  cmp -s r1/render.png render.copy && ok || bad "r1/render.png changed"
+  # Beside the folder or below the input's folder is fine: a folder only named alike, and an output inside photos/.
+  cp v.png r1x.png
+  timeout -k 5 300 "$bin" recon --visible r1x.png -o r1 "${R[@]}" && [ -s r1x.png ] && ok || bad "an input beside -o was refused"
+  timeout -k 5 300 "$bin" recon --visible photos/m.png -o photos/out "${R[@]}" && cmp -s photos/m.png v.png && ok \
+    || bad "an output inside the input's folder"
+  ;;
+*) echo "unknown part $part"; exit 2 ;;
+esac
+finish "hostile $part"
