@@ -133,7 +133,16 @@ expect_error "bad path JSON" "galaxyvdb flyby: broken.json: bad JSON" "$bin" fly
 expect_error "one keyframe" "one.json: a camera path needs at least 2 keyframes" "$bin" flyby g.vdb -o err_out --path one.json --frames 2
 expect_error "unknown preset/file" "galaxyvdb flyby: --path spiral: neither a preset \(orbit, .*\) nor an existing camera path file" "$bin" flyby g.vdb -o err_out --path spiral --frames 2
 expect_error "missing volume" "galaxyvdb flyby: nope.vdb: no such file" "$bin" flyby nope.vdb -o err_out --path orbit --frames 2
-expect_error "negative frame count" "--frames must be at least 1" "$bin" flyby g.vdb -o err_out --path orbit --frames -1
+expect_error "negative frame count" "--frames: must be positive" "$bin" flyby g.vdb -o err_out --path orbit --frames -1
+# 0 is no "default": --fps 0 and --frames 0 once rendered 576 frames at 24 fps; now flag errors (exit 2), as NaN is.
+expect_error "zero fps" "--fps: must be positive .*got 0" "$bin" flyby g.vdb -o err_out --path orbit --fps 0
+expect_error "zero frames" "--frames: must be positive .*got 0" "$bin" flyby g.vdb -o err_out --path orbit --frames 0
+expect_error "NaN exposure" "--exposure: must be a finite number, got nan" "$bin" render g.vdb -o err.exr --exposure nan
+for args in "flyby g.vdb -o err_out --path orbit --fps 0" "render g.vdb -o err.exr --width abc" "frobnicate" "frobnicate --help" "render"; do
+  "$bin" $args >/dev/null 2>err.txt; rc=$?
+  [ $rc -eq 2 ] && ok || bad "flag error '$args' exited $rc, not 2 (README: flag errors exit 2)"
+done
+"$bin" rendr >/dev/null 2>err.txt; grep -q "unknown command 'rendr'; did you mean 'render'?" err.txt && ok || bad "unknown command: $(cat err.txt)"
 expect_error "bad range" "frame range 3..9 is not within 1..4" "$bin" flyby g.vdb -o err_out --path orbit --frames 4 --start 3 --end 9
 expect_error "non-square dome" "a domemaster frame is square" "$bin" flyby g.vdb -o err_out --path orbit --frames 2 --camera fisheye --width 64 --height 32
 expect_error "overlay without dome" "--overlay needs --camera fisheye" "$bin" flyby g.vdb -o err_out --path orbit --frames 2 --overlay

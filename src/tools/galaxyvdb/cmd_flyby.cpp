@@ -71,9 +71,11 @@ void addFlybyCommand(CLI::App& app, Runner& run)
     std::string presets;
     for (const auto& p : galaxy::presetNames()) presets += (presets.empty() ? "" : ", ") + p;
     c->add_option("--path", o->path, "A preset (" + presets + ") or a camera path JSON file")->required();
-    c->add_option("--frames", o->frames, "Number of frames (default: the path's duration x fps); alone, spread evenly over the path");
+    c->add_option("--frames", o->frames, "Number of frames (default: the path's duration x fps); alone, spread evenly over the path")
+        ->check(positiveNumber());
     c->add_option("--fps", o->fps, "Frames per second on the path's clock, written into the frames for grade (default: 24; "
-                                   "--frames alone spreads the frames over the path and tags them 24)");
+                                   "--frames alone spreads the frames over the path and tags them 24)")
+        ->check(positiveNumber());
     c->add_option("--camera", o->camera, "perspective | fisheye (fisheye = domemaster)")->capture_default_str();
     c->add_option("--width", o->width, "Frame width (default 1280 perspective, 1024 fisheye)");
     c->add_option("--height", o->height, "Frame height (default 720 perspective, 1024 fisheye)");

@@ -40,14 +40,14 @@ void addGradeCommand(CLI::App& app, Runner& run)
     c->add_option("--display", o->display.display, "OCIO display")->capture_default_str();
     c->add_option("--view", o->display.view, "OCIO view")->capture_default_str();
     c->add_option("--look", o->display.look, "OCIO look (default: none)");
-    c->add_option("--exposure", o->display.exposure_stops, "Exposure in stops, applied in scene-linear")->capture_default_str();
+    c->add_option("--exposure", o->display.exposure_stops, "Exposure in stops, applied in scene-linear")->capture_default_str()->check(finiteNumber());
     c->add_flag("--auto-exposure", o->autoExposure,
                 "One exposure for the whole sequence from the first frame (99.5th percentile -> 0.8), added to --exposure");
     c->add_option("--bits", o->bits, "8 or 16")->capture_default_str();
     c->add_option("--format", o->format, "png | tif")->capture_default_str();
     c->add_option("--ocio,--config", o->display.config, "OCIO config, as in render, recon and view (--config: the old name) (default: $OCIO, else the project's config beside the binary, <bin>/../share/galaxyvdb/ocio/config.ocio)");
     c->add_option("--movie", o->movie, "Also encode the graded frames into this MP4 with ffmpeg");
-    c->add_option("--fps", o->fps, "Movie frame rate (default: the rate the first frame carries, as flyby writes it, else 24)");
+    c->add_option("--fps", o->fps, "Movie frame rate (default: the rate the first frame carries, as flyby writes it, else 24)")->check(positiveNumber());
     c->add_flag("--force", o->force, "Write into the output folder even if galaxyvdb did not write it (nothing in it is deleted)");
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o] { run = [o] {

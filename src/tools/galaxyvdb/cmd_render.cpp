@@ -50,7 +50,7 @@ void addRenderCommand(CLI::App& app, Runner& run)
     c->add_flag("--half", o->half, "Write a half-float EXR");
     c->add_flag("--no-skip", o->noSkip, "March the whole bounds (no empty-space skipping)");
     c->add_option("--png", o->png, "Also write a display-referred PNG through OpenColorIO");
-    c->add_option("--exposure", o->exposure, "PNG exposure in stops (default: automatic)");
+    c->add_option("--exposure", o->exposure, "PNG exposure in stops (default: automatic)")->check(finiteNumber());
     c->add_option("--display", o->display, "OCIO display for the PNG")->capture_default_str();
     c->add_option("--view", o->view, "OCIO view for the PNG")->capture_default_str();
     c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's config beside the binary, <bin>/../share/galaxyvdb/ocio/config.ocio)");

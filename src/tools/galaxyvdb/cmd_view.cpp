@@ -193,7 +193,7 @@ void addViewCommand(CLI::App& app, Runner& run)
     addCameraOptions(c, o->cam);
     c->add_flag("--half", o->half, "Headless: write a half-float EXR");
     c->add_option("--png", o->png, "Headless: also write a PNG through OpenColorIO's GPU path");
-    c->add_option("--exposure", o->exposure, "Exposure in stops (headless PNG default: automatic; window default: 0)");
+    c->add_option("--exposure", o->exposure, "Exposure in stops (headless PNG default: automatic; window default: 0)")->check(finiteNumber());
     c->add_option("--display", o->display.display, "OCIO display")->capture_default_str();
     c->add_option("--view", o->display.view, "OCIO view")->capture_default_str();
     c->add_option("--ocio", o->display.config, "OCIO config (default: $OCIO, else the project's)");
@@ -211,8 +211,8 @@ void addViewCommand(CLI::App& app, Runner& run)
     c->add_option("--path", o->path,
                   "Headless: render a camera path (a preset of flyby, or a JSON file) as a frame sequence into the "
                   "folder -o, resumably, as `galaxyvdb flyby --gpu` (perspective, or fisheye = domemaster)");
-    c->add_option("--frames", o->frames, "--path: number of frames");
-    c->add_option("--fps", o->fps, "--path: frames per second on the path's clock (default 24, as flyby)");
+    c->add_option("--frames", o->frames, "--path: number of frames")->check(positiveNumber());
+    c->add_option("--fps", o->fps, "--path: frames per second on the path's clock (default 24, as flyby)")->check(positiveNumber());
     c->add_option("--start", o->start, "--path: first frame to render")->capture_default_str();
     c->add_option("--end", o->end, "--path: last frame to render (default: the last)");
     c->add_option("--tilt", o->tilt, "--path with --camera fisheye: dome tilt in degrees")->capture_default_str();

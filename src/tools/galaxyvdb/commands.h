@@ -32,6 +32,26 @@ void addBlenderCommand(CLI::App& app, Runner& run);
 void addBatchCommand(CLI::App& app, Runner& run);
 void addGeometryCommand(CLI::App& app, Runner& run); ///< pre-processing alone: centre, PA, inclination, cues
 
+/// CLI11 checks for numbers that have no "default" value to fall back on: a given --fps or --frames must be positive
+/// (0 is an error, not "the default"), a given --exposure finite (NaN and infinities are flag errors, exit 2).
+inline CLI::Validator numberCheck(bool positive)
+{
+    return CLI::Validator(
+        [positive](std::string& s) {
+            try {
+                const double v = std::stod(s);
+                if (!std::isfinite(v)) return "must be a finite number, got " + s;
+                return positive && !(v > 0.0) ? "must be positive (there is no 0 for \"the default\": leave it out), got " + s
+                                              : std::string();
+            } catch (const std::exception&) {
+                return "must be a number, got " + s;
+            }
+        },
+        positive ? "POSITIVE" : "FINITE");
+}
+inline CLI::Validator finiteNumber() { return numberCheck(false); }
+inline CLI::Validator positiveNumber() { return numberCheck(true); }
+
 /// The camera and march flags shared by `render` and `view` (same names, same meaning).
 struct CameraOptions {
     std::string camera = "ortho";

@@ -133,6 +133,17 @@ int main(int argc, char** argv)
         std::cerr << "galaxyvdb view: " << galaxyvdb::kNoGpu << "\n";
         return 1;
     }
+    if (argc > 1 && argv[1][0] != '-') {
+        // An unknown subcommand is a flag error (exit 2) with the nearest name, also with --help after it.
+        std::vector<std::string> names;
+        for (const CLI::App* sub : app.get_subcommands({})) names.push_back(sub->get_name());
+        if (std::find(names.begin(), names.end(), argv[1]) == names.end()) {
+            const std::string best = galaxy::nearestName(argv[1], names);
+            std::cerr << "galaxyvdb: unknown command '" << argv[1] << "'" << (best.empty() ? "" : "; did you mean '" + best + "'?")
+                      << " (see galaxyvdb --help)\n";
+            return 2;
+        }
+    }
     if (argc > 1) {
         for (const CLI::App* sub : app.get_subcommands({})) {
             if (sub->get_name() != argv[1]) continue;
@@ -155,7 +166,7 @@ int main(int argc, char** argv)
         // The documented format: "galaxyvdb <cmd>: <what is wrong>".
         const std::string cmd = app.get_subcommands().empty() ? "" : " " + app.get_subcommands().front()->get_name();
         std::cerr << "galaxyvdb" << cmd << ": " << e.what() << " (see galaxyvdb" << cmd << " --help)\n";
-        return e.get_exit_code();
+        return 2; // every flag error, as the README says (CLI11's own codes differ by kind)
     }
     std::string cmd = app.get_subcommands().empty() ? "" : app.get_subcommands().front()->get_name();
     if (!cmd.empty() && !app.get_subcommands().front()->get_subcommands().empty())
