@@ -114,6 +114,15 @@ def main():
         if j.get("seconds", 0) > 10.0:
             print(f"FAIL: {name}: geometry took {j['seconds']:.1f} s (well under a second expected)")
             failed += 1
+    # Bad input: a clear error naming the file, a non-zero exit, no figure written.
+    for args, needle in ((["nope.png"], "nope.png: no such file"),
+                         ([os.path.join(data, galaxies[0]["file"]), "-o", os.path.join(out_dir, "fig.jpg")], "fig.jpg: the geometry figure is written as .png")):
+        out = subprocess.run([binary, "geometry"] + args, capture_output=True, text=True, timeout=60)
+        if out.returncode == 0 or needle not in out.stderr or os.path.exists(os.path.join(out_dir, "fig.jpg")):
+            print(f"FAIL: geometry {' '.join(args)}: exit {out.returncode}, stderr {out.stderr.strip()!r}")
+            failed += 1
+        else:
+            passed += 1
     within = sum(1 for _, _, (ok, _, _, _) in results if ok)
     print(f"within the tolerances: {within} of {len(results)}")
     print(f"{passed} passed, {failed} failed")
