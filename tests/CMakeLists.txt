@@ -98,9 +98,9 @@ if(GALAXYVDB_BUILD_BENCH)
 endif()
 
 # Blender/Cycles: the add-on in headless Blender and plain Python, Cycles' match material
-# against the CPU reference, the physical material, the domemaster fisheye, bad input. Skipped (77)
-# only without Blender; pipeline/common.sh installs blender and python3-openvdb.
-foreach(part addon parity physical fisheye errors resume)
+# against the CPU reference, the physical material, the domemaster fisheye, bad input, two runs into one
+# folder. Skipped (77) only without Blender; pipeline/common.sh installs blender and python3-openvdb.
+foreach(part addon parity physical fisheye errors resume concurrent)
   add_test(NAME Blender.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/blender_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/blender_tmp/${part} ${PROJECT_SOURCE_DIR} ${part})

@@ -2,7 +2,7 @@
 # Blender/Cycles end to end: the add-on in headless Blender, `galaxyvdb blender render`
 # against `galaxyvdb render` (the CPU reference), the physical material, the domemaster fisheye, and
 # bad input. Skips (77) only when Blender is not installed.
-#   blender_cli_tests.sh GALAXYVDB SCRATCH SRC PART   PART: addon | parity | physical | fisheye | errors | resume
+#   blender_cli_tests.sh GALAXYVDB SCRATCH SRC PART   PART: addon | parity | physical | fisheye | errors | resume | concurrent
 set -uo pipefail
 G=$1; T=$2; SRC=$3; PART=$4
 PY=/usr/bin/python3 # Debian's modules (pyopenvdb, OpenImageIO, numpy) load only under this Python
@@ -151,6 +151,24 @@ resume)
   [ "$(ls -A dying | tr '\n' ' ')" = ".galaxyvdb frame_00001.exr " ] && ok || bad "dying blender left $(ls -A dying | tr '\n' ' ')"
   "$G" blender render $D 2>run5.err && ok || bad "resume after the dying blender"
   grep -q "2 of 3 frame(s) to render" run5.err && ok || bad "resume after the dying blender: $(grep '^blender' run5.err)"
+  ;;
+concurrent)
+  # Two runs into one DIR (issue 19, hole 3): while the first renders (its staging folder, of its own name, is
+  # there), the second is refused at once, naming the first's pid, and deletes nothing; the first's frames survive.
+  A="s.vdb -o two --camera perspective --path orbit --frames 3 --width 32 --height 32 --samples 4"
+  "$G" blender render $A -q 2>first.err & first=$!
+  for _ in $(seq 600); do compgen -G "two/.blender_staging*" >/dev/null && break; sleep 0.1; done
+  [ -d "two/.blender_staging-$first" ] && ok || bad "the first run has no staging folder two/.blender_staging-$first: $(ls -A two 2>&1)"
+  if "$G" blender render $A -q 2>second.err; then bad "the second run into two/: exit 0"; else ok; fi
+  grep -q "two: another galaxyvdb blender render (pid $first) is writing into this folder" second.err && ok \
+    || bad "the second run's message: '$(cat second.err)'"
+  wait $first && ok || bad "the first run failed: $(tail -5 first.err)"
+  [ "$(ls -A two | tr '\n' ' ')" = ".galaxyvdb frame_00001.exr frame_00002.exr frame_00003.exr " ] && ok || bad "two/ holds $(ls -A two | tr '\n' ' ')"
+  # A failing run into that folder deletes none of its frames, and removes a staging folder a killed run left.
+  mkdir two/.blender_staging-2147483646
+  printf '#!/bin/sh\nexit 1\n' > fake-blender; chmod +x fake-blender
+  if GALAXYVDB_BLENDER=$T/fake-blender "$G" blender render ${A/--samples 4/--samples 5} -q 2>fail.err; then bad "fake blender: exit 0"; else ok; fi
+  [ "$(ls -A two | tr '\n' ' ')" = ".galaxyvdb frame_00001.exr frame_00002.exr frame_00003.exr " ] && ok || bad "after a failing run two/ holds $(ls -A two | tr '\n' ' ')"
   ;;
 *) echo "unknown part $PART"; exit 2 ;;
 esac

@@ -6,16 +6,20 @@
 #include <nlohmann/json.hpp>
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <thread>
 #include <system_error>
 #include <vector>
 
@@ -46,12 +50,23 @@ std::string someEntries(const fs::path& dir)
 {
     std::vector<std::string> names;
     std::error_code ec;
-    for (const auto& e : fs::directory_iterator(dir, ec)) names.push_back(e.path().filename().string());
+    for (const auto& e : fs::directory_iterator(dir, ec))
+        if (e.path().filename() != kOutputDirLock) names.push_back(e.path().filename().string());
     std::sort(names.begin(), names.end());
     std::string s;
     for (size_t i = 0; i < names.size() && i < 3; ++i) s += (i ? ", " : "") + names[i];
     if (names.size() > 3) s += ", ...";
     return s;
+}
+
+// Empty but perhaps for a lock file: another writer's DirLock in a folder it has not marked yet (that writer
+// refuses this one itself, naming its pid) or one a killed run left.
+bool emptyButLock(const fs::path& dir)
+{
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir, ec))
+        if (e.path().filename() != kOutputDirLock) return false;
+    return !ec;
 }
 
 enum class Use { Replace, InPlace };
@@ -63,7 +78,7 @@ bool checkOutputDir(const fs::path& dir, const std::string& command, Use use, bo
     const fs::file_status st = fs::status(dir, ec);
     if (!fs::exists(st)) return false;
     if (!fs::is_directory(st)) throw IoError(dir.string(), "exists and is not a folder; choose another output folder");
-    if (fs::is_empty(dir, ec) && !ec) return false;
+    if (emptyButLock(dir)) return false;
     const std::string owner = outputDirCommand(dir.string());
     if (use == Use::Replace ? owner == command : !owner.empty()) return false;
     if (force) return true;
@@ -239,6 +254,68 @@ void OutputDir::create()
     // A folder from before the marker keeps its recognised owner (a recon folder stays recon's).
     const std::string owner = outputDirCommand(mPath);
     markOutputDir(mPath, owner.empty() ? mCommand : owner);
+}
+
+namespace {
+
+// "blender render (pid 1234)" from a held lock file; its holder writes it just after locking, so wait a moment for it.
+std::string lockHolder(const std::string& file)
+{
+    std::string who;
+    for (int i = 0; i < 40 && who.empty(); ++i) {
+        if (i) std::this_thread::sleep_for(std::chrono::milliseconds(25));
+        std::ifstream in(file);
+        std::getline(in, who);
+    }
+    return who.empty() ? "run (pid unknown)" : who;
+}
+
+bool sameFile(int fd, const std::string& path)
+{
+    struct stat a {}, b {};
+    return ::fstat(fd, &a) == 0 && ::stat(path.c_str(), &b) == 0 && a.st_dev == b.st_dev && a.st_ino == b.st_ino;
+}
+
+} // namespace
+
+DirLock::DirLock(const std::string& dir, const std::string& command)
+{
+    const fs::path p = folderPath(dir);
+    mPath = p.string();
+    std::error_code ec;
+    if (p.has_parent_path()) fs::create_directories(p.parent_path(), ec);
+    const std::string file = (p / kOutputDirLock).string();
+    // A holder ending removes the file (and perhaps the folder) as we open it: the lock counts only on the file
+    // the name still names, else try again.
+    for (int attempt = 0; mFd < 0; ++attempt) {
+        if (attempt == 20) throw IoError(mPath, "cannot lock this folder: its lock file keeps changing");
+        mCreated = ::mkdir(mPath.c_str(), 0777) == 0; // only the run whose mkdir made the folder may remove it
+        if (!mCreated && errno != EEXIST) throw IoError(mPath, std::string("cannot create the output folder: ") + std::strerror(errno));
+        if (!fs::is_directory(p, ec)) throw IoError(mPath, "exists and is not a folder; choose another output folder");
+        const int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (fd < 0 && errno == ENOENT) continue;
+        if (fd < 0) throw IoError(file, std::string("cannot create the folder's lock: ") + std::strerror(errno));
+        if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+            const int err = errno;
+            ::close(fd);
+            if (err != EWOULDBLOCK) throw IoError(file, std::string("cannot lock: ") + std::strerror(err));
+            throw IoError(mPath, "another galaxyvdb " + lockHolder(file) +
+                                     " is writing into this folder; wait for it to end, or choose another output folder");
+        }
+        if (sameFile(fd, file)) mFd = fd;
+        else ::close(fd);
+    }
+    const std::string who = command + " (pid " + std::to_string(::getpid()) + ")\n";
+    if (::ftruncate(mFd, 0) != 0 || ::write(mFd, who.data(), who.size()) != ssize_t(who.size())) {} // the message only
+}
+
+DirLock::~DirLock()
+{
+    const fs::path p(mPath);
+    if (mRemove) ::unlink((p / kOutputDirMarker).c_str());
+    ::unlink((p / kOutputDirLock).c_str()); // still held: a writer that opened it meanwhile finds the name gone
+    if (mRemove) ::rmdir(mPath.c_str());    // only when empty: nothing another run wrote is deleted
+    ::close(mFd);
 }
 
 } // namespace galaxy

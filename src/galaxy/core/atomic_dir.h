@@ -18,6 +18,8 @@ namespace galaxy {
 
 /// The marker file's name inside every folder galaxyvdb writes.
 inline constexpr const char* kOutputDirMarker = ".galaxyvdb";
+/// The lock file's name inside a folder a DirLock holds (a folder holding only it counts as empty).
+inline constexpr const char* kOutputDirLock = ".galaxyvdb.lock";
 
 /// The command named by DIR's marker ("recon", "flyby", ...), or, for folders written before the
 /// marker existed, the command recognised from its files (recon: fit.json with "galaxyvdb": "recon";
@@ -72,6 +74,34 @@ public:
 private:
     std::string mPath, mCommand;
     bool mMark = true;
+};
+
+/// One writer at a time for a folder written in place: an flock on DIR/.galaxyvdb.lock, taken without waiting and
+/// held for the lock's life. Two runs into one folder would replace each other's files (and a failing one would
+/// delete the folder the other is writing), so the second is refused at once, with the holder's pid and command
+/// (the lock file holds them). Creates `dir` (and its parents) when missing; created() says whether this lock's
+/// own mkdir made it, so that only that run may remove it again. Throws IoError naming `dir`.
+///
+///   DirLock lock(out, "blender render");   // after OutputDir's check
+///   lock.removeOnRelease(true);            // a failure before the first output leaves no folder
+///   ...; lock.removeOnRelease(false);      // an output is written: the folder stays
+class DirLock {
+public:
+    DirLock(const std::string& dir, const std::string& command);
+    /// Removes the lock file (while still holding it), and with removeOnRelease the marker and the folder, only
+    /// when nothing else is in it.
+    ~DirLock();
+    DirLock(const DirLock&) = delete;
+    DirLock& operator=(const DirLock&) = delete;
+
+    bool created() const { return mCreated; }
+    /// Whether releasing removes the folder again: only ever one this lock created.
+    void removeOnRelease(bool yes) { mRemove = yes && mCreated; }
+
+private:
+    std::string mPath;
+    int mFd = -1;
+    bool mCreated = false, mRemove = false;
 };
 
 } // namespace galaxy

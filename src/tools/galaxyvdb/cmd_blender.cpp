@@ -7,11 +7,12 @@
 //
 // Every camera is computed here, by galaxy::Camera, and handed to Blender as a record (position and
 // the right/up/back frame), so both renderers share one definition of every camera convention. Blender
-// writes each frame into a staging folder inside DIR (temp and rename there too); each frame it finished
+// writes each frame into a staging folder of its own inside DIR (temp and rename there too); each frame it finished
 // is written while it renders the next, as a linear EXR with galaxyvdb's attributes, temp-and-rename.
 // A frame carries a galaxyvdb:flyby signature (camera, settings, source, Cycles' settings), so a rerun
 // renders only the frames that are missing or were rendered otherwise, as flyby does. A missing Blender
-// or a bad file leaves no frame; a Blender error keeps the frames it finished before it.
+// or a bad file leaves no frame; a Blender error keeps the frames it finished before it. One run at a time writes
+// into a DIR (galaxy::DirLock): a second is refused at once, naming the first one's pid.
 #include "commands.h"
 
 #include "galaxy/core/atomic_file.h"
@@ -165,25 +166,30 @@ std::string tail(const std::string& file, int lines)
     return out;
 }
 
-/// A folder this command created: removed again (with the marker, nothing else is in it yet) when the
-/// command fails before its first frame, so that a failure leaves no output at all.
-struct CreatedDir {
-    fs::path dir;
-    bool created = false, keep = false;
-    ~CreatedDir()
-    {
-        std::error_code ec;
-        if (created && !keep) fs::remove_all(dir, ec);
-    }
-};
-
-/// Removes the staging folder however the command ends.
+/// This run's staging folder, DIR/.blender_staging-PID (its own name: a Blender job of another run never replaces
+/// this one's), removed however the command ends. Under the folder's lock, one a killed run left (its pid gone) is
+/// removed first.
 struct Staging {
     fs::path dir;
+    explicit Staging(const fs::path& out) : dir(out / (".blender_staging-" + std::to_string(::getpid())))
+    {
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(out, ec)) {
+            const std::string n = e.path().filename().string();
+            const std::string prefix = ".blender_staging-";
+            if (n.rfind(prefix, 0) != 0 || n.size() == prefix.size() ||
+                n.find_first_not_of("0123456789", prefix.size()) != std::string::npos)
+                continue;
+            const long pid = std::strtol(n.c_str() + prefix.size(), nullptr, 10);
+            if (pid > 0 && pid != ::getpid() && ::kill(pid_t(pid), 0) != 0 && errno == ESRCH) fs::remove_all(e.path(), ec);
+        }
+        fs::remove_all(dir, ec);
+        fs::create_directories(dir);
+    }
     ~Staging()
     {
         std::error_code ec;
-        if (!dir.empty()) fs::remove_all(dir, ec);
+        fs::remove_all(dir, ec);
     }
 };
 
@@ -366,11 +372,9 @@ struct BlenderTools {
 /// Blender's run over the frames to render: the baked copy when the match material needs one, the job file, the
 /// process; each frame written as soon as Blender finished it. A Blender error keeps the frames written before it.
 void renderWithBlender(const BlenderJob& o, galaxy::GalaxyVolume& vol, const FramePlan& todo, int total, bool bake,
-                       const BlenderTools& tools, CreatedDir& fresh)
+                       const BlenderTools& tools, galaxy::DirLock& lock)
 {
-    Staging staging{fs::path(o.out) / ".blender_staging"};
-    fs::remove_all(staging.dir);
-    fs::create_directories(staging.dir);
+    Staging staging(o.out);
     std::string volumePath = fs::absolute(o.in).string();
     if (bake) {
         vol.emission = galaxy::bakeEmission(vol);
@@ -388,7 +392,7 @@ void renderWithBlender(const BlenderJob& o, galaxy::GalaxyVolume& vol, const Fra
     const int rc = runProcess({tools.blender, "-b", "--factory-startup", "--python-exit-code", "1", "-P",
                                (fs::path(tools.addon) / "galaxyvdb_render.py").string(), "--", jobFile},
                               {"OCIO=" + fs::absolute(tools.ocio).string()}, log, [&] {
-                                  if (writer.collect() > 0) fresh.keep = true; // frames are written, each complete
+                                  if (writer.collect() > 0) lock.removeOnRelease(false); // frames are written, each complete
                               });
     if (rc != 0) {
         const std::string kept = writer.written() == 0 ? "no frame written"
@@ -415,6 +419,10 @@ int runBlenderRender(BlenderJob o)
     if (!fs::is_regular_file(tools.ocio)) // Blender aborts (SIGABRT) on a missing $OCIO file: check it first
         throw galaxy::InputError("OCIO config " + tools.ocio + " not found (--ocio or $OCIO)");
     galaxy::OutputDir outDir(o.out, "blender render", o.force);
+    // One writer per folder for the whole run: a second run is refused here, naming this one's pid. A folder this
+    // run created is removed again when it fails before its first frame (a failure leaves no output at all).
+    galaxy::DirLock lock(o.out, "blender render");
+    lock.removeOnRelease(true);
 
     galaxy::GalaxyVolume vol = galaxy::readVolume(o.in);
     for (const auto& w : vol.warnings) std::cerr << "galaxyvdb blender render: " << o.in << ": warning: " << w << "\n";
@@ -424,7 +432,6 @@ int runBlenderRender(BlenderJob o)
     const galaxy::CameraSpec& s0 = frames.front().cam.spec();
     requireImageMemory("a Cycles frame", s0.width, s0.height, 16.0 * 3 + 12.0 + 4.0); // Blender's RGBA passes, ours
 
-    CreatedDir fresh{o.out, !fs::exists(o.out)};
     outDir.create();
     const FramePlan todo = framesToRender(o, frames, total);
     const bool bake = o.material == "match" && !vol.emission; // the match material reads the baked j_c
@@ -432,16 +439,16 @@ int runBlenderRender(BlenderJob o)
         nlohmann::json job = jobJson(o, todo, fs::absolute(o.in).string(), fs::absolute(o.out));
         job["bake_emission"] = bake;
         galaxy::writeFileAtomically((fs::path(o.out) / "job.json").string(), job.dump(1) + "\n");
-        fresh.keep = true;
+        lock.removeOnRelease(false);
         return 0;
     }
     if (todo.empty()) {
         if (!o.quiet) std::fprintf(stderr, "blender: all %zu frame(s) already complete in %s (same settings); nothing to render\n",
                                    frames.size(), o.out.c_str());
-        fresh.keep = true;
+        lock.removeOnRelease(false);
         return 0;
     }
-    renderWithBlender(o, vol, todo, total, bake, tools, fresh);
+    renderWithBlender(o, vol, todo, total, bake, tools, lock);
     return 0;
 }
 
