@@ -8,6 +8,11 @@
 #   FullDisk      on a full (small tmpfs) disk a batch's plan.json, summary.json and index.html keep their previous
 #                 contents and the error names the file and "No space left on device" (root only; else skipped, 77).
 #   ForceKeepsInputs  recon refuses, before any work and even with --force, an output folder that holds an input.
+#   HugeVdb       a small VDB of active tiles declaring 1.4e11 voxels, and one of two voxels 4e9 apart: info says
+#                 not valid, and why (a positive active fraction), render refuses at once, naming the file.
+#   HugeFits      a 5.7 KB FITS whose header declares 100000 x 100000 pixels is refused before allocating, naming
+#                 the declared and the real size.
+#   ThicknessRatio  --thickness-ratio (recon and the batch catalogue) and --depth have a range; its edge runs.
 # Usage: hostile_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
 set -u
 bin=$1; dir=$2; part=$3
@@ -191,6 +196,93 @@ ForceKeepsInputs)
   timeout -k 5 300 "$bin" recon --visible r1x.png -o r1 "${R[@]}" && [ -s r1x.png ] && ok || bad "an input beside -o was refused"
   timeout -k 5 300 "$bin" recon --visible photos/m.png -o photos/out "${R[@]}" && cmp -s photos/m.png v.png && ok \
     || bad "an output inside the input's folder"
+  ;;
+HugeVdb)
+  # Counted without making the tiles voxels: the check must not allocate what it refuses (under ulimit -v, so that a
+  # regression fails with bad_alloc instead of taking the machine).
+  limited=(bash -c 'ulimit -v 8388608 && exec "$@"' limited)
+  /usr/bin/python3 - <<'PY' || { echo "FAIL: pyopenvdb could not write the hostile VDBs"; exit 1; }
+import pyopenvdb as v
+meta, ref = dict(v.readMetadata("g.vdb")), v.read("g.vdb", "density")
+def pair(name, fill):
+    grids = []
+    for n in ("density", "illumination"):
+        g = v.FloatGrid(); g.name = n; g.transform = ref.transform; fill(g); grids.append(g)
+    v.write(name, grids=grids, metadata=meta)
+pair("tiles.vdb", lambda g: g.fill((0, 0, 0), (4095, 4095, 4095), 0.5, True))  # one root tile of 4096^3 voxels
+def far(g):
+    a = g.getAccessor(); a.setValueOn((-2000000000, 0, 0), 0.5); a.setValueOn((2000000000, 0, 0), 0.5)
+pair("far.vdb", far)
+PY
+  [ "$(stat -c %s tiles.vdb)" -lt 1000000 ] && ok || bad "tiles.vdb is not small: $(stat -c %s tiles.vdb) bytes"
+  "${limited[@]}" "$bin" info tiles.vdb >info1.txt 2>&1 && ok || bad "info tiles.vdb: $(tail -3 info1.txt)"
+  grep -qE "NOT a valid galaxy volume: tiles.vdb: its grids declare 1.37439e\+11 active voxels \(2 active tiles among them\), which need about [0-9.]+ TiB of memory" \
+    info1.txt && ok || bad "info tiles.vdb: $(grep -i valid info1.txt)"
+  rm -f out.txt err.txt
+  expect_error "render of tiles" "galaxyvdb render: tiles.vdb: its grids declare 1.37439e\+11 active voxels .* but only .* is available" \
+    "${limited[@]}" "$bin" render tiles.vdb -o t.exr --width 32 --height 32 -q
+  EXPECT_TIMEOUT=30 expect_error "flyby of tiles" "tiles.vdb: its grids declare" "${limited[@]}" "$bin" flyby tiles.vdb -o tf --path orbit --frames 2 --width 32 --height 32 -q
+  # Two far voxels: the extent, in 64 bits (info printed a negative active fraction), refused before the march.
+  "$bin" info --json far.vdb >info2.json 2>&1 && ok || bad "info --json far.vdb: $(tail -3 info2.json)"
+  /usr/bin/python3 - info2.json <<'PY' && ok || bad "info --json far.vdb: $(head -c 600 info2.json)"
+import json, sys
+j = json.load(open(sys.argv[1]))
+d = {g["name"]: g for g in j["grids"]}["density"]
+assert 0 < d["active_fraction_of_bounds"] < 1e-9, d
+assert not j["galaxy_volume"]["valid"] and "spans 4000000001 x 1 x 1 voxels" in j["galaxy_volume"]["problem"], j["galaxy_volume"]
+PY
+  "$bin" info far.vdb 2>&1 | grep -qE ", -[0-9][0-9.e+-]*% of its bounds active" && bad "info far.vdb: a negative active fraction" || ok
+  EXPECT_TIMEOUT=20 expect_error "render of two far voxels" \
+    "galaxyvdb render: far.vdb: grid 'density' spans 4000000001 x 1 x 1 voxels; more than 1048576 along an axis" \
+    "$bin" render far.vdb -o f.exr --width 32 --height 32 -q
+  ;;
+HugeFits)
+  # FITS headers are 2880-byte blocks of 80-character cards; the data follow, here one block of the 4e10 bytes declared.
+  fits() { # FILE NAXIS1 NAXIS2 DATA_BYTES
+    /usr/bin/python3 - "$@" <<'PY'
+import sys
+name, w, h, n = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+cards = ["SIMPLE  =                    T", "BITPIX  =                  -32", "NAXIS   =                    2",
+         "NAXIS1  = %20d" % w, "NAXIS2  = %20d" % h, "END"]
+head = "".join(c.ljust(80) for c in cards).ljust(2880).encode()
+open(name, "wb").write(head + bytes(n))
+PY
+  }
+  limited=(bash -c 'ulimit -v 8388608 && exec "$@"' limited)
+  fits huge.fits 100000 100000 2880
+  fits short.fits 1000 1000 2880
+  fits fine.fits 64 64 17280 # 64 x 64 x 4 bytes, padded to whole blocks
+  rm -f out.txt err.txt
+  expect_error "a 100000 x 100000 header in 5.6 KiB" \
+    "galaxyvdb recon: huge.fits: the header declares a 100000 x 100000 image of 4-byte pixels \(37(\.[0-9])? GiB of data\), but the file is only 5.6 KiB \(5760 bytes\)" \
+    "${limited[@]}" "$bin" recon --visible huge.fits -o r1 --quality draft --map-res 16 -q
+  grep -q "bad_alloc" err.txt && bad "huge.fits: bad_alloc" || ok
+  expect_error "a 1000 x 1000 header, data short" "short.fits: the header declares a 1000 x 1000 image .* but the file is only .*\(5760 bytes\)" \
+    "$bin" recon --visible short.fits -o r2 --quality draft --map-res 16 -q
+  # A whole file passes the check: the error, if any, is about its pixels (all 0, no signal), not its size.
+  timeout -k 5 120 "$bin" recon --visible fine.fits -o r3 --quality draft --map-res 16 -q 2>fine.err
+  ! grep -q "the header declares" fine.err && ok || bad "a whole FITS refused: $(cat fine.err)"
+  ;;
+ThicknessRatio)
+  # 1e-6 allocated until bad_alloc, 0.01 ran for minutes, 1e-300 built a thin disk (under ulimit -v: a regression
+  # fails instead of taking the machine).
+  limited=(bash -c 'ulimit -v 8388608 && exec "$@"' limited)
+  R=(--visible v.png --quality draft --map-res 16 -q)
+  rm -f out.txt err.txt
+  for t in 1e-6:1e-06 0.01:0.01 1e-300:1e-300 0:0 0.99:0.99 51:51 nan:nan; do
+    EXPECT_TIMEOUT=30 expect_error "--thickness-ratio ${t%%:*}" \
+      "the thickness ratio h_R / h_z \(--thickness-ratio\) must be between 1 \(a disk as thick as it is long\) and 50 .*, got ${t#*:}\$" \
+      "${limited[@]}" "$bin" recon "${R[@]}" -o t --thickness-ratio "${t%%:*}"
+  done
+  EXPECT_TIMEOUT=30 expect_error "--depth 100000" "depth must be an even number of voxels, at most 8192" \
+    "${limited[@]}" "$bin" recon "${R[@]}" -o t --depth 100000
+  # The catalogue has recon's range.
+  one_galaxy cat.toml v.png
+  printf 'thickness-ratio = 0.01\n' >> cat.toml
+  expect_error "catalogue thickness-ratio 0.01" "thickness-ratio.*0.01 is out of range \[1, 50\]" "$bin" batch cat.toml --check
+  # The thickest disk allowed: its automatic depth is bounded, and it runs in the time of any draft.
+  timeout -k 5 300 "$bin" recon "${R[@]}" -o thick --thickness-ratio 1 2>thick.err && [ -s thick/galaxy.vdb ] && ok \
+    || bad "--thickness-ratio 1: $(tail -3 thick.err)"
   ;;
 *) echo "unknown part $part"; exit 2 ;;
 esac

@@ -4,6 +4,7 @@
 #include "galaxy/core/error.h"
 #include "galaxy/core/nearest_name.h"
 #include "galaxy/path/camera_path.h"
+#include "galaxy/recon/recon_limits.h"
 
 #include <toml++/toml.h>
 
@@ -398,7 +399,7 @@ const std::vector<CatalogKey>& catalogReconKeys()
         {"pixel-scale-arcsec", V::Number, 0, kInf, true, false, {}},
         {"radius-kpc", V::Number, 0, kInf, true, false, {}},
         {"scale-length-kpc", V::Number, 0, kInf, true, false, {}},
-        {"thickness-ratio", V::Number, 0, kInf, true, false, {}},
+        {"thickness-ratio", V::Number, kMinThicknessRatio, kMaxThicknessRatio, false, false, {}}, // recon's range
         {"single-colour", V::Flag, 0, 0, false, false, {}},
         {"no-segment", V::Flag, 0, 0, false, false, {}},
         {"albedo", V::Number, 0, 1, true, false, {}},

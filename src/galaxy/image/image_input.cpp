@@ -1,6 +1,7 @@
 #include "galaxy/image/image_input.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/core/memory.h"
 #include "galaxy/image/image_io.h"
 
 #include <OpenColorIO/OpenColorIO.h>
@@ -10,6 +11,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -176,6 +179,29 @@ bool isFitsFile(const std::string& path)
     return f.read(card, 9) && std::string(card, 9) == "SIMPLE  =";
 }
 
+// A header can declare any size (100000 x 100000 in a 5.7 KB file): the data it declares must lie in the file, and
+// the floats it becomes must fit in memory, before anything is allocated. A tile-compressed image holds less than it
+// declares, so only the memory is checked for it.
+void checkFitsDataSize(fitsfile* f, const std::string& path, int bitpix, int w, int h, int nc)
+{
+    const std::uint64_t pixels = std::uint64_t(w) * std::uint64_t(h) * std::uint64_t(nc);
+    const std::uint64_t declared = pixels * std::uint64_t(std::abs(bitpix) / 8);
+    int status = 0, compressed = fits_is_compressed_image(f, &status);
+    LONGLONG headStart = 0, dataStart = 0, dataEnd = 0;
+    std::error_code ec;
+    const std::uint64_t size = std::filesystem::file_size(path, ec);
+    if (!compressed && !ec && !fits_get_hduaddrll(f, &headStart, &dataStart, &dataEnd, &status) &&
+        std::uint64_t(dataStart) + declared > size) {
+        throw IoError(path, "the header declares a " + std::to_string(w) + " x " + std::to_string(h) +
+                                (nc > 1 ? " x " + std::to_string(nc) : std::string()) + " image of " +
+                                std::to_string(std::abs(bitpix) / 8) + "-byte pixels (" + formatBytes(declared) +
+                                " of data), but the file is only " + formatBytes(size) + " (" + std::to_string(size) +
+                                " bytes): truncated, or not the image it claims to be");
+    }
+    requireMemory(pixels * 2 * sizeof(float), path + ": a " + std::to_string(w) + " x " + std::to_string(h) + " FITS image",
+                  "use a smaller (cropped or binned) image");
+}
+
 Band readFits(const std::string& path)
 {
     if (!std::filesystem::is_regular_file(path)) throw IoError(path, "no such file");
@@ -196,6 +222,7 @@ Band readFits(const std::string& path)
     if (naxes[0] <= 0 || naxes[1] <= 0) throw IoError(path, "FITS image has no pixels");
     if (naxes[0] > std::numeric_limits<int>::max() || naxes[1] > std::numeric_limits<int>::max()) throw IoError(path, "FITS image is too large");
     const int w = int(naxes[0]), h = int(naxes[1]), nc = int(planes);
+    checkFitsDataSize(file.f, path, bitpix, w, h, nc);
 
     // BSCALE/BZERO are applied by cfitsio; BLANK values and NaNs come back as the null value NaN
     std::vector<float> buf(size_t(w) * h * nc);

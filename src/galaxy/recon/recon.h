@@ -28,6 +28,7 @@
 #include "galaxy/recon/fit_maps.h"
 #include "galaxy/preprocess/preprocess.h"
 #include "galaxy/recon/recon_report.h"
+#include "galaxy/recon/recon_limits.h"
 #include "galaxy/recon/shape.h"
 #include "galaxy/vdb/volume.h"
 
@@ -58,7 +59,8 @@ struct ReconOptions {
     std::optional<double> pixel_scale_arcsec; ///< overrides the visible file's WCS pixel scale
     double radius_kpc = 0;               ///< > 0 (and no distance): the map's half-width is this (an assumption)
     double scale_length_kpc = 3.0;       ///< otherwise: the measured disk scale length h_R is this (an assumption)
-    double thickness_ratio = 7.3;        ///< h_R / h_z of the stellar disk (mean of edge-on spirals, Kregel et al. 2002)
+    double thickness_ratio = 7.3;        ///< h_R / h_z of the stellar disk (mean of edge-on spirals, Kregel et al. 2002),
+                                         ///< in [kMinThicknessRatio, kMaxThicknessRatio]
     double dust_to_star_height = 0.5;    ///< the dust's scale height over the stars' (MODEL.md §8)
     double d_max = 5.0;                  ///< bound of a texel's face-on V optical depth in the fit (0: none)
     bool colour_map = true;              ///< fit a star-colour map (grid star_color_map) instead of one star colour

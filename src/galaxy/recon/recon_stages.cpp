@@ -2,9 +2,11 @@
 #include "galaxy/recon/recon_stages.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/core/format.h"
 #include "galaxy/core/stats.h"
 #include "galaxy/image/filters.h"
 #include "galaxy/recon/observed.h"
+#include "galaxy/recon/recon_limits.h"
 #include "galaxy/render/camera.h"
 #include "galaxy/render/raymarch.h"
 
@@ -97,7 +99,8 @@ void validateOptions(const ReconOptions& opt)
 {
     if (opt.visible.empty()) throw InputError("a visible image is required (--visible)");
     validateAlbedo(opt.albedo);
-    if (opt.depth < 0 || opt.depth % 2) throw InputError("depth must be an even number of voxels");
+    if (opt.depth < 0 || opt.depth % 2 || opt.depth > kMaxShapeDepth)
+        throw InputError("depth must be an even number of voxels, at most " + std::to_string(kMaxShapeDepth) + " (--depth)");
     if (!opt.dust_weights.empty() && opt.dust_weights.size() != opt.dust.size())
         throw InputError("give one dust weight per dust image (" + std::to_string(opt.dust.size()) + " images, " +
                          std::to_string(opt.dust_weights.size()) + " weights)");
@@ -106,7 +109,11 @@ void validateOptions(const ReconOptions& opt)
     if (!(opt.radius_kpc >= 0.0) || !std::isfinite(opt.radius_kpc))
         throw InputError("the map radius (--radius-kpc) must be a positive number of kpc, got " + std::to_string(opt.radius_kpc));
     checkPositive(opt.scale_length_kpc, "the assumed disk scale length (--scale-length-kpc)");
-    checkPositive(opt.thickness_ratio, "the thickness ratio h_R / h_z (--thickness-ratio)");
+    // Outside this range the disk is no galaxy's (recon_limits.h), and 1e-300 overflowed the depth to a thin disk.
+    if (!(opt.thickness_ratio >= kMinThicknessRatio && opt.thickness_ratio <= kMaxThicknessRatio))
+        throw InputError("the thickness ratio h_R / h_z (--thickness-ratio) must be between " + formatNumber(kMinThicknessRatio) +
+                         " (a disk as thick as it is long) and " + formatNumber(kMaxThicknessRatio) +
+                         " (superthin; edge-on spirals measure about 2 to 20), got " + formatNumber(opt.thickness_ratio, 6));
     checkPositive(opt.dust_to_star_height, "the dust-to-star scale height ratio");
 }
 

@@ -2,8 +2,11 @@
 #include "galaxy/recon/shape.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/core/format.h"
+#include "galaxy/core/memory.h"
 #include "galaxy/model/noise.h"
 #include "galaxy/image/filters.h"
+#include "galaxy/recon/recon_limits.h"
 
 #include <openvdb/tools/Dense.h>
 #include <tbb/parallel_for.h>
@@ -12,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <random>
 
 namespace galaxy {
@@ -53,7 +57,8 @@ void checkOptions(const ShapeOptions& o)
         if (!(v > 0.0) || !std::isfinite(v)) throw InputError("shape lengths and the bulge flattening must be positive");
     if (!(o.dust_noise >= 0.0 && o.dust_noise < 1.0) || !(o.star_noise >= 0.0 && o.star_noise < 1.0))
         throw InputError("noise amplitudes must be in [0, 1)");
-    if (o.depth < 0 || o.depth % 2 != 0) throw InputError("depth must be an even number of voxels (0: automatic)");
+    if (o.depth < 0 || o.depth % 2 != 0 || o.depth > kMaxShapeDepth)
+        throw InputError("depth must be an even number of voxels, at most " + std::to_string(kMaxShapeDepth) + " (0: automatic)");
     if (!(o.active_fraction >= 0.0 && o.active_fraction < 1.0)) throw InputError("active fraction must be in [0, 1)");
     if (!(o.cutoff > 0.0) || !std::isfinite(o.cutoff)) throw InputError("the profiles' cutoff must be a positive number of scale heights");
     if (!(o.thin_height_voxels > 0.0) || !std::isfinite(o.thin_height_voxels)) throw InputError("the small-scale layer's height must be positive");
@@ -156,8 +161,13 @@ int shapeDepth(int n, const FaceOnMaps& maps, const ShapeOptions& opt)
     const double reach = opt.cutoff + 1.0; // the profiles are 0 beyond this many scale heights
     const double half = std::max({std::min(5.0, reach) * opt.star_height_kpc, std::min(5.0, reach) * opt.dust_height_kpc,
                                   opt.bulge_flattening * maps.bulge_radius_kpc + opt.star_height_kpc});
-    const int K = std::max(2, int(std::ceil(half / l)));
-    return 2 * K;
+    // In double: a huge height would overflow int to a thin grid; refused before anything is allocated.
+    const double K = std::max(2.0, std::ceil(half / l));
+    if (!(K <= kMaxShapeDepth / 2))
+        throw InputError("the disk's automatic depth would be " + formatNumber(2 * K) + " voxels (its profiles reach " +
+                         formatNumber(half) + " kpc from the mid-plane, on voxels of " + formatNumber(l) + " kpc), more than " +
+                         std::to_string(kMaxShapeDepth) + "; give a larger --thickness-ratio or a --depth");
+    return 2 * int(K);
 }
 
 namespace {
@@ -281,6 +291,9 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
     c.voxel_kpc = shapeVoxelSize(n, opt);
     const int nz = c.nz;
     const double l = c.voxel_kpc;
+    // The columns' two floats a voxel, and the dense grids and the volume made from them, before any is allocated.
+    requireMemory(std::uint64_t(n) * n * nz * 24, "the shape stage's " + std::to_string(n) + " x " + std::to_string(n) + " x " +
+                  std::to_string(nz) + " voxel grid", "give a smaller --map-res or --depth");
     c.w.assign(size_t(n) * n * nz, 0.0f);
     c.L.assign(size_t(n) * n * nz, 0.0f);
 

@@ -5,14 +5,17 @@
 
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/memory.h"
 #include "galaxy/model/extinction.h"
 
 #include <nlohmann/json.hpp>
 #include <openvdb/io/File.h>
 #include <openvdb/tools/Morphology.h>
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -483,6 +486,52 @@ OpenedFile openAll(const std::string& path)
     return r;
 }
 
+// The index box's extent along each axis, in 64 bits: a box from -2e9 to 2e9 overflows openvdb's int32 dim().
+openvdb::Vec3d boxExtent(const openvdb::CoordBBox& bb)
+{
+    return {double(std::int64_t(bb.max().x()) - bb.min().x() + 1), double(std::int64_t(bb.max().y()) - bb.min().y() + 1),
+            double(std::int64_t(bb.max().z()) - bb.min().z() + 1)};
+}
+
+// The march's cost grows with the index extent (its HDDA steps through every node of the box), and rendering makes
+// every active tile voxels (the march mask, the baked emission): a small file of tiles or of two far voxels can
+// declare more than the machine holds or a march of minutes. Both are counted without densifying (tiles count their
+// voxels) and refused, naming the file, before anything is allocated for them.
+void checkVolumeBudget(const std::string& path, const GalaxyVolume& vol)
+{
+    constexpr double kMaxExtent = double(1 << 20);
+    std::uint64_t voxels = 0, tiles = 0, bytes = 0;
+    const auto count = [&](const openvdb::GridBase::ConstPtr& g, std::uint64_t valueBytes) {
+        if (!g) return;
+        const std::uint64_t n = g->activeVoxelCount();
+        voxels += n;
+        bytes += n * (valueBytes + 1);
+        if (auto f = openvdb::gridConstPtrCast<openvdb::FloatGrid>(g)) tiles += f->tree().activeTileCount();
+        if (auto v = openvdb::gridConstPtrCast<openvdb::Vec3SGrid>(g)) tiles += v->tree().activeTileCount();
+        if (n == 0) return;
+        const openvdb::Vec3d e = boxExtent(g->evalActiveVoxelBoundingBox());
+        if (std::max({e.x(), e.y(), e.z()}) > kMaxExtent) {
+            std::ostringstream os;
+            os << "grid '" << g->getName() << "' spans " << std::int64_t(e.x()) << " x " << std::int64_t(e.y()) << " x "
+               << std::int64_t(e.z()) << " voxels; more than " << std::int64_t(kMaxExtent)
+               << " along an axis is not a volume galaxyvdb renders (its march would take minutes)";
+            throw IoError(path, os.str());
+        }
+    };
+    count(vol.density, 4);
+    count(vol.illumination, 4);
+    count(vol.emission, 12);
+    count(vol.star_color_map, 12);
+    bytes += (vol.density->activeVoxelCount() + vol.illumination->activeVoxelCount()) * 13; // march mask, baked emission
+    const AvailableMemory avail = availableMemory();
+    if (avail.bytes == 0 || bytes <= avail.bytes) return;
+    std::ostringstream os;
+    os << "its grids declare " << double(voxels) << " active voxels (" << tiles << " active tiles among them), which need about "
+       << formatBytes(bytes) << " of memory once rendering makes them voxels, but only " << formatBytes(avail.bytes)
+       << " is available (" << avail.source << ")";
+    throw IoError(path, os.str());
+}
+
 } // namespace
 
 GalaxyVolume readVolume(const std::string& path)
@@ -493,6 +542,7 @@ GalaxyVolume readVolume(const std::string& path)
     vol.illumination = requireGrid<openvdb::FloatGrid>(path, f.grids, "illumination", false);
     vol.emission = requireGrid<openvdb::Vec3SGrid>(path, f.grids, "emission", true);
     vol.star_color_map = requireGrid<openvdb::Vec3SGrid>(path, f.grids, "star_color_map", true, true);
+    checkVolumeBudget(path, vol);
     zeroInactiveValues(vol);
     const openvdb::math::Transform& xf = vol.density->transform();
     if (vol.illumination->transform() != xf || (vol.emission && vol.emission->transform() != xf) ||
@@ -562,8 +612,8 @@ nlohmann::json describeVolumeFile(const std::string& path)
             const openvdb::Vec3d lo = g->indexToWorld(bb.min().asVec3d() - openvdb::Vec3d(0.5));
             const openvdb::Vec3d hi = g->indexToWorld(bb.max().asVec3d() + openvdb::Vec3d(0.5));
             gj["world_bounds"] = {{lo.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), hi.z()}};
-            const openvdb::Coord d = bb.dim();
-            gj["active_fraction_of_bounds"] = double(g->activeVoxelCount()) / (double(d.x()) * d.y() * d.z());
+            const openvdb::Vec3d d = boxExtent(bb);
+            gj["active_fraction_of_bounds"] = double(g->activeVoxelCount()) / (d.x() * d.y() * d.z());
         }
         j["grids"].push_back(gj);
     }
