@@ -501,13 +501,20 @@ void checkVolumeBudget(const std::string& path, const GalaxyVolume& vol)
 {
     constexpr double kMaxExtent = double(1 << 20);
     std::uint64_t voxels = 0, tiles = 0, bytes = 0;
+    // What is in memory already (the leaves) is not counted again: a tile's voxels, made voxels, are.
     const auto count = [&](const openvdb::GridBase::ConstPtr& g, std::uint64_t valueBytes) {
         if (!g) return;
         const std::uint64_t n = g->activeVoxelCount();
+        std::uint64_t inLeaves = n;
+        if (auto f = openvdb::gridConstPtrCast<openvdb::FloatGrid>(g)) {
+            tiles += f->tree().activeTileCount();
+            inLeaves = f->tree().activeLeafVoxelCount();
+        } else if (auto v = openvdb::gridConstPtrCast<openvdb::Vec3SGrid>(g)) {
+            tiles += v->tree().activeTileCount();
+            inLeaves = v->tree().activeLeafVoxelCount();
+        }
         voxels += n;
-        bytes += n * (valueBytes + 1);
-        if (auto f = openvdb::gridConstPtrCast<openvdb::FloatGrid>(g)) tiles += f->tree().activeTileCount();
-        if (auto v = openvdb::gridConstPtrCast<openvdb::Vec3SGrid>(g)) tiles += v->tree().activeTileCount();
+        bytes += (n - std::min(n, inLeaves)) * valueBytes;
         if (n == 0) return;
         const openvdb::Vec3d e = boxExtent(g->evalActiveVoxelBoundingBox());
         if (std::max({e.x(), e.y(), e.z()}) > kMaxExtent) {
@@ -522,7 +529,8 @@ void checkVolumeBudget(const std::string& path, const GalaxyVolume& vol)
     count(vol.illumination, 4);
     count(vol.emission, 12);
     count(vol.star_color_map, 12);
-    bytes += (vol.density->activeVoxelCount() + vol.illumination->activeVoxelCount()) * 13; // march mask, baked emission
+    // The march mask and a baked emission over the grids' union (at least the larger of the two; mostly just that).
+    bytes += std::max(vol.density->activeVoxelCount(), vol.illumination->activeVoxelCount()) * 13;
     const AvailableMemory avail = availableMemory();
     if (avail.bytes == 0 || bytes <= avail.bytes) return;
     std::ostringstream os;
