@@ -55,8 +55,9 @@ set_tests_properties(Cli.Safety.FolderOutputs PROPERTIES TIMEOUT 600)
 # Hostile input and faults (issue 19): values that would inject a line into a Slurm job script are refused and a
 # DIR with metacharacters works there; user-supplied names are escaped in report.html and index.html; on a full disk
 # (a small tmpfs; skipped, 77, unless root) state files keep their previous contents and the error says why; recon
-# never replaces a folder holding one of its inputs.
-foreach(part SlurmScripts ReportHtml FullDisk ForceKeepsInputs)
+# never replaces a folder holding one of its inputs; small files that declare huge VDBs or FITS images, and recon's
+# --thickness-ratio and --depth out of range, are refused before allocating.
+foreach(part SlurmScripts ReportHtml FullDisk ForceKeepsInputs HugeVdb HugeFits ThicknessRatio)
   add_test(NAME Cli.Hostile.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/hostile_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/hostile_cli_tmp/${part} ${part})
@@ -98,9 +99,9 @@ if(GALAXYVDB_BUILD_BENCH)
 endif()
 
 # Blender/Cycles: the add-on in headless Blender and plain Python, Cycles' match material
-# against the CPU reference, the physical material, the domemaster fisheye, bad input. Skipped (77)
-# only without Blender; pipeline/common.sh installs blender and python3-openvdb.
-foreach(part addon parity physical fisheye errors resume)
+# against the CPU reference, the physical material, the domemaster fisheye, bad input, two runs into one
+# folder. Skipped (77) only without Blender; pipeline/common.sh installs blender and python3-openvdb.
+foreach(part addon parity physical fisheye errors resume concurrent)
   add_test(NAME Blender.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/blender_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/blender_tmp/${part} ${PROJECT_SOURCE_DIR} ${part})
