@@ -36,6 +36,7 @@ for k in ("read", "preprocess", "fit", "volume", "render", "total"):
 assert fit["active_voxels"]["density"] > 0 and fit["vdb_file_bytes"] > 0
 PY
 grep -q "<svg" out/report.html && grep -q "difference.png" out/report.html && ok || bad "report.html figures"
+grep -q "geometry cues (decided by " out/report.html && grep -q "symmetry: i " out/report.html && ok || bad "report.html: the geometry cues"
 rm -f out.txt err.txt
 
 # Bad input: each a clear error naming the file, no output, and the existing out/ untouched.

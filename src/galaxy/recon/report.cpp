@@ -402,6 +402,14 @@ void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport&
         fmt(dp.centre_px[0], "%.1f") + ", " + fmt(dp.centre_px[1], "%.1f") + "; " + fmt(dp.position_angle_deg, "%.1f") +
             "&plusmn;" + fmt(un.position_angle_deg, "%.1f") + "&deg;; " + fmt(dp.axis_ratio, "%.3f") + "&plusmn;" +
             fmt(un.axis_ratio, "%.3f") + "; " + fmt(dp.inclination_deg, "%.1f") + "&plusmn;" + fmt(un.inclination_deg, "%.1f") + "&deg;");
+    std::string cues; // each cue's estimate, the bar, and which decided (the notes say when they disagree)
+    for (const auto& c : dp.cues)
+        if (c.ok)
+            cues += htmlEscape(c.name) + ": i " + fmt(inclinationFromAxisRatio(c.axis_ratio, dp.q0), "%.1f") + "&deg;, PA " +
+                    fmt(c.pa_deg, "%.1f") + "&deg;; ";
+    if (dp.bar.found) cues += "bar: ellipticity " + fmt(dp.bar.ellipticity, "%.2f") + " at " + fmt(dp.bar.radius_px, "%.0f") + " px, PA " +
+                              fmt(dp.bar.pa_deg, "%.0f") + "&deg;";
+    if (!cues.empty()) row("geometry cues (decided by " + htmlEscape(dp.geometry_cue) + ")", cues);
     row("position angle convention", htmlEscape(dp.position_angle_convention));
     row("star light, initial dust", htmlEscape(rep.bands.star_light + "; " + rep.bands.initial_dust));
     const auto& pr = rep.parameters;
