@@ -20,7 +20,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
-#include <numeric>
+#include <limits>
 #include <sstream>
 
 namespace galaxy {
@@ -84,20 +84,16 @@ DiskIsophotes outerDiskIsophotes(std::vector<IsophoteEllipse> el, double outer_r
     out.mean = mean;
     out.sigma = sigma;
     out.count = int(n - first);
-    // A bar: inside the plateau, ellipses more elongated than the disk by opt.bar_excess at a nearly constant PA.
-    double best = 0.0;
+    // A bar: inside the plateau, the most elongated ellipse, if it is more elongated than the disk by opt.bar_excess.
+    double qDisk = 1.0, paDisk = 0.0;
+    fromEllipticityVector(mean, paDisk, qDisk);
+    const double epsDisk = 1.0 - qDisk;
     for (size_t k = 0; k < first; ++k) {
-        const double eps = 1.0 - el[k].axis_ratio, epsDisk = 1.0 - std::sqrt((1.0 - std::min(0.999, std::hypot(mean.x, mean.y))) /
-                                                                       (1.0 + std::min(0.999, std::hypot(mean.x, mean.y))));
-        if (eps - epsDisk >= opt.bar_excess && eps > best) {
-            best = eps;
-            out.bar = {true, el[k].sma_px, eps, el[k].pa_deg};
-        }
+        const double eps = 1.0 - el[k].axis_ratio;
+        if (eps - epsDisk >= opt.bar_excess && eps > out.bar.ellipticity) out.bar = {true, el[k].sma_px, eps, el[k].pa_deg};
     }
     if (out.bar.found) {
         // The bar ends where the ellipticity has fallen halfway back from its peak toward the disk's.
-        const double chiDisk = std::min(0.999, std::hypot(mean.x, mean.y));
-        const double epsDisk = 1.0 - std::sqrt((1.0 - chiDisk) / (1.0 + chiDisk));
         double end = out.bar.radius_px;
         for (size_t k = 0; k < first; ++k)
             if (el[k].sma_px > out.bar.radius_px) {
@@ -241,9 +237,9 @@ void reconcileCues(GalaxySegment& g, const GeometryCueOptions& opt)
     if (sym && !edgeOn) {
         // The symmetry cue decides: it uses all of the disk's light beyond the bar at once, where an isophote follows
         // one level, which a ring, the bar's ends or an arm can hold at one radius. On the real-photograph set
-        // (tests/data/real) it alone is within the tolerances on more galaxies than the isophotes or any mean of
-        // the two (README, "Geometry on real photographs"). The outer isophotes are its check: their gap enters the
-        // uncertainty, and a large one is reported.
+        // (tests/data/real) it is within the tolerances on more galaxies than the isophotes alone and no fewer than
+        // their weighted mean (README, "Geometry on real photographs"). The outer isophotes are its check: their
+        // gap enters the uncertainty, and a large one is reported.
         const glm::dvec2 d = disk->vector - sym->vector;
         const double gap = std::hypot(d.x, d.y);
         e = sym->vector;

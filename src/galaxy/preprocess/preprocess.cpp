@@ -8,10 +8,12 @@
 
 namespace galaxy {
 
-Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
+namespace {
+
+// Each band's own cleaning: its sky level and gradient, then its stars and blanks.
+void cleanBand(const Band& band, const PreprocessOptions& opt, Preprocessed& p)
 {
     checkHasSignal(band);
-    Preprocessed p;
     p.cleaned = band;
     // Sky first, so that star contrast and thresholds are relative to zero
     p.sky = estimateSky(band, opt.sky);
@@ -24,6 +26,14 @@ Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
     StarOptions so = opt.stars;
     if (!opt.remove_stars) so.nsigma = std::numeric_limits<double>::infinity(); // blanks are still filled
     p.stars = removeStars(p.cleaned, so);
+}
+
+} // namespace
+
+Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
+{
+    Preprocessed p;
+    cleanBand(band, opt, p);
     p.moments = measureMoments(p.cleaned, opt.moments);
     p.raw_moments = p.moments;
     if (opt.segment_galaxy) {
@@ -50,17 +60,7 @@ std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t
     for (size_t k = 0; k < bands.size(); ++k) {
         if (k == reference) continue;
         Preprocessed& p = out[k];
-        checkHasSignal(bands[k]);
-        p.cleaned = bands[k];
-        p.sky = estimateSky(bands[k], opt.sky);
-        subtractSky(p.cleaned, p.sky);
-        if (opt.sky_gradient) {
-            p.sky_plane = fitSkyPlane(p.cleaned, opt.sky_plane);
-            subtractSkyPlane(p.cleaned, p.sky_plane);
-        }
-        StarOptions so = opt.stars;
-        if (!opt.remove_stars) so.nsigma = std::numeric_limits<double>::infinity();
-        p.stars = removeStars(p.cleaned, so);
+        cleanBand(bands[k], opt, p);
         // One geometry and crop for all bands: those of the reference
         p.moments = ref;
         p.raw_moments = out[reference].raw_moments;

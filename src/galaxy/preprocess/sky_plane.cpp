@@ -117,7 +117,6 @@ SkyPlane fitSkyPlane(const Band& band, const SkyPlaneOptions& opt)
         double top = 0.0;
         for (const auto& bx : boxes) top = std::max(top, std::abs(bx.value));
         const double rise = std::abs(p.y) + std::abs(p.z), sigma = std::max(median(noise), 1e-4 * top); // quantised skies
-
         out.significance = std::max(out.significance, sigma > 0.0 ? rise / sigma : 0.0);
         out.coeff.push_back({p.x - (p.y * cx + p.z * cy) / scale, p.y / scale, p.z / scale});
     }
