@@ -2,6 +2,7 @@
 #include "galaxy/recon/fit_maps.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/core/stats.h"
 #include "galaxy/fit/penalty.h"
 
 #include <tbb/parallel_for.h>
@@ -70,6 +71,7 @@ struct Problem {
     double tauScale = 0; // a * max_c r_c * l: voxel scattering depth per unit kappa_V
     double tauMax = 10;
     double colourWeight = 0;
+    double priorWeight = 0; // lambda of the prior on D (0: none)
     std::vector<float> Dc; // cached D per texel (NaN: not cached)
     std::vector<ColumnLight> ab;
     std::atomic<std::int64_t> marches{0};
@@ -89,6 +91,18 @@ struct Problem {
         size_t valid = 0;
         for (size_t q = 0; q < 3 * nn; ++q) valid += std::isfinite(t.rgb[q]) ? 1 : 0;
         colourWeight = s.penalty * std::max<size_t>(1, valid);
+        if (!s.d_prior.empty()) {
+            if (s.d_prior.size() != nn) throw InputError("the dust prior's size differs from the shape's");
+            std::vector<float> lum;
+            for (size_t q = 0; q < nn; ++q) {
+                float v = 0.0f;
+                for (int ch = 0; ch < 3; ++ch)
+                    if (std::isfinite(t.rgb[3 * q + ch]) && t.channel_weight[ch] > 0) v = std::max(v, t.rgb[3 * q + ch]);
+                if (v > 0.0f) lum.push_back(v);
+            }
+            const double ref = lum.empty() ? 0.0 : quantile(lum, 0.9);
+            priorWeight = 0.25 * std::pow(s.prior_weight * ref, 2.0);
+        }
         Dc.assign(nn, std::numeric_limits<float>::quiet_NaN());
         ab.resize(nn);
     }
@@ -115,7 +129,8 @@ struct Problem {
     double dPenalty(size_t q, double D) const
     {
         return lowerPenalty(D, 0.0, s.penalty) + upperPenalty(tauScale * std::max(D, 0.0) * wmax[q], tauMax, 100.0 * s.penalty) +
-               (s.d_max > 0.0 ? upperPenalty(D, s.d_max, 100.0 * s.penalty) : 0.0);
+               (s.d_max > 0.0 ? upperPenalty(D, s.d_max, 100.0 * s.penalty) : 0.0) +
+               (priorWeight > 0.0 ? priorWeight * (D - s.d_prior[q]) * (D - s.d_prior[q]) : 0.0);
     }
 
     double colourPenalty(const std::vector<double>& x) const

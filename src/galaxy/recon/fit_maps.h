@@ -65,6 +65,12 @@ struct MapFitSettings {
     double t_min = 1e-4;
     double penalty = 10.0;     ///< penalty weight per texel (colour penalties are scaled by the texel count)
     double d_max = 0.0;        ///< > 0: D above this (face-on V optical depth) is penalised too (a texel's dust bounded)
+    /// A weak prior on each texel's D (n^2, empty: none): prior_weight^2 / 4 (I_ref)^2 (D - d_prior)^2, with I_ref the
+    /// 90% quantile of the target's pixels. Where a texel's own light is bright it changes nothing (the data's
+    /// curvature there is about I^2 / 4); where the light is fainter than prior_weight I_ref (the rim, the sky between
+    /// arms) the image cannot say how much dust there is and the prior keeps D from running to its bound.
+    std::vector<float> d_prior;
+    double prior_weight = 0.1;
     bool dense_cache = false;  ///< dense mode: re-march only texels whose D changed (false: every pixel, as the paper)
     int threads = 0;
     const std::atomic<bool>* cancel = nullptr; ///< set (e.g. from a signal handler) to stop; fitLevel throws Cancelled

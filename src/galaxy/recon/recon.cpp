@@ -204,9 +204,10 @@ ReconReport::Parameters parametersReport(const ReconOptions& opt, const Maps& M,
     q.profile_cutoff_heights = so.cutoff;
     q.bulge_radius_kpc = fit.full.bulge_radius_kpc;
     q.bulge_flattening = so.bulge_flattening;
-    double c = 0, t = 0;
-    for (size_t k = 0; k < fit.full.S.size(); ++k) t += fit.full.S[k], c += fit.full.C.empty() ? 0.0 : std::abs(fit.full.C[k]);
-    q.small_scale_light_fraction = t > 0 ? c / t : 0.0;
+    q.cloud_aspect = so.cloud_aspect;
+    double sb = 0, ss = 0;
+    for (size_t k = 0; k < fit.full.S.size(); ++k) ss += fit.full.S[k], sb += fit.full.B.empty() ? 0.0 : fit.full.B[k];
+    q.bulge_light_fraction = ss > 0 ? sb / ss : 0.0;
     q.dust_noise = so.dust_noise;
     q.star_noise = so.star_noise;
     q.noise_scale_kpc = so.noise_scale_kpc;

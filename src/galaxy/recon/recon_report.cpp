@@ -193,7 +193,8 @@ template <class Io, class S, If<S, ReconReport::Parameters> = 0> void visit(Io& 
     io.value("profile_cutoff_heights", s.profile_cutoff_heights);
     io.value("bulge_radius_kpc", s.bulge_radius_kpc);
     io.value("bulge_flattening", s.bulge_flattening);
-    io.value("small_scale_light_fraction", s.small_scale_light_fraction);
+    io.value("cloud_aspect", s.cloud_aspect);
+    io.value("bulge_light_fraction", s.bulge_light_fraction);
     io.value("dust_noise", s.dust_noise);
     io.value("star_noise", s.star_noise);
     io.value("noise_scale_kpc", s.noise_scale_kpc);

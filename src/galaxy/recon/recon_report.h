@@ -107,7 +107,7 @@ struct ReconReport {
         std::array<double, 3> star_colour{0.0, 0.0, 0.0};
         double direct_emission = 0, albedo = 0, voxel_kpc = 0, dust_height_kpc = 0, star_height_kpc = 0;
         double thickness_ratio = 0, profile_cutoff_heights = 0, bulge_radius_kpc = 0, bulge_flattening = 0;
-        double small_scale_light_fraction = 0, dust_noise = 0, star_noise = 0, noise_scale_kpc = 0;
+        double cloud_aspect = 0, bulge_light_fraction = 0, dust_noise = 0, star_noise = 0, noise_scale_kpc = 0;
         std::uint64_t seed = 0;
         double t_min = 0, visible_scale = 0, brightness_cos_i = 0, dust_max = 0;
     } parameters;

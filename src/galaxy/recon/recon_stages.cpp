@@ -317,7 +317,7 @@ namespace {
 
 using ProgressFn = std::function<void(const std::string&, double, const std::string&)>;
 
-// Gauge: the star colour and S's scale are one degree of freedom; scales S, B, C and the columns' L_ill (linear in
+// Gauge: the star colour and S's scale are one degree of freedom; scales S, B and the columns' L_ill (linear in
 // them) so that a grey s = 0.9 with epsilon = 0.4 fits the image brightness best (least squares) for the initial dust.
 void applyBrightnessGauge(const ReconOptions& opt, const Maps& M, const FitTarget& target, const ModelParams& model0, Fitted& R)
 {
@@ -330,7 +330,7 @@ void applyBrightnessGauge(const ReconOptions& opt, const Maps& M, const FitTarge
     }
     const double k = den > 0 ? num / den / 0.9 : 1.0;
     if (!(k > 0) || !std::isfinite(k)) throw InputError(opt.visible + ": the model cannot match this image (no light in the disk)");
-    for (std::vector<float>* v : {&R.full.S, &R.full.B, &R.full.C, &R.colsFull.L})
+    for (std::vector<float>* v : {&R.full.S, &R.full.B, &R.colsFull.L})
         for (float& x : *v) x = float(x * k);
 }
 
@@ -349,8 +349,7 @@ MapFitSettings levelFitSettings(const ReconOptions& opt)
     return fs;
 }
 
-// The maps of a level of nl^2 texels: S, B and C box-averaged from the full resolution (non-finite values 0; B within
-// S and C within S - B), and the dust D to start from (the previous level's, upsampled).
+// The maps of a level of nl^2 texels: S and B box-averaged from the full resolution (non-finite values 0; B within S), and the dust D to start from (the previous level's, upsampled).
 FaceOnMaps levelMaps(const FaceOnMaps& full, const std::vector<float>& D0, const std::vector<float>& Dprev, int n, int levels, int L)
 {
     const int nl = n >> (levels - 1 - L);
@@ -359,12 +358,11 @@ FaceOnMaps levelMaps(const FaceOnMaps& full, const std::vector<float>& D0, const
     const auto down = [&](const std::vector<float>& v) { return nl == n ? v : resampleSquare(v, n, 1, nl); };
     maps.S = down(full.S);
     maps.B = down(full.B);
-    if (!full.C.empty()) maps.C = down(full.C);
     maps.bulge_radius_kpc = full.bulge_radius_kpc;
+    maps.bulge_profile = full.bulge_profile;
+    maps.bulge_step_kpc = full.bulge_step_kpc;
     for (float& v : maps.S) v = std::isfinite(v) ? v : 0.0f;
     for (size_t q = 0; q < maps.B.size(); ++q) maps.B[q] = std::isfinite(maps.B[q]) ? std::min(maps.B[q], maps.S[q]) : 0.0f;
-    for (size_t q = 0; q < maps.C.size(); ++q)
-        maps.C[q] = std::isfinite(maps.C[q]) ? std::clamp(maps.C[q], 0.0f, maps.S[q] - maps.B[q]) : 0.0f;
     maps.D = L == 0 ? down(D0) : upsample(Dprev, n >> (levels - L), nl);
     for (float& v : maps.D) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
     return maps;
@@ -402,9 +400,8 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     full.n = n;
     full.D = M.D0;
     full.S = M.S;
-    // Bulge and compact sources out of S at full resolution (their shapes are carried down to the coarse levels).
+    // The bulge out of S at full resolution (its shape is carried down to the coarse levels).
     estimateBulge(full, so);
-    estimateCompact(full, so);
 
     R.c0.star_colour = glm::vec3(0.9f);
     R.c0.direct_emission = 0.4;
@@ -423,17 +420,16 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     for (int L = 0; L < levels; ++L) {
         const int nl = n >> (levels - 1 - L);
         FaceOnMaps maps = levelMaps(full, M.D0, D, n, levels, L);
-        // The final level splits the dust it starts from into a smooth disk and a thin layer (shape.h); the split
-        // stays fixed while D is fitted, so the fitted columns are the volume's.
-        if (nl == n) {
-            splitDust(maps, so);
-            full.F = maps.F;
-        }
+        // The dust the final level starts from shapes its vertical profiles (shape.h); the shape stays fixed while D
+        // is fitted, so the fitted columns are the volume's.
+        if (nl == n) full.D_shape = maps.D_shape = maps.D;
         ShapeOptions sl = so;
         sl.depth = opt.depth > 0 ? std::max(2, 2 * int(std::lround(0.5 * opt.depth * nl / n))) : 0;
-        if (nl == n) R.colsFull = buildColumns(maps, sl); // S, B and C carry the gauge already
+        if (nl == n) R.colsFull = buildColumns(maps, sl); // S and B carry the gauge already
         const ShapeColumns cols = nl == n ? R.colsFull : buildColumns(maps, sl);
         FitTarget tl{nl, nl == n ? M.obs : resampleSquare(M.obs, n, 3, nl), targetFull.channel_weight};
+        R.fs.d_prior = nl == n ? M.D0 : resampleSquare(M.D0, n, 1, nl); // the starting dust, where the light cannot say
+        for (float& v : R.fs.d_prior) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
         const MapFitOutcome o = fitLevel(tl, cols, maps.D, colours, model0, R.fs, L, since(ts), [&](const ConvergencePoint& cp) {
             report("fit", levelProgress(n, levels, L, cp.sweep, R.fs.max_sweeps),
                    "level " + std::to_string(L + 1) + "/" + std::to_string(levels) + " (" + std::to_string(nl) + "^2), sweep " +

@@ -4,6 +4,8 @@
 #include "galaxy/core/error.h"
 #include "galaxy/core/format.h"
 #include "galaxy/core/memory.h"
+#include "galaxy/core/stats.h"
+#include "galaxy/fit/powell.h"
 #include "galaxy/model/noise.h"
 #include "galaxy/image/filters.h"
 #include "galaxy/recon/recon_limits.h"
@@ -37,14 +39,20 @@ double cutoffTaper(double u, double cutoff)
     return 1.0 - t * t * (3.0 - 2.0 * t);
 }
 
+// The bulge fades smoothly over the outer 40% of r_b (x = r / r_b), so that no spheroid has a hard surface.
+double bulgeTaper(double x)
+{
+    const double t = std::clamp((x - 0.6) / 0.4, 0.0, 1.0);
+    return 1.0 - t * t * (3.0 - 2.0 * t);
+}
+
 void checkMaps(const FaceOnMaps& m)
 {
     const size_t nn = size_t(m.n) * m.n;
     if (m.n < 2) throw InputError("face-on maps need at least 2 x 2 texels");
     if (m.D.size() != nn || m.S.size() != nn) throw InputError("face-on maps D and S must hold n x n texels");
     if (!m.B.empty() && m.B.size() != nn) throw InputError("the bulge map must hold n x n texels");
-    if (!m.C.empty() && m.C.size() != nn) throw InputError("the compact-source map must hold n x n texels");
-    if (!m.F.empty() && m.F.size() != nn) throw InputError("the thin-dust fraction map must hold n x n texels");
+    if (!m.D_shape.empty() && m.D_shape.size() != nn) throw InputError("the dust shape map must hold n x n texels");
     for (size_t t = 0; t < nn; ++t) {
         if (!(m.D[t] >= 0.0f) || !std::isfinite(m.D[t])) throw InputError("dust map values must be finite and >= 0");
         if (!(m.S[t] >= 0.0f) || !std::isfinite(m.S[t])) throw InputError("star map values must be finite and >= 0");
@@ -61,7 +69,8 @@ void checkOptions(const ShapeOptions& o)
         throw InputError("depth must be an even number of voxels, at most " + std::to_string(kMaxShapeDepth) + " (0: automatic)");
     if (!(o.active_fraction >= 0.0 && o.active_fraction < 1.0)) throw InputError("active fraction must be in [0, 1)");
     if (!(o.cutoff > 0.0) || !std::isfinite(o.cutoff)) throw InputError("the profiles' cutoff must be a positive number of scale heights");
-    if (!(o.thin_height_voxels > 0.0) || !std::isfinite(o.thin_height_voxels)) throw InputError("the small-scale layer's height must be positive");
+    if (!(o.cloud_aspect >= 0.0) || !std::isfinite(o.cloud_aspect)) throw InputError("the clouds' height over width must be >= 0");
+    if (!(o.rim_taper_heights >= 0.0) || !std::isfinite(o.rim_taper_heights)) throw InputError("the rim taper must be >= 0 scale heights");
 }
 
 } // namespace
@@ -98,60 +107,106 @@ DiskProfile fitDiskProfile(const std::vector<float>& S, int n, double inner, dou
     return d;
 }
 
+namespace {
+
+// The bulge of a ring profile by a joint fit of an exponential disk and a Sersic bulge (index 1, 2 or 4, the best),
+// least squares on ln S over the rings inside `outer` of the half-width: the disk under the centre is the fitted
+// disk's, not the outer disk's exponential carried inwards (which leaves most of a bulge like M81's in the disk).
+// Returns the bulge per ring (empty: the joint fit is not clearly better than a disk alone, or not a bulge).
+std::vector<double> sersicBulge(const std::vector<double>& prof, const DiskProfile& dp, double outer)
+{
+    const int rings = int(prof.size()), last = std::min(rings - 1, int(outer * rings));
+    std::vector<int> rr;
+    for (int r = 0; r <= last; ++r)
+        if (prof[size_t(r)] > 0.0) rr.push_back(r);
+    if (rr.size() < 8 || !(prof[0] > 0.0)) return {};
+    const auto sersic = [](double r, double lnIe, double re, double nn) {
+        const double b = 2.0 * nn - 1.0 / 3.0 + 0.009876 / nn;
+        return std::exp(lnIe - b * (std::pow(r / re, 1.0 / nn) - 1.0));
+    };
+    // p = {ln I0 of the disk, ln h, ln I_e, logit of r_e in (0.5, 0.25 rings) texels: a bulge, not a second disk}
+    const double reMax = 0.25 * rings;
+    const auto effRadius = [&](double u) { return 0.5 + (reMax - 0.5) / (1.0 + std::exp(-u)); };
+    const auto cost = [&](const std::vector<double>& p, double nn, bool bulge) {
+        double c = 0.0;
+        const double h = std::exp(p[1]), re = effRadius(p[3]);
+        for (int r : rr) {
+            const double x = r + 0.5;
+            const double m = std::exp(p[0] - x / h) + (bulge ? sersic(x, p[2], re, nn) : 0.0);
+            const double d = std::log(std::max(m, 1e-30)) - std::log(prof[size_t(r)]);
+            c += d * d;
+        }
+        return c;
+    };
+    PowellSettings ps;
+    ps.ftol = 1e-7;
+    ps.max_iterations = 60;
+    ps.steps = {0.3, 0.2, 0.5, 0.3};
+    const std::vector<double> disk0 = {dp.intercept, std::log(dp.scale_texels), 0.0, 0.0};
+    const FitResult d = powellMinimize([&](const std::vector<double>& p) { return cost({p[0], p[1], 0.0, 0.0}, 1.0, false); },
+                                       {disk0[0], disk0[1]}, PowellSettings{.ftol = 1e-7, .max_iterations = 60, .steps = {0.3, 0.2}});
+    double best = std::numeric_limits<double>::infinity(), bestN = 0.0;
+    std::vector<double> bestP;
+    for (double nn : {1.0, 2.0, 4.0}) {
+        const double re0 = std::clamp(0.05 * rings, 1.0, 0.5 * reMax);
+        const double lnIe0 = std::log(std::max(1e-30, prof[size_t(std::min(int(re0), rings - 1))] * 0.5));
+        const FitResult f = powellMinimize([&](const std::vector<double>& p) { return cost(p, nn, true); },
+                                           {d.x[0] - 0.3, d.x[1], lnIe0, -std::log((reMax - 0.5) / (re0 - 0.5) - 1.0)}, ps);
+        if (f.f < best) best = f.f, bestN = nn, bestP = f.x;
+    }
+    if (bestP.empty() || !(best < 0.5 * d.f)) return {};
+    const double h = std::exp(bestP[1]), re = effRadius(bestP[3]);
+    if (!(h > re) || !(h < 4.0 * rings)) return {}; // a bulge smaller than the disk
+    std::vector<double> bulge(size_t(rings), 0.0);
+    for (int r = 0; r < rings; ++r) bulge[size_t(r)] = std::min(prof[size_t(r)], sersic(r + 0.5, bestP[2], re, bestN));
+    return bulge;
+}
+
+} // namespace
+
 void estimateBulge(FaceOnMaps& maps, const ShapeOptions& opt)
 {
     const int n = maps.n;
     maps.B.assign(size_t(n) * n, 0.0f);
     maps.bulge_radius_kpc = 0.0;
+    maps.bulge_profile.clear();
     if (!opt.bulge) return;
     const double l = shapeVoxelSize(n, opt), R = opt.radius_kpc;
     const int rings = n / 2;
     const DiskProfile dp = fitDiskProfile(maps.S, n);
     if (!dp.ok) return;
     const std::vector<double>& prof = dp.ring;
-    const auto disk = [&](double r_kpc) { return dp.at(r_kpc / l); };
-    std::vector<double> excess(rings, 0.0);
-    for (int r = 0; r < rings; ++r) excess[r] = prof[r] - disk((r + 0.5) * l);
-    // A bulge only where the centre stands clearly above the disk; it ends where the excess fades.
+    // The bulge per ring: the joint disk + Sersic fit, else the excess over the outer disk's exponential.
+    std::vector<double> excess = sersicBulge(prof, dp, 0.6);
+    const bool fitted = !excess.empty();
+    if (!fitted) {
+        excess.assign(size_t(rings), 0.0);
+        for (int r = 0; r < rings; ++r) excess[size_t(r)] = prof[size_t(r)] - dp.at(r + 0.5);
+    }
+    // A bulge only where the centre stands clearly above the disk; it ends where it is below 5% of the light (and, a
+    // measured excess being noisy, below 5% of its centre), at most at 0.3 R.
     if (!(excess[0] > 0.2 * prof[0])) return;
     int rb = 0;
     const int rmax = std::max(1, int(0.3 * R / l));
-    while (rb + 1 < std::min(rings, rmax) && excess[rb + 1] > 0.05 * excess[0]) ++rb;
+    while (rb + 1 < std::min(rings, rmax) && (fitted || excess[size_t(rb) + 1] > 0.05 * excess[0]) &&
+           excess[size_t(rb) + 1] > 0.05 * prof[size_t(rb) + 1])
+        ++rb;
     maps.bulge_radius_kpc = (rb + 1.0) * l;
+    maps.bulge_step_kpc = l;
+    maps.bulge_profile.assign(size_t(rb) + 1, 0.0);
+    for (int r = 0; r <= rb; ++r) maps.bulge_profile[size_t(r)] = std::max(0.0, excess[size_t(r)]);
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
             const double rr = glm::length(texelCentre(i, j, n, l)) / l - 0.5;
             if (rr >= rb + 1) continue;
-            // Linear interpolation of the excess between ring centres, tapered to 0 at r_b.
+            // Linear interpolation of the bulge between ring centres, tapered to 0 at r_b.
             const double u = std::clamp(rr, 0.0, double(rb));
             const int r0 = std::min(int(u), rb), r1 = std::min(r0 + 1, rb);
-            double e = excess[r0] + (excess[r1] - excess[r0]) * (u - r0);
-            e *= std::clamp((rb + 1 - rr), 0.0, 1.0);
+            double e = excess[size_t(r0)] + (excess[size_t(r1)] - excess[size_t(r0)]) * (u - r0);
+            e *= bulgeTaper(glm::length(texelCentre(i, j, n, l)) / maps.bulge_radius_kpc);
             const size_t t = size_t(j) * n + i;
             maps.B[t] = float(std::clamp(e, 0.0, double(maps.S[t])));
         }
-}
-
-void estimateCompact(FaceOnMaps& maps, const ShapeOptions& opt)
-{
-    maps.C.clear();
-    if (opt.compact_radius <= 0) return;
-    const int n = maps.n;
-    std::vector<float> disk(size_t(n) * n);
-    for (size_t t = 0; t < disk.size(); ++t) disk[t] = std::max(0.0f, maps.S[t] - (maps.B.empty() ? 0.0f : maps.B[t]));
-    const std::vector<float> med = medianFilter(disk, n, n, opt.compact_radius);
-    maps.C.assign(disk.size(), 0.0f);
-    for (size_t t = 0; t < disk.size(); ++t)
-        if (std::isfinite(med[t])) maps.C[t] = disk[t] - std::max(0.0f, med[t]); // signed: knots > 0, gaps < 0
-}
-
-void splitDust(FaceOnMaps& maps, const ShapeOptions& opt)
-{
-    const int n = maps.n, r = std::max(1, opt.dust_smooth_radius);
-    const std::vector<float> smooth = boxBlur(boxBlur(maps.D, n, n, r), n, n, r);
-    maps.F.assign(maps.D.size(), 0.0f);
-    for (size_t t = 0; t < maps.D.size(); ++t)
-        if (maps.D[t] > 0.0f && std::isfinite(smooth[t])) maps.F[t] = float(std::clamp(1.0 - double(smooth[t]) / maps.D[t], -1.0, 1.0));
 }
 
 int shapeDepth(int n, const FaceOnMaps& maps, const ShapeOptions& opt)
@@ -219,62 +274,174 @@ private:
     std::vector<float> mLattice;
 };
 
-// The vertical profiles of one column (unnormalised, with their sums): the dust disk (d), the star disk (s), the
-// bulge spheroid (b) and the small-scale layer (t) that C and F share.
-struct ColumnProfiles {
-    std::vector<double> d, s, b, t;
-    double sd = 0, ss = 0, sb = 0, st = 0;
-};
-
-void columnProfiles(const glm::dvec2& p, int nz, double l, double bulgeRadius, const ShapeOptions& opt, const NoiseField& dustNoise,
-                    const NoiseField& starNoise, ColumnProfiles& g)
+// The bulge's density on the spheroid m (kpc), tapered like the face-on bulge: its excess profile, linearly interpolated, 0 beyond r_b; a uniform
+// spheroid where the maps carry no profile.
+double bulgeDensity(const FaceOnMaps& maps, double m)
 {
-    g.d.assign(nz, 0.0), g.s.assign(nz, 0.0), g.b.assign(nz, 0.0), g.t.assign(nz, 0.0);
-    g.sd = g.ss = g.sb = g.st = 0.0;
-    const double r = glm::length(p);
-    const double H = opt.bulge_flattening * std::sqrt(std::max(0.0, bulgeRadius * bulgeRadius - r * r));
-    // The small-scale layer: as thick as its features are wide, about a texel.
-    const double ht = std::min(opt.thin_height_voxels * l, opt.dust_height_kpc);
-    for (int k = 0; k < nz; ++k) {
-        const double z = zCentre(k, nz, l);
-        const glm::dvec3 q(p.x, p.y, z);
-        g.d[k] = std::exp(-std::abs(z) / opt.dust_height_kpc) * cutoffTaper(std::abs(z) / opt.dust_height_kpc, opt.cutoff) * dustNoise.at(q);
-        g.s[k] = std::exp(-std::abs(z) / opt.star_height_kpc) * cutoffTaper(std::abs(z) / opt.star_height_kpc, opt.cutoff) * starNoise.at(q);
-        g.b[k] = H > 0.0 ? std::sqrt(std::max(0.0, 1.0 - (z / H) * (z / H))) : 0.0;
-        g.t[k] = std::exp(-std::abs(z) / ht) * cutoffTaper(std::abs(z) / ht, opt.cutoff);
-        g.sd += g.d[k], g.ss += g.s[k], g.sb += g.b[k], g.st += g.t[k];
-    }
-    // A profile thinner than a voxel (a spheroid, or a layer cut off within half a voxel): its content in the two
-    // mid-plane voxels.
-    for (auto [v, sum] : {std::pair{&g.b, &g.sb}, {&g.d, &g.sd}, {&g.s, &g.ss}, {&g.t, &g.st}})
-        if (!(*sum > 0.0)) {
-            v->assign(nz, 0.0);
-            (*v)[nz / 2 - 1] = (*v)[nz / 2] = 0.5;
-            *sum = 1.0;
-        }
+    if (!(m < maps.bulge_radius_kpc)) return 0.0;
+    const std::vector<double>& p = maps.bulge_profile;
+    if (p.empty() || !(maps.bulge_step_kpc > 0.0)) return 1.0;
+    const double u = std::max(0.0, m / maps.bulge_step_kpc - 0.5);
+    const int r0 = std::min(int(u), int(p.size()) - 1), r1 = std::min(r0 + 1, int(p.size()) - 1);
+    const double e = p[size_t(r0)] + (p[size_t(r1)] - p[size_t(r0)]) * std::min(1.0, u - r0);
+    return e * bulgeTaper(m / maps.bulge_radius_kpc);
 }
 
-// One column's w (per kpc, integrating to 1) and L_ill: the smooth part of the dust and stars in the thick profiles,
-// the small-scale part (either sign) in the thin one; where a deficit would make a voxel negative it is cut at 0
-// and the column renormalised, so the column integrals stay exact.
-void fillColumn(const FaceOnMaps& maps, size_t t, const ColumnProfiles& g, double l, float* w, float* L)
+// A map split by scale (shape.h): the a-trous planes of the B3-spline starlet (Starck & Murtagh), W_j = c_{j-1} - c_j
+// with c_j = c_{j-1} smoothed by [1 4 6 4 1] / 16 at a spacing of 2^(j-1) texels, each with its scale height
+// h_j = cloud_aspect 2^(j-2) l (structure about 2^(j-1) texels wide gets a profile about as tall), and the residual
+// c_J with the disk's height once h_j reaches it. The planes and the residual sum to the map exactly.
+struct ScalePlanes {
+    std::vector<std::vector<float>> W;
+    std::vector<double> h;
+};
+
+ScalePlanes scalePlanes(const std::vector<float>& map, int n, double l, double diskHeight, double aspect)
 {
-    const int nz = int(g.d.size());
-    const bool haveB = !maps.B.empty();
-    const double Sd = haveB ? std::max(0.0, double(maps.S[t]) - maps.B[t]) : maps.S[t];
-    const double Bt = haveB ? maps.B[t] : 0.0;
-    const double Ct = maps.C.empty() ? 0.0 : std::clamp(double(maps.C[t]), -Sd, Sd);
-    const double Ft = maps.F.empty() ? 0.0 : std::clamp(double(maps.F[t]), -1.0, 1.0);
-    std::vector<double> wd(nz), ld(nz);
-    double swd = 0, sld = 0;
-    for (int k = 0; k < nz; ++k) {
-        wd[k] = std::max(0.0, (1.0 - Ft) * g.d[k] / g.sd + Ft * g.t[k] / g.st);
-        ld[k] = std::max(0.0, (Sd - Ct) * g.s[k] / g.ss + Ct * g.t[k] / g.st);
-        swd += wd[k], sld += ld[k];
+    ScalePlanes P;
+    std::vector<float> c = map;
+    const float k[5] = {1.0f / 16, 4.0f / 16, 6.0f / 16, 4.0f / 16, 1.0f / 16};
+    for (int j = 1; aspect > 0.0 && j <= 10; ++j) {
+        const double h = aspect * std::ldexp(1.0, j - 2) * l;
+        const int step = 1 << (j - 1);
+        if (!(h < diskHeight) || step >= n) break;
+        std::vector<float> rows(c.size(), 0.0f), next(c.size(), 0.0f);
+        const auto at = [&](const std::vector<float>& v, int i, int jj) { // zero outside the map
+            return i < 0 || jj < 0 || i >= n || jj >= n ? 0.0f : v[size_t(jj) * n + i];
+        };
+        tbb::parallel_for(0, n, [&](int jj) {
+            for (int i = 0; i < n; ++i) {
+                float s = 0.0f;
+                for (int d = -2; d <= 2; ++d) s += k[d + 2] * at(c, i + d * step, jj);
+                rows[size_t(jj) * n + i] = s;
+            }
+        });
+        tbb::parallel_for(0, n, [&](int jj) {
+            for (int i = 0; i < n; ++i) {
+                float s = 0.0f;
+                for (int d = -2; d <= 2; ++d) s += k[d + 2] * at(rows, i, jj + d * step);
+                next[size_t(jj) * n + i] = s;
+            }
+        });
+        std::vector<float> w(c.size());
+        for (size_t t = 0; t < c.size(); ++t) w[t] = c[t] - next[t];
+        P.W.push_back(std::move(w));
+        P.h.push_back(h);
+        c = std::move(next);
     }
+    P.W.push_back(std::move(c));
+    P.h.push_back(diskHeight);
+    return P;
+}
+
+// One map's column t: each plane in its own profile (exponential in |z| / h_j, cut off, times the noise n), summed;
+// where deficits (W_j < 0) would make a voxel negative it is cut at 0 and the column rescaled, so the column holds
+// exactly the map's value. `thin` (<= 1) scales the disk's height near the rim (rimDistance). Returns the column's
+// sum (0: empty column, v all 0).
+double scaleColumn(const ScalePlanes& P, size_t t, double thin, const std::vector<double>& noise, int nz, double l, double cutoff,
+                   std::vector<double>& v, std::vector<double>& g)
+{
+    const double hmax = thin * P.h.back();
+    v.assign(nz, 0.0);
+    double target = 0.0;
+    for (size_t p = 0; p < P.W.size(); ++p) {
+        const double W = P.W[p][t];
+        target += W;
+        if (W == 0.0) continue;
+        g.assign(nz, 0.0);
+        double sg = 0.0;
+        for (int k = 0; k < nz; ++k) {
+            const double u = std::abs(zCentre(k, nz, l)) / std::min(P.h[p], hmax);
+            sg += g[k] = std::exp(-u) * cutoffTaper(u, cutoff) * noise[k];
+        }
+        if (!(sg > 0.0)) { // thinner than a voxel: the two mid-plane voxels
+            g.assign(nz, 0.0);
+            g[nz / 2 - 1] = g[nz / 2] = 0.5;
+            sg = 1.0;
+        }
+        for (int k = 0; k < nz; ++k) v[k] += W * g[k] / sg;
+    }
+    if (!(target > 0.0)) {
+        v.assign(nz, 0.0);
+        return 0.0;
+    }
+    double pos = 0.0;
+    for (double& x : v) pos += x = std::max(0.0, x);
+    if (!(pos > 0.0)) return 0.0;
+    for (double& x : v) x *= target / pos;
+    return target;
+}
+
+// The disk's height factor per texel near the rim (shape.h): 1 at least rim_taper_heights h_s (and 8 texels) inside
+// the edge of the light (the map's circle, or where S falls below 1e-3 of its 99% quantile, as at a mosaic's border),
+// down to 0.15 at the edge, by smoothstep on the chamfer (3-4) distance. rim_taper_heights 0: all 1.
+std::vector<float> rimThinning(const std::vector<float>& S, int n, double l, const ShapeOptions& opt)
+{
+    const size_t nn = size_t(n) * n;
+    std::vector<float> f(nn, 1.0f);
+    if (!(opt.rim_taper_heights > 0.0)) return f;
+    std::vector<float> pos;
+    for (float v : S)
+        if (v > 0.0f) pos.push_back(v);
+    const double eps = pos.empty() ? 0.0 : 1e-3 * quantile(pos, 0.99);
+    const float big = 1e9f;
+    std::vector<float> d(nn, big);
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            const size_t t = size_t(j) * n + i;
+            if (!(S[t] > eps) || glm::length(texelCentre(i, j, n, 1.0)) > 0.5 * n - 0.5) d[t] = 0.0f;
+        }
+    const auto relax = [&](int i, int j, int di, int dj, float w) {
+        const int a = i + di, b = j + dj;
+        const float o = a < 0 || b < 0 || a >= n || b >= n ? 0.0f : d[size_t(b) * n + a]; // beyond the map: outside
+        float& x = d[size_t(j) * n + i];
+        x = std::min(x, o + w);
+    };
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) relax(i, j, -1, 0, 3), relax(i, j, 0, -1, 3), relax(i, j, -1, -1, 4), relax(i, j, 1, -1, 4);
+    for (int j = n - 1; j >= 0; --j)
+        for (int i = n - 1; i >= 0; --i) relax(i, j, 1, 0, 3), relax(i, j, 0, 1, 3), relax(i, j, 1, 1, 4), relax(i, j, -1, 1, 4);
+    const double d0 = std::max(8.0, opt.rim_taper_heights * opt.star_height_kpc / l);
+    for (size_t t = 0; t < nn; ++t) {
+        const double x = std::clamp(d[t] / 3.0 / d0, 0.0, 1.0);
+        f[t] = float(0.15 + 0.85 * x * x * (3.0 - 2.0 * x));
+    }
+    return f;
+}
+
+// One column's w (per kpc, integrating to 1) and L_ill: the dust and the disk's star light by scale, the bulge in
+// its spheroid.
+void fillColumn(const FaceOnMaps& maps, size_t t, const glm::dvec2& p, int nz, double l, const ShapeOptions& opt,
+                const NoiseField& dustNoise, const NoiseField& starNoise, const ScalePlanes& dP, const ScalePlanes& sP, double thin,
+                std::vector<double>& nd, std::vector<double>& ns, std::vector<double>& vd, std::vector<double>& vs,
+                std::vector<double>& b, std::vector<double>& g, float* w, float* L)
+{
+    nd.assign(nz, 0.0), ns.assign(nz, 0.0), b.assign(nz, 0.0);
+    const double Bt = maps.B.empty() ? 0.0 : maps.B[t];
+    const double r2 = glm::dot(p, p), q = opt.bulge_flattening;
+    double sb = 0.0;
     for (int k = 0; k < nz; ++k) {
-        w[k] = float((swd > 0.0 ? wd[k] / swd : g.d[k] / g.sd) / l);
-        L[k] = float((sld > 0.0 ? ld[k] * Sd / sld : Sd * g.s[k] / g.ss) + Bt * g.b[k] / g.sb);
+        const double z = zCentre(k, nz, l);
+        const glm::dvec3 x(p.x, p.y, z);
+        nd[k] = dustNoise.at(x);
+        ns[k] = starNoise.at(x);
+        sb += b[k] = Bt > 0.0 ? bulgeDensity(maps, std::sqrt(r2 + (z / q) * (z / q))) : 0.0;
+    }
+    if (!(sb > 0.0)) {
+        b.assign(nz, 0.0);
+        b[nz / 2 - 1] = b[nz / 2] = 0.5;
+        sb = 1.0;
+    }
+    const double dsum = scaleColumn(dP, t, thin, nd, nz, l, opt.cutoff, vd, g);
+    if (!(dsum > 0.0)) { // no dust to shape this column: the disk's plain profile (w must integrate to 1 whatever D is)
+        ScalePlanes one{{std::vector<float>{1.0f}}, {opt.dust_height_kpc}};
+        scaleColumn(one, 0, thin, nd, nz, l, opt.cutoff, vd, g);
+    }
+    const double ssum = scaleColumn(sP, t, thin, ns, nz, l, opt.cutoff, vs, g);
+    const double dn = dsum > 0.0 ? dsum : 1.0;
+    for (int k = 0; k < nz; ++k) {
+        w[k] = float(vd[k] / dn / l);
+        L[k] = float((ssum > 0.0 ? vs[k] : 0.0) + Bt * b[k] / sb);
     }
 }
 
@@ -304,12 +471,20 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
     const NoiseField dustNoise(opt, offD, opt.dust_noise, 0.5 * n, 0.5 * nz, l);
     const NoiseField starNoise(opt, offS, opt.star_noise, 0.5 * n, 0.5 * nz, l);
 
+    // The maps at each height: D (or D_shape) and the disk's star light S - B.
+    std::vector<float> Sdisk(maps.S);
+    if (!maps.B.empty())
+        for (size_t t = 0; t < Sdisk.size(); ++t) Sdisk[t] = std::max(0.0f, maps.S[t] - maps.B[t]);
+    const std::vector<float> rim = rimThinning(maps.S, n, l, opt);
+    const ScalePlanes dP = scalePlanes(maps.D_shape.empty() ? maps.D : maps.D_shape, n, l, opt.dust_height_kpc, opt.cloud_aspect);
+    const ScalePlanes sP = scalePlanes(Sdisk, n, l, opt.star_height_kpc, opt.cloud_aspect);
+
     tbb::parallel_for(0, n, [&](int j) {
-        ColumnProfiles g;
+        std::vector<double> nd, ns, vd, vs, b, g;
         for (int i = 0; i < n; ++i) {
             const size_t t = size_t(j) * n + i;
-            columnProfiles(texelCentre(i, j, n, l), nz, l, maps.bulge_radius_kpc, opt, dustNoise, starNoise, g);
-            fillColumn(maps, t, g, l, c.w.data() + t * nz, c.L.data() + t * nz);
+            fillColumn(maps, t, texelCentre(i, j, n, l), nz, l, opt, dustNoise, starNoise, dP, sP, rim[t], nd, ns, vd, vs, b, g,
+                       c.w.data() + t * nz, c.L.data() + t * nz);
         }
     });
     return c;

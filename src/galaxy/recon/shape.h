@@ -15,21 +15,24 @@
 // pixel centres exactly on voxel-column centres, and each pixel sees one column only.
 //
 // Vertical profiles (per column; index k = 0 is the bottom voxel, 2K-1 the top):
-//   kappa_V[k] = D * w[k],  w[k] = [(1 - F) g_d n / sum_k g_d n + F g_t / sum_k g_t]+ / l   (sum_k kappa_V l = D)
-//   L_ill[k]   = [(S_disk - C) u[k] + C c[k]]+ + B b[k]          (u = g_s n_s, c = g_t, each normalised to sum 1)
+//   kappa_V[k] = D * w[k],  w[k] = g_d(z) n(q) D_s(x, y; z) / sum_k (...) / l          (sum_k kappa_V l = D)
+//   L_ill[k]   = S_disk g_s(z) n_s(q) S_s(x, y; z) / sum_k (...) + B b[k] / sum_k b     (sum_k L_ill = S)
 // g_d, g_s = exp(-|z| / h) with h_d and h_s the dust and star scale heights, each cut off smoothly between
 // `cutoff` and `cutoff` + 1 scale heights (no column's dust or light far outside its disk); n, n_s = Perlin noise
-// 1 + amplitude * fbm, clamped >= 0.05 and renormalised per column, so the noise changes oblique views and
-// not the face-on column integrals. The bulge B(x, y) is the excess of S's azimuthal profile over an
-// exponential disk fitted further out; it is spread over a spheroid of flattening q_b (half-height
-// q_b sqrt(r_b^2 - r^2) at radius r < r_b), S_disk = S - B.
-// Small scales in a thin layer (so that a texel never shows as a vertical column from the side): C, the small-scale
-// part of S_disk (S_disk minus its median over (2 compact_radius + 1)^2 texels, estimateCompact: knots and
-// unremoved stars > 0, gaps < 0), and F, the small-scale fraction of D (1 - D_smooth / D, splitDust: lanes and
-// per-texel noise), lie in a mid-plane layer c = g_t about as thick as a texel is wide (scale height
-// min(thin_height_voxels l, h_d)): a knot one texel wide is a knot, not a column, from any side.
-// Only the medians and smooth maps keep the thick profiles. [x]+: where a deficit (C < 0, F < 0) would make a
-// voxel negative it is cut at 0 and the column renormalised, so the column integrals stay exact.
+// 1 + amplitude * fbm, clamped >= 0.05, so the noise changes oblique views and not the face-on column integrals.
+// Scale-dependent thickness (clouds about as tall as they are wide): D_s(.; z) and S_s(.; z) are the face-on maps
+// (D, or D_shape where given, and S_disk = S - B) blurred by a Gaussian of sigma = |z| / cloud_aspect. At height z
+// only structure wider than about |z| / cloud_aspect is left, so a knot or a dust cloud w texels wide keeps its
+// contrast up to about w texels from the mid-plane and no higher (no texel becomes a column: no curtains at
+// grazing angles), while structure wider than the disk's scale height keeps the exponential profile. Every factor
+// is >= 0, and each column is normalised to its own face-on value, so no voxel is negative and the column integrals
+// (the face-on fit) are exact. cloud_aspect <= 0: no blur, the plain exponential profiles.
+// The rim: within rim_taper_heights h_s (at least 8 texels) of the edge of the light (the map's circle, or a mosaic's
+// border inside it) every height above shrinks smoothly to 0.15 of itself, so the disk ends in a soft tapered edge,
+// not a vertical wall, from the side.
+// The bulge B(x, y) is the excess of S's azimuthal profile over an exponential disk fitted further out; in 3D it is
+// a spheroid of flattening q_b whose density on the spheroid m = sqrt(r^2 + (z / q_b)^2) follows the same excess
+// profile (so it is round edge-on, iso-surfaces of axis ratio q_b), renormalised per column to B, S_disk = S - B.
 #include "galaxy/model/model_params.h"
 #include "galaxy/vdb/volume.h"
 
@@ -51,9 +54,8 @@ struct ShapeOptions {
     bool bulge = true;             ///< take a bulge out of S
     double active_fraction = 1e-4; ///< voxels below this fraction of their grid's peak stay inactive
     double cutoff = 3.0;           ///< vertical profiles fade to 0 between cutoff and cutoff + 1 scale heights
-    int compact_radius = 3;        ///< half-width of estimateCompact's median (texels; 0: no small-scale layer)
-    double thin_height_voxels = 0.5; ///< scale height of the small-scale layer (voxels; at most h_d)
-    int dust_smooth_radius = 3;    ///< splitDust's smoothing half-width (texels)
+    double cloud_aspect = 1.0;     ///< height over width of structure in the maps (0: every texel has the disk's profile)
+    double rim_taper_heights = 4.0; ///< the disk thins to 0.15 of its height over this many h_s inside its edge (0: none)
 };
 
 /// Face-on maps on the n x n texel grid described above. NaN-free.
@@ -62,9 +64,10 @@ struct FaceOnMaps {
     std::vector<float> D;      ///< V-band optical depth of each column, >= 0
     std::vector<float> S;      ///< total face-on star light, >= 0
     std::vector<float> B;      ///< bulge part of S (filled by estimateBulge)
-    std::vector<float> C;      ///< small-scale part of S - B (either sign), in a thin layer (estimateCompact; empty: none)
-    std::vector<float> F;      ///< fraction of each column's dust in the thin layer (splitDust; empty: none)
+    std::vector<float> D_shape; ///< the dust map whose structure shapes the dust's vertical profiles (empty: D)
     double bulge_radius_kpc = 0; ///< r_b (0: no bulge)
+    std::vector<double> bulge_profile; ///< the bulge's excess at radii (r + 0.5) bulge_step_kpc (empty: a uniform spheroid)
+    double bulge_step_kpc = 0;
 };
 
 /// The azimuthal median profile of an n x n map in rings one texel wide about the centre, and the exponential
@@ -81,10 +84,6 @@ DiskProfile fitDiskProfile(const std::vector<float>& S, int n, double inner = 0.
 /// Fills maps.B and maps.bulge_radius_kpc from maps.S (ShapeOptions::bulge false: B = 0).
 void estimateBulge(FaceOnMaps& maps, const ShapeOptions& opt);
 
-/// Fills maps.C from maps.S and maps.B: S - B minus its median over (2 compact_radius + 1)^2 texels, signed
-/// (compact_radius <= 0: C stays empty).
-void estimateCompact(FaceOnMaps& maps, const ShapeOptions& opt);
-
 /// The per-column vertical profiles w (dust, times D gives kappa_V) and L (L_ill), nz = 2K each.
 struct ShapeColumns {
     int n = 0, nz = 0;
@@ -94,10 +93,6 @@ struct ShapeColumns {
     const float* wColumn(size_t t) const { return w.data() + t * nz; }
     const float* LColumn(size_t t) const { return L.data() + t * nz; }
 };
-
-/// Fills maps.F from the dust map D: F = 1 - D_smooth / D in [-1, 1], with D_smooth D's tent-filtered average over
-/// dust_smooth_radius texels: what departs from the smooth dust goes into the thin layer.
-void splitDust(FaceOnMaps& maps, const ShapeOptions& opt);
 
 /// Voxel size of an n-texel map of half-width R.
 inline double shapeVoxelSize(int n, const ShapeOptions& opt) { return 2.0 * opt.radius_kpc / n; }

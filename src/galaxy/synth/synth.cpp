@@ -48,6 +48,7 @@ void checkSynthOptions(const SynthOptions& opt)
         throw InputError("resolution must be a multiple of 8 in 16..2048, got " + std::to_string(opt.resolution));
     }
     if (opt.arms < 1) throw InputError("a spiral galaxy needs at least one arm");
+    if (opt.clumps < 0 || opt.clumps > 100000) throw InputError("clumps must be in 0..100000, got " + std::to_string(opt.clumps));
     if (!(opt.pitch_deg > 1.0 && opt.pitch_deg < 89.0)) throw InputError("pitch angle must be in (1, 89) degrees");
     for (double v : {opt.radius_kpc, opt.disk_scale_kpc, opt.dust_scale_kpc, opt.dust_height_kpc, opt.star_height_kpc,
                      opt.bulge_radius_kpc, opt.bulge_flattening})
@@ -104,6 +105,48 @@ void synthColumn(const SynthGrid& g, int ix, int iy, std::vector<double>& gd, st
     }
 }
 
+// The clumps (synth.h): each a round Gaussian blob added to the dense grids, its column integrals to the face-on maps.
+// A cloud's face-on optical depth at its centre is 1-3, a knot's light 2-6 times the disk's S under it.
+void addClumps(const SynthGrid& g, std::mt19937_64 rng, DenseGrid& kappa, DenseGrid& light, SynthResult& out)
+{
+    std::uniform_real_distribution<double> U(0.0, 1.0);
+    std::normal_distribution<double> N01(0.0, 1.0);
+    const int N = g.N, NZ = g.NZ;
+    const size_t xs = kappa.xStride(), ys = kappa.yStride();
+    const int count = g.opt.clumps + g.opt.clumps / 2;
+    for (int c = 0; c < count; ++c) {
+        const bool dust = c < g.opt.clumps;
+        // A position in the disk, on an arm with probability of the arm profile (rejection), r in [1.5, 0.8 R].
+        double x = 0, y = 0;
+        for (int tries = 0; tries < 100; ++tries) {
+            const double r = 1.5 + (0.8 * g.opt.radius_kpc - 1.5) * std::sqrt(U(rng)), th = 2.0 * M_PI * U(rng);
+            x = r * std::cos(th), y = r * std::sin(th);
+            if (U(rng) < 0.25 + 0.75 * armProfile(r, th, g.opt.arms, g.pitch, dust ? -0.55 : 0.0, 3.0)) break;
+        }
+        const double sigma = 0.15 + 0.25 * U(rng);
+        const double z0 = std::clamp(N01(rng), -1.0, 1.0) * (dust ? g.opt.dust_height_kpc : g.opt.star_height_kpc);
+        const double r = std::hypot(x, y);
+        // Peak density from the wanted column at the centre: a 3D Gaussian's column is A sigma sqrt(2 pi).
+        const double column = dust ? 1.0 + 2.0 * U(rng) : (2.0 + 4.0 * U(rng)) * std::exp(-r / g.opt.disk_scale_kpc);
+        const double A = column / (sigma * std::sqrt(2.0 * M_PI));
+        const int rad = int(std::ceil(3.0 * sigma / g.l));
+        const int cx = int(std::floor(x / g.l)), cy = int(std::floor(y / g.l)), cz = int(std::floor(z0 / g.l));
+        for (int ix = std::max(-N / 2, cx - rad); ix <= std::min(N / 2 - 1, cx + rad); ++ix)
+            for (int iy = std::max(-N / 2, cy - rad); iy <= std::min(N / 2 - 1, cy + rad); ++iy) {
+                double col = 0.0;
+                for (int iz = std::max(-NZ / 2, cz - rad); iz <= std::min(NZ / 2 - 1, cz + rad); ++iz) {
+                    const double dx = g.centre(ix) - x, dy = g.centre(iy) - y, dz = g.centre(iz) - z0;
+                    const double v = A * std::exp(-0.5 * (dx * dx + dy * dy + dz * dz) / (sigma * sigma));
+                    const size_t off = size_t(ix + N / 2) * xs + size_t(iy + N / 2) * ys + size_t(iz + NZ / 2);
+                    // kappa is per kpc (its column sum times l is D); L_ill per voxel (its column sum is S).
+                    (dust ? kappa.data() : light.data())[off] += float(dust ? v : v * g.l);
+                    col += v * g.l;
+                }
+                (dust ? out.D : out.S)[size_t(iy + N / 2) * N + size_t(ix + N / 2)] += float(col);
+            }
+    }
+}
+
 } // namespace
 
 SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table)
@@ -134,6 +177,8 @@ SynthResult synthesizeGalaxy(const SynthOptions& opt, const PTableOptions& table
             synthColumn(g, ix, iy, gd, gs, out, kappa.data() + size_t(ix) * xs + size_t(iy) * ys,
                         light.data() + size_t(ix) * xs + size_t(iy) * ys);
     });
+
+    if (opt.clumps > 0) addClumps(g, std::mt19937_64(opt.seed * 7919 + 17), kappa, light, out);
 
     // Only voxels that can contribute are active (MODEL.md §2): threshold at 1e-4 of each peak.
     out.volume = volumeFromDense(kappa, light, l, 1e-4);

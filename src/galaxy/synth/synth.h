@@ -7,7 +7,11 @@
 // exponential disk with brighter arms. Vertically, kappa_V = D * g_d(z) * n(x, y, z) with weights
 // normalised per column so that sum(kappa_V) * l == D exactly; L_ill = S * w_s(z) (weights summing
 // to 1 per column, so the face-on unobscured star light is S whatever the resolution) plus a
-// flattened stellar bulge. Voxels below 1e-4 of each grid's peak stay inactive.
+// flattened stellar bulge. With clumps > 0, that many dust clouds and half as many star-forming knots are added as
+// round 3D Gaussian blobs (sigma 0.15-0.4 kpc, as tall as they are wide, centred within a scale height of the
+// mid-plane, on the arms more often than between them): a galaxy with real 3D structure for the reconstruction's
+// tests (seen from the side a cloud is a blob, not a column). D and S include them. Voxels below 1e-4 of each
+// grid's peak stay inactive.
 //
 //   galaxy::SynthOptions opt; opt.seed = 7; opt.resolution = 256;
 //   galaxy::SynthResult g = galaxy::synthesizeGalaxy(opt);   // g.volume, g.D, g.S
@@ -33,6 +37,7 @@ struct SynthOptions {
     double bulge_flattening = 0.6; ///< axis ratio c/a of the bulge
     double bulge_brightness = 2.0; ///< bulge L_ill at its centre relative to the disk's S at r = 0
     double noise_amplitude = 0.6;  ///< Perlin modulation of the dust (per column renormalised)
+    int clumps = 0;                ///< dust clouds (and half as many star-forming knots) as 3D Gaussian blobs, seeded
     double albedo = 0.6;
     glm::vec3 star_color{1.0f, 0.88f, 0.74f};
     double direct_emission = 0.4;

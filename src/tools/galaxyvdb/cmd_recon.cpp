@@ -132,6 +132,9 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_option("--radius-kpc", o->r.radius_kpc, "Without a distance: assume the map's half-width is this many kpc (default: scale from the disk scale length)");
     c->add_option("--scale-length-kpc", o->r.scale_length_kpc, "Without a distance: assume the measured disk scale length h_R is this long (kpc)")->capture_default_str();
     c->add_option("--thickness-ratio", o->r.thickness_ratio, "h_R / h_z of the stellar disk, 1 to 50 (the dust's h_z is half the stars')")->capture_default_str();
+    c->add_option("--cloud-aspect", o->r.shape.cloud_aspect,
+                  "Height over width of the maps' structure in 3D, 0 to 4 (0: every texel gets the disk's whole vertical profile)")
+        ->check(CLI::Range(0.0, 4.0))->capture_default_str();
     c->add_flag("--single-colour", o->singleColour, "One star colour for the whole galaxy (no star-colour map)");
     c->add_flag("--no-segment", o->noSegment, "Do not segment the galaxy (no companion mask; the map radius from the moments' region)");
     c->add_option("--albedo", o->r.albedo, "Dust albedo in (0, 1]")->capture_default_str();

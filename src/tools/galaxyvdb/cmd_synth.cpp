@@ -26,6 +26,8 @@ void addSynthCommand(CLI::App& app, Runner& run)
     c->add_option("--seed", o->synth.seed, "Random seed (noise)")->capture_default_str();
     c->add_option("--resolution", o->synth.resolution, "Voxels across the disk (height = resolution/4), multiple of 8")
         ->capture_default_str();
+    c->add_option("--clumps", o->synth.clumps, "Dust clouds (and half as many knots) as 3D blobs, 0..100000 (0: none)")
+        ->check(CLI::Range(0, 100000))->capture_default_str();
     c->add_option("--albedo", o->synth.albedo, "Dust albedo in (0, 1]")->capture_default_str();
     c->add_option("--direct-emission", o->synth.direct_emission, "Direct star-light weight epsilon >= 0")->capture_default_str();
     c->add_option("--table-entries", o->table.entries, "P table entries")->capture_default_str();
