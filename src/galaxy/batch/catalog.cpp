@@ -400,6 +400,7 @@ const std::vector<CatalogKey>& catalogReconKeys()
         {"radius-kpc", V::Number, 0, kInf, true, false, {}},
         {"scale-length-kpc", V::Number, 0, kInf, true, false, {}},
         {"thickness-ratio", V::Number, kMinThicknessRatio, kMaxThicknessRatio, false, false, {}}, // recon's range
+        {"cloud-aspect", V::Number, 0, 4, false, false, {}},
         {"single-colour", V::Flag, 0, 0, false, false, {}},
         {"no-segment", V::Flag, 0, 0, false, false, {}},
         {"albedo", V::Number, 0, 1, true, false, {}},

@@ -209,6 +209,22 @@ ImageRGB perspectivePreview(const GalaxyVolume& vol)
     return RayMarcher(vol).render(Camera(c, b));
 }
 
+// A grazing close-up inside 1.5 radii, where fly-bys and dome shows spend their time: above the disk's edge, one map
+// radius from the centre, 8 degrees above the plane (inclination 82, azimuth 30), 60 degrees vertical fov, 16:9.
+ImageRGB closeUpPreview(const GalaxyVolume& vol)
+{
+    const Bounds b = activeWorldBounds(vol);
+    CameraSpec c;
+    c.type = CameraType::Perspective;
+    c.width = 384;
+    c.height = 216;
+    c.inclination_deg = 82.0;
+    c.azimuth_deg = 30.0;
+    c.fov_deg = 60.0;
+    c.distance = 0.5 * std::max(b.size().x, b.size().y);
+    return RayMarcher(vol).render(Camera(c, b));
+}
+
 void writeText(const fs::path& p, const std::string& text)
 {
     writeFileAtomically(p.string(), text);
@@ -282,6 +298,10 @@ FigureScales writeFigures(const fs::path& tmp, const ReconResult& r, const Displ
     const ImageRGB persp = perspectivePreview(r.volume);
     writeExr((tmp / "perspective.exr").string(), persp, false, {{"source", "galaxyvdb recon"}});
     writeDisplayPng((tmp / "perspective.png").string(), persp, exposedFor(persp, display));
+    check();
+    const ImageRGB close = closeUpPreview(r.volume);
+    writeExr((tmp / "closeup.exr").string(), close, false, {{"source", "galaxyvdb recon"}});
+    writeDisplayPng((tmp / "closeup.png").string(), close, exposedFor(close, display));
     // The oblique checks share the 60 degree view's exposure, so that they compare.
     if (r.render_80.width > 0) writeDisplayPng((tmp / "render_80.png").string(), r.render_80, d60);
     if (r.render_edge_on.width > 0) writeDisplayPng((tmp / "render_edge_on.png").string(), r.render_edge_on, d60);
@@ -365,6 +385,9 @@ void htmlObliqueAndConvergence(std::ostringstream& h, const ReconResult& r, cons
         h << "<figure><img src='render_edge_on.png'><figcaption>edge-on (90&deg;), same exposure</figcaption></figure>\n";
     h << "<figure><img src='perspective.png' style='width:375px'><figcaption style='max-width:375px'>a perspective preview "
          "(inclination 65&deg;, azimuth 20&deg;, 45&deg; field of view), as a fly-by or the viewer would show it</figcaption></figure>\n";
+    h << "<figure><img src='closeup.png' style='width:384px'><figcaption style='max-width:384px'>close up: above the disk's edge, one radius from the "
+         "centre, 8&deg; above the plane (60&deg; field of view), where a fly-by spends its time: knots and clouds should be blobs, not "
+         "vertical curtains</figcaption></figure>\n";
     if (!rep.deprojection.notes.empty()) {
         h << "<p><b>Geometry notes:</b></p><ul>\n";
         for (const auto& note : rep.deprojection.notes) h << "<li>" << htmlEscape(note) << "</li>\n";
@@ -421,7 +444,7 @@ void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport&
     row("galaxy.vdb size", fmt(double(rep.vdb_file_bytes) / 1e6, "%.2f") + " MB");
     row("wall time (s)", fmt(rep.total_seconds, "%.2f"));
     h << "</table>\n<p>Files: <a href='galaxy.vdb'>galaxy.vdb</a>, <a href='fit.json'>fit.json</a>, EXR maps (deprojected, "
-         "render_initial, render_final, residual, render_60, perspective, dust_map, star_map, observed).</p>\n</body></html>\n";
+         "render_initial, render_final, residual, render_60, perspective, closeup, dust_map, star_map, observed).</p>\n</body></html>\n";
 }
 
 std::string reportHtml(const ReconResult& r, const ReconReport& rep, const FigureScales& scales)
