@@ -18,7 +18,7 @@ mkdir -p "$gal"
 echo "wrote $gal/*.png"
 # The reconstruction of the bundled M81 photograph (the main job), standard quality.
 "$bin" recon --visible "$GALAXYVDB_ROOT/tests/data/m81/m81-vasey.png" -o "$tmp/m81" --quality standard -q
-for f in geometry input render difference dust render_60 render_80 render_edge_on observed observed_input; do cp "$tmp/m81/$f.png" "$gal/m81_$f.png"; done
+for f in geometry input render difference dust render_60 render_80 render_edge_on observed observed_input closeup; do cp "$tmp/m81/$f.png" "$gal/m81_$f.png"; done
 "$bin" render "$tmp/m81/galaxy.vdb" -o "$tmp/m81p.exr" --png "$gal/m81_perspective_65.png" --camera perspective \
   --inclination 65 --azimuth 20 --distance 32 --fov 50 --width 768 --height 512 -q
 echo "wrote $gal/m81_*.png"

@@ -222,3 +222,16 @@ TEST(OutputDir, CreateDoesNothingUntilCalled)
     EXPECT_TRUE(fs::is_directory(d));
     EXPECT_EQ(galaxy::outputDirCommand(d.string()), "flyby");
 }
+
+TEST(AtomicDir, AnotherWritersMarkerInProgressIsNotForeign)
+{
+    // Two fly-by chunks of one galaxy start together on Slurm: the first has created the folder and is writing its
+    // marker (AtomicFile's temporary "..galaxyvdb.tmpPID"); the second must not call the folder foreign (it did, and
+    // that chunk failed: Cli.Batch.Slurm, now and then).
+    const fs::path d = fs::path(galaxy::test::scratchDir("AtomicDir.AnotherWritersMarkerInProgressIsNotForeign")) / "flyby";
+    writeFile(d / ("." + std::string(galaxy::kOutputDirMarker) + ".tmp4242"), "flyby\n");
+    EXPECT_NO_THROW(galaxy::OutputDir(d.string(), "flyby"));
+    // Anything else in it still is.
+    writeFile(d / "notes.txt", "mine");
+    EXPECT_THROW(galaxy::OutputDir(d.string(), "flyby"), galaxy::IoError);
+}

@@ -20,7 +20,15 @@ source "$here/batch_lib.sh"
 cluster_start "$dir" 840 >cluster.msg 2>&1 && ok  # ctest's timeout is 900 s || { echo "FAIL: the private Slurm cluster did not start: $(cat cluster.msg)"; exit 1; }
 
 # ---- The batch --------------------------------------------------------------------------------------------------
-make_galaxies "$bin" || { bad "synthetic galaxies"; finish "batch Slurm"; exit 1; }
+make_galaxies "$bin" || { bad "synthetic galaxies"; # All or nothing (issue 19, hole 6): this cluster's MaxArraySize is 8 (batch_slurm_cluster.sh); a fly-by of 12 frames
+# a task per frame for each of 3 galaxies (indices 0-35) is refused before anything is queued.
+sed 's/^chunk = 2$/chunk = 1/; s/^frames = 4$/frames = 12/' cat.toml > big.toml
+timeout -k 5 60 "$bin" batch big.toml -o big --slurm --cpus-per-task 1 >big.out 2>big.err; rc=$?
+[ "$rc" -ne 0 ] && grep -q "fly-by job array would reach index 35, and this cluster's MaxArraySize is 8" big.err && ok \
+  || bad "an array over MaxArraySize: exit $rc, $(cat big.err)"
+[ -z "$(timeout 10 squeue -h)" ] && [ ! -e big/slurm/jobs.json ] && ok || bad "jobs queued for a refused batch: $(timeout 10 squeue)"
+
+finish "batch Slurm"; exit 1; }
 write_catalog cat.toml
 # The outputs in a folder whose name sbatch would misread unquoted (a space, '#', '%': the log path on #SBATCH).
 so='s out #1 %p'
@@ -56,5 +64,13 @@ grep -qE "recon job - \(0 tasks\), fly-by job - \(0 tasks\), collect job [0-9]+"
 wait_idle 120 && ok || bad "collect still queued"
 check_summary "$so" "g1=skipped g2=skipped g3=skipped" && ok || bad "resubmitted: not all skipped"
 [ "$before" = "$(stamps "$so")" ] && ok || bad "resubmission rewrote outputs"
+
+# All or nothing (issue 19, hole 6): this cluster's MaxArraySize is 8 (batch_slurm_cluster.sh); a fly-by of 12 frames
+# a task per frame for each of 3 galaxies (indices 0-35) is refused before anything is queued.
+sed 's/^chunk = 2$/chunk = 1/; s/^frames = 4$/frames = 12/' cat.toml > big.toml
+timeout -k 5 60 "$bin" batch big.toml -o big --slurm --cpus-per-task 1 >big.out 2>big.err; rc=$?
+[ "$rc" -ne 0 ] && grep -q "fly-by job array would reach index 35, and this cluster's MaxArraySize is 8" big.err && ok \
+  || bad "an array over MaxArraySize: exit $rc, $(cat big.err)"
+[ -z "$(timeout 10 squeue -h)" ] && [ ! -e big/slurm/jobs.json ] && ok || bad "jobs queued for a refused batch: $(timeout 10 squeue)"
 
 finish "batch Slurm"

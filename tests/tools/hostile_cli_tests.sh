@@ -65,12 +65,56 @@ with open(os.environ["FAKE_SBATCH_LOG"], "a") as log:
         elif line.strip() and not line.lstrip().startswith("#"): break
 n = int(open(os.environ["FAKE_SBATCH_LOG"] + ".n").read()) if os.path.exists(os.environ["FAKE_SBATCH_LOG"] + ".n") else 100
 open(os.environ["FAKE_SBATCH_LOG"] + ".n", "w").write(str(n + 1))
+if str(n) == os.environ.get("FAKE_SBATCH_FAIL_AT", ""):  # as sbatch refuses a job: a message, exit 1
+    sys.stderr.write("sbatch: error: Batch job submission failed: Invalid job array specification\n")
+    sys.exit(1)
 print(n)
 PY
   chmod +x fakebin/sbatch
 }
 
+# Stand-ins for scontrol (prints MaxArraySize = $FAKE_MAX_ARRAY among other lines) and scancel (logs its job ids to
+# $FAKE_SBATCH_LOG.cancelled).
+fake_scontrol_scancel() {
+  mkdir -p fakebin
+  printf '#!/bin/sh\n[ "$1 $2" = "show config" ] || exit 1\necho "Configuration data as of 2026-12-17T00:00:00"\necho "MaxArraySize            = ${FAKE_MAX_ARRAY:-1001}"\necho "MaxJobCount             = 10000"\n' > fakebin/scontrol
+  printf '#!/bin/sh\necho "$@" >> "$FAKE_SBATCH_LOG.cancelled"\n' > fakebin/scancel
+  chmod +x fakebin/scontrol fakebin/scancel
+}
+
 case $part in
+SlurmAllOrNothing)
+  # Hole 6: a fly-by array larger than the cluster's MaxArraySize was refused by sbatch after the recon array was
+  # queued (exit 1, no jobs.json, an orphaned job). Now arrays are checked against `scontrol show config` before
+  # anything is submitted, and a refusal after a job went in cancels what went in.
+  fake_sbatch
+  fake_scontrol_scancel
+  export FAKE_SBATCH_LOG=$dir/sbatch.log PATH=$dir/fakebin:$PATH
+  "$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && "$bin" render g.vdb -o v.exr --png v.png \
+    --inclination 30 --width 64 --height 64 -q || bad "synthetic input"
+  printf '[defaults]\nquality = "draft"\nmap-res = 16\n[defaults.renders]\nflyby = "orbit"\nframes = 6\nflyby-size = [16, 16]\nchunk = 1\n\n[[galaxy]]\nname = "g1"\nvisible = "v.png"\n' > fly.toml
+  # MaxArraySize 4: the 6-chunk fly-by array (indices 0-5) is refused before any sbatch.
+  FAKE_MAX_ARRAY=4 "$bin" batch fly.toml -o big --slurm >out.txt 2>err.txt; rc=$?
+  [ "$rc" -ne 0 ] && ok || bad "an array over MaxArraySize was accepted"
+  grep -q "fly-by job array would reach index 5, and this cluster's MaxArraySize is 4" err.txt && grep -q "nothing was submitted" err.txt \
+    && ok || bad "MaxArraySize message: $(cat err.txt)"
+  [ ! -s sbatch.log ] && [ ! -e big/slurm/jobs.json ] && ok || bad "something was submitted: $(cat sbatch.log 2>/dev/null)"
+  # Within the limit it goes through.
+  FAKE_MAX_ARRAY=6 "$bin" batch fly.toml -o ok6 --slurm >out.txt 2>err.txt && [ -s ok6/slurm/jobs.json ] && ok \
+    || bad "6 chunks with MaxArraySize 6: $(cat err.txt)"
+  rm -f sbatch.log sbatch.log.n sbatch.log.cancelled
+  # sbatch refuses the second job (the fly-by; the recon is 100): the recon is cancelled, and the error says so.
+  FAKE_SBATCH_FAIL_AT=101 "$bin" batch fly.toml -o half --slurm >out.txt 2>err.txt; rc=$?
+  [ "$rc" -ne 0 ] && ok || bad "a refused fly-by job still exited 0"
+  [ "$(cat sbatch.log.cancelled 2>/dev/null)" = "100" ] && ok || bad "the queued recon job was not cancelled: $(cat sbatch.log.cancelled 2>&1)"
+  grep -q "sbatch refused the job" err.txt && grep -q "cancelled job(s) 100, which were already queued" err.txt \
+    && ok || bad "rollback message: $(cat err.txt)"
+  [ ! -e half/slurm/jobs.json ] && ok || bad "jobs.json written for a half-submitted batch"
+  rm -f sbatch.log sbatch.log.n sbatch.log.cancelled
+  # The collect job refused (third): both the recon and the fly-by are cancelled.
+  FAKE_SBATCH_FAIL_AT=102 "$bin" batch fly.toml -o half2 --slurm >out.txt 2>err.txt
+  [ "$(cat sbatch.log.cancelled 2>/dev/null)" = "100 101" ] && ok || bad "recon and fly-by not cancelled: $(cat sbatch.log.cancelled 2>&1)"
+  ;;
 SlurmScripts)
   fake_sbatch
   export FAKE_SBATCH_LOG=$dir/sbatch.log PATH=$dir/fakebin:$PATH

@@ -143,6 +143,51 @@ std::string sbatch(const std::string& exe, const std::string& scriptPath, const 
     return id;
 }
 
+// The cluster's MaxArraySize (`scontrol show config`: "MaxArraySize = 1001"; array indices must be below it), or 0
+// when scontrol is missing or does not say (then sbatch itself is the judge, and a refusal is rolled back).
+long maxArraySize(const std::string& scontrol, const std::string& outFile)
+{
+    if (scontrol.empty()) return 0;
+    fs::remove(outFile);
+    const ProcessResult r = runProcess({scontrol, "show", "config"}, outFile);
+    std::ifstream in(outFile);
+    std::string line;
+    long v = 0;
+    static const std::regex re(R"(^\s*MaxArraySize\s*=\s*([0-9]+)\s*$)");
+    std::smatch m;
+    while (std::getline(in, line))
+        if (std::regex_match(line, m, re)) v = std::stol(m[1]);
+    fs::remove(outFile);
+    return r.ok() ? v : 0;
+}
+
+// Submitted jobs, cancelled again (scancel) unless the whole submission went through.
+class Submitted {
+public:
+    explicit Submitted(std::string scancel, std::string outFile) : mScancel(std::move(scancel)), mOut(std::move(outFile)) {}
+    void add(const std::string& id) { mIds.push_back(id); }
+    void commit() { mIds.clear(); }
+    // Cancels what was queued; returns what the message should say.
+    std::string rollBack()
+    {
+        if (mIds.empty()) return "";
+        std::string ids;
+        for (const std::string& id : mIds) ids += (ids.empty() ? "" : ", ") + id;
+        if (mScancel.empty()) return "; job(s) " + ids + " were queued and could not be cancelled (no scancel on PATH): cancel them";
+        std::vector<std::string> argv{mScancel};
+        argv.insert(argv.end(), mIds.begin(), mIds.end());
+        const ProcessResult r = runProcess(argv, mOut);
+        fs::remove(mOut);
+        mIds.clear();
+        return r.ok() ? "; cancelled job(s) " + ids + ", which were already queued: nothing of this batch is left in the queue"
+                      : "; job(s) " + ids + " were queued and scancel failed (" + r.describe() + "): cancel them";
+    }
+
+private:
+    std::string mScancel, mOut;
+    std::vector<std::string> mIds;
+};
+
 } // namespace
 
 std::string findProgram(const std::string& program)
@@ -186,28 +231,55 @@ SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const Slurm
         writeScript(dir + "/flyby.sbatch", script("flyby", "0-" + std::to_string(chunks - 1), s.cpus_per_task, s, o, c.path,
                                                   "--task flyby --index \"$SLURM_ARRAY_TASK_ID\"" + threads));
     writeScript(dir + "/collect.sbatch", script("collect", "", 1, s, o, c.path, "--task collect"));
+    // All or nothing: arrays the cluster would refuse are refused before anything is queued, and a refusal after
+    // a job went in cancels what went in.
+    if (const long maxArray = maxArraySize(findProgram("scontrol"), dir + "/.scontrol.out"); maxArray > 0) {
+        const auto refuse = [&](const std::string& what, long top, const std::string& hint) {
+            throw InputError("the " + what + " job array would reach index " + std::to_string(top) + ", and this cluster's MaxArraySize is " +
+                             std::to_string(maxArray) + " (indices 0 to " + std::to_string(maxArray - 1) + "; `scontrol show config`): " + hint +
+                             "; nothing was submitted");
+        };
+        if (!recon.empty() && recon.back() >= maxArray)
+            refuse("recon", recon.back(), "split the catalogue into batches of at most " + std::to_string(maxArray) + " galaxies");
+        if (chunks > maxArray) refuse("fly-by", chunks - 1, "give a larger chunk (frames per task) in the catalogue's renders");
+    }
+    Submitted queued(findProgram("scancel"), dir + "/.scancel.out");
+    const auto submitOne = [&](const std::string& script, const std::string& dependency) {
+        try {
+            const std::string id = sbatch(sb, script, dependency, dir + "/.sbatch.out");
+            queued.add(id);
+            return id;
+        } catch (const IoError& e) {
+            throw IoError(e.path(), std::string(e.what()).substr(e.path().size() + 2) + queued.rollBack());
+        }
+    };
     SlurmSubmission r;
     r.recon_tasks = int(recon.size());
     r.flyby_tasks = chunks;
     std::string submit = "#!/bin/bash\n# Submits this plan's jobs again (galaxyvdb batch --slurm plans a new run).\nset -eu\ncd \"$(dirname \"$0\")\"\n";
     std::string dep;
     if (!recon.empty()) {
-        r.recon_job = dep = sbatch(sb, dir + "/recon.sbatch", "", dir + "/.sbatch.out");
+        r.recon_job = dep = submitOne(dir + "/recon.sbatch", "");
         submit += "recon=$(sbatch --parsable recon.sbatch); echo \"recon $recon\"\n";
     }
     if (chunks > 0) {
-        r.flyby_job = sbatch(sb, dir + "/flyby.sbatch", dep, dir + "/.sbatch.out");
+        r.flyby_job = submitOne(dir + "/flyby.sbatch", dep);
         submit += std::string("flyby=$(sbatch --parsable ") + (dep.empty() ? "" : "--dependency=afterany:$recon ") +
                   "flyby.sbatch); echo \"flyby $flyby\"\n";
         dep = r.flyby_job;
     }
-    r.collect_job = sbatch(sb, dir + "/collect.sbatch", dep, dir + "/.sbatch.out");
+    r.collect_job = submitOne(dir + "/collect.sbatch", dep);
     submit += std::string("sbatch --parsable ") +
               (chunks > 0 ? "--dependency=afterany:$flyby " : !recon.empty() ? "--dependency=afterany:$recon " : "") + "collect.sbatch\n";
     fs::remove(dir + "/.sbatch.out");
-    writeScript(dir + "/submit.sh", submit);
-    writeFileAtomically(dir + "/jobs.json", nlohmann::json{{"recon", r.recon_job}, {"flyby", r.flyby_job}, {"collect", r.collect_job},
-                                                           {"run", readPlanRun(o.out)}}.dump(2) + "\n");
+    try {
+        writeScript(dir + "/submit.sh", submit);
+        writeFileAtomically(dir + "/jobs.json", nlohmann::json{{"recon", r.recon_job}, {"flyby", r.flyby_job}, {"collect", r.collect_job},
+                                                               {"run", readPlanRun(o.out)}}.dump(2) + "\n");
+    } catch (const IoError& e) { // jobs nobody could follow (no jobs.json: --status could not say what runs)
+        throw IoError(e.path(), std::string(e.what()).substr(e.path().size() + 2) + queued.rollBack());
+    }
+    queued.commit();
     return r;
 }
 

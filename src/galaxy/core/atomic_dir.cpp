@@ -59,13 +59,18 @@ std::string someEntries(const fs::path& dir)
     return s;
 }
 
-// Empty but perhaps for a lock file: another writer's DirLock in a folder it has not marked yet (that writer
-// refuses this one itself, naming its pid) or one a killed run left.
+// Empty but perhaps for a lock file (another writer's DirLock in a folder it has not marked yet, which refuses this
+// writer itself naming its pid, or one a killed run left) and for the marker being written (AtomicFile's temporary of
+// it: another writer of the same folder, e.g. a fly-by chunk beside this one on Slurm, between its mkdir and its
+// marker).
 bool emptyButLock(const fs::path& dir)
 {
+    const std::string markerTemp = "." + fs::path(kOutputDirMarker).stem().string() + ".tmp";
     std::error_code ec;
-    for (const auto& e : fs::directory_iterator(dir, ec))
-        if (e.path().filename() != kOutputDirLock) return false;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+        const std::string name = e.path().filename().string();
+        if (name != kOutputDirLock && name.rfind(markerTemp, 0) != 0) return false;
+    }
     return !ec;
 }
 
