@@ -110,7 +110,7 @@ endforeach()
 # Batch: a catalogue of three small synthetic galaxies on this machine (outputs, resume after SIGKILL,
 # a changed option, a bad input), and on a private single-node Slurm cluster the test starts and stops itself
 # (skipped, exit 77, only when Slurm is not installed).
-foreach(part run kill change bad)
+foreach(part run kill change bad damaged)
   add_test(NAME Cli.Batch.Local.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/batch_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/batch_cli_tmp/${part} ${part})

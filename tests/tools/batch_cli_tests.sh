@@ -109,6 +109,28 @@ if [ "$part" = all ] || [ "$part" = change ]; then
   sed -i '/^map-res = 16/d' cat.toml
 fi
 
+if [ "$part" = all ] || [ "$part" = damaged ]; then
+  # Resume verifies (issue 19, hole 7): a truncated galaxy.vdb, a 100-byte frame and a still overwritten with
+  # garbage of its own size were all "skipped" on rerun. Now each is redone, and only it.
+  timeout -k 5 600 "$bin" batch cat.toml -o dout --threads 2 -q >/dev/null 2>d1.err && ok || bad "batch: $(tail -3 d1.err)"
+  truncate -s 5000 dout/g1/galaxy.vdb
+  head -c 100 /dev/urandom > dout/g2/flyby/frame_00002.exr
+  still=dout/g3/stills/still_060.png; head -c "$(stat -c %s "$still")" /dev/urandom > "$still"; garbage=$(md5sum < "$still")
+  f1=$(stat -c %y dout/g2/flyby/frame_00001.exr); v3=$(stat -c %y dout/g3/galaxy.vdb)
+  timeout -k 5 600 "$bin" batch cat.toml -o dout --threads 2 -q >d2.out 2>d2.err && ok || bad "rerun: $(tail -3 d2.err)"
+  check_summary dout "g1=ok g2=ok g3=ok" && ok || bad "damaged outputs were skipped"
+  "$bin" info dout/g1/galaxy.vdb >/dev/null 2>&1 && ok || bad "g1's truncated galaxy.vdb was not reconstructed again"
+  /usr/bin/python3 -c "
+import OpenImageIO as oiio, sys
+b = oiio.ImageBuf('dout/g2/flyby/frame_00002.exr'); b.read(force=True); sys.exit(0 if b.spec().width == 48 and not b.has_error else 1)" && ok \
+    || bad "g2's 100-byte frame was not rendered again"
+  [ "$f1" = "$(stat -c %y dout/g2/flyby/frame_00001.exr)" ] && ok || bad "g2's intact frame 1 was rendered again"
+  [ "$(md5sum < "$still")" != "$garbage" ] && ok || bad "g3's garbage still was kept"
+  [ "$v3" = "$(stat -c %y dout/g3/galaxy.vdb)" ] && ok || bad "g3's intact reconstruction was redone for a still"
+  timeout -k 5 120 "$bin" batch cat.toml -o dout --threads 2 -q >/dev/null 2>&1
+  check_summary dout "g1=skipped g2=skipped g3=skipped" && ok || bad "the repaired batch is not skipped whole"
+fi
+
 if [ "$part" = all ] || [ "$part" = bad ]; then
   # One galaxy's picture is not an image: it alone fails, the batch exits non-zero at the end.
   echo "not an image" > broken.png

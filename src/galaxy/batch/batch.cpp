@@ -89,10 +89,17 @@ void renderStills(const CatalogGalaxy& g, const RenderPlan& r, const BatchOption
     }
 }
 
+// A frame counts as done when it is a readable EXR of the plan's size (a truncated or garbage frame is redone).
+bool frameDone(const std::string& out, const RenderPlan& r, int k)
+{
+    return flybyFrameReadable(out + "/flyby/" + flybyFrameName(k), r.dome > 0 ? r.dome : r.flyby_width,
+                              r.dome > 0 ? r.dome : r.flyby_height);
+}
+
 bool framesComplete(const std::string& out, const RenderPlan& r)
 {
     for (int k = 1; k <= r.frames; ++k)
-        if (!fs::exists(out + "/flyby/" + flybyFrameName(k))) return false;
+        if (!frameDone(out, r, k)) return false;
     return true;
 }
 
@@ -105,7 +112,7 @@ std::vector<std::pair<int, int>> missingChunks(const std::string& out, const Ren
     for (int a = 1; a <= r.frames; a += step) {
         const int b = std::min(r.frames, a + step - 1);
         for (int k = a; k <= b; ++k)
-            if (out.empty() || !fs::exists(out + "/flyby/" + flybyFrameName(k))) {
+            if (out.empty() || !frameDone(out, r, k)) {
                 ranges.emplace_back(a, b);
                 break;
             }
@@ -127,17 +134,21 @@ GalaxyOutcome outcomeOf(const std::string& dir, const std::string& name, const s
 
 } // namespace
 
+// What recon leaves in a galaxy's folder that the batch relies on (signed in the state when recon finished).
+constexpr const char* kReconOutputs[] = {"galaxy.vdb", "fit.json", "report.html"};
+
 GalaxyNeeds galaxyNeeds(const Catalog& c, size_t index, const std::string& dir, int chunk)
 {
     const CatalogGalaxy& g = c.galaxies[index];
     const std::string out = dir + "/" + g.name;
     const GalaxyState st = readState(dir, g.name);
     GalaxyNeeds n;
-    n.recon = st.recon_key != reconKey(g) || !fs::exists(out + "/galaxy.vdb") || !fs::exists(out + "/fit.json") ||
-              !fs::exists(out + "/report.html");
+    // Each output is there and is what its step wrote (size and hash in the state), or it is redone.
+    n.recon = st.recon_key != reconKey(g);
+    for (const char* f : kReconOutputs) n.recon = n.recon || !st.intact(out, f);
     n.stills = n.recon || st.stills_key != rendersKey(g, g.renders);
     for (double inc : g.renders.stills)
-        if (!fs::exists(out + "/stills/" + stillName(inc) + ".png")) n.stills = true;
+        for (const char* ext : {".png", ".exr"}) n.stills = n.stills || !st.intact(out, "stills/" + stillName(inc) + ext);
     // New stills clear the fly-by folder: then every frame is to render.
     if (g.renders.hasFlyby()) n.frame_chunks = missingChunks(n.stills ? "" : out, g.renders, chunk);
     return n;
@@ -165,11 +176,15 @@ GalaxyOutcome runGalaxy(const Catalog& c, size_t index, const BatchOptions& o, i
             runStep(reconArgv(g, o, out, threads), log, "recon");
             st.recon_key = reconKey(g);
             st.stills_key.clear();
+            st.files.clear();
+            for (const char* f : kReconOutputs) st.sign(out, f);
             writeState(o.out, g.name, st);
         }
         if (need.stills) {
             renderStills(g, g.renders, o, out, threads, log);
             st.stills_key = rendersKey(g, g.renders);
+            for (double inc : g.renders.stills)
+                for (const char* ext : {".png", ".exr"}) st.sign(out, "stills/" + stillName(inc) + ext);
         }
         if (flyby && g.renders.hasFlyby()) {
             for (const auto& [a, b] : missingChunks(out, g.renders, 0)) runStep(flybyArgv(g, g.renders, o, out, threads, a, b), log, "flyby");

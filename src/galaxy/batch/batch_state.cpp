@@ -75,6 +75,38 @@ bool stateIsStale(const GalaxyState& s)
     return ::kill(pid_t(s.pid), 0) != 0 && errno == ESRCH;
 }
 
+FileSignature fileSignature(const std::string& path)
+{
+    FileSignature f;
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return f;
+    std::uint64_t h = 1469598103934665603ull; // FNV-1a 64: simple, fast enough (about 1 GB/s), in no library we use
+    std::int64_t n = 0;
+    char buf[1 << 16];
+    while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+        const std::streamsize got = in.gcount();
+        for (std::streamsize i = 0; i < got; ++i) h = (h ^ static_cast<unsigned char>(buf[i])) * 1099511628211ull;
+        n += got;
+        if (!in) break;
+    }
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+    f.bytes = n;
+    f.fnv1a64 = hex;
+    return f;
+}
+
+bool GalaxyState::intact(const std::string& dir, const std::string& rel) const
+{
+    const std::string path = dir + "/" + rel;
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) return false;
+    const auto it = files.find(rel);
+    if (it == files.end()) return files.empty(); // a state from before signatures: existence, as it was
+    if (fs::file_size(path, ec) != std::uintmax_t(it->second.bytes) || ec) return false;
+    return fileSignature(path) == it->second;
+}
+
 GalaxyState readState(const std::string& dir, const std::string& name)
 {
     const nlohmann::json j = readJson(dir + "/status/" + name + ".json");
@@ -87,11 +119,17 @@ GalaxyState readState(const std::string& dir, const std::string& name)
     s.error = str(j, "error");
     s.pid = int(num(j, "pid"));
     s.host = str(j, "host");
+    if (j.is_object() && j.contains("files") && j["files"].is_object())
+        for (const auto& [rel, f] : j["files"].items())
+            if (f.is_object() && f.contains("bytes") && f["bytes"].is_number_integer() && f.contains("fnv1a64") && f["fnv1a64"].is_string())
+                s.files[rel] = {f["bytes"].get<std::int64_t>(), f["fnv1a64"].get<std::string>()};
     return s;
 }
 
 void writeState(const std::string& dir, const std::string& name, const GalaxyState& s)
 {
+    nlohmann::json files = nlohmann::json::object();
+    for (const auto& [rel, f] : s.files) files[rel] = {{"bytes", f.bytes}, {"fnv1a64", f.fnv1a64}};
     writeJson(dir + "/status/" + name + ".json", {{"name", name},
                                                   {"status", s.status},
                                                   {"recon_key", s.recon_key},
@@ -101,6 +139,7 @@ void writeState(const std::string& dir, const std::string& name, const GalaxySta
                                                   {"error", s.error},
                                                   {"pid", s.pid},
                                                   {"host", s.host},
+                                                  {"files", files},
                                                   {"updated", utcNow()}});
 }
 

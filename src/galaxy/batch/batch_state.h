@@ -1,10 +1,22 @@
 #pragma once
 // The files that record a batch's progress in its folder (batch.h): per galaxy DIR/status/NAME.json, per fly-by
 // frame range DIR/status/NAME.frames_FIRST-LAST.json, and DIR/plan.json. Every write is temp + rename.
+#include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
 namespace galaxy {
+
+/// What a finished output was: its size and the FNV-1a 64 hash of its bytes (hex). A rerun redoes an output whose
+/// file no longer matches (truncated, overwritten, garbage), not only a missing one.
+struct FileSignature {
+    std::int64_t bytes = -1;
+    std::string fnv1a64;
+    bool operator==(const FileSignature&) const = default;
+};
+/// The file's signature (bytes -1 when it cannot be read).
+FileSignature fileSignature(const std::string& path);
 
 struct GalaxyState {
     std::string status;     ///< "" (never run) | running | rendering (fly-by frames pending) | ok | failed
@@ -15,6 +27,11 @@ struct GalaxyState {
     std::string error;
     int pid = 0;            ///< the process that last worked on it, on `host` (alive while "running")
     std::string host;
+    std::map<std::string, FileSignature> files; ///< finished outputs (paths relative to DIR/NAME) and their signatures
+    /// Records `rel`'s signature now (after the step that wrote it).
+    void sign(const std::string& dir, const std::string& rel) { files[rel] = fileSignature(dir + "/" + rel); }
+    /// Whether `rel` is there and is what was recorded (true for a state from before signatures, when it exists).
+    bool intact(const std::string& dir, const std::string& rel) const;
 };
 /// This machine's host name (gethostname), as GalaxyState::host records it.
 std::string thisHost();

@@ -64,6 +64,18 @@ bool flybyFrameComplete(const std::string& file, int width, int height, const st
     }
 }
 
+bool flybyFrameReadable(const std::string& file, int width, int height)
+{
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) return false;
+    try {
+        const ImageRGB img = readExr(file);
+        return img.width == width && img.height == height;
+    } catch (const Error&) {
+        return false;
+    }
+}
+
 int removeStaleFrameTemps(const std::string& dir, int first, int last)
 {
     int removed = 0;

@@ -51,6 +51,8 @@ std::string flybyFrameName(int k);
 /// True when `file` exists, reads completely as an RGB EXR of width x height, and its
 /// galaxyvdb:flyby attribute equals `signature`. Never throws for a bad file (it is just incomplete).
 bool flybyFrameComplete(const std::string& file, int width, int height, const std::string& signature);
+/// A readable EXR of width x height whatever its signature (every pixel read): what a batch's resume counts as done.
+bool flybyFrameReadable(const std::string& file, int width, int height);
 
 /// The source of a frame as its signature names it: the volume's file name and size, not its path, so that
 /// machines sharing a sequence may mount it elsewhere ("g.vdb (752375 bytes)").
