@@ -33,7 +33,7 @@ def main(argv):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     obj, meta, st = galaxyvdb.import_volume(job["volume"], 1.0, job["material"], job.get("star_emission", 1.0),
-                                            job.get("step", 1.0), context=bpy.context)
+                                            job.get("step", 1.0), context=bpy.context, strict=True)  # the job's material or an error
     gscene.setup_cycles(sc, job["samples"], job["bounces"], st["volume_max_steps"], job.get("threads", 0), job.get("seed", 0))
     n = len(job["frames"])
     for i, fr in enumerate(job["frames"]):

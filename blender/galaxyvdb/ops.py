@@ -68,6 +68,10 @@ class GALAXYVDB_OT_import(bpy.types.Operator, ImportHelper):
     units_per_kpc: FloatProperty(name="Blender units per kpc", default=1.0, min=1e-9, soft_max=1000.0)
     star_emission: FloatProperty(name="Star emission (physical)", default=1.0, min=0.0, soft_max=10.0)
     setup_render: BoolProperty(name="Set up Cycles", description="Cycles CPU settings that render the volume right", default=True)
+    frame_camera: BoolProperty(name="Frame the galaxy", default=True,
+                               description="Make the scene camera a camera outside the disk looking at the galaxy (inclination 60)")
+    remove_cube: BoolProperty(name="Remove the default cube", default=True,
+                              description="Delete the start-up file's cube if untouched (it would sit inside the galaxy)")
 
     def execute(self, context):
         try:
@@ -77,13 +81,19 @@ class GALAXYVDB_OT_import(bpy.types.Operator, ImportHelper):
         except (metadata.GalaxyVdbError, ValueError) as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
+        used = obj["galaxyvdb_imported_material"]
+        if self.remove_cube:
+            scene.remove_default_cube(context.scene)
+        if self.frame_camera:
+            scene.frame_galaxy(context.scene, obj)
         context.view_layer.objects.active = obj  # selected and active, so the sidebar shows its settings
         obj.select_set(True)
         if self.setup_render:
-            scene.setup_cycles(context.scene, samples=64, bounces=_bounces(self.material), max_steps=st["volume_max_steps"])
+            scene.setup_cycles(context.scene, samples=64, bounces=_bounces(used if used != "none" else self.material),
+                               max_steps=st["volume_max_steps"])
         for w in meta.warnings:
             self.report({"WARNING"}, w)
-        self.report({"INFO"}, f"galaxyvdb: imported {obj.name} ({self.material})")
+        self.report({"INFO"}, f"galaxyvdb: imported {obj.name} ({used})")
         return {"FINISHED"}
 
 

@@ -113,10 +113,12 @@ def physical_material(meta, grids, voxel_size, star_emission=1.0, name="galaxyvd
     return _finish(mat, output, dust, colour, "physical", -300)
 
 
-def import_volume(path, scale=1.0, material="match", star_emission=1.0, step=1.0, context=None):
+def import_volume(path, scale=1.0, material="match", star_emission=1.0, step=1.0, context=None, strict=False):
     """Loads a galaxyvdb VDB as a Volume object in kpc (times `scale` Blender units per kpc) with the
-    chosen material ('match', 'physical' or None). Returns the object; raises GalaxyVdbError (missing
-    file or grid, not a galaxyvdb file, unreadable file, python3-openvdb missing)."""
+    chosen material ('match', 'physical' or None). 'match' on a file without the baked emission grid (what
+    recon writes unless asked) falls back to 'physical' with a warning in meta.warnings, unless `strict`
+    (then it is an error). Returns the object; raises GalaxyVdbError (missing file or grid, not a galaxyvdb
+    file, unreadable file, python3-openvdb missing)."""
     if not scale > 0:
         raise metadata.GalaxyVdbError(f"{path}: Blender units per kpc must be positive, got {scale}")
     if material not in (None,) + shading.MATERIALS:
@@ -135,6 +137,11 @@ def import_volume(path, scale=1.0, material="match", star_emission=1.0, step=1.0
     if missing:
         bpy.data.volumes.remove(vol)
         raise metadata.GalaxyVdbError(f"{path}: missing grid(s) {', '.join(missing)}: not a galaxyvdb volume")
+    if material == "match" and "emission" not in grids and not strict:
+        material = "physical"
+        meta.warnings.append("no baked 'emission' grid, so the 'match' material cannot be built: imported with "
+                             "'physical' (Cycles' own scattering; bake it with `galaxyvdb bake IN.vdb -o OUT.vdb` or "
+                             "recon --bake-emission for 'match', the image galaxyvdb render makes)")
     voxel_size, bounds = grid_geometry(path)
     extent = math.dist(bounds[0], bounds[1])
     st = shading.volume_settings(voxel_size, extent, step)
@@ -166,9 +173,51 @@ def import_volume(path, scale=1.0, material="match", star_emission=1.0, step=1.0
         obj["galaxyvdb_" + k] = getattr(meta, k)
     obj["galaxyvdb_extinction_ratio"] = list(meta.extinction_ratio)
     obj["galaxyvdb_star_color"] = list(meta.star_color)
+    obj["galaxyvdb_imported_material"] = material or "none"
     for w in meta.warnings:
         print(f"galaxyvdb: {path}: warning: {w}")
     return obj, meta, st
+
+
+def remove_default_cube(scene):
+    """Removes the start-up file's cube when it is untouched (named Cube, its 8-vertex mesh, at the origin, unrotated,
+    unscaled): imported into the default scene it would sit in the middle of the galaxy. Returns whether it did."""
+    cube = scene.objects.get("Cube")
+    if cube is None or cube.type != "MESH" or cube.data is None or len(cube.data.vertices) != 8:
+        return False
+    if tuple(cube.location) != (0.0, 0.0, 0.0) or tuple(cube.rotation_euler) != (0.0, 0.0, 0.0) or tuple(cube.scale) != (1.0, 1.0, 1.0):
+        return False
+    mesh = cube.data
+    bpy.data.objects.remove(cube)
+    if mesh.users == 0:
+        bpy.data.meshes.remove(mesh)
+    return True
+
+
+def frame_galaxy(scene, obj, inclination_deg=60.0, name="galaxyvdb camera"):
+    """The scene camera outside the disk looking at the galaxy's centre, as galaxyvdb render's perspective default
+    frames it: inclination 60 degrees, at 3 disk radii (the disk fills about 2/3 of a 50 mm lens's width), clip
+    planes around the galaxy. Creates the camera (or reuses the one of that name). Returns it."""
+    import mathutils
+
+    lo, hi = obj["galaxyvdb_bounds_kpc"]
+    k = obj["galaxyvdb_units_per_kpc"]
+    centre = mathutils.Vector([0.5 * (a + b) * k for a, b in zip(lo, hi)]) + obj.location
+    radius = 0.5 * max(hi[0] - lo[0], hi[1] - lo[1]) * k
+    d = 3.0 * radius
+    a = math.radians(inclination_deg)
+    cam = scene.objects.get(name)
+    if cam is None or cam.type != "CAMERA":
+        cam = bpy.data.objects.new(name, bpy.data.cameras.new(name))
+        scene.collection.objects.link(cam)
+    cam.location = centre + mathutils.Vector((0.0, -d * math.sin(a), d * math.cos(a)))
+    cam.rotation_euler = (centre - cam.location).to_track_quat("-Z", "Y").to_euler()
+    cam.data.type = "PERSP"
+    cam.data.lens = 50.0
+    cam.data.clip_start = max(1e-4, 0.01 * radius)
+    cam.data.clip_end = d + 4.0 * radius
+    scene.camera = cam
+    return cam
 
 
 def is_galaxyvdb_object(obj):

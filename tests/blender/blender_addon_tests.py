@@ -7,6 +7,7 @@ and material values, and refuses bad files with a clear error.
 `galaxyvdb flyby GOOD.vdb --path orbit --path-only`'s; JOBS_DIR/{perspective,fisheye}/job.json:
 `galaxyvdb blender render GOOD.vdb --path PATH.json --frames 5 --job-only` for those cameras.)
 """
+import math
 import os
 import sys
 import unittest
@@ -15,6 +16,7 @@ ADDON, GOOD, SCRATCH, PATH_JSON, JOBS = sys.argv[sys.argv.index("--") + 1:][:5]
 sys.path.insert(0, ADDON)
 
 import bpy  # noqa: E402
+import mathutils  # noqa: E402
 import pyopenvdb  # noqa: E402
 
 import galaxyvdb  # noqa: E402
@@ -199,6 +201,49 @@ class Addon(unittest.TestCase):
                 else:
                     self.assertAlmostEqual(math.degrees(obj.data.angle_y), rec["fov_deg"], places=3)
 
+    def test_the_first_click_on_a_default_recon_output_works(self):
+        # A file as recon writes it by default (no baked emission) imported into Blender's start-up scene with the
+        # operator's defaults: it imports (physical, with a warning that says how to get match), the untouched
+        # default cube is gone, and the scene camera is outside the disk looking at the galaxy's centre with all
+        # of the disk in its field of view (before: an error, then a grey cube in pink fog from inside the disk).
+        bpy.ops.wm.read_factory_settings(use_empty=False)
+        self.assertIn("Cube", bpy.context.scene.objects)
+        grids = [g for g in pyopenvdb.readAll(GOOD)[0] if g.name in ("density", "illumination", "star_color_map")]
+        unbaked = os.path.join(SCRATCH, "recon_default.vdb")
+        pyopenvdb.write(unbaked, grids=grids, metadata=dict(pyopenvdb.readMetadata(GOOD)))
+        galaxyvdb.register()
+        try:
+            self.assertEqual(bpy.ops.import_scene.galaxyvdb(filepath=unbaked), {"FINISHED"})
+        finally:
+            galaxyvdb.unregister()
+        sc = bpy.context.scene
+        self.assertNotIn("Cube", sc.objects)
+        vols = [o for o in sc.objects if o.type == "VOLUME"]
+        self.assertEqual(len(vols), 1)
+        obj = vols[0]
+        self.assertEqual(obj["galaxyvdb_imported_material"], "physical")
+        self.assertEqual(obj.data.materials[0].get("galaxyvdb_material"), "physical")
+        cam = sc.camera
+        self.assertIsNotNone(cam)
+        lo, hi = obj["galaxyvdb_bounds_kpc"]
+        radius = 0.5 * max(hi[0] - lo[0], hi[1] - lo[1])
+        centre = mathutils.Vector([0.5 * (a + b) for a, b in zip(lo, hi)]) + obj.location
+        self.assertGreater((cam.location - centre).length, 2.0 * radius)  # outside the disk
+        view = cam.matrix_world.to_quaternion() @ mathutils.Vector((0.0, 0.0, -1.0))
+        self.assertLess(math.degrees(view.angle(centre - cam.location)), 0.5)  # looking at the centre
+        half_fov = 0.5 * cam.data.angle  # the lens's wider angle
+        self.assertLess(math.degrees(math.atan(radius / (cam.location - centre).length)), math.degrees(half_fov))
+        self.assertGreater(cam.data.clip_end, (cam.location - centre).length + radius)
+        # A cube the user moved is theirs: kept.
+        bpy.ops.wm.read_factory_settings(use_empty=False)
+        bpy.context.scene.objects["Cube"].location = (1.0, 2.0, 3.0)
+        galaxyvdb.register()
+        try:
+            bpy.ops.import_scene.galaxyvdb(filepath=unbaked)
+        finally:
+            galaxyvdb.unregister()
+        self.assertIn("Cube", bpy.context.scene.objects)
+
     def test_bad_files_are_refused_clearly(self):
         fresh()
         with self.assertRaisesRegex(metadata.GalaxyVdbError, "no such file"):
@@ -228,7 +273,7 @@ class Addon(unittest.TestCase):
         unbaked = os.path.join(SCRATCH, "unbaked.vdb")
         pyopenvdb.write(unbaked, grids=[g, ill], metadata=dict(pyopenvdb.readMetadata(GOOD)))
         with self.assertRaisesRegex(metadata.GalaxyVdbError, "galaxyvdb bake"):
-            galaxyvdb.import_volume(unbaked, material="match")
+            galaxyvdb.import_volume(unbaked, material="match", strict=True)
         self.assertEqual(len(bpy.data.volumes), 0)  # nothing half-imported is left behind
         galaxyvdb.register()
         try:
