@@ -210,11 +210,16 @@ TEST(CameraPathPreset, OrbitStaysOutsideTheBoundsLookingAtTheCentre)
     opt.inclination_deg = 75.0;
     const CameraPath p = makePresetPath("orbit", b, opt);
     const glm::dvec3 c = b.centre();
-    const double halfDiag = 0.5 * std::sqrt(20.0 * 20.0 + 20.0 * 20.0 + 5.0 * 5.0);
+    const double R = 10.0, d = 2.45 * R;
+    // Framed at a sensible size: the disk's width 2R subtends 2 atan(R / d), within a square 45 degree frame and
+    // more than half of a 16:9 one (its horizontal fov is 2 atan(tan(22.5) 16 / 9) = 72.9 degrees).
+    const double width = 2.0 * std::atan(R / d) * 180.0 / M_PI, wide = 2.0 * std::atan(std::tan(M_PI / 8.0) * 16.0 / 9.0) * 180.0 / M_PI;
+    EXPECT_LT(width, 45.0);
+    EXPECT_GT(width / wide, 0.6);
     for (int s = 0; s <= 1000; ++s) {
         const CameraKey k = evaluateCameraPath(p, p.duration() * s / 1000.0);
         EXPECT_FALSE(inside(b, k.position));
-        EXPECT_NEAR(glm::length(k.position - c) / (2.5 * halfDiag), 1.0, 2e-3); // on the circle
+        EXPECT_NEAR(glm::length(k.position - c) / d, 1.0, 2e-3); // on the circle
         EXPECT_NEAR(std::acos((k.position - c).z / glm::length(k.position - c)) * 180.0 / M_PI, 75.0, 0.2);
         EXPECT_EQ(k.look_at, c);
     }
@@ -229,13 +234,19 @@ TEST(CameraPathPreset, OrbitStaysOutsideTheBoundsLookingAtTheCentre)
     EXPECT_NEAR(std::abs(turned), 2.0 * M_PI, 1e-9);
 }
 
-TEST(CameraPathPreset, FlythroughCrossesTheDiskPlaneWithinTheBounds)
+TEST(CameraPathPreset, FlythroughDivesThroughTheDiskAndLevelsOutUnderIt)
 {
     const Bounds b = disk();
     const CameraPath p = makePresetPath("flythrough", b);
     const glm::dvec3 c = b.centre();
+    const double R = 10.0;
     EXPECT_FALSE(inside(b, p.keys.front().position));
-    EXPECT_FALSE(inside(b, p.keys.back().position));
+    EXPECT_GT(p.keys.front().position.z - c.z, 0.9 * R); // from high above
+    // It ends under the disk's inner half, not beyond its edge or far below it (where nothing is lit).
+    const glm::dvec3 end = p.keys.back().position;
+    EXPECT_LT(glm::length(glm::dvec2(end.x - c.x, end.y - c.y)), 0.7 * R);
+    EXPECT_LT(end.z - c.z, -0.15 * R);
+    EXPECT_GT(end.z - c.z, -0.3 * R);
     int crossings = 0;
     glm::dvec3 prev = evaluateCameraPath(p, 0.0).position;
     for (int s = 1; s <= 1999; ++s) { // an odd count: no sample falls exactly on the crossing
@@ -244,21 +255,26 @@ TEST(CameraPathPreset, FlythroughCrossesTheDiskPlaneWithinTheBounds)
             ++crossings;
             const glm::dvec3 x = prev + (q - prev) * ((c.z - prev.z) / (q.z - prev.z));
             EXPECT_TRUE(inside(b, x)) << x.x << " " << x.y;
-            EXPECT_LT(glm::length(glm::dvec2(x.x - c.x, x.y - c.y)), 0.5 * 10.0); // well inside the disk
+            EXPECT_LT(glm::length(glm::dvec2(x.x - c.x, x.y - c.y)), 0.5 * R); // well inside the disk
         }
         prev = q;
     }
     EXPECT_EQ(crossings, 1);
 }
 
-TEST(CameraPathPreset, ApproachComesFromFarAwayIntoTheDisk)
+TEST(CameraPathPreset, ApproachComesFromFarAwayToAboveTheDisk)
 {
+    // It ends over the disk's inner part, above the dust and the stars (outside the bounds' slab), looking at the
+    // centre: before, it ended in the mid-plane inside the dust, on an all-brown frame.
     const Bounds b = disk();
     const CameraPath p = makePresetPath("approach", b);
     const glm::dvec3 c = b.centre();
-    EXPECT_GT(glm::length(p.keys.front().position - c), 10.0 * 10.0); // 12 R, R = 10
-    EXPECT_TRUE(inside(b, p.keys.back().position));
-    EXPECT_NEAR(p.keys.back().position.z, c.z, 1e-9); // in the mid-plane
+    const double R = 10.0;
+    EXPECT_GT(glm::length(p.keys.front().position - c), 10.0 * R); // 12 R
+    const glm::dvec3 end = p.keys.back().position;
+    EXPECT_LT(glm::length(glm::dvec2(end.x - c.x, end.y - c.y)), 0.8 * R);
+    EXPECT_GT(end.z, b.max.z);
+    EXPECT_EQ(p.keys.back().look_at, c);
     double prevDist = 1e300;
     for (int s = 0; s <= 500; ++s) {
         const double d = glm::length(evaluateCameraPath(p, p.duration() * s / 500.0).position - c);

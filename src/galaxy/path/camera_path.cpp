@@ -295,6 +295,7 @@ struct PresetFrame {
 };
 
 const glm::dvec3 kZUp(0.0, 0.0, 1.0);
+constexpr double kOrbitDistanceRadii = 2.45;
 
 // The back axis of the render camera at (azimuth, inclination): Rz(az) Rx(inc) (0, 0, 1).
 glm::dvec3 backAxis(double azDeg, double incDeg)
@@ -303,12 +304,13 @@ glm::dvec3 backAxis(double azDeg, double incDeg)
     return glm::dvec3(std::sin(a) * std::sin(i), -std::cos(a) * std::sin(i), std::cos(i));
 }
 
-// A full turn at the render camera's default distance; up = the orbit camera's up, so the pole (inclination 0)
-// works too. Closed: the last keyframe repeats the first.
+// A full turn at 2.45 R from the centre, so that the disk's width fills about 60% of a 16:9 frame at the default 45
+// degree vertical fov (and just fits a square one); up = the orbit camera's up, so the pole (inclination 0) works
+// too. Closed: the last keyframe repeats the first.
 void orbitKeys(const PresetFrame& f, double T, double inclination_deg, CameraPath& p)
 {
     const int n = 16;
-    const double d = 2.5 * f.halfDiag, inc = glm::radians(inclination_deg);
+    const double d = kOrbitDistanceRadii * f.R, inc = glm::radians(inclination_deg);
     for (int k = 0; k <= n; ++k) {
         const double az = 360.0 * (k % n) / n, a = glm::radians(az);
         CameraKey key;
@@ -321,37 +323,45 @@ void orbitKeys(const PresetFrame& f, double T, double inclination_deg, CameraPat
     p.loop = true;
 }
 
-// From 12 R to 0.4 R from the centre, geometric in distance at constant time steps (the speed falls with the
-// distance), swinging from inclination 50 into the mid-plane.
+// From 12 R in to 0.76 R from the centre, geometric in distance at constant time steps (the speed falls with the
+// distance), swinging from inclination 50 to 67: it ends 0.3 R above the disk over its inner half, outside the
+// dust layer and the stars' (a few scale heights, well under 0.1 R), looking at the centre.
 void approachKeys(const PresetFrame& f, double T, CameraPath& p)
 {
     const int n = 9;
     for (int k = 0; k < n; ++k) {
         const double s = double(k) / (n - 1);
-        const double dist = 12.0 * f.R * std::pow(0.4 / 12.0, s);
+        const double dist = 12.0 * f.R * std::pow(0.76 / 12.0, s);
         CameraKey key;
         key.time = T * s;
-        key.position = f.c + dist * backAxis(-40.0 + 40.0 * s, 50.0 + 40.0 * s);
+        key.position = f.c + dist * backAxis(-40.0 + 40.0 * s, 50.0 + 17.0 * s);
         key.look_at = f.c;
         key.up = kZUp;
         p.keys.push_back(key);
     }
 }
 
-// A straight track 30 degrees to the disk plane, crossing the mid-plane at 0.35 R from the centre, from 1.5 R above
-// the plane to 1.5 R below; looking ahead, turned a little towards the centre.
+// A dive through the disk: along a track 20 degrees off the y axis that passes 0.35 R beside the centre, from 1 R
+// above the plane 1.8 R out, down through the mid-plane 0.46 R from the centre, then levelling out 0.22 R under the
+// disk's inner half (0.6 R from the centre). It looks where it is going, turned towards the centre (30% of the way
+// above the plane, 50% at the end under it), so the lit disk stays in the frame all the way: ahead and below before
+// the crossing, ahead and above after it.
 void flythroughKeys(const PresetFrame& f, double T, CameraPath& p)
 {
-    const int n = 7;
-    const double L = 3.0 * f.R, e = glm::radians(30.0), h = glm::radians(20.0);
-    const glm::dvec3 v(std::cos(e) * std::sin(h), std::cos(e) * std::cos(h), -std::sin(e));
-    const glm::dvec3 cross = f.c + glm::dvec3(0.35 * f.R, 0.0, 0.0);
+    const double h = glm::radians(20.0);
+    const glm::dvec3 u(std::sin(h), std::cos(h), 0.0), side(std::cos(h), -std::sin(h), 0.0), q0 = f.c + 0.35 * f.R * side;
+    const double X[] = {-1.8, -1.3, -0.8, -0.3, 0.1, 0.5}, Z[] = {1.0, 0.66, 0.33, 0.0, -0.14, -0.22};
+    const double towardCentre[] = {0.3, 0.3, 0.3, 0.35, 0.45, 0.5};
+    const int n = 6;
+    std::vector<glm::dvec3> P(n);
+    for (int k = 0; k < n; ++k) P[size_t(k)] = q0 + f.R * (X[k] * u + Z[k] * kZUp);
     for (int k = 0; k < n; ++k) {
-        const double s = 2.0 * k / (n - 1) - 1.0;
+        const glm::dvec3 ahead = glm::normalize(P[size_t(std::min(k + 1, n - 1))] - P[size_t(std::max(k - 1, 0))]);
+        const double w = towardCentre[k];
         CameraKey key;
-        key.time = T * (s + 1.0) / 2.0;
-        key.position = cross + s * L * v;
-        key.look_at = 0.7 * (key.position + f.R * v) + 0.3 * f.c;
+        key.time = T * (X[k] - X[0]) / (X[n - 1] - X[0]); // constant horizontal speed
+        key.position = P[size_t(k)];
+        key.look_at = (1.0 - w) * (key.position + f.R * ahead) + w * f.c;
         key.up = kZUp;
         p.keys.push_back(key);
     }
