@@ -119,6 +119,24 @@ TEST(Catalog, DuplicateAndBadNamesAreErrors)
     EXPECT_NE(n.find("galaxy #1: key 'name': '../x' is not a usable folder name"), std::string::npos) << n;
     EXPECT_NE(n.find("galaxy #2: key 'name': missing"), std::string::npos) << n;
     EXPECT_NE(n.find("galaxy #3: key 'name': 'slurm' is not a usable folder name"), std::string::npos) << n;
+    // The batch folder's own files (issue 19, hole 9: a galaxy named summary.json passed --check and broke the batch).
+    for (const char* name : {"summary.json", "plan.json", "index.html", "jobs.json", "Summary.JSON"}) {
+        const std::string r = problems(s, std::string("[[galaxy]]\nname = \"") + name + "\"\nvisible = \"data/a.png\"\n");
+        EXPECT_NE(r.find(std::string("'") + name + "' is not a usable folder name"), std::string::npos) << r;
+    }
+}
+
+TEST(Catalog, IntegerSeedsPassThroughExactly)
+{
+    // A seed the TOML file gives as an integer reaches recon digit for digit (through a double, 123456789012345678
+    // became 123456789012345680); one given as a float is an error.
+    Scratch s("seeds");
+    const galaxy::Catalog c = galaxy::loadCatalog(s.write("[[galaxy]]\nname = \"a\"\nvisible = \"data/a.png\"\nseed = 123456789012345678\n"
+                                                          "[[galaxy]]\nname = \"b\"\nvisible = \"data/a.png\"\nseed = 9000000000000000000\n"));
+    EXPECT_EQ(c.galaxies[0].recon_args, (std::vector<std::string>{"--seed", "123456789012345678"}));
+    EXPECT_EQ(c.galaxies[1].recon_args, (std::vector<std::string>{"--seed", "9000000000000000000"}));
+    const std::string e = problems(s, "[[galaxy]]\nname = \"a\"\nvisible = \"data/a.png\"\nseed = 1e15\n");
+    EXPECT_NE(e.find("galaxy 'a': key 'seed': must be an integer"), std::string::npos) << e;
 }
 
 TEST(Catalog, BadValuesNameTheGalaxyTheKeyAndTheValue)

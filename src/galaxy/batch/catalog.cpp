@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -141,6 +142,8 @@ std::optional<std::vector<std::string>> reconArgs(const CatalogKey& k, const tom
             p.add(where, k.name, "must be even, got " + numberText(*v));
             return std::nullopt;
         }
+        // An integer goes on as the file's own digits: through a double, a seed of 123456789012345678 became ...680.
+        if (k.kind == CatalogValue::Integer) return std::vector<std::string>{flag, std::to_string(*n.value<std::int64_t>())};
         return std::vector<std::string>{flag, numberText(*v)};
     }
     case CatalogValue::Text: {
@@ -279,7 +282,12 @@ RenderPlan readRenders(const toml::table& t, RenderPlan r, Problems& p, const st
 
 bool validName(const std::string& s)
 {
-    static const std::set<std::string> reserved{"status", "logs", "slurm"};
+    // The batch folder's own entries: a galaxy folder of one of these names would be written over them (or they
+    // over it). Case-insensitive, as a folder on a case-insensitive file system would collide.
+    static const std::set<std::string> reserved{"status", "logs", "slurm", "summary.json", "plan.json", "index.html", "jobs.json"};
+    std::string lower(s);
+    for (char& c : lower) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (reserved.count(lower)) return false;
     if (s.empty() || s.size() > 100 || s[0] == '.' || s[0] == '-' || reserved.count(s)) return false;
     for (const unsigned char c : s)
         if (!std::isalnum(c) && c != '.' && c != '_' && c != '-') return false;
@@ -310,7 +318,8 @@ CatalogGalaxy readGalaxy(const toml::table& t, size_t index, const ReconValues& 
     if (const toml::node* n = t.get("name"); n && n->is_string()) {
         g.name = *n->value<std::string>();
         if (validName(g.name)) where = "galaxy '" + g.name + "'";
-        else p.add(where, "name", "'" + g.name + "' is not a usable folder name (letters, digits, '.', '_', '-'; not status, logs or slurm)");
+        else p.add(where, "name", "'" + g.name + "' is not a usable folder name (letters, digits, '.', '_', '-'; not status, logs, "
+                                    "slurm, summary.json, plan.json, index.html or jobs.json, which the batch folder holds)");
     } else {
         p.add(where, "name", n ? "must be a string, got " + typeName(*n) : "missing");
     }
