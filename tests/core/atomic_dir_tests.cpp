@@ -10,6 +10,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 namespace fs = std::filesystem;
 using galaxy::AtomicDir;
 using galaxy::OutputDir;
@@ -234,4 +237,40 @@ TEST(AtomicDir, AnotherWritersMarkerInProgressIsNotForeign)
     // Anything else in it still is.
     writeFile(d / "notes.txt", "mine");
     EXPECT_THROW(galaxy::OutputDir(d.string(), "flyby"), galaxy::IoError);
+}
+
+TEST(AtomicDir, AKilledWritersTemporaryIsRemovedByTheNextRun)
+{
+    // A SIGKILLed recon leaves ".out.tmp-PID/" beside out (it cannot remove it itself); no rerun removed it (issue 19,
+    // hole 8). The next writer of `out` removes temporaries whose pid is gone on this host; a live process's, another
+    // host's, and one without a host file younger than an hour stay.
+    const fs::path root = fs::path(galaxy::test::scratchDir("AtomicDir.AKilledWritersTemporaryIsRemovedByTheNextRun"));
+    const fs::path d = root / "out";
+    // A pid that is certainly gone: a child that has exited and been reaped.
+    const pid_t gone = ::fork();
+    if (gone == 0) ::_exit(0);
+    ASSERT_GT(gone, 0);
+    int st = 0;
+    ::waitpid(gone, &st, 0);
+    char host[256] = {};
+    ::gethostname(host, sizeof host - 1);
+    const auto temp = [&](const std::string& pid, const std::string& hostFile) {
+        const fs::path t = root / (".out.tmp-" + pid);
+        writeFile(t / "galaxy.vdb", "half");
+        if (!hostFile.empty()) writeFile(t / ".host", hostFile + "\n");
+        return t;
+    };
+    const fs::path dead = temp(std::to_string(gone), host), live = temp(std::to_string(::getppid()), host);
+    const fs::path other = temp(std::to_string(gone) + "0", "another-node"); // a dead-looking pid, another host's
+    const fs::path young = temp(std::to_string(gone) + "1", "");            // no host file, written just now
+    {
+        AtomicDir out(d.string(), "recon");
+        writeAndCommit(out, "new");
+    }
+    EXPECT_FALSE(fs::exists(dead)) << "the killed writer's temporary is still there";
+    EXPECT_TRUE(fs::exists(live));
+    EXPECT_TRUE(fs::exists(other));
+    EXPECT_TRUE(fs::exists(young));
+    EXPECT_FALSE(fs::exists(d / ".host")) << "the temporary's host file reached the output";
+    EXPECT_EQ(readFile(d / "result.txt"), "new");
 }
