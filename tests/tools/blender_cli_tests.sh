@@ -119,6 +119,9 @@ v.write('noill.vdb', grids=[g], metadata=dict(v.readMetadata('s.vdb')))"
   # A foreign folder is refused.
   mkdir -p mine; echo keep > mine/notes.txt
   expect_error "foreign folder" "not written by galaxyvdb" "$G" blender render s.vdb -o mine
+  # A DIR written with a leading "//" (POSIX: "/"; Blender: relative to its cwd) lands where POSIX says (issue 19).
+  mkdir -p cwd; (cd cwd && "$G" blender render "/$T/s.vdb" -o "/$T/dbl" --width 16 --height 16 --samples 1 -q) 2>dbl.err \
+    && [ -s "$T/dbl/frame_00001.exr" ] && ok || bad "-o //DIR: $(cat dbl.err; ls "$T/dbl" 2>&1)"
   ;;
 resume)
   # A sequence renders only what is missing or was rendered otherwise (each frame's galaxyvdb:flyby signature),

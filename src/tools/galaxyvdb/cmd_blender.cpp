@@ -410,6 +410,10 @@ void renderWithBlender(const BlenderJob& o, galaxy::GalaxyVolume& vol, const Fra
 
 int runBlenderRender(BlenderJob o)
 {
+    // Blender reads a path starting with "//" as relative to the .blend file (its cwd here), POSIX as "/": absolute
+    // and normal before anything is written or handed to Blender (-o //x wrote into Blender's cwd).
+    o.out = fs::absolute(o.out).lexically_normal().string();
+    o.in = fs::absolute(o.in).lexically_normal().string();
     limitThreads(o.threads);
     checkJobSettings(o);
     BlenderTools tools;
