@@ -57,7 +57,7 @@ set_tests_properties(Cli.Safety.FolderOutputs PROPERTIES TIMEOUT 600)
 # (a small tmpfs; skipped, 77, unless root) state files keep their previous contents and the error says why; recon
 # never replaces a folder holding one of its inputs; small files that declare huge VDBs or FITS images, and recon's
 # --thickness-ratio and --depth out of range, are refused before allocating.
-foreach(part SlurmScripts SlurmAllOrNothing ReportHtml FullDisk ForceKeepsInputs HugeVdb HugeFits ThicknessRatio)
+foreach(part SlurmScripts SlurmAllOrNothing NamesAndNumbers ReportHtml FullDisk ForceKeepsInputs HugeVdb HugeFits ThicknessRatio)
   add_test(NAME Cli.Hostile.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/hostile_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/hostile_cli_tmp/${part} ${part})

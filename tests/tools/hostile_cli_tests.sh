@@ -83,6 +83,24 @@ fake_scontrol_scancel() {
 }
 
 case $part in
+NamesAndNumbers)
+  # Hole 9: values and files that got an unclear error or a wrong result; each now a clear error, nothing written.
+  "$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && "$bin" render g.vdb -o v.exr --png v.png \
+    --inclination 30 --width 64 --height 64 -q || bad "synthetic input"
+  cp g.vdb keep.vdb
+  expect_error "table over a VDB" "g.vdb: -o writes a CSV table .* needs the extension .csv" "$bin" table -o g.vdb --entries 5 --photons 100
+  cmp -s g.vdb keep.vdb && ok || bad "table wrote over g.vdb"
+  expect_error "centre off the picture" "v.png: the centre \(1e\+308, 1e\+308\) is outside the picture \(64 x 64 pixels" \
+    "$bin" recon --visible v.png -o r1 --center 1e308,1e308 --quality draft -q
+  expect_error "centre just outside" "the centre \(70, 10\) is outside the picture" "$bin" recon --visible v.png -o r2 --center 70,10 --quality draft -q
+  oiiotool v.png -o v.jpg && head -c 1500 v.jpg > trunc.jpg && rm -f v.jpg || bad "a JPEG"
+  expect_error "truncated JPEG" "trunc.jpg: damaged or truncated image: .*Premature end of JPEG file" \
+    "$bin" recon --visible trunc.jpg -o r3 --quality draft -q
+  expect_error "truncated JPEG, geometry" "trunc.jpg: damaged or truncated image" "$bin" geometry trunc.jpg
+  ln -s loop1 loop2; ln -s loop2 loop1
+  expect_error "symlink loop" "^galaxyvdb recon: loop1: Too many levels of symbolic links$" "$bin" recon --visible loop1 -o r4 -q
+  grep -q "internal error" err.txt && bad "a symlink loop is an internal error" || ok
+  ;;
 SlurmAllOrNothing)
   # Hole 6: a fly-by array larger than the cluster's MaxArraySize was refused by sbatch after the recon array was
   # queued (exit 1, no jobs.json, an orphaned job). Now arrays are checked against `scontrol show config` before

@@ -150,6 +150,9 @@ Band readWithOiio(const std::string& path)
     band.path = path;
     std::vector<float> all(size_t(nc) * band.pixelCount());
     if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data())) throw IoError(path, "cannot read pixels: " + in->geterror());
+    // A reader that got its pixels but said something went wrong (libjpeg fills a truncated JPEG with grey and
+    // warns "Premature end of JPEG file"): the picture is not what the file was meant to hold.
+    if (in->has_error()) throw IoError(path, "damaged or truncated image: " + in->geterror());
     const bool integer = !spec.format.is_floating_point();
     for (size_t i = 0; i < band.pixelCount(); ++i) {
         bool sat = false;

@@ -1,8 +1,11 @@
 // The pre-processing chain (paper §5): sky, stars, moments, segmentation and geometry, de-projection; one band or
 // several bands of one galaxy on one grid.
-#include "galaxy/core/error.h"
 #include "galaxy/preprocess/preprocess.h"
 
+#include "galaxy/core/error.h"
+#include "galaxy/core/format.h"
+
+#include <cmath>
 #include <limits>
 #include <string>
 
@@ -32,6 +35,14 @@ void cleanBand(const Band& band, const PreprocessOptions& opt, Preprocessed& p)
 
 Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
 {
+    if (const auto& c = opt.deproject.centre) {
+        // A centre off the picture (--center 1e308,1e308) would surface as a fit's internal complaint: say what it is.
+        if (!std::isfinite((*c)[0]) || !std::isfinite((*c)[1]) || (*c)[0] < -0.5 || (*c)[1] < -0.5 || (*c)[0] > band.width - 0.5 ||
+            (*c)[1] > band.height - 0.5)
+            throw InputError(band.path + ": the centre (" + formatNumber((*c)[0]) + ", " + formatNumber((*c)[1]) +
+                             ") is outside the picture (" + std::to_string(band.width) + " x " + std::to_string(band.height) +
+                             " pixels, x from 0 to " + std::to_string(band.width - 1) + ", y from 0 to " + std::to_string(band.height - 1) + ")");
+    }
     Preprocessed p;
     cleanBand(band, opt, p);
     p.moments = measureMoments(p.cleaned, opt.moments);

@@ -29,6 +29,7 @@ void addTableCommand(CLI::App& app, Runner& run)
     c->add_option("--tau-max", o->table.tau_max, "Largest tabulated scattering depth")->capture_default_str();
     c->add_option("--threads", o->threads, "Threads (0 = all cores)")->capture_default_str();
     c->callback([&run, o] { run = [o] {
+        checkCsvOutput(o->out);
         limitThreads(o->threads);
         Progress p("table", false);
         const galaxy::PTableResult r = galaxy::computePTable(o->table);

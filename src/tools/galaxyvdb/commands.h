@@ -105,6 +105,8 @@ void requireImageMemory(const std::string& what, int width, int height, double b
 /// `-o` of render and view --headless writes a linear EXR: any other extension is an InputError that
 /// points to --png for a display-referred picture.
 void checkExrOutput(const std::string& path);
+/// Throws InputError unless `path` ends in .csv (any case): a table never lands on a .vdb or .exr.
+void checkCsvOutput(const std::string& path);
 
 /// "a b c" from argv, for provenance; commandArgs() the words themselves.
 std::string commandLine();

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -175,6 +176,10 @@ int main(int argc, char** argv)
         return run();
     } catch (const galaxy::Error& e) {
         std::cerr << "galaxyvdb " << cmd << ": " << e.what() << "\n";
+    } catch (const std::filesystem::filesystem_error& e) {
+        // A path the file system refuses (a symlink loop, no permission): the path and the reason, not an internal error.
+        std::cerr << "galaxyvdb " << cmd << ": " << (e.path1().empty() ? std::string() : e.path1().string() + ": ")
+                  << e.code().message() << "\n";
     } catch (const std::exception& e) {
         std::cerr << "galaxyvdb " << cmd << ": internal error: " << e.what() << "\n";
     }

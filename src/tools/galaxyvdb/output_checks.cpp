@@ -30,4 +30,14 @@ void checkExrOutput(const std::string& path)
                                     " (with -o " + std::filesystem::path(path).replace_extension(".exr").string() + ")");
 }
 
+void checkCsvOutput(const std::string& path)
+{
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext == ".csv") return;
+    // `table -o g.vdb` wrote CSV over a volume.
+    throw galaxy::InputError(path + ": -o writes a CSV table (tau,P) and needs the extension .csv, e.g. -o " +
+                             std::filesystem::path(path).replace_extension(".csv").string());
+}
+
 } // namespace galaxyvdb
