@@ -100,6 +100,16 @@ NamesAndNumbers)
   ln -s loop1 loop2; ln -s loop2 loop1
   expect_error "symlink loop" "^galaxyvdb recon: loop1: Too many levels of symbolic links$" "$bin" recon --visible loop1 -o r4 -q
   grep -q "internal error" err.txt && bad "a symlink loop is an internal error" || ok
+  # A tampered plan.json: "frames": 2e9 made --status loop for ever, a string an internal json error.
+  one_galaxy cat.toml v.png
+  "$bin" batch cat.toml -o b --threads 2 -q >/dev/null 2>&1 || bad "a batch"
+  cp b/plan.json good.plan
+  python3 -c "import json; p = json.load(open('good.plan')); p['galaxies'][0]['frames'] = 2000000000; json.dump(p, open('b/plan.json', 'w'))"
+  expect_error "frames 2e9 in plan.json" "b/plan.json: damaged or edited by hand: galaxy #1's 'frames' must be an integer from 0 to 1000000, got 2000000000" \
+    "$bin" batch --status b
+  python3 -c "import json; p = json.load(open('good.plan')); p['galaxies'][0]['frames'] = 'many'; json.dump(p, open('b/plan.json', 'w'))"
+  expect_error "a string in plan.json" "got \"many\"; plan the batch again" "$bin" batch --status b
+  grep -q "internal error" err.txt && bad "a tampered plan is an internal error" || ok
   ;;
 SlurmAllOrNothing)
   # Hole 6: a fly-by array larger than the cluster's MaxArraySize was refused by sbatch after the recon array was

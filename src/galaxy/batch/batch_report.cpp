@@ -163,8 +163,7 @@ std::string summaryTable(const std::vector<GalaxyOutcome>& outcomes)
 
 std::string batchStatus(const std::string& dir)
 {
-    const nlohmann::json plan = readJsonFile(dir + "/plan.json");
-    if (!plan.is_object() || !plan.contains("galaxies")) throw IoError(dir, "not a batch folder (no plan.json)");
+    const nlohmann::json plan = readCheckedPlan(dir);
     const std::string run = plan.value("run", "");
     int done = 0, running = 0, left = 0, failed = 0, worked = 0, framesDone = 0, framesAll = 0, interrupted = 0;
     std::ostringstream rows;

@@ -173,6 +173,42 @@ std::vector<ChunkState> readChunkStates(const std::string& dir, const std::strin
 
 std::string readPlanRun(const std::string& dir) { return str(readJson(dir + "/plan.json"), "run"); }
 
+nlohmann::json readCheckedPlan(const std::string& dir)
+{
+    const std::string path = dir + "/plan.json";
+    if (!fs::exists(path)) throw IoError(dir, "not a batch folder (no plan.json)");
+    const nlohmann::json j = readJson(path);
+    const auto bad = [&](const std::string& what) { throw IoError(path, "damaged or edited by hand: " + what + "; plan the batch again"); };
+    if (!j.is_object()) bad("not a JSON object");
+    for (const char* k : {"catalog", "mode", "run", "started"})
+        if (j.contains(k) && !j[k].is_string()) bad(std::string("'") + k + "' must be a string");
+    if (j.contains("started_epoch") && !(j["started_epoch"].is_number() && std::isfinite(j["started_epoch"].get<double>())))
+        bad("'started_epoch' must be a number");
+    if (!j.contains("galaxies") || !j["galaxies"].is_array()) bad("no 'galaxies' list");
+    int i = 0;
+    for (const auto& g : j["galaxies"]) {
+        const std::string at = "galaxy #" + std::to_string(++i);
+        if (!g.is_object()) bad(at + " is not an object");
+        if (!g.contains("name") || !g["name"].is_string() || g["name"].get<std::string>().empty() ||
+            g["name"].get<std::string>().find('/') != std::string::npos)
+            bad(at + "'s 'name' must be a folder name");
+        if (g.contains("action") && !g["action"].is_string()) bad(at + "'s 'action' must be a string");
+        const auto& f = g.contains("frames") ? g["frames"] : nlohmann::json(0);
+        if (!f.is_number_integer() || f.get<std::int64_t>() < 0 || f.get<std::int64_t>() > 1000000)
+            bad(at + "'s 'frames' must be an integer from 0 to 1000000, got " + f.dump());
+        const std::int64_t frames = f.get<std::int64_t>();
+        if (g.contains("frame_chunks")) {
+            if (!g["frame_chunks"].is_array()) bad(at + "'s 'frame_chunks' must be a list");
+            for (const auto& ch : g["frame_chunks"])
+                if (!ch.is_array() || ch.size() != 2 || !ch[0].is_number_integer() || !ch[1].is_number_integer() ||
+                    ch[0].get<std::int64_t>() < 1 || ch[1].get<std::int64_t>() < ch[0].get<std::int64_t>() ||
+                    ch[1].get<std::int64_t>() > frames)
+                    bad(at + "'s frame chunk " + ch.dump() + " is not [first, last] within its " + std::to_string(frames) + " frames");
+        }
+    }
+    return j;
+}
+
 bool planNeedsWork(const std::string& dir, const std::string& name)
 {
     const nlohmann::json j = readJson(dir + "/plan.json");

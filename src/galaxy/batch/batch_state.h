@@ -1,6 +1,8 @@
 #pragma once
 // The files that record a batch's progress in its folder (batch.h): per galaxy DIR/status/NAME.json, per fly-by
 // frame range DIR/status/NAME.frames_FIRST-LAST.json, and DIR/plan.json. Every write is temp + rename.
+#include <nlohmann/json.hpp>
+
 #include <cstdint>
 #include <map>
 #include <string>
@@ -51,6 +53,11 @@ std::vector<ChunkState> readChunkStates(const std::string& dir, const std::strin
 
 /// The run id in DIR/plan.json ("" without one).
 std::string readPlanRun(const std::string& dir);
+/// DIR/plan.json, checked: the galaxies' names (non-empty strings without '/'), actions, frames (integers 0 to
+/// 1000000) and frame chunks ([first, last] within them), the strings and the start time. Throws IoError naming
+/// the file and what is wrong for a damaged or tampered plan (a "frames" of 2e9 made --status loop for ever; a
+/// string made it an internal json error); InputError-free, so a reader can tell "not a batch folder" (no file).
+nlohmann::json readCheckedPlan(const std::string& dir);
 /// Whether DIR/plan.json lists work for the galaxy (true without a plan).
 bool planNeedsWork(const std::string& dir, const std::string& name);
 

@@ -285,13 +285,7 @@ SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const Slurm
 
 PlannedChunk plannedChunk(const Catalog& c, const std::string& dir, int k)
 {
-    std::ifstream in(dir + "/plan.json");
-    nlohmann::json plan;
-    try {
-        plan = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::exception&) {
-        throw IoError(dir + "/plan.json", "missing or unreadable");
-    }
+    const nlohmann::json plan = readCheckedPlan(dir);
     int n = 0;
     for (const auto& g : plan["galaxies"]) {
         for (const auto& ch : g["frame_chunks"]) {
