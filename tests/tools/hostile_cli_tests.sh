@@ -110,6 +110,11 @@ NamesAndNumbers)
   python3 -c "import json; p = json.load(open('good.plan')); p['galaxies'][0]['frames'] = 'many'; json.dump(p, open('b/plan.json', 'w'))"
   expect_error "a string in plan.json" "got \"many\"; plan the batch again" "$bin" batch --status b
   grep -q "internal error" err.txt && bad "a tampered plan is an internal error" || ok
+  # A 1e308 keyframe rendered black frames and exited 0.
+  "$bin" flyby g.vdb -o p --path orbit --path-only -q || bad "--path-only"
+  python3 -c "import json; p = json.load(open('p/path.json')); p['keyframes'][1]['position'][0] = 1e308; json.dump(p, open('big.json', 'w'))"
+  expect_error "a 1e308 keyframe" "keyframe 1: position \(1e\+308, .*\) is beyond 1e\+09 kpc from the origin" \
+    "$bin" flyby g.vdb -o fb --path big.json --frames 3 --width 16 --height 16 -q
   ;;
 SlurmAllOrNothing)
   # Hole 6: a fly-by array larger than the cluster's MaxArraySize was refused by sbatch after the recon array was

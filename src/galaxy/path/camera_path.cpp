@@ -91,6 +91,8 @@ nlohmann::ordered_json vecJson(const glm::dvec3& v) { return nlohmann::ordered_j
 
 } // namespace
 
+constexpr double kMaxPathCoordinate = 1e9;
+
 void validateCameraPath(const CameraPath& path, const std::string& source)
 {
     const auto& k = path.keys;
@@ -101,6 +103,16 @@ void validateCameraPath(const CameraPath& path, const std::string& source)
         if (!std::isfinite(k[i].time)) bad(source, where + ": time is not finite");
         if (!finite3(k[i].position) || !finite3(k[i].look_at) || !finite3(k[i].up) || std::isnan(k[i].fov_deg))
             bad(source, where + ": position, look_at, up and fov must be finite");
+        // A galaxy is tens of kpc; beyond 1e9 kpc (a million Mpc) the interpolation's and the camera's arithmetic
+        // lose the galaxy entirely (a 1e308 keyframe rendered black frames and said nothing); a day is the longest time.
+        for (const glm::dvec3* v : {&k[i].position, &k[i].look_at})
+            if (std::max({std::abs(v->x), std::abs(v->y), std::abs(v->z)}) > kMaxPathCoordinate) {
+                std::ostringstream os;
+                os << where << ": " << (v == &k[i].position ? "position" : "look_at") << " (" << v->x << ", " << v->y << ", " << v->z
+                   << ") is beyond " << kMaxPathCoordinate << " kpc from the origin";
+                bad(source, os.str());
+            }
+        if (std::abs(k[i].time) > 86400.0) bad(source, where + ": time beyond a day (86400 s)");
         if (i > 0 && !(k[i].time > k[i - 1].time)) {
             std::ostringstream os;
             os << where << ": times must increase strictly (" << k[i - 1].time << " then " << k[i].time << ")";
