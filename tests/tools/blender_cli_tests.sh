@@ -153,6 +153,21 @@ resume)
   grep -q "Blender failed (exit status 3); 1 of 3 frame(s) written, each complete (a rerun renders the rest)" dying.err && ok || bad "dying blender: $(cat dying.err)"
   [ "$(ls -A dying | tr '\n' ' ')" = ".galaxyvdb frame_00001.exr " ] && ok || bad "dying blender left $(ls -A dying | tr '\n' ' ')"
   "$G" blender render $D 2>run5.err && ok || bad "resume after the dying blender"
+  # Ctrl-C (issue 22): a stand-in Blender that finishes one frame, then works on; SIGINT to galaxyvdb stops it, keeps
+  # the frame, removes the staging folder and exits 130 with one line saying so (it exited 130 silently, staging left).
+  printf '%s\n' "#!$PY" "import json, shutil, sys, time" \
+    "job = json.load(open(sys.argv[sys.argv.index('--') + 1]))" \
+    "shutil.copy('$T/seq/frame_00001.exr', job['frames'][0]['file'])" \
+    "time.sleep(60)" > slow-blender
+  chmod +x slow-blender
+  S="${A/-o seq/-o slow}"
+  GALAXYVDB_BLENDER=$T/slow-blender "$G" blender render $S 2>slow.err & pid=$!
+  for i in $(seq 300); do [ -e slow/frame_00001.exr ] && break; sleep 0.1; done
+  kill -INT $pid; wait $pid; rc=$?
+  [ $rc -eq 130 ] && grep -q "^galaxyvdb blender render: interrupted: 1 of 3 frame(s) written, each complete, and kept in" slow.err \
+    && ok || bad "blender interrupt: rc $rc, $(tail -2 slow.err)"
+  [ "$(ls -A slow | tr '\n' ' ')" = ".galaxyvdb frame_00001.exr " ] && ok || bad "after the interrupt: $(ls -A slow | tr '\n' ' ')"
+  pgrep -f "$T/slow-blender" >/dev/null && bad "the stand-in Blender still runs" || ok
   grep -q "2 of 3 frame(s) to render" run5.err && ok || bad "resume after the dying blender: $(grep '^blender' run5.err)"
   ;;
 concurrent)

@@ -158,5 +158,17 @@ expect_error "movie without ffmpeg" "needs ffmpeg, which is not on PATH \(instal
   env GALAXYVDB_FFMPEG=/nonexistent/ffmpeg "$bin" grade ref/frame_00001.exr -o err_out --movie err_out/m.mp4
 expect_error "grade with an \$OCIO that does not exist" "no-such.ocio" env OCIO="$dir/no-such.ocio" "$bin" grade ref/frame_00001.exr -o err_out
 
+# Ctrl-C (SIGINT) during a sequence (issue 22): exit 130 with one line saying what was kept; the frames written are
+# complete, and the same command renders the rest (it exited 130 silently before).
+"$bin" flyby g.vdb -o intr --path orbit --frames 40 --width 96 --height 96 --camera perspective 2>intr.err & pid=$!
+for i in $(seq 600); do [ -e intr/frame_00002.exr ] && break; sleep 0.1; done
+kill -INT $pid; wait $pid; rc=$?
+[ $rc -eq 130 ] && grep -qE "^galaxyvdb flyby: interrupted before frame [0-9]+: [0-9]+ frame\(s\) rendered in this run, every frame written is complete and kept" intr.err \
+  && ok || bad "flyby interrupt: rc $rc, stderr '$(tail -2 intr.err)'"
+n=$(ls intr/frame_*.exr 2>/dev/null | wc -l)
+[ "$n" -ge 2 ] && [ "$n" -lt 40 ] && ! ls -a intr | grep -q '\.tmp' && ok || bad "after the interrupt: $n frames, $(ls -a intr | tr '\n' ' ')"
+"$bin" flyby g.vdb -o intr --path orbit --frames 40 --width 96 --height 96 --camera perspective -q 2>/dev/null && \
+  [ "$(ls intr/frame_*.exr | wc -l)" -eq 40 ] && ok || bad "the rerun after an interrupt did not finish the sequence"
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -72,7 +72,7 @@ expect_error "negative inclination" "inclination -5 deg is outside \[0, 90\]" "$
 "$bin" recon --visible "$data/m81/m81-vasey.png" -o intr 2>intr.err & pid=$!
 for i in $(seq 600); do grep -q "^recon: " intr.err 2>/dev/null && break; sleep 0.1; done
 kill -INT $pid; wait $pid; rc=$?
-[ $rc -ne 0 ] && grep -q "interrupted" intr.err && ok || bad "interrupt: rc $rc, stderr '$(cat intr.err)'"
+[ $rc -eq 130 ] && grep -q "interrupted" intr.err && ok || bad "interrupt: rc $rc (130 wanted), stderr '$(cat intr.err)'"
 [ ! -e intr ] && ! ls -a | grep -q "\.intr\." && ok || bad "interrupt left output: $(ls -a | grep intr)"
 
 finish "recon CLI"

@@ -28,9 +28,10 @@ public:
 };
 
 /// Long work stopped on request (e.g. Ctrl-C); whatever it was writing has been removed.
+/// Stopped on request (Ctrl-C, SIGTERM): the message says what was kept. The tools exit 130 for it.
 class Cancelled : public Error {
 public:
-    Cancelled() : Error("interrupted; no output written") {}
+    explicit Cancelled(const std::string& what = "interrupted; no output written") : Error(what) {}
 };
 
 } // namespace galaxy

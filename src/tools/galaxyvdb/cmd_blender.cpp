@@ -389,10 +389,15 @@ void renderWithBlender(const BlenderJob& o, galaxy::GalaxyVolume& vol, const Fra
                             << " frame(s) to render, " << o.samples << " samples, " << o.bounces << " bounces (" << tools.blender << ")\n";
     FrameWriter writer(o, todo, staging.dir, total);
     const std::string log = (staging.dir / "blender.log").string();
+    const std::atomic<bool>& stop = cancelOnSignal();
     const int rc = runProcess({tools.blender, "-b", "--factory-startup", "--python-exit-code", "1", "-P",
                                (fs::path(tools.addon) / "galaxyvdb_render.py").string(), "--", jobFile},
                               {"OCIO=" + fs::absolute(tools.ocio).string()}, log, [&] {
                                   if (writer.collect() > 0) lock.removeOnRelease(false); // frames are written, each complete
+                                  if (stop.load()) // Blender is stopped (SIGTERM), the staging folder removed on the way out
+                                      throw galaxy::Cancelled("interrupted: " + std::to_string(writer.written()) + " of " +
+                                                              std::to_string(todo.size()) + " frame(s) written, each complete, and kept in " +
+                                                              o.out + "; run the same command again to render the rest");
                               });
     if (rc != 0) {
         const std::string kept = writer.written() == 0 ? "no frame written"

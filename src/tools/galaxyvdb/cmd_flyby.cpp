@@ -220,7 +220,12 @@ void renderFrames(const FlybyJob& job, const FlybyPlan& plan, const galaxy::Boun
     const auto t0 = std::chrono::steady_clock::now();
     int rendered = 0, skipped = 0;
     const int todo = plan.last - plan.first + 1;
+    const std::atomic<bool>& stop = cancelOnSignal();
     for (int k = plan.first; k <= plan.last; ++k) {
+        if (stop.load()) // between frames: every frame on disk is complete
+            throw galaxy::Cancelled("interrupted before frame " + std::to_string(k) + ": " + std::to_string(rendered) +
+                                    " frame(s) rendered in this run, every frame written is complete and kept (" + job.out +
+                                    "); run the same command again to render the rest");
         const double t = plan.time(k);
         const galaxy::Camera cam(plan.specAt(k), bounds);
         const std::string sig = galaxy::flybySignature(

@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <cmath>
 #include <functional>
 #include <string>
@@ -105,6 +106,9 @@ void requireImageMemory(const std::string& what, int width, int height, double b
 /// `-o` of render and view --headless writes a linear EXR: any other extension is an InputError that
 /// points to --png for a display-referred picture.
 void checkExrOutput(const std::string& path);
+/// From now on SIGINT (Ctrl-C) and SIGTERM set the returned flag instead of killing the process: the command stops at
+/// its next check, keeps what it finished, and throws galaxy::Cancelled saying so (main exits 130).
+const std::atomic<bool>& cancelOnSignal();
 /// Throws InputError unless `path` ends in .csv (any case): a table never lands on a .vdb or .exr.
 void checkCsvOutput(const std::string& path);
 

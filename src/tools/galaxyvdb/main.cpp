@@ -174,6 +174,9 @@ int main(int argc, char** argv)
         cmd += " " + app.get_subcommands().front()->get_subcommands().front()->get_name();
     try {
         return run();
+    } catch (const galaxy::Cancelled& e) {
+        std::cerr << "galaxyvdb " << cmd << ": " << e.what() << "\n";
+        return 130; // as a shell reports a process stopped by SIGINT
     } catch (const galaxy::Error& e) {
         std::cerr << "galaxyvdb " << cmd << ": " << e.what() << "\n";
     } catch (const std::filesystem::filesystem_error& e) {
