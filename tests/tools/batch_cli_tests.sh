@@ -75,13 +75,25 @@ if [ "$part" = all ] || [ "$part" = kill ]; then
   for _ in $(seq 50); do ps -eo args | grep -v grep | grep -q -- "-o $dir/kout/\|-o kout/" || break; sleep 0.2; done
   ps -eo args | grep -v grep | grep -q -- "kout/g" && bad "children of the killed batch still run" || ok
   # --status knows the killed batch's galaxy is not running any more (its process is gone).
-  "$bin" batch --status kout > kstatus.txt && grep -q "0 running, 2 left.*; stopped (the batch was killed" kstatus.txt && grep -q "g2 *interrupted" kstatus.txt && ok \
+  "$bin" batch --status kout > kstatus.txt && grep -q "0 running, 2 left.*; stopped (the batch was interrupted or killed" kstatus.txt && grep -q "g2 *interrupted" kstatus.txt && ok \
     || bad "--status after SIGKILL: $(cat kstatus.txt)"
   g1=$(stamps kout/g1)
   timeout -k 5 600 "$bin" batch cat.toml -o kout --threads 2 >k2.out 2>k2.err && ok || bad "rerun after kill: $(tail -3 k2.err)"
   check_summary kout "g1=skipped g2=ok g3=ok" && ok || bad "rerun after kill: statuses"
   [ "$g1" = "$(stamps kout/g1)" ] && ok || bad "rerun after kill redid g1"
   check_outputs kout "g1 g2 g3" && ok || bad "outputs after kill + rerun incomplete"
+  # Ctrl-C (SIGINT) while g1 is under way (issue 22): exit 130 with one line, and --status says interrupted, as
+  # after SIGKILL (it listed the galaxy as failed, "recon: interrupted", and the batch as finished).
+  "$bin" batch cat.toml -o iout --jobs 1 --threads 1 >i1.out 2>i1.err & bpid=$!
+  for _ in $(seq 600); do grep -qs '"status": "running"' iout/status/g1.json && break; sleep 0.1; done
+  sleep 0.5
+  kill -INT $bpid; wait $bpid; rc=$?
+  [ $rc -eq 130 ] && grep -q "^galaxyvdb batch: interrupted; the galaxies completed so far are kept" i1.err && ok \
+    || bad "batch SIGINT: rc $rc, $(tail -2 i1.err)"
+  "$bin" batch --status iout > istatus.txt && grep -q "g1 *interrupted" istatus.txt && ! grep -q "failed  " istatus.txt \
+    && grep -q "stopped (the batch was interrupted" istatus.txt && ok || bad "--status after SIGINT: $(cat istatus.txt)"
+  timeout -k 5 600 "$bin" batch cat.toml -o iout --threads 2 -q >/dev/null 2>i2.err && check_summary iout "g1=ok g2=ok g3=ok" && ok \
+    || bad "rerun after SIGINT: $(tail -3 i2.err)"
 fi
 
 if [ "$part" = all ] || [ "$part" = change ]; then

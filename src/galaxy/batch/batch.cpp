@@ -200,9 +200,12 @@ GalaxyOutcome runGalaxy(const Catalog& c, size_t index, const BatchOptions& o, i
         st.status = "failed";
         st.error = e.what();
     }
+    // A step that failed because the batch was stopped (Ctrl-C, SIGTERM: its child was terminated) did not fail:
+    // --status says interrupted, as after a SIGKILL, and a rerun redoes it.
+    if (o.cancel && o.cancel->load()) st.status = "interrupted", st.error = "interrupted (the batch was stopped)";
     st.seconds = now() - t0;
     writeState(o.out, g.name, st);
-    return outcomeOf(out, g.name, "failed", st.seconds, st.error);
+    return outcomeOf(out, g.name, st.status, st.seconds, st.error);
 }
 
 GalaxyOutcome runFlybyChunk(const Catalog& c, size_t index, const BatchOptions& o, int threads, int first, int last)
@@ -310,7 +313,7 @@ std::vector<GalaxyOutcome> runBatchLocal(const Catalog& c, const BatchOptions& o
         if (finished.size() == queue.size() || (stop && finished.size() == std::min(next, queue.size()))) break;
     }
     for (auto& w : workers) w.join();
-    if (stop) throw Error("interrupted; the galaxies completed so far are kept, and a rerun resumes the rest");
+    if (stop) throw Cancelled("interrupted; the galaxies completed so far are kept, and a rerun resumes the rest");
     writeSummary(o.out, outcomes);
     return outcomes;
 }

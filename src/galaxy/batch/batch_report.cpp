@@ -176,7 +176,7 @@ std::string batchStatus(const std::string& dir)
         else if (st.run != run || st.status.empty()) shown = "waiting", ++left;
         else if (st.status == "ok") shown = "ok", ++done, ++worked;
         else if (st.status == "failed") shown = "failed", ++failed, ++done;
-        else if (stateIsStale(st)) shown = "interrupted", ++left, ++interrupted; // its batch was killed: a rerun redoes it
+        else if (st.status == "interrupted" || stateIsStale(st)) shown = "interrupted", ++left, ++interrupted; // stopped or killed: a rerun redoes it
         else shown = st.status, ++running;                          // running, or rendering its fly-by
         const int frames = g.value("frames", 0);
         const int f = frames > 0 ? framesOnDisk(dir, name, frames) : 0;
@@ -194,7 +194,7 @@ std::string batchStatus(const std::string& dir)
     if (framesAll > 0) s << "; fly-by frames " << framesDone << "/" << framesAll;
     const double epoch = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     const double elapsed = epoch - plan.value("started_epoch", epoch);
-    if (running == 0 && interrupted > 0) s << "; stopped (the batch was killed: run it again to finish)";
+    if (running == 0 && interrupted > 0) s << "; stopped (the batch was interrupted or killed: run it again to finish)";
     else if (worked > 0 && left + running > 0) s << "; ETA " << fmt("%.0f s", elapsed / worked * (left + running));
     else if (left + running == 0) s << "; finished";
     s << "\n" << rows.str();
