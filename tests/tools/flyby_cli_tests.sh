@@ -156,6 +156,8 @@ expect_error "grade missing input" "galaxyvdb grade: nope.exr: no such file" "$b
 expect_error "grade not an exr" "galaxyvdb grade: text.exr: cannot open image" "$bin" grade text.exr -o err_out
 expect_error "movie without ffmpeg" "needs ffmpeg, which is not on PATH \(install the Debian package ffmpeg\)" \
   env GALAXYVDB_FFMPEG=/nonexistent/ffmpeg "$bin" grade ref/frame_00001.exr -o err_out --movie err_out/m.mp4
+expect_error "grade --movie .gif" "m.gif: --movie writes H.264 and needs the extension .mp4, .mov, .m4v or .mkv" \
+  "$bin" grade ref/frame_00001.exr -o err_out --movie err_out/m.gif
 expect_error "grade with an \$OCIO that does not exist" "no-such.ocio" env OCIO="$dir/no-such.ocio" "$bin" grade ref/frame_00001.exr -o err_out
 
 # Ctrl-C (SIGINT) during a sequence (issue 22): exit 130 with one line saying what was kept; the frames written are
