@@ -17,7 +17,7 @@ for f in galaxy.vdb fit.json report.html geometry.png deprojected.exr render_ini
          star_map.exr render_60.exr input.png render.png difference.png dust.png render_60.png; do
   [ -s "out/$f" ] && ok || bad "recon output $f missing"
 done
-grep -q "recon: fit" recon.log && ok || bad "recon progress lines"
+grep -q "recon: fit" recon.log && grep -q "recon: maps" recon.log && ok || bad "recon progress lines (preprocess, maps, fit): $(grep '^recon: ' recon.log | head -5)"
 "$bin" info out/galaxy.vdb --json > info.json && /usr/bin/python3 - <<'PY' && ok || bad "recon outputs: galaxy.vdb or fit.json content"
 import json, sys
 info = json.load(open("info.json"))

@@ -294,6 +294,8 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     stages["preprocess"] = since(ts);
 
     ts = Clock::now();
+    report("maps", plan.at("maps_and_shape")); // the face-on maps and the shape: without it the progress sat at
+                                               // "preprocess 0%" through both stages (4 s on M81 at standard)
     ReconResult R;
     R.visible = pre[0];
     R.visible_input = in.bands[0];
