@@ -14,7 +14,6 @@
 #include "galaxy/image/ocio_util.h"
 #include "galaxy/path/flyby.h"
 
-#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -60,13 +59,7 @@ void addGradeCommand(CLI::App& app, Runner& run)
         if (!std::isfinite(o->display.exposure_stops)) throw galaxy::InputError("--exposure must be finite");
         galaxy::displayProcessor(o->display); // unknown display/view/look: the error lists the available ones
         if (!o->movie.empty()) {
-            // H.264 goes into MP4 or QuickTime (or Matroska); ffmpeg picks the container from the extension, so
-            // another one (.gif, .avi, none) failed only after every frame was graded, or made an odd file.
-            std::string ext = fs::path(o->movie).extension().string();
-            for (char& ch : ext) ch = char(std::tolower(static_cast<unsigned char>(ch)));
-            if (ext != ".mp4" && ext != ".mov" && ext != ".m4v" && ext != ".mkv")
-                throw galaxy::InputError(o->movie + ": --movie writes H.264 and needs the extension .mp4, .mov, .m4v or .mkv "
-                                         "(the container follows it); nothing was written");
+            checkMovieOutput(o->movie);
             if (galaxy::ffmpegPath().empty())
                 throw galaxy::InputError(o->movie + ": --movie needs ffmpeg, which is not on PATH (install the Debian "
                                          "package ffmpeg); nothing was written");

@@ -111,6 +111,8 @@ void checkExrOutput(const std::string& path);
 const std::atomic<bool>& cancelOnSignal();
 /// Throws InputError unless `path` ends in .csv (any case): a table never lands on a .vdb or .exr.
 void checkCsvOutput(const std::string& path);
+/// Throws InputError unless a movie's `path` ends in .mp4, .mov, .m4v or .mkv (any case), before any frame is graded.
+void checkMovieOutput(const std::string& path);
 
 /// "a b c" from argv, for provenance; commandArgs() the words themselves.
 std::string commandLine();

@@ -40,4 +40,15 @@ void checkCsvOutput(const std::string& path)
                              std::filesystem::path(path).replace_extension(".csv").string());
 }
 
+void checkMovieOutput(const std::string& path)
+{
+    // H.264 goes into MP4 or QuickTime (or Matroska); ffmpeg picks the container from the extension, so another one
+    // (.gif, .avi, none) failed only after every frame was graded, or made an odd file.
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext == ".mp4" || ext == ".mov" || ext == ".m4v" || ext == ".mkv") return;
+    throw galaxy::InputError(path + ": --movie writes H.264 and needs the extension .mp4, .mov, .m4v or .mkv (the container "
+                                    "follows it); nothing was written");
+}
+
 } // namespace galaxyvdb
