@@ -7,6 +7,7 @@
 #include "galaxy/render/raymarch.h"
 #include "galaxy/synth/synth.h"
 #include "galaxy/vdb/volume_io.h"
+#include "recon/gain_psnr.h"
 #include "recon/test_images.h"
 #include "test_fits.h"
 #include "test_util.h"
@@ -460,16 +461,6 @@ ImageRGB viewFrom(const GalaxyVolume& v, double incl_deg)
     return RayMarcher(v).render(Camera(c, activeWorldBounds(v)));
 }
 
-// PSNR of `a` against `ref` after the least-squares gain that best matches their brightness (the reconstruction's
-// units are the input's normalised ones, the truth's its own).
-double gainPsnrG(const ImageRGB& a, const ImageRGB& ref)
-{
-    double num = 0, den = 0;
-    for (size_t q = 0; q < a.rgb.size(); ++q) num += double(a.rgb[q]) * ref.rgb[q], den += double(a.rgb[q]) * a.rgb[q];
-    ImageRGB s = a;
-    for (float& v : s.rgb) v = float(v * (den > 0 ? num / den : 1.0));
-    return psnr(s, ref).y;
-}
 
 } // namespace
 
@@ -589,7 +580,7 @@ TEST(Recon3d, ObliqueViewsMatchTheTruth)
     // The views the photograph never saw: 75 degrees and edge-on, truth and reconstruction through the same camera.
     for (double incl : {75.0, 90.0}) {
         const ImageRGB t = viewFrom(truthGalaxy().volume, incl), r = viewFrom(scaledRecon().volume, incl);
-        const double p = gainPsnrG(r, t);
+        const double p = test::gainPsnrG(r, t);
         std::printf("oblique %.0f deg: PSNR (G, gain-matched) %.2f dB\n", incl, p);
         EXPECT_GT(p, 22.0) << incl;
     }

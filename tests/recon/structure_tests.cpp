@@ -6,6 +6,7 @@
 #include "galaxy/recon/recon.h"
 #include "galaxy/render/raymarch.h"
 #include "galaxy/synth/synth.h"
+#include "recon/gain_psnr.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -194,15 +195,6 @@ double anisotropy(const ImageRGB& img, double y0, double y1)
     return std::sqrt(gx / gy);
 }
 
-double gainPsnr(const ImageRGB& a, const ImageRGB& ref)
-{
-    double num = 0, den = 0;
-    for (size_t q = 0; q < a.rgb.size(); ++q) num += double(a.rgb[q]) * ref.rgb[q], den += double(a.rgb[q]) * a.rgb[q];
-    ImageRGB s = a;
-    for (float& v : s.rgb) v = float(v * (den > 0 ? num / den : 1.0));
-    return psnr(s, ref).y;
-}
-
 ImageRGB view(const GalaxyVolume& v, const glm::dvec3& pos, const glm::dvec3& at, int w, int h, double fov)
 {
     CameraSpec c;
@@ -261,25 +253,25 @@ TEST(Recon3d, AClumpyGalaxySeenFromTheSideAndCloseUp)
         return glm::dvec3(0.0, -d * std::sin(a), d * std::cos(a));
     };
     const auto [t50, r50] = both(orbit(50.0, 45.0), {0, 0, 0}, 160, 96, 40.0);
-    const double pObserved = gainPsnr(r50, t50);
+    const double pObserved = test::gainPsnrG(r50, t50);
     std::printf("clumpy: observed direction %.2f dB\n", pObserved);
     for (double incl : {80.0, 88.0}) {
         const auto [t, rr] = both(orbit(incl, 45.0), {0, 0, 0}, 160, 96, 40.0);
-        const double p = gainPsnr(rr, t);
+        const double p = test::gainPsnrG(rr, t);
         std::printf("clumpy: %.0f deg %.2f dB\n", incl, p);
         EXPECT_GT(p, pObserved - 8.0) << incl;
     }
     const auto [tc, rc] = both({0.0, -12.0, 3.0}, {0.0, -4.0, 0.0}, 192, 108, 60.0);
     o.shape.cloud_aspect = 0.0; // every texel the disk's whole height: the curtains this test is about
     const ImageRGB rFlat = view(reconstruct(o).volume, {0.0, -12.0, 3.0}, {0.0, -4.0, 0.0}, 192, 108, 60.0);
-    const double pClose = gainPsnr(rc, tc), aTruth = anisotropy(tc, 0.5, 0.95), aRecon = anisotropy(rc, 0.5, 0.95);
+    const double pClose = test::gainPsnrG(rc, tc), aTruth = anisotropy(tc, 0.5, 0.95), aRecon = anisotropy(rc, 0.5, 0.95);
     const double aFlat = anisotropy(rFlat, 0.5, 0.95);
     if (const char* d = std::getenv("GALAXYVDB_TEST_PICTURES")) {
         writeExr(std::string(d) + "/clumpy_close_truth.exr", tc, false);
         writeExr(std::string(d) + "/clumpy_close_recon.exr", rc, false);
     }
     std::printf("clumpy: close-up %.2f dB (without scales %.2f dB), curtain measure truth %.3f, reconstruction %.3f (without scales %.3f)\n",
-                pClose, gainPsnr(rFlat, tc), aTruth, aRecon, aFlat);
+                pClose, test::gainPsnrG(rFlat, tc), aTruth, aRecon, aFlat);
     EXPECT_GT(pClose, pObserved - 8.0);
     EXPECT_LT(aRecon, 1.4 * aTruth);
     EXPECT_LT(aRecon, aFlat - 0.1);

@@ -167,7 +167,7 @@ GalaxyOutcome runGalaxy(const Catalog& c, size_t index, const BatchOptions& o, i
     }
     st.status = "running";
     st.pid = int(::getpid());
-    st.host = thisHost();
+    st.host = hostName();
     st.run = readPlanRun(o.out);
     st.error.clear();
     writeState(o.out, g.name, st);

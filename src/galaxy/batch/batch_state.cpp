@@ -2,6 +2,7 @@
 #include "galaxy/batch/batch_state.h"
 
 #include "galaxy/batch/batch.h"
+#include "galaxy/batch/catalog.h"
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
@@ -61,38 +62,25 @@ double num(const nlohmann::json& j, const char* key)
 
 } // namespace
 
-std::string thisHost()
-{
-    char buf[256] = {};
-    if (::gethostname(buf, sizeof buf - 1) != 0) return "";
-    return buf;
-}
-
 bool stateIsStale(const GalaxyState& s)
 {
     if (s.status != "running") return false; // "rendering" waits for fly-by jobs, not for its process
-    if (s.pid <= 0 || s.host.empty() || s.host != thisHost()) return false;
+    if (s.pid <= 0 || s.host.empty() || s.host != hostName()) return false;
     return ::kill(pid_t(s.pid), 0) != 0 && errno == ESRCH;
 }
 
 FileSignature fileSignature(const std::string& path)
 {
     FileSignature f;
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return f;
-    std::uint64_t h = 1469598103934665603ull; // FNV-1a 64: simple, fast enough (about 1 GB/s), in no library we use
-    std::int64_t n = 0;
-    char buf[1 << 16];
-    while (in.read(buf, sizeof buf) || in.gcount() > 0) {
-        const std::streamsize got = in.gcount();
-        for (std::streamsize i = 0; i < got; ++i) h = (h ^ static_cast<unsigned char>(buf[i])) * 1099511628211ull;
-        n += got;
-        if (!in) break;
+    std::error_code ec;
+    const std::uintmax_t bytes = fs::file_size(path, ec);
+    if (ec) return f;
+    try {
+        f.fnv1a64 = hashFiles({path}, ""); // the resume keys' FNV-1a (catalog.h)
+    } catch (const IoError&) {
+        return f;
     }
-    char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-    f.bytes = n;
-    f.fnv1a64 = hex;
+    f.bytes = std::int64_t(bytes);
     return f;
 }
 

@@ -35,8 +35,6 @@ struct GalaxyState {
     /// Whether `rel` is there and is what was recorded (true for a state from before signatures, when it exists).
     bool intact(const std::string& dir, const std::string& rel) const;
 };
-/// This machine's host name (gethostname), as GalaxyState::host records it.
-std::string thisHost();
 /// Whether a state says "running" but its process, on this host, is gone (a killed batch);
 /// false where that cannot be known (another host, or no pid recorded).
 bool stateIsStale(const GalaxyState& s);

@@ -98,7 +98,10 @@ void checkSlurmValues(const Catalog& c, const BatchOptions& o, const SlurmOption
 std::string arrayList(const std::vector<int>& idx)
 {
     std::string s;
-    for (int i : idx) s += (s.empty() ? "" : ",") + std::to_string(i);
+    for (int i : idx) { // appended piece by piece: GCC 12's -Wrestrict misfires on "," + std::string
+        if (!s.empty()) s += ',';
+        s += std::to_string(i);
+    }
     return s;
 }
 
@@ -159,6 +162,22 @@ long maxArraySize(const std::string& scontrol, const std::string& outFile)
         if (std::regex_match(line, m, re)) v = std::stol(m[1]);
     fs::remove(outFile);
     return r.ok() ? v : 0;
+}
+
+// Refuses (InputError, before anything is submitted) job arrays the cluster's MaxArraySize would refuse: the recon
+// array's indices are the galaxies', the fly-by's 0 .. chunks - 1.
+void checkArraySizes(const std::vector<int>& recon, int chunks, const std::string& scontrolOut)
+{
+    if (const long maxArray = maxArraySize(findProgram("scontrol"), scontrolOut); maxArray > 0) {
+        const auto refuse = [&](const std::string& what, long top, const std::string& hint) {
+            throw InputError("the " + what + " job array would reach index " + std::to_string(top) + ", and this cluster's MaxArraySize is " +
+                             std::to_string(maxArray) + " (indices 0 to " + std::to_string(maxArray - 1) + "; `scontrol show config`): " + hint +
+                             "; nothing was submitted");
+        };
+        if (!recon.empty() && recon.back() >= maxArray)
+            refuse("recon", recon.back(), "split the catalogue into batches of at most " + std::to_string(maxArray) + " galaxies");
+        if (chunks > maxArray) refuse("fly-by", chunks - 1, "give a larger chunk (frames per task) in the catalogue's renders");
+    }
 }
 
 // Submitted jobs, cancelled again (scancel) unless the whole submission went through.
@@ -233,24 +252,19 @@ SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const Slurm
     writeScript(dir + "/collect.sbatch", script("collect", "", 1, s, o, c.path, "--task collect"));
     // All or nothing: arrays the cluster would refuse are refused before anything is queued, and a refusal after
     // a job went in cancels what went in.
-    if (const long maxArray = maxArraySize(findProgram("scontrol"), dir + "/.scontrol.out"); maxArray > 0) {
-        const auto refuse = [&](const std::string& what, long top, const std::string& hint) {
-            throw InputError("the " + what + " job array would reach index " + std::to_string(top) + ", and this cluster's MaxArraySize is " +
-                             std::to_string(maxArray) + " (indices 0 to " + std::to_string(maxArray - 1) + "; `scontrol show config`): " + hint +
-                             "; nothing was submitted");
-        };
-        if (!recon.empty() && recon.back() >= maxArray)
-            refuse("recon", recon.back(), "split the catalogue into batches of at most " + std::to_string(maxArray) + " galaxies");
-        if (chunks > maxArray) refuse("fly-by", chunks - 1, "give a larger chunk (frames per task) in the catalogue's renders");
-    }
+    checkArraySizes(recon, chunks, dir + "/.scontrol.out");
     Submitted queued(findProgram("scancel"), dir + "/.scancel.out");
+    // The same error, with what the roll-back did appended (what() is "PATH: message").
+    const auto rolledBack = [&](const IoError& e) {
+        return IoError(e.path(), std::string(e.what()).substr(e.path().size() + 2) + queued.rollBack());
+    };
     const auto submitOne = [&](const std::string& script, const std::string& dependency) {
         try {
             const std::string id = sbatch(sb, script, dependency, dir + "/.sbatch.out");
             queued.add(id);
             return id;
         } catch (const IoError& e) {
-            throw IoError(e.path(), std::string(e.what()).substr(e.path().size() + 2) + queued.rollBack());
+            throw rolledBack(e);
         }
     };
     SlurmSubmission r;
@@ -277,7 +291,7 @@ SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const Slurm
         writeFileAtomically(dir + "/jobs.json", nlohmann::json{{"recon", r.recon_job}, {"flyby", r.flyby_job}, {"collect", r.collect_job},
                                                                {"run", readPlanRun(o.out)}}.dump(2) + "\n");
     } catch (const IoError& e) { // jobs nobody could follow (no jobs.json: --status could not say what runs)
-        throw IoError(e.path(), std::string(e.what()).substr(e.path().size() + 2) + queued.rollBack());
+        throw rolledBack(e);
     }
     queued.commit();
     return r;

@@ -66,7 +66,9 @@ std::string someEntries(const fs::path& dir)
 // marker).
 bool emptyButLock(const fs::path& dir)
 {
-    const std::string markerTemp = "." + fs::path(kOutputDirMarker).stem().string() + ".tmp";
+    std::string markerTemp = "."; // AtomicFile's temporary of the marker: "..galaxyvdb.tmpPID" (appended: GCC 12's
+    markerTemp += kOutputDirMarker; // -Wrestrict misfires on "." + std::string)
+    markerTemp += ".tmp";
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(dir, ec)) {
         const std::string name = e.path().filename().string();
@@ -181,21 +183,17 @@ void checkInputsOutsideDir(const std::string& dir, const std::vector<std::string
     }
 }
 
-namespace {
-
 std::string hostName()
 {
     char buf[256] = {};
     return ::gethostname(buf, sizeof buf - 1) == 0 ? std::string(buf) : std::string();
 }
 
-// The temporaries ".NAME.tmp-PID" that killed writers of `target` left beside it (a SIGKILLed recon cannot remove its
-// own): removed when their pid is gone on this host (their ".host" file names this host) or, without a ".host"
-// file (from before it, or another writer), when also untouched for an hour. A temporary of a live process, or of
-// another host's (a cluster node sharing the folder), is left alone.
-void removeStaleTemporaries(const fs::path& parent, const std::string& name)
+void markWriterFolder(const fs::path& dir) { std::ofstream(dir / kWriterHostFile) << hostName() << "\n"; }
+
+void removeDeadWritersFolders(const fs::path& parent, const std::string& prefix)
 {
-    const std::string prefix = "." + name + ".tmp-", here = hostName();
+    const std::string here = hostName();
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(parent, ec)) {
         const std::string n = e.path().filename().string();
@@ -205,15 +203,13 @@ void removeStaleTemporaries(const fs::path& parent, const std::string& name)
         const long pid = std::stol(digits);
         if (pid == long(::getpid()) || pid <= 0 || !(::kill(pid_t(pid), 0) == -1 && errno == ESRCH)) continue;
         std::string host;
-        std::ifstream(e.path() / ".host") >> host;
+        std::ifstream(e.path() / kWriterHostFile) >> host;
         std::error_code e2;
         const auto age = fs::file_time_type::clock::now() - fs::last_write_time(e.path(), e2);
         if (host.empty() ? (e2 || age < std::chrono::hours(1)) : host != here) continue;
         fs::remove_all(e.path(), e2);
     }
 }
-
-} // namespace
 
 AtomicDir::AtomicDir(std::string dir, std::string command, bool force)
     : mCommand(std::move(command)), mForce(force)
@@ -230,11 +226,14 @@ AtomicDir::AtomicDir(std::string dir, std::string command, bool force)
     name += ".tmp-" + std::to_string(::getpid());
     const fs::path tmp = parent / name;
     mTemp = tmp.string();
-    removeStaleTemporaries(parent, target.filename().string());
+    std::string prefix = "."; // appended: GCC 12's -Wrestrict misfires on "." + std::string
+    prefix += target.filename().string();
+    prefix += ".tmp-";
+    removeDeadWritersFolders(parent, prefix); // a SIGKILLed writer's
     fs::remove_all(tmp, ec);
     fs::create_directories(tmp, ec);
     if (ec) throw IoError(mTemp, "cannot create: " + ec.message());
-    std::ofstream(tmp / ".host") << hostName() << "\n"; // whose it is, for removeStaleTemporaries
+    markWriterFolder(tmp);
 }
 
 AtomicDir::~AtomicDir()
@@ -248,7 +247,7 @@ AtomicDir::~AtomicDir()
 void AtomicDir::commit()
 {
     std::error_code hc;
-    fs::remove(fs::path(mTemp) / ".host", hc); // the temporary's, not the output's
+    fs::remove(fs::path(mTemp) / kWriterHostFile, hc); // the temporary's, not the output's
     markOutputDir(mTemp, mCommand);
     const fs::path target(mPath);
     checkOutputDir(target, mCommand, Use::Replace, mForce); // it may have changed while we worked

@@ -11,6 +11,7 @@
 //
 //   OutputDir frames("fly", "flyby", force);    // a folder written in place, file by file (resumable)
 //   frames.create();                            // creates and marks it, after every other check
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,18 @@ void checkReplaceableDir(const std::string& dir, const std::string& command, boo
 /// render.png as the next recon's input). Symbolic links to folders are followed, an input's own name is not (a
 /// link inside `dir` is itself deleted). Empty entries are ignored; a missing `dir` holds nothing.
 void checkInputsOutsideDir(const std::string& dir, const std::vector<std::string>& inputs);
+
+/// This machine's host name (gethostname; "" when it cannot say).
+std::string hostName();
+
+/// Writers' temporary folders named PREFIX + PID (AtomicDir's ".NAME.tmp-PID", blender render's
+/// ".blender_staging-PID"): markWriterFolder records in one whose it is (a ".host" file); removeDeadWritersFolders
+/// removes those in `parent` whose pid is gone on this host, as a SIGKILLed writer leaves them. One of a live
+/// process, or of another host (a cluster node sharing the folder), stays; one without a host file only after an
+/// hour untouched.
+inline constexpr const char* kWriterHostFile = ".host";
+void markWriterFolder(const std::filesystem::path& dir);
+void removeDeadWritersFolders(const std::filesystem::path& parent, const std::string& prefix);
 
 /// A folder output built aside and swapped in whole: on failure or cancellation `dir` is as it was.
 /// Replaces only a folder that `command` itself wrote (replacing deletes everything in it), or any

@@ -49,32 +49,33 @@ std::string flybySourceName(const std::string& volumeFile)
     return fs::path(volumeFile).filename().string() + " (" + std::to_string(fs::file_size(volumeFile)) + " bytes)";
 }
 
-bool flybyFrameComplete(const std::string& file, int width, int height, const std::string& signature)
-{
-    std::error_code ec;
-    if (!fs::is_regular_file(file, ec)) return false;
-    try {
-        ImageAttributes attrs;
-        const ImageRGB img = readExr(file, &attrs); // reads every pixel: a damaged file fails here
-        if (img.width != width || img.height != height) return false;
-        const auto it = attrs.find("flyby");
-        return it != attrs.end() && it->second == signature;
-    } catch (const Error&) {
-        return false;
-    }
-}
+namespace {
 
-bool flybyFrameReadable(const std::string& file, int width, int height)
+// The frame in `file` read whole (every pixel: a damaged file fails), if it is width x height; its attributes in
+// `attrs` when given.
+bool frameOfSize(const std::string& file, int width, int height, ImageAttributes* attrs)
 {
     std::error_code ec;
     if (!fs::is_regular_file(file, ec)) return false;
     try {
-        const ImageRGB img = readExr(file);
+        const ImageRGB img = readExr(file, attrs);
         return img.width == width && img.height == height;
     } catch (const Error&) {
         return false;
     }
 }
+
+} // namespace
+
+bool flybyFrameComplete(const std::string& file, int width, int height, const std::string& signature)
+{
+    ImageAttributes attrs;
+    if (!frameOfSize(file, width, height, &attrs)) return false;
+    const auto it = attrs.find("flyby");
+    return it != attrs.end() && it->second == signature;
+}
+
+bool flybyFrameReadable(const std::string& file, int width, int height) { return frameOfSize(file, width, height, nullptr); }
 
 int removeStaleFrameTemps(const std::string& dir, int first, int last)
 {

@@ -194,36 +194,29 @@ std::string svgConvergence(const std::vector<ConvergencePoint>& conv)
 }
 
 
-// A perspective preview, as a viewer or a fly-by first shows the volume: inclination 65, azimuth 20, 45 degrees
-// vertical fov, 3:2, at 1.7 x the bounds' half-diagonal (the disk fills the frame's width).
-ImageRGB perspectivePreview(const GalaxyVolume& vol)
+// A perspective view of the volume from (inclination, azimuth), at `radii` times the bounds' half-diagonal (or, with
+// `ofDisk`, the disk's larger half-width) from its centre.
+ImageRGB previewFrom(const GalaxyVolume& vol, int w, int h, double incl, double az, double fov, double radii, bool ofDisk)
 {
     const Bounds b = activeWorldBounds(vol);
     CameraSpec c;
     c.type = CameraType::Perspective;
-    c.width = 384;
-    c.height = 256;
-    c.inclination_deg = 65.0;
-    c.azimuth_deg = 20.0;
-    c.distance = 1.7 * 0.5 * glm::length(b.size());
+    c.width = w;
+    c.height = h;
+    c.inclination_deg = incl;
+    c.azimuth_deg = az;
+    c.fov_deg = fov;
+    c.distance = radii * 0.5 * (ofDisk ? std::max(b.size().x, b.size().y) : glm::length(b.size()));
     return RayMarcher(vol).render(Camera(c, b));
 }
 
+// A perspective preview, as a viewer or a fly-by first shows the volume: inclination 65, azimuth 20, 45 degrees
+// vertical fov, 3:2, at 1.7 x the bounds' half-diagonal (the disk fills the frame's width).
+ImageRGB perspectivePreview(const GalaxyVolume& vol) { return previewFrom(vol, 384, 256, 65.0, 20.0, 45.0, 1.7, false); }
+
 // A grazing close-up inside 1.5 radii, where fly-bys and dome shows spend their time: above the disk's edge, one map
 // radius from the centre, 8 degrees above the plane (inclination 82, azimuth 30), 60 degrees vertical fov, 16:9.
-ImageRGB closeUpPreview(const GalaxyVolume& vol)
-{
-    const Bounds b = activeWorldBounds(vol);
-    CameraSpec c;
-    c.type = CameraType::Perspective;
-    c.width = 384;
-    c.height = 216;
-    c.inclination_deg = 82.0;
-    c.azimuth_deg = 30.0;
-    c.fov_deg = 60.0;
-    c.distance = 0.5 * std::max(b.size().x, b.size().y);
-    return RayMarcher(vol).render(Camera(c, b));
-}
+ImageRGB closeUpPreview(const GalaxyVolume& vol) { return previewFrom(vol, 384, 216, 82.0, 30.0, 60.0, 1.0, true); }
 
 void writeText(const fs::path& p, const std::string& text)
 {

@@ -20,11 +20,21 @@ void requireImageMemory(const std::string& what, int width, int height, double b
                           "choose a smaller --width/--height");
 }
 
-void checkExrOutput(const std::string& path)
+namespace {
+
+// The extension of `path`, lower case (".exr", "" for none).
+std::string lowerExtension(const std::string& path)
 {
     std::string ext = std::filesystem::path(path).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    if (ext == ".exr") return;
+    return ext;
+}
+
+} // namespace
+
+void checkExrOutput(const std::string& path)
+{
+    if (lowerExtension(path) == ".exr") return;
     throw galaxy::InputError(path + ": -o writes a scene-linear EXR and needs the extension .exr; for a display-referred "
                                     "picture add --png " + std::filesystem::path(path).replace_extension(".png").string() +
                                     " (with -o " + std::filesystem::path(path).replace_extension(".exr").string() + ")");
@@ -32,9 +42,7 @@ void checkExrOutput(const std::string& path)
 
 void checkCsvOutput(const std::string& path)
 {
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-    if (ext == ".csv") return;
+    if (lowerExtension(path) == ".csv") return;
     // `table -o g.vdb` wrote CSV over a volume.
     throw galaxy::InputError(path + ": -o writes a CSV table (tau,P) and needs the extension .csv, e.g. -o " +
                              std::filesystem::path(path).replace_extension(".csv").string());
@@ -44,8 +52,7 @@ void checkMovieOutput(const std::string& path)
 {
     // H.264 goes into MP4 or QuickTime (or Matroska); ffmpeg picks the container from the extension, so another one
     // (.gif, .avi, none) failed only after every frame was graded, or made an odd file.
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    const std::string ext = lowerExtension(path);
     if (ext == ".mp4" || ext == ".mov" || ext == ".m4v" || ext == ".mkv") return;
     throw galaxy::InputError(path + ": --movie writes H.264 and needs the extension .mp4, .mov, .m4v or .mkv (the container "
                                     "follows it); nothing was written");
