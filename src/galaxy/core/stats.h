@@ -12,6 +12,9 @@
 
 namespace galaxy {
 
+/// The sigma of a Gaussian per median absolute deviation (robust sigma = kMadToSigma x MAD).
+inline constexpr double kMadToSigma = 1.4826;
+
 /// The k-th smallest value of v (k = 0: the smallest; k < v.size()). Reorders v (std::nth_element).
 template <class T>
 T orderStatistic(std::vector<T>& v, std::size_t k)

@@ -87,8 +87,19 @@ struct StarOptions {
     int median_radius = 7;   ///< half-width of the median filter that gives the smooth light (px)
     double nsigma = 10.0;    ///< a star's peak exceeds the smooth light by this many noise sigmas...
     double contrast = 1.0;   ///< ...and by this fraction of the smooth light (galaxy knots rarely do)
+    /// A source on the galaxy between this contrast and `contrast` is a star only when it has the picture's
+    /// PSF (its core no wider than psf_width_factor x the field stars') and a star's colour (on the stellar
+    /// locus the field stars define): a foreground star on a bright disk.
+    double low_contrast = 0.2;
+    double psf_width_factor = 1.35;
+    /// A source's colour is off the stellar locus when ln G - (ln R + ln B)/2 of its excess differs from the
+    /// field stars' median by more than the larger of this and 4 x their robust scatter (plus its own
+    /// noise): an HII knot (pink: Halpha and Hbeta without the green) is kept, whatever its contrast.
+    double locus_tolerance = 0.12;
     int max_radius = 12;     ///< a compact source fits in this radius (px); larger excesses are galaxy light
     int grow = 2;            ///< dilation of each star's mask (px), for its halo
+    int halo_max_radius = 40;///< a star's mask grows while its ring profile stays above the noise, up to this (px)
+    bool spikes = true;      ///< mask the diffraction spikes of bright stars
     double min_roundness = 0.7; ///< a star's excess has minor/major axis ratio at least this (arm knots are elongated)
     double nucleus_radius = 14; ///< peaks this close to the smooth light's maximum are the nucleus, kept (px)
     double sigma_floor = 1e-3;  ///< noise sigma at least this fraction of the smooth maximum (quantised black skies)
@@ -97,9 +108,14 @@ struct StarOptions {
 /// What removeStars replaced.
 struct StarMask {
     struct Star {
-        double x = 0, y = 0; ///< peak pixel
+        double x = 0, y = 0; ///< centre: the excess-weighted centroid of its component (px)
         double peak = 0;     ///< excess over the smooth light at the peak
         int pixels = 0;      ///< masked pixels
+        double radius = 0;   ///< masked radius, the halo included (px)
+        bool saturated = false; ///< a flat-topped core
+        bool bright = false;    ///< saturated, or its excess half the picture's brightest: halo subtracted, spikes masked
+        int spikes = 0;      ///< diffraction spikes masked
+        bool low_contrast = false; ///< taken by its PSF shape and colour, below the contrast limit
     };
     /// What removeStars did to a pixel (the values of `mask`).
     enum Pixel : uint8_t { Kept = 0, StarRemoved = 1, BlankInpainted = 2, BlankZeroed = 3 };
@@ -107,13 +123,23 @@ struct StarMask {
     std::vector<uint8_t> mask; ///< per pixel, a Pixel: kept, a star (inpainted), a NaN blank inpainted or set to 0
     std::vector<Star> stars;
     size_t star_pixels = 0, blanks_inpainted = 0, blanks_zeroed = 0;
+    /// What the field stars told: their core radius (rms of the excess, px), the stellar locus (median and
+    /// tolerance of ln G - (ln R + ln B)/2) and how many stars measured them (0: too few, rules off).
+    double psf_rms_px = 0, locus = 0, locus_tolerance = 0;
+    size_t calibration_stars = 0;
+    size_t knots_kept = 0;      ///< compact sources kept for their colour (off the stellar locus)
+    double spike_angle_deg = 0; ///< the spikes' orientation (mod 90, from +x toward up); 0 with no spikes
+    size_t spike_pixels = 0;
 };
 
 /// On a sky-subtracted band: finds compact sources standing above a median-filtered copy (detected on the
-/// luminance, compact, above the noise and the contrast limit, away from the nucleus), masks them and
-/// replaces every channel by harmonic interpolation from the pixels around the mask. NaN blanks are
-/// filled too: small holes inside the image by the same inpainting, larger blank regions (or ones touching
-/// the edge) with 0, the subtracted sky. Modifies band in place.
+/// luminance, compact and round, above the noise and the contrast limit, away from the nucleus). The field
+/// stars calibrate the PSF's width and the stellar locus; a source off the locus (an HII knot) is kept, and
+/// one below the contrast limit with the PSF's width and a star's colour is removed. Each star is masked out
+/// to where its ring profile meets the noise (halos grow with brightness), saturated stars with their
+/// diffraction spikes, and every channel is replaced by harmonic interpolation from the pixels around the
+/// mask. NaN blanks are filled too: small holes inside the image by the same inpainting, larger blank
+/// regions (or ones touching the edge) with 0, the subtracted sky. Modifies band in place.
 StarMask removeStars(Band& band, const StarOptions& opt = {});
 
 // ---- Geometric moments ---------------------------------------------------------------------------

@@ -33,8 +33,6 @@ namespace galaxy {
 
 namespace {
 
-constexpr double kMadToSigma = 1.4826;
-
 // The median as the segmentation has always taken it: for an even count the upper of the two middle values.
 double medianOf(std::vector<double> v) { return v.empty() ? 0.0 : orderStatistic(v, v.size() / 2); }
 

@@ -16,8 +16,6 @@ namespace galaxy {
 
 namespace {
 
-constexpr double kMadToSigma = 1.4826;
-
 struct MeshBox {
     double x, y, value, sigma;
 };

@@ -1,0 +1,619 @@
+// Foreground-star removal and blank filling (paper §5 pre-processing).
+#include "galaxy/core/error.h"
+#include "galaxy/image/filters.h"
+#include "galaxy/preprocess/preprocess.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
+
+namespace galaxy {
+
+namespace {
+
+// Local robust sigma, 1.4826 x the median of |r| over a (2 rad + 1)^2 window, evaluated on a coarse
+// grid (every rad/4 pixels) and taken from the nearest grid node; at least `floor`
+std::vector<float> localSigma(const std::vector<float>& r, int w, int h, int rad, float floor)
+{
+    const int step = std::max(1, rad / 4);
+    const int gw = (w + step - 1) / step, gh = (h + step - 1) / step;
+    std::vector<float> grid(size_t(gw) * gh, floor);
+    tbb::parallel_for(tbb::blocked_range<int>(0, gh), [&](const tbb::blocked_range<int>& rows) {
+        std::vector<float> win;
+        for (int gy = rows.begin(); gy < rows.end(); ++gy)
+            for (int gx = 0; gx < gw; ++gx) {
+                const int x = std::min(w - 1, gx * step + step / 2), y = std::min(h - 1, gy * step + step / 2);
+                win.clear();
+                for (int yy = std::max(0, y - rad); yy <= std::min(h - 1, y + rad); ++yy)
+                    for (int xx = std::max(0, x - rad); xx <= std::min(w - 1, x + rad); ++xx) win.push_back(std::abs(r[size_t(yy) * w + xx]));
+                if (!win.empty()) grid[size_t(gy) * gw + gx] = std::max(floor, float(kMadToSigma * medianInPlace(win)));
+            }
+    });
+    std::vector<float> out(r.size());
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) out[size_t(y) * w + x] = grid[size_t(y / step) * gw + x / step];
+    return out;
+}
+
+// Harmonic inpainting of the pixels listed in `holes`, every channel: an onion-peel
+// first guess from known neighbours, then successive over-relaxation of Laplace's equation with the
+// surrounding pixels fixed (image edges are reflecting).
+void inpaint(Band& band, const std::vector<size_t>& holes)
+{
+    if (holes.empty()) return;
+    const int w = band.width, h = band.height, nc = band.channels;
+    const int dx8[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, dy8[8] = {0, 0, -1, 1, -1, -1, 1, 1};
+
+    // First guess: peel the holes from their rims inward, each pixel the mean of its known 8-neighbours
+    std::vector<uint8_t> known(band.pixelCount(), 1);
+    for (size_t i : holes) known[i] = 0;
+    std::vector<size_t> todo = holes, next, ready;
+    std::vector<double> sum(nc);
+    while (!todo.empty()) {
+        next.clear();
+        ready.clear();
+        for (size_t i : todo) {
+            const int x = int(i % w), y = int(i / w);
+            int n = 0;
+            std::fill(sum.begin(), sum.end(), 0.0);
+            for (int k = 0; k < 8; ++k) {
+                const int xx = x + dx8[k], yy = y + dy8[k];
+                if (xx < 0 || yy < 0 || xx >= w || yy >= h || !known[size_t(yy) * w + xx]) continue;
+                for (int c = 0; c < nc; ++c) sum[c] += band.at(xx, yy, c);
+                ++n;
+            }
+            if (n == 0) {
+                next.push_back(i);
+                continue;
+            }
+            for (int c = 0; c < nc; ++c) band.data[i * nc + c] = float(sum[c] / n);
+            ready.push_back(i);
+        }
+        if (ready.empty()) { // no known pixel anywhere: nothing to interpolate from
+            for (size_t i : next)
+                for (int c = 0; c < nc; ++c) band.data[i * nc + c] = 0.0f;
+            break;
+        }
+        for (size_t i : ready) known[i] = 1; // a ring at a time, so the guess does not depend on order
+        todo.swap(next);
+    }
+
+    // Laplace's equation on the holes, boundary values fixed: Gauss-Seidel with over-relaxation
+    constexpr double kOmega = 1.85;
+    constexpr int kMaxSweeps = 2000;
+    for (int c = 0; c < nc; ++c) {
+        double scale = 0.0;
+        for (size_t i : holes) scale = std::max(scale, std::abs(double(band.data[i * nc + c])));
+        const double tol = 1e-7 * std::max(scale, 1e-30);
+        for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
+            double change = 0.0;
+            for (size_t i : holes) {
+                const int x = int(i % w), y = int(i / w);
+                double s = 0.0;
+                int n = 0;
+                for (int k = 0; k < 4; ++k) {
+                    const int xx = x + dx8[k], yy = y + dy8[k];
+                    if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                    s += band.at(xx, yy, c);
+                    ++n;
+                }
+                float& v = band.data[i * nc + c];
+                const double d = kOmega * (s / n - v);
+                v = float(v + d);
+                change = std::max(change, std::abs(d));
+            }
+            if (change < tol) break;
+        }
+    }
+}
+
+
+const int kDx8[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, kDy8[8] = {0, 0, -1, 1, -1, -1, 1, 1};
+
+// Blanks (NaN in any channel): small holes inside the image are marked for inpainting, large or
+// edge-touching blank regions are set to 0 (the subtracted sky).
+void classifyBlanks(Band& band, size_t maxArea, StarMask& sm)
+{
+    const int w = band.width, h = band.height, nc = band.channels;
+    const size_t n = band.pixelCount();
+    enum : uint8_t { kFinite = 0, kBlank = 1, kVisited = 2 }; // flood-fill state, apart from the mask's codes
+    std::vector<uint8_t> blank(n, kFinite);
+    for (size_t i = 0; i < n; ++i)
+        for (int c = 0; c < nc; ++c)
+            if (!std::isfinite(band.data[i * nc + c])) blank[i] = kBlank;
+    std::vector<size_t> stack, comp;
+    for (size_t s = 0; s < n; ++s) {
+        if (blank[s] != kBlank) continue;
+        comp.clear();
+        stack.assign(1, s);
+        blank[s] = kVisited;
+        bool edge = false;
+        while (!stack.empty()) {
+            const size_t i = stack.back();
+            stack.pop_back();
+            comp.push_back(i);
+            const int x = int(i % w), y = int(i / w);
+            edge = edge || x == 0 || y == 0 || x == w - 1 || y == h - 1;
+            for (int k = 0; k < 4; ++k) {
+                const int xx = x + kDx8[k], yy = y + kDy8[k];
+                if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                const size_t j = size_t(yy) * w + xx;
+                if (blank[j] == kBlank) {
+                    blank[j] = kVisited;
+                    stack.push_back(j);
+                }
+            }
+        }
+        const StarMask::Pixel what = (!edge && comp.size() <= maxArea) ? StarMask::BlankInpainted : StarMask::BlankZeroed;
+        for (size_t i : comp) {
+            sm.mask[i] = what;
+            if (what == StarMask::BlankZeroed)
+                for (int c = 0; c < nc; ++c) band.data[i * nc + c] = 0.0f;
+        }
+        (what == StarMask::BlankInpainted ? sm.blanks_inpainted : sm.blanks_zeroed) += comp.size();
+    }
+}
+
+// The luminance's excess R over its median-filtered (smooth) light S, the local noise of R, and the
+// brightest smooth pixel (the nucleus).
+struct Excess {
+    std::vector<float> R, S, sigma;
+    size_t nucleus = 0;
+    float smax = 0.0f;
+};
+
+Excess luminanceExcess(const Band& band, const StarMask& sm, const StarOptions& opt)
+{
+    const int w = band.width, h = band.height;
+    const size_t n = band.pixelCount();
+    Excess e;
+    std::vector<float> L = luminance(band).data;
+    for (size_t i = 0; i < n; ++i)
+        if (sm.mask[i] == StarMask::BlankInpainted) L[i] = std::numeric_limits<float>::quiet_NaN();
+    e.S = medianFilter(L, w, h, std::max(1, opt.median_radius));
+    float smax = -std::numeric_limits<float>::infinity();
+    for (size_t i = 0; i < n; ++i)
+        if (e.S[i] > smax) smax = e.S[i], e.nucleus = i;
+    e.smax = smax > 0.0f ? smax : 0.0f;
+    e.R.assign(n, 0.0f);
+    for (size_t i = 0; i < n; ++i) e.R[i] = std::isnan(L[i]) || std::isnan(e.S[i]) ? 0.0f : L[i] - e.S[i];
+    // Noise: the local robust sigma of the excess (the galaxy's own texture counts as noise, so arm
+    // knots are not taken for stars), floored for quantised black skies
+    e.sigma = localSigma(e.R, w, h, 2 * std::max(1, opt.median_radius), float(opt.sigma_floor * e.smax));
+    return e;
+}
+
+// Seeds: local maxima of the excess above the noise and the lower contrast limit, away from the nucleus,
+// brightest first.
+std::vector<size_t> starSeeds(const Excess& e, int w, int h, const StarOptions& opt)
+{
+    const double nx = double(e.nucleus % w), ny = double(e.nucleus / w);
+    std::vector<size_t> seeds;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            const double r = e.R[i];
+            if (!(r > opt.nsigma * e.sigma[i] && r > std::min(opt.low_contrast, opt.contrast) * std::max(0.0f, e.S[i]))) continue;
+            if (std::hypot(x - nx, y - ny) < opt.nucleus_radius) continue;
+            bool isMax = true;
+            for (int k = 0; k < 8 && isMax; ++k) {
+                const int xx = x + kDx8[k], yy = y + kDy8[k];
+                if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                const float o = e.R[size_t(yy) * w + xx];
+                isMax = o < r || (o == r && size_t(yy) * w + xx > i); // one seed on a plateau
+            }
+            if (isMax) seeds.push_back(i);
+        }
+    std::sort(seeds.begin(), seeds.end(), [&](size_t a, size_t b) { return e.R[a] > e.R[b]; });
+    return seeds;
+}
+
+// The connected excess above the star's wing level within maxR of its peak s; empty when it is not a
+// star: it fills most of that disk (extended galaxy light) or is elongated (knots along an arm; a star
+// is round, a point source through a round PSF).
+std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm, int w, int h, int maxR, size_t maxArea,
+                                  const StarOptions& opt, std::vector<uint8_t>& visit)
+{
+    constexpr double kWingFraction = 0.03; // of the peak excess
+    const int sx = int(s % w), sy = int(s / w);
+    const double lo = std::max(2.0 * double(e.sigma[s]), kWingFraction * e.R[s]);
+    std::vector<size_t> comp, stack(1, s);
+    visit[s] = 1;
+    while (!stack.empty()) {
+        const size_t i = stack.back();
+        stack.pop_back();
+        comp.push_back(i);
+        const int x = int(i % w), y = int(i / w);
+        for (int k = 0; k < 8; ++k) {
+            const int xx = x + kDx8[k], yy = y + kDy8[k];
+            if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+            if ((xx - sx) * (xx - sx) + (yy - sy) * (yy - sy) > maxR * maxR) continue;
+            const size_t j = size_t(yy) * w + xx;
+            if (visit[j] || sm.mask[j] == StarMask::BlankZeroed || !(e.R[j] > lo)) continue;
+            visit[j] = 1;
+            stack.push_back(j);
+        }
+    }
+    for (size_t i : comp) visit[i] = 0;
+    if (comp.size() > size_t(0.6 * double(maxArea))) return {};
+    if (comp.size() >= 5) {
+        double s0 = 0, s1x = 0, s1y = 0, sxx = 0, syy = 0, sxy = 0;
+        for (size_t i : comp) {
+            const double wt = e.R[i], x = double(i % w) - sx, y = double(i / w) - sy;
+            s0 += wt, s1x += wt * x, s1y += wt * y, sxx += wt * x * x, syy += wt * y * y, sxy += wt * x * y;
+        }
+        const double mx = s1x / s0, my = s1y / s0;
+        const double a = sxx / s0 - mx * mx, c = syy / s0 - my * my, b = sxy / s0 - mx * my;
+        const double rad = std::sqrt(0.25 * (a - c) * (a - c) + b * b), l1 = 0.5 * (a + c) + rad, l2 = 0.5 * (a + c) - rad;
+        if (!(l1 > 0.0) || std::sqrt(std::max(0.0, l2) / l1) < opt.min_roundness) return {};
+    }
+    return comp;
+}
+
+// A compact source and what decides whether it is a star: its contrast over the smooth light, the width
+// of its core, its colour relative to the stellar locus and whether its core is flat-topped (saturated).
+struct Candidate {
+    size_t seed = 0;
+    std::vector<size_t> comp;
+    double contrast = 0;   // excess / smooth light at the peak
+    double rms = 0;        // rms radius of the excess over comp (px)
+    double radius = 0;     // farthest comp pixel from the peak (px)
+    double cx = 0, cy = 0; // the excess-weighted centroid (a clipped plateau's peak pixel is anywhere on it)
+    double colour = std::numeric_limits<double>::quiet_NaN(); // ln G - (ln R + ln B)/2 of the excess
+    double colour_noise = 0;
+    bool saturated = false;
+    bool bright = false;   // saturated, or its excess reaches half the picture's brightest level: halo and spikes
+};
+
+// Per channel, the excess of comp over the median of a ring just outside it, summed; from those the
+// source's colour coordinate and its noise. NaN when a channel's excess is not positive (or one channel).
+void measureColour(const Band& band, Candidate& c)
+{
+    if (band.channels < 3) return;
+    const int w = band.width, h = band.height, nc = band.channels;
+    const int sx = int(c.seed % w), sy = int(c.seed / w);
+    const double r0 = c.radius + 2.0, r1 = c.radius + 4.5;
+    std::array<std::vector<float>, 3> ring;
+    for (int y = std::max(0, int(sy - r1)); y <= std::min(h - 1, int(sy + r1)); ++y)
+        for (int x = std::max(0, int(sx - r1)); x <= std::min(w - 1, int(sx + r1)); ++x) {
+            const double d = std::hypot(x - sx, y - sy);
+            if (d < r0 || d > r1) continue;
+            for (int k = 0; k < 3; ++k)
+                if (const float v = band.at(x, y, k); std::isfinite(v)) ring[k].push_back(v);
+        }
+    if (ring[0].size() < 8) return;
+    std::array<double, 3> bg{}, sig{}, ex{};
+    for (int k = 0; k < 3; ++k) {
+        bg[k] = medianInPlace(ring[k]);
+        for (float& v : ring[k]) v = float(std::abs(v - bg[k]));
+        sig[k] = kMadToSigma * medianInPlace(ring[k]);
+    }
+    for (size_t i : c.comp)
+        for (int k = 0; k < 3; ++k) ex[k] += band.data[i * nc + k] - bg[k];
+    if (!(ex[0] > 0 && ex[1] > 0 && ex[2] > 0)) return;
+    c.colour = std::log(ex[1]) - 0.5 * (std::log(ex[0]) + std::log(ex[2]));
+    const double sn = std::sqrt(double(c.comp.size()));
+    c.colour_noise = std::hypot(sig[1] * sn / ex[1], 0.5 * sig[0] * sn / ex[0], 0.5 * sig[2] * sn / ex[2]);
+}
+
+float brightestChannel(const Band& band, size_t i)
+{
+    float m = band.data[i * band.channels];
+    for (int c = 1; c < band.channels; ++c) m = std::max(m, band.data[i * band.channels + c]);
+    return m;
+}
+
+// The candidate's shape: rms radius, extent and a flat top (>= 5 pixels within 2% of its brightest, in its
+// brightest channel: an orange star clips in red first) near the picture's brightest level.
+void measureShape(const Excess& e, const Band& band, int w, float top_level, Candidate& c)
+{
+    const int sx = int(c.seed % w), sy = int(c.seed / w);
+    double s0 = 0, s2 = 0, s1x = 0, s1y = 0;
+    float lmax = -std::numeric_limits<float>::infinity();
+    for (size_t i : c.comp) {
+        const double dx = double(i % w) - sx, dy = double(i / w) - sy, wt = std::max(0.0f, e.R[i]);
+        s0 += wt, s2 += wt * (dx * dx + dy * dy), s1x += wt * dx, s1y += wt * dy;
+        c.radius = std::max(c.radius, std::hypot(dx, dy));
+        lmax = std::max(lmax, brightestChannel(band, i));
+    }
+    c.rms = s0 > 0 ? std::sqrt(0.5 * s2 / s0) : 0.0;
+    c.cx = sx + (s0 > 0 ? s1x / s0 : 0.0);
+    c.cy = sy + (s0 > 0 ? s1y / s0 : 0.0);
+    c.contrast = double(e.R[c.seed]) / std::max(double(e.S[c.seed]), 1e-30);
+    int top = 0;
+    for (size_t i : c.comp) top += brightestChannel(band, i) >= lmax - 0.02f * std::abs(lmax);
+    c.saturated = top >= 5 && lmax >= 0.95f * top_level; // not a plateau of quantised faint light
+    c.bright = c.saturated || e.R[c.seed] >= 0.5f * top_level; // its own light, not the disk's under it
+}
+
+// The field stars' PSF width and stellar locus: bright (20 sigma), unsaturated sources far above the smooth
+// light (contrast 4 x the limit: off the galaxy). Needs 8 of them, otherwise the rules stay off.
+void calibrate(const std::vector<Candidate>& cands, const Excess& e, const StarOptions& opt, StarMask& sm)
+{
+    std::vector<double> rms, col;
+    for (const Candidate& c : cands) {
+        if (c.saturated || c.contrast < 4.0 * opt.contrast || e.R[c.seed] < 20.0 * e.sigma[c.seed]) continue;
+        rms.push_back(c.rms);
+        if (std::isfinite(c.colour)) col.push_back(c.colour);
+    }
+    constexpr size_t kMinStars = 8;
+    sm.calibration_stars = rms.size();
+    if (rms.size() >= kMinStars) sm.psf_rms_px = medianInPlace(rms);
+    if (col.size() >= kMinStars) {
+        sm.locus = medianInPlace(col);
+        for (double& v : col) v = std::abs(v - sm.locus);
+        sm.locus_tolerance = std::max(opt.locus_tolerance, 4.0 * kMadToSigma * medianInPlace(col));
+    }
+}
+
+// Star, knot or galaxy light. A source off the stellar locus is a knot; above the contrast limit a star;
+// between the limits a star only with the PSF's width and a star's colour.
+enum class Verdict { Star, LowContrastStar, Knot, Galaxy };
+Verdict classify(const Candidate& c, const StarMask& sm, const StarOptions& opt)
+{
+    const bool locus = sm.locus_tolerance > 0 && std::isfinite(c.colour);
+    if (locus && !c.saturated && std::abs(c.colour - sm.locus) > std::hypot(sm.locus_tolerance, 3.0 * c.colour_noise)) return Verdict::Knot;
+    if (c.contrast >= opt.contrast) return Verdict::Star;
+    if (locus && sm.psf_rms_px > 0 && c.contrast >= opt.low_contrast && c.rms <= opt.psf_width_factor * sm.psf_rms_px)
+        return Verdict::LowContrastStar;
+    return Verdict::Galaxy;
+}
+
+// Ring medians of L about (cx, cy) in eight 45-degree sectors, radius 0..rmax: [sector][r].
+std::array<std::vector<double>, 8> sectorProfiles(const std::vector<float>& L, int w, int h, double cx, double cy, int rmax)
+{
+    std::array<std::vector<std::vector<float>>, 8> rings;
+    for (auto& r : rings) r.resize(size_t(rmax) + 1);
+    const int x0 = int(std::floor(cx)), y0 = int(std::floor(cy));
+    for (int y = std::max(0, y0 - rmax); y <= std::min(h - 1, y0 + rmax + 1); ++y)
+        for (int x = std::max(0, x0 - rmax); x <= std::min(w - 1, x0 + rmax + 1); ++x) {
+            const long r = std::lround(std::hypot(x - cx, y - cy));
+            const int sector = std::clamp(int(std::floor((std::atan2(y - cy, x - cx) + M_PI) / (M_PI / 4.0))), 0, 7);
+            if (const float v = L[size_t(y) * w + x]; r <= rmax && std::isfinite(v)) rings[size_t(sector)][size_t(r)].push_back(v);
+        }
+    std::array<std::vector<double>, 8> p;
+    for (size_t s = 0; s < 8; ++s) {
+        p[s].assign(size_t(rmax) + 1, std::numeric_limits<double>::quiet_NaN());
+        for (size_t r = 0; r <= size_t(rmax); ++r)
+            if (!rings[s][r].empty()) p[s][r] = medianInPlace(rings[s][r]);
+    }
+    return p;
+}
+
+// How far the star's light reaches: from its core outward while its light still falls, by more than half
+// a noise sigma over 4 px, in every one of eight sectors. A halo falls in all directions; the galaxy's own
+// gradient rises in some, so the mask stops where the halo sinks below the galaxy (or the noise). 0 when
+// the light does not reach beyond the component grown by `grow` (the component's own outline is the mask).
+double haloRadius(const std::vector<float>& L, int w, int h, const Candidate& c, double sigma, const StarOptions& opt)
+{
+    constexpr int kStep = 4;
+    const int rmax = std::clamp(int(std::ceil(c.bright ? double(opt.halo_max_radius) : 4.0 * c.radius)), 8, opt.halo_max_radius);
+    const auto p = sectorProfiles(L, w, h, c.cx, c.cy, rmax + kStep);
+    const int start = std::max(1, int(std::ceil(c.radius)));
+    int r = start;
+    for (; r < rmax; ++r) {
+        double drop = std::numeric_limits<double>::infinity();
+        for (const auto& ps : p) {
+            const double a = ps[size_t(r) + 1], b = ps[size_t(r) + 1 + kStep];
+            if (std::isfinite(a) && std::isfinite(b)) drop = std::min(drop, a - b);
+        }
+        if (!(drop > 0.5 * sigma) || !std::isfinite(drop)) break;
+    }
+    return r > start + opt.grow ? double(r) : 0.0; // 0: no halo beyond the component and its growth
+}
+
+// Marks comp grown by `grow` and the disk of radius `radius` about the peak as StarMask::StarRemoved.
+void markStar(const Candidate& c, const Excess& e, int w, int h, int grow, double radius, StarMask& sm, bool low)
+{
+    StarMask::Star star;
+    star.x = c.cx;
+    star.y = c.cy;
+    star.peak = e.R[c.seed];
+    star.saturated = c.saturated;
+    star.bright = c.bright;
+    star.low_contrast = low;
+    const int g = std::max(0, grow);
+    auto mark = [&](int xx, int yy) {
+        uint8_t& m = sm.mask[size_t(yy) * w + xx];
+        if (m == StarMask::Kept) {
+            m = StarMask::StarRemoved;
+            ++star.pixels;
+        }
+    };
+    for (size_t i : c.comp) {
+        const int x = int(i % w), y = int(i / w);
+        for (int yy = std::max(0, y - g); yy <= std::min(h - 1, y + g); ++yy)
+            for (int xx = std::max(0, x - g); xx <= std::min(w - 1, x + g); ++xx)
+                if ((xx - x) * (xx - x) + (yy - y) * (yy - y) <= g * g) mark(xx, yy);
+    }
+    const int sx = int(std::lround(star.x)), sy = int(std::lround(star.y)), R = int(std::ceil(radius));
+    for (int yy = std::max(0, sy - R); yy <= std::min(h - 1, sy + R); ++yy)
+        for (int xx = std::max(0, sx - R); xx <= std::min(w - 1, sx + R); ++xx)
+            if (std::hypot(xx - sx, yy - sy) <= radius) mark(xx, yy);
+    star.radius = std::max(radius, c.radius + g);
+    sm.star_pixels += star.pixels;
+    sm.stars.push_back(star);
+}
+
+// The light of a line from (x, y) along angle a (display convention), t in [t0, t1], above the pixels 3-4 px
+// beside it: the line's mean excess.
+double lineExcess(const std::vector<float>& L, int w, int h, double x, double y, double a, double t0, double t1)
+{
+    const double dx = std::cos(a), dy = -std::sin(a);
+    auto at = [&](double t, double u) -> float {
+        const long px = std::lround(x + t * dx - u * dy), py = std::lround(y + t * dy + u * dx);
+        return px < 0 || py < 0 || px >= w || py >= h ? std::numeric_limits<float>::quiet_NaN() : L[size_t(py) * w + px];
+    };
+    double sum = 0;
+    int n = 0;
+    for (double t = t0; t <= t1; t += 1.0) {
+        std::vector<float> side{at(t, 3), at(t, -3), at(t, 4), at(t, -4)};
+        std::erase_if(side, [](float v) { return !std::isfinite(v); });
+        if (const float v = at(t, 0); side.size() >= 2 && std::isfinite(v)) sum += v - medianInPlace(side), ++n;
+    }
+    return n > 0 ? sum / n : 0.0;
+}
+
+// The spikes' orientation (mod 90 deg, display convention: from +x toward up): the angle whose four rays,
+// from each bright star's edge out to 3 radii, stand highest above the pixels beside them, summed over the
+// bright stars (each relative to its peak). Empty unless the best angle beats the median angle by 5 times
+// the scores' robust scatter (no spikes: all angles alike).
+std::optional<double> spikeAngle(const std::vector<float>& L, int w, int h, const StarMask& sm)
+{
+    std::vector<double> score(90, 0.0);
+    for (const StarMask::Star& s : sm.stars) {
+        if (!s.bright || !(s.peak > 0)) continue;
+        for (int deg = 0; deg < 90; ++deg)
+            for (int k = 0; k < 4; ++k)
+                score[size_t(deg)] += lineExcess(L, w, h, s.x, s.y, (deg + 90.0 * k) * M_PI / 180.0, s.radius, 3.0 * s.radius + 10.0) / s.peak;
+    }
+    const size_t best = size_t(std::max_element(score.begin(), score.end()) - score.begin());
+    std::vector<double> tmp = score;
+    const double mid = medianInPlace(tmp);
+    for (double& v : tmp) v = std::abs(v - mid);
+    const double spread = kMadToSigma * medianInPlace(tmp);
+    if (!(score[best] - mid > 5.0 * spread) || !(score[best] > 0)) return std::nullopt;
+    return double(best);
+}
+
+// Masks a bright star's spikes: along each of the four directions, from its halo outward while the
+// line stands 2 noise sigmas above the pixels 3-4 px beside it (gaps of up to 4 px bridged), 3 px wide.
+int maskSpikes(const std::vector<float>& L, const Excess& e, int w, int h, StarMask::Star& s, double angleDeg, StarMask& sm)
+{
+    int found = 0;
+    const int tmax = int(std::min(8.0 * s.radius + 30.0, 0.5 * std::max(w, h)));
+    for (int k = 0; k < 4; ++k) {
+        const double a = (angleDeg + 90.0 * k) * M_PI / 180.0, dx = std::cos(a), dy = -std::sin(a);
+        auto at = [&](double t, double u) -> float {
+            const long x = std::lround(s.x + t * dx - u * dy), y = std::lround(s.y + t * dy + u * dx);
+            return x < 0 || y < 0 || x >= w || y >= h ? std::numeric_limits<float>::quiet_NaN() : L[size_t(y) * w + x];
+        };
+        double last = s.radius;
+        for (double t = s.radius; t <= tmax && t - last <= 4.0; t += 1.0) {
+            std::vector<float> side{at(t, 3), at(t, -3), at(t, 4), at(t, -4)};
+            std::erase_if(side, [](float v) { return !std::isfinite(v); });
+            const float v = at(t, 0);
+            if (side.size() < 2 || !std::isfinite(v)) break;
+            const long px = std::lround(s.x + t * dx), py = std::lround(s.y + t * dy);
+            if (v - medianInPlace(side) > 2.0 * e.sigma[size_t(py) * w + px]) last = t;
+        }
+        if (last < s.radius + 3.0) continue;
+        ++found;
+        for (double t = s.radius; t <= last + 2.0; t += 0.5)
+            for (double u = -1.5; u <= 1.5; u += 0.5) {
+                const long x = std::lround(s.x + t * dx - u * dy), y = std::lround(s.y + t * dy + u * dx);
+                if (x < 0 || y < 0 || x >= w || y >= h) continue;
+                uint8_t& m = sm.mask[size_t(y) * w + x];
+                if (m == StarMask::Kept) m = StarMask::StarRemoved, ++s.pixels, ++sm.star_pixels, ++sm.spike_pixels;
+            }
+    }
+    return found;
+}
+
+// A bright star's halo around its mask, subtracted per channel from the pixels kept: in each of eight sectors the ring medians
+// above that sector's outermost rings (out to halo_max_radius); the halo is the second lowest of the eight (a
+// halo is round; the galaxy beside it lies in some, and is never subtracted), made to fall monotonically. A halo is too wide and faint to mask
+// and fill without a blot; the galaxy's texture under it stays.
+void subtractHalo(Band& band, const StarMask::Star& s, const StarMask& sm, const StarOptions& opt)
+{
+    const int w = band.width, h = band.height, nc = band.channels, sx = int(std::lround(s.x)), sy = int(std::lround(s.y)), R = opt.halo_max_radius;
+    std::vector<float> ch(band.pixelCount());
+    for (int c = 0; c < nc; ++c) {
+        for (size_t i = 0; i < ch.size(); ++i) ch[i] = band.data[i * nc + c];
+        const auto ps = sectorProfiles(ch, w, h, s.x, s.y, R);
+        std::vector<std::vector<double>> above(size_t(R) + 1);
+        for (const auto& p : ps) {
+            std::vector<double> outer(p.end() - 5, p.end());
+            std::erase_if(outer, [](double v) { return !std::isfinite(v); });
+            if (outer.empty()) continue;
+            const double bg = medianInPlace(outer);
+            for (size_t r = 0; r < above.size(); ++r)
+                if (std::isfinite(p[r])) above[r].push_back(p[r] - bg);
+        }
+        // The second lowest: never the galaxy's light. Rings seen by fewer than six sectors (the centre, the
+        // picture's edge) take the ring inside them.
+        std::vector<double> halo(above.size(), 0.0);
+        double run = std::numeric_limits<double>::infinity();
+        for (size_t r = 0; r < above.size(); ++r) {
+            if (above[r].size() >= 6) run = std::min(run, std::max(0.0, orderStatistic(above[r], 1)));
+            halo[r] = std::isfinite(run) ? run : 0.0;
+        }
+        for (int y = std::max(0, sy - R); y <= std::min(h - 1, sy + R); ++y)
+            for (int x = std::max(0, sx - R); x <= std::min(w - 1, sx + R); ++x)
+                if (const double d = std::hypot(x - s.x, y - s.y); d <= R && sm.mask[size_t(y) * w + x] == StarMask::Kept)
+                    band.data[(size_t(y) * w + x) * nc + c] -= float(halo[size_t(std::lround(d))]);
+    }
+}
+
+// Every seed's compact, round component (seeds inside an earlier one's are skipped), measured.
+std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const StarMask& sm, const StarOptions& opt)
+{
+    const int w = band.width, h = band.height;
+    const int maxR = std::max(1, opt.max_radius);
+    const size_t maxArea = size_t(std::ceil(M_PI * maxR * maxR));
+    std::vector<uint8_t> visit(band.pixelCount(), 0), claimed(band.pixelCount(), 0);
+    float top_level = -std::numeric_limits<float>::infinity();
+    for (size_t i = 0; i < band.pixelCount(); ++i)
+        if (const float v = brightestChannel(band, i); std::isfinite(v)) top_level = std::max(top_level, v);
+    std::vector<Candidate> cands;
+    for (size_t s : starSeeds(e, w, h, opt)) {
+        if (sm.mask[s] != StarMask::Kept || claimed[s]) continue;
+        Candidate c;
+        c.seed = s;
+        c.comp = starComponent(s, e, sm, w, h, maxR, maxArea, opt, visit);
+        if (c.comp.empty()) continue;
+        for (size_t i : c.comp) claimed[i] = visit[i] = 1; // later sources stop at this one's edge
+        measureShape(e, band, w, top_level, c);
+        measureColour(band, c);
+        cands.push_back(std::move(c));
+    }
+    return cands;
+}
+
+} // namespace
+
+StarMask removeStars(Band& band, const StarOptions& opt)
+{
+    const int w = band.width, h = band.height;
+    const size_t n = band.pixelCount();
+    StarMask sm;
+    sm.width = w;
+    sm.height = h;
+    sm.mask.assign(n, StarMask::Kept);
+    classifyBlanks(band, size_t(std::ceil(M_PI * std::max(1, opt.max_radius) * std::max(1, opt.max_radius))), sm);
+    const Excess e = luminanceExcess(band, sm, opt);
+    std::vector<float> L = luminance(band).data;
+    const std::vector<Candidate> cands = findCandidates(band, e, sm, opt);
+    calibrate(cands, e, opt, sm);
+    for (const Candidate& c : cands) {
+        const Verdict v = classify(c, sm, opt);
+        if (v == Verdict::Knot) ++sm.knots_kept;
+        if (v != Verdict::Star && v != Verdict::LowContrastStar) continue;
+        // A halo beyond the component only for a point source (or a saturated one): a compact companion's
+        // core is wider than the PSF, and its light is the companion's own (no PSF measured: no halo)
+        const bool point = c.saturated || (sm.psf_rms_px > 0 && c.rms <= 2.0 * opt.psf_width_factor * sm.psf_rms_px);
+        markStar(c, e, w, h, opt.grow, point ? haloRadius(L, w, h, c, e.sigma[c.seed], opt) : 0.0, sm, v == Verdict::LowContrastStar);
+    }
+    if (opt.spikes)
+        if (const std::optional<double> angle = spikeAngle(L, w, h, sm)) {
+            for (StarMask::Star& s : sm.stars)
+                if (s.bright) s.spikes = maskSpikes(L, e, w, h, s, *angle, sm);
+            if (sm.spike_pixels > 0) sm.spike_angle_deg = *angle;
+        }
+    for (const StarMask::Star& s : sm.stars)
+        if (s.bright) subtractHalo(band, s, sm, opt);
+
+    // Replace stars and small blanks from their surroundings
+    std::vector<size_t> holes;
+    for (size_t i = 0; i < n; ++i)
+        if (sm.mask[i] == StarMask::StarRemoved || sm.mask[i] == StarMask::BlankInpainted) holes.push_back(i);
+    inpaint(band, holes);
+    return sm;
+}
+
+} // namespace galaxy

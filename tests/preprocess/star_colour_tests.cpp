@@ -1,0 +1,154 @@
+// Stars against HII knots, stars on a bright disk and a saturated star's halo (removeStars' PSF and colour
+// rules). The truth is the picture built without the foreground stars: pink knots (an HII region's Halpha
+// and Hbeta without green) must stay, stellar-coloured point sources must go, even where the disk under them
+// is brighter than they are, and a saturated star's halo must go with it.
+#include "galaxy/preprocess/preprocess.h"
+#include "recon/test_images.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace galaxy;
+
+namespace {
+
+constexpr int kSize = 320;
+constexpr double kCx = 160.3, kCy = 159.6, kScale = 30.0, kQ = 0.8, kDiskPeak = 0.5;
+
+double disk(double x, double y)
+{
+    const double dx = x - kCx, dy = y - kCy;
+    return kDiskPeak * std::exp(-std::hypot(dx, dy / kQ) / kScale);
+}
+
+void addSource(Band& b, double x0, double y0, double amp, const std::array<double, 3>& colour, double sigma)
+{
+    const int r = int(std::ceil(5 * sigma));
+    for (int y = std::max(0, int(y0) - r); y <= std::min(b.height - 1, int(y0) + r); ++y)
+        for (int x = std::max(0, int(x0) - r); x <= std::min(b.width - 1, int(x0) + r); ++x) {
+            const double g = amp * std::exp(-0.5 * ((x - x0) * (x - x0) + (y - y0) * (y - y0)) / (sigma * sigma));
+            for (int c = 0; c < 3; ++c) b.at(x, y, c) += float(g * colour[size_t(c)]);
+        }
+}
+
+struct Scene {
+    Band truth, observed;                               // without and with the foreground stars
+    std::vector<std::array<double, 2>> knots, disk_stars;
+    double sat_x = 160.0, sat_y = 282.0; // below the disk, between the field stars' columns
+};
+
+// A white disk with eight pink knots (part of the truth); 30 field stars along the stellar locus; six
+// stellar point sources on the disk at 0.6 of the disk's brightness; one saturated star with a wide halo.
+Scene scene()
+{
+    Scene s;
+    Band b(kSize, kSize, 3);
+    b.path = "knots.png";
+    b.colorspace = "linear";
+    for (int y = 0; y < kSize; ++y)
+        for (int x = 0; x < kSize; ++x)
+            for (int c = 0; c < 3; ++c) b.at(x, y, c) = float(disk(x, y) * std::array{1.0, 0.95, 0.9}[size_t(c)]);
+    for (int k = 0; k < 8; ++k) { // knots at 35-60 px, 1.5 x the disk under them: above the contrast limit
+        const double a = k * 0.785 + 0.2, r = 35.0 + 3.5 * k, x = kCx + r * std::cos(a), y = kCy + kQ * r * std::sin(a);
+        addSource(b, x, y, 1.5 * disk(x, y), {1.0, 0.3, 0.75}, 1.3);
+        s.knots.push_back({x, y});
+    }
+    std::mt19937 rng(3);
+    std::normal_distribution<float> noise(0.0f, 0.002f);
+    s.truth = b;
+    for (float& v : s.truth.data) v += noise(rng);
+    Band o = b;
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int k = 0; k < 30; ++k) { // field stars in the corners: blackbody-like, G between R and B
+        const double x = k % 2 ? 15 + 50 * u(rng) : kSize - 65 + 50 * u(rng), y = k % 3 ? 15 + 290 * u(rng) : kSize - 65 + 50 * u(rng);
+        const double t = u(rng), red = 1.0, blue = 0.6 + 0.6 * t;
+        addSource(o, x, y, 0.2 + 0.5 * u(rng), {red, std::sqrt(red * blue), blue}, 1.3);
+    }
+    for (int k = 0; k < 6; ++k) { // foreground stars on the disk at 70 px, beyond the knots: 0.6 x the disk's light
+        const double a = k * 1.047 + 0.6, x = kCx + 70.0 * std::cos(a), y = kCy + kQ * 70.0 * std::sin(a);
+        addSource(o, x, y, 0.6 * disk(x, y), {1.0, 0.9, 0.8}, 1.3);
+        s.disk_stars.push_back({x, y});
+    }
+    addSource(o, s.sat_x, s.sat_y, 30.0, {1.0, 0.95, 0.85}, 1.3); // saturated core...
+    addSource(o, s.sat_x, s.sat_y, 0.15, {1.0, 0.9, 0.7}, 9.0);   // ...and its halo
+    std::mt19937 rng2(3);
+    for (float& v : o.data) v = std::min(1.0f, v + noise(rng2)); // the same noise as the truth's; clipped
+    s.observed = o;
+    return s;
+}
+
+double meanAbsDiff(const Band& a, const Band& b, double x0, double y0, double r0, double r1)
+{
+    double sum = 0;
+    int n = 0;
+    for (int y = 0; y < a.height; ++y)
+        for (int x = 0; x < a.width; ++x)
+            if (const double d = std::hypot(x - x0, y - y0); d >= r0 && d <= r1) {
+                for (int c = 0; c < 3; ++c) sum += std::abs(a.at(x, y, c) - b.at(x, y, c));
+                n += 3;
+            }
+    return sum / n;
+}
+
+} // namespace
+
+TEST(StarColour, KnotsStayStarsOnTheDiskAndAHaloGo)
+{
+    const Scene s = scene();
+    Band cleaned = s.observed;
+    const StarMask m = removeStars(cleaned);
+    // The field stars calibrated the PSF (sigma 1.3 px; the rms of a Gaussian truncated at 3% of its peak
+    // is a little less) and the locus (ln G - (ln R + ln B)/2 = 0 for these stars).
+    EXPECT_GE(m.calibration_stars, 20u);
+    EXPECT_GT(m.psf_rms_px, 0.8);
+    EXPECT_LT(m.psf_rms_px, 1.4);
+    EXPECT_NEAR(m.locus, 0.0, 0.03);
+    for (const auto& k : s.knots) {
+        const size_t i = size_t(std::lround(k[1])) * kSize + size_t(std::lround(k[0]));
+        EXPECT_EQ(m.mask[i], StarMask::Kept) << "a pink knot at " << k[0] << "," << k[1] << " was taken for a star";
+        EXPECT_NEAR(cleaned.at(int(std::lround(k[0])), int(std::lround(k[1])), 0), s.truth.at(int(std::lround(k[0])), int(std::lround(k[1])), 0), 0.002);
+    }
+    EXPECT_GE(m.knots_kept, s.knots.size());
+    for (const auto& st : s.disk_stars) {
+        const int x = int(std::lround(st[0])), y = int(std::lround(st[1]));
+        EXPECT_EQ(m.mask[size_t(y) * kSize + x], StarMask::StarRemoved) << "a star on the disk at " << st[0] << "," << st[1] << " stayed";
+        // what is left is the disk: the star added 0.6 of the disk's light, under a tenth of the disk's is left
+        EXPECT_NEAR(cleaned.at(x, y, 0), s.truth.at(x, y, 0), 0.1 * disk(x, y)) << st[0] << "," << st[1];
+    }
+    size_t low = 0;
+    for (const StarMask::Star& st : m.stars) low += st.low_contrast;
+    EXPECT_GE(low, s.disk_stars.size());
+    // The saturated star: flagged, and its halo (0.15 x exp(-r^2 / 2 9^2): 0.05 at 14 px, 0.004 at 24) taken
+    // beyond its core's mask, not only the core.
+    bool found = false;
+    for (const StarMask::Star& st : m.stars)
+        if (std::hypot(st.x - s.sat_x, st.y - s.sat_y) < 5.0) { // anywhere on its clipped plateau
+            found = true;
+            EXPECT_TRUE(st.saturated);
+        }
+    EXPECT_TRUE(found);
+    const double before = meanAbsDiff(s.observed, s.truth, s.sat_x, s.sat_y, 14.0, 28.0);
+    const double after = meanAbsDiff(cleaned, s.truth, s.sat_x, s.sat_y, 14.0, 28.0);
+    EXPECT_GT(before, 0.01);
+    // More than half of it goes. Not all: the disk brightens toward one side of the star, and the halo is taken
+    // as the second faintest of eight sectors above each sector's outer rings, so it is never the galaxy's
+    // light; here that leaves about 40% of the halo 14-28 px out.
+    EXPECT_LT(after, 0.5 * before) << "the halo beyond the core: " << before << " before, " << after << " after";
+}
+
+TEST(StarColour, OneChannelPicturesKeepTheContrastRule)
+{
+    // Without colour there is no locus: a source below the contrast limit stays, whatever its shape.
+    Band b(kSize, kSize, 1);
+    b.path = "grey.fits";
+    for (int y = 0; y < kSize; ++y)
+        for (int x = 0; x < kSize; ++x) b.at(x, y) = float(disk(x, y));
+    test::addSkyAndNoise(b, 0.0, 0.002, 4);
+    const double x = kCx + 45.0, y = kCy;
+    test::addStar(b, x, y, 0.5 * disk(x, y), 1.3);
+    const StarMask m = removeStars(b);
+    EXPECT_EQ(m.locus_tolerance, 0.0);
+    EXPECT_EQ(m.mask[size_t(y) * kSize + size_t(x)], StarMask::Kept);
+}
