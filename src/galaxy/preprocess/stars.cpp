@@ -213,13 +213,12 @@ std::vector<size_t> starSeeds(const Excess& e, int w, int h, const StarOptions& 
     return seeds;
 }
 
-// The connected excess above the star's wing level within maxR of its peak s; empty when it is not a
-// star: it fills most of that disk (extended galaxy light) or is elongated (knots along an arm; a star
+// The connected excess above the star's wing level (kWingFraction of its peak excess, at least 2 sigmas)
+// within maxR of its peak s; empty when it is not a star: it fills most of that disk (extended galaxy light) or is elongated (knots along an arm; a star
 // is round, a point source through a round PSF).
 std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm, int w, int h, int maxR, size_t maxArea,
-                                  const StarOptions& opt, std::vector<uint8_t>& visit)
+                                  const StarOptions& opt, std::vector<uint8_t>& visit, double kWingFraction)
 {
-    constexpr double kWingFraction = 0.03; // of the peak excess
     const int sx = int(s % w), sy = int(s / w);
     const double lo = std::max(2.0 * double(e.sigma[s]), kWingFraction * e.R[s]);
     std::vector<size_t> comp, stack(1, s);
@@ -255,6 +254,11 @@ std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm,
     return comp;
 }
 
+// The wing levels, as fractions of a source's peak excess, at which its outline is sought in turn.
+constexpr std::array<double, 3> kWingLevels{0.03, 0.1, 0.3};
+/// A source's width is compared with the PSF's at the top of its profile, least touched by what lies around it.
+constexpr double kTopLevel = 0.3;
+
 // A compact source and what decides whether it is a star: its contrast over the smooth light, the width
 // of its core, its colour relative to the stellar locus and whether its core is flat-topped (saturated).
 struct Candidate {
@@ -268,6 +272,10 @@ struct Candidate {
     double colour_noise = 0;
     bool saturated = false;
     bool bright = false;   // saturated, or its excess reaches half the picture's brightest level: halo and spikes
+    size_t level = 0;      // its outline's wing level, kWingLevels[level] of its peak (> 0: on the disk's texture)
+    double rms_top = 0;    // rms radius of its top, the excess above kTopLevel of its peak: the PSF's width test
+    double skirt = 0;      // its excess 4 PSF rms out (median of eight sectors) / its peak: a star's is near 0,
+                           // a compact companion's extended light is not
 };
 
 // Per channel, the excess of comp over the median of a ring just outside it, summed; from those the
@@ -331,36 +339,77 @@ void measureShape(const Excess& e, const Band& band, int w, float top_level, Can
     c.bright = c.saturated || e.R[c.seed] >= 0.5f * top_level; // its own light, not the disk's under it
 }
 
-// The field stars' PSF width and stellar locus: bright (20 sigma), unsaturated sources far above the smooth
-// light (contrast 4 x the limit: off the galaxy). Needs 8 of them, otherwise the rules stay off.
-void calibrate(const std::vector<Candidate>& cands, const Excess& e, const StarOptions& opt, StarMask& sm)
+// The rms radius of a candidate's excess above `level` of its peak (its outline's pixels only).
+double rmsAbove(const Candidate& c, const Excess& e, int w, double level)
 {
-    std::vector<double> rms, col;
+    double s0 = 0, s2 = 0;
+    for (size_t i : c.comp) {
+        const double wt = e.R[i], dx = double(i % w) - c.cx, dy = double(i / w) - c.cy;
+        if (!(wt >= level * e.R[c.seed])) continue;
+        s0 += wt, s2 += wt * (dx * dx + dy * dy);
+    }
+    return s0 > 0 ? std::sqrt(0.5 * s2 / s0) : 0.0;
+}
+
+// The field stars: bright (20 sigma), unsaturated sources far above the smooth light (contrast 4 x the
+// limit: off the galaxy), each with its peak and the rms radius of its top. They give the PSF's
+// width (a stretched photograph's bright stars look wider, so a source is compared with the field stars of
+// about its brightness) and the stellar locus. Needs 8 of them, otherwise the rules stay off.
+struct FieldStars {
+    std::vector<double> peak, rms_top;
+
+    /// The PSF's rms_top for a source of this peak: the 80th percentile over the field stars within a factor 2
+    /// of it (all of them when fewer than 5 are; their widths spread by 2 in a stretched photograph); 0 when
+    /// there are too few field stars.
+    double psf(double p) const
+    {
+        if (peak.size() < 8) return 0.0;
+        std::vector<double> near;
+        for (size_t i = 0; i < peak.size(); ++i)
+            if (peak[i] >= 0.5 * p && peak[i] <= 2.0 * p) near.push_back(rms_top[i]);
+        if (near.size() < 5) near = rms_top;
+        return quantile(near, 0.8);
+    }
+};
+
+FieldStars calibrate(const std::vector<Candidate>& cands, const Excess& e, const StarOptions& opt, StarMask& sm)
+{
+    FieldStars f;
+    std::vector<double> col, rms;
     for (const Candidate& c : cands) {
-        if (c.saturated || c.contrast < 4.0 * opt.contrast || e.R[c.seed] < 20.0 * e.sigma[c.seed]) continue;
+        if (c.level > 0 || c.saturated || c.contrast < 4.0 * opt.contrast || e.R[c.seed] < 20.0 * e.sigma[c.seed]) continue;
+        f.peak.push_back(e.R[c.seed]);
+        f.rms_top.push_back(c.rms_top);
         rms.push_back(c.rms);
         if (std::isfinite(c.colour)) col.push_back(c.colour);
     }
-    constexpr size_t kMinStars = 8;
-    sm.calibration_stars = rms.size();
-    if (rms.size() >= kMinStars) sm.psf_rms_px = medianInPlace(rms);
-    if (col.size() >= kMinStars) {
+    sm.calibration_stars = f.peak.size();
+    if (f.peak.size() >= 8) sm.psf_rms_px = medianInPlace(rms);
+    if (col.size() >= 8) {
         sm.locus = medianInPlace(col);
         for (double& v : col) v = std::abs(v - sm.locus);
         sm.locus_tolerance = std::max(opt.locus_tolerance, 4.0 * kMadToSigma * medianInPlace(col));
     }
+    return f;
 }
 
-// Star, knot or galaxy light. A source off the stellar locus is a knot; above the contrast limit a star;
-// between the limits a star only with the PSF's width and a star's colour.
+// Star, knot or galaxy light. A source outlined only above a raised level must have the PSF's width there
+// and almost no light four PSF rms out (a compact companion's core has the first, not the second), and
+// the picture needs a tight stellar locus; one off the stellar locus is a knot; above the contrast limit a star; between the limits a star only with
+// the PSF's width and a star's colour.
 enum class Verdict { Star, LowContrastStar, Knot, Galaxy };
-Verdict classify(const Candidate& c, const StarMask& sm, const StarOptions& opt)
+Verdict classify(const Candidate& c, const Excess& e, const FieldStars& field, const StarMask& sm, const StarOptions& opt)
 {
     const bool locus = sm.locus_tolerance > 0 && std::isfinite(c.colour);
+    const double psf = field.psf(e.R[c.seed]);
+    const bool psfWide = psf > 0 && c.rms_top <= opt.psf_width_factor * psf;
+    // On the disk's texture only colour tells a star from a cluster or a knot: where the field stars' colours
+    // scatter too much (a processed photograph's), such a source is kept.
+    constexpr double kRaisedMaxTolerance = 0.25;
+    if (c.level > 0 && (!psfWide || !(c.skirt <= 0.1) || !locus || sm.locus_tolerance > kRaisedMaxTolerance)) return Verdict::Galaxy;
     if (locus && !c.saturated && std::abs(c.colour - sm.locus) > std::hypot(sm.locus_tolerance, 3.0 * c.colour_noise)) return Verdict::Knot;
     if (c.contrast >= opt.contrast) return Verdict::Star;
-    if (locus && sm.psf_rms_px > 0 && c.contrast >= opt.low_contrast && c.rms <= opt.psf_width_factor * sm.psf_rms_px)
-        return Verdict::LowContrastStar;
+    if (locus && psfWide && c.contrast >= opt.low_contrast) return Verdict::LowContrastStar;
     return Verdict::Galaxy;
 }
 
@@ -383,6 +432,17 @@ std::array<std::vector<double>, 8> sectorProfiles(const std::vector<float>& L, i
             if (!rings[s][r].empty()) p[s][r] = medianInPlace(rings[s][r]);
     }
     return p;
+}
+
+// The candidate's excess at radius r, the median of eight sectors' ring medians, relative to its peak.
+double skirt(const Candidate& c, const Excess& e, int w, int h, double r)
+{
+    const int ri = int(std::ceil(r));
+    const auto p = sectorProfiles(e.R, w, h, c.cx, c.cy, ri);
+    std::vector<double> at;
+    for (const auto& ps : p)
+        if (std::isfinite(ps[size_t(ri)])) at.push_back(ps[size_t(ri)]);
+    return at.empty() ? std::numeric_limits<double>::infinity() : medianInPlace(at) / std::max(double(e.R[c.seed]), 1e-30);
 }
 
 // How far the star's light reaches: from its core outward while its light still falls, by more than half
@@ -565,10 +625,18 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const S
         if (sm.mask[s] != StarMask::Kept || claimed[s]) continue;
         Candidate c;
         c.seed = s;
-        c.comp = starComponent(s, e, sm, w, h, maxR, maxArea, opt, visit);
+        // SExtractor-like: at the wing level (3% of the peak) a star on a bright disk's texture merges with it;
+        // its top alone (above 10%, then 30%) is compact and round. Such a star must have the PSF's width.
+        // Only on the bright disk (smooth light at least 5% of its maximum), where the texture is.
+        const size_t levels = e.S[s] >= 0.05f * e.smax ? kWingLevels.size() : 1;
+        for (c.level = 0; c.level < levels; ++c.level) {
+            c.comp = starComponent(s, e, sm, w, h, maxR, maxArea, opt, visit, kWingLevels[c.level]);
+            if (!c.comp.empty()) break;
+        }
         if (c.comp.empty()) continue;
         for (size_t i : c.comp) claimed[i] = visit[i] = 1; // later sources stop at this one's edge
         measureShape(e, band, w, top_level, c);
+        c.rms_top = rmsAbove(c, e, w, kTopLevel);
         measureColour(band, c);
         cands.push_back(std::move(c));
     }
@@ -588,10 +656,12 @@ StarMask removeStars(Band& band, const StarOptions& opt)
     classifyBlanks(band, size_t(std::ceil(M_PI * std::max(1, opt.max_radius) * std::max(1, opt.max_radius))), sm);
     const Excess e = luminanceExcess(band, sm, opt);
     std::vector<float> L = luminance(band).data;
-    const std::vector<Candidate> cands = findCandidates(band, e, sm, opt);
-    calibrate(cands, e, opt, sm);
+    std::vector<Candidate> cands = findCandidates(band, e, sm, opt);
+    const FieldStars field = calibrate(cands, e, opt, sm);
+    for (Candidate& c : cands)
+        if (c.level > 0) c.skirt = skirt(c, e, w, h, std::max(3.0, 4.0 * sm.psf_rms_px));
     for (const Candidate& c : cands) {
-        const Verdict v = classify(c, sm, opt);
+        const Verdict v = classify(c, e, field, sm, opt);
         if (v == Verdict::Knot) ++sm.knots_kept;
         if (v != Verdict::Star && v != Verdict::LowContrastStar) continue;
         // A halo beyond the component only for a point source (or a saturated one): a compact companion's
