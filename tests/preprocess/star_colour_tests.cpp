@@ -152,3 +152,40 @@ TEST(StarColour, OneChannelPicturesKeepTheContrastRule)
     EXPECT_EQ(m.locus_tolerance, 0.0);
     EXPECT_EQ(m.mask[size_t(y) * kSize + size_t(x)], StarMask::Kept);
 }
+
+TEST(StarColour, AStarOnTheDisksTextureIsOutlinedByItsTop)
+{
+    // The disk with texture: 400 wide white clumps (sigma 3 px, 0.3 x the disk) that a star's 3% wing merges
+    // with. A bright stellar point source on it at 3 x the disk must go; the clumps (wider than the PSF) stay.
+    Scene s = scene();
+    Band b = s.observed, truth = s.truth;
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int k = 0; k < 400; ++k) {
+        const double x = kCx + 60.0 * u(rng), y = kCy + 48.0 * u(rng), a = 0.3 * disk(x, y);
+        addSource(b, x, y, a, {1.0, 0.95, 0.9}, 3.0);
+        addSource(truth, x, y, a, {1.0, 0.95, 0.9}, 3.0);
+    }
+    const double sx = kCx + 22.0, sy = kCy - 9.0;
+    addSource(b, sx, sy, 3.0 * disk(sx, sy), {1.0, 0.9, 0.8}, 1.3);
+    const StarMask m = removeStars(b);
+    const int x = int(std::lround(sx)), y = int(std::lround(sy));
+    EXPECT_EQ(m.mask[size_t(y) * kSize + x], StarMask::StarRemoved);
+    // What fills it is the textured disk around it (harmonic inpainting has no texture): within a quarter of
+    // the truth's mean over the star's own 5 px, where the star had added 3 x the disk.
+    double mean = 0, filled = 0;
+    int count = 0;
+    for (int yy = y - 5; yy <= y + 5; ++yy)
+        for (int xx = x - 5; xx <= x + 5; ++xx)
+            if (std::hypot(xx - sx, yy - sy) <= 5.0) mean += truth.at(xx, yy, 0), filled += b.at(xx, yy, 0), ++count;
+    EXPECT_NEAR(filled / count, mean / count, 0.25 * mean / count);
+    // The clumps: at most a few of their pixels taken (a clump's top is three PSFs wide).
+    size_t taken = 0, onDisk = 0;
+    for (int yy = int(kCy) - 40; yy <= int(kCy) + 40; ++yy)
+        for (int xx = int(kCx) - 50; xx <= int(kCx) + 50; ++xx) {
+            if (std::hypot(xx - sx, yy - sy) < 8.0) continue;
+            ++onDisk;
+            taken += m.mask[size_t(yy) * kSize + xx] == StarMask::StarRemoved;
+        }
+    EXPECT_LT(double(taken), 0.02 * double(onDisk)) << taken << " of " << onDisk << " disk pixels taken for stars";
+}

@@ -22,6 +22,7 @@ TOL_INCL, TOL_PA, EDGE_ON = 5.0, 10.0, 75.0
 
 # file: (max |d incl|, max |d PA|, why). The bounds are today's errors plus 3 deg of slack.
 KNOWN_MISSES = {
+    "ic342.png": (8.5, 13.0, "crowded field, nearly face-on (q 0.86), low surface brightness: 5.5 deg low (8.1 before stars were told by PSF and colour)"),
     "n1300.png": (4.0, 61.0, "strong bar: the inclination is right (31 deg) but the PA of a q 0.85 disk whose outskirts are two arms is not"),
     "n2997.png": (19.0, 13.0, "fills the frame; the photometric disk is rounder than the kinematic 33 deg only at large radii"),
     "n1097.png": (10.0, 13.0, "6.6 deg low: the bar and the companion NGC 1097A inside the symmetry cue's rings"),

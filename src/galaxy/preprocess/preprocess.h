@@ -112,8 +112,9 @@ struct StarMask {
         double peak = 0;     ///< excess over the smooth light at the peak
         int pixels = 0;      ///< masked pixels
         double radius = 0;   ///< masked radius, the halo included (px)
-        bool saturated = false; ///< a flat-topped core
-        bool bright = false;    ///< saturated, or its excess half the picture's brightest: halo subtracted, spikes masked
+        bool saturated = false; ///< a flat-topped core (its halo is subtracted beyond its mask)
+        bool on_disk = false;   ///< on the galaxy's bright disk (smooth light >= 5% of its maximum)
+        bool bright = false;    ///< saturated, or its excess half the picture's brightest: spikes masked, off the disk its halo subtracted
         int spikes = 0;      ///< diffraction spikes masked
         bool low_contrast = false; ///< taken by its PSF shape and colour, below the contrast limit
     };

@@ -272,6 +272,7 @@ struct Candidate {
     double colour_noise = 0;
     bool saturated = false;
     bool bright = false;   // saturated, or its excess reaches half the picture's brightest level: halo and spikes
+    bool on_disk = false;  // the smooth light under it is at least 5% of its maximum: the disk's texture
     size_t level = 0;      // its outline's wing level, kWingLevels[level] of its peak (> 0: on the disk's texture)
     double rms_top = 0;    // rms radius of its top, the excess above kTopLevel of its peak: the PSF's width test
     double skirt = 0;      // its excess 4 PSF rms out (median of eight sectors) / its peak: a star's is near 0,
@@ -476,6 +477,7 @@ void markStar(const Candidate& c, const Excess& e, int w, int h, int grow, doubl
     star.peak = e.R[c.seed];
     star.saturated = c.saturated;
     star.bright = c.bright;
+    star.on_disk = c.on_disk;
     star.low_contrast = low;
     const int g = std::max(0, grow);
     auto mark = [&](int xx, int yy) {
@@ -575,7 +577,8 @@ int maskSpikes(const std::vector<float>& L, const Excess& e, int w, int h, StarM
     return found;
 }
 
-// A bright star's halo around its mask, subtracted per channel from the pixels kept: in each of eight sectors the ring medians
+// A saturated star's halo (or a bright one's off the disk's texture, where ring medians see its wings and
+// not the texture) around its mask, subtracted per channel from the pixels kept: in each of eight sectors the ring medians
 // above that sector's outermost rings (out to halo_max_radius); the halo is the second lowest of the eight (a
 // halo is round; the galaxy beside it lies in some, and is never subtracted), made to fall monotonically. A halo is too wide and faint to mask
 // and fill without a blot; the galaxy's texture under it stays.
@@ -628,7 +631,8 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const S
         // SExtractor-like: at the wing level (3% of the peak) a star on a bright disk's texture merges with it;
         // its top alone (above 10%, then 30%) is compact and round. Such a star must have the PSF's width.
         // Only on the bright disk (smooth light at least 5% of its maximum), where the texture is.
-        const size_t levels = e.S[s] >= 0.05f * e.smax ? kWingLevels.size() : 1;
+        c.on_disk = e.S[s] >= 0.05f * e.smax;
+        const size_t levels = c.on_disk ? kWingLevels.size() : 1;
         for (c.level = 0; c.level < levels; ++c.level) {
             c.comp = starComponent(s, e, sm, w, h, maxR, maxArea, opt, visit, kWingLevels[c.level]);
             if (!c.comp.empty()) break;
@@ -676,7 +680,7 @@ StarMask removeStars(Band& band, const StarOptions& opt)
             if (sm.spike_pixels > 0) sm.spike_angle_deg = *angle;
         }
     for (const StarMask::Star& s : sm.stars)
-        if (s.bright) subtractHalo(band, s, sm, opt);
+        if (s.saturated || (s.bright && !s.on_disk)) subtractHalo(band, s, sm, opt);
 
     // Replace stars and small blanks from their surroundings
     std::vector<size_t> holes;
