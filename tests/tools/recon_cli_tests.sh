@@ -34,7 +34,18 @@ assert min(fit["fit"]["psnr_db"]) > 30, fit["fit"]["psnr_db"]
 for k in ("read", "preprocess", "fit", "volume", "render", "total"):
     assert k in fit["wall_seconds"], k
 assert fit["active_voxels"]["density"] > 0 and fit["vdb_file_bytes"] > 0
+# float grids are stored as 16-bit halves by default (README, File size)
+assert all(g["saved_as_half"] for g in info["grids"] if g["type"] in ("float", "vec3s")), info["grids"]
 PY
+# --float-grids keeps 32-bit floats, and the file is larger than the default's (neither baking emission)
+"$bin" recon --visible v.png -o outh --quality draft --map-res 32 -q &&
+"$bin" recon --visible v.png -o outf --quality draft --map-res 32 --float-grids -q && "$bin" info outf/galaxy.vdb --json > infof.json &&
+  /usr/bin/python3 -c "
+import json, os
+info = json.load(open('infof.json'))
+assert not any(g['saved_as_half'] for g in info['grids']), info['grids']
+assert os.path.getsize('outf/galaxy.vdb') > os.path.getsize('outh/galaxy.vdb')  # by 7% on this 32^2 map, 36% on M81
+" && ok || bad "recon --float-grids: not 32-bit floats, or not larger"
 grep -q "<svg" out/report.html && grep -q "difference.png" out/report.html && ok || bad "report.html figures"
 grep -q "geometry cues (decided by " out/report.html && grep -q "symmetry: i " out/report.html && ok || bad "report.html: the geometry cues"
 rm -f out.txt err.txt

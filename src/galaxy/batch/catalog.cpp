@@ -411,6 +411,7 @@ const std::vector<CatalogKey>& catalogReconKeys()
         {"thickness-ratio", V::Number, kMinThicknessRatio, kMaxThicknessRatio, false, false, {}}, // recon's range
         {"cloud-aspect", V::Number, 0, 4, false, false, {}},
         {"single-colour", V::Flag, 0, 0, false, false, {}},
+        {"float-grids", V::Flag, 0, 0, false, false, {}},
         {"no-segment", V::Flag, 0, 0, false, false, {}},
         {"albedo", V::Number, 0, 1, true, false, {}},
         {"colorspace", V::Text, 0, 0, false, false, {}},

@@ -92,6 +92,9 @@ struct ReconResult {
     Preprocessed visible;                ///< pre-processing of the visible band (face-on image, geometry, stars)
     MapFitOutcome fit;                      ///< all levels (convergence concatenated)
     ReconReport report;                  ///< what fit.json says (recon_report.h; vdb_file_bytes unset)
+    /// galaxy.vdb stores its float grids as 16-bit halves (read back as float): 36% smaller for M81, the
+    /// render changed by 5e-5 relative RMS (README, Smaller files); false keeps 32-bit floats.
+    bool half_grids = true;
 };
 
 /// Throws InputError / IoError naming the file for bad input (unreadable, no galaxy, bands of different

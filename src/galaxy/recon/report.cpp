@@ -236,7 +236,7 @@ struct Check {
 void writeVolumeAndMaps(const fs::path& tmp, const ReconResult& r, const Check& check)
 {
     check();
-    writeVolume((tmp / "galaxy.vdb").string(), r.volume);
+    writeVolume((tmp / "galaxy.vdb").string(), r.volume, {.half = r.half_grids});
     const ImageAttributes attrs{{"source", "galaxyvdb recon"}};
     check();
     writeExr((tmp / "deprojected.exr").string(), finite(r.deprojected), false, attrs);

@@ -54,7 +54,7 @@ struct ReconCliOptions {
     std::string out, quality = "standard", centre, colorspace, ocio;
     double inclination = -1, pa = -1, maxIncl = 75.0, q0 = 0.2;
     std::uint64_t seed = 1;
-    bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false, singleColour = false, bakeEmission = false;
+    bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false, singleColour = false, bakeEmission = false, floatGrids = false;
     std::string moments = "ellipses";
     double distance = -1, pixelScale = -1;
 };
@@ -142,6 +142,7 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's)");
     c->add_flag("--dense", o->dense, "Paper-faithful dense Powell over all parameters (slow; use a coarse --map-res such as 16)");
     c->add_flag("--keep-stars", o->keepStars, "Do not remove foreground stars");
+    c->add_flag("--float-grids", o->floatGrids, "Store galaxy.vdb's grids as 32-bit floats (default: 16-bit halves, a third smaller)");
     c->add_flag("--bake-emission", o->bakeEmission, "Also write the vec3 'emission' grid (j_c baked per channel, for Blender's match material)");
     c->add_option("--moments", o->moments, "Geometry from isophote 'ellipses' fitted over the outer disk, or from the moments of the "
                                            "'intensity'-weighted light or of the 'isophote' region (weight 1)")
@@ -166,6 +167,7 @@ void addReconCommand(CLI::App& app, Runner& run)
         galaxy::DisplayOptions d;
         d.config = o->ocio;
         if (o->bakeEmission) res.volume.emission = galaxy::bakeEmission(res.volume);
+        res.half_grids = !o->floatGrids;
         galaxy::writeReconOutputs(o->out, res, d, &gCancel, o->force);
         if (!o->quiet) printSummary(*o, res);
         return 0;
