@@ -73,6 +73,11 @@ Scene scene()
     }
     addSource(o, s.sat_x, s.sat_y, 30.0, {1.0, 0.95, 0.85}, 1.3); // saturated core...
     addSource(o, s.sat_x, s.sat_y, 0.15, {1.0, 0.9, 0.7}, 9.0);   // ...and its halo
+    for (int k = 0; k < 4; ++k) // ...and four diffraction spikes at 30 deg (display convention: +x toward up)
+        for (double t = 6.0; t <= 34.0; t += 0.5) {
+            const double a = (30.0 + 90.0 * k) * M_PI / 180.0;
+            addSource(o, s.sat_x + t * std::cos(a), s.sat_y - t * std::sin(a), 0.03 * std::exp(-t / 25.0), {1.0, 0.95, 0.85}, 0.7);
+        }
     std::mt19937 rng2(3);
     for (float& v : o.data) v = std::min(1.0f, v + noise(rng2)); // the same noise as the truth's; clipped
     s.observed = o;
@@ -136,6 +141,18 @@ TEST(StarColour, KnotsStayStarsOnTheDiskAndAHaloGo)
     // as the second faintest of eight sectors above each sector's outer rings, so it is never the galaxy's
     // light; here that leaves about 40% of the halo 14-28 px out.
     EXPECT_LT(after, 0.5 * before) << "the halo beyond the core: " << before << " before, " << after << " after";
+    // The spikes: their angle found, and along them (20-32 px out, beyond the halo's mask) little is left.
+    EXPECT_NEAR(m.spike_angle_deg, 30.0, 2.0);
+    EXPECT_GT(m.spike_pixels, 100u);
+    double spikeBefore = 0, spikeAfter = 0;
+    for (int k = 0; k < 4; ++k)
+        for (double t = 20.0; t <= 32.0; t += 1.0) {
+            const double a = (30.0 + 90.0 * k) * M_PI / 180.0;
+            const int x = int(std::lround(s.sat_x + t * std::cos(a))), y = int(std::lround(s.sat_y - t * std::sin(a)));
+            spikeBefore += s.observed.at(x, y, 1) - s.truth.at(x, y, 1);
+            spikeAfter += std::abs(cleaned.at(x, y, 1) - s.truth.at(x, y, 1));
+        }
+    EXPECT_LT(spikeAfter, 0.3 * spikeBefore) << "along the spikes: " << spikeBefore << " before, " << spikeAfter << " after";
 }
 
 TEST(StarColour, OneChannelPicturesKeepTheContrastRule)

@@ -522,14 +522,14 @@ double lineExcess(const std::vector<float>& L, int w, int h, double x, double y,
 }
 
 // The spikes' orientation (mod 90 deg, display convention: from +x toward up): the angle whose four rays,
-// from each bright star's edge out to 3 radii, stand highest above the pixels beside them, summed over the
-// bright stars (each relative to its peak). Empty unless the best angle beats the median angle by 5 times
+// from each saturated star's edge out to 3 radii, stand highest above the pixels beside them, summed over the
+// saturated stars (each relative to its peak). Empty unless the best angle beats the median angle by 5 times
 // the scores' robust scatter (no spikes: all angles alike).
 std::optional<double> spikeAngle(const std::vector<float>& L, int w, int h, const StarMask& sm)
 {
     std::vector<double> score(90, 0.0);
     for (const StarMask::Star& s : sm.stars) {
-        if (!s.bright || !(s.peak > 0)) continue;
+        if (!s.saturated || !(s.peak > 0)) continue;
         for (int deg = 0; deg < 90; ++deg)
             for (int k = 0; k < 4; ++k)
                 score[size_t(deg)] += lineExcess(L, w, h, s.x, s.y, (deg + 90.0 * k) * M_PI / 180.0, s.radius, 3.0 * s.radius + 10.0) / s.peak;
@@ -676,7 +676,7 @@ StarMask removeStars(Band& band, const StarOptions& opt)
     if (opt.spikes)
         if (const std::optional<double> angle = spikeAngle(L, w, h, sm)) {
             for (StarMask::Star& s : sm.stars)
-                if (s.bright) s.spikes = maskSpikes(L, e, w, h, s, *angle, sm);
+                if (s.bright) s.spikes = maskSpikes(L, e, w, h, s, *angle, sm); // the lines are checked star by star
             if (sm.spike_pixels > 0) sm.spike_angle_deg = *angle;
         }
     for (const StarMask::Star& s : sm.stars)
