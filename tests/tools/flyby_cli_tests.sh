@@ -172,5 +172,17 @@ n=$(ls intr/frame_*.exr 2>/dev/null | wc -l)
 "$bin" flyby g.vdb -o intr --path orbit --frames 40 --width 96 --height 96 --camera perspective -q 2>/dev/null && \
   [ "$(ls intr/frame_*.exr | wc -l)" -eq 40 ] && ok || bad "the rerun after an interrupt did not finish the sequence"
 
+# One writer at a time: a folder another run holds (its lock taken with flock) is refused at once, naming
+# the holder, and nothing is written into it; the same for grade.
+mkdir -p held && printf 'flyby (pid 4242)\n' > held/.galaxyvdb.lock
+( flock held/.galaxyvdb.lock sleep 20 ) & holder=$!
+sleep 0.5
+expect_error "a folder another flyby is writing" "another galaxyvdb flyby \(pid 4242\) is writing into this folder" \
+  "$bin" flyby g.vdb -o held --path orbit --frames 2 --width 32 --height 32
+expect_error "a folder another grade is writing" "another galaxyvdb flyby \(pid 4242\) is writing into this folder" \
+  "$bin" grade "$(ls intr/frame_*.exr | head -1)" -o held
+kill "$holder" 2>/dev/null; wait "$holder" 2>/dev/null
+[ -z "$(ls held)" ] && ok || bad "files written into a held folder: $(ls held)"
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

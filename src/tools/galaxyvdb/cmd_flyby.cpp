@@ -278,6 +278,10 @@ int runFlyby(const FlybyJob& given)
     limitThreads(job.threads);
     const galaxy::CameraSpec base = frameCamera(job);
     galaxy::OutputDir outDir(job.out, "flyby", job.force); // a folder galaxyvdb did not write is refused here
+    // One writer at a time (two fly-bys into one folder would interleave their frames): a second is refused,
+    // naming the first's pid. A failure before the first output leaves no folder behind.
+    galaxy::DirLock lock(job.out, "flyby");
+    lock.removeOnRelease(true);
 
     const galaxy::GalaxyVolume vol = galaxy::readVolume(job.in);
     for (const auto& w : vol.warnings) std::cerr << "galaxyvdb flyby: " << job.in << ": warning: " << w << "\n";
@@ -294,6 +298,7 @@ int runFlyby(const FlybyJob& given)
     }
     outDir.create();
     galaxy::saveCameraPath((fs::path(job.out) / "path.json").string(), plan.path);
+    lock.removeOnRelease(false);
     if (job.pathOnly) return 0;
 
     if (job.overlay)

@@ -84,6 +84,7 @@ void addGradeCommand(CLI::App& app, Runner& run)
         if (!o->movie.empty() && fps == 0.0) fps = galaxy::exrFramesPerSecond(o->in.front());
         if (!o->movie.empty() && fps == 0.0) fps = galaxy::kDefaultFps;
         galaxy::OutputDir outDir(o->out, "grade", o->force); // a folder galaxyvdb did not write is refused here
+        galaxy::DirLock lock(o->out, "grade"); // one writer at a time: a second is refused with the first's pid
         outDir.create();
 
         galaxy::DisplayOptions d = o->display;
