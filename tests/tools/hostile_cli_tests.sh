@@ -6,7 +6,8 @@
 #                 the scripts run with bash write into that DIR. No Slurm cluster needed.
 #   ReportHtml    an input file named like an HTML tag appears escaped in report.html and the batch's index.html.
 #   FullDisk      on a full (small tmpfs) disk a batch's plan.json, summary.json and index.html keep their previous
-#                 contents and the error names the file and "No space left on device" (root only; else skipped, 77).
+#                 contents and the error names the file and "No space left on device"; a fly-by is refused before
+#                 its first frame, with the room it needs (root only; else skipped, 77).
 #   ForceKeepsInputs  recon refuses, before any work and even with --force, an output folder that holds an input.
 #   HugeVdb       a small VDB of active tiles declaring 1.4e11 voxels, and one of two voxels 4e9 apart: info says
 #                 not valid, and why (a positive active fraction), render refuses at once, naming the file.
@@ -248,6 +249,12 @@ FullDisk)
   grep -q "No space left on device" c2.err && ok || bad "full disk, collect: '$(cat c2.err)'"
   cmp -s small/b/summary.json good.summary.json && cmp -s small/b/index.html good.index.html && ok || bad "a full disk changed summary.json or index.html"
   [ -z "$(find small -name '.*tmp*')" ] && ok || bad "temporaries left: $(find small -name '.*tmp*')"
+  # A fly-by onto the full disk is refused before its first frame, saying how much it needs; nothing is written.
+  "$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 || bad "synth"
+  "$bin" flyby g.vdb -o small/fly --path orbit --frames 50 --width 64 --height 64 -q >f.out 2>f.err && bad "flyby on a full disk: exit 0"
+  grep -q "small/fly: 50 frame(s) of 64x64 need at least about .* of disk, but only 0 bytes is free there" f.err && ok \
+    || bad "flyby on a full disk: '$(cat f.err)'"
+  [ ! -e small/fly ] && ok || bad "flyby on a full disk left small/fly"
   ;;
 ForceKeepsInputs)
   # Replacing the output folder deletes what is in it: an input there is refused before any work, --force or not.

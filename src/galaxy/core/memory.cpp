@@ -3,6 +3,12 @@
 #include "galaxy/core/error.h"
 
 #include <sys/resource.h>
+#include <sys/statvfs.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
 
 #include <cstdio>
 #include <fstream>
@@ -71,6 +77,22 @@ void requireMemory(std::uint64_t bytes, const std::string& what, const std::stri
     if (a.source.empty() || bytes <= a.bytes) return;
     throw InputError(what + " needs about " + formatBytes(bytes) + " of memory, but only " + formatBytes(a.bytes) +
                      " is available (" + a.source + ")" + (hint.empty() ? "" : "; " + hint));
+}
+
+void requireDiskRoom(const std::string& dir, std::uint64_t bytes, const std::string& what, const std::string& hint)
+{
+    namespace fs = std::filesystem;
+    fs::path p = fs::absolute(fs::path(dir.empty() ? "." : dir)).lexically_normal();
+    std::error_code ec;
+    while (!fs::exists(p, ec) && p.has_parent_path() && p != p.parent_path()) p = p.parent_path();
+    if (::access(p.c_str(), W_OK) != 0)
+        throw IoError(dir, "cannot write here (" + p.string() + ": " + std::strerror(errno) + "); choose another output folder");
+    struct statvfs st{};
+    if (::statvfs(p.c_str(), &st) != 0) return;
+    const std::uint64_t free = std::uint64_t(st.f_bavail) * std::uint64_t(st.f_frsize);
+    if (bytes <= free) return;
+    throw IoError(dir, what + " need at least about " + formatBytes(bytes) + " of disk, but only " + formatBytes(free) +
+                           " is free there" + (hint.empty() ? "" : "; " + hint));
 }
 
 } // namespace galaxy

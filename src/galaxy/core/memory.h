@@ -1,8 +1,9 @@
 #pragma once
-// Memory before allocation: what this process can still allocate, and a check that refuses a job
-// (InputError, with the estimate and what is available) before it allocates its buffers.
+// Memory and disk before the work: what this process can still allocate, and checks that refuse a job
+// (with the estimate and what is available) before it allocates its buffers or writes its first file.
 //
 //   galaxy::requireMemory(std::uint64_t(w) * h * 28, "a 65536x65536 render", "choose a smaller --width/--height");
+//   galaxy::requireDiskRoom("out/fly", frames * w * h * 3, "576 frames of 1280x720", "render fewer frames");
 #include <cstdint>
 #include <string>
 
@@ -23,5 +24,10 @@ std::string formatBytes(std::uint64_t bytes);
 /// Throws InputError "<what> needs about X of memory, but only Y is available (<source>); <hint>"
 /// when `bytes` exceeds the available memory. Does nothing when that is unknown.
 void requireMemory(std::uint64_t bytes, const std::string& what, const std::string& hint = {});
+
+/// Throws IoError naming `dir` when the folder (or, while it does not exist, its nearest existing parent) is not
+/// writable, or when its file system has less than `bytes` free for this user: "<what> need(s) at least about X
+/// of disk, but only Y is free there; <hint>". Does nothing when the free space cannot be read.
+void requireDiskRoom(const std::string& dir, std::uint64_t bytes, const std::string& what, const std::string& hint = {});
 
 } // namespace galaxy
