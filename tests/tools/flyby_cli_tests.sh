@@ -173,12 +173,15 @@ n=$(ls intr/frame_*.exr 2>/dev/null | wc -l)
   [ "$(ls intr/frame_*.exr | wc -l)" -eq 40 ] && ok || bad "the rerun after an interrupt did not finish the sequence"
 
 # One writer at a time: a folder another run holds (its lock taken with flock) is refused at once, naming
-# the holder, and nothing is written into it; the same for grade.
+# the holder, and nothing is written into it; the same for a part of a sequence (parts share a folder with
+# each other, as batch's Slurm tasks do: Cli.Batch.Slurm) and for grade.
 mkdir -p held && printf 'flyby (pid 4242)\n' > held/.galaxyvdb.lock
 ( flock held/.galaxyvdb.lock sleep 20 ) & holder=$!
 sleep 0.5
 expect_error "a folder another flyby is writing" "another galaxyvdb flyby \(pid 4242\) is writing into this folder" \
   "$bin" flyby g.vdb -o held --path orbit --frames 2 --width 32 --height 32
+expect_error "a part (--start/--end) of a folder a whole run holds" "another galaxyvdb flyby \\(pid 4242\\) is writing into this folder" \
+  "$bin" flyby g.vdb -o held --path orbit --frames 4 --start 2 --end 3 --width 32 --height 32
 expect_error "a folder another grade is writing" "another galaxyvdb flyby \(pid 4242\) is writing into this folder" \
   "$bin" grade "$(ls intr/frame_*.exr | head -1)" -o held
 kill "$holder" 2>/dev/null; wait "$holder" 2>/dev/null

@@ -321,7 +321,7 @@ bool sameFile(int fd, const std::string& path)
 
 } // namespace
 
-DirLock::DirLock(const std::string& dir, const std::string& command)
+DirLock::DirLock(const std::string& dir, const std::string& command, bool shared) : mShared(shared)
 {
     const fs::path p = folderPath(dir);
     mPath = p.string();
@@ -338,7 +338,14 @@ DirLock::DirLock(const std::string& dir, const std::string& command)
         const int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
         if (fd < 0 && errno == ENOENT) continue;
         if (fd < 0) throw IoError(file, std::string("cannot create the folder's lock: ") + std::strerror(errno));
-        if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        // A shared holder that ends takes the lock exclusively for a moment (to remove the file when it is the
+        // last): a shared request waits that moment out.
+        int got = ::flock(fd, (shared ? LOCK_SH : LOCK_EX) | LOCK_NB);
+        for (int wait = 0; got != 0 && errno == EWOULDBLOCK && shared && wait < 20; ++wait) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(25));
+            got = ::flock(fd, LOCK_SH | LOCK_NB);
+        }
+        if (got != 0) {
             const int err = errno;
             ::close(fd);
             if (err != EWOULDBLOCK) throw IoError(file, std::string("cannot lock: ") + std::strerror(err));
@@ -348,6 +355,11 @@ DirLock::DirLock(const std::string& dir, const std::string& command)
         if (sameFile(fd, file)) mFd = fd;
         else ::close(fd);
     }
+    if (shared) { // several hold it, each writing the same line
+        const std::string who = command + " (parts of one sequence)\n";
+        if (::pwrite(mFd, who.data(), who.size(), 0) != ssize_t(who.size())) {} // the message only
+        return;
+    }
     const std::string who = command + " (pid " + std::to_string(::getpid()) + ")\n";
     if (::ftruncate(mFd, 0) != 0 || ::write(mFd, who.data(), who.size()) != ssize_t(who.size())) {} // the message only
 }
@@ -356,7 +368,9 @@ DirLock::~DirLock()
 {
     const fs::path p(mPath);
     if (mRemove) ::unlink((p / kOutputDirMarker).c_str());
-    ::unlink((p / kOutputDirLock).c_str()); // still held: a writer that opened it meanwhile finds the name gone
+    // Still held: a writer that opened it meanwhile finds the name gone. A shared holder removes it only when it
+    // can take it exclusively, i.e. it is the last.
+    if (!mShared || ::flock(mFd, LOCK_EX | LOCK_NB) == 0) ::unlink((p / kOutputDirLock).c_str());
     if (mRemove) ::rmdir(mPath.c_str());    // only when empty: nothing another run wrote is deleted
     ::close(mFd);
 }

@@ -100,7 +100,10 @@ private:
 ///   ...; lock.removeOnRelease(false);      // an output is written: the folder stays
 class DirLock {
 public:
-    DirLock(const std::string& dir, const std::string& command);
+    /// `shared`: a writer of one part of the folder (a fly-by's --start/--end range, as batch's Slurm tasks split
+    /// one sequence): shared locks coexist, an exclusive one excludes them and they it. A shared lock leaves the
+    /// lock file in place on release (another part may still hold it) and records no pid.
+    DirLock(const std::string& dir, const std::string& command, bool shared = false);
     /// Removes the lock file (while still holding it), and with removeOnRelease the marker and the folder, only
     /// when nothing else is in it.
     ~DirLock();
@@ -114,7 +117,7 @@ public:
 private:
     std::string mPath;
     int mFd = -1;
-    bool mCreated = false, mRemove = false;
+    bool mCreated = false, mRemove = false, mShared = false;
 };
 
 } // namespace galaxy

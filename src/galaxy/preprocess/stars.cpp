@@ -213,14 +213,14 @@ std::vector<size_t> starSeeds(const Excess& e, int w, int h, const StarOptions& 
     return seeds;
 }
 
-// The connected excess above the star's wing level (kWingFraction of its peak excess, at least 2 sigmas)
-// within maxR of its peak s; empty when it is not a star: it fills most of that disk (extended galaxy light) or is elongated (knots along an arm; a star
-// is round, a point source through a round PSF).
+// The connected excess above the star's wing level (wingFraction of its peak excess, at least 2 sigmas)
+// within maxR of its peak s; empty when it is not a star: it fills most of that disk (extended galaxy
+// light) or is elongated (knots along an arm; a star is round, a point source through a round PSF).
 std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm, int w, int h, int maxR, size_t maxArea,
-                                  const StarOptions& opt, std::vector<uint8_t>& visit, double kWingFraction)
+                                  const StarOptions& opt, std::vector<uint8_t>& visit, double wingFraction)
 {
     const int sx = int(s % w), sy = int(s / w);
-    const double lo = std::max(2.0 * double(e.sigma[s]), kWingFraction * e.R[s]);
+    const double lo = std::max(2.0 * double(e.sigma[s]), wingFraction * e.R[s]);
     std::vector<size_t> comp, stack(1, s);
     visit[s] = 1;
     while (!stack.empty()) {

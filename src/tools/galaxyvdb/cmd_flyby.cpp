@@ -294,8 +294,10 @@ int runFlyby(const FlybyJob& given)
     const galaxy::CameraSpec base = frameCamera(job);
     galaxy::OutputDir outDir(job.out, "flyby", job.force); // a folder galaxyvdb did not write is refused here
     // One writer at a time (two fly-bys into one folder would interleave their frames): a second is refused,
-    // naming the first's pid. A failure before the first output leaves no folder behind.
-    galaxy::DirLock lock(job.out, "flyby");
+    // naming the first's pid. Runs of parts of one sequence (--start/--end, as batch's Slurm tasks split it)
+    // share the folder, and exclude a whole run. A failure before the first output leaves no folder behind.
+    const bool part = job.start != 1 || job.end >= 0;
+    galaxy::DirLock lock(job.out, "flyby", part);
     lock.removeOnRelease(true);
 
     const galaxy::GalaxyVolume vol = galaxy::readVolume(job.in);
