@@ -11,6 +11,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <utility>
 
 namespace galaxy {
 
@@ -256,7 +257,7 @@ std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm,
 
 // The wing levels, as fractions of a source's peak excess, at which its outline is sought in turn.
 constexpr std::array<double, 3> kWingLevels{0.03, 0.1, 0.3};
-/// A source's width is compared with the PSF's at the top of its profile, least touched by what lies around it.
+// A source's width is compared with the PSF's at the top of its profile, least touched by what lies around it.
 constexpr double kTopLevel = 0.3;
 
 // A compact source and what decides whether it is a star: its contrast over the smooth light, the width
@@ -394,10 +395,10 @@ FieldStars calibrate(const std::vector<Candidate>& cands, const Excess& e, const
     return f;
 }
 
-// Star, knot or galaxy light. A source outlined only above a raised level must have the PSF's width there
-// and almost no light four PSF rms out (a compact companion's core has the first, not the second), and
-// the picture needs a tight stellar locus; one off the stellar locus is a knot; above the contrast limit a star; between the limits a star only with
-// the PSF's width and a star's colour.
+// Star, knot or galaxy light. A source outlined only above a raised level must have the PSF's width there,
+// almost no light four PSF rms out (a compact companion's core has the first, not the second) and a star's
+// colour in a picture with a tight stellar locus. Otherwise: off the stellar locus a knot; above the
+// contrast limit a star; between the limits a star only with the PSF's width and a star's colour.
 enum class Verdict { Star, LowContrastStar, Knot, Galaxy };
 Verdict classify(const Candidate& c, const Excess& e, const FieldStars& field, const StarMask& sm, const StarOptions& opt)
 {
@@ -502,22 +503,36 @@ void markStar(const Candidate& c, const Excess& e, int w, int h, int grow, doubl
     sm.stars.push_back(star);
 }
 
-// The light of a line from (x, y) along angle a (display convention), t in [t0, t1], above the pixels 3-4 px
-// beside it: the line's mean excess.
-double lineExcess(const std::vector<float>& L, int w, int h, double x, double y, double a, double t0, double t1)
-{
-    const double dx = std::cos(a), dy = -std::sin(a);
-    auto at = [&](double t, double u) -> float {
-        const long px = std::lround(x + t * dx - u * dy), py = std::lround(y + t * dy + u * dx);
+// A ray from (x, y) along angle a (display convention: from +x toward up) through L: the pixel at t along
+// it and u across it, and how far the ray's pixel stands above those 3-4 px beside it (NaN off the picture).
+struct Ray {
+    const std::vector<float>& L;
+    int w, h;
+    double x, y, dx, dy;
+    Ray(const std::vector<float>& img, int width, int height, double x0, double y0, double a)
+        : L(img), w(width), h(height), x(x0), y(y0), dx(std::cos(a)), dy(-std::sin(a)) {}
+    std::pair<long, long> pixel(double t, double u) const { return {std::lround(x + t * dx - u * dy), std::lround(y + t * dy + u * dx)}; }
+    float at(double t, double u) const
+    {
+        const auto [px, py] = pixel(t, u);
         return px < 0 || py < 0 || px >= w || py >= h ? std::numeric_limits<float>::quiet_NaN() : L[size_t(py) * w + px];
-    };
-    double sum = 0;
-    int n = 0;
-    for (double t = t0; t <= t1; t += 1.0) {
+    }
+    double excess(double t) const
+    {
         std::vector<float> side{at(t, 3), at(t, -3), at(t, 4), at(t, -4)};
         std::erase_if(side, [](float v) { return !std::isfinite(v); });
-        if (const float v = at(t, 0); side.size() >= 2 && std::isfinite(v)) sum += v - medianInPlace(side), ++n;
+        const float v = at(t, 0);
+        return side.size() >= 2 && std::isfinite(v) ? v - medianInPlace(side) : std::numeric_limits<double>::quiet_NaN();
     }
+};
+
+// The ray's mean excess for t in [t0, t1].
+double lineExcess(const Ray& ray, double t0, double t1)
+{
+    double sum = 0;
+    int n = 0;
+    for (double t = t0; t <= t1; t += 1.0)
+        if (const double v = ray.excess(t); std::isfinite(v)) sum += v, ++n;
     return n > 0 ? sum / n : 0.0;
 }
 
@@ -532,7 +547,7 @@ std::optional<double> spikeAngle(const std::vector<float>& L, int w, int h, cons
         if (!s.saturated || !(s.peak > 0)) continue;
         for (int deg = 0; deg < 90; ++deg)
             for (int k = 0; k < 4; ++k)
-                score[size_t(deg)] += lineExcess(L, w, h, s.x, s.y, (deg + 90.0 * k) * M_PI / 180.0, s.radius, 3.0 * s.radius + 10.0) / s.peak;
+                score[size_t(deg)] += lineExcess(Ray(L, w, h, s.x, s.y, (deg + 90.0 * k) * M_PI / 180.0), s.radius, 3.0 * s.radius + 10.0) / s.peak;
     }
     const size_t best = size_t(std::max_element(score.begin(), score.end()) - score.begin());
     std::vector<double> tmp = score;
@@ -550,25 +565,19 @@ int maskSpikes(const std::vector<float>& L, const Excess& e, int w, int h, StarM
     int found = 0;
     const int tmax = int(std::min(8.0 * s.radius + 30.0, 0.5 * std::max(w, h)));
     for (int k = 0; k < 4; ++k) {
-        const double a = (angleDeg + 90.0 * k) * M_PI / 180.0, dx = std::cos(a), dy = -std::sin(a);
-        auto at = [&](double t, double u) -> float {
-            const long x = std::lround(s.x + t * dx - u * dy), y = std::lround(s.y + t * dy + u * dx);
-            return x < 0 || y < 0 || x >= w || y >= h ? std::numeric_limits<float>::quiet_NaN() : L[size_t(y) * w + x];
-        };
+        const Ray ray(L, w, h, s.x, s.y, (angleDeg + 90.0 * k) * M_PI / 180.0);
         double last = s.radius;
         for (double t = s.radius; t <= tmax && t - last <= 4.0; t += 1.0) {
-            std::vector<float> side{at(t, 3), at(t, -3), at(t, 4), at(t, -4)};
-            std::erase_if(side, [](float v) { return !std::isfinite(v); });
-            const float v = at(t, 0);
-            if (side.size() < 2 || !std::isfinite(v)) break;
-            const long px = std::lround(s.x + t * dx), py = std::lround(s.y + t * dy);
-            if (v - medianInPlace(side) > 2.0 * e.sigma[size_t(py) * w + px]) last = t;
+            const double v = ray.excess(t);
+            if (!std::isfinite(v)) break;
+            const auto [px, py] = ray.pixel(t, 0);
+            if (v > 2.0 * e.sigma[size_t(py) * w + px]) last = t;
         }
         if (last < s.radius + 3.0) continue;
         ++found;
         for (double t = s.radius; t <= last + 2.0; t += 0.5)
             for (double u = -1.5; u <= 1.5; u += 0.5) {
-                const long x = std::lround(s.x + t * dx - u * dy), y = std::lround(s.y + t * dy + u * dx);
+                const auto [x, y] = ray.pixel(t, u);
                 if (x < 0 || y < 0 || x >= w || y >= h) continue;
                 uint8_t& m = sm.mask[size_t(y) * w + x];
                 if (m == StarMask::Kept) m = StarMask::StarRemoved, ++s.pixels, ++sm.star_pixels, ++sm.spike_pixels;
@@ -578,10 +587,11 @@ int maskSpikes(const std::vector<float>& L, const Excess& e, int w, int h, StarM
 }
 
 // A saturated star's halo (or a bright one's off the disk's texture, where ring medians see its wings and
-// not the texture) around its mask, subtracted per channel from the pixels kept: in each of eight sectors the ring medians
-// above that sector's outermost rings (out to halo_max_radius); the halo is the second lowest of the eight (a
-// halo is round; the galaxy beside it lies in some, and is never subtracted), made to fall monotonically. A halo is too wide and faint to mask
-// and fill without a blot; the galaxy's texture under it stays.
+// not the texture) around its mask, subtracted per channel from the pixels kept: in each of eight sectors
+// the ring medians above that sector's outermost rings (out to halo_max_radius); the halo is the second
+// lowest of the eight (a halo is round; the galaxy beside it lies in some, and is never subtracted), made
+// to fall monotonically. A halo is too wide and faint to mask and fill without a blot; the galaxy's
+// texture under it stays.
 void subtractHalo(Band& band, const StarMask::Star& s, const StarMask& sm, const StarOptions& opt)
 {
     const int w = band.width, h = band.height, nc = band.channels, sx = int(std::lround(s.x)), sy = int(std::lround(s.y)), R = opt.halo_max_radius;

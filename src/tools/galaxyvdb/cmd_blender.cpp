@@ -19,7 +19,6 @@
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/data_dir.h"
 #include "galaxy/core/error.h"
-#include "galaxy/core/memory.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/path/camera_path.h"
 #include "galaxy/path/flyby.h"
@@ -452,10 +451,7 @@ int runBlenderRender(BlenderJob o)
         lock.removeOnRelease(false);
         return 0;
     }
-    if (!todo.empty()) // a full disk said before Blender starts: at least a quarter of the frames' raw float RGB
-        galaxy::requireDiskRoom(o.out, std::uint64_t(todo.size()) * std::uint64_t(s0.width) * std::uint64_t(s0.height) * 3u,
-                                std::to_string(todo.size()) + " frame(s) of " + std::to_string(s0.width) + "x" + std::to_string(s0.height),
-                                "free some space, render fewer or smaller frames, or choose another output folder");
+    requireFrameRoom(o.out, todo.size(), s0.width, s0.height, 12.0); // before Blender starts: its frames are float RGB
     if (todo.empty()) {
         if (!o.quiet) std::fprintf(stderr, "blender: all %zu frame(s) already complete in %s (same settings); nothing to render\n",
                                    frames.size(), o.out.c_str());

@@ -9,7 +9,6 @@
 
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/error.h"
-#include "galaxy/core/memory.h"
 #if GALAXYVDB_WITH_GPU
 #include "galaxy/gpu/gpu_frame_renderer.h"
 #endif
@@ -268,18 +267,14 @@ void renderFrames(const FlybyJob& job, const FlybyPlan& plan, const galaxy::Boun
 }
 } // namespace
 
-// Room on disk for the frames not yet there, before the first is rendered: at least a quarter of their raw
-// size (zip's best on these mostly black frames), so that a full disk is said at once, not after hours.
-void requireFrameRoom(const FlybyJob& job, const FlybyPlan& plan)
+// Room on disk for the frames not yet there (requireFrameRoom), before the first is rendered.
+void requireMissingFrameRoom(const FlybyJob& job, const FlybyPlan& plan)
 {
     namespace fs = std::filesystem;
     std::uint64_t missing = 0;
     std::error_code ec;
     for (int k = plan.first; k <= plan.last; ++k) missing += !fs::exists(fs::path(job.out) / galaxy::flybyFrameName(k), ec);
-    const std::uint64_t raw = missing * std::uint64_t(plan.base.width) * std::uint64_t(plan.base.height) * (job.half ? 6u : 12u);
-    galaxy::requireDiskRoom(job.out, raw / 4,
-                            std::to_string(missing) + " frame(s) of " + std::to_string(plan.base.width) + "x" + std::to_string(plan.base.height),
-                            "free some space, render fewer or smaller frames (--frames, --width, --height, --half), or choose another output folder");
+    requireFrameRoom(job.out, missing, plan.base.width, plan.base.height, job.half ? 6.0 : 12.0);
 }
 
 int runFlyby(const FlybyJob& given)
@@ -311,7 +306,7 @@ int runFlyby(const FlybyJob& given)
         double bpp = (job.gpu ? 12.0 + 16.0 : 12.0) + (job.half ? 12.0 : 0.0) + 4.0;
         if (job.overlay) bpp = std::max(bpp, 20.0);
         requireImageMemory("a fly-by frame", base.width, base.height, bpp);
-        requireFrameRoom(job, plan);
+        requireMissingFrameRoom(job, plan);
         renderer = makeRenderer(job, vol);
     }
     outDir.create();

@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -102,6 +103,11 @@ private:
 /// Memory before allocation: refuses (InputError, naming the estimate and the available memory) an
 /// image job whose buffers, `bytesPerPixel` for each of width x height pixels, would not fit.
 void requireImageMemory(const std::string& what, int width, int height, double bytesPerPixel);
+
+/// Disk before the first frame: refuses (IoError naming `dir`, with both figures) `frames` frames of width x
+/// height into `dir` when its file system has less free than a quarter of their raw size, `rawBytesPerPixel`
+/// each (zip's best on these mostly black frames), so that a full disk is said at once, not after hours.
+void requireFrameRoom(const std::string& dir, std::uint64_t frames, int width, int height, double rawBytesPerPixel);
 
 /// `-o` of render and view --headless writes a linear EXR: any other extension is an InputError that
 /// points to --png for a display-referred picture.

@@ -20,6 +20,15 @@ void requireImageMemory(const std::string& what, int width, int height, double b
                           "choose a smaller --width/--height");
 }
 
+void requireFrameRoom(const std::string& dir, std::uint64_t frames, int width, int height, double rawBytesPerPixel)
+{
+    if (frames == 0 || width < 1 || height < 1) return;
+    const double raw = double(frames) * double(width) * double(height) * rawBytesPerPixel;
+    galaxy::requireDiskRoom(dir, std::uint64_t(std::ceil(raw / 4.0)),
+                            std::to_string(frames) + " frame(s) of " + std::to_string(width) + "x" + std::to_string(height),
+                            "free some space, render fewer or smaller frames, or choose another output folder");
+}
+
 namespace {
 
 // The extension of `path`, lower case (".exr", "" for none).
