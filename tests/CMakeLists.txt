@@ -56,8 +56,9 @@ set_tests_properties(Cli.Safety.FolderOutputs PROPERTIES TIMEOUT 600)
 # DIR with metacharacters works there; user-supplied names are escaped in report.html and index.html; on a full disk
 # (a small tmpfs; skipped, 77, unless root) state files keep their previous contents and the error says why; recon
 # never replaces a folder holding one of its inputs; small files that declare huge VDBs or FITS images, and recon's
-# --thickness-ratio and --depth out of range, are refused before allocating.
-foreach(part SlurmScripts SlurmAllOrNothing NamesAndNumbers ReportHtml FullDisk ForceKeepsInputs HugeVdb HugeFits ThicknessRatio)
+# --thickness-ratio and --depth out of range, are refused before allocating; so are scales that make voxels no renderer
+# marches.
+foreach(part SlurmScripts SlurmAllOrNothing NamesAndNumbers ReportHtml FullDisk ForceKeepsInputs HugeVdb HugeFits ThicknessRatio VoxelSize)
   add_test(NAME Cli.Hostile.${part}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/hostile_cli_tests.sh $<TARGET_FILE:galaxyvdb>
             ${CMAKE_CURRENT_BINARY_DIR}/hostile_cli_tmp/${part} ${part})

@@ -57,6 +57,25 @@ TEST(Slab, MatchesTheAnalyticSolutionForAnyStep)
     }
 }
 
+TEST(Slab, AtTheVoxelSizeLimitsMatchesTheAnalyticSolution)
+{
+    // The smallest and largest voxels a file may have (volume.h): the same optical depth per voxel, so the same
+    // picture; 1e9 kpc voxels, outside the range, never finished.
+    const ModelParams m = modelWith(0.2);
+    for (double l : {kMinVoxelKpc, kMaxVoxelKpc}) {
+        const double kappaV = 0.6 * 0.5 / l, L = 2.0, D = 16.0 * l;
+        const glm::dvec3 j = sourceTerm(m, kappaV, L, l);
+        const GalaxyVolume v = test::homogeneousCube(64, l, float(kappaV), float(L), m);
+        const RayMarcher rm(v, {.step = 1.0});
+        const glm::vec3 got = rm.integrateSegment(glm::dvec3(-0.4 * D, 0.6 * l, 0.4 * l), {1.0, 0.02, -0.01}, 0.0, D);
+        for (int c = 0; c < 3; ++c) {
+            const double kappa = m.extinction_ratio[c] * kappaV;
+            const double want = j[c] / kappa * (1.0 - std::exp(-kappa * D));
+            EXPECT_NEAR(got[c], want, 1e-4 * want) << "voxel " << l << " kpc, channel " << c;
+        }
+    }
+}
+
 TEST(Slab, WithoutDustIsEmissionTimesLength)
 {
     const ModelParams m = modelWith(0.5);

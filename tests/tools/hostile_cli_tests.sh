@@ -7,13 +7,16 @@
 #   ReportHtml    an input file named like an HTML tag appears escaped in report.html and the batch's index.html.
 #   FullDisk      on a full (small tmpfs) disk a batch's plan.json, summary.json and index.html keep their previous
 #                 contents and the error names the file and "No space left on device"; a fly-by is refused before
-#                 its first frame, with the room it needs (root only; else skipped, 77).
+#                 its first frame and a recon before its work, with the room they need (root only; else skipped, 77).
 #   ForceKeepsInputs  recon refuses, before any work and even with --force, an output folder that holds an input.
 #   HugeVdb       a small VDB of active tiles declaring 1.4e11 voxels, and one of two voxels 4e9 apart: info says
 #                 not valid, and why (a positive active fraction), render refuses at once, naming the file.
 #   HugeFits      a 5.7 KB FITS whose header declares 100000 x 100000 pixels is refused before allocating, naming
 #                 the declared and the real size.
 #   ThicknessRatio  --thickness-ratio (recon and the batch catalogue) and --depth have a range; its edge runs.
+#   VoxelSize     a --radius-kpc, --scale-length-kpc or distance and pixel scale that make voxels outside what the
+#                 renderers march (1e30 kpc rendered black, 1e-30 failed inside OpenVDB) is refused before any work,
+#                 naming the option; the ends of the range run.
 # Usage: hostile_cli_tests.sh GALAXYVDB SCRATCH_DIR PART
 set -u
 bin=$1; dir=$2; part=$3
@@ -255,6 +258,12 @@ FullDisk)
   grep -q "small/fly: 50 frame(s) of 64x64 need at least about .* of disk, but only 0 bytes is free there" f.err && ok \
     || bad "flyby on a full disk: '$(cat f.err)'"
   [ ! -e small/fly ] && ok || bad "flyby on a full disk left small/fly"
+  # So is a recon, before its work (it was found only after the whole reconstruction).
+  "$bin" recon --visible v.png -o small/r --quality draft -q >r.out 2>r.err && bad "recon on a full disk: exit 0"
+  grep -q "small/r: the reconstruction's outputs need at least about .* of disk, but only 0 bytes is free there" r.err && ok \
+    || bad "recon on a full disk: '$(cat r.err)'"
+  grep -q "recon: \(read\|preprocess\)" r.err && bad "recon on a full disk started its work: '$(cat r.err)'" || ok
+  [ ! -e small/r ] && ok || bad "recon on a full disk left small/r"
   ;;
 ForceKeepsInputs)
   # Replacing the output folder deletes what is in it: an input there is refused before any work, --force or not.
@@ -367,6 +376,24 @@ ThicknessRatio)
   # The thickest disk allowed: its automatic depth is bounded, and it runs in the time of any draft.
   timeout -k 5 300 "$bin" recon "${R[@]}" -o thick --thickness-ratio 1 2>thick.err && [ -s thick/galaxy.vdb ] && ok \
     || bad "--thickness-ratio 1: $(tail -3 thick.err)"
+  ;;
+VoxelSize)
+  R=(--visible v.png --quality draft --map-res 16 -q)
+  range="outside the 0.0001 to 1e\\+04 kpc galaxyvdb renders"
+  expect_error "--radius-kpc 1e-30" "v.png: the scale \(from the map radius\) makes voxels of 1.25e-31 kpc, $range.*check --radius-kpc\$" \
+    "$bin" recon "${R[@]}" -o t --radius-kpc 1e-30
+  expect_error "--radius-kpc 1e30" "makes voxels of 1.25e\+29 kpc, $range.*check --radius-kpc\$" "$bin" recon "${R[@]}" -o t --radius-kpc 1e30
+  expect_error "--scale-length-kpc 1e30" "the scale \(from the scale length\) makes voxels of .*check --scale-length-kpc\$" \
+    "$bin" recon "${R[@]}" -o t --scale-length-kpc 1e30
+  expect_error "--distance-mpc 1e20" "the scale \(from the distance\) makes voxels of .*check --distance-mpc and the pixel scale\$" \
+    "$bin" recon "${R[@]}" -o t --distance-mpc 1e20 --pixel-scale-arcsec 1
+  [ ! -e t ] && ok || bad "a refused recon left its folder"
+  # The ends of the range: 16 texels across 2 R, so R = 8 l.
+  for l in 0.0001 10000; do
+    r=$(python3 -c "print(8 * $l * 0.999 if $l > 1 else 8 * $l * 1.001)")
+    timeout -k 5 300 "$bin" recon "${R[@]}" -o "end$l" --radius-kpc "$r" 2>end.err && [ -s "end$l/galaxy.vdb" ] \
+      && "$bin" render "end$l/galaxy.vdb" -o "end$l/v.exr" --width 32 --height 32 -q && ok || bad "--radius-kpc $r: $(tail -3 end.err)"
+  done
   ;;
 *) echo "unknown part $part"; exit 2 ;;
 esac

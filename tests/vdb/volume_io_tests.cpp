@@ -202,6 +202,31 @@ TEST(VolumeIo, NonInvertibleTransformIsRefused)
     EXPECT_NE(e.find("non-invertible transform"), std::string::npos) << e;
 }
 
+TEST(VolumeIo, VoxelSizesOutsideTheRenderableRangeAreRefused)
+{
+    // OpenVDB builds no transform much below 1e-5, but a file can hold one: write 0.37 and patch the doubles, as
+    // above. 1e30 kpc voxels rendered black and 1e9 never finished; the range's own ends read.
+    const std::string dir = test::scratchDir("vdb_voxel_size");
+    for (double l : {1e-30, 1e-5, 2e4, 1e9, 1e30}) {
+        writeRaw(dir + "/s.vdb", {namedCube("density", 1.0f, 0.37), namedCube("illumination", 1.0f, 0.37)});
+        std::string bytes;
+        {
+            std::ifstream in(dir + "/s.vdb", std::ios::binary);
+            bytes.assign(std::istreambuf_iterator<char>(in), {});
+        }
+        const double from = 0.37;
+        const std::string pat(reinterpret_cast<const char*>(&from), 8), rep(reinterpret_cast<const char*>(&l), 8);
+        for (size_t p = bytes.find(pat); p != std::string::npos; p = bytes.find(pat, p + 8)) bytes.replace(p, 8, rep);
+        std::ofstream(dir + "/s.vdb", std::ios::binary) << bytes;
+        const std::string e = readError(dir + "/s.vdb");
+        EXPECT_NE(e.find("outside the 0.0001 to 1e+04 kpc galaxyvdb renders"), std::string::npos) << l << ": " << e;
+    }
+    for (double l : {kMinVoxelKpc, kMaxVoxelKpc}) {
+        writeRaw(dir + "/ok.vdb", {namedCube("density", 1.0f, l), namedCube("illumination", 1.0f, l)});
+        EXPECT_EQ(readError(dir + "/ok.vdb"), "") << l;
+    }
+}
+
 TEST(VolumeIo, NegativeAndNonFiniteValuesAreRefused)
 {
     const std::string dir = test::scratchDir("vdb_values");

@@ -132,7 +132,7 @@ private:
 // The map resolution and depth a run will have, before its maps are made (the face-on image can cap them).
 ProgressPlan initialPlan(const ReconOptions& opt, double inputPixels)
 {
-    const int n = opt.map_res > 0 ? opt.map_res : (opt.quality == Quality::Draft ? 128 : opt.quality == Quality::Standard ? 256 : 512);
+    const int n = opt.map_res > 0 ? opt.map_res : preset(opt.quality).map_res;
     int levels = 1;
     while (!opt.dense && (n >> levels) >= 32 && (n >> levels) % 2 == 0 && levels < 4) ++levels; // as faceOnMaps
     return ProgressPlan(inputPixels, n, levels, opt.depth > 0 ? opt.depth : std::max(2, n / 6));
@@ -340,6 +340,16 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
 }
 
 } // namespace
+
+std::uint64_t estimatedOutputBytes(const ReconOptions& opt, bool half_grids)
+{
+    const double n = opt.map_res > 0 ? opt.map_res : preset(opt.quality).map_res;
+    const double depth = opt.depth > 0 ? opt.depth : std::max(2.0, n / 6.0);
+    // Density and illumination as halves (or floats) and the star-colour map's three, about all active; the report's
+    // EXR maps and PNG figures, a few float RGB images of n^2.
+    const double grids = n * n * depth * ((half_grids ? 4.0 : 8.0) + (opt.colour_map ? (half_grids ? 6.0 : 12.0) : 0.0));
+    return std::uint64_t(grids + 10.0 * n * n * 12.0);
+}
 
 ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress)
 {

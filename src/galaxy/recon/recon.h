@@ -33,6 +33,7 @@
 #include "galaxy/vdb/volume.h"
 
 #include <atomic>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -100,6 +101,11 @@ struct ReconResult {
 /// Throws InputError / IoError naming the file for bad input (unreadable, no galaxy, bands of different
 /// sizes, edge-on beyond the limit, ...). Deterministic for given inputs and options.
 ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress = {});
+
+/// A rough size of writeReconOutputs' folder before the run, from the map resolution the options give (the face-on
+/// image may cap it lower): galaxy.vdb's grids over n x n x depth voxels, all taken as active, and the report's maps.
+/// M81 at standard: 36 MB estimated, 18.8 MB written. cmd_recon asks the disk for a quarter of it, as for frames.
+std::uint64_t estimatedOutputBytes(const ReconOptions& opt, bool half_grids = true);
 
 /// Writes dir/galaxy.vdb, the EXR maps (deprojected, render_initial, render_final, residual, dust_map,
 /// star_map), fit.json and report.html with its PNG figures. Everything is written into a temporary

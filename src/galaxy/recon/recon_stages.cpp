@@ -297,6 +297,13 @@ Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M)
     sc.note = buf;
     sc.map_radius_kpc = sc.kpc_per_px * halfPx;
     sc.h_R_kpc = sc.h_R_px * sc.kpc_per_px;
+    // One voxel is one map texel wide: refuse a scale no renderer can march before any work is done on it.
+    const double voxel = 2.0 * sc.map_radius_kpc / M.n;
+    if (!voxelSizeInRange(voxel))
+        throw InputError(opt.visible + ": the scale (from the " + sc.method + ") makes voxels of " + formatNumber(voxel) + " kpc, outside the " +
+                         formatNumber(kMinVoxelKpc) + " to " + formatNumber(kMaxVoxelKpc) +
+                         " kpc galaxyvdb renders (a galaxy's voxels are about 0.01 to 1 kpc): check " +
+                         (sc.method == "distance" ? "--distance-mpc and the pixel scale" : sc.method == "map radius" ? "--radius-kpc" : "--scale-length-kpc"));
     return sc;
 }
 

@@ -19,6 +19,12 @@ namespace galaxy {
 /// Call before any OpenVDB use; idempotent and thread-safe.
 void initVdb();
 
+/// The voxel sizes galaxyvdb builds and reads, in kpc. A galaxy's voxels are about 0.01 to 1 kpc. Below about 1e-5
+/// OpenVDB cannot build the transform (a file can still hold one); above about 1e9 the march's float positions stop
+/// advancing and a render never ends (1e20 rendered black). The range leaves two decades either side of any galaxy.
+inline constexpr double kMinVoxelKpc = 1e-4, kMaxVoxelKpc = 1e4;
+inline bool voxelSizeInRange(double l) { return l >= kMinVoxelKpc && l <= kMaxVoxelKpc; }
+
 struct GalaxyVolume {
     openvdb::FloatGrid::Ptr density;      ///< kappa_V per world unit (kpc^-1), >= 0
     openvdb::FloatGrid::Ptr illumination; ///< L_ill, linear, >= 0

@@ -5,6 +5,7 @@
 
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/format.h"
 #include "galaxy/core/memory.h"
 #include "galaxy/model/extinction.h"
 
@@ -251,6 +252,12 @@ void checkTransform(const std::string& path, const openvdb::GridBase& g)
         std::ostringstream os;
         os << "grid '" << g.getName() << "' has a non-uniform transform (voxel size " << vs
            << "); galaxyvdb needs cubic voxels";
+        throw IoError(path, os.str());
+    }
+    if (!voxelSizeInRange(vs[0])) {
+        std::ostringstream os;
+        os << "grid '" << g.getName() << "' has a voxel size of " << formatNumber(vs[0]) << " kpc, outside the "
+           << formatNumber(kMinVoxelKpc) << " to " << formatNumber(kMaxVoxelKpc) << " kpc galaxyvdb renders (a galaxy's voxels are about 0.01 to 1 kpc)";
         throw IoError(path, os.str());
     }
 }

@@ -1,6 +1,8 @@
 // galaxyvdb recon: images of a spiral galaxy -> a sparse dust and star-light volume (paper §5-6).
 #include "commands.h"
 
+#include "galaxy/core/memory.h"
+
 #include "galaxy/core/error.h"
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/recon/recon.h"
@@ -157,6 +159,10 @@ void addReconCommand(CLI::App& app, Runner& run)
         galaxy::checkInputsOutsideDir(o->out, inputs);
         galaxy::checkReplaceableDir(o->out, "recon", o->force);
         galaxy::ReconOptions r = toReconOptions(*o, *c);
+        // The folder's disk before the work (a full one was found only after the whole reconstruction): a quarter of
+        // the estimate, low on purpose as for frames, so that no run that would fit is refused.
+        galaxy::requireDiskRoom(o->out, galaxy::estimatedOutputBytes(r, !o->floatGrids) / 4, "the reconstruction's outputs",
+                                "free some space or choose another output folder");
         limitThreads(r.threads);
         r.cancel = &gCancel;
         std::signal(SIGINT, onSignal);
