@@ -241,9 +241,11 @@ FullDisk)
   done
   dd if=/dev/zero of=small/fill bs=4096 >/dev/null 2>&1 # until no block is left
   [ "$(df --output=avail small | tail -1 | tr -d ' ')" = 0 ] && ok || bad "the tmpfs is not full: $(df small)"
-  # Planning again: plan.json cannot be written. Refused, saying why; the previous plan stays and --status reads it.
+  # Planning again: g1's recon has no room. Refused before anything is written, saying why (it used to fail only at
+  # plan.json); the previous plan stays and --status reads it.
   "$bin" batch cat.toml -o small/b --slurm >s2.out 2>s2.err && bad "submit on a full disk: exit 0"
-  grep -q "small/b/plan.json: cannot write: No space left on device" s2.err && ok || bad "full disk, plan: '$(cat s2.err)'"
+  grep -q "small/b: the outputs of 1 galaxie(s) still to do need at least about .* of disk, but only 0 bytes is free there" s2.err \
+    && ok || bad "full disk, plan: '$(cat s2.err)'"
   cmp -s small/b/plan.json good.plan.json && cmp -s small/b/slurm/jobs.json good.jobs.json && \
     cmp -s small/b/slurm/collect.sbatch good.collect.sbatch && ok || bad "a full disk changed plan.json, jobs.json or the scripts"
   "$bin" batch --status small/b >status.txt 2>&1 && grep -q "^1 galaxies:" status.txt && ok || bad "--status after a full disk: $(cat status.txt)"

@@ -6,6 +6,8 @@
 #include "galaxy/batch/process.h"
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/memory.h"
+#include "galaxy/recon/recon.h"
 #include "galaxy/path/flyby.h"
 
 #include <nlohmann/json.hpp>
@@ -154,6 +156,49 @@ GalaxyNeeds galaxyNeeds(const Catalog& c, size_t index, const std::string& dir, 
     return n;
 }
 
+namespace {
+
+// A rough size of what the batch still has to write: each recon's folder (from its quality, --map-res and --depth),
+// its stills (EXR and PNG) and its missing frames (raw float RGB).
+std::uint64_t pendingBytes(const Catalog& c, const std::vector<GalaxyNeeds>& needs)
+{
+    double bytes = 0.0;
+    for (size_t i = 0; i < c.galaxies.size() && i < needs.size(); ++i) {
+        const CatalogGalaxy& g = c.galaxies[i];
+        if (needs[i].recon) {
+            ReconOptions r; // the flags that set the folder's size; the catalogue has checked their values
+            bool half = true;
+            for (size_t k = 0; k < g.recon_args.size(); ++k) {
+                const std::string& a = g.recon_args[k];
+                const std::string v = k + 1 < g.recon_args.size() ? g.recon_args[k + 1] : "";
+                if (a == "--quality") r.quality = parseQuality(v);
+                else if (a == "--map-res") r.map_res = std::stoi(v);
+                else if (a == "--depth") r.depth = std::stoi(v);
+                else if (a == "--float-grids") half = false;
+                else if (a == "--single-colour") r.colour_map = false;
+            }
+            bytes += double(estimatedOutputBytes(r, half));
+        }
+        const RenderPlan& p = g.renders;
+        if (needs[i].stills) bytes += double(p.stills.size()) * p.still_size * p.still_size * 16.0; // EXR and PNG
+        double frames = 0.0;
+        for (const auto& [first, last] : needs[i].frame_chunks) frames += last - first + 1;
+        bytes += frames * (p.dome > 0 ? double(p.dome) * p.dome : double(p.flyby_width) * p.flyby_height) * 12.0;
+    }
+    return std::uint64_t(bytes);
+}
+
+} // namespace
+
+void requireBatchRoom(const Catalog& c, const std::string& dir, const std::vector<GalaxyNeeds>& needs)
+{
+    size_t pending = 0;
+    for (const GalaxyNeeds& n : needs) pending += n.any();
+    if (pending == 0) return;
+    requireDiskRoom(dir, pendingBytes(c, needs) / 4, "the outputs of " + std::to_string(pending) + " galaxie(s) still to do",
+                    "free some space, reconstruct fewer galaxies or frames, or choose another output folder");
+}
+
 GalaxyOutcome runGalaxy(const Catalog& c, size_t index, const BatchOptions& o, int threads, bool flyby)
 {
     const CatalogGalaxy& g = c.galaxies[index];
@@ -247,9 +292,10 @@ std::pair<int, int> splitThreads(int budget, int jobs, int galaxies)
 std::vector<GalaxyOutcome> runBatchLocal(const Catalog& c, const BatchOptions& o,
                                          const std::function<void(const BatchProgress&)>& progress)
 {
-    prepareBatchDir(o.out, o.force);
     std::vector<GalaxyNeeds> needs;
     for (size_t i = 0; i < c.galaxies.size(); ++i) needs.push_back(galaxyNeeds(c, i, o.out));
+    requireBatchRoom(c, o.out, needs); // before anything is written
+    prepareBatchDir(o.out, o.force);
     writePlan(c, o.out, "local", needs);
     std::vector<GalaxyOutcome> outcomes(c.galaxies.size());
     std::vector<size_t> queue;

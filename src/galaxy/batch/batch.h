@@ -50,6 +50,10 @@ struct GalaxyNeeds {
 /// Compares the galaxy's state and outputs with the catalogue. `chunk` frames per range (0: one range).
 GalaxyNeeds galaxyNeeds(const Catalog& c, size_t index, const std::string& dir, int chunk = 0);
 
+/// Throws IoError naming `dir` when its disk lacks a quarter of a rough size of what `needs` will write (each
+/// recon's folder, stills and missing frames), or is not writable; nothing is written first.
+void requireBatchRoom(const Catalog& c, const std::string& dir, const std::vector<GalaxyNeeds>& needs);
+
 /// Recon and stills (when needed) of galaxy `index`; with `flyby`, also its fly-by and its final state.
 /// Never throws for the galaxy's own failure (the outcome says failed); throws for a batch-level problem.
 GalaxyOutcome runGalaxy(const Catalog& c, size_t index, const BatchOptions& o, int threads, bool flyby);

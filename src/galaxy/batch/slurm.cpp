@@ -227,9 +227,6 @@ SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const Slurm
     const std::string sb = findProgram("sbatch");
     if (sb.empty()) throw IoError("sbatch", "not found on PATH: --slurm needs Slurm's client commands (Debian: slurm-client)");
     if (s.cpus_per_task < 1) throw InputError("--cpus-per-task must be at least 1");
-    prepareBatchDir(o.out, o.force);
-    const std::string dir = o.out + "/slurm";
-    fs::create_directories(dir + "/logs");
     std::vector<GalaxyNeeds> needs;
     std::vector<int> recon;
     int chunks = 0;
@@ -238,6 +235,10 @@ SlurmSubmission submitSlurm(const Catalog& c, const BatchOptions& o, const Slurm
         if (needs[i].recon || needs[i].stills) recon.push_back(int(i));
         chunks += int(needs[i].frame_chunks.size());
     }
+    requireBatchRoom(c, o.out, needs); // before anything is written or submitted
+    prepareBatchDir(o.out, o.force);
+    const std::string dir = o.out + "/slurm";
+    fs::create_directories(dir + "/logs");
     writePlan(c, o.out, "slurm", needs);
     const std::string threads = " --threads \"${SLURM_CPUS_PER_TASK:-" + std::to_string(s.cpus_per_task) + "}\"";
     // Only this plan's scripts: a job with nothing to do has none.
