@@ -44,7 +44,22 @@ EOF
   check_summary out "g1=ok g2=ok g3=ok" && ok || bad "summary.json"
   # The same folder as recon -o writes it, with the same fit (one thread each, as in the batch).
   timeout -k 5 300 "$bin" recon --visible v1.png -o ref1 --quality draft --map-res 24 --threads 1 -q && ok || bad "reference recon"
-  [ "$(cd ref1 && ls -A | sort)" = "$(cd out/g1 && ls -A | grep -vxE 'stills|flyby' | sort)" ] && ok || bad "files differ from recon -o"
+  [ "$(cd ref1 && ls -A | sort)" = "$(cd out/g1 && ls -A | grep -vxE 'stills|flyby|flyby_strip.png' | sort)" ] && ok || bad "files differ from recon -o"
+  # The strip is what a browser can show of the EXR frames: one row of the four frames, 240 px each, the first and
+  # the last (in the mean) as grade shows them.
+  "$bin" grade out/g1/flyby/frame_00001.exr out/g1/flyby/frame_00004.exr -o graded -q && /usr/bin/python3 - <<'PY' && ok || bad "fly-by strip"
+import OpenImageIO as oiio, sys
+s = oiio.ImageBuf("out/g1/flyby_strip.png"); w, h = s.spec().width, s.spec().height
+th = h
+assert w == 4 * 240 + 3 * 2 and th == 160, (w, h)
+def mean(buf, roi):
+    return sum(oiio.ImageBufAlgo.computePixelStats(buf, roi).avg[:3]) / 3
+for name, col, row in (("frame_00001", 0, 0), ("frame_00004", 3, 0)):
+    tile = mean(s, oiio.ROI(col * 242, col * 242 + 240, row * (th + 2), row * (th + 2) + th, 0, 1, 0, 3))
+    g = oiio.ImageBuf("graded/" + name + ".png"); want = mean(g, g.roi)
+    print(name, tile, want)
+    assert abs(tile - want) < 0.02 + 0.1 * want, (name, tile, want)
+PY
   python3 -c "
 import json,sys
 a=json.load(open('ref1/fit.json'))['fit']['psnr_db']; b=json.load(open('out/g1/fit.json'))['fit']['psnr_db']

@@ -1,7 +1,8 @@
 # Shared by the batch tests (local and Slurm); source after cli_lib.sh, in the scratch folder.
 #   make_galaxies BIN            three small synthetic galaxies as 8-bit pictures v1.png, v2.png, v3.png
 #   write_catalog FILE           their catalogue: draft recon, a still, a 4-frame fly-by in chunks of 2
-#   check_outputs DIR "NAMES"    every galaxy folder complete, index.html linking to each report
+#   check_outputs DIR "NAMES"    every galaxy folder complete, index.html linking to each report and showing the
+#                                fly-by's strip
 #   check_summary DIR "N=S ..."  summary.json lists exactly these names with these statuses, numbers for ok ones
 #   stamps DIR                   modification times of every file below DIR (to tell what was rewritten)
 
@@ -49,12 +50,15 @@ check_outputs() {
   [ "$(head -1 "$d/.galaxyvdb" 2>/dev/null)" = "galaxyvdb batch" ] || { echo "  $d/.galaxyvdb is not batch's"; rc=1; }
   for g in $2; do
     for f in galaxy.vdb fit.json report.html render.png render_60.png stills/still_060.png stills/still_060.exr \
-             flyby/path.json flyby/frame_00001.exr flyby/frame_00002.exr flyby/frame_00003.exr flyby/frame_00004.exr; do
+             flyby/path.json flyby/frame_00001.exr flyby/frame_00002.exr flyby/frame_00003.exr flyby/frame_00004.exr \
+             flyby_strip.png; do
       [ -s "$d/$g/$f" ] || { echo "  $d/$g/$f missing"; rc=1; }
     done
     [ -e "$d/$g/flyby/frame_00005.exr" ] && { echo "  $d/$g: a fifth frame"; rc=1; }
     grep -q "href=\"$g/report.html\"" "$d/index.html" 2>/dev/null || { echo "  index.html: no link to $g/report.html"; rc=1; }
     grep -q "src=\"$g/stills/still_060.png\"" "$d/index.html" 2>/dev/null || { echo "  index.html: no thumbnail of $g"; rc=1; }
+    grep -q "src=\"$g/flyby_strip.png\" alt=\"$g fly-by, frames from first to last\"" "$d/index.html" 2>/dev/null \
+      || { echo "  index.html: no fly-by strip of $g"; rc=1; }
   done
   return $rc
 }

@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdio>
 #include <filesystem>
 #include <mutex>
 #include <thread>
@@ -233,6 +234,7 @@ GalaxyOutcome runGalaxy(const Catalog& c, size_t index, const BatchOptions& o, i
         }
         if (flyby && g.renders.hasFlyby()) {
             for (const auto& [a, b] : missingChunks(out, g.renders, 0)) runStep(flybyArgv(g, g.renders, o, out, threads, a, b), log, "flyby");
+            writeFlybyStrip(out, g.renders.frames);
         }
         st.status = flyby || !g.renders.hasFlyby() ? "ok" : "rendering";
         st.seconds = now() - t0;
@@ -380,6 +382,13 @@ GalaxyOutcome finishGalaxy(const Catalog& c, size_t index, const std::string& di
     if (st.status == "failed") return outcomeOf(out, g.name, "failed", seconds, st.error);
     const bool stillsOk = st.recon_key == reconKey(g) && st.stills_key == rendersKey(g, g.renders);
     if (stillsOk && (!g.renders.hasFlyby() || framesComplete(out, g.renders))) {
+        if (g.renders.hasFlyby()) {
+            try {
+                writeFlybyStrip(out, g.renders.frames);
+            } catch (const Error& e) { // every frame is there: the galaxy is done, only index.html lacks its sheet
+                std::fprintf(stderr, "galaxyvdb batch: %s: no fly-by strip: %s\n", g.name.c_str(), e.what());
+            }
+        }
         st.status = "ok";
         writeState(dir, g.name, st);
         return outcomeOf(out, g.name, "ok", seconds, "");

@@ -89,6 +89,13 @@ void writeSummary(const std::string& dir, const std::vector<GalaxyOutcome>& outc
 /// The summary as a text table.
 std::string summaryTable(const std::vector<GalaxyOutcome>& outcomes);
 
+/// The fly-by's contact sheet in a galaxy's folder, what index.html shows of it (a browser cannot show EXR frames).
+inline constexpr const char* kFlybyStrip = "flyby_strip.png";
+/// Writes galaxyDir/flyby_strip.png: up to eight of the fly-by's `frames` frames, evenly spaced from the first to the
+/// last, 240 px wide each, four to a row, through the default display transform (as the stills). Throws IoError for a
+/// missing or bad frame.
+void writeFlybyStrip(const std::string& galaxyDir, int frames);
+
 /// Progress read from DIR alone (plan.json and the states): counts, frames, ETA, per galaxy a line.
 std::string batchStatus(const std::string& dir);
 

@@ -5,9 +5,12 @@
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
 #include "galaxy/core/html.h"
+#include "galaxy/image/image_io.h"
 #include "galaxy/path/flyby.h"
 #include "galaxy/recon/recon_report.h"
 
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -72,6 +75,18 @@ int framesOnDisk(const std::string& dir, const std::string& name, int frames)
     return n;
 }
 
+// The fly-by's cell: its contact sheet (which a browser shows, where the EXR frames are not) opening full size, and
+// the frames' folder.
+void flybyCell(std::ostringstream& h, const std::string& dir, const std::string& name)
+{
+    if (!fs::exists(dir + "/" + name + "/flyby")) return;
+    const std::string strip = name + "/" + kFlybyStrip;
+    if (fs::exists(dir + "/" + strip))
+        h << "<tr><td colspan=\"2\"><a href=\"" << htmlEscape(strip) << "\"><img class=\"strip\" src=\"" << htmlEscape(strip)
+          << "\" alt=\"" << htmlEscape(name) << " fly-by, frames from first to last\"></a></td></tr>";
+    h << "<tr><td>fly-by</td><td><a href=\"" << htmlEscape(name) << "/flyby/\">EXR frames</a></td></tr>";
+}
+
 std::string indexHtml(const std::string& dir, const std::vector<GalaxyOutcome>& outcomes)
 {
     std::ostringstream h;
@@ -82,7 +97,7 @@ std::string indexHtml(const std::string& dir, const std::vector<GalaxyOutcome>& 
          ".grid{display:flex;flex-wrap:wrap;gap:14px}.card{background:#1c1c1c;padding:8px;width:220px;border-radius:4px}\n"
          ".card img{width:220px;height:220px;object-fit:contain;background:#000;display:block}\n"
          ".failed{color:#f88}.skipped{color:#aaa}.ok{color:#8e8}.err{font-size:11px;color:#f99;word-wrap:break-word}\n"
-         "td{padding:0 6px 0 0;font-size:12px}</style></head><body>\n";
+         "td{padding:0 6px 0 0;font-size:12px}.card img.strip{width:220px;height:auto}</style></head><body>\n";
     h << "<h1>galaxyvdb batch</h1><p>" << outcomes.size() << " galaxies: " << ok << " ok, " << skipped << " skipped (up to date), "
       << failed << " failed. <a href=\"summary.json\">summary.json</a></p>\n<div class=\"grid\">\n";
     for (const auto& g : outcomes) {
@@ -98,7 +113,7 @@ std::string indexHtml(const std::string& dir, const std::vector<GalaxyOutcome>& 
         if (g.active_voxels >= 0) h << "<tr><td>voxels</td><td>" << g.active_voxels << "</td></tr>";
         if (g.vdb_bytes >= 0) h << "<tr><td>VDB</td><td>" << fmt("%.2f MB", double(g.vdb_bytes) / 1e6) << "</td></tr>";
         if (g.status != "skipped") h << "<tr><td>time</td><td>" << fmt("%.1f s", g.seconds) << "</td></tr>";
-        if (fs::exists(dir + "/" + g.name + "/flyby")) h << "<tr><td>fly-by</td><td><a href=\"" << htmlEscape(g.name) << "/flyby/\">frames</a></td></tr>";
+        flybyCell(h, dir, g.name);
         h << "</table>";
         if (!g.error.empty()) h << "<div class=\"err\">" << htmlEscape(g.error) << "</div>";
         h << "</div>\n";
@@ -199,6 +214,35 @@ std::string batchStatus(const std::string& dir)
     else if (left + running == 0) s << "; finished";
     s << "\n" << rows.str();
     return s.str();
+}
+
+void writeFlybyStrip(const std::string& galaxyDir, int frames)
+{
+    constexpr int kWidth = 240;
+    if (frames < 1) return;
+    const int tiles = std::min(8, frames), kCols = std::min(4, tiles); // evenly spaced, the first and the last among them
+    std::vector<ImageRGB> shots;
+    for (int i = 0; i < tiles; ++i) {
+        const int k = 1 + (tiles == 1 ? 0 : int(std::lround(double(i) * (frames - 1) / (tiles - 1))));
+        const ImageRGB f = readExr(galaxyDir + "/flyby/" + flybyFrameName(k));
+        // Scene-linear, so the filtered resize averages light, as a smaller camera would
+        const OIIO::ImageBuf src(OIIO::ImageSpec(f.width, f.height, 3, OIIO::TypeDesc::FLOAT), const_cast<float*>(f.rgb.data()));
+        const int h = std::max(1, int(std::lround(double(kWidth) * f.height / f.width)));
+        OIIO::ImageBuf dst(OIIO::ImageSpec(kWidth, h, 3, OIIO::TypeDesc::FLOAT));
+        if (!OIIO::ImageBufAlgo::resize(dst, src)) throw IoError(galaxyDir + "/" + kFlybyStrip, "cannot resize frame " + std::to_string(k) + ": " + dst.geterror());
+        ImageRGB t(kWidth, h);
+        dst.get_pixels(OIIO::ROI(0, kWidth, 0, h, 0, 1, 0, 3), OIIO::TypeDesc::FLOAT, t.rgb.data());
+        shots.push_back(std::move(t));
+    }
+    const int h = shots.front().height, gap = 2;
+    const int rows = (tiles + kCols - 1) / kCols;
+    ImageRGB sheet(kCols * kWidth + (kCols - 1) * gap, rows * h + (rows - 1) * gap);
+    for (size_t i = 0; i < shots.size(); ++i) {
+        const int x0 = int(i % kCols) * (kWidth + gap), y0 = int(i / kCols) * (h + gap);
+        for (int y = 0; y < std::min(h, shots[i].height); ++y)
+            for (int x = 0; x < kWidth; ++x) std::copy_n(shots[i].at(x, y), 3, sheet.at(x0 + x, y0 + y));
+    }
+    writeDisplayPng(galaxyDir + "/" + kFlybyStrip, sheet, DisplayOptions{});
 }
 
 } // namespace galaxy
