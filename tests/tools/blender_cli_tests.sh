@@ -57,6 +57,14 @@ parity)
   $IMG relrms face/frame_00001.exr baked/frame_00001.exr 0.001 >/dev/null && ok || bad "baked file: not the image of synth --bake-emission"
   # The frames carry galaxyvdb's attributes, like flyby's.
   oiiotool --info -v face/frame_00001.exr | grep -q "galaxyvdb:renderer.*Cycles" && ok || bad "frame lacks galaxyvdb:renderer"
+  # --png, as render has: a display-referred PNG beside each frame, the pixels grade makes of it; a rerun with the
+  # same settings renders nothing and writes the PNGs from the EXRs.
+  "$G" blender render s.vdb -o face --width 64 --height 64 --samples 16 --png 2>png.err && grep -q "already complete" png.err \
+    && ok || bad "rerun with --png: $(cat png.err)"
+  "$G" grade face/frame_00001.exr -o graded -q && oiiotool face/frame_00001.png graded/frame_00001.png --diff --fail 0.004 >/dev/null \
+    && ok || bad "blender render --png: not grade's picture of the frame"
+  "$G" blender render s.vdb -o png2 --camera perspective --inclination 60 --width 64 --height 64 --samples 4 --png -q 2>/dev/null \
+    && [ "$(ls png2 | tr '\n' ' ')" = "frame_00001.exr frame_00001.png " ] && ok || bad "png2 holds $(ls png2 | tr '\n' ' ')"
   ;;
 physical)
   "$G" blender render s.vdb -o phys --material physical --width 64 --height 64 --samples 32 -q 2>/dev/null || bad "physical render"

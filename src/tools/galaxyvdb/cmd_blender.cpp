@@ -63,6 +63,7 @@ struct BlenderJob {
     double subjectElevation = std::numeric_limits<double>::quiet_NaN(); ///< NaN: flyby's default
     galaxy::PresetOptions preset;
     bool half = false, quiet = false, force = false, jobOnly = false;
+    bool png = false; ///< also DIR/frame_NNNNN.png through OpenColorIO, as render --png
 };
 
 bool executable(const fs::path& p)
@@ -249,6 +250,30 @@ FramePlan planFrames(BlenderJob& o, const galaxy::Bounds& bounds, int& total)
     return frames;
 }
 
+/// DIR/frame_NNNNN.png: the frame through the display transform of o.ocio (empty: $OCIO, else the project's).
+fs::path framePng(const BlenderJob& o, int k) { return fs::path(o.out) / fs::path(galaxy::flybyFrameName(k)).replace_extension(".png"); }
+
+void writeFramePng(const BlenderJob& o, int k, const galaxy::ImageRGB& img)
+{
+    galaxy::DisplayOptions d;
+    d.config = o.ocio;
+    galaxy::writeDisplayPng(framePng(o, k).string(), img, d);
+}
+
+/// With --png, the PNG of every planned frame whose EXR is complete but whose PNG is missing or older (a resumed
+/// run, or one that rendered nothing): made from the EXR, as the frames just rendered were.
+void writeMissingPngs(const BlenderJob& o, const FramePlan& frames)
+{
+    if (!o.png) return;
+    for (const PlannedFrame& f : frames) {
+        const fs::path exr = fs::path(o.out) / galaxy::flybyFrameName(f.k), png = framePng(o, f.k);
+        std::error_code ec;
+        if (!fs::exists(exr, ec)) continue;
+        if (fs::exists(png, ec) && fs::last_write_time(png, ec) >= fs::last_write_time(exr, ec)) continue;
+        writeFramePng(o, f.k, galaxy::readExr(exr.string()));
+    }
+}
+
 /// Writes the frames Blender finished: each one, as it appears in the staging folder (Blender's script renames
 /// it there when complete), checked (its size) and written as DIR/frame_NNNNN.exr with galaxyvdb's attributes and
 /// its signature, temp and rename, then removed from the staging folder. A wrong or unreadable frame throws
@@ -314,6 +339,7 @@ private:
                           {"source", mJob.in}, {"frame", std::to_string(f.k)}, {"frames", std::to_string(mTotal)},
                           {"command_line", commandLine()}, {"units", "linear, scene-referred (lin_rec709)"}},
                          /*dateTime=*/true, mJob.path.empty() ? 0.0 : (mJob.fps > 0.0 ? mJob.fps : galaxy::kDefaultFps));
+        if (mJob.png) writeFramePng(mJob, f.k, img);
     }
 
     const BlenderJob& mJob;
@@ -455,10 +481,12 @@ int runBlenderRender(BlenderJob o)
     if (todo.empty()) {
         if (!o.quiet) std::fprintf(stderr, "blender: all %zu frame(s) already complete in %s (same settings); nothing to render\n",
                                    frames.size(), o.out.c_str());
+        writeMissingPngs(o, frames);
         lock.removeOnRelease(false);
         return 0;
     }
     renderWithBlender(o, vol, todo, total, bake, tools, lock);
+    writeMissingPngs(o, frames);
     return 0;
 }
 
@@ -491,6 +519,7 @@ void addBlenderCommand(CLI::App& app, Runner& run)
     c->add_option("--blender", o->blender, "Blender executable (default: $GALAXYVDB_BLENDER, else blender on PATH)");
     c->add_option("--threads", o->threads, "Threads (0 = all cores)")->capture_default_str();
     c->add_flag("--half", o->half, "Write half-float EXRs");
+    c->add_flag("--png", o->png, "Also write DIR/frame_NNNNN.png beside each EXR, display-referred through OpenColorIO (as render --png)");
     c->add_flag("--job-only", o->jobOnly, "Only write DIR/job.json (the cameras and settings Blender would get)");
     c->add_flag("--force", o->force, "Write into an output folder galaxyvdb did not write (nothing in it is deleted)");
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
