@@ -11,7 +11,7 @@ GALAXYVDB_PACKAGES=(
   libglm-dev libtbb-dev libcli11-dev nlohmann-json3-dev
   libcfitsio-dev glslang-tools libgtest-dev libbenchmark-dev
   libepoxy-dev libegl-dev libglfw3-dev libegl-mesa0 libgl1-mesa-dri xvfb xauth
-  ffmpeg
+  ffmpeg chromium  # fly-by movies; the pages' tests in a real browser
   blender python3-openvdb python3-numpy python3-openimageio
   libtomlplusplus-dev slurm-wlm munge  # batch: the catalogue (TOML) and the Slurm test's cluster
 )

@@ -64,6 +64,12 @@ foreach(part SlurmScripts SlurmAllOrNothing NamesAndNumbers ReportHtml FullDisk 
             ${CMAKE_CURRENT_BINARY_DIR}/hostile_cli_tmp/${part} ${part})
   set_tests_properties(Cli.Hostile.${part} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
+# report.html and batch's index.html in headless Chromium: images load, links resolve, no console error or script
+# dialog, alt text, no sideways scrolling at a laptop's width; screenshots in browser_tmp/shots (skipped without
+# Chromium).
+add_test(NAME Cli.Browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/browser_tests.sh $<TARGET_FILE:galaxyvdb>
+                                  ${CMAKE_CURRENT_BINARY_DIR}/browser_tmp)
+set_tests_properties(Cli.Browser PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)
 # `cmake --install` into a scratch prefix, moved, finds its data; every README command runs; the report reads.
 add_test(NAME Cli.Install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/install_tests.sh ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install_tmp)
 add_test(NAME Cli.ReadmeCommands

@@ -345,22 +345,22 @@ void htmlFaceOn(std::ostringstream& h, const ReconResult& r, const ReconReport& 
          "places, below 20 dB clearly different. The face-on fit is what the optimiser minimised; the observed "
          "view is the honest check of the 3D model.</p>\n";
     if (r.visible_input.width > 0)
-        h << "<figure><img src='geometry.png'><figcaption>the photograph with the measured geometry: centre and major axis "
+        h << "<figure><img src='geometry.png' alt='the photograph with the measured geometry drawn on it'><figcaption>the photograph with the measured geometry: centre and major axis "
              "(cyan), the isophote ellipses it was fitted from (magenta), the disk at the map radius (yellow), other galaxies "
              "masked (red tint), "
           << r.visible.stars.stars.size() << " foreground stars removed (green)</figcaption></figure><br>\n";
-    h << "<figure><img src='input.png'><figcaption>(a) visible image, sky and stars removed, de-projected to face-on ("
+    h << "<figure><img src='input.png' alt='the visible image de-projected to face-on'><figcaption>(a) visible image, sky and stars removed, de-projected to face-on ("
       << r.n << "&#178;)</figcaption></figure>\n";
-    h << "<figure><img src='render.png'><figcaption>(b) face-on rendering of the reconstructed volume (reference CPU ray-marcher), same exposure</figcaption></figure>\n";
-    h << "<figure><img src='difference.png'><figcaption>(c) difference (b) &minus; (a): red brighter, blue darker; full scale &plusmn;"
+    h << "<figure><img src='render.png' alt='the reconstructed volume rendered face-on'><figcaption>(b) face-on rendering of the reconstructed volume (reference CPU ray-marcher), same exposure</figcaption></figure>\n";
+    h << "<figure><img src='difference.png' alt='the difference of the face-on render and the image'><figcaption>(c) difference (b) &minus; (a): red brighter, blue darker; full scale &plusmn;"
       << fmt(scales.residual) << " (99th percentile)</figcaption></figure>\n";
-    h << "<figure><img src='dust.png'><figcaption>(d) dust map D (face-on V optical depth), 0 to " << fmt(scales.dust)
+    h << "<figure><img src='dust.png' alt='the dust map'><figcaption>(d) dust map D (face-on V optical depth), 0 to " << fmt(scales.dust)
       << " (the 99.5th percentile of D; the few texels above it are drawn at full colour)</figcaption></figure>\n";
-    h << "<figure><img src='render_initial.png'><figcaption>initial guess (" << htmlEscape(rep.bands.initial_dust) << ")</figcaption></figure>\n";
+    h << "<figure><img src='render_initial.png' alt='the initial guess rendered face-on'><figcaption>initial guess (" << htmlEscape(rep.bands.initial_dust) << ")</figcaption></figure>\n";
     if (r.observed.width > 0) {
         h << "<h2>The observed view: the 3D model where the photograph is the truth</h2>\n"
-          << "<figure><img src='observed_input.png'><figcaption>the input (sky and stars removed), as observed</figcaption></figure>\n"
-          << "<figure><img src='observed.png'><figcaption>the volume rendered at the measured geometry onto the input's pixel grid, "
+          << "<figure><img src='observed_input.png' alt='the input as observed'><figcaption>the input (sky and stars removed), as observed</figcaption></figure>\n"
+          << "<figure><img src='observed.png' alt='the volume rendered as observed'><figcaption>the volume rendered at the measured geometry onto the input's pixel grid, "
              "same exposure; PSNR "
           << channelsText(rep.fit.observed_psnr_db, "%.2f") << " dB (face-on fit: " << num(rep.fit.psnr_db[1], "%.2f")
           << " dB in G)</figcaption></figure>\n";
@@ -371,14 +371,14 @@ void htmlFaceOn(std::ostringstream& h, const ReconResult& r, const ReconReport& 
 void htmlObliqueAndConvergence(std::ostringstream& h, const ReconResult& r, const ReconReport& rep)
 {
     h << "<h2>Angles the photograph never saw</h2>\n";
-    h << "<figure><img src='render_60.png'><figcaption>an oblique view: the volume at 60&deg; inclination (ortho)</figcaption></figure>\n";
+    h << "<figure><img src='render_60.png' alt='the volume at 60 degrees inclination'><figcaption>an oblique view: the volume at 60&deg; inclination (ortho)</figcaption></figure>\n";
     if (r.render_80.width > 0)
-        h << "<figure><img src='render_80.png'><figcaption>at 80&deg;, same exposure</figcaption></figure>\n";
+        h << "<figure><img src='render_80.png' alt='the volume at 80 degrees inclination'><figcaption>at 80&deg;, same exposure</figcaption></figure>\n";
     if (r.render_edge_on.width > 0)
-        h << "<figure><img src='render_edge_on.png'><figcaption>edge-on (90&deg;), same exposure</figcaption></figure>\n";
-    h << "<figure><img src='perspective.png' style='width:375px'><figcaption style='max-width:375px'>a perspective preview "
+        h << "<figure><img src='render_edge_on.png' alt='the volume edge-on'><figcaption>edge-on (90&deg;), same exposure</figcaption></figure>\n";
+    h << "<figure><img src='perspective.png' alt='a perspective view of the volume' style='width:375px'><figcaption style='max-width:375px'>a perspective preview "
          "(inclination 65&deg;, azimuth 20&deg;, 45&deg; field of view), as a fly-by or the viewer would show it</figcaption></figure>\n";
-    h << "<figure><img src='closeup.png' style='width:384px'><figcaption style='max-width:384px'>close up: above the disk's edge, one radius from the "
+    h << "<figure><img src='closeup.png' alt='a close-up above the disk' style='width:384px'><figcaption style='max-width:384px'>close up: above the disk's edge, one radius from the "
          "centre, 8&deg; above the plane (60&deg; field of view), where a fly-by spends its time: knots and clouds should be blobs, not "
          "vertical curtains</figcaption></figure>\n";
     if (!rep.deprojection.notes.empty()) {
