@@ -4,6 +4,7 @@
 #include "galaxy/core/error.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/recon/recon.h"
+#include "galaxy/recon/recon_stages.h"
 #include "galaxy/render/raymarch.h"
 #include "galaxy/synth/synth.h"
 #include "galaxy/vdb/volume_io.h"
@@ -678,4 +679,20 @@ TEST(Recon3d, StarColourMapRecoversATwoColourGalaxy)
                 r.report.star_colour_map.face_on_psnr_db_g_single_colour);
     EXPECT_NEAR(got, want, 0.25 * want);
     EXPECT_GT(r.report.fit.psnr_db[1], r.report.star_colour_map.face_on_psnr_db_g_single_colour);
+}
+
+TEST(Recon, ProgressMovesWithEverySweep)
+{
+    // M81's last level ran 11 sweeps at one percentage (the share stopped at 3 sweeps a level). Each sweep now moves
+    // it, within the level's share (a level weighs as its texels: 256^2 of 32^2 + 64^2 + 128^2 + 256^2).
+    const double all = 32.0 * 32 + 64 * 64 + 128 * 128 + 256 * 256, before = (all - 256.0 * 256) / all;
+    EXPECT_DOUBLE_EQ(recon_detail::levelProgress(256, 4, 3, 0, 20), before);
+    double last = before;
+    for (int sweep = 1; sweep <= 20; ++sweep) {
+        const double f = recon_detail::levelProgress(256, 4, 3, sweep, 20);
+        EXPECT_GT(f, last + 1e-4) << "sweep " << sweep;
+        EXPECT_LT(f, 1.0) << "sweep " << sweep;
+        last = f;
+    }
+    EXPECT_NEAR(recon_detail::levelProgress(256, 4, 3, 3, 20), before + (1.0 - before) * (1.0 - std::exp(-1.0)), 1e-12);
 }

@@ -244,6 +244,14 @@ for m in lines:
     print("%s %s%%: elapsed %s + ETA %s = %.1f s predicted, %.1f s actual" % (m.group(1), m.group(2), m.group(3), m.group(4), predicted, total))
     assert total / 2.5 <= predicted <= total * 2.5, m.group(0)
 PY
+  # Issue 22, item 6: the progress moves within the stages. The render stage says which view it renders (it was one
+  # line for 4 s on M81, and the report's previews came after "done"); the fit's sweeps: Recon.ProgressMovesWithEverySweep.
+  python3 - eta.log <<'PY' && ok || bad "progress within the stages: $(cat eta.log)"
+import re, sys
+log = open(sys.argv[1]).read()
+for view in ("face-on", "60 degrees", "80 degrees", "edge-on", "observed view", "perspective", "close-up"):
+    assert re.search(r"recon: render +\d+% .*: " + view + "$", log, re.M), view
+PY
   ;;
 
 Report)
@@ -275,7 +283,7 @@ PY
   grep -q "PSNR (peak signal-to-noise ratio, in dB)" rep/report.html && grep -q "Above 40 dB the two are indistinguishable" rep/report.html \
     && ok || bad "the report says what a PSNR means"
   grep -q "the 99.5th percentile of D" rep/report.html && ok || bad "the dust caption says its maximum is a percentile"
-  grep -q "<img src='render_60.png'><figcaption>an oblique view" rep/report.html && ok || bad "an oblique view"
+  grep -q "<img src='render_60.png' alt='the volume at 60 degrees inclination'><figcaption>an oblique view" rep/report.html && ok || bad "an oblique view"
   grep -q "<img src='perspective.png'" rep/report.html && oiiotool --info rep/perspective.png | grep -q "384 x  *256" \
     && ok || bad "a perspective preview"
   # ... from outside the galaxy, framing all of it: a dark border round a disk that fills part of the frame.

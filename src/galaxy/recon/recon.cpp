@@ -101,7 +101,8 @@ using namespace recon_detail;
 // in 22 s). Costs in seconds on the machine they were measured on (M81, 512^2, at draft, standard and final, 2
 // cores; only their ratios matter): reading, pre-processing, the face-on maps and the observed view grow with the
 // input's pixels P (1.0, 3.0 and 4.3 s per 512^2); the fit with the levels' texels (2.7e-5 s per texel and sweep,
-// about 3 sweeps a level); the volume with n^2 x depth (1e-7 s); the oblique checks with their pixels (1.6e-5 s).
+// about 3 sweeps a level); the volume with n^2 x depth (1e-7 s); the oblique checks, the perspective preview and
+// the close-up with their pixels (1.6e-5 s).
 class ProgressPlan {
 public:
     ProgressPlan(double inputPixels, int n, int levels, int depth)
@@ -111,7 +112,7 @@ public:
         for (int L = 0; L < levels; ++L) fit += std::pow(double(n >> (levels - 1 - L)), 2.0);
         const double w = std::min(512, std::max(256, n));
         mCost = {{"read", 0.03 * P},      {"preprocess", 1.0 * P},  {"maps_and_shape", 3.0 * P},
-                 {"fit", 2.7e-5 * 3.0 * fit}, {"volume", 1e-7 * n * n * depth}, {"render", 4.3 * P + 1.6e-5 * 2.0 * w * w}};
+                 {"fit", 2.7e-5 * 3.0 * fit}, {"volume", 1e-7 * n * n * depth}, {"render", 4.3 * P + 1.6e-5 * (2.0 * w * w + 384.0 * 256.0 + 384.0 * 216.0)}};
     }
     /// The fraction of the run done `within` (0..1) of the way through `stage`.
     double at(const std::string& stage, double within = 0.0) const
@@ -325,7 +326,7 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
 
     ts = Clock::now();
     report("render", plan.at("render"));
-    renderChecks(R, opt, M, fit, sc);
+    renderChecks(R, opt, M, fit, sc, [&](double f, const std::string& what) { report("render", plan.at("render", f), what); });
     stages["render"] = since(ts);
     R.D = fit.total.D;
     R.S = fit.full.S;

@@ -85,6 +85,7 @@ struct ReconResult {
     ImageRGB deprojected;                ///< the fit's target (normalised units, NaN outside the input)
     ImageRGB render_initial, render_final, residual, render_60;
     ImageRGB render_80, render_edge_on;  ///< oblique checks (ortho, 80 and 90 degrees)
+    ImageRGB perspective, closeup;       ///< the report's perspective preview and grazing close-up
     ImageRGB observed;                   ///< the volume at the measured geometry on the input's pixel grid
     ImageRGB observed_target;            ///< the input it is compared with (cleaned, normalised; NaN where not compared)
     double kpc_per_px = 0;               ///< face-on pixel (input pixel along the major axis) in kpc

@@ -11,6 +11,8 @@
 #include "galaxy/render/raymarch.h"
 
 #include <glm/trigonometric.hpp>
+
+#include <numeric>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -375,17 +377,6 @@ FaceOnMaps levelMaps(const FaceOnMaps& full, const std::vector<float>& D0, const
     return maps;
 }
 
-// The fit's own progress through level L: a level costs as its texels (4x the one before), about 3 sweeps each.
-double levelProgress(int n, int levels, int L, int sweep, int maxSweeps)
-{
-    double done = 0.0, all = 0.0;
-    for (int l = 0; l < levels; ++l) (l < L ? done : all) += std::pow(double(n >> (levels - 1 - l)), 2.0);
-    all += done;
-    const double nl = double(n >> (levels - 1 - L));
-    const double expectedSweeps = std::min(3, std::max(1, maxSweeps));
-    return (done + nl * nl * std::min(0.95, sweep / expectedSweeps)) / all;
-}
-
 void addLevelOutcome(const MapFitOutcome& o, bool first, MapFitOutcome& total)
 {
     if (first) total.objective_start = o.objective_start;
@@ -399,6 +390,18 @@ void addLevelOutcome(const MapFitOutcome& o, bool first, MapFitOutcome& total)
 
 } // namespace
 
+double levelProgress(int n, int levels, int L, int sweep, int maxSweeps)
+{
+    double done = 0.0, all = 0.0;
+    for (int l = 0; l < levels; ++l) (l < L ? done : all) += std::pow(double(n >> (levels - 1 - l)), 2.0);
+    all += done;
+    const double nl = double(n >> (levels - 1 - L));
+    // A level runs until its sweeps stop gaining, which no count predicts (M81's last level: 2 to 11): the share done
+    // grows as 1 - exp(-sweep / 3), so the progress moves with every sweep and never runs ahead of a long level.
+    const double expectedSweeps = std::min(3, std::max(1, maxSweeps));
+    return (done + nl * nl * (1.0 - std::exp(-sweep / expectedSweeps))) / all;
+}
+
 Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0, const ProgressFn& report)
 {
     const int n = M.n;
@@ -408,6 +411,7 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     full.D = M.D0;
     full.S = M.S;
     // The bulge out of S at full resolution (its shape is carried down to the coarse levels).
+    report("fit", 0.0, "the bulge, the columns and the brightness gauge"); // a second on M81 at standard, before any sweep
     estimateBulge(full, so);
 
     R.c0.star_colour = glm::vec3(0.9f);
@@ -520,8 +524,48 @@ ImageRGB observedTarget(const Preprocessed& vis, double visScale)
     return t;
 }
 
-void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc)
+namespace {
+
+// A perspective view of the volume from (inclination, azimuth), at `radii` times the bounds' half-diagonal (or, with
+// `ofDisk`, the disk's larger half-width) from its centre.
+ImageRGB previewFrom(const GalaxyVolume& vol, int w, int h, double incl, double az, double fov, double radii, bool ofDisk)
 {
+    const Bounds b = activeWorldBounds(vol);
+    CameraSpec c;
+    c.type = CameraType::Perspective;
+    c.width = w;
+    c.height = h;
+    c.inclination_deg = incl;
+    c.azimuth_deg = az;
+    c.fov_deg = fov;
+    c.distance = radii * 0.5 * (ofDisk ? std::max(b.size().x, b.size().y) : glm::length(b.size()));
+    return RayMarcher(vol).render(Camera(c, b));
+}
+
+// A perspective preview, as a viewer or a fly-by first shows the volume: inclination 65, azimuth 20, 45 degrees
+// vertical fov, 3:2, at 1.7 x the bounds' half-diagonal (the disk fills the frame's width).
+ImageRGB perspectivePreview(const GalaxyVolume& vol) { return previewFrom(vol, 384, 256, 65.0, 20.0, 45.0, 1.7, false); }
+
+// A grazing close-up inside 1.5 radii, where fly-bys and dome shows spend their time: above the disk's edge, one map
+// radius from the centre, 8 degrees above the plane (inclination 82, azimuth 30), 60 degrees vertical fov, 16:9.
+ImageRGB closeUpPreview(const GalaxyVolume& vol) { return previewFrom(vol, 384, 216, 82.0, 30.0, 60.0, 1.0, true); }
+
+} // namespace
+
+void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc,
+                  const std::function<void(double, const std::string&)>& step)
+{
+    // Each view's share of the stage, by its ray-marched pixels (the perspective ones march about twice as far).
+    const double wo = std::min(512, std::max(256, M.n)), obsPx = double(R.visible_input.width) * R.visible_input.height;
+    const std::vector<double> cost{4.0 * M.n * M.n, wo * wo, wo * wo / 2, wo * wo / 2, obsPx, 2.0 * 384 * 256, 2.0 * 384 * 216};
+    const double all = std::accumulate(cost.begin(), cost.end(), 0.0);
+    size_t done = 0;
+    double before = 0.0;
+    const auto next = [&](const std::string& what) {
+        if (step) step(before / all, what);
+        before += cost[std::min(done++, cost.size() - 1)];
+    };
+    next("face-on");
     R.deprojected = toImage(M.obs, M.n);
     R.render_initial = toImage(renderColumns(fit.colsFull, M.D0, fit.c0, ModelParams::defaults(opt.albedo, opt.table), float(opt.t_min)), M.n);
     MarchSettings ms;
@@ -538,16 +582,24 @@ void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const 
         c.height = incl >= 80.0 ? c.width / 2 : c.width;
         return rm.render(Camera(c, active));
     };
+    next("60 degrees");
     R.render_60 = oblique(60.0);
+    next("80 degrees");
     R.render_80 = oblique(80.0);
+    next("edge-on");
     R.render_edge_on = oblique(90.0);
     R.residual = ImageRGB(M.n, M.n);
     for (size_t q = 0; q < R.residual.rgb.size(); ++q) R.residual.rgb[q] = R.render_final.rgb[q] - R.deprojected.rgb[q];
     // The observed view: the volume as the telescope saw it.
     const Band& in = R.visible_input;
     R.kpc_per_px = sc.kpc_per_px;
+    next("observed view");
     R.observed = renderObserved(rm, R.visible.deprojection.geometry, sc.kpc_per_px, in.width, in.height, active);
     R.observed_target = observedTarget(R.visible, M.visScale);
+    next("perspective");
+    R.perspective = perspectivePreview(R.volume);
+    next("close-up");
+    R.closeup = closeUpPreview(R.volume);
 }
 
 void scores(const ImageRGB& render, const ImageRGB& target, bool mono, glm::dvec3& p, glm::dvec3& ssd)

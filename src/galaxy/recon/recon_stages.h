@@ -69,6 +69,10 @@ struct ColourMap {
 
 Preset preset(Quality q);
 
+// The fit's share done (0..1) at sweep `sweep` of level L (0-based) of `levels` for an n-texel map: a level weighs as
+// its texels, and within it the share grows with every sweep (1 - exp(-sweep / 3)) without reaching the level's end.
+double levelProgress(int n, int levels, int L, int sweep, int maxSweeps);
+
 // Area-weighted resampling of an F x F image (c channels) onto an n x n grid covering the same square.
 // NaN pixels are left out; a texel with less than half its area covered by finite pixels is NaN.
 std::vector<float> resampleSquare(const std::vector<float>& src, int F, int c, int n);
@@ -107,7 +111,8 @@ void attachColourMap(GalaxyVolume& vol, const ColourMap& cm, int n);
 // outside the picture and on masked companions.
 ImageRGB observedTarget(const Preprocessed& vis, double visScale);
 
-void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc);
+void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc,
+                  const std::function<void(double, const std::string&)>& step = {});
 
 // PSNR and SSD of a render against its target, with the unused channels of a single-band fit left out.
 void scores(const ImageRGB& render, const ImageRGB& target, bool mono, glm::dvec3& p, glm::dvec3& ssd);

@@ -194,30 +194,6 @@ std::string svgConvergence(const std::vector<ConvergencePoint>& conv)
 }
 
 
-// A perspective view of the volume from (inclination, azimuth), at `radii` times the bounds' half-diagonal (or, with
-// `ofDisk`, the disk's larger half-width) from its centre.
-ImageRGB previewFrom(const GalaxyVolume& vol, int w, int h, double incl, double az, double fov, double radii, bool ofDisk)
-{
-    const Bounds b = activeWorldBounds(vol);
-    CameraSpec c;
-    c.type = CameraType::Perspective;
-    c.width = w;
-    c.height = h;
-    c.inclination_deg = incl;
-    c.azimuth_deg = az;
-    c.fov_deg = fov;
-    c.distance = radii * 0.5 * (ofDisk ? std::max(b.size().x, b.size().y) : glm::length(b.size()));
-    return RayMarcher(vol).render(Camera(c, b));
-}
-
-// A perspective preview, as a viewer or a fly-by first shows the volume: inclination 65, azimuth 20, 45 degrees
-// vertical fov, 3:2, at 1.7 x the bounds' half-diagonal (the disk fills the frame's width).
-ImageRGB perspectivePreview(const GalaxyVolume& vol) { return previewFrom(vol, 384, 256, 65.0, 20.0, 45.0, 1.7, false); }
-
-// A grazing close-up inside 1.5 radii, where fly-bys and dome shows spend their time: above the disk's edge, one map
-// radius from the centre, 8 degrees above the plane (inclination 82, azimuth 30), 60 degrees vertical fov, 16:9.
-ImageRGB closeUpPreview(const GalaxyVolume& vol) { return previewFrom(vol, 384, 216, 82.0, 30.0, 60.0, 1.0, true); }
-
 void writeText(const fs::path& p, const std::string& text)
 {
     writeFileAtomically(p.string(), text);
@@ -288,13 +264,15 @@ FigureScales writeFigures(const fs::path& tmp, const ReconResult& r, const Displ
     check();
     writeDisplayPng((tmp / "render_60.png").string(), r.render_60, d60);
     check();
-    const ImageRGB persp = perspectivePreview(r.volume);
-    writeExr((tmp / "perspective.exr").string(), persp, false, {{"source", "galaxyvdb recon"}});
-    writeDisplayPng((tmp / "perspective.png").string(), persp, exposedFor(persp, display));
+    if (r.perspective.width > 0) {
+        writeExr((tmp / "perspective.exr").string(), r.perspective, false, {{"source", "galaxyvdb recon"}});
+        writeDisplayPng((tmp / "perspective.png").string(), r.perspective, exposedFor(r.perspective, display));
+    }
     check();
-    const ImageRGB close = closeUpPreview(r.volume);
-    writeExr((tmp / "closeup.exr").string(), close, false, {{"source", "galaxyvdb recon"}});
-    writeDisplayPng((tmp / "closeup.png").string(), close, exposedFor(close, display));
+    if (r.closeup.width > 0) {
+        writeExr((tmp / "closeup.exr").string(), r.closeup, false, {{"source", "galaxyvdb recon"}});
+        writeDisplayPng((tmp / "closeup.png").string(), r.closeup, exposedFor(r.closeup, display));
+    }
     // The oblique checks share the 60 degree view's exposure, so that they compare.
     if (r.render_80.width > 0) writeDisplayPng((tmp / "render_80.png").string(), r.render_80, d60);
     if (r.render_edge_on.width > 0) writeDisplayPng((tmp / "render_edge_on.png").string(), r.render_edge_on, d60);
