@@ -219,6 +219,7 @@ void renderFrames(const FlybyJob& job, const FlybyPlan& plan, const galaxy::Boun
     namespace fs = std::filesystem;
     const auto t0 = std::chrono::steady_clock::now();
     int rendered = 0, skipped = 0;
+    double renderSeconds = 0.0; // this run's own frames: the ETA is theirs, not the checks of the frames already there
     const int todo = plan.last - plan.first + 1;
     const std::atomic<bool>& stop = cancelOnSignal();
     for (int k = plan.first; k <= plan.last; ++k) {
@@ -254,8 +255,9 @@ void renderFrames(const FlybyJob& job, const FlybyPlan& plan, const galaxy::Boun
                           {"command_line", header.commandLine}},
                          /*dateTime=*/false, plan.playFps);
         ++rendered;
+        renderSeconds += secondsSince(tf);
         if (!job.quiet) {
-            const double el = secondsSince(t0), per = el / rendered;
+            const double per = renderSeconds / rendered;
             const int left = todo - rendered - skipped;
             std::fprintf(stderr, "flyby: frame %d/%d (t = %.3f s) %.2f s; %d left, ETA %.1f s\n", k, plan.frames, t,
                          secondsSince(tf), left, per * left);
