@@ -3,7 +3,7 @@
 #include "galaxy/batch/batch.h"
 
 #include "galaxy/batch/batch_state.h"
-#include "galaxy/batch/process.h"
+#include "galaxy/core/process.h"
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/error.h"
 #include "galaxy/core/memory.h"

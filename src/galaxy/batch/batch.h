@@ -11,7 +11,7 @@
 //
 // Resuming: a galaxy is skipped when its state is ok, its keys (a hash of its input files' contents and its recon
 // options; of its render plan) are those of the catalogue now, and its outputs are all there. A reconstruction that
-// is current is not redone when only the renders changed. Each step runs as a sub-process (process.h).
+// is current is not redone when only the renders changed. Each step runs as a sub-process (core/process.h).
 #include "galaxy/batch/catalog.h"
 
 #include <atomic>

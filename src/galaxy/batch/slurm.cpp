@@ -2,7 +2,7 @@
 #include "galaxy/batch/slurm.h"
 
 #include "galaxy/batch/batch_state.h"
-#include "galaxy/batch/process.h"
+#include "galaxy/core/process.h"
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
 

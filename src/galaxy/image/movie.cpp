@@ -2,6 +2,7 @@
 
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/process.h"
 
 #include <unistd.h>
 
@@ -17,13 +18,6 @@ namespace galaxy {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string shellQuote(const std::string& s)
-{
-    std::string q = "'";
-    for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return q + "'";
-}
 
 // Removes a folder when it goes out of scope.
 struct TempDir {
@@ -62,8 +56,11 @@ void encodeMovie(const std::vector<std::string>& frames, double fps, const std::
     std::string ext = fs::path(frames.front()).extension().string();
     AtomicFile movie(out);
     // ffmpeg reads numbered sequences: link the frames, in order, into a private folder.
-    TempDir links{fs::path(movie.tempPath()).parent_path() / ("." + fs::path(out).stem().string() + ".frames" +
-                                                              std::to_string(::getpid()))};
+    std::string scratch = ".";
+    scratch += fs::path(out).stem().string();
+    scratch += ".frames";
+    scratch += std::to_string(::getpid());
+    TempDir links{fs::path(movie.tempPath()).parent_path() / scratch};
     std::error_code ec;
     fs::remove_all(links.path, ec);
     if (!fs::create_directory(links.path, ec)) throw IoError(out, "cannot create a scratch folder: " + ec.message());
@@ -74,23 +71,24 @@ void encodeMovie(const std::vector<std::string>& frames, double fps, const std::
         fs::create_symlink(fs::absolute(frames[i]), links.path / (name + ext), ec);
         if (ec) throw IoError(out, "cannot link frame " + frames[i] + ": " + ec.message());
     }
-    std::ostringstream cmd;
-    cmd << shellQuote(ffmpeg) << " -nostdin -hide_banner -loglevel error -y -framerate " << fps << " -i "
-        << shellQuote((links.path / ("%06d" + ext)).string())
-        << " -vf 'pad=ceil(iw/2)*2:ceil(ih/2)*2' -c:v libx264 -pix_fmt yuv420p -crf 18"
-        << " -color_primaries bt709 -color_trc bt709 -colorspace bt709 -movflags +faststart "
-        << shellQuote(movie.tempPath()) << " 2>" << shellQuote((links.path / "ffmpeg.log").string());
-    const int rc = std::system(cmd.str().c_str());
-    if (rc != 0) {
-        std::string log;
-        if (FILE* f = std::fopen((links.path / "ffmpeg.log").c_str(), "r")) {
-            char buf[512];
-            size_t n = std::fread(buf, 1, sizeof buf - 1, f);
-            buf[n] = 0;
-            log = buf;
-            std::fclose(f);
-        }
-        throw IoError(out, "ffmpeg failed (exit status " + std::to_string(rc) + ")" + (log.empty() ? "" : ": " + log));
+    ProcessOptions po;
+    po.log = (links.path / "ffmpeg.log").string();
+    po.append = false;
+    const std::string pattern = (links.path / "%06d").string() + ext;
+    char rate[32];
+    std::snprintf(rate, sizeof rate, "%.10g", fps);
+    std::vector<std::string> argv{ffmpeg, "-nostdin", "-hide_banner", "-loglevel", "error", "-y", "-framerate", rate, "-i", pattern};
+    for (const char* a : {"-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "18",
+                          "-color_primaries", "bt709", "-color_trc", "bt709", "-colorspace", "bt709", "-movflags", "+faststart"})
+        argv.emplace_back(a);
+    argv.push_back(movie.tempPath());
+    const ProcessResult r = runProcess(argv, po);
+    if (!r.ok()) {
+        std::string why = "ffmpeg failed (";
+        why += r.describe();
+        why += ")";
+        why += logTail(po.log, 6);
+        throw IoError(out, why);
     }
     movie.commit();
 }

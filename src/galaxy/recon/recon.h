@@ -6,7 +6,7 @@
 //   galaxy::ReconResult r = galaxy::reconstruct(opt, [](const galaxy::ReconProgress& p) { ... });
 //   galaxy::writeReconOutputs("out/m81", r);       // galaxy.vdb, EXR maps, fit.json, report.html
 //
-// Stages (each a function in recon_stages.cpp, run in order by recon.cpp): read the bands (image/image_input.h); pre-process (recon/preprocess.h:
+// Stages (each a function in recon_stages.cpp, run in order by recon.cpp): read the bands (image/image_input.h); pre-process (preprocess/preprocess.h:
 // sky, stars, the galaxy segmented from its companions and the picture's border, the geometry from isophote
 // ellipses, the face-on de-projection of the galaxy's light), measured on the visible image and applied to every
 // band; the face-on maps on the fit's n x n grid (area-averaged): the star light S (the stars band, else the

@@ -7,7 +7,7 @@
 #include "commands.h"
 
 #include "galaxy/batch/batch.h"
-#include "galaxy/batch/process.h"
+#include "galaxy/core/process.h"
 #include "galaxy/batch/slurm.h"
 #include "galaxy/core/error.h"
 

@@ -19,6 +19,7 @@
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/data_dir.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/process.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/path/camera_path.h"
 #include "galaxy/path/flyby.h"
@@ -30,8 +31,6 @@
 #include <nlohmann/json.hpp>
 
 #include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -49,7 +48,6 @@
 #include <memory>
 #include <sstream>
 
-extern char** environ;
 
 namespace galaxyvdb {
 namespace {
@@ -112,59 +110,6 @@ nlohmann::json cameraRecord(const galaxy::Camera& c)
             {"position", vec(c.position())}, {"right", vec(c.right())}, {"up", vec(c.up())}, {"back", vec(-c.forward())},
             {"ortho_width", c.orthoWidth()}, {"ortho_height", c.orthoHeight()},
             {"fov_deg", glm::degrees(c.fovRadians())}};
-}
-
-/// Runs argv with `env` added, stdout to `log`, calling `poll` about 4 times a second while it runs and once
-/// after; returns the exit status (128 + signal when killed). An exception from `poll` stops the process (SIGTERM)
-/// and is rethrown.
-int runProcess(const std::vector<std::string>& argv, const std::vector<std::string>& env, const std::string& log,
-               const std::function<void()>& poll)
-{
-    std::vector<std::string> envs = env;
-    for (char** e = environ; *e; ++e) {
-        const std::string kv = *e;
-        bool overridden = false;
-        for (const auto& x : env) overridden |= kv.compare(0, x.find('=') + 1, x, 0, x.find('=') + 1) == 0;
-        if (!overridden) envs.push_back(kv);
-    }
-    std::vector<char*> a, e;
-    for (const auto& s : argv) a.push_back(const_cast<char*>(s.c_str()));
-    for (const auto& s : envs) e.push_back(const_cast<char*>(s.c_str()));
-    a.push_back(nullptr);
-    e.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    pid_t pid = 0;
-    const int rc = posix_spawn(&pid, argv[0].c_str(), &fa, nullptr, a.data(), e.data());
-    posix_spawn_file_actions_destroy(&fa);
-    if (rc != 0) throw galaxy::IoError(argv[0], std::string("cannot start: ") + std::strerror(rc));
-    int status = 0;
-    try {
-        for (;;) {
-            const pid_t r = ::waitpid(pid, &status, WNOHANG);
-            if (r == pid || (r < 0 && errno != EINTR)) break;
-            poll();
-            ::usleep(250000);
-        }
-        poll();
-    } catch (...) {
-        ::kill(pid, SIGTERM);
-        while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {}
-        throw;
-    }
-    if (WIFEXITED(status)) return WEXITSTATUS(status);
-    return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-}
-
-std::string tail(const std::string& file, int lines)
-{
-    std::ifstream in(file);
-    std::vector<std::string> all;
-    for (std::string l; std::getline(in, l);) all.push_back(l);
-    std::string out;
-    for (size_t i = all.size() > size_t(lines) ? all.size() - lines : 0; i < all.size(); ++i) out += "\n  " + all[i];
-    return out;
 }
 
 /// This run's staging folder, DIR/.blender_staging-PID (its own name: a Blender job of another run never replaces
@@ -416,20 +361,25 @@ void renderWithBlender(const BlenderJob& o, galaxy::GalaxyVolume& vol, const Fra
     FrameWriter writer(o, todo, staging.dir, total);
     const std::string log = (staging.dir / "blender.log").string();
     const std::atomic<bool>& stop = cancelOnSignal();
-    const int rc = runProcess({tools.blender, "-b", "--factory-startup", "--python-exit-code", "1", "-P",
-                               (fs::path(tools.addon) / "galaxyvdb_render.py").string(), "--", jobFile},
-                              {"OCIO=" + fs::absolute(tools.ocio).string()}, log, [&] {
-                                  if (writer.collect() > 0) lock.removeOnRelease(false); // frames are written, each complete
-                                  if (stop.load()) // Blender is stopped (SIGTERM), the staging folder removed on the way out
-                                      throw galaxy::Cancelled("interrupted: " + std::to_string(writer.written()) + " of " +
-                                                              std::to_string(todo.size()) + " frame(s) written, each complete, and kept in " +
-                                                              o.out + "; run the same command again to render the rest");
-                              });
+    galaxy::ProcessOptions po;
+    po.log = log;
+    po.append = false;
+    po.stderr_to_log = false; // Blender's own messages stay on the terminal
+    po.env = {"OCIO=" + fs::absolute(tools.ocio).string()};
+    po.poll = [&] {
+        if (writer.collect() > 0) lock.removeOnRelease(false); // frames are written, each complete
+        if (stop.load()) // Blender is stopped (SIGTERM), the staging folder removed on the way out
+            throw galaxy::Cancelled("interrupted: " + std::to_string(writer.written()) + " of " + std::to_string(todo.size()) +
+                                    " frame(s) written, each complete, and kept in " + o.out + "; run the same command again to render the rest");
+    };
+    const galaxy::ProcessResult pr = galaxy::runProcess(
+        {tools.blender, "-b", "--factory-startup", "--python-exit-code", "1", "-P", (fs::path(tools.addon) / "galaxyvdb_render.py").string(), "--", jobFile}, po);
+    const int rc = pr.signal ? 128 + pr.signal : pr.exit_code;
     if (rc != 0) {
         const std::string kept = writer.written() == 0 ? "no frame written"
                                                        : std::to_string(writer.written()) + " of " + std::to_string(todo.size()) +
                                                              " frame(s) written, each complete (a rerun renders the rest)";
-        throw galaxy::Error("Blender failed (exit status " + std::to_string(rc) + "); " + kept + ". The end of its log:" + tail(log, 12));
+        throw galaxy::Error("Blender failed (exit status " + std::to_string(rc) + "); " + kept + ". The end of its log:" + galaxy::logTail(log, 12));
     }
     if (writer.written() != int(todo.size()))
         throw galaxy::Error("Blender exited without writing " + std::to_string(todo.size() - writer.written()) + " frame(s)");
