@@ -110,7 +110,7 @@ public:
         const double P = inputPixels / (512.0 * 512.0);
         double fit = 0.0;
         for (int L = 0; L < levels; ++L) fit += std::pow(double(n >> (levels - 1 - L)), 2.0);
-        const double w = std::min(512, std::max(256, n));
+        const double w = 256.0; // the oblique checks' width (recon_stages.cpp)
         mCost = {{"read", 0.03 * P},      {"preprocess", 1.0 * P},  {"maps_and_shape", 3.0 * P},
                  {"fit", 2.7e-5 * 3.0 * fit}, {"volume", 1e-7 * n * n * depth}, {"render", 4.3 * P + 1.6e-5 * (2.0 * w * w + 384.0 * 256.0 + 384.0 * 216.0)}};
     }

@@ -552,11 +552,15 @@ ImageRGB closeUpPreview(const GalaxyVolume& vol) { return previewFrom(vol, 384, 
 
 } // namespace
 
+// The oblique checks' width: the report shows them 250 px wide (final's 512 px views cost 4x as much and showed no
+// more there).
+constexpr int kCheckViewPx = 256;
+
 void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc,
                   const std::function<void(double, const std::string&)>& step)
 {
     // Each view's share of the stage, by its ray-marched pixels (the perspective ones march about twice as far).
-    const double wo = std::min(512, std::max(256, M.n)), obsPx = double(R.visible_input.width) * R.visible_input.height;
+    const double wo = kCheckViewPx, obsPx = double(R.visible_input.width) * R.visible_input.height;
     const std::vector<double> cost{4.0 * M.n * M.n, wo * wo, wo * wo / 2, wo * wo / 2, obsPx, 2.0 * 384 * 256, 2.0 * 384 * 216};
     const double all = std::accumulate(cost.begin(), cost.end(), 0.0);
     size_t done = 0;
@@ -578,7 +582,7 @@ void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const 
     const auto oblique = [&](double incl) {
         CameraSpec c = face;
         c.inclination_deg = incl;
-        c.width = std::min(512, std::max(256, M.n));
+        c.width = kCheckViewPx;
         c.height = incl >= 80.0 ? c.width / 2 : c.width;
         return rm.render(Camera(c, active));
     };
