@@ -220,7 +220,7 @@ void writeFlybyStrip(const std::string& galaxyDir, int frames)
 {
     constexpr int kWidth = 240;
     if (frames < 1) return;
-    const int tiles = std::min(8, frames), kCols = std::min(4, tiles); // evenly spaced, the first and the last among them
+    const int tiles = std::min(8, frames), cols = std::min(4, tiles); // evenly spaced, the first and the last among them
     std::vector<ImageRGB> shots;
     for (int i = 0; i < tiles; ++i) {
         const int k = 1 + (tiles == 1 ? 0 : int(std::lround(double(i) * (frames - 1) / (tiles - 1))));
@@ -235,10 +235,10 @@ void writeFlybyStrip(const std::string& galaxyDir, int frames)
         shots.push_back(std::move(t));
     }
     const int h = shots.front().height, gap = 2;
-    const int rows = (tiles + kCols - 1) / kCols;
-    ImageRGB sheet(kCols * kWidth + (kCols - 1) * gap, rows * h + (rows - 1) * gap);
+    const int rows = (tiles + cols - 1) / cols;
+    ImageRGB sheet(cols * kWidth + (cols - 1) * gap, rows * h + (rows - 1) * gap);
     for (size_t i = 0; i < shots.size(); ++i) {
-        const int x0 = int(i % kCols) * (kWidth + gap), y0 = int(i / kCols) * (h + gap);
+        const int x0 = int(i % cols) * (kWidth + gap), y0 = int(i / cols) * (h + gap);
         for (int y = 0; y < std::min(h, shots[i].height); ++y)
             for (int x = 0; x < kWidth; ++x) std::copy_n(shots[i].at(x, y), 3, sheet.at(x0 + x, y0 + y));
     }

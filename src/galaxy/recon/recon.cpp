@@ -110,9 +110,9 @@ public:
         const double P = inputPixels / (512.0 * 512.0);
         double fit = 0.0;
         for (int L = 0; L < levels; ++L) fit += std::pow(double(n >> (levels - 1 - L)), 2.0);
-        const double w = 256.0; // the oblique checks' width (recon_stages.cpp)
+        const double w = kCheckViewPx;
         mCost = {{"read", 0.03 * P},      {"preprocess", 1.0 * P},  {"maps_and_shape", 3.0 * P},
-                 {"fit", 2.7e-5 * 3.0 * fit}, {"volume", 1e-7 * n * n * depth}, {"render", 4.3 * P + 1.6e-5 * (2.0 * w * w + 384.0 * 256.0 + 384.0 * 216.0)}};
+                 {"fit", 2.7e-5 * 3.0 * fit}, {"volume", 1e-7 * n * n * depth}, {"render", 4.3 * P + 1.6e-5 * (2.0 * w * w + double(kPreviewW) * (kPreviewH + kCloseUpH))}};
     }
     /// The fraction of the run done `within` (0..1) of the way through `stage`.
     double at(const std::string& stage, double within = 0.0) const
@@ -131,12 +131,21 @@ private:
 };
 
 // The map resolution and depth a run will have, before its maps are made (the face-on image can cap them).
-ProgressPlan initialPlan(const ReconOptions& opt, double inputPixels)
+struct PlannedSize {
+    int n, depth;
+};
+PlannedSize plannedSize(const ReconOptions& opt)
 {
     const int n = opt.map_res > 0 ? opt.map_res : preset(opt.quality).map_res;
+    return {n, opt.depth > 0 ? opt.depth : std::max(2, n / 6)};
+}
+
+ProgressPlan initialPlan(const ReconOptions& opt, double inputPixels)
+{
+    const auto [n, depth] = plannedSize(opt);
     int levels = 1;
     while (!opt.dense && (n >> levels) >= 32 && (n >> levels) % 2 == 0 && levels < 4) ++levels; // as faceOnMaps
-    return ProgressPlan(inputPixels, n, levels, opt.depth > 0 ? opt.depth : std::max(2, n / 6));
+    return ProgressPlan(inputPixels, n, levels, depth);
 }
 
 // ---- the report (fit.json, recon_report.h) ----
@@ -344,8 +353,8 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
 
 std::uint64_t estimatedOutputBytes(const ReconOptions& opt, bool half_grids)
 {
-    const double n = opt.map_res > 0 ? opt.map_res : preset(opt.quality).map_res;
-    const double depth = opt.depth > 0 ? opt.depth : std::max(2.0, n / 6.0);
+    const PlannedSize ps = plannedSize(opt);
+    const double n = ps.n, depth = ps.depth;
     // Density and illumination as halves (or floats) and the star-colour map's three, about all active; the report's
     // EXR maps and PNG figures, a few float RGB images of n^2.
     const double grids = n * n * depth * ((half_grids ? 4.0 : 8.0) + (opt.colour_map ? (half_grids ? 6.0 : 12.0) : 0.0));

@@ -544,24 +544,20 @@ ImageRGB previewFrom(const GalaxyVolume& vol, int w, int h, double incl, double 
 
 // A perspective preview, as a viewer or a fly-by first shows the volume: inclination 65, azimuth 20, 45 degrees
 // vertical fov, 3:2, at 1.7 x the bounds' half-diagonal (the disk fills the frame's width).
-ImageRGB perspectivePreview(const GalaxyVolume& vol) { return previewFrom(vol, 384, 256, 65.0, 20.0, 45.0, 1.7, false); }
+ImageRGB perspectivePreview(const GalaxyVolume& vol) { return previewFrom(vol, kPreviewW, kPreviewH, 65.0, 20.0, 45.0, 1.7, false); }
 
 // A grazing close-up inside 1.5 radii, where fly-bys and dome shows spend their time: above the disk's edge, one map
 // radius from the centre, 8 degrees above the plane (inclination 82, azimuth 30), 60 degrees vertical fov, 16:9.
-ImageRGB closeUpPreview(const GalaxyVolume& vol) { return previewFrom(vol, 384, 216, 82.0, 30.0, 60.0, 1.0, true); }
+ImageRGB closeUpPreview(const GalaxyVolume& vol) { return previewFrom(vol, kPreviewW, kCloseUpH, 82.0, 30.0, 60.0, 1.0, true); }
 
 } // namespace
-
-// The oblique checks' width: the report shows them 250 px wide (final's 512 px views cost 4x as much and showed no
-// more there).
-constexpr int kCheckViewPx = 256;
 
 void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc,
                   const std::function<void(double, const std::string&)>& step)
 {
     // Each view's share of the stage, by its ray-marched pixels (the perspective ones march about twice as far).
     const double wo = kCheckViewPx, obsPx = double(R.visible_input.width) * R.visible_input.height;
-    const std::vector<double> cost{4.0 * M.n * M.n, wo * wo, wo * wo / 2, wo * wo / 2, obsPx, 2.0 * 384 * 256, 2.0 * 384 * 216};
+    const std::vector<double> cost{4.0 * M.n * M.n, wo * wo, wo * wo / 2, wo * wo / 2, obsPx, 2.0 * kPreviewW * kPreviewH, 2.0 * kPreviewW * kCloseUpH};
     const double all = std::accumulate(cost.begin(), cost.end(), 0.0);
     size_t done = 0;
     double before = 0.0;

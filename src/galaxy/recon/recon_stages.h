@@ -111,6 +111,11 @@ void attachColourMap(GalaxyVolume& vol, const ColourMap& cm, int n);
 // outside the picture and on masked companions.
 ImageRGB observedTarget(const Preprocessed& vis, double visScale);
 
+// The report's check views (it shows them 250 px wide): the oblique ones kCheckViewPx wide (final's 512 px views cost
+// 4x as much and showed no more there), the perspective preview kPreviewW x kPreviewH, the close-up kPreviewW x
+// kCloseUpH. The progress plan (recon.cpp) weighs the render stage by these pixels.
+inline constexpr int kCheckViewPx = 256, kPreviewW = 384, kPreviewH = 256, kCloseUpH = 216;
+
 void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc,
                   const std::function<void(double, const std::string&)>& step = {});
 
