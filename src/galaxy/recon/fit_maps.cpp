@@ -27,6 +27,14 @@ ColumnLight columnRadiance(const float* w, const float* L, int nz, float D, cons
         const float wm = 0.5f * ((up < nz ? w[up] : 0.0f) + (lo >= 0 ? w[lo] : 0.0f));
         const float Lm = 0.5f * ((up < nz ? L[up] : 0.0f) + (lo >= 0 ? L[lo] : 0.0f));
         const float kV = D * wm;
+        // No dust and no light (a column's empty top and bottom, most of the depth of a thin disk): nothing changes,
+        // and without light only the transmittance does; the same sums as the full step below, bit for bit.
+        if (Lm == 0.0f) {
+            if (kV == 0.0f) continue;
+            T *= gx::exp(-gx::gx_kappa(kV, m) * l);
+            if (gx::gx_max_transmittance(T) < t_min) break;
+            continue;
+        }
         // One voxel-long step of the shared model (gx_integrate_segment with j = L P / l and j = L / l,
         // ds = l), kept as the two parts the fit weighs by s and s epsilon.
         const gx::vec3 x = gx::gx_kappa(kV, m) * l;

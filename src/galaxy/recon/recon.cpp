@@ -335,7 +335,7 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
 
     ts = Clock::now();
     report("render", plan.at("render"));
-    renderChecks(R, opt, M, fit, sc, [&](double f, const std::string& what) { report("render", plan.at("render", f), what); });
+    renderChecks(R, opt, M, fit, sc, model0, [&](double f, const std::string& what) { report("render", plan.at("render", f), what); });
     stages["render"] = since(ts);
     R.D = fit.total.D;
     R.S = fit.full.S;

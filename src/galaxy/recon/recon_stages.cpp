@@ -552,7 +552,7 @@ ImageRGB closeUpPreview(const GalaxyVolume& vol) { return previewFrom(vol, kPrev
 
 } // namespace
 
-void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc,
+void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc, const ModelParams& model0,
                   const std::function<void(double, const std::string&)>& step)
 {
     // Each view's share of the stage, by its ray-marched pixels (the perspective ones march about twice as far).
@@ -567,7 +567,7 @@ void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const 
     };
     next("face-on");
     R.deprojected = toImage(M.obs, M.n);
-    R.render_initial = toImage(renderColumns(fit.colsFull, M.D0, fit.c0, ModelParams::defaults(opt.albedo, opt.table), float(opt.t_min)), M.n);
+    R.render_initial = toImage(renderColumns(fit.colsFull, M.D0, fit.c0, model0, float(opt.t_min)), M.n);
     MarchSettings ms;
     ms.t_min = opt.t_min;
     const RayMarcher rm(R.volume, ms);

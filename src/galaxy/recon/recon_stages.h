@@ -116,7 +116,7 @@ ImageRGB observedTarget(const Preprocessed& vis, double visScale);
 // kCloseUpH. The progress plan (recon.cpp) weighs the render stage by these pixels.
 inline constexpr int kCheckViewPx = 256, kPreviewW = 384, kPreviewH = 256, kCloseUpH = 216;
 
-void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc,
+void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc, const ModelParams& model0,
                   const std::function<void(double, const std::string&)>& step = {});
 
 // PSNR and SSD of a render against its target, with the unused channels of a single-band fit left out.
