@@ -2,6 +2,7 @@
 #include "galaxy/render/raymarch.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/render/leaf_sampler.h"
 #include "shaders/camera.glsl.h"
 #include "shaders/model.glsl.h"
 
@@ -41,14 +42,14 @@ struct RayMarcher::Impl {
     // Per-thread state: accessors and a shallow copy of the intersector.
     struct Tracer {
         const Impl& im;
-        openvdb::FloatGrid::ConstAccessor dAcc, iAcc;
-        std::unique_ptr<openvdb::Vec3SGrid::ConstAccessor> cAcc;
+        LeafTrilinear<openvdb::FloatGrid> density, light;
+        std::unique_ptr<LeafTrilinear<openvdb::Vec3SGrid>> tint;
         std::unique_ptr<MaskIntersector> inter;
         std::uint64_t rays = 0, samples = 0, early = 0;
 
         explicit Tracer(const Impl& impl)
-            : im(impl), dAcc(impl.density->getConstAccessor()), iAcc(impl.illumination->getConstAccessor()),
-              cAcc(impl.tint ? std::make_unique<openvdb::Vec3SGrid::ConstAccessor>(impl.tint->getConstAccessor()) : nullptr),
+            : im(impl), density(*impl.density), light(*impl.illumination),
+              tint(impl.tint ? std::make_unique<LeafTrilinear<openvdb::Vec3SGrid>>(*impl.tint) : nullptr),
               inter(impl.master ? std::make_unique<MaskIntersector>(*impl.master) : nullptr) {}
         ~Tracer()
         {
@@ -61,10 +62,10 @@ struct RayMarcher::Impl {
         bool sampleStep(const IndexRay& ray, double tm, double h, gx::vec3& T, gx::vec3& L)
         {
             const openvdb::Vec3d p = ray(tm);
-            const float kappa = openvdb::tools::BoxSampler::sample(dAcc, p);
-            const float Lill = openvdb::tools::BoxSampler::sample(iAcc, p);
-            if (cAcc) {
-                const openvdb::Vec3s c = openvdb::tools::BoxSampler::sample(*cAcc, p);
+            const float kappa = density(p);
+            const float Lill = light(p);
+            if (tint) {
+                const openvdb::Vec3s c = (*tint)(p);
                 gx::gx_march_sample_tinted(im.ptable(), kappa, Lill, gx::vec3(c.x(), c.y(), c.z()), float(h * im.l), im.model, T, L);
             } else {
                 gx::gx_march_sample(im.ptable(), kappa, Lill, float(h * im.l), im.model, T, L);
@@ -183,9 +184,7 @@ glm::vec3 RayMarcher::integrateSegment(const glm::dvec3& origin, const glm::dvec
     for (double a = t0 / l, b = t1 / l; a < b;) {
         const double step = std::min(h, b - a);
         const openvdb::Vec3d p = ray(a + 0.5 * step);
-        const float kappa = openvdb::tools::BoxSampler::sample(tr.dAcc, p);
-        const float Lill = openvdb::tools::BoxSampler::sample(tr.iAcc, p);
-        gx::gx_march_sample(mImpl->ptable(), kappa, Lill, float(step * l), mImpl->model, T, L);
+        gx::gx_march_sample(mImpl->ptable(), tr.density(p), tr.light(p), float(step * l), mImpl->model, T, L);
         ++tr.samples;
         a += step;
     }
