@@ -26,7 +26,12 @@ public:
     ValueT operator()(const openvdb::Vec3d& p)
     {
         const openvdb::Vec3i i = openvdb::tools::local_util::floorVec3(p);
-        const openvdb::Vec3d uvw = p - i;
+        return (*this)(i, p - i);
+    }
+
+    /// The same, given p's cell i = floor(p) and its weights uvw = p - i (grids that share a transform share them).
+    ValueT operator()(const openvdb::Vec3i& i, const openvdb::Vec3d& uvw)
+    {
         const int x = i.x() & 7, y = i.y() & 7, z = i.z() & 7;
         ValueT d[2][2][2];
         if (x < 7 && y < 7 && z < 7) { // the stencil in one leaf

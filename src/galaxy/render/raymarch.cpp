@@ -62,15 +62,26 @@ struct RayMarcher::Impl {
         bool sampleStep(const IndexRay& ray, double tm, double h, gx::vec3& T, gx::vec3& L)
         {
             const openvdb::Vec3d p = ray(tm);
-            const float kappa = density(p);
-            const float Lill = light(p);
+            const openvdb::Vec3i cell = openvdb::tools::local_util::floorVec3(p);
+            const openvdb::Vec3d uvw = p - cell;
+            const float kappa = density(cell, uvw);
+            const float Lill = light(cell, uvw);
+            ++samples;
+            // No star light here: the source term is 0 whatever the colour and the scattering, so only the
+            // transmittance changes (by exactly what gx_integrate_segment multiplies it by); with no dust either,
+            // nothing does. Between the disk's layers and at its rim most samples are such (M81 dome frame inside
+            // the galaxy: README, "Speed").
+            if (Lill == 0.0f) {
+                if (kappa == 0.0f) return true;
+                T *= gx::exp(-(gx::gx_kappa(kappa, im.model) * float(h * im.l)));
+                return gx::gx_max_transmittance(T) >= float(im.settings.t_min);
+            }
             if (tint) {
-                const openvdb::Vec3s c = (*tint)(p);
+                const openvdb::Vec3s c = (*tint)(cell, uvw);
                 gx::gx_march_sample_tinted(im.ptable(), kappa, Lill, gx::vec3(c.x(), c.y(), c.z()), float(h * im.l), im.model, T, L);
             } else {
                 gx::gx_march_sample(im.ptable(), kappa, Lill, float(h * im.l), im.model, T, L);
             }
-            ++samples;
             return gx::gx_max_transmittance(T) >= float(im.settings.t_min);
         }
 
