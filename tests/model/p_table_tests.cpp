@@ -125,3 +125,19 @@ TEST(PTable, RefusesInvalidOptions)
     EXPECT_THROW(run(0.6, 10.0, 11, 0), InputError);
     EXPECT_THROW(run(0.6, -1.0, 11, 10), InputError);
 }
+
+// The stored default table is the experiment's: rerun it and compare every count; on a difference, print the list
+// that src/galaxy/model/p_table_default.inc must hold.
+TEST(PTable, DefaultTableIsTheExperiments)
+{
+    const PTableResult mc = computePTableMonteCarlo(PTableOptions{});
+    const PTableResult stored = computePTable(PTableOptions{});
+    std::string list;
+    for (const PhotonCounts& c : mc.counts) list += "{" + std::to_string(c.scattered) + ", " + std::to_string(c.direct) + "},\n";
+    ASSERT_EQ(stored.counts, mc.counts) << "p_table_default.inc should be:\n" << list;
+    for (size_t e = 0; e < mc.table.P.size(); ++e) {
+        EXPECT_EQ(stored.table.P[e], mc.table.P[e]);
+        EXPECT_EQ(stored.t_dir[e], mc.t_dir[e]);
+        EXPECT_EQ(stored.p_sigma[e], mc.p_sigma[e]);
+    }
+}

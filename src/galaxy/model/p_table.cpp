@@ -63,23 +63,62 @@ void basis(const Vec& n, Vec& t, Vec& b)
 
 } // namespace
 
-PTableResult computePTable(const PTableOptions& opt)
+namespace {
+
+void validate(const PTableOptions& opt)
 {
     validateAlbedo(opt.albedo);
     if (opt.entries < 2) throw InputError("P table needs at least 2 entries, got " + std::to_string(opt.entries));
     if (opt.photons < 1) throw InputError("P table needs at least 1 photon per entry");
     if (!(opt.tau_max > 0.0) || !std::isfinite(opt.tau_max)) throw InputError("tau_max must be positive");
+}
 
+// The table from its photon counts (what the experiment measures; everything else follows from them).
+PTableResult fromCounts(const PTableOptions& opt, const std::vector<PhotonCounts>& counts)
+{
     PTableResult r;
     r.table.albedo = opt.albedo;
     r.table.tau_max = opt.tau_max;
     r.table.P.assign(opt.entries, 0.0f);
     r.t_dir.assign(opt.entries, 1.0);
     r.p_sigma.assign(opt.entries, 0.0);
+    r.counts = counts;
+    const double N = double(opt.photons);
+    for (int e = 1; e < opt.entries; ++e) { // entry 0 has no dust: nothing scatters, everything escapes
+        const double P = counts[size_t(e)].scattered / N;
+        r.table.P[size_t(e)] = float(P);
+        r.t_dir[size_t(e)] = counts[size_t(e)].direct / N;
+        r.p_sigma[size_t(e)] = std::sqrt(std::max(P * (1.0 - P), 1.0 / N) / N);
+    }
+    return r;
+}
 
+// The default table's photon counts (PTableOptions{}), from computePTableMonteCarlo; PTable.DefaultTableIsTheExperiments
+// reruns the experiment and prints this list again if the experiment ever changes.
+const std::vector<PhotonCounts>& defaultCounts()
+{
+    static const std::vector<PhotonCounts> c{
+#include "galaxy/model/p_table_default.inc"
+    };
+    return c;
+}
+
+bool isDefault(const PTableOptions& o)
+{
+    const PTableOptions d;
+    return o.albedo == d.albedo && o.tau_max == d.tau_max && o.entries == d.entries && o.photons == d.photons && o.seed == d.seed;
+}
+
+} // namespace
+
+PTableResult computePTableMonteCarlo(const PTableOptions& opt)
+{
+    validate(opt);
+    std::vector<PhotonCounts> counts(size_t(opt.entries), PhotonCounts{0, opt.photons});
     const double R = 0.5; // sphere of diameter l = 1
+    const PTable grid{opt.albedo, opt.tau_max, std::vector<float>(size_t(opt.entries))};
     tbb::parallel_for(0, opt.entries, [&](int e) {
-        const double tau = r.table.tauAt(e);
+        const double tau = grid.tauAt(e);
         const double kappa = tau / opt.albedo; // extinction per unit length, l = 1
         if (kappa <= 0.0) return;              // no dust: nothing scatters, everything escapes
         std::seed_seq seq{std::uint64_t(opt.seed), std::uint64_t(e), std::uint64_t(0x9a1a7d5ULL)};
@@ -111,13 +150,17 @@ PTableResult computePTable(const PTableOptions& opt)
                 d = isotropicDirection(rng, U);
             }
         }
-        const double N = double(opt.photons);
-        const double P = scatteredOut / N;
-        r.table.P[e] = float(P);
-        r.t_dir[e] = directOut / N;
-        r.p_sigma[e] = std::sqrt(std::max(P * (1.0 - P), 1.0 / N) / N);
+        counts[size_t(e)] = {scatteredOut, directOut};
     });
-    return r;
+    return fromCounts(opt, counts);
+}
+
+PTableResult computePTable(const PTableOptions& opt)
+{
+    validate(opt);
+    // The default table is every reconstruction's and synthetic galaxy's: its 10^7 photon paths took 1.1 s of each
+    // run (M81 at standard), so its counts are kept (p_table_default.inc) and the table rebuilt from them.
+    return isDefault(opt) ? fromCounts(opt, defaultCounts()) : computePTableMonteCarlo(opt);
 }
 
 } // namespace galaxy

@@ -30,9 +30,16 @@ struct PTableOptions {
     std::uint64_t seed = 1;
 };
 
+/// What the experiment counts per entry: photons that left after scattering, and without.
+struct PhotonCounts {
+    std::int64_t scattered = 0, direct = 0;
+    bool operator==(const PhotonCounts&) const = default;
+};
+
 /// The table plus the by-products the tests check against closed forms.
 struct PTableResult {
     PTable table;
+    std::vector<PhotonCounts> counts; ///< per entry (P = scattered / photons, T_dir = direct / photons)
     std::vector<double> t_dir;   ///< MC fraction escaping unscattered, per entry
     std::vector<double> p_sigma; ///< binomial standard error of each P entry
 };
@@ -40,6 +47,10 @@ struct PTableResult {
 /// Runs the experiment, multi-threaded over entries (TBB). Deterministic for a given seed, whatever
 /// the number of threads: each entry has its own random stream derived from (seed, entry).
 /// Throws InputError for invalid options.
+PTableResult computePTableMonteCarlo(const PTableOptions& opt);
+
+/// The same table: for the default options (PTableOptions{}) from the experiment's stored counts, bit for bit what
+/// computePTableMonteCarlo returns (a test reruns it), otherwise by running it.
 PTableResult computePTable(const PTableOptions& opt);
 
 /// Unscattered escape probability of the sphere in an isotropic field, x = kappa * l (diameter):
