@@ -16,7 +16,7 @@
 //                                "half" renders the volume written with writeVolume(..., {.half = true})
 //                                to a temporary file and read back with readVolume. early/ray = the
 //                                fraction of rays stopped by t_min (MarchStats::terminated_early).
-//   BM_PTable/photons:N          computePTable, 101 entries, albedo 0.6, tau_max 10, seed 1.
+//   BM_PTable/photons:N          computePTableMonteCarlo (the experiment itself), 101 entries, albedo 0.6, tau_max 10, seed 1.
 //                                rms_err = RMS difference against a reference table of 1e6 photons per
 //                                entry (seed 2, an independent stream) with 26 entries, compared at
 //                                the 26 shared tau values (every 4th entry of the 101). mc_sigma = RMS
@@ -192,7 +192,7 @@ void BM_PTable(benchmark::State& state)
     const galaxy::PTableOptions opt = tableOptions(kTableEntries, photons, 1);
     galaxy::PTableResult r;
     for (auto _ : state) {
-        r = galaxy::computePTable(opt);
+        r = galaxy::computePTableMonteCarlo(opt);
         benchmark::DoNotOptimize(r.table.P.data());
         benchmark::ClobberMemory();
     }
