@@ -1,5 +1,6 @@
 // Face-on de-projection and crop (paper §5: "center, rotate and de-project the images").
 #include "galaxy/core/error.h"
+#include "galaxy/preprocess/disk_frame.h"
 #include "galaxy/core/stats.h"
 #include "galaxy/preprocess/preprocess.h"
 
@@ -77,7 +78,8 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
     Deprojection d;
     d.geometry = galaxyGeometry(m, opt, band.path);
     const Geometry& g = d.geometry;
-    const double pa = glm::radians(g.pa_deg), cp = std::cos(pa), sp = std::sin(pa);
+    const DiskFrame frame(g.cx, g.cy, g.pa_deg);
+    const double cp = frame.c, sp = frame.s;
     const double cosi = std::cos(glm::radians(g.inclination_deg));
 
     // Crop radius: a quantile of the face-on radii of the galaxy region, with a margin
@@ -87,9 +89,7 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
         std::vector<double> r;
         for (size_t i = 0; i < m.region.size(); ++i) {
             if (!m.region[i]) continue;
-            const double dx = double(i % m.width) - g.cx, dyUp = g.cy - double(i / m.width);
-            const double u = dx * cp + dyUp * sp, v = -dx * sp + dyUp * cp;
-            r.push_back(std::hypot(u, v / cosi));
+            r.push_back(frame.radius(double(i % m.width), double(i / m.width), cosi));
         }
         const double q = std::clamp(opt.crop_quantile, 0.0, 1.0);
         // The order statistic of rank floor(q n) (core/stats.h's quantile takes floor(q (n - 1))).
@@ -114,10 +114,8 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
     tbb::parallel_for(tbb::blocked_range<int>(0, side), [&](const tbb::blocked_range<int>& rows) {
         for (int oy = rows.begin(); oy < rows.end(); ++oy)
             for (int ox = 0; ox < side; ++ox) {
-                const double u = ox - N, v = (N - oy) * cosi;
-                const double x = g.cx + u * cp - v * sp;
-                const double y = g.cy - (u * sp + v * cp);
-                sampleAt(band, x, y, opt.filter, opt.outside, &d.face_on.at(ox, oy, 0));
+                const glm::dvec2 p = frame.toPicture(ox - N, (N - oy) * cosi);
+                sampleAt(band, p.x, p.y, opt.filter, opt.outside, &d.face_on.at(ox, oy, 0));
             }
     });
     return d;
@@ -131,7 +129,8 @@ namespace {
 // Where the picture ends before that ring, the ring just inside the map radius; 0 where neither has 50 pixels.
 std::vector<double> edgeBackground(const Band& band, const GalaxySegment& seg)
 {
-    const double pa = glm::radians(seg.pa_deg), q = std::max(0.05, seg.axis_ratio), R = seg.map_radius_px;
+    const DiskFrame frame(seg.cx, seg.cy, seg.pa_deg);
+    const double q = std::max(0.05, seg.axis_ratio), R = seg.map_radius_px;
     const double width = std::max(3.0, 2.0 * seg.smooth_radius);
     std::vector<double> out(size_t(band.channels), 0.0);
     for (const auto& [lo, hi] : {std::pair{R, R + width}, std::pair{R - width, R}}) {
@@ -140,9 +139,7 @@ std::vector<double> edgeBackground(const Band& band, const GalaxySegment& seg)
             for (int x = 0; x < band.width; ++x) {
                 const size_t i = size_t(y) * band.width + x;
                 if (seg.label[i] >= 2) continue;
-                const double dx = x - seg.cx, dyUp = seg.cy - y;
-                const double u = dx * std::cos(pa) + dyUp * std::sin(pa), v = -dx * std::sin(pa) + dyUp * std::cos(pa);
-                const double r = std::hypot(u, v / q);
+                const double r = frame.radius(x, y, q);
                 if (r < lo || r >= hi) continue;
                 for (int c = 0; c < band.channels; ++c)
                     if (std::isfinite(band.at(x, y, c))) vals[size_t(c)].push_back(band.at(x, y, c));

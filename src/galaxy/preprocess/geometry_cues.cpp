@@ -13,6 +13,7 @@
 // says when they disagree.
 #include "galaxy/image/filters.h"
 #include "galaxy/core/format.h"
+#include "galaxy/preprocess/disk_frame.h"
 #include "galaxy/preprocess/preprocess.h"
 
 #include <glm/trigonometric.hpp>
@@ -130,8 +131,8 @@ double bilinear(const std::vector<float>& img, const std::vector<uint8_t>& ok, i
 double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
                    double pa_deg, double q, double r0, double r1, int rings, int samples)
 {
-    const double pa = glm::radians(pa_deg);
-    const glm::dvec2 u(std::cos(pa), -std::sin(pa)), v(std::sin(pa), std::cos(pa)); // major, minor axis (rows down)
+    const DiskFrame frame(cx, cy, pa_deg);
+    const glm::dvec2 u = frame.major(), v = frame.minorDown();
     std::complex<double> coherent = 0.0;
     int used = 0;
     for (int k = 0; k < rings; ++k) {

@@ -1,4 +1,5 @@
 // The geometry figure: the photograph with what pre-processing found drawn over it (report.html, galaxyvdb geometry).
+#include "galaxy/preprocess/disk_frame.h"
 #include "galaxy/preprocess/preprocess.h"
 
 #include <glm/geometric.hpp>
@@ -35,9 +36,10 @@ ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptio
             }
     };
     const Geometry& g = p.deprojection.geometry;
-    const double pa = glm::radians(g.pa_deg), a = p.deprojection.radius_px;
+    const double a = p.deprojection.radius_px;
     const double bminor = a * std::cos(glm::radians(g.inclination_deg));
-    const glm::dvec2 u(std::cos(pa), -std::sin(pa)), v(std::sin(pa), std::cos(pa)), c(g.cx, g.cy);
+    const DiskFrame frame(g.cx, g.cy, g.pa_deg);
+    const glm::dvec2 u = frame.major(), v = frame.minorDown(), c(g.cx, g.cy);
     const int thick = std::max(0, std::min(img.width, img.height) / 400);
     for (int k = 0; k < 4000; ++k) {
         const double t = 2.0 * M_PI * k / 4000.0;
@@ -51,8 +53,8 @@ ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptio
     dot(c.x, c.y, {0.2f, 0.9f, 1.0f}, 2 + thick);
     // The isophote ellipses the geometry came from (magenta), and the masked companions (tinted red).
     for (const auto& e : p.segment.ellipses) {
-        const double ep = glm::radians(e.pa_deg);
-        const glm::dvec2 eu(std::cos(ep), -std::sin(ep)), ev(std::sin(ep), std::cos(ep)), ec(e.cx, e.cy);
+        const DiskFrame ef(e.cx, e.cy, e.pa_deg);
+        const glm::dvec2 eu = ef.major(), ev = ef.minorDown(), ec(e.cx, e.cy);
         for (int k = 0; k < 1500; ++k) {
             const double t = 2.0 * M_PI * k / 1500.0;
             const glm::dvec2 p = ec + e.sma_px * std::cos(t) * eu + e.sma_px * e.axis_ratio * std::sin(t) * ev;
@@ -61,8 +63,7 @@ ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptio
     }
     // The bar, where one was found (orange): its most elongated ellipse's major axis out to its end.
     if (p.segment.bar.found) {
-        const double bp = glm::radians(p.segment.bar.pa_deg);
-        const glm::dvec2 bu(std::cos(bp), -std::sin(bp));
+        const glm::dvec2 bu = DiskFrame(g.cx, g.cy, p.segment.bar.pa_deg).major();
         for (int k = -500; k <= 500; ++k) {
             const glm::dvec2 q = c + (p.segment.bar.end_px * k / 500.0) * bu;
             dot(q.x, q.y, {1.0f, 0.45f, 0.0f}, thick);

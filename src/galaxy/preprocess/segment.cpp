@@ -16,6 +16,7 @@
 //      radius, times a fade toward the picture's border, zero on companions.
 #include "galaxy/image/filters.h"
 #include "galaxy/core/format.h"
+#include "galaxy/preprocess/disk_frame.h"
 #include "galaxy/preprocess/preprocess.h"
 
 #include <glm/trigonometric.hpp>
@@ -49,9 +50,7 @@ struct Ellipse {
     // Elliptical radius (semi-major-axis units) of image point (x, y).
     double radius(double x, double y) const
     {
-        const double pa = glm::radians(pa_deg), dx = x - cx, dyUp = cy - y;
-        const double u = dx * std::cos(pa) + dyUp * std::sin(pa), v = -dx * std::sin(pa) + dyUp * std::cos(pa);
-        return std::hypot(u, v / std::max(q, 1e-3));
+        return DiskFrame(cx, cy, pa_deg).radius(x, y, std::max(q, 1e-3));
     }
 };
 

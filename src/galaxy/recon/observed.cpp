@@ -1,5 +1,6 @@
 // The observed view: see observed.h.
 #include "galaxy/recon/observed.h"
+#include "galaxy/preprocess/disk_frame.h"
 
 #include "galaxy/core/error.h"
 
@@ -14,12 +15,11 @@ namespace galaxy {
 void observedRay(const Geometry& g, double kpc_per_px, const Bounds& bounds, double x, double y, glm::dvec3& origin,
                  glm::dvec3& dir)
 {
-    const double pa = glm::radians(g.pa_deg), inc = glm::radians(g.inclination_deg);
+    const double inc = glm::radians(g.inclination_deg);
     const double ci = std::cos(inc), si = std::sin(inc);
     // Undo the position angle: picture offsets (right, up) to sky coordinates along and across the major axis.
-    const double dx = x - g.cx, dyUp = g.cy - y;
-    const double u = (dx * std::cos(pa) + dyUp * std::sin(pa)) * kpc_per_px;
-    const double v = (-dx * std::sin(pa) + dyUp * std::cos(pa)) * kpc_per_px;
+    const glm::dvec2 axes = DiskFrame(g.cx, g.cy, g.pa_deg).toAxes(x, y);
+    const double u = axes.x * kpc_per_px, v = axes.y * kpc_per_px;
     // The sky point on the plane through the origin perpendicular to the view, then back along the view.
     const glm::dvec3 onSky(u, v * ci, v * si);
     dir = glm::dvec3(0.0, si, -ci);
