@@ -8,6 +8,7 @@
 #include "galaxy/core/error.h"
 #include "galaxy/core/memory.h"
 #include "galaxy/recon/recon.h"
+#include "galaxy/recon/recon_options.h"
 #include "galaxy/path/flyby.h"
 
 #include <nlohmann/json.hpp>
@@ -159,7 +160,7 @@ GalaxyNeeds galaxyNeeds(const Catalog& c, size_t index, const std::string& dir, 
 
 namespace {
 
-// A rough size of what the batch still has to write: each recon's folder (from its quality, --map-res and --depth),
+// A rough size of what the batch still has to write: each recon's folder (from its recon options, as recon reads them),
 // its stills (EXR and PNG) and its missing frames (raw float RGB).
 std::uint64_t pendingBytes(const Catalog& c, const std::vector<GalaxyNeeds>& needs)
 {
@@ -167,18 +168,8 @@ std::uint64_t pendingBytes(const Catalog& c, const std::vector<GalaxyNeeds>& nee
     for (size_t i = 0; i < c.galaxies.size() && i < needs.size(); ++i) {
         const CatalogGalaxy& g = c.galaxies[i];
         if (needs[i].recon) {
-            ReconOptions r; // the flags that set the folder's size; the catalogue has checked their values
-            bool half = true;
-            for (size_t k = 0; k < g.recon_args.size(); ++k) {
-                const std::string& a = g.recon_args[k];
-                const std::string v = k + 1 < g.recon_args.size() ? g.recon_args[k + 1] : "";
-                if (a == "--quality") r.quality = parseQuality(v);
-                else if (a == "--map-res") r.map_res = std::stoi(v);
-                else if (a == "--depth") r.depth = std::stoi(v);
-                else if (a == "--float-grids") half = false;
-                else if (a == "--single-colour") r.colour_map = false;
-            }
-            bytes += double(estimatedOutputBytes(r, half));
+            const ReconRequest r = parseReconArgs(g.recon_args); // the catalogue has checked the values
+            bytes += double(estimatedOutputBytes(r.recon, !r.float_grids));
         }
         const RenderPlan& p = g.renders;
         if (needs[i].stills) bytes += double(p.stills.size()) * p.still_size * p.still_size * 16.0; // EXR and PNG

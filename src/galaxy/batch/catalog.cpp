@@ -25,8 +25,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
 // Every problem found, one line each: "<where>: key '<key>': <what>".
 struct Problems {
     std::vector<std::string> lines;
@@ -35,6 +33,17 @@ struct Problems {
         lines.push_back(where + (key.empty() ? "" : ": key '" + key + "'") + ": " + what);
     }
 };
+
+// The spec of a key outside the recon options (the renders' keys): its kind and range or choices.
+CatalogKey renderKey(const std::string& name, CatalogValue kind, double lo, double hi, const std::vector<std::string>& choices = {})
+{
+    CatalogKey k;
+    k.name = name;
+    k.kind = kind;
+    k.lo = lo, k.hi = hi;
+    k.choices = choices;
+    return k;
+}
 
 std::string numberText(double v)
 {
@@ -138,7 +147,7 @@ std::optional<std::vector<std::string>> reconArgs(const CatalogKey& k, const tom
     case CatalogValue::Number: {
         const auto v = numberOf(k, n, k.kind == CatalogValue::Integer, p, where);
         if (!v) return std::nullopt;
-        if (k.name == "depth" && std::int64_t(*v) % 2) {
+        if (k.even && std::int64_t(*v) % 2) {
             p.add(where, k.name, "must be even, got " + numberText(*v));
             return std::nullopt;
         }
@@ -223,7 +232,7 @@ std::vector<std::string> flatten(const ReconValues& v)
 
 std::optional<int> intIn(const toml::node& n, const std::string& key, int lo, int hi, Problems& p, const std::string& where)
 {
-    const CatalogKey k{key, CatalogValue::Integer, double(lo), double(hi), false, false, {}};
+    const CatalogKey k = renderKey(key, CatalogValue::Integer, double(lo), double(hi));
     const auto v = numberOf(k, n, true, p, where);
     return v ? std::optional<int>(int(*v)) : std::nullopt;
 }
@@ -246,7 +255,7 @@ void readStills(const toml::node& n, RenderPlan& r, Problems& p, const std::stri
         p.add(where, "stills", "must be an array of inclinations (degrees)");
         return;
     }
-    const CatalogKey k{"stills", CatalogValue::Number, 0, 180, false, false, {}};
+    const CatalogKey k = renderKey("stills", CatalogValue::Number, 0, 180);
     for (const toml::node& e : *a)
         if (auto v = numberOf(k, e, false, p, where)) r.stills.push_back(*v);
 }
@@ -266,7 +275,7 @@ RenderPlan readRenders(const toml::table& t, RenderPlan r, Problems& p, const st
         else if (name == "flyby") {
             std::vector<std::string> choices = presetNames();
             choices.push_back("none");
-            const CatalogKey k{name, CatalogValue::Text, 0, 0, false, false, choices};
+            const CatalogKey k = renderKey(name, CatalogValue::Text, 0, 0, choices);
             r.flyby = textOf(k, node, p, where).value_or(r.flyby);
             if (r.flyby == "none") r.flyby.clear(), r.frames = 0;
         } else {
@@ -390,39 +399,7 @@ std::string RenderPlan::describe() const
     return s.str(); // chunk is how the work is split, not what it makes
 }
 
-const std::vector<CatalogKey>& catalogReconKeys()
-{
-    using V = CatalogValue;
-    static const std::vector<CatalogKey> keys{
-        {"dust-weights", V::NumberList, 0, kInf, true, false, {}},
-        {"inclination", V::Number, 0, 90, false, false, {}},
-        {"pa", V::Number, 0, 360, false, false, {}},
-        {"center", V::Centre, -kInf, kInf, false, false, {}},
-        {"max-inclination", V::Number, 0, 90, true, false, {}},
-        {"q0", V::Number, 0, 1, false, true, {}},
-        {"quality", V::Text, 0, 0, false, false, {"draft", "standard", "final"}},
-        {"map-res", V::Integer, 8, 8192, false, false, {}},
-        {"depth", V::Integer, 0, 8192, false, false, {}},
-        {"seed", V::Integer, 0, 9.0e18, false, false, {}},
-        {"distance-mpc", V::Number, 0, kInf, true, false, {}},
-        {"pixel-scale-arcsec", V::Number, 0, kInf, true, false, {}},
-        {"radius-kpc", V::Number, 0, kInf, true, false, {}},
-        {"scale-length-kpc", V::Number, 0, kInf, true, false, {}},
-        {"thickness-ratio", V::Number, kMinThicknessRatio, kMaxThicknessRatio, false, false, {}}, // recon's range
-        {"cloud-aspect", V::Number, 0, 4, false, false, {}},
-        {"single-colour", V::Flag, 0, 0, false, false, {}},
-        {"float-grids", V::Flag, 0, 0, false, false, {}},
-        {"no-segment", V::Flag, 0, 0, false, false, {}},
-        {"albedo", V::Number, 0, 1, true, false, {}},
-        {"colorspace", V::Text, 0, 0, false, false, {}},
-        {"ocio", V::Path, 0, 0, false, false, {}},
-        {"dense", V::Flag, 0, 0, false, false, {}},
-        {"keep-stars", V::Flag, 0, 0, false, false, {}},
-        {"bake-emission", V::Flag, 0, 0, false, false, {}},
-        {"moments", V::Text, 0, 0, false, false, {"ellipses", "intensity", "isophote"}},
-    };
-    return keys;
-}
+const std::vector<CatalogKey>& catalogReconKeys() { return reconOptionTable(); }
 
 Catalog loadCatalog(const std::string& path)
 {

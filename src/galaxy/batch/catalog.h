@@ -24,6 +24,8 @@
 // Every problem (a TOML syntax error, an unknown key, a missing file, a duplicate name, a bad value) is found
 // before any work starts; loadCatalog reports them all at once in one InputError, one line each, naming the
 // galaxy and the key.
+#include "galaxy/recon/recon_options.h"
+
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -61,17 +63,11 @@ struct Catalog {
 /// Reads and validates a catalogue. Throws IoError (unreadable file) or InputError listing every problem.
 Catalog loadCatalog(const std::string& path);
 
-/// The kinds of values the recon options take in a catalogue.
-enum class CatalogValue { Flag, Integer, Number, Text, Path, NumberList, Centre };
-struct CatalogKey {
-    std::string name;        ///< the recon flag without its dashes ("map-res")
-    CatalogValue kind;
-    double lo, hi;           ///< numbers: the valid range (inclusive unless lo_open / hi_open)
-    bool lo_open, hi_open;
-    std::vector<std::string> choices; ///< texts: the allowed values (empty: any)
-};
-/// The recon options a catalogue may set ([defaults] and [[galaxy]]). `galaxyvdb batch` checks at start that these
-/// are exactly the recon CLI's flags less the inputs, -o, --threads, --force and --quiet.
+/// The kinds of values the recon options take, and a key's spec: recon's own option table (recon/recon_options.h).
+using CatalogValue = OptionKind;
+using CatalogKey = OptionSpec;
+/// The recon options a catalogue may set ([defaults] and [[galaxy]]): reconOptionTable(), the table the recon CLI's
+/// flags are made from.
 const std::vector<CatalogKey>& catalogReconKeys();
 
 /// 64-bit FNV-1a, as 16 hex digits: of a text, and of the text with the contents of files appended.

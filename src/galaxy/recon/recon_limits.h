@@ -9,6 +9,9 @@ namespace galaxy {
 /// without bound (1e-6 ran out of memory, 0.01 ran for minutes).
 inline constexpr double kMinThicknessRatio = 1.0;
 inline constexpr double kMaxThicknessRatio = 50.0;
+/// Height over width of the maps' structure in 3D (ShapeOptions::cloud_aspect): 0 gives every texel the disk's whole
+/// profile; beyond 4 a texel's structure is taller than the disk it sits in.
+inline constexpr double kMaxCloudAspect = 4.0;
 /// The most voxels the shape stage's grid may have along z (--depth, or the automatic depth).
 inline constexpr int kMaxShapeDepth = 8192;
 

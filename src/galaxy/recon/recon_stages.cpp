@@ -117,6 +117,9 @@ void validateOptions(const ReconOptions& opt)
                          " (a disk as thick as it is long) and " + formatNumber(kMaxThicknessRatio) +
                          " (superthin; edge-on spirals measure about 2 to 20), got " + formatNumber(opt.thickness_ratio, 6));
     checkPositive(opt.dust_to_star_height, "the dust-to-star scale height ratio");
+    if (!(opt.shape.cloud_aspect >= 0.0 && opt.shape.cloud_aspect <= kMaxCloudAspect))
+        throw InputError("the clouds' height over width (--cloud-aspect) must be between 0 and " + formatNumber(kMaxCloudAspect) +
+                         ", got " + formatNumber(opt.shape.cloud_aspect, 6));
 }
 
 // ---- Stage: inputs ----------------------------------------------------------------------------------------

@@ -6,6 +6,7 @@
 #include "galaxy/core/error.h"
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/recon/recon.h"
+#include "galaxy/recon/recon_options.h"
 #include "galaxy/recon/report.h"
 #include "galaxy/render/raymarch.h"
 
@@ -16,27 +17,13 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
-#include <array>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
 namespace galaxyvdb {
 
 namespace {
-
-std::array<double, 2> parseCentre(const std::string& s)
-{
-    const auto comma = s.find(',');
-    try {
-        if (comma == std::string::npos) throw std::invalid_argument("no comma");
-        size_t a = 0, b = 0;
-        const double x = std::stod(s.substr(0, comma), &a), y = std::stod(s.substr(comma + 1), &b);
-        if (a != comma || b != s.size() - comma - 1) throw std::invalid_argument("trailing text");
-        return {x, y};
-    } catch (const std::exception&) {
-        throw galaxy::InputError("--center expects X,Y in input pixels, got '" + s + "'");
-    }
-}
 
 // "44.81/51.84/43.82", or just the G value for a single-band fit (R and B are NaN: null in fit.json).
 std::string psnrText(const galaxy::ReconReport::Channels& p)
@@ -51,45 +38,46 @@ std::string psnrText(const galaxy::ReconReport::Channels& p)
     return buf;
 }
 
+// The flags outside the option table (recon_options.h): the inputs, the output folder and how the command runs.
 struct ReconCliOptions {
-    galaxy::ReconOptions r;
-    std::string out, quality = "standard", centre, colorspace, ocio;
-    double inclination = -1, pa = -1, maxIncl = 75.0, q0 = 0.2;
-    std::uint64_t seed = 1;
-    bool quiet = false, dense = false, keepStars = false, noSegment = false, force = false, singleColour = false, bakeEmission = false, floatGrids = false;
-    std::string moments = "ellipses";
-    double distance = -1, pixelScale = -1;
+    galaxy::ReconOptions r; // visible, stars, dust, threads
+    std::string out;
+    bool quiet = false, force = false;
+    std::map<std::string, std::string> values; // the table's options, as given
+    std::map<std::string, bool> flags;
 };
 
-// The library's options from the command line's (`c` says which were given).
-galaxy::ReconOptions toReconOptions(const ReconCliOptions& o, const CLI::App& c)
+// The request from the command line (`c` says which options were given): the table's options in its order.
+galaxy::ReconRequest toRequest(const ReconCliOptions& o, const CLI::App& c)
 {
-    galaxy::ReconOptions r = o.r;
-    r.quality = galaxy::parseQuality(o.quality);
-    r.shape.seed = o.seed;
-    r.dense = o.dense;
-    r.input.colorspace = o.colorspace;
-    r.input.config = o.ocio;
-    r.preprocess.remove_stars = !o.keepStars;
-    if (o.moments != "ellipses" && o.moments != "intensity" && o.moments != "isophote")
-        throw galaxy::InputError("--moments must be 'ellipses', 'intensity' or 'isophote', got '" + o.moments + "'");
-    r.preprocess.moments.isophote = o.moments == "isophote";
-    r.preprocess.ellipse_geometry = o.moments == "ellipses";
-    r.preprocess.segment_galaxy = !o.noSegment;
-    r.colour_map = !o.singleColour;
-    // Given at all, a distance or pixel scale must be valid: 0, negative or NaN is an error, not "unset".
-    if (c.count("--distance-mpc")) r.distance_mpc = o.distance;
-    if (c.count("--pixel-scale-arcsec")) r.pixel_scale_arcsec = o.pixelScale;
-    auto& dp = r.preprocess.deproject;
-    dp.max_inclination_deg = o.maxIncl;
+    galaxy::ReconRequest q;
+    q.recon.visible = o.r.visible;
+    q.recon.stars = o.r.stars;
+    q.recon.dust = o.r.dust;
+    q.recon.threads = o.r.threads;
+    auto& dp = q.recon.preprocess.deproject;
     dp.limit_name = "--max-inclination DEG";
     dp.override_name = "--inclination DEG";
-    dp.q0 = o.q0;
-    // Given at all, an override counts: --pa -20 is PA 160 (the library wraps it), --inclination -5 is an error.
-    if (c.count("--inclination")) dp.inclination_deg = o.inclination;
-    if (c.count("--pa")) dp.pa_deg = o.pa;
-    if (!o.centre.empty()) dp.centre = parseCentre(o.centre);
-    return r;
+    // Given at all, a value counts: --pa -20 is PA 160 (the library wraps it), --inclination -5 and
+    // --distance-mpc 0 are errors, not "unset".
+    for (const galaxy::OptionSpec& s : galaxy::reconOptionTable()) {
+        if (!c.count("--" + s.name)) continue;
+        s.set(q, s.kind == galaxy::OptionKind::Flag ? "true" : o.values.at(s.name));
+    }
+    return q;
+}
+
+// How --help names a value of this kind.
+std::string typeName(galaxy::OptionKind k)
+{
+    switch (k) {
+    case galaxy::OptionKind::Integer: return "INT";
+    case galaxy::OptionKind::Number: return "FLOAT";
+    case galaxy::OptionKind::Path: return "FILE";
+    case galaxy::OptionKind::NumberList: return "W,...";
+    case galaxy::OptionKind::Centre: return "X,Y";
+    default: return "TEXT";
+    }
 }
 
 // The one-line summary on stderr at the end.
@@ -117,38 +105,16 @@ void addReconCommand(CLI::App& app, Runner& run)
     c->add_option("--visible", o->r.visible, "Visible-light image (FITS, PNG, JPEG, TIFF, EXR; RGB or single band)")->required();
     c->add_option("--stars", o->r.stars, "Near-IR star-light image on the same pixel grid (e.g. Spitzer 3.6 um)");
     c->add_option("--dust", o->r.dust, "Mid/far-IR dust image(s) on the same grid (e.g. 8 and 24 um), summed; repeatable");
-    c->add_option("--dust-weights", o->r.dust_weights, "One weight per --dust image")->delimiter(',');
     c->add_option("-o,--output", o->out, "Output folder (galaxy.vdb, EXR maps, fit.json, report.html)")->required();
-    c->add_option("--inclination", o->inclination, "Override the measured inclination (degrees, 0 = face-on)");
-    c->add_option("--pa", o->pa, "Override the measured position angle (degrees, CCW as displayed from image +x)");
-    c->add_option("--center", o->centre, "Override the measured centre: X,Y in input pixels (column, row from the top)");
-    c->add_option("--max-inclination", o->maxIncl, "Refuse to de-project beyond this inclination (degrees)")->capture_default_str();
-    c->add_option("--q0", o->q0, "Intrinsic disk flattening for the inclination (0 = thin disk)")->capture_default_str();
-    c->add_option("--quality", o->quality, "draft | standard | final")->capture_default_str();
-    c->add_option("--map-res", o->r.map_res, "Dust-map texels across (default by quality: 128, 256, 512)");
-    c->add_option("--depth", o->r.depth, "Voxels along the rotation axis (even; default: 5 stellar scale heights and the bulge)");
-    c->add_option("--seed", o->seed, "Seed of the procedural noise")->capture_default_str();
+    for (const galaxy::OptionSpec& s : galaxy::reconOptionTable()) {
+        if (s.kind == galaxy::OptionKind::Flag) {
+            c->add_flag("--" + s.name, o->flags[s.name], s.help);
+            continue;
+        }
+        CLI::Option* opt = c->add_option("--" + s.name, o->values[s.name], s.help)->type_name(typeName(s.kind));
+        if (!s.default_text.empty()) opt->default_str(s.default_text);
+    }
     c->add_option("--threads", o->r.threads, "Threads (0 = all cores)")->capture_default_str();
-    c->add_option("--distance-mpc", o->distance, "Distance of the galaxy (Mpc): lengths in real kpc, with the file's WCS pixel scale or --pixel-scale-arcsec");
-    c->add_option("--pixel-scale-arcsec", o->pixelScale, "Pixel scale (arcsec per pixel) for images without a WCS; overrides the WCS");
-    c->add_option("--radius-kpc", o->r.radius_kpc, "Without a distance: assume the map's half-width is this many kpc (default: scale from the disk scale length)");
-    c->add_option("--scale-length-kpc", o->r.scale_length_kpc, "Without a distance: assume the measured disk scale length h_R is this long (kpc)")->capture_default_str();
-    c->add_option("--thickness-ratio", o->r.thickness_ratio, "h_R / h_z of the stellar disk, 1 to 50 (the dust's h_z is half the stars')")->capture_default_str();
-    c->add_option("--cloud-aspect", o->r.shape.cloud_aspect,
-                  "Height over width of the maps' structure in 3D, 0 to 4 (0: every texel gets the disk's whole vertical profile)")
-        ->check(CLI::Range(0.0, 4.0))->capture_default_str();
-    c->add_flag("--single-colour", o->singleColour, "One star colour for the whole galaxy (no star-colour map)");
-    c->add_flag("--no-segment", o->noSegment, "Do not segment the galaxy (no companion mask; the map radius from the moments' region)");
-    c->add_option("--albedo", o->r.albedo, "Dust albedo in (0, 1]")->capture_default_str();
-    c->add_option("--colorspace", o->colorspace, "Input colour space override ('linear' or an OCIO colour space)");
-    c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's)");
-    c->add_flag("--dense", o->dense, "Paper-faithful dense Powell over all parameters (slow; use a coarse --map-res such as 16)");
-    c->add_flag("--keep-stars", o->keepStars, "Do not remove foreground stars");
-    c->add_flag("--float-grids", o->floatGrids, "Store galaxy.vdb's grids as 32-bit floats (default: 16-bit halves, a third smaller)");
-    c->add_flag("--bake-emission", o->bakeEmission, "Also write the vec3 'emission' grid (j_c baked per channel, for Blender's match material)");
-    c->add_option("--moments", o->moments, "Geometry from isophote 'ellipses' fitted over the outer disk, or from the moments of the "
-                                           "'intensity'-weighted light or of the 'isophote' region (weight 1)")
-        ->capture_default_str();
     c->add_flag("--force", o->force, "Replace the output folder even if galaxyvdb recon did not write it (its files are lost)");
     c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o, c] { run = [o, c] {
@@ -158,10 +124,11 @@ void addReconCommand(CLI::App& app, Runner& run)
         inputs.push_back(o->r.stars);
         galaxy::checkInputsOutsideDir(o->out, inputs);
         galaxy::checkReplaceableDir(o->out, "recon", o->force);
-        galaxy::ReconOptions r = toReconOptions(*o, *c);
+        const galaxy::ReconRequest q = toRequest(*o, *c);
+        galaxy::ReconOptions r = q.recon;
         // The folder's disk before the work (a full one was found only after the whole reconstruction): a quarter of
         // the estimate, low on purpose as for frames, so that no run that would fit is refused.
-        galaxy::requireDiskRoom(o->out, galaxy::estimatedOutputBytes(r, !o->floatGrids) / 4, "the reconstruction's outputs",
+        galaxy::requireDiskRoom(o->out, galaxy::estimatedOutputBytes(r, !q.float_grids) / 4, "the reconstruction's outputs",
                                 "free some space or choose another output folder");
         limitThreads(r.threads);
         r.cancel = &gCancel;
@@ -171,9 +138,9 @@ void addReconCommand(CLI::App& app, Runner& run)
         galaxy::ReconResult res = galaxy::reconstruct(r, [&](const galaxy::ReconProgress& p) { progress(p.fraction, p.stage, p.detail); });
         res.volume.provenance["command_line"] = commandLine();
         galaxy::DisplayOptions d;
-        d.config = o->ocio;
-        if (o->bakeEmission) res.volume.emission = galaxy::bakeEmission(res.volume);
-        res.half_grids = !o->floatGrids;
+        d.config = r.input.config;
+        if (q.bake_emission) res.volume.emission = galaxy::bakeEmission(res.volume);
+        res.half_grids = !q.float_grids;
         galaxy::writeReconOutputs(o->out, res, d, &gCancel, o->force);
         if (!o->quiet) printSummary(*o, res);
         return 0;
