@@ -16,7 +16,17 @@ target_compile_definitions(galaxy_tests PRIVATE
   GALAXYVDB_SHADER_DIR="${PROJECT_SOURCE_DIR}/shaders"
   GALAXYVDB_OCIO_CONFIG_FILE="${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio"
   GALAXYVDB_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
-gtest_discover_tests(galaxy_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS unit)
+# Each case is its own ctest (its own process), except the suites whose cases share a heavy static fixture (a
+# reconstruction, M81's pre-processing, a volume): those run as one ctest per suite, so the fixture is built once
+# per run instead of once per case (`ctest -R M81 -V` still lists every case).
+set(GALAXY_SHARED_FIXTURE_SUITES M81 Recon Recon3d StarColorMap)
+list(TRANSFORM GALAXY_SHARED_FIXTURE_SUITES APPEND ".*" OUTPUT_VARIABLE _suite_filters)
+string(REPLACE ";" ":" _suite_filters "${_suite_filters}")
+gtest_discover_tests(galaxy_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${_suite_filters}" PROPERTIES TIMEOUT 300 LABELS unit)
+foreach(suite ${GALAXY_SHARED_FIXTURE_SUITES})
+  add_test(NAME ${suite} COMMAND galaxy_tests --gtest_filter=${suite}.*)
+  set_tests_properties(${suite} PROPERTIES TIMEOUT 600) # labelled unit below
+endforeach()
 
 # The shared model header must also be valid GLSL 4.50.
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
@@ -140,7 +150,7 @@ foreach(t ${GALAXY_SCRIPTED_TESTS})
     set(label blender)
   elseif(t MATCHES "Slurm")
     set(label slurm)
-  elseif(t MATCHES "^(Shaders|Lint|Color)\\.")
+  elseif(t MATCHES "^(Shaders|Lint|Color)\\." OR t IN_LIST GALAXY_SHARED_FIXTURE_SUITES)
     set(label unit)
   else()
     set(label e2e)
