@@ -65,6 +65,15 @@ n=$(ls killed/frame_*.exr 2>/dev/null | wc -l)
   && same_frames killed unkilled 40 && ok || bad "killed + resumed = uninterrupted"
 [ -z "$(ls -A killed | grep '^\.frame_')" ] && ok || bad "no temporaries after resuming"
 
+# --preview: half the size and twice the step, written into the frames; the final render then replaces every frame.
+"$bin" flyby g.vdb -o preview --path orbit --frames 2 "${F[@]}" --preview -q \
+  && oiiotool --info preview/frame_00001.exr | grep -Eq ": +20 x +12," \
+  && [ "$(oiiotool --info -v preview/frame_00002.exr | grep 'galaxyvdb:step_voxels')" = '    galaxyvdb:step_voxels: "2.000000"' ] \
+  && ok || bad "--preview frames are 20x12 at step 2: $(oiiotool --info -v preview/frame_00001.exr 2>&1 | grep -E 'x|step')"
+"$bin" flyby g.vdb -o preview --path orbit --frames 2 "${F[@]}" 2>log.txt
+grep -q "2 rendered, 0 already complete" log.txt && oiiotool --info preview/frame_00002.exr | grep -Eq ": +40 x +24," \
+  && ok || bad "the final render replaces the preview: $(cat log.txt)"
+
 # Changed settings re-render instead of mixing frames.
 cp -r ref restep
 "$bin" flyby g.vdb -o restep --path orbit --frames 6 "${F[@]}" --step 2 2>log.txt

@@ -92,6 +92,8 @@ void addFlybyCommand(CLI::App& app, Runner& run)
     c->add_option("--duration", o->preset.duration_s, "Presets: the path's duration in seconds (default: the preset's)");
     c->add_option("--step", o->march.step, "Step length in voxels (accuracy knob)")->capture_default_str();
     c->add_option("--tmin", o->march.t_min, "Stop a ray when its transmittance falls below this")->capture_default_str();
+    c->add_flag("--preview", o->preview, "A quick look at the path before the final render: half the width and height, twice "
+                                        "the step (a quarter of the pixels, about an eighth of the time; README, Fly-bys)");
     c->add_flag("--half", o->half, "Write half-float EXRs");
     c->add_flag("--no-skip", o->noSkip, "March the whole bounds (no empty-space skipping)");
     c->add_flag("--path-only", o->pathOnly, "Only write DIR/path.json (the resolved path, e.g. for Blender or the viewer)");
@@ -130,6 +132,7 @@ galaxy::CameraSpec frameCamera(const FlybyJob& job)
     const bool fisheye = base.type == galaxy::CameraType::Fisheye;
     base.width = job.width > 0 ? job.width : (fisheye ? 1024 : 1280);
     base.height = job.height > 0 ? job.height : (fisheye ? 1024 : 720);
+    if (job.preview) base.width = std::max(8, base.width / 2), base.height = std::max(8, base.height / 2);
     if (fisheye && base.width != base.height)
         throw galaxy::InputError("a domemaster frame is square (1024, 2048, 4096...), got " + std::to_string(base.width) +
                                  "x" + std::to_string(base.height));
@@ -287,6 +290,7 @@ int runFlyby(const FlybyJob& given)
 #endif
     FlybyJob job = given;
     job.march.skip_empty = !job.noSkip;
+    if (job.preview) job.march.step *= 2.0; // the frames' signature holds it: the final render replaces them
     limitThreads(job.threads);
     const galaxy::CameraSpec base = frameCamera(job);
     galaxy::OutputDir outDir(job.out, "flyby", job.force); // a folder galaxyvdb did not write is refused here

@@ -74,6 +74,7 @@ struct FlybyJob {
     galaxy::MarchSettings march;
     bool half = false, noSkip = false, quiet = false, overlay = false, pathOnly = false;
     bool force = false;               ///< write into an output folder galaxyvdb did not write
+    bool preview = false;             ///< half the width and height, twice the step: a quick look at the path
     bool gpu = false;                 ///< the GLSL ray-marcher (EGL, headless) instead of the CPU reference
     std::size_t gpu_limit_bytes = 0;  ///< gpu: refuse grids larger than this (0: the device's limit)
 };
