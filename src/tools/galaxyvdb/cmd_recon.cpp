@@ -20,6 +20,7 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace galaxyvdb {
 
@@ -59,12 +60,14 @@ galaxy::ReconRequest toRequest(const ReconCliOptions& o, const CLI::App& c)
     dp.limit_name = "--max-inclination DEG";
     dp.override_name = "--inclination DEG";
     // Given at all, a value counts: --pa -20 is PA 160 (the library wraps it), --inclination -5 and
-    // --distance-mpc 0 are errors, not "unset".
+    // --distance-mpc 0 are errors, not "unset". Applied as a catalogue's recon_args are, in the table's order.
+    std::vector<std::string> args;
     for (const galaxy::OptionSpec& s : galaxy::reconOptionTable()) {
         if (!c.count("--" + s.name)) continue;
-        s.set(q, s.kind == galaxy::OptionKind::Flag ? "true" : o.values.at(s.name));
+        args.push_back("--" + s.name);
+        if (s.kind != galaxy::OptionKind::Flag) args.push_back(o.values.at(s.name));
     }
-    return q;
+    return galaxy::parseReconArgs(args, q);
 }
 
 // How --help names a value of this kind.
