@@ -80,6 +80,34 @@ TEST(GeometryCues, AsymmetryVanishesAtTheTrueGeometry)
     EXPECT_NEAR(cue.axis_ratio, q, 0.01);
 }
 
+TEST(GeometryCues, MaskedPixelsDoNotPullTheSymmetry)
+{
+    // The same pure disk with a masked wedge on one side (a companion or a crowd of stars taken out): 60 deg of the
+    // disk's own azimuth, from 20 to 80 deg past the major axis. Each
+    // ring keeps at least 3/4 of its samples, so every ring is used; the ring's harmonics are fitted to the samples
+    // it has, and the gap must not show as m = 2 power (the plain Fourier sums over the remaining samples would leak
+    // the ring's mean into m = 2 by about |sum over the gap of e^-2it| / N, 0.14 here: a power near 0.02).
+    const double incl = 55.0, pa = 120.0, q = std::cos(incl * kDeg), cx = 200.4, cy = 199.7;
+    const Band b = barredDisk(incl, pa, 0.0, 0.0);
+    std::vector<uint8_t> ok(b.pixelCount(), 1);
+    const double ca = std::cos(pa * kDeg), sa = std::sin(pa * kDeg);
+    for (int y = 0; y < b.height; ++y)
+        for (int x = 0; x < b.width; ++x) {
+            const double dx = x - cx, dyUp = cy - y;
+            const double u = dx * ca + dyUp * sa, v = (-dx * sa + dyUp * ca) / q;
+            const double az = std::atan2(v, u) / kDeg;
+            if (az > 20.0 && az < 80.0) ok[size_t(y) * b.width + x] = 0;
+        }
+    const double atTruth = asymmetryM2(b.data, ok, b.width, b.height, cx, cy, pa, q, 20.0, 120.0, 20, 64);
+    const double faceOn = asymmetryM2(b.data, ok, b.width, b.height, cx, cy, pa, 1.0, 20.0, 120.0, 20, 64);
+    EXPECT_LT(atTruth, 1e-4);
+    EXPECT_GT(faceOn, 100.0 * atTruth);
+    const GeometryCue cue = symmetryCue(b.data, ok, b.width, b.height, cx, cy, 20.0, 120.0, {0.0, 0.0});
+    ASSERT_TRUE(cue.ok);
+    EXPECT_LT(paDifference(cue.pa_deg, pa), 1.0) << cue.pa_deg;
+    EXPECT_NEAR(cue.axis_ratio, q, 0.01);
+}
+
 TEST(GeometryCues, OuterRunStopsAtTheBar)
 {
     // Ellipses as a barred disk gives them: elongated at PA 100 inside 60 px, the disk (q 0.8, PA 30) outside.

@@ -128,6 +128,44 @@ double bilinear(const std::vector<float>& img, const std::vector<uint8_t>& ok, i
 
 } // namespace
 
+namespace {
+
+// The ring's m = 2 term relative to its m = 0 term, as complex A2 / (2 A0) of v(t) ~ A0 + Re(A1 e^-it) + Re(A2 e^-2it):
+// a least-squares fit of the harmonics m = 0, 1, 2 to the samples the ring has. With every sample there it is the
+// discrete Fourier ratio sum(v e^-2it) / sum(v); where a mask or the border cuts the ring, the plain sums would
+// leak the ring's mean (and its m = 1 lopsidedness) into m = 2 through the gap, and a masked companion or star
+// would pull the geometry toward whatever orientation hides the gap. Written here because it is a 5 x 5 normal
+// system (Gaussian elimination with partial pivoting); none of the project's libraries has a small dense solver
+// beyond 4 x 4.
+std::complex<double> ringM2(const std::vector<double>& t, const std::vector<double>& v)
+{
+    constexpr int K = 5;
+    double A[K][K + 1] = {};
+    for (size_t s = 0; s < t.size(); ++s) {
+        const double b[K] = {1.0, std::cos(t[s]), std::sin(t[s]), std::cos(2.0 * t[s]), std::sin(2.0 * t[s])};
+        for (int i = 0; i < K; ++i) {
+            for (int j = 0; j < K; ++j) A[i][j] += b[i] * b[j];
+            A[i][K] += b[i] * v[s];
+        }
+    }
+    for (int c = 0; c < K; ++c) {
+        int piv = c;
+        for (int r = c + 1; r < K; ++r) if (std::abs(A[r][c]) > std::abs(A[piv][c])) piv = r;
+        if (!(std::abs(A[piv][c]) > 1e-12 * double(t.size()))) return std::nan("");
+        if (piv != c) for (int j = 0; j <= K; ++j) std::swap(A[c][j], A[piv][j]);
+        for (int r = 0; r < K; ++r) {
+            if (r == c) continue;
+            const double f = A[r][c] / A[c][c];
+            for (int j = c; j <= K; ++j) A[r][j] -= f * A[c][j];
+        }
+    }
+    const double a0 = A[0][K] / A[0][0], a2 = A[3][K] / A[3][3], b2 = A[4][K] / A[4][4];
+    if (!(a0 > 0.0)) return std::nan("");
+    return std::complex<double>(a2, -b2) / (2.0 * a0);
+}
+
+} // namespace
+
 double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
                    double pa_deg, double q, double r0, double r1, int rings, int samples)
 {
@@ -135,22 +173,29 @@ double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok
     const glm::dvec2 u = frame.major(), v = frame.minorDown();
     std::complex<double> coherent = 0.0;
     int used = 0;
+    std::vector<double> ring(static_cast<size_t>(samples)), ts, vs;
     for (int k = 0; k < rings; ++k) {
         const double r = r0 + (r1 - r0) * (k + 0.5) / rings;
-        std::complex<double> a2 = 0.0;
-        double a0 = 0.0;
-        int cnt = 0;
         for (int s = 0; s < samples; ++s) {
             const double t = 2.0 * M_PI * (s + 0.5) / samples;
             const glm::dvec2 p = glm::dvec2(cx, cy) + r * std::cos(t) * u + r * q * std::sin(t) * v;
-            const double val = bilinear(img, ok, w, h, p.x, p.y);
-            if (!std::isfinite(val)) continue;
-            a0 += val;
-            a2 += val * std::polar(1.0, -2.0 * t);
-            ++cnt;
+            ring[size_t(s)] = bilinear(img, ok, w, h, p.x, p.y);
         }
-        if (cnt < samples * 3 / 4 || !(a0 > 0.0)) continue; // a ring cut by a mask or the border tells little
-        coherent += a2 / a0;
+        // A masked sample takes the value of its point-symmetric twin (t + pi) where that one is there: the even
+        // harmonics (the mean, the m = 2 term and the two-armed spiral's own m = 4, 6, ...) are unchanged by the
+        // swap, so a gap leaks only the ring's odd (lopsided) part. Samples whose twin is masked too are left out.
+        ts.clear(), vs.clear();
+        int own = 0;
+        for (int s = 0; s < samples; ++s) {
+            double val = ring[size_t(s)];
+            own += std::isfinite(val);
+            if (!std::isfinite(val) && samples % 2 == 0) val = ring[size_t((s + samples / 2) % samples)];
+            if (std::isfinite(val)) ts.push_back(2.0 * M_PI * (s + 0.5) / samples), vs.push_back(val);
+        }
+        if (own < samples * 3 / 4) continue; // a ring cut by a mask or the border tells little
+        const std::complex<double> m2 = ringM2(ts, vs);
+        if (!std::isfinite(m2.real()) || !std::isfinite(m2.imag())) continue;
+        coherent += m2;
         ++used;
     }
     return used >= std::max(2, rings / 3) ? std::norm(coherent / double(used)) : std::nan("");

@@ -257,7 +257,8 @@ void fromEllipticityVector(const glm::dvec2& e, double& pa_deg, double& q);
 /// Cue (a): from the outermost three ellipses inward, the run that agrees (the disk plateau), and a bar inside it.
 DiskIsophotes outerDiskIsophotes(std::vector<IsophoteEllipse> ellipses, double outer_radius_px, const GeometryCueOptions& opt = {});
 
-/// Mean over rings r0..r1 (semi-major px, de-projected at PA, q) of |A2 / A0|^2 of img's light, ok = usable pixel.
+/// |mean over rings r0..r1 of A2 / (2 A0)|^2 of img's light, de-projected at PA, q (semi-major px; ok = usable pixel):
+/// each ring's harmonics m = 0, 1, 2 fitted to its samples, a masked sample filled from its point-symmetric twin.
 double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
                    double pa_deg, double q, double r0, double r1, int rings, int samples);
 
