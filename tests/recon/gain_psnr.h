@@ -1,6 +1,6 @@
 #pragma once
 // The comparison of a reconstruction's view with the truth's through the same camera, shared by the recon tests.
-#include "galaxy/recon/recon.h"
+#include "galaxy/image/metrics.h"
 
 namespace galaxy::test {
 

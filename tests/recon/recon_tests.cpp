@@ -3,6 +3,7 @@
 // the noise-free synthetic galaxy for the round trip, exact equality for determinism.
 #include "galaxy/core/error.h"
 #include "galaxy/image/image_io.h"
+#include "galaxy/image/metrics.h"
 #include "galaxy/recon/recon.h"
 #include "galaxy/recon/recon_stages.h"
 #include "galaxy/render/raymarch.h"
@@ -679,6 +680,19 @@ TEST(Recon3d, StarColourMapRecoversATwoColourGalaxy)
                 r.report.star_colour_map.face_on_psnr_db_g_single_colour);
     EXPECT_NEAR(got, want, 0.25 * want);
     EXPECT_GT(r.report.fit.psnr_db[1], r.report.star_colour_map.face_on_psnr_db_g_single_colour);
+}
+
+TEST(Recon, FitLevelsHalveWhileEvenAndAtLeast32Texels)
+{
+    // The one rule that faceOnMaps and the progress plan both use: 256^2 fits at 32, 64, 128 and 256 texels.
+    EXPECT_EQ(recon_detail::fitLevels(256, false), 4);
+    EXPECT_EQ(recon_detail::fitLevels(512, false), 4); // at most 4 levels: 64 to 512
+    EXPECT_EQ(recon_detail::fitLevels(128, false), 3);
+    EXPECT_EQ(recon_detail::fitLevels(100, false), 2); // 50, then 25 is below 32
+    EXPECT_EQ(recon_detail::fitLevels(70, false), 1);  // 35 is odd
+    EXPECT_EQ(recon_detail::fitLevels(256, true), 1);  // the dense fit runs one level
+    EXPECT_EQ(recon_detail::levelSize(256, 4, 0), 32);
+    EXPECT_EQ(recon_detail::levelSize(256, 4, 3), 256);
 }
 
 TEST(Recon, ProgressMovesWithEverySweep)

@@ -7,7 +7,7 @@
 #include "galaxy/core/html.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/path/flyby.h"
-#include "galaxy/recon/recon_report.h"
+#include "galaxy/recon/fit_json.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>

@@ -48,6 +48,12 @@ std::string displayExtension(const std::string& path)
 
 } // namespace
 
+ImageRGB finiteOrZero(ImageRGB img)
+{
+    for (float& v : img.rgb) if (!std::isfinite(v)) v = 0.0f;
+    return img;
+}
+
 void checkDisplayOptions(const DisplayOptions& opt) { displayProcessor(opt); }
 
 void checkDisplayImagePath(const std::string& path)

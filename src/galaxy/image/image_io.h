@@ -22,6 +22,10 @@ struct ImageRGB {
     const float* at(int x, int y) const { return &rgb[(size_t(y) * width + x) * 3]; }
 };
 
+/// `img` with its non-finite values (NaN where an image has no data) set to 0, for the files and figures that need
+/// numbers everywhere.
+ImageRGB finiteOrZero(ImageRGB img);
+
 /// Header attributes written as strings, prefixed "galaxyvdb:".
 using ImageAttributes = std::map<std::string, std::string>;
 

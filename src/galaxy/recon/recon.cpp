@@ -3,21 +3,15 @@
 #include "galaxy/recon/recon_stages.h"
 
 #include "galaxy/core/error.h"
-#include "galaxy/render/camera.h"
-#include "galaxy/image/filters.h"
-#include "galaxy/recon/observed.h"
-#include "galaxy/render/raymarch.h"
 
 #include <tbb/task_arena.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <ctime>
-#include <cstdlib>
-#include <limits>
 #include <map>
-#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace galaxy {
 
@@ -39,27 +33,6 @@ const char* toString(Quality q)
     return "?";
 }
 
-glm::dvec3 psnr(const ImageRGB& a, const ImageRGB& ref)
-{
-    if (a.width != ref.width || a.height != ref.height) throw InputError("PSNR of images of different sizes");
-    glm::dvec3 out(0.0);
-    for (int ch = 0; ch < 3; ++ch) {
-        double peak = 0, se = 0;
-        size_t cnt = 0;
-        for (size_t q = 0; q < size_t(a.width) * a.height; ++q) {
-            const float x = a.rgb[3 * q + ch], r = ref.rgb[3 * q + ch];
-            if (!std::isfinite(x) || !std::isfinite(r)) continue;
-            peak = std::max(peak, double(r));
-            se += double(x - r) * (x - r);
-            ++cnt;
-        }
-        if (cnt == 0) { out[ch] = std::numeric_limits<double>::quiet_NaN(); continue; }
-        const double mse = se / cnt;
-        out[ch] = mse > 0 ? 10.0 * std::log10(peak * peak / mse) : std::numeric_limits<double>::infinity();
-    }
-    return out;
-}
-
 double lightThicknessRatio(const GalaxyVolume& vol)
 {
     double s = 0, z2 = 0, r2 = 0;
@@ -71,26 +44,6 @@ double lightThicknessRatio(const GalaxyVolume& vol)
     }
     return s > 0 && r2 > 0 ? std::sqrt(z2 / r2) : 0.0;
 }
-
-
-namespace {
-
-using namespace recon_detail;
-
-std::string isoDate()
-{
-    // SOURCE_DATE_EPOCH (reproducible builds) fixes the date, so that reruns write identical files.
-    std::time_t t = std::time(nullptr);
-    if (const char* e = std::getenv("SOURCE_DATE_EPOCH")) t = std::time_t(std::strtoll(e, nullptr, 10));
-    char buf[32];
-    std::tm tm{};
-    gmtime_r(&t, &tm);
-    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-    return buf;
-}
-
-
-} // namespace
 
 namespace {
 
@@ -109,7 +62,7 @@ public:
     {
         const double P = inputPixels / (512.0 * 512.0);
         double fit = 0.0;
-        for (int L = 0; L < levels; ++L) fit += std::pow(double(n >> (levels - 1 - L)), 2.0);
+        for (int L = 0; L < levels; ++L) fit += std::pow(double(levelSize(n, levels, L)), 2.0);
         const double w = kCheckViewPx;
         mCost = {{"read", 0.03 * P},      {"preprocess", 1.0 * P},  {"maps_and_shape", 3.0 * P},
                  {"fit", 2.7e-5 * 3.0 * fit}, {"volume", 1e-7 * n * n * depth}, {"render", 4.3 * P + 1.6e-5 * (2.0 * w * w + double(kPreviewW) * (kPreviewH + kCloseUpH))}};
@@ -130,155 +83,24 @@ private:
     std::vector<std::pair<std::string, double>> mCost;
 };
 
+// The depth planned for an n-texel map before the fit: --depth, else about n / 6 (the stages' own automatic depth,
+// shapeDepth, needs the bulge the fit measures).
+int plannedDepth(const ReconOptions& opt, int n) { return opt.depth > 0 ? opt.depth : std::max(2, n / 6); }
+
 // The map resolution and depth a run will have, before its maps are made (the face-on image can cap them).
 struct PlannedSize {
     int n, depth;
 };
 PlannedSize plannedSize(const ReconOptions& opt)
 {
-    const int n = opt.map_res > 0 ? opt.map_res : preset(opt.quality).map_res;
-    return {n, opt.depth > 0 ? opt.depth : std::max(2, n / 6)};
+    const int n = requestedMapRes(opt);
+    return {n, plannedDepth(opt, n)};
 }
 
 ProgressPlan initialPlan(const ReconOptions& opt, double inputPixels)
 {
     const auto [n, depth] = plannedSize(opt);
-    int levels = 1;
-    while (!opt.dense && (n >> levels) >= 32 && (n >> levels) % 2 == 0 && levels < 4) ++levels; // as faceOnMaps
-    return ProgressPlan(inputPixels, n, levels, depth);
-}
-
-// ---- the report (fit.json, recon_report.h) ----
-
-ReconReport::Channels channels(const glm::dvec3& v, bool mono)
-{
-    return mono ? ReconReport::Channels{ReconReport::none, v.y, ReconReport::none} : ReconReport::Channels{v.x, v.y, v.z};
-}
-
-ReconReport::Scale scaleReport(const ReconOptions& opt, const Scale& sc)
-{
-    ReconReport::Scale s;
-    s.method = sc.method;
-    s.kpc_per_px = sc.kpc_per_px;
-    s.map_radius_kpc = sc.map_radius_kpc;
-    s.disk_scale_length_px = sc.h_R_px;
-    s.disk_scale_length_kpc = sc.h_R_kpc;
-    s.disk_scale_length_measured = sc.h_R_measured;
-    if (sc.pixel_scale_arcsec > 0) s.pixel_scale_arcsec = sc.pixel_scale_arcsec;
-    s.pixel_scale_source = sc.pixel_scale_source;
-    if (opt.distance_mpc) s.distance_mpc = *opt.distance_mpc;
-    s.note = sc.note;
-    return s;
-}
-
-// The scores of the face-on fit and of the observed view (PSNR, SSD) and the optimiser's record.
-ReconReport::Fit fitReport(const ReconOptions& opt, const ReconResult& R, const Maps& M, const Fitted& fit)
-{
-    glm::dvec3 p, ssd, po, ssdo;
-    scores(R.render_final, R.deprojected, M.mono, p, ssd);
-    scores(R.observed, R.observed_target, M.mono, po, ssdo);
-    const MapFitOutcome& total = fit.total;
-    ReconReport::Fit f;
-    f.mode = opt.dense ? "dense" : "separable";
-    f.quality = toString(opt.quality);
-    f.map_res = M.n;
-    f.levels = M.levels;
-    f.depth_voxels = fit.colsFull.nz;
-    f.ssd = channels(ssd, M.mono);
-    f.psnr_db = channels(p, M.mono);
-    f.observed_psnr_db = channels(po, M.mono);
-    f.observed_ssd = channels(ssdo, M.mono);
-    f.objective_start = total.objective_start;
-    f.objective = total.objective;
-    f.iterations = total.iterations;
-    f.objective_evaluations = total.objective_evaluations;
-    f.column_marches = total.column_marches;
-    f.status = total.status;
-    f.ftol = fit.fs.ftol;
-    f.max_sweeps_per_level = fit.fs.max_sweeps;
-    f.convergence = total.convergence;
-    return f;
-}
-
-ReconReport::Parameters parametersReport(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const Fitted& fit)
-{
-    const ColourParams& colours = fit.total.colours;
-    ReconReport::Parameters q;
-    q.star_colour = {colours.star_colour.x, colours.star_colour.y, colours.star_colour.z};
-    q.direct_emission = colours.direct_emission;
-    q.albedo = opt.albedo;
-    q.voxel_kpc = fit.colsFull.voxel_kpc;
-    q.dust_height_kpc = so.dust_height_kpc;
-    q.star_height_kpc = so.star_height_kpc;
-    q.thickness_ratio = opt.thickness_ratio;
-    q.profile_cutoff_heights = so.cutoff;
-    q.bulge_radius_kpc = fit.full.bulge_radius_kpc;
-    q.bulge_flattening = so.bulge_flattening;
-    q.cloud_aspect = so.cloud_aspect;
-    double sb = 0, ss = 0;
-    for (size_t k = 0; k < fit.full.S.size(); ++k) ss += fit.full.S[k], sb += fit.full.B.empty() ? 0.0 : fit.full.B[k];
-    q.bulge_light_fraction = ss > 0 ? sb / ss : 0.0;
-    q.dust_noise = so.dust_noise;
-    q.star_noise = so.star_noise;
-    q.noise_scale_kpc = so.noise_scale_kpc;
-    q.seed = so.seed;
-    q.t_min = opt.t_min;
-    q.visible_scale = M.visScale;
-    q.brightness_cos_i = M.brightness;
-    q.dust_max = *std::max_element(fit.total.D.begin(), fit.total.D.end());
-    return q;
-}
-
-// What the run measured: everything but the timings.
-ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Preprocessed& vis, const Maps& M, const Scale& sc,
-                       const ShapeOptions& so, const Fitted& fit, const ColourMap& cmap)
-{
-    ReconReport rep;
-    rep.date = isoDate();
-    rep.inputs = {opt.visible, opt.stars, opt.dust, opt.dust_weights};
-    rep.bands.star_light = M.starSource;
-    rep.bands.initial_dust = M.dustSource;
-    rep.bands.single_band_visible = M.mono;
-    rep.deprojection = deprojectionReport(opt.preprocess, vis, M.F);
-    rep.scale = scaleReport(opt, sc);
-    rep.fit = fitReport(opt, R, M, fit);
-    rep.parameters = parametersReport(opt, M, so, fit);
-    rep.star_colour_map.written = !cmap.m.empty();
-    rep.star_colour_map.max_deviation = cmap.max_deviation;
-    if (!cmap.m.empty()) rep.star_colour_map.face_on_psnr_db_g_single_colour = cmap.psnr_g_single;
-    rep.shape_check.light_weighted_z_rms_over_r_rms = lightThicknessRatio(R.volume);
-    rep.shape_check.exponential_disk_expectation = 1.0 / (std::sqrt(3.0) * opt.thickness_ratio);
-    rep.active_voxels.density = std::int64_t(R.volume.density->activeVoxelCount());
-    rep.active_voxels.illumination = std::int64_t(R.volume.illumination->activeVoxelCount());
-    rep.active_voxels.dense_equivalent = std::int64_t(M.n) * M.n * fit.colsFull.nz;
-    rep.threads = opt.threads;
-    return rep;
-}
-
-// Provenance in the file (MODEL.md §7): the report's geometry, scale and scores.
-void setProvenance(GalaxyVolume& vol, const ReconReport& rep, const ReconOptions& opt, const ShapeOptions& so)
-{
-    const nlohmann::json j = toJson(rep);
-    auto& pv = vol.provenance;
-    pv["generator"] = "galaxyvdb recon";
-    pv["date"] = rep.date;
-    pv["input_visible"] = opt.visible;
-    if (!opt.stars.empty()) pv["input_stars"] = opt.stars;
-    if (!opt.dust.empty()) pv["input_dust"] = nlohmann::json(opt.dust).dump();
-    pv["star_light_source"] = rep.bands.star_light;
-    pv["initial_dust_source"] = rep.bands.initial_dust;
-    nlohmann::json dpv = j["deprojection"];
-    dpv.erase("ellipses");
-    pv["deprojection"] = dpv.dump();
-    pv["scale"] = j["scale"].dump();
-    pv["fit_psnr_db"] = j["fit"]["psnr_db"].dump();
-    pv["fit_observed_psnr_db"] = j["fit"]["observed_psnr_db"].dump();
-    pv["fit_ssd"] = j["fit"]["ssd"].dump();
-    pv["fit_mode"] = rep.fit.mode;
-    pv["quality"] = toString(opt.quality);
-    pv["seed"] = std::to_string(so.seed);
-    pv["length_unit_note"] = rep.scale.note;
-    pv["length_scale_method"] = rep.scale.method;
+    return ProgressPlan(inputPixels, n, fitLevels(n, opt.dense), depth);
 }
 
 // The stages in the caller's arena (reconstruct picks it).
@@ -315,7 +137,7 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     const Scale sc = physicalScale(opt, in.bands[0], M);
     const ShapeOptions so = scaledShape(opt, sc);
     stages["maps_and_shape"] = since(ts);
-    plan = ProgressPlan(double(in.bands[0].width) * in.bands[0].height, M.n, M.levels, so.depth > 0 ? so.depth : std::max(2, M.n / 6));
+    plan = ProgressPlan(double(in.bands[0].width) * in.bands[0].height, M.n, M.levels, plannedDepth(opt, M.n));
 
     ts = Clock::now();
     Fitted fit = fitCoarseToFine(opt, M, so, model0, [&](const std::string& stage, double f, const std::string& detail) {

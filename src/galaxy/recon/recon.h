@@ -4,7 +4,7 @@
 //   galaxy::ReconOptions opt;
 //   opt.visible = "m81.png";                       // required; opt.stars, opt.dust optional
 //   galaxy::ReconResult r = galaxy::reconstruct(opt, [](const galaxy::ReconProgress& p) { ... });
-//   galaxy::writeReconOutputs("out/m81", r);       // galaxy.vdb, EXR maps, fit.json, report.html
+//   galaxy::writeReconOutputs("out/m81", r);       // output_folder.h: galaxy.vdb, EXR maps, fit.json, report.html
 //
 // Stages (each a function in recon_stages.cpp, run in order by recon.cpp): read the bands (image/image_input.h); pre-process (preprocess/preprocess.h:
 // sky, stars, the galaxy segmented from its companions and the picture's border, the geometry from isophote
@@ -27,7 +27,7 @@
 #include "galaxy/image/image_io.h"
 #include "galaxy/recon/fit_maps.h"
 #include "galaxy/preprocess/preprocess.h"
-#include "galaxy/recon/recon_report.h"
+#include "galaxy/recon/fit_json.h"
 #include "galaxy/recon/recon_limits.h"
 #include "galaxy/recon/shape.h"
 #include "galaxy/vdb/volume.h"
@@ -93,7 +93,7 @@ struct ReconResult {
     Band visible_input;                  ///< the visible band as read (linear), for the report's geometry figure
     Preprocessed visible;                ///< pre-processing of the visible band (face-on image, geometry, stars)
     MapFitOutcome fit;                      ///< all levels (convergence concatenated)
-    ReconReport report;                  ///< what fit.json says (recon_report.h; vdb_file_bytes unset)
+    ReconReport report;                  ///< what fit.json says (fit_json.h; vdb_file_bytes unset)
     /// galaxy.vdb stores its float grids as 16-bit halves (read back as float): 36% smaller for M81, the
     /// render changed by 5e-5 relative RMS (README, Smaller files); false keeps 32-bit floats.
     bool half_grids = true;
@@ -103,22 +103,11 @@ struct ReconResult {
 /// sizes, edge-on beyond the limit, ...). Deterministic for given inputs and options.
 ReconResult reconstruct(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress = {});
 
-/// A rough size of writeReconOutputs' folder before the run, from the map resolution the options give (the face-on
-/// image may cap it lower): galaxy.vdb's grids over n x n x depth voxels, all taken as active, and the report's maps.
+/// A rough size of writeReconOutputs' folder (output_folder.h) before the run, from the map resolution the options
+/// give (the face-on image may cap it lower): galaxy.vdb's grids over n x n x depth voxels, all taken as active, and
+/// the report's maps.
 /// M81 at standard: 36 MB estimated, 18.8 MB written. cmd_recon asks the disk for a quarter of it, as for frames.
 std::uint64_t estimatedOutputBytes(const ReconOptions& opt, bool half_grids = true);
-
-/// Writes dir/galaxy.vdb, the EXR maps (deprojected, render_initial, render_final, residual, dust_map,
-/// star_map), fit.json and report.html with its PNG figures. Everything is written into a temporary
-/// sibling folder that replaces `dir` only when complete; on failure `dir` is left as it was.
-/// `cancel`, when set during the write, stops it (Cancelled) and removes the temporary folder.
-void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display = {},
-                       const std::atomic<bool>* cancel = nullptr);
-
-/// PSNR (dB) of `a` against reference `ref` per channel over pixels finite in both: 10 log10(peak^2 / MSE),
-/// peak = the reference channel's maximum. Infinity for identical images, NaN for a channel with no
-/// finite pixel (the unused channels of a single-band fit).
-glm::dvec3 psnr(const ImageRGB& a, const ImageRGB& ref);
 
 /// Light-weighted thickness of a volume's star light: z_rms / r_rms over the illumination grid's active voxels about
 /// the origin (an exponential disk of scale length h_R and height h_z gives sqrt(2) h_z / (sqrt(6) h_R) =

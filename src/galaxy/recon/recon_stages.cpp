@@ -5,6 +5,7 @@
 #include "galaxy/core/format.h"
 #include "galaxy/core/stats.h"
 #include "galaxy/image/filters.h"
+#include "galaxy/image/metrics.h"
 #include "galaxy/recon/observed.h"
 #include "galaxy/recon/recon_limits.h"
 #include "galaxy/render/camera.h"
@@ -28,6 +29,16 @@ Preset preset(Quality q)
     case Quality::Final: return {512, 2e-4, 20, 3e-4};
     }
     return {256, 1e-4, 12, 1e-3};
+}
+
+int requestedMapRes(const ReconOptions& opt) { return opt.map_res > 0 ? opt.map_res : preset(opt.quality).map_res; }
+
+int fitLevels(int n, bool dense)
+{
+    int levels = 1;
+    if (!dense)
+        while ((n >> levels) >= 32 && (n >> levels) % 2 == 0 && levels < 4) ++levels;
+    return levels;
 }
 
 std::vector<float> resampleSquare(const std::vector<float>& src, int F, int c, int n)
@@ -235,14 +246,12 @@ Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Pre
     const Band& fv = pre[0].deprojection.face_on;
     const int F = fv.width;
     M.F = F;
-    const Preset ps = preset(opt.quality);
-    int n = opt.map_res > 0 ? opt.map_res : ps.map_res;
+    int n = requestedMapRes(opt);
     if (n < 8) throw InputError("map resolution must be at least 8 texels, got " + std::to_string(n));
     n = std::min(n, F);
     n -= n % 4;
     if (n < 8) throw InputError(opt.visible + ": the galaxy is too small after cropping (" + std::to_string(F) + " px)");
-    if (!opt.dense)
-        while ((n >> M.levels) >= 32 && (n >> M.levels) % 2 == 0 && M.levels < 4) ++M.levels;
+    M.levels = fitLevels(n, opt.dense);
     M.n = n;
 
     M.mono = fv.channels == 1;
@@ -364,7 +373,7 @@ MapFitSettings levelFitSettings(const ReconOptions& opt)
 // The maps of a level of nl^2 texels: S and B box-averaged from the full resolution (non-finite values 0; B within S), and the dust D to start from (the previous level's, upsampled).
 FaceOnMaps levelMaps(const FaceOnMaps& full, const std::vector<float>& D0, const std::vector<float>& Dprev, int n, int levels, int L)
 {
-    const int nl = n >> (levels - 1 - L);
+    const int nl = levelSize(n, levels, L);
     FaceOnMaps maps;
     maps.n = nl;
     const auto down = [&](const std::vector<float>& v) { return nl == n ? v : resampleSquare(v, n, 1, nl); };
@@ -375,7 +384,7 @@ FaceOnMaps levelMaps(const FaceOnMaps& full, const std::vector<float>& D0, const
     maps.bulge_step_kpc = full.bulge_step_kpc;
     for (float& v : maps.S) v = std::isfinite(v) ? v : 0.0f;
     for (size_t q = 0; q < maps.B.size(); ++q) maps.B[q] = std::isfinite(maps.B[q]) ? std::min(maps.B[q], maps.S[q]) : 0.0f;
-    maps.D = L == 0 ? down(D0) : upsample(Dprev, n >> (levels - L), nl);
+    maps.D = L == 0 ? down(D0) : upsample(Dprev, levelSize(n, levels, L - 1), nl);
     for (float& v : maps.D) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
     return maps;
 }
@@ -396,9 +405,9 @@ void addLevelOutcome(const MapFitOutcome& o, bool first, MapFitOutcome& total)
 double levelProgress(int n, int levels, int L, int sweep, int maxSweeps)
 {
     double done = 0.0, all = 0.0;
-    for (int l = 0; l < levels; ++l) (l < L ? done : all) += std::pow(double(n >> (levels - 1 - l)), 2.0);
+    for (int l = 0; l < levels; ++l) (l < L ? done : all) += std::pow(double(levelSize(n, levels, l)), 2.0);
     all += done;
-    const double nl = double(n >> (levels - 1 - L));
+    const double nl = double(levelSize(n, levels, L));
     // A level runs until its sweeps stop gaining, which no count predicts (M81's last level: 2 to 11): the share done
     // grows as 1 - exp(-sweep / 3), so the progress moves with every sweep and never runs ahead of a long level.
     const double expectedSweeps = std::min(3, std::max(1, maxSweeps));
@@ -432,7 +441,7 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     const auto ts = Clock::now();
     const int levels = M.levels;
     for (int L = 0; L < levels; ++L) {
-        const int nl = n >> (levels - 1 - L);
+        const int nl = levelSize(n, levels, L);
         FaceOnMaps maps = levelMaps(full, M.D0, D, n, levels, L);
         // The dust the final level starts from shapes its vertical profiles (shape.h); the shape stays fixed while D
         // is fitted, so the fitted columns are the volume's.
@@ -603,18 +612,6 @@ void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const 
     R.perspective = perspectivePreview(R.volume);
     next("close-up");
     R.closeup = closeUpPreview(R.volume);
-}
-
-void scores(const ImageRGB& render, const ImageRGB& target, bool mono, glm::dvec3& p, glm::dvec3& ssd)
-{
-    ImageRGB a = render, t = target;
-    if (mono)
-        for (size_t q = 0; q < t.rgb.size(); ++q)
-            if (q % 3 != 1) t.rgb[q] = a.rgb[q] = std::numeric_limits<float>::quiet_NaN();
-    p = psnr(a, t);
-    ssd = glm::dvec3(0.0);
-    for (size_t q = 0; q < t.rgb.size(); ++q)
-        if (std::isfinite(t.rgb[q]) && std::isfinite(a.rgb[q])) ssd[int(q % 3)] += double(a.rgb[q] - t.rgb[q]) * (a.rgb[q] - t.rgb[q]);
 }
 
 } // namespace galaxy::recon_detail

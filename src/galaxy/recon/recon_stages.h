@@ -1,6 +1,10 @@
 #pragma once
-// The reconstruction's stages (recon.cpp runs them in order; see recon.h): internal to src/galaxy/recon/, not part
-// of the library's interface. Each stage takes what the one before produced and returns a plain struct.
+// The reconstruction's stages (recon.cpp runs them in order; see recon.h) and the report made from their results
+// (fit_json.cpp): internal to src/galaxy/recon/, not part of the library's interface. Each stage takes what the one
+// before produced and returns a plain struct.
+//
+//   const Maps M = faceOnMaps(opt, in, pre, model0);       // recon.cpp, after readInputs and pre-processing
+//   const Scale sc = physicalScale(opt, in.bands[0], M);   // ... then the fit, the volume, the checks
 #include "galaxy/recon/recon.h"
 
 #include <chrono>
@@ -69,6 +73,16 @@ struct ColourMap {
 
 Preset preset(Quality q);
 
+// Texels across the map the options ask for (--map-res, else the quality's preset), before the face-on image caps it.
+int requestedMapRes(const ReconOptions& opt);
+
+// The coarse-to-fine levels of an n-texel map: halving while the coarser map is at least 32 texels and even, at most
+// 4 levels; 1 for the dense fit.
+int fitLevels(int n, bool dense);
+
+// Texels across level L (0-based, coarsest first) of `levels` for an n-texel map.
+inline int levelSize(int n, int levels, int L) { return n >> (levels - 1 - L); }
+
 // The fit's share done (0..1) at sweep `sweep` of level L (0-based) of `levels` for an n-texel map: a level weighs as
 // its texels, and within it the share grows with every sweep (1 - exp(-sweep / 3)) without reaching the level's end.
 double levelProgress(int n, int levels, int L, int sweep, int maxSweeps);
@@ -119,7 +133,14 @@ inline constexpr int kCheckViewPx = 256, kPreviewW = 384, kPreviewH = 256, kClos
 void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const Fitted& fit, const Scale& sc, const ModelParams& model0,
                   const std::function<void(double, const std::string&)>& step = {});
 
-// PSNR and SSD of a render against its target, with the unused channels of a single-band fit left out.
-void scores(const ImageRGB& render, const ImageRGB& target, bool mono, glm::dvec3& p, glm::dvec3& ssd);
+// ---- fit.json (fit_json.cpp) ----
+
+// What the run measured, from the stages' results: everything but the timings (stage_seconds, total_seconds) and
+// vdb_file_bytes (writeReconOutputs sets it).
+ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Preprocessed& vis, const Maps& M, const Scale& sc,
+                       const ShapeOptions& so, const Fitted& fit, const ColourMap& cmap);
+
+// Provenance in the volume's file (MODEL.md §7): the report's geometry, scale and scores, as fit.json writes them.
+void setProvenance(GalaxyVolume& vol, const ReconReport& rep, const ReconOptions& opt, const ShapeOptions& so);
 
 } // namespace galaxy::recon_detail

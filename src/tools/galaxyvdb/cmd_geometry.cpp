@@ -4,7 +4,7 @@
 
 #include "galaxy/core/error.h"
 #include "galaxy/preprocess/preprocess.h"
-#include "galaxy/recon/recon_report.h"
+#include "galaxy/recon/fit_json.h"
 
 #include <chrono>
 #include <cstdio>

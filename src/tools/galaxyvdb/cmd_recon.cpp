@@ -7,7 +7,7 @@
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/recon/recon.h"
 #include "galaxy/recon/recon_options.h"
-#include "galaxy/recon/report.h"
+#include "galaxy/recon/output_folder.h"
 #include "galaxy/render/raymarch.h"
 
 

@@ -1,14 +1,16 @@
 #pragma once
-// What a reconstruction measured, as a struct: reconstruct() fills it, writeReconOutputs() writes it as fit.json
-// and reads its fields for report.html, the CLI prints from it, galaxy/batch reads fit.json back into it.
+// fit.json: what a reconstruction measured, as a struct (ReconReport) and its JSON. reconstruct() fills it,
+// writeReconOutputs() (output_folder.h) writes it as fit.json and report.html (report_html.h) reads its fields, the
+// CLI prints from it, galaxy/batch reads fit.json back into it.
 //
 //   galaxy::ReconResult r = galaxy::reconstruct(opt);
 //   double g = r.report.fit.psnr_db[1];                       // face-on PSNR in G
 //   nlohmann::json j = galaxy::toJson(r.report);              // the content of fit.json
 //   galaxy::ReconReport back = galaxy::reconReportFromJson(j); // keys missing from j keep their defaults
 //
-// The JSON keys are spelled once, in recon_report.cpp. A number that is not there is NaN here and null in the file:
-// the R and B channels of a single-band fit, an unknown pixel scale or distance, PSNR of identical images.
+// All of fit.json is built in fit_json.cpp: the JSON keys are spelled once there, and the report is filled there
+// from the stages' results. A number that is not there is NaN here and null in the file: the R and B channels of a
+// single-band fit, an unknown pixel scale or distance, PSNR of identical images.
 #include "galaxy/recon/fit_maps.h"
 #include "galaxy/preprocess/preprocess.h"
 

@@ -1,25 +1,14 @@
-// The reconstruction's output folder: see writeReconOutputs in recon.h.
-#include "galaxy/recon/recon.h"
+// report.html and its PNG figures: see report_html.h.
+#include "galaxy/recon/report_html.h"
 
-#include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/atomic_file.h"
-#include "galaxy/core/error.h"
 #include "galaxy/core/html.h"
 #include "galaxy/core/stats.h"
-#include "galaxy/recon/report.h"
-#include "galaxy/render/camera.h"
-#include "galaxy/render/raymarch.h"
-#include "galaxy/vdb/volume_io.h"
-
-#include <glm/geometric.hpp>
-#include <glm/trigonometric.hpp>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 
 namespace galaxy {
@@ -32,19 +21,6 @@ std::string fmt(double v, const char* f = "%.4g")
     char buf[64];
     std::snprintf(buf, sizeof buf, f, v);
     return buf;
-}
-
-ImageRGB finite(ImageRGB img)
-{
-    for (float& v : img.rgb) if (!std::isfinite(v)) v = 0.0f;
-    return img;
-}
-
-ImageRGB grey(const std::vector<float>& m, int n)
-{
-    ImageRGB img(n, n);
-    for (size_t q = 0; q < m.size(); ++q) img.rgb[3 * q] = img.rgb[3 * q + 1] = img.rgb[3 * q + 2] = m[q];
-    return img;
 }
 
 // The p-quantile of |v| over its finite values.
@@ -193,49 +169,6 @@ std::string svgConvergence(const std::vector<ConvergencePoint>& conv)
     return s.str();
 }
 
-
-void writeText(const fs::path& p, const std::string& text)
-{
-    writeFileAtomically(p.string(), text);
-}
-
-// Throws Cancelled once `cancel` is set: called between the files.
-struct Check {
-    const std::atomic<bool>* cancel;
-    void operator()() const
-    {
-        if (cancel && cancel->load()) throw Cancelled();
-    }
-};
-
-// galaxy.vdb and the EXR maps (linear values).
-void writeVolumeAndMaps(const fs::path& tmp, const ReconResult& r, const Check& check)
-{
-    check();
-    writeVolume((tmp / "galaxy.vdb").string(), r.volume, {.half = r.half_grids});
-    const ImageAttributes attrs{{"source", "galaxyvdb recon"}};
-    check();
-    writeExr((tmp / "deprojected.exr").string(), finite(r.deprojected), false, attrs);
-    check();
-    writeExr((tmp / "render_initial.exr").string(), r.render_initial, false, attrs);
-    check();
-    writeExr((tmp / "render_final.exr").string(), r.render_final, false, attrs);
-    check();
-    writeExr((tmp / "residual.exr").string(), finite(r.residual), false, attrs);
-    check();
-    writeExr((tmp / "render_60.exr").string(), r.render_60, false, attrs);
-    if (r.observed.width > 0) {
-        check();
-        writeExr((tmp / "observed.exr").string(), r.observed, false,
-                 {{"source", "galaxyvdb recon"}, {"view", "the volume at the measured geometry on the visible input's pixel grid"},
-                  {"unit", "the visible input normalised by its 99.9th luminance percentile"}});
-    }
-    check();
-    writeExr((tmp / "dust_map.exr").string(), grey(r.D, r.n), false, {{"source", "galaxyvdb recon"}, {"unit", "V-band face-on optical depth"}});
-    check();
-    writeExr((tmp / "star_map.exr").string(), grey(r.S, r.n), false, {{"source", "galaxyvdb recon"}, {"unit", "face-on star light (normalised)"}});
-}
-
 // The full scales of the two false-colour figures, for their captions.
 struct FigureScales {
     double residual = 0, dust = 0;
@@ -249,13 +182,13 @@ DisplayOptions exposedFor(const ImageRGB& img, const DisplayOptions& display)
     return d;
 }
 
-// The perspective preview (EXR and PNG) and the PNG figures of report.html.
-FigureScales writeFigures(const fs::path& tmp, const ReconResult& r, const DisplayOptions& display, const Check& check)
+// The PNG figures of report.html.
+FigureScales writeFigures(const fs::path& tmp, const ReconResult& r, const DisplayOptions& display, const std::function<void()>& check)
 {
     // Input and render with one exposure, so they compare.
-    const DisplayOptions d = exposedFor(finite(r.deprojected), display);
+    const DisplayOptions d = exposedFor(finiteOrZero(r.deprojected), display);
     check();
-    writeDisplayPng((tmp / "input.png").string(), finite(r.deprojected), d);
+    writeDisplayPng((tmp / "input.png").string(), finiteOrZero(r.deprojected), d);
     check();
     writeDisplayPng((tmp / "render.png").string(), r.render_final, d);
     check();
@@ -264,23 +197,17 @@ FigureScales writeFigures(const fs::path& tmp, const ReconResult& r, const Displ
     check();
     writeDisplayPng((tmp / "render_60.png").string(), r.render_60, d60);
     check();
-    if (r.perspective.width > 0) {
-        writeExr((tmp / "perspective.exr").string(), r.perspective, false, {{"source", "galaxyvdb recon"}});
-        writeDisplayPng((tmp / "perspective.png").string(), r.perspective, exposedFor(r.perspective, display));
-    }
+    if (r.perspective.width > 0) writeDisplayPng((tmp / "perspective.png").string(), r.perspective, exposedFor(r.perspective, display));
     check();
-    if (r.closeup.width > 0) {
-        writeExr((tmp / "closeup.exr").string(), r.closeup, false, {{"source", "galaxyvdb recon"}});
-        writeDisplayPng((tmp / "closeup.png").string(), r.closeup, exposedFor(r.closeup, display));
-    }
+    if (r.closeup.width > 0) writeDisplayPng((tmp / "closeup.png").string(), r.closeup, exposedFor(r.closeup, display));
     // The oblique checks share the 60 degree view's exposure, so that they compare.
     if (r.render_80.width > 0) writeDisplayPng((tmp / "render_80.png").string(), r.render_80, d60);
     if (r.render_edge_on.width > 0) writeDisplayPng((tmp / "render_edge_on.png").string(), r.render_edge_on, d60);
     if (r.observed.width > 0) {
         // The observed view and the input it is compared with, one exposure (the input's).
-        const DisplayOptions dobs = exposedFor(finite(r.observed_target), display);
+        const DisplayOptions dobs = exposedFor(finiteOrZero(r.observed_target), display);
         check();
-        writeDisplayPng((tmp / "observed_input.png").string(), finite(r.observed_target), dobs);
+        writeDisplayPng((tmp / "observed_input.png").string(), finiteOrZero(r.observed_target), dobs);
         writeDisplayPng((tmp / "observed.png").string(), r.observed, dobs);
     }
     if (r.visible_input.width > 0) {
@@ -429,31 +356,15 @@ std::string reportHtml(const ReconResult& r, const ReconReport& rep, const Figur
 
 } // namespace
 
-void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display,
-                       const std::atomic<bool>* cancel)
+void writeReportHtml(const std::string& dir, const ReconResult& r, const ReconReport& rep, const DisplayOptions& display,
+                     const std::function<void()>& betweenFiles)
 {
-    writeReconOutputs(dir, r, display, cancel, /*force=*/false);
-}
-
-void writeReconOutputs(const std::string& dir, const ReconResult& r, const DisplayOptions& display,
-                       const std::atomic<bool>* cancel, bool force)
-{
-    const Check check{cancel};
-    // Built in a sibling folder that replaces `dir` whole when complete, and only a folder recon wrote.
-    AtomicDir out(dir, "recon", force);
-    const fs::path tmp = out.tempPath();
-    {
-        writeVolumeAndMaps(tmp, r, check);
-        const FigureScales scales = writeFigures(tmp, r, display, check);
-        ReconReport rep = r.report;
-        rep.vdb_file_bytes = std::int64_t(fs::file_size(tmp / "galaxy.vdb"));
-        check();
-        writeText(tmp / "fit.json", toJson(rep).dump(2) + "\n");
-        check();
-        writeText(tmp / "report.html", reportHtml(r, rep, scales));
-    } // on an exception `out` removes the temporary folder
+    std::function<void()> check = betweenFiles;
+    if (!check) check = [] {};
+    const fs::path tmp(dir);
+    const FigureScales scales = writeFigures(tmp, r, display, check);
     check();
-    out.commit(); // swap the finished folder in; an existing one is replaced only now
+    writeFileAtomically((tmp / "report.html").string(), reportHtml(r, rep, scales));
 }
 
 } // namespace galaxy
