@@ -80,28 +80,55 @@ TEST(GeometryCues, AsymmetryVanishesAtTheTrueGeometry)
     EXPECT_NEAR(cue.axis_ratio, q, 0.01);
 }
 
-TEST(GeometryCues, MaskedPixelsDoNotPullTheSymmetry)
+namespace {
+
+// Usable pixels of a disk at (incl, pa) centred at (cx, cy) without the wedge of its own azimuth from a0 to a1 deg
+// past the major axis.
+std::vector<uint8_t> withoutWedge(const Band& b, double cx, double cy, double incl, double pa, double a0, double a1)
 {
-    // The same pure disk with a masked wedge on one side (a companion or a crowd of stars taken out): 60 deg of the
-    // disk's own azimuth, from 20 to 80 deg past the major axis. Each
-    // ring keeps at least 3/4 of its samples, so every ring is used; the ring's harmonics are fitted to the samples
-    // it has, and the gap must not show as m = 2 power (the plain Fourier sums over the remaining samples would leak
-    // the ring's mean into m = 2 by about |sum over the gap of e^-2it| / N, 0.14 here: a power near 0.02).
-    const double incl = 55.0, pa = 120.0, q = std::cos(incl * kDeg), cx = 200.4, cy = 199.7;
-    const Band b = barredDisk(incl, pa, 0.0, 0.0);
     std::vector<uint8_t> ok(b.pixelCount(), 1);
-    const double ca = std::cos(pa * kDeg), sa = std::sin(pa * kDeg);
+    const double ca = std::cos(pa * kDeg), sa = std::sin(pa * kDeg), q = std::cos(incl * kDeg);
     for (int y = 0; y < b.height; ++y)
         for (int x = 0; x < b.width; ++x) {
             const double dx = x - cx, dyUp = cy - y;
             const double u = dx * ca + dyUp * sa, v = (-dx * sa + dyUp * ca) / q;
             const double az = std::atan2(v, u) / kDeg;
-            if (az > 20.0 && az < 80.0) ok[size_t(y) * b.width + x] = 0;
+            if (az > a0 && az < a1) ok[size_t(y) * b.width + x] = 0;
         }
+    return ok;
+}
+
+} // namespace
+
+TEST(GeometryCues, MaskedPixelsDoNotPullTheSymmetry)
+{
+    // The same pure disk with a masked wedge on one side (a companion or a crowd of stars taken out): 60 deg of the
+    // disk's own azimuth, from 20 to 80 deg past the major axis. Each ring keeps 5/6 of its samples, so every ring
+    // is used; the gap must not show as m = 2 power (the plain Fourier sums over the remaining samples would leak
+    // the ring's mean into m = 2 by about |sum over the gap of e^-2it| / N, 0.14 here: a power near 0.02).
+    const double incl = 55.0, pa = 120.0, q = std::cos(incl * kDeg), cx = 200.4, cy = 199.7;
+    const Band b = barredDisk(incl, pa, 0.0, 0.0);
+    const std::vector<uint8_t> ok = withoutWedge(b, cx, cy, incl, pa, 20.0, 80.0);
     const double atTruth = asymmetryM2(b.data, ok, b.width, b.height, cx, cy, pa, q, 20.0, 120.0, 20, 64);
     const double faceOn = asymmetryM2(b.data, ok, b.width, b.height, cx, cy, pa, 1.0, 20.0, 120.0, 20, 64);
     EXPECT_LT(atTruth, 1e-4);
     EXPECT_GT(faceOn, 100.0 * atTruth);
+    const GeometryCue cue = symmetryCue(b.data, ok, b.width, b.height, cx, cy, 20.0, 120.0, {0.0, 0.0});
+    ASSERT_TRUE(cue.ok);
+    EXPECT_LT(paDifference(cue.pa_deg, pa), 1.0) << cue.pa_deg;
+    EXPECT_NEAR(cue.axis_ratio, q, 0.01);
+}
+
+TEST(GeometryCues, AWideMaskLeavesTheRingsTheirTwins)
+{
+    // A third of the disk masked (120 deg of its azimuth, as the arms of a galaxy that fills the picture can be):
+    // no ring keeps 3/4 of its own samples at the true geometry, but every masked sample's point-symmetric twin is
+    // there. Counted by their own samples, the rings at the truth would all be dropped and the search would prefer
+    // whatever geometry slips its rings past the mask (M51 came out 65 deg instead of about 30 so).
+    const double incl = 40.0, pa = 30.0, q = std::cos(incl * kDeg), cx = 200.4, cy = 199.7;
+    const Band b = barredDisk(incl, pa, 0.0, 0.0);
+    const std::vector<uint8_t> ok = withoutWedge(b, cx, cy, incl, pa, 10.0, 130.0);
+    EXPECT_LT(asymmetryM2(b.data, ok, b.width, b.height, cx, cy, pa, q, 20.0, 120.0, 20, 64), 1e-4);
     const GeometryCue cue = symmetryCue(b.data, ok, b.width, b.height, cx, cy, 20.0, 120.0, {0.0, 0.0});
     ASSERT_TRUE(cue.ok);
     EXPECT_LT(paDifference(cue.pa_deg, pa), 1.0) << cue.pa_deg;

@@ -185,14 +185,15 @@ double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok
         // harmonics (the mean, the m = 2 term and the two-armed spiral's own m = 4, 6, ...) are unchanged by the
         // swap, so a gap leaks only the ring's odd (lopsided) part. Samples whose twin is masked too are left out.
         ts.clear(), vs.clear();
-        int own = 0;
         for (int s = 0; s < samples; ++s) {
             double val = ring[size_t(s)];
-            own += std::isfinite(val);
             if (!std::isfinite(val) && samples % 2 == 0) val = ring[size_t((s + samples / 2) % samples)];
             if (std::isfinite(val)) ts.push_back(2.0 * M_PI * (s + 0.5) / samples), vs.push_back(val);
         }
-        if (own < samples * 3 / 4) continue; // a ring cut by a mask or the border tells little
+        // A ring with less than 3/4 of its samples (its own or their twins) tells little. Counted after the twins: by
+        // its own samples alone, a ring's use would depend on the trial geometry, and the search would prefer the
+        // orientations whose rings slip past a large mask over the one that is axisymmetric.
+        if (int(ts.size()) < samples * 3 / 4) continue;
         const std::complex<double> m2 = ringM2(ts, vs);
         if (!std::isfinite(m2.real()) || !std::isfinite(m2.imag())) continue;
         coherent += m2;
