@@ -147,3 +147,36 @@ TEST(Segment, NearlyFaceOnGeometryIsFlaggedUncertain)
     // 8 deg measured as at most 18: the arms' residual m = 2 reads as a little inclination (a known bias, README).
     EXPECT_LT(s.pre.deprojection.geometry.inclination_deg, 18.0);
 }
+
+TEST(Segment, AnArmSplitOffByADustLaneStaysTheGalaxysACompanionDoesNot)
+{
+    // A face-on exponential disk with an arm segment outside a dark lane (100 deg of arc at 3.6 scale lengths, its
+    // brightest knot at one end), a round companion beyond the disk, and an edge-on companion lying across the
+    // galaxy's radius (an arc about the galaxy, but centred on its own nucleus, as NGC 4302 beside NGC 4298).
+    Band b(400, 400, 1);
+    b.path = "disk-with-arm";
+    b.colorspace = "linear";
+    const double cx = 200.3, cy = 199.6, h = 25.0, ra = 90.0;
+    for (int y = 0; y < b.height; ++y)
+        for (int x = 0; x < b.width; ++x) {
+            const double dx = x - cx, dy = y - cy, r = std::hypot(dx, dy), t = std::atan2(-dy, dx) * 180.0 / M_PI;
+            double v = std::exp(-r / h);
+            if (t > 10.0 && t < 110.0) v += 0.2 * std::exp(-0.5 * std::pow((r - ra) / 4.0, 2)); // the arm
+            if (t > 10.0 && t < 110.0 && std::abs(r - ra + 9.0) < 3.0) v *= 0.2;                 // its dust lane
+            b.at(x, y) = float(v);
+        }
+    const double kx = cx + ra * std::cos(100.0 * M_PI / 180.0), ky = cy - ra * std::sin(100.0 * M_PI / 180.0);
+    test::addCompanion(b, kx, ky, 0.3, 2.0);                                   // the arm's knot
+    test::addCompanion(b, cx - 150.0, cy + 40.0, 0.6, 5.0);                    // a round companion
+    for (int y = 0; y < b.height; ++y)                                           // an edge-on one, across the radius
+        for (int x = 0; x < b.width; ++x)
+            b.at(x, y) += float(0.5 * std::exp(-std::hypot((x - (cx + 30.0)) / 14.0, (y - (cy + 150.0)) / 3.0)));
+    test::addSkyAndNoise(b, 0.01, 0.001, 5);
+    const GalaxySegment g = preprocess(b).segment;
+    const auto label = [&](double x, double y) { return int(g.label[size_t(std::lround(y)) * g.width + size_t(std::lround(x))]); };
+    const double mx = cx + ra * std::cos(60.0 * M_PI / 180.0), my = cy - ra * std::sin(60.0 * M_PI / 180.0);
+    EXPECT_EQ(label(mx, my), 1) << "the arm's middle is not the galaxy's";
+    EXPECT_EQ(label(kx, ky), 1) << "the arm's knot is not the galaxy's";
+    EXPECT_EQ(label(cx - 150.0, cy + 40.0), 2) << "the round companion is not masked";
+    EXPECT_EQ(label(cx + 30.0, cy + 150.0), 2) << "the edge-on companion is not masked";
+}

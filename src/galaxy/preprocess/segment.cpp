@@ -72,6 +72,67 @@ struct Sources {
     std::vector<int> companions; ///< roots of other significant sources
 };
 
+// Pieces of the galaxy that the deblending split off (an arm segment whose saddles toward the centre are dark dust
+// lanes, as in M51) are given back to it. A piece is told from a companion by its shape about the two centres:
+//   - uncentred: its light-weighted centre is more than half its equivalent radius (sqrt(area / pi)) from its peak.
+//     A companion's light is centred on its nucleus, a bridge or tail included only in part (a bridge pulls it by
+//     about half a radius); an arm's brightest knot sits anywhere along it;
+//   - an arc about the galaxy: the spread of its pixels' distances from the galaxy's peak is less than half their
+//     spread about its own peak (a round blob far away: 0.71; a blob with a bridge toward the galaxy: more);
+//   - joined: it touches the galaxy or a piece already given back (an island stays a source), and not the picture's
+//     border (a cut source's centre is moved by the cut).
+// All three must hold: an edge-on companion lying across the galaxy's radius is an arc but centred (NGC 4302 beside
+// NGC 4298), a companion with a bridge is uncentred but radial.
+void givePiecesBack(Sources& s, const std::vector<float>& Lb, int w, int h, double thr, const std::vector<int>& order)
+{
+    if (s.companions.empty() || s.main < 0) return;
+    struct Shape { double sx = 0, sy = 0, sf = 0, own = 0, r = 0, r2 = 0; size_t n = 0; bool border = false; };
+    std::vector<Shape> sh(s.companions.size());
+    std::vector<int> slot(size_t(w) * h, -1);
+    for (size_t k = 0; k < s.companions.size(); ++k) slot[size_t(s.companions[k])] = int(k);
+    const double mx = s.main % w, my = s.main / w;
+    for (int p : order) {
+        const int r = s.root[size_t(p)];
+        if (r < 0 || slot[size_t(r)] < 0) continue;
+        Shape& a = sh[size_t(slot[size_t(r)])];
+        const double f = Lb[size_t(p)] - thr;
+        const int x = p % w, y = p / w;
+        const double d = std::hypot(x - mx, y - my);
+        a.sx += f * x, a.sy += f * y, a.sf += f, ++a.n;
+        a.own += double((x - r % w) * (x - r % w) + (y - r / w) * (y - r / w));
+        a.r += d, a.r2 += d * d;
+        a.border |= x == 0 || y == 0 || x == w - 1 || y == h - 1;
+    }
+    std::vector<uint8_t> piece(s.companions.size(), 0);
+    for (size_t k = 0; k < s.companions.size(); ++k) {
+        const Shape& a = sh[k];
+        const int c = s.companions[k];
+        const double n = double(a.n), off = a.sf > 0 ? std::hypot(a.sx / a.sf - c % w, a.sy / a.sf - c / w) : 0.0;
+        const double radial = std::sqrt(std::max(0.0, a.r2 / n - (a.r / n) * (a.r / n))), about = std::sqrt(a.own / n);
+        piece[k] = !a.border && off > 0.5 * std::sqrt(n / M_PI) && radial < 0.5 * about;
+    }
+    // Joined: grow from the galaxy through the pieces that touch it, until none is added.
+    for (bool added = true; added;) {
+        added = false;
+        for (int p : order) {
+            const int r = s.root[size_t(p)];
+            if (r < 0 || slot[size_t(r)] < 0 || piece[size_t(slot[size_t(r)])] != 1) continue;
+            const int x = p % w, y = p / w;
+            bool touches = false;
+            for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1) && !touches; ++yy)
+                for (int xx = std::max(0, x - 1); xx <= std::min(w - 1, x + 1); ++xx)
+                    if (s.root[size_t(yy) * w + xx] == s.main) { touches = true; break; }
+            if (!touches) continue;
+            piece[size_t(slot[size_t(r)])] = 2; // given back: its pixels become the galaxy's below
+            for (int q : order) if (s.root[size_t(q)] == r) s.root[size_t(q)] = s.main;
+            added = true;
+        }
+    }
+    std::vector<int> kept;
+    for (size_t k = 0; k < s.companions.size(); ++k) if (piece[k] != 2) kept.push_back(s.companions[k]);
+    s.companions = kept;
+}
+
 Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, const SegmentOptions& opt)
 {
     const size_t n = size_t(w) * h;
@@ -132,6 +193,7 @@ Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, cons
     }
     for (int p : order)
         if (uf.find(p) == p && p != s.main && area[size_t(p)] >= minArea) s.companions.push_back(p);
+    givePiecesBack(s, Lb, w, h, thr, order);
     return s;
 }
 
