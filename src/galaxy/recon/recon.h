@@ -6,7 +6,7 @@
 //   galaxy::ReconResult r = galaxy::reconstruct(opt, [](const galaxy::ReconProgress& p) { ... });
 //   galaxy::writeReconOutputs("out/m81", r);       // output_folder.h: galaxy.vdb, EXR maps, fit.json, report.html
 //
-// Stages (each a function in recon_stages.cpp, run in order by recon.cpp): read the bands (image/image_input.h); pre-process (preprocess/preprocess.h:
+// Stages (run in order by recon.cpp; recon's own each in a stage_*.cpp, declared in recon_stages.h): read the bands (image/image_input.h); pre-process (preprocess/preprocess.h:
 // sky, stars, the galaxy segmented from its companions and the picture's border, the geometry from isophote
 // ellipses, the face-on de-projection of the galaxy's light), measured on the visible image and applied to every
 // band; the face-on maps on the fit's n x n grid (area-averaged): the star light S (the stars band, else the

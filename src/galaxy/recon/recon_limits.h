@@ -1,5 +1,5 @@
 #pragma once
-// Ranges of recon's options that the command line (recon_stages.cpp validateOptions) and a batch catalogue
+// Ranges of recon's options that the command line (stage_inputs.cpp validateOptions) and a batch catalogue
 // (batch/catalog.cpp) both check, in one place so that the two cannot disagree.
 
 namespace galaxy {

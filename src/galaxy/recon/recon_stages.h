@@ -1,7 +1,8 @@
 #pragma once
-// The reconstruction's stages (recon.cpp runs them in order; see recon.h) and the report made from their results
-// (fit_json.cpp): internal to src/galaxy/recon/, not part of the library's interface. Each stage takes what the one
-// before produced and returns a plain struct.
+// The reconstruction's stages (recon.cpp runs them in order; see recon.h), one file each: stage_inputs.cpp,
+// stage_maps.cpp, stage_scale.cpp, stage_fit.cpp, stage_colour.cpp and stage_checks.cpp, with what several share in
+// stage_util.cpp; and the report made from their results (fit_json.cpp). Internal to src/galaxy/recon/, not part of
+// the library's interface. Each stage takes what the one before produced and returns a plain struct.
 //
 //   const Maps M = faceOnMaps(opt, in, pre, model0);       // recon.cpp, after readInputs and pre-processing
 //   const Scale sc = physicalScale(opt, in.bands[0], M);   // ... then the fit, the volume, the checks
@@ -14,6 +15,8 @@
 
 namespace galaxy::recon_detail {
 
+// ---- Shared by the stages (stage_util.cpp) -----------------------------------------------------------------
+
 using Clock = std::chrono::steady_clock;
 inline double since(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
@@ -23,52 +26,6 @@ struct Preset {
     double ftol;
     int sweeps;
     double d_tol;
-};
-
-struct Inputs {
-    std::vector<Band> bands; ///< visible, then stars (if any), then dust
-    int iStars = -1, iDust = 1;
-};
-
-struct Maps {
-    int n = 0, F = 0, levels = 1;
-    bool mono = false;
-    double visScale = 1;       ///< the visible image's 99.9th luminance percentile
-    double brightness = 1;     ///< cos i: observed surface brightness to face-on radiance
-    std::vector<float> obs;    ///< 3 n^2: the fit's target, normalised face-on radiance, NaN outside the input
-    std::vector<float> S;      ///< n^2 star light, normalised
-    std::vector<float> D0;     ///< n^2 initial dust
-    std::string starSource, dustSource;
-};
-
-struct Scale {
-    double kpc_per_px = 0;          ///< one face-on pixel (input pixel along the major axis)
-    double map_radius_kpc = 0;      ///< the map's half-width
-    double h_R_px = 0, h_R_kpc = 0; ///< measured disk scale length
-    bool h_R_measured = false;
-    double pixel_scale_arcsec = 0;  ///< 0: unknown
-    std::string pixel_scale_source; ///< "WCS of FILE", "--pixel-scale-arcsec" or ""
-    std::string method;             ///< "distance", "map radius" or "scale length"
-    std::string note;               ///< one line for the file's metadata
-};
-
-struct Fitted {
-    MapFitOutcome total;
-    MapFitSettings fs;
-    ColourParams c0;
-    FaceOnMaps full;       ///< S, B, C at the final resolution (S scaled by the gauge), D = the fitted map
-    ShapeColumns colsFull;
-};
-
-// Colour where it is. Face-on, each pixel sees one column and the radiance is linear in the star
-// colour, so a per-texel colour multiplier m_c scales that texel's render exactly. m is the weighted least-squares
-// multiplier of the render toward the image, smoothed at the scale of the arms (a tent of half-width smooth), pulled
-// toward 1 where the signal is low (regularisation lambda relative to the disk's typical weight), and made
-// luminance-neutral (Rec.709 weights), so that it carries colour only and leaves brightness to S and D.
-struct ColourMap {
-    std::vector<float> m;      ///< 3 n^2, empty when not worth writing
-    double max_deviation = 0;  ///< max_c,t |m - 1|
-    double psnr_g_single = 0;  ///< face-on PSNR (G) with one star colour, for comparison
 };
 
 Preset preset(Quality q);
@@ -83,28 +40,50 @@ int fitLevels(int n, bool dense);
 // Texels across level L (0-based, coarsest first) of `levels` for an n-texel map.
 inline int levelSize(int n, int levels, int L) { return n >> (levels - 1 - L); }
 
-// The fit's share done (0..1) at sweep `sweep` of level L (0-based) of `levels` for an n-texel map: a level weighs as
-// its texels, and within it the share grows with every sweep (1 - exp(-sweep / 3)) without reaching the level's end.
-double levelProgress(int n, int levels, int L, int sweep, int maxSweeps);
-
 // Area-weighted resampling of an F x F image (c channels) onto an n x n grid covering the same square.
 // NaN pixels are left out; a texel with less than half its area covered by finite pixels is NaN.
 std::vector<float> resampleSquare(const std::vector<float>& src, int F, int c, int n);
 
-// Bilinear upsampling of an m x m map to n x n (texel centres aligned on the same square).
-std::vector<float> upsample(const std::vector<float>& src, int m, int n);
-
 ImageRGB toImage(const std::vector<float>& rgb, int n);
 
-std::vector<float> channelOf(const Band& b, int ch);
+// ---- Stage: inputs (stage_inputs.cpp) ----------------------------------------------------------------------
 
-void checkPositive(const std::optional<double>& v, const std::string& what);
+struct Inputs {
+    std::vector<Band> bands; ///< visible, then stars (if any), then dust
+    int iStars = -1, iDust = 1;
+};
 
 void validateOptions(const ReconOptions& opt);
 
 Inputs readInputs(const ReconOptions& opt);
 
+// ---- Stage: face-on maps on the fit grid (stage_maps.cpp) --------------------------------------------------
+
+struct Maps {
+    int n = 0, F = 0, levels = 1;
+    bool mono = false;
+    double visScale = 1;       ///< the visible image's 99.9th luminance percentile
+    double brightness = 1;     ///< cos i: observed surface brightness to face-on radiance
+    std::vector<float> obs;    ///< 3 n^2: the fit's target, normalised face-on radiance, NaN outside the input
+    std::vector<float> S;      ///< n^2 star light, normalised
+    std::vector<float> D0;     ///< n^2 initial dust
+    std::string starSource, dustSource;
+};
+
 Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre, const ModelParams& model0);
+
+// ---- Stage: physical scale and the shape scaled to the galaxy (stage_scale.cpp) ----------------------------
+
+struct Scale {
+    double kpc_per_px = 0;          ///< one face-on pixel (input pixel along the major axis)
+    double map_radius_kpc = 0;      ///< the map's half-width
+    double h_R_px = 0, h_R_kpc = 0; ///< measured disk scale length
+    bool h_R_measured = false;
+    double pixel_scale_arcsec = 0;  ///< 0: unknown
+    std::string pixel_scale_source; ///< "WCS of FILE", "--pixel-scale-arcsec" or ""
+    std::string method;             ///< "distance", "map radius" or "scale length"
+    std::string note;               ///< one line for the file's metadata
+};
 
 Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M);
 
@@ -112,14 +91,43 @@ Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M)
 // fraction of that; the noise's feature size half a scale length.
 ShapeOptions scaledShape(const ReconOptions& opt, const Scale& sc);
 
+// ---- Stage: the fit, coarse to fine (stage_fit.cpp) --------------------------------------------------------
+
+struct Fitted {
+    MapFitOutcome total;
+    MapFitSettings fs;
+    ColourParams c0;
+    FaceOnMaps full;       ///< S, B, C at the final resolution (S scaled by the gauge), D = the fitted map
+    ShapeColumns colsFull;
+};
+
+// The fit's share done (0..1) at sweep `sweep` of level L (0-based) of `levels` for an n-texel map: a level weighs as
+// its texels, and within it the share grows with every sweep (1 - exp(-sweep / 3)) without reaching the level's end.
+double levelProgress(int n, int levels, int L, int sweep, int maxSweeps);
+
 // `report(stage, f, detail)` gets the fit's own progress f in [0, 1) (the levels weighted by their texels).
 Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0,
                        const std::function<void(const std::string&, double, const std::string&)>& report);
+
+// ---- Stage: the star-colour map (stage_colour.cpp) ---------------------------------------------------------
+
+// Colour where it is. Face-on, each pixel sees one column and the radiance is linear in the star
+// colour, so a per-texel colour multiplier m_c scales that texel's render exactly. m is the weighted least-squares
+// multiplier of the render toward the image, smoothed at the scale of the arms (a tent of half-width smooth), pulled
+// toward 1 where the signal is low (regularisation lambda relative to the disk's typical weight), and made
+// luminance-neutral (Rec.709 weights), so that it carries colour only and leaves brightness to S and D.
+struct ColourMap {
+    std::vector<float> m;      ///< 3 n^2, empty when not worth writing
+    double max_deviation = 0;  ///< max_c,t |m - 1|
+    double psnr_g_single = 0;  ///< face-on PSNR (G) with one star colour, for comparison
+};
 
 ColourMap estimateColourMap(const Maps& M, const Fitted& fit, const ModelParams& model0, double t_min);
 
 // The map on the volume's voxels: each voxel takes its column's (texel (i, j) is index x = i - n/2, y = n/2 - 1 - j).
 void attachColourMap(GalaxyVolume& vol, const ColourMap& cm, int n);
+
+// ---- Stage: checks with the reference ray-marcher (stage_checks.cpp) ---------------------------------------
 
 // The visible input as the observed view is compared with it: sky-subtracted, stars removed, normalised; NaN
 // outside the picture and on masked companions.

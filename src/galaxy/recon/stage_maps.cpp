@@ -1,0 +1,140 @@
+// Stage: the face-on maps on the fit grid (recon_stages.h): the fit's target, the star light S and the initial
+// dust D0.
+#include "galaxy/recon/recon_stages.h"
+
+#include "galaxy/core/error.h"
+#include "galaxy/core/stats.h"
+
+#include <glm/trigonometric.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace galaxy::recon_detail {
+
+namespace {
+
+std::vector<float> channelOf(const Band& b, int ch)
+{
+    std::vector<float> v(b.pixelCount());
+    for (size_t q = 0; q < v.size(); ++q) v[q] = b.data[q * b.channels + ch];
+    return v;
+}
+
+// The star light S on the map: the stars band, else the visible image's reddest channel (least extinguished), 0 below
+// twice the sky noise, normalised by its 99.9th percentile.
+void starLightMap(Maps& M, const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre)
+{
+    const Band& fv = pre[0].deprojection.face_on;
+    const int F = M.F, n = M.n;
+    if (in.iStars >= 0) {
+        const Band lum = luminance(pre[size_t(in.iStars)].deprojection.face_on);
+        M.S = resampleSquare(lum.data, F, 1, n);
+        M.starSource = "stars band " + opt.stars;
+    } else {
+        M.S = resampleSquare(channelOf(fv, 0), F, 1, n);
+        M.starSource = M.mono ? "visible image (single band)" : "visible image, red channel";
+    }
+    for (float& v : M.S) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
+    // Star light below twice the band's sky noise is sky, not galaxy: no stars (and no voxels) there.
+    {
+        const SkyEstimate& sky = pre[size_t(in.iStars >= 0 ? in.iStars : 0)].sky;
+        double sigma = 0;
+        if (in.iStars >= 0) {
+            for (double v : sky.sigma) sigma += v / sky.sigma.size();
+        } else {
+            sigma = sky.sigma.empty() ? 0.0 : sky.sigma[0];
+        }
+        for (float& v : M.S) if (v < 2.0 * sigma) v = 0.0f;
+    }
+    const double sScale = std::max(1e-30, quantile(M.S, 0.999));
+    for (float& v : M.S) v = float(v / sScale);
+}
+
+// The initial dust map D0: the dust bands summed, else the colour excess of the visible image, else constant.
+void initialDustMap(Maps& M, const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre,
+                    const ModelParams& model0)
+{
+    const int F = M.F, n = M.n;
+    M.D0.assign(size_t(n) * n, 0.0f);
+    const float sCut = 0.01f;
+    if (!opt.dust.empty()) {
+        std::vector<float> sum(size_t(n) * n, 0.0f);
+        for (size_t k = 0; k < opt.dust.size(); ++k) {
+            const Band lum = luminance(pre[size_t(in.iDust) + k].deprojection.face_on);
+            const std::vector<float> m = resampleSquare(lum.data, F, 1, n);
+            const double w = opt.dust_weights.empty() ? 1.0 : opt.dust_weights[k];
+            for (size_t q = 0; q < m.size(); ++q)
+                if (std::isfinite(m[q])) sum[q] += float(w * std::max(0.0f, m[q]));
+        }
+        // Intensity proportional to the optical depth (paper §5); the scale puts the 90th percentile of the
+        // disk at tau_V = 1 and is then fitted.
+        std::vector<float> disk;
+        for (size_t q = 0; q < sum.size(); ++q) if (M.S[q] > sCut) disk.push_back(sum[q]);
+        const double p90 = std::max(1e-30, quantile(disk, 0.9));
+        for (size_t q = 0; q < sum.size(); ++q) M.D0[q] = float(std::min(5.0, sum[q] / p90));
+        M.dustSource = "dust bands";
+        for (const auto& d : opt.dust) M.dustSource += " " + d;
+    } else if (!M.mono) {
+        // Colour excess: R/B reddened by exp((r_B - r_R) tau) over the bluest 10% of the disk.
+        const double dr = model0.extinction_ratio.z - model0.extinction_ratio.x;
+        std::vector<float> ratio(size_t(n) * n, std::numeric_limits<float>::quiet_NaN());
+        std::vector<float> disk;
+        for (size_t q = 0; q < ratio.size(); ++q) {
+            const float r = M.obs[3 * q], b = M.obs[3 * q + 2];
+            if (M.S[q] > 0.05f && r > 0 && b > 0 && std::isfinite(r) && std::isfinite(b)) {
+                ratio[q] = r / b;
+                disk.push_back(ratio[q]);
+            }
+        }
+        const double ref = quantile(disk, 0.1);
+        for (size_t q = 0; q < ratio.size(); ++q)
+            if (std::isfinite(ratio[q]) && ref > 0) M.D0[q] = float(std::clamp(std::log(ratio[q] / ref) / dr, 0.0, 5.0));
+        M.dustSource = "colour excess of the visible image";
+    } else {
+        for (size_t q = 0; q < M.D0.size(); ++q) M.D0[q] = M.S[q] > sCut ? 0.3f : 0.0f;
+        M.dustSource = "constant 0.3 over the disk (single-band visible, no dust band)";
+    }
+    // No data or no star light behind it, no dust: the face-on image cannot constrain D there, and an
+    // unconstrained dust sheet would only darken oblique views. Such texels keep D = 0.
+    for (size_t q = 0; q < M.D0.size(); ++q)
+        if (M.S[q] <= 0.0f ||
+            (!std::isfinite(M.obs[3 * q]) && !std::isfinite(M.obs[3 * q + 1]) && !std::isfinite(M.obs[3 * q + 2])))
+            M.D0[q] = 0.0f;
+}
+
+} // namespace
+
+Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre, const ModelParams& model0)
+{
+    Maps M;
+    const Band& fv = pre[0].deprojection.face_on;
+    const int F = fv.width;
+    M.F = F;
+    int n = requestedMapRes(opt);
+    if (n < 8) throw InputError("map resolution must be at least 8 texels, got " + std::to_string(n));
+    n = std::min(n, F);
+    n -= n % 4;
+    if (n < 8) throw InputError(opt.visible + ": the galaxy is too small after cropping (" + std::to_string(F) + " px)");
+    M.levels = fitLevels(n, opt.dense);
+    M.n = n;
+
+    M.mono = fv.channels == 1;
+    std::vector<float> visRGB(size_t(F) * F * 3);
+    for (size_t q = 0; q < size_t(F) * F; ++q)
+        for (int ch = 0; ch < 3; ++ch) visRGB[3 * q + ch] = fv.data[q * fv.channels + (M.mono ? 0 : ch)];
+    M.obs = resampleSquare(visRGB, F, 3, n);
+    M.visScale = std::max(1e-30, quantile(channelOf(luminance(fv), 0), 0.999));
+    // The photograph sees the disk through a path 1/cos i longer than face-on: an optically thin disk's face-on
+    // radiance is the observed surface brightness times cos i.
+    M.brightness = std::cos(glm::radians(pre[0].deprojection.geometry.inclination_deg));
+    for (float& v : M.obs) v = float(v / M.visScale * M.brightness);
+
+    starLightMap(M, opt, in, pre);
+    initialDustMap(M, opt, in, pre, model0);
+    return M;
+}
+
+} // namespace galaxy::recon_detail
