@@ -710,3 +710,26 @@ TEST(Recon, ProgressMovesWithEverySweep)
     }
     EXPECT_NEAR(recon_detail::levelProgress(256, 4, 3, 3, 20), before + (1.0 - before) * (1.0 - std::exp(-1.0)), 1e-12);
 }
+
+// The disk scale length sets the kpc scale (without a distance) and so every height: one measured longer than half
+// the map's half-width is not an exponential disk's (the light of any photographed disk falls by e^-2 or more from
+// the centre to its outer isophote) but a flat, arm- or ring-dominated profile (M51's V band measured 2.5 times the
+// half-width, and its volume came out as a slab 0.14 thick), and the half-width / 4 stands in for it.
+TEST(Recon, AScaleLengthBeyondHalfTheMapIsNotTakenAsMeasured)
+{
+    const auto scaleOf = [](double h_texels) {
+        recon_detail::Maps M;
+        M.n = 64, M.F = 128;
+        M.S.resize(size_t(M.n) * M.n);
+        for (int j = 0; j < M.n; ++j)
+            for (int i = 0; i < M.n; ++i) M.S[size_t(j) * M.n + i] = float(std::exp(-std::hypot(i + 0.5 - 32.0, j + 0.5 - 32.0) / h_texels));
+        return recon_detail::physicalScale(ReconOptions{}, Band(128, 128, 1), M);
+    };
+    const recon_detail::Scale steep = scaleOf(8.0); // the half-width is 4 scale lengths
+    EXPECT_TRUE(steep.h_R_measured);
+    EXPECT_NEAR(steep.h_R_px, 16.0, 0.8); // 8 texels of 2 px
+    const recon_detail::Scale flat = scaleOf(40.0);  // the half-width is 0.8 of one
+    EXPECT_FALSE(flat.h_R_measured);
+    EXPECT_DOUBLE_EQ(flat.h_R_px, 16.0); // half-width (64 px) / 4
+    EXPECT_NEAR(flat.map_radius_kpc, 4.0 * 3.0, 1e-9);
+}

@@ -13,7 +13,10 @@ Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M)
     Scale sc;
     const double halfPx = 0.5 * M.F; // the map square spans F face-on pixels
     const DiskProfile dp = fitDiskProfile(M.S, M.n);
-    sc.h_R_measured = dp.ok && dp.scale_texels < 2.0 * M.n;
+    // A measured scale length counts when the map's half-width spans at least two of them: the light of any
+    // photographed disk falls by e^-2 or more from its centre to its outer isophote, so a longer one is a flat
+    // profile (arms, a ring or a starburst across the fitted radii: M51's V band gave 2.5 half-widths and a slab).
+    sc.h_R_measured = dp.ok && dp.scale_texels <= 0.25 * M.n;
     // Without a measurable disk (a flat or rising profile) the map's half-width is taken as 4 scale lengths.
     sc.h_R_px = sc.h_R_measured ? dp.scale_texels * M.F / M.n : halfPx / 4.0;
     if (opt.pixel_scale_arcsec) {
