@@ -26,7 +26,7 @@ Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M)
         sc.pixel_scale_arcsec = visible.pixel_scale_arcsec;
         sc.pixel_scale_source = "WCS of " + visible.path;
     }
-    char buf[256];
+    char buf[384];
     if (opt.distance_mpc) {
         if (!(sc.pixel_scale_arcsec > 0.0))
             throw InputError(opt.visible + ": --distance-mpc needs the pixel scale, and the file has no WCS (CDELT or CD "
@@ -43,8 +43,9 @@ Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M)
     } else {
         sc.kpc_per_px = opt.scale_length_kpc / sc.h_R_px;
         sc.method = "scale length";
-        std::snprintf(buf, sizeof buf, "kpc scaled from the %s disk scale length, assumed to be %.4g kpc (the distance is unknown)",
-                      sc.h_R_measured ? "measured" : "(unmeasurable; map half-width / 4)", opt.scale_length_kpc);
+        std::snprintf(buf, sizeof buf, "kpc scaled from the %s disk scale length, assumed to be %.4g kpc (the distance is unknown%s)",
+                      sc.h_R_measured ? "measured" : "(unmeasurable: the light falls less than e^-2 across the map; its half-width / 4)",
+                      opt.scale_length_kpc, sc.pixel_scale_arcsec > 0.0 ? "; --distance-mpc gives real kpc with this pixel scale" : "");
     }
     sc.note = buf;
     sc.map_radius_kpc = sc.kpc_per_px * halfPx;
