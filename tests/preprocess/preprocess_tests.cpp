@@ -260,3 +260,24 @@ TEST(Deproject, BandsShareTheReferenceGeometry)
     small.path = "small.fits";
     EXPECT_THROW(preprocessBands({v, small}, 0), InputError);
 }
+
+TEST(Deproject, ACompanionInFrontOfTheDiskLeavesNoHole)
+{
+    // A companion on the disk's major axis at 2.5 scale lengths: masked (label 2, no weight), and in the face-on map
+    // its place takes the disk's own light at that radius. Compared with the point-symmetric place on the other side
+    // of the centre (the disk alone): within 20%, where without the fill the companion's place is a hole (0).
+    test::SpiralSpec spec;
+    spec.inclination_deg = 40.0, spec.pa_deg = 30.0, spec.arms = 0.0;
+    Band b = test::spiralImage(spec);
+    const double d = 2.5 * spec.h, a = spec.pa_deg * M_PI / 180.0;
+    test::addCompanion(b, spec.cx + d * std::cos(a), spec.cy - d * std::sin(a), 0.8, 8.0);
+    test::addSkyAndNoise(b, 0.02, 0.001, 9);
+    const Preprocessed p = preprocess(b);
+    const size_t at = size_t(std::lround(spec.cy - d * std::sin(a))) * b.width + size_t(std::lround(spec.cx + d * std::cos(a)));
+    ASSERT_EQ(p.segment.label[at], 2) << "the companion is not masked: label " << int(p.segment.label[at]) << ", " << p.segment.companions << " masked, " << p.stars.stars.size() << " stars";
+    const Band& f = p.deprojection.face_on;
+    const int N = f.width / 2, k = int(std::lround(d));
+    const double plus = f.at(N + k, N), minus = f.at(N - k, N);
+    EXPECT_GT(std::min(plus, minus), 0.8 * std::max(plus, minus)) << "face-on at +" << k << ": " << plus << ", at -" << k << ": " << minus;
+    EXPECT_GT(std::min(plus, minus), 0.0);
+}

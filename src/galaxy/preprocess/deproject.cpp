@@ -1,5 +1,6 @@
 // Face-on de-projection and crop (paper §5: "center, rotate and de-project the images").
 #include "galaxy/core/error.h"
+#include "galaxy/image/filters.h"
 #include "galaxy/preprocess/disk_frame.h"
 #include "galaxy/core/stats.h"
 #include "galaxy/preprocess/preprocess.h"
@@ -151,6 +152,49 @@ std::vector<double> edgeBackground(const Band& band, const GalaxySegment& seg)
     return out;
 }
 
+// Where another source sat in front of the disk (a companion, a masked crowd), its pixels carry no weight, and the
+// volume would have a round hole there. They, and the galaxy's pixels its blurred mask dimmed, take the galaxy's own
+// light at their elliptical radius instead: the median over the galaxy's pixels of that ring (width the smoothing
+// length), blended in by the blurred mask, times the taper to the map radius. Outside the map radius nothing changes.
+void fillCovered(Band& galaxy, const Band& band, const std::vector<double>& edge, const GalaxySegment& seg)
+{
+    const int w = band.width, h = band.height, r = std::max(1, seg.smooth_radius);
+    const size_t n = seg.label.size();
+    std::vector<float> other(n);
+    bool any = false;
+    for (size_t i = 0; i < n; ++i) any |= (other[i] = seg.label[i] == 2 ? 1.0f : 0.0f) > 0.0f;
+    if (!any) return;
+    const std::vector<float> cover = boxBlur(other, w, h, r);
+    const DiskFrame frame(seg.cx, seg.cy, seg.pa_deg);
+    const double q = std::max(0.05, seg.axis_ratio), R0 = seg.outer_radius_px, R1 = seg.map_radius_px, dr = double(r);
+    const int rings = int(R1 / dr) + 1;
+    std::vector<std::vector<std::vector<float>>> vals(size_t(band.channels), std::vector<std::vector<float>>(size_t(rings)));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            const double re = frame.radius(x, y, q);
+            if (seg.label[i] != 1 || cover[i] > 0.0f || re >= R1) continue;
+            for (int c = 0; c < band.channels; ++c)
+                if (std::isfinite(band.at(x, y, c))) vals[size_t(c)][size_t(re / dr)].push_back(float(band.at(x, y, c) - edge[size_t(c)]));
+        }
+    std::vector<std::vector<double>> med(size_t(band.channels), std::vector<double>(size_t(rings), std::nan("")));
+    for (int c = 0; c < band.channels; ++c)
+        for (int k = 0; k < rings; ++k)
+            if (vals[size_t(c)][size_t(k)].size() >= 8) med[size_t(c)][size_t(k)] = medianInPlace(vals[size_t(c)][size_t(k)]);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const size_t i = size_t(y) * w + x;
+            const double re = frame.radius(x, y, q), f = std::clamp(double(cover[i]), 0.0, 1.0);
+            if (!(f > 0.0) || re >= R1 || seg.label[i] == 3) continue;
+            const double t = std::clamp((re - R0) / std::max(1e-9, R1 - R0), 0.0, 1.0), taper = 1.0 - t * t * (3.0 - 2.0 * t);
+            for (int c = 0; c < band.channels; ++c) {
+                const double m = med[size_t(c)][size_t(re / dr)]; // NaN: a ring the galaxy hardly reaches, left as it is
+                float& v = galaxy.data[i * galaxy.channels + c];
+                if (std::isfinite(v) && std::isfinite(m)) v += float(f * taper * m);
+            }
+        }
+}
+
 } // namespace
 
 Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySegment& seg, const DeprojectOptions& opt)
@@ -166,6 +210,7 @@ Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySeg
             float& v = galaxy.data[i * galaxy.channels + c];
             v = float((v - edge[size_t(c)]) * seg.weight[i]);
         }
+    fillCovered(galaxy, band, edge, seg);
     DeprojectOptions o = opt;
     if (!o.crop_radius_px) o.crop_radius_px = seg.map_radius_px;
     Deprojection d = deproject(galaxy, m, o);
