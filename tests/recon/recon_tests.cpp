@@ -602,7 +602,10 @@ TEST(Recon3d, ObservedViewReproducesTheInput)
 
 TEST(Recon3d, NoActiveColumnOutsideTheGalaxy)
 {
-    // A spiral with a companion: no voxel beyond the map radius, none above the companion.
+    // A spiral with a companion: no voxel beyond the map radius, and none of the companion's light above it. The
+    // disk goes on behind the companion (its place takes the disk's light at that radius), so the star light there
+    // is compared with the point-symmetric place across the centre: the companion's own peak is 100 times the
+    // disk's there.
     test::SpiralSpec sp;
     sp.inclination_deg = 40.0;
     sp.pa_deg = 60.0;
@@ -626,18 +629,23 @@ TEST(Recon3d, NoActiveColumnOutsideTheGalaxy)
     const double pa = g.pa_deg * M_PI / 180.0, ci = std::cos(g.inclination_deg * M_PI / 180.0);
     const double dx = compX - g.cx, dy = g.cy - compY;
     const glm::dvec2 comp((dx * std::cos(pa) + dy * std::sin(pa)) * r.kpc_per_px, (-dx * std::sin(pa) + dy * std::cos(pa)) * r.kpc_per_px / ci);
-    size_t beyond = 0, onCompanion = 0;
+    size_t beyond = 0;
+    double onCompanion = 0.0, mirrored = 0.0, total = 0.0;
     for (auto grid : {r.volume.density, r.volume.illumination})
         for (auto it = grid->cbeginValueOn(); it; ++it) {
             const openvdb::Vec3d p = grid->transform().indexToWorld(it.getCoord());
-            const double rho = std::hypot(p.x(), p.y());
-            beyond += rho > R + 2 * l;
-            onCompanion += std::hypot(p.x() - comp.x, p.y() - comp.y) < 2.0 * 6.0 * r.kpc_per_px;
+            beyond += std::hypot(p.x(), p.y()) > R + 2 * l;
+            if (grid != r.volume.illumination) continue;
+            const double near = 2.0 * 6.0 * r.kpc_per_px;
+            total += *it;
+            if (std::hypot(p.x() - comp.x, p.y() - comp.y) < near) onCompanion += *it;
+            if (std::hypot(p.x() + comp.x, p.y() + comp.y) < near) mirrored += *it;
         }
-    std::printf("map radius %.2f kpc, companion at (%.2f, %.2f) kpc: %zu voxels beyond, %zu on it\n", R, comp.x, comp.y, beyond, onCompanion);
+    std::printf("map radius %.2f kpc, companion at (%.2f, %.2f) kpc: %zu voxels beyond; star light on it %.4g, across the centre %.4g (of %.4g)\n",
+                R, comp.x, comp.y, beyond, onCompanion, mirrored, total);
     EXPECT_GE(r.report.deprojection.companions_masked, 1);
     EXPECT_EQ(beyond, 0u);
-    EXPECT_EQ(onCompanion, 0u);
+    EXPECT_LE(onCompanion, 2.0 * mirrored + 1e-6 * total);
 }
 
 TEST(Recon3d, StarColourMapRecoversATwoColourGalaxy)
