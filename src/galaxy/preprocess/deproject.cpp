@@ -158,7 +158,7 @@ std::vector<double> edgeBackground(const Band& band, const GalaxySegment& seg)
 // length), blended in by the blurred mask, times the taper to the map radius. Outside the map radius nothing changes.
 void fillCovered(Band& galaxy, const Band& band, const std::vector<double>& edge, const GalaxySegment& seg)
 {
-    const int w = band.width, h = band.height, r = std::max(1, seg.smooth_radius);
+    const int w = band.width, h = band.height, r = seg.smooth_radius; // segmentWeight's blur of the other sources
     const size_t n = seg.label.size();
     std::vector<float> other(n);
     bool any = false;
@@ -166,7 +166,7 @@ void fillCovered(Band& galaxy, const Band& band, const std::vector<double>& edge
     if (!any) return;
     const std::vector<float> cover = boxBlur(other, w, h, r);
     const DiskFrame frame(seg.cx, seg.cy, seg.pa_deg);
-    const double q = std::max(0.05, seg.axis_ratio), R0 = seg.outer_radius_px, R1 = seg.map_radius_px, dr = double(r);
+    const double q = std::max(0.05, seg.axis_ratio), R0 = seg.outer_radius_px, R1 = seg.map_radius_px, dr = std::max(1.0, double(r));
     const int rings = int(R1 / dr) + 1;
     std::vector<std::vector<std::vector<float>>> vals(size_t(band.channels), std::vector<std::vector<float>>(size_t(rings)));
     for (int y = 0; y < h; ++y)
@@ -186,7 +186,7 @@ void fillCovered(Band& galaxy, const Band& band, const std::vector<double>& edge
             const size_t i = size_t(y) * w + x;
             const double re = frame.radius(x, y, q), f = std::clamp(double(cover[i]), 0.0, 1.0);
             if (!(f > 0.0) || re >= R1 || seg.label[i] == 3) continue;
-            const double t = std::clamp((re - R0) / std::max(1e-9, R1 - R0), 0.0, 1.0), taper = 1.0 - t * t * (3.0 - 2.0 * t);
+            const double taper = mapTaper(re, R0, R1);
             for (int c = 0; c < band.channels; ++c) {
                 const double m = med[size_t(c)][size_t(re / dr)]; // NaN: a ring the galaxy hardly reaches, left as it is
                 float& v = galaxy.data[i * galaxy.channels + c];

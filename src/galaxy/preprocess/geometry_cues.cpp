@@ -126,10 +126,6 @@ double bilinear(const std::vector<float>& img, const std::vector<uint8_t>& ok, i
     return acc;
 }
 
-} // namespace
-
-namespace {
-
 // The ring's m = 2 term relative to its m = 0 term, as complex A2 / (2 A0) of v(t) ~ A0 + Re(A1 e^-it) + Re(A2 e^-2it):
 // a least-squares fit of the harmonics m = 0, 1, 2 to the samples the ring has. With every sample there it is the
 // discrete Fourier ratio sum(v e^-2it) / sum(v); where a mask or the border cuts the ring, the plain sums would

@@ -27,6 +27,7 @@
 
 #include <glm/vec2.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -300,6 +301,14 @@ struct GalaxySegment {
 /// starting centre and shape. Deblending: persistence of the blurred image's peaks (a source whose prominence and area
 /// pass the options' limits is not part of the galaxy). Never throws for a valid band.
 GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOptions& opt = {});
+
+/// The segment's taper at elliptical radius re: 1 inside the outer isophote, 0 from the map radius on, smoothstep
+/// between (the weight's and the filled companions' one definition).
+inline double mapTaper(double re, double outer_px, double map_px)
+{
+    const double t = std::clamp((re - outer_px) / std::max(1e-9, map_px - outer_px), 0.0, 1.0);
+    return 1.0 - t * t * (3.0 - 2.0 * t);
+}
 
 // ---- Inclination and de-projection ---------------------------------------------------------------
 

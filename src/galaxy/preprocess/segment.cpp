@@ -538,8 +538,7 @@ void segmentWeight(GalaxySegment& g, const Ellipse& e)
             const size_t i = size_t(y) * w + x;
             if (g.label[i] >= 2) continue;
             const double re = e.radius(x, y);
-            const double t = std::clamp((re - r0) / std::max(1e-9, r1 - r0), 0.0, 1.0);
-            const double taper = 1.0 - t * t * (3.0 - 2.0 * t);
+            const double taper = mapTaper(re, r0, r1);
             const double border = std::clamp(double(std::min({x, y, w - 1 - x, h - 1 - y})) / r, 0.0, 1.0);
             g.weight[i] = float(std::clamp(double(wIn[i]), 0.0, 1.0) * (1.0 - std::clamp(double(wOther[i]), 0.0, 1.0)) * taper * border);
         }
