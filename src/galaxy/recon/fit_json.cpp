@@ -226,6 +226,29 @@ template <class Io, class S, If<S, ReconReport::ShapeCheck> = 0> void visit(Io& 
     io.value("exponential_disk_expectation", s.exponential_disk_expectation);
 }
 
+template <class Io, class S, If<S, ReconReport::Refinement::Parameter> = 0> void visit(Io& io, S& s)
+{
+    io.value("name", s.name);
+    io.value("before", s.before);
+    io.value("after", s.after);
+    io.pair("bounds", s.lo, s.hi);
+}
+
+template <class Io, class S, If<S, ReconReport::Refinement> = 0> void visit(Io& io, S& s)
+{
+    io.value("ran", s.ran);
+    io.value("kept", s.kept);
+    io.value("note", s.note);
+    io.list("parameters", s.parameters);
+    io.value("observed_psnr_db_before", s.observed_psnr_db_before);
+    io.value("observed_psnr_db_after", s.observed_psnr_db_after);
+    io.value("coarse_objective_ratio", s.coarse_objective_ratio);
+    io.value("coarse_texels", s.coarse_texels);
+    io.value("evaluations", s.evaluations);
+    io.value("seconds", s.seconds);
+    io.value("meaning", s.meaning);
+}
+
 template <class Io, class S, If<S, ReconReport::ActiveVoxels> = 0> void visit(Io& io, S& s)
 {
     io.value("density", s.density);
@@ -280,6 +303,7 @@ template <class Io, class R> void visitReport(Io& io, R& r)
     io.object("parameters", r.parameters);
     io.object("star_color_map", r.star_colour_map);
     io.object("shape_check", r.shape_check);
+    io.object("refinement", r.refinement);
     io.object("active_voxels", r.active_voxels);
     io.value("threads", r.threads);
 }
@@ -488,6 +512,20 @@ ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Prep
 }
 
 // Provenance in the file (MODEL.md §7): the report's geometry, scale and scores.
+ReconReport::Refinement refinementReport(const Refinement& ref, bool mono)
+{
+    ReconReport::Refinement r;
+    r.ran = ref.ran, r.kept = ref.kept, r.note = ref.note;
+    for (const Refinement::Knob& k : ref.knobs) r.parameters.push_back({k.name, k.before, k.after, k.lo, k.hi});
+    if (ref.ran) {
+        r.observed_psnr_db_before = channels(ref.psnr_before, mono);
+        r.observed_psnr_db_after = channels(ref.psnr_after, mono);
+        r.coarse_objective_ratio = ref.coarse_ratio;
+    }
+    r.coarse_texels = ref.coarse_texels, r.evaluations = ref.evaluations, r.seconds = ref.seconds;
+    return r;
+}
+
 void setProvenance(GalaxyVolume& vol, const ReconReport& rep, const ReconOptions& opt, const ShapeOptions& so)
 {
     const nlohmann::json j = toJson(rep);

@@ -125,6 +125,22 @@ struct ReconReport {
         double light_weighted_z_rms_over_r_rms = 0, exponential_disk_expectation = 0;
     } shape_check;
 
+    struct Refinement {                      ///< the vertical parameters fitted to the observed view (stage_refine.cpp)
+        bool ran = false, kept = false;
+        std::string note;
+        struct Parameter {
+            std::string name;
+            double before = 0, after = 0, lo = 0, hi = 0;
+        };
+        std::vector<Parameter> parameters;   ///< after: the volume's value when kept (the report's parameters hold it)
+        Channels observed_psnr_db_before{none, none, none}, observed_psnr_db_after{none, none, none};
+        double coarse_objective_ratio = none; ///< the coarse fit's observed-view SSD at its end over its start
+        int coarse_texels = 0, evaluations = 0;
+        double seconds = 0;
+        std::string meaning = "Powell on the observed view's SSD at coarse_texels across; kept only if the full-resolution "
+                              "observed view (one star colour) comes closer: its PSNR before and after";
+    } refinement;
+
     struct ActiveVoxels {                    ///< < 0: not counted
         std::int64_t density = -1, illumination = -1, dense_equivalent = -1;
     } active_voxels;

@@ -54,18 +54,21 @@ using namespace recon_detail;
 // in 22 s). Costs in seconds on the machine they were measured on (M81, 512^2, at draft, standard and final, 2
 // cores; only their ratios matter): reading, pre-processing, the face-on maps and the observed view grow with the
 // input's pixels P (1.0, 3.0 and 4.3 s per 512^2); the fit with the levels' texels (2.7e-5 s per texel and sweep,
-// about 3 sweeps a level); the volume with n^2 x depth (1e-7 s); the oblique checks, the perspective preview and
+// about 3 sweeps a level); the refinement (--refine) with its coarse volumes' voxels (2e-7 s per voxel and evaluation) and P
+// (0.9 s, its full-resolution check); the volume with n^2 x depth (1e-7 s); the oblique checks, the perspective preview and
 // the close-up with their pixels (1.6e-5 s).
 class ProgressPlan {
 public:
-    ProgressPlan(double inputPixels, int n, int levels, int depth)
+    ProgressPlan(double inputPixels, int n, int levels, int depth, bool refined)
     {
         const double P = inputPixels / (512.0 * 512.0);
         double fit = 0.0;
         for (int L = 0; L < levels; ++L) fit += std::pow(double(levelSize(n, levels, L)), 2.0);
+        const double nr = std::min(n, kRefineTexels);
+        const double refine = !refined ? 0.0 : 2e-7 * kRefineEvaluations * nr * nr * depth * nr / n + 0.9 * P; // the coarse volumes, the full check
         const double w = kCheckViewPx;
         mCost = {{"read", 0.03 * P},      {"preprocess", 1.0 * P},  {"maps_and_shape", 3.0 * P},
-                 {"fit", 2.7e-5 * 3.0 * fit}, {"volume", 1e-7 * n * n * depth}, {"render", 4.3 * P + 1.6e-5 * (2.0 * w * w + double(kPreviewW) * (kPreviewH + kCloseUpH))}};
+                 {"fit", 2.7e-5 * 3.0 * fit}, {"refine", refine}, {"volume", 1e-7 * n * n * depth}, {"render", 4.3 * P + 1.6e-5 * (2.0 * w * w + double(kPreviewW) * (kPreviewH + kCloseUpH))}};
     }
     /// The fraction of the run done `within` (0..1) of the way through `stage`.
     double at(const std::string& stage, double within = 0.0) const
@@ -100,7 +103,7 @@ PlannedSize plannedSize(const ReconOptions& opt)
 ProgressPlan initialPlan(const ReconOptions& opt, double inputPixels)
 {
     const auto [n, depth] = plannedSize(opt);
-    return ProgressPlan(inputPixels, n, fitLevels(n, opt.dense), depth);
+    return ProgressPlan(inputPixels, n, fitLevels(n, opt.dense), depth, opt.refine);
 }
 
 // The stages in the caller's arena (reconstruct picks it).
@@ -137,7 +140,7 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     const Scale sc = physicalScale(opt, in.bands[0], M);
     const ShapeOptions so = scaledShape(opt, sc);
     stages["maps_and_shape"] = since(ts);
-    plan = ProgressPlan(double(in.bands[0].width) * in.bands[0].height, M.n, M.levels, plannedDepth(opt, M.n));
+    plan = ProgressPlan(double(in.bands[0].width) * in.bands[0].height, M.n, M.levels, plannedDepth(opt, M.n), opt.refine);
 
     ts = Clock::now();
     Fitted fit = fitCoarseToFine(opt, M, so, model0, [&](const std::string& stage, double f, const std::string& detail) {
@@ -145,12 +148,19 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     });
     stages["fit"] = since(ts);
 
-    ts = Clock::now();
-    report("volume", plan.at("volume"));
     ModelParams model = model0;
     model.star_color = fit.total.colours.star_colour;
     model.direct_emission = fit.total.colours.direct_emission;
-    R.volume = buildVolume(fit.full, fit.colsFull, so, model);
+    ts = Clock::now();
+    report("refine", plan.at("refine"));
+    const Refinement ref = refineInObservedView(opt, M, fit, so, model, R.visible, sc, [&](double f, const std::string& what) {
+        report("refine", plan.at("refine", f), what);
+    });
+    stages["refine"] = since(ts);
+
+    ts = Clock::now();
+    report("volume", plan.at("volume"));
+    R.volume = buildVolume(fit.full, fit.colsFull, ref.after, model);
     const ColourMap cmap = opt.colour_map ? estimateColourMap(M, fit, model0, opt.t_min) : ColourMap{};
     attachColourMap(R.volume, cmap, M.n);
     stages["volume"] = since(ts);
@@ -163,10 +173,11 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     R.S = fit.full.S;
     R.fit = fit.total;
 
-    R.report = makeReport(opt, R, pre[0], M, sc, so, fit, cmap);
+    R.report = makeReport(opt, R, pre[0], M, sc, ref.after, fit, cmap);
+    R.report.refinement = refinementReport(ref, M.mono);
     R.report.stage_seconds = stages;
     R.report.total_seconds = since(t0);
-    setProvenance(R.volume, R.report, opt, so);
+    setProvenance(R.volume, R.report, opt, ref.after);
     report("done", 1.0);
     return R;
 }

@@ -145,6 +145,9 @@ std::vector<OptionSpec> makeTable()
                           " (0: every texel gets the disk's whole vertical profile)",
                       [](R& r, const std::string& s) { r.recon.shape.cloud_aspect = number("cloud-aspect", s); },
                       shown(d.recon.shape.cloud_aspect)));
+    t.push_back(flag("refine", "Fit the star and dust heights, cloud aspect and bulge flattening to the observed view (Powell; raises its "
+                               "PSNR, but thins the disk: README, Refinement in the observed view)",
+                     [](R& r) { r.recon.refine = true; }));
     t.push_back(flag("single-colour", "One star colour for the whole galaxy (no star-colour map)", [](R& r) { r.recon.colour_map = false; }));
     t.push_back(flag("float-grids", "Store galaxy.vdb's grids as 32-bit floats (default: 16-bit halves, a third smaller)",
                      [](R& r) { r.float_grids = true; }));

@@ -8,6 +8,8 @@
 //   const Scale sc = physicalScale(opt, in.bands[0], M);   // ... then the fit, the volume, the checks
 #include "galaxy/recon/recon.h"
 
+#include <glm/vec3.hpp>
+
 #include <chrono>
 #include <functional>
 #include <string>
@@ -109,6 +111,35 @@ double levelProgress(int n, int levels, int L, int sweep, int maxSweeps);
 Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0,
                        const std::function<void(const std::string&, double, const std::string&)>& report);
 
+// ---- Stage: the refinement in the observed view (stage_refine.cpp) ---------------------------------------
+
+// The coarse copy the refinement fits on (texels across; a finer map is box-averaged to it, the observed view by the
+// same factor) and its budget of objective evaluations (each builds and renders a coarse volume).
+inline constexpr int kRefineTexels = 128, kRefineEvaluations = 30;
+
+struct Refinement {
+    struct Knob {
+        std::string name;
+        double before = 0, after = 0, lo = 0, hi = 0;
+    };
+    bool ran = false;          ///< false: no --refine, or nothing to refine
+    bool kept = false;         ///< the refined shape brought the full-resolution observed view closer: after is used
+    ShapeOptions before, after; ///< after: the volume's shape (= before unless kept)
+    std::vector<Knob> knobs;
+    glm::dvec3 psnr_before{0.0}, psnr_after{0.0}; ///< the full-resolution observed view (single star colour), dB
+    double ssd_before = 0, ssd_after = 0;          ///< the same, summed over the used channels
+    double coarse_ratio = 1;   ///< the coarse objective's end over its start
+    int coarse_texels = 0, evaluations = 0;
+    double seconds = 0;
+    std::string note;
+};
+
+// Fits the star and dust scale heights, the cloud aspect and the bulge's flattening (each within a factor of 2 of the
+// scaled shape; the flattening between the scaled shape's and 1) to the observed view with Powell, on the coarse copy; keeps them (and
+// puts their columns in fit.colsFull) only where the full-resolution observed view comes closer to the input.
+Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& fit, const ShapeOptions& so, const ModelParams& model,
+                                const Preprocessed& vis, const Scale& sc, const std::function<void(double, const std::string&)>& step = {});
+
 // ---- Stage: the star-colour map (stage_colour.cpp) ---------------------------------------------------------
 
 // Colour where it is. Face-on, each pixel sees one column and the radiance is linear in the star
@@ -147,6 +178,9 @@ void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const 
 // vdb_file_bytes (writeReconOutputs sets it).
 ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Preprocessed& vis, const Maps& M, const Scale& sc,
                        const ShapeOptions& so, const Fitted& fit, const ColourMap& cmap);
+
+// fit.json's "refinement" object.
+ReconReport::Refinement refinementReport(const Refinement& ref, bool mono);
 
 // Provenance in the volume's file (MODEL.md §7): the report's geometry, scale and scores, as fit.json writes them.
 void setProvenance(GalaxyVolume& vol, const ReconReport& rep, const ReconOptions& opt, const ShapeOptions& so);

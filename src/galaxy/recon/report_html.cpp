@@ -296,6 +296,19 @@ void htmlObliqueAndConvergence(std::ostringstream& h, const ReconResult& r, cons
          "size) starting from the one before.</p>\n" << svgConvergence(rep.fit.convergence);
 }
 
+// The refinement's row: what it fitted, from what to what, and what the observed view gained, at what cost.
+std::string refinementText(const ReconReport::Refinement& f)
+{
+    if (!f.ran) return "not run (" + htmlEscape(f.note) + ")";
+    std::string t;
+    for (const auto& p : f.parameters)
+        t += htmlEscape(p.name) + " " + fmt(p.before, "%.3g") + " &rarr; " + fmt(p.after, "%.3g") + " (bounds " + fmt(p.lo, "%.3g") + "&ndash;" +
+             fmt(p.hi, "%.3g") + "); ";
+    return t + "observed view at half resolution (one star colour): PSNR " + channelsText(f.observed_psnr_db_before, "%.2f") + " &rarr; " +
+           channelsText(f.observed_psnr_db_after, "%.2f") + " dB, " + htmlEscape(f.kept ? "kept" : "not kept (no gain)") + "; " +
+           std::to_string(f.evaluations) + " coarse evaluations at " + std::to_string(f.coarse_texels) + "&#178;, " + fmt(f.seconds, "%.2f") + " s";
+}
+
 // The table of numbers at the end of report.html.
 void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport& rep)
 {
@@ -307,6 +320,7 @@ void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport&
     row("PSNR face-on fit (R, G, B)", channelsText(fit.psnr_db, "%.2f") + " dB (higher is closer; above 40: indistinguishable)");
     row("PSNR observed view (R, G, B)", channelsText(fit.observed_psnr_db, "%.2f") +
                                             " dB (30 dB and more: hard to tell apart by eye; below 20: visibly different)");
+    row("refinement in the observed view", refinementText(rep.refinement));
     row("scale", fmt(scl.kpc_per_px, "%.4g") + " kpc/px, map half-width " + fmt(scl.map_radius_kpc, "%.3g") +
                      " kpc, disk scale length " + fmt(scl.disk_scale_length_kpc, "%.3g") + " kpc; " + htmlEscape(scl.note));
     row("thickness (light-weighted z_rms / r_rms)", fmt(rep.shape_check.light_weighted_z_rms_over_r_rms, "%.3f") +

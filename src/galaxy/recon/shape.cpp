@@ -229,13 +229,14 @@ namespace {
 
 // A multiplicative noise field 1 + amp fbm(q / noise_scale + offset), at least 0.05. The noise is smooth on the
 // voxel scale, so where the voxels are finer than noise_scale / 8 (finer than the highest octave's features by 2)
-// it is evaluated once on a lattice of that spacing and interpolated trilinearly; directly elsewhere.
+// it is evaluated once on a lattice of that spacing and interpolated trilinearly; directly elsewhere; not at all
+// with amplitude 0.
 class NoiseField {
 public:
     NoiseField(const ShapeOptions& opt, const glm::vec3& offset, double amp, double halfXY_voxels, double halfZ_voxels, double l)
         : mScale(opt.noise_scale_kpc), mOffset(offset), mAmp(amp), mSp(opt.noise_scale_kpc / 8.0)
     {
-        if (!(l < mSp)) return;
+        if (mAmp == 0.0 || !(l < mSp)) return;
         mHalfXY = halfXY_voxels * l + mSp;
         mHalfZ = halfZ_voxels * l + mSp;
         mLx = int(std::ceil(2 * mHalfXY / mSp)) + 2;
@@ -250,7 +251,11 @@ public:
         });
     }
 
-    double at(const glm::dvec3& q) const { return mLattice.empty() ? direct(glm::vec3(q)) : interpolated(q); }
+    double at(const glm::dvec3& q) const
+    {
+        if (mAmp == 0.0) return 1.0; // what direct() gives without noise, with no Perlin evaluated
+        return mLattice.empty() ? direct(glm::vec3(q)) : interpolated(q);
+    }
 
 private:
     double direct(const glm::vec3& q) const { return std::max(0.05, 1.0 + mAmp * fbm(q / float(mScale) + mOffset, 3)); }
