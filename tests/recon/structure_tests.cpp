@@ -218,8 +218,8 @@ TEST(Recon3d, AClumpyGalaxySeenFromTheSideAndCloseUp)
     // truth: the observed direction, 80 and 88 degrees, and a grazing close-up 12 kpc from the centre (inside 1.5
     // radii) 3 kpc above the plane. Each view's gain-matched PSNR stays within 8 dB of the observed direction's (the
     // close-up loses most: the truth's disk flares and reaches 6 scale heights, the reconstruction's 4); the
-    // close-up's curtain measure (anisotropy) within 40% of the truth's and clearly below that of the same
-    // reconstruction without scale-dependent thickness; and the reconstruction's dust sits in light (no beads):
+    // close-up's curtain measure (anisotropy) within 40% of the truth's, and, without the texture noise, clearly below
+    // that of the same reconstruction without scale-dependent thickness; and the reconstruction's dust sits in light (no beads):
     // under 2% of its dust mass lies where the light is below 1% of its 99% quantile.
     SynthOptions so;
     so.resolution = 128;
@@ -262,19 +262,24 @@ TEST(Recon3d, AClumpyGalaxySeenFromTheSideAndCloseUp)
         EXPECT_GT(p, pObserved - 8.0) << incl;
     }
     const auto [tc, rc] = both({0.0, -12.0, 3.0}, {0.0, -4.0, 0.0}, 192, 108, 60.0);
-    o.shape.cloud_aspect = 0.0; // every texel the disk's whole height: the curtains this test is about
+    // Scale by scale against every texel the disk's whole height (cloud aspect 0: the curtains this test is about),
+    // both without the texture noise, which breaks up curtains of either kind (observed_view_tests.cpp).
+    o.noise = false;
+    const ImageRGB rSmooth = view(reconstruct(o).volume, {0.0, -12.0, 3.0}, {0.0, -4.0, 0.0}, 192, 108, 60.0);
+    o.shape.cloud_aspect = 0.0;
     const ImageRGB rFlat = view(reconstruct(o).volume, {0.0, -12.0, 3.0}, {0.0, -4.0, 0.0}, 192, 108, 60.0);
     const double pClose = test::gainPsnrG(rc, tc), aTruth = anisotropy(tc, 0.5, 0.95), aRecon = anisotropy(rc, 0.5, 0.95);
-    const double aFlat = anisotropy(rFlat, 0.5, 0.95);
+    const double aFlat = anisotropy(rFlat, 0.5, 0.95), aSmooth = anisotropy(rSmooth, 0.5, 0.95);
     if (const char* d = std::getenv("GALAXYVDB_TEST_PICTURES")) {
         writeExr(std::string(d) + "/clumpy_close_truth.exr", tc, false);
         writeExr(std::string(d) + "/clumpy_close_recon.exr", rc, false);
     }
-    std::printf("clumpy: close-up %.2f dB (without scales %.2f dB), curtain measure truth %.3f, reconstruction %.3f (without scales %.3f)\n",
-                pClose, test::gainPsnrG(rFlat, tc), aTruth, aRecon, aFlat);
+    std::printf("clumpy: close-up %.2f dB (without scales %.2f dB), curtain measure truth %.3f, reconstruction %.3f (without noise %.3f, "
+                "without noise and scales %.3f)\n",
+                pClose, test::gainPsnrG(rFlat, tc), aTruth, aRecon, aSmooth, aFlat);
     EXPECT_GT(pClose, pObserved - 8.0);
     EXPECT_LT(aRecon, 1.4 * aTruth);
-    EXPECT_LT(aRecon, aFlat - 0.1);
+    EXPECT_LT(aSmooth, aFlat - 0.1);
 
     // Beads: dust mass where the light is faint.
     std::vector<float> lights;

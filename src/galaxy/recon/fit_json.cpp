@@ -205,6 +205,7 @@ template <class Io, class S, If<S, ReconReport::Parameters> = 0> void visit(Io& 
     io.value("dust_noise", s.dust_noise);
     io.value("star_noise", s.star_noise);
     io.value("noise_scale_kpc", s.noise_scale_kpc);
+    io.value("noise_observed_residual", s.noise_observed_residual);
     io.value("seed", s.seed);
     io.value("t_min", s.t_min);
     io.value("visible_scale", s.visible_scale);

@@ -110,6 +110,7 @@ struct ReconReport {
         double direct_emission = 0, albedo = 0, voxel_kpc = 0, dust_height_kpc = 0, star_height_kpc = 0;
         double thickness_ratio = 0, profile_cutoff_heights = 0, bulge_radius_kpc = 0, bulge_flattening = 0;
         double cloud_aspect = 0, bulge_light_fraction = 0, dust_noise = 0, star_noise = 0, noise_scale_kpc = 0;
+        double noise_observed_residual = none; ///< the residual the noise's amplitudes come from (NaN: --no-noise)
         std::uint64_t seed = 0;
         double t_min = 0, visible_scale = 0, brightness_cos_i = 0, dust_max = 0;
     } parameters;

@@ -143,7 +143,9 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     plan = ProgressPlan(double(in.bands[0].width) * in.bands[0].height, M.n, M.levels, plannedDepth(opt, M.n), opt.refine);
 
     ts = Clock::now();
-    Fitted fit = fitCoarseToFine(opt, M, so, model0, [&](const std::string& stage, double f, const std::string& detail) {
+    ShapeOptions soFit = so; // the fit without the texture (stage_noise.cpp sets it from the fit's result)
+    soFit.dust_noise = soFit.star_noise = 0.0;
+    Fitted fit = fitCoarseToFine(opt, M, soFit, model0, [&](const std::string& stage, double f, const std::string& detail) {
         report(stage, plan.at("fit", f), detail);
     });
     stages["fit"] = since(ts);
@@ -153,14 +155,16 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     model.direct_emission = fit.total.colours.direct_emission;
     ts = Clock::now();
     report("refine", plan.at("refine"));
-    const Refinement ref = refineInObservedView(opt, M, fit, so, model, R.visible, sc, [&](double f, const std::string& what) {
+    const Refinement ref = refineInObservedView(opt, M, fit, soFit, model, R.visible, sc, [&](double f, const std::string& what) {
         report("refine", plan.at("refine", f), what);
     });
     stages["refine"] = since(ts);
 
     ts = Clock::now();
     report("volume", plan.at("volume"));
-    R.volume = buildVolume(fit.full, fit.colsFull, ref.after, model);
+    ShapeOptions shape = ref.after;
+    const Texture texture = textureNoise(opt, M, fit, shape, model, R.visible, sc);
+    R.volume = buildVolume(fit.full, fit.colsFull, shape, model);
     const ColourMap cmap = opt.colour_map ? estimateColourMap(M, fit, model0, opt.t_min) : ColourMap{};
     attachColourMap(R.volume, cmap, M.n);
     stages["volume"] = since(ts);
@@ -173,11 +177,12 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     R.S = fit.full.S;
     R.fit = fit.total;
 
-    R.report = makeReport(opt, R, pre[0], M, sc, ref.after, fit, cmap);
+    R.report = makeReport(opt, R, pre[0], M, sc, shape, fit, cmap);
     R.report.refinement = refinementReport(ref, M.mono);
+    R.report.parameters.noise_observed_residual = texture.residual;
     R.report.stage_seconds = stages;
     R.report.total_seconds = since(t0);
-    setProvenance(R.volume, R.report, opt, ref.after);
+    setProvenance(R.volume, R.report, opt, shape);
     report("done", 1.0);
     return R;
 }

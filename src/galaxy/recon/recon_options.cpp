@@ -145,6 +145,8 @@ std::vector<OptionSpec> makeTable()
                           " (0: every texel gets the disk's whole vertical profile)",
                       [](R& r, const std::string& s) { r.recon.shape.cloud_aspect = number("cloud-aspect", s); },
                       shown(d.recon.shape.cloud_aspect)));
+    t.push_back(flag("no-noise", "No 3D texture: smooth vertical profiles (default: Perlin noise as strong as the observed view's residual)",
+                     [](R& r) { r.recon.noise = false; }));
     t.push_back(flag("refine", "Fit the star and dust heights, cloud aspect and bulge flattening to the observed view (Powell; raises its "
                                "PSNR, but thins the disk: README, Refinement in the observed view)",
                      [](R& r) { r.recon.refine = true; }));

@@ -10,6 +10,8 @@
 
 #include <glm/vec3.hpp>
 
+#include <limits>
+
 #include <chrono>
 #include <functional>
 #include <string>
@@ -90,7 +92,7 @@ struct Scale {
 Scale physicalScale(const ReconOptions& opt, const Band& visible, const Maps& M);
 
 // Scale heights from the disk's own scale length: h_s = h_R / thickness_ratio, the dust's a
-// fraction of that; the noise's feature size half a scale length.
+// fraction of that (the noise is set after the fit, stage_noise.cpp).
 ShapeOptions scaledShape(const ReconOptions& opt, const Scale& sc);
 
 // ---- Stage: the fit, coarse to fine (stage_fit.cpp) --------------------------------------------------------
@@ -139,6 +141,27 @@ struct Refinement {
 // puts their columns in fit.colsFull) only where the full-resolution observed view comes closer to the input.
 Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& fit, const ShapeOptions& so, const ModelParams& model,
                                 const Preprocessed& vis, const Scale& sc, const std::function<void(double, const std::string&)>& step = {});
+
+// The observed view's relative residual, sqrt(SSD / sum of the target's squares) over the used channels and the
+// compared pixels, of the fitted maps with shape so (noise left out), on the refinement's coarse copy.
+double observedResidual(const ReconOptions& opt, const Maps& M, const Fitted& fit, const ShapeOptions& so, const ModelParams& model,
+                        const Preprocessed& vis, const Scale& sc);
+
+// ---- Stage: the volume's texture (stage_noise.cpp) ----------------------------------------------------------
+
+// The noise's feature size in voxels, the dust's amplitude over the stars', and the amplitudes' caps (shape.h needs
+// them below 1; at 1 a voxel's density could double or vanish).
+inline constexpr double kNoiseVoxels = 8.0, kDustToStarNoise = 1.0, kMaxStarNoise = 0.5, kMaxDustNoise = 0.5;
+
+struct Texture {
+    double residual = std::numeric_limits<double>::quiet_NaN(); ///< the observed view's relative RMS residual (NaN: not measured)
+    std::string note;
+};
+
+// Sets so's noise (scale kNoiseVoxels voxels; amplitudes r and kDustToStarNoise r, capped, from the observed residual
+// r of the fitted, noise-free volume; 0 with --no-noise) and rebuilds fit.colsFull with it.
+Texture textureNoise(const ReconOptions& opt, const Maps& M, Fitted& fit, ShapeOptions& so, const ModelParams& model, const Preprocessed& vis,
+                     const Scale& sc);
 
 // ---- Stage: the star-colour map (stage_colour.cpp) ---------------------------------------------------------
 

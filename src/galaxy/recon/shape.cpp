@@ -233,10 +233,16 @@ namespace {
 // with amplitude 0.
 class NoiseField {
 public:
-    NoiseField(const ShapeOptions& opt, const glm::vec3& offset, double amp, double halfXY_voxels, double halfZ_voxels, double l)
-        : mScale(opt.noise_scale_kpc), mOffset(offset), mAmp(amp), mSp(opt.noise_scale_kpc / 8.0)
+    NoiseField(const ShapeOptions& opt, const glm::vec3& offset, double amp, double halfXY_voxels, double halfZ_voxels, double l,
+               double height_kpc)
+        : mScale(opt.noise_scale_kpc), mOffset(offset), mAmp(amp), mSp(opt.noise_scale_kpc / 8.0), mL(l)
     {
-        if (mAmp == 0.0 || !(l < mSp)) return;
+        if (mAmp == 0.0) return;
+        if (opt.noise_scale_voxels > 0.0) {
+            tile(opt.noise_scale_voxels, std::clamp(height_kpc / l, 1.0, opt.noise_scale_voxels), int(std::lround(2.0 * halfZ_voxels)));
+            return;
+        }
+        if (!(l < mSp)) return;
         mHalfXY = halfXY_voxels * l + mSp;
         mHalfZ = halfZ_voxels * l + mSp;
         mLx = int(std::ceil(2 * mHalfXY / mSp)) + 2;
@@ -254,10 +260,45 @@ public:
     double at(const glm::dvec3& q) const
     {
         if (mAmp == 0.0) return 1.0; // what direct() gives without noise, with no Perlin evaluated
+        if (!mTile.empty()) return tiled(q);
         return mLattice.empty() ? direct(glm::vec3(q)) : interpolated(q);
     }
 
 private:
+    // The voxel-scale texture (ShapeOptions::noise_scale_voxels = f): two octaves of periodic Perlin, features f and
+    // f / 2 voxels across and fz (the profile's scale height, 1 to f voxels) and fz / 2 tall, on the voxel centres of
+    // a kTile x kTile x nz block that repeats across x and y (kTile / f whole periods, so it joins seamlessly). Taller
+    // features than the profile would be nearly constant along a column, and the per-column renormalisation would take
+    // them out again. Evaluating the noise once per voxel of a 256^2 map cost 2.9 s on M81; the block, 0.1 s.
+    static constexpr int kTile = 64;
+    void tile(double f, double fz, int nz)
+    {
+        mNz = nz;
+        mTile.resize(size_t(kTile) * kTile * nz);
+        const float rep = float(std::lround(kTile / f));
+        const float k = rep / kTile, kz = float(1.0 / fz); // noise units per voxel
+        tbb::parallel_for(0, kTile, [&](int a) {
+            for (int b = 0; b < kTile; ++b)
+                for (int c = 0; c < nz; ++c) {
+                    const glm::vec3 q = glm::vec3(a * k, b * k, c * kz) + mOffset;
+                    mTile[(size_t(a) * kTile + b) * nz + c] = float(0.5 * glm::perlin(q, glm::vec3(rep, rep, 1e6f)) +
+                                                                    0.25 * glm::perlin(2.0f * q, glm::vec3(2.0f * rep, 2.0f * rep, 1e6f)));
+                }
+        });
+        // Here the amplitude is the field's relative RMS: the raw sum's own RMS (about 0.14) is divided out.
+        double ss = 0.0;
+        for (float v : mTile) ss += double(v) * v;
+        const double rms = std::sqrt(ss / double(mTile.size()));
+        for (float& v : mTile) v = float(std::max(0.05, 1.0 + mAmp * (rms > 0.0 ? v / rms : 0.0)));
+    }
+    double tiled(const glm::dvec3& q) const
+    {
+        const auto wrap = [](int i) { return ((i % kTile) + kTile) % kTile; };
+        const int a = wrap(int(std::floor(q.x / mL))), b = wrap(int(std::floor(q.y / mL)));
+        const int c = std::clamp(int(std::floor(q.z / mL)) + mNz / 2, 0, mNz - 1);
+        return mTile[(size_t(a) * kTile + b) * mNz + c];
+    }
+
     double direct(const glm::vec3& q) const { return std::max(0.05, 1.0 + mAmp * fbm(q / float(mScale) + mOffset, 3)); }
 
     double interpolated(const glm::dvec3& q) const
@@ -273,7 +314,9 @@ private:
 
     double mScale;
     glm::vec3 mOffset;
-    double mAmp, mSp;
+    double mAmp, mSp, mL;
+    int mNz = 0;
+    std::vector<float> mTile;
     double mHalfXY = 0.0, mHalfZ = 0.0;
     int mLx = 0, mLz = 0;
     std::vector<float> mLattice;
@@ -473,8 +516,8 @@ ShapeColumns buildColumns(const FaceOnMaps& maps, const ShapeOptions& opt)
     std::mt19937_64 rng(opt.seed);
     std::uniform_real_distribution<double> off(-1000.0, 1000.0);
     const glm::vec3 offD(off(rng), off(rng), off(rng)), offS(off(rng), off(rng), off(rng));
-    const NoiseField dustNoise(opt, offD, opt.dust_noise, 0.5 * n, 0.5 * nz, l);
-    const NoiseField starNoise(opt, offS, opt.star_noise, 0.5 * n, 0.5 * nz, l);
+    const NoiseField dustNoise(opt, offD, opt.dust_noise, 0.5 * n, 0.5 * nz, l, opt.dust_height_kpc);
+    const NoiseField starNoise(opt, offS, opt.star_noise, 0.5 * n, 0.5 * nz, l, opt.star_height_kpc);
 
     // The maps at each height: D (or D_shape) and the disk's star light S - B.
     std::vector<float> Sdisk(maps.S);

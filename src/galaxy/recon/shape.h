@@ -49,6 +49,9 @@ struct ShapeOptions {
     double dust_noise = 0.5;       ///< Perlin amplitude of the dust (0 = smooth)
     double star_noise = 0.2;       ///< Perlin amplitude of the stellar disk
     double noise_scale_kpc = 1.5;  ///< noise feature size
+    double noise_scale_voxels = 0; ///< > 0: instead, features this many voxels across (and half that), as tall as the
+                                   ///< profile's scale height (1 voxel at least, as wide at most), tiled every 64 voxels;
+                                   ///< the amplitudes are then the field's relative RMS
     std::uint64_t seed = 1;
     int depth = 0;                 ///< voxels along z (even); 0: enough for 5 h_s and the bulge
     bool bulge = true;             ///< take a bulge out of S

@@ -126,6 +126,24 @@ double observedSsd(const FaceOnMaps& maps, const ShapeColumns& cols, const Shape
 
 } // namespace
 
+double observedResidual(const ReconOptions& opt, const Maps& M, const Fitted& fit, const ShapeOptions& so, const ModelParams& model,
+                        const Preprocessed& vis, const Scale& sc)
+{
+    const int s = std::max(1, M.n / kRefineTexels);
+    const FaceOnMaps coarse = coarserMaps(fit.full, s);
+    const ObservedGrid co = coarserGrid(observedTarget(vis, M.visScale), vis.deprojection.geometry, sc.kpc_per_px, 2 * s);
+    ShapeOptions sd = so;
+    sd.depth = opt.depth > 0 ? std::max(2, 2 * int(std::lround(0.5 * opt.depth / s))) : 0;
+    sd.dust_noise = sd.star_noise = 0.0;
+    const double ssd = observedSsd(coarse, buildColumns(coarse, sd), sd, model, co, opt.t_min, M.mono);
+    double energy = 0.0;
+    for (size_t q = 0; q < co.target.rgb.size(); ++q) {
+        const double v = co.target.rgb[q];
+        if (std::isfinite(v) && (!M.mono || q % 3 == 1)) energy += v * v;
+    }
+    return energy > 0.0 ? std::sqrt(ssd / energy) : 0.0;
+}
+
 Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& fit, const ShapeOptions& so, const ModelParams& model,
                                 const Preprocessed& vis, const Scale& sc, const std::function<void(double, const std::string&)>& step)
 {

@@ -66,7 +66,6 @@ ShapeOptions scaledShape(const ReconOptions& opt, const Scale& sc)
     so.radius_kpc = sc.map_radius_kpc;
     so.star_height_kpc = sc.h_R_kpc / opt.thickness_ratio;
     so.dust_height_kpc = so.star_height_kpc * opt.dust_to_star_height;
-    so.noise_scale_kpc = 0.5 * sc.h_R_kpc;
     return so;
 }
 
