@@ -321,6 +321,12 @@ void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport&
     row("PSNR observed view (R, G, B)", channelsText(fit.observed_psnr_db, "%.2f") +
                                             " dB (30 dB and more: hard to tell apart by eye; below 20: visibly different)");
     row("refinement in the observed view", refinementText(rep.refinement));
+    const auto& pm = rep.parameters;
+    row("texture (3D noise)", pm.star_noise > 0.0 || pm.dust_noise > 0.0
+                                  ? "relative RMS " + fmt(pm.star_noise, "%.3f") + " (stars) and " + fmt(pm.dust_noise, "%.3f") +
+                                        " (dust), from the noise-free volume's observed residual " + fmt(pm.noise_observed_residual, "%.3f") +
+                                        "; features " + fmt(pm.noise_scale_kpc, "%.3g") + " kpc across"
+                                  : std::string("none (--no-noise, or no residual)"));
     row("scale", fmt(scl.kpc_per_px, "%.4g") + " kpc/px, map half-width " + fmt(scl.map_radius_kpc, "%.3g") +
                      " kpc, disk scale length " + fmt(scl.disk_scale_length_kpc, "%.3g") + " kpc; " + htmlEscape(scl.note));
     row("thickness (light-weighted z_rms / r_rms)", fmt(rep.shape_check.light_weighted_z_rms_over_r_rms, "%.3f") +

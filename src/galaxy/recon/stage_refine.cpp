@@ -152,7 +152,7 @@ Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& 
     R.before = R.after = so;
     const std::vector<Knob> k = knobs(so, fit.full);
     if (!opt.refine || k.empty()) {
-        R.note = opt.refine ? "nothing to refine" : "off (--refine runs it)";
+        R.note = opt.refine ? "nothing to refine" : "off: --refine runs it";
         return R;
     }
     R.ran = true;
