@@ -138,8 +138,8 @@ struct ReconReport {
         double coarse_objective_ratio = none; ///< the coarse fit's observed-view SSD at its end over its start
         int coarse_texels = 0, evaluations = 0;
         double seconds = 0;
-        std::string meaning = "Powell on the observed view's SSD at coarse_texels across; kept only if the full-resolution "
-                              "observed view (one star colour) comes closer: its PSNR before and after";
+        std::string meaning = "Powell on the observed view's SSD at coarse_texels across; kept only if the full maps' observed "
+                              "view (at half the input's resolution, one star colour) comes closer: its PSNR before and after";
     } refinement;
 
     struct ActiveVoxels {                    ///< < 0: not counted

@@ -125,10 +125,10 @@ struct Refinement {
         double before = 0, after = 0, lo = 0, hi = 0;
     };
     bool ran = false;          ///< false: no --refine, or nothing to refine
-    bool kept = false;         ///< the refined shape brought the full-resolution observed view closer: after is used
+    bool kept = false;         ///< the refined shape brought the full maps' observed view closer: after is used
     ShapeOptions before, after; ///< after: the volume's shape (= before unless kept)
     std::vector<Knob> knobs;
-    glm::dvec3 psnr_before{0.0}, psnr_after{0.0}; ///< the full-resolution observed view (single star colour), dB
+    glm::dvec3 psnr_before{0.0}, psnr_after{0.0}; ///< the full maps' observed view at half resolution (one star colour), dB
     double ssd_before = 0, ssd_after = 0;          ///< the same, summed over the used channels
     double coarse_ratio = 1;   ///< the coarse objective's end over its start
     int coarse_texels = 0, evaluations = 0;
@@ -137,8 +137,9 @@ struct Refinement {
 };
 
 // Fits the star and dust scale heights, the cloud aspect and the bulge's flattening (each within a factor of 2 of the
-// scaled shape; the flattening between the scaled shape's and 1) to the observed view with Powell, on the coarse copy; keeps them (and
-// puts their columns in fit.colsFull) only where the full-resolution observed view comes closer to the input.
+// scaled shape; the flattening between the scaled shape's and 1) to the observed view with Powell, on the coarse
+// copy; keeps them (and puts their columns in fit.colsFull) only where the full maps' observed view (at half
+// resolution) comes closer to the input.
 Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& fit, const ShapeOptions& so, const ModelParams& model,
                                 const Preprocessed& vis, const Scale& sc, const std::function<void(double, const std::string&)>& step = {});
 

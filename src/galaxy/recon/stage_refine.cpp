@@ -6,7 +6,7 @@
 //
 // Measured, it is biased thin, which is why it is off by default: the face-on maps are the photograph de-projected,
 // so they already hold the real disk's thickness smeared along the minor axis, and every height the volume adds
-// smears the observed view once more. On a synthetic disk of known heights (tests/recon/refine_tests.cpp), started
+// smears the observed view once more. On a synthetic disk of known heights (tests/recon/observed_view_tests.cpp), started
 // at 0.7, 1, 1.5 and 2 times its star height, the fit ended at its lower bound each time, and the 80 degree view,
 // which the photograph never saw, moved 1.6-4 dB away from the truth's, while the observed view gained 0.8-2.3 dB.
 #include "galaxy/recon/recon_stages.h"
@@ -21,7 +21,6 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <cstdio>
 
 namespace galaxy::recon_detail {
 
@@ -124,6 +123,16 @@ double observedSsd(const FaceOnMaps& maps, const ShapeColumns& cols, const Shape
     return mono ? sc.ssd.y : sc.ssd.x + sc.ssd.y + sc.ssd.z;
 }
 
+// The shape on the coarse copy (n / s texels): its depth scaled, and without the noise, which moves voxels along z at
+// random (no global height can fit it) and would be most of an evaluation's cost.
+ShapeOptions coarseShape(const ShapeOptions& shape, const ReconOptions& opt, int s)
+{
+    ShapeOptions sd = shape;
+    sd.depth = opt.depth > 0 ? std::max(2, 2 * int(std::lround(0.5 * opt.depth / s))) : 0;
+    sd.dust_noise = sd.star_noise = 0.0;
+    return sd;
+}
+
 } // namespace
 
 double observedResidual(const ReconOptions& opt, const Maps& M, const Fitted& fit, const ShapeOptions& so, const ModelParams& model,
@@ -132,9 +141,7 @@ double observedResidual(const ReconOptions& opt, const Maps& M, const Fitted& fi
     const int s = std::max(1, M.n / kRefineTexels);
     const FaceOnMaps coarse = coarserMaps(fit.full, s);
     const ObservedGrid co = coarserGrid(observedTarget(vis, M.visScale), vis.deprojection.geometry, sc.kpc_per_px, 2 * s);
-    ShapeOptions sd = so;
-    sd.depth = opt.depth > 0 ? std::max(2, 2 * int(std::lround(0.5 * opt.depth / s))) : 0;
-    sd.dust_noise = sd.star_noise = 0.0;
+    const ShapeOptions sd = coarseShape(so, opt, s);
     const double ssd = observedSsd(coarse, buildColumns(coarse, sd), sd, model, co, opt.t_min, M.mono);
     double energy = 0.0;
     for (size_t q = 0; q < co.target.rgb.size(); ++q) {
@@ -164,11 +171,7 @@ Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& 
     const ObservedGrid co = coarserGrid(target, g, sc.kpc_per_px, 2 * s);
     R.coarse_texels = coarse.n;
     const auto coarseSsd = [&](const ShapeOptions& shape) {
-        ShapeOptions sd = shape;
-        sd.depth = opt.depth > 0 ? std::max(2, 2 * int(std::lround(0.5 * opt.depth / s))) : 0;
-        // Without the noise: it moves voxels along z at random, which no global height can fit, and Perlin would
-        // be most of each evaluation's cost. The full-resolution check below has it.
-        sd.dust_noise = sd.star_noise = 0.0;
+        const ShapeOptions sd = coarseShape(shape, opt, s);
         ++R.evaluations;
         return observedSsd(coarse, buildColumns(coarse, sd), sd, model, co, opt.t_min, M.mono);
     };
@@ -195,9 +198,9 @@ Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& 
     const ShapeOptions cand = apply(k, fr.x, so);
     for (const Knob& kn : k) R.knobs.push_back({kn.name, so.*(kn.field), cand.*(kn.field), kn.lo, kn.hi});
 
-    // The guard, on the full maps with their noise, seen at half the input's resolution: the refined shape is kept
-    // only where it brings the observed view closer.
-    if (step) step(0.9, "the full-resolution check");
+    // The guard, on the full maps (still without the texture, which stage_noise.cpp adds after), seen at half the
+    // input's resolution: the refined shape is kept only where it brings the observed view closer.
+    if (step) step(0.9, "the check on the full maps");
     ShapeOptions sf = cand;
     sf.depth = opt.depth;
     const ShapeColumns cols = buildColumns(fit.full, sf);
