@@ -150,17 +150,17 @@ double observedResidual(const ReconOptions& opt, const Maps& M, const Fitted& fi
 
 // ---- Stage: the volume's texture (stage_noise.cpp) ----------------------------------------------------------
 
-// The noise's feature size in voxels, the dust's amplitude over the stars', and the amplitudes' caps (shape.h needs
-// them below 1; at 1 a voxel's density could double or vanish).
-inline constexpr double kNoiseVoxels = 8.0, kDustToStarNoise = 1.0, kMaxStarNoise = 0.5, kMaxDustNoise = 0.5;
+// The noise's feature size in voxels, and the cap of its relative RMS (shape.h needs it below 1; near 1 many voxels
+// would be clamped at 0.05 of their column's profile).
+inline constexpr double kNoiseVoxels = 8.0, kMaxNoise = 0.5;
 
 struct Texture {
     double residual = std::numeric_limits<double>::quiet_NaN(); ///< the observed view's relative RMS residual (NaN: not measured)
     std::string note;
 };
 
-// Sets so's noise (scale kNoiseVoxels voxels; amplitudes r and kDustToStarNoise r, capped, from the observed residual
-// r of the fitted, noise-free volume; 0 with --no-noise) and rebuilds fit.colsFull with it.
+// Sets so's noise (scale kNoiseVoxels voxels; both amplitudes the observed residual r of the fitted, noise-free volume,
+// capped at kMaxNoise; 0 with --no-noise) and rebuilds fit.colsFull with it.
 Texture textureNoise(const ReconOptions& opt, const Maps& M, Fitted& fit, ShapeOptions& so, const ModelParams& model, const Preprocessed& vis,
                      const Scale& sc);
 
