@@ -1,7 +1,8 @@
 #pragma once
 // The reconstruction's stages (recon.cpp runs them in order; see recon.h), one file each: stage_inputs.cpp,
-// stage_maps.cpp, stage_scale.cpp, stage_fit.cpp, stage_colour.cpp and stage_checks.cpp, with what several share in
-// stage_util.cpp; and the report made from their results (fit_json.cpp). Internal to src/galaxy/recon/, not part of
+// stage_maps.cpp, stage_scale.cpp, stage_fit.cpp, stage_refine.cpp (--refine, and the observed residual),
+// stage_noise.cpp (the texture), stage_colour.cpp and stage_checks.cpp, with what several share in stage_util.cpp;
+// and the report made from their results (fit_json.cpp). Internal to src/galaxy/recon/, not part of
 // the library's interface. Each stage takes what the one before produced and returns a plain struct.
 //
 //   const Maps M = faceOnMaps(opt, in, pre, model0);       // recon.cpp, after readInputs and pre-processing
