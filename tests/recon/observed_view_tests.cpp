@@ -6,13 +6,13 @@
 #include "galaxy/render/raymarch.h"
 #include "galaxy/synth/synth.h"
 #include "recon/gain_psnr.h"
+#include "recon/synthetic_photo.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <string>
 
 #include <unistd.h>
@@ -39,22 +39,8 @@ ImageRGB side(const GalaxyVolume& v, const Bounds& b)
     return RayMarcher(v).render(Camera(c, b));
 }
 
-} // namespace
-
 // A grazing close-up inside the disk: 12 kpc from the centre, 3 kpc above the plane, looking 4 kpc in.
-ImageRGB closeUp(const GalaxyVolume& v)
-{
-    CameraSpec c;
-    c.type = CameraType::Perspective;
-    c.width = 192;
-    c.height = 108;
-    c.fov_deg = 60.0;
-    c.explicit_pose = true;
-    c.position = {0.0, -12.0, 3.0};
-    c.look_at = {0.0, -4.0, 0.0};
-    c.up_hint = {0.0, 0.0, 1.0};
-    return RayMarcher(v).render(Camera(c, activeWorldBounds(v)));
-}
+ImageRGB closeUp(const GalaxyVolume& v) { return test::perspectiveView(v, {0.0, -12.0, 3.0}, {0.0, -4.0, 0.0}, 192, 108, 60.0); }
 
 // The image's fine structure: the mean squared difference of horizontally and vertically adjacent pixels (G), over
 // the mean squared value.
@@ -71,7 +57,7 @@ double fineEnergy(const ImageRGB& im)
 }
 
 // The synthetic galaxy (heights 0.35 and 0.15 kpc) observed at 60 degrees, PA 30, and recon's options for it (draft,
-// real kpc, the truth's dust-to-star height ratio, no star removal or segmentation), thickness `start` x the truth's.
+// real kpc, the truth's dust-to-star height ratio, no star removal or segmentation).
 struct Observation {
     SynthOptions so;
     SynthResult g;
@@ -79,34 +65,30 @@ struct Observation {
     ReconOptions o;
 };
 
-const Observation& observation60(double start)
+const Observation& observation60()
 {
-    static std::map<double, Observation> cache;
-    auto it = cache.find(start);
-    if (it != cache.end()) return it->second;
-    Observation ob;
-    ob.so.resolution = 128;
-    ob.g = synthesizeGalaxy(ob.so, {.entries = 41, .photons = 20000});
-    CameraSpec cam;
-    cam.width = cam.height = 256;
-    cam.inclination_deg = 60.0;
-    cam.roll_deg = -30.0;
-    ob.tb = activeWorldBounds(ob.g.volume);
-    const Camera camera(cam, ob.tb);
-    const std::string path = test::scratchDir("recon_observed_" + std::to_string(::getpid())) + "/v.exr";
-    writeExr(path, RayMarcher(ob.g.volume).render(camera), false);
-    ReconOptions& o = ob.o;
-    o.visible = path;
-    o.quality = Quality::Draft;
-    o.table = {.entries = 41, .photons = 20000};
-    o.pixel_scale_arcsec = 1.0;
-    o.distance_mpc = camera.orthoWidth() / cam.width * 206264.806247 / 1e3;
-    o.thickness_ratio = ob.so.disk_scale_kpc / (start * ob.so.star_height_kpc);
-    o.dust_to_star_height = ob.so.dust_height_kpc / ob.so.star_height_kpc;
-    o.preprocess.remove_stars = false;
-    o.preprocess.segment_galaxy = false;
-    return cache.emplace(start, std::move(ob)).first->second;
+    static const Observation ob = [] {
+        Observation b;
+        b.so.resolution = 128;
+        b.g = synthesizeGalaxy(b.so, {.entries = 41, .photons = 20000});
+        b.tb = activeWorldBounds(b.g.volume);
+        b.o = test::photographed(b.g.volume, 60.0, -30.0, test::scratchDir("recon_observed_" + std::to_string(::getpid())) + "/v.exr");
+        b.o.dust_to_star_height = b.so.dust_height_kpc / b.so.star_height_kpc;
+        return b;
+    }();
+    return ob;
 }
+
+// The options with a thickness ratio that makes the heights `start` times the truth's.
+ReconOptions options60(double start)
+{
+    const Observation& ob = observation60();
+    ReconOptions o = ob.o;
+    o.thickness_ratio = ob.so.disk_scale_kpc / (start * ob.so.star_height_kpc);
+    return o;
+}
+
+} // namespace
 
 TEST(Recon3d, RefineFitsTheHeightsToTheObservedViewWithinBounds)
 {
@@ -116,9 +98,9 @@ TEST(Recon3d, RefineFitsTheHeightsToTheObservedViewWithinBounds)
     // parameter stay within its bounds, and the volume be built with what the report says. Without it nothing runs and
     // the shape is the scaled one. The side view against the truth's is printed: the refinement is biased thin
     // (stage_refine.cpp), which is why it is not the default.
-    const Observation& ob = observation60(2.0);
+    const Observation& ob = observation60();
     const SynthOptions& so = ob.so;
-    ReconOptions o = ob.o;
+    ReconOptions o = options60(2.0);
     const ReconResult r0 = reconstruct(o);
     EXPECT_FALSE(r0.report.refinement.ran);
     EXPECT_TRUE(r0.report.refinement.parameters.empty());
@@ -154,7 +136,7 @@ TEST(Recon3d, TheTextureIsAsStrongAsTheObservedResidual)
     // view of the --no-noise run (the stage measures it on a coarse copy: within 25%), and so is the dust's. The
     // face-on fit is the same bit for bit (the maps D and S); the volume seen from 80 degrees and close up differs
     // from the smooth one, and the close-up has more fine structure (the curtains broken up).
-    ReconOptions o = observation60(1.0).o;
+    ReconOptions o = options60(1.0);
     o.noise = false;
     const ReconResult smooth = reconstruct(o);
     EXPECT_EQ(smooth.report.parameters.star_noise, 0.0);
@@ -180,7 +162,7 @@ TEST(Recon3d, TheTextureIsAsStrongAsTheObservedResidual)
     EXPECT_NEAR(p.noise_scale_kpc, 8.0 * p.voxel_kpc, 1e-9);
     EXPECT_EQ(tex.D, smooth.D);
     EXPECT_EQ(tex.S, smooth.S);
-    const ImageRGB a = side(tex.volume, observation60(1.0).tb), b = side(smooth.volume, observation60(1.0).tb);
+    const ImageRGB a = side(tex.volume, observation60().tb), b = side(smooth.volume, observation60().tb);
     const ImageRGB ca = closeUp(tex.volume), cb = closeUp(smooth.volume);
     const double p80 = psnr(a, b).y, pc = psnr(ca, cb).y;
     std::printf("texture: with against without, 80 deg %.2f dB, close-up %.2f dB; close-up fine-scale energy %.4g with, %.4g without\n", p80, pc,

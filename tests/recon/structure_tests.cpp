@@ -7,6 +7,7 @@
 #include "galaxy/render/raymarch.h"
 #include "galaxy/synth/synth.h"
 #include "recon/gain_psnr.h"
+#include "recon/synthetic_photo.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
@@ -195,20 +196,6 @@ double anisotropy(const ImageRGB& img, double y0, double y1)
     return std::sqrt(gx / gy);
 }
 
-ImageRGB view(const GalaxyVolume& v, const glm::dvec3& pos, const glm::dvec3& at, int w, int h, double fov)
-{
-    CameraSpec c;
-    c.type = CameraType::Perspective;
-    c.width = w;
-    c.height = h;
-    c.fov_deg = fov;
-    c.explicit_pose = true;
-    c.position = pos;
-    c.look_at = at;
-    c.up_hint = glm::dvec3(0, 0, 1);
-    return RayMarcher(v).render(Camera(c, activeWorldBounds(v)));
-}
-
 } // namespace
 
 TEST(Recon3d, AClumpyGalaxySeenFromTheSideAndCloseUp)
@@ -225,28 +212,13 @@ TEST(Recon3d, AClumpyGalaxySeenFromTheSideAndCloseUp)
     so.resolution = 128;
     so.clumps = 160;
     const SynthResult g = synthesizeGalaxy(so, {.entries = 41, .photons = 20000});
-    CameraSpec cam;
-    cam.width = cam.height = 256;
-    cam.inclination_deg = 50.0;
-    cam.roll_deg = -30.0;
-    const Camera camera(cam, activeWorldBounds(g.volume));
-    const std::string path = test::scratchDir("recon_clumpy_" + std::to_string(::getpid())) + "/v.exr";
-    writeExr(path, RayMarcher(g.volume).render(camera), false);
-    ReconOptions o;
-    o.visible = path;
-    o.quality = Quality::Draft;
-    o.table = {.entries = 41, .photons = 20000};
-    o.pixel_scale_arcsec = 1.0;
-    o.distance_mpc = camera.orthoWidth() / cam.width * 206264.806247 / 1e3;
+    ReconOptions o =
+        test::photographed(g.volume, 50.0, -30.0, test::scratchDir("recon_clumpy_" + std::to_string(::getpid())) + "/v.exr");
     o.thickness_ratio = so.disk_scale_kpc / so.star_height_kpc;
-    // This is the vertical structure's test: no star removal or companion masking (bright knots are taken for
-    // stars and a clump of them for a companion, which leaves holes; that is the pre-processing's business).
-    o.preprocess.remove_stars = false;
-    o.preprocess.segment_galaxy = false;
     const ReconResult r = reconstruct(o);
 
     const auto both = [&](const glm::dvec3& pos, const glm::dvec3& at, int w, int h, double fov) {
-        return std::pair{view(g.volume, pos, at, w, h, fov), view(r.volume, pos, at, w, h, fov)};
+        return std::pair{test::perspectiveView(g.volume, pos, at, w, h, fov), test::perspectiveView(r.volume, pos, at, w, h, fov)};
     };
     const auto orbit = [](double incl, double d) {
         const double a = incl * M_PI / 180.0;
@@ -265,9 +237,9 @@ TEST(Recon3d, AClumpyGalaxySeenFromTheSideAndCloseUp)
     // Scale by scale against every texel the disk's whole height (cloud aspect 0: the curtains this test is about),
     // both without the texture noise, which breaks up curtains of either kind (observed_view_tests.cpp).
     o.noise = false;
-    const ImageRGB rSmooth = view(reconstruct(o).volume, {0.0, -12.0, 3.0}, {0.0, -4.0, 0.0}, 192, 108, 60.0);
+    const ImageRGB rSmooth = test::perspectiveView(reconstruct(o).volume, {0.0, -12.0, 3.0}, {0.0, -4.0, 0.0}, 192, 108, 60.0);
     o.shape.cloud_aspect = 0.0;
-    const ImageRGB rFlat = view(reconstruct(o).volume, {0.0, -12.0, 3.0}, {0.0, -4.0, 0.0}, 192, 108, 60.0);
+    const ImageRGB rFlat = test::perspectiveView(reconstruct(o).volume, {0.0, -12.0, 3.0}, {0.0, -4.0, 0.0}, 192, 108, 60.0);
     const double pClose = test::gainPsnrG(rc, tc), aTruth = anisotropy(tc, 0.5, 0.95), aRecon = anisotropy(rc, 0.5, 0.95);
     const double aFlat = anisotropy(rFlat, 0.5, 0.95), aSmooth = anisotropy(rSmooth, 0.5, 0.95);
     if (const char* d = std::getenv("GALAXYVDB_TEST_PICTURES")) {

@@ -512,12 +512,11 @@ ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Prep
     return rep;
 }
 
-// Provenance in the file (MODEL.md §7): the report's geometry, scale and scores.
 ReconReport::Refinement refinementReport(const Refinement& ref, bool mono)
 {
     ReconReport::Refinement r;
     r.ran = ref.ran, r.kept = ref.kept, r.note = ref.note;
-    for (const Refinement::Knob& k : ref.knobs) r.parameters.push_back({k.name, k.before, k.after, k.lo, k.hi});
+    r.parameters = ref.parameters;
     if (ref.ran) {
         r.observed_psnr_db_before = channels(ref.psnr_before, mono);
         r.observed_psnr_db_after = channels(ref.psnr_after, mono);
@@ -527,6 +526,7 @@ ReconReport::Refinement refinementReport(const Refinement& ref, bool mono)
     return r;
 }
 
+// Provenance in the file (MODEL.md §7): the report's geometry, scale and scores.
 void setProvenance(GalaxyVolume& vol, const ReconReport& rep, const ReconOptions& opt, const ShapeOptions& so)
 {
     const nlohmann::json j = toJson(rep);

@@ -121,14 +121,10 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
 inline constexpr int kRefineTexels = 128, kRefineEvaluations = 30;
 
 struct Refinement {
-    struct Knob {
-        std::string name;
-        double before = 0, after = 0, lo = 0, hi = 0;
-    };
     bool ran = false;          ///< false: no --refine, or nothing to refine
     bool kept = false;         ///< the refined shape brought the full maps' observed view closer: after is used
-    ShapeOptions before, after; ///< after: the volume's shape (= before unless kept)
-    std::vector<Knob> knobs;
+    ShapeOptions after;        ///< the volume's shape (the scaled one unless kept)
+    std::vector<ReconReport::Refinement::Parameter> parameters; ///< each refined value before and after, its bounds
     glm::dvec3 psnr_before{0.0}, psnr_after{0.0}; ///< the full maps' observed view at half resolution (one star colour), dB
     double ssd_before = 0, ssd_after = 0;          ///< the same, summed over the used channels
     double coarse_ratio = 1;   ///< the coarse objective's end over its start

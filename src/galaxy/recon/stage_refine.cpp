@@ -156,7 +156,7 @@ Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& 
 {
     const auto t0 = Clock::now();
     Refinement R;
-    R.before = R.after = so;
+    R.after = so;
     const std::vector<Knob> k = knobs(so, fit.full);
     if (!opt.refine || k.empty()) {
         R.note = opt.refine ? "nothing to refine" : "off: --refine runs it";
@@ -196,7 +196,7 @@ Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& 
         x0, ps);
     R.coarse_ratio = fr.f;
     const ShapeOptions cand = apply(k, fr.x, so);
-    for (const Knob& kn : k) R.knobs.push_back({kn.name, so.*(kn.field), cand.*(kn.field), kn.lo, kn.hi});
+    for (const Knob& kn : k) R.parameters.push_back({kn.name, so.*(kn.field), cand.*(kn.field), kn.lo, kn.hi});
 
     // The guard, on the full maps (still without the texture, which stage_noise.cpp adds after), seen at half the
     // input's resolution: the refined shape is kept only where it brings the observed view closer.
