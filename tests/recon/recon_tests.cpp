@@ -10,6 +10,7 @@
 #include "galaxy/synth/synth.h"
 #include "galaxy/vdb/volume_io.h"
 #include "recon/gain_psnr.h"
+#include "recon/synthetic_photo.h"
 #include "recon/test_images.h"
 #include "test_fits.h"
 #include "test_util.h"
@@ -555,19 +556,8 @@ TEST(Recon3d, ThicknessFollowsTheDiskWithin20Percent)
     GalaxyVolume truth = volumeFromDense(kappa, light, l, 1e-5);
     truth.model = test::fastModel();
     truth.model.direct_emission = 1.0;
-    CameraSpec cam;
-    cam.width = cam.height = 256;
-    cam.inclination_deg = 50.0;
-    cam.roll_deg = -20.0;
-    const Camera camera(cam, activeWorldBounds(truth));
-    const std::string path = test::scratchDir("recon_thickness") + "/v.exr";
-    writeExr(path, RayMarcher(truth).render(camera), false);
-    ReconOptions o;
-    o.visible = path;
-    o.quality = Quality::Draft;
-    o.table = {.entries = 41, .photons = 20000};
-    o.pixel_scale_arcsec = 1.0;
-    o.distance_mpc = camera.orthoWidth() / cam.width * 206264.806247 / 1e3;
+    ReconOptions o = test::photographed(truth, 50.0, -20.0, test::scratchDir("recon_thickness") + "/v.exr");
+    o.preprocess = PreprocessOptions{}; // star removal and segmentation as by default
     o.thickness_ratio = hR / hz;
     const ReconResult r = reconstruct(o);
     const double want = lightThicknessRatio(truth), got = lightThicknessRatio(r.volume);

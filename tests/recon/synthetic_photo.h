@@ -1,6 +1,6 @@
 #pragma once
 // A synthetic galaxy photographed for recon, and a perspective view to compare a reconstruction with its truth,
-// shared by the recon tests (structure_tests.cpp, observed_view_tests.cpp).
+// shared by the recon tests (recon_tests.cpp, structure_tests.cpp, observed_view_tests.cpp).
 #include "galaxy/image/image_io.h"
 #include "galaxy/recon/recon.h"
 #include "galaxy/render/raymarch.h"
