@@ -19,7 +19,8 @@ struct GxMarch {
     mat4 world_to_index;
     vec4 box_min_step;  // xyz: index-space bounds of the marched region (as the CPU intersector); w: step (voxels)
     vec4 box_max_tmin;  // xyz: upper bounds; w: t_min
-    uvec4 grids;        // x, y, z: byte offsets of density, illumination, star-colour map; w: 1 with the map
+    uvec4 grids;        // x, y, z: byte offsets of density, illumination, star-colour map; w: 0 no map, 1 a 3D map,
+                        // 2 a plane (read at index z = 0, as starColorIndex in src/galaxy/vdb/volume.h)
     vec4 pixel_scale;   // xy: image pixels per render-target pixel (progressive refinement)
 };
 layout(std140, binding = 1) uniform FrameBlock { GxCamera gx_camera; GxMarch gx_march; };
@@ -119,7 +120,10 @@ void main()
             }
             float kappa = gx_trilinear(accD, p);
             float Lill = gx_trilinear(accI, p);
-            if (gx_march.grids.w != 0u) gx_march_sample_tinted(kappa, Lill, gx_trilinear3(accC, p), ds, gx_model, T, L);
+            if (gx_march.grids.w != 0u) {
+                vec3 pc = gx_march.grids.w == 2u ? vec3(p.xy, 0.0) : p;
+                gx_march_sample_tinted(kappa, Lill, gx_trilinear3(accC, pc), ds, gx_model, T, L);
+            }
             else gx_march_sample(kappa, Lill, ds, gx_model, T, L);
             if (gx_max_transmittance(T) < gx_march.box_max_tmin.w) break;
             k += 1;

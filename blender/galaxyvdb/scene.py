@@ -88,6 +88,43 @@ def match_material(meta, grids, name="galaxyvdb match"):
     return _finish(mat, output, dust, em_attr.outputs["Color"], "match", -200)
 
 
+def _plane_nodes(mat, path):
+    """The star-colour plane as an image texture at the shading point's object-space (x, y) (shading.plane_texture);
+    the image is packed into the .blend, so a saved scene does not need the VDB to show its colours. Returns the
+    colour socket."""
+    vdb = metadata._pyopenvdb()
+    try:
+        tex = shading.plane_texture(vdb.read(path, "star_color_plane"))
+    except Exception as e:  # pyopenvdb's RuntimeError, or the layer check's ValueError
+        raise metadata.GalaxyVdbError(f"{path}: cannot read the star-colour plane ({e})") from None
+    image = bpy.data.images.new(f"{os.path.basename(path)} star colours", tex.width, tex.height, alpha=False, float_buffer=True)
+    image.colorspace_settings.is_data = True  # multipliers, not colours: no transform, whatever the OCIO config names it
+    image.pixels.foreach_set(tex.rgba.ravel())
+    image.pack()
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    coords = nodes.new("ShaderNodeTexCoord")
+    coords.location = (-1300, -500)
+    shift = nodes.new("ShaderNodeVectorMath")
+    shift.operation = "SUBTRACT"
+    shift.inputs[1].default_value = tex.offset
+    shift.location = (-1100, -500)
+    to_uv = nodes.new("ShaderNodeVectorMath")
+    to_uv.operation = "MULTIPLY"
+    to_uv.inputs[1].default_value = tex.scale
+    to_uv.location = (-900, -500)
+    to_uv.label = "object (x, y) -> plane uv"
+    node = nodes.new("ShaderNodeTexImage")
+    node.image = image
+    node.interpolation = "Linear"
+    node.extension = "EXTEND"
+    node.location = (-700, -500)
+    node.label = "star_color_plane"
+    links.new(coords.outputs["Object"], shift.inputs[0])
+    links.new(shift.outputs["Vector"], to_uv.inputs[0])
+    links.new(to_uv.outputs["Vector"], node.inputs["Vector"])
+    return node.outputs["Color"]
+
+
 def physical_material(meta, grids, voxel_size, star_emission=1.0, name="galaxyvdb physical"):
     """Stars emit k s c(x) L_ill / l; dust absorbs and scatters with the file's albedo (path traced)."""
     mat, output = _new_material(name)
@@ -101,13 +138,17 @@ def physical_material(meta, grids, voxel_size, star_emission=1.0, name="galaxyvd
     scale.label = "k s L_ill / l"
     links.new(ill.outputs["Fac"], scale.inputs["Scale"])
     colour = scale.outputs["Vector"]
-    if "star_color_map" in grids:
-        cmap = _attribute(nodes, "star_color_map", -700, -500)
+    cmap = None
+    if "star_color_plane" in grids:
+        cmap = _plane_nodes(mat, meta.path)
+    elif "star_color_map" in grids:
+        cmap = _attribute(nodes, "star_color_map", -700, -500).outputs["Vector"]
+    if cmap is not None:
         tint = nodes.new("ShaderNodeVectorMath")
         tint.operation = "MULTIPLY"
         tint.location = (-200, -400)
         links.new(colour, tint.inputs[0])
-        links.new(cmap.outputs["Vector"], tint.inputs[1])
+        links.new(cmap, tint.inputs[1])
         colour = tint.outputs["Vector"]
     mat["galaxyvdb_star_emission"] = star_emission
     return _finish(mat, output, dust, colour, "physical", -300)
@@ -267,7 +308,7 @@ def grid_geometry(path):
         raise metadata.GalaxyVdbError(f"{path}: cannot read the grids' metadata ({e})") from None
     lo, hi, vs = [math.inf] * 3, [-math.inf] * 3, None
     for g in grids:
-        if g.name not in ("density", "illumination", "emission", "star_color_map") or "file_bbox_min" not in g:
+        if g.name not in ("density", "illumination", "emission", "star_color_map", "star_color_plane") or "file_bbox_min" not in g:
             continue
         if int(g["file_voxel_count"]) == 0:
             continue

@@ -15,6 +15,10 @@ Color = 1 - r_c / r_max, which keeps every colour in [0, 1].
 stars emit j*_c = k * s_c * c_c(x) * L_ill(x) / l (k = "star_emission", default 1: a voxel of stars
 glows with the light the file says arrives there), and the dust absorbs (1 - a) kappa_c and scatters
 a kappa_c isotropically (the P table's phase function), with a the file's albedo.
+
+The star-colour map c(x) (MODEL.md §2) is a grid attribute when a file holds it in 3D (`star_color_map`, files
+written before the plane); Cycles reads no 2D grid, so a plane (`star_color_plane`, what recon writes) becomes an
+image texture looked up at the shading point's (x, y) (`plane_texture`).
 """
 from dataclasses import dataclass
 
@@ -71,3 +75,35 @@ def volume_settings(voxel_size, extent, step=1.0):
         "volume_step_rate": 1.0,
         "volume_max_steps": max(1024, int(2 * crossing) + 16),
     }
+
+
+@dataclass
+class PlaneTexture:
+    rgba: object     # numpy float32 array (height, width, 4): Blender's pixel order, row 0 at the lowest y
+    width: int
+    height: int
+    offset: tuple    # object-space (x, y, 0) that maps to uv (0, 0)
+    scale: tuple     # uv per object-space unit along x and y (0 along z)
+
+
+def plane_texture(grid):
+    """The star-colour plane of a pyopenvdb Vec3SGrid (one voxel layer at index z = 0) as an image over its active
+    index box, one pixel per voxel, and the mapping uv = (p - offset) * scale from object space.
+
+    Cycles samples a grid's voxel i at object-space indexToWorld(i + 0.5) (the half-voxel shift import_volume
+    compensates by moving the object) and a linearly interpolated image's pixel k at u = (k + 0.5) / width, so
+    u = (p.x - indexToWorld(i0).x) / (width * l) puts each voxel where the grids put it; the image's bilinear
+    interpolation is then the renderers' trilinear one on a plane."""
+    import numpy
+
+    (i0, j0, k0), (i1, j1, k1) = grid.evalActiveVoxelBoundingBox()
+    if (k0, k1) != (0, 0):
+        raise ValueError(f"grid '{grid.name}' must be one voxel layer at index z = 0 (it spans z {k0} to {k1})")
+    w, h = i1 - i0 + 1, j1 - j0 + 1
+    values = numpy.ones((w, h, 1, 3), dtype=numpy.float32)
+    grid.copyToArray(values, ijk=(i0, j0, 0))
+    rgba = numpy.ones((h, w, 4), dtype=numpy.float32)
+    rgba[:, :, :3] = values[:, :, 0, :].transpose(1, 0, 2)
+    l = grid.transform.voxelSize()[0]
+    x0, y0, _ = grid.transform.indexToWorld((i0, j0, 0))
+    return PlaneTexture(rgba, w, h, (x0, y0, 0.0), (1.0 / (w * l), 1.0 / (h * l), 0.0))

@@ -208,7 +208,7 @@ class Addon(unittest.TestCase):
         # of the disk in its field of view (before: an error, then a grey cube in pink fog from inside the disk).
         bpy.ops.wm.read_factory_settings(use_empty=False)
         self.assertIn("Cube", bpy.context.scene.objects)
-        grids = [g for g in pyopenvdb.readAll(GOOD)[0] if g.name in ("density", "illumination", "star_color_map")]
+        grids = [g for g in pyopenvdb.readAll(GOOD)[0] if g.name in ("density", "illumination", "star_color_map", "star_color_plane")]
         unbaked = os.path.join(SCRATCH, "recon_default.vdb")
         pyopenvdb.write(unbaked, grids=grids, metadata=dict(pyopenvdb.readMetadata(GOOD)))
         galaxyvdb.register()

@@ -105,6 +105,42 @@ class Shading(unittest.TestCase):
             shading.volume_settings(0.0, 1.0)
 
 
+class StarColourPlane(unittest.TestCase):
+    """plane_texture: every voxel of the plane lands on its own pixel centre where Cycles samples that voxel."""
+
+    def test_each_voxel_is_its_pixel_at_its_cell_centre(self):
+        import numpy
+        import pyopenvdb as vdb
+
+        l = 0.25
+        g = vdb.Vec3SGrid((1.0, 1.0, 1.0))
+        g.transform = vdb.createLinearTransform(voxelSize=l)
+        g.transform.translate((0.5 * l, 0.5 * l, 0.5 * l))  # voxel centres at (index + 0.5) l, as galaxyvdb writes
+        g.name = "star_color_plane"
+        rng = numpy.random.default_rng(3)
+        values = {}
+        acc = g.getAccessor()
+        for i in range(-7, 5):
+            for j in range(-3, 9):
+                v = tuple(float(x) for x in rng.uniform(0.2, 5.0, 3))
+                acc.setValueOn((i, j, 0), v)
+                values[(i, j)] = v
+        tex = shading.plane_texture(g)
+        self.assertEqual((tex.width, tex.height), (12, 12))
+        for (i, j), v in values.items():
+            # Cycles reads voxel (i, j) at the middle of its index cell, object space indexToWorld(i + 0.5, ...).
+            p = g.transform.indexToWorld((i + 0.5, j + 0.5, 0.5))
+            u, w = ((p[a] - tex.offset[a]) * tex.scale[a] for a in range(2))
+            px, py = u * tex.width - 0.5, w * tex.height - 0.5  # pixel coordinates, centres at integers
+            self.assertAlmostEqual(px, i + 7, places=9)
+            self.assertAlmostEqual(py, j + 3, places=9)
+            for c in range(3):
+                self.assertAlmostEqual(float(tex.rgba[j + 3, i + 7, c]), v[c], places=6)
+        acc.setValueOn((0, 0, 2), (1.0, 1.0, 1.0))
+        with self.assertRaisesRegex(ValueError, "one voxel layer"):
+            shading.plane_texture(g)
+
+
 class Cameras(unittest.TestCase):
     """pose_frame (the add-on's interactive path camera) against the C++ Camera's records."""
 

@@ -118,21 +118,27 @@ TEST_F(Gpu, FisheyeMatchesTheCpuReference)
 
 TEST_F(Gpu, StarColourMapMatchesTheCpuReference)
 {
-    // A two-colour galaxy (red centre, blue disk): the GLSL viewer reads the map's Vec3f grid as the CPU does.
-    GalaxyVolume v = sGalaxy->volume;
-    setStarColorMap(v, [](const openvdb::Vec3d& p) {
-        const float t = float(std::clamp((std::hypot(p.x(), p.y()) - 2.0) / 4.0, 0.0, 1.0));
+    // A two-colour galaxy (red centre, blue disk): the GLSL viewer reads the map's Vec3f grid as the CPU does, as a
+    // plane (what recon writes) and as the 3D map of earlier files.
+    const auto colour = [](double x, double y) {
+        const float t = float(std::clamp((std::hypot(x, y) - 2.0) / 4.0, 0.0, 1.0));
         return openvdb::Vec3s(1.3f - 0.5f * t, 1.0f, 0.6f + 0.8f * t);
-    });
-    CameraSpec s;
-    s.type = CameraType::Perspective;
-    s.inclination_deg = 60.0;
-    s.width = s.height = 128;
-    const Camera cam(s, activeWorldBounds(v));
-    const Diff d = compare(GpuRenderer(v, {}).render(cam), RayMarcher(v).render(cam));
-    RecordProperty("rel_rms", std::to_string(d.relRms));
-    EXPECT_LT(d.relRms, 0.01);
-    EXPECT_LT(d.relMax, 0.03);
+    };
+    for (bool planar : {true, false}) {
+        SCOPED_TRACE(planar ? "plane" : "3D map");
+        GalaxyVolume v = sGalaxy->volume;
+        if (planar) setStarColorPlane(v, colour);
+        else setStarColorMap(v, [&](const openvdb::Vec3d& p) { return colour(p.x(), p.y()); });
+        CameraSpec s;
+        s.type = CameraType::Perspective;
+        s.inclination_deg = 60.0;
+        s.width = s.height = 128;
+        const Camera cam(s, activeWorldBounds(v));
+        const Diff d = compare(GpuRenderer(v, {}).render(cam), RayMarcher(v).render(cam));
+        RecordProperty(planar ? "rel_rms_plane" : "rel_rms_map", std::to_string(d.relRms));
+        EXPECT_LT(d.relRms, 0.01);
+        EXPECT_LT(d.relMax, 0.03);
+    }
 }
 
 TEST_F(Gpu, HomogeneousSlabGivesTheAnalyticRadiance)

@@ -648,7 +648,7 @@ TEST(Recon3d, StarColourMapRecoversATwoColourGalaxy)
         const float t = float(std::clamp((r - 2.0) / 4.0, 0.0, 1.0));
         return openvdb::Vec3s(1.3f - 0.5f * t, 1.0f, 0.6f + 0.8f * t);
     };
-    setStarColorMap(truth, [&](const openvdb::Vec3d& p) { return colour(std::hypot(p.x(), p.y())); });
+    setStarColorPlane(truth, [&](double x, double y) { return colour(std::hypot(x, y)); });
     CameraSpec cam;
     cam.width = cam.height = 256;
     cam.inclination_deg = observation().inclination;
@@ -662,6 +662,7 @@ TEST(Recon3d, StarColourMapRecoversATwoColourGalaxy)
     o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
     const ReconResult r = reconstruct(o);
     ASSERT_TRUE(r.volume.star_color_map);
+    EXPECT_TRUE(r.volume.star_color_plane) << "recon writes the map as a plane";
     double inner = 0, outer = 0;
     size_t ni = 0, no = 0;
     for (auto it = r.volume.star_color_map->cbeginValueOn(); it; ++it) {

@@ -75,6 +75,21 @@ physical)
   # (eps + P) L_ill), but not wildly (both see the same dust).
   echo "$out" | $PY -c "import sys,re; v=[float(x) for x in re.findall(r'R ([0-9.]+) G ([0-9.]+) B ([0-9.]+)', sys.stdin.read())[0]]; sys.exit(0 if all(1.0 < x < 20.0 for x in v) else 1)" \
     && ok || bad "physical brightness not in (1, 20) x match: $out"
+  # The star-colour map as a plane (what recon writes: an image texture in Blender) and as the 3D map of earlier
+  # files (a grid attribute), the same colours: the same physical image up to Cycles' noise (1.2% at 32 samples,
+  # 0.45% at 256), and not the image without colours (21%). The match material bakes the plane as the CPU does.
+  "$G" synth -o plain.vdb --resolution 64 --table-photons 20000 >/dev/null 2>&1
+  $PY "$SRC/tests/blender/make_colour_maps.py" plain.vdb plane.vdb map.vdb || bad "make_colour_maps"
+  for f in plain plane map; do
+    "$G" blender render $f.vdb -o phys_$f --material physical --camera perspective --inclination 60 --width 64 --height 64 --samples 32 -q 2>/dev/null \
+      || bad "physical render of $f.vdb"
+  done
+  $IMG relrms phys_map/frame_00001.exr phys_plane/frame_00001.exr 0.02 && ok || bad "physical: the plane's colours are not the 3D map's"
+  ! $IMG relrms phys_plain/frame_00001.exr phys_plane/frame_00001.exr 0.1 >/dev/null && ok || bad "physical: the plane's colours change nothing"
+  "$G" render plane.vdb -o ref_plane.exr --camera perspective --inclination 60 --width 256 --height 256 -q
+  "$G" blender render plane.vdb -o match_plane --camera perspective --inclination 60 --width 64 --height 64 --samples 16 -q 2>/dev/null \
+    || bad "match render of plane.vdb"
+  $IMG relrms ref_plane.exr match_plane/frame_00001.exr 0.02 && ok || bad "match with the plane: above 2% relative RMS from galaxyvdb render"
   ;;
 fisheye)
   # Three blobs around the camera: red in front (+y), green on its left (-x), blue at the zenith (+z).

@@ -123,7 +123,7 @@ GpuRenderer::FrameBlock GpuRenderer::frameBlock(const Camera& cam, float scale) 
     b.box_min_step = glm::vec4(box.min().x(), box.min().y(), box.min().z(), float(im.settings.step));
     b.box_max_tmin = glm::vec4(box.max().x(), box.max().y(), box.max().z(), float(im.settings.t_min));
     b.grids = glm::uvec4(im.nano.density_offset, im.nano.illumination_offset, im.nano.star_color_offset,
-                         im.nano.has_star_color ? 1u : 0u);
+                         im.nano.has_star_color ? (im.nano.star_color_plane ? 2u : 1u) : 0u);
     b.pixel_scale = glm::vec4(scale, scale, 0.0f, 0.0f);
     return b;
 }

@@ -37,6 +37,7 @@ NanoBuffer buildNanoBuffer(const GalaxyVolume& vol)
     out.illumination_offset = std::uint32_t(dSize);
     out.star_color_offset = std::uint32_t(dSize + iSize);
     out.has_star_color = cSize > 0;
+    out.star_color_plane = out.has_star_color && vol.star_color_plane;
     return out;
 }
 

@@ -14,6 +14,7 @@ struct NanoBuffer {
     std::uint32_t illumination_offset = 0;
     std::uint32_t star_color_offset = 0; ///< the star-colour map (Vec3f), when has_star_color
     bool has_star_color = false;
+    bool star_color_plane = false;    ///< the map is a plane (GalaxyVolume::star_color_plane): sampled at index z = 0
     openvdb::CoordBBox march_box;     ///< marchBounds() of the march mask
     bool empty = true;                ///< nothing active: every ray is black
 };

@@ -119,7 +119,7 @@ struct ReconReport {
         bool written = false;
         double max_deviation = 0;
         double face_on_psnr_db_g_single_colour = none; ///< NaN: no map written
-        std::string meaning = "per-texel multiplier of star_color (luminance-neutral), grid 'star_color_map'";
+        std::string meaning = "per-texel multiplier of star_color (luminance-neutral), grid 'star_color_plane'";
     } star_colour_map;
 
     struct ShapeCheck {

@@ -64,7 +64,7 @@ struct ReconOptions {
                                          ///< in [kMinThicknessRatio, kMaxThicknessRatio]
     double dust_to_star_height = 0.5;    ///< the dust's scale height over the stars' (MODEL.md §8)
     double d_max = 5.0;                  ///< bound of a texel's face-on V optical depth in the fit (0: none)
-    bool colour_map = true;              ///< fit a star-colour map (grid star_color_map) instead of one star colour
+    bool colour_map = true;              ///< fit a star-colour map (grid star_color_plane) instead of one star colour
     double albedo = 0.6;
     PTableOptions table;
     bool noise = true;                   ///< texture the volume with noise scaled by the observed residual (stage_noise.cpp)

@@ -48,9 +48,9 @@ void attachColourMap(GalaxyVolume& vol, const ColourMap& cm, int n)
 {
     if (cm.m.empty()) return;
     const double l = vol.voxelSize();
-    setStarColorMap(vol, [&](const openvdb::Vec3d& p) {
-        const int i = std::clamp(int(std::lround(p.x() / l - 0.5)) + n / 2, 0, n - 1);
-        const int j = std::clamp(n / 2 - 1 - int(std::lround(p.y() / l - 0.5)), 0, n - 1);
+    setStarColorPlane(vol, [&](double x, double y) {
+        const int i = std::clamp(int(std::lround(x / l - 0.5)) + n / 2, 0, n - 1);
+        const int j = std::clamp(n / 2 - 1 - int(std::lround(y / l - 0.5)), 0, n - 1);
         const float* c = &cm.m[3 * (size_t(j) * n + i)];
         return openvdb::Vec3s(c[0], c[1], c[2]);
     });

@@ -26,6 +26,7 @@ using MaskIntersector = openvdb::tools::VolumeRayIntersector<openvdb::BoolGrid, 
 struct RayMarcher::Impl {
     openvdb::FloatGrid::ConstPtr density, illumination;
     openvdb::Vec3SGrid::ConstPtr tint; // the star-colour map, or null
+    bool tintPlane = false;            // tint is a plane (GalaxyVolume::star_color_plane)
     openvdb::math::Transform::ConstPtr xform;
     double l = 1.0; // voxel size, world units
     MarchSettings settings;
@@ -77,7 +78,10 @@ struct RayMarcher::Impl {
                 return gx::gx_max_transmittance(T) >= float(im.settings.t_min);
             }
             if (tint) {
-                const openvdb::Vec3s c = (*tint)(cell, uvw);
+                openvdb::Vec3i tc = cell;
+                openvdb::Vec3d tw = uvw;
+                starColorIndex(im.tintPlane, tc, tw);
+                const openvdb::Vec3s c = (*tint)(tc, tw);
                 gx::gx_march_sample_tinted(im.ptable(), kappa, Lill, gx::vec3(c.x(), c.y(), c.z()), float(h * im.l), im.model, T, L);
             } else {
                 gx::gx_march_sample(im.ptable(), kappa, Lill, float(h * im.l), im.model, T, L);
@@ -159,6 +163,7 @@ RayMarcher::RayMarcher(const GalaxyVolume& vol, const MarchSettings& settings) :
     im.density = vol.density;
     im.illumination = vol.illumination;
     im.tint = vol.star_color_map;
+    im.tintPlane = vol.star_color_plane;
     im.xform = vol.density->transformPtr();
     if (!im.xform->hasUniformScale()) throw InputError("the grids need cubic voxels");
     im.l = vol.voxelSize();
@@ -267,7 +272,7 @@ openvdb::Vec3SGrid::Ptr bakeEmission(const GalaxyVolume& vol)
             const openvdb::Coord ijk = it.getCoord();
             gx::vec3 j;
             if (cAcc) {
-                const openvdb::Vec3s c = cAcc->getValue(ijk);
+                const openvdb::Vec3s c = cAcc->getValue(vol.star_color_plane ? openvdb::Coord(ijk.x(), ijk.y(), 0) : ijk);
                 j = gx::gx_source_tinted(ptable, dAcc.getValue(ijk), iAcc.getValue(ijk), gx::vec3(c.x(), c.y(), c.z()), model);
             } else {
                 j = gx::gx_source(ptable, dAcc.getValue(ijk), iAcc.getValue(ijk), model);

@@ -30,15 +30,29 @@ struct GalaxyVolume {
     openvdb::FloatGrid::Ptr illumination; ///< L_ill, linear, >= 0
     openvdb::Vec3SGrid::Ptr emission;     ///< optional: j_c baked per channel
     /// optional: the star-colour map c(x), a per-voxel multiplier of star_color (MODEL.md §2); background (1, 1, 1),
-    /// so that it is neutral wherever it is not stored. Null: one star colour for the whole galaxy.
+    /// so that it is neutral wherever it is not stored. Null: one star colour for the whole galaxy. A plane
+    /// (star_color_plane, grid 'star_color_plane', what recon writes) holds one voxel layer at index z = 0 and gives
+    /// every height the colour of its (x, y); otherwise a 3D grid 'star_color_map' (files written before the plane).
     openvdb::Vec3SGrid::Ptr star_color_map;
+    bool star_color_plane = false;
     ModelParams model;
     std::string length_unit = "kpc";
     std::map<std::string, std::string> provenance; ///< written as string metadata under the bare key (e.g. "generator")
     std::vector<std::string> warnings;             ///< e.g. metadata keys that fell back to defaults
 
     double voxelSize() const { return density->transform().voxelSize()[0]; }
+    /// The name star_color_map is written and read under.
+    const char* starColorGridName() const { return star_color_plane ? "star_color_plane" : "star_color_map"; }
 };
+
+/// Where star_color_map holds the colour of index point p (cell ijk = floor(p), weights uvw = p - ijk): a plane
+/// reads its one layer (index z = 0, weight 0 above it), a 3D map the point itself. Every renderer does the same.
+inline void starColorIndex(bool plane, openvdb::Vec3i& ijk, openvdb::Vec3d& uvw)
+{
+    if (!plane) return;
+    ijk.z() = 0;
+    uvw.z() = 0.0;
+}
 
 /// Sets every inactive voxel and tile to 0 (the background): renderers sample through the tree and
 /// must see exactly 0 where nothing is active.
@@ -53,9 +67,14 @@ using DenseGrid = openvdb::tools::Dense<float, openvdb::tools::LayoutZYX>;
 /// trees are pruned and inactive values are 0. The model is left at its defaults.
 GalaxyVolume volumeFromDense(DenseGrid& kappa, DenseGrid& light, double voxel_size, double active_fraction);
 
-/// A star-colour map (MODEL.md §2) on the topology of vol.illumination dilated by one voxel (the trilinear support):
-/// c(x) = colour(world x), background (1, 1, 1).
+/// The star-colour plane (MODEL.md §2): one voxel layer at index z = 0 over the (x, y) footprint of vol.illumination
+/// dilated by one voxel (the bilinear support), c(x, y) = colour(world x, world y), background (1, 1, 1).
 /// `colour` must return finite components >= 0. Replaces vol.star_color_map.
+void setStarColorPlane(GalaxyVolume& vol, const std::function<openvdb::Vec3s(double x, double y)>& colour);
+
+/// A 3D star-colour map, the layout of files written before the plane: the topology of vol.illumination dilated by
+/// one voxel (the trilinear support), c(x) = colour(world x). Kept so that tests can write such files; recon writes
+/// the plane. Replaces vol.star_color_map.
 void setStarColorMap(GalaxyVolume& vol, const std::function<openvdb::Vec3s(const openvdb::Vec3d&)>& colour);
 
 /// World bounds of the faces of the active voxels (and active tiles) of all grids of `vol`.

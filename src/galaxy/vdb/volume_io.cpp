@@ -95,6 +95,38 @@ void setStarColorMap(GalaxyVolume& vol, const std::function<openvdb::Vec3s(const
     const openvdb::math::Transform& xf = grid->transform();
     for (auto it = grid->beginValueOn(); it; ++it) it.setValue(colour(xf.indexToWorld(it.getCoord())));
     vol.star_color_map = grid;
+    vol.star_color_plane = false;
+}
+
+void setStarColorPlane(GalaxyVolume& vol, const std::function<openvdb::Vec3s(double x, double y)>& colour)
+{
+    initVdb();
+    auto grid = openvdb::Vec3SGrid::create(openvdb::Vec3s(1.0f));
+    grid->setTransform(vol.illumination->transform().copy());
+    grid->setName("star_color_plane");
+    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+    // The star light's footprint in layer 0, then one voxel wider in x and y (a 3D dilation of one layer,
+    // whose layer 0 is the 2D dilation; the layers it adds at -1 and 1 are dropped below).
+    openvdb::BoolGrid footprint(false);
+    {
+        auto acc = footprint.getAccessor();
+        for (auto it = vol.illumination->cbeginValueOn(); it; ++it) {
+            const openvdb::CoordBBox b = it.getBoundingBox();
+            for (int x = b.min().x(); x <= b.max().x(); ++x)
+                for (int y = b.min().y(); y <= b.max().y(); ++y) acc.setValueOn(openvdb::Coord(x, y, 0));
+        }
+    }
+    openvdb::tools::dilateActiveValues(footprint.tree(), 1, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::IGNORE_TILES);
+    const openvdb::math::Transform& xf = grid->transform();
+    auto acc = grid->getAccessor();
+    for (auto it = footprint.cbeginValueOn(); it; ++it) {
+        const openvdb::Coord ijk = it.getCoord();
+        if (ijk.z() != 0) continue;
+        const openvdb::Vec3d p = xf.indexToWorld(ijk);
+        acc.setValue(ijk, colour(p.x(), p.y()));
+    }
+    vol.star_color_map = grid;
+    vol.star_color_plane = true;
 }
 
 Bounds activeWorldBounds(const GalaxyVolume& vol)
@@ -289,6 +321,18 @@ void checkValues(const std::string& path, const GridT& g, bool unitBackground = 
     }
 }
 
+/// A star-colour plane holds one voxel layer, at index z = 0 (MODEL.md §2).
+void checkPlane(const std::string& path, const openvdb::Vec3SGrid& g)
+{
+    const openvdb::CoordBBox b = g.evalActiveVoxelBoundingBox();
+    if (!g.empty() && (b.min().z() != 0 || b.max().z() != 0)) {
+        std::ostringstream os;
+        os << "grid 'star_color_plane' must be one voxel layer at index z = 0; its active voxels span z " << b.min().z()
+           << " to " << b.max().z();
+        throw IoError(path, os.str());
+    }
+}
+
 } // namespace
 
 // [SECTION] Writing ---------------------------------------------------------------------------------
@@ -309,6 +353,7 @@ void writeVolume(const std::string& path, const GalaxyVolume& vol, const WriteOp
     if (vol.star_color_map) {
         checkTransform(path, *vol.star_color_map);
         checkValues(path, *vol.star_color_map, true);
+        if (vol.star_color_plane) checkPlane(path, *vol.star_color_map);
     }
 
     openvdb::GridPtrVec grids;
@@ -322,7 +367,7 @@ void writeVolume(const std::string& path, const GalaxyVolume& vol, const WriteOp
     prepare(vol.density->copyGrid(), "density");
     prepare(vol.illumination->copyGrid(), "illumination");
     if (vol.emission) prepare(vol.emission->copyGrid(), "emission");
-    if (vol.star_color_map) prepare(vol.star_color_map->copyGrid(), "star_color_map");
+    if (vol.star_color_map) prepare(vol.star_color_map->copyGrid(), vol.starColorGridName());
 
     openvdb::MetaMap meta;
     const ModelParams& m = vol.model;
@@ -556,13 +601,17 @@ GalaxyVolume readVolume(const std::string& path)
     vol.density = requireGrid<openvdb::FloatGrid>(path, f.grids, "density", false);
     vol.illumination = requireGrid<openvdb::FloatGrid>(path, f.grids, "illumination", false);
     vol.emission = requireGrid<openvdb::Vec3SGrid>(path, f.grids, "emission", true);
-    vol.star_color_map = requireGrid<openvdb::Vec3SGrid>(path, f.grids, "star_color_map", true, true);
+    vol.star_color_map = requireGrid<openvdb::Vec3SGrid>(path, f.grids, "star_color_plane", true, true);
+    vol.star_color_plane = bool(vol.star_color_map);
+    if (vol.star_color_plane) checkPlane(path, *vol.star_color_map);
+    else vol.star_color_map = requireGrid<openvdb::Vec3SGrid>(path, f.grids, "star_color_map", true, true);
     checkVolumeBudget(path, vol);
     zeroInactiveValues(vol);
     const openvdb::math::Transform& xf = vol.density->transform();
     if (vol.illumination->transform() != xf || (vol.emission && vol.emission->transform() != xf) ||
         (vol.star_color_map && vol.star_color_map->transform() != xf)) {
-        throw IoError(path, "grids 'density' and 'illumination' (and 'emission', 'star_color_map') must share one transform");
+        throw IoError(path, "grids 'density' and 'illumination' (and 'emission', '" + std::string(vol.starColorGridName()) +
+                                "') must share one transform");
     }
 
     // Model parameters (MODEL.md §7): missing keys fall back to the defaults and are reported.
