@@ -24,7 +24,18 @@ add_dependencies(galaxy galaxy_shaders)
 target_compile_definitions(galaxy PUBLIC
   GALAXYVDB_VERSION="${PROJECT_VERSION}")
 target_link_libraries(galaxy PUBLIC OpenVDB::openvdb TBB::tbb glm::glm
-  PRIVATE OpenImageIO::OpenImageIO PkgConfig::OCIO PkgConfig::CFITSIO nlohmann_json::nlohmann_json)
+  PRIVATE OpenEXR::OpenEXR PkgConfig::OCIO PkgConfig::CFITSIO nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+
+# OpenImageIO as a module the library opens when a command first needs it (galaxy/image/oiio_module.h: its ~260
+# shared libraries took half of a whole `galaxyvdb render`). Built into <build>/lib/galaxyvdb and installed into
+# <prefix>/lib/galaxyvdb, where the library looks for it relative to the executable.
+add_library(galaxyvdb_oiio MODULE ${CMAKE_CURRENT_SOURCE_DIR}/plugins/oiio/oiio_module.cpp)
+target_include_directories(galaxyvdb_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(galaxyvdb_oiio PRIVATE OpenImageIO::OpenImageIO)
+set_target_properties(galaxyvdb_oiio PROPERTIES PREFIX "lib" CXX_VISIBILITY_PRESET hidden
+  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/galaxyvdb)
+add_dependencies(galaxy galaxyvdb_oiio)
+install(TARGETS galaxyvdb_oiio LIBRARY DESTINATION lib/galaxyvdb)
 if(GALAXYVDB_WITH_GPU)
   target_link_libraries(galaxy PRIVATE PkgConfig::EPOXY PkgConfig::GLFW)
 endif()

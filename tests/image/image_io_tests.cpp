@@ -26,6 +26,62 @@ TEST(Exr, FloatRoundTripIsExactAndKeepsAttributes)
     EXPECT_EQ(attrs.at("camera"), "ortho 7x5");
 }
 
+namespace {
+// An EXR written by OpenImageIO (a second implementation: galaxyvdb writes and reads EXR with OpenEXR itself).
+void writeWithOpenImageIo(const std::string& path, OIIO::ImageSpec spec, const std::vector<float>& pixels)
+{
+    auto o = OIIO::ImageOutput::create(path);
+    ASSERT_TRUE(o);
+    ASSERT_TRUE(o->open(path, spec)) << o->geterror();
+    ASSERT_TRUE(o->write_image(OIIO::TypeDesc::FLOAT, pixels.data())) << o->geterror();
+    ASSERT_TRUE(o->close());
+}
+} // namespace
+
+TEST(Exr, ReadsTheLayoutsOtherWritersUse)
+{
+    // Half RGBA with a data window away from the origin, tiled (as Blender and oiiotool write them), and a layered
+    // file (ViewLayer.Combined.*): readExr gives the R, G, B pixels of the data window, row 0 first.
+    const std::string dir = test::scratchDir("exr_layouts");
+    const int w = 5, h = 3;
+    std::vector<float> rgba(size_t(w) * h * 4);
+    for (size_t i = 0; i < rgba.size(); ++i) rgba[i] = 0.25f * float(i % 17) + float(i / 4) * 0.5f; // exact in half
+    for (const bool layered : {false, true}) {
+        OIIO::ImageSpec spec(w, h, 4, OIIO::TypeDesc::HALF);
+        spec.x = 3, spec.y = -2;
+        spec.full_x = 0, spec.full_y = 0, spec.full_width = 10, spec.full_height = 4;
+        if (layered) {
+            spec.channelnames = {"ViewLayer.Combined.R", "ViewLayer.Combined.G", "ViewLayer.Combined.B", "ViewLayer.Combined.A"};
+        } else {
+            spec.tile_width = spec.tile_height = 16;
+        }
+        const std::string path = dir + (layered ? "/layered.exr" : "/rgba.exr");
+        writeWithOpenImageIo(path, spec, rgba);
+        const ImageRGB r = readExr(path);
+        ASSERT_EQ(r.width, w);
+        ASSERT_EQ(r.height, h);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (int c = 0; c < 3; ++c)
+                    ASSERT_EQ(r.at(x, y)[c], rgba[(size_t(y) * w + x) * 4 + c]) << x << " " << y << " " << c << " layered " << layered;
+    }
+}
+
+TEST(Exr, AnImageWithoutRgbIsRefusedNamingItsChannels)
+{
+    const std::string dir = test::scratchDir("exr_grey");
+    OIIO::ImageSpec spec(2, 2, 1, OIIO::TypeDesc::FLOAT);
+    spec.channelnames = {"Y"};
+    writeWithOpenImageIo(dir + "/y.exr", spec, std::vector<float>(4, 0.5f));
+    try {
+        readExr(dir + "/y.exr");
+        FAIL() << "a luminance-only EXR was read as RGB";
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("found the channel(s) Y"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("y.exr"), std::string::npos) << e.what();
+    }
+}
+
 TEST(Exr, HalfClampsInsteadOfOverflowing)
 {
     const std::string dir = test::scratchDir("exr_half");

@@ -50,4 +50,16 @@ expect_error "misspelt flag with =" "galaxyvdb recon: unknown option --inclinato
 expect_error "unknown flag, nothing near" "^galaxyvdb synth: unknown option --frobnicate \(see --help\)" "$bin" synth -o s.vdb --frobnicate
 expect_error "missing required option" "^galaxyvdb recon: --visible is required" "$bin" recon -o r
 
+# OpenImageIO is a module that only the commands reading or writing pictures open (src/galaxy/image/oiio_module.h):
+# the binary does not link it, a render to EXR works without it, and without it a command that needs it fails
+# with a message that says what is missing, and writes nothing.
+! ldd "$bin" | grep -q libOpenImageIO && ok || bad "galaxyvdb links OpenImageIO (its ~260 libraries load in every process)"
+rm -rf lone && mkdir -p lone/bin && cp "$bin" lone/bin/galaxyvdb
+GALAXYVDB_OIIO_MODULE=$PWD/nowhere.so lone/bin/galaxyvdb render g.vdb -o lone.exr --width 8 --height 8 -q && [ -s lone.exr ] \
+  && ok || bad "render to EXR without the OpenImageIO module"
+"$bin" render g.vdb -o lone.exr --png lone.png --width 8 --height 8 -q # a picture for recon
+GALAXYVDB_OIIO_MODULE=$PWD/nowhere.so expect_error "no OpenImageIO module" \
+  "cannot load galaxyvdb's OpenImageIO module libgalaxyvdb_oiio.so \(tried .*nowhere.so" lone/bin/galaxyvdb recon --visible lone.png -o lone_out -q
+GALAXYVDB_OIIO_MODULE=$PWD/g.vdb expect_error "not a module" "g.vdb \(.*\)" lone/bin/galaxyvdb recon --visible lone.png -o lone_out -q
+
 finish "CLI"

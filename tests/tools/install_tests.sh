@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `cmake --install`: the binary, the OpenColorIO config, the GLSL sources and the
+# `cmake --install`: the binary, its OpenImageIO module, the OpenColorIO config, the GLSL sources and the
 # Blender add-on land in <prefix>/bin and <prefix>/share/galaxyvdb, where the binary finds them; the
 # install still works when moved elsewhere (nothing absolute compiled in), and without its data it says
 # where it looked instead of falling back to the source tree.
@@ -14,7 +14,7 @@ unset OCIO
 
 cmake --install "$build" --prefix "$dir/prefix" >install.log 2>&1 && ok || { bad "cmake --install: $(cat install.log)"; exit 1; }
 mv prefix moved # the install, moved: it must not depend on where it was installed
-for f in bin/galaxyvdb share/galaxyvdb/ocio/config.ocio share/galaxyvdb/ocio/luts/filmic.spi1d \
+for f in bin/galaxyvdb lib/galaxyvdb/libgalaxyvdb_oiio.so share/galaxyvdb/ocio/config.ocio share/galaxyvdb/ocio/luts/filmic.spi1d \
          share/galaxyvdb/shaders/model.glsl.h share/galaxyvdb/blender/galaxyvdb_render.py share/galaxyvdb/blender/galaxyvdb/__init__.py; do
   [ -s "moved/$f" ] && ok || bad "installed $f missing"
 done

@@ -189,7 +189,7 @@ FpsAgree)
   "$bin" flyby --help | grep -q "default: 24" && "$bin" grade --help | grep -q "else 24" && ok || bad "--help states the one default"
   "$bin" flyby g.vdb -o f12 --path orbit --fps 0.5 "${F[@]}" || bad "flyby --fps 0.5"
   [ "$(ls f12/frame_*.exr | wc -l)" -eq 12 ] && ok || bad "24 s orbit at 0.5 fps: 12 frames"
-  oiiotool --info -v f12/frame_00001.exr | grep -q "FramesPerSecond: 1/2" && ok || bad "frames carry framesPerSecond 1/2"
+  oiiotool --info -v f12/frame_00001.exr | grep -q "framesPerSecond: 1/2" && ok || bad "frames carry OpenEXR's standard framesPerSecond 1/2"
   "$bin" flyby g.vdb -o fdef --path approach --duration 0.25 "${F[@]}" || bad "flyby with no --frames or --fps"
   [ "$(ls fdef/frame_*.exr | wc -l)" -eq 7 ] && oiiotool --info -v fdef/frame_00001.exr | grep -q 'galaxyvdb:fps: "24"' \
     && ok || bad "no --frames or --fps: 24 fps on the path's clock (0.25 s: 7 frames)"

@@ -6,11 +6,10 @@
 #include "galaxy/core/error.h"
 #include "galaxy/core/html.h"
 #include "galaxy/image/image_io.h"
+#include "galaxy/image/oiio_module.h"
 #include "galaxy/path/flyby.h"
 #include "galaxy/recon/fit_json.h"
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -226,12 +225,10 @@ void writeFlybyStrip(const std::string& galaxyDir, int frames)
         const int k = 1 + (tiles == 1 ? 0 : int(std::lround(double(i) * (frames - 1) / (tiles - 1))));
         const ImageRGB f = readExr(galaxyDir + "/flyby/" + flybyFrameName(k));
         // Scene-linear, so the filtered resize averages light, as a smaller camera would
-        const OIIO::ImageBuf src(OIIO::ImageSpec(f.width, f.height, 3, OIIO::TypeDesc::FLOAT), const_cast<float*>(f.rgb.data()));
         const int h = std::max(1, int(std::lround(double(kWidth) * f.height / f.width)));
-        OIIO::ImageBuf dst(OIIO::ImageSpec(kWidth, h, 3, OIIO::TypeDesc::FLOAT));
-        if (!OIIO::ImageBufAlgo::resize(dst, src)) throw IoError(galaxyDir + "/" + kFlybyStrip, "cannot resize frame " + std::to_string(k) + ": " + dst.geterror());
         ImageRGB t(kWidth, h);
-        dst.get_pixels(OIIO::ROI(0, kWidth, 0, h, 0, 1, 0, 3), OIIO::TypeDesc::FLOAT, t.rgb.data());
+        const std::string error = oiio::api().resize(f.width, f.height, f.rgb.data(), kWidth, h, t.rgb.data());
+        if (!error.empty()) throw IoError(galaxyDir + "/" + kFlybyStrip, "frame " + std::to_string(k) + ": " + error);
         shots.push_back(std::move(t));
     }
     const int h = shots.front().height, gap = 2;

@@ -3,9 +3,9 @@
 #include "galaxy/core/error.h"
 #include "galaxy/core/memory.h"
 #include "galaxy/image/image_io.h"
+#include "galaxy/image/oiio_module.h"
 
 #include <OpenColorIO/OpenColorIO.h>
-#include <OpenImageIO/imageio.h>
 #include <fitsio.h>
 
 #include <algorithm>
@@ -139,32 +139,25 @@ void convertToSceneLinear(Band& band, const std::string& from, const std::string
 
 Band readWithOiio(const std::string& path)
 {
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) throw IoError(path, "cannot open image: " + OIIO::geterror());
-    const OIIO::ImageSpec spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) throw IoError(path, "image has no pixels");
-    if (spec.depth > 1) throw IoError(path, "volume images are not supported");
+    oiio::Picture pic;
+    const std::string error = oiio::api().read(path, true, pic);
+    if (!error.empty()) throw IoError(path, error);
+    if (pic.depth > 1) throw IoError(path, "volume images are not supported");
     // RGB(A...) keeps the first three channels; grey(+alpha) keeps one
-    const int nc = spec.nchannels;
-    Band band(spec.width, spec.height, nc >= 3 ? 3 : 1);
+    const int nc = pic.channels;
+    Band band(pic.width, pic.height, nc >= 3 ? 3 : 1);
     band.path = path;
-    std::vector<float> all(size_t(nc) * band.pixelCount());
-    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data())) throw IoError(path, "cannot read pixels: " + in->geterror());
-    // A reader that got its pixels but said something went wrong (libjpeg fills a truncated JPEG with grey and
-    // warns "Premature end of JPEG file"): the picture is not what the file was meant to hold.
-    if (in->has_error()) throw IoError(path, "damaged or truncated image: " + in->geterror());
-    const bool integer = !spec.format.is_floating_point();
     for (size_t i = 0; i < band.pixelCount(); ++i) {
         bool sat = false;
         for (int c = 0; c < band.channels; ++c) {
-            const float v = all[i * nc + c];
+            const float v = pic.pixels[i * nc + c];
             band.data[i * band.channels + c] = v;
-            sat = sat || (integer && v >= 1.0f); // integer codes are normalised to [0, 1]
+            sat = sat || (pic.integer && v >= 1.0f); // integer codes are normalised to [0, 1]
         }
         band.saturated += sat;
     }
     // 8/16-bit files are display-encoded; float files are linear
-    band.colorspace = integer ? "srgb_display" : "linear";
+    band.colorspace = pic.integer ? "srgb_display" : "linear";
     return band;
 }
 

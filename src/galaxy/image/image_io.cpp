@@ -5,16 +5,26 @@
 #include "galaxy/core/error.h"
 #include "galaxy/core/stats.h"
 #include "galaxy/image/ocio_util.h"
+#include "galaxy/image/oiio_module.h"
 
 #include <OpenColorIO/OpenColorIO.h>
-#include <OpenImageIO/imageio.h>
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenEXR/ImfStringAttribute.h>
+#include <Imath/half.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <numeric>
 
@@ -24,15 +34,13 @@ namespace galaxy {
 
 namespace {
 
-void writeWithOiio(const std::string& path, const OIIO::ImageSpec& spec, OIIO::TypeDesc srcType, const void* data)
+// Display-referred pictures (PNG, TIFF) through the OpenImageIO module, into a temporary file renamed on success.
+void writeWithOiio(const std::string& path, int width, int height, int channels, int bits, const void* data,
+                   const std::string& colorspace, bool zip)
 {
     AtomicFile out(path);
-    auto o = OIIO::ImageOutput::create(out.tempPath());
-    if (!o) throw IoError(path, "no image writer for this extension: " + OIIO::geterror());
-    if (!o->open(out.tempPath(), spec)) throw IoError(path, "cannot open for writing: " + o->geterror());
-    if (!o->write_image(srcType, data)) throw IoError(path, "cannot write: " + o->geterror());
-    if (!o->close()) throw IoError(path, "cannot finish writing: " + o->geterror());
-    o.reset();
+    const std::string error = oiio::api().write(out.tempPath(), width, height, channels, bits, data, colorspace, channels == 4, zip);
+    if (!error.empty()) throw IoError(path, error);
     out.commit();
 }
 
@@ -79,65 +87,125 @@ void rationalFps(double fps, int r[2])
 
 } // namespace
 
+// Scene-linear EXR goes through OpenEXR itself (not the OpenImageIO module: oiio_module.h says why), R, G, B, zip.
 void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs, bool dateTime,
               double framesPerSecond)
 {
-    OIIO::ImageSpec spec(img.width, img.height, 3, half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
-    spec.channelnames = {"R", "G", "B"};
-    spec.attribute("compression", "zip");
-    spec.attribute("chromaticities", OIIO::TypeDesc(OIIO::TypeDesc::FLOAT, 8), kSceneLinearChromaticities);
-    if (!dateTime) spec.attribute("DateTime", ""); // an empty value: OpenImageIO writes no DateTime
-    for (const auto& [k, v] : attrs) spec.attribute("galaxyvdb:" + k, v);
+    if (img.width <= 0 || img.height <= 0) throw IoError(path, "cannot write an empty image");
+    std::string ext = std::filesystem::path(path).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+    if (ext != ".exr") throw IoError(path, "scene-linear images are written as .exr");
+    Imf::Header header(img.width, img.height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
+    const float* k = kSceneLinearChromaticities;
+    Imf::addChromaticities(header, Imf::Chromaticities({k[0], k[1]}, {k[2], k[3]}, {k[4], k[5]}, {k[6], k[7]}));
+    (void)dateTime; // OpenEXR writes no date unless asked; galaxyvdb never asks, so equal images give equal bytes
+    for (const auto& [key, v] : attrs) header.insert("galaxyvdb:" + key, Imf::StringAttribute(v));
     if (framesPerSecond > 0.0 && std::isfinite(framesPerSecond)) {
         int r[2];
         rationalFps(framesPerSecond, r);
-        spec.attribute("FramesPerSecond", OIIO::TypeRational, r);
+        Imf::addFramesPerSecond(header, Imf::Rational(r[0], unsigned(r[1])));
         char buf[32];
         std::snprintf(buf, sizeof buf, "%.10g", framesPerSecond);
-        spec.attribute("galaxyvdb:fps", std::string(buf));
+        header.insert("galaxyvdb:fps", Imf::StringAttribute(buf));
     }
-    if (!half) {
-        writeWithOiio(path, spec, OIIO::TypeDesc::FLOAT, img.rgb.data());
-        return;
+    // OpenEXR converts pixel types when reading, not when writing: halves are made here.
+    std::vector<Imath::half> halves;
+    char* base = reinterpret_cast<char*>(const_cast<float*>(img.rgb.data()));
+    size_t bytes = sizeof(float);
+    if (half) {
+        halves.resize(img.rgb.size());
+        for (size_t i = 0; i < halves.size(); ++i) halves[i] = std::clamp(img.rgb[i], -65504.0f, 65504.0f); // not inf
+        base = reinterpret_cast<char*>(halves.data());
+        bytes = sizeof(Imath::half);
     }
-    std::vector<float> clamped(img.rgb);
-    for (float& v : clamped) v = std::clamp(v, -65504.0f, 65504.0f); // half overflows to inf above
-    writeWithOiio(path, spec, OIIO::TypeDesc::FLOAT, clamped.data());
+    AtomicFile out(path);
+    try {
+        Imf::OutputFile file(out.tempPath().c_str(), header);
+        Imf::FrameBuffer fb;
+        const size_t xs = 3 * bytes, ys = xs * size_t(img.width);
+        for (int c = 0; c < 3; ++c) {
+            const char* name = c == 0 ? "R" : c == 1 ? "G" : "B";
+            fb.insert(name, Imf::Slice(half ? Imf::HALF : Imf::FLOAT, base + c * bytes, xs, ys));
+        }
+        file.setFrameBuffer(fb);
+        file.writePixels(img.height);
+    } catch (const std::exception& e) {
+        throw IoError(path, std::string("cannot write: ") + e.what());
+    }
+    out.commit();
 }
 
 namespace {
 
-std::unique_ptr<OIIO::ImageInput> openExr(const std::string& path)
+// Whether the file starts with OpenEXR's magic number.
+bool hasExrMagic(const std::string& path)
 {
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) throw IoError(path, "cannot open image: " + OIIO::geterror());
-    const std::string format = in->format_name();
-    if (format != "openexr") {
-        throw IoError(path, "not an OpenEXR file but " + format + "; a scene-linear EXR is needed (galaxyvdb render -o, "
+    std::ifstream f(path, std::ios::binary);
+    unsigned char m[4] = {0, 0, 0, 0};
+    return f.read(reinterpret_cast<char*>(m), 4) && m[0] == 0x76 && m[1] == 0x2f && m[2] == 0x31 && m[3] == 0x01;
+}
+
+// The header of an OpenEXR file, opened for reading; IoError naming what the file is when it is not one.
+std::unique_ptr<Imf::InputFile> openExr(const std::string& path)
+{
+    if (!std::filesystem::exists(path)) throw IoError(path, "cannot open image: no such file");
+    if (!hasExrMagic(path)) {
+        // Not EXR: ask OpenImageIO what it is, for the message (only on this error path).
+        oiio::Picture head;
+        const std::string error = oiio::api().read(path, false, head);
+        if (!error.empty()) throw IoError(path, error);
+        throw IoError(path, "not an OpenEXR file but " + head.format + "; a scene-linear EXR is needed (galaxyvdb render -o, "
                             "flyby frames), not a display-referred picture");
     }
-    return in;
+    try {
+        return std::make_unique<Imf::InputFile>(path.c_str());
+    } catch (const std::exception& e) {
+        throw IoError(path, std::string("cannot open image: ") + e.what());
+    }
+}
+
+// The names of the R, G and B channels: "R", "G", "B", else those of the first layer that has all three
+// ("ViewLayer.Combined.R", ...). IoError naming the channels there are otherwise.
+std::array<std::string, 3> rgbChannels(const std::string& path, const Imf::ChannelList& channels)
+{
+    if (channels.findChannel("R") && channels.findChannel("G") && channels.findChannel("B")) return {"R", "G", "B"};
+    std::string names;
+    for (auto it = channels.begin(); it != channels.end(); ++it) {
+        const std::string n = it.name();
+        names += (names.empty() ? "" : ", ") + n;
+        if (n.size() > 2 && n.compare(n.size() - 2, 2, ".R") == 0) {
+            const std::string layer = n.substr(0, n.size() - 1);
+            if (channels.findChannel(layer + "G") && channels.findChannel(layer + "B")) return {n, layer + "G", layer + "B"};
+        }
+    }
+    throw IoError(path, "expected an RGB image, found the channel(s) " + (names.empty() ? std::string("none") : names));
 }
 
 } // namespace
 
-void checkExrInput(const std::string& path) { openExr(path); }
+void checkExrInput(const std::string& path)
+{
+    auto in = openExr(path);
+    rgbChannels(path, in->header().channels());
+}
 
 double exrFramesPerSecond(const std::string& path)
 {
     auto in = openExr(path);
-    const OIIO::ImageSpec& spec = in->spec();
-    const std::string tagged = spec.get_string_attribute("galaxyvdb:fps");
-    if (!tagged.empty()) {
+    const Imf::Header& h = in->header();
+    if (const auto* a = h.findTypedAttribute<Imf::StringAttribute>("galaxyvdb:fps")) {
+        const std::string& tagged = a->value();
         char* end = nullptr;
         const double fps = std::strtod(tagged.c_str(), &end);
         if (end == tagged.c_str() || *end || !(fps > 0.0) || !std::isfinite(fps))
             throw IoError(path, "galaxyvdb:fps is not a positive number: '" + tagged + "'");
         return fps;
     }
-    if (const OIIO::ParamValue* p = spec.find_attribute("FramesPerSecond", OIIO::TypeRational)) {
-        const int* r = static_cast<const int*>(p->data());
-        if (r[0] > 0 && r[1] > 0) return double(r[0]) / double(r[1]);
+    if (Imf::hasFramesPerSecond(h)) {
+        const Imf::Rational& r = Imf::framesPerSecond(h);
+        if (r.n > 0 && r.d > 0) return double(r.n) / double(r.d);
     }
     return 0.0;
 }
@@ -145,16 +213,29 @@ double exrFramesPerSecond(const std::string& path)
 ImageRGB readExr(const std::string& path, ImageAttributes* attrs)
 {
     auto in = openExr(path);
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.nchannels < 3) throw IoError(path, "expected an RGB image, found " + std::to_string(spec.nchannels) + " channel(s)");
-    ImageRGB img(spec.width, spec.height);
-    if (!in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, img.rgb.data())) {
-        throw IoError(path, "cannot read pixels: " + in->geterror());
+    const Imf::Header& h = in->header();
+    const std::array<std::string, 3> names = rgbChannels(path, h.channels());
+    const Imath::Box2i dw = h.dataWindow();
+    const std::int64_t w = std::int64_t(dw.max.x) - dw.min.x + 1, ht = std::int64_t(dw.max.y) - dw.min.y + 1;
+    if (w <= 0 || ht <= 0 || w * ht > (std::int64_t(1) << 31)) throw IoError(path, "the data window has no pixels or is too large");
+    ImageRGB img{int(w), int(ht)};
+    try {
+        Imf::FrameBuffer fb;
+        const size_t xs = 3 * sizeof(float), ys = xs * size_t(w);
+        // OpenEXR addresses pixel (x, y) of the data window at base + x * xs + y * ys.
+        char* origin = reinterpret_cast<char*>(img.rgb.data()) - std::ptrdiff_t(dw.min.x) * std::ptrdiff_t(xs) -
+                       std::ptrdiff_t(dw.min.y) * std::ptrdiff_t(ys);
+        for (int c = 0; c < 3; ++c) fb.insert(names[size_t(c)], Imf::Slice(Imf::FLOAT, origin + c * sizeof(float), xs, ys, 1, 1, 0.0));
+        in->setFrameBuffer(fb);
+        in->readPixels(dw.min.y, dw.max.y);
+    } catch (const std::exception& e) {
+        throw IoError(path, std::string("cannot read pixels: ") + e.what());
     }
     if (attrs) {
-        for (const auto& p : spec.extra_attribs) {
-            const std::string name = p.name().string();
-            if (name.rfind("galaxyvdb:", 0) == 0) (*attrs)[name.substr(10)] = p.get_string();
+        for (auto it = h.begin(); it != h.end(); ++it) {
+            const std::string name = it.name();
+            const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute());
+            if (s && name.rfind("galaxyvdb:", 0) == 0) (*attrs)[name.substr(10)] = s->value();
         }
     }
     return img;
@@ -259,18 +340,14 @@ void writeQuantized(const std::string& path, int width, int height, int channels
         throw InputError(path + ": image buffer does not match its size");
     const std::string ext = displayExtension(path);
     auto q = [](float v) { return std::isfinite(v) ? std::clamp(v, 0.0f, 1.0f) : 0.0f; };
-    OIIO::ImageSpec spec(width, height, channels, bits == 8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::UINT16);
-    if (channels == 4) spec.alpha_channel = 3;
-    spec.attribute("oiio:ColorSpace", colorspace);
-    if (ext != ".png") spec.attribute("compression", "zip");
     if (bits == 8) {
         std::vector<unsigned char> px(values.size());
         for (size_t i = 0; i < px.size(); ++i) px[i] = (unsigned char)std::lround(q(values[i]) * 255.0f);
-        writeWithOiio(path, spec, OIIO::TypeDesc::UINT8, px.data());
+        writeWithOiio(path, width, height, channels, 8, px.data(), colorspace, ext != ".png");
     } else {
         std::vector<unsigned short> px(values.size());
         for (size_t i = 0; i < px.size(); ++i) px[i] = (unsigned short)std::lround(double(q(values[i])) * 65535.0);
-        writeWithOiio(path, spec, OIIO::TypeDesc::UINT16, px.data());
+        writeWithOiio(path, width, height, channels, 16, px.data(), colorspace, ext != ".png");
     }
 }
 
