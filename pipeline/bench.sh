@@ -6,6 +6,8 @@
 #  2. side by side with OpenVDB's vdb_render (package libopenvdb-tools) on the synthetic galaxy at
 #     resolution 256, the same perspective camera, 512x512, step 1 voxel, 2 threads; the two tools
 #     alternate, 5 runs each, timed as whole processes -> <build-dir>/bench/vdb_render.csv
+#     2b. the bundled M81: recon at standard quality, its galaxy.vdb's size and memory, a 2048x2048 domemaster frame
+#     inside the galaxy, against issue 20's targets -> <build-dir>/bench/targets.csv
 #  3. markdown tables -> stdout and <build-dir>/bench/tables.md
 #
 # Environment (for quick checks only): GALAXY_BENCH_ARGS, extra galaxy_bench flags (e.g.
@@ -102,6 +104,38 @@ if command -v oiiotool >/dev/null; then
     echo "galaxyvdb's camera: $(oiiotool --info -v "$WORK/galaxyvdb.exr" | sed -n 's/.*galaxyvdb:camera: //p')"
 fi
 echo "vdb_render's camera: translate $PX,$PY,$PZ lookat $CX,$CY,$CZ up 0,0,1 fov 45"
+# ---- 2b. what users wait for, against issue 20's targets ----
+# The bundled M81 photograph: recon at standard quality (TARGET_RUNS runs, median wall), its galaxy.vdb (file size,
+# the grids' memory as `info` reports it), and a 2048^2 domemaster frame inside the galaxy (fisheye 180 deg from
+# 8 kpc above the centre, step 1 voxel; render's own time and the whole process, TARGET_RUNS runs, medians).
+TRUNS=${TARGET_RUNS:-3}
+echo "== M81: recon, galaxy.vdb, a 2048^2 domemaster frame ($TRUNS runs each) =="
+TCSV=$OUT/targets.csv
+echo "what,run,value" >"$TCSV"
+M81=$SRC/tests/data/m81/m81-vasey.png
+for run in $(seq 1 "$TRUNS"); do
+    rm -rf "$WORK/m81"
+    t0=$(now)
+    "$GVDB" recon --visible "$M81" -o "$WORK/m81" --quality standard --threads "$THREADS" -q
+    t1=$(now)
+    echo "recon_s,$run,$(elapsed "$t0" "$t1")" >>"$TCSV"
+done
+"$GVDB" info --json "$WORK/m81/galaxy.vdb" | python3 -c '
+import json, sys
+j = json.load(sys.stdin)
+print("file_bytes,1,%d" % j["file_size_bytes"])
+print("memory_bytes,1,%d" % sum(g["memory_bytes"] for g in j["grids"]))' >>"$TCSV"
+python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); print("observed_psnr_g,1,%.3f" % d["fit"]["observed_psnr_db"][1]); print("face_on_psnr_g,1,%.3f" % d["fit"]["psnr_db"][1])' \
+    "$WORK/m81/fit.json" >>"$TCSV" 2>/dev/null || true
+for run in $(seq 1 "$TRUNS"); do
+    t0=$(now)
+    "$GVDB" render "$WORK/m81/galaxy.vdb" -o "$WORK/dome.exr" --camera fisheye --distance 8 --width 2048 --height 2048 \
+        --step 1 --threads "$THREADS" 2>"$WORK/dome.log"
+    t1=$(now)
+    echo "dome_process_s,$run,$(elapsed "$t0" "$t1")" >>"$TCSV"
+    echo "dome_render_s,$run,$(sed -n 's/.* samples\/s, \([0-9.e+-]*\) s$/\1/p' "$WORK/dome.log")" >>"$TCSV"
+done
+
 BUSY1=$(busy_ticks); CHILD1=$(child_ticks); WALL1=$(date +%s.%N)
 FOREIGN=$(awk -v b="$((BUSY1 - BUSY0))" -v c="$((CHILD1 - CHILD0))" -v w0="$WALL0" -v w1="$WALL1" \
     -v hz="$(getconf CLK_TCK)" 'BEGIN { f = (b - c) / hz / (w1 - w0); printf "%.2f", f < 0 ? 0 : f }')
@@ -216,6 +250,33 @@ L.append("Whole process = start to exit (`date +%s.%N`): reading the VDB, render
          "kappa_V and L_ill per step and integrates the 3-channel emission-absorption model of MODEL.md, "
          "with no shadow rays, stopping when max_c T_c < 1e-4. The images are not comparable, only the "
          "cost of one frame at the same camera, resolution and primary step.\n")
+
+# Issue 20's targets, from this run, and the numbers the issue was filed with:
+# galaxy.vdb 14.1 MB and 46 MB of grids in memory, recon 7.5 s, a 2048^2 dome frame about 9 s.
+t = {}
+for r in csv.DictReader(open(f"{out}/targets.csv")):
+    t.setdefault(r["what"], []).append(float(r["value"]) if r["value"] else float("nan"))
+def m(k):
+    v = [x for x in t.get(k, []) if x == x]
+    return statistics.median(v) if v else float("nan")
+ratio = mw["galaxyvdb"] / mw["vdb_render"]
+mem0 = 46e6
+rows_t = [
+    ("`galaxyvdb render` / `vdb_render`, whole process (above)", f"{ratio:.2f}x", "<= 0.4x", ratio <= 0.4),
+    (f"M81 domemaster 2048^2, step 1, {threads} threads: render (whole process)",
+     f"{m('dome_render_s'):.2f} s ({m('dome_process_s'):.2f} s)", "<= 3 s", m("dome_render_s") <= 3.0),
+    (f"recon M81 standard, wall, {threads} threads", f"{m('recon_s'):.2f} s", "<= 4.5 s", m("recon_s") <= 4.5),
+    ("M81 galaxy.vdb", f"{m('file_bytes') / 1e6:.2f} MB", "<= 7 MB", m("file_bytes") <= 7e6),
+    ("M81 grids in memory (`info`)", f"{m('memory_bytes') / 1e6:.1f} MB ({100 * m('memory_bytes') / mem0:.0f}% of 46 MB)",
+     "<= 60%", m("memory_bytes") <= 0.6 * mem0),
+]
+L.append(f"## Issue 20's targets, this run (median of {len(t.get('recon_s', []))} runs each; M81 observed PSNR G "
+         f"{m('observed_psnr_g'):.2f} dB, face-on {m('face_on_psnr_g'):.2f} dB)\n")
+L.append("| what | measured | target | met |")
+L.append("|---|---:|---:|---|")
+for what, val, target, met in rows_t:
+    L.append(f"| {what} | {val} | {target} | {'yes' if met else 'no'} |")
+L.append("")
 
 text = "\n".join(L)
 open(f"{out}/tables.md", "w").write(text)

@@ -61,13 +61,16 @@ private:
     const Block& block(int ox, int oy, int oz)
     {
         const openvdb::Coord o(ox, oy, oz);
-        Block& b = mCache[size_t(((ox >> 3) * 73856093) ^ ((oy >> 3) * 19349663) ^ ((oz >> 3) * 83492791)) & (kCache - 1)];
+        if (mCache[mLast].origin == o) return mCache[mLast]; // consecutive samples of a ray mostly stay in one leaf
+        const size_t slot = size_t(((ox >> 3) * 73856093) ^ ((oy >> 3) * 19349663) ^ ((oz >> 3) * 83492791)) & (kCache - 1);
+        Block& b = mCache[slot];
         if (b.origin != o) {
             b.origin = o;
             const LeafT* leaf = mAcc.probeConstLeaf(o);
             b.data = leaf ? leaf->buffer().data() : nullptr;
             if (!leaf) b.value = mAcc.getValue(o);
         }
+        mLast = slot;
         return b;
     }
 
@@ -80,6 +83,58 @@ private:
     static constexpr size_t kCache = 16;
     typename GridT::ConstAccessor mAcc;
     Block mCache[kCache];
+    size_t mLast = 0; ///< the slot of the last block asked for
+};
+
+} // namespace galaxy
+
+namespace galaxy {
+
+/// The star-colour plane (GalaxyVolume::star_color_plane) copied into a dense array over its active (x, y) box, read
+/// with the trilinear weights of a sample at index z = 0: bit for bit BoxSampler's value there (its z lerp has
+/// weight 0, then y, then x, in the same arithmetic), without the tree. Why: through LeafTrilinear the plane's
+/// lookup was 0.6 of 3.7 s of an M81 domemaster frame; the array is 12 bytes per column (M81: 0.8 MB).
+class PlaneBilinear {
+public:
+    explicit PlaneBilinear(const openvdb::Vec3SGrid& plane) : mBackground(plane.background())
+    {
+        const openvdb::CoordBBox b = plane.evalActiveVoxelBoundingBox();
+        if (plane.empty()) return;
+        mI0 = b.min().x(), mJ0 = b.min().y(), mW = b.dim().x(), mH = b.dim().y();
+        mValues.resize(size_t(mW) * size_t(mH));
+        auto acc = plane.getConstAccessor();
+        for (int i = 0; i < mW; ++i)
+            for (int j = 0; j < mH; ++j) mValues[size_t(i) * mH + j] = acc.getValue(openvdb::Coord(mI0 + i, mJ0 + j, 0));
+    }
+
+    /// The value at index (cell.x + uvw.x, cell.y + uvw.y, 0).
+    openvdb::Vec3s operator()(const openvdb::Vec3i& cell, const openvdb::Vec3d& uvw) const
+    {
+        const int i = cell.x() - mI0, j = cell.y() - mJ0;
+        openvdb::Vec3s d00, d01, d10, d11; // [x][y]
+        if (i >= 0 && j >= 0 && i + 1 < mW && j + 1 < mH) {
+            const openvdb::Vec3s* p = &mValues[size_t(i) * mH + j];
+            d00 = p[0], d01 = p[1], d10 = p[mH], d11 = p[mH + 1];
+        } else {
+            d00 = at(i, j), d01 = at(i, j + 1), d10 = at(i + 1, j), d11 = at(i + 1, j + 1);
+        }
+        return lerp(lerp(d00, d01, uvw.y()), lerp(d10, d11, uvw.y()), uvw.x());
+    }
+
+private:
+    openvdb::Vec3s at(int i, int j) const
+    {
+        return i >= 0 && j >= 0 && i < mW && j < mH ? mValues[size_t(i) * mH + j] : mBackground;
+    }
+    // BoxSampler's _interpolate for Vec3s: a + Vec3s((b - a) * double weight).
+    static openvdb::Vec3s lerp(const openvdb::Vec3s& a, const openvdb::Vec3s& b, double w)
+    {
+        return a + openvdb::Vec3s((b - a) * w);
+    }
+
+    openvdb::Vec3s mBackground;
+    int mI0 = 0, mJ0 = 0, mW = 0, mH = 0;
+    std::vector<openvdb::Vec3s> mValues; ///< x slowest, y fastest
 };
 
 } // namespace galaxy

@@ -26,7 +26,7 @@ using MaskIntersector = openvdb::tools::VolumeRayIntersector<openvdb::BoolGrid, 
 struct RayMarcher::Impl {
     openvdb::FloatGrid::ConstPtr density, illumination;
     openvdb::Vec3SGrid::ConstPtr tint; // the star-colour map, or null
-    bool tintPlane = false;            // tint is a plane (GalaxyVolume::star_color_plane)
+    std::unique_ptr<PlaneBilinear> plane; // tint as a dense copy when it is a plane (GalaxyVolume::star_color_plane)
     openvdb::math::Transform::ConstPtr xform;
     double l = 1.0; // voxel size, world units
     MarchSettings settings;
@@ -44,13 +44,13 @@ struct RayMarcher::Impl {
     struct Tracer {
         const Impl& im;
         LeafTrilinear<openvdb::FloatGrid> density, light;
-        std::unique_ptr<LeafTrilinear<openvdb::Vec3SGrid>> tint;
+        std::unique_ptr<LeafTrilinear<openvdb::Vec3SGrid>> tint; // a 3D star-colour map (a plane: Impl::plane)
         std::unique_ptr<MaskIntersector> inter;
         std::uint64_t rays = 0, samples = 0, early = 0;
 
         explicit Tracer(const Impl& impl)
             : im(impl), density(*impl.density), light(*impl.illumination),
-              tint(impl.tint ? std::make_unique<LeafTrilinear<openvdb::Vec3SGrid>>(*impl.tint) : nullptr),
+              tint(impl.tint && !impl.plane ? std::make_unique<LeafTrilinear<openvdb::Vec3SGrid>>(*impl.tint) : nullptr),
               inter(impl.master ? std::make_unique<MaskIntersector>(*impl.master) : nullptr) {}
         ~Tracer()
         {
@@ -77,11 +77,8 @@ struct RayMarcher::Impl {
                 T *= gx::exp(-(gx::gx_kappa(kappa, im.model) * float(h * im.l)));
                 return gx::gx_max_transmittance(T) >= float(im.settings.t_min);
             }
-            if (tint) {
-                openvdb::Vec3i tc = cell;
-                openvdb::Vec3d tw = uvw;
-                starColorIndex(im.tintPlane, tc, tw);
-                const openvdb::Vec3s c = (*tint)(tc, tw);
+            if (im.plane || tint) {
+                const openvdb::Vec3s c = im.plane ? (*im.plane)(cell, uvw) : (*tint)(cell, uvw);
                 gx::gx_march_sample_tinted(im.ptable(), kappa, Lill, gx::vec3(c.x(), c.y(), c.z()), float(h * im.l), im.model, T, L);
             } else {
                 gx::gx_march_sample(im.ptable(), kappa, Lill, float(h * im.l), im.model, T, L);
@@ -163,7 +160,7 @@ RayMarcher::RayMarcher(const GalaxyVolume& vol, const MarchSettings& settings) :
     im.density = vol.density;
     im.illumination = vol.illumination;
     im.tint = vol.star_color_map;
-    im.tintPlane = vol.star_color_plane;
+    if (im.tint && vol.star_color_plane) im.plane = std::make_unique<PlaneBilinear>(*im.tint);
     im.xform = vol.density->transformPtr();
     if (!im.xform->hasUniformScale()) throw InputError("the grids need cubic voxels");
     im.l = vol.voxelSize();
