@@ -8,11 +8,14 @@
 #     alternate, 5 runs each, timed as whole processes -> <build-dir>/bench/vdb_render.csv
 #     2b. the bundled M81: recon at standard quality, its galaxy.vdb's size and memory, a 2048x2048 domemaster frame
 #     inside the galaxy, against issue 20's targets -> <build-dir>/bench/targets.csv
+#     2c. that frame's step and t_min against a converged reference, at 512^2 and 2048^2 (and 4096^2, timed only)
+#         -> <build-dir>/bench/knobs.csv
 #  3. markdown tables -> stdout and <build-dir>/bench/tables.md
 #
 # Environment (for quick checks only): GALAXY_BENCH_ARGS, extra galaxy_bench flags (e.g.
-# --benchmark_filter=BM_Render); BENCH_RUNS, runs per tool in step 2 (default 5); VDB_RENDER.
-# Needs: galaxy_bench and galaxyvdb built in <build-dir>, vdb_render, python3. Takes about 2-3 minutes
+# --benchmark_filter=BM_Render); BENCH_RUNS, runs per tool in step 2 (default 5); VDB_RENDER; TARGET_RUNS, runs of
+# step 2b (default 3); BASELINE, another galaxyvdb binary run alternately in step 2b (side by side).
+# Needs: galaxy_bench and galaxyvdb built in <build-dir>, vdb_render, python3. Takes about 5 minutes
 # on 2 cores. Timings are only meaningful on an otherwise idle machine: the CPU time other processes
 # used during the run is measured and printed with the tables.
 set -euo pipefail
@@ -113,12 +116,22 @@ echo "== M81: recon, galaxy.vdb, a 2048^2 domemaster frame ($TRUNS runs each) ==
 TCSV=$OUT/targets.csv
 echo "what,run,value" >"$TCSV"
 M81=$SRC/tests/data/m81/m81-vasey.png
+# BASELINE=<another galaxyvdb> (e.g. a build of the commit before a change): it runs the same recon and dome frame,
+# alternating with this build, so the table has both side by side (a noisy machine moves both alike).
+BASE=${BASELINE:-}
 for run in $(seq 1 "$TRUNS"); do
     rm -rf "$WORK/m81"
     t0=$(now)
     "$GVDB" recon --visible "$M81" -o "$WORK/m81" --quality standard --threads "$THREADS" -q
     t1=$(now)
     echo "recon_s,$run,$(elapsed "$t0" "$t1")" >>"$TCSV"
+    if [[ -n $BASE ]]; then
+        rm -rf "$WORK/m81_base"
+        t0=$(now)
+        "$BASE" recon --visible "$M81" -o "$WORK/m81_base" --quality standard --threads "$THREADS" -q
+        t1=$(now)
+        echo "base_recon_s,$run,$(elapsed "$t0" "$t1")" >>"$TCSV"
+    fi
 done
 "$GVDB" info --json "$WORK/m81/galaxy.vdb" | python3 -c '
 import json, sys
@@ -134,7 +147,63 @@ for run in $(seq 1 "$TRUNS"); do
     t1=$(now)
     echo "dome_process_s,$run,$(elapsed "$t0" "$t1")" >>"$TCSV"
     echo "dome_render_s,$run,$(sed -n 's/.* samples\/s, \([0-9.e+-]*\) s$/\1/p' "$WORK/dome.log")" >>"$TCSV"
+    if [[ -n $BASE ]]; then
+        # The baseline renders its own recon's file (the file format of its day), from the same camera.
+        t0=$(now)
+        "$BASE" render "$WORK/m81_base/galaxy.vdb" -o "$WORK/dome_base.exr" --camera fisheye --distance 8 --width 2048 \
+            --height 2048 --step 1 --threads "$THREADS" 2>"$WORK/dome_base.log"
+        t1=$(now)
+        echo "base_dome_process_s,$run,$(elapsed "$t0" "$t1")" >>"$TCSV"
+        echo "base_dome_render_s,$run,$(sed -n 's/.* samples\/s, \([0-9.e+-]*\) s$/\1/p' "$WORK/dome_base.log")" >>"$TCSV"
+    fi
 done
+if [[ -n $BASE ]]; then
+    "$BASE" info --json "$WORK/m81_base/galaxy.vdb" | python3 -c '
+import json, sys
+j = json.load(sys.stdin)
+print("base_file_bytes,1,%d" % j["file_size_bytes"])
+print("base_memory_bytes,1,%d" % sum(g["memory_bytes"] for g in j["grids"]))' >>"$TCSV"
+fi
+
+# ---- 2c. the speed/accuracy knobs on that dome frame, at 512^2 and 2048^2 ----
+# One run each (the medians above are the timing; these are the trade): step 0.25 / 0.5 / 1 / 2 voxels at t_min 1e-4,
+# and t_min 1e-2 / 1e-6 at step 1, against step 0.25 with t_min 1e-6 (the converged reference).
+KCSV=$OUT/knobs.csv
+echo "size,step,t_min,render_s,exr" >"$KCSV"
+for size in 512 2048; do
+    for knob in "0.25 1e-6" "0.25 1e-4" "0.5 1e-4" "1 1e-4" "2 1e-4" "1 1e-2" "1 1e-6"; do
+        read -r st tm <<<"$knob"
+        exr=$WORK/knob_${size}_${st}_${tm}.exr
+        "$GVDB" render "$WORK/m81/galaxy.vdb" -o "$exr" --camera fisheye --distance 8 --width "$size" --height "$size" \
+            --step "$st" --tmin "$tm" --threads "$THREADS" 2>"$WORK/knob.log"
+        echo "$size,$st,$tm,$(sed -n 's/.* samples\/s, \([0-9.e+-]*\) s$/\1/p' "$WORK/knob.log"),$exr" >>"$KCSV"
+    done
+done
+# A 4K domemaster at the steps a show uses (no reference: step 0.25 would take about 45 s).
+for st in 1 2; do
+    "$GVDB" render "$WORK/m81/galaxy.vdb" -o "$WORK/knob_4096.exr" --camera fisheye --distance 8 --width 4096 --height 4096 \
+        --step "$st" --threads "$THREADS" 2>"$WORK/knob.log"
+    echo "4096,$st,1e-4,$(sed -n 's/.* samples\/s, \([0-9.e+-]*\) s$/\1/p' "$WORK/knob.log")," >>"$KCSV"
+done
+# Relative RMS error against the reference, with OpenImageIO's Python module (Debian: python3-openimageio).
+/usr/bin/python3 - "$KCSV" <<'PYK' || echo "bench.sh: no python3-openimageio: knob errors left out" >&2
+import csv, sys
+import numpy as np
+import OpenImageIO as oiio
+rows = list(csv.DictReader(open(sys.argv[1])))
+def img(p):
+    return np.asarray(oiio.ImageBuf(p).get_pixels(oiio.FLOAT), dtype=np.float64)
+for size in {r["size"] for r in rows}:
+    refs = [r["exr"] for r in rows if r["size"] == size and r["step"] == "0.25" and r["t_min"] == "1e-6"]
+    ref = img(refs[0]) if refs else None
+    for r in rows:
+        if r["size"] == size:
+            r["rel_err"] = "" if ref is None else "%.3g" % (np.sqrt(((img(r["exr"]) - ref) ** 2).sum() / (ref ** 2).sum()))
+with open(sys.argv[1], "w", newline="") as f:
+    w = csv.DictWriter(f, fieldnames=["size", "step", "t_min", "render_s", "rel_err"], extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+PYK
 
 BUSY1=$(busy_ticks); CHILD1=$(child_ticks); WALL1=$(date +%s.%N)
 FOREIGN=$(awk -v b="$((BUSY1 - BUSY0))" -v c="$((CHILD1 - CHILD0))" -v w0="$WALL0" -v w1="$WALL1" \
@@ -272,11 +341,31 @@ rows_t = [
 ]
 L.append(f"## Issue 20's targets, this run (median of {len(t.get('recon_s', []))} runs each; M81 observed PSNR G "
          f"{m('observed_psnr_g'):.2f} dB, face-on {m('face_on_psnr_g'):.2f} dB)\n")
-L.append("| what | measured | target | met |")
-L.append("|---|---:|---:|---|")
-for what, val, target, met in rows_t:
-    L.append(f"| {what} | {val} | {target} | {'yes' if met else 'no'} |")
+has_base = "base_recon_s" in t
+def before(i):
+    k = [None, "base_dome_render_s", "base_recon_s", "base_file_bytes", "base_memory_bytes"][i]
+    if not has_base or k is None:
+        return "-"
+    v, now_v = m(k), m(k.removeprefix("base_"))
+    unit = (lambda x: f"{x / 1e6:.2f} MB") if "bytes" in k else (lambda x: f"{x:.2f} s")
+    return f"{unit(v)} ({now_v / v:.2f}x)"
+L.append("| what | measured | before (" + ("BASELINE, ratio now/before" if has_base else "no BASELINE given") + ") | target | met |")
+L.append("|---|---:|---:|---:|---|")
+for i, (what, val, target, met) in enumerate(rows_t):
+    L.append(f"| {what} | {val} | {before(i)} | {target} | {'yes' if met else 'no'} |")
 L.append("")
+
+kn = list(csv.DictReader(open(f"{out}/knobs.csv")))
+if kn and "rel_err" in kn[0]:
+    L.append(f"## The knobs on that dome frame (M81, fisheye 180 deg from 8 kpc, {threads} threads, one run each)\n")
+    L.append("rel_err: relative RMS error against step 0.25 voxels, t_min 1e-6 at the same size.\n")
+    L.append("| size | step (voxels) | t_min | render (s) | rel_err |")
+    L.append("|---:|---:|---:|---:|---:|")
+    for r in sorted(kn, key=lambda r: (int(r["size"]), float(r["step"]), -float(r["t_min"]))):
+        e = float(r["rel_err"]) if r["rel_err"] else None
+        L.append(f"| {r['size']}^2 | {r['step']} | {r['t_min']} | {float(r['render_s']):.2f} | "
+                 f"{'-' if e is None else '0 (reference)' if e == 0 else sci(e)} |")
+    L.append("")
 
 text = "\n".join(L)
 open(f"{out}/tables.md", "w").write(text)

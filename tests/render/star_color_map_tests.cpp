@@ -74,7 +74,9 @@ openvdb::Vec3s redCentre(double x, double y)
 TEST(StarColorMap, PlaneRendersAsTheVolumeOfTheSameColours)
 {
     // The 3D map gives every voxel of a column the colour the plane holds once: both layouts must render the same
-    // image (the plane's bilinear sample is the 3D map's trilinear one with equal layers), at 50 deg and edge-on.
+    // image, at 50 deg and edge-on. Two samplers: the plane's dense bilinear one (PlaneBilinear) and the 3D map's
+    // trilinear one through the tree (LeafTrilinear), whose lerp along z between equal layers is exact, so the
+    // images agree bit for bit.
     GalaxyVolume plane = galaxy64(), volume = galaxy64();
     setStarColorPlane(plane, redCentre);
     setStarColorMap(volume, [](const openvdb::Vec3d& p) { return redCentre(p.x(), p.y()); });
@@ -87,7 +89,7 @@ TEST(StarColorMap, PlaneRendersAsTheVolumeOfTheSameColours)
     EXPECT_LT(plane.star_color_map->activeVoxelCount() * 8, volume.star_color_map->activeVoxelCount());
     for (double incl : {50.0, 90.0}) {
         const ImageRGB a = render(plane, incl), c = render(volume, incl);
-        EXPECT_LT(maxRelDiff(a, c), 1e-6) << incl;
+        EXPECT_EQ(maxRelDiff(a, c), 0.0) << incl; // the same arithmetic: see PlaneBilinear
         EXPECT_GT(maxRelDiff(a, render(galaxy64(), incl)), 0.05) << "the colours must change the image";
     }
 }

@@ -11,6 +11,11 @@ for c in synth render info table; do
   "$bin" $c --help >/dev/null 2>&1 && ok || bad "$c --help"
 done
 "$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && [ -s g.vdb ] && ok || bad "synth"
+# -q on every command that reports progress: nothing on stderr.
+"$bin" synth -o q.vdb --resolution 16 --table-photons 2000 -q >/dev/null 2>q.err && [ -s q.vdb ] && [ ! -s q.err ] \
+  && ok || bad "synth -q: $(cat q.err)"
+"$bin" table -o q.csv --entries 5 --photons 200 -q 2>q.err && [ -s q.csv ] && [ ! -s q.err ] && ok || bad "table -q: $(cat q.err)"
+rm -f q.vdb q.csv q.err
 "$bin" render g.vdb -o f.exr --png f.png --width 40 --height 30 -q && [ -s f.exr ] && [ -s f.png ] && ok || bad "render"
 "$bin" render g.vdb -o p.exr --camera perspective --inclination 60 --width 16 --height 16 --half -q && ok || bad "perspective"
 "$bin" render g.vdb -o e.exr --camera fisheye --width 16 --height 16 -q && ok || bad "fisheye"

@@ -15,6 +15,7 @@
 #include <OpenEXR/ImfOutputFile.h>
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfThreading.h>
 #include <Imath/half.h>
 
 #include <algorithm>
@@ -26,7 +27,9 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <numeric>
+#include <thread>
 
 namespace OCIO = OCIO_NAMESPACE;
 
@@ -120,6 +123,9 @@ void writeExr(const std::string& path, const ImageRGB& img, bool half, const Ima
         base = reinterpret_cast<char*>(halves.data());
         bytes = sizeof(Imath::half);
     }
+    // Zip-compress scanline blocks on every core, as OpenImageIO did (OpenEXR alone compresses on one thread).
+    static std::once_flag threads;
+    std::call_once(threads, [] { Imf::setGlobalThreadCount(int(std::max(1u, std::thread::hardware_concurrency()))); });
     AtomicFile out(path);
     try {
         Imf::OutputFile file(out.tempPath().c_str(), header);

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 
 namespace galaxy::recon_detail {
 
@@ -33,9 +34,9 @@ namespace {
 
 // A perspective view of the volume from (inclination, azimuth), at `radii` times the bounds' half-diagonal (or, with
 // `ofDisk`, the disk's larger half-width) from its centre.
-ImageRGB previewFrom(const GalaxyVolume& vol, int w, int h, double incl, double az, double fov, double radii, bool ofDisk)
+ImageRGB previewFrom(const RayMarcher& rm, const Bounds& b, int w, int h, double incl, double az, double fov, double radii,
+                     bool ofDisk)
 {
-    const Bounds b = activeWorldBounds(vol);
     CameraSpec c;
     c.type = CameraType::Perspective;
     c.width = w;
@@ -44,16 +45,22 @@ ImageRGB previewFrom(const GalaxyVolume& vol, int w, int h, double incl, double 
     c.azimuth_deg = az;
     c.fov_deg = fov;
     c.distance = radii * 0.5 * (ofDisk ? std::max(b.size().x, b.size().y) : glm::length(b.size()));
-    return RayMarcher(vol).render(Camera(c, b));
+    return rm.render(Camera(c, b));
 }
 
 // A perspective preview, as a viewer or a fly-by first shows the volume: inclination 65, azimuth 20, 45 degrees
 // vertical fov, 3:2, at 1.7 x the bounds' half-diagonal (the disk fills the frame's width).
-ImageRGB perspectivePreview(const GalaxyVolume& vol) { return previewFrom(vol, kPreviewW, kPreviewH, 65.0, 20.0, 45.0, 1.7, false); }
+ImageRGB perspectivePreview(const RayMarcher& rm, const Bounds& b)
+{
+    return previewFrom(rm, b, kPreviewW, kPreviewH, 65.0, 20.0, 45.0, 1.7, false);
+}
 
 // A grazing close-up inside 1.5 radii, where fly-bys and dome shows spend their time: above the disk's edge, one map
 // radius from the centre, 8 degrees above the plane (inclination 82, azimuth 30), 60 degrees vertical fov, 16:9.
-ImageRGB closeUpPreview(const GalaxyVolume& vol) { return previewFrom(vol, kPreviewW, kCloseUpH, 82.0, 30.0, 60.0, 1.0, true); }
+ImageRGB closeUpPreview(const RayMarcher& rm, const Bounds& b)
+{
+    return previewFrom(rm, b, kPreviewW, kCloseUpH, 82.0, 30.0, 60.0, 1.0, true);
+}
 
 } // namespace
 
@@ -101,10 +108,16 @@ void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const 
     next("observed view");
     R.observed = renderObserved(rm, R.visible.deprojection.geometry, sc.kpc_per_px, in.width, in.height, active);
     R.observed_target = observedTarget(R.visible, M.visScale);
+    // The previews at the renderer's default settings, as `galaxyvdb render` shows the file; one marcher (its march
+    // mask) for both, and the checks' own where the settings are the same.
+    const MarchSettings defaults;
+    std::optional<RayMarcher> own;
+    if (defaults.t_min != ms.t_min) own.emplace(R.volume, defaults);
+    const RayMarcher& prm = own ? *own : rm;
     next("perspective");
-    R.perspective = perspectivePreview(R.volume);
+    R.perspective = perspectivePreview(prm, active);
     next("close-up");
-    R.closeup = closeUpPreview(R.volume);
+    R.closeup = closeUpPreview(prm, active);
 }
 
 } // namespace galaxy::recon_detail

@@ -93,6 +93,20 @@ void printSummary(const ReconCliOptions& o, const galaxy::ReconResult& res)
                  o.r.visible.c_str(), rep.deprojection.inclination_deg, rep.deprojection.position_angle_deg, res.n,
                  res.kpc_per_px, rep.scale.method.c_str(), psnrText(rep.fit.psnr_db).c_str(),
                  psnrText(rep.fit.observed_psnr_db).c_str(), rep.total_seconds, o.out.c_str());
+    // Where the time went, stage by stage in the order they ran (fit.json's wall_seconds).
+    std::string line;
+    std::map<std::string, double> left = rep.stage_seconds;
+    left.erase("total");
+    const auto add = [&](const std::string& k, double v) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%s%s %.2f s", line.empty() ? "" : ", ", k.c_str(), v);
+        line += buf;
+    };
+    for (const char* k : {"read", "preprocess", "maps_and_shape", "fit", "refine", "volume", "render"}) {
+        if (auto it = left.find(k); it != left.end()) add(it->first, it->second), left.erase(it);
+    }
+    for (const auto& [k, v] : left) add(k, v);
+    if (!line.empty()) std::fprintf(stderr, "recon: stage costs: %s\n", line.c_str());
 }
 
 // Ctrl-C / SIGTERM: the library stops at its next check and removes what it was writing.

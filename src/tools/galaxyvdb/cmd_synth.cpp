@@ -17,7 +17,7 @@ void addSynthCommand(CLI::App& app, Runner& run)
         std::string out;
         galaxy::SynthOptions synth;
         galaxy::PTableOptions table;
-        bool half = false, emission = false;
+        bool half = false, emission = false, quiet = false;
         int threads = 0;
     };
     auto o = std::make_shared<Opts>();
@@ -35,9 +35,10 @@ void addSynthCommand(CLI::App& app, Runner& run)
     c->add_flag("--half", o->half, "Store the float grids as 16-bit half");
     c->add_flag("--bake-emission", o->emission, "Also write the optional vec3 'emission' grid (j_c baked per channel)");
     c->add_option("--threads", o->threads, "Threads (0 = all cores)")->capture_default_str();
+    c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o] { run = [o] {
         limitThreads(o->threads);
-        Progress p("synth", false);
+        Progress p("synth", o->quiet);
         galaxy::SynthResult g = galaxy::synthesizeGalaxy(o->synth, o->table);
         g.volume.provenance["command_line"] = commandLine();
         if (o->emission) g.volume.emission = galaxy::bakeEmission(g.volume);

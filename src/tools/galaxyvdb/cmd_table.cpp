@@ -18,6 +18,7 @@ void addTableCommand(CLI::App& app, Runner& run)
         std::string out;
         galaxy::PTableOptions table;
         int threads = 0;
+        bool quiet = false;
     };
     auto o = std::make_shared<Opts>();
     CLI::App* c = app.add_subcommand("table", "Compute the scattering table P(tau) by Monte Carlo (CSV: tau,P)");
@@ -28,10 +29,11 @@ void addTableCommand(CLI::App& app, Runner& run)
     c->add_option("--seed", o->table.seed, "Random seed")->capture_default_str();
     c->add_option("--tau-max", o->table.tau_max, "Largest tabulated scattering depth")->capture_default_str();
     c->add_option("--threads", o->threads, "Threads (0 = all cores)")->capture_default_str();
+    c->add_flag("-q,--quiet", o->quiet, "No progress output");
     c->callback([&run, o] { run = [o] {
         checkCsvOutput(o->out);
         limitThreads(o->threads);
-        Progress p("table", false);
+        Progress p("table", o->quiet);
         const galaxy::PTableResult r = galaxy::computePTable(o->table);
         std::ostringstream f;
         f.precision(9);
