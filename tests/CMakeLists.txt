@@ -38,6 +38,14 @@ add_test(NAME Shaders.ModelHeaderValidatesAsGlsl
 add_test(NAME Shaders.MarchShaderValidates COMMAND ${GLSLANG_VALIDATOR} ${PROJECT_BINARY_DIR}/shaders/march_assembled.frag)
 add_test(NAME Shaders.FullscreenVertexShaderValidates COMMAND ${GLSLANG_VALIDATOR} ${PROJECT_SOURCE_DIR}/shaders/fullscreen.vert)
 
+# Set up once: the resolution-32 synthetic galaxy most CLI scripts start from (cli_lib.sh's synth32 copies it; a
+# script run by hand makes its own).
+set(GALAXY_TEST_G32 ${CMAKE_CURRENT_BINARY_DIR}/fixtures/g32.vdb)
+add_test(NAME Fixture.Synth32
+  COMMAND bash -c "mkdir -p \"$1\" && \"$0\" synth -o \"$1/g32.vdb\" --resolution 32 --table-photons 2000 -q >/dev/null"
+          $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+set_tests_properties(Fixture.Synth32 PROPERTIES FIXTURES_SETUP synth32)
+
 # The CLI: errors name the file and exit non-zero, no partial output.
 add_test(NAME Cli.ErrorsAndOutputs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_tests.sh $<TARGET_FILE:galaxyvdb> ${CMAKE_CURRENT_BINARY_DIR}/cli_tmp)
@@ -145,6 +153,13 @@ add_test(NAME Geometry.RealPhotographs
 # Labels (keep this block last: it labels every test added above). `ctest -L unit` is the everyday loop: the gtest
 # cases, the shader, lint and colour checks; `e2e` the CLI scripts, `blender` headless Blender, `slurm` the cluster.
 get_directory_property(GALAXY_SCRIPTED_TESTS TESTS)
+foreach(t ${GALAXY_SCRIPTED_TESTS})
+  # The scripts that start from the shared synthetic galaxy (Fixture.Synth32).
+  if(t MATCHES "^Cli\\.(Safety|Hostile)\\." OR t STREQUAL "Cli.FlybyAndGrade")
+    set_tests_properties(${t} PROPERTIES FIXTURES_REQUIRED synth32
+      ENVIRONMENT_MODIFICATION "GALAXYVDB_TEST_G32=set:${GALAXY_TEST_G32}")
+  endif()
+endforeach()
 foreach(t ${GALAXY_SCRIPTED_TESTS})
   if(t MATCHES "^Blender\\.")
     set(label blender)

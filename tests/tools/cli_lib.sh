@@ -4,6 +4,9 @@
 #                                       stderr matches PATTERN (ERE), and no file or folder appears or
 #                                       disappears (no partial output)
 #   finish NAME                         print the tally; exit status 0 only when nothing failed
+#   synth32 BIN OUT                     the resolution-32 synthetic galaxy (2000-photon table) most scripts start
+#                                       from: a copy of the one ctest's Fixture.Synth32 made once
+#                                       ($GALAXYVDB_TEST_G32), else made here with BIN
 pass=0; fail=0
 ok()   { pass=$((pass+1)); }
 bad()  { fail=$((fail+1)); echo "FAIL: $*"; }
@@ -18,3 +21,7 @@ expect_error() {
   ok
 }
 finish() { echo "$1: $pass passed, $fail failed"; [ "$fail" -eq 0 ]; }
+synth32() {
+  if [ -n "${GALAXYVDB_TEST_G32:-}" ] && [ -s "$GALAXYVDB_TEST_G32" ]; then cp "$GALAXYVDB_TEST_G32" "$2"
+  else "$1" synth -o "$2" --resolution 32 --table-photons 2000 >/dev/null 2>&1; fi
+}

@@ -26,7 +26,7 @@ same_pixels() { # same_pixels DIR_A DIR_B N: frame_00001..N with identical pixel
 }
 
 for c in flyby grade; do "$bin" $c --help >/dev/null 2>&1 && ok || bad "$c --help"; done
-"$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && [ -s g.vdb ] || { bad "synth"; exit 1; }
+synth32 "$bin" g.vdb && [ -s g.vdb ] || { bad "synth"; exit 1; }
 F=(--width 40 --height 24 --threads 2)
 
 # A sequence, its path.json, and the same frames again from that file.
@@ -186,7 +186,8 @@ n=$(ls intr/frame_*.exr 2>/dev/null | wc -l)
 # each other, as batch's Slurm tasks do: Cli.Batch.Slurm) and for grade.
 mkdir -p held && printf 'flyby (pid 4242)\n' > held/.galaxyvdb.lock
 ( flock held/.galaxyvdb.lock sleep 20 ) & holder=$!
-sleep 0.5
+# Until the holder has the lock (a fixed sleep was not always enough on a loaded machine).
+for _ in $(seq 1 200); do flock -n held/.galaxyvdb.lock true || break; sleep 0.05; done
 expect_error "a folder another flyby is writing" "another galaxyvdb flyby \(pid 4242\) is writing into this folder" \
   "$bin" flyby g.vdb -o held --path orbit --frames 2 --width 32 --height 32
 expect_error "a part (--start/--end) of a folder a whole run holds" "another galaxyvdb flyby \\(pid 4242\\) is writing into this folder" \

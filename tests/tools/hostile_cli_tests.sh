@@ -27,7 +27,7 @@ dir=$(pwd)
 source "$here/cli_lib.sh"
 
 # One small synthetic galaxy picture, v.png, and a one-galaxy draft catalogue of it.
-"$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 || { echo "FAIL: synth"; exit 1; }
+synth32 "$bin" g.vdb || { echo "FAIL: synth"; exit 1; }
 "$bin" render g.vdb -o v.exr --png v.png --inclination 30 --width 64 --height 64 -q || { echo "FAIL: render"; exit 1; }
 rm -f v.exr
 one_galaxy() { # FILE VISIBLE
@@ -89,7 +89,7 @@ fake_scontrol_scancel() {
 case $part in
 NamesAndNumbers)
   # Hole 9: values and files that got an unclear error or a wrong result; each now a clear error, nothing written.
-  "$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && "$bin" render g.vdb -o v.exr --png v.png \
+  synth32 "$bin" g.vdb && "$bin" render g.vdb -o v.exr --png v.png \
     --inclination 30 --width 64 --height 64 -q || bad "synthetic input"
   cp g.vdb keep.vdb
   expect_error "table over a VDB" "g.vdb: -o writes a CSV table .* needs the extension .csv" "$bin" table -o g.vdb --entries 5 --photons 100
@@ -127,7 +127,7 @@ SlurmAllOrNothing)
   fake_sbatch
   fake_scontrol_scancel
   export FAKE_SBATCH_LOG=$dir/sbatch.log PATH=$dir/fakebin:$PATH
-  "$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && "$bin" render g.vdb -o v.exr --png v.png \
+  synth32 "$bin" g.vdb && "$bin" render g.vdb -o v.exr --png v.png \
     --inclination 30 --width 64 --height 64 -q || bad "synthetic input"
   printf '[defaults]\nquality = "draft"\nmap-res = 16\n[defaults.renders]\nflyby = "orbit"\nframes = 6\nflyby-size = [16, 16]\nchunk = 1\n\n[[galaxy]]\nname = "g1"\nvisible = "v.png"\n' > fly.toml
   # MaxArraySize 4: the 6-chunk fly-by array (indices 0-5) is refused before any sbatch.
@@ -255,7 +255,7 @@ FullDisk)
   cmp -s small/b/summary.json good.summary.json && cmp -s small/b/index.html good.index.html && ok || bad "a full disk changed summary.json or index.html"
   [ -z "$(find small -name '.*tmp*')" ] && ok || bad "temporaries left: $(find small -name '.*tmp*')"
   # A fly-by onto the full disk is refused before its first frame, saying how much it needs; nothing is written.
-  "$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 || bad "synth"
+  synth32 "$bin" g.vdb || bad "synth"
   "$bin" flyby g.vdb -o small/fly --path orbit --frames 50 --width 64 --height 64 -q >f.out 2>f.err && bad "flyby on a full disk: exit 0"
   grep -q "small/fly: 50 frame(s) of 64x64 need at least about .* of disk, but only 0 bytes is free there" f.err && ok \
     || bad "flyby on a full disk: '$(cat f.err)'"

@@ -11,7 +11,7 @@ lib=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/cli_lib.sh
 rm -rf "$dir"; mkdir -p "$dir"; cd "$dir" || exit 1
 source "$lib"
 
-"$bin" synth -o g.vdb --resolution 32 --table-photons 2000 >/dev/null 2>&1 && [ -s g.vdb ] || { echo "FAIL: synth"; exit 1; }
+synth32 "$bin" g.vdb && [ -s g.vdb ] || { echo "FAIL: synth"; exit 1; }
 F=(--width 24 --height 16 --threads 2 -q)
 # foreign NAME: a folder of someone else's (notes.txt, sub/a.txt)
 foreign() { mkdir -p "$1/sub"; echo mine > "$1/notes.txt"; echo "also mine" > "$1/sub/a.txt"; }
