@@ -10,7 +10,10 @@
 #include <glm/matrix.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 using namespace galaxy;
 
@@ -79,6 +82,40 @@ TEST(Exr, AnImageWithoutRgbIsRefusedNamingItsChannels)
     } catch (const IoError& e) {
         EXPECT_NE(std::string(e.what()).find("found the channel(s) Y"), std::string::npos) << e.what();
         EXPECT_NE(std::string(e.what()).find("y.exr"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Exr, ASmallFileDeclaringAHugeImageIsRefusedBeforeAllocating)
+{
+    // A 1 x 2 pixel file whose header declares a 2147483647 x 2 data window (51 GB of floats): refused with the size
+    // before anything is allocated, not a crash. OpenEXR refuses such a window itself; behind it readExr refuses more
+    // than 2^31 pixels, and an image that does not fit the memory available.
+    // The file is written by OpenEXR itself, then the data window's xMax is rewritten (its one block of scanlines
+    // stays valid, so OpenEXR opens it).
+    const std::string dir = test::scratchDir("exr_huge");
+    writeExr(dir + "/h.exr", ImageRGB(1, 2), false);
+    std::string bytes;
+    {
+        std::ifstream f(dir + "/h.exr", std::ios::binary);
+        bytes.assign(std::istreambuf_iterator<char>(f), {});
+    }
+    const std::string key = std::string("dataWindow") + '\0' + "box2i" + '\0';
+    const size_t at = bytes.find(key);
+    ASSERT_NE(at, std::string::npos);
+    const size_t box = at + key.size() + 4; // after the attribute's size: xMin, yMin, xMax, yMax
+    const std::int32_t huge = 2147483646; // xMax: width 2^31 - 1
+    std::memcpy(&bytes[box + 8], &huge, 4);
+    {
+        std::ofstream f(dir + "/h.exr", std::ios::binary);
+        f.write(bytes.data(), std::streamsize(bytes.size()));
+    }
+    try {
+        readExr(dir + "/h.exr");
+        FAIL() << "a 2^31 x 2 image was read";
+    } catch (const IoError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("h.exr"), std::string::npos) << m;
+        EXPECT_NE(m.find("data window"), std::string::npos) << m; // OpenEXR's own check, or ours behind it
     }
 }
 

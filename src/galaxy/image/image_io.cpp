@@ -3,6 +3,7 @@
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/data_dir.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/memory.h"
 #include "galaxy/core/stats.h"
 #include "galaxy/image/ocio_util.h"
 #include "galaxy/image/oiio_module.h"
@@ -223,7 +224,17 @@ ImageRGB readExr(const std::string& path, ImageAttributes* attrs)
     const std::array<std::string, 3> names = rgbChannels(path, h.channels());
     const Imath::Box2i dw = h.dataWindow();
     const std::int64_t w = std::int64_t(dw.max.x) - dw.min.x + 1, ht = std::int64_t(dw.max.y) - dw.min.y + 1;
-    if (w <= 0 || ht <= 0 || w * ht > (std::int64_t(1) << 31)) throw IoError(path, "the data window has no pixels or is too large");
+    if (w <= 0 || ht <= 0 || w * ht > (std::int64_t(1) << 31)) {
+        throw IoError(path, "the header declares a " + std::to_string(w) + " x " + std::to_string(ht) +
+                                " data window (an image of 1 to 2^31 pixels is read)");
+    }
+    // A small file can declare any size: the pixels must fit in memory before they are allocated.
+    try {
+        requireMemory(std::uint64_t(w) * std::uint64_t(ht) * 3 * sizeof(float),
+                      "its " + std::to_string(w) + " x " + std::to_string(ht) + " pixels");
+    } catch (const InputError& e) {
+        throw IoError(path, e.what());
+    }
     ImageRGB img{int(w), int(ht)};
     try {
         Imf::FrameBuffer fb;
