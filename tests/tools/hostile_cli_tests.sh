@@ -357,6 +357,18 @@ PY
   # A whole file passes the check: the error, if any, is about its pixels (all 0, no signal), not its size.
   timeout -k 5 120 "$bin" recon --visible fine.fits -o r3 --quality draft --map-res 16 -q 2>fine.err
   ! grep -q "the header declares" fine.err && ok || bad "a whole FITS refused: $(cat fine.err)"
+  # A PNG (read through the OpenImageIO module) whose header declares 200000 x 200000 pixels: its size is checked
+  # against the memory before any pixel is read (under ulimit -v, as a regression would fail, not take the machine).
+  /usr/bin/python3 - v.png huge.png <<'PY'
+import struct, sys, zlib
+data = open(sys.argv[1], "rb").read()
+i = data.index(b"IHDR")
+ihdr = struct.pack(">II", 200000, 200000) + data[i + 12:i + 17]
+open(sys.argv[2], "wb").write(data[:i + 4] + ihdr + struct.pack(">I", zlib.crc32(b"IHDR" + ihdr)) + data[i + 21:])
+PY
+  expect_error "a 200000 x 200000 PNG header" \
+    "galaxyvdb recon: huge.png: a 200000 x 200000 picture needs about .* of memory, but only .* is available" \
+    "${limited[@]}" "$bin" recon --visible huge.png -o r4 --quality draft --map-res 16 -q
   ;;
 ThicknessRatio)
   # 1e-6 allocated until bad_alloc, 0.01 ran for minutes, 1e-300 built a thin disk (under ulimit -v: a regression

@@ -139,10 +139,21 @@ void convertToSceneLinear(Band& band, const std::string& from, const std::string
 
 Band readWithOiio(const std::string& path)
 {
+    // The header first: a small file can declare any size, and the pixels (as floats, twice: the picture and the
+    // band) must fit in memory before they are read.
     oiio::Picture pic;
-    const std::string error = oiio::api().read(path, true, pic);
+    std::string error = oiio::api().read(path, false, pic);
     if (!error.empty()) throw IoError(path, error);
+    if (pic.width <= 0 || pic.height <= 0 || pic.channels <= 0) throw IoError(path, "image has no pixels");
     if (pic.depth > 1) throw IoError(path, "volume images are not supported");
+    try {
+        requireMemory(2 * std::uint64_t(pic.width) * std::uint64_t(pic.height) * std::uint64_t(pic.channels) * sizeof(float),
+                      "a " + std::to_string(pic.width) + " x " + std::to_string(pic.height) + " picture");
+    } catch (const InputError& e) {
+        throw IoError(path, e.what());
+    }
+    error = oiio::api().read(path, true, pic);
+    if (!error.empty()) throw IoError(path, error);
     // RGB(A...) keeps the first three channels; grey(+alpha) keeps one
     const int nc = pic.channels;
     Band band(pic.width, pic.height, nc >= 3 ? 3 : 1);

@@ -231,7 +231,7 @@ ImageRGB readExr(const std::string& path, ImageAttributes* attrs)
     // A small file can declare any size: the pixels must fit in memory before they are allocated.
     try {
         requireMemory(std::uint64_t(w) * std::uint64_t(ht) * 3 * sizeof(float),
-                      "its " + std::to_string(w) + " x " + std::to_string(ht) + " pixels");
+                      "a " + std::to_string(w) + " x " + std::to_string(ht) + " image");
     } catch (const InputError& e) {
         throw IoError(path, e.what());
     }
