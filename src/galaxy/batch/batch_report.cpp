@@ -4,6 +4,7 @@
 #include "galaxy/batch/batch_state.h"
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/format.h"
 #include "galaxy/core/html.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/image/oiio_module.h"
@@ -37,13 +38,6 @@ nlohmann::json readJsonFile(const std::string& path)
     } catch (const nlohmann::json::exception&) {
         return nlohmann::json();
     }
-}
-
-std::string fmt(const char* f, double v)
-{
-    char buf[64];
-    std::snprintf(buf, sizeof buf, f, v);
-    return buf;
 }
 
 // The picture shown for a galaxy: its still nearest 60 degrees (a view that shows the disk in 3D), else the recon's
@@ -108,10 +102,10 @@ std::string indexHtml(const std::string& dir, const std::vector<GalaxyOutcome>& 
         else h << "<div style=\"width:220px;height:220px;background:#000\"></div>";
         if (hasReport) h << "</a>";
         h << "<div><b>" << htmlEscape(g.name) << "</b> <span class=\"" << htmlEscape(g.status) << "\">" << htmlEscape(g.status) << "</span></div><table>";
-        if (!std::isnan(g.psnr_db)) h << "<tr><td>PSNR</td><td>" << fmt("%.2f dB", g.psnr_db) << "</td></tr>";
+        if (!std::isnan(g.psnr_db)) h << "<tr><td>PSNR</td><td>" << formatWith("%.2f dB", g.psnr_db) << "</td></tr>";
         if (g.active_voxels >= 0) h << "<tr><td>voxels</td><td>" << g.active_voxels << "</td></tr>";
-        if (g.vdb_bytes >= 0) h << "<tr><td>VDB</td><td>" << fmt("%.2f MB", double(g.vdb_bytes) / 1e6) << "</td></tr>";
-        if (g.status != "skipped") h << "<tr><td>time</td><td>" << fmt("%.1f s", g.seconds) << "</td></tr>";
+        if (g.vdb_bytes >= 0) h << "<tr><td>VDB</td><td>" << formatWith("%.2f MB", double(g.vdb_bytes) / 1e6) << "</td></tr>";
+        if (g.status != "skipped") h << "<tr><td>time</td><td>" << formatWith("%.1f s", g.seconds) << "</td></tr>";
         flybyCell(h, dir, g.name);
         h << "</table>";
         if (!g.error.empty()) h << "<div class=\"err\">" << htmlEscape(g.error) << "</div>";
@@ -167,9 +161,9 @@ std::string summaryTable(const std::vector<GalaxyOutcome>& outcomes)
     s << buf;
     for (const auto& g : outcomes) {
         std::snprintf(buf, sizeof buf, "%-20s %-8s %9.1f %9s %12s %10s  %s\n", g.name.c_str(), g.status.c_str(), g.seconds,
-                      std::isnan(g.psnr_db) ? "-" : fmt("%.2f", g.psnr_db).c_str(),
+                      std::isnan(g.psnr_db) ? "-" : formatWith("%.2f", g.psnr_db).c_str(),
                       g.active_voxels < 0 ? "-" : std::to_string(g.active_voxels).c_str(),
-                      g.vdb_bytes < 0 ? "-" : fmt("%.2f", double(g.vdb_bytes) / 1e6).c_str(), g.error.c_str());
+                      g.vdb_bytes < 0 ? "-" : formatWith("%.2f", double(g.vdb_bytes) / 1e6).c_str(), g.error.c_str());
         s << buf;
     }
     return s.str();
@@ -209,7 +203,7 @@ std::string batchStatus(const std::string& dir)
     const double epoch = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     const double elapsed = epoch - plan.value("started_epoch", epoch);
     if (running == 0 && interrupted > 0) s << "; stopped (the batch was interrupted or killed: run it again to finish)";
-    else if (worked > 0 && left + running > 0) s << "; ETA " << fmt("%.0f s", elapsed / worked * (left + running));
+    else if (worked > 0 && left + running > 0) s << "; ETA " << formatWith("%.0f s", elapsed / worked * (left + running));
     else if (left + running == 0) s << "; finished";
     s << "\n" << rows.str();
     return s.str();

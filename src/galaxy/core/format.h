@@ -1,6 +1,8 @@
 #pragma once
-// Numbers in messages and notes: the shortest text of v to `digits` significant digits ("59.1", "0.003", "1e+06"),
-// as std::ostream prints it. The one formatter of the pre-processing's errors and notes.
+// Numbers in messages, notes and reports: formatNumber, the shortest text of v to `digits` significant digits ("59.1",
+// "0.003", "1e+06"), as std::ostream prints it (the pre-processing's errors and notes); formatWith, v through a printf
+// format with one floating-point conversion ("%.2f dB"), as report.html and batch's index.html print their tables.
+#include <cstdio>
 #include <sstream>
 #include <string>
 
@@ -12,6 +14,13 @@ inline std::string formatNumber(double v, int digits = 3)
     s.precision(digits);
     s << v;
     return s.str();
+}
+
+inline std::string formatWith(const char* printfFormat, double v)
+{
+    char buf[64];
+    std::snprintf(buf, sizeof buf, printfFormat, v);
+    return buf;
 }
 
 } // namespace galaxy

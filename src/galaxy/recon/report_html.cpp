@@ -2,6 +2,7 @@
 #include "galaxy/recon/report_html.h"
 
 #include "galaxy/core/atomic_file.h"
+#include "galaxy/core/format.h"
 #include "galaxy/core/html.h"
 #include "galaxy/core/stats.h"
 
@@ -16,12 +17,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string fmt(double v, const char* f = "%.4g")
-{
-    char buf[64];
-    std::snprintf(buf, sizeof buf, f, v);
-    return buf;
-}
+std::string fmt(double v, const char* f = "%.4g") { return formatWith(f, v); }
 
 // The p-quantile of |v| over its finite values.
 double quantileAbs(std::vector<float> v, double p)
