@@ -18,6 +18,18 @@ for f in galaxy.vdb fit.json report.html geometry.png deprojected.exr render_ini
   [ -s "out/$f" ] && ok || bad "recon output $f missing"
 done
 grep -q "recon: fit" recon.log && grep -q "recon: maps" recon.log && ok || bad "recon progress lines (preprocess, maps, fit): $(grep '^recon: ' recon.log | head -5)"
+# The last line says what each stage cost, in the order they ran, the same seconds fit.json's wall_seconds holds.
+/usr/bin/python3 - recon.log out/fit.json <<'PY' && ok || bad "recon's stage costs: $(grep 'stage costs' recon.log)"
+import json, re, sys
+log = open(sys.argv[1]).read().replace("\r", "\n")
+line = [l for l in log.splitlines() if l.startswith("recon: stage costs: ")][-1]
+got = [(k, float(v)) for k, v in re.findall(r"([a-z_]+) ([0-9.]+) s", line)]
+want = json.load(open(sys.argv[2]))["wall_seconds"]
+order = ["read", "preprocess", "maps_and_shape", "fit", "refine", "volume", "render"]
+assert [k for k, _ in got][:len(order)] == order, got
+for k, v in got:
+    assert abs(v - want[k]) <= 0.006, (k, v, want[k])
+PY
 "$bin" info out/galaxy.vdb --json > info.json && /usr/bin/python3 - <<'PY' && ok || bad "recon outputs: galaxy.vdb or fit.json content"
 import json, sys
 info = json.load(open("info.json"))
