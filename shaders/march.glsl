@@ -20,7 +20,7 @@ struct GxMarch {
     vec4 box_min_step;  // xyz: index-space bounds of the marched region (as the CPU intersector); w: step (voxels)
     vec4 box_max_tmin;  // xyz: upper bounds; w: t_min
     uvec4 grids;        // x, y, z: byte offsets of density, illumination, star-colour map; w: 0 no map, 1 a 3D map,
-                        // 2 a plane (read at index z = 0, as starColorIndex in src/galaxy/vdb/volume.h)
+                        // 2 a plane (read at index z = 0: MODEL.md §2, PlaneBilinear on the CPU)
     vec4 pixel_scale;   // xy: image pixels per render-target pixel (progressive refinement)
 };
 layout(std140, binding = 1) uniform FrameBlock { GxCamera gx_camera; GxMarch gx_march; };

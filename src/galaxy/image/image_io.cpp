@@ -25,6 +25,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -48,11 +49,17 @@ void writeWithOiio(const std::string& path, int width, int height, int channels,
     out.commit();
 }
 
-// The lower-case extension of a display-referred image's path; InputError unless .png, .tif, .tiff.
-std::string displayExtension(const std::string& path)
+std::string lowerExtension(const std::string& path)
 {
     std::string ext = std::filesystem::path(path).extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
+    return ext;
+}
+
+// The lower-case extension of a display-referred image's path; InputError unless .png, .tif, .tiff.
+std::string displayExtension(const std::string& path)
+{
+    const std::string ext = lowerExtension(path);
     if (ext != ".png" && ext != ".tif" && ext != ".tiff")
         throw InputError(path + ": display-referred images are written as .png, .tif or .tiff");
     return ext;
@@ -96,15 +103,18 @@ void writeExr(const std::string& path, const ImageRGB& img, bool half, const Ima
               double framesPerSecond)
 {
     if (img.width <= 0 || img.height <= 0) throw IoError(path, "cannot write an empty image");
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return char(std::tolower(ch)); });
-    if (ext != ".exr") throw IoError(path, "scene-linear images are written as .exr");
+    if (lowerExtension(path) != ".exr") throw IoError(path, "scene-linear images are written as .exr");
     Imf::Header header(img.width, img.height);
     header.compression() = Imf::ZIP_COMPRESSION;
     for (const char* c : {"R", "G", "B"}) header.channels().insert(c, Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
     const float* k = kSceneLinearChromaticities;
     Imf::addChromaticities(header, Imf::Chromaticities({k[0], k[1]}, {k[2], k[3]}, {k[4], k[5]}, {k[6], k[7]}));
-    (void)dateTime; // OpenEXR writes no date unless asked; galaxyvdb never asks, so equal images give equal bytes
+    if (dateTime) { // OpenEXR's standard capDate (what OpenImageIO calls DateTime); frames leave it out
+        const std::time_t now = std::time(nullptr);
+        char date[32];
+        std::strftime(date, sizeof date, "%Y:%m:%d %H:%M:%S", std::localtime(&now));
+        Imf::addCapDate(header, date);
+    }
     for (const auto& [key, v] : attrs) header.insert("galaxyvdb:" + key, Imf::StringAttribute(v));
     if (framesPerSecond > 0.0 && std::isfinite(framesPerSecond)) {
         int r[2];

@@ -34,8 +34,9 @@ using ImageAttributes = std::map<std::string, std::string>;
 inline constexpr float kSceneLinearChromaticities[8] = {0.64f, 0.33f, 0.30f, 0.60f, 0.15f, 0.06f, 0.3127f, 0.3290f};
 
 /// Writes a linear EXR (half or float, zip) with `chromaticities` (kSceneLinearChromaticities). Half
-/// clamps to +-65504 first. Atomic (temp + rename). `dateTime` false leaves out the DateTime header
-/// OpenImageIO adds, so that writing the same image again gives the same bytes (resumable sequences).
+/// clamps to +-65504 first. Atomic (temp + rename). `dateTime` adds OpenEXR's standard `capDate` (the
+/// DateTime OpenImageIO shows); false leaves it out, so that writing the same image again gives the same bytes
+/// (resumable sequences).
 /// `framesPerSecond` > 0 (a frame of a sequence) adds OpenEXR's standard `framesPerSecond` rational
 /// and `galaxyvdb:fps`.
 void writeExr(const std::string& path, const ImageRGB& img, bool half, const ImageAttributes& attrs = {},

@@ -5,8 +5,8 @@
 // writing display-referred PNG/TIFF, resizing thumbnails) live in a module, src/plugins/oiio, that the first such
 // call opens with dlopen; scene-linear EXR goes through OpenEXR directly (image_io.cpp), which loads in a few ms.
 //
-// The module is found at $GALAXYVDB_OIIO_MODULE, else beside the binary's data (<bin>/../lib/galaxyvdb/), else in
-// the build tree where it was built. Nothing crosses the boundary but plain values and std types of the one
+// The module is found at $GALAXYVDB_OIIO_MODULE, else at <bin>/../lib/galaxyvdb/ (installed, and build/src/galaxyvdb
+// in the build tree), else at <bin>/../../lib/galaxyvdb/ (the build tree's tests and benchmarks); no path is compiled in. Nothing crosses the boundary but plain values and std types of the one
 // compiler and standard library both sides are built with; errors come back as messages, not exceptions.
 #include <string>
 #include <vector>

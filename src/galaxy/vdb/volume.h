@@ -45,15 +45,6 @@ struct GalaxyVolume {
     const char* starColorGridName() const { return star_color_plane ? "star_color_plane" : "star_color_map"; }
 };
 
-/// Where star_color_map holds the colour of index point p (cell ijk = floor(p), weights uvw = p - ijk): a plane
-/// reads its one layer (index z = 0, weight 0 above it), a 3D map the point itself. Every renderer does the same.
-inline void starColorIndex(bool plane, openvdb::Vec3i& ijk, openvdb::Vec3d& uvw)
-{
-    if (!plane) return;
-    ijk.z() = 0;
-    uvw.z() = 0.0;
-}
-
 /// Sets every inactive voxel and tile to 0 (the background): renderers sample through the tree and
 /// must see exactly 0 where nothing is active.
 void zeroInactiveValues(GalaxyVolume& vol);
