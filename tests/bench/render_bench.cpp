@@ -105,12 +105,12 @@ const galaxy::ImageRGB& knobReference(double inclination)
 
 double relativeRmsError(const galaxy::ImageRGB& img, const galaxy::ImageRGB& ref)
 {
-    if (img.rgb.size() != ref.rgb.size()) return std::nan("");
+    if (img.data.size() != ref.data.size()) return std::nan("");
     double num = 0.0, den = 0.0;
-    for (size_t i = 0; i < ref.rgb.size(); ++i) {
-        const double d = double(img.rgb[i]) - double(ref.rgb[i]);
+    for (size_t i = 0; i < ref.data.size(); ++i) {
+        const double d = double(img.data[i]) - double(ref.data[i]);
         num += d * d;
-        den += double(ref.rgb[i]) * double(ref.rgb[i]);
+        den += double(ref.data[i]) * double(ref.data[i]);
     }
     return den > 0.0 ? std::sqrt(num / den) : std::nan("");
 }
@@ -152,7 +152,7 @@ void BM_Render(benchmark::State& state, galaxy::CameraType type, double inclinat
     const galaxy::MarchStats s0 = rm.stats();
     for (auto _ : state) {
         galaxy::ImageRGB img = rm.render(cam);
-        benchmark::DoNotOptimize(img.rgb.data());
+        benchmark::DoNotOptimize(img.data.data());
         benchmark::ClobberMemory();
     }
     const galaxy::MarchStats s1 = rm.stats();
@@ -171,7 +171,7 @@ void BM_Knob(benchmark::State& state, double inclination, double step, double t_
     galaxy::ImageRGB img;
     for (auto _ : state) {
         img = rm.render(cam);
-        benchmark::DoNotOptimize(img.rgb.data());
+        benchmark::DoNotOptimize(img.data.data());
         benchmark::ClobberMemory();
     }
     const galaxy::MarchStats s1 = rm.stats();

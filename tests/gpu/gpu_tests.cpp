@@ -25,11 +25,11 @@ struct Diff {
 Diff compare(const ImageRGB& a, const ImageRGB& b)
 {
     double peak = 0.0, se = 0.0, sr = 0.0, mx = 0.0;
-    for (float v : b.rgb) peak = std::max(peak, double(v));
-    for (size_t i = 0; i < a.rgb.size(); ++i) {
-        const double d = double(a.rgb[i]) - b.rgb[i];
+    for (float v : b.data) peak = std::max(peak, double(v));
+    for (size_t i = 0; i < a.data.size(); ++i) {
+        const double d = double(a.data[i]) - b.data[i];
         se += d * d;
-        sr += double(b.rgb[i]) * b.rgb[i];
+        sr += double(b.data[i]) * b.data[i];
         mx = std::max(mx, std::abs(d));
     }
     return {std::sqrt(se / std::max(sr, 1e-300)), mx / std::max(peak, 1e-300)};
@@ -64,8 +64,8 @@ protected:
         const ImageRGB g = gpu.render(cam);
         const ImageRGB c = RayMarcher(v, {.step = step}).render(cam);
         // Two black images would agree perfectly: the reference must show the galaxy.
-        EXPECT_GT(*std::max_element(c.rgb.begin(), c.rgb.end()), 1e-6f) << "the CPU reference is black";
-        EXPECT_GT(*std::max_element(g.rgb.begin(), g.rgb.end()), 1e-6f) << "the GPU image is black";
+        EXPECT_GT(*std::max_element(c.data.begin(), c.data.end()), 1e-6f) << "the CPU reference is black";
+        EXPECT_GT(*std::max_element(g.data.begin(), g.data.end()), 1e-6f) << "the GPU image is black";
         return compare(g, c);
     }
 };
@@ -170,7 +170,7 @@ TEST_F(Gpu, HomogeneousSlabGivesTheAnalyticRadiance)
         const double want = face + std::exp(-kh * l) * j / k * (1.0 - std::exp(-31.0 * k * l)) +
                             std::exp(-kh * l - 31.0 * k * l) * face;
         ASSERT_GT(want, 0.1);
-        for (int p = 0; p < 16; ++p) EXPECT_NEAR(g.rgb[3 * p + c], want, 2e-5 * want) << "pixel " << p << " channel " << c;
+        for (int p = 0; p < 16; ++p) EXPECT_NEAR(g.data[3 * p + c], want, 2e-5 * want) << "pixel " << p << " channel " << c;
     }
 }
 
@@ -181,7 +181,7 @@ TEST_F(Gpu, EmptyVolumeIsBlack)
     CameraSpec s;
     s.width = s.height = 8;
     const ImageRGB g = GpuRenderer(v, {}).render(Camera(s, activeWorldBounds(v)));
-    for (float x : g.rgb) EXPECT_EQ(x, 0.0f);
+    for (float x : g.data) EXPECT_EQ(x, 0.0f);
 }
 
 TEST_F(Gpu, OversizedGridsAreAClearError)
@@ -198,8 +198,8 @@ TEST_F(Gpu, OversizedGridsAreAClearError)
 TEST_F(Gpu, DisplayTransformMatchesOcioOnTheCpu)
 {
     ImageRGB img(16, 4);
-    for (size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = float(i) / float(img.rgb.size()) * 1.2f;
-    img.rgb[0] = 0.18f;
+    for (size_t i = 0; i < img.data.size(); ++i) img.data[i] = float(i) / float(img.data.size()) * 1.2f;
+    img.data[0] = 0.18f;
     DisplayOptions d;
     d.config = GALAXYVDB_OCIO_CONFIG_FILE;
     DisplayPass pass(d);
@@ -207,5 +207,5 @@ TEST_F(Gpu, DisplayTransformMatchesOcioOnTheCpu)
     ImageRGB cpu = img;
     d.exposure_stops = 0.5;
     applyDisplayTransform(cpu, d);
-    for (size_t i = 0; i < cpu.rgb.size(); ++i) EXPECT_NEAR(gpu.rgb[i], cpu.rgb[i], 2e-4) << i;
+    for (size_t i = 0; i < cpu.data.size(); ++i) EXPECT_NEAR(gpu.data[i], cpu.data[i], 2e-4) << i;
 }

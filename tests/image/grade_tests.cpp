@@ -32,7 +32,7 @@ DisplayOptions opts(const std::string& display, const std::string& view, const s
 ImageRGB greys(const std::vector<float>& v)
 {
     ImageRGB img(int(v.size()), 1);
-    for (size_t i = 0; i < v.size(); ++i) img.at(int(i), 0)[0] = img.at(int(i), 0)[1] = img.at(int(i), 0)[2] = v[i];
+    for (size_t i = 0; i < v.size(); ++i) img.pixel(int(i), 0)[0] = img.pixel(int(i), 0)[1] = img.pixel(int(i), 0)[2] = v[i];
     return img;
 }
 // Reads back a display-referred file as floats in [0, 1].
@@ -90,8 +90,8 @@ TEST(Grade, DisplayP3ConvertsThePrimaries)
     // Linear Rec.709 red in P3-D65 (matrix from the primaries' chromaticities), sRGB transfer.
     const std::string dir = test::scratchDir("grade_p3");
     ImageRGB img(2, 1);
-    img.at(0, 0)[0] = 1.0f;                                  // pure red
-    img.at(1, 0)[0] = img.at(1, 0)[1] = img.at(1, 0)[2] = 1.0f; // white stays white
+    img.pixel(0, 0)[0] = 1.0f;                                  // pure red
+    img.pixel(1, 0)[0] = img.pixel(1, 0)[1] = img.pixel(1, 0)[2] = 1.0f; // white stays white
     writeDisplayImage(dir + "/p3.png", img, opts("Display P3", "Standard"), 16);
     const std::vector<float> px = readBack(dir + "/p3.png");
     const double q = 0.5 / 65535 + 1e-5;
@@ -131,7 +131,7 @@ TEST(Grade, GradingTwiceGivesIdenticalFiles)
 {
     const std::string dir = test::scratchDir("grade_twice");
     ImageRGB img(17, 9);
-    for (size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = float(std::fmod(i * 0.37, 3.0));
+    for (size_t i = 0; i < img.data.size(); ++i) img.data[i] = float(std::fmod(i * 0.37, 3.0));
     for (const char* view : {"Standard", "Filmic"}) {
         writeDisplayImage(dir + "/a.png", img, opts("sRGB", view, "Low Contrast"), 16);
         writeDisplayImage(dir + "/b.png", img, opts("sRGB", view, "Low Contrast"), 16);

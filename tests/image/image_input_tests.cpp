@@ -344,12 +344,12 @@ TEST(Exr, LinearValuesAreUnchanged)
 {
     const std::string p = test::scratchDir("exrin") + "/l.exr";
     ImageRGB img(2, 2);
-    img.rgb = {0.18f, 2.5f, -0.01f, 100.0f, 0.0f, 1e-4f, 0.5f, 0.25f, 0.125f, 7.0f, 8.0f, 9.0f};
+    img.data = {0.18f, 2.5f, -0.01f, 100.0f, 0.0f, 1e-4f, 0.5f, 0.25f, 0.125f, 7.0f, 8.0f, 9.0f};
     writeExr(p, img, false);
     const Band b = readBand(p);
     EXPECT_EQ(b.colorspace, "linear");
     ASSERT_EQ(b.channels, 3);
-    EXPECT_EQ(b.data, img.rgb);
+    EXPECT_EQ(b.data, img.data);
     EXPECT_EQ(b.saturated, 0u);
 }
 

@@ -21,11 +21,11 @@ TEST(Exr, FloatRoundTripIsExactAndKeepsAttributes)
 {
     const std::string dir = test::scratchDir("exr_float");
     ImageRGB img(7, 5);
-    for (size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = 0.001f * float(i * i) + 1e-7f;
+    for (size_t i = 0; i < img.data.size(); ++i) img.data[i] = 0.001f * float(i * i) + 1e-7f;
     writeExr(dir + "/a.exr", img, false, {{"camera", "ortho 7x5"}});
     ImageAttributes attrs;
     const ImageRGB r = readExr(dir + "/a.exr", &attrs);
-    EXPECT_EQ(r.rgb, img.rgb);
+    EXPECT_EQ(r.data, img.data);
     EXPECT_EQ(attrs.at("camera"), "ortho 7x5");
 }
 
@@ -66,7 +66,7 @@ TEST(Exr, ReadsTheLayoutsOtherWritersUse)
         for (int y = 0; y < h; ++y)
             for (int x = 0; x < w; ++x)
                 for (int c = 0; c < 3; ++c)
-                    ASSERT_EQ(r.at(x, y)[c], rgba[(size_t(y) * w + x) * 4 + c]) << x << " " << y << " " << c << " layered " << layered;
+                    ASSERT_EQ(r.pixel(x, y)[c], rgba[(size_t(y) * w + x) * 4 + c]) << x << " " << y << " " << c << " layered " << layered;
     }
 }
 
@@ -123,12 +123,12 @@ TEST(Exr, HalfClampsInsteadOfOverflowing)
 {
     const std::string dir = test::scratchDir("exr_half");
     ImageRGB img(2, 1);
-    img.rgb = {1e6f, 0.5f, 1.0f / 3.0f, 0.0f, 2.0f, 70000.0f};
+    img.data = {1e6f, 0.5f, 1.0f / 3.0f, 0.0f, 2.0f, 70000.0f};
     writeExr(dir + "/h.exr", img, true);
     const ImageRGB r = readExr(dir + "/h.exr");
-    EXPECT_EQ(r.rgb[0], 65504.0f);
-    EXPECT_EQ(r.rgb[1], 0.5f);
-    EXPECT_NEAR(r.rgb[2], 1.0f / 3.0f, 2e-4);
+    EXPECT_EQ(r.data[0], 65504.0f);
+    EXPECT_EQ(r.data[1], 0.5f);
+    EXPECT_NEAR(r.data[2], 1.0f / 3.0f, 2e-4);
 }
 
 TEST(Exr, FailedWriteLeavesNothing)
@@ -142,24 +142,24 @@ TEST(Exr, FailedWriteLeavesNothing)
 TEST(Ocio, StandardViewHitsTheSrgbReferenceValues)
 {
     ImageRGB img(3, 1);
-    img.rgb = {0.18f, 0.18f, 0.18f, 0.0f, 0.0f, 0.0f, 1.0f, 1.0f, 1.0f};
+    img.data = {0.18f, 0.18f, 0.18f, 0.0f, 0.0f, 0.0f, 1.0f, 1.0f, 1.0f};
     DisplayOptions d;
     d.config = GALAXYVDB_OCIO_CONFIG_FILE;
     applyDisplayTransform(img, d);
-    EXPECT_NEAR(img.rgb[0], 0.4614f, 1e-4);
-    EXPECT_NEAR(img.rgb[3], 0.0f, 1e-6);
-    EXPECT_NEAR(img.rgb[6], 1.0f, 1e-5);
+    EXPECT_NEAR(img.data[0], 0.4614f, 1e-4);
+    EXPECT_NEAR(img.data[3], 0.0f, 1e-6);
+    EXPECT_NEAR(img.data[6], 1.0f, 1e-5);
 }
 
 TEST(Ocio, ExposureIsAppliedInSceneLinear)
 {
     ImageRGB img(1, 1);
-    img.rgb = {0.09f, 0.09f, 0.09f};
+    img.data = {0.09f, 0.09f, 0.09f};
     DisplayOptions d;
     d.config = GALAXYVDB_OCIO_CONFIG_FILE;
     d.exposure_stops = 1.0;
     applyDisplayTransform(img, d);
-    EXPECT_NEAR(img.rgb[0], 0.4614f, 1e-4);
+    EXPECT_NEAR(img.data[0], 0.4614f, 1e-4);
 }
 
 TEST(Ocio, UnknownDisplayOrViewListsTheAvailableOnes)
@@ -188,7 +188,7 @@ TEST(Ocio, PngIsEightBitDisplayReferred)
 {
     const std::string dir = test::scratchDir("png");
     ImageRGB img(2, 1);
-    img.rgb = {0.18f, 0.18f, 0.18f, 4.0f, 0.0f, 1.0f};
+    img.data = {0.18f, 0.18f, 0.18f, 4.0f, 0.0f, 1.0f};
     DisplayOptions d;
     d.config = GALAXYVDB_OCIO_CONFIG_FILE;
     writeDisplayPng(dir + "/a.png", img, d);
@@ -204,7 +204,7 @@ TEST(Ocio, PngIsEightBitDisplayReferred)
 TEST(Ocio, AutoExposureMapsTheBrightPercentileToPointEight)
 {
     ImageRGB img(100, 10);
-    for (size_t i = 0; i < img.rgb.size(); ++i) img.rgb[i] = 2.0f;
+    for (size_t i = 0; i < img.data.size(); ++i) img.data[i] = 2.0f;
     EXPECT_NEAR(autoExposureStops(img), std::log2(0.4), 1e-9);
     EXPECT_EQ(autoExposureStops(ImageRGB(4, 4)), 0.0);
 }
@@ -246,11 +246,11 @@ TEST(Exr, ChromaticitiesAreTheScenelinearSpaceOfTheConfig)
     d.config = GALAXYVDB_OCIO_CONFIG_FILE;
     d.display = "Display P3";
     ImageRGB img(3, 1);
-    for (int i = 0; i < 3; ++i) img.at(i, 0)[i] = 0.5f;
+    for (int i = 0; i < 3; ++i) img.pixel(i, 0)[i] = 0.5f;
     applyDisplayTransform(img, d);
     for (int i = 0; i < 3; ++i)
         for (int ch = 0; ch < 3; ++ch)
-            EXPECT_NEAR(srgbDecode(img.at(i, 0)[ch]) / 0.5, toP3[i][ch], 2e-4) << "input " << i << " channel " << ch;
+            EXPECT_NEAR(srgbDecode(img.pixel(i, 0)[ch]) / 0.5, toP3[i][ch], 2e-4) << "input " << i << " channel " << ch;
 }
 
 TEST(Exr, FramesPerSecondIsWrittenAsTheStandardRationalAndReadBack)

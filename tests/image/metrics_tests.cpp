@@ -14,7 +14,7 @@ namespace {
 ImageRGB filled(int w, int h, float r, float g, float b)
 {
     ImageRGB img(w, h);
-    for (size_t q = 0; q < size_t(w) * h; ++q) img.rgb[3 * q] = r, img.rgb[3 * q + 1] = g, img.rgb[3 * q + 2] = b;
+    for (size_t q = 0; q < size_t(w) * h; ++q) img.data[3 * q] = r, img.data[3 * q + 1] = g, img.data[3 * q + 2] = b;
     return img;
 }
 
@@ -24,9 +24,9 @@ TEST(Metrics, PsnrOfAKnownDifference)
 {
     // Reference peak 2 in R (one pixel 2, the others 1), a constant error of 0.1: 10 log10(4 / 0.01) = 26.0206 dB.
     ImageRGB ref = filled(4, 3, 1.0f, 0.5f, 0.25f), a = ref;
-    ref.at(2, 1)[0] = 2.0f;
-    a.at(2, 1)[0] = 2.0f;
-    for (float& v : a.rgb) v += 0.1f;
+    ref.pixel(2, 1)[0] = 2.0f;
+    a.pixel(2, 1)[0] = 2.0f;
+    for (float& v : a.data) v += 0.1f;
     const glm::dvec3 p = psnr(a, ref);
     EXPECT_NEAR(p.x, 10.0 * std::log10(4.0 / 0.01), 1e-4);
     EXPECT_NEAR(p.y, 10.0 * std::log10(0.25 / 0.01), 1e-4);
@@ -36,8 +36,8 @@ TEST(Metrics, PsnrOfAKnownDifference)
 TEST(Metrics, PsnrIdenticalIsInfiniteAndNoDataIsNan)
 {
     ImageRGB ref = filled(3, 3, 1.0f, 1.0f, 1.0f), a = ref;
-    for (size_t q = 0; q < 9; ++q) a.rgb[3 * q + 2] = std::numeric_limits<float>::quiet_NaN(); // B: nothing to compare
-    a.rgb[0] = std::numeric_limits<float>::quiet_NaN(); // one R pixel left out: the others still identical
+    for (size_t q = 0; q < 9; ++q) a.data[3 * q + 2] = std::numeric_limits<float>::quiet_NaN(); // B: nothing to compare
+    a.data[0] = std::numeric_limits<float>::quiet_NaN(); // one R pixel left out: the others still identical
     const glm::dvec3 p = psnr(a, ref);
     EXPECT_TRUE(std::isinf(p.x) && p.x > 0);
     EXPECT_TRUE(std::isinf(p.y) && p.y > 0);

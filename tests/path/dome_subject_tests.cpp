@@ -146,7 +146,7 @@ TEST(DomeSubject, RenderedDomeTourFramesHaveTheirLightInTheSweetSpot)
         for (int y = 0; y < img.height; ++y)
             for (int x = 0; x < img.width; ++x) {
                 const CameraRay r = cam.ray(x + 0.5, y + 0.5);
-                const float* p = img.at(x, y);
+                const float* p = img.pixel(x, y);
                 if (r.valid) sum += double(0.2126f * p[0] + 0.7152f * p[1] + 0.0722f * p[2]) * r.dir;
             }
         ASSERT_GT(glm::length(sum), 0.0);

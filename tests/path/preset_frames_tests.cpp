@@ -50,7 +50,7 @@ TEST(CameraPathPreset, EveryPresetKeepsTheLitGalaxyInFrameAndTurnsSmoothly)
             const ImageRGB img = marcher.render(Camera(spec, b));
             std::vector<double> l(size_t(img.width) * img.height);
             for (int y = 0; y < img.height; ++y)
-                for (int x = 0; x < img.width; ++x) l[size_t(y) * img.width + x] = luminance(img.at(x, y));
+                for (int x = 0; x < img.width; ++x) l[size_t(y) * img.width + x] = luminance(img.pixel(x, y));
             lum.push_back(l);
             view.push_back(glm::normalize(spec.look_at - spec.position));
         }

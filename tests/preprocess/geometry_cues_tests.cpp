@@ -66,15 +66,15 @@ TEST(GeometryCues, SymmetryFindsTheDiskBeyondABar)
 TEST(GeometryCues, AsymmetryVanishesAtTheTrueGeometry)
 {
     const Band b = barredDisk(55.0, 120.0, 0.0, 0.0); // no bar: a pure inclined exponential disk
-    const std::vector<uint8_t> ok(b.pixelCount(), 1);
+    const Mask ok(b.width, b.height, 1, 1);
     const double q = std::cos(55.0 * kDeg);
-    const double atTruth = asymmetryM2(b.data, ok, b.width, b.height, 200.4, 199.7, 120.0, q, 20.0, 120.0, 20, 64);
-    const double faceOn = asymmetryM2(b.data, ok, b.width, b.height, 200.4, 199.7, 120.0, 1.0, 20.0, 120.0, 20, 64);
-    const double wrongPa = asymmetryM2(b.data, ok, b.width, b.height, 200.4, 199.7, 140.0, q, 20.0, 120.0, 20, 64);
+    const double atTruth = asymmetryM2(b, ok, 200.4, 199.7, 120.0, q, 20.0, 120.0, 20, 64);
+    const double faceOn = asymmetryM2(b, ok, 200.4, 199.7, 120.0, 1.0, 20.0, 120.0, 20, 64);
+    const double wrongPa = asymmetryM2(b, ok, 200.4, 199.7, 140.0, q, 20.0, 120.0, 20, 64);
     EXPECT_LT(atTruth, 1e-4);
     EXPECT_GT(faceOn, 100.0 * atTruth);
     EXPECT_GT(wrongPa, 100.0 * atTruth);
-    const GeometryCue cue = symmetryCue(b.data, ok, b.width, b.height, 200.4, 199.7, 20.0, 120.0, {0.0, 0.0});
+    const GeometryCue cue = symmetryCue(b, ok, 200.4, 199.7, 20.0, 120.0, {0.0, 0.0});
     ASSERT_TRUE(cue.ok);
     EXPECT_LT(paDifference(cue.pa_deg, 120.0), 1.0) << cue.pa_deg;
     EXPECT_NEAR(cue.axis_ratio, q, 0.01);
@@ -84,9 +84,9 @@ namespace {
 
 // Usable pixels of a disk at (incl, pa) centred at (cx, cy) without the wedge of its own azimuth from a0 to a1 deg
 // past the major axis.
-std::vector<uint8_t> withoutWedge(const Band& b, double cx, double cy, double incl, double pa, double a0, double a1)
+Mask withoutWedge(const Band& b, double cx, double cy, double incl, double pa, double a0, double a1)
 {
-    std::vector<uint8_t> ok(b.pixelCount(), 1);
+    Mask ok(b.width, b.height, 1, 1);
     const double ca = std::cos(pa * kDeg), sa = std::sin(pa * kDeg), q = std::cos(incl * kDeg);
     for (int y = 0; y < b.height; ++y)
         for (int x = 0; x < b.width; ++x) {
@@ -108,12 +108,12 @@ TEST(GeometryCues, MaskedPixelsDoNotPullTheSymmetry)
     // the ring's mean into m = 2 by about |sum over the gap of e^-2it| / N, 0.14 here: a power near 0.02).
     const double incl = 55.0, pa = 120.0, q = std::cos(incl * kDeg), cx = 200.4, cy = 199.7;
     const Band b = barredDisk(incl, pa, 0.0, 0.0);
-    const std::vector<uint8_t> ok = withoutWedge(b, cx, cy, incl, pa, 20.0, 80.0);
-    const double atTruth = asymmetryM2(b.data, ok, b.width, b.height, cx, cy, pa, q, 20.0, 120.0, 20, 64);
-    const double faceOn = asymmetryM2(b.data, ok, b.width, b.height, cx, cy, pa, 1.0, 20.0, 120.0, 20, 64);
+    const Mask ok = withoutWedge(b, cx, cy, incl, pa, 20.0, 80.0);
+    const double atTruth = asymmetryM2(b, ok, cx, cy, pa, q, 20.0, 120.0, 20, 64);
+    const double faceOn = asymmetryM2(b, ok, cx, cy, pa, 1.0, 20.0, 120.0, 20, 64);
     EXPECT_LT(atTruth, 1e-4);
     EXPECT_GT(faceOn, 100.0 * atTruth);
-    const GeometryCue cue = symmetryCue(b.data, ok, b.width, b.height, cx, cy, 20.0, 120.0, {0.0, 0.0});
+    const GeometryCue cue = symmetryCue(b, ok, cx, cy, 20.0, 120.0, {0.0, 0.0});
     ASSERT_TRUE(cue.ok);
     EXPECT_LT(paDifference(cue.pa_deg, pa), 1.0) << cue.pa_deg;
     EXPECT_NEAR(cue.axis_ratio, q, 0.01);
@@ -127,9 +127,9 @@ TEST(GeometryCues, AWideMaskLeavesTheRingsTheirTwins)
     // whatever geometry slips its rings past the mask (M51 came out 65 deg instead of about 30 so).
     const double incl = 40.0, pa = 30.0, q = std::cos(incl * kDeg), cx = 200.4, cy = 199.7;
     const Band b = barredDisk(incl, pa, 0.0, 0.0);
-    const std::vector<uint8_t> ok = withoutWedge(b, cx, cy, incl, pa, 10.0, 130.0);
-    EXPECT_LT(asymmetryM2(b.data, ok, b.width, b.height, cx, cy, pa, q, 20.0, 120.0, 20, 64), 1e-4);
-    const GeometryCue cue = symmetryCue(b.data, ok, b.width, b.height, cx, cy, 20.0, 120.0, {0.0, 0.0});
+    const Mask ok = withoutWedge(b, cx, cy, incl, pa, 10.0, 130.0);
+    EXPECT_LT(asymmetryM2(b, ok, cx, cy, pa, q, 20.0, 120.0, 20, 64), 1e-4);
+    const GeometryCue cue = symmetryCue(b, ok, cx, cy, 20.0, 120.0, {0.0, 0.0});
     ASSERT_TRUE(cue.ok);
     EXPECT_LT(paDifference(cue.pa_deg, pa), 1.0) << cue.pa_deg;
     EXPECT_NEAR(cue.axis_ratio, q, 0.01);

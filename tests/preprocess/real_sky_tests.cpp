@@ -87,7 +87,7 @@ TEST(RealSky, GeometryFromAHostilePhotographMatchesTheCleanOne)
         EXPECT_NEAR(gh.cy, o.spec.cy, 2.0);
         // The companion is masked and carries no weight; stars were removed.
         const GalaxySegment& s = hostile.segment;
-        const size_t ci = size_t(std::lround(o.comp_y)) * s.width + size_t(std::lround(o.comp_x));
+        const size_t ci = size_t(std::lround(o.comp_y)) * s.label.width + size_t(std::lround(o.comp_x));
         EXPECT_EQ(s.label[ci], 2) << "the companion is not masked: " << s.companions << " sources masked, label " << int(s.label[ci]);
         EXPECT_EQ(s.weight[ci], 0.0f);
         EXPECT_GE(hostile.stars.stars.size(), 30u);

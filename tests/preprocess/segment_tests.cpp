@@ -80,11 +80,11 @@ TEST(Segment, CompanionIsMaskedAndCarriesNoWeight)
     const Scene s = makeScene(40.0, 60.0);
     const GalaxySegment& g = s.pre.segment;
     EXPECT_GE(g.companions, 1);
-    const size_t at = size_t(std::lround(s.comp_y)) * g.width + size_t(std::lround(s.comp_x));
+    const size_t at = size_t(std::lround(s.comp_y)) * g.label.width + size_t(std::lround(s.comp_x));
     EXPECT_EQ(g.label[at], 2);
     EXPECT_EQ(g.weight[at], 0.0f);
     // The galaxy's centre belongs to the galaxy, with full weight.
-    const size_t c = size_t(std::lround(s.spec.cy)) * g.width + size_t(std::lround(s.spec.cx));
+    const size_t c = size_t(std::lround(s.spec.cy)) * g.label.width + size_t(std::lround(s.spec.cx));
     EXPECT_EQ(g.label[c], 1);
     EXPECT_NEAR(g.weight[c], 1.0f, 1e-6);
 }
@@ -116,9 +116,9 @@ TEST(Segment, WeightFadesSmoothlyToZeroAtTheMapRadiusAndTheBorder)
     const GalaxySegment& g = s.pre.segment;
     // No pixel outside the picture or beyond the map radius carries weight; steps between neighbours are small.
     float maxStep = 0.0f;
-    for (int y = 0; y < g.height; ++y)
-        for (int x = 0; x + 1 < g.width; ++x) {
-            const size_t i = size_t(y) * g.width + x;
+    for (int y = 0; y < g.label.height; ++y)
+        for (int x = 0; x + 1 < g.label.width; ++x) {
+            const size_t i = size_t(y) * g.label.width + x;
             if (g.label[i] == 3) {
                 EXPECT_EQ(g.weight[i], 0.0f);
             }
@@ -173,7 +173,7 @@ TEST(Segment, AnArmSplitOffByADustLaneStaysTheGalaxysACompanionDoesNot)
             b.at(x, y) += float(0.5 * std::exp(-std::hypot((x - (cx + 30.0)) / 14.0, (y - (cy + 150.0)) / 3.0)));
     test::addSkyAndNoise(b, 0.01, 0.001, 5);
     const GalaxySegment g = preprocess(b).segment;
-    const auto label = [&](double x, double y) { return int(g.label[size_t(std::lround(y)) * g.width + size_t(std::lround(x))]); };
+    const auto label = [&](double x, double y) { return int(g.label[size_t(std::lround(y)) * g.label.width + size_t(std::lround(x))]); };
     const double mx = cx + ra * std::cos(60.0 * M_PI / 180.0), my = cy - ra * std::sin(60.0 * M_PI / 180.0);
     EXPECT_EQ(label(mx, my), 1) << "the arm's middle is not the galaxy's";
     EXPECT_EQ(label(kx, ky), 1) << "the arm's knot is not the galaxy's";

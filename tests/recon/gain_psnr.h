@@ -9,9 +9,9 @@ namespace galaxy::test {
 inline double gainPsnrG(const ImageRGB& a, const ImageRGB& ref)
 {
     double num = 0, den = 0;
-    for (size_t q = 0; q < a.rgb.size(); ++q) num += double(a.rgb[q]) * ref.rgb[q], den += double(a.rgb[q]) * a.rgb[q];
+    for (size_t q = 0; q < a.data.size(); ++q) num += double(a.data[q]) * ref.data[q], den += double(a.data[q]) * a.data[q];
     ImageRGB s = a;
-    for (float& v : s.rgb) v = float(v * (den > 0 ? num / den : 1.0));
+    for (float& v : s.data) v = float(v * (den > 0 ? num / den : 1.0));
     return psnr(s, ref).y;
 }
 

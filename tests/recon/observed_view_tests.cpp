@@ -49,8 +49,8 @@ double fineEnergy(const ImageRGB& im)
     double d = 0.0, e = 0.0;
     for (int y = 0; y + 1 < im.height; ++y)
         for (int x = 0; x + 1 < im.width; ++x) {
-            const double v = im.at(x, y)[1];
-            d += std::pow(im.at(x + 1, y)[1] - v, 2) + std::pow(im.at(x, y + 1)[1] - v, 2);
+            const double v = im.pixel(x, y)[1];
+            d += std::pow(im.pixel(x + 1, y)[1] - v, 2) + std::pow(im.pixel(x, y + 1)[1] - v, 2);
             e += v * v;
         }
     return e > 0.0 ? d / e : 0.0;
@@ -143,8 +143,8 @@ TEST(Recon3d, TheTextureIsAsStrongAsTheObservedResidual)
     EXPECT_EQ(smooth.report.parameters.dust_noise, 0.0);
     EXPECT_TRUE(std::isnan(smooth.report.parameters.noise_observed_residual));
     double ssd = 0.0, energy = 0.0;
-    for (size_t q = 0; q < smooth.observed.rgb.size(); ++q) {
-        const double t = smooth.observed_target.rgb[q], v = smooth.observed.rgb[q];
+    for (size_t q = 0; q < smooth.observed.data.size(); ++q) {
+        const double t = smooth.observed_target.data[q], v = smooth.observed.data[q];
         if (!std::isfinite(t)) continue;
         ssd += (v - t) * (v - t), energy += t * t;
     }

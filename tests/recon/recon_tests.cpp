@@ -121,8 +121,8 @@ TEST(Recon, ColumnModelMatchesTheReferenceRayMarcher)
     const ImageRGB ref = RayMarcher(vol).render(Camera(face, shapeBounds(cols)));
     const std::vector<float> col = renderColumns(cols, maps.D, {m.star_color, m.direct_emission}, m, 1e-4f);
     double maxRel = 0, peak = 0;
-    for (float v : ref.rgb) peak = std::max(peak, double(v));
-    for (size_t q = 0; q < col.size(); ++q) maxRel = std::max(maxRel, std::abs(double(col[q]) - ref.rgb[q]) / peak);
+    for (float v : ref.data) peak = std::max(peak, double(v));
+    for (size_t q = 0; q < col.size(); ++q) maxRel = std::max(maxRel, std::abs(double(col[q]) - ref.data[q]) / peak);
     std::printf("column model vs RayMarcher: max |diff| / peak = %.2e\n", maxRel);
     EXPECT_GT(peak, 0.0);
     EXPECT_LT(maxRel, 1e-5);
@@ -276,10 +276,10 @@ TEST(Recon, BlanksNegativeSkyAndSaturationAreHandled)
     // a clipped (saturated) core: the reconstruction runs, its outputs are finite, the geometry holds.
     ImageRGB img = readExr(observation().visible);
     float peak = 0;
-    for (float v : img.rgb) peak = std::max(peak, v);
+    for (float v : img.data) peak = std::max(peak, v);
     for (int y = 0; y < img.height; ++y)
         for (int x = 0; x < img.width; ++x) {
-            float* p = img.at(x, y);
+            float* p = img.pixel(x, y);
             for (int c = 0; c < 3; ++c) p[c] = std::min(p[c], 0.3f * peak) - 0.002f * peak; // saturated core, sky < 0
             if ((x * 7 + y * 13) % 97 == 0 || (x > 20 && x < 30 && y > 200 && y < 215))
                 p[0] = p[1] = p[2] = std::numeric_limits<float>::quiet_NaN();
@@ -292,7 +292,7 @@ TEST(Recon, BlanksNegativeSkyAndSaturationAreHandled)
     const auto& g = r.report.deprojection;
     EXPECT_NEAR(g.inclination_deg, observation().inclination, 4.0);
     EXPECT_NEAR(g.position_angle_deg, observation().pa, 5.0);
-    for (float v : r.render_final.rgb) ASSERT_TRUE(std::isfinite(v));
+    for (float v : r.render_final.data) ASSERT_TRUE(std::isfinite(v));
     for (float v : r.D) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f);
     for (int c = 0; c < 3; ++c) EXPECT_GT(r.report.fit.psnr_db[c], 30.0);
 }
@@ -317,7 +317,7 @@ TEST(Recon, BadInputIsAClearError)
     // Noise without a galaxy.
     ImageRGB noise(64, 64);
     std::uint32_t h = 1;
-    for (float& v : noise.rgb) { h = h * 1664525u + 1013904223u; v = float(h >> 8) / float(1u << 24); }
+    for (float& v : noise.data) { h = h * 1664525u + 1013904223u; v = float(h >> 8) / float(1u << 24); }
     writeExr(dir + "/noise.exr", noise, false);
     o.visible = dir + "/noise.exr";
     expectError(o, "noise.exr");
@@ -364,7 +364,7 @@ TEST(Recon, SingleBandVisibleFitsOneChannelWithAGreyStarColour)
     const std::string path = test::scratchDir("recon_mono") + "/v.exr";
     {
         std::vector<float> g(size_t(img.width) * img.height);
-        for (size_t q = 0; q < g.size(); ++q) g[q] = img.rgb[3 * q + 1];
+        for (size_t q = 0; q < g.size(); ++q) g[q] = img.data[3 * q + 1];
         auto out = OIIO::ImageOutput::create(path);
         ASSERT_TRUE(out && out->open(path, OIIO::ImageSpec(img.width, img.height, 1, OIIO::TypeDesc::FLOAT)));
         ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, g.data()));
@@ -522,7 +522,7 @@ TEST(Recon3d, FitsWcsGivesThePixelScale)
     const ImageRGB img = readExr(observation().visible);
     std::vector<float> g(size_t(img.width) * img.height);
     for (int y = 0; y < img.height; ++y) // FITS row 0 is the bottom
-        for (int x = 0; x < img.width; ++x) g[size_t(img.height - 1 - y) * img.width + x] = img.at(x, y)[1];
+        for (int x = 0; x < img.width; ++x) g[size_t(img.height - 1 - y) * img.width + x] = img.pixel(x, y)[1];
     const std::string path = test::scratchDir("recon_wcs") + "/v.fits";
     test::writeFits<float>(path, FLOAT_IMG, TFLOAT, img.width, img.height, g, [](fitsfile* f, int* st) {
         double c1 = -1.0 / 3600.0, c2 = 1.0 / 3600.0;
@@ -605,7 +605,7 @@ TEST(Recon3d, NoActiveColumnOutsideTheGalaxy)
     test::addCompanion(b, compX, compY, 0.6, 6.0);
     test::addSkyAndNoise(b, 0.05, 0.002, 3);
     ImageRGB img(b.width, b.height);
-    for (size_t q = 0; q < b.pixelCount(); ++q) img.rgb[3 * q] = img.rgb[3 * q + 1] = img.rgb[3 * q + 2] = b.data[q];
+    for (size_t q = 0; q < b.pixelCount(); ++q) img.data[3 * q] = img.data[3 * q + 1] = img.data[3 * q + 2] = b.data[q];
     const std::string path = test::scratchDir("recon_extent") + "/v.exr";
     writeExr(path, img, false);
     ReconOptions o;

@@ -176,7 +176,7 @@ double anisotropy(const ImageRGB& img, double y0, double y1)
     // texture, well above 1 for vertical curtains.
     const int w = img.width, h = img.height, r = 8;
     std::vector<double> L(size_t(w) * h);
-    for (size_t q = 0; q < L.size(); ++q) L[q] = 0.2126 * img.rgb[3 * q] + 0.7152 * img.rgb[3 * q + 1] + 0.0722 * img.rgb[3 * q + 2];
+    for (size_t q = 0; q < L.size(); ++q) L[q] = 0.2126 * img.data[3 * q] + 0.7152 * img.data[3 * q + 1] + 0.0722 * img.data[3 * q + 2];
     const auto at = [&](int x, int y) { return L[size_t(std::clamp(y, 0, h - 1)) * w + std::clamp(x, 0, w - 1)]; };
     std::vector<double> hp(L.size());
     for (int y = 0; y < h; ++y)

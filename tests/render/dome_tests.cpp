@@ -110,7 +110,7 @@ TEST(Domemaster, CornersOutsideTheCircleRenderBlack)
     for (int y = 0; y < 32; ++y) {
         for (int x = 0; x < 32; ++x) {
             const double u = (x + 0.5 - 16) / 16, v = (16 - y - 0.5) / 16;
-            const float* p = img.at(x, y);
+            const float* p = img.pixel(x, y);
             if (u * u + v * v > 1.0) {
                 EXPECT_EQ(p[0], 0.0f);
                 EXPECT_EQ(p[1], 0.0f);

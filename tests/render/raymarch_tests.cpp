@@ -193,9 +193,9 @@ TEST_F(SkipTest, EmptySpaceSkippingGivesTheSameImage)
         const RayMarcher skip(v, {.step = 0.7, .skip_empty = true}), all(v, {.step = 0.7, .skip_empty = false});
         const ImageRGB a = skip.render(cam), b = all.render(cam);
         float peak = 0.0f, diff = 0.0f;
-        for (size_t i = 0; i < a.rgb.size(); ++i) {
-            peak = std::max(peak, b.rgb[i]);
-            diff = std::max(diff, std::abs(a.rgb[i] - b.rgb[i]) / std::max(b.rgb[i], 1e-30f));
+        for (size_t i = 0; i < a.data.size(); ++i) {
+            peak = std::max(peak, b.data[i]);
+            diff = std::max(diff, std::abs(a.data[i] - b.data[i]) / std::max(b.data[i], 1e-30f));
         }
         EXPECT_GT(peak, 0.0f);
         EXPECT_LT(diff, 1e-6f) << cameraTypeName(type);
@@ -213,7 +213,7 @@ TEST_F(SkipTest, EarlyTerminationStopsOpaqueRays)
     const ImageRGB a = early.render(cam), b = full.render(cam);
     EXPECT_LT(early.stats().samples, full.stats().samples / 2);
     EXPECT_EQ(early.stats().terminated_early, 64u);
-    for (size_t i = 0; i < a.rgb.size(); ++i) EXPECT_NEAR(a.rgb[i], b.rgb[i], 2e-4 * b.rgb[i]);
+    for (size_t i = 0; i < a.data.size(); ++i) EXPECT_NEAR(a.data[i], b.data[i], 2e-4 * b.data[i]);
 }
 
 TEST(RayMarcher, MissesAndEmptyVolumesAreBlack)

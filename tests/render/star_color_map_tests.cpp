@@ -38,8 +38,8 @@ ImageRGB render(const GalaxyVolume& v, double incl = 50.0)
 double maxRelDiff(const ImageRGB& a, const ImageRGB& b)
 {
     double peak = 0, d = 0;
-    for (float v : b.rgb) peak = std::max(peak, double(v));
-    for (size_t i = 0; i < a.rgb.size(); ++i) d = std::max(d, std::abs(double(a.rgb[i]) - b.rgb[i]));
+    for (float v : b.data) peak = std::max(peak, double(v));
+    for (size_t i = 0; i < a.data.size(); ++i) d = std::max(d, std::abs(double(a.data[i]) - b.data[i]));
     return d / std::max(peak, 1e-300);
 }
 

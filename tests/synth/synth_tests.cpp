@@ -83,9 +83,9 @@ TEST(Synth, FaceOnRenderIsBrightestAtTheBulge)
     CameraSpec s;
     s.width = s.height = 32;
     const ImageRGB img = RayMarcher(g.volume).render(Camera(s, activeWorldBounds(g.volume)));
-    const float centre = img.at(16, 16)[1], edge = img.at(1, 16)[1];
+    const float centre = img.pixel(16, 16)[1], edge = img.pixel(1, 16)[1];
     EXPECT_GT(centre, 10.0f * edge);
-    for (float v : img.rgb) EXPECT_TRUE(std::isfinite(v) && v >= 0.0f);
+    for (float v : img.data) EXPECT_TRUE(std::isfinite(v) && v >= 0.0f);
 }
 
 TEST(Synth, RefusesBadOptions)

@@ -221,7 +221,7 @@ void writeFlybyStrip(const std::string& galaxyDir, int frames)
         // Scene-linear, so the filtered resize averages light, as a smaller camera would
         const int h = std::max(1, int(std::lround(double(kWidth) * f.height / f.width)));
         ImageRGB t(kWidth, h);
-        const std::string error = oiio::api().resize(f.width, f.height, f.rgb.data(), kWidth, h, t.rgb.data());
+        const std::string error = oiio::api().resize(f.width, f.height, f.data.data(), kWidth, h, t.data.data());
         if (!error.empty()) throw IoError(galaxyDir + "/" + kFlybyStrip, "frame " + std::to_string(k) + ": " + error);
         shots.push_back(std::move(t));
     }
@@ -231,7 +231,7 @@ void writeFlybyStrip(const std::string& galaxyDir, int frames)
     for (size_t i = 0; i < shots.size(); ++i) {
         const int x0 = int(i % cols) * (kWidth + gap), y0 = int(i / cols) * (h + gap);
         for (int y = 0; y < std::min(h, shots[i].height); ++y)
-            for (int x = 0; x < kWidth; ++x) std::copy_n(shots[i].at(x, y), 3, sheet.at(x0 + x, y0 + y));
+            for (int x = 0; x < kWidth; ++x) std::copy_n(shots[i].pixel(x, y), 3, sheet.pixel(x0 + x, y0 + y));
     }
     writeDisplayPng(galaxyDir + "/" + kFlybyStrip, sheet, DisplayOptions{});
 }

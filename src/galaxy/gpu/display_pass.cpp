@@ -157,7 +157,7 @@ ImageRGB DisplayPass::apply(const ImageRGB& linear, double exposureStops)
     std::vector<float> rgba(size_t(W) * H * 4, 1.0f);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x)
-            for (int c = 0; c < 3; ++c) rgba[(size_t(H - 1 - y) * W + x) * 4 + c] = linear.at(x, y)[c];
+            for (int c = 0; c < 3; ++c) rgba[(size_t(H - 1 - y) * W + x) * 4 + c] = linear.pixel(x, y)[c];
     GLuint tex = 0;
     glGenTextures(1, &tex);
     glBindTexture(GL_TEXTURE_2D, tex);
@@ -172,7 +172,7 @@ ImageRGB DisplayPass::apply(const ImageRGB& linear, double exposureStops)
     ImageRGB img(W, H);
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x)
-            for (int c = 0; c < 3; ++c) img.at(x, y)[c] = px[(size_t(H - 1 - y) * W + x) * 4 + c];
+            for (int c = 0; c < 3; ++c) img.pixel(x, y)[c] = px[(size_t(H - 1 - y) * W + x) * 4 + c];
     return img;
 }
 

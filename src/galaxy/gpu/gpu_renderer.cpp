@@ -179,7 +179,7 @@ ImageRGB GpuRenderer::render(const Camera& cam)
     for (int y = 0; y < H; ++y) {
         const float* row = &rgba[size_t(H - 1 - y) * W * 4]; // GL row 0 is the bottom
         for (int x = 0; x < W; ++x)
-            for (int c = 0; c < 3; ++c) img.at(x, y)[c] = row[x * 4 + c];
+            for (int c = 0; c < 3; ++c) img.pixel(x, y)[c] = row[x * 4 + c];
     }
     return img;
 }

@@ -1,4 +1,9 @@
 // Small image filters: see filters.h.
+//
+// Written here, not taken from OpenImageIO's ImageBufAlgo::convolve and median_filter: those have no blank pixel (a
+// NaN enters every window it touches), and here a masked star or the picture's border must simply be left out of
+// the window. OpenImageIO is also a module opened on first use (oiio_module.h), which the pre-processing does not
+// need to load.
 #include "galaxy/image/filters.h"
 
 #include <tbb/blocked_range.h>
@@ -10,8 +15,9 @@
 
 namespace galaxy {
 
-std::vector<float> boxBlur(const std::vector<float>& img, int w, int h, int r)
+Image<float> boxBlur(const Image<float>& img, int r)
 {
+    const int w = img.width, h = img.height;
     std::vector<double> sum(img.size(), 0.0), cnt(img.size(), 0.0);
     std::vector<double> rs(img.size(), 0.0), rc(img.size(), 0.0);
     tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
@@ -26,7 +32,7 @@ std::vector<float> boxBlur(const std::vector<float>& img, int w, int h, int r)
                 rc[size_t(y) * w + x] = c;
             }
     });
-    std::vector<float> out(img.size());
+    Image<float> out(w, h);
     tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
         for (int y = rows.begin(); y < rows.end(); ++y)
             for (int x = 0; x < w; ++x) {
@@ -41,10 +47,10 @@ std::vector<float> boxBlur(const std::vector<float>& img, int w, int h, int r)
     return out;
 }
 
-
-std::vector<float> medianFilter(const std::vector<float>& img, int w, int h, int r)
+Image<float> medianFilter(const Image<float>& img, int r)
 {
-    std::vector<float> out(img.size(), std::numeric_limits<float>::quiet_NaN());
+    const int w = img.width, h = img.height;
+    Image<float> out(w, h, 1, std::numeric_limits<float>::quiet_NaN());
     tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
         std::vector<float> win;
         win.reserve(size_t(2 * r + 1) * (2 * r + 1));

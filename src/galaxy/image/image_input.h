@@ -21,27 +21,25 @@
 //   before any arithmetic; float files (EXR, float TIFF) and FITS are taken as linear.
 //   InputOptions::colorspace overrides the guess: "linear" (no conversion) or any colour space of the
 //   config, converted to scene_linear.
+#include "galaxy/image/image.h"
+
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace galaxy {
 
-/// One image of a galaxy: linear values, row-major, row 0 at the top, channels interleaved.
-/// Pixel (x, y) is column x, row y; its centre has coordinates (x, y). NaN marks a blank pixel.
-struct Band {
-    int width = 0, height = 0;
-    int channels = 0;             ///< 1 (single band) or 3 (RGB)
-    std::vector<float> data;      ///< channels * width * height
+/// One image of a galaxy as read: linear values (image.h's layout), with the file it came from.
+struct Band : Image<float> {
     std::string path;             ///< the file it came from (named in every error about it)
     std::string colorspace;       ///< colour space it was converted from, or "linear"
     size_t saturated = 0;         ///< pixels with some channel at the file's maximum code value
     double pixel_scale_arcsec = 0; ///< arcsec per pixel from the file's WCS (0: unknown)
 
-    Band() = default;
-    Band(int w, int h, int c) : width(w), height(h), channels(c), data(size_t(w) * h * c, 0.0f) {}
-    size_t pixelCount() const { return size_t(width) * height; }
-    float& at(int x, int y, int c = 0) { return data[(size_t(y) * width + x) * channels + c]; }
-    float at(int x, int y, int c = 0) const { return data[(size_t(y) * width + x) * channels + c]; }
+    Band() : Image(0, 0, 0) {}
+    Band(int w, int h, int c) : Image(w, h, c) {}
+    /// The pixels of `img`, without a file behind them (tests, the renders recon compares).
+    explicit Band(Image<float> img) : Image(std::move(img)) {}
 };
 
 struct InputOptions {

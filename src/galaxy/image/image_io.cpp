@@ -69,7 +69,7 @@ std::string displayExtension(const std::string& path)
 
 ImageRGB finiteOrZero(ImageRGB img)
 {
-    for (float& v : img.rgb) if (!std::isfinite(v)) v = 0.0f;
+    for (float& v : img.data) if (!std::isfinite(v)) v = 0.0f;
     return img;
 }
 
@@ -126,11 +126,11 @@ void writeExr(const std::string& path, const ImageRGB& img, bool half, const Ima
     }
     // OpenEXR converts pixel types when reading, not when writing: halves are made here.
     std::vector<Imath::half> halves;
-    char* base = reinterpret_cast<char*>(const_cast<float*>(img.rgb.data()));
+    char* base = reinterpret_cast<char*>(const_cast<float*>(img.data.data()));
     size_t bytes = sizeof(float);
     if (half) {
-        halves.resize(img.rgb.size());
-        for (size_t i = 0; i < halves.size(); ++i) halves[i] = std::clamp(img.rgb[i], -65504.0f, 65504.0f); // not inf
+        halves.resize(img.data.size());
+        for (size_t i = 0; i < halves.size(); ++i) halves[i] = std::clamp(img.data[i], -65504.0f, 65504.0f); // not inf
         base = reinterpret_cast<char*>(halves.data());
         bytes = sizeof(Imath::half);
     }
@@ -250,7 +250,7 @@ ImageRGB readExr(const std::string& path, ImageAttributes* attrs)
         Imf::FrameBuffer fb;
         const size_t xs = 3 * sizeof(float), ys = xs * size_t(w);
         // OpenEXR addresses pixel (x, y) of the data window at base + x * xs + y * ys.
-        char* origin = reinterpret_cast<char*>(img.rgb.data()) - std::ptrdiff_t(dw.min.x) * std::ptrdiff_t(xs) -
+        char* origin = reinterpret_cast<char*>(img.data.data()) - std::ptrdiff_t(dw.min.x) * std::ptrdiff_t(xs) -
                        std::ptrdiff_t(dw.min.y) * std::ptrdiff_t(ys);
         for (int c = 0; c < 3; ++c) fb.insert(names[size_t(c)], Imf::Slice(Imf::FLOAT, origin + c * sizeof(float), xs, ys, 1, 1, 0.0));
         in->setFrameBuffer(fb);
@@ -285,8 +285,8 @@ double autoExposureStops(const ImageRGB& img)
 {
     std::vector<float> m;
     m.reserve(size_t(img.width) * img.height);
-    for (size_t i = 0; i + 2 < img.rgb.size(); i += 3) {
-        const float v = std::max({img.rgb[i], img.rgb[i + 1], img.rgb[i + 2]});
+    for (size_t i = 0; i + 2 < img.data.size(); i += 3) {
+        const float v = std::max({img.data[i], img.data[i + 1], img.data[i + 2]});
         if (v > 0.0f && std::isfinite(v)) m.push_back(v);
     }
     if (m.empty()) return 0.0;
@@ -345,9 +345,9 @@ void applyDisplayTransform(ImageRGB& img, const DisplayOptions& opt)
 {
     OCIO::ConstProcessorRcPtr proc = displayProcessor(opt);
     const float gain = float(std::exp2(opt.exposure_stops));
-    for (float& v : img.rgb) v *= gain;
+    for (float& v : img.data) v *= gain;
     try {
-        OCIO::PackedImageDesc desc(img.rgb.data(), img.width, img.height, 3);
+        OCIO::PackedImageDesc desc(img.data.data(), img.width, img.height, 3);
         proc->getDefaultCPUProcessor()->apply(desc);
     } catch (const OCIO::Exception& e) {
         throw Error(std::string("OpenColorIO: ") + e.what());
@@ -383,7 +383,7 @@ void writeDisplayImage(const std::string& path, const ImageRGB& img, const Displ
     if (bits != 8 && bits != 16) throw InputError(path + ": bit depth must be 8 or 16, got " + std::to_string(bits));
     ImageRGB display = img;
     applyDisplayTransform(display, opt);
-    writeQuantized(path, img.width, img.height, 3, display.rgb, bits, opt.display);
+    writeQuantized(path, img.width, img.height, 3, display.data, bits, opt.display);
 }
 
 } // namespace galaxy

@@ -5,21 +5,18 @@
 //
 //   galaxy::DisplayOptions d;  d.display = "Display P3"; d.view = "Filmic"; d.look = "High Contrast";
 //   galaxy::writeDisplayImage("out/frame_00001.png", galaxy::readExr("frame_00001.exr"), d, 16);
+#include "galaxy/image/image.h"
+
 #include <map>
 #include <string>
 #include <vector>
 
 namespace galaxy {
 
-/// Linear RGB, row-major, row 0 at the top.
-struct ImageRGB {
-    int width = 0, height = 0;
-    std::vector<float> rgb; ///< 3 * width * height
-
-    ImageRGB() = default;
-    ImageRGB(int w, int h) : width(w), height(h), rgb(size_t(3) * w * h, 0.0f) {}
-    float* at(int x, int y) { return &rgb[(size_t(y) * width + x) * 3]; }
-    const float* at(int x, int y) const { return &rgb[(size_t(y) * width + x) * 3]; }
+/// Linear RGB (image.h's layout, three channels): what the renderers make and the files they write.
+struct ImageRGB : Image<float> {
+    ImageRGB() : Image(0, 0, 3) {}
+    ImageRGB(int w, int h) : Image(w, h, 3) {}
 };
 
 /// `img` with its non-finite values (NaN where an image has no data) set to 0, for the files and figures that need

@@ -18,7 +18,7 @@ glm::dvec3 psnr(const ImageRGB& a, const ImageRGB& ref)
         double peak = 0, se = 0;
         size_t cnt = 0;
         for (size_t q = 0; q < size_t(a.width) * a.height; ++q) {
-            const float x = a.rgb[3 * q + ch], r = ref.rgb[3 * q + ch];
+            const float x = a.data[3 * q + ch], r = ref.data[3 * q + ch];
             if (!std::isfinite(x) || !std::isfinite(r)) continue;
             peak = std::max(peak, double(r));
             se += double(x - r) * (x - r);
@@ -35,12 +35,12 @@ ImageScores scores(const ImageRGB& render, const ImageRGB& target, bool mono)
 {
     ImageRGB a = render, t = target;
     if (mono)
-        for (size_t q = 0; q < t.rgb.size(); ++q)
-            if (q % 3 != 1) t.rgb[q] = a.rgb[q] = std::numeric_limits<float>::quiet_NaN();
+        for (size_t q = 0; q < t.data.size(); ++q)
+            if (q % 3 != 1) t.data[q] = a.data[q] = std::numeric_limits<float>::quiet_NaN();
     ImageScores s;
     s.psnr_db = psnr(a, t);
-    for (size_t q = 0; q < t.rgb.size(); ++q)
-        if (std::isfinite(t.rgb[q]) && std::isfinite(a.rgb[q])) s.ssd[int(q % 3)] += double(a.rgb[q] - t.rgb[q]) * (a.rgb[q] - t.rgb[q]);
+    for (size_t q = 0; q < t.data.size(); ++q)
+        if (std::isfinite(t.data[q]) && std::isfinite(a.data[q])) s.ssd[int(q % 3)] += double(a.data[q] - t.data[q]) * (a.data[q] - t.data[q]);
     return s;
 }
 

@@ -72,8 +72,8 @@ void sampleAt(const Band& band, double x, double y, ResampleFilter filter, float
 
 Deprojection deproject(const Band& band, const Moments& m, const DeprojectOptions& opt)
 {
-    if (m.width != band.width || m.height != band.height) {
-        throw InputError(band.path + ": the moments were measured on a " + std::to_string(m.width) + "x" + std::to_string(m.height) +
+    if (!m.region.sameSize(band)) {
+        throw InputError(band.path + ": the moments were measured on a " + std::to_string(m.region.width) + "x" + std::to_string(m.region.height) +
                          " grid, the band is " + std::to_string(band.width) + "x" + std::to_string(band.height));
     }
     Deprojection d;
@@ -90,7 +90,7 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
         std::vector<double> r;
         for (size_t i = 0; i < m.region.size(); ++i) {
             if (!m.region[i]) continue;
-            r.push_back(frame.radius(double(i % m.width), double(i / m.width), cosi));
+            r.push_back(frame.radius(double(i % m.region.width), double(i / m.region.width), cosi));
         }
         const double q = std::clamp(opt.crop_quantile, 0.0, 1.0);
         // The order statistic of rank floor(q n) (core/stats.h's quantile takes floor(q (n - 1))).
@@ -160,11 +160,11 @@ void fillCovered(Band& galaxy, const Band& band, const std::vector<double>& edge
 {
     const int w = band.width, h = band.height, r = seg.smooth_radius; // segmentWeight's blur of the other sources
     const size_t n = seg.label.size();
-    std::vector<float> other(n);
+    Image<float> other(w, h);
     bool any = false;
     for (size_t i = 0; i < n; ++i) any |= (other[i] = seg.label[i] == 2 ? 1.0f : 0.0f) > 0.0f;
     if (!any) return;
-    const std::vector<float> cover = boxBlur(other, w, h, r);
+    const Image<float> cover = boxBlur(other, r);
     const DiskFrame frame(seg.cx, seg.cy, seg.pa_deg);
     const double q = std::max(0.05, seg.axis_ratio), R0 = seg.outer_radius_px, R1 = seg.map_radius_px, dr = std::max(1.0, double(r));
     const int rings = int(R1 / dr) + 1;
@@ -200,7 +200,7 @@ void fillCovered(Band& galaxy, const Band& band, const std::vector<double>& edge
 Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySegment& seg, const DeprojectOptions& opt)
 {
     if (seg.weight.empty()) return deproject(band, m, opt);
-    if (seg.width != band.width || seg.height != band.height) throw InputError(band.path + ": the segment was measured on another grid");
+    if (!seg.weight.sameSize(band)) throw InputError(band.path + ": the segment was measured on another grid");
     // Only the galaxy's light: the band less what is left at its edge, times the segment's weight (NaN stays NaN),
     // cropped at the map radius.
     const std::vector<double> edge = edgeBackground(band, seg);

@@ -111,8 +111,9 @@ DiskIsophotes outerDiskIsophotes(std::vector<IsophoteEllipse> el, double outer_r
 namespace {
 
 // Bilinear sample of img (NaN where a tap is masked or outside).
-double bilinear(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double x, double y)
+double bilinear(const Image<float>& img, const Mask& ok, double x, double y)
 {
+    const int w = img.width, h = img.height;
     const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
     if (x0 < 0 || y0 < 0 || x0 + 1 >= w || y0 + 1 >= h) return std::nan("");
     const double fx = x - x0, fy = y - y0;
@@ -162,8 +163,8 @@ std::complex<double> ringM2(const std::vector<double>& t, const std::vector<doub
 
 } // namespace
 
-double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
-                   double pa_deg, double q, double r0, double r1, int rings, int samples)
+double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy, double pa_deg, double q, double r0, double r1,
+                   int rings, int samples)
 {
     const DiskFrame frame(cx, cy, pa_deg);
     const glm::dvec2 u = frame.major(), v = frame.minorDown();
@@ -175,7 +176,7 @@ double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok
         for (int s = 0; s < samples; ++s) {
             const double t = 2.0 * M_PI * (s + 0.5) / samples;
             const glm::dvec2 p = glm::dvec2(cx, cy) + r * std::cos(t) * u + r * q * std::sin(t) * v;
-            ring[size_t(s)] = bilinear(img, ok, w, h, p.x, p.y);
+            ring[size_t(s)] = bilinear(img, ok, p.x, p.y);
         }
         // A masked sample takes the value of its point-symmetric twin (t + pi) where that one is there: the even
         // harmonics (the mean, the m = 2 term and the two-armed spiral's own m = 4, 6, ...) are unchanged by the
@@ -198,8 +199,7 @@ double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok
     return used >= std::max(2, rings / 3) ? std::norm(coherent / double(used)) : std::nan("");
 }
 
-GeometryCue symmetryCue(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
-                        double r0, double r1, const glm::dvec2& start, const GeometryCueOptions& opt)
+GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& start, const GeometryCueOptions& opt)
 {
     GeometryCue cue;
     cue.name = "symmetry";
@@ -213,7 +213,7 @@ GeometryCue symmetryCue(const std::vector<float>& img, const std::vector<uint8_t
     const auto f = [&](const glm::dvec2& e) {
         double pa = 0.0, q = 1.0;
         fromEllipticityVector(e, pa, q);
-        return asymmetryM2(img, ok, w, h, cx, cy, pa, q, r0, r1, rings, opt.symmetry_samples);
+        return asymmetryM2(img, ok, cx, cy, pa, q, r0, r1, rings, opt.symmetry_samples);
     };
     // A grid over the disk of ellipticity vectors up to the largest inclination de-projected, then two finer ones
     // around the best point. A grid, not a local descent: the objective has a local minimum at the bar's or the

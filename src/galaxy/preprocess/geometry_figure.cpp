@@ -21,7 +21,7 @@ ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptio
     for (size_t q = 0; q < b.pixelCount(); ++q)
         for (int c = 0; c < 3; ++c) {
             const float v = b.data[q * b.channels + (b.channels == 1 ? 0 : c)];
-            img.rgb[3 * q + c] = std::isfinite(v) ? std::max(0.0f, v - float(p.sky.level[b.channels == 1 ? 0 : c])) : 0.0f;
+            img.data[3 * q + c] = std::isfinite(v) ? std::max(0.0f, v - float(p.sky.level[b.channels == 1 ? 0 : c])) : 0.0f;
         }
     DisplayOptions d = display;
     d.exposure_stops = autoExposureStops(img) + display.exposure_stops;
@@ -31,7 +31,7 @@ ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptio
             for (int dx = -rad; dx <= rad; ++dx) {
                 const int px = int(std::lround(x)) + dx, py = int(std::lround(y)) + dy;
                 if (px < 0 || py < 0 || px >= img.width || py >= img.height) continue;
-                float* out = img.at(px, py);
+                float* out = img.pixel(px, py);
                 out[0] = col.r; out[1] = col.g; out[2] = col.b;
             }
     };
@@ -71,7 +71,7 @@ ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptio
     }
     const auto& lab = p.segment.label;
     for (size_t q = 0; q < lab.size() && q < size_t(img.width) * img.height; ++q)
-        if (lab[q] == 2) img.rgb[3 * q] = std::min(1.0f, 0.5f + img.rgb[3 * q]);
+        if (lab[q] == 2) img.data[3 * q] = std::min(1.0f, 0.5f + img.data[3 * q]);
     for (const auto& st : p.stars.stars)
         for (int k = 0; k < 48; ++k) {
             const double t = 2.0 * M_PI * k / 48.0;

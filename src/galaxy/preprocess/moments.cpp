@@ -27,17 +27,15 @@ namespace {
 
 // The galaxy's detection: the blurred image, its sky and its brightest pixel.
 struct Detection {
-    std::vector<float> blurred;
+    Image<float> blurred;
     double level = 0.0, sigma = 0.0, height = 0.0;
     size_t peak = 0;
 };
 
 // Finds the galaxy: the blurred image's peak must stand well above the blurred noise.
-Detection detectPeak(const Band& band, const std::vector<float>& L, const MomentOptions& opt, Moments& m)
+Detection detectPeak(const Band& band, const Image<float>& L, const MomentOptions& opt, Moments& m)
 {
-    const int w = band.width, h = band.height;
-    Band blurred(w, h, 1);
-    blurred.data = boxBlur(L, w, h, std::max(0, opt.smooth_radius));
+    Band blurred(boxBlur(L, std::max(0, opt.smooth_radius)));
     blurred.path = band.path;
     const SkyEstimate sky = estimateSky(blurred);
     Detection d;
@@ -53,7 +51,7 @@ Detection detectPeak(const Band& band, const std::vector<float>& L, const Moment
         throw InputError(band.path + ": no galaxy found: the brightest (blurred) feature is only " + formatNumber(m.peak_sigma) +
                          " noise sigmas above the sky, " + formatNumber(opt.min_peak_sigma) + " needed (pure noise?)");
     }
-    d.blurred = std::move(blurred.data);
+    d.blurred = std::move(blurred);
     return d;
 }
 
@@ -62,7 +60,7 @@ void growRegion(const Band& band, const Detection& d, const MomentOptions& opt, 
 {
     const int w = band.width, h = band.height;
     const double t = d.level + std::max(opt.threshold_sigma * d.sigma, opt.threshold_fraction * d.height);
-    m.region.assign(band.pixelCount(), 0);
+    m.region = Mask(w, h);
     std::vector<size_t> stack(1, d.peak);
     m.region[d.peak] = 1;
     while (!stack.empty()) {
@@ -83,7 +81,7 @@ void growRegion(const Band& band, const Detection& d, const MomentOptions& opt, 
 }
 
 // Zeroth and first moments, then central second moments (two passes, in double), over the region.
-void regionMoments(const Band& band, const std::vector<float>& L, const MomentOptions& opt, Moments& m)
+void regionMoments(const Band& band, const Image<float>& L, const MomentOptions& opt, Moments& m)
 {
     const int w = band.width;
     const size_t n = band.pixelCount();
@@ -138,10 +136,8 @@ void principalAxes(Moments& m)
 Moments measureMoments(const Band& band, const MomentOptions& opt)
 {
     checkHasSignal(band);
-    const std::vector<float> L = luminance(band).data;
+    const Image<float> L = luminance(band);
     Moments m;
-    m.width = band.width;
-    m.height = band.height;
     const Detection d = detectPeak(band, L, opt, m);
     growRegion(band, d, opt, m);
     regionMoments(band, L, opt, m);

@@ -121,8 +121,7 @@ struct StarMask {
     };
     /// What removeStars did to a pixel (the values of `mask`).
     enum Pixel : uint8_t { Kept = 0, StarRemoved = 1, BlankInpainted = 2, BlankZeroed = 3 };
-    int width = 0, height = 0;
-    std::vector<uint8_t> mask; ///< per pixel, a Pixel: kept, a star (inpainted), a NaN blank inpainted or set to 0
+    Mask mask; ///< per pixel, a Pixel: kept, a star (inpainted), a NaN blank inpainted or set to 0
     std::vector<Star> stars;
     size_t star_pixels = 0, blanks_inpainted = 0, blanks_zeroed = 0;
     /// What the field stars told: their core radius (rms of the excess, px), the stellar locus (median and
@@ -166,8 +165,7 @@ struct Moments {
     double major_px = 0, minor_px = 0;///< square roots of the second-moment eigenvalues
     double peak_sigma = 0;            ///< significance of the blurred peak
     size_t pixels = 0;                ///< region size
-    int width = 0, height = 0;
-    std::vector<uint8_t> region;      ///< 1 inside the galaxy region
+    Mask region;                      ///< 1 inside the galaxy region
 };
 
 /// Throws InputError (naming the file) for an image without signal (no finite pixel, or constant)
@@ -260,12 +258,11 @@ DiskIsophotes outerDiskIsophotes(std::vector<IsophoteEllipse> ellipses, double o
 
 /// |mean over rings r0..r1 of A2 / (2 A0)|^2 of img's light, de-projected at PA, q (semi-major px; ok = usable pixel):
 /// each ring's harmonics m = 0, 1, 2 fitted to its samples, a masked sample filled from its point-symmetric twin.
-double asymmetryM2(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
-                   double pa_deg, double q, double r0, double r1, int rings, int samples);
+double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy, double pa_deg, double q, double r0, double r1,
+                   int rings, int samples);
 
 /// Cue (b): the orientation that makes the de-projected light most axisymmetric between r0 and r1.
-GeometryCue symmetryCue(const std::vector<float>& img, const std::vector<uint8_t>& ok, int w, int h, double cx, double cy,
-                        double r0, double r1, const glm::dvec2& start, const GeometryCueOptions& opt = {});
+GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& start, const GeometryCueOptions& opt = {});
 
 struct GalaxySegment;
 /// Sets g's PA and axis ratio (and their uncertainties) from its cues; notes a disagreement.
@@ -273,12 +270,11 @@ void reconcileCues(GalaxySegment& g, const GeometryCueOptions& opt = {});
 
 /// The main galaxy, told apart from the sky, the picture's border and other galaxies.
 struct GalaxySegment {
-    int width = 0, height = 0;
     /// Per pixel: 0 sky, 1 the galaxy, 2 another extended source (a companion: masked), 3 outside the picture (NaN).
-    std::vector<uint8_t> label;
+    Mask label;
     /// Per pixel in [0, 1]: how much of the pixel's light belongs to the reconstructed galaxy. 1 inside, fading to 0
     /// at the galaxy region's edge, at the map radius and toward the picture's border; 0 on other sources.
-    std::vector<float> weight;
+    Image<float> weight;
     int smooth_radius = 0;
     int companions = 0;               ///< other extended sources found (and masked)
     double outer_radius_px = 0;       ///< semi-major axis of the outer isophote (where the profile meets the sky)

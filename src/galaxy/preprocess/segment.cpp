@@ -83,8 +83,9 @@ struct Sources {
 //     border (a cut source's centre is moved by the cut).
 // All three must hold: an edge-on companion lying across the galaxy's radius is an arc but centred (NGC 4302 beside
 // NGC 4298), a companion with a bridge is uncentred but radial.
-void givePiecesBack(Sources& s, const std::vector<float>& Lb, int w, int h, double thr, const std::vector<int>& order)
+void givePiecesBack(Sources& s, const Image<float>& Lb, double thr, const std::vector<int>& order)
 {
+    const int w = Lb.width, h = Lb.height;
     if (s.companions.empty() || s.main < 0) return;
     struct Shape { double sx = 0, sy = 0, sf = 0, own = 0, r = 0, r2 = 0; size_t n = 0; bool border = false; };
     std::vector<Shape> sh(s.companions.size());
@@ -133,9 +134,10 @@ void givePiecesBack(Sources& s, const std::vector<float>& Lb, int w, int h, doub
     s.companions = kept;
 }
 
-Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, const SegmentOptions& opt)
+Sources findSources(const Image<float>& Lb, double thr, const SegmentOptions& opt)
 {
-    const size_t n = size_t(w) * h;
+    const int w = Lb.width, h = Lb.height;
+    const size_t n = Lb.pixelCount();
     std::vector<int> order;
     for (size_t i = 0; i < n; ++i)
         if (std::isfinite(Lb[i]) && Lb[i] > thr) order.push_back(int(i));
@@ -193,16 +195,16 @@ Sources findSources(const std::vector<float>& Lb, int w, int h, double thr, cons
     }
     for (int p : order)
         if (uf.find(p) == p && p != s.main && area[size_t(p)] >= minArea) s.companions.push_back(p);
-    givePiecesBack(s, Lb, w, h, thr, order);
+    givePiecesBack(s, Lb, thr, order);
     return s;
 }
 
 // ---- 3. Profiles in elliptical rings -------------------------------------------------------------------
 
 // Azimuthal median of img over pixels allowed by `use`, in rings of width dr (ring k: [k dr, (k+1) dr)).
-std::vector<double> ringMedians(const std::vector<float>& img, const std::vector<uint8_t>& use, int w, int h,
-                                const Ellipse& e, double dr, int rings)
+std::vector<double> ringMedians(const Image<float>& img, const Mask& use, const Ellipse& e, double dr, int rings)
 {
+    const int w = img.width, h = img.height;
     std::vector<std::vector<double>> ring(static_cast<size_t>(rings));
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
@@ -297,9 +299,10 @@ bool fitConic(const std::vector<glm::dvec2>& pts, const std::vector<bool>& keep,
     return true;
 }
 
-std::optional<IsophoteEllipse> fitIsophote(const std::vector<float>& Lb, const std::vector<uint8_t>& label, int w, int h,
-                                           const Ellipse& start, double level, double sma, int smooth, int rays)
+std::optional<IsophoteEllipse> fitIsophote(const Image<float>& Lb, const Mask& label, const Ellipse& start, double level, double sma, int smooth,
+                                           int rays)
 {
+    const int w = Lb.width, h = Lb.height;
     const double tmax = 2.0 * sma + 4.0 * smooth;
     std::vector<glm::dvec2> pts;
     const auto sample = [&](double x, double y, double& v) {
@@ -360,7 +363,7 @@ std::optional<IsophoteEllipse> fitIsophote(const std::vector<float>& Lb, const s
 // The picture's exterior: pixels connected to the frame's edge through NaN blanks or through a constant fill (every
 // channel at its minimum, as the black frame around a rotated or cropped photograph). A fill region smaller than 0.5%
 // of the picture is sky that happens to be clipped, not a frame. Fill pixels of the exterior are labelled 3.
-std::vector<uint8_t> pictureExterior(const Band& band, std::vector<uint8_t>& label)
+Mask pictureExterior(const Band& band, Mask& label)
 {
     const int w = band.width, h = band.height, nc = band.channels;
     const size_t n = band.pixelCount();
@@ -370,7 +373,7 @@ std::vector<uint8_t> pictureExterior(const Band& band, std::vector<uint8_t>& lab
             const float v = band.data[i * nc + c];
             if (std::isfinite(v)) lo[size_t(c)] = std::min(lo[size_t(c)], v);
         }
-    std::vector<uint8_t> fill(n, 0);
+    Mask fill(w, h);
     for (size_t i = 0; i < n; ++i) {
         bool f = true, blank = false;
         for (int c = 0; c < nc; ++c) {
@@ -381,7 +384,7 @@ std::vector<uint8_t> pictureExterior(const Band& band, std::vector<uint8_t>& lab
         fill[i] = blank ? 2 : (f ? 1 : 0);
     }
     // Flood from the frame's edge through fill and blanks.
-    std::vector<uint8_t> ext(n, 0);
+    Mask ext(w, h);
     std::vector<size_t> stack;
     const auto seed = [&](int x, int y) {
         const size_t i = size_t(y) * w + x;
@@ -409,10 +412,10 @@ std::vector<uint8_t> pictureExterior(const Band& band, std::vector<uint8_t>& lab
 }
 
 // Per pixel: 0 sky, 1 the galaxy, 2 another source, 3 outside the picture (NaN).
-std::vector<uint8_t> sourceLabels(const std::vector<float>& L, const Sources& src)
+Mask sourceLabels(const Image<float>& L, const Sources& src)
 {
     const size_t n = L.size();
-    std::vector<uint8_t> label(n, 0);
+    Mask label(L.width, L.height);
     for (size_t i = 0; i < n; ++i) {
         if (!std::isfinite(L[i])) label[i] = 3;
         else if (src.root[i] >= 0 && src.root[i] == src.main) label[i] = 1;
@@ -426,7 +429,7 @@ std::vector<uint8_t> sourceLabels(const std::vector<float>& L, const Sources& sr
 // companions); the measured moments when the region is degenerate.
 Ellipse regionEllipse(const GalaxySegment& g, const Moments& m)
 {
-    const int w = g.width;
+    const int w = g.label.width;
     const size_t n = g.label.size();
     Ellipse e{m.cx, m.cy, m.pa_deg, std::max(m.axis_ratio, 0.05)};
     double s0 = 0, sx = 0, sy = 0;
@@ -448,23 +451,23 @@ Ellipse regionEllipse(const GalaxySegment& g, const Moments& m)
 }
 
 // 4. Isophote ellipses over the outer disk, between opt.inner and opt.outer of the outer radius, starting from `e`.
-void fitIsophotes(GalaxySegment& g, const std::vector<float>& Li, const std::vector<uint8_t>& use, const Ellipse& e,
-                  double dr, int rings, double thr, double minLevel, const SegmentOptions& opt)
+void fitIsophotes(GalaxySegment& g, const Image<float>& Li, const Mask& use, const Ellipse& e, double dr, int rings, double thr,
+                  double minLevel, const SegmentOptions& opt)
 {
-    const int w = g.width, h = g.height, r = g.smooth_radius;
-    const std::vector<double> profB = ringMedians(Li, use, w, h, e, dr, rings);
+    const int r = g.smooth_radius;
+    const std::vector<double> profB = ringMedians(Li, use, e, dr, rings);
     const int N = std::max(1, opt.isophotes);
     for (int k = 0; k < N; ++k) {
         const double a = g.outer_radius_px * (opt.inner + (opt.outer - opt.inner) * (N == 1 ? 0.5 : double(k) / (N - 1)));
         const double level = profileAt(profB, dr, a);
         if (!(level > thr) || !(level > minLevel)) continue;
-        if (auto fit = fitIsophote(Li, g.label, w, h, e, level, a, r, opt.rays)) g.ellipses.push_back(*fit);
+        if (auto fit = fitIsophote(Li, g.label, e, level, a, r, opt.rays)) g.ellipses.push_back(*fit);
     }
 }
 
 // The geometry from three or more isophote ellipses (g.ellipses): the median centre of all fits, the orientation from
 // the cues (geometry_cues.cpp: the outer disk's ellipses and the symmetry of the de-projected light), with notes.
-void ellipseGeometry(GalaxySegment& g, const std::vector<float>& Li, const SegmentOptions& opt)
+void ellipseGeometry(GalaxySegment& g, const Image<float>& Li, const SegmentOptions& opt)
 {
     std::vector<double> cx, cy;
     for (const auto& el : g.ellipses) cx.push_back(el.cx), cy.push_back(el.cy);
@@ -488,11 +491,11 @@ void ellipseGeometry(GalaxySegment& g, const std::vector<float>& Li, const Segme
         g.notes.push_back("a bar (or an elongated inner structure): ellipticity " + formatNumber(g.bar.ellipticity, 2) + " at " + formatNumber(g.bar.radius_px, 4) +
                           " px, PA " + formatNumber(g.bar.pa_deg, 4) + " deg, ending near " + formatNumber(g.bar.end_px, 4) + " px; the geometry is from the disk beyond it");
     if (opt.cues.symmetry) {
-        std::vector<uint8_t> ok(g.label.size());
+        Mask ok(g.label.width, g.label.height);
         for (size_t i = 0; i < ok.size(); ++i) ok[i] = g.label[i] <= 1 && std::isfinite(Li[i]);
         const double r0 = std::max(0.3 * g.outer_radius_px, g.bar.found ? opt.cues.bar_margin * g.bar.end_px : 0.0);
         const double r1 = 0.95 * g.outer_radius_px;
-        g.cues.push_back(symmetryCue(Li, ok, g.width, g.height, g.cx, g.cy, r0, r1, disk.mean, opt.cues));
+        g.cues.push_back(symmetryCue(Li, ok, g.cx, g.cy, r0, r1, disk.mean, opt.cues));
     }
     reconcileCues(g, opt.cues);
     if (g.axis_ratio > 0.93)
@@ -505,9 +508,9 @@ void ellipseGeometry(GalaxySegment& g, const std::vector<float>& Li, const Segme
 
 // Where the picture ends inside the galaxy (its frame's edge, or the blank or constant fill around it), the map
 // stops there, so that the volume fades at an ellipse instead of ending at the picture's straight border.
-void stopAtPictureBorder(GalaxySegment& g, const Ellipse& e, const std::vector<uint8_t>& exterior, double margin)
+void stopAtPictureBorder(GalaxySegment& g, const Ellipse& e, const Mask& exterior, double margin)
 {
-    const int w = g.width, h = g.height, r = g.smooth_radius;
+    const int w = exterior.width, h = exterior.height, r = g.smooth_radius;
     double touch = std::numeric_limits<double>::infinity();
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
@@ -526,12 +529,12 @@ void stopAtPictureBorder(GalaxySegment& g, const Ellipse& e, const std::vector<u
 // toward the picture's border and near NaN blanks.
 void segmentWeight(GalaxySegment& g, const Ellipse& e)
 {
-    const int w = g.width, h = g.height, r = g.smooth_radius;
+    const int w = g.label.width, h = g.label.height, r = g.smooth_radius;
     const size_t n = g.label.size();
-    std::vector<float> inside(n), other(n);
+    Image<float> inside(w, h), other(w, h);
     for (size_t i = 0; i < n; ++i) inside[i] = g.label[i] == 1 ? 1.0f : 0.0f, other[i] = g.label[i] == 2 ? 1.0f : 0.0f;
-    const std::vector<float> wIn = boxBlur(boxBlur(inside, w, h, r), w, h, r), wOther = boxBlur(other, w, h, r);
-    g.weight.assign(n, 0.0f);
+    const Image<float> wIn = boxBlur(boxBlur(inside, r), r), wOther = boxBlur(other, r);
+    g.weight = Image<float>(w, h);
     const double r0 = g.outer_radius_px, r1 = g.map_radius_px;
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
@@ -543,9 +546,9 @@ void segmentWeight(GalaxySegment& g, const Ellipse& e)
             g.weight[i] = float(std::clamp(double(wIn[i]), 0.0, 1.0) * (1.0 - std::clamp(double(wOther[i]), 0.0, 1.0)) * taper * border);
         }
     // Near NaN blanks: fade over the smoothing length too.
-    std::vector<float> valid(n);
+    Image<float> valid(w, h);
     for (size_t i = 0; i < n; ++i) valid[i] = g.label[i] == 3 ? 0.0f : 1.0f;
-    const std::vector<float> vb = boxBlur(valid, w, h, r);
+    const Image<float> vb = boxBlur(valid, r);
     for (size_t i = 0; i < n; ++i) g.weight[i] *= float(std::clamp(2.0 * vb[i] - 1.0, 0.0, 1.0));
 }
 
@@ -556,46 +559,41 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
     const int w = band.width, h = band.height;
     const size_t n = band.pixelCount();
     GalaxySegment g;
-    g.width = w;
-    g.height = h;
-    const std::vector<float> L = luminance(band).data;
+    const Image<float> L = luminance(band);
     const int r = opt.smooth_radius > 0 ? opt.smooth_radius : std::max(2, std::min(w, h) / 100);
     g.smooth_radius = r;
-    const std::vector<float> Lb = boxBlur(boxBlur(L, w, h, r), w, h, r); // a tent kernel: no box-shaped artefacts
+    const Image<float> Lb = boxBlur(boxBlur(L, r), r); // a tent kernel: no box-shaped artefacts
 
     // Noise of the blurred and of the plain image (sky already subtracted).
-    Band bb(w, h, 1), lb(w, h, 1);
-    bb.data = Lb;
+    Band bb(Lb), lb(L);
     bb.path = lb.path = band.path;
-    lb.data = L;
     const SkyEstimate skyB = estimateSky(bb), skyL = estimateSky(lb);
     double peak = 0.0;
-    for (float v : Lb) if (std::isfinite(v)) peak = std::max(peak, double(v));
+    for (float v : Lb.data) if (std::isfinite(v)) peak = std::max(peak, double(v));
     const double sigmaB = std::max(skyB.sigma[0], 1e-4 * peak), sigmaL = std::max(skyL.sigma[0], 1e-4 * peak);
     const double thr = skyB.level[0] + opt.threshold_sigma * sigmaB;
 
     // 1-2. Sources (on the same blur unless deblend_radius says otherwise).
     const int rd = opt.deblend_radius > 0 ? opt.deblend_radius : r;
     const Sources src = [&] {
-        if (rd == r) return findSources(Lb, w, h, thr, opt);
-        Band bd(w, h, 1);
-        bd.data = boxBlur(boxBlur(L, w, h, rd), w, h, rd);
+        if (rd == r) return findSources(Lb, thr, opt);
+        Band bd(boxBlur(boxBlur(L, rd), rd));
         bd.path = band.path;
         const SkyEstimate skyD = estimateSky(bd);
-        return findSources(bd.data, w, h, skyD.level[0] + opt.threshold_sigma * std::max(skyD.sigma[0], 1e-4 * peak), opt);
+        return findSources(bd, skyD.level[0] + opt.threshold_sigma * std::max(skyD.sigma[0], 1e-4 * peak), opt);
     }();
     g.label = sourceLabels(L, src);
     g.companions = int(src.companions.size());
-    const std::vector<uint8_t> exterior = pictureExterior(band, g.label);
+    const Mask exterior = pictureExterior(band, g.label);
     Ellipse e = regionEllipse(g, m);
 
     // 3. Outer isophote from the plain image (not the companions' pixels, not outside the picture).
-    std::vector<uint8_t> use(n);
+    Mask use(w, h);
     for (size_t i = 0; i < n; ++i) use[i] = g.label[i] <= 1;
     const double dr = std::max(1.0, 0.5 * r);
     const int rings = int(std::ceil(std::hypot(w, h) / dr)) + 1;
     const auto outerRadius = [&](const Ellipse& el) {
-        const std::vector<double> prof = ringMedians(L, use, w, h, el, dr, rings);
+        const std::vector<double> prof = ringMedians(L, use, el, dr, rings);
         const double centre = std::isfinite(prof[0]) ? prof[0] : 0.0;
         return edgeRadius(prof, dr, std::max(opt.edge_sigma * sigmaL, opt.edge_fraction * centre));
     };
@@ -603,7 +601,7 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
 
     // Isophotes on a lighter blur than the segmentation's: a round kernel makes inclined isophotes rounder.
     const int ri = std::max(1, r / 2);
-    const std::vector<float> Li = boxBlur(boxBlur(L, w, h, ri), w, h, ri);
+    const Image<float> Li = boxBlur(boxBlur(L, ri), ri);
     if (g.outer_radius_px > 4.0 * r) fitIsophotes(g, Li, use, e, dr, rings, thr, opt.isophote_sigma * sigmaL, opt);
     if (g.ellipses.size() >= 3) {
         ellipseGeometry(g, Li, opt);

@@ -19,8 +19,9 @@ namespace {
 
 // Local robust sigma, 1.4826 x the median of |r| over a (2 rad + 1)^2 window, evaluated on a coarse
 // grid (every rad/4 pixels) and taken from the nearest grid node; at least `floor`
-std::vector<float> localSigma(const std::vector<float>& r, int w, int h, int rad, float floor)
+Image<float> localSigma(const Image<float>& r, int rad, float floor)
 {
+    const int w = r.width, h = r.height;
     const int step = std::max(1, rad / 4);
     const int gw = (w + step - 1) / step, gh = (h + step - 1) / step;
     std::vector<float> grid(size_t(gw) * gh, floor);
@@ -35,7 +36,7 @@ std::vector<float> localSigma(const std::vector<float>& r, int w, int h, int rad
                 if (!win.empty()) grid[size_t(gy) * gw + gx] = std::max(floor, float(kMadToSigma * medianInPlace(win)));
             }
     });
-    std::vector<float> out(r.size());
+    Image<float> out(w, h);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) out[size_t(y) * w + x] = grid[size_t(y / step) * gw + x / step];
     return out;
@@ -51,7 +52,7 @@ void inpaint(Band& band, const std::vector<size_t>& holes)
     const int dx8[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, dy8[8] = {0, 0, -1, 1, -1, -1, 1, 1};
 
     // First guess: peel the holes from their rims inward, each pixel the mean of its known 8-neighbours
-    std::vector<uint8_t> known(band.pixelCount(), 1);
+    Mask known(w, h, 1, 1);
     for (size_t i : holes) known[i] = 0;
     std::vector<size_t> todo = holes, next, ready;
     std::vector<double> sum(nc);
@@ -163,7 +164,7 @@ void classifyBlanks(Band& band, size_t maxArea, StarMask& sm)
 // The luminance's excess R over its median-filtered (smooth) light S, the local noise of R, and the
 // brightest smooth pixel (the nucleus).
 struct Excess {
-    std::vector<float> R, S, sigma;
+    Image<float> R, S, sigma;
     size_t nucleus = 0;
     float smax = 0.0f;
 };
@@ -173,26 +174,27 @@ Excess luminanceExcess(const Band& band, const StarMask& sm, const StarOptions& 
     const int w = band.width, h = band.height;
     const size_t n = band.pixelCount();
     Excess e;
-    std::vector<float> L = luminance(band).data;
+    Image<float> L = luminance(band);
     for (size_t i = 0; i < n; ++i)
         if (sm.mask[i] == StarMask::BlankInpainted) L[i] = std::numeric_limits<float>::quiet_NaN();
-    e.S = medianFilter(L, w, h, std::max(1, opt.median_radius));
+    e.S = medianFilter(L, std::max(1, opt.median_radius));
     float smax = -std::numeric_limits<float>::infinity();
     for (size_t i = 0; i < n; ++i)
         if (e.S[i] > smax) smax = e.S[i], e.nucleus = i;
     e.smax = smax > 0.0f ? smax : 0.0f;
-    e.R.assign(n, 0.0f);
+    e.R = Image<float>(w, h);
     for (size_t i = 0; i < n; ++i) e.R[i] = std::isnan(L[i]) || std::isnan(e.S[i]) ? 0.0f : L[i] - e.S[i];
     // Noise: the local robust sigma of the excess (the galaxy's own texture counts as noise, so arm
     // knots are not taken for stars), floored for quantised black skies
-    e.sigma = localSigma(e.R, w, h, 2 * std::max(1, opt.median_radius), float(opt.sigma_floor * e.smax));
+    e.sigma = localSigma(e.R, 2 * std::max(1, opt.median_radius), float(opt.sigma_floor * e.smax));
     return e;
 }
 
 // Seeds: local maxima of the excess above the noise and the lower contrast limit, away from the nucleus,
 // brightest first.
-std::vector<size_t> starSeeds(const Excess& e, int w, int h, const StarOptions& opt)
+std::vector<size_t> starSeeds(const Excess& e, const StarOptions& opt)
 {
+    const int w = e.R.width, h = e.R.height;
     const double nx = double(e.nucleus % w), ny = double(e.nucleus / w);
     std::vector<size_t> seeds;
     for (int y = 0; y < h; ++y)
@@ -217,9 +219,10 @@ std::vector<size_t> starSeeds(const Excess& e, int w, int h, const StarOptions& 
 // The connected excess above the star's wing level (wingFraction of its peak excess, at least 2 sigmas)
 // within maxR of its peak s; empty when it is not a star: it fills most of that disk (extended galaxy
 // light) or is elongated (knots along an arm; a star is round, a point source through a round PSF).
-std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm, int w, int h, int maxR, size_t maxArea,
-                                  const StarOptions& opt, std::vector<uint8_t>& visit, double wingFraction)
+std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm, int maxR, size_t maxArea, const StarOptions& opt, Mask& visit,
+                                  double wingFraction)
 {
+    const int w = e.R.width, h = e.R.height;
     const int sx = int(s % w), sy = int(s / w);
     const double lo = std::max(2.0 * double(e.sigma[s]), wingFraction * e.R[s]);
     std::vector<size_t> comp, stack(1, s);
@@ -416,8 +419,9 @@ Verdict classify(const Candidate& c, const Excess& e, const FieldStars& field, c
 }
 
 // Ring medians of L about (cx, cy) in eight 45-degree sectors, radius 0..rmax: [sector][r].
-std::array<std::vector<double>, 8> sectorProfiles(const std::vector<float>& L, int w, int h, double cx, double cy, int rmax)
+std::array<std::vector<double>, 8> sectorProfiles(const Image<float>& L, double cx, double cy, int rmax)
 {
+    const int w = L.width, h = L.height;
     std::array<std::vector<std::vector<float>>, 8> rings;
     for (auto& r : rings) r.resize(size_t(rmax) + 1);
     const int x0 = int(std::floor(cx)), y0 = int(std::floor(cy));
@@ -437,10 +441,10 @@ std::array<std::vector<double>, 8> sectorProfiles(const std::vector<float>& L, i
 }
 
 // The candidate's excess at radius r, the median of eight sectors' ring medians, relative to its peak.
-double skirt(const Candidate& c, const Excess& e, int w, int h, double r)
+double skirt(const Candidate& c, const Excess& e, double r)
 {
     const int ri = int(std::ceil(r));
-    const auto p = sectorProfiles(e.R, w, h, c.cx, c.cy, ri);
+    const auto p = sectorProfiles(e.R, c.cx, c.cy, ri);
     std::vector<double> at;
     for (const auto& ps : p)
         if (std::isfinite(ps[size_t(ri)])) at.push_back(ps[size_t(ri)]);
@@ -451,11 +455,11 @@ double skirt(const Candidate& c, const Excess& e, int w, int h, double r)
 // a noise sigma over 4 px, in every one of eight sectors. A halo falls in all directions; the galaxy's own
 // gradient rises in some, so the mask stops where the halo sinks below the galaxy (or the noise). 0 when
 // the light does not reach beyond the component grown by `grow` (the component's own outline is the mask).
-double haloRadius(const std::vector<float>& L, int w, int h, const Candidate& c, double sigma, const StarOptions& opt)
+double haloRadius(const Image<float>& L, const Candidate& c, double sigma, const StarOptions& opt)
 {
     constexpr int kStep = 4;
     const int rmax = std::clamp(int(std::ceil(c.bright ? double(opt.halo_max_radius) : 4.0 * c.radius)), 8, opt.halo_max_radius);
-    const auto p = sectorProfiles(L, w, h, c.cx, c.cy, rmax + kStep);
+    const auto p = sectorProfiles(L, c.cx, c.cy, rmax + kStep);
     const int start = std::max(1, int(std::ceil(c.radius)));
     int r = start;
     for (; r < rmax; ++r) {
@@ -470,8 +474,9 @@ double haloRadius(const std::vector<float>& L, int w, int h, const Candidate& c,
 }
 
 // Marks comp grown by `grow` and the disk of radius `radius` about the peak as StarMask::StarRemoved.
-void markStar(const Candidate& c, const Excess& e, int w, int h, int grow, double radius, StarMask& sm, bool low)
+void markStar(const Candidate& c, const Excess& e, int grow, double radius, StarMask& sm, bool low)
 {
+    const int w = e.R.width, h = e.R.height;
     StarMask::Star star;
     star.x = c.cx;
     star.y = c.cy;
@@ -506,11 +511,10 @@ void markStar(const Candidate& c, const Excess& e, int w, int h, int grow, doubl
 // A ray from (x, y) along angle a (display convention: from +x toward up) through L: the pixel at t along
 // it and u across it, and how far the ray's pixel stands above those 3-4 px beside it (NaN off the picture).
 struct Ray {
-    const std::vector<float>& L;
+    const Image<float>& L;
     int w, h;
     double x, y, dx, dy;
-    Ray(const std::vector<float>& img, int width, int height, double x0, double y0, double a)
-        : L(img), w(width), h(height), x(x0), y(y0), dx(std::cos(a)), dy(-std::sin(a)) {}
+    Ray(const Image<float>& img, double x0, double y0, double a) : L(img), w(img.width), h(img.height), x(x0), y(y0), dx(std::cos(a)), dy(-std::sin(a)) {}
     std::pair<long, long> pixel(double t, double u) const { return {std::lround(x + t * dx - u * dy), std::lround(y + t * dy + u * dx)}; }
     float at(double t, double u) const
     {
@@ -540,14 +544,14 @@ double lineExcess(const Ray& ray, double t0, double t1)
 // from each saturated star's edge out to 3 radii, stand highest above the pixels beside them, summed over the
 // saturated stars (each relative to its peak). Empty unless the best angle beats the median angle by 5 times
 // the scores' robust scatter (no spikes: all angles alike).
-std::optional<double> spikeAngle(const std::vector<float>& L, int w, int h, const StarMask& sm)
+std::optional<double> spikeAngle(const Image<float>& L, const StarMask& sm)
 {
     std::vector<double> score(90, 0.0);
     for (const StarMask::Star& s : sm.stars) {
         if (!s.saturated || !(s.peak > 0)) continue;
         for (int deg = 0; deg < 90; ++deg)
             for (int k = 0; k < 4; ++k)
-                score[size_t(deg)] += lineExcess(Ray(L, w, h, s.x, s.y, (deg + 90.0 * k) * M_PI / 180.0), s.radius, 3.0 * s.radius + 10.0) / s.peak;
+                score[size_t(deg)] += lineExcess(Ray(L, s.x, s.y, (deg + 90.0 * k) * M_PI / 180.0), s.radius, 3.0 * s.radius + 10.0) / s.peak;
     }
     const size_t best = size_t(std::max_element(score.begin(), score.end()) - score.begin());
     std::vector<double> tmp = score;
@@ -560,12 +564,13 @@ std::optional<double> spikeAngle(const std::vector<float>& L, int w, int h, cons
 
 // Masks a bright star's spikes: along each of the four directions, from its halo outward while the
 // line stands 2 noise sigmas above the pixels 3-4 px beside it (gaps of up to 4 px bridged), 3 px wide.
-int maskSpikes(const std::vector<float>& L, const Excess& e, int w, int h, StarMask::Star& s, double angleDeg, StarMask& sm)
+int maskSpikes(const Image<float>& L, const Excess& e, StarMask::Star& s, double angleDeg, StarMask& sm)
 {
+    const int w = L.width, h = L.height;
     int found = 0;
     const int tmax = int(std::min(8.0 * s.radius + 30.0, 0.5 * std::max(w, h)));
     for (int k = 0; k < 4; ++k) {
-        const Ray ray(L, w, h, s.x, s.y, (angleDeg + 90.0 * k) * M_PI / 180.0);
+        const Ray ray(L, s.x, s.y, (angleDeg + 90.0 * k) * M_PI / 180.0);
         double last = s.radius;
         for (double t = s.radius; t <= tmax && t - last <= 4.0; t += 1.0) {
             const double v = ray.excess(t);
@@ -595,10 +600,10 @@ int maskSpikes(const std::vector<float>& L, const Excess& e, int w, int h, StarM
 void subtractHalo(Band& band, const StarMask::Star& s, const StarMask& sm, const StarOptions& opt)
 {
     const int w = band.width, h = band.height, nc = band.channels, sx = int(std::lround(s.x)), sy = int(std::lround(s.y)), R = opt.halo_max_radius;
-    std::vector<float> ch(band.pixelCount());
+    Image<float> ch(w, h);
     for (int c = 0; c < nc; ++c) {
         for (size_t i = 0; i < ch.size(); ++i) ch[i] = band.data[i * nc + c];
-        const auto ps = sectorProfiles(ch, w, h, s.x, s.y, R);
+        const auto ps = sectorProfiles(ch, s.x, s.y, R);
         std::vector<std::vector<double>> above(size_t(R) + 1);
         for (const auto& p : ps) {
             std::vector<double> outer(p.end() - 5, p.end());
@@ -629,12 +634,12 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const S
     const int w = band.width, h = band.height;
     const int maxR = std::max(1, opt.max_radius);
     const size_t maxArea = size_t(std::ceil(M_PI * maxR * maxR));
-    std::vector<uint8_t> visit(band.pixelCount(), 0), claimed(band.pixelCount(), 0);
+    Mask visit(w, h), claimed(w, h);
     float top_level = -std::numeric_limits<float>::infinity();
     for (size_t i = 0; i < band.pixelCount(); ++i)
         if (const float v = brightestChannel(band, i); std::isfinite(v)) top_level = std::max(top_level, v);
     std::vector<Candidate> cands;
-    for (size_t s : starSeeds(e, w, h, opt)) {
+    for (size_t s : starSeeds(e, opt)) {
         if (sm.mask[s] != StarMask::Kept || claimed[s]) continue;
         Candidate c;
         c.seed = s;
@@ -644,7 +649,7 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const S
         c.on_disk = e.S[s] >= 0.05f * e.smax;
         const size_t levels = c.on_disk ? kWingLevels.size() : 1;
         for (c.level = 0; c.level < levels; ++c.level) {
-            c.comp = starComponent(s, e, sm, w, h, maxR, maxArea, opt, visit, kWingLevels[c.level]);
+            c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, kWingLevels[c.level]);
             if (!c.comp.empty()) break;
         }
         if (c.comp.empty()) continue;
@@ -664,16 +669,14 @@ StarMask removeStars(Band& band, const StarOptions& opt)
     const int w = band.width, h = band.height;
     const size_t n = band.pixelCount();
     StarMask sm;
-    sm.width = w;
-    sm.height = h;
-    sm.mask.assign(n, StarMask::Kept);
+    sm.mask = Mask(w, h, 1, StarMask::Kept);
     classifyBlanks(band, size_t(std::ceil(M_PI * std::max(1, opt.max_radius) * std::max(1, opt.max_radius))), sm);
     const Excess e = luminanceExcess(band, sm, opt);
-    std::vector<float> L = luminance(band).data;
+    const Image<float> L = luminance(band);
     std::vector<Candidate> cands = findCandidates(band, e, sm, opt);
     const FieldStars field = calibrate(cands, e, opt, sm);
     for (Candidate& c : cands)
-        if (c.level > 0) c.skirt = skirt(c, e, w, h, std::max(3.0, 4.0 * sm.psf_rms_px));
+        if (c.level > 0) c.skirt = skirt(c, e, std::max(3.0, 4.0 * sm.psf_rms_px));
     for (const Candidate& c : cands) {
         const Verdict v = classify(c, e, field, sm, opt);
         if (v == Verdict::Knot) ++sm.knots_kept;
@@ -681,12 +684,12 @@ StarMask removeStars(Band& band, const StarOptions& opt)
         // A halo beyond the component only for a point source (or a saturated one): a compact companion's
         // core is wider than the PSF, and its light is the companion's own (no PSF measured: no halo)
         const bool point = c.saturated || (sm.psf_rms_px > 0 && c.rms <= 2.0 * opt.psf_width_factor * sm.psf_rms_px);
-        markStar(c, e, w, h, opt.grow, point ? haloRadius(L, w, h, c, e.sigma[c.seed], opt) : 0.0, sm, v == Verdict::LowContrastStar);
+        markStar(c, e, opt.grow, point ? haloRadius(L, c, e.sigma[c.seed], opt) : 0.0, sm, v == Verdict::LowContrastStar);
     }
     if (opt.spikes)
-        if (const std::optional<double> angle = spikeAngle(L, w, h, sm)) {
+        if (const std::optional<double> angle = spikeAngle(L, sm)) {
             for (StarMask::Star& s : sm.stars)
-                if (s.bright) s.spikes = maskSpikes(L, e, w, h, s, *angle, sm); // the lines are checked star by star
+                if (s.bright) s.spikes = maskSpikes(L, e, s, *angle, sm); // the lines are checked star by star
             if (sm.spike_pixels > 0) sm.spike_angle_deg = *angle;
         }
     for (const StarMask::Star& s : sm.stars)

@@ -38,7 +38,7 @@ ImageRGB renderObserved(const RayMarcher& rm, const Geometry& g, double kpc_per_
                 glm::dvec3 o, d;
                 observedRay(g, kpc_per_px, bounds, x, y, o, d);
                 const glm::vec3 L = rm.trace(o, d);
-                float* p = img.at(x, y);
+                float* p = img.pixel(x, y);
                 p[0] = L.x, p[1] = L.y, p[2] = L.z;
             }
     });

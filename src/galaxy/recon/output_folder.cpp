@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 ImageRGB grey(const std::vector<float>& m, int n)
 {
     ImageRGB img(n, n);
-    for (size_t q = 0; q < m.size(); ++q) img.rgb[3 * q] = img.rgb[3 * q + 1] = img.rgb[3 * q + 2] = m[q];
+    for (size_t q = 0; q < m.size(); ++q) img.data[3 * q] = img.data[3 * q + 1] = img.data[3 * q + 2] = m[q];
     return img;
 }
 

@@ -119,21 +119,19 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
 
     auto ts = Clock::now();
     report("read", 0.0);
-    const Inputs in = readInputs(opt);
+    Inputs in = readInputs(opt);
     stages["read"] = since(ts);
     ProgressPlan plan = initialPlan(opt, double(in.bands[0].width) * in.bands[0].height);
 
     ts = Clock::now();
     report("preprocess", plan.at("preprocess"));
-    const std::vector<Preprocessed> pre = preprocessBands(in.bands, 0, opt.preprocess);
+    std::vector<Preprocessed> pre = preprocessBands(in.bands, 0, opt.preprocess);
     stages["preprocess"] = since(ts);
 
     ts = Clock::now();
     report("maps", plan.at("maps_and_shape")); // the face-on maps and the shape: without it the progress sat at
                                                // "preprocess 0%" through both stages (4 s on M81 at standard)
     ReconResult R;
-    R.visible = pre[0];
-    R.visible_input = in.bands[0];
     const ModelParams model0 = ModelParams::defaults(opt.albedo, opt.table);
     const Maps M = faceOnMaps(opt, in, pre, model0);
     R.n = M.n;
@@ -141,6 +139,10 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     const ShapeOptions so = scaledShape(opt, sc);
     stages["maps_and_shape"] = since(ts);
     plan = ProgressPlan(double(in.bands[0].width) * in.bands[0].height, M.n, M.levels, plannedDepth(opt, M.n), opt.refine);
+    // The result keeps the visible band and its pre-processing (the report's figures, the observed view); the other
+    // bands are done with here.
+    R.visible = std::move(pre[0]);
+    R.visible_input = std::move(in.bands[0]);
 
     ts = Clock::now();
     ShapeOptions soFit = so; // the fit without the texture (stage_noise.cpp sets it from the fit's result)
@@ -177,7 +179,7 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     R.S = fit.full.S;
     R.fit = fit.total;
 
-    R.report = makeReport(opt, R, pre[0], M, sc, shape, fit, cmap);
+    R.report = makeReport(opt, R, R.visible, M, sc, shape, fit, cmap);
     R.report.refinement = refinementReport(ref, M.mono);
     R.report.parameters.noise_observed_residual = texture.residual;
     R.report.stage_seconds = stages;

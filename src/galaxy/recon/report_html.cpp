@@ -31,17 +31,17 @@ double quantileAbs(std::vector<float> v, double p)
 ImageRGB divergingResidual(const ImageRGB& res, double& scale)
 {
     std::vector<float> lum(size_t(res.width) * res.height);
-    for (size_t q = 0; q < lum.size(); ++q) lum[q] = (res.rgb[3 * q] + res.rgb[3 * q + 1] + res.rgb[3 * q + 2]) / 3.0f;
+    for (size_t q = 0; q < lum.size(); ++q) lum[q] = (res.data[3 * q] + res.data[3 * q + 1] + res.data[3 * q + 2]) / 3.0f;
     scale = std::max(1e-12, quantileAbs(lum, 0.99));
     ImageRGB out(res.width, res.height);
     for (size_t q = 0; q < lum.size(); ++q) {
         if (!std::isfinite(lum[q])) continue;
         const float u = float(std::clamp(lum[q] / scale, -1.0, 1.0));
         const float a = 1.0f - std::abs(u);
-        out.rgb[3 * q] = u > 0 ? 1.0f : a;
-        out.rgb[3 * q + 1] = a;
-        out.rgb[3 * q + 2] = u < 0 ? 1.0f : a;
-        for (int c = 0; c < 3; ++c) out.rgb[3 * q + c] *= 0.8f;
+        out.data[3 * q] = u > 0 ? 1.0f : a;
+        out.data[3 * q + 1] = a;
+        out.data[3 * q + 2] = u < 0 ? 1.0f : a;
+        for (int c = 0; c < 3; ++c) out.data[3 * q + c] *= 0.8f;
     }
     return out;
 }
@@ -58,7 +58,7 @@ ImageRGB dustRamp(const std::vector<float>& D, int n, double& scale)
         const float f = float(u - k);
         for (int c = 0; c < 3; ++c) {
             const float v = stops[k][c] + (stops[k + 1][c] - stops[k][c]) * f;
-            out.rgb[3 * q + c] = v * v; // the ramp is defined display-referred; square ~ sRGB decode
+            out.data[3 * q + c] = v * v; // the ramp is defined display-referred; square ~ sRGB decode
         }
     }
     return out;
@@ -209,7 +209,7 @@ FigureScales writeFigures(const fs::path& tmp, const ReconResult& r, const Displ
     if (r.visible_input.width > 0) {
         check();
         const ImageRGB g = geometryFigure(r.visible_input, r.visible, display); // display-referred already: quantise only
-        writeQuantized((tmp / "geometry.png").string(), g.width, g.height, 3, g.rgb, 8);
+        writeQuantized((tmp / "geometry.png").string(), g.width, g.height, 3, g.data, 8);
     }
     DisplayOptions plain = display;
     plain.exposure_stops = 0;

@@ -24,7 +24,7 @@ ImageRGB observedTarget(const Preprocessed& vis, double visScale)
         const bool masked = !vis.segment.label.empty() && vis.segment.label[q] == 2;
         for (int c = 0; c < 3; ++c) {
             const float v = b.data[q * b.channels + (b.channels == 1 ? 0 : c)];
-            t.rgb[3 * q + c] = masked || !std::isfinite(v) ? std::numeric_limits<float>::quiet_NaN() : float(v / visScale);
+            t.data[3 * q + c] = masked || !std::isfinite(v) ? std::numeric_limits<float>::quiet_NaN() : float(v / visScale);
         }
     }
     return t;
@@ -101,7 +101,7 @@ void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const 
     next("edge-on");
     R.render_edge_on = oblique(90.0);
     R.residual = ImageRGB(M.n, M.n);
-    for (size_t q = 0; q < R.residual.rgb.size(); ++q) R.residual.rgb[q] = R.render_final.rgb[q] - R.deprojected.rgb[q];
+    for (size_t q = 0; q < R.residual.data.size(); ++q) R.residual.data[q] = R.render_final.data[q] - R.deprojected.data[q];
     // The observed view: the volume as the telescope saw it.
     const Band& in = R.visible_input;
     R.kpc_per_px = sc.kpc_per_px;

@@ -18,7 +18,7 @@ ColourMap estimateColourMap(const Maps& M, const Fitted& fit, const ModelParams&
     const size_t nn = size_t(n) * n;
     const std::vector<float> pred = renderColumns(fit.colsFull, fit.total.D, fit.total.colours, model0, float(t_min));
     const int r = std::max(2, n / 128);
-    std::vector<std::vector<float>> N(3, std::vector<float>(nn)), Q(3, std::vector<float>(nn));
+    std::vector<Image<float>> N(3, Image<float>(n, n)), Q(3, Image<float>(n, n));
     for (size_t t = 0; t < nn; ++t)
         for (int c = 0; c < 3; ++c) {
             const float o = M.obs[3 * t + c], p = pred[3 * t + c];
@@ -28,8 +28,8 @@ ColourMap estimateColourMap(const Maps& M, const Fitted& fit, const ModelParams&
         }
     std::vector<float> m(3 * nn, 1.0f);
     for (int c = 0; c < 3; ++c) {
-        const std::vector<float> Ns = boxBlur(boxBlur(N[size_t(c)], n, n, r), n, n, r), Qs = boxBlur(boxBlur(Q[size_t(c)], n, n, r), n, n, r);
-        const double ref = std::max(1e-30, 0.005 * quantile(Qs, 0.9)); // lambda * the disk's typical weight
+        const Image<float> Ns = boxBlur(boxBlur(N[size_t(c)], r), r), Qs = boxBlur(boxBlur(Q[size_t(c)], r), r);
+        const double ref = std::max(1e-30, 0.005 * quantile(Qs.data, 0.9)); // lambda * the disk's typical weight
         for (size_t t = 0; t < nn; ++t) m[3 * t + c] = float((Ns[t] + ref) / (Qs[t] + ref));
     }
     for (size_t t = 0; t < nn; ++t) {

@@ -85,10 +85,10 @@ ObservedGrid coarserGrid(const ImageRGB& target, const Geometry& g, double kpc_p
                 int k = 0;
                 for (int b = 0; b < s; ++b)
                     for (int a = 0; a < s; ++a) {
-                        const float v = target.at(x * s + a, y * s + b)[ch];
+                        const float v = target.pixel(x * s + a, y * s + b)[ch];
                         if (std::isfinite(v)) sum += v, ++k;
                     }
-                o.target.at(x, y)[ch] = 2 * k >= s * s ? float(sum / k) : std::numeric_limits<float>::quiet_NaN();
+                o.target.pixel(x, y)[ch] = 2 * k >= s * s ? float(sum / k) : std::numeric_limits<float>::quiet_NaN();
             }
     o.g = g;
     o.g.cx = (g.cx + 0.5) / s - 0.5, o.g.cy = (g.cy + 0.5) / s - 0.5;
@@ -144,8 +144,8 @@ double observedResidual(const ReconOptions& opt, const Maps& M, const Fitted& fi
     const ShapeOptions sd = coarseShape(so, opt, s);
     const double ssd = observedSsd(coarse, buildColumns(coarse, sd), sd, model, co, opt.t_min, M.mono);
     double energy = 0.0;
-    for (size_t q = 0; q < co.target.rgb.size(); ++q) {
-        const double v = co.target.rgb[q];
+    for (size_t q = 0; q < co.target.data.size(); ++q) {
+        const double v = co.target.data[q];
         if (std::isfinite(v) && (!M.mono || q % 3 == 1)) energy += v * v;
     }
     return energy > 0.0 ? std::sqrt(ssd / energy) : 0.0;

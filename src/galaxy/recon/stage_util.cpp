@@ -61,7 +61,7 @@ std::vector<float> resampleSquare(const std::vector<float>& src, int F, int c, i
 ImageRGB toImage(const std::vector<float>& rgb, int n)
 {
     ImageRGB img(n, n);
-    img.rgb = rgb;
+    img.data = rgb;
     return img;
 }
 

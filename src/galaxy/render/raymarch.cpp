@@ -220,7 +220,7 @@ ImageRGB RayMarcher::render(const Camera& cam, const std::function<void(double)>
                     const CameraRay r = cam.ray(x + 0.5, y + 0.5);
                     if (!r.valid) continue;
                     const glm::vec3 c = tr.trace(r.origin, r.dir);
-                    float* px = img.at(x, y);
+                    float* px = img.pixel(x, y);
                     px[0] = c.x;
                     px[1] = c.y;
                     px[2] = c.z;

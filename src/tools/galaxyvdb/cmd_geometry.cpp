@@ -64,7 +64,7 @@ int runGeometry(const GeometryCliOptions& o)
         galaxy::DisplayOptions disp;
         disp.config = o.ocio;
         const galaxy::ImageRGB fig = galaxy::geometryFigure(band, pre, disp);
-        galaxy::writeQuantized(o.figure, fig.width, fig.height, 3, fig.rgb, 8);
+        galaxy::writeQuantized(o.figure, fig.width, fig.height, 3, fig.data, 8);
     }
     if (o.json) {
         nlohmann::json j = galaxy::toJson(d);

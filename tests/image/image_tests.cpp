@@ -1,0 +1,76 @@
+// The one image type (image/image.h): its layout is the one every reader, renderer and file writer assumes, checked
+// against index arithmetic written out here and against the files' own order (an EXR read back).
+#include "galaxy/image/image.h"
+#include "galaxy/image/image_input.h"
+#include "galaxy/image/image_io.h"
+#include "galaxy/image/filters.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+using namespace galaxy;
+
+TEST(Image, PixelsAreRowMajorWithInterleavedChannels)
+{
+    Image<float> img(5, 3, 2);
+    ASSERT_EQ(img.size(), 30u);
+    for (int y = 0; y < 3; ++y)
+        for (int x = 0; x < 5; ++x)
+            for (int c = 0; c < 2; ++c) img.at(x, y, c) = float(100 * y + 10 * x + c);
+    // Flat index (y w + x) c_n + c, written out: row 1, column 4, channel 1 is element (1 * 5 + 4) * 2 + 1 = 19.
+    EXPECT_EQ(img[19], 141.0f);
+    EXPECT_EQ(img.pixel(4, 1)[1], 141.0f);
+    EXPECT_EQ(img.pixel(0, 2) - img.data.data(), 20);
+    EXPECT_EQ(img.pixelCount(), 15u);
+}
+
+TEST(Image, MasksAndBandsShareTheLayout)
+{
+    const Mask m(4, 2, 1, 7);
+    EXPECT_EQ(m.size(), 8u);
+    for (size_t i = 0; i < m.size(); ++i) EXPECT_EQ(m[i], 7);
+    Band b(4, 2, 3);
+    EXPECT_TRUE(m.sameSize(b));
+    EXPECT_FALSE(m.sameSize(Image<float>(2, 4)));
+    // A band made from an image keeps its pixels and has no file behind it.
+    Image<float> g(2, 2, 1, 0.5f);
+    g.at(1, 0) = 2.0f;
+    const Band from(g);
+    EXPECT_EQ(from.channels, 1);
+    EXPECT_EQ(from.at(1, 0), 2.0f);
+    EXPECT_TRUE(from.path.empty());
+}
+
+TEST(Image, AnRgbImageIsTheOrderOfItsFile)
+{
+    // Pixel (x, y) of an ImageRGB is what OpenEXR stores at column x of row y (row 0 at the top).
+    ImageRGB img(3, 2);
+    for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 3; ++x)
+            for (int c = 0; c < 3; ++c) img.at(x, y, c) = float(1 + 9 * y + 3 * x + c);
+    const std::string path = (std::filesystem::temp_directory_path() / "galaxyvdb_image_layout.exr").string();
+    writeExr(path, img, false, {}, false);
+    const ImageRGB back = readExr(path);
+    std::filesystem::remove(path);
+    ASSERT_EQ(back.width, 3);
+    ASSERT_EQ(back.height, 2);
+    EXPECT_EQ(back.channels, 3);
+    EXPECT_EQ(back.data, img.data);
+}
+
+TEST(Image, FiltersLeaveBlankPixelsOutOfTheirWindows)
+{
+    // A 3 x 3 box (r = 1) over a one-channel image with a NaN: the centre's mean is that of the 8 others.
+    Image<float> img(3, 3);
+    for (size_t i = 0; i < img.size(); ++i) img[i] = float(i);
+    img.at(0, 0) = std::nanf("");
+    const Image<float> box = boxBlur(img, 1);
+    EXPECT_FLOAT_EQ(box.at(1, 1), (1 + 2 + 3 + 4 + 5 + 6 + 7 + 8) / 8.0f);
+    EXPECT_EQ(box.width, 3);
+    const Image<float> med = medianFilter(img, 1);
+    EXPECT_FLOAT_EQ(med.at(1, 1), 4.5f); // the median of 1..8
+    Image<float> blank(2, 2, 1, std::nanf(""));
+    EXPECT_TRUE(std::isnan(boxBlur(blank, 1).at(0, 0)));
+}
