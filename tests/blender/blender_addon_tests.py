@@ -2,7 +2,8 @@
 and material values, and refuses bad files with a clear error.
 
     blender -b --factory-startup --python-exit-code 1 -P tests/blender/blender_addon_tests.py -- \
-        ADDON_DIR GOOD.vdb SCRATCH PATH.json JOBS_DIR
+        ADDON_DIR GOOD.vdb SCRATCH PATH.json JOBS_DIR [TEST ...]
+TEST: run only these, by name (e.g. Addon.test_physical_material); every test starts from an empty factory scene.
 (GOOD.vdb: a galaxyvdb volume with an emission grid, e.g. `galaxyvdb synth --bake-emission`; PATH.json:
 `galaxyvdb flyby GOOD.vdb --path orbit --path-only`'s; JOBS_DIR/{perspective,fisheye}/job.json:
 `galaxyvdb blender render GOOD.vdb --path PATH.json --frames 5 --job-only` for those cameras.)
@@ -13,6 +14,7 @@ import sys
 import unittest
 
 ADDON, GOOD, SCRATCH, PATH_JSON, JOBS = sys.argv[sys.argv.index("--") + 1:][:5]
+ONLY = sys.argv[sys.argv.index("--") + 6:]
 sys.path.insert(0, ADDON)
 
 import bpy  # noqa: E402
@@ -69,6 +71,9 @@ def _draw_panel():
 
 
 class Addon(unittest.TestCase):
+    def setUp(self):
+        fresh()  # each test on its own empty scene, whatever ran before it
+
     def test_registers_its_operators(self):
         galaxyvdb.register()
         try:
@@ -285,6 +290,6 @@ class Addon(unittest.TestCase):
 
 if __name__ == "__main__":
     os.makedirs(SCRATCH, exist_ok=True)
-    result = unittest.main(argv=[sys.argv[0], "-v"], exit=False).result
+    result = unittest.main(argv=[sys.argv[0], "-v"] + ONLY, exit=False).result
     if not result.wasSuccessful():
         raise SystemExit(1)

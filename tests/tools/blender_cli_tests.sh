@@ -23,6 +23,10 @@ addon)
   done
   "$BLENDER" -b --factory-startup --python-exit-code 1 -P "$SRC/tests/blender/blender_addon_tests.py" -- \
     "$SRC/blender" "$T/s.vdb" "$T/addon" "$T/orbit/path.json" "$T/jobs" >addon.log 2>&1 && ok || { tail -30 addon.log; bad "add-on tests in Blender"; }
+  # One test by name, on its own fresh scene (as when one fails and is rerun alone).
+  "$BLENDER" -b --factory-startup --python-exit-code 1 -P "$SRC/tests/blender/blender_addon_tests.py" -- \
+    "$SRC/blender" "$T/s.vdb" "$T/addon1" "$T/orbit/path.json" "$T/jobs" Addon.test_world_bounds_are_the_grids_bounds_times_the_scale >one.log 2>&1 &&
+    grep -q "^Ran 1 test" one.log && ok || { tail -20 one.log; bad "one add-on test by name"; }
   $PY "$SRC/tests/blender/test_addon_pure.py" "$G" "$T/pure" >pure.log 2>&1 && ok || { tail -30 pure.log; bad "pure-Python add-on tests"; }
   # The zip installs and enables in a Blender as a user would (Preferences > Add-ons > Install), here
   # into a private user folder, and its import operator works.
