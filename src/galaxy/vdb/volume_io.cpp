@@ -147,15 +147,9 @@ Bounds activeWorldBounds(const GalaxyVolume& vol)
     // Voxel faces: centres at integer index coordinates, faces half a voxel out.
     const openvdb::Vec3d lo = ibox.min().asVec3d() - openvdb::Vec3d(0.5);
     const openvdb::Vec3d hi = ibox.max().asVec3d() + openvdb::Vec3d(0.5);
-    const openvdb::math::Transform& xf = vol.density->transform();
-    b.min = glm::dvec3(std::numeric_limits<double>::max());
-    b.max = glm::dvec3(-std::numeric_limits<double>::max());
-    for (int c = 0; c < 8; ++c) {
-        const openvdb::Vec3d p((c & 1) ? hi.x() : lo.x(), (c & 2) ? hi.y() : lo.y(), (c & 4) ? hi.z() : lo.z());
-        const openvdb::Vec3d w = xf.indexToWorld(p);
-        b.min = glm::min(b.min, glm::dvec3(w.x(), w.y(), w.z()));
-        b.max = glm::max(b.max, glm::dvec3(w.x(), w.y(), w.z()));
-    }
+    const openvdb::BBoxd w = vol.density->transform().indexToWorld(openvdb::BBoxd(lo, hi)); // the corners' box
+    b.min = glm::dvec3(w.min().x(), w.min().y(), w.min().z());
+    b.max = glm::dvec3(w.max().x(), w.max().y(), w.max().z());
     b.empty = false;
     return b;
 }
@@ -294,6 +288,8 @@ void checkTransform(const std::string& path, const openvdb::GridBase& g)
     }
 }
 
+// Our own loop rather than tools::Diagnose with CheckFinite and CheckMin: those count the bad values, and a user
+// needs the first one's voxel and value to find what wrote it.
 template<typename GridT>
 void checkValues(const std::string& path, const GridT& g, bool unitBackground = false)
 {
