@@ -1,4 +1,7 @@
 // Image comparison metrics: see metrics.h.
+//
+// Ours, not OpenImageIO's ImageBufAlgo::compare: the channels' pixels must be left out where either image is NaN
+// (no data, or a channel a single-band fit does not use), and the peak is the reference's, as fit.json documents.
 #include "galaxy/image/metrics.h"
 
 #include "galaxy/core/error.h"

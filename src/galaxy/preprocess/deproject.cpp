@@ -1,4 +1,7 @@
 // Face-on de-projection and crop (paper §5: "center, rotate and de-project the images").
+//
+// The rotate-and-stretch is ours, not OpenImageIO's ImageBufAlgo::warp: a blank (NaN) tap must be left out of the
+// kernel and the rest renormalised (warp spreads it), and the pre-processing does not load the OpenImageIO module.
 #include "galaxy/core/error.h"
 #include "galaxy/image/filters.h"
 #include "galaxy/preprocess/disk_frame.h"

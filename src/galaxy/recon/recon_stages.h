@@ -46,7 +46,8 @@ int fitLevels(int n, bool dense);
 inline int levelSize(int n, int levels, int L) { return n >> (levels - 1 - L); }
 
 // Area-weighted resampling of an F x F image (c channels) onto an n x n grid covering the same square.
-// NaN pixels are left out; a texel with less than half its area covered by finite pixels is NaN.
+// NaN pixels are left out; a texel with less than half its area covered by finite pixels is NaN (why it is not
+// OpenImageIO's resize, whose filters spread a NaN over every texel it touches). On the fit's flat maps.
 std::vector<float> resampleSquare(const std::vector<float>& src, int F, int c, int n);
 
 ImageRGB toImage(const std::vector<float>& rgb, int n);
