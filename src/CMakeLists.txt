@@ -1,12 +1,31 @@
-# One core library (a folder per module) and one thin CLI.
-# Every module folder under galaxy/ is part of the core library (new modules need no edit here).
+# The core library in three layers (a folder per module) and one thin CLI:
+#   galaxy_base        core/ and image/: errors, files, processes, the image type, pictures in and out, colour;
+#   galaxy_preprocess  preprocess/: sky, stars, segmentation, geometry, de-projection, on galaxy_base only (no VDB,
+#                      no renderer, no recon: `galaxy_preprocess_check` below links it alone, so a use of anything
+#                      else fails to link);
+#   galaxy             every other module folder (new modules need no edit here).
+file(GLOB GALAXY_BASE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/galaxy/core/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/galaxy/image/*.cpp)
+file(GLOB GALAXY_PREPROCESS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/galaxy/preprocess/*.cpp)
 file(GLOB GALAXY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/galaxy/*/*.cpp)
+list(FILTER GALAXY_SOURCES EXCLUDE REGEX "/galaxy/(core|image|preprocess)/")
 if(NOT GALAXYVDB_WITH_GPU)
   list(FILTER GALAXY_SOURCES EXCLUDE REGEX "/galaxy/gpu/") # and with it every use of EGL, GLFW, epoxy
 endif()
+add_library(galaxy_base STATIC ${GALAXY_BASE_SOURCES})
+target_include_directories(galaxy_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
+target_compile_definitions(galaxy_base PUBLIC GALAXYVDB_VERSION="${PROJECT_VERSION}")
+target_link_libraries(galaxy_base PUBLIC TBB::tbb glm::glm
+  PRIVATE OpenEXR::OpenEXR PkgConfig::OCIO PkgConfig::CFITSIO nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+add_library(galaxy_preprocess STATIC ${GALAXY_PREPROCESS_SOURCES})
+target_link_libraries(galaxy_preprocess PUBLIC galaxy_base)
+# The boundary, held at link time: the pre-processing chain and nothing but galaxy_base.
+add_executable(galaxy_preprocess_check ${CMAKE_CURRENT_SOURCE_DIR}/tools/preprocess_check/main.cpp)
+target_link_libraries(galaxy_preprocess_check PRIVATE galaxy_preprocess)
+
 add_library(galaxy STATIC ${GALAXY_SOURCES})
 target_include_directories(galaxy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(galaxy PUBLIC galaxy_preprocess galaxy_base)
 
 # GLSL sources embedded in the library (src/galaxy/gpu), plus the assembled shader for validation.
 file(GLOB GALAXY_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*)
@@ -21,8 +40,6 @@ add_custom_command(
   COMMENT "Embedding GLSL sources")
 add_custom_target(galaxy_shaders DEPENDS ${CMAKE_CURRENT_BINARY_DIR}/generated/galaxy/gpu/shader_text.h)
 add_dependencies(galaxy galaxy_shaders)
-target_compile_definitions(galaxy PUBLIC
-  GALAXYVDB_VERSION="${PROJECT_VERSION}")
 target_link_libraries(galaxy PUBLIC OpenVDB::openvdb TBB::tbb glm::glm
   PRIVATE OpenEXR::OpenEXR PkgConfig::OCIO PkgConfig::CFITSIO nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 
@@ -34,7 +51,7 @@ target_include_directories(galaxyvdb_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(galaxyvdb_oiio PRIVATE OpenImageIO::OpenImageIO)
 set_target_properties(galaxyvdb_oiio PROPERTIES PREFIX "lib" CXX_VISIBILITY_PRESET hidden
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/galaxyvdb)
-add_dependencies(galaxy galaxyvdb_oiio)
+add_dependencies(galaxy_base galaxyvdb_oiio)
 install(TARGETS galaxyvdb_oiio LIBRARY DESTINATION lib/galaxyvdb)
 if(GALAXYVDB_WITH_GPU)
   target_link_libraries(galaxy PRIVATE PkgConfig::EPOXY PkgConfig::GLFW)

@@ -114,6 +114,13 @@ find_program(PYTHON3 python3 REQUIRED)
 add_test(NAME Lint.FunctionLength
          COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/lint/function_length.py 80 ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/shaders)
 
+# The library's layers: core/, image/ and preprocess/ include nothing above them, and the pre-processing chain links
+# with galaxy_preprocess and galaxy_base alone (galaxy_preprocess_check), giving the geometry galaxyvdb geometry gives.
+add_test(NAME Lint.ModuleLayers COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/lint/module_layers.py ${PROJECT_SOURCE_DIR}/src)
+add_test(NAME Lint.PreprocessLinksAlone
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/preprocess_alone.sh $<TARGET_FILE:galaxy_preprocess_check> $<TARGET_FILE:galaxyvdb>
+          ${PROJECT_SOURCE_DIR}/tests/data/real/m61.png)
+
 # The shipped colour config passes ociocheck.
 find_program(OCIOCHECK ociocheck REQUIRED)
 add_test(NAME Color.ConfigPassesOciocheck COMMAND ${OCIOCHECK} --iconfig ${PROJECT_SOURCE_DIR}/pipeline/ocio/config.ocio)
