@@ -346,3 +346,86 @@ TEST(Separable, BadProblemsThrowInputError)
     steps.steps = {1.0};
     EXPECT_THROW(minimizeSeparable(m.problem(), kMixedStart, steps), InputError);
 }
+
+namespace {
+
+// The valley of the reconstruction in miniature: N texels x_i and one global g with terms (x_i + g - b_i)^2 and
+// eps g^2. Alternating exactly, each sweep takes g to N / (N + eps) times itself (x_i = b_i - g given g, then
+// g = sum (b_i - x_i) / (N + eps)): linear convergence with r = 0.9615 for N = 100, eps = 4. Minimum: g = 0, x = b.
+struct Valley {
+    static constexpr int kN = 100;
+    std::vector<double> b = std::vector<double>(kN);
+    Valley()
+    {
+        for (int i = 0; i < kN; ++i) b[size_t(i)] = std::sin(0.37 * i);
+    }
+    SeparableProblem problem() const
+    {
+        SeparableProblem pb;
+        pb.num_params = kN + 1;
+        pb.global_params = {kN};
+        pb.colours = {{}};
+        for (int i = 0; i < kN; ++i) pb.colours[0].push_back(i);
+        pb.objective = [this](const std::vector<double>& x) {
+            double f = 4.0 * x[kN] * x[kN];
+            for (int i = 0; i < kN; ++i) f += std::pow(x[size_t(i)] + x[kN] - b[size_t(i)], 2);
+            return f;
+        };
+        pb.local_objective = [this](int g, const std::vector<double>& v, const std::vector<double>& x, ThreadContext*) {
+            return std::pow(v[0] + x[kN] - b[size_t(g)], 2);
+        };
+        return pb;
+    }
+    std::vector<double> start() const
+    {
+        std::vector<double> x(kN + 1, 0.0);
+        x[kN] = 1.0;
+        return x;
+    }
+};
+
+SeparableSettings valleySettings(double maxJump)
+{
+    SeparableSettings s;
+    s.ftol = 1e-14;
+    s.max_sweeps = 12;
+    s.max_jump = maxJump;
+    s.line.rel_tol = s.line.abs_tol = 1e-10;
+    s.global.ftol = 1e-14;
+    return s;
+}
+
+} // namespace
+
+TEST(Separable, ExtrapolatedGlobalsCrossTheValleyInFewSweeps)
+{
+    const Valley v;
+    // Plain sweeps: after 12, g is still about 0.9615^12 = 0.62 of the way from the minimum.
+    const SeparableResult plain = minimizeSeparable(v.problem(), v.start(), valleySettings(0.0));
+    EXPECT_GT(plain.x[Valley::kN], 0.5);
+    // With the jump (r / (1 - r) = 25, within the cap of 50) the series' limit is reached: g = 0 and x = b, the
+    // analytic minimum, and f never rose from one sweep to the next.
+    std::vector<double> fs;
+    const IterationCallback record = [&](const IterationReport& it) { fs.push_back(it.f); return true; };
+    const SeparableResult jumped = minimizeSeparable(v.problem(), v.start(), valleySettings(50.0), record);
+    EXPECT_NEAR(jumped.x[Valley::kN], 0.0, 1e-4);
+    for (int i = 0; i < Valley::kN; ++i) EXPECT_NEAR(jumped.x[size_t(i)], v.b[size_t(i)], 1e-4) << i;
+    EXPECT_GE(jumped.jumps_kept, 1);
+    for (size_t k = 1; k < fs.size(); ++k) EXPECT_LE(fs[k], fs[k - 1] * (1 + 1e-12)) << "sweep " << k + 1;
+    EXPECT_LT(jumped.f, 1e-6 * plain.f);
+}
+
+TEST(Separable, SweepsEndingRightAfterAJumpReturnTheStateBeforeIt)
+{
+    // Two sweeps: the second's move agrees with the first's, so the globals jump, and no sweep is left to re-fit the
+    // texels to them. The result must be the parameters and f before the jump: those of two plain sweeps.
+    const Valley v;
+    SeparableSettings jump = valleySettings(50.0), plain = valleySettings(0.0);
+    jump.max_sweeps = plain.max_sweeps = 2;
+    const SeparableResult a = minimizeSeparable(v.problem(), v.start(), jump);
+    const SeparableResult b = minimizeSeparable(v.problem(), v.start(), plain);
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.f, b.f);
+    EXPECT_EQ(a.f, v.problem().objective(a.x)) << "the result's f is its x's";
+    EXPECT_EQ(a.jumps_kept + a.jumps_undone, 0);
+}

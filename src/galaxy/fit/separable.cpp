@@ -218,6 +218,9 @@ private:
     void searchGroup(int g);
     void sweepColour(const std::vector<int>& colour);
     double globalStep();
+    std::vector<double> globals() const;
+    bool jumpGlobals(const std::vector<double>& move, const std::vector<double>& previous);
+    void restore(const std::vector<double>& x);
     void commit(const std::vector<int>& changed)
     {
         if (mPb.commit && !changed.empty()) mPb.commit(changed, mX);
@@ -309,24 +312,82 @@ double Sweeper::globalStep()
     return gr.f;
 }
 
+std::vector<double> Sweeper::globals() const
+{
+    std::vector<double> g;
+    for (int p : mPb.global_params) g.push_back(mX[p]);
+    return g;
+}
+
+// Extrapolates the globals (see minimizeSeparable) when the last two moves agree; true if it jumped.
+bool Sweeper::jumpGlobals(const std::vector<double>& move, const std::vector<double>& previous)
+{
+    double mp = 0.0, pp = 0.0, mm = 0.0;
+    for (std::size_t k = 0; k < move.size(); ++k) mp += move[k] * previous[k], pp += previous[k] * previous[k], mm += move[k] * move[k];
+    if (!(pp > 0.0) || !(mm > 0.0) || mp < 0.95 * std::sqrt(mm * pp)) return false;
+    const double r = mp / pp;
+    if (!(r > 0.0 && r < 1.0)) return false;
+    const double alpha = std::min(r / (1.0 - r), mS.max_jump);
+    std::vector<int> changed;
+    for (std::size_t k = 0; k < move.size(); ++k) {
+        mX[mPb.global_params[k]] += alpha * move[k];
+        changed.push_back(mPb.global_params[k]);
+    }
+    commit(changed);
+    return true;
+}
+
+// Back to x (a jump that did not pay), every parameter that differs committed.
+void Sweeper::restore(const std::vector<double>& x)
+{
+    std::vector<int> changed;
+    for (std::size_t p = 0; p < x.size(); ++p)
+        if (mX[p] != x[p]) changed.push_back(int(p));
+    mX = x;
+    commit(changed);
+}
+
 SeparableResult Sweeper::run(const IterationCallback& callback)
 {
     double f = fullObjective();
     mR.f_start = f;
     mR.f_previous = f;
     mR.status = FitStatus::MaxIterations;
+    std::vector<double> lastMove;   // the globals' move over the last plain sweep (empty: none usable)
+    std::vector<double> beforeJump; // x before a jump, until the sweep after it shows whether it paid
     for (mR.iterations = 0; mR.iterations < mS.max_sweeps;) {
         const double fp = f;
+        const std::vector<double> g0 = globals();
         for (const std::vector<int>& colour : mL.colours) sweepColour(colour);
         f = globalStep();
         ++mR.iterations;
         mR.f_previous = fp;
+        bool undone = false;
+        if (!beforeJump.empty()) { // the sweep after a jump: keep it only if it paid
+            if (!(f < fp)) {
+                restore(beforeJump);
+                f = fp;
+                undone = true;
+                ++mR.jumps_undone;
+            } else {
+                ++mR.jumps_kept;
+            }
+            beforeJump.clear();
+            lastMove.clear(); // the moves after a jump (or an undone one) start a new series
+        }
         if (mS.monotone_slack >= 0.0 && f > fp + mS.monotone_slack * std::fabs(fp) + mS.tiny)
             throw Error("minimizeSeparable: sweep " + std::to_string(mR.iterations) + " raised the objective from " +
                         std::to_string(fp) + " to " + std::to_string(f) +
                         ": groups of one colour interact, or the local objective disagrees with the full one");
         mR.evaluations = mR.local_evaluations + mR.objective_evaluations;
-        const bool converged = relativeDecreaseBelow(fp, f, mS.ftol, mS.tiny);
+        const bool converged = !undone && relativeDecreaseBelow(fp, f, mS.ftol, mS.tiny);
+        if (mS.max_jump > 0.0 && !undone && !converged && !mPb.global_params.empty()) {
+            std::vector<double> move = globals();
+            for (std::size_t k = 0; k < move.size(); ++k) move[k] -= g0[k];
+            const std::vector<double> x = mX;
+            if (!lastMove.empty() && jumpGlobals(move, lastMove)) beforeJump = x;
+            else lastMove = move;
+        }
         if (callback && !callback(IterationReport{mR.iterations, f, fp, mR.evaluations, &mX})) {
             mR.status = converged ? FitStatus::Converged : FitStatus::Stopped;
             break;
@@ -336,6 +397,7 @@ SeparableResult Sweeper::run(const IterationCallback& callback)
             break;
         }
     }
+    if (!beforeJump.empty()) restore(beforeJump); // stopped right after a jump: f is the value before it
     mR.x = std::move(mX);
     mR.f = f;
     mR.evaluations = mR.local_evaluations + mR.objective_evaluations;

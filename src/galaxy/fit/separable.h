@@ -76,11 +76,16 @@ struct SeparableSettings {
     /// groups interact, or the local objective disagrees with the full one. Negative: no check.
     double monotone_slack = 1.0e-6;
     int threads = 0;           ///< worker threads; 0: TBB's default
+    /// Extrapolate the global parameters along their valley (see minimizeSeparable): after two sweeps whose
+    /// global moves point the same way with a steady ratio r, jump to the limit of that geometric series,
+    /// at most max_jump times the last move. 0: never.
+    double max_jump = 0.0;
 };
 
 struct SeparableResult : FitResult {
     std::int64_t local_evaluations = 0;     ///< local objective calls
     std::int64_t objective_evaluations = 0; ///< full objective calls (evaluations = the sum)
+    int jumps_kept = 0, jumps_undone = 0;   ///< extrapolations of the globals (max_jump > 0)
 };
 
 /// A colouring of a width x height map (texel index iy * width + ix, one group per texel) in which
@@ -90,7 +95,16 @@ struct SeparableResult : FitResult {
 std::vector<std::vector<int>> gridColouring(int width, int height, int spacing_x, int spacing_y);
 
 /// Block-coordinate descent as described at the top; iterations counts sweeps and the callback is
-/// called after each. Throws InputError for an inconsistent problem (indices out of range, a
+/// called after each.
+///
+/// With max_jump > 0, the global parameters are extrapolated. Alternating between many groups and a few
+/// globals that trade off against them (in the reconstruction: a brighter star colour against more dust in
+/// every texel) crawls along the valley between them: each sweep moves the globals by about r times the
+/// previous sweep's move, with r close to 1 (0.97 on M81), so f falls linearly and slowly. When the last two
+/// moves point the same way (cosine above 0.95) with 0 < r < 1, the globals jump by r / (1 - r) times the
+/// last move (the limit of the series, Aitken's delta-squared; at most max_jump times), and the next sweep
+/// re-fits every group to them. A jump is kept when that sweep ends below where it started; otherwise the
+/// parameters before it are restored, and that sweep neither counts as converged nor raises f. Throws InputError for an inconsistent problem (indices out of range, a
 /// parameter in two groups, a group in no colour), a start of the wrong size or not finite, or a
 /// non-finite objective value.
 SeparableResult minimizeSeparable(const SeparableProblem& pb, const std::vector<double>& x0,

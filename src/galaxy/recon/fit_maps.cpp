@@ -241,6 +241,9 @@ SeparableSettings separableSettings(const MapFitSettings& s, const std::vector<d
     ss.global.max_iterations = 20;
     ss.global.line.rel_tol = 1e-4;
     ss.threads = s.threads;
+    // The star colours and the dust trade off (a brighter star, more dust in front of it): the sweeps crawl along
+    // that valley, and extrapolating the colours cuts the sweeps to converge (README, "The fit's sweeps").
+    ss.max_jump = 50.0;
     return ss;
 }
 
