@@ -128,6 +128,48 @@ TEST(Recon, ColumnModelMatchesTheReferenceRayMarcher)
     EXPECT_LT(maxRel, 1e-5);
 }
 
+TEST(Recon, TheFitReportsTheObjectiveOfItsMaps)
+{
+    // A target rendered from known maps and colours (s = 0.9, 0.8, 0.7, eps = 0.3), fitted from half the dust and grey
+    // colours: the objective the fit reports is the SSD recomputed here from its maps by renderColumns (the global
+    // step evaluates the colours from sums over the texels; with the bounds inactive the penalties are 0), and the
+    // image is reproduced. Not the colours themselves: a brighter star colour with more dust, or more direct light
+    // with less, renders almost the same (this fit ends near s = 0.33, eps = 0.8 with and without the colours'
+    // extrapolation, at an SSD of 3e-5 of the image's energy).
+    const ModelParams& model = test::fastModel();
+    FaceOnMaps maps;
+    maps.n = 24;
+    maps.D.resize(24 * 24);
+    maps.S.resize(24 * 24);
+    for (int j = 0; j < 24; ++j)
+        for (int i = 0; i < 24; ++i) {
+            const double r = std::hypot(i - 11.5, j - 11.5) / 12.0;
+            maps.D[j * 24 + i] = float(1.5 * std::exp(-2.0 * r) * (1.0 + 0.5 * std::sin(i * 0.7)));
+            maps.S[j * 24 + i] = float(std::exp(-3.0 * r));
+        }
+    ShapeOptions so;
+    so.radius_kpc = 6.0;
+    so.active_fraction = 0.0;
+    estimateBulge(maps, so);
+    const ShapeColumns cols = buildColumns(maps, so);
+    const ColourParams truth{glm::vec3(0.9f, 0.8f, 0.7f), 0.3};
+    FitTarget target{24, renderColumns(cols, maps.D, truth, model, 1e-4f), glm::vec3(1.0f)};
+    std::vector<float> D0(maps.D.size());
+    for (size_t q = 0; q < D0.size(); ++q) D0[q] = 0.5f * maps.D[q];
+    MapFitSettings s;
+    s.ftol = 1e-9;
+    s.max_sweeps = 40;
+    s.d_tol = 1e-6;
+    const MapFitOutcome out = fitLevel(target, cols, D0, {glm::vec3(0.5f), 0.1}, model, s, 0, 0.0, {});
+    const std::vector<float> fit = renderColumns(cols, out.D, out.colours, model, 1e-4f);
+    double ssd = 0, energy = 0;
+    for (size_t q = 0; q < fit.size(); ++q) ssd += std::pow(double(fit[q]) - target.rgb[q], 2), energy += std::pow(double(target.rgb[q]), 2);
+    std::printf("fit of known maps: objective %.3e, recomputed SSD %.3e (of %.3e), s %.4f %.4f %.4f eps %.4f\n", out.objective, ssd, energy,
+                out.colours.star_colour.x, out.colours.star_colour.y, out.colours.star_colour.z, out.colours.direct_emission);
+    EXPECT_NEAR(out.objective, ssd, 1e-9 * energy + 1e-6 * ssd);
+    EXPECT_LT(ssd, 1e-4 * energy);
+}
+
 TEST(Recon, ShapeKeepsTheFaceOnColumnIntegrals)
 {
     // sum_k kappa_V l = D and sum_k L_ill = S for every column, whatever the noise and scale heights.

@@ -303,7 +303,7 @@ double Sweeper::globalStep()
 {
     if (mPb.global_params.empty()) return fullObjective();
     const std::vector<double> before = mX;
-    const FitResult gr = powellOver(mPb.objective, mPb.global_params, mX, mS.global, mS.steps, {});
+    const FitResult gr = powellOver(mPb.global_objective ? mPb.global_objective : mPb.objective, mPb.global_params, mX, mS.global, mS.steps, {});
     mR.objective_evaluations += gr.evaluations;
     std::vector<int> changed;
     for (int p : mPb.global_params)

@@ -57,6 +57,9 @@ struct SeparableProblem {
     /// Parameters optimised together by dense Powell on the full objective after each sweep.
     std::vector<int> global_params;
     Objective objective;            ///< the full objective f(x), required
+    /// Optional: f(x) where x differs from the last commit only in global_params (e.g. from sums over the groups
+    /// kept since); the global step uses it instead of `objective`. It must equal `objective` there.
+    Objective global_objective;
     LocalObjective local_objective; ///< required when there are groups
     std::function<std::unique_ptr<ThreadContext>()> make_context; ///< optional
     /// Optional: called (on the calling thread) after each colour and after the global step, with the

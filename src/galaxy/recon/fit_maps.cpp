@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <optional>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -83,6 +84,14 @@ struct Problem {
     std::vector<float> Dc; // cached D per texel (NaN: not cached)
     std::vector<ColumnLight> ab;
     std::atomic<std::int64_t> marches{0};
+    // With every texel's columns cached at its D, the SSD is a quadratic in the colours: per channel
+    // sum w (s (A + eps B) - o)^2 = s^2 (AA + 2 eps AB + eps^2 BB) - 2 s (OA + eps OB) + OO. The sums, and the
+    // D penalties (which do not depend on the colours), are kept for the global step's many evaluations.
+    struct ColourSums {
+        double aa[3] = {}, ab[3] = {}, bb[3] = {}, oa[3] = {}, ob[3] = {}, oo[3] = {};
+        double penalties = 0.0;
+    };
+    std::optional<ColourSums> sums;
 
     Problem(const FitTarget& t, const ShapeColumns& c, const MapFitSettings& st, const ModelParams& model)
         : target(t), cols(c), s(st), m(model.gxModel(c.voxel_kpc)), tab(model.gxTable())
@@ -148,9 +157,60 @@ struct Problem {
         return f + lowerPenalty(x[nn + 3], 0.0, colourWeight);
     }
 
+    // The sums over texels [q0, q1) at the cached columns.
+    ColourSums sumsOver(size_t q0, size_t q1, const std::vector<double>& x) const
+    {
+        ColourSums c;
+        for (size_t q = q0; q < q1; ++q) {
+            const ColumnLight& cl = ab[q];
+            for (int ch = 0; ch < 3; ++ch) {
+                const double o = target.rgb[3 * q + ch], w = target.channel_weight[ch];
+                if (!std::isfinite(o) || w == 0.0) continue;
+                const double A = cl.A[ch], B = cl.B[ch];
+                c.aa[ch] += w * A * A, c.ab[ch] += w * A * B, c.bb[ch] += w * B * B;
+                c.oa[ch] += w * o * A, c.ob[ch] += w * o * B, c.oo[ch] += w * o * o;
+            }
+            c.penalties += dPenalty(q, x[q]);
+        }
+        return c;
+    }
+
+    // The objective for the global step, where only the colours change: from the sums, kept until a texel's D does.
+    // The same value as objective(x, true) up to the order of the additions (fixed blocks, added in order:
+    // deterministic whatever the threads).
+    double colourObjective(const std::vector<double>& x)
+    {
+        if (!sums) {
+            constexpr size_t kBlocks = 64;
+            std::vector<ColourSums> part(kBlocks);
+            tbb::parallel_for(size_t(0), kBlocks, [&](size_t b) {
+                for (size_t q = b * nn / kBlocks; q < (b + 1) * nn / kBlocks; ++q)
+                    if (float(x[q]) != Dc[q]) ab[q] = march(q, x[q]), Dc[q] = float(x[q]); // normally none
+                part[b] = sumsOver(b * nn / kBlocks, (b + 1) * nn / kBlocks, x);
+            });
+            ColourSums all;
+            for (const ColourSums& c : part) {
+                for (int ch = 0; ch < 3; ++ch)
+                    all.aa[ch] += c.aa[ch], all.ab[ch] += c.ab[ch], all.bb[ch] += c.bb[ch], all.oa[ch] += c.oa[ch], all.ob[ch] += c.ob[ch],
+                        all.oo[ch] += c.oo[ch];
+                all.penalties += c.penalties;
+            }
+            sums = all;
+        }
+        const double eps = x[nn + 3];
+        double f = sums->penalties;
+        for (int ch = 0; ch < 3; ++ch) {
+            const double sc = x[nn + ch];
+            f += sc * sc * (sums->aa[ch] + 2.0 * eps * sums->ab[ch] + eps * eps * sums->bb[ch]) - 2.0 * sc * (sums->oa[ch] + eps * sums->ob[ch]) +
+                 sums->oo[ch];
+        }
+        return f + colourPenalty(x);
+    }
+
     // Full objective; refreshes the cache where D changed (or everywhere when `useCache` is false).
     double objective(const std::vector<double>& x, bool useCache)
     {
+        sums.reset();
         std::vector<double> per(nn);
         tbb::parallel_for(size_t(0), nn, [&](size_t q) {
             if (!useCache || float(x[q]) != Dc[q]) {
@@ -199,7 +259,9 @@ SeparableProblem separableProblem(Problem& pb, const std::vector<int>& texel, si
         const size_t q = size_t(texel[size_t(g)]);
         return pb.dataCost(q, pb.march(q, v[0]), xx) + pb.dPenalty(q, v[0]);
     };
+    if (cache) sp.global_objective = [&pb](const std::vector<double>& v) { return pb.colourObjective(v); };
     sp.commit = [&pb, nn](const std::vector<int>& changed, const std::vector<double>& xx) {
+        if (std::any_of(changed.begin(), changed.end(), [nn](int p) { return size_t(p) < nn; })) pb.sums.reset();
         tbb::parallel_for(size_t(0), changed.size(), [&](size_t k) {
             const size_t q = size_t(changed[k]);
             if (q >= nn) return;
@@ -222,7 +284,7 @@ std::int64_t fitColoursFirst(Problem& pb, std::vector<double>& x, size_t nn)
     const FitResult g = powellMinimize(
         [&](const std::vector<double>& c) {
             std::copy(c.begin(), c.end(), x.begin() + nn);
-            return pb.objective(x, true);
+            return pb.colourObjective(x);
         },
         xc, gs);
     std::copy(g.x.begin(), g.x.end(), x.begin() + nn);

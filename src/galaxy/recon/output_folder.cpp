@@ -7,6 +7,8 @@
 #include "galaxy/recon/report_html.h"
 #include "galaxy/vdb/volume_io.h"
 
+#include <tbb/task_group.h>
+
 #include <cstdint>
 #include <filesystem>
 
@@ -31,11 +33,9 @@ struct Check {
     }
 };
 
-// galaxy.vdb, the EXR maps and the EXR previews (linear values).
-void writeVolumeAndMaps(const fs::path& tmp, const ReconResult& r, const Check& check)
+// The EXR maps and the EXR previews (linear values).
+void writeMaps(const fs::path& tmp, const ReconResult& r, const Check& check)
 {
-    check();
-    writeVolume((tmp / "galaxy.vdb").string(), r.volume, {.half = r.half_grids});
     const ImageAttributes attrs{{"source", "galaxyvdb recon"}};
     check();
     writeExr((tmp / "deprojected.exr").string(), finiteOrZero(r.deprojected), false, attrs);
@@ -74,12 +74,32 @@ void writeReconOutputs(const std::string& dir, const ReconResult& r, const Displ
     AtomicDir out(dir, "recon", force);
     const fs::path tmp = out.tempPath();
     {
-        writeVolumeAndMaps(tmp, r, check);
+        // galaxy.vdb and the EXR maps are written while this thread draws the report's figures (M81 standard: 0.35 s
+        // of files one after the other); fit.json and the page, which give galaxy.vdb's size, when all are done.
+        tbb::task_group files;
+        files.run([&] {
+            check();
+            writeVolume((tmp / "galaxy.vdb").string(), r.volume, {.half = r.half_grids});
+        });
+        files.run([&] { writeMaps(tmp, r, check); });
         ReconReport rep = r.report;
-        rep.vdb_file_bytes = std::int64_t(fs::file_size(tmp / "galaxy.vdb"));
-        check();
-        writeFileAtomically((tmp / "fit.json").string(), toJson(rep).dump(2) + "\n");
-        writeReportHtml(tmp.string(), r, rep, display, check); // its PNG figures, then the page
+        const auto finished = [&]() -> const ReconReport& {
+            files.wait(); // rethrows what a file's task threw
+            rep.vdb_file_bytes = std::int64_t(fs::file_size(tmp / "galaxy.vdb"));
+            check();
+            writeFileAtomically((tmp / "fit.json").string(), toJson(rep).dump(2) + "\n");
+            return rep;
+        };
+        try {
+            writeReportHtml(tmp.string(), r, finished, display, check); // its PNG figures, then the page
+        } catch (...) {
+            files.cancel();
+            try {
+                files.wait(); // no task may still write into the folder `out` removes
+            } catch (...) {
+            }
+            throw;
+        }
     } // on an exception `out` removes the temporary folder
     check();
     out.commit(); // swap the finished folder in; an existing one is replaced only now

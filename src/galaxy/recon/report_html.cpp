@@ -372,13 +372,14 @@ std::string reportHtml(const ReconResult& r, const ReconReport& rep, const Figur
 
 } // namespace
 
-void writeReportHtml(const std::string& dir, const ReconResult& r, const ReconReport& rep, const DisplayOptions& display,
-                     const std::function<void()>& betweenFiles)
+void writeReportHtml(const std::string& dir, const ReconResult& r, const std::function<const ReconReport&()>& report,
+                     const DisplayOptions& display, const std::function<void()>& betweenFiles)
 {
     std::function<void()> check = betweenFiles;
     if (!check) check = [] {};
     const fs::path tmp(dir);
     const FigureScales scales = writeFigures(tmp, r, display, check);
+    const ReconReport& rep = report();
     check();
     writeFileAtomically((tmp / "report.html").string(), reportHtml(r, rep, scales));
 }

@@ -5,7 +5,8 @@
 //
 //   galaxy::ReconReport rep = r.report;
 //   rep.vdb_file_bytes = 18'800'000;                   // the page shows galaxy.vdb's size
-//   galaxy::writeReportHtml("out/m81.tmp", r, rep, {}); // input.png, render.png, ..., dust.png, report.html
+//   galaxy::writeReportHtml("out/m81.tmp", r, [&]() -> const galaxy::ReconReport& { return rep; }, {});
+//                                                      // input.png, render.png, ..., dust.png, report.html
 #include "galaxy/recon/recon.h"
 
 #include <functional>
@@ -14,10 +15,11 @@
 namespace galaxy {
 
 /// Writes the PNG figures and report.html into the existing folder `dir` (writeReconOutputs' temporary one, which
-/// also holds the files the page links to: galaxy.vdb, fit.json, the EXR maps). The numbers come from `rep`, the
-/// images from `r`; `display` sets the figures' display transform and exposure. `betweenFiles` is called before
-/// each file (writeReconOutputs stops there when cancelled).
-void writeReportHtml(const std::string& dir, const ReconResult& r, const ReconReport& rep, const DisplayOptions& display,
-                     const std::function<void()>& betweenFiles = {});
+/// also holds the files the page links to: galaxy.vdb, fit.json, the EXR maps). The images come from `r`, the numbers
+/// from `report()`, called once after the figures (writeReconOutputs finishes galaxy.vdb meanwhile); `display` sets
+/// the figures' display transform and exposure. `betweenFiles` is called before each file (writeReconOutputs stops
+/// there when cancelled).
+void writeReportHtml(const std::string& dir, const ReconResult& r, const std::function<const ReconReport&()>& report,
+                     const DisplayOptions& display, const std::function<void()>& betweenFiles = {});
 
 } // namespace galaxy
