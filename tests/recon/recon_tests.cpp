@@ -91,12 +91,9 @@ const ReconResult& syntheticRecon()
     return r;
 }
 
-} // namespace
-
-TEST(Recon, ColumnModelMatchesTheReferenceRayMarcher)
+// A 24 x 24 disk: star light exp(-3 r), dust dustPeak exp(-2 r) rippled along x (r in map half-widths).
+FaceOnMaps smallDisk(double dustPeak)
 {
-    // The fit's per-column march against RayMarcher on the volume built from the same columns.
-    const ModelParams& model = test::fastModel();
     FaceOnMaps maps;
     maps.n = 24;
     maps.D.resize(24 * 24);
@@ -104,12 +101,29 @@ TEST(Recon, ColumnModelMatchesTheReferenceRayMarcher)
     for (int j = 0; j < 24; ++j)
         for (int i = 0; i < 24; ++i) {
             const double r = std::hypot(i - 11.5, j - 11.5) / 12.0;
-            maps.D[j * 24 + i] = float(3.0 * std::exp(-2.0 * r) * (1.0 + 0.5 * std::sin(i * 0.7)));
+            maps.D[j * 24 + i] = float(dustPeak * std::exp(-2.0 * r) * (1.0 + 0.5 * std::sin(i * 0.7)));
             maps.S[j * 24 + i] = float(std::exp(-3.0 * r));
         }
+    return maps;
+}
+
+// Its shape: voxel 0.5 kpc (the dust is thinner than a voxel, the stars a few voxels thick), every column active.
+ShapeOptions smallDiskShape()
+{
     ShapeOptions so;
-    so.radius_kpc = 6.0; // voxel 0.5 kpc: the dust is thinner than a voxel, the stars a few voxels thick
+    so.radius_kpc = 6.0;
     so.active_fraction = 0.0;
+    return so;
+}
+
+} // namespace
+
+TEST(Recon, ColumnModelMatchesTheReferenceRayMarcher)
+{
+    // The fit's per-column march against RayMarcher on the volume built from the same columns.
+    const ModelParams& model = test::fastModel();
+    FaceOnMaps maps = smallDisk(3.0);
+    const ShapeOptions so = smallDiskShape();
     estimateBulge(maps, so);
     const ShapeColumns cols = buildColumns(maps, so);
     ModelParams m = model;
@@ -137,19 +151,8 @@ TEST(Recon, TheFitReportsTheObjectiveOfItsMaps)
     // with less, renders almost the same (this fit ends near s = 0.33, eps = 0.8 with and without the colours'
     // extrapolation, at an SSD of 3e-5 of the image's energy).
     const ModelParams& model = test::fastModel();
-    FaceOnMaps maps;
-    maps.n = 24;
-    maps.D.resize(24 * 24);
-    maps.S.resize(24 * 24);
-    for (int j = 0; j < 24; ++j)
-        for (int i = 0; i < 24; ++i) {
-            const double r = std::hypot(i - 11.5, j - 11.5) / 12.0;
-            maps.D[j * 24 + i] = float(1.5 * std::exp(-2.0 * r) * (1.0 + 0.5 * std::sin(i * 0.7)));
-            maps.S[j * 24 + i] = float(std::exp(-3.0 * r));
-        }
-    ShapeOptions so;
-    so.radius_kpc = 6.0;
-    so.active_fraction = 0.0;
+    FaceOnMaps maps = smallDisk(1.5);
+    const ShapeOptions so = smallDiskShape();
     estimateBulge(maps, so);
     const ShapeColumns cols = buildColumns(maps, so);
     const ColourParams truth{glm::vec3(0.9f, 0.8f, 0.7f), 0.3};

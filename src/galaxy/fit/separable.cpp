@@ -219,7 +219,8 @@ private:
     void sweepColour(const std::vector<int>& colour);
     double globalStep();
     std::vector<double> globals() const;
-    bool jumpGlobals(const std::vector<double>& move, const std::vector<double>& previous);
+    double jumpFactor(const std::vector<double>& move, const std::vector<double>& previous) const;
+    void jumpGlobals(const std::vector<double>& move, double alpha);
     void restore(const std::vector<double>& x);
     void commit(const std::vector<int>& changed)
     {
@@ -319,22 +320,21 @@ std::vector<double> Sweeper::globals() const
     return g;
 }
 
-// Extrapolates the globals (see minimizeSeparable) when the last two moves agree; true if it jumped.
-bool Sweeper::jumpGlobals(const std::vector<double>& move, const std::vector<double>& previous)
+// How many of the last move the globals jump (see minimizeSeparable): r / (1 - r), at most max_jump, when the last two
+// moves agree; 0 when they do not.
+double Sweeper::jumpFactor(const std::vector<double>& move, const std::vector<double>& previous) const
 {
     double mp = 0.0, pp = 0.0, mm = 0.0;
     for (std::size_t k = 0; k < move.size(); ++k) mp += move[k] * previous[k], pp += previous[k] * previous[k], mm += move[k] * move[k];
-    if (!(pp > 0.0) || !(mm > 0.0) || mp < 0.95 * std::sqrt(mm * pp)) return false;
+    if (!(pp > 0.0) || !(mm > 0.0) || mp < 0.95 * std::sqrt(mm * pp)) return 0.0;
     const double r = mp / pp;
-    if (!(r > 0.0 && r < 1.0)) return false;
-    const double alpha = std::min(r / (1.0 - r), mS.max_jump);
-    std::vector<int> changed;
-    for (std::size_t k = 0; k < move.size(); ++k) {
-        mX[mPb.global_params[k]] += alpha * move[k];
-        changed.push_back(mPb.global_params[k]);
-    }
-    commit(changed);
-    return true;
+    return r > 0.0 && r < 1.0 ? std::min(r / (1.0 - r), mS.max_jump) : 0.0;
+}
+
+void Sweeper::jumpGlobals(const std::vector<double>& move, double alpha)
+{
+    for (std::size_t k = 0; k < move.size(); ++k) mX[mPb.global_params[k]] += alpha * move[k];
+    commit(mPb.global_params);
 }
 
 // Back to x (a jump that did not pay), every parameter that differs committed.
@@ -384,9 +384,13 @@ SeparableResult Sweeper::run(const IterationCallback& callback)
         if (mS.max_jump > 0.0 && !undone && !converged && !mPb.global_params.empty()) {
             std::vector<double> move = globals();
             for (std::size_t k = 0; k < move.size(); ++k) move[k] -= g0[k];
-            const std::vector<double> x = mX;
-            if (!lastMove.empty() && jumpGlobals(move, lastMove)) beforeJump = x;
-            else lastMove = move;
+            const double alpha = lastMove.empty() ? 0.0 : jumpFactor(move, lastMove);
+            if (alpha > 0.0) {
+                beforeJump = mX;
+                jumpGlobals(move, alpha);
+            } else {
+                lastMove = move;
+            }
         }
         if (callback && !callback(IterationReport{mR.iterations, f, fp, mR.evaluations, &mX})) {
             mR.status = converged ? FitStatus::Converged : FitStatus::Stopped;

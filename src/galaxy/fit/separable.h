@@ -107,9 +107,10 @@ std::vector<std::vector<int>> gridColouring(int width, int height, int spacing_x
 /// moves point the same way (cosine above 0.95) with 0 < r < 1, the globals jump by r / (1 - r) times the
 /// last move (the limit of the series, Aitken's delta-squared; at most max_jump times), and the next sweep
 /// re-fits every group to them. A jump is kept when that sweep ends below where it started; otherwise the
-/// parameters before it are restored, and that sweep neither counts as converged nor raises f. Throws InputError for an inconsistent problem (indices out of range, a
-/// parameter in two groups, a group in no colour), a start of the wrong size or not finite, or a
-/// non-finite objective value.
+/// parameters before it are restored, and that sweep neither counts as converged nor raises f.
+///
+/// Throws InputError for an inconsistent problem (indices out of range, a parameter in two groups, a group
+/// in no colour), a start of the wrong size or not finite, or a non-finite objective value.
 SeparableResult minimizeSeparable(const SeparableProblem& pb, const std::vector<double>& x0,
                                   const SeparableSettings& s = {}, const IterationCallback& callback = {});
 

@@ -199,7 +199,8 @@ double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy
     return used >= std::max(2, rings / 3) ? std::norm(coherent / double(used)) : std::nan("");
 }
 
-GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& start, const GeometryCueOptions& opt)
+GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& start,
+                        const GeometryCueOptions& opt)
 {
     GeometryCue cue;
     cue.name = "symmetry";

@@ -262,7 +262,8 @@ double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy
                    int rings, int samples);
 
 /// Cue (b): the orientation that makes the de-projected light most axisymmetric between r0 and r1.
-GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& start, const GeometryCueOptions& opt = {});
+GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& start,
+                        const GeometryCueOptions& opt = {});
 
 struct GalaxySegment;
 /// Sets g's PA and axis ratio (and their uncertainties) from its cues; notes a disagreement.

@@ -8,10 +8,10 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <optional>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 namespace galaxy {
 
@@ -304,7 +304,7 @@ SeparableSettings separableSettings(const MapFitSettings& s, const std::vector<d
     ss.global.line.rel_tol = 1e-4;
     ss.threads = s.threads;
     // The star colours and the dust trade off (a brighter star, more dust in front of it): the sweeps crawl along
-    // that valley, and extrapolating the colours cuts the sweeps to converge (README, "The fit's sweeps").
+    // that valley, and extrapolating the colours cuts the sweeps to converge (README, Reconstruction, step 5).
     ss.max_jump = 50.0;
     return ss;
 }
