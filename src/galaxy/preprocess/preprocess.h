@@ -129,6 +129,13 @@ struct StarMask {
     double psf_rms_px = 0, locus = 0, locus_tolerance = 0;
     size_t calibration_stars = 0;
     size_t knots_kept = 0;      ///< compact sources kept for their colour (off the stellar locus)
+    /// Off the bright disk: the field's density of compact peaks (per px^2, Poisson-clipped over a mesh); whether
+    /// it is crowded (on average another one within max_radius: stars are then outlined downhill, stopping at
+    /// the saddle to their neighbours); and the sources so outlined that were kept because they sit in a group
+    /// denser than the field makes likely (the galaxy's own, along its outer arms).
+    double field_density = 0;
+    bool crowded = false;
+    size_t grouped_kept = 0;
     double spike_angle_deg = 0; ///< the spikes' orientation (mod 90, from +x toward up); 0 with no spikes
     size_t spike_pixels = 0;
 };

@@ -219,8 +219,11 @@ std::vector<size_t> starSeeds(const Excess& e, const StarOptions& opt)
 // The connected excess above the star's wing level (wingFraction of its peak excess, at least 2 sigmas)
 // within maxR of its peak s; empty when it is not a star: it fills most of that disk (extended galaxy
 // light) or is elongated (knots along an arm; a star is round, a point source through a round PSF).
+// Downhill, the outline only descends from the peak: a step up by more than 2 noise sigmas is a neighbour's
+// slope, where the outline stops (SExtractor's deblending at the saddle). In a crowded field a star's 3%
+// outline otherwise runs into its neighbours' and fails the size or roundness test.
 std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm, int maxR, size_t maxArea, const StarOptions& opt, Mask& visit,
-                                  double wingFraction)
+                                  double wingFraction, bool downhill)
 {
     const int w = e.R.width, h = e.R.height;
     const int sx = int(s % w), sy = int(s / w);
@@ -238,6 +241,7 @@ std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm,
             if ((xx - sx) * (xx - sx) + (yy - sy) * (yy - sy) > maxR * maxR) continue;
             const size_t j = size_t(yy) * w + xx;
             if (visit[j] || sm.mask[j] == StarMask::BlankZeroed || !(e.R[j] > lo)) continue;
+            if (downhill && e.R[j] > e.R[i] + 2.0f * e.sigma[j]) continue;
             visit[j] = 1;
             stack.push_back(j);
         }
@@ -628,8 +632,91 @@ void subtractHalo(Band& band, const StarMask::Star& s, const StarMask& sm, const
     }
 }
 
+// The density of points over cells of given areas, (area, count) each: the pooled count over the pooled area,
+// leaving out, in turn, the cells holding more than a Poisson count of that density makes likely (3 sigmas and
+// one more), as sigma clipping leaves out a sky mesh's boxes on sources. A median over the cells would not do:
+// in a sparse field most cells hold none.
+double poissonClippedDensity(std::vector<std::pair<double, double>> cells)
+{
+    double rho = 0.0;
+    for (int pass = 0; pass < 10 && !cells.empty(); ++pass) {
+        double a = 0.0, n = 0.0;
+        for (const auto& [ca, cn] : cells) a += ca, n += cn;
+        rho = n / a;
+        const size_t before = cells.size();
+        std::erase_if(cells, [&](const std::pair<double, double>& c) { return c.second > rho * c.first + 3.0 * std::sqrt(rho * c.first) + 1.0; });
+        if (cells.size() == before) break;
+    }
+    return rho;
+}
+
+// Off the bright disk a foreground star and one of the galaxy's own compact sources (an outer arm's blue
+// cluster, an HII knot on the stellar locus) look alike one by one; what tells them apart is their numbers.
+// Foreground stars are scattered uniformly over the picture, the galaxy's sources gather along its arms.
+// The census counts the seeds (every compact peak) off the bright disk in summed-area tables; the field's
+// density is measured over a mesh of 8 x 8 cells, those the galaxy's groups fill clipped
+// (poissonClippedDensity).
+class SourceCensus {
+public:
+    SourceCensus(const std::vector<size_t>& seeds, const Excess& e, const StarMask& sm) : w_(e.R.width), h_(e.R.height)
+    {
+        area_.assign(size_t(w_ + 1) * (h_ + 1), 0.0);
+        count_.assign(area_.size(), 0.0);
+        std::vector<int> here(size_t(w_) * h_, 0);
+        for (size_t s : seeds)
+            if (!(e.S[s] >= 0.05f * e.smax)) ++here[s];
+        for (int y = 0; y < h_; ++y)
+            for (int x = 0; x < w_; ++x) {
+                const size_t i = size_t(y) * w_ + x;
+                const bool off = !(e.S[i] >= 0.05f * e.smax) && sm.mask[i] != StarMask::BlankZeroed;
+                at(area_, x + 1, y + 1) = (off ? 1.0 : 0.0) + at(area_, x, y + 1) + at(area_, x + 1, y) - at(area_, x, y);
+                at(count_, x + 1, y + 1) = here[i] + at(count_, x, y + 1) + at(count_, x + 1, y) - at(count_, x, y);
+            }
+        constexpr int kCells = 8;
+        std::vector<std::pair<double, double>> cells; // (off-disk area, seeds)
+        for (int gy = 0; gy < kCells; ++gy)
+            for (int gx = 0; gx < kCells; ++gx) {
+                const int x0 = gx * w_ / kCells, x1 = (gx + 1) * w_ / kCells, y0 = gy * h_ / kCells, y1 = (gy + 1) * h_ / kCells;
+                const double a = area(x0, y0, x1, y1);
+                if (a >= 0.5 * double(x1 - x0) * (y1 - y0)) cells.emplace_back(a, count(x0, y0, x1, y1));
+            }
+        if (cells.size() >= 4) density_ = poissonClippedDensity(cells); // otherwise no field to measure: 0
+    }
+
+    /// Seeds off the disk per px^2 of the field.
+    double density() const { return density_; }
+    /// Whether the field is crowded: on average another field source within a compact source's largest
+    /// radius, where a star's outline at its wing level runs into its neighbours'.
+    bool crowded(const StarOptions& opt) const { return density_ * M_PI * opt.max_radius * opt.max_radius >= 1.0; }
+    /// Whether the source at (x, y) sits in a group of the galaxy's: around it (a square of 6 max_radius + 1
+    /// on a side, about an arm's width) the density of the other seeds, rho_local, is such that the chance
+    /// that it is a field star, rho_field / rho_local, is below one half.
+    bool inGroup(double x, double y, const StarOptions& opt) const
+    {
+        const int r = 3 * std::max(1, opt.max_radius), xi = int(x), yi = int(y);
+        const double expected = density_ * area(xi - r, yi - r, xi + r + 1, yi + r + 1);
+        return density_ > 0 && count(xi - r, yi - r, xi + r + 1, yi + r + 1) - 1.0 > 2.0 * expected;
+    }
+
+private:
+    double& at(std::vector<double>& t, int x, int y) { return t[size_t(y) * (w_ + 1) + x]; }
+    double box(const std::vector<double>& t, int x0, int y0, int x1, int y1) const // [x0, x1) x [y0, y1), clamped
+    {
+        x0 = std::clamp(x0, 0, w_), x1 = std::clamp(x1, 0, w_), y0 = std::clamp(y0, 0, h_), y1 = std::clamp(y1, 0, h_);
+        auto v = [&](int x, int y) { return t[size_t(y) * (w_ + 1) + x]; };
+        return v(x1, y1) - v(x0, y1) - v(x1, y0) + v(x0, y0);
+    }
+    double area(int x0, int y0, int x1, int y1) const { return box(area_, x0, y0, x1, y1); }
+    double count(int x0, int y0, int x1, int y1) const { return box(count_, x0, y0, x1, y1); }
+
+    int w_, h_;
+    std::vector<double> area_, count_;
+    double density_ = 0.0;
+};
+
 // Every seed's compact, round component (seeds inside an earlier one's are skipped), measured.
-std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const StarMask& sm, const StarOptions& opt)
+std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const std::vector<size_t>& seeds, bool crowded, const StarMask& sm,
+                                      const StarOptions& opt)
 {
     const int w = band.width, h = band.height;
     const int maxR = std::max(1, opt.max_radius);
@@ -639,7 +726,7 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const S
     for (size_t i = 0; i < band.pixelCount(); ++i)
         if (const float v = brightestChannel(band, i); std::isfinite(v)) top_level = std::max(top_level, v);
     std::vector<Candidate> cands;
-    for (size_t s : starSeeds(e, opt)) {
+    for (size_t s : seeds) {
         if (sm.mask[s] != StarMask::Kept || claimed[s]) continue;
         Candidate c;
         c.seed = s;
@@ -649,7 +736,10 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const S
         c.on_disk = e.S[s] >= 0.05f * e.smax;
         const size_t levels = c.on_disk ? kWingLevels.size() : 1;
         for (c.level = 0; c.level < levels; ++c.level) {
-            c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, kWingLevels[c.level]);
+            c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, kWingLevels[c.level], false);
+            // Off the disk in a crowded field, a star whose outline ran into its neighbours' is outlined downhill
+            if (c.comp.empty() && !c.on_disk && crowded)
+                c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, kWingLevels[c.level], true);
             if (!c.comp.empty()) break;
         }
         if (c.comp.empty()) continue;
@@ -673,7 +763,11 @@ StarMask removeStars(Band& band, const StarOptions& opt)
     classifyBlanks(band, size_t(std::ceil(M_PI * std::max(1, opt.max_radius) * std::max(1, opt.max_radius))), sm);
     const Excess e = luminanceExcess(band, sm, opt);
     const Image<float> L = luminance(band);
-    std::vector<Candidate> cands = findCandidates(band, e, sm, opt);
+    const std::vector<size_t> seeds = starSeeds(e, opt);
+    const SourceCensus census(seeds, e, sm);
+    sm.field_density = census.density();
+    sm.crowded = census.crowded(opt);
+    std::vector<Candidate> cands = findCandidates(band, e, seeds, sm.crowded, sm, opt);
     const FieldStars field = calibrate(cands, e, opt, sm);
     for (Candidate& c : cands)
         if (c.level > 0) c.skirt = skirt(c, e, std::max(3.0, 4.0 * sm.psf_rms_px));
@@ -681,6 +775,13 @@ StarMask removeStars(Band& band, const StarOptions& opt)
         const Verdict v = classify(c, e, field, sm, opt);
         if (v == Verdict::Knot) ++sm.knots_kept;
         if (v != Verdict::Star && v != Verdict::LowContrastStar) continue;
+        // In a crowded field, a source off the disk in a group denser than the field is the galaxy's (a sparse
+        // field's few stars fall close together by chance too often to tell); a bright or saturated source is a
+        // star wherever it is
+        if (sm.crowded && !c.on_disk && !c.bright && census.inGroup(c.cx, c.cy, opt)) {
+            ++sm.grouped_kept;
+            continue;
+        }
         // A halo beyond the component only for a point source (or a saturated one): a compact companion's
         // core is wider than the PSF, and its light is the companion's own (no PSF measured: no halo)
         const bool point = c.saturated || (sm.psf_rms_px > 0 && c.rms <= 2.0 * opt.psf_width_factor * sm.psf_rms_px);

@@ -1,0 +1,140 @@
+// Foreground stars against the galaxy's own compact sources off its bright disk (removeStars' outlines in a
+// crowded field and its field-density rule). The truth is where each source was put: in a crowded field the
+// stars must go although their outlines touch, and a group of star-coloured point sources along an outer
+// arm (the galaxy's blue clusters) must stay while the scattered field stars around it go.
+#include "galaxy/preprocess/preprocess.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+using namespace galaxy;
+
+namespace {
+
+constexpr int kSize = 320;
+constexpr double kCx = 160.0, kCy = 160.0;
+
+struct Field {
+    Band band{kSize, kSize, 3};
+    std::vector<std::array<double, 2>> stars, clusters;
+};
+
+void addPoint(Band& b, double x0, double y0, double amp, double blue, double sigma)
+{
+    const std::array<double, 3> colour{1.0, std::sqrt(blue), blue}; // on the stellar locus: G between R and B
+    const int r = int(std::ceil(5 * sigma));
+    for (int y = std::max(0, int(y0) - r); y <= std::min(b.height - 1, int(y0) + r); ++y)
+        for (int x = std::max(0, int(x0) - r); x <= std::min(b.width - 1, int(x0) + r); ++x) {
+            const double g = amp * std::exp(-0.5 * ((x - x0) * (x - x0) + (y - y0) * (y - y0)) / (sigma * sigma));
+            for (int c = 0; c < 3; ++c) b.at(x, y, c) += float(g * colour[size_t(c)]);
+        }
+}
+
+// A small bright galaxy in the middle (its disk's smooth light under 5% of its peak beyond about 55 px) and
+// `nStars` field stars scattered uniformly beyond 60 px, with noise; stars no closer than `minSep` to another.
+Field field(int nStars, double minSep, unsigned seed)
+{
+    Field f;
+    f.band.path = "field.png";
+    f.band.colorspace = "linear";
+    for (int y = 0; y < kSize; ++y)
+        for (int x = 0; x < kSize; ++x)
+            for (int c = 0; c < 3; ++c)
+                f.band.at(x, y, c) = float(0.8 * std::exp(-std::hypot(x - kCx, y - kCy) / 18.0) * std::array{1.0, 0.95, 0.9}[size_t(c)]);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    while (int(f.stars.size()) < nStars) {
+        const double x = 8 + (kSize - 16) * u(rng), y = 8 + (kSize - 16) * u(rng);
+        if (std::hypot(x - kCx, y - kCy) < 60.0) continue;
+        bool clear = true;
+        for (const auto& s : f.stars) clear = clear && std::hypot(s[0] - x, s[1] - y) >= minSep;
+        if (!clear) continue;
+        addPoint(f.band, x, y, 0.05 + 0.4 * u(rng), 0.6 + 0.6 * u(rng), 1.1);
+        f.stars.push_back({x, y});
+    }
+    return f;
+}
+
+void addNoise(Band& b, unsigned seed)
+{
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> noise(0.0f, 0.002f);
+    for (float& v : b.data) v += noise(rng);
+}
+
+bool removed(const StarMask& m, const std::array<double, 2>& p)
+{
+    return m.mask[size_t(std::lround(p[1])) * kSize + size_t(std::lround(p[0]))] == StarMask::StarRemoved;
+}
+
+} // namespace
+
+TEST(StarField, ACrowdedFieldsStarsGoThoughTheirOutlinesTouch)
+{
+    // 700 stars beyond the galaxy, 4 px apart or more (PSF sigma 1.1 px): a faint star's outline at 2 noise
+    // sigmas runs into its neighbours' wings. Outlined downhill, each stops at the saddle to the next.
+    Field f = field(700, 4.0, 5);
+    addNoise(f.band, 6);
+    const StarMask m = removeStars(f.band);
+    size_t gone = 0;
+    for (const auto& s : f.stars) gone += removed(m, s);
+    // 659 of 700 here; outlined only at 3% of their peaks (or 2 sigmas), 381 were
+    EXPECT_GE(double(gone), 0.9 * double(f.stars.size())) << gone << " of " << f.stars.size() << " stars removed";
+    // A uniform field is no group: the field's density is the stars' own (700 over the area beyond the disk)
+    // and none is kept for its neighbours.
+    const double area = kSize * kSize - M_PI * 55.0 * 55.0;
+    EXPECT_NEAR(m.field_density, 700.0 / area, 0.25 * 700.0 / area);
+    EXPECT_LE(m.grouped_kept, 10u);
+}
+
+TEST(StarField, TheGalaxysClustersAlongAnOuterArmStayTheFieldStarsGo)
+{
+    // A crowded field (240 stars: on average more than one within a compact source's 12 px), and 48 point
+    // sources of the same colours and PSF scattered over an arm 92-108 px from the centre (an outer arm's blue
+    // clusters, at least 4.5 px apart: their outlines touch, as the field stars' do), on a faint band of the
+    // arm's own light. About ten times the field's density, so that a 73 px square about one holds more
+    // than twice the sources the field would put there.
+    Field f = field(240, 4.0, 7);
+    std::mt19937 rng(8);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int y = 0; y < kSize; ++y)
+        for (int x = 0; x < kSize; ++x) {
+            const double r = std::hypot(x - kCx, y - kCy), a = std::atan2(y - kCy, x - kCx);
+            if (a > 0.2 && a < 1.6)
+                for (int c = 0; c < 3; ++c) f.band.at(x, y, c) += float(0.01 * std::exp(-0.5 * std::pow((r - 100.0) / 5.0, 2)));
+        }
+    while (f.clusters.size() < 48) {
+        const double a = 0.3 + 1.2 * u(rng), r = 92.0 + 16.0 * u(rng);
+        const double x = kCx + r * std::cos(a), y = kCy + r * std::sin(a);
+        bool clear = true;
+        for (const auto& c : f.clusters) clear = clear && std::hypot(c[0] - x, c[1] - y) >= 4.5;
+        if (!clear) continue;
+        addPoint(f.band, x, y, 0.05 + 0.2 * u(rng), 0.7 + 0.4 * u(rng), 1.1);
+        f.clusters.push_back({x, y});
+    }
+    // The field stars must not sit in the arm's groups (they would be taken for its own, rightly)
+    std::erase_if(f.stars, [&](const std::array<double, 2>& s) {
+        for (const auto& c : f.clusters)
+            if (std::hypot(s[0] - c[0], s[1] - c[1]) < 40.0) return true;
+        return false;
+    });
+    addNoise(f.band, 9);
+    const StarMask m = removeStars(f.band);
+    size_t kept = 0, gone = 0;
+    for (const auto& c : f.clusters) kept += !removed(m, c);
+    for (const auto& s : f.stars) gone += removed(m, s);
+    // 37 of 48 here, 28 of them for their group (without the density rule 9, those whose outline ran into the
+    // arm's light; the arm's ends and its sparser patches hold too few to tell)
+    EXPECT_GE(kept, 34u) << kept << " of " << f.clusters.size() << " of the arm's clusters kept";
+    EXPECT_GE(double(gone), 0.95 * double(f.stars.size())) << gone << " of " << f.stars.size() << " field stars removed";
+    EXPECT_GE(m.grouped_kept, 20u);
+    // The field's density is the field stars', hardly raised by the arm's (its cells are clipped)
+    const double area = kSize * kSize - M_PI * 55.0 * 55.0;
+    EXPECT_TRUE(m.crowded);
+    EXPECT_NEAR(m.field_density, 240.0 / area, 0.25 * 240.0 / area);
+    std::printf("arm: %zu of %zu kept (%zu for their group); field: %zu of %zu removed; density %.3g per px^2\n", kept, f.clusters.size(),
+                m.grouped_kept, gone, f.stars.size(), m.field_density);
+}
