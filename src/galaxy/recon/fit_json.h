@@ -72,6 +72,10 @@ struct ReconReport {
         double crop_radius_px = 0, outer_isophote_px = 0;
         int companions_masked = 0;
         std::size_t stars_removed = 0;
+        /// A crowded star field (stars outlined downhill) and the compact sources kept there as the galaxy's
+        /// own, for the group they sit in (StarMask::crowded, grouped_kept)
+        bool crowded_field = false;
+        std::size_t stars_kept_in_groups = 0;
         std::vector<double> sky_level;      ///< per channel
         std::vector<double> sky_gradient_per_px; ///< per channel (d/dx, d/dy) of the subtracted sky plane; empty: none detected
         std::vector<double> edge_background;///< per channel, what was left at the map radius and taken off

@@ -30,6 +30,9 @@ void printGeometry(const GeometryCliOptions& o, const galaxy::ReconReport::Depro
     std::printf("  decided by: %s; outer isophote %.1f px, map radius %.1f px, %d companion(s) masked, %zu star(s) removed\n",
                 d.geometry_cue.empty() ? d.geometry_method.c_str() : d.geometry_cue.c_str(), d.outer_isophote_px,
                 d.crop_radius_px, d.companions_masked, d.stars_removed);
+    if (d.crowded_field)
+        std::printf("  a crowded star field: stars outlined downhill, %zu compact source(s) kept as the galaxy's for their group\n",
+                    d.stars_kept_in_groups);
     for (const auto& c : d.cues)
         if (c.ok)
             std::printf("  cue %-16s PA %6.1f deg, axis ratio %.3f, inclination %5.1f deg  (%s)\n", c.name.c_str(), c.pa_deg,
