@@ -249,7 +249,11 @@ void htmlFaceOn(std::ostringstream& h, const ReconResult& r, const ReconReport& 
         h << "<figure><img src='geometry.png' alt='the photograph with the measured geometry drawn on it'><figcaption>the photograph with the measured geometry: centre and major axis "
              "(cyan), the isophote ellipses it was fitted from (magenta), the disk at the map radius (yellow), other galaxies "
              "masked (red tint), "
-          << r.visible.stars.stars.size() << " foreground stars removed (green)</figcaption></figure><br>\n";
+          << r.visible.stars.stars.size() << " foreground stars removed (green)"
+          << (r.visible.stars.crowded ? "; a crowded star field: stars outlined down to the saddle between neighbours, " +
+                                            std::to_string(r.visible.stars.grouped_kept) + " compact sources kept as the galaxy's for the group they sit in"
+                                      : std::string())
+          << "</figcaption></figure><br>\n";
     h << "<figure><img src='input.png' alt='the visible image de-projected to face-on'><figcaption>(a) visible image, sky and stars removed, de-projected to face-on ("
       << r.n << "&#178;)</figcaption></figure>\n";
     h << "<figure><img src='render.png' alt='the reconstructed volume rendered face-on'><figcaption>(b) face-on rendering of the reconstructed volume (reference CPU ray-marcher), same exposure</figcaption></figure>\n";
