@@ -167,6 +167,9 @@ struct Excess {
     Image<float> R, S, sigma;
     size_t nucleus = 0;
     float smax = 0.0f;
+
+    /// On the galaxy's bright disk, where its texture is: the smooth light at least 5% of its maximum.
+    bool onDisk(size_t i) const { return S[i] >= 0.05f * smax; }
 };
 
 Excess luminanceExcess(const Band& band, const StarMask& sm, const StarOptions& opt)
@@ -664,11 +667,11 @@ public:
         count_.assign(area_.size(), 0.0);
         std::vector<int> here(size_t(w_) * h_, 0);
         for (size_t s : seeds)
-            if (!(e.S[s] >= 0.05f * e.smax)) ++here[s];
+            if (!e.onDisk(s)) ++here[s];
         for (int y = 0; y < h_; ++y)
             for (int x = 0; x < w_; ++x) {
                 const size_t i = size_t(y) * w_ + x;
-                const bool off = !(e.S[i] >= 0.05f * e.smax) && sm.mask[i] != StarMask::BlankZeroed;
+                const bool off = !e.onDisk(i) && sm.mask[i] != StarMask::BlankZeroed;
                 at(area_, x + 1, y + 1) = (off ? 1.0 : 0.0) + at(area_, x, y + 1) + at(area_, x + 1, y) - at(area_, x, y);
                 at(count_, x + 1, y + 1) = here[i] + at(count_, x, y + 1) + at(count_, x + 1, y) - at(count_, x, y);
             }
@@ -733,7 +736,7 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const s
         // SExtractor-like: at the wing level (3% of the peak) a star on a bright disk's texture merges with it;
         // its top alone (above 10%, then 30%) is compact and round. Such a star must have the PSF's width.
         // Only on the bright disk (smooth light at least 5% of its maximum), where the texture is.
-        c.on_disk = e.S[s] >= 0.05f * e.smax;
+        c.on_disk = e.onDisk(s);
         const size_t levels = c.on_disk ? kWingLevels.size() : 1;
         for (c.level = 0; c.level < levels; ++c.level) {
             c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, kWingLevels[c.level], false);
