@@ -23,16 +23,6 @@ double disk(double x, double y)
     return kDiskPeak * std::exp(-std::hypot(dx, dy / kQ) / kScale);
 }
 
-void addSource(Band& b, double x0, double y0, double amp, const std::array<double, 3>& colour, double sigma)
-{
-    const int r = int(std::ceil(5 * sigma));
-    for (int y = std::max(0, int(y0) - r); y <= std::min(b.height - 1, int(y0) + r); ++y)
-        for (int x = std::max(0, int(x0) - r); x <= std::min(b.width - 1, int(x0) + r); ++x) {
-            const double g = amp * std::exp(-0.5 * ((x - x0) * (x - x0) + (y - y0) * (y - y0)) / (sigma * sigma));
-            for (int c = 0; c < 3; ++c) b.at(x, y, c) += float(g * colour[size_t(c)]);
-        }
-}
-
 struct Scene {
     Band truth, observed;                               // without and with the foreground stars
     std::vector<std::array<double, 2>> knots, disk_stars;
@@ -52,7 +42,7 @@ Scene scene()
             for (int c = 0; c < 3; ++c) b.at(x, y, c) = float(disk(x, y) * std::array{1.0, 0.95, 0.9}[size_t(c)]);
     for (int k = 0; k < 8; ++k) { // knots at 35-60 px, 1.5 x the disk under them: above the contrast limit
         const double a = k * 0.785 + 0.2, r = 35.0 + 3.5 * k, x = kCx + r * std::cos(a), y = kCy + kQ * r * std::sin(a);
-        addSource(b, x, y, 1.5 * disk(x, y), {1.0, 0.3, 0.75}, 1.3);
+        test::addStar(b, x, y, 1.5 * disk(x, y), 1.3, {1.0, 0.3, 0.75});
         s.knots.push_back({x, y});
     }
     std::mt19937 rng(3);
@@ -64,19 +54,19 @@ Scene scene()
     for (int k = 0; k < 30; ++k) { // field stars in the corners: blackbody-like, G between R and B
         const double x = k % 2 ? 15 + 50 * u(rng) : kSize - 65 + 50 * u(rng), y = k % 3 ? 15 + 290 * u(rng) : kSize - 65 + 50 * u(rng);
         const double t = u(rng), red = 1.0, blue = 0.6 + 0.6 * t;
-        addSource(o, x, y, 0.2 + 0.5 * u(rng), {red, std::sqrt(red * blue), blue}, 1.3);
+        test::addStar(o, x, y, 0.2 + 0.5 * u(rng), 1.3, {red, std::sqrt(red * blue), blue});
     }
     for (int k = 0; k < 6; ++k) { // foreground stars on the disk at 70 px, beyond the knots: 0.6 x the disk's light
         const double a = k * 1.047 + 0.6, x = kCx + 70.0 * std::cos(a), y = kCy + kQ * 70.0 * std::sin(a);
-        addSource(o, x, y, 0.6 * disk(x, y), {1.0, 0.9, 0.8}, 1.3);
+        test::addStar(o, x, y, 0.6 * disk(x, y), 1.3, {1.0, 0.9, 0.8});
         s.disk_stars.push_back({x, y});
     }
-    addSource(o, s.sat_x, s.sat_y, 30.0, {1.0, 0.95, 0.85}, 1.3); // saturated core...
-    addSource(o, s.sat_x, s.sat_y, 0.15, {1.0, 0.9, 0.7}, 9.0);   // ...and its halo
+    test::addStar(o, s.sat_x, s.sat_y, 30.0, 1.3, {1.0, 0.95, 0.85}); // saturated core...
+    test::addStar(o, s.sat_x, s.sat_y, 0.15, 9.0, {1.0, 0.9, 0.7});   // ...and its halo
     for (int k = 0; k < 4; ++k) // ...and four diffraction spikes at 30 deg (display convention: +x toward up)
         for (double t = 6.0; t <= 34.0; t += 0.5) {
             const double a = (30.0 + 90.0 * k) * M_PI / 180.0;
-            addSource(o, s.sat_x + t * std::cos(a), s.sat_y - t * std::sin(a), 0.03 * std::exp(-t / 25.0), {1.0, 0.95, 0.85}, 0.7);
+            test::addStar(o, s.sat_x + t * std::cos(a), s.sat_y - t * std::sin(a), 0.03 * std::exp(-t / 25.0), 0.7, {1.0, 0.95, 0.85});
         }
     std::mt19937 rng2(3);
     for (float& v : o.data) v = std::min(1.0f, v + noise(rng2)); // the same noise as the truth's; clipped
@@ -180,11 +170,11 @@ TEST(StarColour, AStarOnTheDisksTextureIsOutlinedByItsTop)
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     for (int k = 0; k < 400; ++k) {
         const double x = kCx + 60.0 * u(rng), y = kCy + 48.0 * u(rng), a = 0.3 * disk(x, y);
-        addSource(b, x, y, a, {1.0, 0.95, 0.9}, 3.0);
-        addSource(truth, x, y, a, {1.0, 0.95, 0.9}, 3.0);
+        test::addStar(b, x, y, a, 3.0, {1.0, 0.95, 0.9});
+        test::addStar(truth, x, y, a, 3.0, {1.0, 0.95, 0.9});
     }
     const double sx = kCx + 22.0, sy = kCy - 9.0;
-    addSource(b, sx, sy, 3.0 * disk(sx, sy), {1.0, 0.9, 0.8}, 1.3);
+    test::addStar(b, sx, sy, 3.0 * disk(sx, sy), 1.3, {1.0, 0.9, 0.8});
     const StarMask m = removeStars(b);
     const int x = int(std::lround(sx)), y = int(std::lround(sy));
     EXPECT_EQ(m.mask[size_t(y) * kSize + x], StarMask::StarRemoved);

@@ -3,6 +3,7 @@
 // stars must go although their outlines touch, and a group of star-coloured point sources along an outer
 // arm (the galaxy's blue clusters) must stay while the scattered field stars around it go.
 #include "galaxy/preprocess/preprocess.h"
+#include "recon/test_images.h"
 
 #include <gtest/gtest.h>
 
@@ -22,16 +23,8 @@ struct Field {
     std::vector<std::array<double, 2>> stars, clusters;
 };
 
-void addPoint(Band& b, double x0, double y0, double amp, double blue, double sigma)
-{
-    const std::array<double, 3> colour{1.0, std::sqrt(blue), blue}; // on the stellar locus: G between R and B
-    const int r = int(std::ceil(5 * sigma));
-    for (int y = std::max(0, int(y0) - r); y <= std::min(b.height - 1, int(y0) + r); ++y)
-        for (int x = std::max(0, int(x0) - r); x <= std::min(b.width - 1, int(x0) + r); ++x) {
-            const double g = amp * std::exp(-0.5 * ((x - x0) * (x - x0) + (y - y0) * (y - y0)) / (sigma * sigma));
-            for (int c = 0; c < 3; ++c) b.at(x, y, c) += float(g * colour[size_t(c)]);
-        }
-}
+// A star's colour (R, G, B) on the stellar locus: G between R and B
+std::array<double, 3> stellar(double blue) { return {1.0, std::sqrt(blue), blue}; }
 
 // A small bright galaxy in the middle (its disk's smooth light under 5% of its peak beyond about 55 px) and
 // `nStars` field stars scattered uniformly beyond 60 px, with noise; stars no closer than `minSep` to another.
@@ -52,17 +45,11 @@ Field field(int nStars, double minSep, unsigned seed)
         bool clear = true;
         for (const auto& s : f.stars) clear = clear && std::hypot(s[0] - x, s[1] - y) >= minSep;
         if (!clear) continue;
-        addPoint(f.band, x, y, 0.05 + 0.4 * u(rng), 0.6 + 0.6 * u(rng), 1.1);
+        const double amp = 0.05 + 0.4 * u(rng);
+        test::addStar(f.band, x, y, amp, 1.1, stellar(0.6 + 0.6 * u(rng)));
         f.stars.push_back({x, y});
     }
     return f;
-}
-
-void addNoise(Band& b, unsigned seed)
-{
-    std::mt19937 rng(seed);
-    std::normal_distribution<float> noise(0.0f, 0.002f);
-    for (float& v : b.data) v += noise(rng);
 }
 
 bool removed(const StarMask& m, const std::array<double, 2>& p)
@@ -77,11 +64,11 @@ TEST(StarField, ACrowdedFieldsStarsGoThoughTheirOutlinesTouch)
     // 700 stars beyond the galaxy, 4 px apart or more (PSF sigma 1.1 px): a faint star's outline at 2 noise
     // sigmas runs into its neighbours' wings. Outlined downhill, each stops at the saddle to the next.
     Field f = field(700, 4.0, 5);
-    addNoise(f.band, 6);
+    test::addSkyAndNoise(f.band, 0.0, 0.002, 6);
     const StarMask m = removeStars(f.band);
     size_t gone = 0;
     for (const auto& s : f.stars) gone += removed(m, s);
-    // 659 of 700 here; outlined only at 3% of their peaks (or 2 sigmas), 381 were
+    // 662 of 700 here; outlined only at 3% of their peaks (or 2 sigmas), 392 were
     EXPECT_GE(double(gone), 0.9 * double(f.stars.size())) << gone << " of " << f.stars.size() << " stars removed";
     // A uniform field is no group: the field's density is the stars' own (700 over the area beyond the disk)
     // and none is kept for its neighbours.
@@ -112,7 +99,8 @@ TEST(StarField, TheGalaxysClustersAlongAnOuterArmStayTheFieldStarsGo)
         bool clear = true;
         for (const auto& c : f.clusters) clear = clear && std::hypot(c[0] - x, c[1] - y) >= 4.5;
         if (!clear) continue;
-        addPoint(f.band, x, y, 0.05 + 0.2 * u(rng), 0.7 + 0.4 * u(rng), 1.1);
+        const double amp = 0.05 + 0.2 * u(rng);
+        test::addStar(f.band, x, y, amp, 1.1, stellar(0.7 + 0.4 * u(rng)));
         f.clusters.push_back({x, y});
     }
     // The field stars must not sit in the arm's groups (they would be taken for its own, rightly)
@@ -121,12 +109,12 @@ TEST(StarField, TheGalaxysClustersAlongAnOuterArmStayTheFieldStarsGo)
             if (std::hypot(s[0] - c[0], s[1] - c[1]) < 40.0) return true;
         return false;
     });
-    addNoise(f.band, 9);
+    test::addSkyAndNoise(f.band, 0.0, 0.002, 9);
     const StarMask m = removeStars(f.band);
     size_t kept = 0, gone = 0;
     for (const auto& c : f.clusters) kept += !removed(m, c);
     for (const auto& s : f.stars) gone += removed(m, s);
-    // 37 of 48 here, 28 of them for their group (without the density rule 9, those whose outline ran into the
+    // 36 of 48 here, 29 of them for their group (without the density rule 10, those whose outline ran into the
     // arm's light; the arm's ends and its sparser patches hold too few to tell)
     EXPECT_GE(kept, 34u) << kept << " of " << f.clusters.size() << " of the arm's clusters kept";
     EXPECT_GE(double(gone), 0.95 * double(f.stars.size())) << gone << " of " << f.stars.size() << " field stars removed";

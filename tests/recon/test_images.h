@@ -3,6 +3,8 @@
 // angle (degrees counter-clockwise from +x toward up, preprocess.h) and axis ratio, point sources.
 #include "galaxy/image/image_input.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -38,14 +40,16 @@ inline Band ellipseImage(int w, int h, double cx, double cy, double pa_deg, doub
     return b;
 }
 
-/// Adds a round Gaussian point source (PSF sigma psf, peak amplitude) to every channel.
-inline void addStar(Band& b, double x0, double y0, double amplitude, double psf)
+/// Adds a round Gaussian point source (PSF sigma psf, peak amplitude) to every channel, times its colour there
+/// (channel c takes colour[min(c, 2)]; white by default).
+inline void addStar(Band& b, double x0, double y0, double amplitude, double psf, const std::array<double, 3>& colour = {1.0, 1.0, 1.0})
 {
     const int r = int(std::ceil(5 * psf));
     for (int y = std::max(0, int(y0) - r); y <= std::min(b.height - 1, int(y0) + r); ++y)
-        for (int x = std::max(0, int(x0) - r); x <= std::min(b.width - 1, int(x0) + r); ++x)
-            for (int c = 0; c < b.channels; ++c)
-                b.at(x, y, c) += float(amplitude * std::exp(-0.5 * ((x - x0) * (x - x0) + (y - y0) * (y - y0)) / (psf * psf)));
+        for (int x = std::max(0, int(x0) - r); x <= std::min(b.width - 1, int(x0) + r); ++x) {
+            const double g = amplitude * std::exp(-0.5 * ((x - x0) * (x - x0) + (y - y0) * (y - y0)) / (psf * psf));
+            for (int c = 0; c < b.channels; ++c) b.at(x, y, c) += float(g * colour[size_t(std::min(c, 2))]);
+        }
 }
 
 /// Adds a constant sky and Gaussian noise (seeded).

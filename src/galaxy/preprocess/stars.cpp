@@ -718,8 +718,7 @@ private:
 };
 
 // Every seed's compact, round component (seeds inside an earlier one's are skipped), measured.
-std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const std::vector<size_t>& seeds, bool crowded, const StarMask& sm,
-                                      const StarOptions& opt)
+std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const std::vector<size_t>& seeds, const StarMask& sm, const StarOptions& opt)
 {
     const int w = band.width, h = band.height;
     const int maxR = std::max(1, opt.max_radius);
@@ -741,7 +740,7 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const s
         for (c.level = 0; c.level < levels; ++c.level) {
             c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, kWingLevels[c.level], false);
             // Off the disk in a crowded field, a star whose outline ran into its neighbours' is outlined downhill
-            if (c.comp.empty() && !c.on_disk && crowded)
+            if (c.comp.empty() && !c.on_disk && sm.crowded)
                 c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, kWingLevels[c.level], true);
             if (!c.comp.empty()) break;
         }
@@ -770,7 +769,7 @@ StarMask removeStars(Band& band, const StarOptions& opt)
     const SourceCensus census(seeds, e, sm);
     sm.field_density = census.density();
     sm.crowded = census.crowded(opt);
-    std::vector<Candidate> cands = findCandidates(band, e, seeds, sm.crowded, sm, opt);
+    std::vector<Candidate> cands = findCandidates(band, e, seeds, sm, opt);
     const FieldStars field = calibrate(cands, e, opt, sm);
     for (Candidate& c : cands)
         if (c.level > 0) c.skirt = skirt(c, e, std::max(3.0, 4.0 * sm.psf_rms_px));
