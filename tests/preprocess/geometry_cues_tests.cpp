@@ -158,6 +158,47 @@ TEST(GeometryCues, OuterRunStopsAtTheBar)
     EXPECT_NEAR(d.bar.pa_deg, 100.0, 1e-9);
 }
 
+TEST(GeometryCues, ADiskThatGrowsRounderOutwardHasNoBar)
+{
+    // Ellipses at one PA whose axis ratio rises steadily outward, 0.37 at 30 px to 0.56 at 150 px (NGC 3621's
+    // photograph: a thick disk or the photograph's halo on the faint outskirts). The inner ellipses are 0.1 more
+    // elongated than the outer run, but nothing ends there: no bar. And a disk of q 0.5 at that PA with a bar's
+    // sharp end (q 0.25 out to 40 px, the disk's from 45 px) has one, at the same PA as the disk (a bar along the
+    // line of nodes, as NGC 2903's).
+    auto profile = [](bool bar) {
+        std::vector<IsophoteEllipse> el;
+        for (int k = 0; k < 25; ++k) {
+            IsophoteEllipse e;
+            e.sma_px = 30.0 + 5.0 * k;
+            e.pa_deg = 72.0 + (k % 2 ? 0.7 : -0.7);
+            e.axis_ratio = bar ? (e.sma_px <= 40.0 ? 0.25 : 0.5 + (k % 2 ? 0.01 : -0.01)) : 0.37 + 0.19 * (e.sma_px - 30.0) / 120.0;
+            el.push_back(e);
+        }
+        return el;
+    };
+    const DiskIsophotes smooth = outerDiskIsophotes(profile(false), 160.0);
+    ASSERT_TRUE(smooth.ok);
+    EXPECT_FALSE(smooth.bar.found) << "a bar at " << smooth.bar.radius_px << " px ending at " << smooth.bar.end_px;
+    const DiskIsophotes barred = outerDiskIsophotes(profile(true), 160.0);
+    ASSERT_TRUE(barred.ok);
+    EXPECT_TRUE(barred.bar.found);
+    EXPECT_NEAR(barred.bar.radius_px, 30.0, 1e-9); // the first of its most elongated ellipses
+    EXPECT_LE(barred.bar.end_px, 50.0);
+}
+
+TEST(GeometryCues, ABarAlongTheLineOfNodesIsFoundAndTheDiskBeyondIt)
+{
+    // The barred disk of SymmetryFindsTheDiskBeyondABar with its bar along the line of nodes: it elongates the inner
+    // isophotes at the disk's own PA and ends sharply.
+    Band b = barredDisk(50.0, 30.0, 1.5, 0.0);
+    test::addSkyAndNoise(b, 0.01, 0.0005, 4);
+    const GalaxySegment& g = preprocess(b).segment;
+    ASSERT_TRUE(g.ellipse_geometry);
+    EXPECT_TRUE(g.bar.found) << "the bar was not found";
+    EXPECT_LT(paDifference(g.pa_deg, 30.0), 2.0) << g.pa_deg;
+    EXPECT_NEAR(inclinationFromAxisRatio(g.axis_ratio, 0.0), 50.0, 2.0) << g.axis_ratio;
+}
+
 TEST(SkyPlane, RecoversAGradientAndLeavesAFlatSkyAlone)
 {
     Band b = test::ellipseImage(300, 240, 150, 120, 20.0, 0.6, test::Profile::Exponential, 12.0, 1.0, "gradient.fits");

@@ -68,13 +68,16 @@ TEST(StarField, ACrowdedFieldsStarsGoThoughTheirOutlinesTouch)
     const StarMask m = removeStars(f.band);
     size_t gone = 0;
     for (const auto& s : f.stars) gone += removed(m, s);
-    // 662 of 700 here; outlined only at 3% of their peaks (or 2 sigmas), 392 were
+    // 694 of 700 here; 662 outlined at 3% of their peaks (or 2 sigmas) and downhill, without the raised outlines;
+    // 392 outlined at 3% alone
     EXPECT_GE(double(gone), 0.9 * double(f.stars.size())) << gone << " of " << f.stars.size() << " stars removed";
     // A uniform field is no group: the field's density is the stars' own (700 over the area beyond the disk)
     // and none is kept for its neighbours.
     const double area = kSize * kSize - M_PI * 55.0 * 55.0;
     EXPECT_NEAR(m.field_density, 700.0 / area, 0.25 * 700.0 / area);
     EXPECT_LE(m.grouped_kept, 10u);
+    std::printf("field: %zu of %zu removed; density %.3g per px^2, %zu kept for their group\n", gone, f.stars.size(), m.field_density,
+                m.grouped_kept);
 }
 
 TEST(StarField, TheGalaxysClustersAlongAnOuterArmStayTheFieldStarsGo)
@@ -114,8 +117,8 @@ TEST(StarField, TheGalaxysClustersAlongAnOuterArmStayTheFieldStarsGo)
     size_t kept = 0, gone = 0;
     for (const auto& c : f.clusters) kept += !removed(m, c);
     for (const auto& s : f.stars) gone += removed(m, s);
-    // 36 of 48 here, 29 of them for their group (without the density rule 10, those whose outline ran into the
-    // arm's light; the arm's ends and its sparser patches hold too few to tell)
+    // 36 of 48 here, all 36 for their group (without the density rule 5, those whose outline ran into the arm's
+    // light; the arm's ends and its sparser patches hold too few to tell)
     EXPECT_GE(kept, 34u) << kept << " of " << f.clusters.size() << " of the arm's clusters kept";
     EXPECT_GE(double(gone), 0.95 * double(f.stars.size())) << gone << " of " << f.stars.size() << " field stars removed";
     EXPECT_GE(m.grouped_kept, 20u);

@@ -22,8 +22,7 @@ TOL_INCL, TOL_PA, EDGE_ON = 5.0, 10.0, 75.0
 
 # file: (max |d incl|, max |d PA|, why). The bounds are today's errors plus 3 deg of slack.
 KNOWN_MISSES = {
-    "ic342.png": (11.5, 36.0, "crowded field, nearly face-on (q 0.92), low surface brightness: 8.2 deg low and its PA 33 deg off. A disk this round has hardly a PA: removing 670 more field stars (outlined downhill) moved it from 13 to 33 deg off and the inclination from 5.0 to 8.2 deg low"),
-    "n1300.png": (4.0, 66.0, "strong bar: the inclination is right (32 deg) but the PA of a q 0.85 disk whose outskirts are two arms is not (63 deg off)"),
+    "ic342.png": (10.0, 41.5, "crowded field, nearly face-on (q 0.92), low surface brightness: 6.9 deg low and its PA 38 deg off. A disk this round has hardly a PA: each step of the field's star removal (2733, 3401, then 4199 stars removed) moved it, 13 -> 33 -> 38 deg off, while the inclination went 5.0 -> 8.2 -> 6.9 deg low"),
     "n2997.png": (19.0, 13.0, "fills the frame; the photometric disk is rounder than the kinematic 33 deg only at large radii"),
     "n7793.png": (10.0, 17.0, "flocculent: PA 14 deg off the kinematic one (the warped HI disk's); the stellar PA, about 278 deg, is the one measured, within 2 deg"),
 }

@@ -89,9 +89,23 @@ DiskIsophotes outerDiskIsophotes(std::vector<IsophoteEllipse> el, double outer_r
     double qDisk = 1.0, paDisk = 0.0;
     fromEllipticityVector(mean, paDisk, qDisk);
     const double epsDisk = 1.0 - qDisk;
+    size_t peak = 0;
     for (size_t k = 0; k < first; ++k) {
         const double eps = 1.0 - el[k].axis_ratio;
-        if (eps - epsDisk >= opt.bar_excess && eps > out.bar.ellipticity) out.bar = {true, el[k].sma_px, eps, el[k].pa_deg};
+        if (eps - epsDisk >= opt.bar_excess && eps > out.bar.ellipticity) out.bar = {true, el[k].sma_px, eps, el[k].pa_deg}, peak = k;
+    }
+    if (out.bar.found) {
+        // A bar ends sharply: its ellipticity falls from 3/4 of its excess over the disk's to 1/4 within half the
+        // bar's length. A disk whose isophotes only grow rounder outward (a thick disk, the photograph's halo on
+        // its faint outskirts) has no bar, however elongated its inner isophotes.
+        const double excess = out.bar.ellipticity - epsDisk;
+        size_t high = peak;
+        for (size_t k = peak; k < first; ++k)
+            if (1.0 - el[k].axis_ratio >= epsDisk + 0.75 * excess) high = k;
+        size_t low = n - 1;
+        for (size_t k = high + 1; k < n && low == n - 1; ++k)
+            if (1.0 - el[k].axis_ratio <= epsDisk + 0.25 * excess) low = k;
+        if (el[low].sma_px - el[high].sma_px > 0.5 * el[high].sma_px) out.bar = {};
     }
     if (out.bar.found) {
         // The bar ends where the ellipticity has fallen halfway back from its peak toward the disk's.

@@ -131,7 +131,8 @@ struct StarMask {
     size_t knots_kept = 0;      ///< compact sources kept for their colour (off the stellar locus)
     /// Off the bright disk: the field's density of compact peaks (per px^2, Poisson-clipped over a mesh); whether
     /// it is crowded (on average another one within max_radius: stars are then outlined downhill, stopping at
-    /// the saddle to their neighbours); and the sources so outlined that were kept because they sit in a group
+    /// the saddle to their neighbours, and above raised levels where that fails); and the sources so outlined
+    /// that were kept because they sit in a group
     /// denser than the field makes likely (the galaxy's own, along its outer arms).
     double field_density = 0;
     bool crowded = false;

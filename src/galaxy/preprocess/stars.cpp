@@ -42,6 +42,59 @@ Image<float> localSigma(const Image<float>& r, int rad, float floor)
     return out;
 }
 
+// The holes' connected parts (4-neighbours), each in raster order.
+std::vector<std::vector<size_t>> holeComponents(const std::vector<size_t>& holes, int w, int h)
+{
+    Mask hole(w, h), seen(w, h);
+    for (size_t i : holes) hole[i] = 1;
+    std::vector<std::vector<size_t>> parts;
+    std::vector<size_t> stack;
+    for (size_t i : holes) {
+        if (seen[i]) continue;
+        std::vector<size_t> part;
+        stack.assign(1, i);
+        seen[i] = 1;
+        while (!stack.empty()) {
+            const size_t j = stack.back();
+            stack.pop_back();
+            part.push_back(j);
+            const int x = int(j % w), y = int(j / w);
+            const size_t nb[4] = {x > 0 ? j - 1 : j, x + 1 < w ? j + 1 : j, y > 0 ? j - w : j, y + 1 < h ? j + w : j};
+            for (size_t k : nb)
+                if (hole[k] && !seen[k]) seen[k] = 1, stack.push_back(k);
+        }
+        std::sort(part.begin(), part.end());
+        parts.push_back(std::move(part));
+    }
+    return parts;
+}
+
+// Gauss-Seidel with over-relaxation of Laplace's equation over `part` (channel c), its surroundings fixed, until
+// no pixel moves by tol (at most 2000 sweeps).
+void relaxLaplace(Band& band, const std::vector<size_t>& part, int c, double tol)
+{
+    constexpr double kOmega = 1.85;
+    constexpr int kMaxSweeps = 2000;
+    const int w = band.width, h = band.height, nc = band.channels;
+    for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
+        double change = 0.0;
+        for (size_t i : part) {
+            const int x = int(i % w), y = int(i / w);
+            double s = 0.0;
+            int n = 0;
+            if (x > 0) s += band.data[(i - 1) * nc + c], ++n;
+            if (x + 1 < w) s += band.data[(i + 1) * nc + c], ++n;
+            if (y > 0) s += band.data[(i - w) * nc + c], ++n;
+            if (y + 1 < h) s += band.data[(i + w) * nc + c], ++n;
+            float& v = band.data[i * nc + c];
+            const double d = kOmega * (s / n - v);
+            v = float(v + d);
+            change = std::max(change, std::abs(d));
+        }
+        if (change < tol) break;
+    }
+}
+
 // Harmonic inpainting of the pixels listed in `holes`, every channel: an onion-peel
 // first guess from known neighbours, then successive over-relaxation of Laplace's equation with the
 // surrounding pixels fixed (image edges are reflecting).
@@ -85,32 +138,18 @@ void inpaint(Band& band, const std::vector<size_t>& holes)
         todo.swap(next);
     }
 
-    // Laplace's equation on the holes, boundary values fixed: Gauss-Seidel with over-relaxation
-    constexpr double kOmega = 1.85;
-    constexpr int kMaxSweeps = 2000;
+    // Laplace's equation on the holes, boundary values fixed: Gauss-Seidel with over-relaxation, each connected
+    // hole (4-neighbours, the stencil's) on its own, so that a star of a few pixels stops after a few sweeps while
+    // a large mask takes its hundreds (all holes swept together until the largest converged took 57% of
+    // `geometry`'s time on IC 342's 4200 stars). The holes share no pixel, so they are relaxed in parallel.
+    const std::vector<std::vector<size_t>> parts = holeComponents(holes, w, h);
     for (int c = 0; c < nc; ++c) {
         double scale = 0.0;
         for (size_t i : holes) scale = std::max(scale, std::abs(double(band.data[i * nc + c])));
         const double tol = 1e-7 * std::max(scale, 1e-30);
-        for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
-            double change = 0.0;
-            for (size_t i : holes) {
-                const int x = int(i % w), y = int(i / w);
-                double s = 0.0;
-                int n = 0;
-                for (int k = 0; k < 4; ++k) {
-                    const int xx = x + dx8[k], yy = y + dy8[k];
-                    if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-                    s += band.at(xx, yy, c);
-                    ++n;
-                }
-                float& v = band.data[i * nc + c];
-                const double d = kOmega * (s / n - v);
-                v = float(v + d);
-                change = std::max(change, std::abs(d));
-            }
-            if (change < tol) break;
-        }
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, parts.size()), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t p = r.begin(); p < r.end(); ++p) relaxLaplace(band, parts[p], c, tol);
+        });
     }
 }
 
@@ -405,9 +444,9 @@ FieldStars calibrate(const std::vector<Candidate>& cands, const Excess& e, const
     return f;
 }
 
-// Star, knot or galaxy light. A source outlined only above a raised level must have the PSF's width there,
-// almost no light four PSF rms out (a compact companion's core has the first, not the second) and a star's
-// colour in a picture with a tight stellar locus. Otherwise: off the stellar locus a knot; above the
+// Star, knot or galaxy light. A source outlined only above a raised level must have the PSF's width there and
+// almost no light four PSF rms out (a compact companion's core has the first, not the second); on the disk's
+// texture also a star's colour in a picture with a tight stellar locus. Otherwise: off the stellar locus a knot; above the
 // contrast limit a star; between the limits a star only with the PSF's width and a star's colour.
 enum class Verdict { Star, LowContrastStar, Knot, Galaxy };
 Verdict classify(const Candidate& c, const Excess& e, const FieldStars& field, const StarMask& sm, const StarOptions& opt)
@@ -418,7 +457,8 @@ Verdict classify(const Candidate& c, const Excess& e, const FieldStars& field, c
     // On the disk's texture only colour tells a star from a cluster or a knot: where the field stars' colours
     // scatter too much (a processed photograph's), such a source is kept.
     constexpr double kRaisedMaxTolerance = 0.25;
-    if (c.level > 0 && (!psfWide || !(c.skirt <= 0.1) || !locus || sm.locus_tolerance > kRaisedMaxTolerance)) return Verdict::Galaxy;
+    if (c.level > 0 && c.on_disk && (!psfWide || !(c.skirt <= 0.1) || !locus || sm.locus_tolerance > kRaisedMaxTolerance)) return Verdict::Galaxy;
+    if (c.level > 0 && !c.on_disk && (!psfWide || !(c.skirt <= 0.1))) return Verdict::Galaxy;
     if (locus && !c.saturated && std::abs(c.colour - sm.locus) > std::hypot(sm.locus_tolerance, 3.0 * c.colour_noise)) return Verdict::Knot;
     if (c.contrast >= opt.contrast) return Verdict::Star;
     if (locus && psfWide && c.contrast >= opt.low_contrast) return Verdict::LowContrastStar;
@@ -734,9 +774,10 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const s
         c.seed = s;
         // SExtractor-like: at the wing level (3% of the peak) a star on a bright disk's texture merges with it;
         // its top alone (above 10%, then 30%) is compact and round. Such a star must have the PSF's width.
-        // Only on the bright disk (smooth light at least 5% of its maximum), where the texture is.
+        // On the bright disk (smooth light at least 5% of its maximum), where the texture is, and off it in a
+        // crowded field, where a bright star's wings run into its neighbours' even downhill.
         c.on_disk = e.onDisk(s);
-        const size_t levels = c.on_disk ? kWingLevels.size() : 1;
+        const size_t levels = c.on_disk || sm.crowded ? kWingLevels.size() : 1;
         for (c.level = 0; c.level < levels; ++c.level) {
             c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, kWingLevels[c.level], false);
             // Off the disk in a crowded field, a star whose outline ran into its neighbours' is outlined downhill
