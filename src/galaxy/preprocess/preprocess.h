@@ -94,8 +94,8 @@ struct StarOptions {
     double low_contrast = 0.2;
     double psf_width_factor = 1.35;
     /// A source's colour is off the stellar locus when ln G - (ln R + ln B)/2 of its excess differs from the
-    /// field stars' median by more than the larger of this and 4 x their robust scatter (plus its own
-    /// noise): an HII knot (pink: Halpha and Hbeta without the green) is kept, whatever its contrast.
+    /// field stars' at its tint (ln R - ln B) by more than the larger of this and 4 x their robust scatter (plus
+    /// its own noise): an HII knot (pink: Halpha and Hbeta without the green) is kept, whatever its contrast.
     double locus_tolerance = 0.12;
     int max_radius = 12;     ///< a compact source fits in this radius (px); larger excesses are galaxy light
     int grow = 2;            ///< dilation of each star's mask (px), for its halo
@@ -124,9 +124,11 @@ struct StarMask {
     Mask mask; ///< per pixel, a Pixel: kept, a star (inpainted), a NaN blank inpainted or set to 0
     std::vector<Star> stars;
     size_t star_pixels = 0, blanks_inpainted = 0, blanks_zeroed = 0;
-    /// What the field stars told: their core radius (rms of the excess, px), the stellar locus (median and
-    /// tolerance of ln G - (ln R + ln B)/2) and how many stars measured them (0: too few, rules off).
-    double psf_rms_px = 0, locus = 0, locus_tolerance = 0;
+    /// What the field stars told: their core radius (rms of the excess, px), the stellar locus (the green excess
+    /// ln G - (ln R + ln B)/2 at their median tint ln R - ln B, its slope with the tint, and its tolerance) and how
+    /// many stars measured them (0: too few, rules off).
+    double psf_rms_px = 0, locus = 0, locus_tint = 0, locus_slope = 0, locus_tolerance = 0;
+    double locusAt(double tint) const { return locus + locus_slope * (tint - locus_tint); }
     size_t calibration_stars = 0;
     size_t knots_kept = 0;      ///< compact sources kept for their colour (off the stellar locus)
     /// Off the bright disk: the field's density of compact peaks (per px^2, Poisson-clipped over a mesh); whether

@@ -319,6 +319,7 @@ struct Candidate {
     double radius = 0;     // farthest comp pixel from the peak (px)
     double cx = 0, cy = 0; // the excess-weighted centroid (a clipped plateau's peak pixel is anywhere on it)
     double colour = std::numeric_limits<double>::quiet_NaN(); // ln G - (ln R + ln B)/2 of the excess
+    double tint = std::numeric_limits<double>::quiet_NaN();   // ln R - ln B of the excess: how red (cool or reddened)
     double colour_noise = 0;
     bool saturated = false;
     bool bright = false;   // saturated, or its excess reaches half the picture's brightest level: halo and spikes
@@ -356,6 +357,7 @@ void measureColour(const Band& band, Candidate& c)
         for (int k = 0; k < 3; ++k) ex[k] += band.data[i * nc + k] - bg[k];
     if (!(ex[0] > 0 && ex[1] > 0 && ex[2] > 0)) return;
     c.colour = std::log(ex[1]) - 0.5 * (std::log(ex[0]) + std::log(ex[2]));
+    c.tint = std::log(ex[0]) - std::log(ex[2]);
     const double sn = std::sqrt(double(c.comp.size()));
     c.colour_noise = std::hypot(sig[1] * sn / ex[1], 0.5 * sig[0] * sn / ex[0], 0.5 * sig[2] * sn / ex[2]);
 }
@@ -423,22 +425,50 @@ struct FieldStars {
     }
 };
 
+// The stellar locus: the field stars' green excess against their tint, colour = locus + slope (tint - tint0), by
+// Theil and Sen's estimator (the median of the pairs' slopes, robust to a few galaxies' knots among them). A star's
+// green excess is not one number: a crowded Milky-Way field's reddened stars have less, and a flat locus took them
+// for pink knots (IC 342's orange stars stayed in the volume, a bead each). Only pairs whose tints differ by 0.1 or
+// more count, and the slope only when 20 pairs do and the trend is significant; the flat locus (the median) stands
+// otherwise, and in a sparse field, whose few calibration stars include the galaxy's own sources (M74's and M81's
+// slopes, +0.10 and +0.05, took 3 and 2 of their knots).
+void fitLocus(const std::vector<double>& tint, const std::vector<double>& col, StarMask& sm)
+{
+    std::vector<double> slopes;
+    const size_t stride = (col.size() + 399) / 400; // pairs of at most 400 of them (a crowded field has thousands)
+    double concordance = 0.0, n = 0.0;                // Kendall's S over the same stars
+    for (size_t i = 0; i < col.size(); i += stride, n += 1.0)
+        for (size_t j = i + stride; j < col.size(); j += stride) {
+            const double dt = tint[j] - tint[i], dc = col[j] - col[i];
+            concordance += double((dt > 0) - (dt < 0)) * double((dc > 0) - (dc < 0));
+            if (std::abs(dt) >= 0.1) slopes.push_back(dc / dt);
+        }
+    // The slope only where the colours do follow the tint: Kendall's tau 3 sigmas from 0 (its variance under no
+    // trend n(n-1)(2n+5)/18).
+    const bool trend = std::abs(concordance) >= 3.0 * std::sqrt(n * (n - 1.0) * (2.0 * n + 5.0) / 18.0);
+    std::vector<double> t = tint, r(col.size());
+    sm.locus_tint = medianInPlace(t);
+    sm.locus_slope = sm.crowded && trend && slopes.size() >= 20 ? medianInPlace(slopes) : 0.0;
+    for (size_t i = 0; i < col.size(); ++i) r[i] = col[i] - sm.locus_slope * (tint[i] - sm.locus_tint);
+    sm.locus = medianInPlace(r);
+}
+
 FieldStars calibrate(const std::vector<Candidate>& cands, const Excess& e, const StarOptions& opt, StarMask& sm)
 {
     FieldStars f;
-    std::vector<double> col, rms;
+    std::vector<double> col, tint, rms;
     for (const Candidate& c : cands) {
         if (c.level > 0 || c.saturated || c.contrast < 4.0 * opt.contrast || e.R[c.seed] < 20.0 * e.sigma[c.seed]) continue;
         f.peak.push_back(e.R[c.seed]);
         f.rms_top.push_back(c.rms_top);
         rms.push_back(c.rms);
-        if (std::isfinite(c.colour)) col.push_back(c.colour);
+        if (std::isfinite(c.colour) && std::isfinite(c.tint)) col.push_back(c.colour), tint.push_back(c.tint);
     }
     sm.calibration_stars = f.peak.size();
     if (f.peak.size() >= 8) sm.psf_rms_px = medianInPlace(rms);
     if (col.size() >= 8) {
-        sm.locus = medianInPlace(col);
-        for (double& v : col) v = std::abs(v - sm.locus);
+        fitLocus(tint, col, sm);
+        for (size_t i = 0; i < col.size(); ++i) col[i] = std::abs(col[i] - sm.locusAt(tint[i]));
         sm.locus_tolerance = std::max(opt.locus_tolerance, 4.0 * kMadToSigma * medianInPlace(col));
     }
     return f;
@@ -451,7 +481,7 @@ FieldStars calibrate(const std::vector<Candidate>& cands, const Excess& e, const
 enum class Verdict { Star, LowContrastStar, Knot, Galaxy };
 Verdict classify(const Candidate& c, const Excess& e, const FieldStars& field, const StarMask& sm, const StarOptions& opt)
 {
-    const bool locus = sm.locus_tolerance > 0 && std::isfinite(c.colour);
+    const bool locus = sm.locus_tolerance > 0 && std::isfinite(c.colour) && std::isfinite(c.tint);
     const double psf = field.psf(e.R[c.seed]);
     const bool psfWide = psf > 0 && c.rms_top <= opt.psf_width_factor * psf;
     // On the disk's texture only colour tells a star from a cluster or a knot: where the field stars' colours
@@ -459,7 +489,7 @@ Verdict classify(const Candidate& c, const Excess& e, const FieldStars& field, c
     constexpr double kRaisedMaxTolerance = 0.25;
     if (c.level > 0 && c.on_disk && (!psfWide || !(c.skirt <= 0.1) || !locus || sm.locus_tolerance > kRaisedMaxTolerance)) return Verdict::Galaxy;
     if (c.level > 0 && !c.on_disk && (!psfWide || !(c.skirt <= 0.1))) return Verdict::Galaxy;
-    if (locus && !c.saturated && std::abs(c.colour - sm.locus) > std::hypot(sm.locus_tolerance, 3.0 * c.colour_noise)) return Verdict::Knot;
+    if (locus && !c.saturated && std::abs(c.colour - sm.locusAt(c.tint)) > std::hypot(sm.locus_tolerance, 3.0 * c.colour_noise)) return Verdict::Knot;
     if (c.contrast >= opt.contrast) return Verdict::Star;
     if (locus && psfWide && c.contrast >= opt.low_contrast) return Verdict::LowContrastStar;
     return Verdict::Galaxy;
