@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 using namespace galaxy;
 using galaxy::test::paDifference;
@@ -78,6 +80,42 @@ TEST(GeometryCues, AsymmetryVanishesAtTheTrueGeometry)
     ASSERT_TRUE(cue.ok);
     EXPECT_LT(paDifference(cue.pa_deg, 120.0), 1.0) << cue.pa_deg;
     EXPECT_NEAR(cue.axis_ratio, q, 0.01);
+}
+
+TEST(GeometryCues, TheSymmetrysUncertaintyCoversAWarp)
+{
+    // A warped disk: an exponential seen at (40 deg, PA 30) inside, at (55 deg, PA 50) outside, blended between 55
+    // and 75 px. The cue over 20-120 px finds something between; its inner and outer halves each find their own
+    // part, and the uncertainty covers their gap (per component: |a - b| / (2 sqrt 2), for two halves; here 0.087
+    // of 0.123). The pure disk's halves agree, and its uncertainty stays the objective floor's width (0.035).
+    auto disk = [](double incl, double pa, double x, double y, double cx, double cy) {
+        const double ca = std::cos(pa * kDeg), sa = std::sin(pa * kDeg), q = std::cos(incl * kDeg);
+        const double dx = x - cx, dyUp = cy - y, u = dx * ca + dyUp * sa, v = (-dx * sa + dyUp * ca) / q;
+        return std::hypot(u, v);
+    };
+    const double cx = 200.4, cy = 199.7;
+    Band warped(400, 400, 1);
+    warped.colorspace = "linear";
+    for (int y = 0; y < warped.height; ++y)
+        for (int x = 0; x < warped.width; ++x) {
+            const double ra = disk(40.0, 30.0, x, y, cx, cy), rb = disk(55.0, 50.0, x, y, cx, cy);
+            const double t = std::clamp((ra - 55.0) / 20.0, 0.0, 1.0), w = t * t * (3.0 - 2.0 * t);
+            warped.at(x, y) = float((1.0 - w) * std::exp(-ra / 30.0) + w * std::exp(-rb / 30.0));
+        }
+    const Mask ok(warped.width, warped.height, 1, 1);
+    const GeometryCue cue = symmetryCue(warped, ok, cx, cy, 20.0, 120.0, {0.0, 0.0});
+    ASSERT_TRUE(cue.ok);
+    const glm::dvec2 gap = ellipticityVector(30.0, std::cos(40.0 * kDeg)) - ellipticityVector(50.0, std::cos(55.0 * kDeg));
+    const double expected = std::hypot(gap.x, gap.y) / (2.0 * std::sqrt(2.0));
+    EXPECT_GT(cue.sigma, 0.5 * expected) << cue.detail;
+    EXPECT_LT(cue.sigma, 1.5 * expected) << cue.detail;
+
+    const Band pure = barredDisk(55.0, 120.0, 0.0, 0.0);
+    const GeometryCue clean = symmetryCue(pure, ok, cx, cy, 20.0, 120.0, {0.0, 0.0});
+    ASSERT_TRUE(clean.ok);
+    EXPECT_LE(clean.sigma, 0.04) << clean.detail;
+    EXPECT_LT(clean.sigma, 0.5 * cue.sigma);
+    std::printf("warp: sigma %.3f (gap / 2 sqrt 2 = %.3f); pure disk: %.3f\n", cue.sigma, expected, clean.sigma);
 }
 
 namespace {

@@ -175,6 +175,31 @@ std::complex<double> ringM2(const std::vector<double>& t, const std::vector<doub
     return std::complex<double>(a2, -b2) / (2.0 * a0);
 }
 
+// The minimum of f over the disk of ellipticity vectors up to chiMax: a grid, then two finer ones around the best
+// point. A grid, not a local descent: the objective has a local minimum at the bar's or the arms' own
+// orientation, and the grid is cheap (a few thousand ring samples per point).
+template <class F> std::pair<glm::dvec2, double> gridMinimum(const F& f, const glm::dvec2& start, double chiMax)
+{
+    glm::dvec2 best = start;
+    double fBest = f(start);
+    if (!std::isfinite(fBest)) fBest = std::numeric_limits<double>::infinity();
+    double step = chiMax / 12.0, span = chiMax;
+    glm::dvec2 centre(0.0, 0.0);
+    for (int level = 0; level < 3; ++level) {
+        for (double a = -span; a <= span + 1e-12; a += step)
+            for (double b = -span; b <= span + 1e-12; b += step) {
+                const glm::dvec2 e = centre + glm::dvec2(a, b);
+                if (std::hypot(e.x, e.y) > chiMax) continue;
+                const double v = f(e);
+                if (std::isfinite(v) && v < fBest) fBest = v, best = e;
+            }
+        centre = best;
+        span = 2.0 * step;
+        step /= 5.0;
+    }
+    return {best, fBest};
+}
+
 } // namespace
 
 double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy, double pa_deg, double q, double r0, double r1,
@@ -224,33 +249,17 @@ GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, doub
         cue.detail = "not used: the isophotes are beyond the most inclined de-projection searched (nearly edge-on)";
         return cue;
     }
-    const int rings = std::clamp(int((r1 - r0) / 2.0), 4, opt.symmetry_rings);
-    const auto f = [&](const glm::dvec2& e) {
-        double pa = 0.0, q = 1.0;
-        fromEllipticityVector(e, pa, q);
-        return asymmetryM2(img, ok, cx, cy, pa, q, r0, r1, rings, opt.symmetry_samples);
+    const auto objective = [&](double a0, double a1) {
+        const int rings = std::clamp(int((a1 - a0) / 2.0), 4, opt.symmetry_rings);
+        return [&img, &ok, cx, cy, a0, a1, rings, &opt](const glm::dvec2& e) {
+            double pa = 0.0, q = 1.0;
+            fromEllipticityVector(e, pa, q);
+            return asymmetryM2(img, ok, cx, cy, pa, q, a0, a1, rings, opt.symmetry_samples);
+        };
     };
-    // A grid over the disk of ellipticity vectors up to the largest inclination de-projected, then two finer ones
-    // around the best point. A grid, not a local descent: the objective has a local minimum at the bar's or the
-    // arms' own orientation, and the grid is cheap (a few thousand ring samples per point).
     const double chiMax = opt.max_chi;
-    glm::dvec2 best = start;
-    double fBest = f(start);
-    if (!std::isfinite(fBest)) fBest = std::numeric_limits<double>::infinity();
-    double step = chiMax / 12.0, span = chiMax;
-    glm::dvec2 centre(0.0, 0.0);
-    for (int level = 0; level < 3; ++level) {
-        for (double a = -span; a <= span + 1e-12; a += step)
-            for (double b = -span; b <= span + 1e-12; b += step) {
-                const glm::dvec2 e = centre + glm::dvec2(a, b);
-                if (std::hypot(e.x, e.y) > chiMax) continue;
-                const double v = f(e);
-                if (std::isfinite(v) && v < fBest) fBest = v, best = e;
-            }
-        centre = best;
-        span = 2.0 * step;
-        step /= 5.0;
-    }
+    const auto f = objective(r0, r1);
+    const auto [best, fBest] = gridMinimum(f, start, chiMax);
     if (!std::isfinite(fBest)) return cue;
     cue.ok = true;
     fromEllipticityVector(best, cue.pa_deg, cue.axis_ratio);
@@ -271,6 +280,21 @@ GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, doub
     }
     cue.sigma = std::max(0.01, 0.5 * spread);
     cue.detail = "m=2 power " + formatNumber(fBest) + " (face-on " + formatNumber(f0) + ") over " + formatNumber(r0, 3) + "-" + formatNumber(r1, 3) + " px";
+    // And how well the disk agrees with itself: the inner and the outer half of the range, each searched alone. Two
+    // independent estimates a and b of one orientation give their mean's scatter as |a - b| / 2; a floor that is
+    // narrow but moves with the rings used (a crowded field's star residue, arms of changing strength, a warp) is
+    // no certainty.
+    const double rm = 0.5 * (r0 + r1);
+    if (rm - r0 >= 8.0) {
+        const glm::dvec2 inner = gridMinimum(objective(r0, rm), best, chiMax).first, outer = gridMinimum(objective(rm, r1), best, chiMax).first;
+        const glm::dvec2 d = inner - outer;
+        cue.sigma = std::max(cue.sigma, 0.5 * std::hypot(d.x, d.y) / std::sqrt(2.0));
+        double pa = 0.0, q = 1.0;
+        fromEllipticityVector(inner, pa, q);
+        cue.detail += "; inner half PA " + formatNumber(pa, 4) + " q " + formatNumber(q, 3);
+        fromEllipticityVector(outer, pa, q);
+        cue.detail += ", outer half PA " + formatNumber(pa, 4) + " q " + formatNumber(q, 3);
+    }
     return cue;
 }
 
