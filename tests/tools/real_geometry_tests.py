@@ -108,6 +108,11 @@ def main():
         else:
             print(f"FAIL: {name}: {text} (i {j['inclination_deg']:.1f} vs {rec['inclination_deg']}, d PA {d_pa:+.1f})")
             failed += 1
+        # The star rules' record: a sloped stellar locus only in a crowded field (a sparse field's is flat)
+        if not isinstance(j.get("sources_kept_for_colour"), int) or (j.get("stellar_locus_slope") != 0 and not j.get("crowded_field")):
+            print(f"FAIL: {name}: sources_kept_for_colour {j.get('sources_kept_for_colour')!r}, stellar_locus_slope "
+                  f"{j.get('stellar_locus_slope')!r} with crowded_field {j.get('crowded_field')!r}")
+            failed += 1
         if j.get("seconds", 0) > 10.0:
             print(f"FAIL: {name}: geometry took {j['seconds']:.1f} s (well under a second expected)")
             failed += 1

@@ -147,6 +147,8 @@ template <class Io, class S, If<S, ReconReport::Deprojection> = 0> void visit(Io
     io.value("stars_removed", s.stars_removed);
     io.value("crowded_field", s.crowded_field);
     io.value("stars_kept_in_groups", s.stars_kept_in_groups);
+    io.value("sources_kept_for_colour", s.sources_kept_for_colour);
+    io.value("stellar_locus_slope", s.stellar_locus_slope);
     io.value("sky_level", s.sky_level);
     io.value("sky_gradient_per_px", s.sky_gradient_per_px);
     io.value("edge_background", s.edge_background);
@@ -353,6 +355,8 @@ ReconReport::Deprojection deprojectionReport(const PreprocessOptions& opt, const
     d.stars_removed = vis.stars.stars.size();
     d.crowded_field = vis.stars.crowded;
     d.stars_kept_in_groups = vis.stars.grouped_kept;
+    d.sources_kept_for_colour = vis.stars.knots_kept;
+    d.stellar_locus_slope = vis.stars.locus_slope;
     d.sky_level = vis.sky.level;
     for (const auto& k : vis.sky_plane.coeff) d.sky_gradient_per_px.insert(d.sky_gradient_per_px.end(), {k[1], k[2]});
     d.edge_background = vis.deprojection.edge_background;

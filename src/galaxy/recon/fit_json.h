@@ -76,6 +76,10 @@ struct ReconReport {
         /// own, for the group they sit in (StarMask::crowded, grouped_kept)
         bool crowded_field = false;
         std::size_t stars_kept_in_groups = 0;
+        /// Compact sources kept for their colour (off the stellar locus: HII knots), and the locus' slope with the
+        /// tint ln R - ln B (0: a flat locus; StarMask::knots_kept, locus_slope)
+        std::size_t sources_kept_for_colour = 0;
+        double stellar_locus_slope = 0;
         std::vector<double> sky_level;      ///< per channel
         std::vector<double> sky_gradient_per_px; ///< per channel (d/dx, d/dy) of the subtracted sky plane; empty: none detected
         std::vector<double> edge_background;///< per channel, what was left at the map radius and taken off

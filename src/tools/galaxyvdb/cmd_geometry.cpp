@@ -31,8 +31,11 @@ void printGeometry(const GeometryCliOptions& o, const galaxy::ReconReport::Depro
                 d.geometry_cue.empty() ? d.geometry_method.c_str() : d.geometry_cue.c_str(), d.outer_isophote_px,
                 d.crop_radius_px, d.companions_masked, d.stars_removed);
     if (d.crowded_field)
-        std::printf("  a crowded star field: stars outlined downhill, %zu compact source(s) kept as the galaxy's for their group\n",
-                    d.stars_kept_in_groups);
+        std::printf("  a crowded star field: stars outlined downhill, %zu compact source(s) kept as the galaxy's for their group; "
+                    "stellar locus slope %.3f with the tint\n",
+                    d.stars_kept_in_groups, d.stellar_locus_slope);
+    if (d.sources_kept_for_colour > 0)
+        std::printf("  %zu compact source(s) kept for their colour (off the stellar locus: HII knots)\n", d.sources_kept_for_colour);
     for (const auto& c : d.cues)
         if (c.ok)
             std::printf("  cue %-16s PA %6.1f deg, axis ratio %.3f, inclination %5.1f deg  (%s)\n", c.name.c_str(), c.pa_deg,
