@@ -19,6 +19,7 @@
 #include <glm/trigonometric.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -148,12 +149,13 @@ double bilinear(const Image<float>& img, const Mask& ok, double x, double y)
 // would pull the geometry toward whatever orientation hides the gap. Written here because it is a 5 x 5 normal
 // system (Gaussian elimination with partial pivoting); none of the project's libraries has a small dense solver
 // beyond 4 x 4.
-std::complex<double> ringM2(const std::vector<double>& t, const std::vector<double>& v)
+// `basis` holds the harmonics (1, cos t, sin t, cos 2t, sin 2t) of every sample angle; `at` the samples used.
+std::complex<double> ringM2(const std::vector<std::array<double, 5>>& basis, const std::vector<int>& at, const std::vector<double>& v)
 {
     constexpr int K = 5;
     double A[K][K + 1] = {};
-    for (size_t s = 0; s < t.size(); ++s) {
-        const double b[K] = {1.0, std::cos(t[s]), std::sin(t[s]), std::cos(2.0 * t[s]), std::sin(2.0 * t[s])};
+    for (size_t s = 0; s < at.size(); ++s) {
+        const std::array<double, K>& b = basis[size_t(at[s])];
         for (int i = 0; i < K; ++i) {
             for (int j = 0; j < K; ++j) A[i][j] += b[i] * b[j];
             A[i][K] += b[i] * v[s];
@@ -162,7 +164,7 @@ std::complex<double> ringM2(const std::vector<double>& t, const std::vector<doub
     for (int c = 0; c < K; ++c) {
         int piv = c;
         for (int r = c + 1; r < K; ++r) if (std::abs(A[r][c]) > std::abs(A[piv][c])) piv = r;
-        if (!(std::abs(A[piv][c]) > 1e-12 * double(t.size()))) return std::nan("");
+        if (!(std::abs(A[piv][c]) > 1e-12 * double(at.size()))) return std::nan("");
         if (piv != c) for (int j = 0; j <= K; ++j) std::swap(A[c][j], A[piv][j]);
         for (int r = 0; r < K; ++r) {
             if (r == c) continue;
@@ -209,12 +211,17 @@ double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy
     const glm::dvec2 u = frame.major(), v = frame.minorDown();
     std::complex<double> coherent = 0.0;
     int used = 0;
-    std::vector<double> ring(static_cast<size_t>(samples)), ts, vs;
+    std::vector<std::array<double, 5>> basis(static_cast<size_t>(samples)); // the sample angles' harmonics, once
+    for (int s = 0; s < samples; ++s) {
+        const double t = 2.0 * M_PI * (s + 0.5) / samples;
+        basis[size_t(s)] = {1.0, std::cos(t), std::sin(t), std::cos(2.0 * t), std::sin(2.0 * t)};
+    }
+    std::vector<double> ring(static_cast<size_t>(samples)), vs;
+    std::vector<int> ts;
     for (int k = 0; k < rings; ++k) {
         const double r = r0 + (r1 - r0) * (k + 0.5) / rings;
         for (int s = 0; s < samples; ++s) {
-            const double t = 2.0 * M_PI * (s + 0.5) / samples;
-            const glm::dvec2 p = glm::dvec2(cx, cy) + r * std::cos(t) * u + r * q * std::sin(t) * v;
+            const glm::dvec2 p = glm::dvec2(cx, cy) + r * basis[size_t(s)][1] * u + r * q * basis[size_t(s)][2] * v;
             ring[size_t(s)] = bilinear(img, ok, p.x, p.y);
         }
         // A masked sample takes the value of its point-symmetric twin (t + pi) where that one is there: the even
@@ -224,13 +231,13 @@ double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy
         for (int s = 0; s < samples; ++s) {
             double val = ring[size_t(s)];
             if (!std::isfinite(val) && samples % 2 == 0) val = ring[size_t((s + samples / 2) % samples)];
-            if (std::isfinite(val)) ts.push_back(2.0 * M_PI * (s + 0.5) / samples), vs.push_back(val);
+            if (std::isfinite(val)) ts.push_back(s), vs.push_back(val);
         }
         // A ring with less than 3/4 of its samples (its own or their twins) tells little. Counted after the twins: by
         // its own samples alone, a ring's use would depend on the trial geometry, and the search would prefer the
         // orientations whose rings slip past a large mask over the one that is axisymmetric.
         if (int(ts.size()) < samples * 3 / 4) continue;
-        const std::complex<double> m2 = ringM2(ts, vs);
+        const std::complex<double> m2 = ringM2(basis, ts, vs);
         if (!std::isfinite(m2.real()) || !std::isfinite(m2.imag())) continue;
         coherent += m2;
         ++used;
