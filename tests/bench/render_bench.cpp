@@ -22,6 +22,8 @@
 //                                the 26 shared tau values (every 4th entry of the 101). mc_sigma = RMS
 //                                of the binomial standard errors of the same entries (the expected
 //                                rms_err; the reference's own noise adds about sqrt(N / 1e6) of it).
+#include "galaxy/core/stats.h"
+#include "galaxy/image/filters.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/model/p_table.h"
 #include "galaxy/render/camera.h"
@@ -30,8 +32,10 @@
 #include "galaxy/vdb/volume_io.h"
 
 #include <benchmark/benchmark.h>
+#include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <tbb/parallel_for.h>
 
 #include <unistd.h>
 
@@ -210,6 +214,37 @@ void BM_PTable(benchmark::State& state)
     state.counters["photons/s"] = benchmark::Counter(double(photons) * kTableEntries, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+// The star finder's smooth light: a 15 x 15 median over a 512^2 luminance. "sliding" is galaxy::medianFilter (a
+// sorted window per row); "select" the selection of each window's median afresh, as medianFilter did before.
+galaxy::Image<float> medianBySelection(const galaxy::Image<float>& img, int r)
+{
+    const int w = img.width, h = img.height;
+    galaxy::Image<float> out(w, h, 1, std::numeric_limits<float>::quiet_NaN());
+    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
+        std::vector<float> win;
+        for (int y = rows.begin(); y < rows.end(); ++y)
+            for (int x = 0; x < w; ++x) {
+                win.clear();
+                for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy)
+                    for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx)
+                        if (const float v = img[size_t(yy) * w + xx]; !std::isnan(v)) win.push_back(v);
+                if (!win.empty()) out[size_t(y) * w + x] = float(galaxy::medianInPlace(win));
+            }
+    });
+    return out;
+}
+
+void BM_MedianFilter(benchmark::State& state, bool sliding)
+{
+    galaxy::Image<float> img(512, 512);
+    std::uint32_t s = 7u;
+    for (size_t i = 0; i < img.size(); ++i) s = s * 1664525u + 1013904223u, img[i] = float(s >> 8) / float(1u << 24);
+    for (auto _ : state) {
+        galaxy::Image<float> m = sliding ? galaxy::medianFilter(img, 7) : medianBySelection(img, 7);
+        benchmark::DoNotOptimize(m.data.data());
+    }
+}
+
 std::string fmt(double v)
 {
     char buf[32];
@@ -245,6 +280,10 @@ void registerAll()
             for (double t_min : {1e-2, 1e-4, 1e-6}) knob(60.0, step, t_min, half);
     // Edge-on, where some rays do reach t_min (at inclination 60 none falls below 1e-2).
     for (double t_min : {1e-2, 1e-4, 1e-6}) knob(90.0, 1.0, t_min, false);
+    for (bool sliding : {true, false})
+        benchmark::RegisterBenchmark(sliding ? "BM_MedianFilter/r7/512x512/sliding" : "BM_MedianFilter/r7/512x512/select", BM_MedianFilter, sliding)
+            ->Unit(benchmark::kMillisecond)
+            ->UseRealTime();
     benchmark::RegisterBenchmark("BM_PTable", BM_PTable)
         ->ArgName("photons")
         ->Arg(1000)

@@ -4,10 +4,14 @@
 #include "galaxy/image/image_input.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/image/filters.h"
+#include "galaxy/core/stats.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 #include <filesystem>
 
 using namespace galaxy;
@@ -58,6 +62,30 @@ TEST(Image, AnRgbImageIsTheOrderOfItsFile)
     ASSERT_EQ(back.height, 2);
     EXPECT_EQ(back.channels, 3);
     EXPECT_EQ(back.data, img.data);
+}
+
+TEST(Image, MedianFilterIsTheMedianOfEachWindow)
+{
+    // The sliding median against the definition: every window gathered anew and its median taken (galaxy::median:
+    // the middle value, or the mean of the two middle ones), on noise with NaN blanks, repeated values and
+    // windows cut by the border, for several radii.
+    Image<float> img(37, 23);
+    std::uint32_t state = 12345u;
+    for (size_t i = 0; i < img.size(); ++i) {
+        state = state * 1664525u + 1013904223u;
+        img[i] = (state >> 9) % 7 == 0 ? std::nanf("") : float((state >> 12) % 50) * 0.25f;
+    }
+    for (int r : {1, 2, 5, 7}) {
+        const Image<float> med = medianFilter(img, r);
+        for (int y = 0; y < img.height; ++y)
+            for (int x = 0; x < img.width; ++x) {
+                std::vector<float> win;
+                for (int yy = std::max(0, y - r); yy <= std::min(img.height - 1, y + r); ++yy)
+                    for (int xx = std::max(0, x - r); xx <= std::min(img.width - 1, x + r); ++xx)
+                        if (!std::isnan(img.at(xx, yy))) win.push_back(img.at(xx, yy));
+                ASSERT_EQ(med.at(x, y), float(galaxy::median(win))) << "r " << r << " at " << x << "," << y;
+            }
+    }
 }
 
 TEST(Image, FiltersLeaveBlankPixelsOutOfTheirWindows)
