@@ -468,8 +468,12 @@ FieldStars calibrate(const std::vector<Candidate>& cands, const Excess& e, const
     if (f.peak.size() >= 8) sm.psf_rms_px = medianInPlace(rms);
     if (col.size() >= 8) {
         fitLocus(tint, col, sm);
-        for (size_t i = 0; i < col.size(); ++i) col[i] = std::abs(col[i] - sm.locusAt(tint[i]));
-        sm.locus_tolerance = std::max(opt.locus_tolerance, 4.0 * kMadToSigma * medianInPlace(col));
+        // The tolerance is the stars' spread about their median colour, whatever their tints: a knot stands off by
+        // more than the field's whole spread; the line only moves the locus to the source's tint
+        std::vector<double> c = col;
+        const double centre = medianInPlace(c);
+        for (double& v : c) v = std::abs(v - centre);
+        sm.locus_tolerance = std::max(opt.locus_tolerance, 4.0 * kMadToSigma * medianInPlace(c));
     }
     return f;
 }
