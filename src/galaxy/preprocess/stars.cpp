@@ -430,8 +430,8 @@ struct FieldStars {
 // green excess is not one number: a crowded Milky-Way field's reddened stars have less, and a flat locus took them
 // for pink knots (IC 342's orange stars stayed in the volume, a bead each). Only pairs whose tints differ by 0.1 or
 // more count, and the slope only when 20 pairs do and the trend is significant; the flat locus (the median) stands
-// otherwise, and in a sparse field, whose few calibration stars include the galaxy's own sources (M74's and M81's
-// slopes, +0.10 and +0.05, took 3 and 2 of their knots).
+// otherwise, and in a sparse field, whose few calibration stars may include the galaxy's own sources (M74's and
+// M81's slopes, +0.10 and +0.05, removed 3 and 2 more sources, and M81's observed view lost 0.02 dB).
 void fitLocus(const std::vector<double>& tint, const std::vector<double>& col, StarMask& sm)
 {
     std::vector<double> slopes;
