@@ -251,8 +251,11 @@ void htmlFaceOn(std::ostringstream& h, const ReconResult& r, const ReconReport& 
              "masked (red tint), "
           << r.visible.stars.stars.size() << " foreground stars removed (green)"
           << (r.visible.stars.crowded ? "; a crowded star field: stars outlined down to the saddle between neighbours, " +
-                                            std::to_string(r.visible.stars.grouped_kept) + " compact sources kept as the galaxy's for the group they sit in"
+                                            std::to_string(r.visible.stars.grouped_kept) + " compact sources kept as the galaxy's for the group they sit in, "
+                                            "the stellar locus sloped by " + fmt(r.visible.stars.locus_slope, "%.2f") + " with the tint (reddened stars)"
                                       : std::string())
+          << (r.visible.stars.knots_kept > 0 ? "; " + std::to_string(r.visible.stars.knots_kept) + " compact sources kept for their colour (off the stellar locus: HII knots)"
+                                             : std::string())
           << "</figcaption></figure><br>\n";
     h << "<figure><img src='input.png' alt='the visible image de-projected to face-on'><figcaption>(a) visible image, sky and stars removed, de-projected to face-on ("
       << r.n << "&#178;)</figcaption></figure>\n";
