@@ -30,22 +30,29 @@ struct Scene {
     double sat_x = 160.0, sat_y = 282.0; // below the disk, between the field stars' columns
 };
 
-// A white disk with eight pink knots (part of the truth); 30 field stars along the stellar locus; six
-// stellar point sources on the disk at 0.6 of the disk's brightness; one saturated star with a wide halo.
-Scene scene()
+// A white disk with eight pink knots at 35-60 px, 1.5 x the disk under them (above the contrast limit).
+Band diskWithKnots(const char* path, std::vector<std::array<double, 2>>& knots)
 {
-    Scene s;
     Band b(kSize, kSize, 3);
-    b.path = "knots.png";
+    b.path = path;
     b.colorspace = "linear";
     for (int y = 0; y < kSize; ++y)
         for (int x = 0; x < kSize; ++x)
             for (int c = 0; c < 3; ++c) b.at(x, y, c) = float(disk(x, y) * std::array{1.0, 0.95, 0.9}[size_t(c)]);
-    for (int k = 0; k < 8; ++k) { // knots at 35-60 px, 1.5 x the disk under them: above the contrast limit
+    for (int k = 0; k < 8; ++k) {
         const double a = k * 0.785 + 0.2, r = 35.0 + 3.5 * k, x = kCx + r * std::cos(a), y = kCy + kQ * r * std::sin(a);
         test::addStar(b, x, y, 1.5 * disk(x, y), 1.3, {1.0, 0.3, 0.75});
-        s.knots.push_back({x, y});
+        knots.push_back({x, y});
     }
+    return b;
+}
+
+// The disk with its knots (part of the truth); 30 field stars along the stellar locus; six stellar point
+// sources on the disk at 0.6 of the disk's brightness; one saturated star with a wide halo.
+Scene scene()
+{
+    Scene s;
+    Band b = diskWithKnots("knots.png", s.knots);
     std::mt19937 rng(3);
     std::normal_distribution<float> noise(0.0f, 0.002f);
     s.truth = b;
@@ -205,18 +212,8 @@ TEST(StarColour, ReddenedFieldStarsAreStarsPinkKnotsAreNot)
     // and 40 reddened ones of tint 1.0-1.6, scattered over the sky around the white disk with its eight pink
     // knots (a crowded field: on average another star within 12 px). Against a flat locus (the stars' median)
     // the reddened ones were off it, and kept as knots.
-    Band b(kSize, kSize, 3);
-    b.path = "reddened.png";
-    b.colorspace = "linear";
-    for (int y = 0; y < kSize; ++y)
-        for (int x = 0; x < kSize; ++x)
-            for (int c = 0; c < 3; ++c) b.at(x, y, c) = float(disk(x, y) * std::array{1.0, 0.95, 0.9}[size_t(c)]);
     std::vector<std::array<double, 2>> knots, red, placed;
-    for (int k = 0; k < 8; ++k) {
-        const double a = k * 0.785 + 0.2, r = 35.0 + 3.5 * k, x = kCx + r * std::cos(a), y = kCy + kQ * r * std::sin(a);
-        test::addStar(b, x, y, 1.5 * disk(x, y), 1.3, {1.0, 0.3, 0.75});
-        knots.push_back({x, y});
-    }
+    Band b = diskWithKnots("reddened.png", knots);
     std::mt19937 rng(11);
     std::uniform_real_distribution<double> u(0.0, 1.0);
     for (int k = 0; k < 240; ++k) {

@@ -42,15 +42,16 @@ Image<float> localSigma(const Image<float>& r, int rad, float floor)
     return out;
 }
 
-// The holes' connected parts (4-neighbours), each in raster order.
-std::vector<std::vector<size_t>> holeComponents(const std::vector<size_t>& holes, int w, int h)
+// The connected parts (4-neighbours) of the pixels set in `in`, each in raster order, the parts in the raster
+// order of their first pixels.
+std::vector<std::vector<size_t>> connectedParts(const Mask& in)
 {
-    Mask hole(w, h), seen(w, h);
-    for (size_t i : holes) hole[i] = 1;
+    const int w = in.width, h = in.height;
+    Mask seen(w, h);
     std::vector<std::vector<size_t>> parts;
     std::vector<size_t> stack;
-    for (size_t i : holes) {
-        if (seen[i]) continue;
+    for (size_t i = 0; i < in.size(); ++i) {
+        if (!in[i] || seen[i]) continue;
         std::vector<size_t> part;
         stack.assign(1, i);
         seen[i] = 1;
@@ -61,7 +62,7 @@ std::vector<std::vector<size_t>> holeComponents(const std::vector<size_t>& holes
             const int x = int(j % w), y = int(j / w);
             const size_t nb[4] = {x > 0 ? j - 1 : j, x + 1 < w ? j + 1 : j, y > 0 ? j - w : j, y + 1 < h ? j + w : j};
             for (size_t k : nb)
-                if (hole[k] && !seen[k]) seen[k] = 1, stack.push_back(k);
+                if (in[k] && !seen[k]) seen[k] = 1, stack.push_back(k);
         }
         std::sort(part.begin(), part.end());
         parts.push_back(std::move(part));
@@ -142,7 +143,9 @@ void inpaint(Band& band, const std::vector<size_t>& holes)
     // hole (4-neighbours, the stencil's) on its own, so that a star of a few pixels stops after a few sweeps while
     // a large mask takes its hundreds (all holes swept together until the largest converged took 57% of
     // `geometry`'s time on IC 342's 4200 stars). The holes share no pixel, so they are relaxed in parallel.
-    const std::vector<std::vector<size_t>> parts = holeComponents(holes, w, h);
+    Mask isHole(w, h);
+    for (size_t i : holes) isHole[i] = 1;
+    const std::vector<std::vector<size_t>> parts = connectedParts(isHole);
     for (int c = 0; c < nc; ++c) {
         double scale = 0.0;
         for (size_t i : holes) scale = std::max(scale, std::abs(double(band.data[i * nc + c])));
@@ -162,34 +165,15 @@ void classifyBlanks(Band& band, size_t maxArea, StarMask& sm)
 {
     const int w = band.width, h = band.height, nc = band.channels;
     const size_t n = band.pixelCount();
-    enum : uint8_t { kFinite = 0, kBlank = 1, kVisited = 2 }; // flood-fill state, apart from the mask's codes
-    std::vector<uint8_t> blank(n, kFinite);
+    Mask blank(w, h);
     for (size_t i = 0; i < n; ++i)
         for (int c = 0; c < nc; ++c)
-            if (!std::isfinite(band.data[i * nc + c])) blank[i] = kBlank;
-    std::vector<size_t> stack, comp;
-    for (size_t s = 0; s < n; ++s) {
-        if (blank[s] != kBlank) continue;
-        comp.clear();
-        stack.assign(1, s);
-        blank[s] = kVisited;
-        bool edge = false;
-        while (!stack.empty()) {
-            const size_t i = stack.back();
-            stack.pop_back();
-            comp.push_back(i);
+            if (!std::isfinite(band.data[i * nc + c])) blank[i] = 1;
+    for (const std::vector<size_t>& comp : connectedParts(blank)) {
+        const bool edge = std::any_of(comp.begin(), comp.end(), [&](size_t i) {
             const int x = int(i % w), y = int(i / w);
-            edge = edge || x == 0 || y == 0 || x == w - 1 || y == h - 1;
-            for (int k = 0; k < 4; ++k) {
-                const int xx = x + kDx8[k], yy = y + kDy8[k];
-                if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-                const size_t j = size_t(yy) * w + xx;
-                if (blank[j] == kBlank) {
-                    blank[j] = kVisited;
-                    stack.push_back(j);
-                }
-            }
-        }
+            return x == 0 || y == 0 || x == w - 1 || y == h - 1;
+        });
         const StarMask::Pixel what = (!edge && comp.size() <= maxArea) ? StarMask::BlankInpainted : StarMask::BlankZeroed;
         for (size_t i : comp) {
             sm.mask[i] = what;
@@ -437,7 +421,7 @@ void fitLocus(const std::vector<double>& tint, const std::vector<double>& col, S
     std::vector<double> slopes;
     const size_t stride = (col.size() + 399) / 400; // pairs of at most 400 of them (a crowded field has thousands)
     double concordance = 0.0, n = 0.0;                // Kendall's S over the same stars
-    for (size_t i = 0; i < col.size(); i += stride, n += 1.0)
+    for (size_t i = 0; sm.crowded && i < col.size(); i += stride, n += 1.0) // a sparse field's locus is flat
         for (size_t j = i + stride; j < col.size(); j += stride) {
             const double dt = tint[j] - tint[i], dc = col[j] - col[i];
             concordance += double((dt > 0) - (dt < 0)) * double((dc > 0) - (dc < 0));
@@ -445,10 +429,10 @@ void fitLocus(const std::vector<double>& tint, const std::vector<double>& col, S
         }
     // The slope only where the colours do follow the tint: Kendall's tau 3 sigmas from 0 (its variance under no
     // trend n(n-1)(2n+5)/18).
-    const bool trend = std::abs(concordance) >= 3.0 * std::sqrt(n * (n - 1.0) * (2.0 * n + 5.0) / 18.0);
+    const bool trend = n >= 2.0 && std::abs(concordance) >= 3.0 * std::sqrt(n * (n - 1.0) * (2.0 * n + 5.0) / 18.0);
     std::vector<double> t = tint, r(col.size());
     sm.locus_tint = medianInPlace(t);
-    sm.locus_slope = sm.crowded && trend && slopes.size() >= 20 ? medianInPlace(slopes) : 0.0;
+    sm.locus_slope = trend && slopes.size() >= 20 ? medianInPlace(slopes) : 0.0;
     for (size_t i = 0; i < col.size(); ++i) r[i] = col[i] - sm.locus_slope * (tint[i] - sm.locus_tint);
     sm.locus = medianInPlace(r);
 }
