@@ -16,6 +16,7 @@
 #include "test_util.h"
 
 #include <OpenImageIO/imageio.h>
+#include <glm/trigonometric.hpp>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
@@ -23,6 +24,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <random>
 #include <string>
 
 #include <unistd.h>
@@ -724,6 +726,83 @@ TEST(Recon3d, StarColourMapRecoversATwoColourGalaxy)
                 r.report.star_colour_map.face_on_psnr_db_g_single_colour);
     EXPECT_NEAR(got, want, 0.25 * want);
     EXPECT_GT(r.report.fit.psnr_db[1], r.report.star_colour_map.face_on_psnr_db_g_single_colour);
+}
+
+// The synthetic galaxy's visible image as a photograph: 30 field stars in the empty corners (blackbody-like, G between
+// R and B: they calibrate the stellar locus) and a little noise; with `knots`, twelve pink knots on the disk, 2 x the
+// disk's light under them, pink (Halpha and Hbeta without the green, as in star_colour_tests.cpp).
+std::string photoWithKnots(bool knots)
+{
+    ImageRGB img = readExr(observation().visible);
+    float peak = 0.0f;
+    for (size_t i = 0; i < img.pixelCount(); ++i) peak = std::max(peak, img.data[3 * i + 1]);
+    Band b{Image<float>(img)};
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int k = 0; k < 30; ++k) {
+        const bool topLeft = k % 2 == 0;
+        const double x = topLeft ? 6 + 34 * u(rng) : 216 + 34 * u(rng), y = topLeft ? 6 + 34 * u(rng) : 216 + 34 * u(rng);
+        const double blue = 0.6 + 0.6 * u(rng);
+        test::addStar(b, x, y, (0.2 + 0.5 * u(rng)) * peak, 1.3, {1.0, std::sqrt(blue), blue});
+    }
+    const double ca = std::cos(glm::radians(observation().pa)), sa = std::sin(glm::radians(observation().pa));
+    const double cosi = std::cos(glm::radians(observation().inclination));
+    if (knots)
+        for (double r : {-60.0, -48.0, -36.0, -24.0, 24.0, 36.0, 48.0, 60.0, 30.0, -30.0, 42.0, -42.0}) {
+            // Along the major axis (the first eight) and, 90 degrees on in the disk, along the minor one
+            const bool minor = std::abs(r) == 30.0 || std::abs(r) == 42.0;
+            const double x = 127.5 + (minor ? -sa * cosi : ca) * r, y = 127.5 - (minor ? ca * cosi : sa) * r;
+            test::addStar(b, x, y, 2.0 * b.at(int(std::lround(x)), int(std::lround(y)), 1), 1.3, {1.0, 0.3, 0.75});
+        }
+    std::normal_distribution<float> noise(0.0f, 0.001f * peak);
+    std::mt19937 rng2(7);
+    for (float& v : b.data) v += noise(rng2);
+    const std::string path = test::scratchDir(std::string("recon_pink_knots_") + (knots ? "with" : "without")) + "/v.exr";
+    ImageRGB out(b.width, b.height);
+    out.data = b.data;
+    writeExr(path, out, false);
+    return path;
+}
+
+// Pink HII knots are emission, not dust: the knots leave the dust map where the same photograph without them puts it,
+// and the reconstruction still shows them pink. Without their colour taken from around them in the dust fit, the fit
+// imitated the pink with dust clumps: here 1.46 times the dust of the photograph without them on the knots' texels
+// (now 1.05), and the knots rendered paler (green excess -0.083 against the image's -0.155; now -0.137).
+TEST(Recon3d, PinkKnotsAreEmissionNotDust)
+{
+    ReconOptions o = syntheticOptions();
+    o.stars.clear(); // the star light from the visible image's red channel, as from a photograph
+    o.pixel_scale_arcsec = 1.0;
+    o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
+    o.visible = photoWithKnots(false);
+    const ReconResult clean = reconstruct(o);
+    o.visible = photoWithKnots(true);
+    const ReconResult knots = reconstruct(o);
+    ASSERT_EQ(knots.n, clean.n);
+    ASSERT_EQ(knots.render_final.width, knots.n);
+    // The knots' texels: where the target's red exceeds the photograph's without knots by a fifth, on the disk
+    float rMax = 0.0f;
+    for (size_t t = 0; t < clean.deprojected.pixelCount(); ++t)
+        if (std::isfinite(clean.deprojected.data[3 * t])) rMax = std::max(rMax, clean.deprojected.data[3 * t]);
+    double dKnots = 0, dClean = 0, gObserved = 0, gRendered = 0;
+    size_t m = 0;
+    const auto g = [](const float* c) { return std::log(c[1]) - 0.5 * (std::log(c[0]) + std::log(c[2])); };
+    for (int y = 0; y < knots.n; ++y)
+        for (int x = 0; x < knots.n; ++x) {
+            const float *a = knots.deprojected.pixel(x, y), *b = clean.deprojected.pixel(x, y), *f = knots.render_final.pixel(x, y);
+            if (!(b[0] > 0.02f * rMax) || !(a[0] > 1.2f * b[0]) || !(a[1] > 0.0f && a[2] > 0.0f) || !(f[0] > 0.0f && f[1] > 0.0f && f[2] > 0.0f))
+                continue;
+            const size_t t = size_t(y) * knots.n + x;
+            dKnots += knots.D[t], dClean += clean.D[t], gObserved += g(a), gRendered += g(f), ++m;
+        }
+    ASSERT_GT(m, 12u);
+    std::printf("pink knots: %zu compact sources kept, %zu texels, dust %.3f (without knots %.3f), green excess observed %.3f, "
+                "rendered %.3f; %zu texels in the colour around them\n",
+                knots.report.deprojection.sources_kept_for_colour, m, dKnots / m, dClean / m, gObserved / m, gRendered / m,
+                knots.report.bands.knot_texels);
+    EXPECT_GE(knots.report.deprojection.sources_kept_for_colour, 8u);
+    EXPECT_LT(dKnots, 1.2 * dClean) << "the knots became dust";
+    EXPECT_NEAR(gRendered / m, gObserved / m, 0.04) << "the knots are rendered pink";
 }
 
 TEST(Recon, FitLevelsHalveWhileEvenAndAtLeast32Texels)

@@ -81,4 +81,117 @@ Image<float> medianFilter(const Image<float>& img, int r)
     return out;
 }
 
+std::vector<std::vector<size_t>> connectedParts(const Mask& in)
+{
+    const int w = in.width, h = in.height;
+    Mask seen(w, h);
+    std::vector<std::vector<size_t>> parts;
+    std::vector<size_t> stack;
+    for (size_t i = 0; i < in.size(); ++i) {
+        if (!in[i] || seen[i]) continue;
+        std::vector<size_t> part;
+        stack.assign(1, i);
+        seen[i] = 1;
+        while (!stack.empty()) {
+            const size_t j = stack.back();
+            stack.pop_back();
+            part.push_back(j);
+            const int x = int(j % w), y = int(j / w);
+            const size_t nb[4] = {x > 0 ? j - 1 : j, x + 1 < w ? j + 1 : j, y > 0 ? j - w : j, y + 1 < h ? j + w : j};
+            for (size_t k : nb)
+                if (in[k] && !seen[k]) seen[k] = 1, stack.push_back(k);
+        }
+        std::sort(part.begin(), part.end());
+        parts.push_back(std::move(part));
+    }
+    return parts;
+}
+
+namespace {
+
+// Gauss-Seidel with over-relaxation of Laplace's equation over `part` (channel c), its surroundings fixed, until
+// no pixel moves by tol (at most 2000 sweeps).
+void relaxLaplace(Image<float>& band, const std::vector<size_t>& part, int c, double tol)
+{
+    constexpr double kOmega = 1.85;
+    constexpr int kMaxSweeps = 2000;
+    const int w = band.width, h = band.height, nc = band.channels;
+    for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
+        double change = 0.0;
+        for (size_t i : part) {
+            const int x = int(i % w), y = int(i / w);
+            double s = 0.0;
+            int n = 0;
+            if (x > 0) s += band.data[(i - 1) * nc + c], ++n;
+            if (x + 1 < w) s += band.data[(i + 1) * nc + c], ++n;
+            if (y > 0) s += band.data[(i - w) * nc + c], ++n;
+            if (y + 1 < h) s += band.data[(i + w) * nc + c], ++n;
+            float& v = band.data[i * nc + c];
+            const double d = kOmega * (s / n - v);
+            v = float(v + d);
+            change = std::max(change, std::abs(d));
+        }
+        if (change < tol) break;
+    }
+}
+
+} // namespace
+
+void inpaintHarmonic(Image<float>& band, const std::vector<size_t>& holes)
+{
+    if (holes.empty()) return;
+    const int w = band.width, h = band.height, nc = band.channels;
+    const int dx8[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, dy8[8] = {0, 0, -1, 1, -1, -1, 1, 1};
+
+    // First guess: peel the holes from their rims inward, each pixel the mean of its known 8-neighbours
+    Mask known(w, h, 1, 1);
+    for (size_t i : holes) known[i] = 0;
+    std::vector<size_t> todo = holes, next, ready;
+    std::vector<double> sum(nc);
+    while (!todo.empty()) {
+        next.clear();
+        ready.clear();
+        for (size_t i : todo) {
+            const int x = int(i % w), y = int(i / w);
+            int n = 0;
+            std::fill(sum.begin(), sum.end(), 0.0);
+            for (int k = 0; k < 8; ++k) {
+                const int xx = x + dx8[k], yy = y + dy8[k];
+                if (xx < 0 || yy < 0 || xx >= w || yy >= h || !known[size_t(yy) * w + xx]) continue;
+                for (int c = 0; c < nc; ++c) sum[c] += band.at(xx, yy, c);
+                ++n;
+            }
+            if (n == 0) {
+                next.push_back(i);
+                continue;
+            }
+            for (int c = 0; c < nc; ++c) band.data[i * nc + c] = float(sum[c] / n);
+            ready.push_back(i);
+        }
+        if (ready.empty()) { // no known pixel anywhere: nothing to interpolate from
+            for (size_t i : next)
+                for (int c = 0; c < nc; ++c) band.data[i * nc + c] = 0.0f;
+            break;
+        }
+        for (size_t i : ready) known[i] = 1; // a ring at a time, so the guess does not depend on order
+        todo.swap(next);
+    }
+
+    // Laplace's equation on the holes, boundary values fixed: Gauss-Seidel with over-relaxation, each connected
+    // hole (4-neighbours, the stencil's) on its own, so that a star of a few pixels stops after a few sweeps while
+    // a large mask takes its hundreds (all holes swept together until the largest converged took 57% of
+    // `geometry`'s time on IC 342's 4200 stars). The holes share no pixel, so they are relaxed in parallel.
+    Mask isHole(w, h);
+    for (size_t i : holes) isHole[i] = 1;
+    const std::vector<std::vector<size_t>> parts = connectedParts(isHole);
+    for (int c = 0; c < nc; ++c) {
+        double scale = 0.0;
+        for (size_t i : holes) scale = std::max(scale, std::abs(double(band.data[i * nc + c])));
+        const double tol = 1e-7 * std::max(scale, 1e-30);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, parts.size()), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t p = r.begin(); p < r.end(); ++p) relaxLaplace(band, parts[p], c, tol);
+        });
+    }
+}
+
 } // namespace galaxy

@@ -1,5 +1,5 @@
 #pragma once
-// Small image filters shared by the pre-processing stages (single-channel Image<float>s, NaN-aware).
+// Small image filters shared by the pre-processing stages and recon's maps (NaN-aware).
 #include "galaxy/core/stats.h" // median, quantile
 #include "galaxy/image/image.h"
 
@@ -12,5 +12,14 @@ Image<float> boxBlur(const Image<float>& img, int r);
 
 /// Median filter over a (2r+1)^2 window, NaN ignored (NaN where the whole window is NaN).
 Image<float> medianFilter(const Image<float>& img, int r);
+
+/// The connected parts (4-neighbours) of the pixels set in `in`, each in raster order, the parts in the raster
+/// order of their first pixels.
+std::vector<std::vector<size_t>> connectedParts(const Mask& in);
+
+/// Harmonic inpainting of the pixels listed in `holes` (flat pixel indices), every channel: an onion-peel first
+/// guess from known neighbours, then successive over-relaxation of Laplace's equation with the surrounding pixels
+/// fixed (image edges are reflecting). A hole with no known pixel anywhere becomes 0.
+void inpaintHarmonic(Image<float>& img, const std::vector<size_t>& holes);
 
 } // namespace galaxy

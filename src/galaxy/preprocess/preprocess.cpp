@@ -5,6 +5,7 @@
 #include "galaxy/core/error.h"
 #include "galaxy/core/format.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -29,6 +30,18 @@ void cleanBand(const Band& band, const PreprocessOptions& opt, Preprocessed& p)
     StarOptions so = opt.stars;
     if (!opt.remove_stars) so.nsigma = std::numeric_limits<double>::infinity(); // blanks are still filled
     p.stars = removeStars(p.cleaned, so);
+}
+
+// The knots' mask on the band's face-on grid (a 0/1 picture through the same resampling).
+void deprojectKnots(const PreprocessOptions& opt, Preprocessed& p)
+{
+    const Mask& k = p.stars.knots;
+    if (std::find(k.data.begin(), k.data.end(), uint8_t(1)) == k.data.end()) return;
+    Band b(k.width, k.height, 1);
+    for (size_t i = 0; i < k.size(); ++i) b[i] = float(k[i]);
+    DeprojectOptions o = opt.deproject;
+    o.crop_radius_px = p.deprojection.radius_px; // the band's grid, without the segment's fade
+    p.knots_face_on = deproject(b, p.moments, o).face_on;
 }
 
 } // namespace
@@ -57,6 +70,7 @@ Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
         }
     }
     p.deprojection = deprojectGalaxy(p.cleaned, p.moments, p.segment, opt.deproject);
+    deprojectKnots(opt, p);
     return p;
 }
 
@@ -77,6 +91,7 @@ std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t
         p.raw_moments = out[reference].raw_moments;
         p.segment = out[reference].segment;
         p.deprojection = deprojectGalaxy(p.cleaned, ref, p.segment, opt.deproject);
+        deprojectKnots(opt, p);
     }
     return out;
 }

@@ -131,6 +131,9 @@ struct StarMask {
     double locusAt(double tint) const { return locus + locus_slope * (tint - locus_tint); }
     size_t calibration_stars = 0;
     size_t knots_kept = 0;      ///< compact sources kept for their colour (off the stellar locus)
+    /// 1 on those knots (their components grown by StarOptions::grow), 0 elsewhere: their colour is emission
+    /// (Halpha, Hbeta), not starlight through dust, and recon's dust fit takes the colour around them there.
+    Mask knots;
     /// Off the bright disk: the field's density of compact peaks (per px^2, Poisson-clipped over a mesh); whether
     /// it is crowded (on average another one within max_radius: stars are then outlined downhill, stopping at
     /// the saddle to their neighbours, and above raised levels where that fails); and the sources so outlined
@@ -389,6 +392,7 @@ struct Preprocessed {
     Moments raw_moments;      ///< the moments before the ellipse geometry replaced them
     GalaxySegment segment;    ///< empty when segment_galaxy is false
     Deprojection deprojection;///< of the cleaned band times the segment's weight
+    Image<float> knots_face_on; ///< stars.knots de-projected as the band is (one channel, 0..1); empty without knots
 };
 
 /// Sky, stars, moments, geometry, de-projection of one band.

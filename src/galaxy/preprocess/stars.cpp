@@ -42,121 +42,6 @@ Image<float> localSigma(const Image<float>& r, int rad, float floor)
     return out;
 }
 
-// The connected parts (4-neighbours) of the pixels set in `in`, each in raster order, the parts in the raster
-// order of their first pixels.
-std::vector<std::vector<size_t>> connectedParts(const Mask& in)
-{
-    const int w = in.width, h = in.height;
-    Mask seen(w, h);
-    std::vector<std::vector<size_t>> parts;
-    std::vector<size_t> stack;
-    for (size_t i = 0; i < in.size(); ++i) {
-        if (!in[i] || seen[i]) continue;
-        std::vector<size_t> part;
-        stack.assign(1, i);
-        seen[i] = 1;
-        while (!stack.empty()) {
-            const size_t j = stack.back();
-            stack.pop_back();
-            part.push_back(j);
-            const int x = int(j % w), y = int(j / w);
-            const size_t nb[4] = {x > 0 ? j - 1 : j, x + 1 < w ? j + 1 : j, y > 0 ? j - w : j, y + 1 < h ? j + w : j};
-            for (size_t k : nb)
-                if (in[k] && !seen[k]) seen[k] = 1, stack.push_back(k);
-        }
-        std::sort(part.begin(), part.end());
-        parts.push_back(std::move(part));
-    }
-    return parts;
-}
-
-// Gauss-Seidel with over-relaxation of Laplace's equation over `part` (channel c), its surroundings fixed, until
-// no pixel moves by tol (at most 2000 sweeps).
-void relaxLaplace(Band& band, const std::vector<size_t>& part, int c, double tol)
-{
-    constexpr double kOmega = 1.85;
-    constexpr int kMaxSweeps = 2000;
-    const int w = band.width, h = band.height, nc = band.channels;
-    for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
-        double change = 0.0;
-        for (size_t i : part) {
-            const int x = int(i % w), y = int(i / w);
-            double s = 0.0;
-            int n = 0;
-            if (x > 0) s += band.data[(i - 1) * nc + c], ++n;
-            if (x + 1 < w) s += band.data[(i + 1) * nc + c], ++n;
-            if (y > 0) s += band.data[(i - w) * nc + c], ++n;
-            if (y + 1 < h) s += band.data[(i + w) * nc + c], ++n;
-            float& v = band.data[i * nc + c];
-            const double d = kOmega * (s / n - v);
-            v = float(v + d);
-            change = std::max(change, std::abs(d));
-        }
-        if (change < tol) break;
-    }
-}
-
-// Harmonic inpainting of the pixels listed in `holes`, every channel: an onion-peel
-// first guess from known neighbours, then successive over-relaxation of Laplace's equation with the
-// surrounding pixels fixed (image edges are reflecting).
-void inpaint(Band& band, const std::vector<size_t>& holes)
-{
-    if (holes.empty()) return;
-    const int w = band.width, h = band.height, nc = band.channels;
-    const int dx8[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, dy8[8] = {0, 0, -1, 1, -1, -1, 1, 1};
-
-    // First guess: peel the holes from their rims inward, each pixel the mean of its known 8-neighbours
-    Mask known(w, h, 1, 1);
-    for (size_t i : holes) known[i] = 0;
-    std::vector<size_t> todo = holes, next, ready;
-    std::vector<double> sum(nc);
-    while (!todo.empty()) {
-        next.clear();
-        ready.clear();
-        for (size_t i : todo) {
-            const int x = int(i % w), y = int(i / w);
-            int n = 0;
-            std::fill(sum.begin(), sum.end(), 0.0);
-            for (int k = 0; k < 8; ++k) {
-                const int xx = x + dx8[k], yy = y + dy8[k];
-                if (xx < 0 || yy < 0 || xx >= w || yy >= h || !known[size_t(yy) * w + xx]) continue;
-                for (int c = 0; c < nc; ++c) sum[c] += band.at(xx, yy, c);
-                ++n;
-            }
-            if (n == 0) {
-                next.push_back(i);
-                continue;
-            }
-            for (int c = 0; c < nc; ++c) band.data[i * nc + c] = float(sum[c] / n);
-            ready.push_back(i);
-        }
-        if (ready.empty()) { // no known pixel anywhere: nothing to interpolate from
-            for (size_t i : next)
-                for (int c = 0; c < nc; ++c) band.data[i * nc + c] = 0.0f;
-            break;
-        }
-        for (size_t i : ready) known[i] = 1; // a ring at a time, so the guess does not depend on order
-        todo.swap(next);
-    }
-
-    // Laplace's equation on the holes, boundary values fixed: Gauss-Seidel with over-relaxation, each connected
-    // hole (4-neighbours, the stencil's) on its own, so that a star of a few pixels stops after a few sweeps while
-    // a large mask takes its hundreds (all holes swept together until the largest converged took 57% of
-    // `geometry`'s time on IC 342's 4200 stars). The holes share no pixel, so they are relaxed in parallel.
-    Mask isHole(w, h);
-    for (size_t i : holes) isHole[i] = 1;
-    const std::vector<std::vector<size_t>> parts = connectedParts(isHole);
-    for (int c = 0; c < nc; ++c) {
-        double scale = 0.0;
-        for (size_t i : holes) scale = std::max(scale, std::abs(double(band.data[i * nc + c])));
-        const double tol = 1e-7 * std::max(scale, 1e-30);
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, parts.size()), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t p = r.begin(); p < r.end(); ++p) relaxLaplace(band, parts[p], c, tol);
-        });
-    }
-}
-
-
 const int kDx8[8] = {-1, 1, 0, 0, -1, 1, -1, 1}, kDy8[8] = {0, 0, -1, 1, -1, -1, 1, 1};
 
 // Blanks (NaN in any channel): small holes inside the image are marked for inpainting, large or
@@ -538,6 +423,18 @@ double haloRadius(const Image<float>& L, const Candidate& c, double sigma, const
     return r > start + opt.grow ? double(r) : 0.0; // 0: no halo beyond the component and its growth
 }
 
+// Calls f(x, y) for every pixel of comp grown by a disc of radius `grow` (a pixel may come more than once).
+template <class F> void forGrown(const std::vector<size_t>& comp, int grow, int w, int h, const F& f)
+{
+    const int g = std::max(0, grow);
+    for (size_t i : comp) {
+        const int x = int(i % w), y = int(i / w);
+        for (int yy = std::max(0, y - g); yy <= std::min(h - 1, y + g); ++yy)
+            for (int xx = std::max(0, x - g); xx <= std::min(w - 1, x + g); ++xx)
+                if ((xx - x) * (xx - x) + (yy - y) * (yy - y) <= g * g) f(xx, yy);
+    }
+}
+
 // Marks comp grown by `grow` and the disk of radius `radius` about the peak as StarMask::StarRemoved.
 void markStar(const Candidate& c, const Excess& e, int grow, double radius, StarMask& sm, bool low)
 {
@@ -558,12 +455,7 @@ void markStar(const Candidate& c, const Excess& e, int grow, double radius, Star
             ++star.pixels;
         }
     };
-    for (size_t i : c.comp) {
-        const int x = int(i % w), y = int(i / w);
-        for (int yy = std::max(0, y - g); yy <= std::min(h - 1, y + g); ++yy)
-            for (int xx = std::max(0, x - g); xx <= std::min(w - 1, x + g); ++xx)
-                if ((xx - x) * (xx - x) + (yy - y) * (yy - y) <= g * g) mark(xx, yy);
-    }
+    forGrown(c.comp, g, w, h, mark);
     const int sx = int(std::lround(star.x)), sy = int(std::lround(star.y)), R = int(std::ceil(radius));
     for (int yy = std::max(0, sy - R); yy <= std::min(h - 1, sy + R); ++yy)
         for (int xx = std::max(0, sx - R); xx <= std::min(w - 1, sx + R); ++xx)
@@ -821,6 +713,7 @@ StarMask removeStars(Band& band, const StarOptions& opt)
     const size_t n = band.pixelCount();
     StarMask sm;
     sm.mask = Mask(w, h, 1, StarMask::Kept);
+    sm.knots = Mask(w, h);
     classifyBlanks(band, size_t(std::ceil(M_PI * std::max(1, opt.max_radius) * std::max(1, opt.max_radius))), sm);
     const Excess e = luminanceExcess(band, sm, opt);
     const Image<float> L = luminance(band);
@@ -834,7 +727,10 @@ StarMask removeStars(Band& band, const StarOptions& opt)
         if (c.level > 0) c.skirt = skirt(c, e, std::max(3.0, 4.0 * sm.psf_rms_px));
     for (const Candidate& c : cands) {
         const Verdict v = classify(c, e, field, sm, opt);
-        if (v == Verdict::Knot) ++sm.knots_kept;
+        if (v == Verdict::Knot) {
+            ++sm.knots_kept;
+            forGrown(c.comp, opt.grow, w, h, [&](int x, int y) { sm.knots[size_t(y) * w + x] = 1; });
+        }
         if (v != Verdict::Star && v != Verdict::LowContrastStar) continue;
         // In a crowded field, a source off the disk in a group denser than the field is the galaxy's (a sparse
         // field's few stars fall close together by chance too often to tell); a bright or saturated source is a
@@ -861,7 +757,7 @@ StarMask removeStars(Band& band, const StarOptions& opt)
     std::vector<size_t> holes;
     for (size_t i = 0; i < n; ++i)
         if (sm.mask[i] == StarMask::StarRemoved || sm.mask[i] == StarMask::BlankInpainted) holes.push_back(i);
-    inpaint(band, holes);
+    inpaintHarmonic(band, holes);
     return sm;
 }
 

@@ -105,6 +105,7 @@ template <class Io, class S, If<S, ReconReport::Bands> = 0> void visit(Io& io, S
     io.value("star_light", s.star_light);
     io.value("initial_dust", s.initial_dust);
     io.value("single_band_visible", s.single_band_visible);
+    io.value("knot_texels", s.knot_texels);
 }
 
 template <class Io, class S, If<S, ReconReport::Deprojection::Uncertainty> = 0> void visit(Io& io, S& s)
@@ -504,6 +505,7 @@ ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Prep
     rep.bands.star_light = M.starSource;
     rep.bands.initial_dust = M.dustSource;
     rep.bands.single_band_visible = M.mono;
+    rep.bands.knot_texels = M.knotTexels;
     rep.deprojection = deprojectionReport(opt.preprocess, vis, M.F);
     rep.scale = scaleReport(opt, sc);
     rep.fit = fitReport(opt, R, M, fit);

@@ -41,6 +41,7 @@ struct ReconReport {
     struct Bands {
         std::string star_light, initial_dust; ///< where S and the initial dust map came from
         bool single_band_visible = false;
+        size_t knot_texels = 0; ///< fit-grid texels on HII knots, whose colour the dust fit took from around them
     } bands;
 
     struct Deprojection {

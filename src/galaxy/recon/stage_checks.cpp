@@ -78,7 +78,7 @@ void renderChecks(ReconResult& R, const ReconOptions& opt, const Maps& M, const 
         before += cost[std::min(done++, cost.size() - 1)];
     };
     next("face-on");
-    R.deprojected = toImage(M.obs, M.n);
+    R.deprojected = toImage(M.observed, M.n);
     R.render_initial = toImage(renderColumns(fit.colsFull, M.D0, fit.c0, model0, float(opt.t_min)), M.n);
     MarchSettings ms;
     ms.t_min = opt.t_min;

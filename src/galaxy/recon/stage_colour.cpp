@@ -21,7 +21,7 @@ ColourMap estimateColourMap(const Maps& M, const Fitted& fit, const ModelParams&
     std::vector<Image<float>> N(3, Image<float>(n, n)), Q(3, Image<float>(n, n));
     for (size_t t = 0; t < nn; ++t)
         for (int c = 0; c < 3; ++c) {
-            const float o = M.obs[3 * t + c], p = pred[3 * t + c];
+            const float o = M.observed[3 * t + c], p = pred[3 * t + c];
             const bool ok = std::isfinite(o) && std::isfinite(p);
             N[size_t(c)][t] = ok ? o * p : 0.0f;
             Q[size_t(c)][t] = ok ? p * p : 0.0f;
@@ -33,13 +33,21 @@ ColourMap estimateColourMap(const Maps& M, const Fitted& fit, const ModelParams&
         for (size_t t = 0; t < nn; ++t) m[3 * t + c] = float((Ns[t] + ref) / (Qs[t] + ref));
     }
     for (size_t t = 0; t < nn; ++t) {
-        const double lum = 0.2126 * m[3 * t] + 0.7152 * m[3 * t + 1] + 0.0722 * m[3 * t + 2];
+        // An HII knot (stage_maps.cpp: the dust fit saw the disk's colour there) takes its own texel's ratio, brightness
+        // included: its light is emission of its own colour and brightness, bright enough to need no smoothing.
+        const bool knot = !M.knots.empty() && M.knots[t];
+        if (knot)
+            for (int c = 0; c < 3; ++c) {
+                const double o = M.observed[3 * t + c], p = pred[3 * t + c];
+                m[3 * t + c] = std::isfinite(o) && std::isfinite(p) && p > 0.0 ? float(o / p) : 1.0f;
+            }
+        const double lum = knot ? 1.0 : 0.2126 * m[3 * t] + 0.7152 * m[3 * t + 1] + 0.0722 * m[3 * t + 2];
         for (int c = 0; c < 3; ++c) {
             m[3 * t + c] = float(std::clamp(m[3 * t + c] / std::max(lum, 1e-6), 0.2, 5.0));
             out.max_deviation = std::max(out.max_deviation, std::abs(double(m[3 * t + c]) - 1.0));
         }
     }
-    out.psnr_g_single = psnr(toImage(pred, n), toImage(M.obs, n)).y;
+    out.psnr_g_single = psnr(toImage(pred, n), toImage(M.observed, n)).y;
     if (out.max_deviation > 0.02) out.m = std::move(m); // one colour fits within 2%: no map
     return out;
 }

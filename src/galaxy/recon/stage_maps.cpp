@@ -4,6 +4,7 @@
 
 #include "galaxy/core/error.h"
 #include "galaxy/core/stats.h"
+#include "galaxy/image/filters.h"
 
 #include <glm/trigonometric.hpp>
 
@@ -105,6 +106,105 @@ void initialDustMap(Maps& M, const ReconOptions& opt, const Inputs& in, const st
             M.D0[q] = 0.0f;
 }
 
+// An HII knot's colour is emission (Halpha and Hbeta without the green), which starlight through the model's dust
+// can only imitate with an opaque clump: scattered blue over a reddened red. NGC 300's knots took the dust to the
+// fit's bound (a face-on V optical depth of 5, in a disk of 0.001 to 1 around them): rings of dust around each one,
+// and a row of black beads in its edge-on view. So on the knots preprocessing kept for their colour (StarMask::knots), grown into their nebula
+// (the texels around whose green excess g = ln G - (ln R + ln B)/2 is short of their surroundings' by the stellar
+// locus' tolerance), the fit's target takes the colour of the disk around: the median chroma (G/R, B/R) of the
+// texels up to two out, with the red channel kept, from which the star light S is taken when there is no stars
+// band. The star-colour map (stage_colour.cpp), fitted to the observed colour afterwards, gives the knots their
+// pink back.
+
+constexpr int kKnotRing = 2;      // texels out from a knot that say the disk's colour around it
+constexpr int kKnotGrowth = 8;    // texels a knot's nebula may reach beyond its compact core
+// A texel is the knot's nebula when its green excess is short of the disk's by what makes a compact source "off the
+// stellar locus" at least (StarOptions::locus_tolerance's floor). Not the tolerance the picture's field stars set:
+// that is their spread of colours (stars of every type), and a texel is compared with the disk around it.
+const double kKnotTolerance = StarOptions{}.locus_tolerance;
+
+// The texels at Chebyshev distance r0..r1 from `region` that are on no knot (taken) and have three positive channels.
+std::vector<size_t> ringAround(const std::vector<size_t>& region, const Mask& taken, const std::vector<float>& rgb, int n, int r0, int r1)
+{
+    Mask inner(n, n), seen(n, n);
+    for (size_t t : region) {
+        const int x = int(t % n), y = int(t / n);
+        for (int yy = std::max(0, y - r0 + 1); yy <= std::min(n - 1, y + r0 - 1); ++yy)
+            for (int xx = std::max(0, x - r0 + 1); xx <= std::min(n - 1, x + r0 - 1); ++xx) inner[size_t(yy) * n + xx] = 1;
+    }
+    std::vector<size_t> ring;
+    for (size_t t : region) {
+        const int x = int(t % n), y = int(t / n);
+        for (int yy = std::max(0, y - r1); yy <= std::min(n - 1, y + r1); ++yy)
+            for (int xx = std::max(0, x - r1); xx <= std::min(n - 1, x + r1); ++xx) {
+                const size_t u = size_t(yy) * n + xx;
+                const float* c = &rgb[3 * u];
+                if (inner[u] || taken[u] || seen[u] || !(c[0] > 0.0f && c[1] > 0.0f && c[2] > 0.0f)) continue;
+                seen[u] = 1;
+                ring.push_back(u);
+            }
+    }
+    return ring;
+}
+
+double greenExcess(const float* c)
+{
+    return c[0] > 0.0f && c[1] > 0.0f && c[2] > 0.0f ? std::log(c[1]) - 0.5 * (std::log(c[0]) + std::log(c[2])) : std::nan("");
+}
+
+// Grows `region` (marked in `taken`), up to kKnotGrowth texels out, into the connected texels whose green excess is
+// short by tol of the disk's around it (the median over 3 to 3 + kKnotGrowth texels out, taken once).
+void growIntoNebula(std::vector<size_t>& region, Mask& taken, const std::vector<float>& rgb, int n, double tol)
+{
+    std::vector<double> g;
+    for (size_t u : ringAround(region, taken, rgb, n, 3, 3 + kKnotGrowth)) g.push_back(greenExcess(&rgb[3 * u]));
+    if (g.size() < 8) return;
+    const double cut = median(g) - tol;
+    std::vector<size_t> front = region, next;
+    for (int step = 0; step < kKnotGrowth && !front.empty(); ++step) {
+        next.clear();
+        for (size_t t : front) {
+            const int x = int(t % n), y = int(t / n);
+            const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+            for (int k = 0; k < 4; ++k) {
+                if (nx[k] < 0 || ny[k] < 0 || nx[k] >= n || ny[k] >= n) continue;
+                const size_t u = size_t(ny[k]) * n + nx[k];
+                if (!taken[u] && greenExcess(&rgb[3 * u]) < cut) taken[u] = 1, next.push_back(u);
+            }
+        }
+        region.insert(region.end(), next.begin(), next.end());
+        front.swap(next);
+    }
+}
+
+void knotsInSurroundingColour(Maps& M, const Preprocessed& vis)
+{
+    M.observed = M.obs;
+    if (M.mono || vis.knots_face_on.empty()) return;
+    const int n = M.n;
+    const std::vector<float> k = resampleSquare(vis.knots_face_on.data, M.F, 1, n);
+    Mask taken(n, n);
+    for (size_t t = 0; t < k.size(); ++t) taken[t] = k[t] > 0.1f;
+    std::vector<std::vector<size_t>> regions = connectedParts(taken);
+    for (std::vector<size_t>& region : regions) growIntoNebula(region, taken, M.obs, n, kKnotTolerance);
+    M.knots = Mask(n, n);
+    std::vector<float> g, b;
+    for (const std::vector<size_t>& region : regions) {
+        g.clear(), b.clear();
+        for (size_t u : ringAround(region, taken, M.obs, n, 1, kKnotRing))
+            g.push_back(M.obs[3 * u + 1] / M.obs[3 * u]), b.push_back(M.obs[3 * u + 2] / M.obs[3 * u]);
+        if (g.size() < 4) continue; // too little disk around it to say its colour
+        const float gr = float(median(g)), br = float(median(b));
+        for (size_t t : region) {
+            float* c = &M.obs[3 * t];
+            if (!(c[0] > 0.0f)) continue;
+            c[1] = c[0] * gr, c[2] = c[0] * br;
+            M.knots[t] = 1;
+            ++M.knotTexels;
+        }
+    }
+}
+
 } // namespace
 
 Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre, const ModelParams& model0)
@@ -131,6 +231,7 @@ Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Pre
     // radiance is the observed surface brightness times cos i.
     M.brightness = std::cos(glm::radians(pre[0].deprojection.geometry.inclination_deg));
     for (float& v : M.obs) v = float(v / M.visScale * M.brightness);
+    knotsInSurroundingColour(M, pre[0]);
 
     starLightMap(M, opt, in, pre);
     initialDustMap(M, opt, in, pre, model0);
