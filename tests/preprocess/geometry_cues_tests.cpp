@@ -120,6 +120,56 @@ TEST(GeometryCues, TheSymmetrysUncertaintyCoversAWarp)
 
 namespace {
 
+// A thin exponential disk (scale 30 px) with two logarithmic arms (pitch 20 deg, contrast `arms`, phase `phase`),
+// seen at (incl, pa) with noise.
+Band spiralDisk(double incl, double pa, double arms, double phase, unsigned seed)
+{
+    Band b(400, 400, 1);
+    b.colorspace = "linear";
+    const double cx = 200.4, cy = 199.7, q = std::cos(incl * kDeg), ca = std::cos(pa * kDeg), sa = std::sin(pa * kDeg);
+    const double winding = 1.0 / std::tan(20.0 * kDeg);
+    for (int y = 0; y < b.height; ++y)
+        for (int x = 0; x < b.width; ++x) {
+            const double dx = x - cx, dyUp = cy - y, u = dx * ca + dyUp * sa, v = (-dx * sa + dyUp * ca) / q;
+            const double r = std::max(1.0, std::hypot(u, v)), t = std::atan2(v, u);
+            b.at(x, y) = float(std::exp(-r / 30.0) * (1.0 + arms * std::cos(2.0 * (t - winding * std::log(r / 20.0)) + phase)));
+        }
+    test::addSkyAndNoise(b, 0.0, 0.002, seed);
+    return b;
+}
+
+} // namespace
+
+TEST(GeometryCues, AFaceOnSpiralsArmsMakeNoTilt)
+{
+    // A face-on disk with strong winding arms: the rings' m = 2 terms only average out over the arms' turns, and the
+    // optimum nulls what is left with a tilt (the Rice bias of a vector's length: here 20-21 deg, whatever the arms'
+    // phase, as M74's 21.8). Debiased by the rings' scatter, the tilt goes (0 deg); a disk at 50 deg with the same arms
+    // keeps its inclination (49.4 deg).
+    const Mask ok(400, 400, 1, 1);
+    const glm::dvec2 none(0.0, 0.0);
+    double raw = 0.0, debiased = 0.0;
+    for (int k = 0; k < 4; ++k) {
+        const GeometryCue c = symmetryCue(spiralDisk(0.0, 0.0, 0.3, 1.3 * k, 10 + k), ok, 200.4, 199.7, 20.0, 120.0, none);
+        ASSERT_TRUE(c.ok);
+        // The optimum before debiasing: the detail names its axis ratio ("debiases q A to B")
+        const size_t at = c.detail.find("debiases q ");
+        ASSERT_NE(at, std::string::npos) << c.detail;
+        const double q = std::stod(c.detail.substr(at + 11));
+        const double iRaw = inclinationFromAxisRatio(q, 0.0), iDebiased = inclinationFromAxisRatio(c.axis_ratio, 0.0);
+        std::printf("face-on spiral, arm phase %.1f: raw %.1f deg, debiased %.1f deg (sigma %.3f)\n", 1.3 * k, iRaw, iDebiased, c.sigma);
+        raw = std::max(raw, iRaw), debiased = std::max(debiased, iDebiased);
+    }
+    EXPECT_GT(raw, 8.0) << "the arms should tilt the raw optimum";
+    EXPECT_LT(debiased, 5.0);
+    const GeometryCue tilted = symmetryCue(spiralDisk(50.0, 30.0, 0.3, 0.4, 20), ok, 200.4, 199.7, 20.0, 120.0, none);
+    ASSERT_TRUE(tilted.ok);
+    EXPECT_NEAR(inclinationFromAxisRatio(tilted.axis_ratio, 0.0), 50.0, 2.0) << tilted.detail;
+    EXPECT_LT(paDifference(tilted.pa_deg, 30.0), 5.0) << tilted.detail; // the arms pull the PA (4 deg), debiased or not
+}
+
+namespace {
+
 // Usable pixels of a disk at (incl, pa) centred at (cx, cy) without the wedge of its own azimuth from a0 to a1 deg
 // past the major axis.
 Mask withoutWedge(const Band& b, double cx, double cy, double incl, double pa, double a0, double a1)

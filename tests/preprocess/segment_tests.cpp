@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 using namespace galaxy;
 using galaxy::test::paDifference;
 
@@ -47,8 +49,9 @@ TEST(Segment, GeometryForInclinations20To70)
         for (double pa : {30.0, 115.0}) {
             const Scene s = makeScene(incl, pa);
             const Geometry& g = s.pre.deprojection.geometry;
-            // Within 2 deg from 35 deg on; 3 at 20 deg, where the arms hold the symmetry cue 2.4-2.9 deg high on these
-            // spirals without the companion too.
+            std::printf("spiral at %.0f deg, PA %.0f: measured %.1f deg, PA %.1f\n", incl, pa, g.inclination_deg, g.pa_deg);
+            // Within 2 deg from 35 deg on; 3 at 20 deg, where the arms hold the symmetry cue high: 1.8-2.0 deg here (on
+            // these spirals without the companion 2.4-2.9 before the cue was debiased by its rings' scatter).
             EXPECT_NEAR(g.inclination_deg, incl, incl < 30.0 ? 3.0 : 2.0) << "i " << incl << " pa " << pa;
             // At 20 deg the disk is 6% elongated and its PA is defined by little: 9 deg there, 3.5 at 35 deg. The
             // symmetry cue follows the arms' residual m = 2: on these log spirals without the companion it is 4.7-6.2 deg
@@ -144,7 +147,10 @@ TEST(Segment, NearlyFaceOnGeometryIsFlaggedUncertain)
     bool flagged = false;
     for (const auto& n : s.pre.segment.notes) flagged |= n.find("nearly face-on") != std::string::npos;
     EXPECT_TRUE(flagged) << s.pre.segment.notes[0];
-    // 8 deg measured as at most 18: the arms' residual m = 2 reads as a little inclination (a known bias, README).
+    // 8 deg measured as 0: its tilt (0.01 in the ellipticity vector) is below what the arms' residual m = 2 fakes,
+    // and the symmetry optimum debiased by the rings' scatter is face-on (before the debiasing: 16 deg, the arms read
+    // as inclination). At most 18 either way.
+    std::printf("8 deg spiral: measured %.1f deg\n", s.pre.deprojection.geometry.inclination_deg);
     EXPECT_LT(s.pre.deprojection.geometry.inclination_deg, 18.0);
 }
 

@@ -202,15 +202,14 @@ template <class F> std::pair<glm::dvec2, double> gridMinimum(const F& f, const g
     return {best, fBest};
 }
 
-} // namespace
-
-double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy, double pa_deg, double q, double r0, double r1,
-                   int rings, int samples)
+// Each ring's m = 2 term A2 / (2 A0) of img's light de-projected at PA, q, over `rings` rings of r0..r1 (a masked sample
+// taken from its point-symmetric twin; a ring with too few samples left out).
+std::vector<std::complex<double>> ringsM2(const Image<float>& img, const Mask& ok, double cx, double cy, double pa_deg, double q, double r0,
+                                          double r1, int rings, int samples)
 {
     const DiskFrame frame(cx, cy, pa_deg);
     const glm::dvec2 u = frame.major(), v = frame.minorDown();
-    std::complex<double> coherent = 0.0;
-    int used = 0;
+    std::vector<std::complex<double>> out;
     std::vector<std::array<double, 5>> basis(static_cast<size_t>(samples)); // the sample angles' harmonics, once
     for (int s = 0; s < samples; ++s) {
         const double t = 2.0 * M_PI * (s + 0.5) / samples;
@@ -239,10 +238,70 @@ double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy
         if (int(ts.size()) < samples * 3 / 4) continue;
         const std::complex<double> m2 = ringM2(basis, ts, vs);
         if (!std::isfinite(m2.real()) || !std::isfinite(m2.imag())) continue;
-        coherent += m2;
-        ++used;
+        out.push_back(m2);
     }
-    return used >= std::max(2, rings / 3) ? std::norm(coherent / double(used)) : std::nan("");
+    return out;
+}
+
+// The m = 2 term of each ring's light (ringsM2) averaged over the rings of r0..r1 de-projected at ellipticity vector e.
+std::complex<double> coherentM2(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& e,
+                                const GeometryCueOptions& opt, std::vector<std::complex<double>>* rings = nullptr)
+{
+    double pa = 0.0, q = 1.0;
+    fromEllipticityVector(e, pa, q);
+    const std::vector<std::complex<double>> m2 =
+        ringsM2(img, ok, cx, cy, pa, q, r0, r1, std::clamp(int((r1 - r0) / 2.0), 4, opt.symmetry_rings), opt.symmetry_samples);
+    std::complex<double> mean = 0.0;
+    for (const auto& v : m2) mean += v;
+    if (rings) *rings = m2;
+    return m2.empty() ? std::complex<double>(std::nan(""), std::nan("")) : mean / double(m2.size());
+}
+
+// The symmetry optimum's error from the arms. At the optimum the rings' m = 2 terms scatter about their coherent mean
+// (0 there): a spiral's arms wind, so their m = 2 phase turns with radius. The mean of N rings then carries a standard
+// error SE per component, from their scatter and their effective number N / (1 + 2 sum rho_k) (rho_k the residuals'
+// autocorrelation at lag k, summed while positive: Geyer's initial positive sequence), and the optimum, where the
+// mean is nulled, moves by the inverse of the mean's Jacobian J in the ellipticity vector: covariance SE^2 (J^T J)^-1,
+// sigma per component the root of half its trace. NaN where it cannot be measured.
+double armsSigma(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& e,
+                 const GeometryCueOptions& opt)
+{
+    std::vector<std::complex<double>> m2;
+    const std::complex<double> mu = coherentM2(img, ok, cx, cy, r0, r1, e, opt, &m2);
+    const size_t n = m2.size();
+    if (n < 4 || !std::isfinite(mu.real())) return std::nan("");
+    double var = 0.0;
+    for (const auto& v : m2) var += std::norm(v - mu);
+    if (!(var > 0.0)) return std::nan("");
+    double rhoSum = 0.0;
+    for (size_t lag = 1; lag < n; ++lag) {
+        double c = 0.0;
+        for (size_t k = 0; k + lag < n; ++k) c += std::real((m2[k] - mu) * std::conj(m2[k + lag] - mu));
+        if (!(c > 0.0)) break;
+        rhoSum += c / var;
+    }
+    const double nEff = double(n) / (1.0 + 2.0 * rhoSum);
+    const double se2 = var / (double(n) - 1.0) / (2.0 * nEff);
+    constexpr double h = 0.01;
+    const std::complex<double> dx = (coherentM2(img, ok, cx, cy, r0, r1, e + glm::dvec2(h, 0.0), opt) -
+                                     coherentM2(img, ok, cx, cy, r0, r1, e - glm::dvec2(h, 0.0), opt)) / (2.0 * h);
+    const std::complex<double> dy = (coherentM2(img, ok, cx, cy, r0, r1, e + glm::dvec2(0.0, h), opt) -
+                                     coherentM2(img, ok, cx, cy, r0, r1, e - glm::dvec2(0.0, h), opt)) / (2.0 * h);
+    const double a = std::norm(dx), b = std::real(dx * std::conj(dy)), d = std::norm(dy), det = a * d - b * b;
+    if (!(det > 0.0) || !std::isfinite(det)) return std::nan("");
+    return std::sqrt(se2 * (a + d) / det / 2.0);
+}
+
+} // namespace
+
+double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy, double pa_deg, double q, double r0, double r1,
+                   int rings, int samples)
+{
+    const std::vector<std::complex<double>> m2 = ringsM2(img, ok, cx, cy, pa_deg, q, r0, r1, rings, samples);
+    if (int(m2.size()) < std::max(2, rings / 3)) return std::nan("");
+    std::complex<double> coherent = 0.0;
+    for (const auto& v : m2) coherent += v;
+    return std::norm(coherent / double(m2.size()));
 }
 
 GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& start,
@@ -287,6 +346,17 @@ GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, doub
     }
     cue.sigma = std::max(0.01, 0.5 * spread);
     cue.detail = "m=2 power " + formatNumber(fBest) + " (face-on " + formatNumber(f0) + ") over " + formatNumber(r0, 3) + "-" + formatNumber(r1, 3) + " px";
+    // The arms' bias (armsSigma): the optimum's length debiased, its direction kept.
+    const double sigmaArms = armsSigma(img, ok, cx, cy, r0, r1, best, opt);
+    if (std::isfinite(sigmaArms)) {
+        const double len = std::hypot(best.x, best.y), kept = std::sqrt(std::max(0.0, len * len - sigmaArms * sigmaArms));
+        cue.vector = len > 0.0 ? best * (kept / len) : best;
+        fromEllipticityVector(cue.vector, cue.pa_deg, cue.axis_ratio);
+        cue.sigma = std::max(cue.sigma, sigmaArms);
+        double pa = 0.0, q = 1.0;
+        fromEllipticityVector(best, pa, q);
+        cue.detail += "; the rings' scatter +-" + formatNumber(sigmaArms, 2) + " debiases q " + formatNumber(q, 3) + " to " + formatNumber(cue.axis_ratio, 3);
+    }
     // And how well the disk agrees with itself: the inner and the outer half of the range, each searched alone. Two
     // independent estimates a and b of one orientation give their mean's scatter as |a - b| / 2; a floor that is
     // narrow but moves with the rings used (a crowded field's star residue, arms of changing strength, a warp) is
