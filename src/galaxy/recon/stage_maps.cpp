@@ -109,12 +109,12 @@ void initialDustMap(Maps& M, const ReconOptions& opt, const Inputs& in, const st
 // An HII knot's colour is emission (Halpha and Hbeta without the green), which starlight through the model's dust
 // can only imitate with an opaque clump: scattered blue over a reddened red. NGC 300's knots took the dust to the
 // fit's bound (a face-on V optical depth of 5, in a disk of 0.001 to 1 around them): rings of dust around each one,
-// and a row of black beads in its edge-on view. So on the knots preprocessing kept for their colour (StarMask::knots), grown into their nebula
-// (the texels around whose green excess g = ln G - (ln R + ln B)/2 is short of their surroundings' by the stellar
-// locus' tolerance), the fit's target takes the colour of the disk around: the median chroma (G/R, B/R) of the
-// texels up to two out, with the red channel kept, from which the star light S is taken when there is no stars
-// band. The star-colour map (stage_colour.cpp), fitted to the observed colour afterwards, gives the knots their
-// pink back.
+// and a row of black beads in its edge-on view. So on the knots preprocessing kept for their colour
+// (StarMask::knots), grown into their nebula (the texels around whose green excess g = ln G - (ln R + ln B)/2 is
+// short of their surroundings' by the stellar locus' tolerance), the fit's target takes the colour of the disk
+// around: the median chroma (G/R, B/R) of the texels up to two out, with the red channel kept, from which the star
+// light S is taken when there is no stars band. The star-colour map (stage_colour.cpp), fitted to the observed
+// colour afterwards, gives the knots their pink back.
 
 constexpr int kKnotRing = 2;      // texels out from a knot that say the disk's colour around it
 constexpr int kKnotGrowth = 8;    // texels a knot's nebula may reach beyond its compact core
