@@ -152,10 +152,9 @@ TEST(GeometryCues, AFaceOnSpiralsArmsMakeNoTilt)
     for (int k = 0; k < 4; ++k) {
         const GeometryCue c = symmetryCue(spiralDisk(0.0, 0.0, 0.3, 1.3 * k, 10 + k), ok, 200.4, 199.7, 20.0, 120.0, none);
         ASSERT_TRUE(c.ok);
-        // The optimum before debiasing: the detail names its axis ratio ("debiases q A to B")
-        const size_t at = c.detail.find("debiases q ");
-        ASSERT_NE(at, std::string::npos) << c.detail;
-        const double q = std::stod(c.detail.substr(at + 11));
+        double pa = 0.0, q = 1.0;
+        fromEllipticityVector(c.raw_vector, pa, q); // the optimum before debiasing
+        EXPECT_GT(c.arms_sigma, std::hypot(c.raw_vector.x, c.raw_vector.y)) << "the arms alone make the tilt";
         const double iRaw = inclinationFromAxisRatio(q, 0.0), iDebiased = inclinationFromAxisRatio(c.axis_ratio, 0.0);
         std::printf("face-on spiral, arm phase %.1f: raw %.1f deg, debiased %.1f deg (sigma %.3f)\n", 1.3 * k, iRaw, iDebiased, c.sigma);
         raw = std::max(raw, iRaw), debiased = std::max(debiased, iDebiased);

@@ -329,7 +329,7 @@ GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, doub
     if (!std::isfinite(fBest)) return cue;
     cue.ok = true;
     fromEllipticityVector(best, cue.pa_deg, cue.axis_ratio);
-    cue.vector = best;
+    cue.vector = cue.raw_vector = best;
     cue.objective = fBest;
     // Uncertainty: how far the objective's floor extends (the ellipticity vectors within 10% of the minimum's
     // value plus the face-on value's 2%, on the finest grid's neighbourhood).
@@ -353,6 +353,7 @@ GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, doub
         cue.vector = len > 0.0 ? best * (kept / len) : best;
         fromEllipticityVector(cue.vector, cue.pa_deg, cue.axis_ratio);
         cue.sigma = std::max(cue.sigma, sigmaArms);
+        cue.arms_sigma = sigmaArms;
         double pa = 0.0, q = 1.0;
         fromEllipticityVector(best, pa, q);
         cue.detail += "; the rings' scatter +-" + formatNumber(sigmaArms, 2) + " debiases q " + formatNumber(q, 3) + " to " + formatNumber(cue.axis_ratio, 3);

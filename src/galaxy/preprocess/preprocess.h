@@ -247,6 +247,8 @@ struct GeometryCue {
     double pa_deg = 0, axis_ratio = 1;
     glm::dvec2 vector{0.0, 0.0}; ///< ellipticity vector (1 - q^2) / (1 + q^2) (cos 2 PA, sin 2 PA)
     double sigma = 0;          ///< its uncertainty per component
+    glm::dvec2 raw_vector{0.0, 0.0}; ///< symmetry: the optimum before its length was debiased (else `vector`)
+    double arms_sigma = 0;     ///< symmetry: the optimum's error from the arms, per component (0: not measured)
     double r0_px = 0, r1_px = 0; ///< radial range used (semi-major axis px)
     double objective = 0;      ///< symmetry: the m = 2 power at the optimum
     std::string detail;

@@ -480,7 +480,7 @@ void ellipseGeometry(GalaxySegment& g, const Image<float>& Li, const SegmentOpti
     GeometryCue a;
     a.name = "outer isophotes";
     a.ok = true;
-    a.vector = disk.mean;
+    a.vector = a.raw_vector = disk.mean;
     a.sigma = std::max(0.02, disk.sigma);
     fromEllipticityVector(a.vector, a.pa_deg, a.axis_ratio);
     a.r0_px = disk.inner_px;

@@ -69,6 +69,8 @@ template <class Io, class C, If<C, GeometryCue> = 0> void visit(Io& io, C& c)
     io.value("axis_ratio", c.axis_ratio);
     io.pair("ellipticity_vector", c.vector.x, c.vector.y);
     io.value("sigma", c.sigma);
+    io.pair("raw_ellipticity_vector", c.raw_vector.x, c.raw_vector.y);
+    io.value("arms_sigma", c.arms_sigma);
     io.pair("radii_px", c.r0_px, c.r1_px);
     io.value("detail", c.detail);
 }
