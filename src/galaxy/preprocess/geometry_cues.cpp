@@ -243,18 +243,27 @@ std::vector<std::complex<double>> ringsM2(const Image<float>& img, const Mask& o
     return out;
 }
 
-// The m = 2 term of each ring's light (ringsM2) averaged over the rings of r0..r1 de-projected at ellipticity vector e.
+// The rings' m = 2 terms averaged; NaN when fewer than a third of the `rings` asked for (at least 2) were usable.
+std::complex<double> meanM2(const std::vector<std::complex<double>>& m2, int rings)
+{
+    if (int(m2.size()) < std::max(2, rings / 3)) return {std::nan(""), std::nan("")};
+    std::complex<double> mean = 0.0;
+    for (const auto& v : m2) mean += v;
+    return mean / double(m2.size());
+}
+
+// That mean over the rings of r0..r1 (one per 2 px, 4 to opt.symmetry_rings) de-projected at ellipticity vector e;
+// `rings`, when given, receives each ring's term.
 std::complex<double> coherentM2(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& e,
                                 const GeometryCueOptions& opt, std::vector<std::complex<double>>* rings = nullptr)
 {
     double pa = 0.0, q = 1.0;
     fromEllipticityVector(e, pa, q);
-    const std::vector<std::complex<double>> m2 =
-        ringsM2(img, ok, cx, cy, pa, q, r0, r1, std::clamp(int((r1 - r0) / 2.0), 4, opt.symmetry_rings), opt.symmetry_samples);
-    std::complex<double> mean = 0.0;
-    for (const auto& v : m2) mean += v;
-    if (rings) *rings = m2;
-    return m2.empty() ? std::complex<double>(std::nan(""), std::nan("")) : mean / double(m2.size());
+    const int n = std::clamp(int((r1 - r0) / 2.0), 4, opt.symmetry_rings);
+    std::vector<std::complex<double>> m2 = ringsM2(img, ok, cx, cy, pa, q, r0, r1, n, opt.symmetry_samples);
+    const std::complex<double> mean = meanM2(m2, n);
+    if (rings) *rings = std::move(m2);
+    return mean;
 }
 
 // The symmetry optimum's error from the arms. At the optimum the rings' m = 2 terms scatter about their coherent mean
@@ -297,11 +306,7 @@ double armsSigma(const Image<float>& img, const Mask& ok, double cx, double cy, 
 double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy, double pa_deg, double q, double r0, double r1,
                    int rings, int samples)
 {
-    const std::vector<std::complex<double>> m2 = ringsM2(img, ok, cx, cy, pa_deg, q, r0, r1, rings, samples);
-    if (int(m2.size()) < std::max(2, rings / 3)) return std::nan("");
-    std::complex<double> coherent = 0.0;
-    for (const auto& v : m2) coherent += v;
-    return std::norm(coherent / double(m2.size()));
+    return std::norm(meanM2(ringsM2(img, ok, cx, cy, pa_deg, q, r0, r1, rings, samples), rings));
 }
 
 GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& start,
@@ -316,12 +321,7 @@ GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, doub
         return cue;
     }
     const auto objective = [&](double a0, double a1) {
-        const int rings = std::clamp(int((a1 - a0) / 2.0), 4, opt.symmetry_rings);
-        return [&img, &ok, cx, cy, a0, a1, rings, &opt](const glm::dvec2& e) {
-            double pa = 0.0, q = 1.0;
-            fromEllipticityVector(e, pa, q);
-            return asymmetryM2(img, ok, cx, cy, pa, q, a0, a1, rings, opt.symmetry_samples);
-        };
+        return [&img, &ok, cx, cy, a0, a1, &opt](const glm::dvec2& e) { return std::norm(coherentM2(img, ok, cx, cy, a0, a1, e, opt)); };
     };
     const double chiMax = opt.max_chi;
     const auto f = objective(r0, r1);
@@ -350,13 +350,12 @@ GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, doub
     const double sigmaArms = armsSigma(img, ok, cx, cy, r0, r1, best, opt);
     if (std::isfinite(sigmaArms)) {
         const double len = std::hypot(best.x, best.y), kept = std::sqrt(std::max(0.0, len * len - sigmaArms * sigmaArms));
+        const double rawQ = cue.axis_ratio;
         cue.vector = len > 0.0 ? best * (kept / len) : best;
         fromEllipticityVector(cue.vector, cue.pa_deg, cue.axis_ratio);
         cue.sigma = std::max(cue.sigma, sigmaArms);
         cue.arms_sigma = sigmaArms;
-        double pa = 0.0, q = 1.0;
-        fromEllipticityVector(best, pa, q);
-        cue.detail += "; the rings' scatter +-" + formatNumber(sigmaArms, 2) + " debiases q " + formatNumber(q, 3) + " to " + formatNumber(cue.axis_ratio, 3);
+        cue.detail += "; the rings' scatter +-" + formatNumber(sigmaArms, 2) + " debiases q " + formatNumber(rawQ, 3) + " to " + formatNumber(cue.axis_ratio, 3);
     }
     // And how well the disk agrees with itself: the inner and the outer half of the range, each searched alone. Two
     // independent estimates a and b of one orientation give their mean's scatter as |a - b| / 2; a floor that is

@@ -507,7 +507,7 @@ ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Prep
     rep.bands.star_light = M.starSource;
     rep.bands.initial_dust = M.dustSource;
     rep.bands.single_band_visible = M.mono;
-    rep.bands.knot_texels = M.knotTexels;
+    rep.bands.knot_texels = size_t(std::count(M.knots.data.begin(), M.knots.data.end(), uint8_t(1)));
     rep.deprojection = deprojectionReport(opt.preprocess, vis, M.F);
     rep.scale = scaleReport(opt, sc);
     rep.fit = fitReport(opt, R, M, fit);

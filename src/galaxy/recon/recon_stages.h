@@ -73,7 +73,6 @@ struct Maps {
     std::vector<float> observed; ///< 3 n^2: the visible image, normalised face-on radiance, NaN outside the input
     std::vector<float> obs;    ///< 3 n^2: the fit's target: `observed`, its HII knots in the colour around them
     Mask knots;                ///< n x n: 1 on the texels of obs whose colour was so replaced (empty: none)
-    size_t knotTexels = 0;     ///< how many
     std::vector<float> S;      ///< n^2 star light, normalised
     std::vector<float> D0;     ///< n^2 initial dust
     std::string starSource, dustSource;

@@ -200,7 +200,6 @@ void knotsInSurroundingColour(Maps& M, const Preprocessed& vis)
             if (!(c[0] > 0.0f)) continue;
             c[1] = c[0] * gr, c[2] = c[0] * br;
             M.knots[t] = 1;
-            ++M.knotTexels;
         }
     }
 }
