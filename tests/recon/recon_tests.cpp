@@ -625,6 +625,80 @@ TEST(Recon3d, ObliqueViewsMatchTheTruth)
     }
 }
 
+namespace {
+
+// The synthetic galaxy's visible image with white noise of `rel` times its peak in every channel (seeded).
+std::string noisyObservation(double rel)
+{
+    ImageRGB img = readExr(observation().visible);
+    float peak = 0.0f;
+    for (float v : img.data) peak = std::max(peak, v);
+    std::mt19937 rng(17);
+    std::normal_distribution<float> noise(0.0f, float(rel) * peak);
+    for (float& v : img.data) v += noise(rng);
+    const std::string path = test::scratchDir("recon_noisy") + "/v.exr";
+    writeExr(path, img, false);
+    return path;
+}
+
+// Beads along the edge-on mid-plane: the RMS of ln G against its 7-pixel running mean along the mid-plane (the view's
+// two middle rows, averaged: the camera looks at the centre), where the light is above a tenth of its peak there.
+double midPlaneBeads(const ImageRGB& v)
+{
+    std::vector<double> g(size_t(v.width));
+    double peak = 0.0;
+    for (int x = 0; x < v.width; ++x) {
+        g[size_t(x)] = 0.5 * (v.pixel(x, v.height / 2 - 1)[1] + v.pixel(x, v.height / 2)[1]);
+        peak = std::max(peak, g[size_t(x)]);
+    }
+    double e = 0.0;
+    size_t n = 0;
+    for (int x = 3; x + 3 < v.width; ++x) {
+        double m = 0.0;
+        bool ok = true;
+        for (int k = -3; k <= 3; ++k) ok &= g[size_t(x + k)] > 0.1 * peak, m += std::log(std::max(1e-30, g[size_t(x + k)])) / 7.0;
+        if (!ok) continue;
+        const double d = std::log(g[size_t(x)]) - m;
+        e += d * d, ++n;
+    }
+    return n ? std::sqrt(e / n) : 0.0;
+}
+
+} // namespace
+
+// A photograph's faint disk is a few noise sigmas per pixel; taken pixel by pixel, its noise becomes the volume's
+// structure (speckle, and dust beads along the mid-plane edge-on). The synthetic galaxy's visible image with noise of
+// 1% of its peak, reconstructed with the faint disk smoothed (DenoiseOptions) and as taken, against the truth.
+TEST(Recon3d, FromANoisyPhotographTheSmoothedFaintDiskIsNearerTheTruth)
+{
+    ReconOptions o = syntheticOptions();
+    o.stars.clear();
+    o.pixel_scale_arcsec = 1.0;
+    o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
+    o.thickness_ratio = SynthOptions{}.disk_scale_kpc / SynthOptions{}.star_height_kpc;
+    o.visible = noisyObservation(0.01);
+    const ReconResult smoothed = reconstruct(o);
+    o.preprocess.denoise.snr = 0.0;
+    const ReconResult taken = reconstruct(o);
+    std::vector<double> gain;
+    for (double incl : {0.0, 60.0, 80.0, 90.0}) {
+        const ImageRGB t = viewFrom(truthGalaxy().volume, incl);
+        const double a = test::gainPsnrG(viewFrom(smoothed.volume, incl), t), b = test::gainPsnrG(viewFrom(taken.volume, incl), t);
+        std::printf("noisy photograph, %.0f deg: PSNR (G, gain-matched) smoothed %.2f dB, as taken %.2f dB\n", incl, a, b);
+        gain.push_back(a - b);
+    }
+    const double bT = midPlaneBeads(viewFrom(truthGalaxy().volume, 90.0)), bS = midPlaneBeads(viewFrom(smoothed.volume, 90.0)),
+                 bA = midPlaneBeads(viewFrom(taken.volume, 90.0));
+    std::printf("edge-on mid-plane beads (RMS of ln G about its running mean): truth %.3f, smoothed %.3f, as taken %.3f; observed "
+                "view G: smoothed %.2f dB, as taken %.2f dB; %zu pixels smoothed\n",
+                bT, bS, bA, smoothed.report.fit.observed_psnr_db[1], taken.report.fit.observed_psnr_db[1],
+                smoothed.report.bands.smoothing.smoothed_pixels);
+    EXPECT_GT(gain[0], 0.5) << "face-on";
+    EXPECT_GT(gain[1], 0.5) << "60 deg";
+    EXPECT_LT(bS, 0.5 * bA) << "the noise made beads";
+    EXPECT_GT(smoothed.report.fit.observed_psnr_db[1], taken.report.fit.observed_psnr_db[1]);
+}
+
 TEST(Recon3d, ObservedViewReproducesTheInput)
 {
     const ReconResult& r = syntheticRecon();

@@ -15,6 +15,52 @@
 
 namespace galaxy {
 
+namespace {
+
+// One pass of gaussianBlur along x (dx = 1) or y: the taps' weighted sum and the weights of the finite taps.
+void gaussianPass(const std::vector<double>& val, const std::vector<double>& wgt, int w, int h, bool alongX,
+                  const std::vector<double>& k, std::vector<double>& outVal, std::vector<double>& outWgt)
+{
+    const int r = int(k.size()) - 1, len = alongX ? w : h;
+    tbb::parallel_for(tbb::blocked_range<int>(0, alongX ? h : w), [&](const tbb::blocked_range<int>& lines) {
+        for (int a = lines.begin(); a < lines.end(); ++a)
+            for (int b = 0; b < len; ++b) {
+                double s = 0.0, c = 0.0;
+                for (int t = std::max(0, b - r); t <= std::min(len - 1, b + r); ++t) {
+                    const size_t q = alongX ? size_t(a) * w + t : size_t(t) * w + a;
+                    const double kt = k[size_t(std::abs(t - b))];
+                    s += kt * val[q];
+                    c += kt * wgt[q];
+                }
+                const size_t o = alongX ? size_t(a) * w + b : size_t(b) * w + a;
+                outVal[o] = s;
+                outWgt[o] = c;
+            }
+    });
+}
+
+} // namespace
+
+Image<float> gaussianBlur(const Image<float>& img, double sigma)
+{
+    if (!(sigma > 0.0)) return img;
+    const int w = img.width, h = img.height, r = int(std::ceil(3.0 * sigma));
+    std::vector<double> k(size_t(r) + 1);
+    for (int t = 0; t <= r; ++t) k[size_t(t)] = std::exp(-0.5 * t * t / (sigma * sigma));
+    std::vector<double> val(img.size()), wgt(img.size()), v1(img.size()), w1(img.size());
+    for (size_t q = 0; q < img.size(); ++q) {
+        const bool ok = !std::isnan(img[q]);
+        val[q] = ok ? img[q] : 0.0;
+        wgt[q] = ok ? 1.0 : 0.0;
+    }
+    gaussianPass(val, wgt, w, h, true, k, v1, w1);
+    gaussianPass(v1, w1, w, h, false, k, val, wgt);
+    Image<float> out(w, h);
+    for (size_t q = 0; q < out.size(); ++q)
+        out[q] = wgt[q] > 1e-12 ? float(val[q] / wgt[q]) : std::numeric_limits<float>::quiet_NaN();
+    return out;
+}
+
 Image<float> boxBlur(const Image<float>& img, int r)
 {
     const int w = img.width, h = img.height;

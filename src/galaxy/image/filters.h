@@ -10,6 +10,10 @@ namespace galaxy {
 /// Box blur of half-width r (separable), NaN pixels left out of each window; NaN where the whole window is NaN.
 Image<float> boxBlur(const Image<float>& img, int r);
 
+/// Gaussian blur of standard deviation sigma (px; separable, truncated at 3 sigma), NaN pixels and taps beyond the
+/// edge left out and the weights renormalised; NaN where no finite pixel is in reach. sigma <= 0: a copy.
+Image<float> gaussianBlur(const Image<float>& img, double sigma);
+
 /// Median filter over a (2r+1)^2 window, NaN ignored (NaN where the whole window is NaN).
 Image<float> medianFilter(const Image<float>& img, int r);
 

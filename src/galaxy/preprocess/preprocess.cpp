@@ -39,12 +39,17 @@ void deprojectKnots(const PreprocessOptions& opt, Preprocessed& p)
     if (std::find(k.data.begin(), k.data.end(), uint8_t(1)) == k.data.end()) return;
     Band b(k.width, k.height, 1);
     for (size_t i = 0; i < k.size(); ++i) b[i] = float(k[i]);
-    DeprojectOptions o = opt.deproject;
-    o.crop_radius_px = p.deprojection.radius_px; // the band's grid, without the segment's fade
-    p.knots_face_on = deproject(b, p.moments, o).face_on;
+    p.knots_face_on = deprojectOnGrid(b, p, opt.deproject);
 }
 
 } // namespace
+
+Band deprojectOnGrid(const Band& b, const Preprocessed& p, const DeprojectOptions& opt)
+{
+    DeprojectOptions o = opt;
+    o.crop_radius_px = p.deprojection.radius_px; // the band's grid, without the segment's fade
+    return deproject(b, p.moments, o).face_on;
+}
 
 Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
 {
@@ -71,6 +76,7 @@ Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
     }
     p.deprojection = deprojectGalaxy(p.cleaned, p.moments, p.segment, opt.deproject);
     deprojectKnots(opt, p);
+    denoiseFaceOn(p, opt.denoise, opt.deproject);
     return p;
 }
 
@@ -92,6 +98,7 @@ std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t
         p.segment = out[reference].segment;
         p.deprojection = deprojectGalaxy(p.cleaned, ref, p.segment, opt.deproject);
         deprojectKnots(opt, p);
+        denoiseFaceOn(p, opt.denoise, opt.deproject);
     }
     return out;
 }

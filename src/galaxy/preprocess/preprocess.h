@@ -370,6 +370,28 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
 /// opt.crop_radius_px overrides it); plain deproject() when the segment is empty.
 Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySegment& seg, const DeprojectOptions& opt);
 
+// ---- The faint disk smoothed to a signal-to-noise ratio (denoise.cpp) ----------------------------
+
+/// Adaptive smoothing of the face-on map, as ASMOOTH does for X-ray images (Ebeling, White & Rangarajan 2006, MNRAS
+/// 368, 65): each pixel takes the narrowest Gaussian of a ladder (sigma 0, 1, 1.4, 2, ... max_scale_px) at which its
+/// light reaches `snr` sky sigmas, so the faint outer disk is smooth while the arms, knots and nucleus stay as taken.
+struct DenoiseOptions {
+    double snr = 10.0;         ///< the light's (the channels' sum) S/N each pixel is smoothed to; 0: off
+    double colour_snr = 40.0;  ///< and its colour's (each channel's share of the sum: the dust is fitted from it)
+    double max_scale_px = 8.0; ///< the widest Gaussian's sigma (face-on px); fainter light keeps its S/N
+};
+
+struct Denoising {
+    std::vector<double> sigma;      ///< per channel, the pixel noise used: the sky's, else the faint disk's (empty when off)
+    std::string sigma_from;         ///< "sky" or "the faint disk's pixel differences" (a channel whose sky has none)
+    std::vector<double> scales_px;  ///< the ladder (0: the pixel itself)
+    std::vector<double> unit_noise; ///< per scale: the face-on RMS of a unit white noise on the input, de-projected and smoothed
+    Image<float> noise_gain;        ///< per face-on pixel: that RMS at the pixel's own scale times the segment's weight
+                                    ///< there (channel c's noise is sigma[c] times it); empty when off
+    size_t smoothed = 0;            ///< face-on pixels of the galaxy (weight > 0) that took a kernel
+    double median_scale_px = 0;     ///< their median sigma
+};
+
 // ---- The whole chain -----------------------------------------------------------------------------
 
 struct PreprocessOptions {
@@ -383,6 +405,7 @@ struct PreprocessOptions {
     bool segment_galaxy = true;  ///< segment the galaxy (mask companions, map radius from the outer isophote, fade)
     bool ellipse_geometry = true;///< geometry from isophote ellipses (false: from the moments)
     DeprojectOptions deproject;
+    DenoiseOptions denoise;
 };
 
 struct Preprocessed {
@@ -395,7 +418,15 @@ struct Preprocessed {
     GalaxySegment segment;    ///< empty when segment_galaxy is false
     Deprojection deprojection;///< of the cleaned band times the segment's weight
     Image<float> knots_face_on; ///< stars.knots de-projected as the band is (one channel, 0..1); empty without knots
+    Denoising denoise;          ///< what smoothed deprojection.face_on's faint light
 };
+
+/// `b` (any channels, on p's input grid) de-projected onto p.deprojection's face-on grid: p's geometry and crop.
+Band deprojectOnGrid(const Band& b, const Preprocessed& p, const DeprojectOptions& opt);
+
+/// Smooths p.deprojection.face_on's faint light to opt.snr (DenoiseOptions) with p.sky's noise; `dopt` is the
+/// de-projection's options (the grid). Nothing when opt.snr <= 0 or no noise is measured (neither the sky's nor the disk's).
+void denoiseFaceOn(Preprocessed& p, const DenoiseOptions& opt, const DeprojectOptions& dopt);
 
 /// Sky, stars, moments, geometry, de-projection of one band.
 Preprocessed preprocess(const Band& band, const PreprocessOptions& opt = {});

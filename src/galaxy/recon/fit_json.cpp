@@ -102,12 +102,23 @@ template <class Io, class S, If<S, ReconReport::Inputs> = 0> void visit(Io& io, 
     io.value("dust_weights", s.dust_weights);
 }
 
+template <class Io, class S, If<S, ReconReport::Bands::Smoothing> = 0> void visit(Io& io, S& s)
+{
+    io.value("snr", s.snr);
+    io.value("colour_snr", s.colour_snr);
+    io.value("noise_sigma", s.noise_sigma);
+    io.value("noise_from", s.noise_from);
+    io.value("smoothed_pixels", s.smoothed_pixels);
+    io.value("median_sigma_px", s.median_sigma_px);
+}
+
 template <class Io, class S, If<S, ReconReport::Bands> = 0> void visit(Io& io, S& s)
 {
     io.value("star_light", s.star_light);
     io.value("initial_dust", s.initial_dust);
     io.value("single_band_visible", s.single_band_visible);
     io.value("knot_texels", s.knot_texels);
+    io.object("smoothing", s.smoothing);
 }
 
 template <class Io, class S, If<S, ReconReport::Deprojection::Uncertainty> = 0> void visit(Io& io, S& s)
@@ -508,6 +519,8 @@ ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Prep
     rep.bands.initial_dust = M.dustSource;
     rep.bands.single_band_visible = M.mono;
     rep.bands.knot_texels = size_t(std::count(M.knots.data.begin(), M.knots.data.end(), uint8_t(1)));
+    rep.bands.smoothing = {opt.preprocess.denoise.snr, std::max(opt.preprocess.denoise.snr, opt.preprocess.denoise.colour_snr),
+                           vis.denoise.sigma, vis.denoise.sigma_from, vis.denoise.smoothed, vis.denoise.median_scale_px};
     rep.deprojection = deprojectionReport(opt.preprocess, vis, M.F);
     rep.scale = scaleReport(opt, sc);
     rep.fit = fitReport(opt, R, M, fit);

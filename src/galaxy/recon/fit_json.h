@@ -42,6 +42,13 @@ struct ReconReport {
         std::string star_light, initial_dust; ///< where S and the initial dust map came from
         bool single_band_visible = false;
         size_t knot_texels = 0; ///< fit-grid texels on HII knots, whose colour the dust fit took from around them
+        struct Smoothing {      ///< the visible band's faint disk smoothed to a S/N (preprocess.h, DenoiseOptions)
+            double snr = 0, colour_snr = 0;  ///< the targets (0: off)
+            std::vector<double> noise_sigma; ///< per channel, the pixel noise (linear; empty: none measured, nothing smoothed)
+            std::string noise_from;          ///< "sky" or "the faint disk's pixel differences"
+            size_t smoothed_pixels = 0;      ///< face-on pixels of the galaxy that took a kernel...
+            double median_sigma_px = 0;      ///< ...and their median Gaussian sigma (face-on px)
+        } smoothing;
     } bands;
 
     struct Deprojection {

@@ -147,6 +147,14 @@ std::vector<OptionSpec> makeTable()
                       shown(d.recon.shape.cloud_aspect)));
     t.push_back(flag("no-noise", "No 3D texture: smooth vertical profiles (default: Perlin noise as strong as the observed view's residual)",
                      [](R& r) { r.recon.noise = false; }));
+    t.push_back(value("smooth-snr", K::Number, 0, 1000, false, false,
+                      "Smooth the faint disk until its light reaches this many noise sigmas, and its colour (the dust's clue) "
+                      "four times as many (0: every pixel as taken)",
+                      [](R& r, const std::string& s) {
+                          r.recon.preprocess.denoise.snr = number("smooth-snr", s);
+                          r.recon.preprocess.denoise.colour_snr = 4.0 * r.recon.preprocess.denoise.snr;
+                      },
+                      shown(d.recon.preprocess.denoise.snr)));
     t.push_back(flag("refine", "Fit the star and dust heights, cloud aspect and bulge flattening to the observed view (Powell; raises its "
                                "PSNR, but thins the disk: README, Refinement in the observed view)",
                      [](R& r) { r.recon.refine = true; }));

@@ -24,8 +24,8 @@ std::vector<float> channelOf(const Band& b, int ch)
     return v;
 }
 
-// The star light S on the map: the stars band, else the visible image's reddest channel (least extinguished), 0 below
-// twice the sky noise, normalised by its 99.9th percentile.
+// The star light S on the map: the stars band, else the visible image's reddest channel (least extinguished), faded
+// out within a few sigmas of the sky, normalised by its 99.9th percentile.
 void starLightMap(Maps& M, const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre)
 {
     const Band& fv = pre[0].deprojection.face_on;
@@ -39,16 +39,26 @@ void starLightMap(Maps& M, const ReconOptions& opt, const Inputs& in, const std:
         M.starSource = M.mono ? "visible image (single band)" : "visible image, red channel";
     }
     for (float& v : M.S) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
-    // Star light below twice the band's sky noise is sky, not galaxy: no stars (and no voxels) there.
+    // Star light within a few sigmas of the sky is sky, not galaxy: none (and no voxels) below one sigma, all of it
+    // from three, smoothstep between, so that the disk fades out instead of ending at a threshold. The sigma is the
+    // texel's own, as the segment's threshold is its blurred pixels': the sky's, through the de-projection, the
+    // segment's weight and the smoothing (Denoising). A sky clipped to black has none: its photographer has put the
+    // sky at 0, and all light above it is the galaxy's.
     {
-        const SkyEstimate& sky = pre[size_t(in.iStars >= 0 ? in.iStars : 0)].sky;
+        const Preprocessed& p = pre[size_t(in.iStars >= 0 ? in.iStars : 0)];
         double sigma = 0;
         if (in.iStars >= 0) {
-            for (double v : sky.sigma) sigma += v / sky.sigma.size();
+            for (double v : p.sky.sigma) sigma += v / p.sky.sigma.size();
         } else {
-            sigma = sky.sigma.empty() ? 0.0 : sky.sigma[0];
+            sigma = p.sky.sigma.empty() ? 0.0 : p.sky.sigma[0];
         }
-        for (float& v : M.S) if (v < 2.0 * sigma) v = 0.0f;
+        const std::vector<float> gain = p.denoise.noise_gain.empty() ? std::vector<float>(M.S.size(), 1.0f)
+                                                                      : resampleSquare(p.denoise.noise_gain.data, F, 1, n);
+        for (size_t q = 0; q < M.S.size(); ++q) {
+            const double s = sigma * (std::isfinite(gain[q]) ? gain[q] : 1.0f);
+            const double t = s > 0.0 ? std::clamp((M.S[q] / s - 1.0) / 2.0, 0.0, 1.0) : 1.0;
+            M.S[q] = float(M.S[q] * t * t * (3.0 - 2.0 * t));
+        }
     }
     const double sScale = std::max(1e-30, quantile(M.S, 0.999));
     for (float& v : M.S) v = float(v / sScale);
