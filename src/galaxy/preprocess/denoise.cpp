@@ -8,7 +8,7 @@
 //
 // The noise of a smoothed face-on pixel is propagated, not assumed: a unit white noise on the input grid goes
 // through the same de-projection (its interpolation and stretch correlate neighbours), then through each kernel; its
-// RMS there, times the sky's sigma and the segment's weight at the pixel (the band was multiplied by it), is the
+// RMS there, times the sky's sigma and the segment's fade at the pixel (the band was multiplied by it), is the
 // pixel's noise at that scale.
 #include "galaxy/image/filters.h"
 #include "galaxy/preprocess/preprocess.h"
@@ -44,7 +44,7 @@ double centralRms(const Image<float>& img)
     return n ? std::sqrt(s / n) : 0.0;
 }
 
-// One rung of the ladder: the channels, the segment's weight and the unit noise's RMS at one scale.
+// One rung of the ladder: the channels, the segment's fade and the unit noise's RMS at one scale.
 struct Rung {
     std::vector<Image<float>> v;
     Image<float> w;
@@ -52,7 +52,8 @@ struct Rung {
 };
 
 // The kernel must not carry light outward, over the segment's fade and beyond the map radius: where the pixel's own
-// weight is below the kernel's mean weight, the smoothed light is dimmed by their ratio (the weight's profile kept).
+// fade (GalaxySegment::fade) is below the kernel's mean fade, the smoothed light is dimmed by their ratio (the fade's
+// profile kept).
 Rung rung(const Band& faceOn, const Image<float>& weight, const Image<float>& noise, double s)
 {
     Rung r;
@@ -173,10 +174,10 @@ void denoiseFaceOn(Preprocessed& p, const DenoiseOptions& opt, const DeprojectOp
         d = Denoising{};
         return;
     }
-    // The segment's weight and a unit white noise, on the face-on grid.
+    // The segment's fade and a unit white noise, on the face-on grid.
     const Band& in = p.cleaned;
     Band w(in.width, in.height, 1), noise(in.width, in.height, 1);
-    for (size_t q = 0; q < w.size(); ++q) w[q] = p.segment.weight.empty() ? 1.0f : p.segment.weight[q];
+    for (size_t q = 0; q < w.size(); ++q) w[q] = p.segment.fade.empty() ? 1.0f : p.segment.fade[q];
     std::mt19937 rng(1);
     std::normal_distribution<float> unit(0.0f, 1.0f);
     for (float& v : noise.data) v = unit(rng);
@@ -210,7 +211,7 @@ void denoiseFaceOn(Preprocessed& p, const DenoiseOptions& opt, const DeprojectOp
     Rung prev = rung(fo, wFo, nFo, 0.0);
     d.unit_noise.push_back(prev.unit);
     for (size_t q = 0; q < n; ++q) {
-        // Off the galaxy (no weight), and where the pixel is bright enough itself: as taken.
+        // Off the galaxy (no fade), and where the pixel is bright enough itself: as taken.
         if (!(wFo[q] > 0.0f) || snrAt(prev, q, sigma) >= opt.snr) light[q].k = 0;
         if (!(wFo[q] > 0.0f) || snrAt(prev, q, sigma) >= colourSnr) colour[q].k = 0;
         take(prev, prev, 0, true, q);

@@ -291,6 +291,9 @@ struct GalaxySegment {
     /// Per pixel in [0, 1]: how much of the pixel's light belongs to the reconstructed galaxy. 1 inside, fading to 0
     /// at the galaxy region's edge, at the map radius and toward the picture's border; 0 on other sources.
     Image<float> weight;
+    /// The weight without the other sources' mask, where the de-projection fills in the disk's light: what the
+    /// de-projected light is faded by (denoise.cpp smooths within it).
+    Image<float> fade;
     int smooth_radius = 0;
     int companions = 0;               ///< other extended sources found (and masked)
     double outer_radius_px = 0;       ///< semi-major axis of the outer isophote (where the profile meets the sky)
@@ -386,7 +389,7 @@ struct Denoising {
     std::string sigma_from;         ///< "sky" or "the faint disk's pixel differences" (a channel whose sky has none)
     std::vector<double> scales_px;  ///< the ladder (0: the pixel itself)
     std::vector<double> unit_noise; ///< per scale: the face-on RMS of a unit white noise on the input, de-projected and smoothed
-    Image<float> noise_gain;        ///< per face-on pixel: that RMS at the pixel's own scale times the segment's weight
+    Image<float> noise_gain;        ///< per face-on pixel: that RMS at the pixel's own scale times the segment's fade
                                     ///< there (channel c's noise is sigma[c] times it); empty when off
     size_t smoothed = 0;            ///< face-on pixels of the galaxy (weight > 0) that took a kernel
     double median_scale_px = 0;     ///< their median sigma

@@ -535,21 +535,29 @@ void segmentWeight(GalaxySegment& g, const Ellipse& e)
     for (size_t i = 0; i < n; ++i) inside[i] = g.label[i] == 1 ? 1.0f : 0.0f, other[i] = g.label[i] == 2 ? 1.0f : 0.0f;
     const Image<float> wIn = boxBlur(boxBlur(inside, r), r), wOther = boxBlur(other, r);
     g.weight = Image<float>(w, h);
+    g.fade = Image<float>(w, h);
     const double r0 = g.outer_radius_px, r1 = g.map_radius_px;
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             const size_t i = size_t(y) * w + x;
-            if (g.label[i] >= 2) continue;
+            if (g.label[i] == 3) continue;
             const double re = e.radius(x, y);
             const double taper = mapTaper(re, r0, r1);
             const double border = std::clamp(double(std::min({x, y, w - 1 - x, h - 1 - y})) / r, 0.0, 1.0);
+            // Under another source the de-projection fills in the disk's light at that radius, times the taper.
+            g.fade[i] = float(g.label[i] == 2 ? taper : std::clamp(double(wIn[i]), 0.0, 1.0) * taper * border);
+            if (g.label[i] == 2) continue;
             g.weight[i] = float(std::clamp(double(wIn[i]), 0.0, 1.0) * (1.0 - std::clamp(double(wOther[i]), 0.0, 1.0)) * taper * border);
         }
     // Near NaN blanks: fade over the smoothing length too.
     Image<float> valid(w, h);
     for (size_t i = 0; i < n; ++i) valid[i] = g.label[i] == 3 ? 0.0f : 1.0f;
     const Image<float> vb = boxBlur(valid, r);
-    for (size_t i = 0; i < n; ++i) g.weight[i] *= float(std::clamp(2.0 * vb[i] - 1.0, 0.0, 1.0));
+    for (size_t i = 0; i < n; ++i) {
+        const float f = float(std::clamp(2.0 * vb[i] - 1.0, 0.0, 1.0));
+        g.weight[i] *= f;
+        g.fade[i] *= f;
+    }
 }
 
 } // namespace
