@@ -13,7 +13,7 @@
 #                 not valid, and why (a positive active fraction), render refuses at once, naming the file.
 #   HugeFits      a 5.7 KB FITS whose header declares 100000 x 100000 pixels is refused before allocating, naming
 #                 the declared and the real size.
-#   ThicknessRatio  --thickness-ratio (recon and the batch catalogue) and --depth have a range; its edge runs.
+#   ThicknessRatio  --thickness-ratio (recon and the batch catalogue), --depth and --smooth-snr have a range; its edge runs.
 #   VoxelSize     a --radius-kpc, --scale-length-kpc or distance and pixel scale that make voxels outside what the
 #                 renderers march (1e30 kpc rendered black, 1e-30 failed inside OpenVDB) is refused before any work,
 #                 naming the option; the ends of the range run.
@@ -383,6 +383,11 @@ ThicknessRatio)
   done
   EXPECT_TIMEOUT=30 expect_error "--depth 100000" "depth must be an even number of voxels, at most 8192" \
     "${limited[@]}" "$bin" recon "${R[@]}" -o t --depth 100000
+  for t in -1:-1 nan:nan 1001:1001; do
+    EXPECT_TIMEOUT=30 expect_error "--smooth-snr ${t%%:*}" \
+      "the faint disk's smoothing \(--smooth-snr\) must be between 0 \(off\) and 1000 noise sigmas, got ${t#*:}\$" \
+      "${limited[@]}" "$bin" recon "${R[@]}" -o t --smooth-snr "${t%%:*}"
+  done
   # The catalogue has recon's range.
   one_galaxy cat.toml v.png
   printf 'thickness-ratio = 0.01\n' >> cat.toml

@@ -12,6 +12,9 @@ inline constexpr double kMaxThicknessRatio = 50.0;
 /// Height over width of the maps' structure in 3D (ShapeOptions::cloud_aspect): 0 gives every texel the disk's whole
 /// profile; beyond 4 a texel's structure is taller than the disk it sits in.
 inline constexpr double kMaxCloudAspect = 4.0;
+/// The faint disk's smoothing target (DenoiseOptions::snr, --smooth-snr), in noise sigmas: beyond 1000 every pixel of
+/// a photograph would take the widest kernel, which is the same as smoothing all of it.
+inline constexpr double kMaxSmoothSnr = 1000.0;
 /// The most voxels the shape stage's grid may have along z (--depth, or the automatic depth).
 inline constexpr int kMaxShapeDepth = 8192;
 

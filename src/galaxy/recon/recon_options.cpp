@@ -147,7 +147,7 @@ std::vector<OptionSpec> makeTable()
                       shown(d.recon.shape.cloud_aspect)));
     t.push_back(flag("no-noise", "No 3D texture: smooth vertical profiles (default: Perlin noise as strong as the observed view's residual)",
                      [](R& r) { r.recon.noise = false; }));
-    t.push_back(value("smooth-snr", K::Number, 0, 1000, false, false,
+    t.push_back(value("smooth-snr", K::Number, 0, kMaxSmoothSnr, false, false,
                       "Smooth the faint disk until its light reaches this many noise sigmas, and its colour (the dust's clue) "
                       "four times as many (0: every pixel as taken)",
                       [](R& r, const std::string& s) {

@@ -257,8 +257,13 @@ void htmlFaceOn(std::ostringstream& h, const ReconResult& r, const ReconReport& 
           << (r.visible.stars.knots_kept > 0 ? "; " + std::to_string(r.visible.stars.knots_kept) + " compact sources kept for their colour (off the stellar locus: HII knots)"
                                              : std::string())
           << "</figcaption></figure><br>\n";
+    const Denoising& dn = r.visible.denoise;
     h << "<figure><img src='input.png' alt='the visible image de-projected to face-on'><figcaption>(a) visible image, sky and stars removed, de-projected to face-on ("
-      << r.n << "&#178;)</figcaption></figure>\n";
+      << r.n << "&#178;)"
+      << (dn.smoothed > 0 ? "; its faint disk smoothed to its signal-to-noise (" + std::to_string(dn.smoothed) +
+                                " pixels, median Gaussian " + fmt(dn.median_scale_px, "%.1f") + " px; noise from " + htmlEscape(dn.sigma_from) + ")"
+                          : std::string())
+      << "</figcaption></figure>\n";
     h << "<figure><img src='render.png' alt='the reconstructed volume rendered face-on'><figcaption>(b) face-on rendering of the reconstructed volume (reference CPU ray-marcher), same exposure</figcaption></figure>\n";
     h << "<figure><img src='difference.png' alt='the difference of the face-on render and the image'><figcaption>(c) difference (b) &minus; (a): red brighter, blue darker; full scale &plusmn;"
       << fmt(scales.residual) << " (99th percentile)</figcaption></figure>\n";

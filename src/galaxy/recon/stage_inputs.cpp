@@ -44,6 +44,11 @@ void validateOptions(const ReconOptions& opt)
     if (!(opt.shape.cloud_aspect >= 0.0 && opt.shape.cloud_aspect <= kMaxCloudAspect))
         throw InputError("the clouds' height over width (--cloud-aspect) must be between 0 and " + formatNumber(kMaxCloudAspect) +
                          ", got " + formatNumber(opt.shape.cloud_aspect, 6));
+    const DenoiseOptions& dn = opt.preprocess.denoise;
+    if (!(dn.snr >= 0.0 && dn.snr <= kMaxSmoothSnr) || !(dn.colour_snr >= 0.0 && dn.colour_snr <= 4.0 * kMaxSmoothSnr) ||
+        !(dn.max_scale_px >= 1.0 && dn.max_scale_px <= 64.0))
+        throw InputError("the faint disk's smoothing (--smooth-snr) must be between 0 (off) and " + formatNumber(kMaxSmoothSnr, 6) +
+                         " noise sigmas, got " + formatNumber(dn.snr, 6));
 }
 
 Inputs readInputs(const ReconOptions& opt)
