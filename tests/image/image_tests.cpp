@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <vector>
 #include <filesystem>
+#include <random>
 
 using namespace galaxy;
 
@@ -101,4 +102,43 @@ TEST(Image, FiltersLeaveBlankPixelsOutOfTheirWindows)
     EXPECT_FLOAT_EQ(med.at(1, 1), 4.5f); // the median of 1..8
     Image<float> blank(2, 2, 1, std::nanf(""));
     EXPECT_TRUE(std::isnan(boxBlur(blank, 1).at(0, 0)));
+}
+
+TEST(Image, GaussianBlurIsTheNormalisedGaussianOfTheFinitePixels)
+{
+    // A unit delta becomes the Gaussian exp(-r^2 / 2 s^2) / (2 pi s^2) (within 1% of its peak) and keeps its flux; a
+    // constant with blanks stays that constant; white noise's RMS falls to 1 / (2 sqrt(pi) s), the 2D Gaussian's.
+    for (double s : {1.0, 2.5, 6.0}) {
+        Image<float> d(81, 81);
+        d.at(40, 40) = 1.0f;
+        const Image<float> g = gaussianBlur(d, s);
+        const double peak = 1.0 / (2.0 * M_PI * s * s);
+        double flux = 0.0, worst = 0.0;
+        for (int y = 0; y < 81; ++y)
+            for (int x = 0; x < 81; ++x) {
+                const double r2 = (x - 40.0) * (x - 40.0) + (y - 40.0) * (y - 40.0);
+                worst = std::max(worst, std::abs(g.at(x, y) - peak * std::exp(-0.5 * r2 / (s * s))));
+                flux += g.at(x, y);
+            }
+        EXPECT_LT(worst, 0.01 * peak) << s;
+        EXPECT_NEAR(flux, 1.0, 1e-3) << s;
+    }
+    Image<float> c(40, 30, 1, 0.75f);
+    for (size_t i = 0; i < c.size(); i += 7) c[i] = std::nanf("");
+    const Image<float> gc = gaussianBlur(c, 3.0);
+    for (size_t i = 0; i < gc.size(); ++i) ASSERT_NEAR(gc[i], 0.75f, 1e-6f) << i;
+    EXPECT_TRUE(std::isnan(gaussianBlur(Image<float>(5, 5, 1, std::nanf("")), 2.0).at(2, 2)));
+    Image<float> noise(512, 512);
+    std::mt19937 rng(3);
+    std::normal_distribution<float> n01(0.0f, 1.0f);
+    for (float& v : noise.data) v = n01(rng);
+    for (double s : {2.0, 4.0}) {
+        const Image<float> gn = gaussianBlur(noise, s);
+        double ss = 0.0;
+        size_t m = 0;
+        for (int y = 40; y < 472; ++y)
+            for (int x = 40; x < 472; ++x) ss += double(gn.at(x, y)) * gn.at(x, y), ++m;
+        const double want = 1.0 / (2.0 * std::sqrt(M_PI) * s);
+        EXPECT_NEAR(std::sqrt(ss / m), want, 0.05 * want) << s;
+    }
 }
