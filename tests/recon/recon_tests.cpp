@@ -2,6 +2,7 @@
 // against an independent truth: the reference ray-marcher for the column model, the known geometry and
 // the noise-free synthetic galaxy for the round trip, exact equality for determinism.
 #include "galaxy/core/error.h"
+#include "galaxy/core/format.h"
 #include "galaxy/image/image_io.h"
 #include "galaxy/image/metrics.h"
 #include "galaxy/recon/recon.h"
@@ -664,11 +665,41 @@ double midPlaneBeads(const ImageRGB& v)
     return n ? std::sqrt(e / n) : 0.0;
 }
 
-} // namespace
-
 // A photograph's faint disk is a few noise sigmas per pixel; taken pixel by pixel, its noise becomes the volume's
 // structure (speckle, and dust beads along the mid-plane edge-on). The synthetic galaxy's visible image with noise of
-// 1% of its peak, reconstructed with the faint disk smoothed (DenoiseOptions) and as taken, against the truth.
+// 1% of its peak, reconstructed with the faint disk smoothed (DenoiseOptions, the default) and as taken, against the
+// volume the same options make from the noise-free image (what the method makes without noise) and against the
+// truth. The other targets' rows are printed for the README's table of the knob.
+struct NoisyRow {
+    double dustRms = 0, dustSum = 0, beads = 0, observedG = 0;
+    std::array<double, 4> vsClean{}, vsTruth{};
+};
+
+NoisyRow noisyRow(const ReconResult& r, const ReconResult& clean)
+{
+    NoisyRow row;
+    for (size_t t = 0; t < clean.D.size(); ++t) row.dustRms += std::pow(r.D[t] - clean.D[t], 2), row.dustSum += r.D[t];
+    row.dustRms = std::sqrt(row.dustRms / clean.D.size());
+    const std::array<double, 4> incl{0.0, 60.0, 80.0, 90.0};
+    for (size_t k = 0; k < incl.size(); ++k) {
+        const ImageRGB v = viewFrom(r.volume, incl[k]);
+        row.vsClean[k] = test::gainPsnrG(v, viewFrom(clean.volume, incl[k]));
+        row.vsTruth[k] = test::gainPsnrG(v, viewFrom(truthGalaxy().volume, incl[k]));
+    }
+    row.beads = midPlaneBeads(viewFrom(r.volume, 90.0));
+    row.observedG = r.report.fit.observed_psnr_db[1];
+    return row;
+}
+
+void printNoisyRow(const std::string& label, const NoisyRow& r)
+{
+    std::printf("| %s | %.4f | %.0f | %.2f / %.2f / %.2f / %.2f | %.2f / %.2f / %.2f / %.2f | %.3f | %.2f |\n", label.c_str(), r.dustRms,
+                r.dustSum, r.vsClean[0], r.vsClean[1], r.vsClean[2], r.vsClean[3], r.vsTruth[0], r.vsTruth[1], r.vsTruth[2], r.vsTruth[3],
+                r.beads, r.observedG);
+}
+
+} // namespace
+
 TEST(Recon3d, FromANoisyPhotographTheSmoothedFaintDiskIsNearerTheTruth)
 {
     ReconOptions o = syntheticOptions();
@@ -676,27 +707,27 @@ TEST(Recon3d, FromANoisyPhotographTheSmoothedFaintDiskIsNearerTheTruth)
     o.pixel_scale_arcsec = 1.0;
     o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
     o.thickness_ratio = SynthOptions{}.disk_scale_kpc / SynthOptions{}.star_height_kpc;
+    const ReconResult clean = reconstruct(o);
     o.visible = noisyObservation(0.01);
-    const ReconResult smoothed = reconstruct(o);
-    o.preprocess.denoise.snr = 0.0;
-    const ReconResult taken = reconstruct(o);
-    std::vector<double> gain;
-    for (double incl : {0.0, 60.0, 80.0, 90.0}) {
-        const ImageRGB t = viewFrom(truthGalaxy().volume, incl);
-        const double a = test::gainPsnrG(viewFrom(smoothed.volume, incl), t), b = test::gainPsnrG(viewFrom(taken.volume, incl), t);
-        std::printf("noisy photograph, %.0f deg: PSNR (G, gain-matched) smoothed %.2f dB, as taken %.2f dB\n", incl, a, b);
-        gain.push_back(a - b);
+    const double snr = o.preprocess.denoise.snr;
+    std::printf("| --smooth-snr | dust map RMS against the noise-free one's | total dust | views 0 / 60 / 80 / 90 deg against the "
+                "noise-free reconstruction (dB) | against the truth (dB) | edge-on beads | observed view G (dB) |\n");
+    NoisyRow smoothed, taken;
+    for (double s : {0.0, 5.0, 10.0, 20.0, 40.0}) {
+        o.preprocess.denoise.snr = s;
+        o.preprocess.denoise.colour_snr = 4.0 * s;
+        const NoisyRow row = noisyRow(reconstruct(o), clean);
+        printNoisyRow(s == 0.0 ? "0 (as taken)" : formatNumber(s) + (s == snr ? " (default)" : ""), row);
+        if (s == 0.0) taken = row;
+        if (s == snr) smoothed = row;
     }
-    const double bT = midPlaneBeads(viewFrom(truthGalaxy().volume, 90.0)), bS = midPlaneBeads(viewFrom(smoothed.volume, 90.0)),
-                 bA = midPlaneBeads(viewFrom(taken.volume, 90.0));
-    std::printf("edge-on mid-plane beads (RMS of ln G about its running mean): truth %.3f, smoothed %.3f, as taken %.3f; observed "
-                "view G: smoothed %.2f dB, as taken %.2f dB; %zu pixels smoothed\n",
-                bT, bS, bA, smoothed.report.fit.observed_psnr_db[1], taken.report.fit.observed_psnr_db[1],
-                smoothed.report.bands.smoothing.smoothed_pixels);
-    EXPECT_GT(gain[0], 0.5) << "face-on";
-    EXPECT_GT(gain[1], 0.5) << "60 deg";
-    EXPECT_LT(bS, 0.5 * bA) << "the noise made beads";
-    EXPECT_GT(smoothed.report.fit.observed_psnr_db[1], taken.report.fit.observed_psnr_db[1]);
+    NoisyRow c = noisyRow(clean, clean);
+    printNoisyRow("noise-free image", c);
+    std::printf("the truth's edge-on beads %.3f\n", midPlaneBeads(viewFrom(truthGalaxy().volume, 90.0)));
+    EXPECT_LT(smoothed.dustRms, 0.5 * taken.dustRms) << "the noise became dust";
+    for (size_t k = 0; k < 4; ++k) EXPECT_GT(smoothed.vsClean[k], taken.vsClean[k] + 2.0) << k;
+    EXPECT_LT(smoothed.beads, 0.5 * taken.beads) << "the noise made beads";
+    EXPECT_GT(smoothed.observedG, taken.observedG);
 }
 
 TEST(Recon3d, ObservedViewReproducesTheInput)

@@ -379,8 +379,8 @@ Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySeg
 /// 368, 65): each pixel takes the narrowest Gaussian of a ladder (sigma 0, 1, 1.4, 2, ... max_scale_px) at which its
 /// light reaches `snr` sky sigmas, so the faint outer disk is smooth while the arms, knots and nucleus stay as taken.
 struct DenoiseOptions {
-    double snr = 10.0;         ///< the light's (the channels' sum) S/N each pixel is smoothed to; 0: off
-    double colour_snr = 40.0;  ///< and its colour's (each channel's share of the sum: the dust is fitted from it)
+    double snr = 20.0;         ///< the light's (the channels' sum) S/N each pixel is smoothed to; 0: off
+    double colour_snr = 80.0;  ///< and its colour's (each channel's share of the sum: the dust is fitted from it)
     double max_scale_px = 8.0; ///< the widest Gaussian's sigma (face-on px); fainter light keeps its S/N
 };
 

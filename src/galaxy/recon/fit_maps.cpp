@@ -291,10 +291,13 @@ std::int64_t fitColoursFirst(Problem& pb, std::vector<double>& x, size_t nn)
     return g.evaluations;
 }
 
-SeparableSettings separableSettings(const MapFitSettings& s, const std::vector<double>& steps)
+// `energy`: the target's sum of squares. The renders are floats, so an objective below a billionth of it is their
+// rounding: a sweep's change there is neither a gain nor a rise (a perfect fit of a grey picture ends at 1e-10 of it).
+SeparableSettings separableSettings(const MapFitSettings& s, const std::vector<double>& steps, double energy)
 {
     SeparableSettings ss;
     ss.ftol = s.ftol;
+    ss.tiny = std::max(ss.tiny, 1e-9 * energy);
     ss.max_sweeps = s.max_sweeps;
     ss.steps = steps;
     ss.line.rel_tol = s.d_tol;
@@ -355,7 +358,10 @@ MapFitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const 
     record(0, out.objective_start);
     if (!s.dense) {
         out.objective_evaluations += fitColoursFirst(pb, x, nn);
-        const SeparableResult r = minimizeSeparable(sp, x, separableSettings(s, steps), onIteration);
+        double energy = 0.0;
+        for (size_t q = 0; q < target.rgb.size(); ++q)
+            if (std::isfinite(target.rgb[q])) energy += double(target.channel_weight[int(q % 3)]) * target.rgb[q] * target.rgb[q];
+        const SeparableResult r = minimizeSeparable(sp, x, separableSettings(s, steps, energy), onIteration);
         take(r, r.objective_evaluations);
     } else {
         PowellSettings ps;
