@@ -41,6 +41,13 @@ void gaussianPass(const std::vector<double>& val, const std::vector<double>& wgt
 
 } // namespace
 
+Image<float> channelOf(const Image<float>& img, int c)
+{
+    Image<float> out(img.width, img.height);
+    for (size_t q = 0; q < out.size(); ++q) out[q] = img.data[q * img.channels + c];
+    return out;
+}
+
 Image<float> gaussianBlur(const Image<float>& img, double sigma)
 {
     if (!(sigma > 0.0)) return img;

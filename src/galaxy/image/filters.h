@@ -7,6 +7,9 @@
 
 namespace galaxy {
 
+/// Channel c of img, as a one-channel image.
+Image<float> channelOf(const Image<float>& img, int c);
+
 /// Box blur of half-width r (separable), NaN pixels left out of each window; NaN where the whole window is NaN.
 Image<float> boxBlur(const Image<float>& img, int r);
 

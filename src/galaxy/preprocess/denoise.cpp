@@ -21,13 +21,6 @@ namespace galaxy {
 
 namespace {
 
-Image<float> channel(const Band& b, int c)
-{
-    Image<float> out(b.width, b.height);
-    for (size_t q = 0; q < out.size(); ++q) out[q] = b.data[q * b.channels + c];
-    return out;
-}
-
 // The RMS of the finite pixels within 0.8 of the grid's half-width of its centre (away from the crop's edge).
 double centralRms(const Image<float>& img)
 {
@@ -57,7 +50,7 @@ struct Rung {
 Rung rung(const Band& faceOn, const Image<float>& weight, const Image<float>& noise, double s)
 {
     Rung r;
-    for (int c = 0; c < faceOn.channels; ++c) r.v.push_back(gaussianBlur(channel(faceOn, c), s));
+    for (int c = 0; c < faceOn.channels; ++c) r.v.push_back(gaussianBlur(channelOf(faceOn, c), s));
     r.w = gaussianBlur(weight, s);
     for (size_t q = 0; q < r.w.size(); ++q) {
         const float f = r.w[q] > 0.0f ? std::min(1.0f, std::max(0.0f, weight[q]) / r.w[q]) : 0.0f;
@@ -154,14 +147,11 @@ void choose(std::vector<Choice>& ch, const Rung& prev, const Rung& cur, int k, b
     }
 }
 
-} // namespace
-
-void denoiseFaceOn(Preprocessed& p, const DenoiseOptions& opt, const DeprojectOptions& dopt)
+// Each channel's pixel noise into d (the sky's, else the faint disk's); returns the channels' sum's (independent
+// channels).
+double pixelNoise(const Preprocessed& p, Denoising& d)
 {
-    Band& fo = p.deprojection.face_on;
-    if (!(opt.snr > 0.0) || fo.empty()) return;
-    Denoising& d = p.denoise;
-    double sigma = 0.0; // the channels' sum's noise (independent channels)
+    double sigma = 0.0;
     d.sigma_from = "sky";
     for (int c = 0; c < p.cleaned.channels; ++c) {
         const double sky = c < int(p.sky.sigma.size()) ? p.sky.sigma[size_t(c)] : 0.0;
@@ -169,19 +159,32 @@ void denoiseFaceOn(Preprocessed& p, const DenoiseOptions& opt, const DeprojectOp
         if (!(sky > 0.0)) d.sigma_from = "the faint disk's pixel differences";
         sigma += d.sigma.back() * d.sigma.back();
     }
-    sigma = std::sqrt(sigma);
+    return std::sqrt(sigma);
+}
+
+} // namespace
+
+void denoiseFaceOn(Preprocessed& p, const DenoiseOptions& opt, const DeprojectOptions& dopt)
+{
+    Band& fo = p.deprojection.face_on;
+    if (!(opt.snr > 0.0) || fo.empty()) return;
+    Denoising& d = p.denoise;
+    const double sigma = pixelNoise(p, d);
     if (!(sigma > 0.0)) {
         d = Denoising{};
         return;
     }
-    // The segment's fade and a unit white noise, on the face-on grid.
+    // The segment's fade and a unit white noise, on the face-on grid (one de-projection, a channel each).
     const Band& in = p.cleaned;
-    Band w(in.width, in.height, 1), noise(in.width, in.height, 1);
-    for (size_t q = 0; q < w.size(); ++q) w[q] = p.segment.fade.empty() ? 1.0f : p.segment.fade[q];
+    Band fadeNoise(in.width, in.height, 2);
     std::mt19937 rng(1);
     std::normal_distribution<float> unit(0.0f, 1.0f);
-    for (float& v : noise.data) v = unit(rng);
-    const Image<float> wFo = deprojectOnGrid(w, p, dopt), nFo = deprojectOnGrid(noise, p, dopt);
+    for (size_t q = 0; q < in.pixelCount(); ++q) {
+        fadeNoise.data[2 * q] = p.segment.fade.empty() ? 1.0f : p.segment.fade[q];
+        fadeNoise.data[2 * q + 1] = unit(rng);
+    }
+    const Band both = deprojectOnGrid(fadeNoise, p, dopt);
+    const Image<float> wFo = channelOf(both, 0), nFo = channelOf(both, 1);
 
     d.scales_px = {0.0};
     for (double s = 1.0; s <= opt.max_scale_px * (1.0 + 1e-9); s *= std::sqrt(2.0)) d.scales_px.push_back(s);
@@ -196,17 +199,18 @@ void denoiseFaceOn(Preprocessed& p, const DenoiseOptions& opt, const DeprojectOp
         const Choice& c = isLight ? light[q] : colour[q];
         if (c.k != k) return;
         const double t = k == 0 ? 1.0 : c.t;
+        const auto blend = [&](int ch) { return (1.0 - t) * lo.v[size_t(ch)][q] + t * hi.v[size_t(ch)][q]; };
         double s = 0.0;
-        for (int ch = 0; ch < nc; ++ch) s += (1.0 - t) * lo.v[size_t(ch)][q] + t * hi.v[size_t(ch)][q];
+        for (int ch = 0; ch < nc; ++ch) s += blend(ch);
         if (isLight) {
             sum[q] = float(s);
-            for (int ch = 0; ch < nc; ++ch) lightV[q * nc + ch] = float((1.0 - t) * lo.v[size_t(ch)][q] + t * hi.v[size_t(ch)][q]);
+            for (int ch = 0; ch < nc; ++ch) lightV[q * nc + ch] = float(blend(ch));
             scale[q] = float(k == 0 ? 0.0 : (1.0 - t) * d.scales_px[size_t(k) - 1] + t * d.scales_px[size_t(k)]);
             d.noise_gain[q] = float((1.0 - t) * lo.unit * lo.w[q] + t * hi.unit * hi.w[q]);
             return;
         }
         if (s > 0.0) // a colour: else the light's own channels stand
-            for (int ch = 0; ch < nc; ++ch) share[q * nc + ch] = float(((1.0 - t) * lo.v[size_t(ch)][q] + t * hi.v[size_t(ch)][q]) / s);
+            for (int ch = 0; ch < nc; ++ch) share[q * nc + ch] = float(blend(ch) / s);
     };
     Rung prev = rung(fo, wFo, nFo, 0.0);
     d.unit_noise.push_back(prev.unit);

@@ -17,13 +17,6 @@ namespace galaxy::recon_detail {
 
 namespace {
 
-std::vector<float> channelOf(const Band& b, int ch)
-{
-    std::vector<float> v(b.pixelCount());
-    for (size_t q = 0; q < v.size(); ++q) v[q] = b.data[q * b.channels + ch];
-    return v;
-}
-
 // The star light S on the map: the stars band, else the visible image's reddest channel (least extinguished), faded
 // out within a few sigmas of the sky, normalised by its 99.9th percentile.
 void starLightMap(Maps& M, const ReconOptions& opt, const Inputs& in, const std::vector<Preprocessed>& pre)
@@ -35,7 +28,7 @@ void starLightMap(Maps& M, const ReconOptions& opt, const Inputs& in, const std:
         M.S = resampleSquare(lum.data, F, 1, n);
         M.starSource = "stars band " + opt.stars;
     } else {
-        M.S = resampleSquare(channelOf(fv, 0), F, 1, n);
+        M.S = resampleSquare(channelOf(fv, 0).data, F, 1, n);
         M.starSource = M.mono ? "visible image (single band)" : "visible image, red channel";
     }
     for (float& v : M.S) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
@@ -235,7 +228,7 @@ Maps faceOnMaps(const ReconOptions& opt, const Inputs& in, const std::vector<Pre
     for (size_t q = 0; q < size_t(F) * F; ++q)
         for (int ch = 0; ch < 3; ++ch) visRGB[3 * q + ch] = fv.data[q * fv.channels + (M.mono ? 0 : ch)];
     M.obs = resampleSquare(visRGB, F, 3, n);
-    M.visScale = std::max(1e-30, quantile(channelOf(luminance(fv), 0), 0.999));
+    M.visScale = std::max(1e-30, quantile(channelOf(luminance(fv), 0).data, 0.999));
     // The photograph sees the disk through a path 1/cos i longer than face-on: an optically thin disk's face-on
     // radiance is the observed surface brightness times cos i.
     M.brightness = std::cos(glm::radians(pre[0].deprojection.geometry.inclination_deg));
