@@ -171,3 +171,67 @@ TEST(Recon3d, TheTextureIsAsStrongAsTheObservedResidual)
     EXPECT_LT(pc, 55.0);
     EXPECT_GT(fineEnergy(ca), 1.01 * fineEnergy(cb));
 }
+
+TEST(Recon3d, AlongTheValleyOnlyAFitNoWorseFaceOnAndNearerInTheObservedViewIsKept)
+{
+    // The face-on view fixes the product of the star colour and the direct emission better than either (README, Known
+    // limits). With --valley the last level is fitted again with epsilon held at 1/4, 1/2, 2 and 4 times the free fit's;
+    // a candidate is admissible only if its face-on objective is no higher than the free fit's, and of those the one
+    // nearest in the observed view replaces the free fit only when it is nearer than it. Truth: the synthetic galaxy's
+    // own epsilon (synth's default), which a model that matches the photograph must keep within a factor of 2, and the
+    // free reconstruction, which the result may not fit worse face-on nor see farther in the observed view.
+    const Observation& ob = observation60();
+    ReconOptions o = options60(1.0);
+    const ReconResult r0 = reconstruct(o);
+    EXPECT_FALSE(r0.report.valley.ran);
+    o.valley = true;
+    const ReconResult r = reconstruct(o);
+    const ReconReport::Valley& v = r.report.valley;
+    ASSERT_TRUE(v.ran) << v.note;
+    ASSERT_EQ(v.candidates.size(), 4u);
+    EXPECT_DOUBLE_EQ(v.free_direct_emission, r0.report.parameters.direct_emission);
+    EXPECT_DOUBLE_EQ(v.free_objective, r0.report.fit.objective);
+    double best = v.free_observed_ssd;
+    for (const auto& c : v.candidates) {
+        EXPECT_EQ(c.admissible, c.objective <= v.free_objective) << c.direct_emission;
+        if (c.admissible) best = std::min(best, c.observed_ssd);
+        std::printf("valley: epsilon %.3f objective %.5f (free %.5f) observed SSD %.5g (free %.5g)%s\n", c.direct_emission, c.objective,
+                    v.free_objective, c.observed_ssd, v.free_observed_ssd, c.admissible ? "" : ", not admissible");
+    }
+    EXPECT_EQ(v.moved, best < v.free_observed_ssd);
+    if (v.moved) {
+        EXPECT_LE(r.report.fit.objective, r0.report.fit.objective);
+        EXPECT_GE(r.report.fit.observed_psnr_db[1], r0.report.fit.observed_psnr_db[1] - 0.05);
+    } else {
+        EXPECT_EQ(r.D, r0.D);
+        EXPECT_DOUBLE_EQ(r.report.parameters.direct_emission, r0.report.parameters.direct_emission);
+    }
+    const double eps = r.report.parameters.direct_emission, truth = ob.so.direct_emission;
+    std::printf("valley: epsilon %.3f -> %.3f (truth %.3f), observed G %.2f -> %.2f dB, %s, %.2f s\n", v.free_direct_emission, eps, truth,
+                r0.report.fit.observed_psnr_db[1], r.report.fit.observed_psnr_db[1], v.note.c_str(), v.seconds);
+    EXPECT_GT(eps, 0.5 * truth);
+    EXPECT_LT(eps, 2.0 * truth);
+}
+
+TEST(Recon3d, AlongTheValleyAPhotographsObservedViewComesNearer)
+{
+    // NGC 3621 (tests/data/real), whose free fit ends at epsilon 0.40: at twice that its face-on objective is lower and
+    // its observed view nearer the photograph (measured with the CLI at standard: +1.3 dB in each channel). The
+    // photograph itself is the truth: the observed view's PSNR is against it.
+    ReconOptions o;
+    o.visible = std::string(GALAXYVDB_TEST_DATA) + "/real/n3621.png"; // standard quality, as measured
+    const ReconResult r0 = reconstruct(o);
+    o.valley = true;
+    const ReconResult r = reconstruct(o);
+    const ReconReport::Valley& v = r.report.valley;
+    ASSERT_TRUE(v.ran) << v.note;
+    for (const auto& c : v.candidates)
+        std::printf("valley: epsilon %.3f objective %.4f (free %.4f) observed SSD %.5g (free %.5g)%s\n", c.direct_emission, c.objective,
+                    v.free_objective, c.observed_ssd, v.free_observed_ssd, c.admissible ? "" : ", not admissible");
+    std::printf("valley: %s; observed %.2f/%.2f/%.2f -> %.2f/%.2f/%.2f dB, %.2f s\n", v.note.c_str(), r0.report.fit.observed_psnr_db[0],
+                r0.report.fit.observed_psnr_db[1], r0.report.fit.observed_psnr_db[2], r.report.fit.observed_psnr_db[0],
+                r.report.fit.observed_psnr_db[1], r.report.fit.observed_psnr_db[2], v.seconds);
+    ASSERT_TRUE(v.moved) << v.note;
+    EXPECT_LE(r.report.fit.objective, r0.report.fit.objective);
+    for (int ch = 0; ch < 3; ++ch) EXPECT_GT(r.report.fit.observed_psnr_db[ch], r0.report.fit.observed_psnr_db[ch] + 0.5) << ch;
+}

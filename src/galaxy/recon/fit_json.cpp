@@ -268,6 +268,28 @@ template <class Io, class S, If<S, ReconReport::Refinement> = 0> void visit(Io& 
     io.value("meaning", s.meaning);
 }
 
+template <class Io, class S, If<S, ReconReport::Valley::Candidate> = 0> void visit(Io& io, S& s)
+{
+    io.value("direct_emission", s.direct_emission);
+    io.value("objective", s.objective);
+    io.value("observed_ssd", s.observed_ssd);
+    io.value("admissible", s.admissible);
+}
+
+template <class Io, class S, If<S, ReconReport::Valley> = 0> void visit(Io& io, S& s)
+{
+    io.value("ran", s.ran);
+    io.value("moved", s.moved);
+    io.value("note", s.note);
+    io.value("free_direct_emission", s.free_direct_emission);
+    io.value("chosen_direct_emission", s.chosen_direct_emission);
+    io.value("free_objective", s.free_objective);
+    io.value("free_observed_ssd", s.free_observed_ssd);
+    io.list("candidates", s.candidates);
+    io.value("seconds", s.seconds);
+    io.value("meaning", s.meaning);
+}
+
 template <class Io, class S, If<S, ReconReport::ActiveVoxels> = 0> void visit(Io& io, S& s)
 {
     io.value("density", s.density);
@@ -323,6 +345,7 @@ template <class Io, class R> void visitReport(Io& io, R& r)
     io.object("star_color_map", r.star_colour_map);
     io.object("shape_check", r.shape_check);
     io.object("refinement", r.refinement);
+    io.object("valley", r.valley);
     io.object("active_voxels", r.active_voxels);
     io.value("threads", r.threads);
 }
@@ -548,6 +571,18 @@ ReconReport::Refinement refinementReport(const Refinement& ref, bool mono)
         r.coarse_objective_ratio = ref.coarse_ratio;
     }
     r.coarse_texels = ref.coarse_texels, r.evaluations = ref.evaluations, r.seconds = ref.seconds;
+    return r;
+}
+
+ReconReport::Valley valleyReport(const Valley& v)
+{
+    ReconReport::Valley r;
+    r.ran = v.ran, r.moved = v.moved, r.note = v.note, r.seconds = v.seconds;
+    if (v.ran) {
+        r.free_direct_emission = v.free_direct_emission, r.chosen_direct_emission = v.chosen_direct_emission;
+        r.free_objective = v.free_objective, r.free_observed_ssd = v.free_observed_ssd;
+    }
+    for (const ValleyCandidate& c : v.candidates) r.candidates.push_back({c.direct_emission, c.objective, c.observed_ssd, c.admissible});
     return r;
 }
 

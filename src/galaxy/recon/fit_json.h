@@ -158,6 +158,21 @@ struct ReconReport {
                               "view (at half the input's resolution, one star colour) comes closer: its PSNR before and after";
     } refinement;
 
+    struct Valley {                          ///< the star colour / direct emission valley tied by the observed view (--valley)
+        bool ran = false, moved = false;
+        std::string note;
+        double free_direct_emission = none, chosen_direct_emission = none, free_objective = none, free_observed_ssd = none;
+        struct Candidate {
+            double direct_emission = 0, objective = 0, observed_ssd = 0;
+            bool admissible = false;
+        };
+        std::vector<Candidate> candidates;
+        double seconds = 0;
+        std::string meaning = "the last level fitted again with the direct emission held at each candidate's; admissible: its "
+                              "face-on objective no higher than the free fit's; of those, the one with the smallest observed-view SSD "
+                              "(the full maps without the texture, half the input's resolution) is kept if below the free fit's";
+    } valley;
+
     struct ActiveVoxels {                    ///< < 0: not counted
         std::int64_t density = -1, illumination = -1, dense_equivalent = -1;
     } active_voxels;

@@ -242,11 +242,12 @@ std::vector<int> fittedTexels(const FitTarget& target, const ShapeColumns& cols)
 
 // The map as fit/separable.h sees it: one group per fitted texel, the four colour parameters global. `pb` and
 // `texel` are referenced by the problem's functions and must outlive it.
-SeparableProblem separableProblem(Problem& pb, const std::vector<int>& texel, size_t nn, bool cache)
+SeparableProblem separableProblem(Problem& pb, const std::vector<int>& texel, size_t nn, bool cache, bool holdEpsilon)
 {
     SeparableProblem sp;
     sp.num_params = int(nn + 4);
     sp.global_params = {int(nn), int(nn + 1), int(nn + 2), int(nn + 3)};
+    if (holdEpsilon) sp.global_params.pop_back();
     sp.groups.resize(texel.size());
     std::vector<int> colour(texel.size());
     for (size_t g = 0; g < texel.size(); ++g) {
@@ -274,13 +275,13 @@ SeparableProblem separableProblem(Problem& pb, const std::vector<int>& texel, si
 
 // The colours first, with D held (cheap: cached columns), so that the first sweep starts sensible. Returns the
 // objective evaluations spent.
-std::int64_t fitColoursFirst(Problem& pb, std::vector<double>& x, size_t nn)
+std::int64_t fitColoursFirst(Problem& pb, std::vector<double>& x, size_t nn, bool holdEpsilon)
 {
     PowellSettings gs;
     gs.ftol = 1e-6;
     gs.max_iterations = 30;
-    gs.steps = {0.05, 0.05, 0.05, 0.05};
-    std::vector<double> xc(x.begin() + nn, x.end());
+    gs.steps.assign(holdEpsilon ? 3 : 4, 0.05);
+    std::vector<double> xc(x.begin() + nn, x.begin() + nn + gs.steps.size());
     const FitResult g = powellMinimize(
         [&](const std::vector<double>& c) {
             std::copy(c.begin(), c.end(), x.begin() + nn);
@@ -335,7 +336,7 @@ MapFitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const 
     std::vector<double> steps(nn + 4, 0.25);
     for (int ch = 0; ch < 4; ++ch) steps[nn + ch] = 0.05;
     const std::vector<int> texel = fittedTexels(target, cols);
-    const SeparableProblem sp = separableProblem(pb, texel, nn, !s.dense || s.dense_cache);
+    const SeparableProblem sp = separableProblem(pb, texel, nn, !s.dense || s.dense_cache, s.hold_direct_emission);
 
     const auto record = [&](int sweep, double f) {
         ConvergencePoint cp{level, n, sweep, f, pb.marches.load(), seconds()};
@@ -357,7 +358,7 @@ MapFitOutcome fitLevel(const FitTarget& target, const ShapeColumns& cols, const 
     out.objective_start = pb.objective(x, true);
     record(0, out.objective_start);
     if (!s.dense) {
-        out.objective_evaluations += fitColoursFirst(pb, x, nn);
+        out.objective_evaluations += fitColoursFirst(pb, x, nn, s.hold_direct_emission);
         double energy = 0.0;
         for (size_t q = 0; q < target.rgb.size(); ++q)
             if (std::isfinite(target.rgb[q])) energy += double(target.channel_weight[int(q % 3)]) * target.rgb[q] * target.rgb[q];

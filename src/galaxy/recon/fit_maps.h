@@ -72,6 +72,7 @@ struct MapFitSettings {
     std::vector<float> d_prior;
     double prior_weight = 0.1;
     bool dense_cache = false;  ///< dense mode: re-march only texels whose D changed (false: every pixel, as the paper)
+    bool hold_direct_emission = false; ///< epsilon stays at the start's value (the star colours and D are fitted)
     int threads = 0;
     const std::atomic<bool>* cancel = nullptr; ///< set (e.g. from a signal handler) to stop; fitLevel throws Cancelled
 };

@@ -106,7 +106,8 @@ ProgressPlan initialPlan(const ReconOptions& opt, double inputPixels)
     return ProgressPlan(inputPixels, n, fitLevels(n, opt.dense), depth, opt.refine);
 }
 
-// The stages in the caller's arena (reconstruct picks it).
+// The stages in the caller's arena (reconstruct picks it), in one place so that their sequence reads in order.
+// long: the stages in their order, each a call with its progress and its wall time.
 ReconResult runStages(const ReconOptions& opt, const std::function<void(const ReconProgress&)>& progress)
 {
     const auto t0 = Clock::now();
@@ -152,6 +153,12 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     });
     stages["fit"] = since(ts);
 
+    ts = Clock::now();
+    const Valley valley = chooseAlongValley(opt, M, fit, soFit, model0, R.visible, sc, [&](double, const std::string& what) {
+        report("fit", plan.at("fit", 0.99), "along the valley: " + what);
+    });
+    if (valley.ran) stages["valley"] = since(ts);
+
     ModelParams model = model0;
     model.star_color = fit.total.colours.star_colour;
     model.direct_emission = fit.total.colours.direct_emission;
@@ -181,6 +188,7 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
 
     R.report = makeReport(opt, R, R.visible, M, sc, shape, fit, cmap);
     R.report.refinement = refinementReport(ref, M.mono);
+    R.report.valley = valleyReport(valley);
     R.report.parameters.noise_observed_residual = texture.residual;
     R.report.stage_seconds = stages;
     R.report.total_seconds = since(t0);

@@ -68,6 +68,7 @@ struct ReconOptions {
     double albedo = 0.6;
     PTableOptions table;
     bool noise = true;                   ///< texture the volume with noise scaled by the observed residual (stage_noise.cpp)
+    bool valley = false;                 ///< tie the star colour / direct emission valley by the observed view (recon_stages.h)
     bool refine = false;                 ///< fit the vertical parameters to the observed view (recon_stages.h; biased thin)
     bool dense = false;                  ///< the paper-faithful dense Powell, one level (meant for map_res <= 32)
     int threads = 0;                     ///< > 0: run in a TBB arena of this many threads (0: the caller's setting)

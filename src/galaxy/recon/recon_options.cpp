@@ -105,6 +105,7 @@ void geometryOptions(std::vector<OptionSpec>& t, const ReconRequest& d)
                       [](R& r, const std::string& s) { r.recon.preprocess.deproject.q0 = number("q0", s); }, shown(dp.q0)));
 }
 
+// long: one entry per option, in --help's order (a table, not logic; the shared ones come from the helpers above).
 std::vector<OptionSpec> makeTable()
 {
     const ReconRequest d; // the defaults the help shows
@@ -158,6 +159,10 @@ std::vector<OptionSpec> makeTable()
     t.push_back(flag("refine", "Fit the star and dust heights, cloud aspect and bulge flattening to the observed view (Powell; raises its "
                                "PSNR, but thins the disk: README, Refinement in the observed view)",
                      [](R& r) { r.recon.refine = true; }));
+    t.push_back(flag("valley", "Refit the last level with the direct emission at 1/4, 1/2, 2 and 4 times the fitted one and keep, of the "
+                               "fits no worse face-on, the one whose observed view is closest (0.2-3.8 s in all at standard: README, "
+                               "Reconstruction, step 5c)",
+                     [](R& r) { r.recon.valley = true; }));
     t.push_back(flag("single-colour", "One star colour for the whole galaxy (no star-colour map)", [](R& r) { r.recon.colour_map = false; }));
     t.push_back(flag("float-grids", "Store galaxy.vdb's grids as 32-bit floats (default: 16-bit halves, a third smaller)",
                      [](R& r) { r.float_grids = true; }));

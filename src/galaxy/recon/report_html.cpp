@@ -317,6 +317,17 @@ std::string refinementText(const ReconReport::Refinement& f)
            std::to_string(f.evaluations) + " coarse evaluations at " + std::to_string(f.coarse_texels) + "&#178;, " + fmt(f.seconds, "%.2f") + " s";
 }
 
+// The valley's row: the candidates tried, which were admissible, and what was kept.
+std::string valleyText(const ReconReport::Valley& v)
+{
+    if (!v.ran) return "not run (" + htmlEscape(v.note) + ")";
+    std::string t = "free fit: direct emission " + fmt(v.free_direct_emission, "%.3g") + ", face-on objective " + fmt(v.free_objective, "%.5g") +
+                    ", observed SSD " + fmt(v.free_observed_ssd, "%.5g") + "; ";
+    for (const auto& c : v.candidates)
+        t += fmt(c.direct_emission, "%.3g") + ": " + fmt(c.objective, "%.5g") + " / " + fmt(c.observed_ssd, "%.5g") + (c.admissible ? "" : " (worse face-on)") + "; ";
+    return t + htmlEscape(v.note) + ", " + fmt(v.seconds, "%.2f") + " s";
+}
+
 // The table of numbers at the end of report.html.
 void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport& rep)
 {
@@ -329,6 +340,7 @@ void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport&
     row("PSNR observed view (R, G, B)", channelsText(fit.observed_psnr_db, "%.2f") +
                                             " dB (30 dB and more: hard to tell apart by eye; below 20: visibly different)");
     row("refinement in the observed view", refinementText(rep.refinement));
+    row("along the valley of star colour and direct emission", valleyText(rep.valley));
     const auto& pm = rep.parameters;
     row("texture (3D noise)", pm.star_noise > 0.0 || pm.dust_noise > 0.0
                                   ? "relative RMS " + fmt(pm.star_noise, "%.3f") + " (stars) and " + fmt(pm.dust_noise, "%.3f") +

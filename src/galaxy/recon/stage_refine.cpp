@@ -12,6 +12,7 @@
 #include "galaxy/recon/recon_stages.h"
 
 #include "galaxy/core/error.h"
+#include "galaxy/core/format.h"
 #include "galaxy/fit/powell.h"
 #include "galaxy/image/metrics.h"
 #include "galaxy/recon/observed.h"
@@ -20,6 +21,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <limits>
 
 namespace galaxy::recon_detail {
@@ -218,6 +220,64 @@ Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& 
                     : "not kept: the refined shape did not bring the full observed view closer";
     R.seconds = since(t0);
     return R;
+}
+
+Valley chooseAlongValley(const ReconOptions& opt, const Maps& M, Fitted& fit, const ShapeOptions& so, const ModelParams& model0,
+                         const Preprocessed& vis, const Scale& sc, const std::function<void(double, const std::string&)>& step)
+{
+    const auto t0 = Clock::now();
+    Valley V;
+    if (!opt.valley || opt.dense || M.mono) {
+        V.note = !opt.valley ? "off: --valley runs it" : "not for a single band or the dense fit";
+        return V;
+    }
+    V.ran = true;
+    const ObservedGrid half = coarserGrid(observedTarget(vis, M.visScale), vis.deprojection.geometry, sc.kpc_per_px, 2);
+    const auto observed = [&](const std::vector<float>& D, const ColourParams& c) {
+        FaceOnMaps maps = fit.full;
+        maps.D = D;
+        ModelParams m = model0;
+        m.star_color = c.star_colour;
+        m.direct_emission = c.direct_emission;
+        return observedSsd(maps, fit.colsFull, so, m, half, opt.t_min, M.mono);
+    };
+    const MapFitOutcome free = fit.total;
+    V.free_direct_emission = V.chosen_direct_emission = free.colours.direct_emission;
+    V.free_objective = free.objective;
+    V.free_observed_ssd = observed(free.D, free.colours);
+    MapFitSettings fs = fit.fs;
+    fs.hold_direct_emission = true;
+    const FitTarget target{M.n, M.obs, glm::vec3(1.0f)};
+    double best = V.free_observed_ssd;
+    MapFitOutcome chosen;
+    for (double f : kValleyFactors) {
+        if (step) step(double(V.candidates.size()) / std::size(kValleyFactors), "epsilon x " + formatNumber(f, 3));
+        ColourParams c = free.colours;
+        c.direct_emission = f * free.colours.direct_emission;
+        c.star_colour = glm::clamp(c.star_colour / float(f), 0.0f, 1.0f); // the same product s epsilon, within s's bounds
+        MapFitOutcome o = fitLevel(target, fit.colsFull, free.D, c, model0, fs, M.levels, 0.0);
+        o.colours.star_colour = glm::max(o.colours.star_colour, glm::vec3(0.0f));
+        ValleyCandidate vc{c.direct_emission, o.objective, observed(o.D, o.colours), o.objective <= free.objective};
+        V.candidates.push_back(vc);
+        if (vc.admissible && vc.observed_ssd < best) best = vc.observed_ssd, chosen = std::move(o), V.chosen_direct_emission = vc.direct_emission;
+    }
+    V.moved = best < V.free_observed_ssd;
+    if (V.moved) {
+        chosen.objective_start = fit.total.objective_start;
+        chosen.column_marches += fit.total.column_marches;
+        chosen.objective_evaluations += fit.total.objective_evaluations;
+        chosen.iterations += fit.total.iterations;
+        chosen.convergence.insert(chosen.convergence.begin(), fit.total.convergence.begin(), fit.total.convergence.end());
+        fit.total = std::move(chosen);
+        fit.full.D = fit.total.D;
+    }
+    char pct[32];
+    std::snprintf(pct, sizeof pct, "%.1f%%", 100.0 * (1.0 - best / V.free_observed_ssd));
+    V.note = V.moved ? "epsilon " + formatNumber(V.free_direct_emission, 3) + " -> " + formatNumber(V.chosen_direct_emission, 3) +
+                           ": the observed view's SSD fell by " + pct + " at a face-on objective no higher"
+                     : "kept the free fit: no fit along the valley fits the face-on view as well and the observed view better";
+    V.seconds = since(t0);
+    return V;
 }
 
 } // namespace galaxy::recon_detail

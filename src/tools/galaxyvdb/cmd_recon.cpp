@@ -102,7 +102,7 @@ void printSummary(const ReconCliOptions& o, const galaxy::ReconResult& res)
         std::snprintf(buf, sizeof buf, "%s%s %.2f s", line.empty() ? "" : ", ", k.c_str(), v);
         line += buf;
     };
-    for (const char* k : {"read", "preprocess", "maps_and_shape", "fit", "refine", "volume", "render"}) {
+    for (const char* k : {"read", "preprocess", "maps_and_shape", "fit", "valley", "refine", "volume", "render"}) {
         if (auto it = left.find(k); it != left.end()) add(it->first, it->second), left.erase(it);
     }
     for (const auto& [k, v] : left) add(k, v);
