@@ -175,8 +175,8 @@ TEST(Recon3d, TheTextureIsAsStrongAsTheObservedResidual)
 TEST(Recon3d, AlongTheValleyOnlyAFitNoWorseFaceOnAndNearerInTheObservedViewIsKept)
 {
     // The face-on view fixes the product of the star colour and the direct emission better than either (README, Known
-    // limits). With --valley the last level is fitted again with epsilon held at 1/4, 1/2, 2 and 4 times the free fit's;
-    // a candidate is admissible only if its face-on objective is no higher than the free fit's, and of those the one
+    // limits). With --valley the last level is fitted again with epsilon held at 2 and 4, then 1/2 and 1/4 times the free
+    // fit's (in each direction while the steps are admissible); a candidate is admissible only if its face-on objective is no higher than the free fit's, and of those the one
     // nearest in the observed view replaces the free fit only when it is nearer than it. Truth: the synthetic galaxy's
     // own epsilon (synth's default), which a model that matches the photograph must keep within a factor of 2, and the
     // free reconstruction, which the result may not fit worse face-on nor see farther in the observed view.
@@ -188,7 +188,8 @@ TEST(Recon3d, AlongTheValleyOnlyAFitNoWorseFaceOnAndNearerInTheObservedViewIsKep
     const ReconResult r = reconstruct(o);
     const ReconReport::Valley& v = r.report.valley;
     ASSERT_TRUE(v.ran) << v.note;
-    ASSERT_EQ(v.candidates.size(), 4u);
+    ASSERT_GE(v.candidates.size(), 2u); // one step up and one down at least
+    ASSERT_LE(v.candidates.size(), 4u);
     EXPECT_DOUBLE_EQ(v.free_direct_emission, r0.report.parameters.direct_emission);
     EXPECT_DOUBLE_EQ(v.free_objective, r0.report.fit.objective);
     double best = v.free_observed_ssd;

@@ -161,10 +161,11 @@ struct Valley {
 
 // The face-on view fixes the product of the star colour s and the direct emission epsilon far better than either
 // (README, Known limits): the fit ends along that valley where its path leads it. With --valley, the last level is
-// fitted again with epsilon held at kValleyFactors times the fitted one (s and D free), and of the fits whose face-on
-// objective is no higher than the free fit's, the one whose observed view (the full maps without the texture, at
-// half the input's resolution) is closest to the photograph is kept, in fit.total, fit.full.D and fit.colsFull.
-inline constexpr double kValleyFactors[] = {0.25, 0.5, 2.0, 4.0};
+// fitted again with epsilon held at kValleyFactors times the fitted one (s and D free; out from the free fit in each
+// direction while the steps are admissible), and of the fits whose face-on objective is no higher than the free
+// fit's, the one whose observed view (the full maps without the texture, at half the input's resolution) is closest
+// to the photograph is kept, in fit.total and fit.full.D.
+inline constexpr double kValleyFactors[] = {2.0, 4.0, 0.5, 0.25};
 Valley chooseAlongValley(const ReconOptions& opt, const Maps& M, Fitted& fit, const ShapeOptions& so, const ModelParams& model0,
                          const Preprocessed& vis, const Scale& sc, const std::function<void(double, const std::string&)>& step = {});
 

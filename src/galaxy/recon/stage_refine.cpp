@@ -250,7 +250,12 @@ Valley chooseAlongValley(const ReconOptions& opt, const Maps& M, Fitted& fit, co
     const FitTarget target{M.n, M.obs, glm::vec3(1.0f)};
     double best = V.free_observed_ssd;
     MapFitOutcome chosen;
+    // Out from the free fit in each direction, by factors of 2, while the steps stay admissible: along the valley the
+    // face-on objective rises away from its floor, and on every photograph measured once a step was worse face-on the
+    // next one out was too (README, Reconstruction, 5c).
+    bool up = true, down = true;
     for (double f : kValleyFactors) {
+        if (!(f > 1.0 ? up : down)) continue;
         if (step) step(double(V.candidates.size()) / std::size(kValleyFactors), "epsilon x " + formatNumber(f, 3));
         ColourParams c = free.colours;
         c.direct_emission = f * free.colours.direct_emission;
@@ -259,6 +264,7 @@ Valley chooseAlongValley(const ReconOptions& opt, const Maps& M, Fitted& fit, co
         o.colours.star_colour = glm::max(o.colours.star_colour, glm::vec3(0.0f));
         ValleyCandidate vc{c.direct_emission, o.objective, observed(o.D, o.colours), o.objective <= free.objective};
         V.candidates.push_back(vc);
+        (f > 1.0 ? up : down) = vc.admissible;
         if (vc.admissible && vc.observed_ssd < best) best = vc.observed_ssd, chosen = std::move(o), V.chosen_direct_emission = vc.direct_emission;
     }
     V.moved = best < V.free_observed_ssd;
