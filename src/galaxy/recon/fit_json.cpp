@@ -574,18 +574,6 @@ ReconReport::Refinement refinementReport(const Refinement& ref, bool mono)
     return r;
 }
 
-ReconReport::Valley valleyReport(const Valley& v)
-{
-    ReconReport::Valley r;
-    r.ran = v.ran, r.moved = v.moved, r.note = v.note, r.seconds = v.seconds;
-    if (v.ran) {
-        r.free_direct_emission = v.free_direct_emission, r.chosen_direct_emission = v.chosen_direct_emission;
-        r.free_objective = v.free_objective, r.free_observed_ssd = v.free_observed_ssd;
-    }
-    for (const ValleyCandidate& c : v.candidates) r.candidates.push_back({c.direct_emission, c.objective, c.observed_ssd, c.admissible});
-    return r;
-}
-
 // Provenance in the file (MODEL.md §7): the report's geometry, scale and scores.
 void setProvenance(GalaxyVolume& vol, const ReconReport& rep, const ReconOptions& opt, const ShapeOptions& so)
 {

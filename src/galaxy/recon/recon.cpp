@@ -154,7 +154,7 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
     stages["fit"] = since(ts);
 
     ts = Clock::now();
-    const Valley valley = chooseAlongValley(opt, M, fit, soFit, model0, R.visible, sc, [&](double, const std::string& what) {
+    const ReconReport::Valley valley = chooseAlongValley(opt, M, fit, soFit, model0, R.visible, sc, [&](double, const std::string& what) {
         report("fit", plan.at("fit", 0.99), "along the valley: " + what);
     });
     if (valley.ran) stages["valley"] = since(ts);
@@ -188,7 +188,7 @@ ReconResult runStages(const ReconOptions& opt, const std::function<void(const Re
 
     R.report = makeReport(opt, R, R.visible, M, sc, shape, fit, cmap);
     R.report.refinement = refinementReport(ref, M.mono);
-    R.report.valley = valleyReport(valley);
+    R.report.valley = valley;
     R.report.parameters.noise_observed_residual = texture.residual;
     R.report.stage_seconds = stages;
     R.report.total_seconds = since(t0);

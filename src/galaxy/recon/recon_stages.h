@@ -145,28 +145,14 @@ Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& 
 
 // ---- Stage: along the valley of star colour against direct emission (stage_refine.cpp), with --valley -----------
 
-struct ValleyCandidate {
-    double direct_emission = 0, objective = 0, observed_ssd = 0;
-    bool admissible = false; ///< its face-on objective is no higher than the free fit's
-};
-
-struct Valley {
-    bool ran = false, moved = false;
-    double free_direct_emission = 0, chosen_direct_emission = 0;
-    double free_objective = 0, free_observed_ssd = 0;
-    std::vector<ValleyCandidate> candidates;
-    double seconds = 0;
-    std::string note;
-};
-
 // The face-on view fixes the product of the star colour s and the direct emission epsilon far better than either
 // (README, Known limits): the fit ends along that valley where its path leads it. With --valley, the last level is
 // fitted again with epsilon held at kValleyFactors times the fitted one (s and D free; out from the free fit in each
 // direction while the steps are admissible), and of the fits whose face-on objective is no higher than the free
 // fit's, the one whose observed view (the full maps without the texture, at half the input's resolution) is closest
-// to the photograph is kept, in fit.total and fit.full.D.
+// to the photograph is kept, in fit.total and fit.full.D. Returns fit.json's "valley" object.
 inline constexpr double kValleyFactors[] = {2.0, 4.0, 0.5, 0.25};
-Valley chooseAlongValley(const ReconOptions& opt, const Maps& M, Fitted& fit, const ShapeOptions& so, const ModelParams& model0,
+ReconReport::Valley chooseAlongValley(const ReconOptions& opt, const Maps& M, Fitted& fit, const ShapeOptions& so, const ModelParams& model0,
                          const Preprocessed& vis, const Scale& sc, const std::function<void(double, const std::string&)>& step = {});
 
 // The observed view's relative residual, sqrt(SSD / sum of the target's squares) over the used channels and the
@@ -231,7 +217,6 @@ ReconReport makeReport(const ReconOptions& opt, const ReconResult& R, const Prep
 
 // fit.json's "refinement" object.
 ReconReport::Refinement refinementReport(const Refinement& ref, bool mono);
-ReconReport::Valley valleyReport(const Valley& v);
 
 // Provenance in the volume's file (MODEL.md §7): the report's geometry, scale and scores, as fit.json writes them.
 void setProvenance(GalaxyVolume& vol, const ReconReport& rep, const ReconOptions& opt, const ShapeOptions& so);

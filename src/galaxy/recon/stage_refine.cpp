@@ -222,11 +222,11 @@ Refinement refineInObservedView(const ReconOptions& opt, const Maps& M, Fitted& 
     return R;
 }
 
-Valley chooseAlongValley(const ReconOptions& opt, const Maps& M, Fitted& fit, const ShapeOptions& so, const ModelParams& model0,
-                         const Preprocessed& vis, const Scale& sc, const std::function<void(double, const std::string&)>& step)
+ReconReport::Valley chooseAlongValley(const ReconOptions& opt, const Maps& M, Fitted& fit, const ShapeOptions& so, const ModelParams& model0,
+                                      const Preprocessed& vis, const Scale& sc, const std::function<void(double, const std::string&)>& step)
 {
     const auto t0 = Clock::now();
-    Valley V;
+    ReconReport::Valley V;
     if (!opt.valley || opt.dense || M.mono) {
         V.note = !opt.valley ? "off: --valley runs it" : "not for a single band or the dense fit";
         return V;
@@ -262,7 +262,7 @@ Valley chooseAlongValley(const ReconOptions& opt, const Maps& M, Fitted& fit, co
         c.star_colour = glm::clamp(c.star_colour / float(f), 0.0f, 1.0f); // the same product s epsilon, within s's bounds
         MapFitOutcome o = fitLevel(target, fit.colsFull, free.D, c, model0, fs, M.levels, 0.0);
         o.colours.star_colour = glm::max(o.colours.star_colour, glm::vec3(0.0f));
-        ValleyCandidate vc{c.direct_emission, o.objective, observed(o.D, o.colours), o.objective <= free.objective};
+        const ReconReport::Valley::Candidate vc{c.direct_emission, o.objective, observed(o.D, o.colours), o.objective <= free.objective};
         V.candidates.push_back(vc);
         (f > 1.0 ? up : down) = vc.admissible;
         if (vc.admissible && vc.observed_ssd < best) best = vc.observed_ssd, chosen = std::move(o), V.chosen_direct_emission = vc.direct_emission;
