@@ -129,3 +129,35 @@ TEST(StarField, TheGalaxysClustersAlongAnOuterArmStayTheFieldStarsGo)
     std::printf("arm: %zu of %zu kept (%zu for their group); field: %zu of %zu removed; density %.3g per px^2\n", kept, f.clusters.size(),
                 m.grouped_kept, gone, f.stars.size(), m.field_density);
 }
+
+TEST(StarField, AFaintStarBesideABrightOneGoesWithItAClumpStays)
+{
+    // A sparse field (20 stars 30 px apart or more), and beyond the disk six pairs: a bright star and, 6 px from
+    // it, a faint one of 1/12 its peak (NGC 4298's orange star beside a white one, 3.5 px apart with its wider
+    // PSF). The faint one's outline at 2 noise sigmas takes in the bright one's wings beyond the bright one's
+    // outline and is no longer round; outlined downhill once the bright one is known to be a star, it stops at the
+    // saddle. Before, 3 of the 6 stayed (on NGC 4298, a red smear the fit took for dust at its bound). And a clump of four sources 3.6 px apart in a row (a star-forming complex in a faint outer disk)
+    // touches no star: it stays whole, not taken apart into four stars.
+    Field f = field(20, 30.0, 11);
+    std::vector<std::array<double, 2>> faint;
+    for (int k = 0; k < 6; ++k) {
+        const double a = 2.0 * M_PI * k / 6.0 + 0.3, x = kCx + 105.0 * std::cos(a), y = kCy + 105.0 * std::sin(a);
+        test::addStar(f.band, x, y, 0.5, 1.1, stellar(0.9));
+        test::addStar(f.band, x + 6.0 / std::sqrt(2.0), y - 6.0 / std::sqrt(2.0), 0.04, 1.1, stellar(0.7));
+        faint.push_back({x + 6.0 / std::sqrt(2.0), y - 6.0 / std::sqrt(2.0)});
+    }
+    std::vector<std::array<double, 2>> clump;
+    for (int k = 0; k < 4; ++k) {
+        clump.push_back({kCx - 80.0 + 3.5 * k, kCy + 20.0 + 1.0 * k});
+        test::addStar(f.band, clump.back()[0], clump.back()[1], 0.06 - 0.007 * k, 1.1, stellar(0.8));
+    }
+    test::addSkyAndNoise(f.band, 0.0, 0.002, 12);
+    const StarMask m = removeStars(f.band);
+    EXPECT_FALSE(m.crowded);
+    size_t gone = 0, clumpGone = 0;
+    for (const auto& s : faint) gone += removed(m, s);
+    for (const auto& c : clump) clumpGone += removed(m, c);
+    EXPECT_EQ(gone, faint.size()) << gone << " of " << faint.size() << " faint stars beside a bright one removed";
+    EXPECT_EQ(clumpGone, 0u) << clumpGone << " of the clump's 4 sources removed";
+    std::printf("pairs: %zu of %zu faint stars removed; clump: %zu of 4 removed\n", gone, faint.size(), clumpGone);
+}

@@ -133,8 +133,9 @@ std::vector<size_t> starSeeds(const Excess& e, const StarOptions& opt)
 // Downhill, the outline only descends from the peak: a step up by more than 2 noise sigmas is a neighbour's
 // slope, where the outline stops (SExtractor's deblending at the saddle). In a crowded field a star's 3%
 // outline otherwise runs into its neighbours' and fails the size or roundness test.
+// `touched` is set when the outline reaches a pixel of `stars` (a star's outline, if any): it ran into its wings.
 std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm, int maxR, size_t maxArea, const StarOptions& opt, Mask& visit,
-                                  double wingFraction, bool downhill)
+                                  const Mask* stars, double wingFraction, bool downhill, bool& touched)
 {
     const int w = e.R.width, h = e.R.height;
     const int sx = int(s % w), sy = int(s / w);
@@ -151,6 +152,7 @@ std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm,
             if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
             if ((xx - sx) * (xx - sx) + (yy - sy) * (yy - sy) > maxR * maxR) continue;
             const size_t j = size_t(yy) * w + xx;
+            if (stars && (*stars)[j] && e.R[j] > lo) touched = true;
             if (visit[j] || sm.mask[j] == StarMask::BlankZeroed || !(e.R[j] > lo)) continue;
             if (downhill && e.R[j] > e.R[i] + 2.0f * e.sigma[j]) continue;
             visit[j] = 1;
@@ -668,7 +670,8 @@ private:
 };
 
 // Every seed's compact, round component (seeds inside an earlier one's are skipped), measured.
-std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const std::vector<size_t>& seeds, const StarMask& sm, const StarOptions& opt)
+std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const std::vector<size_t>& seeds, const StarMask& sm, const StarOptions& opt,
+                                      const Mask* stars)
 {
     const int w = band.width, h = band.height;
     const int maxR = std::max(1, opt.max_radius);
@@ -689,10 +692,14 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const s
         c.on_disk = e.onDisk(s);
         const size_t levels = c.on_disk || sm.crowded ? kWingLevels.size() : 1;
         for (c.level = 0; c.level < levels; ++c.level) {
-            c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, kWingLevels[c.level], false);
-            // Off the disk in a crowded field, a star whose outline ran into its neighbours' is outlined downhill
-            if (c.comp.empty() && !c.on_disk && sm.crowded)
-                c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, kWingLevels[c.level], true);
+            bool touched = false;
+            c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, stars, kWingLevels[c.level], false, touched);
+            // Off the disk, a star whose outline ran into its neighbours' is outlined downhill: in a crowded field
+            // wherever it ran, else only into a brighter source's wings (NGC 4298's orange star, 3.5 px from a white
+            // one, stayed as a red smear the fit took for dust at its bound: a black oval edge-on). Not into
+            // anything else in a sparse field: a clump in NGC 7793's faint disk came apart into 4 "stars" that way.
+            if (c.comp.empty() && !c.on_disk && (sm.crowded || touched))
+                c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, stars, kWingLevels[c.level], true, touched);
             if (!c.comp.empty()) break;
         }
         if (c.comp.empty()) continue;
@@ -703,6 +710,36 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const s
         cands.push_back(std::move(c));
     }
     return cands;
+}
+
+// The candidates and their verdicts. In a sparse field they are outlined again once it is known which of them are
+// stars, so that a source whose outline ran into a star's wings is outlined downhill (findCandidates), with the
+// field as first calibrated: the sources found both times keep their verdicts.
+std::pair<std::vector<Candidate>, std::vector<Verdict>> classifiedCandidates(const Band& band, const Excess& e, const std::vector<size_t>& seeds,
+                                                                             StarMask& sm, const StarOptions& opt)
+{
+    std::vector<Candidate> cands = findCandidates(band, e, seeds, sm, opt, nullptr);
+    const FieldStars field = calibrate(cands, e, opt, sm);
+    std::vector<Verdict> verdicts;
+    auto classifyAll = [&] {
+        verdicts.clear();
+        for (Candidate& c : cands) {
+            if (c.level > 0) c.skirt = skirt(c, e, std::max(3.0, 4.0 * sm.psf_rms_px));
+            verdicts.push_back(classify(c, e, field, sm, opt));
+        }
+    };
+    classifyAll();
+    // In a crowded field every outline that ran into another's was outlined downhill already
+    if (sm.crowded) return {std::move(cands), std::move(verdicts)};
+    Mask starPixels(band.width, band.height);
+    bool any = false;
+    for (size_t k = 0; k < cands.size(); ++k)
+        if (verdicts[k] == Verdict::Star || verdicts[k] == Verdict::LowContrastStar)
+            for (size_t i : cands[k].comp) starPixels[i] = 1, any = true;
+    if (!any) return {std::move(cands), std::move(verdicts)};
+    cands = findCandidates(band, e, seeds, sm, opt, &starPixels);
+    classifyAll();
+    return {std::move(cands), std::move(verdicts)};
 }
 
 } // namespace
@@ -721,12 +758,10 @@ StarMask removeStars(Band& band, const StarOptions& opt)
     const SourceCensus census(seeds, e, sm);
     sm.field_density = census.density();
     sm.crowded = census.crowded(opt);
-    std::vector<Candidate> cands = findCandidates(band, e, seeds, sm, opt);
-    const FieldStars field = calibrate(cands, e, opt, sm);
-    for (Candidate& c : cands)
-        if (c.level > 0) c.skirt = skirt(c, e, std::max(3.0, 4.0 * sm.psf_rms_px));
-    for (const Candidate& c : cands) {
-        const Verdict v = classify(c, e, field, sm, opt);
+    const auto [cands, verdicts] = classifiedCandidates(band, e, seeds, sm, opt);
+    for (size_t k = 0; k < cands.size(); ++k) {
+        const Candidate& c = cands[k];
+        const Verdict v = verdicts[k];
         if (v == Verdict::Knot) {
             ++sm.knots_kept;
             forGrown(c.comp, opt.grow, w, h, [&](int x, int y) { sm.knots[size_t(y) * w + x] = 1; });
