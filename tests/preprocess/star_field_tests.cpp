@@ -161,3 +161,47 @@ TEST(StarField, AFaintStarBesideABrightOneGoesWithItAClumpStays)
     EXPECT_EQ(clumpGone, 0u) << clumpGone << " of the clump's 4 sources removed";
     std::printf("pairs: %zu of %zu faint stars removed; clump: %zu of 4 removed\n", gone, faint.size(), clumpGone);
 }
+
+TEST(StarField, ACrowdedFieldsCloseDoublesGoElongatedKnotsStay)
+{
+    // A crowded field (400 stars), and 12 close doubles: two stars of the same PSF 2.2 px apart (the second at 0.6
+    // of the first's peak) at 12 orientations, six beyond the disk and six on its light, each 8 px or more from the
+    // field's stars. Such a pair is not round at any outline level; across its long axis it is as narrow as the
+    // PSF: a blend of point sources, removed: 11 of 12 here. Before, 8 (IC 342's doubles stayed, short streaks in
+    // its oblique views). And 12 elongated knots on the disk's light (3:1, twice the PSF's width across: a string of
+    // the galaxy's clusters along an arm) stay.
+    Field f = field(400, 4.0, 13);
+    std::vector<std::array<double, 2>> doubles, knots;
+    const auto clear = [&](double x, double y) {
+        for (const auto& s : f.stars)
+            if (std::hypot(s[0] - x, s[1] - y) < 8.0) return false;
+        return true;
+    };
+    for (int k = 0; k < 12; ++k) {
+        const double r = k % 2 ? 100.0 : 35.0, t = M_PI * k / 12.0; // t: the pair's orientation
+        double a = 2.0 * M_PI * k / 12.0;
+        while (!clear(kCx + r * std::cos(a), kCy + r * std::sin(a))) a += 0.01;
+        const double x = kCx + r * std::cos(a), y = kCy + r * std::sin(a);
+        test::addStar(f.band, x, y, 0.3, 1.1, stellar(0.8));
+        test::addStar(f.band, x + 2.2 * std::cos(t), y + 2.2 * std::sin(t), 0.18, 1.1, stellar(0.8));
+        doubles.push_back({x, y});
+        const double ka = 2.0 * M_PI * k / 12.0 + M_PI / 12.0, kx = kCx + 45.0 * std::cos(ka), ky = kCy + 45.0 * std::sin(ka);
+        for (int yy = int(ky) - 12; yy <= int(ky) + 12; ++yy)
+            for (int xx = int(kx) - 12; xx <= int(kx) + 12; ++xx) {
+                const double u = -(xx - kx) * std::sin(ka) + (yy - ky) * std::cos(ka); // along the arm (tangential)
+                const double v = (xx - kx) * std::cos(ka) + (yy - ky) * std::sin(ka);  // across it
+                const double g = 0.25 * std::exp(-0.5 * (u * u / (6.6 * 6.6) + v * v / (2.2 * 2.2)));
+                for (int c = 0; c < 3; ++c) f.band.at(xx, yy, c) += float(g * stellar(0.8)[size_t(c)]);
+            }
+        knots.push_back({kx, ky});
+    }
+    test::addSkyAndNoise(f.band, 0.0, 0.002, 14);
+    const StarMask m = removeStars(f.band);
+    EXPECT_TRUE(m.crowded);
+    size_t gone = 0, knotsGone = 0;
+    for (const auto& d : doubles) gone += removed(m, d);
+    for (const auto& k : knots) knotsGone += removed(m, k);
+    EXPECT_GE(gone, 10u) << gone << " of " << doubles.size() << " close doubles removed";
+    EXPECT_EQ(knotsGone, 0u) << knotsGone << " of " << knots.size() << " elongated knots removed";
+    std::printf("doubles: %zu of %zu removed; elongated knots: %zu of %zu removed\n", gone, doubles.size(), knotsGone, knots.size());
+}

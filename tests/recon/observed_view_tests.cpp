@@ -216,11 +216,12 @@ TEST(Recon3d, AlongTheValleyOnlyAFitNoWorseFaceOnAndNearerInTheObservedViewIsKep
 
 TEST(Recon3d, AlongTheValleyAPhotographsObservedViewComesNearer)
 {
-    // NGC 3621 (tests/data/real), whose free fit ends at epsilon 0.40: at twice that its face-on objective is lower and
-    // its observed view nearer the photograph (measured with the CLI at standard: +1.3 dB in each channel). The
-    // photograph itself is the truth: the observed view's PSNR is against it.
+    // M64 (tests/data/real), whose free fit ends at epsilon 0.45: at 4 times that its face-on objective is lower and
+    // its observed view nearer the photograph (measured with the CLI at standard: +0.7 dB in each channel). The
+    // photograph itself is the truth: the observed view's PSNR is against it. (NGC 3621 was this test's galaxy until
+    // its close double stars went: its free fit then ended 0.6 dB nearer, and nothing along the valley was admissible.)
     ReconOptions o;
-    o.visible = std::string(GALAXYVDB_TEST_DATA) + "/real/n3621.png"; // standard quality, as measured
+    o.visible = std::string(GALAXYVDB_TEST_DATA) + "/real/m64.png"; // standard quality, as measured
     const ReconResult r0 = reconstruct(o);
     o.valley = true;
     const ReconResult r = reconstruct(o);

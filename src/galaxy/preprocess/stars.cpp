@@ -134,8 +134,9 @@ std::vector<size_t> starSeeds(const Excess& e, const StarOptions& opt)
 // slope, where the outline stops (SExtractor's deblending at the saddle). In a crowded field a star's 3%
 // outline otherwise runs into its neighbours' and fails the size or roundness test.
 // `touched` is set when the outline reaches a pixel of `stars` (a star's outline, if any): it ran into its wings.
+// With `elongated`, a component of any roundness is returned (a blend's outline: blendOfPointSources).
 std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm, int maxR, size_t maxArea, const StarOptions& opt, Mask& visit,
-                                  const Mask* stars, double wingFraction, bool downhill, bool& touched)
+                                  const Mask* stars, double wingFraction, bool downhill, bool& touched, bool elongated = false)
 {
     const int w = e.R.width, h = e.R.height;
     const int sx = int(s % w), sy = int(s / w);
@@ -161,7 +162,7 @@ std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm,
     }
     for (size_t i : comp) visit[i] = 0;
     if (comp.size() > size_t(0.6 * double(maxArea))) return {};
-    if (comp.size() >= 5) {
+    if (comp.size() >= 5 && !elongated) {
         double s0 = 0, s1x = 0, s1y = 0, sxx = 0, syy = 0, sxy = 0;
         for (size_t i : comp) {
             const double wt = e.R[i], x = double(i % w) - sx, y = double(i / w) - sy;
@@ -197,6 +198,7 @@ struct Candidate {
     bool on_disk = false;  // the smooth light under it is at least 5% of its maximum: the disk's texture
     size_t level = 0;      // its outline's wing level, kWingLevels[level] of its peak (> 0: on the disk's texture)
     double rms_top = 0;    // rms radius of its top, the excess above kTopLevel of its peak: the PSF's width test
+    bool blend = false;    // not round, but as narrow as the PSF across (outlineSource): a blend of point sources
     double skirt = 0;      // its excess 4 PSF rms out (median of eight sectors) / its peak: a star's is near 0,
                            // a compact companion's extended light is not
 };
@@ -273,6 +275,23 @@ double rmsAbove(const Candidate& c, const Excess& e, int w, double level)
         s0 += wt, s2 += wt * (dx * dx + dy * dy);
     }
     return s0 > 0 ? std::sqrt(0.5 * s2 / s0) : 0.0;
+}
+
+// The rms width across its long axis of the excess in comp above `level` of its peak at seed (the square root of
+// the smaller eigenvalue of its second moments): a blend of point sources, such as a close double star, is as
+// narrow as the PSF that way however long it is; an arm's knot or a cluster of the galaxy's is wider.
+double minorRmsAbove(const std::vector<size_t>& comp, const Excess& e, size_t seed, int w, double level)
+{
+    double s0 = 0, s1x = 0, s1y = 0, sxx = 0, syy = 0, sxy = 0;
+    for (size_t i : comp) {
+        const double wt = e.R[i], x = double(i % w), y = double(i / w);
+        if (!(wt >= level * e.R[seed])) continue;
+        s0 += wt, s1x += wt * x, s1y += wt * y, sxx += wt * x * x, syy += wt * y * y, sxy += wt * x * y;
+    }
+    if (!(s0 > 0.0)) return 0.0;
+    const double mx = s1x / s0, my = s1y / s0;
+    const double a = sxx / s0 - mx * mx, c = syy / s0 - my * my, b = sxy / s0 - mx * my;
+    return std::sqrt(std::max(0.0, 0.5 * (a + c) - std::sqrt(0.25 * (a - c) * (a - c) + b * b)));
 }
 
 // The field stars: bright (20 sigma), unsaturated sources far above the smooth light (contrast 4 x the
@@ -669,14 +688,61 @@ private:
     double density_ = 0.0;
 };
 
-// Every seed's compact, round component (seeds inside an earlier one's are skipped), measured.
-std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const std::vector<size_t>& seeds, const StarMask& sm, const StarOptions& opt,
-                                      const Mask* stars)
+// What findCandidates knows on its second pass: the first pass's stars and the field's PSF.
+struct SecondPass {
+    const std::vector<Candidate>& first; // the first pass's candidates: kept, their pixels taken
+    const Mask& stars;
+    const FieldStars& field;
+};
+
+// c's outline (c.comp, c.level; empty: not a compact source). SExtractor-like: at the wing level (3% of the peak)
+// a star on a bright disk's texture merges with it; its top alone (above 10%, then 30%) is compact and round. Such
+// a star must have the PSF's width. On the bright disk (smooth light at least 5% of its maximum), where the
+// texture is, and off it in a crowded field, where a bright star's wings run into its neighbours' even downhill.
+void outlineSource(Candidate& c, const Excess& e, const StarMask& sm, const StarOptions& opt, Mask& visit, const SecondPass* second)
 {
-    const int w = band.width, h = band.height;
     const int maxR = std::max(1, opt.max_radius);
     const size_t maxArea = size_t(std::ceil(M_PI * maxR * maxR));
+    const size_t s = c.seed;
+    const Mask* stars = second ? &second->stars : nullptr;
+    const size_t levels = c.on_disk || sm.crowded ? kWingLevels.size() : 1;
+    for (c.level = 0; c.level < levels; ++c.level) {
+        bool touched = false;
+        c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, stars, kWingLevels[c.level], false, touched);
+        // Off the disk, a star whose outline ran into its neighbours' is outlined downhill: in a crowded field
+        // wherever it ran, else only into a brighter source's wings (NGC 4298's orange star, 3.5 px from a white
+        // one, stayed as a red smear the fit took for dust at its bound: a black oval edge-on). Not into
+        // anything else in a sparse field: a clump in NGC 7793's faint disk came apart into 4 "stars" that way.
+        if (c.comp.empty() && !c.on_disk && (sm.crowded || touched))
+            c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, stars, kWingLevels[c.level], true, touched);
+        if (!c.comp.empty()) return;
+    }
+    // Not round at any level, but as narrow as the PSF across: a blend of point sources (IC 342's close double
+    // stars, 2 px apart, stayed in its volume as short streaks). Only once the PSF is known.
+    const double psf = second && sm.crowded ? second->field.psf(e.R[s]) : 0.0;
+    if (!(psf > 0.0)) return;
+    for (c.level = 0; c.level < levels; ++c.level) {
+        bool touched = false;
+        std::vector<size_t> comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, stars, kWingLevels[c.level], sm.crowded && !c.on_disk, touched, true);
+        if (!comp.empty() && minorRmsAbove(comp, e, s, e.R.width, kTopLevel) <= opt.psf_width_factor * psf / std::sqrt(2.0)) {
+            c.comp = std::move(comp);
+            c.blend = true;
+            return;
+        }
+    }
+    c.comp.clear();
+}
+
+// Every seed's compact, round component (seeds inside an earlier one's are skipped), measured. On the second pass
+// only the seeds the first left (outside every first-pass candidate) are outlined again.
+std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const std::vector<size_t>& seeds, const StarMask& sm, const StarOptions& opt,
+                                      const SecondPass* second)
+{
+    const int w = band.width, h = band.height;
     Mask visit(w, h), claimed(w, h);
+    if (second)
+        for (const Candidate& c : second->first)
+            for (size_t i : c.comp) claimed[i] = visit[i] = 1;
     float top_level = -std::numeric_limits<float>::infinity();
     for (size_t i = 0; i < band.pixelCount(); ++i)
         if (const float v = brightestChannel(band, i); std::isfinite(v)) top_level = std::max(top_level, v);
@@ -685,60 +751,42 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const s
         if (sm.mask[s] != StarMask::Kept || claimed[s]) continue;
         Candidate c;
         c.seed = s;
-        // SExtractor-like: at the wing level (3% of the peak) a star on a bright disk's texture merges with it;
-        // its top alone (above 10%, then 30%) is compact and round. Such a star must have the PSF's width.
-        // On the bright disk (smooth light at least 5% of its maximum), where the texture is, and off it in a
-        // crowded field, where a bright star's wings run into its neighbours' even downhill.
         c.on_disk = e.onDisk(s);
-        const size_t levels = c.on_disk || sm.crowded ? kWingLevels.size() : 1;
-        for (c.level = 0; c.level < levels; ++c.level) {
-            bool touched = false;
-            c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, stars, kWingLevels[c.level], false, touched);
-            // Off the disk, a star whose outline ran into its neighbours' is outlined downhill: in a crowded field
-            // wherever it ran, else only into a brighter source's wings (NGC 4298's orange star, 3.5 px from a white
-            // one, stayed as a red smear the fit took for dust at its bound: a black oval edge-on). Not into
-            // anything else in a sparse field: a clump in NGC 7793's faint disk came apart into 4 "stars" that way.
-            if (c.comp.empty() && !c.on_disk && (sm.crowded || touched))
-                c.comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, stars, kWingLevels[c.level], true, touched);
-            if (!c.comp.empty()) break;
-        }
+        outlineSource(c, e, sm, opt, visit, second);
         if (c.comp.empty()) continue;
         for (size_t i : c.comp) claimed[i] = visit[i] = 1; // later sources stop at this one's edge
         measureShape(e, band, w, top_level, c);
-        c.rms_top = rmsAbove(c, e, w, kTopLevel);
+        // A blend's top is as wide as its PSF across: the width a round source of that width has
+        c.rms_top = c.blend ? std::sqrt(2.0) * minorRmsAbove(c.comp, e, s, w, kTopLevel) : rmsAbove(c, e, w, kTopLevel);
         measureColour(band, c);
         cands.push_back(std::move(c));
     }
     return cands;
 }
 
-// The candidates and their verdicts. In a sparse field they are outlined again once it is known which of them are
-// stars, so that a source whose outline ran into a star's wings is outlined downhill (findCandidates), with the
-// field as first calibrated: the sources found both times keep their verdicts.
+// The candidates and their verdicts. The seeds left without an outline are outlined again once it is known which
+// sources are stars and what the field's PSF is (outlineSource: a source whose outline ran into a star's wings, and
+// blends of point sources), and judged with the field as first calibrated; the first pass's sources stay as they were.
 std::pair<std::vector<Candidate>, std::vector<Verdict>> classifiedCandidates(const Band& band, const Excess& e, const std::vector<size_t>& seeds,
                                                                              StarMask& sm, const StarOptions& opt)
 {
     std::vector<Candidate> cands = findCandidates(band, e, seeds, sm, opt, nullptr);
     const FieldStars field = calibrate(cands, e, opt, sm);
-    std::vector<Verdict> verdicts;
-    auto classifyAll = [&] {
-        verdicts.clear();
-        for (Candidate& c : cands) {
-            if (c.level > 0) c.skirt = skirt(c, e, std::max(3.0, 4.0 * sm.psf_rms_px));
-            verdicts.push_back(classify(c, e, field, sm, opt));
-        }
+    const auto judge = [&](Candidate& c) {
+        if (c.level > 0) c.skirt = skirt(c, e, std::max(3.0, 4.0 * sm.psf_rms_px));
+        return classify(c, e, field, sm, opt);
     };
-    classifyAll();
-    // In a crowded field every outline that ran into another's was outlined downhill already
-    if (sm.crowded) return {std::move(cands), std::move(verdicts)};
+    std::vector<Verdict> verdicts;
+    for (Candidate& c : cands) verdicts.push_back(judge(c));
     Mask starPixels(band.width, band.height);
-    bool any = false;
     for (size_t k = 0; k < cands.size(); ++k)
         if (verdicts[k] == Verdict::Star || verdicts[k] == Verdict::LowContrastStar)
-            for (size_t i : cands[k].comp) starPixels[i] = 1, any = true;
-    if (!any) return {std::move(cands), std::move(verdicts)};
-    cands = findCandidates(band, e, seeds, sm, opt, &starPixels);
-    classifyAll();
+            for (size_t i : cands[k].comp) starPixels[i] = 1;
+    const SecondPass second{cands, starPixels, field};
+    for (Candidate& c : findCandidates(band, e, seeds, sm, opt, &second)) {
+        verdicts.push_back(judge(c));
+        cands.push_back(std::move(c));
+    }
     return {std::move(cands), std::move(verdicts)};
 }
 
