@@ -57,6 +57,13 @@ bool removed(const StarMask& m, const std::array<double, 2>& p)
     return m.mask[size_t(std::lround(p[1])) * kSize + size_t(std::lround(p[0]))] == StarMask::StarRemoved;
 }
 
+size_t removedOf(const StarMask& m, const std::vector<std::array<double, 2>>& ps)
+{
+    size_t n = 0;
+    for (const auto& p : ps) n += removed(m, p);
+    return n;
+}
+
 } // namespace
 
 TEST(StarField, ACrowdedFieldsStarsGoThoughTheirOutlinesTouch)
@@ -154,9 +161,7 @@ TEST(StarField, AFaintStarBesideABrightOneGoesWithItAClumpStays)
     test::addSkyAndNoise(f.band, 0.0, 0.002, 12);
     const StarMask m = removeStars(f.band);
     EXPECT_FALSE(m.crowded);
-    size_t gone = 0, clumpGone = 0;
-    for (const auto& s : faint) gone += removed(m, s);
-    for (const auto& c : clump) clumpGone += removed(m, c);
+    const size_t gone = removedOf(m, faint), clumpGone = removedOf(m, clump);
     EXPECT_EQ(gone, faint.size()) << gone << " of " << faint.size() << " faint stars beside a bright one removed";
     EXPECT_EQ(clumpGone, 0u) << clumpGone << " of the clump's 4 sources removed";
     std::printf("pairs: %zu of %zu faint stars removed; clump: %zu of 4 removed\n", gone, faint.size(), clumpGone);
@@ -198,9 +203,7 @@ TEST(StarField, ACrowdedFieldsCloseDoublesGoElongatedKnotsStay)
     test::addSkyAndNoise(f.band, 0.0, 0.002, 14);
     const StarMask m = removeStars(f.band);
     EXPECT_TRUE(m.crowded);
-    size_t gone = 0, knotsGone = 0;
-    for (const auto& d : doubles) gone += removed(m, d);
-    for (const auto& k : knots) knotsGone += removed(m, k);
+    const size_t gone = removedOf(m, doubles), knotsGone = removedOf(m, knots);
     EXPECT_GE(gone, 10u) << gone << " of " << doubles.size() << " close doubles removed";
     EXPECT_EQ(knotsGone, 0u) << knotsGone << " of " << knots.size() << " elongated knots removed";
     std::printf("doubles: %zu of %zu removed; elongated knots: %zu of %zu removed\n", gone, doubles.size(), knotsGone, knots.size());
