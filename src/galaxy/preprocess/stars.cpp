@@ -134,7 +134,7 @@ std::vector<size_t> starSeeds(const Excess& e, const StarOptions& opt)
 // slope, where the outline stops (SExtractor's deblending at the saddle). In a crowded field a star's 3%
 // outline otherwise runs into its neighbours' and fails the size or roundness test.
 // `touched` is set when the outline reaches a pixel of `stars` (a star's outline, if any): it ran into its wings.
-// With `elongated`, a component of any roundness is returned (a blend's outline: blendOfPointSources).
+// With `elongated`, a component of any roundness is returned (a blend's outline: outlineSource).
 std::vector<size_t> starComponent(size_t s, const Excess& e, const StarMask& sm, int maxR, size_t maxArea, const StarOptions& opt, Mask& visit,
                                   const Mask* stars, double wingFraction, bool downhill, bool& touched, bool elongated = false)
 {
