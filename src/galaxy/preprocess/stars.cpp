@@ -724,9 +724,11 @@ void outlineSource(Candidate& c, const Excess& e, const StarMask& sm, const Star
     for (c.level = 0; c.level < levels; ++c.level) {
         bool touched = false;
         std::vector<size_t> comp = starComponent(s, e, sm, maxR, maxArea, opt, visit, stars, kWingLevels[c.level], sm.crowded && !c.on_disk, touched, true);
-        if (!comp.empty() && minorRmsAbove(comp, e, s, e.R.width, kTopLevel) <= opt.psf_width_factor * psf / std::sqrt(2.0)) {
+        const double minor = comp.empty() ? 0.0 : minorRmsAbove(comp, e, s, e.R.width, kTopLevel);
+        if (!comp.empty() && minor <= opt.psf_width_factor * psf / std::sqrt(2.0)) {
             c.comp = std::move(comp);
             c.blend = true;
+            c.rms_top = std::sqrt(2.0) * minor; // its top's width: that of a round source as narrow as it is across
             return;
         }
     }
@@ -756,8 +758,7 @@ std::vector<Candidate> findCandidates(const Band& band, const Excess& e, const s
         if (c.comp.empty()) continue;
         for (size_t i : c.comp) claimed[i] = visit[i] = 1; // later sources stop at this one's edge
         measureShape(e, band, w, top_level, c);
-        // A blend's top is as wide as its PSF across: the width a round source of that width has
-        c.rms_top = c.blend ? std::sqrt(2.0) * minorRmsAbove(c.comp, e, s, w, kTopLevel) : rmsAbove(c, e, w, kTopLevel);
+        if (!c.blend) c.rms_top = rmsAbove(c, e, w, kTopLevel); // a blend's was set by its outline
         measureColour(band, c);
         cands.push_back(std::move(c));
     }
