@@ -17,9 +17,8 @@ IMG=$SRC/tests/data/m81/m81-vasey.png
 OUT=$BUILD/bench/recon
 [[ -x $GVDB ]] || { echo "bench_recon.sh: $GVDB: not built" >&2; exit 1; }
 rm -rf "$OUT"; mkdir -p "$OUT"
-busy() { awk '/^cpu / { print $2 + $3 + $4 + $7 + $8 + $9 }' /proc/stat; }
-mine() { awk '{ sub(/^.*\) /, ""); print $14 + $15 }' "/proc/$$/stat"; }
-B0=$(busy); C0=$(mine); W0=$(date +%s.%N)
+source "$SRC/pipeline/common.sh"
+galaxyvdb_busy_start
 run() { # name, extra args...
     local name=$1; shift
     "$GVDB" recon --visible "$IMG" -o "$OUT/$name" --threads 2 -q "$@"
@@ -33,9 +32,7 @@ for n in 16 32; do
     run "separable_$n" --quality standard --map-res "$n"
     run "dense_$n" --quality standard --map-res "$n" --dense
 done
-B1=$(busy); C1=$(mine); W1=$(date +%s.%N)
-FOREIGN=$(awk -v b="$((B1 - B0))" -v c="$((C1 - C0))" -v w0="$W0" -v w1="$W1" -v hz="$(getconf CLK_TCK)" \
-    'BEGIN { f = (b - c) / hz / (w1 - w0); printf "%.2f", f < 0 ? 0 : f }')
+FOREIGN=$(galaxyvdb_foreign_cores)
 COMMIT=$(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo unknown)
 python3 - "$OUT" "$COMMIT" "$FOREIGN" "$(nproc)" "$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //')" "$SRC/pipeline/gallery/recon_tradeoff.svg" <<'PY' | tee "$OUT/../recon_tables.md"
 import json, math, statistics, sys

@@ -13,9 +13,8 @@ GVDB=$BUILD/src/galaxyvdb
 OUT=$BUILD/bench/smoothing
 [[ -x $GVDB ]] || { echo "bench_smoothing.sh: $GVDB: not built" >&2; exit 1; }
 rm -rf "$OUT"; mkdir -p "$OUT"
-busy() { awk '/^cpu / { print $2 + $3 + $4 + $7 + $8 + $9 }' /proc/stat; }
-mine() { awk '{ sub(/^.*\) /, ""); print $14 + $15 }' "/proc/$$/stat"; }
-B0=$(busy); C0=$(mine); W0=$(date +%s.%N)
+source "$SRC/pipeline/common.sh"
+galaxyvdb_busy_start
 for k in 1 2 3; do
     for g in n1433:tests/data/real/n1433.png m81:tests/data/m81/m81-vasey.png; do
         for s in 0 5 10 20; do
@@ -23,9 +22,7 @@ for k in 1 2 3; do
         done
     done
 done
-B1=$(busy); C1=$(mine); W1=$(date +%s.%N)
-FOREIGN=$(awk -v b="$((B1 - B0))" -v c="$((C1 - C0))" -v w0="$W0" -v w1="$W1" -v hz="$(getconf CLK_TCK)" \
-    'BEGIN { f = (b - c) / hz / (w1 - w0); printf "%.2f", f < 0 ? 0 : f }')
+FOREIGN=$(galaxyvdb_foreign_cores)
 COMMIT=$(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo unknown)
 python3 - "$OUT" "$COMMIT" "$FOREIGN" "$(nproc)" "$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //')" <<'PY' | tee "$OUT/../smoothing_table.md"
 import json, statistics, sys

@@ -13,18 +13,15 @@ GVDB=$BUILD/src/galaxyvdb
 OUT=$BUILD/bench/valley
 [[ -x $GVDB ]] || { echo "bench_valley.sh: $GVDB: not built" >&2; exit 1; }
 rm -rf "$OUT"; mkdir -p "$OUT"
-busy() { awk '/^cpu / { print $2 + $3 + $4 + $7 + $8 + $9 }' /proc/stat; }
-mine() { awk '{ sub(/^.*\) /, ""); print $14 + $15 }' "/proc/$$/stat"; }
-B0=$(busy); C0=$(mine); W0=$(date +%s.%N)
+source "$SRC/pipeline/common.sh"
+galaxyvdb_busy_start
 for k in 1 2 3; do
     for g in m81:tests/data/m81/m81-vasey.png n3621:tests/data/real/n3621.png m90:tests/data/real/m90.png m64:tests/data/real/m64.png; do
         "$GVDB" recon --visible "$SRC/${g#*:}" -o "$OUT/${g%%:*}_free_$k" --threads 2 -q
         "$GVDB" recon --visible "$SRC/${g#*:}" -o "$OUT/${g%%:*}_valley_$k" --threads 2 -q --valley
     done
 done
-B1=$(busy); C1=$(mine); W1=$(date +%s.%N)
-FOREIGN=$(awk -v b="$((B1 - B0))" -v c="$((C1 - C0))" -v w0="$W0" -v w1="$W1" -v hz="$(getconf CLK_TCK)" \
-    'BEGIN { f = (b - c) / hz / (w1 - w0); printf "%.2f", f < 0 ? 0 : f }')
+FOREIGN=$(galaxyvdb_foreign_cores)
 COMMIT=$(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo unknown)
 python3 - "$OUT" "$COMMIT" "$FOREIGN" "$(nproc)" "$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //')" <<'PY' | tee "$OUT/../valley_table.md"
 import json, statistics, sys

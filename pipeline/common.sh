@@ -34,3 +34,16 @@ galaxyvdb_build() {
   cmake -S "$GALAXYVDB_ROOT" -B "$GALAXYVDB_BUILD" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
   cmake --build "$GALAXYVDB_BUILD" -j "$(nproc)"
 }
+
+# Benches: how many cores other processes kept busy on average while the bench ran (0: undisturbed). Call
+# galaxyvdb_busy_start before the timed runs and galaxyvdb_foreign_cores after them (it prints the figure); the
+# bench's own commands count as its own (its shell's children's CPU time).
+_galaxyvdb_busy() { awk '/^cpu / { print $2 + $3 + $4 + $7 + $8 + $9 }' /proc/stat; }
+_galaxyvdb_mine() { awk '{ sub(/^.*\) /, ""); print $14 + $15 }' "/proc/$$/stat"; }
+galaxyvdb_busy_start() { _GALAXYVDB_B0=$(_galaxyvdb_busy); _GALAXYVDB_C0=$(_galaxyvdb_mine); _GALAXYVDB_W0=$(date +%s.%N); }
+galaxyvdb_foreign_cores() {
+  local b1 c1 w1
+  b1=$(_galaxyvdb_busy); c1=$(_galaxyvdb_mine); w1=$(date +%s.%N)
+  awk -v b="$((b1 - _GALAXYVDB_B0))" -v c="$((c1 - _GALAXYVDB_C0))" -v w0="$_GALAXYVDB_W0" -v w1="$w1" -v hz="$(getconf CLK_TCK)" \
+    'BEGIN { f = (b - c) / hz / (w1 - w0); printf "%.2f", f < 0 ? 0 : f }'
+}

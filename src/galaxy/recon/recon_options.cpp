@@ -160,7 +160,7 @@ std::vector<OptionSpec> makeTable()
                                "PSNR, but thins the disk: README, Refinement in the observed view)",
                      [](R& r) { r.recon.refine = true; }));
     t.push_back(flag("valley", "Refit the last level with the direct emission at 2, 4, 1/2 and 1/4 times the fitted one and keep, of the "
-                               "fits no worse face-on, the one whose observed view is closest (1-2.5 s more at standard: README, "
+                               "fits no worse face-on, the one whose observed view is closest (1-4 s more at standard: README, "
                                "Reconstruction, step 5c)",
                      [](R& r) { r.recon.valley = true; }));
     t.push_back(flag("single-colour", "One star colour for the whole galaxy (no star-colour map)", [](R& r) { r.recon.colour_map = false; }));
