@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <cstdio>
 
@@ -165,6 +166,38 @@ TEST(GeometryCues, AFaceOnSpiralsArmsMakeNoTilt)
     ASSERT_TRUE(tilted.ok);
     EXPECT_NEAR(inclinationFromAxisRatio(tilted.axis_ratio, 0.0), 50.0, 2.0) << tilted.detail;
     EXPECT_LT(paDifference(tilted.pa_deg, 30.0), 5.0) << tilted.detail; // the arms pull the PA (4 deg), debiased or not
+}
+
+TEST(GeometryCues, TheArmsSigmaDoesNotHangOnAPixelOfTheCentre)
+{
+    // A disk at 25 deg with winding arms and 300 small knots (HII regions, a ring's clumps): the rings' mean m = 2 is
+    // sampled on 64 points a ring, so it is rough on small scales, and its Jacobian at the optimum (what carries the
+    // rings' scatter to the ellipticity vector) must not follow that roughness. Moved by up to a pixel, the centre
+    // moves sigma by 5% at most: 0.078-0.081 from the least-squares plane on a 5 x 5 stencil, 0.079-0.088 (11%) from
+    // the two-point difference 0.01 wide it replaced (on NGC 1433 that one gave 0.055 or 0.10, and 23.4 or 0 deg).
+    Band b = spiralDisk(25.0, 110.0, 0.3, 0.7, 31);
+    std::uint32_t state = 12345u;
+    const auto uniform = [&state] { return (state = state * 1664525u + 1013904223u) / 4294967296.0; };
+    for (int k = 0; k < 300; ++k) {
+        const double r = 25.0 + 90.0 * uniform(), t = 2.0 * M_PI * uniform(), q = std::cos(25.0 * kDeg);
+        const double u = r * std::cos(t), v = r * std::sin(t) * q, pa = 110.0 * kDeg;
+        const double x = 200.4 + u * std::cos(pa) - v * std::sin(pa), y = 199.7 - (u * std::sin(pa) + v * std::cos(pa));
+        const double amp = 0.4 * std::exp(-r / 30.0), w = 1.0 + 1.5 * uniform();
+        for (int py = int(y) - 8; py <= int(y) + 8; ++py)
+            for (int px = int(x) - 8; px <= int(x) + 8; ++px)
+                b.at(px, py) += float(amp * std::exp(-0.5 * (std::pow(px - x, 2) + std::pow(py - y, 2)) / (w * w)));
+    }
+    const Mask ok(400, 400, 1, 1);
+    double lo = 1e9, hi = 0.0;
+    for (const glm::dvec2 d : {glm::dvec2(0.0, 0.0), glm::dvec2(0.5, 0.0), glm::dvec2(0.0, 0.5), glm::dvec2(1.0, 0.0), glm::dvec2(0.0, -1.0),
+                               glm::dvec2(-0.7, 0.7)}) {
+        const GeometryCue c = symmetryCue(b, ok, 200.4 + d.x, 199.7 + d.y, 30.0, 120.0, {0.0, 0.0});
+        ASSERT_TRUE(c.ok);
+        std::printf("centre moved (%.1f, %.1f): arms sigma %.4f, inclination %.1f deg\n", d.x, d.y, c.arms_sigma,
+                    inclinationFromAxisRatio(c.axis_ratio, 0.0));
+        lo = std::min(lo, c.arms_sigma), hi = std::max(hi, c.arms_sigma);
+    }
+    EXPECT_LT(hi / lo, 1.05);
 }
 
 namespace {

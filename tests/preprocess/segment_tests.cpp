@@ -186,3 +186,35 @@ TEST(Segment, AnArmSplitOffByADustLaneStaysTheGalaxysACompanionDoesNot)
     EXPECT_EQ(label(cx - 150.0, cy + 40.0), 2) << "the round companion is not masked";
     EXPECT_EQ(label(cx + 30.0, cy + 150.0), 2) << "the edge-on companion is not masked";
 }
+
+TEST(Segment, ALopsidedDiskIsCentredOnItsNucleus)
+{
+    // Many real disks are lopsided (an m = 1 term growing outward, 10-30% in the outer disk: Rix & Zaritsky 1995), and
+    // their outer isophotes are centred off the nucleus, toward the brighter side: NGC 300's by 9 px, NGC 2997's by
+    // 6, NGC 1097's by 4. The centre is the nucleus, where the bulge sits: the de-projection and the bulge are built
+    // about it. Here the disk is 25% brighter on one side at 3 scale lengths; its bulge is at the spiral's centre.
+    for (double incl : {30.0, 55.0}) {
+        test::SpiralSpec spec;
+        spec.inclination_deg = incl;
+        spec.pa_deg = 40.0;
+        spec.arms = 0.15;
+        spec.bulge = 0.5;
+        Band b = test::spiralImage(spec);
+        const double pa = spec.pa_deg * M_PI / 180.0, q = spec.apparentAxisRatio(), phi = 1.2;
+        for (int y = 0; y < b.height; ++y)
+            for (int x = 0; x < b.width; ++x) {
+                const double dx = x - spec.cx, dyUp = spec.cy - y;
+                const double u = dx * std::cos(pa) + dyUp * std::sin(pa), v = (-dx * std::sin(pa) + dyUp * std::cos(pa)) / q;
+                const double R = std::hypot(u, v), disk = std::exp(-R / spec.h);
+                b.at(x, y) += float(disk * 0.25 * std::min(R / (3.0 * spec.h), 1.5) * std::cos(std::atan2(v, u) - phi));
+            }
+        test::addSkyAndNoise(b, 0.05, 0.002, 11);
+        const Preprocessed pre = preprocess(b);
+        const Geometry& g = pre.deprojection.geometry;
+        std::printf("lopsided spiral at %.0f deg: centre (%.2f, %.2f) against (%.2f, %.2f), %.1f deg, PA %.1f\n", incl, g.cx, g.cy,
+                    spec.cx, spec.cy, g.inclination_deg, g.pa_deg);
+        EXPECT_NEAR(g.cx, spec.cx, 0.5);
+        EXPECT_NEAR(g.cy, spec.cy, 0.5);
+        EXPECT_NEAR(g.inclination_deg, incl, 3.0);
+    }
+}

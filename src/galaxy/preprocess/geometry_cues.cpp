@@ -291,11 +291,20 @@ double armsSigma(const Image<float>& img, const Mask& ok, double cx, double cy, 
     }
     const double nEff = double(n) / (1.0 + 2.0 * rhoSum);
     const double se2 = var / (double(n) - 1.0) / (2.0 * nEff);
+    // The mean's Jacobian at the optimum: the least-squares plane through it on a 5 x 5 stencil 0.01 apart (+-0.02,
+    // a quarter of a typical sigma). The mean is sampled on rings of 64 points, which roughens it on small scales: a
+    // two-point difference 0.01 wide varied 8-fold in one component with a pixel's move of the centre (NGC 1433's
+    // sigma 0.055 or 0.10, its inclination 23.4 or 0 deg; 0.077-0.078 and 18.5-20.0 deg from the plane).
     constexpr double h = 0.01;
-    const std::complex<double> dx = (coherentM2(img, ok, cx, cy, r0, r1, e + glm::dvec2(h, 0.0), opt) -
-                                     coherentM2(img, ok, cx, cy, r0, r1, e - glm::dvec2(h, 0.0), opt)) / (2.0 * h);
-    const std::complex<double> dy = (coherentM2(img, ok, cx, cy, r0, r1, e + glm::dvec2(0.0, h), opt) -
-                                     coherentM2(img, ok, cx, cy, r0, r1, e - glm::dvec2(0.0, h), opt)) / (2.0 * h);
+    constexpr int K = 2;
+    std::complex<double> dx(0.0), dy(0.0);
+    double s2 = 0.0;
+    for (int i = -K; i <= K; ++i)
+        for (int j = -K; j <= K; ++j) {
+            const std::complex<double> v = coherentM2(img, ok, cx, cy, r0, r1, e + h * glm::dvec2(i, j), opt);
+            dx += double(i) * v, dy += double(j) * v, s2 += double(i * i);
+        }
+    dx /= s2 * h, dy /= s2 * h;
     const double a = std::norm(dx), b = std::real(dx * std::conj(dy)), d = std::norm(dy), det = a * d - b * b;
     if (!(det > 0.0) || !std::isfinite(det)) return std::nan("");
     return std::sqrt(se2 * (a + d) / det / 2.0);

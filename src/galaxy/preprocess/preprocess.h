@@ -217,6 +217,9 @@ struct SegmentOptions {
     /// ...and only isophotes at least this many sky sigmas (of one pixel) bright: fainter ones follow the noise, the
     /// residue of removed stars and the photograph's halo more than the disk.
     double isophote_sigma = 10.0;
+    /// The centre: the nucleus (the light-weighted centroid of the top 10% of the peak) found within this many
+    /// smoothing radii of the ellipses' median centre; 0: that median. Not nearly edge-on (the cues' max_chi).
+    double nucleus_radius = 3.0;
     GeometryCueOptions cues;
 };
 
@@ -299,12 +302,14 @@ struct GalaxySegment {
     double outer_radius_px = 0;       ///< semi-major axis of the outer isophote (where the profile meets the sky)
     double map_radius_px = 0;         ///< outer_radius_px x margin: the face-on map's half-width
     std::vector<IsophoteEllipse> ellipses;
-    /// The geometry from the ellipses: the median centre, and the axis ratio and PA of their mean ellipticity vector
+    /// The geometry from the ellipses: the nucleus near their median centre, and the axis ratio and PA of their mean ellipticity vector
     /// (1 - q^2) / (1 + q^2) (cos 2 PA, sin 2 PA); uncertainties: the scatter of one fit (1.4826 MAD for the centre;
     /// the ellipticity vectors' standard deviation, propagated, for q and the PA).
     bool ellipse_geometry = false;    ///< false: too few fits; the moments' geometry stands
     double cx = 0, cy = 0, pa_deg = 0, axis_ratio = 1;
     double cx_sigma = 0, cy_sigma = 0, pa_sigma_deg = 0, axis_ratio_sigma = 0;
+    double isophote_cx = 0, isophote_cy = 0; ///< the ellipses' median centre: the outer disk's, about which its edge is found
+    double nucleus_shift_px = 0;      ///< how far the nucleus (the centre) is from it
     std::vector<std::string> notes;   ///< warnings for the report (nearly face-on, disturbed, few fits)
     std::vector<GeometryCue> cues;    ///< each cue's estimate (outer isophotes, symmetry)
     std::string geometry_cue;         ///< which decided: "outer isophotes", "outer isophotes + symmetry", "moments"

@@ -11,7 +11,7 @@
 //      the isophote's crossing (where the blurred light falls below the level and stays below for a smoothing
 //      length); rays blocked by a companion or the picture's border are dropped; a conic is fitted by linear least
 //      squares with one round of outlier rejection. The median of the fits is the geometry, their scatter the
-//      uncertainty.
+//      uncertainty; the centre is then the nucleus near the fits' median centre (unless nearly edge-on).
 //   5. The weight: the galaxy region (blurred, so it fades), times a taper from the outer isophote to the map
 //      radius, times a fade toward the picture's border, zero on companions.
 #include "galaxy/image/filters.h"
@@ -19,6 +19,7 @@
 #include "galaxy/preprocess/disk_frame.h"
 #include "galaxy/preprocess/preprocess.h"
 
+#include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
 #include <glm/vec2.hpp>
 
@@ -465,16 +466,63 @@ void fitIsophotes(GalaxySegment& g, const Image<float>& Li, const Mask& use, con
     }
 }
 
-// The geometry from three or more isophote ellipses (g.ellipses): the median centre of all fits, the orientation from
-// the cues (geometry_cues.cpp: the outer disk's ellipses and the symmetry of the de-projected light), with notes.
+// The nucleus near `start`: the brightest of the galaxy's pixels within `radius`, and the region connected to it that
+// is above kNucleusTop of it (a cusp's top, a saturated core's whole plateau, however wide), its centroid with each
+// pixel weighted by its light above that level (as SExtractor's barycentre: a plateau's blurred rim places it to a
+// fraction of a pixel). nullopt if there is no light there.
+constexpr double kNucleusTop = 0.9;
+std::optional<glm::dvec2> nucleusCentre(const Image<float>& Li, const Mask& label, glm::dvec2 start, double radius)
+{
+    const int w = Li.width, h = Li.height;
+    const auto galaxy = [&](size_t i) { return label[i] == 1 && std::isfinite(Li[i]); };
+    size_t top = Li.size();
+    for (int y = std::max(0, int(start.y - radius)); y <= std::min(h - 1, int(start.y + radius) + 1); ++y)
+        for (int x = std::max(0, int(start.x - radius)); x <= std::min(w - 1, int(start.x + radius) + 1); ++x) {
+            const size_t i = size_t(y) * w + x;
+            if (std::hypot(x - start.x, y - start.y) <= radius && galaxy(i) && (top == Li.size() || Li[i] > Li[top])) top = i;
+        }
+    if (top == Li.size() || !(Li[top] > 0.0f)) return std::nullopt;
+    const double level = kNucleusTop * Li[top];
+    std::vector<size_t> stack{top};
+    std::vector<bool> seen(Li.size(), false);
+    seen[top] = true;
+    glm::dvec2 sum(0.0);
+    double weight = 0.0;
+    while (!stack.empty()) {
+        const size_t i = stack.back();
+        stack.pop_back();
+        const int x = int(i % size_t(w)), y = int(i / size_t(w));
+        sum += (Li[i] - level) * glm::dvec2(x, y), weight += Li[i] - level;
+        const std::array<std::array<int, 2>, 4> step{{{1, 0}, {-1, 0}, {0, 1}, {0, -1}}};
+        for (const auto& d : step) {
+            const int nx = x + d[0], ny = y + d[1];
+            if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+            const size_t n = size_t(ny) * w + nx;
+            if (!seen[n] && galaxy(n) && Li[n] > level) seen[n] = true, stack.push_back(n);
+        }
+    }
+    return sum / weight; // the top pixel alone weighs a tenth of its light
+}
+
+// The geometry from three or more isophote ellipses (g.ellipses): the centre (the nucleus near the fits' median
+// centre), the orientation from the cues (geometry_cues.cpp: the outer disk's ellipses and the symmetry of the
+// de-projected light), with notes.
 void ellipseGeometry(GalaxySegment& g, const Image<float>& Li, const SegmentOptions& opt)
 {
     std::vector<double> cx, cy;
     for (const auto& el : g.ellipses) cx.push_back(el.cx), cy.push_back(el.cy);
     g.ellipse_geometry = true;
-    g.cx = medianOf(cx), g.cy = medianOf(cy);
+    g.cx = g.isophote_cx = medianOf(cx), g.cy = g.isophote_cy = medianOf(cy);
     g.cx_sigma = madSigma(cx, g.cx), g.cy_sigma = madSigma(cy, g.cy);
     const DiskIsophotes disk = outerDiskIsophotes(g.ellipses, g.outer_radius_px, opt.cues);
+    // The centre is the nucleus, where the bulge sits and about which the disk turns: a lopsided disk's outer
+    // isophotes are centred off it, toward its brighter side (NGC 300's median centre by 9 px, NGC 2997's by 6). Nearly
+    // edge-on the dust lane hides it and its light peaks beside the mid-plane, so the isophotes' centre stays there.
+    if (opt.nucleus_radius > 0.0 && glm::length(disk.mean) < opt.cues.max_chi)
+        if (const auto n = nucleusCentre(Li, g.label, {g.cx, g.cy}, opt.nucleus_radius * g.smooth_radius)) {
+            g.nucleus_shift_px = std::hypot(n->x - g.cx, n->y - g.cy);
+            g.cx = n->x, g.cy = n->y;
+        }
     g.bar = disk.bar;
     g.disk_inner_px = disk.inner_px;
     GeometryCue a;
@@ -613,8 +661,11 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
     if (g.outer_radius_px > 4.0 * r) fitIsophotes(g, Li, use, e, dr, rings, thr, opt.isophote_sigma * sigmaL, opt);
     if (g.ellipses.size() >= 3) {
         ellipseGeometry(g, Li, opt);
+        // The disk's edge is found about the outer isophotes' own centre; the map and its taper are centred on the
+        // nucleus and reach as far as that edge does on the side it is shifted to (the nucleus' shift in the same
+        // elliptical radius), so that no side of a lopsided disk is cut.
         e = {g.cx, g.cy, g.pa_deg, std::max(0.05, g.axis_ratio)};
-        g.outer_radius_px = outerRadius(e);
+        g.outer_radius_px = outerRadius({g.isophote_cx, g.isophote_cy, g.pa_deg, std::max(0.05, g.axis_ratio)}) + e.radius(g.isophote_cx, g.isophote_cy);
     } else {
         g.notes.push_back("only " + std::to_string(g.ellipses.size()) +
                           " isophote ellipses could be fitted: the geometry comes from the moments");

@@ -140,6 +140,7 @@ template <class Io, class S, If<S, ReconReport::Deprojection> = 0> void visit(Io
 {
     io.value("center_px", s.centre_px);
     io.value("center_convention", s.centre_convention);
+    io.value("nucleus_shift_px", s.nucleus_shift_px);
     io.value("position_angle_deg", s.position_angle_deg);
     io.value("position_angle_convention", s.position_angle_convention);
     io.value("axis_ratio", s.axis_ratio);
@@ -361,6 +362,7 @@ ReconReport::Deprojection deprojectionReport(const PreprocessOptions& opt, const
     const bool ellipseMethod = opt.segment_galaxy && opt.ellipse_geometry && seg.ellipse_geometry;
     ReconReport::Deprojection d;
     d.centre_px = {g.cx, g.cy};
+    d.nucleus_shift_px = ellipseMethod && !opt.deproject.centre ? seg.nucleus_shift_px : 0.0;
     d.position_angle_deg = g.pa_deg;
     d.axis_ratio = g.axis_ratio;
     d.inclination_deg = g.inclination_deg;

@@ -54,6 +54,9 @@ struct ReconReport {
     struct Deprojection {
         std::array<double, 2> centre_px{0.0, 0.0};
         std::string centre_convention = "input pixels: x = column, y = row (row 0 at the top), pixel centres at integers";
+        /// The centre is the nucleus: how far it lies from the isophote ellipses' median centre (a lopsided disk's
+        /// outer isophotes are centred off it); 0 nearly edge-on, from the moments or with --center
+        double nucleus_shift_px = 0;
         double position_angle_deg = 0;
         std::string position_angle_convention =
             "major axis, counter-clockwise as displayed from the image +x axis (right) toward up; in [0, 180)";

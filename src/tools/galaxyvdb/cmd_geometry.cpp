@@ -30,6 +30,8 @@ void printGeometry(const GeometryCliOptions& o, const galaxy::ReconReport::Depro
     std::printf("  decided by: %s; outer isophote %.1f px, map radius %.1f px, %d companion(s) masked, %zu star(s) removed\n",
                 d.geometry_cue.empty() ? d.geometry_method.c_str() : d.geometry_cue.c_str(), d.outer_isophote_px,
                 d.crop_radius_px, d.companions_masked, d.stars_removed);
+    if (d.nucleus_shift_px > 0.0)
+        std::printf("  centre: the nucleus, %.1f px from the isophote ellipses' median centre\n", d.nucleus_shift_px);
     if (d.crowded_field)
         std::printf("  a crowded star field: stars outlined downhill, %zu compact source(s) kept as the galaxy's for their group; "
                     "stellar locus slope %.3f with the tint\n",
