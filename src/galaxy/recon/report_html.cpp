@@ -363,6 +363,9 @@ void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport&
         fmt(dp.centre_px[0], "%.1f") + ", " + fmt(dp.centre_px[1], "%.1f") + "; " + fmt(dp.position_angle_deg, "%.1f") +
             "&plusmn;" + fmt(un.position_angle_deg, "%.1f") + "&deg;; " + fmt(dp.axis_ratio, "%.3f") + "&plusmn;" +
             fmt(un.axis_ratio, "%.3f") + "; " + fmt(dp.inclination_deg, "%.1f") + "&plusmn;" + fmt(un.inclination_deg, "%.1f") + "&deg;");
+    if (dp.nucleus_shift_px > 0.0)
+        row("centre", "the nucleus, " + fmt(dp.nucleus_shift_px, "%.1f") + " px from the isophote ellipses' median centre (a lopsided disk's "
+                      "outer isophotes are centred off it)");
     std::string cues; // each cue's estimate, the bar, and which decided (the notes say when they disagree)
     for (const auto& c : dp.cues)
         if (c.ok)
