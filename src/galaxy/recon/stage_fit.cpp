@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <functional>
 #include <string>
 
@@ -110,6 +111,55 @@ double levelProgress(int n, int levels, int L, int sweep, int maxSweeps)
     return (done + nl * nl * (1.0 - std::exp(-sweep / expectedSweeps))) / all;
 }
 
+namespace {
+
+// One pass of the levels, coarse to fine, from the colours `start`, on a copy of R (its maps, columns and settings,
+// which the last level changes: the dust it starts from shapes the vertical profiles). `label` names the pass in the
+// progress, which runs from p0 to p1.
+Fitted coarseToFinePass(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0, Fitted R,
+                        const ColourParams& start, const ProgressFn& report, double p0, double p1, const std::string& label)
+{
+    const int n = M.n;
+    FaceOnMaps& full = R.full;
+    const FitTarget targetFull{n, M.obs, M.mono ? glm::vec3(0, 1, 0) : glm::vec3(1)};
+    MapFitOutcome& total = R.total;
+    std::vector<float> D = M.D0;
+    ColourParams colours = start;
+    const auto ts = Clock::now();
+    const int levels = M.levels;
+    for (int L = 0; L < levels; ++L) {
+        const int nl = levelSize(n, levels, L);
+        FaceOnMaps maps = levelMaps(full, M.D0, D, n, levels, L);
+        // The dust the final level starts from shapes its vertical profiles (shape.h); the shape stays fixed while D
+        // is fitted, so the fitted columns are the volume's.
+        if (nl == n) full.D_shape = maps.D_shape = maps.D;
+        ShapeOptions sl = so;
+        sl.depth = opt.depth > 0 ? std::max(2, 2 * int(std::lround(0.5 * opt.depth * nl / n))) : 0;
+        if (nl == n) R.colsFull = buildColumns(maps, sl); // S and B carry the gauge already
+        const ShapeColumns cols = nl == n ? R.colsFull : buildColumns(maps, sl);
+        FitTarget tl{nl, nl == n ? M.obs : resampleSquare(M.obs, n, 3, nl), targetFull.channel_weight};
+        R.fs.d_prior = nl == n ? M.D0 : resampleSquare(M.D0, n, 1, nl); // the starting dust, where the light cannot say
+        for (float& v : R.fs.d_prior) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
+        const MapFitOutcome o = fitLevel(tl, cols, maps.D, colours, model0, R.fs, L, since(ts), [&](const ConvergencePoint& cp) {
+            report("fit", p0 + (p1 - p0) * levelProgress(n, levels, L, cp.sweep, R.fs.max_sweeps),
+                   label + "level " + std::to_string(L + 1) + "/" + std::to_string(levels) + " (" + std::to_string(nl) +
+                       "^2), sweep " + std::to_string(cp.sweep) + ", objective " + std::to_string(cp.objective));
+        });
+        addLevelOutcome(o, L == 0, total);
+        D = o.D;
+        colours = o.colours;
+        colours.star_colour = glm::max(colours.star_colour, glm::vec3(0.0f));
+        if (M.mono) colours.star_colour = glm::vec3(colours.star_colour.y); // a single band says nothing of colour: grey
+        colours.direct_emission = std::max(0.0, colours.direct_emission);
+    }
+    total.D = D;
+    total.colours = colours;
+    full.D = D;
+    return R;
+}
+
+} // namespace
+
 Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0, const ProgressFn& report)
 {
     const int n = M.n;
@@ -129,42 +179,25 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     sFull.depth = opt.depth;
     R.colsFull = buildColumns(full, sFull);
     applyBrightnessGauge(opt, M, targetFull, model0, R);
-
     R.fs = levelFitSettings(opt);
-    MapFitOutcome& total = R.total;
-    std::vector<float> D = M.D0;
-    ColourParams colours = R.c0;
-    const auto ts = Clock::now();
-    const int levels = M.levels;
-    for (int L = 0; L < levels; ++L) {
-        const int nl = levelSize(n, levels, L);
-        FaceOnMaps maps = levelMaps(full, M.D0, D, n, levels, L);
-        // The dust the final level starts from shapes its vertical profiles (shape.h); the shape stays fixed while D
-        // is fitted, so the fitted columns are the volume's.
-        if (nl == n) full.D_shape = maps.D_shape = maps.D;
-        ShapeOptions sl = so;
-        sl.depth = opt.depth > 0 ? std::max(2, 2 * int(std::lround(0.5 * opt.depth * nl / n))) : 0;
-        if (nl == n) R.colsFull = buildColumns(maps, sl); // S and B carry the gauge already
-        const ShapeColumns cols = nl == n ? R.colsFull : buildColumns(maps, sl);
-        FitTarget tl{nl, nl == n ? M.obs : resampleSquare(M.obs, n, 3, nl), targetFull.channel_weight};
-        R.fs.d_prior = nl == n ? M.D0 : resampleSquare(M.D0, n, 1, nl); // the starting dust, where the light cannot say
-        for (float& v : R.fs.d_prior) v = std::isfinite(v) ? std::max(v, 0.0f) : 0.0f;
-        const MapFitOutcome o = fitLevel(tl, cols, maps.D, colours, model0, R.fs, L, since(ts), [&](const ConvergencePoint& cp) {
-            report("fit", levelProgress(n, levels, L, cp.sweep, R.fs.max_sweeps),
-                   "level " + std::to_string(L + 1) + "/" + std::to_string(levels) + " (" + std::to_string(nl) + "^2), sweep " +
-                       std::to_string(cp.sweep) + ", objective " + std::to_string(cp.objective));
-        });
-        addLevelOutcome(o, L == 0, total);
-        D = o.D;
-        colours = o.colours;
-        colours.star_colour = glm::max(colours.star_colour, glm::vec3(0.0f));
-        if (M.mono) colours.star_colour = glm::vec3(colours.star_colour.y); // a single band says nothing of colour: grey
-        colours.direct_emission = std::max(0.0, colours.direct_emission);
-    }
-    total.D = D;
-    total.colours = colours;
-    full.D = D;
-    return R;
+    if (opt.dense) return coarseToFinePass(opt, M, so, model0, R, R.c0, report, 0.0, 1.0, "");
+
+    // Two passes, from the direct emission of 0.4 and of 4 times that, and the one whose face-on objective is lower
+    // kept. Along the valley of star colour and direct emission (which the face-on view hardly tells apart: it fixes
+    // their product) the fit ends where its path leads, and a hair of the state where it leaves the star colour's
+    // bound decides: on M81 the start of 0.4 ended at epsilon 0.445 (objective 6.879, observed view 34.32 dB in R),
+    // 1.6 at 0.70 (6.826, 34.63), and 0.1 like 1.6. On 15 photographs the lower objective was the nearer observed
+    // view wherever the two ends differed by more than 0.1% (M81, M95; NGC 1097 the other way round).
+    ColourParams other = R.c0;
+    other.direct_emission = 4.0 * R.c0.direct_emission;
+    Fitted a = coarseToFinePass(opt, M, so, model0, R, R.c0, report, 0.0, 0.5, "");
+    Fitted b = coarseToFinePass(opt, M, so, model0, R, other, report, 0.5, 1.0, "second start, ");
+    const std::int64_t marches = a.total.column_marches + b.total.column_marches;
+    const std::int64_t evals = a.total.objective_evaluations + b.total.objective_evaluations;
+    const int sweeps = a.total.iterations + b.total.iterations;
+    Fitted& best = b.total.objective < a.total.objective ? b : a;
+    best.total.column_marches = marches, best.total.objective_evaluations = evals, best.total.iterations = sweeps;
+    return std::move(best);
 }
 
 } // namespace galaxy::recon_detail
