@@ -488,12 +488,12 @@ std::optional<glm::dvec2> nucleusCentre(const Image<float>& Li, const Mask& labe
     seen[top] = true;
     glm::dvec2 sum(0.0);
     double weight = 0.0;
+    constexpr std::array<std::array<int, 2>, 4> step{{{1, 0}, {-1, 0}, {0, 1}, {0, -1}}};
     while (!stack.empty()) {
         const size_t i = stack.back();
         stack.pop_back();
         const int x = int(i % size_t(w)), y = int(i / size_t(w));
         sum += (Li[i] - level) * glm::dvec2(x, y), weight += Li[i] - level;
-        const std::array<std::array<int, 2>, 4> step{{{1, 0}, {-1, 0}, {0, 1}, {0, -1}}};
         for (const auto& d : step) {
             const int nx = x + d[0], ny = y + d[1];
             if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;

@@ -116,12 +116,11 @@ namespace {
 // One pass of the levels, coarse to fine, from the colours `start`, on a copy of R (its maps, columns and settings,
 // which the last level changes: the dust it starts from shapes the vertical profiles). `label` names the pass in the
 // progress, which runs from p0 to p1.
-Fitted coarseToFinePass(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0, Fitted R,
-                        const ColourParams& start, const ProgressFn& report, double p0, double p1, const std::string& label)
+Fitted coarseToFinePass(const ReconOptions& opt, const Maps& M, const ShapeOptions& so, const ModelParams& model0, const FitTarget& targetFull,
+                        Fitted R, const ColourParams& start, const ProgressFn& report, double p0, double p1, const std::string& label)
 {
     const int n = M.n;
     FaceOnMaps& full = R.full;
-    const FitTarget targetFull{n, M.obs, M.mono ? glm::vec3(0, 1, 0) : glm::vec3(1)};
     MapFitOutcome& total = R.total;
     std::vector<float> D = M.D0;
     ColourParams colours = start;
@@ -180,18 +179,18 @@ Fitted fitCoarseToFine(const ReconOptions& opt, const Maps& M, const ShapeOption
     R.colsFull = buildColumns(full, sFull);
     applyBrightnessGauge(opt, M, targetFull, model0, R);
     R.fs = levelFitSettings(opt);
-    if (opt.dense) return coarseToFinePass(opt, M, so, model0, R, R.c0, report, 0.0, 1.0, "");
+    if (opt.dense) return coarseToFinePass(opt, M, so, model0, targetFull, R, R.c0, report, 0.0, 1.0, "");
 
     // Two passes, from the direct emission of 0.4 and of 4 times that, and the one whose face-on objective is lower
     // kept. Along the valley of star colour and direct emission (which the face-on view hardly tells apart: it fixes
     // their product) the fit ends where its path leads, and a hair of the state where it leaves the star colour's
     // bound decides: on M81 the start of 0.4 ended at epsilon 0.445 (objective 6.879, observed view 34.32 dB in R),
     // 1.6 at 0.70 (6.826, 34.63), and 0.1 like 1.6. On 15 photographs the lower objective was the nearer observed
-    // view wherever the two ends differed by more than 0.1% (M81, M95; NGC 1097 the other way round).
+    // view wherever the two ends differed by more than 0.1% (M81 and M95 from 1.6, NGC 1097 from 0.4).
     ColourParams other = R.c0;
     other.direct_emission = 4.0 * R.c0.direct_emission;
-    Fitted a = coarseToFinePass(opt, M, so, model0, R, R.c0, report, 0.0, 0.5, "");
-    Fitted b = coarseToFinePass(opt, M, so, model0, R, other, report, 0.5, 1.0, "second start, ");
+    Fitted a = coarseToFinePass(opt, M, so, model0, targetFull, R, R.c0, report, 0.0, 0.5, "");
+    Fitted b = coarseToFinePass(opt, M, so, model0, targetFull, R, other, report, 0.5, 1.0, "second start, ");
     const std::int64_t marches = a.total.column_marches + b.total.column_marches;
     const std::int64_t evals = a.total.objective_evaluations + b.total.objective_evaluations;
     const int sweeps = a.total.iterations + b.total.iterations;
