@@ -135,10 +135,10 @@ TEST(StarColour, KnotsStayStarsOnTheDiskAndAHaloGo)
     const double before = meanAbsDiff(s.observed, s.truth, s.sat_x, s.sat_y, 14.0, 28.0);
     const double after = meanAbsDiff(cleaned, s.truth, s.sat_x, s.sat_y, 14.0, 28.0);
     EXPECT_GT(before, 0.01);
-    // More than half of it goes. Not all: the disk brightens toward one side of the star, and the halo is taken
-    // as the second faintest of eight sectors above each sector's outer rings, so it is never the galaxy's
-    // light; here that leaves about 40% of the halo 14-28 px out.
-    EXPECT_LT(after, 0.5 * before) << "the halo beyond the core: " << before << " before, " << after << " after";
+    // Most of it goes, though the disk brightens toward one side of the star: the halo is fitted with the disk's
+    // gradient and curvature under it (15% left, 0.0020 of 0.0128). Each sector's own outer rings as its
+    // background left 27% (0.0035).
+    EXPECT_LT(after, 0.2 * before) << "the halo beyond the core: " << before << " before, " << after << " after";
     // The spikes: their angle found, and along them (20-32 px out, beyond the halo's mask) little is left.
     EXPECT_NEAR(m.spike_angle_deg, 30.0, 2.0);
     EXPECT_GT(m.spike_pixels, 100u);
@@ -151,6 +151,45 @@ TEST(StarColour, KnotsStayStarsOnTheDiskAndAHaloGo)
             spikeAfter += std::abs(cleaned.at(x, y, 1) - s.truth.at(x, y, 1));
         }
     EXPECT_LT(spikeAfter, 0.3 * spikeBefore) << "along the spikes: " << spikeBefore << " before, " << spikeAfter << " after";
+}
+
+// A saturated star with no halo at all, near the picture's top edge above the disk and its outer ring (NGC 1433's,
+// 24 px from its edge): its halo's fit sees the ring's light on one side and the picture end on the other.
+// Taken as the ring medians' excess over a smooth background, that one-sided light came out as a halo of 2-4
+// thousandths to 27 px and a disc of the outer disk went with it (its symmetry cue said face-on). The halo is what
+// all but one of eight sectors share, and here it is none: the disk beside the star is left as it was.
+TEST(StarColour, AHaloIsNotTakenFromTheDiskBesideAStarAtThePicturesEdge)
+{
+    Scene s = scene();
+    constexpr double kX = 150.0, kY = 10.0;
+    // The disk's outer ring (NGC 1433 has one there), 128 px above the centre: an arc 22 px below the star.
+    const auto ring = [](double x, double y) { return 0.05 * std::exp(-0.5 * std::pow((std::hypot(x - kCx, (y - kCy) / kQ) - 160.0) / 5.0, 2)); };
+    for (int y = 0; y < kSize; ++y)
+        for (int x = 0; x < kSize; ++x)
+            for (int c = 0; c < 3; ++c) {
+                s.truth.at(x, y, c) += float(ring(x, y));
+                s.observed.at(x, y, c) += float(ring(x, y));
+            }
+    test::addStar(s.observed, kX, kY, 30.0, 1.3, {1.0, 0.95, 0.85}); // a saturated core, nothing beyond
+    for (float& v : s.observed.data) v = std::min(1.0f, v);
+    Band cleaned = s.observed;
+    const StarMask m = removeStars(cleaned);
+    bool found = false;
+    for (const StarMask::Star& st : m.stars) found |= st.saturated && std::hypot(st.x - kX, st.y - kY) < 3.0;
+    ASSERT_TRUE(found);
+    double diff = 0.0, light = 0.0;
+    int n = 0;
+    for (int y = 0; y < kSize; ++y)
+        for (int x = 0; x < kSize; ++x)
+            if (const double d = std::hypot(x - kX, y - kY); d >= 10.0 && d <= 36.0 && m.mask[size_t(y) * kSize + x] == StarMask::Kept) {
+                diff += cleaned.at(x, y, 1) - s.truth.at(x, y, 1);
+                light += disk(x, y) + ring(x, y);
+                ++n;
+            }
+    ASSERT_GT(n, 1000);
+    // The disk and its ring there: a mean of 0.0126. Nothing goes; the median of the eight sectors (any ring
+    // median) takes 98% of it (-0.0123).
+    EXPECT_GT(diff / n, -0.05 * light / n) << "mean change " << diff / n << " of the disk's " << light / n;
 }
 
 TEST(StarColour, OneChannelPicturesKeepTheContrastRule)

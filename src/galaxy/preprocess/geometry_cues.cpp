@@ -13,6 +13,7 @@
 // says when they disagree.
 #include "galaxy/image/filters.h"
 #include "galaxy/core/format.h"
+#include "galaxy/core/least_squares.h"
 #include "galaxy/preprocess/disk_frame.h"
 #include "galaxy/preprocess/preprocess.h"
 
@@ -146,33 +147,15 @@ double bilinear(const Image<float>& img, const Mask& ok, double x, double y)
 // a least-squares fit of the harmonics m = 0, 1, 2 to the samples the ring has. With every sample there it is the
 // discrete Fourier ratio sum(v e^-2it) / sum(v); where a mask or the border cuts the ring, the plain sums would
 // leak the ring's mean (and its m = 1 lopsidedness) into m = 2 through the gap, and a masked companion or star
-// would pull the geometry toward whatever orientation hides the gap. Written here because it is a 5 x 5 normal
-// system (Gaussian elimination with partial pivoting); none of the project's libraries has a small dense solver
-// beyond 4 x 4.
+// would pull the geometry toward whatever orientation hides the gap. A 5 x 5 normal system (LeastSquares).
 // `basis` holds the harmonics (1, cos t, sin t, cos 2t, sin 2t) of every sample angle; `at` the samples used.
 std::complex<double> ringM2(const std::vector<std::array<double, 5>>& basis, const std::vector<int>& at, const std::vector<double>& v)
 {
-    constexpr int K = 5;
-    double A[K][K + 1] = {};
-    for (size_t s = 0; s < at.size(); ++s) {
-        const std::array<double, K>& b = basis[size_t(at[s])];
-        for (int i = 0; i < K; ++i) {
-            for (int j = 0; j < K; ++j) A[i][j] += b[i] * b[j];
-            A[i][K] += b[i] * v[s];
-        }
-    }
-    for (int c = 0; c < K; ++c) {
-        int piv = c;
-        for (int r = c + 1; r < K; ++r) if (std::abs(A[r][c]) > std::abs(A[piv][c])) piv = r;
-        if (!(std::abs(A[piv][c]) > 1e-12 * double(at.size()))) return std::nan("");
-        if (piv != c) for (int j = 0; j <= K; ++j) std::swap(A[c][j], A[piv][j]);
-        for (int r = 0; r < K; ++r) {
-            if (r == c) continue;
-            const double f = A[r][c] / A[c][c];
-            for (int j = c; j <= K; ++j) A[r][j] -= f * A[c][j];
-        }
-    }
-    const double a0 = A[0][K] / A[0][0], a2 = A[3][K] / A[3][3], b2 = A[4][K] / A[4][4];
+    LeastSquares<5> fit;
+    for (size_t s = 0; s < at.size(); ++s) fit.add(basis[size_t(at[s])], v[s]);
+    std::array<double, 5> x{};
+    if (!fit.solve(x)) return std::nan("");
+    const double a0 = x[0], a2 = x[3], b2 = x[4];
     if (!(a0 > 0.0)) return std::nan("");
     return std::complex<double>(a2, -b2) / (2.0 * a0);
 }

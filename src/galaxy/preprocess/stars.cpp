@@ -1,5 +1,7 @@
 // Foreground-star removal and blank filling (paper §5 pre-processing).
 #include "galaxy/core/error.h"
+#include "galaxy/core/least_squares.h"
+#include "galaxy/core/stats.h"
 #include "galaxy/image/filters.h"
 #include "galaxy/preprocess/preprocess.h"
 
@@ -570,40 +572,119 @@ int maskSpikes(const Image<float>& L, const Excess& e, StarMask::Star& s, double
 }
 
 // A saturated star's halo (or a bright one's off the disk's texture, where ring medians see its wings and
-// not the texture) around its mask, subtracted per channel from the pixels kept: in each of eight sectors
-// the ring medians above that sector's outermost rings (out to halo_max_radius); the halo is the second
-// lowest of the eight (a halo is round; the galaxy beside it lies in some, and is never subtracted), made
-// to fall monotonically. A halo is too wide and faint to mask and fill without a blot; the galaxy's
-// texture under it stays.
-void subtractHalo(Band& band, const StarMask::Star& s, const StarMask& sm, const StarOptions& opt)
+// not the texture) around its mask, subtracted per channel from the pixels kept (haloProfile); where it stands
+// above 3 sigmas it is masked and filled instead (subtractHalo). A halo is too wide and faint to mask and fill
+// whole without a blot; the galaxy's texture under it stays.
+//
+// The channel within halo_max_radius R of the star is a radial profile h(r), the halo, on a smooth background
+// b0 + b1 x + b2 y + b3 (x^2 - y^2) + b4 x y: the galaxy's gradient across the star and its curvature, with no
+// radial part (that would trade with the halo; an exponential disk's radial curvature goes into h as a deficit,
+// never an excess). h is 0 on the outermost 5 rings, where the halo has faded. The two are fitted in turn: h from
+// the eight sectors' ring medians of the channel less the background, the background a least-squares fit to the
+// channel less the halo, leaving out the pixels beyond 3 robust sigmas (other stars, knots, an arm crossing).
+// Each sector's own outer rings as its background, as before, left 27% of a halo beside a disk's gradient in
+// place (StarColour test) and a disc of halo light a few radii wide around NGC 7793's saturated star at the disk's
+// edge: the sectors toward the galaxy, whose outer rings reach into its brighter light, held the halo near 0.
+// h is not made to fall monotonically: a photograph's reflection ring around a bright star (NGC 300's, at
+// 12-15 px) is the star's light too.
+struct Halo {
+    std::vector<double> profile; // h(r), r = 0..R
+    double sigma = 0.0;          // the robust scatter about the fitted background and halo
+};
+Halo haloProfile(const Image<float>& ch, const StarMask::Star& s, const StarMask& sm, int R)
+{
+    const int w = ch.width, h = ch.height, sx = int(std::lround(s.x)), sy = int(std::lround(s.y));
+    struct Px {
+        float v;
+        int r, sector;
+        std::array<double, 5> basis;
+    };
+    std::vector<Px> px;
+    for (int y = std::max(0, sy - R); y <= std::min(h - 1, sy + R); ++y)
+        for (int x = std::max(0, sx - R); x <= std::min(w - 1, sx + R); ++x) {
+            const size_t i = size_t(y) * w + x;
+            const double dx = (x - s.x) / R, dy = (y - s.y) / R, d = std::hypot(x - s.x, y - s.y);
+            if (d > R || sm.mask[i] != StarMask::Kept || !std::isfinite(ch[i])) continue;
+            const int sector = std::clamp(int(std::floor((std::atan2(y - s.y, x - s.x) + M_PI) / (M_PI / 4.0))), 0, 7);
+            px.push_back({ch[i], int(std::lround(d)), sector, {1.0, dx, dy, dx * dx - dy * dy, dx * dy}});
+        }
+    std::vector<double> halo(size_t(R) + 1, 0.0);
+    std::array<double, 5> bg{};
+    double sigma = 0.0;
+    std::vector<char> use(px.size(), 1);
+    std::vector<std::array<std::vector<float>, 8>> rings(halo.size());
+    const auto background = [&](const Px& p) {
+        double b = 0.0;
+        for (size_t t = 0; t < 5; ++t) b += bg[t] * p.basis[t];
+        return b;
+    };
+    for (int pass = 0; pass < 4; ++pass) {
+        LeastSquares<5> fit;
+        for (size_t k = 0; k < px.size(); ++k)
+            if (use[k] && (pass > 0 || px[k].r > R - 5)) fit.add(px[k].basis, px[k].v - halo[size_t(px[k].r)]);
+        if (!fit.solve(bg)) return {std::vector<double>(halo.size(), 0.0), 0.0};
+        std::vector<float> res(px.size()), dev(px.size());
+        for (auto& ring : rings)
+            for (auto& sector : ring) sector.clear();
+        for (size_t k = 0; k < px.size(); ++k) {
+            const double d = px[k].v - background(px[k]);
+            rings[size_t(px[k].r)][size_t(px[k].sector)].push_back(float(d));
+            res[k] = float(d - halo[size_t(px[k].r)]);
+            dev[k] = std::abs(res[k]);
+        }
+        sigma = kMadToSigma * medianInPlace(dev);
+        for (size_t k = 0; k < px.size(); ++k) use[k] = std::abs(res[k]) <= 3.0 * sigma;
+        // Each ring's halo: the second lowest of its eight sectors' medians above the background. A halo is round;
+        // what the background's five terms do not follow lies to one side (the galaxy's light beside a star at the
+        // picture's edge, NGC 1433's: one ring median said 2-4 thousandths out to 27 px, a disc of its outer disk
+        // subtracted, its symmetry cue face-on). Rings seen by fewer than six sectors take the ring inside them
+        // (the picture's edge), the masked core the first ring seen.
+        int first = -1;
+        for (int r = 0; r <= R; ++r) {
+            std::vector<double> med;
+            for (auto& sector : rings[size_t(r)])
+                if (sector.size() >= 2) med.push_back(medianInPlace(sector));
+            if (r > R - 5) halo[size_t(r)] = 0.0;
+            else if (med.size() >= 6) halo[size_t(r)] = std::max(0.0, orderStatistic(med, 1)), first = first < 0 ? r : first;
+            else halo[size_t(r)] = first < 0 ? 0.0 : halo[size_t(r) - 1];
+        }
+        for (int r = 0; r < first; ++r) halo[size_t(r)] = halo[size_t(first)];
+        // The halo ends where it first reaches 0: beyond, the background's misfit (NGC 7793's star at the disk's
+        // edge: 2-3.6 thousandths 29-35 px out, 0 from 13 px), which subtracted would leave a dark arc.
+        std::fill(std::find(halo.begin(), halo.end(), 0.0), halo.end(), 0.0);
+    }
+    return {halo, sigma};
+}
+
+void subtractHalo(Band& band, StarMask::Star& s, StarMask& sm, const StarOptions& opt)
 {
     const int w = band.width, h = band.height, nc = band.channels, sx = int(std::lround(s.x)), sy = int(std::lround(s.y)), R = opt.halo_max_radius;
     Image<float> ch(w, h);
+    std::vector<std::vector<double>> halos;
+    int bright = 0; // the rings out to which some channel's halo stands above 3 sigmas: masked and filled
     for (int c = 0; c < nc; ++c) {
         for (size_t i = 0; i < ch.size(); ++i) ch[i] = band.data[i * nc + c];
-        const auto ps = sectorProfiles(ch, s.x, s.y, R);
-        std::vector<std::vector<double>> above(size_t(R) + 1);
-        for (const auto& p : ps) {
-            std::vector<double> outer(p.end() - 5, p.end());
-            std::erase_if(outer, [](double v) { return !std::isfinite(v); });
-            if (outer.empty()) continue;
-            const double bg = medianInPlace(outer);
-            for (size_t r = 0; r < above.size(); ++r)
-                if (std::isfinite(p[r])) above[r].push_back(p[r] - bg);
-        }
-        // The second lowest: never the galaxy's light. Rings seen by fewer than six sectors (the centre, the
-        // picture's edge) take the ring inside them.
-        std::vector<double> halo(above.size(), 0.0);
-        double run = std::numeric_limits<double>::infinity();
-        for (size_t r = 0; r < above.size(); ++r) {
-            if (above[r].size() >= 6) run = std::min(run, std::max(0.0, orderStatistic(above[r], 1)));
-            halo[r] = std::isfinite(run) ? run : 0.0;
-        }
-        for (int y = std::max(0, sy - R); y <= std::min(h - 1, sy + R); ++y)
-            for (int x = std::max(0, sx - R); x <= std::min(w - 1, sx + R); ++x)
-                if (const double d = std::hypot(x - s.x, y - s.y); d <= R && sm.mask[size_t(y) * w + x] == StarMask::Kept)
-                    band.data[(size_t(y) * w + x) * nc + c] -= float(halo[size_t(std::lround(d))]);
+        Halo halo = haloProfile(ch, s, sm, R);
+        int r = 0;
+        while (r < R && halo.profile[size_t(r)] > 3.0 * halo.sigma) ++r;
+        bright = std::max(bright, r);
+        halos.push_back(std::move(halo.profile));
     }
+    // Where the halo is bright, what it leaves behind is bright too (a reflection ring off its centre, the halo's
+    // departures from round): masked and filled from beyond, where the halo is taken off (NGC 300's star kept
+    // the ring of its reflection, 12-16 px out, as a white blot in the fill).
+    for (int y = std::max(0, sy - R); y <= std::min(h - 1, sy + R); ++y)
+        for (int x = std::max(0, sx - R); x <= std::min(w - 1, sx + R); ++x) {
+            const double d = std::hypot(x - s.x, y - s.y);
+            uint8_t& m = sm.mask[size_t(y) * w + x];
+            if (d > R || m != StarMask::Kept) continue;
+            if (d < bright) {
+                m = StarMask::StarRemoved, ++s.pixels, ++sm.star_pixels;
+                continue;
+            }
+            for (int c = 0; c < nc; ++c) band.data[(size_t(y) * w + x) * nc + c] -= float(halos[size_t(c)][size_t(std::lround(d))]);
+        }
+    s.radius = std::max(s.radius, double(bright));
 }
 
 // The density of points over cells of given areas, (area, count) each: the pooled count over the pooled area,
@@ -834,7 +915,7 @@ StarMask removeStars(Band& band, const StarOptions& opt)
                 if (s.bright) s.spikes = maskSpikes(L, e, s, *angle, sm); // the lines are checked star by star
             if (sm.spike_pixels > 0) sm.spike_angle_deg = *angle;
         }
-    for (const StarMask::Star& s : sm.stars)
+    for (StarMask::Star& s : sm.stars)
         if (s.saturated || (s.bright && !s.on_disk)) subtractHalo(band, s, sm, opt);
 
     // Replace stars and small blanks from their surroundings
