@@ -591,23 +591,38 @@ struct Halo {
     std::vector<double> profile; // h(r), r = 0..R
     double sigma = 0.0;          // the robust scatter about the fitted background and halo
 };
-Halo haloProfile(const Image<float>& ch, const StarMask::Star& s, const StarMask& sm, int R)
+// A kept pixel within R of the star: where it is, its ring and sector, and the background's basis there.
+struct HaloPixel {
+    size_t i;
+    int r, sector;
+    std::array<double, 5> basis;
+};
+std::vector<HaloPixel> haloPixels(int w, int h, const StarMask::Star& s, const StarMask& sm, int R)
 {
-    const int w = ch.width, h = ch.height, sx = int(std::lround(s.x)), sy = int(std::lround(s.y));
-    struct Px {
-        float v;
-        int r, sector;
-        std::array<double, 5> basis;
-    };
-    std::vector<Px> px;
+    const int sx = int(std::lround(s.x)), sy = int(std::lround(s.y));
+    std::vector<HaloPixel> out;
     for (int y = std::max(0, sy - R); y <= std::min(h - 1, sy + R); ++y)
         for (int x = std::max(0, sx - R); x <= std::min(w - 1, sx + R); ++x) {
             const size_t i = size_t(y) * w + x;
             const double dx = (x - s.x) / R, dy = (y - s.y) / R, d = std::hypot(x - s.x, y - s.y);
-            if (d > R || sm.mask[i] != StarMask::Kept || !std::isfinite(ch[i])) continue;
+            if (d > R || sm.mask[i] != StarMask::Kept) continue;
             const int sector = std::clamp(int(std::floor((std::atan2(y - s.y, x - s.x) + M_PI) / (M_PI / 4.0))), 0, 7);
-            px.push_back({ch[i], int(std::lround(d)), sector, {1.0, dx, dy, dx * dx - dy * dy, dx * dy}});
+            out.push_back({i, int(std::lround(d)), sector, {1.0, dx, dy, dx * dx - dy * dy, dx * dy}});
         }
+    return out;
+}
+// Channel c's halo about the star (its kept pixels `geo` within R).
+Halo haloProfile(const Band& band, int c, const std::vector<HaloPixel>& geo, int R)
+{
+    struct Px {
+        float v;
+        int r, sector;
+        const std::array<double, 5>& basis;
+    };
+    std::vector<Px> px;
+    px.reserve(geo.size());
+    for (const HaloPixel& g : geo)
+        if (const float v = band.data[g.i * size_t(band.channels) + size_t(c)]; std::isfinite(v)) px.push_back({v, g.r, g.sector, g.basis});
     std::vector<double> halo(size_t(R) + 1, 0.0);
     std::array<double, 5> bg{};
     double sigma = 0.0;
@@ -659,12 +674,11 @@ Halo haloProfile(const Image<float>& ch, const StarMask::Star& s, const StarMask
 void subtractHalo(Band& band, StarMask::Star& s, StarMask& sm, const StarOptions& opt)
 {
     const int w = band.width, h = band.height, nc = band.channels, sx = int(std::lround(s.x)), sy = int(std::lround(s.y)), R = opt.halo_max_radius;
-    Image<float> ch(w, h);
+    const std::vector<HaloPixel> geo = haloPixels(w, h, s, sm, R);
     std::vector<std::vector<double>> halos;
     int bright = 0; // the rings out to which some channel's halo stands above 3 sigmas: masked and filled
     for (int c = 0; c < nc; ++c) {
-        for (size_t i = 0; i < ch.size(); ++i) ch[i] = band.data[i * nc + c];
-        Halo halo = haloProfile(ch, s, sm, R);
+        Halo halo = haloProfile(band, c, geo, R);
         int r = 0;
         while (r < R && halo.profile[size_t(r)] > 3.0 * halo.sigma) ++r;
         bright = std::max(bright, r);
