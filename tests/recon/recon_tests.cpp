@@ -628,6 +628,87 @@ TEST(Recon3d, ObliqueViewsMatchTheTruth)
 
 namespace {
 
+// The synthetic observation as an astrophotograph shows it, written as an 8-bit sRGB PNG: 40 foreground stars with a
+// core and halo PSF along a stellar locus (four saturating, off and on the disk), a companion in the frame's corner
+// joined to the disk by a bridge above 30% of its peak, a sky gradient, noise of 0.2% of the peak, and a stretch
+// that clips the core.
+std::string hostileObservation()
+{
+    Band b{Image<float>(readExr(observation().visible))};
+    float peak = 0.0f;
+    for (float v : b.data) peak = std::max(peak, v);
+    for (float& v : b.data) v /= peak;
+    const double cx = 0.5 * b.width, cy = 0.5 * b.height, kx = 30.0, ky = 228.0;
+    test::addCompanion(b, kx, ky, 0.3, 5.0);
+    for (int k = 0; k <= 30; ++k) { // the bridge: soft blobs from the disk's edge (56 px out) to the companion
+        const double t = 0.4 + 0.6 * k / 30.0;
+        test::addStar(b, cx + t * (kx - cx), cy + t * (ky - cy), 0.12, 3.0);
+    }
+    std::mt19937 rng(23);
+    std::uniform_real_distribution<double> u(6.0, b.width - 6.0), ua(0.0, 1.0);
+    for (int k = 0; k < 40; ++k) {
+        const double x = u(rng), y = u(rng), amp = k < 4 ? 6.0 : 0.05 + 0.5 * ua(rng), blue = 0.6 + 0.6 * ua(rng);
+        const std::array<double, 3> colour{1.0, std::sqrt(blue), blue};
+        test::addStar(b, x, y, amp, 1.3, colour);
+        test::addStar(b, x, y, 0.04 * amp, 4.0, colour); // the halo
+    }
+    for (int y = 0; y < b.height; ++y)
+        for (int x = 0; x < b.width; ++x)
+            for (int c = 0; c < 3; ++c) b.at(x, y, c) += float(0.004 + 2e-5 * x + 1e-5 * y);
+    test::addSkyAndNoise(b, 0.0, 0.002, 29);
+    std::vector<unsigned char> codes(b.data.size());
+    for (size_t q = 0; q < codes.size(); ++q) { // stretched 1.6 times: the core clips at code 255
+        const double x = std::clamp(1.6 * double(b.data[q]), 0.0, 1.0);
+        codes[q] = static_cast<unsigned char>(std::lround(255.0 * (x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1.0 / 2.4) - 0.055)));
+    }
+    const std::string path = test::scratchDir("recon_hostile") + "/photo.png";
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out || !out->open(path, OIIO::ImageSpec(b.width, b.height, 3, OIIO::TypeDesc::UINT8)) || !out->write_image(OIIO::TypeDesc::UINT8, codes.data()))
+        throw std::runtime_error("cannot write " + path);
+    out->close();
+    return path;
+}
+
+// A grazing perspective close-up from inside 1.5 disk radii (the truth's disk ends near 16 kpc): 20 kpc out, 3 kpc up.
+ImageRGB closeUp(const GalaxyVolume& v) { return test::perspectiveView(v, {0.0, -20.0, 3.0}, {0.0, 0.0, 0.0}, 160, 96, 60.0); }
+
+} // namespace
+
+// The "real sky": reconstructed from the hostile photograph of the synthetic galaxy, the volume seen at 80
+// degrees, edge-on and close up in perspective matches the truth nearly as well as the one from its clean
+// observation (the same pre-processing, star removal and segmentation on, for both): within 2 dB. Measured: 39.12
+// against 40.24 dB at 80 degrees, 34.68 against 30.24 edge-on, 36.24 against 35.63 close up. Without the
+// segmentation the hostile one's are 28.79, 23.56 and 25.33 dB (the companion and its bridge in the volume, the
+// geometry 73 deg); without the star removal 37.86, 30.65 and 33.60.
+TEST(Recon3d, FromAHostilePhotographTheVolumeMatchesTheTruthNearlyAsWell)
+{
+    ReconOptions o = syntheticOptions();
+    o.stars.clear();
+    o.pixel_scale_arcsec = 1.0;
+    o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
+    o.thickness_ratio = SynthOptions{}.disk_scale_kpc / SynthOptions{}.star_height_kpc;
+    const ReconResult clean = reconstruct(o);
+    o.visible = hostileObservation();
+    const ReconResult hostile = reconstruct(o);
+    const GalaxyVolume& truth = truthGalaxy().volume;
+    const auto compare = [&](const char* name, const auto& view) {
+        const ImageRGB t = view(truth);
+        const double c = test::gainPsnrG(view(clean.volume), t), h = test::gainPsnrG(view(hostile.volume), t);
+        std::printf("%s against the truth: from the clean observation %.2f dB, from the hostile photograph %.2f dB\n", name, c, h);
+        EXPECT_GT(h, c - 2.0) << name;
+    };
+    compare("80 deg", [](const GalaxyVolume& v) { return viewFrom(v, 80.0); });
+    compare("edge-on", [](const GalaxyVolume& v) { return viewFrom(v, 90.0); });
+    compare("close-up", [](const GalaxyVolume& v) { return closeUp(v); });
+    const Geometry& g = hostile.visible.deprojection.geometry;
+    std::printf("hostile photograph: geometry %.2f / %.2f deg (truth %.0f / %.0f), %zu stars removed, %d companions masked\n", g.inclination_deg,
+                g.pa_deg, observation().inclination, observation().pa, hostile.visible.stars.stars.size(), hostile.visible.segment.companions);
+    EXPECT_NEAR(g.inclination_deg, observation().inclination, 3.0);
+    EXPECT_LT(test::paDifference(g.pa_deg, observation().pa), 4.0);
+}
+
+namespace {
+
 // The synthetic galaxy's visible image with white noise of `rel` times its peak in every channel (seeded).
 std::string noisyObservation(double rel)
 {
