@@ -669,7 +669,7 @@ std::string hostileObservation()
     return path;
 }
 
-// A grazing perspective close-up from inside 1.5 disk radii (the truth's disk ends near 16 kpc): 20 kpc out, 3 kpc up.
+// A grazing perspective close-up from inside 1.5 disk radii (the truth's light ends at 14.2 kpc): 20 kpc out, 3 kpc up.
 ImageRGB closeUp(const GalaxyVolume& v) { return test::perspectiveView(v, {0.0, -20.0, 3.0}, {0.0, 0.0, 0.0}, 160, 96, 60.0); }
 
 } // namespace
