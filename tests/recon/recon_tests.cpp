@@ -482,17 +482,34 @@ const SynthResult& truthGalaxy()
     return g;
 }
 
-// Reconstruction of the synthetic observation in real kpc (its distance and pixel scale given) with the truth's own
+// The synthetic observation's options in real kpc (its distance and pixel scale given) with the truth's own
 // thickness ratio h_R / h_z = 3.5 / 0.35.
+ReconOptions scaledOptions()
+{
+    ReconOptions o = syntheticOptions();
+    o.pixel_scale_arcsec = 1.0;
+    o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
+    o.thickness_ratio = SynthOptions{}.disk_scale_kpc / SynthOptions{}.star_height_kpc;
+    return o;
+}
+
+// Its reconstruction, and the one from its visible image alone (what a photograph gives).
 const ReconResult& scaledRecon()
 {
-    static const ReconResult r = [] {
-        ReconOptions o = syntheticOptions();
-        o.pixel_scale_arcsec = 1.0;
-        o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
-        o.thickness_ratio = SynthOptions{}.disk_scale_kpc / SynthOptions{}.star_height_kpc;
-        return reconstruct(o);
-    }();
+    static const ReconResult r = reconstruct(scaledOptions());
+    return r;
+}
+
+ReconOptions visibleOnlyOptions()
+{
+    ReconOptions o = scaledOptions();
+    o.stars.clear();
+    return o;
+}
+
+const ReconResult& visibleOnlyRecon()
+{
+    static const ReconResult r = reconstruct(visibleOnlyOptions());
     return r;
 }
 
@@ -682,12 +699,8 @@ ImageRGB closeUp(const GalaxyVolume& v) { return test::perspectiveView(v, {0.0, 
 // geometry 73 deg); without the star removal 37.86, 30.65 and 33.60.
 TEST(Recon3d, FromAHostilePhotographTheVolumeMatchesTheTruthNearlyAsWell)
 {
-    ReconOptions o = syntheticOptions();
-    o.stars.clear();
-    o.pixel_scale_arcsec = 1.0;
-    o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
-    o.thickness_ratio = SynthOptions{}.disk_scale_kpc / SynthOptions{}.star_height_kpc;
-    const ReconResult clean = reconstruct(o);
+    ReconOptions o = visibleOnlyOptions();
+    const ReconResult& clean = visibleOnlyRecon();
     o.visible = hostileObservation();
     const ReconResult hostile = reconstruct(o);
     const GalaxyVolume& truth = truthGalaxy().volume;
@@ -783,12 +796,8 @@ void printNoisyRow(const std::string& label, const NoisyRow& r)
 
 TEST(Recon3d, FromANoisyPhotographTheSmoothedFaintDiskIsNearerTheTruth)
 {
-    ReconOptions o = syntheticOptions();
-    o.stars.clear();
-    o.pixel_scale_arcsec = 1.0;
-    o.distance_mpc = observationKpcPerPx() * 206264.806247 / 1e3;
-    o.thickness_ratio = SynthOptions{}.disk_scale_kpc / SynthOptions{}.star_height_kpc;
-    const ReconResult clean = reconstruct(o);
+    ReconOptions o = visibleOnlyOptions();
+    const ReconResult& clean = visibleOnlyRecon();
     o.visible = noisyObservation(0.01);
     const double snr = o.preprocess.denoise.snr;
     std::printf("| --smooth-snr | dust map RMS against the noise-free one's | total dust | views 0 / 60 / 80 / 90 deg against the "
