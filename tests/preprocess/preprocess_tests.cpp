@@ -281,3 +281,31 @@ TEST(Deproject, ACompanionInFrontOfTheDiskLeavesNoHole)
     EXPECT_GT(std::min(plus, minus), 0.8 * std::max(plus, minus)) << "face-on at +" << k << ": " << plus << ", at -" << k << ": " << minus;
     EXPECT_GT(std::min(plus, minus), 0.0);
 }
+
+TEST(Deproject, TheGeometryAloneIsTheSameGeometryWithoutTheFaceOnPixels)
+{
+    // `galaxyvdb geometry` skips the resampling (DeprojectOptions::resample = false): the same geometry, crop and
+    // edge background as the whole chain, and no face-on pixels, knots or smoothing.
+    test::SpiralSpec spec;
+    spec.inclination_deg = 50.0, spec.pa_deg = 120.0;
+    Band b = test::spiralImage(spec);
+    test::addSkyAndNoise(b, 0.02, 0.001, 4);
+    PreprocessOptions alone;
+    alone.deproject.resample = false;
+    const Preprocessed full = preprocess(b), geo = preprocess(b, alone);
+    ASSERT_GT(full.deprojection.face_on.width, 0);
+    EXPECT_EQ(geo.deprojection.face_on.width, 0);
+    EXPECT_EQ(geo.knots_face_on.width, 0);
+    const Geometry &g = geo.deprojection.geometry, &f = full.deprojection.geometry;
+    EXPECT_EQ(g.inclination_deg, f.inclination_deg);
+    EXPECT_EQ(g.pa_deg, f.pa_deg);
+    EXPECT_EQ(g.cx, f.cx);
+    EXPECT_EQ(g.cy, f.cy);
+    EXPECT_EQ(geo.deprojection.radius_px, full.deprojection.radius_px);
+    EXPECT_EQ(geo.deprojection.crop_x0, full.deprojection.crop_x0);
+    EXPECT_EQ(geo.deprojection.crop_y1, full.deprojection.crop_y1);
+    EXPECT_EQ(geo.deprojection.edge_background, full.deprojection.edge_background);
+    // And against the truth the synthetic spiral was made with
+    EXPECT_NEAR(g.inclination_deg, spec.inclination_deg, 3.0);
+    EXPECT_LT(paDifference(g.pa_deg, spec.pa_deg), 4.0);
+}

@@ -20,11 +20,22 @@ public:
     /// One sample: its basis values (the design matrix's row), its value and its weight.
     void add(const std::array<double, K>& row, double value, double weight = 1.0)
     {
-        for (std::size_t i = 0; i < K; ++i) {
+        addRow(row, weight);
+        addValue(row, value, weight);
+    }
+
+    /// add() in two halves, for fits that share their rows and differ in their values (a ring's harmonics at
+    /// every sample angle): the normal matrix of the rows once, copied, then each row's value, in the same order
+    /// (the same sums as add(), to the bit).
+    void addRow(const std::array<double, K>& row, double weight = 1.0)
+    {
+        for (std::size_t i = 0; i < K; ++i)
             for (std::size_t j = 0; j < K; ++j) a_[i][j] += weight * row[i] * row[j];
-            b_[i] += weight * row[i] * value;
-        }
         ++rows_;
+    }
+    void addValue(const std::array<double, K>& row, double value, double weight = 1.0)
+    {
+        for (std::size_t i = 0; i < K; ++i) b_[i] += weight * row[i] * value;
     }
 
     std::size_t rows() const { return rows_; }

@@ -110,6 +110,7 @@ Deprojection deproject(const Band& band, const Moments& m, const DeprojectOption
     d.crop_y0 = std::clamp(int(std::floor(g.cy - hy)), 0, band.height - 1);
     d.crop_y1 = std::clamp(int(std::ceil(g.cy + hy)), 0, band.height - 1);
 
+    if (!opt.resample) return d;
     // Face-on pixel (u, v) (v up) sits at (u, v cos i) in the disk's own axes: rotate by the PA
     const int N = int(std::ceil(d.radius_px)), side = 2 * N + 1;
     d.face_on = Band(side, side, band.channels);
@@ -207,6 +208,13 @@ Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySeg
     // Only the galaxy's light: the band less what is left at its edge, times the segment's weight (NaN stays NaN),
     // cropped at the map radius.
     const std::vector<double> edge = edgeBackground(band, seg);
+    DeprojectOptions o = opt;
+    if (!o.crop_radius_px) o.crop_radius_px = seg.map_radius_px;
+    if (!opt.resample) {
+        Deprojection d = deproject(band, m, o);
+        d.edge_background = edge;
+        return d;
+    }
     Band galaxy = band;
     for (size_t i = 0; i < galaxy.pixelCount(); ++i)
         for (int c = 0; c < galaxy.channels; ++c) {
@@ -214,8 +222,6 @@ Deprojection deprojectGalaxy(const Band& band, const Moments& m, const GalaxySeg
             v = float((v - edge[size_t(c)]) * seg.weight[i]);
         }
     fillCovered(galaxy, band, edge, seg);
-    DeprojectOptions o = opt;
-    if (!o.crop_radius_px) o.crop_radius_px = seg.map_radius_px;
     Deprojection d = deproject(galaxy, m, o);
     d.edge_background = edge;
     return d;

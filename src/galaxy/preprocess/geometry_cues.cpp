@@ -18,6 +18,7 @@
 #include "galaxy/preprocess/preprocess.h"
 
 #include <glm/trigonometric.hpp>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
@@ -25,6 +26,7 @@
 #include <complex>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 namespace galaxy {
 
@@ -149,10 +151,17 @@ double bilinear(const Image<float>& img, const Mask& ok, double x, double y)
 // leak the ring's mean (and its m = 1 lopsidedness) into m = 2 through the gap, and a masked companion or star
 // would pull the geometry toward whatever orientation hides the gap. A 5 x 5 normal system (LeastSquares).
 // `basis` holds the harmonics (1, cos t, sin t, cos 2t, sin 2t) of every sample angle; `at` the samples used.
-std::complex<double> ringM2(const std::vector<std::array<double, 5>>& basis, const std::vector<int>& at, const std::vector<double>& v)
+// `whole`, the normal matrix of every sample angle, stands for the ring's rows when it has all its samples.
+std::complex<double> ringM2(const std::vector<std::array<double, 5>>& basis, const LeastSquares<5>& whole, const std::vector<int>& at,
+                            const std::vector<double>& v)
 {
     LeastSquares<5> fit;
-    for (size_t s = 0; s < at.size(); ++s) fit.add(basis[size_t(at[s])], v[s]);
+    if (at.size() == basis.size()) {
+        fit = whole;
+        for (size_t s = 0; s < at.size(); ++s) fit.addValue(basis[s], v[s]);
+    } else {
+        for (size_t s = 0; s < at.size(); ++s) fit.add(basis[size_t(at[s])], v[s]);
+    }
     std::array<double, 5> x{};
     if (!fit.solve(x)) return std::nan("");
     const double a0 = x[0], a2 = x[3], b2 = x[4];
@@ -170,14 +179,20 @@ template <class F> std::pair<glm::dvec2, double> gridMinimum(const F& f, const g
     if (!std::isfinite(fBest)) fBest = std::numeric_limits<double>::infinity();
     double step = chiMax / 12.0, span = chiMax;
     glm::dvec2 centre(0.0, 0.0);
+    std::vector<glm::dvec2> points;
+    std::vector<double> values;
     for (int level = 0; level < 3; ++level) {
+        points.clear();
         for (double a = -span; a <= span + 1e-12; a += step)
             for (double b = -span; b <= span + 1e-12; b += step) {
                 const glm::dvec2 e = centre + glm::dvec2(a, b);
-                if (std::hypot(e.x, e.y) > chiMax) continue;
-                const double v = f(e);
-                if (std::isfinite(v) && v < fBest) fBest = v, best = e;
+                if (std::hypot(e.x, e.y) <= chiMax) points.push_back(e);
             }
+        // The level's points evaluated at once, then the first least taken in the grid's order (as one by one)
+        values.assign(points.size(), 0.0);
+        tbb::parallel_for(size_t(0), points.size(), [&](size_t k) { values[k] = f(points[k]); });
+        for (size_t k = 0; k < points.size(); ++k)
+            if (std::isfinite(values[k]) && values[k] < fBest) fBest = values[k], best = points[k];
         centre = best;
         span = 2.0 * step;
         step /= 5.0;
@@ -198,6 +213,8 @@ std::vector<std::complex<double>> ringsM2(const Image<float>& img, const Mask& o
         const double t = 2.0 * M_PI * (s + 0.5) / samples;
         basis[size_t(s)] = {1.0, std::cos(t), std::sin(t), std::cos(2.0 * t), std::sin(2.0 * t)};
     }
+    LeastSquares<5> whole;
+    for (const auto& row : basis) whole.addRow(row);
     std::vector<double> ring(static_cast<size_t>(samples)), vs;
     std::vector<int> ts;
     for (int k = 0; k < rings; ++k) {
@@ -219,7 +236,7 @@ std::vector<std::complex<double>> ringsM2(const Image<float>& img, const Mask& o
         // its own samples alone, a ring's use would depend on the trial geometry, and the search would prefer the
         // orientations whose rings slip past a large mask over the one that is axisymmetric.
         if (int(ts.size()) < samples * 3 / 4) continue;
-        const std::complex<double> m2 = ringM2(basis, ts, vs);
+        const std::complex<double> m2 = ringM2(basis, whole, ts, vs);
         if (!std::isfinite(m2.real()) || !std::isfinite(m2.imag())) continue;
         out.push_back(m2);
     }
@@ -280,11 +297,15 @@ double armsSigma(const Image<float>& img, const Mask& ok, double cx, double cy, 
     // sigma 0.055 or 0.10, its inclination 23.4 or 0 deg; 0.077-0.078 and 18.5-20.0 deg from the plane).
     constexpr double h = 0.01;
     constexpr int K = 2;
+    std::array<std::complex<double>, (2 * K + 1) * (2 * K + 1)> at;
+    tbb::parallel_for(0, int(at.size()), [&](int k) {
+        at[size_t(k)] = coherentM2(img, ok, cx, cy, r0, r1, e + h * glm::dvec2(k / (2 * K + 1) - K, k % (2 * K + 1) - K), opt);
+    });
     std::complex<double> dx(0.0), dy(0.0);
     double s2 = 0.0;
     for (int i = -K; i <= K; ++i)
         for (int j = -K; j <= K; ++j) {
-            const std::complex<double> v = coherentM2(img, ok, cx, cy, r0, r1, e + h * glm::dvec2(i, j), opt);
+            const std::complex<double> v = at[size_t((i + K) * (2 * K + 1) + j + K)];
             dx += double(i) * v, dy += double(j) * v, s2 += double(i * i);
         }
     dx /= s2 * h, dy /= s2 * h;
@@ -327,15 +348,16 @@ GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, doub
     // value plus the face-on value's 2%, on the finest grid's neighbourhood).
     const double f0 = f({0.0, 0.0});
     const double tol = fBest + 0.1 * fBest + 0.02 * (std::isfinite(f0) ? f0 : fBest);
-    double spread = 0.0;
-    for (int k = 0; k < 16; ++k) {
+    std::array<double, 16> reach{}; // per direction, how far the floor extends
+    tbb::parallel_for(0, 16, [&](int k) {
         const double t = 2.0 * M_PI * k / 16.0;
         for (double d = 0.01; d < 0.5; d += 0.01) {
             const glm::dvec2 e = best + d * glm::dvec2(std::cos(t), std::sin(t));
             if (std::hypot(e.x, e.y) > chiMax || !(f(e) <= tol)) break;
-            spread = std::max(spread, d);
+            reach[size_t(k)] = std::max(reach[size_t(k)], d);
         }
-    }
+    });
+    const double spread = *std::max_element(reach.begin(), reach.end());
     cue.sigma = std::max(0.01, 0.5 * spread);
     cue.detail = "m=2 power " + formatNumber(fBest) + " (face-on " + formatNumber(f0) + ") over " + formatNumber(r0, 3) + "-" + formatNumber(r1, 3) + " px";
     // The arms' bias (armsSigma): the optimum's length debiased, its direction kept.

@@ -75,6 +75,7 @@ Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)
         }
     }
     p.deprojection = deprojectGalaxy(p.cleaned, p.moments, p.segment, opt.deproject);
+    if (!opt.deproject.resample) return p; // the geometry alone
     deprojectKnots(opt, p);
     denoiseFaceOn(p, opt.denoise, opt.deproject);
     return p;

@@ -347,6 +347,7 @@ struct DeprojectOptions {
     double crop_margin = 1.15;                  ///< ...times this
     ResampleFilter filter = ResampleFilter::Lanczos3;
     float outside = std::numeric_limits<float>::quiet_NaN(); ///< value of face-on pixels outside the input
+    bool resample = true; ///< false: the geometry and the crop alone, no face-on pixels (galaxyvdb geometry)
 };
 
 /// Centre, orientation and inclination of the disk.

@@ -671,19 +671,23 @@ Halo haloProfile(const Band& band, int c, const std::vector<HaloPixel>& geo, int
     return {halo, sigma};
 }
 
-void subtractHalo(Band& band, StarMask::Star& s, StarMask& sm, const StarOptions& opt)
+// Returns the pixels it masked (counted into sm.star_pixels by the caller: halos run in parallel, removeHalos).
+size_t subtractHalo(Band& band, StarMask::Star& s, StarMask& sm, const StarOptions& opt)
 {
     const int w = band.width, h = band.height, nc = band.channels, sx = int(std::lround(s.x)), sy = int(std::lround(s.y)), R = opt.halo_max_radius;
     const std::vector<HaloPixel> geo = haloPixels(w, h, s, sm, R);
-    std::vector<std::vector<double>> halos;
-    int bright = 0; // the rings out to which some channel's halo stands above 3 sigmas: masked and filled
-    for (int c = 0; c < nc; ++c) {
+    size_t masked = 0;
+    std::vector<std::vector<double>> halos(static_cast<size_t>(nc));
+    std::vector<int> brightOf(static_cast<size_t>(nc), 0);
+    tbb::parallel_for(0, nc, [&](int c) { // the channels' fits are independent
         Halo halo = haloProfile(band, c, geo, R);
         int r = 0;
         while (r < R && halo.profile[size_t(r)] > 3.0 * halo.sigma) ++r;
-        bright = std::max(bright, r);
-        halos.push_back(std::move(halo.profile));
-    }
+        brightOf[size_t(c)] = r;
+        halos[size_t(c)] = std::move(halo.profile);
+    });
+    // the rings out to which some channel's halo stands above 3 sigmas: masked and filled
+    const int bright = *std::max_element(brightOf.begin(), brightOf.end());
     // Where the halo is bright, what it leaves behind is bright too (a reflection ring off its centre, the halo's
     // departures from round): masked and filled from beyond, where the halo is taken off (NGC 300's star kept
     // the ring of its reflection, 12-16 px out, as a white blot in the fill).
@@ -693,12 +697,37 @@ void subtractHalo(Band& band, StarMask::Star& s, StarMask& sm, const StarOptions
             uint8_t& m = sm.mask[size_t(y) * w + x];
             if (d > R || m != StarMask::Kept) continue;
             if (d < bright) {
-                m = StarMask::StarRemoved, ++s.pixels, ++sm.star_pixels;
+                m = StarMask::StarRemoved, ++s.pixels, ++masked;
                 continue;
             }
             for (int c = 0; c < nc; ++c) band.data[(size_t(y) * w + x) * nc + c] -= float(halos[size_t(c)][size_t(std::lround(d))]);
         }
     s.radius = std::max(s.radius, double(bright));
+    return masked;
+}
+
+// The saturated stars' halos, and the bright ones' off the disk, in the stars' order. A star's fit reads and its
+// subtraction writes only the box of halo_max_radius about it, so consecutive stars whose boxes do not touch run at
+// once: each still sees what every star before it left (those whose boxes touch its own ran in an earlier batch).
+void removeHalos(Band& band, StarMask& sm, const StarOptions& opt)
+{
+    std::vector<StarMask::Star*> todo;
+    for (StarMask::Star& s : sm.stars)
+        if (s.saturated || (s.bright && !s.on_disk)) todo.push_back(&s);
+    const long reach = 2L * opt.halo_max_radius;
+    const auto apart = [reach](const StarMask::Star* a, const StarMask::Star* b) {
+        return std::abs(std::lround(a->x) - std::lround(b->x)) > reach || std::abs(std::lround(a->y) - std::lround(b->y)) > reach;
+    };
+    std::vector<StarMask::Star*> batch;
+    std::vector<size_t> masked;
+    for (size_t k = 0; k < todo.size();) {
+        batch.assign(1, todo[k++]);
+        while (k < todo.size() && std::all_of(batch.begin(), batch.end(), [&](const StarMask::Star* b) { return apart(todo[k], b); }))
+            batch.push_back(todo[k++]);
+        masked.assign(batch.size(), 0);
+        tbb::parallel_for(size_t(0), batch.size(), [&](size_t b) { masked[b] = subtractHalo(band, *batch[b], sm, opt); });
+        for (const size_t m : masked) sm.star_pixels += m;
+    }
 }
 
 // The density of points over cells of given areas, (area, count) each: the pooled count over the pooled area,
@@ -903,6 +932,14 @@ StarMask removeStars(Band& band, const StarOptions& opt)
     sm.field_density = census.density();
     sm.crowded = census.crowded(opt);
     const auto [cands, verdicts] = classifiedCandidates(band, e, seeds, sm, opt);
+    // A point source's halo reaches as far as its light falls (haloRadius reads L and the candidate alone: all
+    // measured at once, then marked in order)
+    std::vector<double> haloR(cands.size(), 0.0);
+    tbb::parallel_for(size_t(0), cands.size(), [&](size_t k) {
+        const Candidate& c = cands[k];
+        const bool point = c.saturated || (sm.psf_rms_px > 0 && c.rms <= 2.0 * opt.psf_width_factor * sm.psf_rms_px);
+        if (point && (verdicts[k] == Verdict::Star || verdicts[k] == Verdict::LowContrastStar)) haloR[k] = haloRadius(L, c, e.sigma[c.seed], opt);
+    });
     for (size_t k = 0; k < cands.size(); ++k) {
         const Candidate& c = cands[k];
         const Verdict v = verdicts[k];
@@ -920,8 +957,7 @@ StarMask removeStars(Band& band, const StarOptions& opt)
         }
         // A halo beyond the component only for a point source (or a saturated one): a compact companion's
         // core is wider than the PSF, and its light is the companion's own (no PSF measured: no halo)
-        const bool point = c.saturated || (sm.psf_rms_px > 0 && c.rms <= 2.0 * opt.psf_width_factor * sm.psf_rms_px);
-        markStar(c, e, opt.grow, point ? haloRadius(L, c, e.sigma[c.seed], opt) : 0.0, sm, v == Verdict::LowContrastStar);
+        markStar(c, e, opt.grow, haloR[k], sm, v == Verdict::LowContrastStar);
     }
     if (opt.spikes)
         if (const std::optional<double> angle = spikeAngle(L, sm)) {
@@ -929,8 +965,7 @@ StarMask removeStars(Band& band, const StarOptions& opt)
                 if (s.bright) s.spikes = maskSpikes(L, e, s, *angle, sm); // the lines are checked star by star
             if (sm.spike_pixels > 0) sm.spike_angle_deg = *angle;
         }
-    for (StarMask::Star& s : sm.stars)
-        if (s.saturated || (s.bright && !s.on_disk)) subtractHalo(band, s, sm, opt);
+    removeHalos(band, sm, opt);
 
     // Replace stars and small blanks from their surroundings
     std::vector<size_t> holes;

@@ -62,7 +62,7 @@ int runGeometry(const GeometryCliOptions& o)
     p.deproject.q0 = o.q0;
     // Measure, never refuse: the limit is reported (an edge-on galaxy is measured as such), recon refuses it.
     p.deproject.max_inclination_deg = 90.0;
-    p.denoise.snr = 0.0; // the face-on pixels' smoothing is recon's: no cue reads them
+    p.deproject.resample = false; // the face-on pixels are recon's: no cue, report or figure reads them
     const galaxy::Preprocessed pre = galaxy::preprocess(band, p);
     galaxy::ReconReport::Deprojection d = galaxy::deprojectionReport(p, pre, 0);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
