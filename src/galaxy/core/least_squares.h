@@ -29,8 +29,9 @@ public:
     /// (the same sums as add(), to the bit).
     void addRow(const std::array<double, K>& row, double weight = 1.0)
     {
+        // The normal matrix is symmetric: its upper triangle accumulated, mirrored when solved
         for (std::size_t i = 0; i < K; ++i)
-            for (std::size_t j = 0; j < K; ++j) a_[i][j] += weight * row[i] * row[j];
+            for (std::size_t j = i; j < K; ++j) a_[i][j] += weight * row[i] * row[j];
         ++rows_;
     }
     void addValue(const std::array<double, K>& row, double value, double weight = 1.0)
@@ -46,7 +47,7 @@ public:
     {
         std::array<std::array<double, K + 1>, K> m{};
         for (std::size_t i = 0; i < K; ++i) {
-            for (std::size_t j = 0; j < K; ++j) m[i][j] = a_[i][j];
+            for (std::size_t j = 0; j < K; ++j) m[i][j] = j >= i ? a_[i][j] : a_[j][i];
             m[i][K] = b_[i];
         }
         for (std::size_t c = 0; c < K; ++c) {
