@@ -45,8 +45,11 @@ inline std::optional<double> radixMedian(const std::vector<float>& v)
             uint32_t b = 0;
             while (rank >= count[b]) rank -= count[b++];
             size_t j = 0;
-            for (size_t i = 0; i < m; ++i)
-                if (((keys[i] >> shift) & 0xffu) == b) keys[j++] = keys[i];
+            for (size_t i = 0; i < m; ++i) { // kept without a branch: which ones stay is as random as the data
+                const uint32_t key = keys[i];
+                keys[j] = key;
+                j += ((key >> shift) & 0xffu) == b;
+            }
             m = j;
         }
         return keys[rank]; // the candidates left share all 32 bits
@@ -67,8 +70,8 @@ inline std::optional<double> radixMedian(const std::vector<float>& v)
         uint32_t b;
         std::memcpy(&b, &v[i], sizeof b);
         const uint32_t key = b ^ ((b >> 31) ? 0xffffffffu : 0x80000000u);
-        if (key <= lo) ++atMost;
-        else above = std::min(above, key);
+        atMost += key <= lo;
+        above = std::min(above, key <= lo ? 0xffffffffu : key);
     }
     const uint32_t hi = atMost > k ? lo : above;
     return 0.5 * (value(lo) + value(hi));
