@@ -215,35 +215,22 @@ void BM_PTable(benchmark::State& state)
     state.counters["photons/s"] = benchmark::Counter(double(photons) * kTableEntries, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// The star finder's smooth light: a 15 x 15 median over a 512^2 luminance. "select" is galaxy::medianFilter (each
-// window's median selected afresh, by radix); "sliding" a sorted window per row, one column out and one in per pixel,
-// as medianFilter did from 2026-12 until the radix median.
-galaxy::Image<float> medianBySlidingWindow(const galaxy::Image<float>& img, int r)
+// The star finder's smooth light: a 15 x 15 median over a 512^2 luminance. "sliding" is galaxy::medianFilter (a
+// sorted window per row); "select" the selection of each window's median afresh, as medianFilter did before.
+galaxy::Image<float> medianBySelection(const galaxy::Image<float>& img, int r)
 {
     const int w = img.width, h = img.height;
     galaxy::Image<float> out(w, h, 1, std::numeric_limits<float>::quiet_NaN());
     tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
         std::vector<float> win;
-        win.reserve(size_t(2 * r + 1) * (2 * r + 1));
-        const auto column = [&](int y, int xx, bool add) {
-            for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
-                const float v = img[size_t(yy) * w + xx];
-                if (std::isnan(v)) continue;
-                const auto at = std::lower_bound(win.begin(), win.end(), v);
-                if (add) win.insert(at, v);
-                else win.erase(at);
-            }
-        };
-        for (int y = rows.begin(); y < rows.end(); ++y) {
-            win.clear();
-            for (int xx = 0; xx <= std::min(w - 1, r); ++xx) column(y, xx, true);
+        for (int y = rows.begin(); y < rows.end(); ++y)
             for (int x = 0; x < w; ++x) {
-                if (x > 0 && x - r - 1 >= 0) column(y, x - r - 1, false);
-                if (x > 0 && x + r < w) column(y, x + r, true);
-                const size_t n = win.size(), k = n / 2;
-                if (n) out[size_t(y) * w + x] = n % 2 ? win[k] : float(0.5 * (double(win[k - 1]) + double(win[k])));
+                win.clear();
+                for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy)
+                    for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx)
+                        if (const float v = img[size_t(yy) * w + xx]; !std::isnan(v)) win.push_back(v);
+                if (!win.empty()) out[size_t(y) * w + x] = float(galaxy::medianInPlace(win));
             }
-        }
     });
     return out;
 }
@@ -254,7 +241,7 @@ void BM_MedianFilter(benchmark::State& state, bool sliding)
     std::uint32_t s = 7u;
     for (size_t i = 0; i < img.size(); ++i) s = s * 1664525u + 1013904223u, img[i] = float(s >> 8) / float(1u << 24);
     for (auto _ : state) {
-        galaxy::Image<float> m = sliding ? medianBySlidingWindow(img, 7) : galaxy::medianFilter(img, 7);
+        galaxy::Image<float> m = sliding ? galaxy::medianFilter(img, 7) : medianBySelection(img, 7);
         benchmark::DoNotOptimize(m.data.data());
     }
 }

@@ -67,9 +67,9 @@ TEST(Image, AnRgbImageIsTheOrderOfItsFile)
 
 TEST(Image, MedianFilterIsTheMedianOfEachWindow)
 {
-    // The median filter against the definition: every window gathered anew, sorted, and its middle value taken, or
-    // the mean of the two middle ones, on noise with NaN blanks, repeated values and windows cut by the border, for
-    // several radii (r = 7: 225 values, which medianInPlace selects by radix).
+    // The sliding median against the definition: every window gathered anew and its median taken (galaxy::median:
+    // the middle value, or the mean of the two middle ones), on noise with NaN blanks, repeated values and
+    // windows cut by the border, for several radii.
     Image<float> img(37, 23);
     std::uint32_t state = 12345u;
     for (size_t i = 0; i < img.size(); ++i) {
@@ -84,10 +84,7 @@ TEST(Image, MedianFilterIsTheMedianOfEachWindow)
                 for (int yy = std::max(0, y - r); yy <= std::min(img.height - 1, y + r); ++yy)
                     for (int xx = std::max(0, x - r); xx <= std::min(img.width - 1, x + r); ++xx)
                         if (!std::isnan(img.at(xx, yy))) win.push_back(img.at(xx, yy));
-                std::sort(win.begin(), win.end());
-                const size_t k = win.size() / 2;
-                const double truth = win.size() % 2 ? double(win[k]) : 0.5 * (double(win[k - 1]) + double(win[k]));
-                ASSERT_EQ(med.at(x, y), float(truth)) << "r " << r << " at " << x << "," << y;
+                ASSERT_EQ(med.at(x, y), float(galaxy::median(win))) << "r " << r << " at " << x << "," << y;
             }
     }
 }
