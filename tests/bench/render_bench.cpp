@@ -246,37 +246,6 @@ void BM_MedianFilter(benchmark::State& state, bool sliding)
     }
 }
 
-// The median of n |residuals| (half-normal, 1e-3): medianInPlace's radix selection against nth_element's (the
-// orderStatistic it used before, with the even size's lower middle), on copies of the same 256 vectors.
-void BM_Median(benchmark::State& state, bool radix)
-{
-    const size_t n = size_t(state.range(0));
-    std::vector<std::vector<float>> data(256, std::vector<float>(n));
-    std::uint32_t s = 11u;
-    for (auto& d : data)
-        for (float& x : d) {
-            s = s * 1664525u + 1013904223u;
-            const double u1 = (double(s >> 8) + 0.5) / double(1u << 24);
-            s = s * 1664525u + 1013904223u;
-            const double u2 = double(s >> 8) / double(1u << 24);
-            x = float(1e-3 * std::abs(std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2))); // Box-Muller
-        }
-    std::vector<float> v;
-    size_t k = 0;
-    for (auto _ : state) {
-        v = data[k++ % data.size()];
-        double m = 0.0;
-        if (radix) {
-            m = galaxy::medianInPlace(v);
-        } else {
-            const size_t h = v.size() / 2;
-            m = galaxy::orderStatistic(v, h);
-            if (v.size() % 2 == 0) m = 0.5 * (double(*std::max_element(v.begin(), v.begin() + std::ptrdiff_t(h))) + m);
-        }
-        benchmark::DoNotOptimize(m);
-    }
-}
-
 std::string fmt(double v)
 {
     char buf[32];
@@ -316,12 +285,6 @@ void registerAll()
         benchmark::RegisterBenchmark(sliding ? "BM_MedianFilter/r7/512x512/sliding" : "BM_MedianFilter/r7/512x512/select", BM_MedianFilter, sliding)
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
-    for (bool radix : {true, false})
-        benchmark::RegisterBenchmark(radix ? "BM_Median/radix" : "BM_Median/nth_element", BM_Median, radix)
-            ->ArgName("n")
-            ->Arg(841)
-            ->Arg(5000)
-            ->Unit(benchmark::kMicrosecond);
     benchmark::RegisterBenchmark("BM_PTable", BM_PTable)
         ->ArgName("photons")
         ->Arg(1000)
