@@ -932,14 +932,10 @@ StarMask removeStars(Band& band, const StarOptions& opt)
     sm.field_density = census.density();
     sm.crowded = census.crowded(opt);
     const auto [cands, verdicts] = classifiedCandidates(band, e, seeds, sm, opt);
-    // A point source's halo reaches as far as its light falls (haloRadius reads L and the candidate alone: all
-    // measured at once, then marked in order)
-    std::vector<double> haloR(cands.size(), 0.0);
-    tbb::parallel_for(size_t(0), cands.size(), [&](size_t k) {
-        const Candidate& c = cands[k];
-        const bool point = c.saturated || (sm.psf_rms_px > 0 && c.rms <= 2.0 * opt.psf_width_factor * sm.psf_rms_px);
-        if (point && (verdicts[k] == Verdict::Star || verdicts[k] == Verdict::LowContrastStar)) haloR[k] = haloRadius(L, c, e.sigma[c.seed], opt);
-    });
+    // The stars to remove. In a crowded field, a source off the disk in a group denser than the field is the
+    // galaxy's (a sparse field's few stars fall close together by chance too often to tell); a bright or saturated
+    // source is a star wherever it is
+    std::vector<char> remove(cands.size(), 0);
     for (size_t k = 0; k < cands.size(); ++k) {
         const Candidate& c = cands[k];
         const Verdict v = verdicts[k];
@@ -948,17 +944,20 @@ StarMask removeStars(Band& band, const StarOptions& opt)
             forGrown(c.comp, opt.grow, w, h, [&](int x, int y) { sm.knots[size_t(y) * w + x] = 1; });
         }
         if (v != Verdict::Star && v != Verdict::LowContrastStar) continue;
-        // In a crowded field, a source off the disk in a group denser than the field is the galaxy's (a sparse
-        // field's few stars fall close together by chance too often to tell); a bright or saturated source is a
-        // star wherever it is
-        if (sm.crowded && !c.on_disk && !c.bright && census.inGroup(c.cx, c.cy, opt)) {
-            ++sm.grouped_kept;
-            continue;
-        }
-        // A halo beyond the component only for a point source (or a saturated one): a compact companion's
-        // core is wider than the PSF, and its light is the companion's own (no PSF measured: no halo)
-        markStar(c, e, opt.grow, haloR[k], sm, v == Verdict::LowContrastStar);
+        if (sm.crowded && !c.on_disk && !c.bright && census.inGroup(c.cx, c.cy, opt)) ++sm.grouped_kept;
+        else remove[k] = 1;
     }
+    // A halo beyond the component only for a point source (or a saturated one): a compact companion's core is wider
+    // than the PSF, and its light is the companion's own (no PSF measured: no halo). haloRadius reads L and the
+    // candidate alone: all measured at once, then marked in order.
+    std::vector<double> haloR(cands.size(), 0.0);
+    tbb::parallel_for(size_t(0), cands.size(), [&](size_t k) {
+        const Candidate& c = cands[k];
+        const bool point = c.saturated || (sm.psf_rms_px > 0 && c.rms <= 2.0 * opt.psf_width_factor * sm.psf_rms_px);
+        if (remove[k] && point) haloR[k] = haloRadius(L, c, e.sigma[c.seed], opt);
+    });
+    for (size_t k = 0; k < cands.size(); ++k)
+        if (remove[k]) markStar(cands[k], e, opt.grow, haloR[k], sm, verdicts[k] == Verdict::LowContrastStar);
     if (opt.spikes)
         if (const std::optional<double> angle = spikeAngle(L, sm)) {
             for (StarMask::Star& s : sm.stars)
