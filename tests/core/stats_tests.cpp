@@ -48,3 +48,16 @@ TEST(Stats, OrderStatisticIsTheKthSmallest)
     EXPECT_EQ(orderStatistic(v, 2), 5);
     EXPECT_EQ(orderStatistic(v, 4), 9);
 }
+
+TEST(Stats, ARangesMedianIsTheMedianOfItsCopyAndLeavesTheRestAlone)
+{
+    std::vector<float> v{9, 1, 8, 2, 7, 3, 6, 4, 5, 100, -100};
+    // [1, 9): 1 8 2 7 3 6 4 5 -> sorted 1..8, median 4.5; the ends stay where they are
+    EXPECT_DOUBLE_EQ(galaxy::medianInPlace(v.data() + 1, v.data() + 9), 4.5);
+    EXPECT_EQ(v[0], 9.0f);
+    EXPECT_EQ(v[9], 100.0f);
+    EXPECT_EQ(v[10], -100.0f);
+    EXPECT_DOUBLE_EQ(galaxy::medianInPlace(v.data() + 2, v.data() + 3), double(v[2]));
+    EXPECT_DOUBLE_EQ(galaxy::medianInPlace(v.data(), v.data()), 0.0);
+    EXPECT_EQ(galaxy::orderStatistic(v.data(), v.data() + v.size(), 0), -100.0f);
+}

@@ -15,24 +15,39 @@ namespace galaxy {
 /// The sigma of a Gaussian per median absolute deviation (robust sigma = kMadToSigma x MAD).
 inline constexpr double kMadToSigma = 1.4826;
 
-/// The k-th smallest value of v (k = 0: the smallest; k < v.size()). Reorders v (std::nth_element).
+/// The k-th smallest value of [first, last) (k = 0: the smallest; k < last - first). Reorders the range
+/// (std::nth_element).
+template <class T>
+T orderStatistic(T* first, T* last, std::size_t k)
+{
+    std::nth_element(first, first + std::ptrdiff_t(k), last);
+    return first[k];
+}
+
+/// The k-th smallest value of v (k = 0: the smallest; k < v.size()). Reorders v.
 template <class T>
 T orderStatistic(std::vector<T>& v, std::size_t k)
 {
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
-    return v[k];
+    return orderStatistic(v.data(), v.data() + v.size(), k);
 }
 
-/// The median of v: its middle value, or for an even size the mean of the two middle values; 0 for an
-/// empty v. Reorders v. v should hold no NaN (NaN has no rank).
+/// The median of [first, last): its middle value, or for an even size the mean of the two middle values; 0 for
+/// an empty range. Reorders the range. It should hold no NaN (NaN has no rank).
+template <class T>
+double medianInPlace(T* first, T* last)
+{
+    if (first == last) return 0.0;
+    const std::size_t n = std::size_t(last - first), k = n / 2;
+    const double hi = double(orderStatistic(first, last, k));
+    if (n % 2) return hi;
+    return 0.5 * (double(*std::max_element(first, first + std::ptrdiff_t(k))) + hi);
+}
+
+/// The median of v (medianInPlace of its range): reorders v.
 template <class T>
 double medianInPlace(std::vector<T>& v)
 {
-    if (v.empty()) return 0.0;
-    const std::size_t k = v.size() / 2;
-    const double hi = double(orderStatistic(v, k));
-    if (v.size() % 2) return hi;
-    return 0.5 * (double(*std::max_element(v.begin(), v.begin() + std::ptrdiff_t(k))) + hi);
+    return medianInPlace(v.data(), v.data() + v.size());
 }
 
 /// medianInPlace of a copy of v.

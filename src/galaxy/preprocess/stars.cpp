@@ -1,6 +1,7 @@
 // Foreground-star removal and blank filling (paper §5 pre-processing).
 #include "galaxy/core/error.h"
 #include "galaxy/core/least_squares.h"
+#include "galaxy/core/polar.h"
 #include "galaxy/core/stats.h"
 #include "galaxy/image/filters.h"
 #include "galaxy/preprocess/preprocess.h"
@@ -391,24 +392,35 @@ Verdict classify(const Candidate& c, const Excess& e, const FieldStars& field, c
     return Verdict::Galaxy;
 }
 
-// Ring medians of L about (cx, cy) in eight 45-degree sectors, radius 0..rmax: [sector][r].
+// Ring medians of L about (cx, cy) in eight 45-degree sectors, radius 0..rmax: [sector][r]. The box's pixels are
+// sorted into their (sector, ring) groups by a counting sort into one array, each group's median taken in place.
 std::array<std::vector<double>, 8> sectorProfiles(const Image<float>& L, double cx, double cy, int rmax)
 {
-    const int w = L.width, h = L.height;
-    std::array<std::vector<std::vector<float>>, 8> rings;
-    for (auto& r : rings) r.resize(size_t(rmax) + 1);
+    const int w = L.width, h = L.height, rings = rmax + 1;
     const int x0 = int(std::floor(cx)), y0 = int(std::floor(cy));
-    for (int y = std::max(0, y0 - rmax); y <= std::min(h - 1, y0 + rmax + 1); ++y)
-        for (int x = std::max(0, x0 - rmax); x <= std::min(w - 1, x0 + rmax + 1); ++x) {
-            const long r = std::lround(std::hypot(x - cx, y - cy));
-            const int sector = std::clamp(int(std::floor((std::atan2(y - cy, x - cx) + M_PI) / (M_PI / 4.0))), 0, 7);
-            if (const float v = L[size_t(y) * w + x]; r <= rmax && std::isfinite(v)) rings[size_t(sector)][size_t(r)].push_back(v);
+    const int xa = std::max(0, x0 - rmax), xb = std::min(w - 1, x0 + rmax + 1), ya = std::max(0, y0 - rmax), yb = std::min(h - 1, y0 + rmax + 1);
+    std::vector<int> group; // per box pixel, sector * rings + ring, or -1
+    group.reserve(size_t(std::max(0, xb - xa + 1)) * size_t(std::max(0, yb - ya + 1)));
+    std::vector<size_t> start(size_t(8 * rings) + 1, 0);
+    for (int y = ya; y <= yb; ++y)
+        for (int x = xa; x <= xb; ++x) {
+            const long r = ringOf(x - cx, y - cy);
+            const bool in = r <= rmax && std::isfinite(L[size_t(y) * w + x]);
+            group.push_back(in ? sectorOf(x - cx, y - cy) * rings + int(r) : -1);
+            if (in) ++start[size_t(group.back()) + 1];
         }
+    for (size_t g = 1; g < start.size(); ++g) start[g] += start[g - 1];
+    std::vector<float> values(start.back());
+    std::vector<size_t> next(start.begin(), start.end() - 1);
+    size_t k = 0;
+    for (int y = ya; y <= yb; ++y)
+        for (int x = xa; x <= xb; ++x, ++k)
+            if (group[k] >= 0) values[next[size_t(group[k])]++] = L[size_t(y) * w + x];
     std::array<std::vector<double>, 8> p;
     for (size_t s = 0; s < 8; ++s) {
-        p[s].assign(size_t(rmax) + 1, std::numeric_limits<double>::quiet_NaN());
-        for (size_t r = 0; r <= size_t(rmax); ++r)
-            if (!rings[s][r].empty()) p[s][r] = medianInPlace(rings[s][r]);
+        p[s].assign(size_t(rings), std::numeric_limits<double>::quiet_NaN());
+        for (size_t r = 0; r < size_t(rings); ++r)
+            if (const size_t g = s * size_t(rings) + r; start[g + 1] > start[g]) p[s][r] = medianInPlace(values.data() + start[g], values.data() + start[g + 1]);
     }
     return p;
 }
@@ -604,30 +616,44 @@ std::vector<HaloPixel> haloPixels(int w, int h, const StarMask::Star& s, const S
     for (int y = std::max(0, sy - R); y <= std::min(h - 1, sy + R); ++y)
         for (int x = std::max(0, sx - R); x <= std::min(w - 1, sx + R); ++x) {
             const size_t i = size_t(y) * w + x;
-            const double dx = (x - s.x) / R, dy = (y - s.y) / R, d = std::hypot(x - s.x, y - s.y);
-            if (d > R || sm.mask[i] != StarMask::Kept) continue;
-            const int sector = std::clamp(int(std::floor((std::atan2(y - s.y, x - s.x) + M_PI) / (M_PI / 4.0))), 0, 7);
-            out.push_back({i, int(std::lround(d)), sector, {1.0, dx, dy, dx * dx - dy * dy, dx * dy}});
+            if (sm.mask[i] != StarMask::Kept || std::hypot(x - s.x, y - s.y) > R) continue;
+            const double dx = (x - s.x) / R, dy = (y - s.y) / R;
+            out.push_back({i, int(ringOf(x - s.x, y - s.y)), sectorOf(x - s.x, y - s.y), {1.0, dx, dy, dx * dx - dy * dy, dx * dy}});
         }
     return out;
 }
-// Channel c's halo about the star (its kept pixels `geo` within R).
+// Channel c's halo about the star (its kept pixels `geo` within R). The pixels stay in the box's order for the
+// background's sums; their values less the background go, each pass, into one array sorted by (ring, sector) once
+// (a counting sort), where each group's median is taken in place.
 Halo haloProfile(const Band& band, int c, const std::vector<HaloPixel>& geo, int R)
 {
     struct Px {
         float v;
-        int r, sector;
+        int r, group;
         const std::array<double, 5>& basis;
     };
+    const size_t rings = size_t(R) + 1;
     std::vector<Px> px;
     px.reserve(geo.size());
+    std::vector<size_t> start(8 * rings + 1, 0); // the (ring, sector) groups' starts in `sorted`
     for (const HaloPixel& g : geo)
-        if (const float v = band.data[g.i * size_t(band.channels) + size_t(c)]; std::isfinite(v)) px.push_back({v, g.r, g.sector, g.basis});
-    std::vector<double> halo(size_t(R) + 1, 0.0);
+        if (const float v = band.data[g.i * size_t(band.channels) + size_t(c)]; std::isfinite(v)) {
+            px.push_back({v, g.r, g.r * 8 + g.sector, g.basis});
+            ++start[size_t(px.back().group) + 1];
+        }
+    for (size_t g = 1; g < start.size(); ++g) start[g] += start[g - 1];
+    std::vector<size_t> slot(px.size());
+    {
+        std::vector<size_t> next(start.begin(), start.end() - 1);
+        for (size_t k = 0; k < px.size(); ++k) slot[k] = next[size_t(px[k].group)]++;
+    }
+    std::vector<double> halo(rings, 0.0);
     std::array<double, 5> bg{};
     double sigma = 0.0;
     std::vector<char> use(px.size(), 1);
-    std::vector<std::array<std::vector<float>, 8>> rings(halo.size());
+    std::vector<float> sorted(px.size()), res(px.size()), dev(px.size());
+    std::vector<double> med;
+    med.reserve(8);
     const auto background = [&](const Px& p) {
         double b = 0.0;
         for (size_t t = 0; t < 5; ++t) b += bg[t] * p.basis[t];
@@ -638,12 +664,9 @@ Halo haloProfile(const Band& band, int c, const std::vector<HaloPixel>& geo, int
         for (size_t k = 0; k < px.size(); ++k)
             if (use[k] && (pass > 0 || px[k].r > R - 5)) fit.add(px[k].basis, px[k].v - halo[size_t(px[k].r)]);
         if (!fit.solve(bg)) return {std::vector<double>(halo.size(), 0.0), 0.0};
-        std::vector<float> res(px.size()), dev(px.size());
-        for (auto& ring : rings)
-            for (auto& sector : ring) sector.clear();
         for (size_t k = 0; k < px.size(); ++k) {
             const double d = px[k].v - background(px[k]);
-            rings[size_t(px[k].r)][size_t(px[k].sector)].push_back(float(d));
+            sorted[slot[k]] = float(d);
             res[k] = float(d - halo[size_t(px[k].r)]);
             dev[k] = std::abs(res[k]);
         }
@@ -656,9 +679,9 @@ Halo haloProfile(const Band& band, int c, const std::vector<HaloPixel>& geo, int
         // (the picture's edge), the masked core the first ring seen.
         int first = -1;
         for (int r = 0; r <= R; ++r) {
-            std::vector<double> med;
-            for (auto& sector : rings[size_t(r)])
-                if (sector.size() >= 2) med.push_back(medianInPlace(sector));
+            med.clear();
+            for (size_t g = size_t(r) * 8; g < size_t(r) * 8 + 8; ++g)
+                if (start[g + 1] - start[g] >= 2) med.push_back(medianInPlace(sorted.data() + start[g], sorted.data() + start[g + 1]));
             if (r > R - 5) halo[size_t(r)] = 0.0;
             else if (med.size() >= 6) halo[size_t(r)] = std::max(0.0, orderStatistic(med, 1)), first = first < 0 ? r : first;
             else halo[size_t(r)] = first < 0 ? 0.0 : halo[size_t(r) - 1];
