@@ -29,13 +29,18 @@ public:
     /// (the same sums as add(), to the bit).
     void addRow(const std::array<double, K>& row, double weight = 1.0)
     {
-        // The normal matrix is symmetric: its upper triangle accumulated, mirrored when solved
+        // The normal matrix is symmetric: its upper triangle accumulated, mirrored when solved. Unrolled: a
+        // halo fit adds each of thousands of pixels four times, and a loop's rolled inner bound (j from i) kept
+        // the sums in memory.
+#pragma GCC unroll 8
         for (std::size_t i = 0; i < K; ++i)
+#pragma GCC unroll 8
             for (std::size_t j = i; j < K; ++j) a_[i][j] += weight * row[i] * row[j];
         ++rows_;
     }
     void addValue(const std::array<double, K>& row, double value, double weight = 1.0)
     {
+#pragma GCC unroll 8
         for (std::size_t i = 0; i < K; ++i) b_[i] += weight * row[i] * value;
     }
 
