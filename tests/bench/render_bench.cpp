@@ -40,6 +40,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -215,8 +216,10 @@ void BM_PTable(benchmark::State& state)
     state.counters["photons/s"] = benchmark::Counter(double(photons) * kTableEntries, benchmark::Counter::kIsIterationInvariantRate);
 }
 
-// The star finder's smooth light: a 15 x 15 median over a 512^2 luminance. "sliding" is galaxy::medianFilter (a
-// sorted window per row); "select" the selection of each window's median afresh, as medianFilter did before.
+// The star finder's smooth light: a 15 x 15 median over a 512^2 luminance. "histogram" is galaxy::medianFilter (a
+// histogram of the picture's ranks slid along each row, galaxy::windowMedians); "sorted" a sorted window per row,
+// as medianFilter did before it; "select" the selection of each window's median afresh, as before that. On noise
+// (every value distinct) and on an 8-bit picture's few levels (a smooth gradient and noise, quantised to 1/255).
 galaxy::Image<float> medianBySelection(const galaxy::Image<float>& img, int r)
 {
     const int w = img.width, h = img.height;
@@ -235,13 +238,46 @@ galaxy::Image<float> medianBySelection(const galaxy::Image<float>& img, int r)
     return out;
 }
 
-void BM_MedianFilter(benchmark::State& state, bool sliding)
+galaxy::Image<float> medianBySortedWindow(const galaxy::Image<float>& img, int r)
+{
+    const int w = img.width, h = img.height;
+    galaxy::Image<float> out(w, h, 1, std::numeric_limits<float>::quiet_NaN());
+    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
+        std::vector<float> win;
+        const auto column = [&](int y, int xx, bool add) {
+            for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
+                const float v = img[size_t(yy) * w + xx];
+                if (std::isnan(v)) continue;
+                const auto at = std::lower_bound(win.begin(), win.end(), v);
+                if (add) win.insert(at, v);
+                else win.erase(at);
+            }
+        };
+        for (int y = rows.begin(); y < rows.end(); ++y) {
+            win.clear();
+            for (int xx = 0; xx <= std::min(w - 1, r); ++xx) column(y, xx, true);
+            for (int x = 0; x < w; ++x) {
+                if (x > 0 && x - r - 1 >= 0) column(y, x - r - 1, false);
+                if (x > 0 && x + r < w) column(y, x + r, true);
+                const size_t n = win.size(), k = n / 2;
+                if (n) out[size_t(y) * w + x] = n % 2 ? win[k] : float(0.5 * (double(win[k - 1]) + double(win[k])));
+            }
+        }
+    });
+    return out;
+}
+
+void BM_MedianFilter(benchmark::State& state, int method, bool eightBit)
 {
     galaxy::Image<float> img(512, 512);
     std::uint32_t s = 7u;
-    for (size_t i = 0; i < img.size(); ++i) s = s * 1664525u + 1013904223u, img[i] = float(s >> 8) / float(1u << 24);
+    for (size_t i = 0; i < img.size(); ++i) {
+        s = s * 1664525u + 1013904223u;
+        const float u = float(s >> 8) / float(1u << 24);
+        img[i] = eightBit ? std::round((0.3f * float(i % 512) / 512.0f + 0.05f * u) * 255.0f) / 255.0f : u;
+    }
     for (auto _ : state) {
-        galaxy::Image<float> m = sliding ? galaxy::medianFilter(img, 7) : medianBySelection(img, 7);
+        galaxy::Image<float> m = method == 0 ? galaxy::medianFilter(img, 7) : method == 1 ? medianBySortedWindow(img, 7) : medianBySelection(img, 7);
         benchmark::DoNotOptimize(m.data.data());
     }
 }
@@ -281,10 +317,12 @@ void registerAll()
             for (double t_min : {1e-2, 1e-4, 1e-6}) knob(60.0, step, t_min, half);
     // Edge-on, where some rays do reach t_min (at inclination 60 none falls below 1e-2).
     for (double t_min : {1e-2, 1e-4, 1e-6}) knob(90.0, 1.0, t_min, false);
-    for (bool sliding : {true, false})
-        benchmark::RegisterBenchmark(sliding ? "BM_MedianFilter/r7/512x512/sliding" : "BM_MedianFilter/r7/512x512/select", BM_MedianFilter, sliding)
-            ->Unit(benchmark::kMillisecond)
-            ->UseRealTime();
+    for (bool eightBit : {false, true})
+        for (int method = 0; method < 3; ++method)
+            benchmark::RegisterBenchmark((std::string("BM_MedianFilter/r7/512x512/") + (eightBit ? "8bit/" : "noise/") + std::array{"histogram", "sorted", "select"}[size_t(method)]).c_str(),
+                                         BM_MedianFilter, method, eightBit)
+                ->Unit(benchmark::kMillisecond)
+                ->UseRealTime();
     benchmark::RegisterBenchmark("BM_PTable", BM_PTable)
         ->ArgName("photons")
         ->Arg(1000)

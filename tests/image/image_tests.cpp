@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 #include <filesystem>
 #include <random>
@@ -87,6 +88,47 @@ TEST(Image, MedianFilterIsTheMedianOfEachWindow)
                 ASSERT_EQ(med.at(x, y), float(galaxy::median(win))) << "r " << r << " at " << x << "," << y;
             }
     }
+}
+
+TEST(Image, WindowMediansAreEachWindowsMedianAtAnyCentres)
+{
+    // The histogram of ranks against the definition on a picture of many distinct values (its cursors step whole
+    // blocks of ranks), long runs of one value, NaN blanks, both zeros and both infinities; at centres with
+    // repeats, steps wider than the window and the clamped last ones (localSigma's grid), and at every pixel.
+    Image<float> img(61, 47);
+    std::uint32_t state = 99u;
+    for (size_t i = 0; i < img.size(); ++i) {
+        state = state * 1664525u + 1013904223u;
+        const std::uint32_t u = state >> 8;
+        img[i] = u % 11 == 0 ? std::nanf("") : u % 13 == 0 ? 0.5f : u % 17 == 0 ? -0.0f : u % 19 == 0 ? 0.0f
+               : u % 101 == 0 ? std::numeric_limits<float>::infinity() : u % 103 == 0 ? -std::numeric_limits<float>::infinity()
+               : float(int(u % 20001) - 10000) * 1e-3f;
+    }
+    for (int y = 30; y < 40; ++y)
+        for (int x = 0; x < 61; ++x) img.at(x, y) = std::nanf(""); // a blank band: some windows hold nothing
+    const auto check = [&](int r, const std::vector<int>& xs, const std::vector<int>& ys) {
+        const std::vector<double> m = galaxy::windowMedians(img, r, xs, ys);
+        ASSERT_EQ(m.size(), xs.size() * ys.size());
+        for (size_t j = 0; j < ys.size(); ++j)
+            for (size_t i = 0; i < xs.size(); ++i) {
+                std::vector<float> win;
+                for (int yy = std::max(0, ys[j] - r); yy <= std::min(img.height - 1, ys[j] + r); ++yy)
+                    for (int xx = std::max(0, xs[i] - r); xx <= std::min(img.width - 1, xs[i] + r); ++xx)
+                        if (!std::isnan(img.at(xx, yy))) win.push_back(img.at(xx, yy));
+                const double got = m[j * xs.size() + i];
+                const double want = win.empty() ? std::nan("") : galaxy::median(win); // NaN too for (-inf + inf) / 2
+                if (std::isnan(want)) EXPECT_TRUE(std::isnan(got)) << "r " << r << " at " << xs[i] << "," << ys[j];
+                else ASSERT_EQ(got, want) << "r " << r << " at " << xs[i] << "," << ys[j];
+            }
+    };
+    check(3, {0, 0, 1, 2, 9, 30, 31, 60, 60}, {0, 5, 5, 34, 46});
+    check(14, {1, 4, 7, 10, 13, 60}, {1, 4, 33, 46});
+    std::vector<int> all(61), rows(47);
+    for (int x = 0; x < 61; ++x) all[size_t(x)] = x;
+    for (int y = 0; y < 47; ++y) rows[size_t(y)] = y;
+    check(0, all, rows);
+    check(7, all, rows);
+    check(40, {0, 30, 60}, {0, 23, 46}); // windows wider than the picture
 }
 
 TEST(Image, FiltersLeaveBlankPixelsOutOfTheirWindows)

@@ -10,8 +10,12 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
+#include <numeric>
 
 namespace galaxy {
 
@@ -100,37 +104,138 @@ Image<float> boxBlur(const Image<float>& img, int r)
     return out;
 }
 
-Image<float> medianFilter(const Image<float>& img, int r)
+namespace {
+
+// The float's bits as an unsigned key that orders as the floats do (negative ones flipped whole, positive ones
+// their sign set); -0 as +0, the same value.
+std::uint32_t orderedBits(float v)
 {
-    // Each row slides a sorted window: one column leaves and one enters per pixel (binary search and a short
-    // move of at most (2r + 1)^2 floats), instead of selecting the median afresh from the whole window (the
-    // star finder's 15 x 15 window on a 512^2 photograph: a third of `galaxyvdb geometry`'s time). The same
-    // median: the middle value, or the mean of the two middle ones.
+    if (v == 0.0f) v = 0.0f;
+    std::uint32_t b;
+    std::memcpy(&b, &v, sizeof b);
+    return (b & 0x80000000u) ? ~b : (b | 0x80000000u);
+}
+
+constexpr std::uint32_t kNoRank = std::numeric_limits<std::uint32_t>::max();
+
+// Every pixel's rank among the picture's distinct non-NaN values (kNoRank for NaN), and the values by rank: a
+// least-significant-digit radix sort of (key, pixel), a byte of the key at a time.
+struct Ranked {
+    std::vector<std::uint32_t> rank;
+    std::vector<float> value;
+};
+Ranked rankPixels(const Image<float>& img)
+{
+    std::vector<std::uint64_t> a, b;
+    a.reserve(img.size());
+    for (size_t i = 0; i < img.size(); ++i)
+        if (!std::isnan(img[i])) a.push_back(std::uint64_t(orderedBits(img[i])) << 32 | i);
+    b.resize(a.size());
+    for (int shift = 32; shift < 64; shift += 8) {
+        std::array<size_t, 257> start{};
+        for (const std::uint64_t x : a) ++start[((x >> shift) & 255u) + 1];
+        if (std::find(start.begin(), start.end(), a.size()) != start.end()) continue; // one digit for all: in order
+        for (size_t d = 1; d < start.size(); ++d) start[d] += start[d - 1];
+        for (const std::uint64_t x : a) b[start[(x >> shift) & 255u]++] = x;
+        a.swap(b);
+    }
+    Ranked out;
+    out.rank.assign(img.size(), kNoRank);
+    for (size_t k = 0; k < a.size(); ++k) {
+        const size_t i = size_t(a[k] & 0xffffffffu);
+        if (k == 0 || (a[k] >> 32) != (a[k - 1] >> 32)) out.value.push_back(img[i]);
+        out.rank[i] = std::uint32_t(out.value.size() - 1);
+    }
+    return out;
+}
+
+// A window's ranks, counted per rank and per block of 64 ranks, with two cursors that find the k-th smallest
+// where it was last (neighbouring windows' medians lie close): a cursor keeps its rank m and how many of the
+// window's ranks lie below it, and steps a block at a time where a whole block lies on one side.
+class RankHistogram {
+public:
+    explicit RankHistogram(size_t ranks) : count_(ranks, 0), block_((ranks >> kShift) + 1, 0) {}
+    void add(std::uint32_t q) { update(q, +1); }
+    void remove(std::uint32_t q) { update(q, -1); }
+    size_t size() const { return n_; }
+    /// The rank of the k-th smallest (k < size()), by cursor c (0 or 1).
+    std::uint32_t select(int c, size_t k)
+    {
+        Cursor& u = cursor_[size_t(c)];
+        while (u.below > k) {
+            if ((u.m & kMask) == 0 && u.below - block_[(u.m >> kShift) - 1] > k) u.below -= block_[(u.m >> kShift) - 1], u.m -= kBlock;
+            else --u.m, u.below -= count_[u.m];
+        }
+        for (;;) {
+            if ((u.m & kMask) == 0 && u.below + block_[u.m >> kShift] <= k) u.below += block_[u.m >> kShift], u.m += kBlock;
+            else if (u.below + count_[u.m] <= k) u.below += count_[u.m], ++u.m;
+            else return u.m;
+        }
+    }
+
+private:
+    static constexpr unsigned kShift = 6;
+    static constexpr std::uint32_t kBlock = 1u << kShift, kMask = kBlock - 1;
+    struct Cursor {
+        std::uint32_t m = 0; // a rank
+        size_t below = 0;    // the window's ranks below m
+    };
+    void update(std::uint32_t q, int d)
+    {
+        count_[q] += std::uint32_t(d);
+        block_[q >> kShift] += std::uint32_t(d);
+        n_ += size_t(std::ptrdiff_t(d));
+        for (Cursor& u : cursor_)
+            if (q < u.m) u.below += size_t(std::ptrdiff_t(d));
+    }
+    std::vector<std::uint32_t> count_, block_;
+    std::array<Cursor, 2> cursor_{};
+    size_t n_ = 0;
+};
+
+} // namespace
+
+std::vector<double> windowMedians(const Image<float>& img, int r, const std::vector<int>& xs, const std::vector<int>& ys)
+{
     const int w = img.width, h = img.height;
-    Image<float> out(w, h, 1, std::numeric_limits<float>::quiet_NaN());
-    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
-        std::vector<float> win;
-        win.reserve(size_t(2 * r + 1) * (2 * r + 1));
-        const auto column = [&](int y, int xx, bool add) {
-            for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
-                const float v = img[size_t(yy) * w + xx];
-                if (std::isnan(v)) continue;
-                const auto at = std::lower_bound(win.begin(), win.end(), v);
-                if (add) win.insert(at, v);
-                else win.erase(at);
+    const Ranked ranked = rankPixels(img);
+    std::vector<double> out(xs.size() * ys.size(), std::numeric_limits<double>::quiet_NaN());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, ys.size()), [&](const tbb::blocked_range<size_t>& rows) {
+        RankHistogram hist(ranked.value.size()); // empty again after each row (its window removed)
+        for (size_t j = rows.begin(); j < rows.end(); ++j) {
+            const int y0 = std::max(0, ys[j] - r), y1 = std::min(h - 1, ys[j] + r);
+            const auto column = [&](int x, bool add) {
+                for (int y = y0; y <= y1; ++y)
+                    if (const std::uint32_t q = ranked.rank[size_t(y) * w + x]; q != kNoRank) add ? hist.add(q) : hist.remove(q);
+            };
+            int a = 0, b = -1; // the window's columns
+            for (size_t i = 0; i < xs.size(); ++i) {
+                const int na = std::max(0, xs[i] - r), nb = std::min(w - 1, xs[i] + r);
+                for (int x = a; x <= std::min(b, na - 1); ++x) column(x, false);
+                for (int x = std::max(na, b + 1); x <= nb; ++x) column(x, true);
+                a = na, b = nb;
+                if (const size_t n = hist.size(); n > 0) {
+                    const double hi = ranked.value[hist.select(1, n / 2)];
+                    out[j * xs.size() + i] = n % 2 ? hi : 0.5 * (double(ranked.value[hist.select(0, n / 2 - 1)]) + hi);
+                }
             }
-        };
-        for (int y = rows.begin(); y < rows.end(); ++y) {
-            win.clear();
-            for (int xx = 0; xx <= std::min(w - 1, r); ++xx) column(y, xx, true);
-            for (int x = 0; x < w; ++x) {
-                if (x > 0 && x - r - 1 >= 0) column(y, x - r - 1, false);
-                if (x > 0 && x + r < w) column(y, x + r, true);
-                const size_t n = win.size(), k = n / 2;
-                if (n) out[size_t(y) * w + x] = n % 2 ? win[k] : float(0.5 * (double(win[k - 1]) + double(win[k])));
-            }
+            for (int x = a; x <= b; ++x) column(x, false);
         }
     });
+    return out;
+}
+
+Image<float> medianFilter(const Image<float>& img, int r)
+{
+    // Each row slides its window across the histogram of ranks (windowMedians): 2 (2r + 1) updates a pixel. A sorted
+    // window (binary search and a move of up to (2r + 1)^2 floats per update) took 18% of `galaxyvdb geometry`'s
+    // time on crowded 512^2 fields, selecting each median afresh a third.
+    std::vector<int> xs(size_t(img.width)), ys(size_t(img.height));
+    std::iota(xs.begin(), xs.end(), 0);
+    std::iota(ys.begin(), ys.end(), 0);
+    const std::vector<double> m = windowMedians(img, r, xs, ys);
+    Image<float> out(img.width, img.height, 1, std::numeric_limits<float>::quiet_NaN());
+    for (size_t i = 0; i < m.size(); ++i) out[i] = float(m[i]);
     return out;
 }
 

@@ -27,18 +27,15 @@ Image<float> localSigma(const Image<float>& r, int rad, float floor)
     const int w = r.width, h = r.height;
     const int step = std::max(1, rad / 4);
     const int gw = (w + step - 1) / step, gh = (h + step - 1) / step;
-    std::vector<float> grid(size_t(gw) * gh, floor);
-    tbb::parallel_for(tbb::blocked_range<int>(0, gh), [&](const tbb::blocked_range<int>& rows) {
-        std::vector<float> win;
-        for (int gy = rows.begin(); gy < rows.end(); ++gy)
-            for (int gx = 0; gx < gw; ++gx) {
-                const int x = std::min(w - 1, gx * step + step / 2), y = std::min(h - 1, gy * step + step / 2);
-                win.clear();
-                for (int yy = std::max(0, y - rad); yy <= std::min(h - 1, y + rad); ++yy)
-                    for (int xx = std::max(0, x - rad); xx <= std::min(w - 1, x + rad); ++xx) win.push_back(std::abs(r[size_t(yy) * w + xx]));
-                if (!win.empty()) grid[size_t(gy) * gw + gx] = std::max(floor, float(kMadToSigma * medianInPlace(win)));
-            }
-    });
+    std::vector<int> xs(static_cast<size_t>(gw)), ys(static_cast<size_t>(gh));
+    for (int gx = 0; gx < gw; ++gx) xs[size_t(gx)] = std::min(w - 1, gx * step + step / 2);
+    for (int gy = 0; gy < gh; ++gy) ys[size_t(gy)] = std::min(h - 1, gy * step + step / 2);
+    Image<float> dev(w, h);
+    for (size_t i = 0; i < dev.size(); ++i) dev[i] = std::abs(r[i]);
+    const std::vector<double> mad = windowMedians(dev, rad, xs, ys);
+    std::vector<float> grid(mad.size(), floor);
+    for (size_t g = 0; g < mad.size(); ++g)
+        if (std::isfinite(mad[g])) grid[g] = std::max(floor, float(kMadToSigma * mad[g]));
     Image<float> out(w, h);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) out[size_t(y) * w + x] = grid[size_t(y / step) * gw + x / step];
