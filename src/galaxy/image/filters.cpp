@@ -274,19 +274,33 @@ void relaxLaplace(Image<float>& band, const std::vector<size_t>& part, int c, do
     constexpr double kOmega = 1.85;
     constexpr int kMaxSweeps = 2000;
     const int w = band.width, h = band.height, nc = band.channels;
+    // Each pixel's neighbours inside the picture, found once: the sweeps then do no division (x = i % w, y = i / w
+    // cost more than the stencil; IC 342's 4200 star holes took a fifth of `galaxyvdb geometry`'s time).
+    struct Cell {
+        size_t i;
+        bool left, right, up, down;
+        int n;
+    };
+    std::vector<Cell> cells;
+    cells.reserve(part.size());
+    for (size_t i : part) {
+        const int x = int(i % w), y = int(i / w);
+        const bool l = x > 0, r = x + 1 < w, u = y > 0, d = y + 1 < h;
+        cells.push_back({i, l, r, u, d, int(l) + int(r) + int(u) + int(d)});
+    }
+    float* data = band.data.data();
+    const size_t row = size_t(w) * size_t(nc), px = size_t(nc);
     for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
         double change = 0.0;
-        for (size_t i : part) {
-            const int x = int(i % w), y = int(i / w);
-            double s = 0.0;
-            int n = 0;
-            if (x > 0) s += band.data[(i - 1) * nc + c], ++n;
-            if (x + 1 < w) s += band.data[(i + 1) * nc + c], ++n;
-            if (y > 0) s += band.data[(i - w) * nc + c], ++n;
-            if (y + 1 < h) s += band.data[(i + w) * nc + c], ++n;
-            float& v = band.data[i * nc + c];
-            const double d = kOmega * (s / n - v);
-            v = float(v + d);
+        for (const Cell& cell : cells) {
+            float* v = data + cell.i * px + size_t(c);
+            double s = 0.0; // the same sums, in the same order, as before
+            if (cell.left) s += *(v - px);
+            if (cell.right) s += *(v + px);
+            if (cell.up) s += *(v - row);
+            if (cell.down) s += *(v + row);
+            const double d = kOmega * (s / cell.n - *v);
+            *v = float(*v + d);
             change = std::max(change, std::abs(d));
         }
         if (change < tol) break;
