@@ -647,7 +647,8 @@ Halo haloProfile(const Band& band, int c, const std::vector<HaloPixel>& geo, int
     std::vector<double> halo(rings, 0.0);
     std::array<double, 5> bg{};
     double sigma = 0.0;
-    std::vector<char> use(px.size(), 1);
+    std::vector<char> use(px.size(), 1), lastUse;
+    std::vector<double> lastHalo;
     std::vector<float> sorted(px.size()), res(px.size()), dev(px.size());
     std::vector<double> med;
     med.reserve(8);
@@ -687,6 +688,10 @@ Halo haloProfile(const Band& band, int c, const std::vector<HaloPixel>& geo, int
         // The halo ends where it first reaches 0: beyond, the background's misfit (NGC 7793's star at the disk's
         // edge: 2-3.6 thousandths 29-35 px out, 0 from 13 px), which subtracted would leave a dark arc.
         std::fill(std::find(halo.begin(), halo.end(), 0.0), halo.end(), 0.0);
+        // A pass reads only the previous one's halo and pixels used: where both came out as they went in, every
+        // later pass repeats this one to the bit, and its result is already the fit's.
+        if (pass > 0 && halo == lastHalo && use == lastUse) break;
+        lastHalo = halo, lastUse = use;
     }
     return {halo, sigma};
 }
