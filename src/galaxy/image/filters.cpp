@@ -8,6 +8,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
@@ -139,6 +140,7 @@ Ranked rankPixels(const Image<float>& img)
         for (const std::uint64_t x : a) b[start[(x >> shift) & 255u]++] = x;
         a.swap(b);
     }
+    std::vector<std::uint64_t>().swap(b);
     Ranked out;
     out.rank.assign(img.size(), kNoRank);
     for (size_t k = 0; k < a.size(); ++k) {
@@ -200,9 +202,19 @@ std::vector<double> windowMedians(const Image<float>& img, int r, const std::vec
     const int w = img.width, h = img.height;
     const Ranked ranked = rankPixels(img);
     std::vector<double> out(xs.size() * ys.size(), std::numeric_limits<double>::quiet_NaN());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, ys.size()), [&](const tbb::blocked_range<size_t>& rows) {
-        RankHistogram hist(ranked.value.size()); // empty again after each row (its window removed)
-        for (size_t j = rows.begin(); j < rows.end(); ++j) {
+    // A histogram per chunk of rows, emptied again after each row (its window removed). It holds a count per
+    // distinct value, which for a large 16-bit picture is as big as the picture: a chunk takes enough rows that
+    // zeroing its histogram costs less than their windows' updates, and no more threads run than keep the
+    // histograms within 256 MiB.
+    constexpr size_t kBudget = size_t(256) << 20;
+    const size_t bytes = (ranked.value.size() + ranked.value.size() / 64 + 1) * sizeof(std::uint32_t);
+    const size_t perRow = 16 * std::max<size_t>(1, xs.size()) * size_t(2 * r + 1); // the row's updates, as bytes
+    const size_t grain = std::clamp<size_t>(bytes / perRow, 1, std::max<size_t>(1, ys.size()));
+    const int threads = tbb::this_task_arena::max_concurrency();
+    const int lanes = int(std::clamp<size_t>(kBudget / bytes, 1, size_t(std::max(1, threads))));
+    const auto rows = [&](const tbb::blocked_range<size_t>& js) {
+        RankHistogram hist(ranked.value.size());
+        for (size_t j = js.begin(); j < js.end(); ++j) {
             const int y0 = std::max(0, ys[j] - r), y1 = std::min(h - 1, ys[j] + r);
             const auto column = [&](int x, bool add) {
                 for (int y = y0; y <= y1; ++y)
@@ -221,7 +233,14 @@ std::vector<double> windowMedians(const Image<float>& img, int r, const std::vec
             }
             for (int x = a; x <= b; ++x) column(x, false);
         }
-    });
+    };
+    const auto run = [&] { tbb::parallel_for(tbb::blocked_range<size_t>(0, ys.size(), grain), rows); };
+    if (lanes >= threads) {
+        run();
+    } else {
+        tbb::task_arena arena(lanes);
+        arena.execute(run);
+    }
     return out;
 }
 
