@@ -678,7 +678,7 @@ Halo haloProfile(const Band& band, int c, const std::vector<HaloPixel>& geo, int
         int first = -1;
         for (int r = 0; r <= R; ++r) {
             med.clear();
-            for (size_t g = size_t(r) * 8; g < size_t(r) * 8 + 8; ++g)
+            for (size_t g = size_t(r) * 8; g < size_t(r) * 8 + 8 && r <= R - 5; ++g) // the outermost 5 rings hold 0
                 if (start[g + 1] - start[g] >= 2) med.push_back(medianInPlace(sorted.data() + start[g], sorted.data() + start[g + 1]));
             if (r > R - 5) halo[size_t(r)] = 0.0;
             else if (med.size() >= 6) halo[size_t(r)] = std::max(0.0, orderStatistic(med, 1)), first = first < 0 ? r : first;
