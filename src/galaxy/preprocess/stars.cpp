@@ -389,47 +389,65 @@ Verdict classify(const Candidate& c, const Excess& e, const FieldStars& field, c
     return Verdict::Galaxy;
 }
 
-// Ring medians of L about (cx, cy) in eight 45-degree sectors, radius 0..rmax: [sector][r]. The box's pixels are
-// sorted into their (sector, ring) groups by a counting sort into one array, each group's median taken in place.
-std::array<std::vector<double>, 8> sectorProfiles(const Image<float>& L, double cx, double cy, int rmax)
-{
-    const int w = L.width, h = L.height, rings = rmax + 1;
-    const int x0 = int(std::floor(cx)), y0 = int(std::floor(cy));
-    const int xa = std::max(0, x0 - rmax), xb = std::min(w - 1, x0 + rmax + 1), ya = std::max(0, y0 - rmax), yb = std::min(h - 1, y0 + rmax + 1);
-    std::vector<int> group; // per box pixel, sector * rings + ring, or -1
-    group.reserve(size_t(std::max(0, xb - xa + 1)) * size_t(std::max(0, yb - ya + 1)));
-    std::vector<size_t> start(size_t(8 * rings) + 1, 0);
-    for (int y = ya; y <= yb; ++y)
-        for (int x = xa; x <= xb; ++x) {
-            const long r = ringOf(x - cx, y - cy);
-            const bool in = r <= rmax && std::isfinite(L[size_t(y) * w + x]);
-            group.push_back(in ? sectorOf(x - cx, y - cy) * rings + int(r) : -1);
-            if (in) ++start[size_t(group.back()) + 1];
-        }
-    for (size_t g = 1; g < start.size(); ++g) start[g] += start[g - 1];
-    std::vector<float> values(start.back());
-    std::vector<size_t> next(start.begin(), start.end() - 1);
-    size_t k = 0;
-    for (int y = ya; y <= yb; ++y)
-        for (int x = xa; x <= xb; ++x, ++k)
-            if (group[k] >= 0) values[next[size_t(group[k])]++] = L[size_t(y) * w + x];
-    std::array<std::vector<double>, 8> p;
-    for (size_t s = 0; s < 8; ++s) {
-        p[s].assign(size_t(rings), std::numeric_limits<double>::quiet_NaN());
-        for (size_t r = 0; r < size_t(rings); ++r)
-            if (const size_t g = s * size_t(rings) + r; start[g + 1] > start[g]) p[s][r] = medianInPlace(values.data() + start[g], values.data() + start[g + 1]);
+// Ring medians of L about (cx, cy) in eight 45-degree sectors, radius 0..rmax, each taken when first asked for (a
+// star's light mostly ends a few rings out, and the candidates' skirt reads one ring). The box's pixels are sorted
+// into their (sector, ring) groups once, a counting sort into one array; a group's median is taken in place. NaN for
+// a group without a pixel.
+class SectorRings {
+public:
+    SectorRings(const Image<float>& L, double cx, double cy, int rmax) : rings_(rmax + 1)
+    {
+        const int w = L.width, h = L.height;
+        const int x0 = int(std::floor(cx)), y0 = int(std::floor(cy));
+        const int xa = std::max(0, x0 - rmax), xb = std::min(w - 1, x0 + rmax + 1), ya = std::max(0, y0 - rmax), yb = std::min(h - 1, y0 + rmax + 1);
+        std::vector<int> group; // per box pixel, sector * rings + ring, or -1
+        group.reserve(size_t(std::max(0, xb - xa + 1)) * size_t(std::max(0, yb - ya + 1)));
+        start_.assign(size_t(8 * rings_) + 1, 0);
+        for (int y = ya; y <= yb; ++y)
+            for (int x = xa; x <= xb; ++x) {
+                const long r = ringOf(x - cx, y - cy);
+                const bool in = r <= rmax && std::isfinite(L[size_t(y) * w + x]);
+                group.push_back(in ? sectorOf(x - cx, y - cy) * rings_ + int(r) : -1);
+                if (in) ++start_[size_t(group.back()) + 1];
+            }
+        for (size_t g = 1; g < start_.size(); ++g) start_[g] += start_[g - 1];
+        values_.resize(start_.back());
+        std::vector<size_t> next(start_.begin(), start_.end() - 1);
+        size_t k = 0;
+        for (int y = ya; y <= yb; ++y)
+            for (int x = xa; x <= xb; ++x, ++k)
+                if (group[k] >= 0) values_[next[size_t(group[k])]++] = L[size_t(y) * w + x];
+        median_.assign(size_t(8 * rings_), 0.0);
+        done_.assign(median_.size(), 0);
     }
-    return p;
-}
+    /// Sector s's median on ring r (0 <= r <= rmax).
+    double at(int s, int r)
+    {
+        const size_t g = size_t(s) * size_t(rings_) + size_t(r);
+        if (!done_[g]) {
+            median_[g] = start_[g + 1] > start_[g] ? medianInPlace(values_.data() + start_[g], values_.data() + start_[g + 1])
+                                                   : std::numeric_limits<double>::quiet_NaN();
+            done_[g] = 1;
+        }
+        return median_[g];
+    }
+
+private:
+    int rings_;
+    std::vector<size_t> start_;
+    std::vector<float> values_;
+    std::vector<double> median_;
+    std::vector<char> done_;
+};
 
 // The candidate's excess at radius r, the median of eight sectors' ring medians, relative to its peak.
 double skirt(const Candidate& c, const Excess& e, double r)
 {
     const int ri = int(std::ceil(r));
-    const auto p = sectorProfiles(e.R, c.cx, c.cy, ri);
+    SectorRings p(e.R, c.cx, c.cy, ri);
     std::vector<double> at;
-    for (const auto& ps : p)
-        if (std::isfinite(ps[size_t(ri)])) at.push_back(ps[size_t(ri)]);
+    for (int s = 0; s < 8; ++s)
+        if (const double m = p.at(s, ri); std::isfinite(m)) at.push_back(m);
     return at.empty() ? std::numeric_limits<double>::infinity() : medianInPlace(at) / std::max(double(e.R[c.seed]), 1e-30);
 }
 
@@ -441,13 +459,13 @@ double haloRadius(const Image<float>& L, const Candidate& c, double sigma, const
 {
     constexpr int kStep = 4;
     const int rmax = std::clamp(int(std::ceil(c.bright ? double(opt.halo_max_radius) : 4.0 * c.radius)), 8, opt.halo_max_radius);
-    const auto p = sectorProfiles(L, c.cx, c.cy, rmax + kStep);
+    SectorRings p(L, c.cx, c.cy, rmax + kStep);
     const int start = std::max(1, int(std::ceil(c.radius)));
     int r = start;
     for (; r < rmax; ++r) {
         double drop = std::numeric_limits<double>::infinity();
-        for (const auto& ps : p) {
-            const double a = ps[size_t(r) + 1], b = ps[size_t(r) + 1 + kStep];
+        for (int s = 0; s < 8; ++s) {
+            const double a = p.at(s, r + 1), b = p.at(s, r + 1 + kStep);
             if (std::isfinite(a) && std::isfinite(b)) drop = std::min(drop, a - b);
         }
         if (!(drop > 0.5 * sigma) || !std::isfinite(drop)) break;
