@@ -61,3 +61,34 @@ TEST(Polar, RingAndSectorAreTheFormulasBitForBitOnEdgesAndAtRandomCentres)
             EXPECT_EQ(galaxy::ringOf(0.0, a + 0.5 + eps), ringFormula(0.0, a + 0.5 + eps)) << a << " " << eps;
         }
 }
+
+TEST(Polar, RadiusComparesWithIntegersAndRoundsAsHypotDoes)
+{
+    // Integer centres put pixels at exact integer distances (3-4-5, 5-12-13, the axes), half-integer centres at
+    // half-integers; random centres are a centroid's. Every pixel of an 81 x 81 box about each, against every
+    // integer a halo compares with (its radius, its bright core).
+    std::mt19937 rng(29);
+    std::uniform_real_distribution<double> frac(0.0, 1.0);
+    std::vector<std::pair<double, double>> centres{{0.0, 0.0}, {0.5, 0.5}, {0.5, 0.0}, {0.0, 0.5}, {1e-12, -1e-12}};
+    for (int k = 0; k < 100; ++k) centres.emplace_back(frac(rng), frac(rng));
+    long mismatched = 0, exactIntegers = 0;
+    for (const auto& [cx, cy] : centres)
+        for (int y = -40; y <= 40; ++y)
+            for (int x = -40; x <= 40; ++x) {
+                const double dx = x - cx, dy = y - cy, h = std::hypot(dx, dy), d = galaxy::radiusOf(dx, dy);
+                exactIntegers += h == std::floor(h);
+                mismatched += galaxy::roundRadius(d) != std::lround(h);
+                for (int n = 0; n <= 60; ++n) mismatched += (d > n) != (h > n) || (d < n) != (h < n);
+            }
+    EXPECT_EQ(mismatched, 0);
+    EXPECT_GT(exactIntegers, 100); // the lattice's own integer distances were among them
+    // The classic trap of rounding by adding a half: the double just below 0.5 plus 0.5 rounds to 1.
+    const double belowHalf = std::nextafter(0.5, 0.0);
+    EXPECT_EQ(galaxy::roundRadius(belowHalf), 0);
+    EXPECT_EQ(galaxy::roundRadius(0.5), 1);
+    EXPECT_EQ(galaxy::roundRadius(std::nextafter(40.5, 0.0)), 40);
+    EXPECT_EQ(galaxy::roundRadius(40.5), 41);
+    EXPECT_EQ(galaxy::roundRadius(0.0), 0);
+    for (double v : {0.25, 1.7, 2.4999, 3.5001, 39.49, 1e6 + 0.3})
+        EXPECT_EQ(galaxy::roundRadius(v), std::lround(v)) << v;
+}

@@ -631,9 +631,11 @@ std::vector<HaloPixel> haloPixels(int w, int h, const StarMask::Star& s, const S
     for (int y = std::max(0, sy - R); y <= std::min(h - 1, sy + R); ++y)
         for (int x = std::max(0, sx - R); x <= std::min(w - 1, sx + R); ++x) {
             const size_t i = size_t(y) * w + x;
-            if (sm.mask[i] != StarMask::Kept || std::hypot(x - s.x, y - s.y) > R) continue;
+            if (sm.mask[i] != StarMask::Kept) continue;
+            const double d = radiusOf(x - s.x, y - s.y); // hypot's, for d > R and its ring
+            if (d > R) continue;
             const double dx = (x - s.x) / R, dy = (y - s.y) / R;
-            out.push_back({i, int(ringOf(x - s.x, y - s.y)), sectorOf(x - s.x, y - s.y), {1.0, dx, dy, dx * dx - dy * dy, dx * dy}});
+            out.push_back({i, int(roundRadius(d)), sectorOf(x - s.x, y - s.y), {1.0, dx, dy, dx * dx - dy * dy, dx * dy}});
         }
     return out;
 }
@@ -736,14 +738,15 @@ size_t subtractHalo(Band& band, StarMask::Star& s, StarMask& sm, const StarOptio
     // the ring of its reflection, 12-16 px out, as a white blot in the fill).
     for (int y = std::max(0, sy - R); y <= std::min(h - 1, sy + R); ++y)
         for (int x = std::max(0, sx - R); x <= std::min(w - 1, sx + R); ++x) {
-            const double d = std::hypot(x - s.x, y - s.y);
             uint8_t& m = sm.mask[size_t(y) * w + x];
-            if (d > R || m != StarMask::Kept) continue;
+            if (m != StarMask::Kept) continue;
+            const double d = radiusOf(x - s.x, y - s.y); // hypot's, for d > R, d < bright and its ring
+            if (d > R) continue;
             if (d < bright) {
                 m = StarMask::StarRemoved, ++s.pixels, ++masked;
                 continue;
             }
-            for (int c = 0; c < nc; ++c) band.data[(size_t(y) * w + x) * nc + c] -= float(halos[size_t(c)][size_t(std::lround(d))]);
+            for (int c = 0; c < nc; ++c) band.data[(size_t(y) * w + x) * nc + c] -= float(halos[size_t(c)][size_t(roundRadius(d))]);
         }
     s.radius = std::max(s.radius, double(bright));
     return masked;
