@@ -25,6 +25,8 @@
 #include <cmath>
 #include <complex>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <sstream>
 #include <vector>
 
@@ -200,6 +202,31 @@ template <class F> std::pair<glm::dvec2, double> gridMinimum(const F& f, const g
     return {best, fBest};
 }
 
+// The harmonics (1, cos t, sin t, cos 2t, sin 2t) of `samples` angles t = 2 pi (s + 1/2) / samples, and their normal
+// matrix: computed once per count and kept, since the grid search and the Jacobian's stencil sample thousands of
+// trial geometries (their sines and cosines were 2.6% of NGC 2997's instructions).
+struct RingBasis {
+    std::vector<std::array<double, 5>> rows;
+    LeastSquares<5> whole;
+};
+const RingBasis& ringBasis(int samples)
+{
+    static std::mutex guard;
+    static std::map<int, RingBasis> cache; // a map's entries stay where they are as others are added
+    const std::lock_guard<std::mutex> lock(guard);
+    auto [it, fresh] = cache.try_emplace(samples);
+    if (fresh) {
+        RingBasis& b = it->second;
+        b.rows.resize(static_cast<size_t>(std::max(0, samples)));
+        for (int s = 0; s < samples; ++s) {
+            const double t = 2.0 * M_PI * (s + 0.5) / samples;
+            b.rows[size_t(s)] = {1.0, std::cos(t), std::sin(t), std::cos(2.0 * t), std::sin(2.0 * t)};
+        }
+        for (const auto& row : b.rows) b.whole.addRow(row);
+    }
+    return it->second;
+}
+
 // Each ring's m = 2 term A2 / (2 A0) of img's light de-projected at PA, q, over `rings` rings of r0..r1 (a masked sample
 // taken from its point-symmetric twin; a ring with too few samples left out).
 std::vector<std::complex<double>> ringsM2(const Image<float>& img, const Mask& ok, double cx, double cy, double pa_deg, double q, double r0,
@@ -208,13 +235,9 @@ std::vector<std::complex<double>> ringsM2(const Image<float>& img, const Mask& o
     const DiskFrame frame(cx, cy, pa_deg);
     const glm::dvec2 u = frame.major(), v = frame.minorDown();
     std::vector<std::complex<double>> out;
-    std::vector<std::array<double, 5>> basis(static_cast<size_t>(samples)); // the sample angles' harmonics, once
-    for (int s = 0; s < samples; ++s) {
-        const double t = 2.0 * M_PI * (s + 0.5) / samples;
-        basis[size_t(s)] = {1.0, std::cos(t), std::sin(t), std::cos(2.0 * t), std::sin(2.0 * t)};
-    }
-    LeastSquares<5> whole;
-    for (const auto& row : basis) whole.addRow(row);
+    const RingBasis& rb = ringBasis(samples);
+    const std::vector<std::array<double, 5>>& basis = rb.rows;
+    const LeastSquares<5>& whole = rb.whole;
     std::vector<double> ring(static_cast<size_t>(samples)), vs;
     std::vector<int> ts;
     for (int k = 0; k < rings; ++k) {
