@@ -45,6 +45,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -282,6 +283,47 @@ void BM_MedianFilter(benchmark::State& state, int method, bool eightBit)
     }
 }
 
+// The box blur as it was before its rows' sums were added a row of outputs at a time (one output at a time, its column walked w doubles apart): the same sums
+// in the same order as galaxy::boxBlur, kept here to measure the two side by side.
+galaxy::Image<float> boxBlurPerOutput(const galaxy::Image<float>& img, int r)
+{
+    const int w = img.width, h = img.height;
+    std::vector<double> rs(img.size(), 0.0), rc(img.size(), 0.0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
+        for (int y = rows.begin(); y < rows.end(); ++y)
+            for (int x = 0; x < w; ++x) {
+                double s = 0.0, c = 0.0;
+                for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx)
+                    if (const float v = img[size_t(y) * w + xx]; !std::isnan(v)) s += v, c += 1.0;
+                rs[size_t(y) * w + x] = s, rc[size_t(y) * w + x] = c;
+            }
+    });
+    galaxy::Image<float> out(w, h);
+    tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
+        for (int y = rows.begin(); y < rows.end(); ++y)
+            for (int x = 0; x < w; ++x) {
+                double s = 0.0, c = 0.0;
+                for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) s += rs[size_t(yy) * w + x], c += rc[size_t(yy) * w + x];
+                out[size_t(y) * w + x] = c > 0.0 ? float(s / c) : std::numeric_limits<float>::quiet_NaN();
+            }
+    });
+    return out;
+}
+
+void BM_BoxBlur(benchmark::State& state, bool perOutput, int r)
+{
+    galaxy::Image<float> img(512, 512);
+    std::uint32_t s = 11u;
+    for (size_t i = 0; i < img.size(); ++i) {
+        s = s * 1664525u + 1013904223u;
+        img[i] = (s >> 28) == 0 ? std::numeric_limits<float>::quiet_NaN() : float(s >> 8) / float(1u << 24); // 1/16 NaN
+    }
+    for (auto _ : state) {
+        galaxy::Image<float> b = perOutput ? boxBlurPerOutput(img, r) : galaxy::boxBlur(img, r);
+        benchmark::DoNotOptimize(b.data.data());
+    }
+}
+
 std::string fmt(double v)
 {
     char buf[32];
@@ -321,6 +363,12 @@ void registerAll()
         for (int method = 0; method < 3; ++method)
             benchmark::RegisterBenchmark((std::string("BM_MedianFilter/r7/512x512/") + (eightBit ? "8bit/" : "noise/") + std::array{"histogram", "sorted", "select"}[size_t(method)]).c_str(),
                                          BM_MedianFilter, method, eightBit)
+                ->Unit(benchmark::kMillisecond)
+                ->UseRealTime();
+    for (int r : {2, 5, 12}) // the segmentation's radius on 256^2 and 512^2 pictures (1% of the side, at least 2); wide
+        for (bool perOutput : {false, true})
+            benchmark::RegisterBenchmark(("BM_BoxBlur/r" + std::to_string(r) + "/512x512/" + (perOutput ? "per_output" : "rows")).c_str(), BM_BoxBlur,
+                                         perOutput, r)
                 ->Unit(benchmark::kMillisecond)
                 ->UseRealTime();
     benchmark::RegisterBenchmark("BM_PTable", BM_PTable)

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <vector>
 #include <filesystem>
@@ -144,6 +145,42 @@ TEST(Image, FiltersLeaveBlankPixelsOutOfTheirWindows)
     EXPECT_FLOAT_EQ(med.at(1, 1), 4.5f); // the median of 1..8
     Image<float> blank(2, 2, 1, std::nanf(""));
     EXPECT_TRUE(std::isnan(boxBlur(blank, 1).at(0, 0)));
+}
+
+TEST(Image, BoxBlurIsEachWindowsMeanTermByTermToTheBit)
+{
+    // The second implementation: each output's window summed one term at a time, in the order left to right, top to
+    // bottom (the rows' sums first), NaN left out; on values of 1 and +-1e20, whose sums depend on their order (summed in reverse, a dozen or more windows come out different),
+    // with NaN pixels, a NaN column, negative zeros, windows wider than the picture and r = 0.
+    std::mt19937 rng(41);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    Image<float> img(37, 23);
+    for (size_t i = 0; i < img.size(); ++i) img[i] = u(rng) > 0.2f ? u(rng) : (u(rng) > 0.0f ? 1e20f : -1e20f);
+    for (size_t i = 0; i < img.size(); i += 7) img[i] = std::nanf("");
+    for (int y = 0; y < img.height; ++y) img.at(5, y) = std::nanf("");
+    img.at(3, 3) = -0.0f;
+    const int w = img.width, h = img.height;
+    for (int r : {0, 1, 3, 12, 40}) {
+        std::vector<double> rs(img.size()), rc(img.size());
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                double s = 0.0, c = 0.0;
+                for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx)
+                    if (const float v = img.at(xx, y); !std::isnan(v)) s += v, c += 1.0;
+                rs[size_t(y) * w + x] = s, rc[size_t(y) * w + x] = c;
+            }
+        const Image<float> box = boxBlur(img, r);
+        long mismatched = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                double s = 0.0, c = 0.0;
+                for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) s += rs[size_t(yy) * w + x], c += rc[size_t(yy) * w + x];
+                const float want = c > 0.0 ? float(s / c) : std::nanf(""), got = box.at(x, y);
+                mismatched += std::isnan(want) ? !std::isnan(got) : std::memcmp(&want, &got, sizeof got) != 0;
+            }
+        EXPECT_EQ(mismatched, 0) << "r = " << r;
+    }
+    EXPECT_TRUE(std::isnan(boxBlur(img, 0).at(5, 4))); // a NaN alone in its window
 }
 
 TEST(Image, GaussianBlurIsTheNormalisedGaussianOfTheFinitePixels)

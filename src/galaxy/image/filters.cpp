@@ -73,34 +73,36 @@ Image<float> gaussianBlur(const Image<float>& img, double sigma)
     return out;
 }
 
+// Each output's window is summed in the order one output at a time takes (left to right along its row, then its
+// rows' sums top to bottom, from +0); the rows' sums are added for a whole row of outputs at once, along contiguous
+// memory without a branch (vectorised), where one output at a time walked its column w doubles apart.
 Image<float> boxBlur(const Image<float>& img, int r)
 {
     const int w = img.width, h = img.height;
-    std::vector<double> sum(img.size(), 0.0), cnt(img.size(), 0.0);
-    std::vector<double> rs(img.size(), 0.0), rc(img.size(), 0.0);
+    std::vector<double> rs(img.size()), rc(img.size()); // the rows' window sums and counts
     tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
         for (int y = rows.begin(); y < rows.end(); ++y)
             for (int x = 0; x < w; ++x) {
                 double s = 0.0, c = 0.0;
-                for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) {
-                    const float v = img[size_t(y) * w + xx];
-                    if (!std::isnan(v)) s += v, c += 1.0;
-                }
-                rs[size_t(y) * w + x] = s;
-                rc[size_t(y) * w + x] = c;
+                for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx)
+                    if (const float v = img[size_t(y) * w + xx]; !std::isnan(v)) s += v, c += 1.0;
+                rs[size_t(y) * w + x] = s, rc[size_t(y) * w + x] = c;
             }
     });
     Image<float> out(w, h);
     tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
-        for (int y = rows.begin(); y < rows.end(); ++y)
-            for (int x = 0; x < w; ++x) {
-                double s = 0.0, c = 0.0;
-                for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
-                    s += rs[size_t(yy) * w + x];
-                    c += rc[size_t(yy) * w + x];
-                }
-                out[size_t(y) * w + x] = c > 0.0 ? float(s / c) : std::numeric_limits<float>::quiet_NaN();
+        std::vector<double> s(static_cast<size_t>(w)), c(static_cast<size_t>(w));
+        for (int y = rows.begin(); y < rows.end(); ++y) {
+            std::fill(s.begin(), s.end(), 0.0);
+            std::fill(c.begin(), c.end(), 0.0);
+            for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
+                const double* rsy = &rs[size_t(yy) * w];
+                const double* rcy = &rc[size_t(yy) * w];
+                for (int x = 0; x < w; ++x) s[size_t(x)] += rsy[x], c[size_t(x)] += rcy[x];
             }
+            for (int x = 0; x < w; ++x)
+                out[size_t(y) * w + x] = c[size_t(x)] > 0.0 ? float(s[size_t(x)] / c[size_t(x)]) : std::numeric_limits<float>::quiet_NaN();
+        }
     });
     return out;
 }
