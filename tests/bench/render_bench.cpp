@@ -324,6 +324,29 @@ void BM_BoxBlur(benchmark::State& state, bool perOutput, int r)
     }
 }
 
+// Medians of a few floats (a halo's ring sectors hold 1 to 30 pixels): 4096 different arrays a pass, so the
+// branch predictor cannot learn one; the sorting network (medianOfFew) against nth_element (medianInPlace).
+void BM_MedianOfFew(benchmark::State& state, bool network, int n)
+{
+    constexpr int kArrays = 4096;
+    std::vector<float> data(size_t(kArrays) * size_t(n)), work(data.size());
+    std::uint32_t s = 3u;
+    for (float& v : data) {
+        s = s * 1664525u + 1013904223u;
+        v = float(s >> 8) / float(1u << 24);
+    }
+    for (auto _ : state) {
+        std::copy(data.begin(), data.end(), work.begin());
+        double sum = 0.0;
+        for (int a = 0; a < kArrays; ++a) {
+            float* f = work.data() + size_t(a) * size_t(n);
+            sum += network ? galaxy::medianOfFew(f, f + n) : galaxy::medianInPlace(f, f + n);
+        }
+        benchmark::DoNotOptimize(sum);
+    }
+    state.SetItemsProcessed(state.iterations() * kArrays);
+}
+
 std::string fmt(double v)
 {
     char buf[32];
@@ -370,6 +393,12 @@ void registerAll()
             benchmark::RegisterBenchmark(("BM_BoxBlur/r" + std::to_string(r) + "/512x512/" + (perOutput ? "per_output" : "rows")).c_str(), BM_BoxBlur,
                                          perOutput, r)
                 ->Unit(benchmark::kMillisecond)
+                ->UseRealTime();
+    for (int n : {6, 12, 24})
+        for (bool network : {true, false})
+            benchmark::RegisterBenchmark(("BM_MedianOfFew/n" + std::to_string(n) + "/" + (network ? "network" : "nth_element")).c_str(), BM_MedianOfFew,
+                                         network, n)
+                ->Unit(benchmark::kMicrosecond)
                 ->UseRealTime();
     benchmark::RegisterBenchmark("BM_PTable", BM_PTable)
         ->ArgName("photons")

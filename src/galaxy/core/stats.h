@@ -6,8 +6,10 @@
 //   const double p99 = galaxy::quantile(values, 0.99); // takes a copy, leaves out NaN and infinities
 //   const double r = galaxy::orderStatistic(values, k); // the k-th smallest (the others build on it)
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 namespace galaxy {
@@ -41,6 +43,67 @@ double medianInPlace(T* first, T* last)
     const double hi = double(orderStatistic(first, last, k));
     if (n % 2) return hi;
     return 0.5 * (double(*std::max_element(first, first + std::ptrdiff_t(k))) + hi);
+}
+
+namespace detail {
+/// Batcher's odd-even merge sort of N floats (N a power of 2): its compare-exchanges, listed at compile time.
+template <int N> struct SortingNetwork {
+    static constexpr int count()
+    {
+        int c = 0;
+        for (int p = 1; p < N; p <<= 1)
+            for (int k = p; k >= 1; k >>= 1)
+                for (int j = k % p; j + k < N; j += 2 * k)
+                    for (int i = 0; i < std::min(k, N - j - k); ++i) c += (i + j) / (2 * p) == (i + j + k) / (2 * p);
+        return c;
+    }
+    struct Pair {
+        unsigned char lo, hi;
+    };
+    static constexpr std::array<Pair, std::size_t(count())> pairs()
+    {
+        std::array<Pair, std::size_t(count())> out{};
+        std::size_t c = 0;
+        for (int p = 1; p < N; p <<= 1)
+            for (int k = p; k >= 1; k >>= 1)
+                for (int j = k % p; j + k < N; j += 2 * k)
+                    for (int i = 0; i < std::min(k, N - j - k); ++i)
+                        if ((i + j) / (2 * p) == (i + j + k) / (2 * p)) out[c++] = {static_cast<unsigned char>(i + j), static_cast<unsigned char>(i + j + k)};
+        return out;
+    }
+    static constexpr std::array<Pair, std::size_t(count())> kPairs = pairs();
+    /// Sorts a: a fixed sequence of min and max, no branch on the data.
+    static void sort(float* a)
+    {
+#pragma GCC unroll 256
+        for (std::size_t c = 0; c < kPairs.size(); ++c) {
+            const float x = a[kPairs[c].lo], y = a[kPairs[c].hi];
+            a[kPairs[c].lo] = std::min(x, y), a[kPairs[c].hi] = std::max(x, y);
+        }
+    }
+};
+template <int N> double networkMedian(const float* v, std::size_t n)
+{
+    float a[N];
+    std::copy(v, v + n, a);
+    std::fill(a + n, a + N, std::numeric_limits<float>::infinity()); // sorted after the n values
+    SortingNetwork<N>::sort(a);
+    const std::size_t k = n / 2;
+    return n % 2 ? double(a[k]) : 0.5 * (double(a[k - 1]) + double(a[k]));
+}
+} // namespace detail
+
+/// medianInPlace of a few floats (a ring sector's pixels): the same value, for 5 to 32 of them from a sorting
+/// network on a copy (the range left as it is), which is 1.5-3 times faster than nth_element there: selecting among
+/// a few values mispredicts about every other branch (the halo fits' medians were half of NGC 2997's mispredicted
+/// branches). Other counts: medianInPlace. It should hold no NaN.
+inline double medianOfFew(float* first, float* last)
+{
+    const std::size_t n = std::size_t(last - first);
+    if (n >= 5 && n <= 8) return detail::networkMedian<8>(first, n);
+    if (n > 8 && n <= 16) return detail::networkMedian<16>(first, n);
+    if (n > 16 && n <= 32) return detail::networkMedian<32>(first, n);
+    return medianInPlace(first, last);
 }
 
 /// The median of v (medianInPlace of its range): reorders v.

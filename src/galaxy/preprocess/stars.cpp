@@ -425,7 +425,7 @@ public:
     {
         const size_t g = size_t(s) * size_t(rings_) + size_t(r);
         if (!done_[g]) {
-            median_[g] = start_[g + 1] > start_[g] ? medianInPlace(values_.data() + start_[g], values_.data() + start_[g + 1])
+            median_[g] = start_[g + 1] > start_[g] ? medianOfFew(values_.data() + start_[g], values_.data() + start_[g + 1])
                                                    : std::numeric_limits<double>::quiet_NaN();
             done_[g] = 1;
         }
@@ -699,7 +699,7 @@ Halo haloProfile(const Band& band, int c, const std::vector<HaloPixel>& geo, int
         for (int r = 0; r <= R; ++r) {
             med.clear();
             for (size_t g = size_t(r) * 8; g < size_t(r) * 8 + 8 && r <= R - 5; ++g) // the outermost 5 rings hold 0
-                if (start[g + 1] - start[g] >= 2) med.push_back(medianInPlace(sorted.data() + start[g], sorted.data() + start[g + 1]));
+                if (start[g + 1] - start[g] >= 2) med.push_back(medianOfFew(sorted.data() + start[g], sorted.data() + start[g + 1]));
             if (r > R - 5) halo[size_t(r)] = 0.0;
             else if (med.size() >= 6) halo[size_t(r)] = std::max(0.0, orderStatistic(med, 1)), first = first < 0 ? r : first;
             else halo[size_t(r)] = first < 0 ? 0.0 : halo[size_t(r) - 1];
