@@ -1,5 +1,5 @@
 // galaxyvdb geometry: pre-processing alone (sky, stars, segmentation, centre, PA, inclination, outer radius, the
-// cues and which decided), the same code recon runs, in well under a second.
+// cues and which decided), the same code recon runs (0.3-0.7 s on 2 cores for the 256^2 and 512^2 real photographs: README).
 #include "commands.h"
 
 #include "galaxy/core/error.h"
