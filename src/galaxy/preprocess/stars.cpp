@@ -628,6 +628,8 @@ std::vector<HaloPixel> haloPixels(int w, int h, const StarMask::Star& s, const S
 {
     const int sx = int(std::lround(s.x)), sy = int(std::lround(s.y));
     std::vector<HaloPixel> out;
+    const int rows = std::max(0, std::min(h, sy + R + 1) - std::max(0, sy - R)), cols = std::max(0, std::min(w, sx + R + 1) - std::max(0, sx - R));
+    out.reserve(size_t(rows) * size_t(cols)); // the box, at most
     for (int y = std::max(0, sy - R); y <= std::min(h - 1, sy + R); ++y)
         for (int x = std::max(0, sx - R); x <= std::min(w - 1, sx + R); ++x) {
             const size_t i = size_t(y) * w + x;
