@@ -389,55 +389,72 @@ Verdict classify(const Candidate& c, const Excess& e, const FieldStars& field, c
     return Verdict::Galaxy;
 }
 
-// Ring medians of L about (cx, cy) in eight 45-degree sectors, radius 0..rmax, each taken when first asked for (a
-// star's light mostly ends a few rings out, and the candidates' skirt reads one ring). The box's pixels are sorted
-// into their (sector, ring) groups once, a counting sort into one array; a group's median is taken in place. NaN for
-// a group without a pixel.
+// Ring medians of L about (cx, cy) in eight 45-degree sectors, radius 0..rmax, each taken when first asked for. A
+// star's light mostly ends a few rings out, so the rings up to kNear come from the box of radius kNear alone (a ring
+// r <= kNear lies inside it whole: its pixels are nearer than r + 1/2), the rest from the whole box; in either, the
+// box's pixels are sorted into their (sector, ring) groups once, a counting sort into one array, and a group's
+// median is taken from its pixels in the box's order: the same groups and medians from either box. NaN for a group
+// without a pixel.
 class SectorRings {
 public:
-    SectorRings(const Image<float>& L, double cx, double cy, int rmax) : rings_(rmax + 1)
-    {
-        const int w = L.width, h = L.height;
-        const int x0 = int(std::floor(cx)), y0 = int(std::floor(cy));
-        const int xa = std::max(0, x0 - rmax), xb = std::min(w - 1, x0 + rmax + 1), ya = std::max(0, y0 - rmax), yb = std::min(h - 1, y0 + rmax + 1);
-        std::vector<int> group; // per box pixel, sector * rings + ring, or -1
-        group.reserve(size_t(std::max(0, xb - xa + 1)) * size_t(std::max(0, yb - ya + 1)));
-        start_.assign(size_t(8 * rings_) + 1, 0);
-        for (int y = ya; y <= yb; ++y)
-            for (int x = xa; x <= xb; ++x) {
-                const long r = ringOf(x - cx, y - cy);
-                const bool in = r <= rmax && std::isfinite(L[size_t(y) * w + x]);
-                group.push_back(in ? sectorOf(x - cx, y - cy) * rings_ + int(r) : -1);
-                if (in) ++start_[size_t(group.back()) + 1];
-            }
-        for (size_t g = 1; g < start_.size(); ++g) start_[g] += start_[g - 1];
-        values_.resize(start_.back());
-        std::vector<size_t> next(start_.begin(), start_.end() - 1);
-        size_t k = 0;
-        for (int y = ya; y <= yb; ++y)
-            for (int x = xa; x <= xb; ++x, ++k)
-                if (group[k] >= 0) values_[next[size_t(group[k])]++] = L[size_t(y) * w + x];
-        median_.assign(size_t(8 * rings_), 0.0);
-        done_.assign(median_.size(), 0);
-    }
+    SectorRings(const Image<float>& L, double cx, double cy, int rmax) : L_(L), cx_(cx), cy_(cy), rmax_(rmax) {}
     /// Sector s's median on ring r (0 <= r <= rmax).
     double at(int s, int r)
     {
-        const size_t g = size_t(s) * size_t(rings_) + size_t(r);
-        if (!done_[g]) {
-            median_[g] = start_[g + 1] > start_[g] ? medianOfFew(values_.data() + start_[g], values_.data() + start_[g + 1])
-                                                   : std::numeric_limits<double>::quiet_NaN();
-            done_[g] = 1;
-        }
-        return median_[g];
+        Groups& g = r <= kNear && rmax_ > kNear ? near_ : whole_;
+        if (g.start.empty()) g.build(L_, cx_, cy_, &g == &near_ ? kNear : rmax_);
+        return g.at(s, r);
     }
 
 private:
-    int rings_;
-    std::vector<size_t> start_;
-    std::vector<float> values_;
-    std::vector<double> median_;
-    std::vector<char> done_;
+    static constexpr int kNear = 12;
+    struct Groups {
+        int rings = 0;
+        std::vector<size_t> start;
+        std::vector<float> values;
+        std::vector<double> median;
+        std::vector<char> done;
+        void build(const Image<float>& L, double cx, double cy, int rmax)
+        {
+            const int w = L.width, h = L.height;
+            const int x0 = int(std::floor(cx)), y0 = int(std::floor(cy));
+            const int xa = std::max(0, x0 - rmax), xb = std::min(w - 1, x0 + rmax + 1), ya = std::max(0, y0 - rmax), yb = std::min(h - 1, y0 + rmax + 1);
+            rings = rmax + 1;
+            std::vector<int> group; // per box pixel, sector * rings + ring, or -1
+            group.reserve(size_t(std::max(0, xb - xa + 1)) * size_t(std::max(0, yb - ya + 1)));
+            start.assign(size_t(8 * rings) + 1, 0);
+            for (int y = ya; y <= yb; ++y)
+                for (int x = xa; x <= xb; ++x) {
+                    const long r = ringOf(x - cx, y - cy);
+                    const bool in = r <= rmax && std::isfinite(L[size_t(y) * w + x]);
+                    group.push_back(in ? sectorOf(x - cx, y - cy) * rings + int(r) : -1);
+                    if (in) ++start[size_t(group.back()) + 1];
+                }
+            for (size_t g = 1; g < start.size(); ++g) start[g] += start[g - 1];
+            values.resize(start.back());
+            std::vector<size_t> next(start.begin(), start.end() - 1);
+            size_t k = 0;
+            for (int y = ya; y <= yb; ++y)
+                for (int x = xa; x <= xb; ++x, ++k)
+                    if (group[k] >= 0) values[next[size_t(group[k])]++] = L[size_t(y) * w + x];
+            median.assign(size_t(8 * rings), 0.0);
+            done.assign(median.size(), 0);
+        }
+        double at(int s, int r)
+        {
+            const size_t g = size_t(s) * size_t(rings) + size_t(r);
+            if (!done[g]) {
+                median[g] = start[g + 1] > start[g] ? medianOfFew(values.data() + start[g], values.data() + start[g + 1])
+                                                    : std::numeric_limits<double>::quiet_NaN();
+                done[g] = 1;
+            }
+            return median[g];
+        }
+    };
+    const Image<float>& L_;
+    double cx_, cy_;
+    int rmax_;
+    Groups near_, whole_;
 };
 
 // The candidate's excess at radius r, the median of eight sectors' ring medians, relative to its peak.
