@@ -48,30 +48,32 @@ double medianInPlace(T* first, T* last)
 namespace detail {
 /// Batcher's odd-even merge sort of N floats (N a power of 2): its compare-exchanges, listed at compile time.
 template <int N> struct SortingNetwork {
-    static constexpr int count()
+    /// f(lo, hi) for each compare-exchange, in order.
+    template <class F> static constexpr void forEachPair(F f)
     {
-        int c = 0;
         for (int p = 1; p < N; p <<= 1)
             for (int k = p; k >= 1; k >>= 1)
                 for (int j = k % p; j + k < N; j += 2 * k)
-                    for (int i = 0; i < std::min(k, N - j - k); ++i) c += (i + j) / (2 * p) == (i + j + k) / (2 * p);
+                    for (int i = 0; i < std::min(k, N - j - k); ++i)
+                        if ((i + j) / (2 * p) == (i + j + k) / (2 * p)) f(i + j, i + j + k);
+    }
+    static constexpr std::size_t count()
+    {
+        std::size_t c = 0;
+        forEachPair([&c](int, int) { ++c; });
         return c;
     }
     struct Pair {
         unsigned char lo, hi;
     };
-    static constexpr std::array<Pair, std::size_t(count())> pairs()
+    static constexpr std::array<Pair, count()> pairs()
     {
-        std::array<Pair, std::size_t(count())> out{};
+        std::array<Pair, count()> out{};
         std::size_t c = 0;
-        for (int p = 1; p < N; p <<= 1)
-            for (int k = p; k >= 1; k >>= 1)
-                for (int j = k % p; j + k < N; j += 2 * k)
-                    for (int i = 0; i < std::min(k, N - j - k); ++i)
-                        if ((i + j) / (2 * p) == (i + j + k) / (2 * p)) out[c++] = {static_cast<unsigned char>(i + j), static_cast<unsigned char>(i + j + k)};
+        forEachPair([&](int lo, int hi) { out[c++] = {static_cast<unsigned char>(lo), static_cast<unsigned char>(hi)}; });
         return out;
     }
-    static constexpr std::array<Pair, std::size_t(count())> kPairs = pairs();
+    static constexpr std::array<Pair, count()> kPairs = pairs();
     /// Sorts a: a fixed sequence of min and max, no branch on the data.
     static void sort(float* a)
     {

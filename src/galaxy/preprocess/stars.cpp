@@ -660,7 +660,7 @@ std::vector<HaloPixel> haloPixels(int w, int h, const StarMask::Star& s, const S
 }
 // Channel c's halo about the star (its kept pixels `geo` within R). The pixels stay in the box's order for the
 // background's sums; their values less the background go, each pass, into one array sorted by (ring, sector) once
-// (a counting sort), where each group's median is taken in place.
+// (a counting sort), where each group's median is taken (medianOfFew: a sorting network for a few pixels).
 Halo haloProfile(const Band& band, int c, const std::vector<HaloPixel>& geo, int R)
 {
     struct Px {
