@@ -7,7 +7,11 @@ Runs `galaxyvdb geometry --json` on every photograph and checks it against galax
 README there, independent of this code):
   - inclination within 5 deg, or the literature's uncertainty if larger, for every galaxy up to 75 deg;
   - major axis within 10 deg (mod 180) where the literature inclination is >= 30 deg;
-  - beyond 75 deg: measured beyond 75 deg (recon refuses those).
+  - beyond 75 deg: measured beyond 75 deg (recon refuses those);
+  - the inclination's uncertainty honest: |d incl| / hypot(ours, the literature's) at most 3 on each, and its root
+    mean square over the 18 between 0.5 and 1.5.
+All are measured by one process (a JSON array); one is measured alone too and must come out the same, and a missing
+image among others is said and skipped.
 A galaxy in KNOWN_MISSES is one the method does not yet get right: for it the test holds the error at most
 at the bound given (a ratchet, so that no change makes it worse), and fails if it now passes (move it out).
 --table prints the README's Markdown table instead of checking.
@@ -36,6 +40,75 @@ def run(binary, path):
     if out.returncode != 0:
         raise RuntimeError(f"{path}: galaxyvdb geometry exited {out.returncode}: {out.stderr.strip()}")
     return json.loads(out.stdout)
+
+
+def run_all(binary, paths):
+    """One process for all the photographs (a JSON array, in the order given)."""
+    out = subprocess.run([binary, "geometry", "--json", "-q"] + paths, capture_output=True, text=True, timeout=600)
+    if out.returncode != 0:
+        raise RuntimeError(f"galaxyvdb geometry on {len(paths)} images exited {out.returncode}: {out.stderr.strip()}")
+    arr = json.loads(out.stdout)
+    if [j.get("input") for j in arr] != paths:
+        raise RuntimeError(f"galaxyvdb geometry printed {[j.get('input') for j in arr]}, not the images in the order given")
+    return arr
+
+
+def same_but_time(a, b):
+    return {k: v for k, v in a.items() if k != "seconds"} == {k: v for k, v in b.items() if k != "seconds"}
+
+
+def z_score(d, *sigmas):
+    return d / max(math.hypot(*sigmas), 1e-9)
+
+
+# The inclination's uncertainty against the literature: |d i| / hypot(ours, theirs) at most Z_MAX on every galaxy,
+# and its root mean square over the set within Z_RMS (a ratio near 1 says the +- means what it says; far below
+# it, the figure would be too modest, far above, overconfident).
+Z_MAX, Z_RMS = 3.0, (0.5, 1.5)
+
+
+def check_uncertainty(results):
+    """Messages for the inclination uncertainties that do not hold against the literature (empty: they hold)."""
+    zs, bad = [], []
+    for rec, j, _ in results:
+        z = z_score(j["inclination_deg"] - rec["inclination_deg"], j["uncertainty"]["inclination_deg"], rec["inclination_err_deg"])
+        zs.append(z)
+        if abs(z) > Z_MAX:
+            bad.append(f"{rec['file']}: inclination {j['inclination_deg']:.1f} +- {j['uncertainty']['inclination_deg']:.1f} "
+                       f"against {rec['inclination_deg']} +- {rec['inclination_err_deg']}: z {z:+.2f} beyond {Z_MAX:g}")
+    rms = math.sqrt(sum(z * z for z in zs) / len(zs))
+    if not Z_RMS[0] <= rms <= Z_RMS[1]:
+        bad.append(f"the inclination's z scores have a root mean square of {rms:.2f}, outside {Z_RMS}")
+    print(f"inclination uncertainty: rms z {rms:.2f} over {len(zs)}, largest |z| {max(abs(z) for z in zs):.2f}")
+    return bad
+
+
+def check_several(binary, data, out_dir, galaxies, results):
+    """Several images in one process: a failed one said and the rest measured; figures in a folder, one per image."""
+    failed = 0
+    first = os.path.join(data, galaxies[0]["file"])
+    single = run(binary, first)
+    if not same_but_time(single, results[0][1]):
+        print(f"FAIL: {galaxies[0]['file']}: alone it measures otherwise than among the others")
+        failed += 1
+    figs = os.path.join(out_dir, "figures")
+    second = os.path.join(data, galaxies[1]["file"])
+    out = subprocess.run([binary, "geometry", "--json", "-q", first, "nope.png", second, "-o", figs],
+                         capture_output=True, text=True, timeout=120)
+    arr = json.loads(out.stdout) if out.stdout.strip() else []
+    names = sorted(os.listdir(figs)) if os.path.isdir(figs) else []
+    want = sorted(os.path.splitext(galaxies[k]["file"])[0] + ".png" for k in (0, 1))
+    if (out.returncode != 1 or len(arr) != 3 or arr[1] != {"input": "nope.png", "error": "nope.png: no such file"}
+            or not same_but_time(arr[0], single) or "1 of 3 images failed: nope.png" not in out.stderr or names != want):
+        print(f"FAIL: geometry of 3 images, one missing: exit {out.returncode}, {len(arr)} elements, figures {names}, "
+              f"stderr {out.stderr.strip()!r}")
+        failed += 1
+    clash = os.path.join(out_dir, "clash")
+    out = subprocess.run([binary, "geometry", first, first, "-o", clash], capture_output=True, text=True, timeout=60)
+    if out.returncode == 0 or "would both write their figure" not in out.stderr or os.path.exists(clash):
+        print(f"FAIL: two images on one figure name: exit {out.returncode}, stderr {out.stderr.strip()!r}")
+        failed += 1
+    return failed
 
 
 def inclination(q, q0):
@@ -84,10 +157,8 @@ def main():
     os.makedirs(out_dir, exist_ok=True)
     with open(os.path.join(data, "galaxies.json")) as f:
         galaxies = json.load(f)
-    results = []
-    for rec in galaxies:
-        j = run(binary, os.path.join(data, rec["file"]))
-        results.append((rec, j, check(rec, j)))
+    arr = run_all(binary, [os.path.join(data, rec["file"]) for rec in galaxies])
+    results = [(rec, j, check(rec, j)) for rec, j in zip(galaxies, arr)]
     if "--table" in sys.argv:
         table(galaxies, results)
         return 0
@@ -128,6 +199,12 @@ def main():
             failed += 1
         else:
             passed += 1
+    for message in check_uncertainty(results):
+        print(f"FAIL: {message}")
+        failed += 1
+    several = check_several(binary, data, out_dir, galaxies, results)
+    failed += several
+    passed += 3 - several
     within = sum(1 for _, _, (ok, _, _, _) in results if ok)
     print(f"within the tolerances: {within} of {len(results)}")
     print(f"{passed} passed, {failed} failed")

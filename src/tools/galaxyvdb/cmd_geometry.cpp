@@ -1,61 +1,98 @@
 // galaxyvdb geometry: pre-processing alone (sky, stars, segmentation, centre, PA, inclination, outer radius, the
 // cues and which decided), the same code recon runs (0.3-0.7 s on 2 cores for the 256^2 and 512^2 real photographs: README).
+// Several images go through one process, which opens OpenImageIO's module (a quarter of a second) once for all.
 #include "commands.h"
 
 #include "galaxy/core/error.h"
 #include "galaxy/preprocess/preprocess.h"
 #include "galaxy/recon/fit_json.h"
 
+#include <tbb/parallel_pipeline.h>
+
+#include <atomic>
+#include <cctype>
 #include <chrono>
+#include <cstdarg>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <utility>
+#include <vector>
 
 namespace galaxyvdb {
 
 namespace {
 
 struct GeometryCliOptions {
-    std::string image, figure, colorspace, ocio;
+    std::vector<std::string> images;
+    std::string figure, colorspace, ocio;
     double q0 = 0.2, maxIncl = 75.0;
-    bool json = false, keepStars = false, noSymmetry = false;
+    bool json = false, keepStars = false, noSymmetry = false, quiet = false;
 };
 
-// The one-paragraph summary (stdout without --json).
-void printGeometry(const GeometryCliOptions& o, const galaxy::ReconReport::Deprojection& d, double seconds)
+// printf onto the end of `out`.
+__attribute__((format(printf, 2, 3))) void add(std::string& out, const char* format, ...)
 {
-    std::printf("%s: inclination %.1f +- %.1f deg, PA %.1f +- %.1f deg (image axes), axis ratio %.3f, centre (%.1f, %.1f) px\n",
-                o.image.c_str(), d.inclination_deg, d.uncertainty.inclination_deg, d.position_angle_deg,
-                d.uncertainty.position_angle_deg, d.axis_ratio, d.centre_px[0], d.centre_px[1]);
-    std::printf("  decided by: %s; outer isophote %.1f px, map radius %.1f px, %d companion(s) masked, %zu star(s) removed\n",
-                d.geometry_cue.empty() ? d.geometry_method.c_str() : d.geometry_cue.c_str(), d.outer_isophote_px,
-                d.crop_radius_px, d.companions_masked, d.stars_removed);
-    if (d.nucleus_shift_px > 0.0)
-        std::printf("  centre: the nucleus, %.1f px from the isophote ellipses' median centre\n", d.nucleus_shift_px);
-    if (d.crowded_field)
-        std::printf("  a crowded star field: stars outlined downhill, %zu compact source(s) kept as the galaxy's for their group; "
-                    "stellar locus slope %.3f with the tint\n",
-                    d.stars_kept_in_groups, d.stellar_locus_slope);
-    if (d.sources_kept_for_colour > 0)
-        std::printf("  %zu compact source(s) kept for their colour (off the stellar locus: HII knots)\n", d.sources_kept_for_colour);
-    for (const auto& c : d.cues)
-        if (c.ok)
-            std::printf("  cue %-16s PA %6.1f deg, axis ratio %.3f, inclination %5.1f deg  (%s)\n", c.name.c_str(), c.pa_deg,
-                        c.axis_ratio, galaxy::inclinationFromAxisRatio(c.axis_ratio, d.q0), c.detail.c_str());
-    if (d.bar.found)
-        std::printf("  bar: ellipticity %.2f at %.1f px, PA %.1f deg, ends near %.1f px\n", d.bar.ellipticity, d.bar.radius_px,
-                    d.bar.pa_deg, d.bar.end_px);
-    for (const auto& n : d.notes) std::printf("  note: %s\n", n.c_str());
-    std::printf("  %.2f s\n", seconds);
+    va_list args, again;
+    va_start(args, format);
+    va_copy(again, args);
+    const int n = std::vsnprintf(nullptr, 0, format, args);
+    va_end(args);
+    if (n > 0) {
+        const size_t at = out.size();
+        out.resize(at + size_t(n) + 1);
+        std::vsnprintf(out.data() + at, size_t(n) + 1, format, again);
+        out.resize(at + size_t(n));
+    }
+    va_end(again);
 }
 
-int runGeometry(const GeometryCliOptions& o)
+// The one-paragraph summary (stdout without --json).
+std::string summary(const std::string& image, const galaxy::ReconReport::Deprojection& d, double seconds)
+{
+    std::string s;
+    add(s, "%s: inclination %.1f +- %.1f deg, PA %.1f +- %.1f deg (image axes), axis ratio %.3f, centre (%.1f, %.1f) px\n",
+        image.c_str(), d.inclination_deg, d.uncertainty.inclination_deg, d.position_angle_deg,
+        d.uncertainty.position_angle_deg, d.axis_ratio, d.centre_px[0], d.centre_px[1]);
+    add(s, "  decided by: %s; outer isophote %.1f px, map radius %.1f px, %d companion(s) masked, %zu star(s) removed\n",
+        d.geometry_cue.empty() ? d.geometry_method.c_str() : d.geometry_cue.c_str(), d.outer_isophote_px,
+        d.crop_radius_px, d.companions_masked, d.stars_removed);
+    if (d.nucleus_shift_px > 0.0)
+        add(s, "  centre: the nucleus, %.1f px from the isophote ellipses' median centre\n", d.nucleus_shift_px);
+    if (d.crowded_field)
+        add(s, "  a crowded star field: stars outlined downhill, %zu compact source(s) kept as the galaxy's for their group; "
+               "stellar locus slope %.3f with the tint\n",
+            d.stars_kept_in_groups, d.stellar_locus_slope);
+    if (d.sources_kept_for_colour > 0)
+        add(s, "  %zu compact source(s) kept for their colour (off the stellar locus: HII knots)\n", d.sources_kept_for_colour);
+    for (const auto& c : d.cues)
+        if (c.ok)
+            add(s, "  cue %-16s PA %6.1f deg, axis ratio %.3f, inclination %5.1f deg  (%s)\n", c.name.c_str(), c.pa_deg,
+                c.axis_ratio, galaxy::inclinationFromAxisRatio(c.axis_ratio, d.q0), c.detail.c_str());
+    if (d.bar.found)
+        add(s, "  bar: ellipticity %.2f at %.1f px, PA %.1f deg, ends near %.1f px\n", d.bar.ellipticity, d.bar.radius_px,
+            d.bar.pa_deg, d.bar.end_px);
+    for (const auto& n : d.notes) add(s, "  note: %s\n", n.c_str());
+    add(s, "  %.2f s\n", seconds);
+    return s;
+}
+
+// One image measured: what is printed for it (the JSON object, indented by `indent`, or the summary), or the error.
+struct Measured {
+    std::string text, error;
+    double inclination = 0.0, pa = 0.0, seconds = 0.0;
+};
+
+// Measures `image`, writing its figure to `figure` when that is not empty. Throws galaxy errors.
+Measured measure(const GeometryCliOptions& o, const std::string& image, const std::string& figure, int indent)
 {
     const auto t0 = std::chrono::steady_clock::now();
     galaxy::InputOptions in;
     in.colorspace = o.colorspace;
     in.config = o.ocio;
-    const galaxy::Band band = galaxy::readBand(o.image, in);
+    const galaxy::Band band = galaxy::readBand(image, in);
     galaxy::PreprocessOptions p;
     p.remove_stars = !o.keepStars;
     p.segment.cues.symmetry = !o.noSymmetry;
@@ -65,27 +102,129 @@ int runGeometry(const GeometryCliOptions& o)
     p.deproject.resample = false; // the face-on pixels are recon's: no cue, report or figure reads them
     const galaxy::Preprocessed pre = galaxy::preprocess(band, p);
     galaxy::ReconReport::Deprojection d = galaxy::deprojectionReport(p, pre, 0);
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    Measured m;
+    m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    m.inclination = d.inclination_deg, m.pa = d.position_angle_deg;
     if (d.inclination_deg > o.maxIncl)
         d.notes.push_back("inclination " + std::to_string(d.inclination_deg).substr(0, 4) + " deg is beyond " +
                           std::to_string(o.maxIncl).substr(0, 4) + " deg: recon refuses to de-project it (--max-inclination)");
-    if (!o.figure.empty()) {
+    if (!figure.empty()) {
         galaxy::DisplayOptions disp;
         disp.config = o.ocio;
         const galaxy::ImageRGB fig = galaxy::geometryFigure(band, pre, disp);
-        galaxy::writeQuantized(o.figure, fig.width, fig.height, 3, fig.data, 8);
+        galaxy::writeQuantized(figure, fig.width, fig.height, 3, fig.data, 8);
     }
     if (o.json) {
         nlohmann::json j = galaxy::toJson(d);
-        j["input"] = o.image;
+        j["input"] = image;
         j["beyond_max_inclination"] = d.inclination_deg > o.maxIncl;
         j["max_inclination_deg"] = o.maxIncl;
-        j["seconds"] = seconds;
-        std::cout << j.dump(2) << "\n";
+        j["seconds"] = m.seconds;
+        m.text = j.dump(2);
+        if (indent > 0) { // an element of the array: every line indented
+            const std::string pad(size_t(indent), ' ');
+            std::string t = pad;
+            for (char ch : m.text) t += ch == '\n' ? "\n" + pad : std::string(1, ch);
+            m.text = t;
+        }
     } else {
-        printGeometry(o, d, seconds);
+        m.text = summary(image, d, m.seconds);
     }
+    return m;
+}
+
+int runGeometry(const GeometryCliOptions& o)
+{
+    const Measured m = measure(o, o.images.front(), o.figure, 0);
+    std::cout << m.text << (o.json ? "\n" : "") << std::flush;
     return 0;
+}
+
+// Several images: figures as <folder>/<stem>.png, checked before any work (a folder, no two inputs on one name).
+std::vector<std::string> figurePaths(const GeometryCliOptions& o)
+{
+    std::vector<std::string> paths(o.images.size());
+    if (o.figure.empty()) return paths;
+    namespace fs = std::filesystem;
+    const fs::path dir(o.figure);
+    std::string ext = dir.extension().string();
+    for (char& ch : ext) ch = char(std::tolower(static_cast<unsigned char>(ch)));
+    if (ext == ".png" || ext == ".tif" || ext == ".tiff")
+        throw galaxy::InputError(o.figure + ": with several images -o names a folder (the figures are <folder>/<name>.png), "
+                                            "not a picture");
+    if (fs::exists(dir) && !fs::is_directory(dir))
+        throw galaxy::InputError(o.figure + ": with several images -o names a folder (the figures are <folder>/<name>.png), "
+                                            "and this is a file");
+    std::map<std::string, std::string> taken;
+    for (size_t i = 0; i < o.images.size(); ++i) {
+        const std::string name = fs::path(o.images[i]).stem().string() + ".png";
+        if (const auto [it, fresh] = taken.emplace(name, o.images[i]); !fresh)
+            throw galaxy::InputError(it->second + " and " + o.images[i] + " would both write their figure to " +
+                                     (dir / name).string() + ": give them different names, or make the figures one at a time");
+        paths[i] = (dir / name).string();
+    }
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (ec) throw galaxy::IoError(o.figure, "cannot create the figures' folder: " + ec.message());
+    return paths;
+}
+
+// Several images: two measured at a time (each on all cores; one reads while the other computes), printed in the
+// order given as each is done: with --json as one array whose failed elements are {"input", "error"}. A failed image
+// is said on stderr and the rest go on; the exit status is 1 if any failed. Ctrl-C stops after the images under way.
+int runGeometries(const GeometryCliOptions& o)
+{
+    const std::vector<std::string> figures = figurePaths(o);
+    const std::atomic<bool>& stop = cancelOnSignal();
+    const size_t n = o.images.size();
+    std::vector<std::string> failed;
+    size_t next = 0, done = 0;
+    using Result = std::pair<size_t, Measured>;
+    const auto take = [&](tbb::flow_control& fc) -> size_t {
+        if (next == n || stop.load()) fc.stop();
+        return next++;
+    };
+    const auto work = [&](size_t i) {
+        Result r{i, {}};
+        try {
+            r.second = measure(o, o.images[i], figures[i], 2);
+        } catch (const std::exception& e) {
+            r.second.error = e.what();
+        }
+        return r;
+    };
+    const auto print = [&](const Result& r) {
+        const auto& [i, m] = r;
+        ++done;
+        if (!m.error.empty()) {
+            failed.push_back(o.images[i]);
+            std::fprintf(stderr, "galaxyvdb geometry: %s\n", m.error.c_str());
+        }
+        if (o.json) {
+            const std::string text = m.error.empty() ? m.text : "  " + nlohmann::json{{"input", o.images[i]}, {"error", m.error}}.dump();
+            std::cout << (done > 1 ? ",\n" : "") << text << std::flush;
+            if (!o.quiet && m.error.empty())
+                std::fprintf(stderr, "geometry [%zu/%zu] %s: inclination %.1f deg, PA %.1f deg (%.2f s)\n", done, n,
+                             o.images[i].c_str(), m.inclination, m.pa, m.seconds);
+        } else if (m.error.empty()) {
+            std::cout << m.text << std::flush;
+        }
+    };
+    if (o.json) std::cout << "[\n" << std::flush;
+    // Two images under way: 18 photographs in 3.5 s against 4.5 s one at a time (and 3.4 s three at a time) on 2 cores;
+    // more would hold more pictures in memory at once for little.
+    tbb::parallel_pipeline(2, tbb::make_filter<void, size_t>(tbb::filter_mode::serial_in_order, take) &
+                                  tbb::make_filter<size_t, Result>(tbb::filter_mode::parallel, work) &
+                                  tbb::make_filter<Result, void>(tbb::filter_mode::serial_in_order, print));
+    if (o.json) std::cout << (done > 0 ? "\n]\n" : "]\n") << std::flush;
+    if (done < n)
+        throw galaxy::Cancelled("interrupted after " + std::to_string(done) + " of " + std::to_string(n) + " images; those are printed" +
+                                (o.figure.empty() ? "" : " and their figures written"));
+    if (failed.empty()) return 0;
+    std::string list;
+    for (const std::string& f : failed) list += (list.empty() ? "" : ", ") + f;
+    std::fprintf(stderr, "galaxyvdb geometry: %zu of %zu images failed: %s\n", failed.size(), n, list.c_str());
+    return 1;
 }
 
 } // namespace
@@ -94,23 +233,26 @@ void addGeometryCommand(CLI::App& app, Runner& run)
 {
     auto o = std::make_shared<GeometryCliOptions>();
     CLI::App* c = app.add_subcommand("geometry", "Measure a galaxy's centre, PA, inclination and outer radius (recon's pre-processing alone)");
-    c->add_option("image", o->image, "Visible-light image (FITS, PNG, JPEG, TIFF, EXR)")->required();
+    c->add_option("images", o->images, "Visible-light image(s) (FITS, PNG, JPEG, TIFF, EXR); several are measured in one "
+                                       "process, two at a time, printed in the order given")->required();
     c->add_flag("--json", o->json, "Print fit.json's 'deprojection' object (with the cues) instead of the summary");
-    c->add_option("-o,--output", o->figure, "Write the geometry figure (PNG or TIFF): ellipses, axes, bar, masks, stars");
+    c->add_option("-o,--output", o->figure, "Write the geometry figure (PNG or TIFF): ellipses, axes, bar, masks, stars; "
+                                           "with several images a folder, one <name>.png each");
     c->add_option("--q0", o->q0, "Intrinsic disk flattening for the inclination (0 = thin disk)")->capture_default_str();
     c->add_option("--max-inclination", o->maxIncl, "Report an inclination beyond this as one recon refuses (degrees)")->capture_default_str();
     c->add_flag("--keep-stars", o->keepStars, "Do not remove foreground stars");
     c->add_flag("--no-symmetry", o->noSymmetry, "The outer isophotes alone (no symmetry cue)");
     c->add_option("--colorspace", o->colorspace, "Input colour space override ('linear' or an OCIO colour space)");
     c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's)");
+    c->add_flag("-q,--quiet", o->quiet, "With several images and --json, no progress line per image on stderr");
     c->callback([&run, o] { run = [o] {
-        if (!o->figure.empty()) {
+        if (!o->figure.empty() && o->images.size() == 1) {
             const std::string ext = o->figure.size() > 4 ? o->figure.substr(o->figure.size() - 4) : "";
             if (ext != ".png" && ext != ".tif" && o->figure.substr(o->figure.size() >= 5 ? o->figure.size() - 5 : 0) != ".tiff")
                 throw galaxy::InputError(o->figure + ": the geometry figure is written as .png or .tif(f)");
         }
         if (!(o->q0 >= 0.0 && o->q0 < 1.0)) throw galaxy::InputError("--q0 must be in [0, 1), got " + std::to_string(o->q0));
-        return runGeometry(*o);
+        return o->images.size() == 1 ? runGeometry(*o) : runGeometries(*o);
     }; });
 }
 
