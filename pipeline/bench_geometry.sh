@@ -4,7 +4,8 @@
 # another commit's build/src/galaxyvdb, which links the library statically) run interleaved with this one: per
 # photograph the median of the command's own "seconds" (reading the picture and the geometry stage) and of the whole
 # process's wall time (its start and OpenImageIO's module included), their ratios, and whether the two binaries print
-# the same `--json` (less "seconds"). Prints a markdown table (also written to <build-dir>/bench/geometry_table.md).
+# the same `--json` (less "seconds"); then the whole set as a catalogue, by one process against one process each.
+# Prints a markdown table (also written to <build-dir>/bench/geometry_table.md).
 # Timings are only meaningful on an otherwise idle machine; the CPU time used by other processes is printed.
 set -euo pipefail
 [[ $# -eq 1 || $# -eq 3 ]] || { echo "usage: $0 <build-dir> [OTHER_GALAXYVDB LABEL]" >&2; exit 2; }
@@ -60,6 +61,20 @@ for f in files:
     print(row)
 if ratios:
     print(f"\nMedian ratio of the command's seconds, {label} / now: {statistics.median(ratios):.2f}.")
+# A catalogue: all of them by one process (`geometry IMG...`) against one process each, interleaved, 3 runs.
+paths = [f"{src}/{f}" for f in files]
+alone, together, same = [], [], True
+for _ in range(3):
+    t0 = time.perf_counter()
+    singles = [run(gvdb, f)[2] for f in files]
+    alone.append(time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    arr = json.loads(subprocess.run([gvdb, "geometry", "--json", "-q"] + paths, capture_output=True, text=True, check=True).stdout)
+    together.append(time.perf_counter() - t0)
+    same = same and [{k: v for k, v in j.items() if k != "seconds"} for j in arr] == singles
+a, t = statistics.median(alone), statistics.median(together)
+print(f"\nA catalogue of the {len(files)}: one process each {a:.2f} s, one process for all {t:.2f} s (medians of 3, "
+      f"interleaved): {a / t:.2f} times faster; the same output: {'yes' if same else 'NO'}.")
 PY
 FOREIGN=$(galaxyvdb_foreign_cores)
 { cat "$BUILD/bench/geometry_rows.md"; echo; echo "Other processes kept $FOREIGN cores busy on average during the run."; } | tee "$BUILD/bench/geometry_table.md"
