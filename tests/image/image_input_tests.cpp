@@ -155,6 +155,36 @@ TEST(Fits, FirstImageHduAfterAnEmptyPrimary)
     EXPECT_EQ(b.at(1, 0), 4.0f);
 }
 
+TEST(Fits, ANameWithBracketsAndParenthesesIsTheFileItself)
+{
+    // cfitsio's extended syntax would read "m51[1]" as HDU 1 of m51 and "(...)" as a template: the file is read as named.
+    const std::string dir = test::scratchDir("fitsname");
+    test::writeFits<float>(dir + "/plain.fits", FLOAT_IMG, TFLOAT, 2, 1, {0.5f, 3.0f});
+    const std::string p = dir + "/m51[1] (cut)+1.fits";
+    std::filesystem::rename(dir + "/plain.fits", p);
+    const Band b = readBand(p);
+    ASSERT_EQ(b.width, 2);
+    EXPECT_EQ(b.at(0, 0), 0.5f);
+    EXPECT_EQ(b.at(1, 0), 3.0f);
+}
+
+TEST(Fits, AFileWithoutAnImageIsAnIoErrorSayingSo)
+{
+    const std::string p = test::scratchDir("fitsnoimage") + "/header.fits";
+    fitsfile* f = nullptr;
+    int st = 0;
+    fits_create_file(&f, p.c_str(), &st);
+    fits_create_img(f, BYTE_IMG, 0, nullptr, &st); // a primary HDU without data, and nothing after it
+    fits_close_file(f, &st);
+    ASSERT_EQ(st, 0);
+    try {
+        readBand(p);
+        FAIL();
+    } catch (const IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("header.fits: no image in the FITS file"), std::string::npos) << e.what();
+    }
+}
+
 TEST(Fits, TruncatedFileIsAnIoErrorNamingIt)
 {
     const std::string p = test::scratchDir("fitsbad") + "/cut.fits";
@@ -286,6 +316,21 @@ TEST(Png, Srgb118LinearisesToEighteenPercent)
     EXPECT_NEAR(b.at(1, 0, 0), 1.0f, 1e-5);
     EXPECT_NEAR(b.at(1, 0, 1), 0.0f, 1e-6);
     EXPECT_EQ(b.saturated, 1u); // the pixel with a channel at 255
+}
+
+TEST(Png, ANameWithAQuestionMarkIsTheFileItself)
+{
+    // OpenImageIO 2.4 reads "a?b=c.png" as the file "a" with the option b=c.png, and "q?.png" as malformed.
+    const std::string dir = test::scratchDir("pngname");
+    writePng8(dir + "/plain.png", 2, 1, 1, {51, 204});
+    const Band want = readBand(dir + "/plain.png");
+    for (const char* name : {"a?b=c.png", "q?.png", "M51 #1?.png"}) {
+        std::filesystem::copy_file(dir + "/plain.png", dir + "/" + name);
+        const Band b = readBand(dir + "/" + name);
+        ASSERT_EQ(b.width, 2) << name;
+        EXPECT_EQ(b.data, want.data) << name;
+        EXPECT_EQ(b.colorspace, want.colorspace) << name;
+    }
 }
 
 TEST(Png, PixelScaleIsUnknown)

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The pages users open first, in a real browser (headless Chromium, Debian's package): recon's report.html (for an
 # input named like an HTML tag that would run a script) and batch's index.html (a galaxy with stills and a fly-by,
-# one whose input is broken). Each page: every image loads, every local link resolves, no console error, no script
-# dialog, alt text on every image, no sideways scrolling at 1366 px; a screenshot of each is left in SCRATCH/shots
-# to look at. Skips (77) when Chromium is not installed.
+# one whose input is broken) and `galaxyvdb geometry`'s contact sheet (a figure named like a tag, with '?' and '#').
+# Each page: every image loads, every local link resolves, no console error, no script dialog, alt text on every
+# image, no sideways scrolling at 1366 px; a screenshot of each is left in SCRATCH/shots to look at. Skips (77) when Chromium is not installed.
 # Usage: browser_tests.sh GALAXYVDB SCRATCH_DIR
 set -u
 bin=$1; dir=$2
@@ -33,4 +33,12 @@ timeout -k 5 600 "$bin" batch cat.toml -o b --threads 2 >batch.out 2>batch.err
 grep -q "broken" b/index.html && ok || bad "index.html lacks the failed galaxy"
 check_page b/index.html index.png
 check_page b/g1/report.html g1_report.png
+
+# galaxyvdb geometry's contact sheet of several images, one named like markup with a '?' and a '#' (each figure's
+# link percent-encoded), one broken (its card says why).
+hostile_geo='<img src=x onerror=alert(2)> #1?.png'
+cp v2.png "$hostile_geo"
+timeout -k 5 120 "$bin" geometry v1.png "$hostile_geo" broken.png v3.png -o geo -q >geo.out 2>geo.err
+[ $? = 1 ] && grep -q "1 of 4 images failed: broken.png" geo.err && ok || bad "geometry of 4 images, one broken: $(tail -3 geo.err)"
+check_page geo/index.html geometry_sheet.png
 finish "browser"

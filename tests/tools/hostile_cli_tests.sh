@@ -101,18 +101,25 @@ NamesAndNumbers)
   expect_error "truncated JPEG" "trunc.jpg: damaged or truncated image: .*Premature end of JPEG file" \
     "$bin" recon --visible trunc.jpg -o r3 --quality draft -q
   expect_error "truncated JPEG, geometry" "trunc.jpg: damaged or truncated image" "$bin" geometry trunc.jpg
-  # Several images, one damaged and one named like a shell line with a quote and a tag: the name comes back
-  # unchanged in the JSON array and as its figure's name, nothing runs, the damaged one is said and skipped.
-  hostile=$'a "b" $(touch pwned) <i>.png'
+  # Several images, one damaged, one named like a shell line with a quote, a tag and a '?' (which OpenImageIO 2.4
+  # read as options: "malformed filename"), one FITS named with brackets (cfitsio's extended syntax: "parse error"):
+  # the names come back unchanged in the JSON array, as their figures' names and escaped in the contact sheet,
+  # nothing runs, the damaged one is said and skipped.
+  hostile=$'a "b" $(touch pwned) <i>?.png'
   cp v.png "$hostile"
-  "$bin" geometry v.png trunc.jpg "$hostile" --json -q -o figs > many.json 2> many.err; rc=$?
+  oiiotool v.png --ch R -d float -o 'cut[1].fits' || bad "a FITS file"
+  "$bin" geometry v.png trunc.jpg "$hostile" 'cut[1].fits' --json -q -o figs > many.json 2> many.err; rc=$?
   python3 - "$hostile" <<'PY' && [ "$rc" = 1 ] && [ ! -e pwned ] && ok || bad "geometry of several images, one damaged (exit $rc): $(cat many.err)"
-import json, os, sys
+import html, json, os, sys, urllib.parse
 a = json.load(open("many.json"))
-assert [j["input"] for j in a] == ["v.png", "trunc.jpg", sys.argv[1]], a
-assert "damaged or truncated image" in a[1]["error"] and "inclination_deg" in a[2], a[1]
-assert sorted(os.listdir("figs")) == sorted(["v.png", sys.argv[1]]), os.listdir("figs")
-assert "1 of 3 images failed: trunc.jpg" in open("many.err").read()
+assert [j["input"] for j in a] == ["v.png", "trunc.jpg", sys.argv[1], "cut[1].fits"], a
+assert "damaged or truncated image" in a[1]["error"] and "inclination_deg" in a[2] and "inclination_deg" in a[3], a[1:]
+assert sorted(os.listdir("figs")) == sorted(["index.html", "v.png", sys.argv[1], "cut[1].png"]), os.listdir("figs")
+page = open("figs/index.html").read()
+assert "<i>" not in page and html.escape(sys.argv[1]) in page, "the name is not escaped in the sheet"
+assert 'src="' + html.escape(urllib.parse.quote(sys.argv[1], safe="")) + '"' in page, "the figure's link is not percent-encoded"
+assert "4 images: 3 measured" in page and "1 failed" in page
+assert "1 of 4 images failed: trunc.jpg" in open("many.err").read()
 PY
   ln -s loop1 loop2; ln -s loop2 loop1
   expect_error "symlink loop" "^galaxyvdb recon: loop1: Too many levels of symbolic links$" "$bin" recon --visible loop1 -o r4 -q

@@ -84,7 +84,8 @@ def check_uncertainty(results):
 
 
 def check_several(binary, data, out_dir, galaxies, results):
-    """Several images in one process: a failed one said and the rest measured; figures in a folder, one per image."""
+    """Several images in one process: a failed one said and the rest measured; figures in a folder, one per image,
+    and the contact sheet index.html."""
     failed = 0
     first = os.path.join(data, galaxies[0]["file"])
     single = run(binary, first)
@@ -97,7 +98,7 @@ def check_several(binary, data, out_dir, galaxies, results):
                          capture_output=True, text=True, timeout=120)
     arr = json.loads(out.stdout) if out.stdout.strip() else []
     names = sorted(os.listdir(figs)) if os.path.isdir(figs) else []
-    want = sorted(os.path.splitext(galaxies[k]["file"])[0] + ".png" for k in (0, 1))
+    want = sorted(["index.html"] + [os.path.splitext(galaxies[k]["file"])[0] + ".png" for k in (0, 1)])
     if (out.returncode != 1 or len(arr) != 3 or arr[1] != {"input": "nope.png", "error": "nope.png: no such file"}
             or not same_but_time(arr[0], single) or "1 of 3 images failed: nope.png" not in out.stderr or names != want):
         print(f"FAIL: geometry of 3 images, one missing: exit {out.returncode}, {len(arr)} elements, figures {names}, "

@@ -214,8 +214,18 @@ Band readFits(const std::string& path)
     if (!std::filesystem::is_regular_file(path)) throw IoError(path, "no such file");
     FitsCloser file;
     int status = 0;
-    // The first HDU holding an image (cfitsio skips a data-less primary HDU)
-    if (fits_open_image(&file.f, path.c_str(), READONLY, &status)) throw IoError(path, "cannot open FITS image: " + fitsMessage(status));
+    // The file as named: fits_open_diskfile, not fits_open_image, which parses cfitsio's extended file-name syntax and
+    // calls "m51[1].fits" (an archive's cut-out name) a "parse error in input file URL". So the first HDU that holds
+    // an image is found here, as fits_open_image finds it (a primary HDU without data is skipped).
+    if (fits_open_diskfile(&file.f, path.c_str(), READONLY, &status)) throw IoError(path, "cannot open FITS image: " + fitsMessage(status));
+    for (int type = 0, dims = 0;; type = 0, dims = 0) {
+        if (fits_get_hdu_type(file.f, &type, &status)) throw IoError(path, "cannot read the header: " + fitsMessage(status));
+        if (type == IMAGE_HDU && !fits_get_img_dim(file.f, &dims, &status) && dims > 0) break;
+        if (fits_movrel_hdu(file.f, 1, nullptr, &status)) {
+            if (status == END_OF_FILE) throw IoError(path, "no image in the FITS file (no HDU with image data)");
+            throw IoError(path, "cannot read the next HDU: " + fitsMessage(status));
+        }
+    }
     constexpr int kMaxAxes = 9;
     int bitpix = 0, naxis = 0;
     LONGLONG naxes[kMaxAxes] = {0};

@@ -6,7 +6,11 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
+#include <OpenImageIO/filesystem.h>
+
 #include <exception>
+#include <filesystem>
+#include <memory>
 
 namespace {
 
@@ -14,7 +18,20 @@ using galaxy::oiio::Picture;
 
 std::string readPicture(const std::string& path, bool pixels, Picture& out)
 try {
-    auto in = OIIO::ImageInput::open(path);
+    // OpenImageIO 2.4 takes what follows a '?' in a file name for REST-style options ("a.exr?subimage=1") even when
+    // the file exists, and refuses "M51 (crop?).png" as a "malformed filename". Such a file is read through an IOProxy
+    // on it, under a stand-in name with its extension (the format is told from that).
+    std::unique_ptr<OIIO::Filesystem::IOFile> proxy; // outlives `in`, which reads through it
+    std::string name = path;
+    if (path.find('?') != std::string::npos) {
+        const std::string ext = std::filesystem::path(path).extension().string();
+        if (ext.find('?') != std::string::npos)
+            return "cannot open image: its extension has a '?' (OpenImageIO reads what follows one as options): rename the file";
+        proxy = std::make_unique<OIIO::Filesystem::IOFile>(path, OIIO::Filesystem::IOProxy::Read);
+        if (!proxy->handle()) return "cannot open image: cannot open the file for reading";
+        name = "image" + ext;
+    }
+    auto in = OIIO::ImageInput::open(name, nullptr, proxy.get());
     if (!in) return "cannot open image: " + OIIO::geterror();
     const OIIO::ImageSpec& spec = in->spec();
     out.width = spec.width, out.height = spec.height, out.depth = spec.depth, out.channels = spec.nchannels;

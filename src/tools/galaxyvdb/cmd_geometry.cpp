@@ -3,9 +3,11 @@
 // Several images go through one process, which opens OpenImageIO's module (a quarter of a second) once for all.
 #include "commands.h"
 
+#include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
 #include "galaxy/preprocess/preprocess.h"
 #include "galaxy/recon/fit_json.h"
+#include "galaxy/recon/geometry_sheet.h"
 
 #include <tbb/parallel_pipeline.h>
 
@@ -82,7 +84,8 @@ std::string summary(const std::string& image, const galaxy::ReconReport::Deproje
 // One image measured: what is printed for it (the JSON object, indented by `indent`, or the summary), or the error.
 struct Measured {
     std::string text, error;
-    double inclination = 0.0, pa = 0.0, seconds = 0.0;
+    galaxy::ReconReport::Deprojection deprojection;
+    double seconds = 0.0;
 };
 
 // Measures `image`, writing its figure to `figure` when that is not empty. Throws galaxy errors.
@@ -104,7 +107,6 @@ Measured measure(const GeometryCliOptions& o, const std::string& image, const st
     galaxy::ReconReport::Deprojection d = galaxy::deprojectionReport(p, pre, 0);
     Measured m;
     m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    m.inclination = d.inclination_deg, m.pa = d.position_angle_deg;
     if (d.inclination_deg > o.maxIncl)
         d.notes.push_back("inclination " + std::to_string(d.inclination_deg).substr(0, 4) + " deg is beyond " +
                           std::to_string(o.maxIncl).substr(0, 4) + " deg: recon refuses to de-project it (--max-inclination)");
@@ -130,6 +132,7 @@ Measured measure(const GeometryCliOptions& o, const std::string& image, const st
     } else {
         m.text = summary(image, d, m.seconds);
     }
+    m.deprojection = std::move(d);
     return m;
 }
 
@@ -172,12 +175,14 @@ std::vector<std::string> figurePaths(const GeometryCliOptions& o)
 // Several images: two measured at a time (each on all cores; one reads while the other computes), printed in the
 // order given as each is done: with --json as one array whose failed elements are {"input", "error"}. A failed image
 // is said on stderr and the rest go on; the exit status is 1 if any failed. Ctrl-C stops after the images under way.
+// With -o, the figures and the contact sheet <folder>/index.html (written at the end, and when stopped).
 int runGeometries(const GeometryCliOptions& o)
 {
     const std::vector<std::string> figures = figurePaths(o);
     const std::atomic<bool>& stop = cancelOnSignal();
     const size_t n = o.images.size();
     std::vector<std::string> failed;
+    std::vector<galaxy::GeometrySheetEntry> sheet;
     size_t next = 0, done = 0;
     using Result = std::pair<size_t, Measured>;
     const auto take = [&](tbb::flow_control& fc) -> size_t {
@@ -200,12 +205,15 @@ int runGeometries(const GeometryCliOptions& o)
             failed.push_back(o.images[i]);
             std::fprintf(stderr, "galaxyvdb geometry: %s\n", m.error.c_str());
         }
+        if (!o.figure.empty())
+            sheet.push_back({o.images[i], m.error.empty() ? std::filesystem::path(figures[i]).filename().string() : "", m.error,
+                             m.deprojection, o.maxIncl, m.seconds});
         if (o.json) {
             const std::string text = m.error.empty() ? m.text : "  " + nlohmann::json{{"input", o.images[i]}, {"error", m.error}}.dump();
             std::cout << (done > 1 ? ",\n" : "") << text << std::flush;
             if (!o.quiet && m.error.empty())
                 std::fprintf(stderr, "geometry [%zu/%zu] %s: inclination %.1f deg, PA %.1f deg (%.2f s)\n", done, n,
-                             o.images[i].c_str(), m.inclination, m.pa, m.seconds);
+                             o.images[i].c_str(), m.deprojection.inclination_deg, m.deprojection.position_angle_deg, m.seconds);
         } else if (m.error.empty()) {
             std::cout << m.text << std::flush;
         }
@@ -217,9 +225,10 @@ int runGeometries(const GeometryCliOptions& o)
                                   tbb::make_filter<size_t, Result>(tbb::filter_mode::parallel, work) &
                                   tbb::make_filter<Result, void>(tbb::filter_mode::serial_in_order, print));
     if (o.json) std::cout << (done > 0 ? "\n]\n" : "]\n") << std::flush;
+    if (!o.figure.empty()) galaxy::writeFileAtomically(o.figure + "/index.html", galaxy::geometrySheetHtml(sheet, n));
     if (done < n)
         throw galaxy::Cancelled("interrupted after " + std::to_string(done) + " of " + std::to_string(n) + " images; those are printed" +
-                                (o.figure.empty() ? "" : " and their figures written"));
+                                (o.figure.empty() ? "" : ", their figures written and " + o.figure + "/index.html shows them"));
     if (failed.empty()) return 0;
     std::string list;
     for (const std::string& f : failed) list += (list.empty() ? "" : ", ") + f;
@@ -237,7 +246,7 @@ void addGeometryCommand(CLI::App& app, Runner& run)
                                        "process, two at a time, printed in the order given")->required();
     c->add_flag("--json", o->json, "Print fit.json's 'deprojection' object (with the cues) instead of the summary");
     c->add_option("-o,--output", o->figure, "Write the geometry figure (PNG or TIFF): ellipses, axes, bar, masks, stars; "
-                                           "with several images a folder, one <name>.png each");
+                                           "with several images a folder: one <name>.png each and index.html, a contact sheet of them");
     c->add_option("--q0", o->q0, "Intrinsic disk flattening for the inclination (0 = thin disk)")->capture_default_str();
     c->add_option("--max-inclination", o->maxIncl, "Report an inclination beyond this as one recon refuses (degrees)")->capture_default_str();
     c->add_flag("--keep-stars", o->keepStars, "Do not remove foreground stars");
