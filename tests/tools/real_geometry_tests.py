@@ -8,8 +8,8 @@ README there, independent of this code):
   - inclination within 5 deg, or the literature's uncertainty if larger, for every galaxy up to 75 deg;
   - major axis within 10 deg (mod 180) where the literature inclination is >= 30 deg;
   - beyond 75 deg: measured beyond 75 deg (recon refuses those);
-  - the inclination's uncertainty honest: |d incl| / hypot(ours, the literature's) at most 3 on each, and its root
-    mean square over the 18 between 0.5 and 1.5.
+  - the uncertainties honest: |d incl| / hypot(ours, the literature's) at most 3 on each, and its root mean square
+    over the 18 between 0.5 and 1.5; the same for the PA where the literature inclination is >= 30 deg (16).
 All are measured by one process (a JSON array); one is measured alone too and must come out the same, and a missing
 image among others is said and skipped.
 A galaxy in KNOWN_MISSES is one the method does not yet get right: for it the test holds the error at most
@@ -61,25 +61,34 @@ def z_score(d, *sigmas):
     return d / max(math.hypot(*sigmas), 1e-9)
 
 
-# The inclination's uncertainty against the literature: |d i| / hypot(ours, theirs) at most Z_MAX on every galaxy,
+# The uncertainties against the literature: |d i| / hypot(ours, theirs) at most Z_MAX on every galaxy (and the PA's),
 # and its root mean square over the set within Z_RMS (a ratio near 1 says the +- means what it says; far below
 # it, the figure would be too modest, far above, overconfident).
 Z_MAX, Z_RMS = 3.0, (0.5, 1.5)
 
 
 def check_uncertainty(results):
-    """Messages for the inclination uncertainties that do not hold against the literature (empty: they hold)."""
-    zs, bad = [], []
-    for rec, j, _ in results:
-        z = z_score(j["inclination_deg"] - rec["inclination_deg"], j["uncertainty"]["inclination_deg"], rec["inclination_err_deg"])
-        zs.append(z)
-        if abs(z) > Z_MAX:
-            bad.append(f"{rec['file']}: inclination {j['inclination_deg']:.1f} +- {j['uncertainty']['inclination_deg']:.1f} "
-                       f"against {rec['inclination_deg']} +- {rec['inclination_err_deg']}: z {z:+.2f} beyond {Z_MAX:g}")
-    rms = math.sqrt(sum(z * z for z in zs) / len(zs))
-    if not Z_RMS[0] <= rms <= Z_RMS[1]:
-        bad.append(f"the inclination's z scores have a root mean square of {rms:.2f}, outside {Z_RMS}")
-    print(f"inclination uncertainty: rms z {rms:.2f} over {len(zs)}, largest |z| {max(abs(z) for z in zs):.2f}")
+    """Messages for the uncertainties that do not hold against the literature (empty: they hold): the inclination's
+    on every galaxy, the PA's (major axis, mod 180) where the literature inclination is >= 30 deg, as the PA test."""
+    bad = []
+    for what, key, lit_key, lit_err_key in (("inclination", "inclination_deg", "inclination_deg", "inclination_err_deg"),
+                                            ("PA", "position_angle_deg", "expected_major_axis_angle_ccw_from_x_deg", "pa_err_deg")):
+        zs = []
+        for rec, j, _ in results:
+            if what == "PA" and rec["inclination_deg"] < 30.0:
+                continue
+            d = j[key] - rec[lit_key]
+            if what == "PA":
+                d = (d + 90.0) % 180.0 - 90.0
+            z = z_score(d, j["uncertainty"][key], rec[lit_err_key])
+            zs.append(z)
+            if abs(z) > Z_MAX:
+                bad.append(f"{rec['file']}: {what} {j[key]:.1f} +- {j['uncertainty'][key]:.1f} against {rec[lit_key]} "
+                           f"+- {rec[lit_err_key]}: z {z:+.2f} beyond {Z_MAX:g}")
+        rms = math.sqrt(sum(z * z for z in zs) / len(zs))
+        if not Z_RMS[0] <= rms <= Z_RMS[1]:
+            bad.append(f"the {what}'s z scores have a root mean square of {rms:.2f}, outside {Z_RMS}")
+        print(f"{what} uncertainty: rms z {rms:.2f} over {len(zs)}, largest |z| {max(abs(z) for z in zs):.2f}")
     return bad
 
 
