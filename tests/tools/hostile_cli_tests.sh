@@ -121,6 +121,17 @@ assert 'src="' + html.escape(urllib.parse.quote(sys.argv[1], safe="")) + '"' in 
 assert "4 images: 3 measured" in page and "1 failed" in page
 assert "1 of 4 images failed: trunc.jpg" in open("many.err").read()
 PY
+  # A movie in a folder named "100%" and named with ':' and '%d': ffmpeg read '%' in its frames' pattern (a scratch
+  # folder named after the movie, beside it) and "a:" as a protocol; now every frame is in it.
+  if [ -n "$(command -v ffmpeg)" ]; then
+    mkdir -p '100%'
+    "$bin" render g.vdb -o m1.exr --inclination 20 --width 32 --height 32 -q && "$bin" render g.vdb -o m2.exr --inclination 40 --width 32 --height 32 -q || bad "frames"
+    "$bin" grade m1.exr m2.exr -o mpng --movie '100%/a:b %d.mp4' -q 2>mov.err \
+      && [ "$(ffprobe -v error -count_frames -show_entries stream=nb_read_frames -of csv=p=0 'file:100%/a:b %d.mp4')" = 2 ] \
+      && [ -z "$(ls -A '100%' | grep -vx 'a:b %d.mp4')" ] && ok || bad "a movie named '100%/a:b %d.mp4': $(cat mov.err)"
+  else
+    echo "note: ffmpeg not installed, a movie's hostile name not checked"
+  fi
   ln -s loop1 loop2; ln -s loop2 loop1
   expect_error "symlink loop" "^galaxyvdb recon: loop1: Too many levels of symbolic links$" "$bin" recon --visible loop1 -o r4 -q
   grep -q "internal error" err.txt && bad "a symlink loop is an internal error" || ok

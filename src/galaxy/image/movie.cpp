@@ -55,10 +55,9 @@ void encodeMovie(const std::vector<std::string>& frames, double fps, const std::
     if (!(fps > 0.0) || !std::isfinite(fps)) throw InputError(out + ": fps must be positive");
     std::string ext = fs::path(frames.front()).extension().string();
     AtomicFile movie(out);
-    // ffmpeg reads numbered sequences: link the frames, in order, into a private folder.
-    std::string scratch = ".";
-    scratch += fs::path(out).stem().string();
-    scratch += ".frames";
+    // ffmpeg reads numbered sequences: link the frames, in order, into a private folder (named without the movie's
+    // name, whose '%' would be read as part of the pattern).
+    std::string scratch = ".galaxyvdb-frames";
     scratch += std::to_string(::getpid());
     TempDir links{fs::path(movie.tempPath()).parent_path() / scratch};
     std::error_code ec;
@@ -74,14 +73,19 @@ void encodeMovie(const std::vector<std::string>& frames, double fps, const std::
     ProcessOptions po;
     po.log = (links.path / "ffmpeg.log").string();
     po.append = false;
-    const std::string pattern = (links.path / "%06d").string() + ext;
+    // The folder is the user's ("renders/100%/"; "a:b/"): in the pattern its '%' is written "%%", the pattern is a
+    // plain sequence (no glob), and both paths are "file:" URLs, so that no ':' before them reads as a protocol.
+    std::string pattern = "file:";
+    for (const char c : fs::absolute(links.path).string()) pattern += c == '%' ? std::string("%%") : std::string(1, c);
+    pattern += "/%06d" + ext;
     char rate[32];
     std::snprintf(rate, sizeof rate, "%.10g", fps);
-    std::vector<std::string> argv{ffmpeg, "-nostdin", "-hide_banner", "-loglevel", "error", "-y", "-framerate", rate, "-i", pattern};
+    std::vector<std::string> argv{ffmpeg, "-nostdin", "-hide_banner", "-loglevel", "error", "-y", "-framerate", rate,
+                                  "-f", "image2", "-pattern_type", "sequence", "-i", pattern};
     for (const char* a : {"-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "18",
                           "-color_primaries", "bt709", "-color_trc", "bt709", "-colorspace", "bt709", "-movflags", "+faststart"})
         argv.emplace_back(a);
-    argv.push_back(movie.tempPath());
+    argv.push_back("file:" + fs::absolute(movie.tempPath()).string());
     const ProcessResult r = runProcess(argv, po);
     if (!r.ok()) {
         std::string why = "ffmpeg failed (";
