@@ -12,7 +12,7 @@
 #   HugeVdb       a small VDB of active tiles declaring 1.4e11 voxels, and one of two voxels 4e9 apart: info says
 #                 not valid, and why (a positive active fraction), render refuses at once, naming the file.
 #   HugeFits      a 5.7 KB FITS whose header declares 100000 x 100000 pixels is refused before allocating, naming
-#                 the declared and the real size.
+#                 the declared and the real size; so is a 69-byte PNG declaring 20000 x 20000 (deflate's 1032:1 limit).
 #   ThicknessRatio  --thickness-ratio (recon and the batch catalogue), --depth and --smooth-snr have a range; its edge runs.
 #   VoxelSize     a --radius-kpc, --scale-length-kpc or distance and pixel scale that make voxels outside what the
 #                 renderers march (1e30 kpc rendered black, 1e-30 failed inside OpenVDB) is refused before any work,
@@ -398,8 +398,23 @@ ihdr = struct.pack(">II", 200000, 200000) + data[i + 12:i + 17]
 open(sys.argv[2], "wb").write(data[:i + 4] + ihdr + struct.pack(">I", zlib.crc32(b"IHDR" + ihdr)) + data[i + 21:])
 PY
   expect_error "a 200000 x 200000 PNG header" \
-    "galaxyvdb recon: huge.png: a 200000 x 200000 picture needs about .* of memory, but only .* is available" \
+    "galaxyvdb recon: huge.png: the PNG header declares 200000 x 200000 pixels .* but the file is only" \
     "${limited[@]}" "$bin" recon --visible huge.png -o r4 --quality draft --map-res 16 -q
+  # 20000 x 20000 fits in memory: a 69-byte file declaring it took 13 s and 4.8 GB to fail. Deflate expands at most
+  # 1032:1, so its rows need at least 1.1 MiB; and a PNG deflated as far as zlib goes (all zeros, level 9) passes.
+  /usr/bin/python3 - <<'PY'
+import struct, zlib
+def chunk(t, d): return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d))
+def png(name, w, h, idat):
+    ihdr = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
+    open(name, "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat) + chunk(b"IEND", b""))
+png("lying.png", 20000, 20000, zlib.compress(b"\0" * 100))
+png("zeros.png", 2048, 2048, zlib.compress(b"\0" * (2048 * (1 + 3 * 2048)), 9))
+PY
+  EXPECT_TIMEOUT=10 expect_error "a 69-byte PNG declaring 20000 x 20000" \
+    "galaxyvdb geometry: lying.png: the PNG header declares 20000 x 20000 pixels \(1.1 GiB of rows, at least 1.1 MiB deflated\), but the file is only 69 bytes: truncated" \
+    "${limited[@]}" "$bin" geometry lying.png
+  "$bin" geometry zeros.png 2>zeros.err; grep -q "the image is constant" zeros.err && ok || bad "a PNG deflated to the limit: $(cat zeros.err)"
   ;;
 ThicknessRatio)
   # 1e-6 allocated until bad_alloc, 0.01 ran for minutes, 1e-300 built a thin disk (under ulimit -v: a regression

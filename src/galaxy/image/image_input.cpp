@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -137,10 +138,39 @@ void convertToSceneLinear(Band& band, const std::string& from, const std::string
     band.colorspace = from;
 }
 
+// A PNG's rows are deflated, and deflate expands at most 1032 to 1 (zlib's FAQ): a file shorter than its IHDR's rows
+// (at least one filter byte and the packed samples each) over 1032 is cut short or lies about its size. Refused here,
+// before its buffers: a 69-byte PNG declaring 20000 x 20000 took 13 s and 4.8 GB to fail as "Not enough image data",
+// and 30000 x 30000 would take 20 GB. Other files, and a PNG whose header cannot be read, are left to the reader.
+void checkPngDataSize(const std::string& path)
+{
+    unsigned char h[26] = {0};
+    std::ifstream in(path, std::ios::binary);
+    if (!in.read(reinterpret_cast<char*>(h), sizeof h)) return;
+    static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (!std::equal(kSignature, kSignature + 8, h) || std::memcmp(h + 12, "IHDR", 4) != 0) return;
+    const auto be32 = [&](int at) { return std::uint64_t(h[at]) << 24 | std::uint64_t(h[at + 1]) << 16 | std::uint64_t(h[at + 2]) << 8 | h[at + 3]; };
+    const std::uint64_t w = be32(16), rows = be32(20), bits = h[24];
+    static const int kSamples[7] = {1, 0, 3, 1, 2, 0, 4}; // per colour type: grey, -, RGB, palette, grey+alpha, -, RGBA
+    const int samples = h[25] < 7 ? kSamples[h[25]] : 0;
+    if (w == 0 || rows == 0 || samples == 0 || bits == 0 || bits > 16) return; // the reader says what is wrong
+    const double filtered = double(rows) * double(1 + w * samples * bits / 8), least = filtered / 1032.0; // up to 2^65
+    std::error_code ec;
+    const std::uint64_t size = std::filesystem::file_size(path, ec);
+    if (!ec && double(size) < least)
+        throw IoError(path, "the PNG header declares " + std::to_string(w) + " x " + std::to_string(rows) + " pixels (" +
+                                formatBytes(std::uint64_t(std::min(filtered, 9e18))) + " of rows, at least " +
+                                formatBytes(std::uint64_t(std::min(least, 9e18))) +
+                                " deflated), but the file is only " + formatBytes(size) +
+                                (size >= 1024 ? " (" + std::to_string(size) + " bytes)" : std::string()) +
+                                ": truncated, or not the image it claims to be");
+}
+
 Band readWithOiio(const std::string& path)
 {
     // The header first: a small file can declare any size, and the pixels (as floats, twice: the picture and the
     // band) must fit in memory before they are read.
+    checkPngDataSize(path);
     oiio::Picture pic;
     std::string error = oiio::api().read(path, false, pic);
     if (!error.empty()) throw IoError(path, error);
