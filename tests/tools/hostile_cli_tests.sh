@@ -12,7 +12,7 @@
 #   HugeVdb       a small VDB of active tiles declaring 1.4e11 voxels, and one of two voxels 4e9 apart: info says
 #                 not valid, and why (a positive active fraction), render refuses at once, naming the file.
 #   HugeFits      a 5.7 KB FITS whose header declares 100000 x 100000 pixels is refused before allocating, naming
-#                 the declared and the real size; so is a 69-byte PNG declaring 20000 x 20000 (deflate's 1032:1 limit).
+#                 the declared and the real size; so are a 69-byte PNG declaring 20000 x 20000 (deflate's 1032:1 limit) and a 2000-byte JPEG (a bit a block).
 #   ThicknessRatio  --thickness-ratio (recon and the batch catalogue), --depth and --smooth-snr have a range; its edge runs.
 #   VoxelSize     a --radius-kpc, --scale-length-kpc or distance and pixel scale that make voxels outside what the
 #                 renderers march (1e30 kpc rendered black, 1e-30 failed inside OpenVDB) is refused before any work,
@@ -415,6 +415,21 @@ PY
     "galaxyvdb geometry: lying.png: the PNG header declares 20000 x 20000 pixels \(1.1 GiB of rows, at least 1.1 MiB deflated\), but the file is only 69 bytes: truncated" \
     "${limited[@]}" "$bin" geometry lying.png
   "$bin" geometry zeros.png 2>zeros.err; grep -q "the image is constant" zeros.err && ok || bad "a PNG deflated to the limit: $(cat zeros.err)"
+  # A JPEG codes each 8 x 8 block in at least a bit: 2000 bytes declaring 20000 x 20000 (32 s and 4.9 GB to fail) are
+  # refused at once; a flat grey 2048 x 2048 JPEG (2 bits a block in its luminance, a few hundred a block in all) passes.
+  oiiotool --pattern constant:color=0.5,0.5,0.5 2048x2048 3 -d uint8 -o grey.jpg && /usr/bin/python3 - <<'PY' || bad "a JPEG"
+import struct
+d = bytearray(open("grey.jpg", "rb").read())
+i = 2
+while d[i + 1] not in (0xC0, 0xC1, 0xC2):
+    i += 2 + (d[i + 2] << 8 | d[i + 3])
+d[i + 5:i + 9] = struct.pack(">HH", 20000, 20000)
+open("lying.jpg", "wb").write(bytes(d[:2000]))
+PY
+  EXPECT_TIMEOUT=10 expect_error "a 2000-byte JPEG declaring 20000 x 20000" \
+    "galaxyvdb geometry: lying.jpg: the JPEG header declares 20000 x 20000 pixels \(6250000 blocks of 8 x 8, each coded in at least one bit: at least 763 KiB\), but the file is only 2.0 KiB \(2000 bytes\): truncated" \
+    "${limited[@]}" "$bin" geometry lying.jpg
+  "$bin" geometry grey.jpg 2>grey.err; grep -q "the image is constant" grey.err && ok || bad "a flat JPEG: $(cat grey.err)"
   ;;
 ThicknessRatio)
   # 1e-6 allocated until bad_alloc, 0.01 ran for minutes, 1e-300 built a thin disk (under ulimit -v: a regression

@@ -166,11 +166,44 @@ void checkPngDataSize(const std::string& path)
                                 ": truncated, or not the image it claims to be");
 }
 
+// A Huffman-coded JPEG (baseline, extended or progressive: SOF0-SOF2) codes each 8 x 8 block of its first component
+// with at least one bit (its DC difference, a Huffman code of one bit or more), so a file of fewer bits than its
+// declared frame has luminance blocks is cut short or lies about its size: a 2000-byte JPEG declaring 20000 x 20000
+// took 32 s and 4.9 GB to fail ("Premature end of JPEG file"). Arithmetic-coded and other frames are left to the
+// reader (arithmetic coding can spend less than a bit on a block), as is a file whose markers cannot be followed.
+void checkJpegDataSize(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    unsigned char b[9];
+    if (!in.read(reinterpret_cast<char*>(b), 2) || b[0] != 0xFF || b[1] != 0xD8) return; // not a JPEG (SOI)
+    for (int segment = 0; segment < 1000; ++segment) {
+        if (!in.read(reinterpret_cast<char*>(b), 4) || b[0] != 0xFF) return;
+        const int marker = b[1], length = b[2] << 8 | b[3];
+        if (marker == 0xD9 || marker == 0xDA || length < 2) return; // EOI or the scan before any frame header
+        if (marker >= 0xC0 && marker <= 0xC2) {
+            if (length < 8 || !in.read(reinterpret_cast<char*>(b), 5)) return;
+            const std::uint64_t rows = std::uint64_t(b[1]) << 8 | b[2], w = std::uint64_t(b[3]) << 8 | b[4];
+            const std::uint64_t blocks = ((w + 7) / 8) * ((rows + 7) / 8); // 0 rows: set later by DNL, not checked
+            std::error_code ec;
+            const std::uint64_t size = std::filesystem::file_size(path, ec);
+            if (!ec && size * 8 < blocks)
+                throw IoError(path, "the JPEG header declares " + std::to_string(w) + " x " + std::to_string(rows) + " pixels (" +
+                                        std::to_string(blocks) + " blocks of 8 x 8, each coded in at least one bit: at least " +
+                                        formatBytes((blocks + 7) / 8) + "), but the file is only " + formatBytes(size) +
+                                        (size >= 1024 ? " (" + std::to_string(size) + " bytes)" : std::string()) +
+                                        ": truncated, or not the image it claims to be");
+            return;
+        }
+        in.seekg(length - 2, std::ios::cur);
+    }
+}
+
 Band readWithOiio(const std::string& path)
 {
     // The header first: a small file can declare any size, and the pixels (as floats, twice: the picture and the
     // band) must fit in memory before they are read.
     checkPngDataSize(path);
+    checkJpegDataSize(path);
     oiio::Picture pic;
     std::string error = oiio::api().read(path, false, pic);
     if (!error.empty()) throw IoError(path, error);
