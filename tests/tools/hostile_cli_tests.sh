@@ -12,7 +12,8 @@
 #   HugeVdb       a small VDB of active tiles declaring 1.4e11 voxels, and one of two voxels 4e9 apart: info says
 #                 not valid, and why (a positive active fraction), render refuses at once, naming the file.
 #   HugeFits      a 5.7 KB FITS whose header declares 100000 x 100000 pixels is refused before allocating, naming
-#                 the declared and the real size; so are a 69-byte PNG declaring 20000 x 20000 (deflate's 1032:1 limit) and a 2000-byte JPEG (a bit a block).
+#                 the declared and the real size; so are a 69-byte PNG declaring 20000 x 20000 (deflate's 1032:1 limit), a 2000-byte JPEG (a bit a block)
+#                 and a 12 KB TIFF (raw, PackBits, deflate or LZW: each codec's limit).
 #   ThicknessRatio  --thickness-ratio (recon and the batch catalogue), --depth and --smooth-snr have a range; its edge runs.
 #   VoxelSize     a --radius-kpc, --scale-length-kpc or distance and pixel scale that make voxels outside what the
 #                 renderers march (1e30 kpc rendered black, 1e-30 failed inside OpenVDB) is refused before any work,
@@ -430,6 +431,27 @@ PY
     "galaxyvdb geometry: lying.jpg: the JPEG header declares 20000 x 20000 pixels \(6250000 blocks of 8 x 8, each coded in at least one bit: at least 763 KiB\), but the file is only 2.0 KiB \(2000 bytes\): truncated" \
     "${limited[@]}" "$bin" geometry lying.jpg
   "$bin" geometry grey.jpg 2>grey.err; grep -q "the image is constant" grey.err && ok || bad "a flat JPEG: $(cat grey.err)"
+  # A TIFF stores its samples raw or at most 64 (PackBits), 1032 (deflate) or 4096 (LZW) to 1: a 12 KB one declaring
+  # 20000 x 20000 (29 s and 4.9 GB to fail) is refused; zeros in PackBits, 0.09% above its bound, and in deflate pass.
+  oiiotool --pattern constant:color=0.5,0.5,0.5 64x64 3 -d uint8 --compression none -o t64.tif && /usr/bin/python3 - <<'PY' || bad "a TIFF"
+import struct
+d = bytearray(open("t64.tif", "rb").read())
+bo = "<" if d[:2] == b"II" else ">"
+ifd = struct.unpack(bo + "I", d[4:8])[0]
+for k in range(struct.unpack(bo + "H", d[ifd:ifd + 2])[0]):
+    e = ifd + 2 + 12 * k
+    tag, typ = struct.unpack(bo + "HH", d[e:e + 4])
+    if tag in (256, 257, 278):  # width, length, rows per strip
+        d[e + 8:e + 12] = struct.pack(bo + "HH", 20000, 0) if typ == 3 else struct.pack(bo + "I", 20000)
+open("lying.tif", "wb").write(bytes(d))
+PY
+  EXPECT_TIMEOUT=10 expect_error "a 12 KB TIFF declaring 20000 x 20000" \
+    "galaxyvdb geometry: lying.tif: the TIFF header declares 20000 x 20000 pixels \(1.1 GiB of samples, at least 1.1 GiB as stored\), but the file is only 12 KiB" \
+    "${limited[@]}" "$bin" geometry lying.tif
+  for c in packbits zip; do
+    oiiotool --pattern constant:color=0,0,0 2048x2048 3 -d uint16 --compression $c -o zeros_$c.tif || bad "a $c TIFF"
+    "$bin" geometry zeros_$c.tif 2>tif.err; grep -q "the image is constant" tif.err && ok || bad "zeros in a $c TIFF: $(cat tif.err)"
+  done
   ;;
 ThicknessRatio)
   # 1e-6 allocated until bad_alloc, 0.01 ran for minutes, 1e-300 built a thin disk (under ulimit -v: a regression

@@ -198,12 +198,65 @@ void checkJpegDataSize(const std::string& path)
     }
 }
 
+// A TIFF's first image (what is read) stores its samples raw or compressed, and each codec expands its bytes at most
+// so far: none 1, PackBits 64 (a run of 128 in 2 bytes), deflate 1032, LZW 4096 (a code of 9 bits or more gives at
+// most 4096 bytes). A file shorter than its declared samples over that is cut short or lies about its size: a 12 KB
+// TIFF declaring 20000 x 20000 took 29 s and 4.9 GB to fail ("Read error at scanline"). Other codecs (JPEG, LZMA,
+// ZSTD, ...), BigTIFF and a header that cannot be followed are left to the reader.
+void checkTiffDataSize(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    unsigned char b[12];
+    if (!in.read(reinterpret_cast<char*>(b), 8)) return;
+    const bool little = b[0] == 'I' && b[1] == 'I' && b[2] == 42 && b[3] == 0, big = b[0] == 'M' && b[1] == 'M' && b[2] == 0 && b[3] == 42;
+    if (!little && !big) return;
+    const auto num = [&](const unsigned char* p, int bytes) {
+        std::uint64_t v = 0;
+        for (int k = 0; k < bytes; ++k) v |= std::uint64_t(p[little ? k : bytes - 1 - k]) << (8 * (little ? k : bytes - 1 - k));
+        return v;
+    };
+    in.seekg(std::streamoff(num(b + 4, 4)));
+    if (!in.read(reinterpret_cast<char*>(b), 2)) return;
+    std::uint64_t w = 0, rows = 0, bits = 1, samples = 1, compression = 1;
+    for (std::uint64_t e = 0, n = num(b, 2); e < n && in.read(reinterpret_cast<char*>(b), 12); ++e) {
+        const std::uint64_t tag = num(b, 2), type = num(b + 2, 2);
+        if (type != 3 && type != 4) continue; // SHORT or LONG; the first value is inline for these tags
+        const std::uint64_t v = num(b + 8, type == 3 ? 2 : 4);
+        if (tag == 256) w = v;
+        else if (tag == 257) rows = v;
+        else if (tag == 258 && num(b + 4, 4) * (type == 3 ? 2 : 4) <= 4) bits = v;
+        else if (tag == 258) { // one value per sample, stored at an offset: the first
+            const std::streampos here = in.tellg();
+            unsigned char first[4];
+            in.seekg(std::streamoff(num(b + 8, 4)));
+            if (in.read(reinterpret_cast<char*>(first), type == 3 ? 2 : 4)) bits = num(first, type == 3 ? 2 : 4);
+            in.clear();
+            in.seekg(here);
+        }
+        else if (tag == 259) compression = v;
+        else if (tag == 277) samples = v;
+    }
+    const double expands = compression == 1 ? 1.0 : compression == 32773 ? 64.0 : (compression == 8 || compression == 32946) ? 1032.0
+                         : compression == 5 ? 4096.0 : 0.0;
+    if (expands == 0.0 || w == 0 || rows == 0 || bits == 0 || bits > 64 || samples == 0) return;
+    const double declared = double(w) * double(rows) * double(samples) * double(bits) / 8.0, least = declared / expands;
+    std::error_code ec;
+    const std::uint64_t size = std::filesystem::file_size(path, ec);
+    if (!ec && double(size) < least)
+        throw IoError(path, "the TIFF header declares " + std::to_string(w) + " x " + std::to_string(rows) + " pixels (" +
+                                formatBytes(std::uint64_t(std::min(declared, 9e18))) + " of samples, at least " +
+                                formatBytes(std::uint64_t(std::min(least, 9e18))) + " as stored), but the file is only " +
+                                formatBytes(size) + (size >= 1024 ? " (" + std::to_string(size) + " bytes)" : std::string()) +
+                                ": truncated, or not the image it claims to be");
+}
+
 Band readWithOiio(const std::string& path)
 {
     // The header first: a small file can declare any size, and the pixels (as floats, twice: the picture and the
     // band) must fit in memory before they are read.
     checkPngDataSize(path);
     checkJpegDataSize(path);
+    checkTiffDataSize(path);
     oiio::Picture pic;
     std::string error = oiio::api().read(path, false, pic);
     if (!error.empty()) throw IoError(path, error);
