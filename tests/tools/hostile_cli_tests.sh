@@ -8,7 +8,8 @@
 #   FullDisk      on a full (small tmpfs) disk a batch's plan.json, summary.json and index.html keep their previous
 #                 contents and the error names the file and "No space left on device"; a fly-by is refused before
 #                 its first frame and a recon before its work, with the room they need (root only; else skipped, 77).
-#   ForceKeepsInputs  recon refuses, before any work and even with --force, an output folder that holds an input.
+#   ForceKeepsInputs  recon refuses, before any work and even with --force, an output folder that holds an input;
+#                 geometry a figure (or -o) that is one of its inputs, and a foreign -o folder without --force.
 #   HugeVdb       a small VDB of active tiles declaring 1.4e11 voxels, and one of two voxels 4e9 apart: info says
 #                 not valid, and why (a positive active fraction), render refuses at once, naming the file.
 #   HugeFits      a 5.7 KB FITS whose header declares 100000 x 100000 pixels is refused before allocating, naming
@@ -115,7 +116,7 @@ import html, json, os, sys, urllib.parse
 a = json.load(open("many.json"))
 assert [j["input"] for j in a] == ["v.png", "trunc.jpg", sys.argv[1], "cut[1].fits"], a
 assert "damaged or truncated image" in a[1]["error"] and "inclination_deg" in a[2] and "inclination_deg" in a[3], a[1:]
-assert sorted(os.listdir("figs")) == sorted(["index.html", "v.png", sys.argv[1], "cut[1].png"]), os.listdir("figs")
+assert sorted(os.listdir("figs")) == sorted([".galaxyvdb", "index.html", "v.png", sys.argv[1], "cut[1].png"]), os.listdir("figs")
 page = open("figs/index.html").read()
 assert "<i>" not in page and html.escape(sys.argv[1]) in page, "the name is not escaped in the sheet"
 assert 'src="' + html.escape(urllib.parse.quote(sys.argv[1], safe="")) + '"' in page, "the figure's link is not percent-encoded"
@@ -323,6 +324,22 @@ ForceKeepsInputs)
   timeout -k 5 300 "$bin" recon --visible r1x.png -o r1 "${R[@]}" && [ -s r1x.png ] && ok || bad "an input beside -o was refused"
   timeout -k 5 300 "$bin" recon --visible photos/m.png -o photos/out "${R[@]}" && cmp -s photos/m.png v.png && ok \
     || bad "an output inside the input's folder"
+  # galaxyvdb geometry's figures are named after the photographs: into the photographs' folder they replaced them (and
+  # `-o m.png` for m.png too), --force or not; a foreign folder needs --force; a second run into one is refused.
+  cp v.png photos/n.png
+  expect_error "geometry figures over their photographs" "photos/m.png: writing there would replace the input photos/m.png" \
+    "$bin" geometry photos/m.png photos/n.png -o photos --force -q
+  expect_error "geometry -o its input" "photos/m.png: writing there would replace the input photos/m.png" "$bin" geometry photos/m.png -o photos/m.png
+  ln -s m.png photos/link.png
+  expect_error "geometry -o a link to its input" "photos/link.png: writing there would replace the input photos/m.png" \
+    "$bin" geometry photos/m.png -o photos/link.png
+  cmp -s photos/m.png v.png && cmp -s photos/n.png v.png && ok || bad "geometry changed its inputs"
+  mkdir -p theirs && echo mine > theirs/m.png
+  expect_error "geometry into a foreign folder" "theirs: this folder is not empty and was not written by galaxyvdb" \
+    "$bin" geometry photos/m.png photos/n.png -o theirs -q
+  [ "$(cat theirs/m.png)" = mine ] && ok || bad "geometry wrote into a foreign folder"
+  "$bin" geometry photos/m.png photos/n.png -o geo -q >/dev/null && "$bin" geometry photos/m.png photos/n.png -o geo -q >/dev/null \
+    && [ -s geo/m.png ] && [ -s geo/index.html ] && ok || bad "geometry into its own folder, twice"
   ;;
 HugeVdb)
   # Counted without making the tiles voxels: the check must not allocate what it refuses (under ulimit -v, so that a

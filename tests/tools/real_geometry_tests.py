@@ -19,6 +19,7 @@ at the bound given (a ratchet, so that no change makes it worse), and fails if i
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 
@@ -102,12 +103,13 @@ def check_several(binary, data, out_dir, galaxies, results):
         print(f"FAIL: {galaxies[0]['file']}: alone it measures otherwise than among the others")
         failed += 1
     figs = os.path.join(out_dir, "figures")
+    shutil.rmtree(figs, ignore_errors=True)
     second = os.path.join(data, galaxies[1]["file"])
     out = subprocess.run([binary, "geometry", "--json", "-q", first, "nope.png", second, "-o", figs],
                          capture_output=True, text=True, timeout=120)
     arr = json.loads(out.stdout) if out.stdout.strip() else []
     names = sorted(os.listdir(figs)) if os.path.isdir(figs) else []
-    want = sorted(["index.html"] + [os.path.splitext(galaxies[k]["file"])[0] + ".png" for k in (0, 1)])
+    want = sorted([".galaxyvdb", "index.html"] + [os.path.splitext(galaxies[k]["file"])[0] + ".png" for k in (0, 1)])
     if (out.returncode != 1 or len(arr) != 3 or arr[1] != {"input": "nope.png", "error": "nope.png: no such file"}
             or not same_but_time(arr[0], single) or "1 of 3 images failed: nope.png" not in out.stderr or names != want):
         print(f"FAIL: geometry of 3 images, one missing: exit {out.returncode}, {len(arr)} elements, figures {names}, "

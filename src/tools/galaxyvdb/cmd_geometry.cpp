@@ -3,12 +3,14 @@
 // Several images go through one process, which opens OpenImageIO's module (a quarter of a second) once for all.
 #include "commands.h"
 
+#include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
 #include "galaxy/preprocess/preprocess.h"
 #include "galaxy/recon/fit_json.h"
 #include "galaxy/recon/geometry_sheet.h"
 
+#include <sys/stat.h>
 #include <tbb/parallel_pipeline.h>
 
 #include <atomic>
@@ -20,6 +22,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -31,7 +34,7 @@ struct GeometryCliOptions {
     std::vector<std::string> images;
     std::string figure, colorspace, ocio;
     double q0 = 0.2, maxIncl = 75.0;
-    bool json = false, keepStars = false, noSymmetry = false, quiet = false;
+    bool json = false, keepStars = false, noSymmetry = false, quiet = false, force = false;
 };
 
 // printf onto the end of `out`.
@@ -136,14 +139,32 @@ Measured measure(const GeometryCliOptions& o, const std::string& image, const st
     return m;
 }
 
+// Refuses, before any work, an output that is one of the inputs (the same file, by device and inode): a figure named
+// after its photograph in the photograph's own folder (`geometry photos/*.png -o photos`), or `-o m81.png` for m81.png,
+// which writing would replace with the figure. With --force too.
+void checkOutputsAreNotInputs(const std::vector<std::string>& inputs, const std::vector<std::string>& outputs)
+{
+    std::map<std::pair<dev_t, ino_t>, std::string> files;
+    struct stat st{};
+    for (const std::string& f : inputs)
+        if (::stat(f.c_str(), &st) == 0) files.emplace(std::make_pair(st.st_dev, st.st_ino), f);
+    for (const std::string& f : outputs)
+        if (!f.empty() && ::stat(f.c_str(), &st) == 0)
+            if (const auto it = files.find({st.st_dev, st.st_ino}); it != files.end())
+                throw galaxy::InputError(f + ": writing there would replace the input " + it->second +
+                                         " (nothing written; -o elsewhere)");
+}
+
 int runGeometry(const GeometryCliOptions& o)
 {
+    checkOutputsAreNotInputs(o.images, {o.figure});
     const Measured m = measure(o, o.images.front(), o.figure, 0);
     std::cout << m.text << (o.json ? "\n" : "") << std::flush;
     return 0;
 }
 
-// Several images: figures as <folder>/<stem>.png, checked before any work (a folder, no two inputs on one name).
+// Several images: figures as <folder>/<stem>.png, checked before any work (a folder, no two inputs on one name); the
+// folder is made by runGeometries, after the checks.
 std::vector<std::string> figurePaths(const GeometryCliOptions& o)
 {
     std::vector<std::string> paths(o.images.size());
@@ -166,19 +187,27 @@ std::vector<std::string> figurePaths(const GeometryCliOptions& o)
                                      (dir / name).string() + ": give them different names, or make the figures one at a time");
         paths[i] = (dir / name).string();
     }
-    std::error_code ec;
-    fs::create_directories(dir, ec);
-    if (ec) throw galaxy::IoError(o.figure, "cannot create the figures' folder: " + ec.message());
     return paths;
 }
 
 // Several images: two measured at a time (each on all cores; one reads while the other computes), printed in the
 // order given as each is done: with --json as one array whose failed elements are {"input", "error"}. A failed image
 // is said on stderr and the rest go on; the exit status is 1 if any failed. Ctrl-C stops after the images under way.
-// With -o, the figures and the contact sheet <folder>/index.html (written at the end, and when stopped).
+// With -o, the figures and the contact sheet <folder>/index.html (written at the end, and when stopped), into a folder
+// galaxyvdb wrote or a new or empty one (another only with --force), one run at a time.
 int runGeometries(const GeometryCliOptions& o)
 {
     const std::vector<std::string> figures = figurePaths(o);
+    std::optional<galaxy::OutputDir> outDir;
+    std::optional<galaxy::DirLock> lock;
+    if (!o.figure.empty()) {
+        std::vector<std::string> outputs = figures;
+        outputs.push_back(o.figure + "/index.html");
+        checkOutputsAreNotInputs(o.images, outputs);
+        outDir.emplace(o.figure, "geometry", o.force); // a folder galaxyvdb did not write is refused here
+        lock.emplace(o.figure, "geometry");            // a second run into it is refused, with the first's pid
+        outDir->create();
+    }
     const std::atomic<bool>& stop = cancelOnSignal();
     const size_t n = o.images.size();
     std::vector<std::string> failed;
@@ -254,6 +283,7 @@ void addGeometryCommand(CLI::App& app, Runner& run)
     c->add_option("--colorspace", o->colorspace, "Input colour space override ('linear' or an OCIO colour space)");
     c->add_option("--ocio", o->ocio, "OCIO config (default: $OCIO, else the project's)");
     c->add_flag("-q,--quiet", o->quiet, "With several images and --json, no progress line per image on stderr");
+    c->add_flag("--force", o->force, "With several images, write into a -o folder galaxyvdb did not write (files of the same names are replaced)");
     c->callback([&run, o] { run = [o] {
         if (!o->figure.empty() && o->images.size() == 1) {
             const std::string ext = o->figure.size() > 4 ? o->figure.substr(o->figure.size() - 4) : "";
