@@ -273,7 +273,7 @@ void addGeometryCommand(CLI::App& app, Runner& run)
     CLI::App* c = app.add_subcommand("geometry", "Measure a galaxy's centre, PA, inclination and outer radius (recon's pre-processing alone)");
     c->add_option("images", o->images, "Visible-light image(s) (FITS, PNG, JPEG, TIFF, EXR); several are measured in one "
                                        "process, two at a time, printed in the order given")->required();
-    c->add_flag("--json", o->json, "Print fit.json's 'deprojection' object (with the cues) instead of the summary");
+    c->add_flag("--json", o->json, "Print fit.json's 'deprojection' object (with the cues) instead of the summary; with several images a JSON array of them");
     c->add_option("-o,--output", o->figure, "Write the geometry figure (PNG or TIFF): ellipses, axes, bar, masks, stars; "
                                            "with several images a folder: one <name>.png each and index.html, a contact sheet of them");
     c->add_option("--q0", o->q0, "Intrinsic disk flattening for the inclination (0 = thin disk)")->capture_default_str();
