@@ -138,32 +138,33 @@ void convertToSceneLinear(Band& band, const std::string& from, const std::string
     band.colorspace = from;
 }
 
+// What a picture's header declares, against which its file's length is checked before any buffer (checkDeclaredSize).
+struct Declared {
+    std::string format;             ///< "PNG", "JPEG", "TIFF"
+    std::uint64_t width = 0, rows = 0;
+    double least = 0.0;             ///< the fewest bytes that can hold what is declared
+    std::string detail;             ///< how `least` follows, for the message
+};
+
+// Bytes as formatBytes writes them, for the doubles a lying header can make (up to 2^65).
+std::string formatLargeBytes(double bytes) { return formatBytes(std::uint64_t(std::min(bytes, 9e18))); }
+
 // A PNG's rows are deflated, and deflate expands at most 1032 to 1 (zlib's FAQ): a file shorter than its IHDR's rows
-// (at least one filter byte and the packed samples each) over 1032 is cut short or lies about its size. Refused here,
-// before its buffers: a 69-byte PNG declaring 20000 x 20000 took 13 s and 4.8 GB to fail as "Not enough image data",
-// and 30000 x 30000 would take 20 GB. Other files, and a PNG whose header cannot be read, are left to the reader.
-void checkPngDataSize(const std::string& path)
+// (at least one filter byte and the packed samples each) over 1032 is cut short or lies about its size. A 69-byte PNG
+// declaring 20000 x 20000 took 13 s and 4.8 GB to fail as "Not enough image data", and 30000 x 30000 would take 20 GB.
+std::optional<Declared> pngDeclares(std::istream& in)
 {
     unsigned char h[26] = {0};
-    std::ifstream in(path, std::ios::binary);
-    if (!in.read(reinterpret_cast<char*>(h), sizeof h)) return;
+    if (!in.read(reinterpret_cast<char*>(h), sizeof h)) return std::nullopt;
     static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    if (!std::equal(kSignature, kSignature + 8, h) || std::memcmp(h + 12, "IHDR", 4) != 0) return;
+    if (!std::equal(kSignature, kSignature + 8, h) || std::memcmp(h + 12, "IHDR", 4) != 0) return std::nullopt;
     const auto be32 = [&](int at) { return std::uint64_t(h[at]) << 24 | std::uint64_t(h[at + 1]) << 16 | std::uint64_t(h[at + 2]) << 8 | h[at + 3]; };
     const std::uint64_t w = be32(16), rows = be32(20), bits = h[24];
     static const int kSamples[7] = {1, 0, 3, 1, 2, 0, 4}; // per colour type: grey, -, RGB, palette, grey+alpha, -, RGBA
     const int samples = h[25] < 7 ? kSamples[h[25]] : 0;
-    if (w == 0 || rows == 0 || samples == 0 || bits == 0 || bits > 16) return; // the reader says what is wrong
-    const double filtered = double(rows) * double(1 + w * samples * bits / 8), least = filtered / 1032.0; // up to 2^65
-    std::error_code ec;
-    const std::uint64_t size = std::filesystem::file_size(path, ec);
-    if (!ec && double(size) < least)
-        throw IoError(path, "the PNG header declares " + std::to_string(w) + " x " + std::to_string(rows) + " pixels (" +
-                                formatBytes(std::uint64_t(std::min(filtered, 9e18))) + " of rows, at least " +
-                                formatBytes(std::uint64_t(std::min(least, 9e18))) +
-                                " deflated), but the file is only " + formatBytes(size) +
-                                (size >= 1024 ? " (" + std::to_string(size) + " bytes)" : std::string()) +
-                                ": truncated, or not the image it claims to be");
+    if (w == 0 || rows == 0 || samples == 0 || bits == 0 || bits > 16) return std::nullopt; // the reader says what is wrong
+    const double filtered = double(rows) * double(1 + w * samples * bits / 8), least = filtered / 1032.0;
+    return Declared{"PNG", w, rows, least, formatLargeBytes(filtered) + " of rows, at least " + formatLargeBytes(least) + " deflated"};
 }
 
 // A Huffman-coded JPEG (baseline, extended or progressive: SOF0-SOF2) codes each 8 x 8 block of its first component
@@ -171,31 +172,25 @@ void checkPngDataSize(const std::string& path)
 // declared frame has luminance blocks is cut short or lies about its size: a 2000-byte JPEG declaring 20000 x 20000
 // took 32 s and 4.9 GB to fail ("Premature end of JPEG file"). Arithmetic-coded and other frames are left to the
 // reader (arithmetic coding can spend less than a bit on a block), as is a file whose markers cannot be followed.
-void checkJpegDataSize(const std::string& path)
+std::optional<Declared> jpegDeclares(std::istream& in)
 {
-    std::ifstream in(path, std::ios::binary);
     unsigned char b[9];
-    if (!in.read(reinterpret_cast<char*>(b), 2) || b[0] != 0xFF || b[1] != 0xD8) return; // not a JPEG (SOI)
+    if (!in.read(reinterpret_cast<char*>(b), 2) || b[0] != 0xFF || b[1] != 0xD8) return std::nullopt; // not a JPEG (SOI)
     for (int segment = 0; segment < 1000; ++segment) {
-        if (!in.read(reinterpret_cast<char*>(b), 4) || b[0] != 0xFF) return;
+        if (!in.read(reinterpret_cast<char*>(b), 4) || b[0] != 0xFF) return std::nullopt;
         const int marker = b[1], length = b[2] << 8 | b[3];
-        if (marker == 0xD9 || marker == 0xDA || length < 2) return; // EOI or the scan before any frame header
+        if (marker == 0xD9 || marker == 0xDA || length < 2) return std::nullopt; // EOI or the scan before any frame header
         if (marker >= 0xC0 && marker <= 0xC2) {
-            if (length < 8 || !in.read(reinterpret_cast<char*>(b), 5)) return;
+            if (length < 8 || !in.read(reinterpret_cast<char*>(b), 5)) return std::nullopt;
             const std::uint64_t rows = std::uint64_t(b[1]) << 8 | b[2], w = std::uint64_t(b[3]) << 8 | b[4];
             const std::uint64_t blocks = ((w + 7) / 8) * ((rows + 7) / 8); // 0 rows: set later by DNL, not checked
-            std::error_code ec;
-            const std::uint64_t size = std::filesystem::file_size(path, ec);
-            if (!ec && size * 8 < blocks)
-                throw IoError(path, "the JPEG header declares " + std::to_string(w) + " x " + std::to_string(rows) + " pixels (" +
-                                        std::to_string(blocks) + " blocks of 8 x 8, each coded in at least one bit: at least " +
-                                        formatBytes((blocks + 7) / 8) + "), but the file is only " + formatBytes(size) +
-                                        (size >= 1024 ? " (" + std::to_string(size) + " bytes)" : std::string()) +
-                                        ": truncated, or not the image it claims to be");
-            return;
+            return Declared{"JPEG", w, rows, double(blocks) / 8.0,
+                            std::to_string(blocks) + " blocks of 8 x 8, each coded in at least one bit: at least " +
+                                formatBytes((blocks + 7) / 8)};
         }
         in.seekg(length - 2, std::ios::cur);
     }
+    return std::nullopt;
 }
 
 // A TIFF's first image (what is read) stores its samples raw or compressed, and each codec expands its bytes at most
@@ -203,20 +198,19 @@ void checkJpegDataSize(const std::string& path)
 // most 4096 bytes). A file shorter than its declared samples over that is cut short or lies about its size: a 12 KB
 // TIFF declaring 20000 x 20000 took 29 s and 4.9 GB to fail ("Read error at scanline"). Other codecs (JPEG, LZMA,
 // ZSTD, ...), BigTIFF and a header that cannot be followed are left to the reader.
-void checkTiffDataSize(const std::string& path)
+std::optional<Declared> tiffDeclares(std::istream& in)
 {
-    std::ifstream in(path, std::ios::binary);
     unsigned char b[12];
-    if (!in.read(reinterpret_cast<char*>(b), 8)) return;
+    if (!in.read(reinterpret_cast<char*>(b), 8)) return std::nullopt;
     const bool little = b[0] == 'I' && b[1] == 'I' && b[2] == 42 && b[3] == 0, big = b[0] == 'M' && b[1] == 'M' && b[2] == 0 && b[3] == 42;
-    if (!little && !big) return;
+    if (!little && !big) return std::nullopt;
     const auto num = [&](const unsigned char* p, int bytes) {
         std::uint64_t v = 0;
         for (int k = 0; k < bytes; ++k) v |= std::uint64_t(p[little ? k : bytes - 1 - k]) << (8 * (little ? k : bytes - 1 - k));
         return v;
     };
     in.seekg(std::streamoff(num(b + 4, 4)));
-    if (!in.read(reinterpret_cast<char*>(b), 2)) return;
+    if (!in.read(reinterpret_cast<char*>(b), 2)) return std::nullopt;
     std::uint64_t w = 0, rows = 0, bits = 1, samples = 1, compression = 1;
     for (std::uint64_t e = 0, n = num(b, 2); e < n && in.read(reinterpret_cast<char*>(b), 12); ++e) {
         const std::uint64_t tag = num(b, 2), type = num(b + 2, 2);
@@ -238,25 +232,38 @@ void checkTiffDataSize(const std::string& path)
     }
     const double expands = compression == 1 ? 1.0 : compression == 32773 ? 64.0 : (compression == 8 || compression == 32946) ? 1032.0
                          : compression == 5 ? 4096.0 : 0.0;
-    if (expands == 0.0 || w == 0 || rows == 0 || bits == 0 || bits > 64 || samples == 0) return;
+    if (expands == 0.0 || w == 0 || rows == 0 || bits == 0 || bits > 64 || samples == 0) return std::nullopt;
     const double declared = double(w) * double(rows) * double(samples) * double(bits) / 8.0, least = declared / expands;
+    return Declared{"TIFF", w, rows, least, formatLargeBytes(declared) + " of samples, at least " + formatLargeBytes(least) + " as stored"};
+}
+
+// A small file can declare any size: one shorter than its header's pixels could be stored in (each format's bound
+// above) is refused before its buffers are allocated, naming both. Read once; other formats are left to the reader.
+void checkDeclaredSize(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
     std::error_code ec;
     const std::uint64_t size = std::filesystem::file_size(path, ec);
-    if (!ec && double(size) < least)
-        throw IoError(path, "the TIFF header declares " + std::to_string(w) + " x " + std::to_string(rows) + " pixels (" +
-                                formatBytes(std::uint64_t(std::min(declared, 9e18))) + " of samples, at least " +
-                                formatBytes(std::uint64_t(std::min(least, 9e18))) + " as stored), but the file is only " +
-                                formatBytes(size) + (size >= 1024 ? " (" + std::to_string(size) + " bytes)" : std::string()) +
-                                ": truncated, or not the image it claims to be");
+    if (!in || ec) return;
+    for (const auto declares : {pngDeclares, jpegDeclares, tiffDeclares}) {
+        in.clear();
+        in.seekg(0);
+        const std::optional<Declared> d = declares(in);
+        if (!d) continue;
+        if (double(size) < d->least)
+            throw IoError(path, "the " + d->format + " header declares " + std::to_string(d->width) + " x " + std::to_string(d->rows) +
+                                    " pixels (" + d->detail + "), but the file is only " + formatBytes(size) +
+                                    (size >= 1024 ? " (" + std::to_string(size) + " bytes)" : std::string()) +
+                                    ": truncated, or not the image it claims to be");
+        return;
+    }
 }
 
 Band readWithOiio(const std::string& path)
 {
     // The header first: a small file can declare any size, and the pixels (as floats, twice: the picture and the
     // band) must fit in memory before they are read.
-    checkPngDataSize(path);
-    checkJpegDataSize(path);
-    checkTiffDataSize(path);
+    checkDeclaredSize(path);
     oiio::Picture pic;
     std::string error = oiio::api().read(path, false, pic);
     if (!error.empty()) throw IoError(path, error);
