@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 TEST(Memory, AvailableIsKnownOnLinux)
 {
@@ -36,4 +37,24 @@ TEST(Memory, FormatBytesPicksTheUnit)
     EXPECT_EQ(galaxy::formatBytes(512), "512 bytes");
     EXPECT_EQ(galaxy::formatBytes(1536), "1.5 KiB");
     EXPECT_EQ(galaxy::formatBytes(std::uint64_t(48) << 30), "48 GiB");
+}
+
+// Two at a time, in order: a run ends between neighbours whose peaks exceed the memory together (here 10 units).
+TEST(Memory, PairedRunsEndWhereTwoNeighboursDoNotFitTogether)
+{
+    using galaxy::pairedRuns;
+    EXPECT_TRUE(pairedRuns({}, 10).empty());
+    EXPECT_EQ(pairedRuns({4}, 10), (std::vector<size_t>{0}));
+    EXPECT_EQ(pairedRuns({4, 6, 4, 5}, 10), (std::vector<size_t>{0}));          // 10, 10 and 9 fit
+    EXPECT_EQ(pairedRuns({4, 7, 2, 2}, 10), (std::vector<size_t>{0, 1}));       // 4 + 7 do not; 7 + 2 do
+    EXPECT_EQ(pairedRuns({2, 9, 3, 2, 2}, 10), (std::vector<size_t>{0, 1, 2})); // 9 alone: 2 + 9 and 9 + 3 do not
+    EXPECT_EQ(pairedRuns({12, 1, 1}, 10), (std::vector<size_t>{0, 1}));         // too large even alone: alone
+    EXPECT_EQ(pairedRuns({3, 12, 12}, 10), (std::vector<size_t>{0, 1, 2}));
+    // Sums beyond 2^64 do not wrap into fitting.
+    const std::uint64_t huge = ~std::uint64_t(0) - 1;
+    EXPECT_EQ(pairedRuns({huge, huge}, 10), (std::vector<size_t>{0, 1}));
+    EXPECT_EQ(pairedRuns({huge, 1}, huge), (std::vector<size_t>{0, 1}));
+    EXPECT_EQ(pairedRuns({huge - 1, 1}, huge), (std::vector<size_t>{0}));
+    // Unknown memory: one run.
+    EXPECT_EQ(pairedRuns({huge, huge, huge}, 0), (std::vector<size_t>{0}));
 }

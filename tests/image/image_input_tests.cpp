@@ -445,3 +445,36 @@ TEST(Input, LuminanceKeepsThePixelScale)
     b.pixel_scale_arcsec = 0.492;
     EXPECT_EQ(luminance(b).pixel_scale_arcsec, 0.492);
 }
+
+// The header alone gives the size readBand gives (for jobs that plan their memory before reading): grey, RGB, RGBA
+// and palette PNGs, a FITS image after an empty primary HDU; a FITS header declaring more than its file holds is
+// refused as readBand refuses it.
+TEST(ImageShape, TheHeaderGivesTheSizeTheBandHas)
+{
+    const std::string dir = test::scratchDir("imageshape");
+    writePng8(dir + "/grey.png", 3, 2, 1, {1, 2, 3, 4, 5, 6});
+    writePng8(dir + "/rgb.png", 2, 3, 3, std::vector<std::uint8_t>(18, 100));
+    writePng8(dir + "/rgba.png", 4, 1, 4, std::vector<std::uint8_t>(16, 200));
+    writePalettePng(dir + "/pal.png", 3, 2, {{118, 0, 255}, {10, 200, 60}}, {0, 1, 0, 1, 1, 0});
+    test::writeFits<float>(dir + "/g.fits", FLOAT_IMG, TFLOAT, 5, 4, std::vector<float>(20, 1.0f));
+    for (const char* name : {"grey.png", "rgb.png", "rgba.png", "pal.png", "g.fits"}) {
+        const ImageShape s = readImageShape(dir + "/" + name);
+        const Band b = readBand(dir + "/" + name);
+        EXPECT_EQ(s.width, b.width) << name;
+        EXPECT_EQ(s.height, b.height) << name;
+        EXPECT_EQ(s.channels, b.channels) << name;
+    }
+    EXPECT_EQ(readImageShape(dir + "/rgba.png").channels, 3);
+    test::writeFits<float>(dir + "/cut.fits", FLOAT_IMG, TFLOAT, 64, 64, std::vector<float>(64 * 64, 1.0f));
+    std::filesystem::resize_file(dir + "/cut.fits", 5760); // the header and one block of the 16 KiB declared
+    for (const auto& read : {std::function<void()>([&] { readImageShape(dir + "/cut.fits"); }),
+                             std::function<void()>([&] { readBand(dir + "/cut.fits"); })}) {
+        try {
+            read();
+            ADD_FAILURE() << "a short FITS file was read";
+        } catch (const IoError& e) {
+            EXPECT_NE(std::string(e.what()).find("cut.fits: the header declares a 64 x 64 image"), std::string::npos) << e.what();
+        }
+    }
+    EXPECT_THROW(readImageShape(dir + "/none.png"), IoError);
+}

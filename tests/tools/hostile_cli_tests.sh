@@ -14,7 +14,8 @@
 #                 not valid, and why (a positive active fraction), render refuses at once, naming the file.
 #   HugeFits      a 5.7 KB FITS whose header declares 100000 x 100000 pixels is refused before allocating, naming
 #                 the declared and the real size; so are a 69-byte PNG declaring 20000 x 20000 (deflate's 1032:1 limit), a 2000-byte JPEG (a bit a block)
-#                 and a 12 KB TIFF (raw, PackBits, deflate or LZW: each codec's limit).
+#                 and a 12 KB TIFF (raw, PackBits, deflate or LZW: each codec's limit); a whole 6000 x 6000 picture
+#                 whose geometry needs more than the memory left is refused from its header, the others measured.
 #   ThicknessRatio  --thickness-ratio (recon and the batch catalogue), --depth and --smooth-snr have a range; its edge runs.
 #   VoxelSize     a --radius-kpc, --scale-length-kpc or distance and pixel scale that make voxels outside what the
 #                 renderers march (1e30 kpc rendered black, 1e-30 failed inside OpenVDB) is refused before any work,
@@ -469,6 +470,26 @@ PY
     oiiotool --pattern constant:color=0,0,0 2048x2048 3 -d uint16 --compression $c -o zeros_$c.tif || bad "a $c TIFF"
     "$bin" geometry zeros_$c.tif 2>tif.err; grep -q "the image is constant" tif.err && ok || bad "zeros in a $c TIFF: $(cat tif.err)"
   done
+  # A whole 6000 x 6000 picture fits as floats (860 MB) but its geometry does not fit under 3 GB (about 3.3 GB): it is
+  # refused from its header, before a pixel is read, with the estimate (not killed, or bad_alloc, half-way). With
+  # others, they are measured and it is the one that fails.
+  /usr/bin/python3 - <<'PY'
+import struct, zlib
+def chunk(t, d): return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d))
+ihdr = struct.pack(">IIBBBBB", 6000, 6000, 8, 2, 0, 0, 0)
+idat = zlib.compress(b"\0" * (6000 * (1 + 3 * 6000)), 9)
+open("big.png", "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat) + chunk(b"IEND", b""))
+PY
+  EXPECT_TIMEOUT=10 expect_error "a 6000 x 6000 picture under 3 GB" \
+    "galaxyvdb geometry: big.png: the geometry of a 6000 x 6000 picture needs about 3.1 GiB of memory, but only .* is available \(address space left under ulimit -v.*\); bin or crop it" \
+    bash -c 'ulimit -v 3145728 && exec "$@"' limited "$bin" geometry big.png
+  cp v.png v2.png; rm -f out.txt err.txt
+  EXPECT_TIMEOUT=60 expect_error "big.png among others under 3 GB" \
+    "galaxyvdb geometry: 1 of 3 images failed: big.png\$" \
+    bash -c 'ulimit -v 3145728 && exec "$@"' limited "$bin" geometry v.png big.png v2.png --json -q
+  grep -q "big.png: the geometry of a 6000 x 6000 picture needs about" err.txt && ok || bad "big.png's error: $(cat err.txt)"
+  /usr/bin/python3 -c 'import json, sys; a = json.load(open("out.txt")); sys.exit([("error" in e) for e in a] != [False, True, False])' &&
+    ok || bad "the two others were not measured: $(head -c 600 out.txt)"
   ;;
 ThicknessRatio)
   # 1e-6 allocated until bad_alloc, 0.01 ran for minutes, 1e-300 built a thin disk (under ulimit -v: a regression

@@ -6,6 +6,7 @@
 #include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -77,6 +78,14 @@ void requireMemory(std::uint64_t bytes, const std::string& what, const std::stri
     if (a.source.empty() || bytes <= a.bytes) return;
     throw InputError(what + " needs about " + formatBytes(bytes) + " of memory, but only " + formatBytes(a.bytes) +
                      " is available (" + a.source + ")" + (hint.empty() ? "" : "; " + hint));
+}
+
+std::vector<size_t> pairedRuns(const std::vector<std::uint64_t>& peaks, std::uint64_t available)
+{
+    std::vector<size_t> starts;
+    for (size_t i = 0; i < peaks.size(); ++i)
+        if (i == 0 || (available > 0 && peaks[i - 1] > available - std::min(available, peaks[i]))) starts.push_back(i);
+    return starts;
 }
 
 void requireDiskRoom(const std::string& dir, std::uint64_t bytes, const std::string& what, const std::string& hint)

@@ -6,6 +6,7 @@
 //   galaxy::requireDiskRoom("out/fly", frames * w * h * 3, "576 frames of 1280x720", "render fewer frames");
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace galaxy {
 
@@ -24,6 +25,12 @@ std::string formatBytes(std::uint64_t bytes);
 /// Throws InputError "<what> needs about X of memory, but only Y is available (<source>); <hint>"
 /// when `bytes` exceeds the available memory. Does nothing when that is unknown.
 void requireMemory(std::uint64_t bytes, const std::string& what, const std::string& hint = {});
+
+/// Jobs done in order, each started while the one before it may still run (two at a time), split into runs done one
+/// after another: a run ends between two neighbours whose peaks (bytes) do not fit in `available` together, so that
+/// only jobs that fit together overlap (a job too large even alone is left to its own requireMemory). The index of
+/// each run's first job: {0} for one run, {} for no jobs; `available` 0 (unknown) makes one run.
+std::vector<size_t> pairedRuns(const std::vector<std::uint64_t>& peaks, std::uint64_t available);
 
 /// Throws IoError naming `dir` when the folder (or, while it does not exist, its nearest existing parent) is not
 /// writable, or when its file system has less than `bytes` free for this user: "<what> need(s) at least about X

@@ -79,14 +79,15 @@ Image<float> gaussianBlur(const Image<float>& img, double sigma)
 Image<float> boxBlur(const Image<float>& img, int r)
 {
     const int w = img.width, h = img.height;
-    std::vector<double> rs(img.size()), rc(img.size()); // the rows' window sums and counts
+    std::vector<double> rs(img.size());                  // the rows' window sums
+    std::vector<float> rc(img.size());                   // and counts (whole numbers: exact as floats, 4 bytes a pixel less)
     tbb::parallel_for(tbb::blocked_range<int>(0, h), [&](const tbb::blocked_range<int>& rows) {
         for (int y = rows.begin(); y < rows.end(); ++y)
             for (int x = 0; x < w; ++x) {
                 double s = 0.0, c = 0.0;
                 for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx)
                     if (const float v = img[size_t(y) * w + xx]; !std::isnan(v)) s += v, c += 1.0;
-                rs[size_t(y) * w + x] = s, rc[size_t(y) * w + x] = c;
+                rs[size_t(y) * w + x] = s, rc[size_t(y) * w + x] = float(c);
             }
     });
     Image<float> out(w, h);
@@ -97,7 +98,7 @@ Image<float> boxBlur(const Image<float>& img, int r)
             std::fill(c.begin(), c.end(), 0.0);
             for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
                 const double* rsy = &rs[size_t(yy) * w];
-                const double* rcy = &rc[size_t(yy) * w];
+                const float* rcy = &rc[size_t(yy) * w];
                 for (int x = 0; x < w; ++x) s[size_t(x)] += rsy[x], c[size_t(x)] += rcy[x];
             }
             for (int x = 0; x < w; ++x)

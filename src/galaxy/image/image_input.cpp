@@ -332,10 +332,18 @@ void checkFitsDataSize(fitsfile* f, const std::string& path, int bitpix, int w, 
                   "use a smaller (cropped or binned) image");
 }
 
-Band readFits(const std::string& path)
+namespace {
+
+// A FITS file's first image HDU, opened and its header read (readFits, readImageShape).
+struct FitsImageHeader {
+    FitsCloser file;
+    int bitpix = 0, width = 0, height = 0, planes = 1;
+};
+
+void openFitsImage(const std::string& path, FitsImageHeader& hdr)
 {
     if (!std::filesystem::is_regular_file(path)) throw IoError(path, "no such file");
-    FitsCloser file;
+    FitsCloser& file = hdr.file;
     int status = 0;
     // The file as named: fits_open_diskfile, not fits_open_image, which parses cfitsio's extended file-name syntax and
     // calls "m51[1].fits" (an archive's cut-out name) a "parse error in input file URL". So the first HDU that holds
@@ -350,9 +358,9 @@ Band readFits(const std::string& path)
         }
     }
     constexpr int kMaxAxes = 9;
-    int bitpix = 0, naxis = 0;
+    int naxis = 0;
     LONGLONG naxes[kMaxAxes] = {0};
-    if (fits_get_img_paramll(file.f, kMaxAxes, &bitpix, &naxis, naxes, &status)) throw IoError(path, "cannot read the image header: " + fitsMessage(status));
+    if (fits_get_img_paramll(file.f, kMaxAxes, &hdr.bitpix, &naxis, naxes, &status)) throw IoError(path, "cannot read the image header: " + fitsMessage(status));
     if (naxis < 2 || naxis > kMaxAxes) throw IoError(path, "FITS image has " + std::to_string(naxis) + " axes; expected a 2D image");
     LONGLONG planes = 1;
     for (int a = 2; a < naxis; ++a) planes *= naxes[a];
@@ -361,7 +369,19 @@ Band readFits(const std::string& path)
     }
     if (naxes[0] <= 0 || naxes[1] <= 0) throw IoError(path, "FITS image has no pixels");
     if (naxes[0] > std::numeric_limits<int>::max() || naxes[1] > std::numeric_limits<int>::max()) throw IoError(path, "FITS image is too large");
-    const int w = int(naxes[0]), h = int(naxes[1]), nc = int(planes);
+    hdr.width = int(naxes[0]), hdr.height = int(naxes[1]), hdr.planes = int(planes);
+}
+
+} // namespace
+
+Band readFits(const std::string& path)
+{
+    FitsImageHeader hdr;
+    openFitsImage(path, hdr);
+    FitsCloser& file = hdr.file;
+    int status = 0;
+    constexpr int kMaxAxes = 9;
+    const int bitpix = hdr.bitpix, w = hdr.width, h = hdr.height, nc = hdr.planes;
     checkFitsDataSize(file.f, path, bitpix, w, h, nc);
 
     // BSCALE/BZERO are applied by cfitsio; BLANK values and NaNs come back as the null value NaN
@@ -398,6 +418,22 @@ Band readBand(const std::string& path, const InputOptions& opt)
         convertToSceneLinear(band, from, opt.config);
     }
     return band;
+}
+
+ImageShape readImageShape(const std::string& path)
+{
+    if (!std::filesystem::exists(path)) throw IoError(path, "no such file");
+    if (isFitsFile(path)) {
+        FitsImageHeader hdr;
+        openFitsImage(path, hdr);
+        checkFitsDataSize(hdr.file.f, path, hdr.bitpix, hdr.width, hdr.height, hdr.planes);
+        return {hdr.width, hdr.height, hdr.planes};
+    }
+    checkDeclaredSize(path);
+    oiio::Picture pic;
+    if (const std::string error = oiio::api().read(path, false, pic); !error.empty()) throw IoError(path, error);
+    if (pic.width <= 0 || pic.height <= 0 || pic.channels <= 0) throw IoError(path, "image has no pixels");
+    return {pic.width, pic.height, pic.channels >= 3 ? 3 : 1};
 }
 
 void checkSameGrid(const std::vector<Band>& bands)

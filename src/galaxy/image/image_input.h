@@ -53,6 +53,14 @@ struct InputOptions {
 /// cannot be read or holds no usable image, InputError for an unknown colour space.
 Band readBand(const std::string& path, const InputOptions& opt = {});
 
+/// A picture's size as readBand would give it, from its header alone (nothing the size of the picture is read or
+/// allocated): for a job to say before reading it what it will need. Throws as readBand does for a file it cannot
+/// open or whose header declares more than the file can hold.
+struct ImageShape {
+    int width = 0, height = 0, channels = 0; ///< channels: 3 for RGB(A...), 1 for grey(+alpha)
+};
+ImageShape readImageShape(const std::string& path);
+
 /// Reads a FITS file's first image HDU with cfitsio (used by readBand; no colour conversion).
 Band readFits(const std::string& path);
 

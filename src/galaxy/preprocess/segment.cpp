@@ -579,9 +579,14 @@ void segmentWeight(GalaxySegment& g, const Ellipse& e)
 {
     const int w = g.label.width, h = g.label.height, r = g.smooth_radius;
     const size_t n = g.label.size();
-    Image<float> inside(w, h), other(w, h);
-    for (size_t i = 0; i < n; ++i) inside[i] = g.label[i] == 1 ? 1.0f : 0.0f, other[i] = g.label[i] == 2 ? 1.0f : 0.0f;
-    const Image<float> wIn = boxBlur(boxBlur(inside, r), r), wOther = boxBlur(other, r);
+    // Each mask is blurred and let go before the next is made (the stage's peak memory is here).
+    const auto blurred = [&](std::uint8_t label, int passes) {
+        Image<float> m(w, h);
+        for (size_t i = 0; i < n; ++i) m[i] = g.label[i] == label ? 1.0f : 0.0f;
+        for (int p = 0; p < passes; ++p) m = boxBlur(m, r);
+        return m;
+    };
+    Image<float> wIn = blurred(1, 2), wOther = blurred(2, 1);
     g.weight = Image<float>(w, h);
     g.fade = Image<float>(w, h);
     const double r0 = g.outer_radius_px, r1 = g.map_radius_px;
@@ -597,10 +602,12 @@ void segmentWeight(GalaxySegment& g, const Ellipse& e)
             if (g.label[i] == 2) continue;
             g.weight[i] = float(std::clamp(double(wIn[i]), 0.0, 1.0) * (1.0 - std::clamp(double(wOther[i]), 0.0, 1.0)) * taper * border);
         }
+    wIn = Image<float>(0, 0);
+    wOther = Image<float>(0, 0);
     // Near NaN blanks: fade over the smoothing length too.
-    Image<float> valid(w, h);
-    for (size_t i = 0; i < n; ++i) valid[i] = g.label[i] == 3 ? 0.0f : 1.0f;
-    const Image<float> vb = boxBlur(valid, r);
+    Image<float> vb(w, h);
+    for (size_t i = 0; i < n; ++i) vb[i] = g.label[i] == 3 ? 0.0f : 1.0f;
+    vb = boxBlur(vb, r);
     for (size_t i = 0; i < n; ++i) {
         const float f = float(std::clamp(2.0 * vb[i] - 1.0, 0.0, 1.0));
         g.weight[i] *= f;
@@ -608,13 +615,12 @@ void segmentWeight(GalaxySegment& g, const Ellipse& e)
     }
 }
 
-} // namespace
-
-GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOptions& opt)
+// 1-4: the sources, the outer isophote, the ellipses and the map radius into `g`; the ellipse the weight is tapered
+// on. Its blurred copies of the picture are freed before the weight is made (a quarter of the stage's peak memory).
+Ellipse segmentMeasure(const Band& band, const Moments& m, const SegmentOptions& opt, GalaxySegment& g)
 {
     const int w = band.width, h = band.height;
     const size_t n = band.pixelCount();
-    GalaxySegment g;
     const Image<float> L = luminance(band);
     const int r = opt.smooth_radius > 0 ? opt.smooth_radius : std::max(2, std::min(w, h) / 100);
     g.smooth_radius = r;
@@ -677,6 +683,15 @@ GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOpt
                           " found next to the galaxy and masked");
     g.map_radius_px = std::max(4.0, g.outer_radius_px * opt.margin);
     stopAtPictureBorder(g, e, exterior, opt.margin);
+    return e;
+}
+
+} // namespace
+
+GalaxySegment segmentGalaxy(const Band& band, const Moments& m, const SegmentOptions& opt)
+{
+    GalaxySegment g;
+    const Ellipse e = segmentMeasure(band, m, opt, g);
     segmentWeight(g, e);
     return g;
 }

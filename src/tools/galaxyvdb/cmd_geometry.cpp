@@ -6,6 +6,7 @@
 #include "galaxy/core/atomic_dir.h"
 #include "galaxy/core/atomic_file.h"
 #include "galaxy/core/error.h"
+#include "galaxy/core/memory.h"
 #include "galaxy/preprocess/preprocess.h"
 #include "galaxy/recon/fit_json.h"
 #include "galaxy/recon/geometry_sheet.h"
@@ -98,6 +99,10 @@ Measured measure(const GeometryCliOptions& o, const std::string& image, const st
     galaxy::InputOptions in;
     in.colorspace = o.colorspace;
     in.config = o.ocio;
+    // Refused before the picture is read when the stage cannot finish in the memory left (not killed half-way).
+    const galaxy::ImageShape shape = galaxy::readImageShape(image);
+    galaxy::requireMemory(galaxy::geometryPeakBytes(shape), image + ": the geometry of a " + std::to_string(shape.width) + " x " +
+                          std::to_string(shape.height) + " picture", "bin or crop it (half the width and height needs a quarter)");
     const galaxy::Band band = galaxy::readBand(image, in);
     galaxy::PreprocessOptions p;
     p.remove_stars = !o.keepStars;
@@ -163,6 +168,29 @@ int runGeometry(const GeometryCliOptions& o)
     return 0;
 }
 
+// Several images, measured two at a time where their two peaks fit in the memory available (headers read first).
+struct MemoryPlan {
+    std::vector<std::uint64_t> peaks; ///< geometryPeakBytes; 0 for a header that cannot be read (its error comes when measured)
+    std::uint64_t available = 0;
+    std::vector<size_t> runs; ///< galaxy::pairedRuns
+};
+
+MemoryPlan planMemory(const std::vector<std::string>& images)
+{
+    MemoryPlan plan;
+    for (const std::string& image : images) {
+        std::uint64_t peak = 0;
+        try {
+            peak = galaxy::geometryPeakBytes(galaxy::readImageShape(image));
+        } catch (const std::exception&) {
+        }
+        plan.peaks.push_back(peak);
+    }
+    plan.available = galaxy::availableMemory().bytes;
+    plan.runs = galaxy::pairedRuns(plan.peaks, plan.available);
+    return plan;
+}
+
 // Several images: figures as <folder>/<stem>.png, checked before any work (a folder, no two inputs on one name); the
 // folder is made by runGeometries, after the checks.
 std::vector<std::string> figurePaths(const GeometryCliOptions& o)
@@ -212,10 +240,10 @@ int runGeometries(const GeometryCliOptions& o)
     const size_t n = o.images.size();
     std::vector<std::string> failed;
     std::vector<galaxy::GeometrySheetEntry> sheet;
-    size_t next = 0, done = 0;
+    size_t next = 0, end = 0, done = 0;
     using Result = std::pair<size_t, Measured>;
     const auto take = [&](tbb::flow_control& fc) -> size_t {
-        if (next == n || stop.load()) fc.stop();
+        if (next == end || stop.load()) fc.stop();
         return next++;
     };
     const auto work = [&](size_t i) {
@@ -249,10 +277,21 @@ int runGeometries(const GeometryCliOptions& o)
     };
     if (o.json) std::cout << "[\n" << std::flush;
     // Two images under way: 18 photographs in 3.5 s against 4.5 s one at a time (and 3.4 s three at a time) on 2 cores;
-    // more would hold more pictures in memory at once for little.
-    tbb::parallel_pipeline(2, tbb::make_filter<void, size_t>(tbb::filter_mode::serial_in_order, take) &
-                                  tbb::make_filter<size_t, Result>(tbb::filter_mode::parallel, work) &
-                                  tbb::make_filter<Result, void>(tbb::filter_mode::serial_in_order, print));
+    // more would hold more pictures in memory at once for little. Two whose peaks do not fit together are not.
+    const MemoryPlan plan = planMemory(o.images);
+    for (size_t r = 0; r < plan.runs.size() && !stop.load(); ++r) {
+        next = plan.runs[r];
+        end = r + 1 < plan.runs.size() ? plan.runs[r + 1] : n;
+        const bool eachFits = plan.peaks[next] <= plan.available && (next == 0 || plan.peaks[next - 1] <= plan.available);
+        if (r > 0 && !o.quiet && eachFits) // one that does not fit even alone is refused with its own message
+            std::fprintf(stderr, "geometry: %s and %s need about %s and %s, together more than the %s available: one after the other\n",
+                         o.images[next - 1].c_str(), o.images[next].c_str(), galaxy::formatBytes(plan.peaks[next - 1]).c_str(),
+                         galaxy::formatBytes(plan.peaks[next]).c_str(), galaxy::formatBytes(plan.available).c_str());
+        tbb::parallel_pipeline(end - next >= 2 ? 2 : 1,
+                               tbb::make_filter<void, size_t>(tbb::filter_mode::serial_in_order, take) &
+                                   tbb::make_filter<size_t, Result>(tbb::filter_mode::parallel, work) &
+                                   tbb::make_filter<Result, void>(tbb::filter_mode::serial_in_order, print));
+    }
     if (o.json) std::cout << (done > 0 ? "\n]\n" : "]\n") << std::flush;
     if (!o.figure.empty()) galaxy::writeFileAtomically(o.figure + "/index.html", galaxy::geometrySheetHtml(sheet, n));
     if (done < n)
