@@ -14,7 +14,7 @@
 #                 not valid, and why (a positive active fraction), render refuses at once, naming the file.
 #   HugeFits      a 5.7 KB FITS whose header declares 100000 x 100000 pixels is refused before allocating, naming
 #                 the declared and the real size; so are a 69-byte PNG declaring 20000 x 20000 (deflate's 1032:1 limit), a 2000-byte JPEG (a bit a block)
-#                 and a 12 KB TIFF (raw, PackBits, deflate or LZW: each codec's limit); a whole 6000 x 6000 picture
+#                 and a 12 KB TIFF or BigTIFF (raw, PackBits, deflate or LZW: each codec's limit); a whole 6000 x 6000 picture
 #                 whose geometry needs more than the memory left is refused from its header, the others measured.
 #   ThicknessRatio  --thickness-ratio (recon and the batch catalogue), --depth and --smooth-snr have a range; its edge runs.
 #   VoxelSize     a --radius-kpc, --scale-length-kpc or distance and pixel scale that make voxels outside what the
@@ -466,6 +466,24 @@ PY
   EXPECT_TIMEOUT=10 expect_error "a 12 KB TIFF declaring 20000 x 20000" \
     "galaxyvdb geometry: lying.tif: the TIFF header declares 20000 x 20000 pixels \(1.1 GiB of samples, at least 1.1 GiB as stored\), but the file is only 12 KiB" \
     "${limited[@]}" "$bin" geometry lying.tif
+  # So is a BigTIFF (8-byte offsets, 20-byte entries) declaring it; a whole BigTIFF passes.
+  oiiotool --pattern constant:color=0.5,0.5,0.5 64x64 3 -d uint8 --compression none --attrib tiff:bigtiff 1 -o b64.tif &&
+    /usr/bin/python3 - <<'PY' || bad "a BigTIFF"
+import struct
+d = bytearray(open("b64.tif", "rb").read())
+assert d[:4] == b"II+\0", d[:4]
+ifd = struct.unpack("<Q", d[8:16])[0]
+for k in range(struct.unpack("<Q", d[ifd:ifd + 8])[0]):
+    e = ifd + 8 + 20 * k
+    tag, typ = struct.unpack("<HH", d[e:e + 4])
+    if tag in (256, 257, 278):  # width, length, rows per strip
+        d[e + 12:e + 20] = struct.pack("<HHI", 20000, 0, 0) if typ == 3 else struct.pack("<II", 20000, 0) if typ == 4 else struct.pack("<Q", 20000)
+open("lying_big.tif", "wb").write(bytes(d))
+PY
+  EXPECT_TIMEOUT=10 expect_error "a 12 KB BigTIFF declaring 20000 x 20000" \
+    "galaxyvdb geometry: lying_big.tif: the BigTIFF header declares 20000 x 20000 pixels \(1.1 GiB of samples, at least 1.1 GiB as stored\), but the file is only 12 KiB" \
+    "${limited[@]}" "$bin" geometry lying_big.tif
+  "$bin" geometry b64.tif 2>b64.err; grep -q "the image is constant" b64.err && ok || bad "a whole BigTIFF: $(cat b64.err)"
   for c in packbits zip; do
     oiiotool --pattern constant:color=0,0,0 2048x2048 3 -d uint16 --compression $c -o zeros_$c.tif || bad "a $c TIFF"
     "$bin" geometry zeros_$c.tif 2>tif.err; grep -q "the image is constant" tif.err && ok || bad "zeros in a $c TIFF: $(cat tif.err)"

@@ -140,7 +140,7 @@ void convertToSceneLinear(Band& band, const std::string& from, const std::string
 
 // What a picture's header declares, against which its file's length is checked before any buffer (checkDeclaredSize).
 struct Declared {
-    std::string format;             ///< "PNG", "JPEG", "TIFF"
+    std::string format;             ///< "PNG", "JPEG", "TIFF", "BigTIFF"
     std::uint64_t width = 0, rows = 0;
     double least = 0.0;             ///< the fewest bytes that can hold what is declared
     std::string detail;             ///< how `least` follows, for the message
@@ -196,34 +196,43 @@ std::optional<Declared> jpegDeclares(std::istream& in)
 // A TIFF's first image (what is read) stores its samples raw or compressed, and each codec expands its bytes at most
 // so far: none 1, PackBits 64 (a run of 128 in 2 bytes), deflate 1032, LZW 4096 (a code of 9 bits or more gives at
 // most 4096 bytes). A file shorter than its declared samples over that is cut short or lies about its size: a 12 KB
-// TIFF declaring 20000 x 20000 took 29 s and 4.9 GB to fail ("Read error at scanline"). Other codecs (JPEG, LZMA,
-// ZSTD, ...), BigTIFF and a header that cannot be followed are left to the reader.
+// TIFF declaring 20000 x 20000 took 29 s and 4.9 GB to fail ("Read error at scanline"). Classic TIFF and BigTIFF
+// (8-byte offsets and counts, 20-byte entries). Other codecs (JPEG, LZMA, ZSTD, ...) and a header that cannot be
+// followed are left to the reader.
 std::optional<Declared> tiffDeclares(std::istream& in)
 {
-    unsigned char b[12];
+    unsigned char b[20];
     if (!in.read(reinterpret_cast<char*>(b), 8)) return std::nullopt;
-    const bool little = b[0] == 'I' && b[1] == 'I' && b[2] == 42 && b[3] == 0, big = b[0] == 'M' && b[1] == 'M' && b[2] == 0 && b[3] == 42;
-    if (!little && !big) return std::nullopt;
+    const bool little = b[0] == 'I' && b[1] == 'I', bigEndian = b[0] == 'M' && b[1] == 'M';
+    if (!little && !bigEndian) return std::nullopt;
     const auto num = [&](const unsigned char* p, int bytes) {
         std::uint64_t v = 0;
         for (int k = 0; k < bytes; ++k) v |= std::uint64_t(p[little ? k : bytes - 1 - k]) << (8 * (little ? k : bytes - 1 - k));
         return v;
     };
-    in.seekg(std::streamoff(num(b + 4, 4)));
-    if (!in.read(reinterpret_cast<char*>(b), 2)) return std::nullopt;
+    const std::uint64_t version = num(b + 2, 2);
+    const bool bigTiff = version == 43;
+    if (version != 42 && !(bigTiff && num(b + 4, 2) == 8 && num(b + 6, 2) == 0)) return std::nullopt;
+    // Offsets and value fields: 4 bytes (classic) or 8 (BigTIFF); the entry count 2 or 8; an entry 12 or 20 bytes.
+    const int off = bigTiff ? 8 : 4, countBytes = bigTiff ? 8 : 2, entry = bigTiff ? 20 : 12;
+    if (bigTiff && !in.read(reinterpret_cast<char*>(b + 8), 8)) return std::nullopt;
+    in.seekg(std::streamoff(num(b + (bigTiff ? 8 : 4), off)));
+    if (!in.read(reinterpret_cast<char*>(b), countBytes)) return std::nullopt;
     std::uint64_t w = 0, rows = 0, bits = 1, samples = 1, compression = 1;
-    for (std::uint64_t e = 0, n = num(b, 2); e < n && in.read(reinterpret_cast<char*>(b), 12); ++e) {
+    for (std::uint64_t e = 0, n = num(b, countBytes); e < n && in.read(reinterpret_cast<char*>(b), entry); ++e) {
         const std::uint64_t tag = num(b, 2), type = num(b + 2, 2);
-        if (type != 3 && type != 4) continue; // SHORT or LONG; the first value is inline for these tags
-        const std::uint64_t v = num(b + 8, type == 3 ? 2 : 4);
+        const int size = type == 3 ? 2 : type == 4 ? 4 : type == 16 ? 8 : 0; // SHORT, LONG, LONG8 (BigTIFF)
+        if (size == 0 || size > off) continue;
+        const unsigned char* value = b + 4 + off; // the first value is inline for these tags
+        const std::uint64_t v = num(value, size), count = num(b + 4, off);
         if (tag == 256) w = v;
         else if (tag == 257) rows = v;
-        else if (tag == 258 && num(b + 4, 4) * (type == 3 ? 2 : 4) <= 4) bits = v;
+        else if (tag == 258 && count * std::uint64_t(size) <= std::uint64_t(off)) bits = v;
         else if (tag == 258) { // one value per sample, stored at an offset: the first
             const std::streampos here = in.tellg();
-            unsigned char first[4];
-            in.seekg(std::streamoff(num(b + 8, 4)));
-            if (in.read(reinterpret_cast<char*>(first), type == 3 ? 2 : 4)) bits = num(first, type == 3 ? 2 : 4);
+            unsigned char first[8];
+            in.seekg(std::streamoff(num(value, off)));
+            if (in.read(reinterpret_cast<char*>(first), size)) bits = num(first, size);
             in.clear();
             in.seekg(here);
         }
@@ -234,7 +243,8 @@ std::optional<Declared> tiffDeclares(std::istream& in)
                          : compression == 5 ? 4096.0 : 0.0;
     if (expands == 0.0 || w == 0 || rows == 0 || bits == 0 || bits > 64 || samples == 0) return std::nullopt;
     const double declared = double(w) * double(rows) * double(samples) * double(bits) / 8.0, least = declared / expands;
-    return Declared{"TIFF", w, rows, least, formatLargeBytes(declared) + " of samples, at least " + formatLargeBytes(least) + " as stored"};
+    return Declared{bigTiff ? "BigTIFF" : "TIFF", w, rows, least,
+                    formatLargeBytes(declared) + " of samples, at least " + formatLargeBytes(least) + " as stored"};
 }
 
 // A small file can declare any size: one shorter than its header's pixels could be stored in (each format's bound
