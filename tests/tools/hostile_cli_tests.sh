@@ -488,7 +488,7 @@ PY
     oiiotool --pattern constant:color=0,0,0 2048x2048 3 -d uint16 --compression $c -o zeros_$c.tif || bad "a $c TIFF"
     "$bin" geometry zeros_$c.tif 2>tif.err; grep -q "the image is constant" tif.err && ok || bad "zeros in a $c TIFF: $(cat tif.err)"
   done
-  # A whole 6000 x 6000 picture fits as floats (860 MB) but its geometry does not fit under 3 GB (about 3.3 GB): it is
+  # A whole 6000 x 6000 picture fits as floats (860 MB) but its geometry does not fit under 3 GB (about 3.2 GB): it is
   # refused from its header, before a pixel is read, with the estimate (not killed, or bad_alloc, half-way). With
   # others, they are measured and it is the one that fails.
   /usr/bin/python3 - <<'PY'
@@ -499,7 +499,7 @@ idat = zlib.compress(b"\0" * (6000 * (1 + 3 * 6000)), 9)
 open("big.png", "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat) + chunk(b"IEND", b""))
 PY
   EXPECT_TIMEOUT=10 expect_error "a 6000 x 6000 picture under 3 GB" \
-    "galaxyvdb geometry: big.png: the geometry of a 6000 x 6000 picture needs about 3.1 GiB of memory, but only .* is available \(address space left under ulimit -v.*\); bin or crop it" \
+    "galaxyvdb geometry: big.png: the geometry of a 6000 x 6000 picture needs about 3.4 GiB of memory, but only .* is available \(address space left under ulimit -v.*\); bin or crop it" \
     bash -c 'ulimit -v 3145728 && exec "$@"' limited "$bin" geometry big.png
   cp v.png v2.png; rm -f out.txt err.txt
   EXPECT_TIMEOUT=60 expect_error "big.png among others under 3 GB" \

@@ -54,7 +54,7 @@ Band deprojectOnGrid(const Band& b, const Preprocessed& p, const DeprojectOption
 std::uint64_t geometryPeakBytes(const ImageShape& shape)
 {
     const std::uint64_t pixels = std::uint64_t(std::max(0, shape.width)) * std::uint64_t(std::max(0, shape.height));
-    return pixels * (60 + 10 * std::uint64_t(std::max(1, shape.channels))) + (std::uint64_t(64) << 20);
+    return pixels * (70 + 10 * std::uint64_t(std::max(1, shape.channels))) + (std::uint64_t(64) << 20);
 }
 
 Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)

@@ -441,10 +441,11 @@ void denoiseFaceOn(Preprocessed& p, const DenoiseOptions& opt, const DeprojectOp
 Preprocessed preprocess(const Band& band, const PreprocessOptions& opt = {});
 
 /// The most memory preprocess() holds at once for the geometry alone (DeprojectOptions::resample off), the picture
-/// as read included, for a `shape` picture: (60 + 10 x channels) bytes a pixel and 64 MiB (OpenImageIO's buffer for
-/// converting the rows it reads). Measured peaks, less the libraries' 140 MB (README, "The geometry stage"): 69 bytes a
-/// pixel grey and 80-87 RGB(A) at 3072^2; the estimate is 11-13% above the larger. For a job to say before it reads a
-/// picture whether it can finish, and for `galaxyvdb geometry` to measure two at a time only where both fit.
+/// as read included, for a `shape` picture: (70 + 10 x channels) bytes a pixel and 64 MiB (OpenImageIO's buffer for
+/// converting the rows it reads). Measured peaks less the libraries' (pipeline/bench_geometry_memory.sh): 89 bytes a
+/// pixel RGB(A) and 70 grey at 2048^2 and 3072^2, rising slowly with the size; the estimate is 12-14% above them
+/// there, more for smaller pictures. For a job to say before it reads a picture whether it can finish, and for
+/// `galaxyvdb geometry` to measure two at a time only where both fit.
 std::uint64_t geometryPeakBytes(const ImageShape& shape);
 
 /// Several bands of one galaxy on one grid (checkSameGrid): each band gets its own sky and star

@@ -1,6 +1,7 @@
 // galaxyvdb geometry: pre-processing alone (sky, stars, segmentation, centre, PA, inclination, outer radius, the
 // cues and which decided), the same code recon runs (0.3-0.7 s on 2 cores for the 256^2 and 512^2 real photographs: README).
-// Several images go through one process, which opens OpenImageIO's module (a quarter of a second) once for all.
+// Several images go through one process, which opens OpenImageIO's module (a quarter of a second) once for all, two at
+// a time where their peaks (estimated from their headers) fit in the memory available together.
 #include "commands.h"
 
 #include "galaxy/core/atomic_dir.h"
@@ -311,7 +312,7 @@ void addGeometryCommand(CLI::App& app, Runner& run)
     auto o = std::make_shared<GeometryCliOptions>();
     CLI::App* c = app.add_subcommand("geometry", "Measure a galaxy's centre, PA, inclination and outer radius (recon's pre-processing alone)");
     c->add_option("images", o->images, "Visible-light image(s) (FITS, PNG, JPEG, TIFF, EXR); several are measured in one "
-                                       "process, two at a time, printed in the order given")->required();
+                                       "process, two at a time (one at a time where two would not fit in memory), printed in the order given")->required();
     c->add_flag("--json", o->json, "Print fit.json's 'deprojection' object (with the cues) instead of the summary; with several images a JSON array of them");
     c->add_option("-o,--output", o->figure, "Write the geometry figure (PNG or TIFF): ellipses, axes, bar, masks, stars; "
                                            "with several images a folder: one <name>.png each and index.html, a contact sheet of them");
