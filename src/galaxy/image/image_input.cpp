@@ -269,24 +269,30 @@ void checkDeclaredSize(const std::string& path)
     }
 }
 
+// An OpenImageIO picture's header (no pixels), once its declared size is checked against the file (readWithOiio,
+// readImageShape).
+oiio::Picture readOiioHeader(const std::string& path)
+{
+    checkDeclaredSize(path);
+    oiio::Picture pic;
+    if (const std::string error = oiio::api().read(path, false, pic); !error.empty()) throw IoError(path, error);
+    if (pic.width <= 0 || pic.height <= 0 || pic.channels <= 0) throw IoError(path, "image has no pixels");
+    if (pic.depth > 1) throw IoError(path, "volume images are not supported");
+    return pic;
+}
+
 Band readWithOiio(const std::string& path)
 {
     // The header first: a small file can declare any size, and the pixels (as floats, twice: the picture and the
     // band) must fit in memory before they are read.
-    checkDeclaredSize(path);
-    oiio::Picture pic;
-    std::string error = oiio::api().read(path, false, pic);
-    if (!error.empty()) throw IoError(path, error);
-    if (pic.width <= 0 || pic.height <= 0 || pic.channels <= 0) throw IoError(path, "image has no pixels");
-    if (pic.depth > 1) throw IoError(path, "volume images are not supported");
+    oiio::Picture pic = readOiioHeader(path);
     try {
         requireMemory(2 * std::uint64_t(pic.width) * std::uint64_t(pic.height) * std::uint64_t(pic.channels) * sizeof(float),
                       "a " + std::to_string(pic.width) + " x " + std::to_string(pic.height) + " picture");
     } catch (const InputError& e) {
         throw IoError(path, e.what());
     }
-    error = oiio::api().read(path, true, pic);
-    if (!error.empty()) throw IoError(path, error);
+    if (const std::string error = oiio::api().read(path, true, pic); !error.empty()) throw IoError(path, error);
     // RGB(A...) keeps the first three channels; grey(+alpha) keeps one
     const int nc = pic.channels;
     Band band(pic.width, pic.height, nc >= 3 ? 3 : 1);
@@ -344,6 +350,8 @@ void checkFitsDataSize(fitsfile* f, const std::string& path, int bitpix, int w, 
 
 namespace {
 
+constexpr int kMaxAxes = 9; // the most axes a FITS image may have (a 2D image, RGB planes or axes of length 1 beyond)
+
 // A FITS file's first image HDU, opened and its header read (readFits, readImageShape).
 struct FitsImageHeader {
     FitsCloser file;
@@ -367,7 +375,6 @@ void openFitsImage(const std::string& path, FitsImageHeader& hdr)
             throw IoError(path, "cannot read the next HDU: " + fitsMessage(status));
         }
     }
-    constexpr int kMaxAxes = 9;
     int naxis = 0;
     LONGLONG naxes[kMaxAxes] = {0};
     if (fits_get_img_paramll(file.f, kMaxAxes, &hdr.bitpix, &naxis, naxes, &status)) throw IoError(path, "cannot read the image header: " + fitsMessage(status));
@@ -390,7 +397,6 @@ Band readFits(const std::string& path)
     openFitsImage(path, hdr);
     FitsCloser& file = hdr.file;
     int status = 0;
-    constexpr int kMaxAxes = 9;
     const int bitpix = hdr.bitpix, w = hdr.width, h = hdr.height, nc = hdr.planes;
     checkFitsDataSize(file.f, path, bitpix, w, h, nc);
 
@@ -439,10 +445,7 @@ ImageShape readImageShape(const std::string& path)
         checkFitsDataSize(hdr.file.f, path, hdr.bitpix, hdr.width, hdr.height, hdr.planes);
         return {hdr.width, hdr.height, hdr.planes};
     }
-    checkDeclaredSize(path);
-    oiio::Picture pic;
-    if (const std::string error = oiio::api().read(path, false, pic); !error.empty()) throw IoError(path, error);
-    if (pic.width <= 0 || pic.height <= 0 || pic.channels <= 0) throw IoError(path, "image has no pixels");
+    const oiio::Picture pic = readOiioHeader(path);
     return {pic.width, pic.height, pic.channels >= 3 ? 3 : 1};
 }
 

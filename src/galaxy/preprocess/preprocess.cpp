@@ -4,6 +4,7 @@
 
 #include "galaxy/core/error.h"
 #include "galaxy/core/format.h"
+#include "galaxy/core/memory.h"
 
 #include <algorithm>
 #include <cmath>
@@ -55,6 +56,14 @@ std::uint64_t geometryPeakBytes(const ImageShape& shape)
 {
     const std::uint64_t pixels = std::uint64_t(std::max(0, shape.width)) * std::uint64_t(std::max(0, shape.height));
     return pixels * (70 + 10 * std::uint64_t(std::max(1, shape.channels))) + (std::uint64_t(64) << 20);
+}
+
+ImageShape requireGeometryMemory(const std::string& path, const std::string& job)
+{
+    const ImageShape shape = readImageShape(path);
+    requireMemory(geometryPeakBytes(shape), path + ": " + job + " a " + std::to_string(shape.width) + " x " + std::to_string(shape.height) + " picture",
+                  "bin or crop it (half the width and height needs a quarter)");
+    return shape;
 }
 
 Preprocessed preprocess(const Band& band, const PreprocessOptions& opt)

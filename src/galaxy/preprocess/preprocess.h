@@ -448,6 +448,10 @@ Preprocessed preprocess(const Band& band, const PreprocessOptions& opt = {});
 /// `galaxyvdb geometry` to measure two at a time only where both fit.
 std::uint64_t geometryPeakBytes(const ImageShape& shape);
 
+/// The picture at `path`'s shape, from its header, once its geometry's peak is known to fit in the memory available:
+/// else InputError "<path>: <job> a W x H picture needs about X of memory, but only Y is available ...; bin or crop it".
+ImageShape requireGeometryMemory(const std::string& path, const std::string& job);
+
 /// Several bands of one galaxy on one grid (checkSameGrid): each band gets its own sky and star
 /// removal; the geometry and crop measured on bands[reference] are applied to all.
 std::vector<Preprocessed> preprocessBands(const std::vector<Band>& bands, size_t reference, const PreprocessOptions& opt = {});

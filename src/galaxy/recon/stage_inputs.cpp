@@ -3,7 +3,6 @@
 
 #include "galaxy/core/error.h"
 #include "galaxy/core/format.h"
-#include "galaxy/core/memory.h"
 #include "galaxy/preprocess/preprocess.h"
 #include "galaxy/recon/recon_limits.h"
 
@@ -57,9 +56,7 @@ Inputs readInputs(const ReconOptions& opt)
 {
     Inputs in;
     // Its pre-processing needs at least what the geometry alone does: refused from the header when that cannot fit.
-    const ImageShape shape = readImageShape(opt.visible);
-    requireMemory(geometryPeakBytes(shape), opt.visible + ": pre-processing a " + std::to_string(shape.width) + " x " +
-                  std::to_string(shape.height) + " picture", "bin or crop it (half the width and height needs a quarter)");
+    requireGeometryMemory(opt.visible, "pre-processing");
     in.bands.push_back(readBand(opt.visible, opt.input));
     if (!opt.stars.empty()) {
         in.iStars = int(in.bands.size());

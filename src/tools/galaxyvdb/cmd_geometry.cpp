@@ -101,9 +101,7 @@ Measured measure(const GeometryCliOptions& o, const std::string& image, const st
     in.colorspace = o.colorspace;
     in.config = o.ocio;
     // Refused before the picture is read when the stage cannot finish in the memory left (not killed half-way).
-    const galaxy::ImageShape shape = galaxy::readImageShape(image);
-    galaxy::requireMemory(galaxy::geometryPeakBytes(shape), image + ": the geometry of a " + std::to_string(shape.width) + " x " +
-                          std::to_string(shape.height) + " picture", "bin or crop it (half the width and height needs a quarter)");
+    galaxy::requireGeometryMemory(image, "the geometry of");
     const galaxy::Band band = galaxy::readBand(image, in);
     galaxy::PreprocessOptions p;
     p.remove_stars = !o.keepStars;
