@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <vector>
@@ -220,4 +221,38 @@ TEST(Image, GaussianBlurIsTheNormalisedGaussianOfTheFinitePixels)
         const double want = 1.0 / (2.0 * std::sqrt(M_PI) * s);
         EXPECT_NEAR(std::sqrt(ss / m), want, 0.05 * want) << s;
     }
+}
+
+// The 5-point Laplacian of x^2 - y^2 + 3x - 2y is zero exactly, so the discrete harmonic fill of any hole in it is the
+// field itself (a maximum principle: the solution is unique). Holes from one pixel to 64 x 48 and a disc of radius 30,
+// which need hundreds of over-relaxed sweeps, in each of three channels (one the field's negative, one constant). (A
+// hole at the picture's border is not held to it: there the stencil has fewer neighbours, a zero-slope edge.)
+TEST(Image, HarmonicInpaintingGivesAHarmonicFieldBackInEveryHole)
+{
+    const int w = 160, h = 140;
+    const auto field = [](double x, double y) { return 5000.0 + (x - 80.0) * (x - 80.0) - (y - 70.0) * (y - 70.0) + 3.0 * x - 2.0 * y; };
+    galaxy::Image<float> img(w, h, 3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            img.at(x, y, 0) = float(field(x, y));
+            img.at(x, y, 1) = float(20000.0 - field(x, y));
+            img.at(x, y, 2) = 7.0f;
+        }
+    const galaxy::Image<float> truth = img;
+    std::vector<size_t> holes;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const bool rect = x >= 10 && x < 74 && y >= 8 && y < 56;
+            const bool disc = std::hypot(x - 115.0, y - 95.0) <= 30.0;
+            const bool dot = (x == 30 && y == 100) || (x >= 40 && x < 43 && y >= 110 && y < 113);
+            if (rect || disc || dot) holes.push_back(size_t(y) * w + x), img.at(x, y, 0) = img.at(x, y, 1) = img.at(x, y, 2) = 0.0f;
+        }
+    galaxy::inpaintHarmonic(img, holes);
+    double worst[3] = {0, 0, 0};
+    for (size_t i : holes)
+        for (int c = 0; c < 3; ++c) worst[c] = std::max(worst[c], std::abs(double(img.data[i * 3 + c]) - truth.data[i * 3 + c]));
+    // The field spans about 1.1e4 in the holes; float's spacing there is 1e-3 and the sweeps stop at 1e-7 of it a sweep.
+    EXPECT_LT(worst[0], 0.05);
+    EXPECT_LT(worst[1], 0.05);
+    EXPECT_LT(worst[2], 1e-5);
 }

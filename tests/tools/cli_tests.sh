@@ -66,5 +66,11 @@ GALAXYVDB_OIIO_MODULE=$PWD/nowhere.so lone/bin/galaxyvdb render g.vdb -o lone.ex
 GALAXYVDB_OIIO_MODULE=$PWD/nowhere.so expect_error "no OpenImageIO module" \
   "cannot load galaxyvdb's OpenImageIO module libgalaxyvdb_oiio.so \(tried .*nowhere.so" lone/bin/galaxyvdb recon --visible lone.png -o lone_out -q
 GALAXYVDB_OIIO_MODULE=$PWD/g.vdb expect_error "not a module" "g.vdb \(.*\)" lone/bin/galaxyvdb recon --visible lone.png -o lone_out -q
+# A catalogue without the module: the error once, not once an image; every image listed as failed, each in --json.
+cp lone.png lone2.png && cp lone.png lone3.png
+GALAXYVDB_OIIO_MODULE=$PWD/nowhere.so lone/bin/galaxyvdb geometry lone.png lone2.png lone3.png --json > many.json 2> many.err
+[ $? = 1 ] && [ "$(grep -c "cannot load galaxyvdb's OpenImageIO module" many.err)" = 1 ] \
+  && grep -q "3 of 3 images failed: lone.png, lone2.png, lone3.png" many.err \
+  && [ "$(grep -c '"error"' many.json)" = 3 ] && ok || bad "geometry of 3 images without the module: $(cat many.err)"
 
 finish "CLI"

@@ -25,6 +25,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <utility>
 #include <vector>
 
@@ -219,7 +220,8 @@ std::vector<std::string> figurePaths(const GeometryCliOptions& o)
 
 // Several images: two measured at a time (each on all cores; one reads while the other computes), printed in the
 // order given as each is done: with --json as one array whose failed elements are {"input", "error"}. A failed image
-// is said on stderr and the rest go on; the exit status is 1 if any failed. Ctrl-C stops after the images under way.
+// is said on stderr (an error that names no image, OpenImageIO's module missing say, once for all) and the rest go
+// on; the exit status is 1 if any failed. Ctrl-C stops after the images under way.
 // With -o, the figures and the contact sheet <folder>/index.html (written at the end, and when stopped), into a folder
 // galaxyvdb wrote or a new or empty one (another only with --force), one run at a time.
 int runGeometries(const GeometryCliOptions& o)
@@ -238,6 +240,7 @@ int runGeometries(const GeometryCliOptions& o)
     const std::atomic<bool>& stop = cancelOnSignal();
     const size_t n = o.images.size();
     std::vector<std::string> failed;
+    std::set<std::string> said;
     std::vector<galaxy::GeometrySheetEntry> sheet;
     size_t next = 0, end = 0, done = 0;
     using Result = std::pair<size_t, Measured>;
@@ -259,7 +262,7 @@ int runGeometries(const GeometryCliOptions& o)
         ++done;
         if (!m.error.empty()) {
             failed.push_back(o.images[i]);
-            std::fprintf(stderr, "galaxyvdb geometry: %s\n", m.error.c_str());
+            if (said.insert(m.error).second) std::fprintf(stderr, "galaxyvdb geometry: %s\n", m.error.c_str());
         }
         if (!o.figure.empty())
             sheet.push_back({o.images[i], m.error.empty() ? std::filesystem::path(figures[i]).filename().string() : "", m.error,
