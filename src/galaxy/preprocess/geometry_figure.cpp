@@ -14,7 +14,8 @@ namespace galaxy {
 
 // The photograph as read, display-referred, with what pre-processing found drawn over it: the disk's
 // outline at the crop radius (ellipse of axis ratio cos i along the PA, yellow), its major axis and
-// centre (cyan) and the removed foreground stars (green circles).
+// centre (cyan), the isophote ellipses (magenta), the bar (orange), over the removed foreground stars' pixels (tinted
+// green; the bright ones ringed at their masks' radius) and the masked companions (tinted red).
 ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptions& display)
 {
     ImageRGB img(b.width, b.height);
@@ -35,6 +36,28 @@ ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptio
                 out[0] = col.r; out[1] = col.g; out[2] = col.b;
             }
     };
+    // Beneath the geometry: what was taken out. The removed stars' pixels tinted green (a crowded field's thousands of
+    // rings hid the galaxy and its ellipses) and the bright stars' masks, halos and spikes included, ringed; the
+    // masked companions tinted red.
+    const size_t n = size_t(img.width) * size_t(img.height);
+    const auto& sm = p.stars.mask;
+    for (size_t q = 0; q < sm.size() && q < n; ++q)
+        if (sm[q] == StarMask::StarRemoved) {
+            float* out = img.data.data() + 3 * q;
+            out[0] *= 0.55f, out[1] = 0.55f * out[1] + 0.45f, out[2] *= 0.55f;
+        }
+    for (const auto& st : p.stars.stars) {
+        if (!st.bright) continue;
+        const double r = std::max(4.0, st.radius);
+        const int steps = std::max(24, int(2.0 * M_PI * r));
+        for (int k = 0; k < steps; ++k) {
+            const double t = 2.0 * M_PI * k / steps;
+            dot(st.x + r * std::cos(t), st.y + r * std::sin(t), {0.2f, 1.0f, 0.3f}, 0);
+        }
+    }
+    const auto& lab = p.segment.label;
+    for (size_t q = 0; q < lab.size() && q < n; ++q)
+        if (lab[q] == 2) img.data[3 * q] = std::min(1.0f, 0.5f + img.data[3 * q]);
     const Geometry& g = p.deprojection.geometry;
     const double a = p.deprojection.radius_px;
     const double bminor = a * std::cos(glm::radians(g.inclination_deg));
@@ -69,14 +92,6 @@ ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptio
             dot(q.x, q.y, {1.0f, 0.45f, 0.0f}, thick);
         }
     }
-    const auto& lab = p.segment.label;
-    for (size_t q = 0; q < lab.size() && q < size_t(img.width) * img.height; ++q)
-        if (lab[q] == 2) img.data[3 * q] = std::min(1.0f, 0.5f + img.data[3 * q]);
-    for (const auto& st : p.stars.stars)
-        for (int k = 0; k < 48; ++k) {
-            const double t = 2.0 * M_PI * k / 48.0;
-            dot(st.x + 6.0 * std::cos(t), st.y + 6.0 * std::sin(t), {0.2f, 1.0f, 0.3f}, 0);
-        }
     return img;
 }
 
