@@ -1,6 +1,7 @@
 // The geometry cues (preprocess/geometry_cues.cpp) and the sky gradient (preprocess/sky_plane.cpp) against analytic
 // images: a thin exponential disk with a bar in its plane, seen at a known inclination and PA, and a known plane.
 #include "galaxy/preprocess/preprocess.h"
+#include "galaxy/recon/fit_json.h"
 #include "recon/test_images.h"
 
 #include <gtest/gtest.h>
@@ -9,6 +10,8 @@
 #include <cstdint>
 #include <cmath>
 #include <cstdio>
+#include <utility>
+#include <vector>
 
 using namespace galaxy;
 using galaxy::test::paDifference;
@@ -336,4 +339,58 @@ TEST(SkyPlane, RecoversAGradientAndLeavesAFlatSkyAlone)
     const SkyPlane f = fitSkyPlane(flat);
     EXPECT_FALSE(f.applied) << f.significance;
     EXPECT_TRUE(f.coeff.empty());
+}
+
+// orientationSigma against the numbers themselves: the ellipticity vector moved by sigma along its length and across
+// it, the axis ratio's and the PA's half-spans (central differences), at face-on-ish, middling and inclined shapes.
+TEST(GeometryCues, AnEllipticityVectorsSigmaIsTheAxisRatiosAndThePAs)
+{
+    for (const auto& [pa, q] : std::vector<std::pair<double, double>>{{20.0, 0.9}, {75.0, 0.6}, {140.0, 0.3}}) {
+        const glm::dvec2 e = ellipticityVector(pa, q);
+        const double sigma = 1e-4, chi = std::hypot(e.x, e.y);
+        const glm::dvec2 along = e / chi, across(-along.y, along.x);
+        double paA = 0, qA = 1, paB = 0, qB = 1, paC = 0, qC = 1, paD = 0, qD = 1;
+        fromEllipticityVector(e + sigma * along, paA, qA);
+        fromEllipticityVector(e - sigma * along, paB, qB);
+        fromEllipticityVector(e + sigma * across, paC, qC);
+        fromEllipticityVector(e - sigma * across, paD, qD);
+        const OrientationSigma s = orientationSigma(e, sigma);
+        EXPECT_NEAR(s.axis_ratio, 0.5 * std::abs(qA - qB), 1e-3 * s.axis_ratio) << pa << " " << q;
+        EXPECT_NEAR(s.pa_deg, 0.5 * paDifference(paC, paD), 1e-3 * s.pa_deg) << pa << " " << q;
+    }
+}
+
+// Where the geometry comes from the moments, the report gives their measured uncertainty (kMomentsEllipticitySigma,
+// which Geometry.RealPhotographs holds against the 18 photographs), not 0; an override is given, 0.
+TEST(GeometryCues, TheMomentsGeometryCarriesItsMeasuredUncertainty)
+{
+    Band b = barredDisk(50.0, 30.0, 0.0, 0.0);
+    test::addSkyAndNoise(b, 0.01, 0.0005, 3);
+    PreprocessOptions opt;
+    opt.ellipse_geometry = false;
+    opt.deproject.resample = false;
+    const Preprocessed p = preprocess(b, opt);
+    const ReconReport::Deprojection d = deprojectionReport(opt, p, 0);
+    EXPECT_EQ(d.geometry_method, "intensity moments");
+    const OrientationSigma s = orientationSigma(ellipticityVector(d.position_angle_deg, d.axis_ratio), kMomentsEllipticitySigma);
+    EXPECT_DOUBLE_EQ(d.uncertainty.axis_ratio, s.axis_ratio);
+    EXPECT_DOUBLE_EQ(d.uncertainty.position_angle_deg, s.pa_deg);
+    // At q ~ 0.65 an ellipticity-vector sigma of 0.13 is several degrees of inclination and PA.
+    EXPECT_GT(d.uncertainty.inclination_deg, 4.0);
+    EXPECT_LT(d.uncertainty.inclination_deg, 15.0);
+    EXPECT_GT(d.uncertainty.position_angle_deg, 4.0);
+    // With the ellipses (the default) every figure is measured; given, each is 0.
+    opt.ellipse_geometry = true;
+    const ReconReport::Deprojection measured = deprojectionReport(opt, preprocess(b, opt), 0);
+    EXPECT_EQ(measured.geometry_method, "isophote ellipses");
+    EXPECT_GT(measured.uncertainty.inclination_deg, 0.0);
+    EXPECT_GT(measured.uncertainty.position_angle_deg, 0.0);
+    EXPECT_GT(measured.uncertainty.centre_px[0], 0.0);
+    opt.deproject.inclination_deg = 50.0;
+    opt.deproject.pa_deg = 30.0;
+    opt.deproject.centre = std::array<double, 2>{200.4, 199.7};
+    const ReconReport::Deprojection given = deprojectionReport(opt, preprocess(b, opt), 0);
+    EXPECT_EQ(given.uncertainty.inclination_deg, 0.0);
+    EXPECT_EQ(given.uncertainty.position_angle_deg, 0.0);
+    EXPECT_EQ(given.uncertainty.centre_px[0], 0.0);
 }

@@ -93,6 +93,27 @@ def check_uncertainty(results):
     return bad
 
 
+def ellipticity_vector(pa_deg, q):
+    chi = (1.0 - q * q) / (1.0 + q * q)
+    return chi * math.cos(math.radians(2.0 * pa_deg)), chi * math.sin(math.radians(2.0 * pa_deg))
+
+
+def check_moments_uncertainty(results):
+    """The moments' stated uncertainty (moments.ellipticity_sigma per ellipticity-vector component, which the report
+    gives where the geometry comes from them) against their error on the set: the root mean square of that error per
+    component over every galaxy, in units of the sigma, within Z_RMS."""
+    zs = []
+    for rec, j, _ in results:
+        m, c = j["moments"], math.cos(math.radians(rec["inclination_deg"]))
+        q_lit = math.sqrt(c * c * (1.0 - j["q0"] ** 2) + j["q0"] ** 2)
+        lit = ellipticity_vector(rec["expected_major_axis_angle_ccw_from_x_deg"], q_lit)
+        got = ellipticity_vector(m["position_angle_deg"], m["axis_ratio"])
+        zs.append(math.hypot(got[0] - lit[0], got[1] - lit[1]) / math.sqrt(2.0) / m["ellipticity_sigma"])
+    rms = math.sqrt(sum(z * z for z in zs) / len(zs))
+    print(f"moments' uncertainty: rms z {rms:.2f} over {len(zs)}, largest {max(zs):.2f}")
+    return [] if Z_RMS[0] <= rms <= Z_RMS[1] else [f"the moments' errors are {rms:.2f} times their stated sigma, outside {Z_RMS}"]
+
+
 def check_several(binary, data, out_dir, galaxies, results):
     """Several images in one process: a failed one said and the rest measured; figures in a folder, one per image,
     and the contact sheet index.html."""
@@ -211,7 +232,7 @@ def main():
             failed += 1
         else:
             passed += 1
-    for message in check_uncertainty(results):
+    for message in check_uncertainty(results) + check_moments_uncertainty(results):
         print(f"FAIL: {message}")
         failed += 1
     several = check_several(binary, data, out_dir, galaxies, results)

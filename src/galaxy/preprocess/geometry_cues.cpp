@@ -447,9 +447,17 @@ void reconcileCues(GalaxySegment& g, const GeometryCueOptions& opt)
                               formatNumber(sym->axis_ratio) + " (the symmetry cue is used; check it or override it)");
     }
     fromEllipticityVector(e, g.pa_deg, g.axis_ratio);
+    const OrientationSigma s = orientationSigma(e, sigma);
+    g.axis_ratio_sigma = s.axis_ratio;
+    g.pa_sigma_deg = s.pa_deg;
+}
+
+OrientationSigma orientationSigma(const glm::dvec2& e, double sigma)
+{
+    double pa = 0.0, q = 1.0;
+    fromEllipticityVector(e, pa, q);
     const double chi = std::min(std::hypot(e.x, e.y), 0.999);
-    g.axis_ratio_sigma = sigma * g.axis_ratio / ((1.0 - chi) * (1.0 + chi));
-    g.pa_sigma_deg = std::min(90.0, glm::degrees(sigma / std::max(2.0 * chi, 1e-9)));
+    return {sigma * q / ((1.0 - chi) * (1.0 + chi)), std::min(90.0, glm::degrees(sigma / std::max(2.0 * chi, 1e-9)))};
 }
 
 } // namespace galaxy

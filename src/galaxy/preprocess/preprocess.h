@@ -283,6 +283,17 @@ double asymmetryM2(const Image<float>& img, const Mask& ok, double cx, double cy
 GeometryCue symmetryCue(const Image<float>& img, const Mask& ok, double cx, double cy, double r0, double r1, const glm::dvec2& start,
                         const GeometryCueOptions& opt = {});
 
+/// An ellipticity vector's uncertainty `sigma` (per component) as the axis ratio's and the PA's (degrees, at most 90).
+struct OrientationSigma {
+    double axis_ratio = 0, pa_deg = 0;
+};
+OrientationSigma orientationSigma(const glm::dvec2& e, double sigma);
+
+/// The moments' geometry's uncertainty per component of the ellipticity vector, measured: on the real-photograph set
+/// (tests/data/real) the intensity moments' ellipticity vector is off the literature's by 0.127 per component, root
+/// mean square over the 18 (they take in the bulge, a bar and the arms; Geometry.RealPhotographs holds it).
+inline constexpr double kMomentsEllipticitySigma = 0.13;
+
 struct GalaxySegment;
 /// Sets g's PA and axis ratio (and their uncertainties) from its cues; notes a disagreement.
 void reconcileCues(GalaxySegment& g, const GeometryCueOptions& opt = {});

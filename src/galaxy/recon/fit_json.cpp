@@ -134,6 +134,7 @@ template <class Io, class S, If<S, ReconReport::Deprojection::Moments> = 0> void
     io.value("center_px", s.centre_px);
     io.value("position_angle_deg", s.position_angle_deg);
     io.value("axis_ratio", s.axis_ratio);
+    io.value("ellipticity_sigma", s.ellipticity_sigma);
 }
 
 template <class Io, class S, If<S, ReconReport::Deprojection> = 0> void visit(Io& io, S& s)
@@ -370,11 +371,18 @@ ReconReport::Deprojection deprojectionReport(const PreprocessOptions& opt, const
     d.uncertainty.centre_px = {seg.cx_sigma, seg.cy_sigma};
     d.uncertainty.position_angle_deg = seg.pa_sigma_deg;
     d.uncertainty.axis_ratio = seg.axis_ratio_sigma;
-    d.uncertainty.inclination_deg =
-        seg.ellipse_geometry && !opt.deproject.inclination_deg
-            ? 0.5 * std::abs(inclOf(g.axis_ratio - seg.axis_ratio_sigma) - inclOf(g.axis_ratio + seg.axis_ratio_sigma))
-            : 0.0;
-    d.uncertainty.meaning = "from the geometry cues: the scatter of the outer-disk ellipses and the spread between the cues; 0 where not measured";
+    if (!ellipseMethod) { // the moments' orientation: their error measured on the real photographs
+        const OrientationSigma s = orientationSigma(ellipticityVector(g.pa_deg, g.axis_ratio), kMomentsEllipticitySigma);
+        d.uncertainty.position_angle_deg = s.pa_deg;
+        d.uncertainty.axis_ratio = s.axis_ratio;
+        d.uncertainty.centre_px = {0.0, 0.0};
+    }
+    if (opt.deproject.pa_deg) d.uncertainty.position_angle_deg = 0.0; // given
+    if (opt.deproject.inclination_deg) d.uncertainty.axis_ratio = 0.0;
+    if (opt.deproject.centre) d.uncertainty.centre_px = {0.0, 0.0};
+    d.uncertainty.inclination_deg = 0.5 * std::abs(inclOf(g.axis_ratio - d.uncertainty.axis_ratio) - inclOf(g.axis_ratio + d.uncertainty.axis_ratio));
+    d.uncertainty.meaning = "from the geometry cues: the scatter of the outer-disk ellipses and the spread between the cues; from the moments, "
+                            "their error on the real photographs (moments.ellipticity_sigma); 0 where given or not measured";
     d.moments.centre_px = {vis.raw_moments.cx, vis.raw_moments.cy};
     d.moments.position_angle_deg = vis.raw_moments.pa_deg;
     d.moments.axis_ratio = vis.raw_moments.axis_ratio;

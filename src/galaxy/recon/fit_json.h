@@ -70,6 +70,7 @@ struct ReconReport {
         struct Moments {                     ///< the moments' geometry, before the ellipses replaced it
             std::array<double, 2> centre_px{0.0, 0.0};
             double position_angle_deg = 0, axis_ratio = 1;
+            double ellipticity_sigma = kMomentsEllipticitySigma; ///< their uncertainty per ellipticity-vector component (measured)
         } moments;
         std::vector<IsophoteEllipse> ellipses;
         /// Each geometry cue's estimate (geometry_cues.cpp) and which decided ("outer isophotes + symmetry", ...).
