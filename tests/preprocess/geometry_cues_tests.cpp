@@ -394,3 +394,27 @@ TEST(GeometryCues, TheMomentsGeometryCarriesItsMeasuredUncertainty)
     EXPECT_EQ(given.uncertainty.position_angle_deg, 0.0);
     EXPECT_EQ(given.uncertainty.centre_px[0], 0.0);
 }
+
+// A strip of a disk 24 px wide through its centre: the border is too near the centre for the map to stop there, and
+// the report says that the geometry rests on the part inside the picture; the whole disk has no such note.
+TEST(GeometryCues, AStripThroughTheGalaxySaysItsGeometryRestsOnAPart)
+{
+    const Band whole = barredDisk(50.0, 100.0, 0.0, 0.0);
+    Band strip(24, whole.height, 1);
+    strip.path = "strip";
+    strip.colorspace = "linear";
+    for (int y = 0; y < strip.height; ++y)
+        for (int x = 0; x < strip.width; ++x) strip.at(x, y) = whole.at(x + 188, y);
+    const auto cut = [](const Preprocessed& p) {
+        for (const auto& n : p.segment.notes)
+            if (n.find("the picture's border cuts the galaxy") != std::string::npos) return true;
+        return false;
+    };
+    PreprocessOptions opt;
+    opt.deproject.resample = false;
+    Band noisy = strip, full = whole;
+    test::addSkyAndNoise(noisy, 0.01, 0.0005, 3);
+    test::addSkyAndNoise(full, 0.01, 0.0005, 3);
+    EXPECT_TRUE(cut(preprocess(noisy, opt)));
+    EXPECT_FALSE(cut(preprocess(full, opt)));
+}

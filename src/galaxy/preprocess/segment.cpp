@@ -570,6 +570,10 @@ void stopAtPictureBorder(GalaxySegment& g, const Ellipse& e, const Mask& exterio
                           formatNumber(g.outer_radius_px, 4) + " px); the disk beyond the picture is not reconstructed");
         g.map_radius_px = touch;
         g.outer_radius_px = std::min(g.outer_radius_px, touch / margin);
+    } else if (touch < g.outer_radius_px) {
+        // Too near the centre to stop the map there: said, since the geometry then rests on a part of the galaxy.
+        g.notes.push_back("the picture's border cuts the galaxy " + formatNumber(touch, 3) + " px from its centre, well inside its outer isophote (" +
+                          formatNumber(g.outer_radius_px, 4) + " px): its geometry rests on the part inside the picture");
     }
 }
 
