@@ -15,7 +15,7 @@ namespace galaxy {
 // The photograph as read, display-referred, with what pre-processing found drawn over it: the disk's
 // outline at the crop radius (ellipse of axis ratio cos i along the PA, yellow), its major axis and
 // centre (cyan), the isophote ellipses (magenta), the bar (orange), over the removed foreground stars' pixels (tinted
-// green; the bright ones ringed at their masks' radius) and the masked companions (tinted red).
+// green; the saturated ones ringed at their masks' radius) and the masked companions (tinted red).
 ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptions& display)
 {
     ImageRGB img(b.width, b.height);
@@ -37,8 +37,8 @@ ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptio
             }
     };
     // Beneath the geometry: what was taken out. The removed stars' pixels tinted green (a crowded field's thousands of
-    // rings hid the galaxy and its ellipses) and the bright stars' masks, halos and spikes included, ringed; the
-    // masked companions tinted red.
+    // rings hid the galaxy and its ellipses) and the saturated stars, whose halos were subtracted beyond their masks,
+    // ringed at the masks' radius; the masked companions tinted red.
     const size_t n = size_t(img.width) * size_t(img.height);
     const auto& sm = p.stars.mask;
     for (size_t q = 0; q < sm.size() && q < n; ++q)
@@ -47,7 +47,7 @@ ImageRGB geometryFigure(const Band& b, const Preprocessed& p, const DisplayOptio
             out[0] *= 0.55f, out[1] = 0.55f * out[1] + 0.45f, out[2] *= 0.55f;
         }
     for (const auto& st : p.stars.stars) {
-        if (!st.bright) continue;
+        if (!st.saturated) continue;
         const double r = std::max(4.0, st.radius);
         const int steps = std::max(24, int(2.0 * M_PI * r));
         for (int k = 0; k < steps; ++k) {

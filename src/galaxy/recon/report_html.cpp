@@ -249,7 +249,7 @@ void htmlFaceOn(std::ostringstream& h, const ReconResult& r, const ReconReport& 
         h << "<figure><img src='geometry.png' alt='the photograph with the measured geometry drawn on it'><figcaption>the photograph with the measured geometry: centre and major axis "
              "(cyan), the isophote ellipses it was fitted from (magenta), a bar where one was found (orange), the disk at the map radius (yellow), other galaxies "
              "masked (red tint), "
-          << r.visible.stars.stars.size() << " foreground stars removed (tinted green, the bright ones ringed)"
+          << r.visible.stars.stars.size() << " foreground stars removed (tinted green, the saturated ones ringed)"
           << (r.visible.stars.crowded ? "; a crowded star field: stars outlined down to the saddle between neighbours, " +
                                             std::to_string(r.visible.stars.grouped_kept) + " compact sources kept as the galaxy's for the group they sit in, "
                                             "the stellar locus sloped by " + fmt(r.visible.stars.locus_slope, "%.2f") + " with the tint (reddened stars)"
