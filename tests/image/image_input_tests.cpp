@@ -9,11 +9,13 @@
 #include <fitsio.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <numbers>
 
 using namespace galaxy;
@@ -477,4 +479,62 @@ TEST(ImageShape, TheHeaderGivesTheSizeTheBandHas)
         }
     }
     EXPECT_THROW(readImageShape(dir + "/none.png"), IoError);
+}
+
+// The sky's position angle through a WCS, worked by hand: with north up and east left (CD = diag(-s, s)) the
+// picture's up is north (0 deg), its +x west (90 deg, mod 180), its 45 deg diagonal north-west (135); with east to the
+// right (the other parity) that diagonal is north-east (45). No WCS: NaN.
+TEST(Fits, TheSkyPositionAngleTurnsThroughTheWcs)
+{
+    const double s = 1e-4, nan = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_NEAR(positionAngleEastOfNorth({-s, 0, 0, s}, 90.0), 0.0, 1e-9);
+    EXPECT_NEAR(positionAngleEastOfNorth({-s, 0, 0, s}, 0.0), 90.0, 1e-9);
+    EXPECT_NEAR(positionAngleEastOfNorth({-s, 0, 0, s}, 45.0), 135.0, 1e-9);
+    EXPECT_NEAR(positionAngleEastOfNorth({s, 0, 0, s}, 45.0), 45.0, 1e-9);
+    EXPECT_TRUE(std::isnan(positionAngleEastOfNorth({nan, nan, nan, nan}, 45.0)));
+
+    // CROTA2 = 30 (north turned 30 deg from up toward the left, east): north lies along the picture's 120 deg, so an
+    // axis there is at 0, and one along 30 deg at 90.
+    const auto cd = [](const std::string& name, const std::function<void(fitsfile*, int*)>& keys) {
+        const std::string p = test::scratchDir("fitssky_" + name) + "/" + name + ".fits";
+        test::writeFits<float>(p, FLOAT_IMG, TFLOAT, 2, 2, {1, 2, 3, 4}, keys);
+        return readBand(p).sky_cd;
+    };
+    const auto radec = [](fitsfile* f, int* st) {
+        writeText(f, "CTYPE1", "RA---TAN", st);
+        writeText(f, "CTYPE2", "DEC--TAN", st);
+    };
+    const std::array<double, 4> crota = cd("crota", [&](fitsfile* f, int* st) {
+        radec(f, st);
+        writeDouble(f, "CDELT1", -s, st);
+        writeDouble(f, "CDELT2", s, st);
+        writeDouble(f, "CROTA2", 30.0, st);
+    });
+    EXPECT_NEAR(positionAngleEastOfNorth(crota, 120.0), 0.0, 1e-6);
+    EXPECT_NEAR(positionAngleEastOfNorth(crota, 30.0), 90.0, 1e-6);
+    // CDi_j as written; CDELTi PCi_j; no RA and Dec (galactic axes, or none), or other units: no sky PA.
+    const std::array<double, 4> cdm = cd("cdm", [&](fitsfile* f, int* st) {
+        radec(f, st);
+        writeDouble(f, "CD1_1", -2e-4, st);
+        writeDouble(f, "CD1_2", 1e-5, st);
+        writeDouble(f, "CD2_2", 3e-4, st);
+    });
+    EXPECT_EQ(cdm, (std::array<double, 4>{-2e-4, 1e-5, 0.0, 3e-4}));
+    const std::array<double, 4> pc = cd("pc", [&](fitsfile* f, int* st) {
+        radec(f, st);
+        writeDouble(f, "CDELT1", 2e-4, st);
+        writeDouble(f, "CDELT2", 3e-4, st);
+        writeDouble(f, "PC1_2", 0.5, st);
+        writeDouble(f, "PC2_1", -0.25, st);
+    });
+    EXPECT_EQ(pc, (std::array<double, 4>{2e-4, 2e-4 * 0.5, 3e-4 * -0.25, 3e-4}));
+    for (const char* axes : {"none", "glon", "arcsec"}) {
+        const std::array<double, 4> no = cd(axes, [&](fitsfile* f, int* st) {
+            if (std::string(axes) == "glon") writeText(f, "CTYPE1", "GLON-TAN", st), writeText(f, "CTYPE2", "GLAT-TAN", st);
+            if (std::string(axes) == "arcsec") radec(f, st), writeText(f, "CUNIT1", "arcsec", st), writeText(f, "CUNIT2", "arcsec", st);
+            writeDouble(f, "CDELT1", -s, st);
+            writeDouble(f, "CDELT2", s, st);
+        });
+        EXPECT_TRUE(std::isnan(no[0])) << axes;
+    }
 }

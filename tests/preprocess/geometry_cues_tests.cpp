@@ -1,7 +1,10 @@
 // The geometry cues (preprocess/geometry_cues.cpp) and the sky gradient (preprocess/sky_plane.cpp) against analytic
 // images: a thin exponential disk with a bar in its plane, seen at a known inclination and PA, and a known plane.
 #include "galaxy/preprocess/preprocess.h"
+#include "galaxy/image/image_input.h"
 #include "galaxy/recon/fit_json.h"
+#include "test_fits.h"
+#include "test_util.h"
 #include "recon/test_images.h"
 
 #include <gtest/gtest.h>
@@ -10,6 +13,7 @@
 #include <cstdint>
 #include <cmath>
 #include <cstdio>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -417,4 +421,38 @@ TEST(GeometryCues, AStripThroughTheGalaxySaysItsGeometryRestsOnAPart)
     test::addSkyAndNoise(full, 0.01, 0.0005, 3);
     EXPECT_TRUE(cut(preprocess(noisy, opt)));
     EXPECT_FALSE(cut(preprocess(full, opt)));
+}
+
+// A disk at 50 deg whose major axis lies along the picture's 60 deg, in a FITS file whose WCS has north turned 30 deg
+// toward east (left) from up (CDELT1 = -s, CDELT2 = s, CROTA2 = 30): along (cos 60, sin 60) the sky's offsets are
+// east = -s (cos 30 cos 60 + sin 30 sin 60) = -0.866 s and north = s (cos 30 sin 60 - sin 30 cos 60) = 0.5 s, so the
+// axis points 60 deg west of north: PA 120 deg east of north (mod 180). Without the WCS there is no sky PA (null).
+TEST(GeometryCues, TheSkyPositionAngleComesFromTheFilesWcs)
+{
+    const Band disk = barredDisk(50.0, 60.0, 0.0, 0.0);
+    std::vector<float> raw(disk.pixelCount());
+    for (int y = 0; y < disk.height; ++y) // FITS's first row is the bottom one
+        for (int x = 0; x < disk.width; ++x) raw[size_t(disk.height - 1 - y) * size_t(disk.width) + size_t(x)] = disk.at(x, y) + 0.01f;
+    const std::string dir = test::scratchDir("geometry_sky_pa");
+    const auto write = [&](const std::string& path, bool wcs) {
+        test::writeFits<float>(path, FLOAT_IMG, TFLOAT, disk.width, disk.height, raw, [wcs](fitsfile* f, int* st) {
+            if (!wcs) return;
+            const double s = 1e-4, rot = 30.0;
+            fits_write_key(f, TSTRING, "CTYPE1", (void*)"RA---TAN", "", st);
+            fits_write_key(f, TSTRING, "CTYPE2", (void*)"DEC--TAN", "", st);
+            double c1 = -s, c2 = s, r = rot;
+            fits_write_key(f, TDOUBLE, "CDELT1", &c1, "", st);
+            fits_write_key(f, TDOUBLE, "CDELT2", &c2, "", st);
+            fits_write_key(f, TDOUBLE, "CROTA2", &r, "", st);
+        });
+    };
+    write(dir + "/wcs.fits", true);
+    write(dir + "/plain.fits", false);
+    PreprocessOptions opt;
+    opt.deproject.resample = false;
+    const ReconReport::Deprojection d = deprojectionReport(opt, preprocess(readBand(dir + "/wcs.fits"), opt), 0);
+    EXPECT_LT(paDifference(d.position_angle_deg, 60.0), 1.0) << d.position_angle_deg;
+    EXPECT_LT(paDifference(d.position_angle_east_of_north_deg, 120.0), 1.0) << d.position_angle_east_of_north_deg;
+    const ReconReport::Deprojection plain = deprojectionReport(opt, preprocess(readBand(dir + "/plain.fits"), opt), 0);
+    EXPECT_TRUE(std::isnan(plain.position_angle_east_of_north_deg));
 }

@@ -82,12 +82,19 @@ std::optional<T> readFitsKey(fitsfile* f, const char* name)
 
 // Arcsec per pixel of the current HDU's WCS (FITS WCS paper I, Greisen & Calabretta 2002):
 // the pixel area is |det CD|, or |CDELT1 CDELT2 det PC|, square degrees; 0 when absent or unusable
-double wcsPixelScaleArcsec(fitsfile* f)
+// False where CUNIT1 or CUNIT2 says other than degrees (absent: degrees, the standard's default for celestial axes).
+bool wcsUnitsAreDegrees(fitsfile* f)
 {
     for (const char* key : {"CUNIT1", "CUNIT2"}) {
         const std::optional<std::string> unit = readFitsKey<std::string>(f, key);
-        if (unit && trim(lowercase(*unit)) != "deg") return 0.0;
+        if (unit && trim(lowercase(*unit)) != "deg") return false;
     }
+    return true;
+}
+
+double wcsPixelScaleArcsec(fitsfile* f)
+{
+    if (!wcsUnitsAreDegrees(f)) return 0.0;
     const auto key = [&](const char* name) { return readFitsKey<double>(f, name); };
     const auto cd11 = key("CD1_1"), cd12 = key("CD1_2"), cd21 = key("CD2_1"), cd22 = key("CD2_2");
     double area = 0.0;
@@ -101,6 +108,44 @@ double wcsPixelScaleArcsec(fitsfile* f)
     const double scale = std::sqrt(std::abs(area)) * 3600.0;
     return std::isfinite(scale) && scale > 0.0 ? scale : 0.0;
 }
+
+// The CD matrix of the current HDU's WCS where its axes are RA and Dec (CTYPE1 "RA--...", CTYPE2 "DEC-...", units
+// degrees): CDi_j, else CDELTi PCi_j (PC the identity by default), else the older CDELT and CROTA2 (Calabretta &
+// Greisen 2002, paper II, eq. 189); NaN otherwise.
+std::array<double, 4> wcsSkyCd(fitsfile* f)
+{
+    std::array<double, 4> none{Band::kNoWcs, Band::kNoWcs, Band::kNoWcs, Band::kNoWcs};
+    const auto type = [&](const char* key) { return trim(lowercase(readFitsKey<std::string>(f, key).value_or(""))); };
+    if (type("CTYPE1").rfind("ra--", 0) != 0 || type("CTYPE2").rfind("dec-", 0) != 0 || !wcsUnitsAreDegrees(f)) return none;
+    const auto key = [&](const char* name) { return readFitsKey<double>(f, name); };
+    const auto cd11 = key("CD1_1"), cd12 = key("CD1_2"), cd21 = key("CD2_1"), cd22 = key("CD2_2");
+    std::array<double, 4> cd = none;
+    if (cd11 || cd12 || cd21 || cd22) {
+        cd = {cd11.value_or(0.0), cd12.value_or(0.0), cd21.value_or(0.0), cd22.value_or(0.0)};
+    } else if (const auto c1 = key("CDELT1"), c2 = key("CDELT2"); c1 && c2) {
+        const auto pc11 = key("PC1_1"), pc12 = key("PC1_2"), pc21 = key("PC2_1"), pc22 = key("PC2_2");
+        if (pc11 || pc12 || pc21 || pc22) {
+            cd = {*c1 * pc11.value_or(1.0), *c1 * pc12.value_or(0.0), *c2 * pc21.value_or(0.0), *c2 * pc22.value_or(1.0)};
+        } else {
+            const double rho = key("CROTA2").value_or(0.0) * M_PI / 180.0;
+            cd = {*c1 * std::cos(rho), -*c2 * std::sin(rho), *c1 * std::sin(rho), *c2 * std::cos(rho)};
+        }
+    }
+    const double det = cd[0] * cd[3] - cd[1] * cd[2];
+    return std::isfinite(det) && det != 0.0 ? cd : none;
+}
+
+} // namespace
+
+double positionAngleEastOfNorth(const std::array<double, 4>& cd, double pa_deg)
+{
+    const double a = pa_deg * M_PI / 180.0, east = cd[0] * std::cos(a) + cd[1] * std::sin(a), north = cd[2] * std::cos(a) + cd[3] * std::sin(a);
+    if (!std::isfinite(east) || !std::isfinite(north) || (east == 0.0 && north == 0.0)) return std::numeric_limits<double>::quiet_NaN();
+    const double pa = std::fmod(std::atan2(east, north) * 180.0 / M_PI + 360.0, 180.0);
+    return pa >= 180.0 ? 0.0 : pa;
+}
+
+namespace {
 
 // Converts band from colour space `from` to the config's scene_linear role, keeping NaN blanks
 void convertToSceneLinear(Band& band, const std::string& from, const std::string& configPath)
@@ -415,6 +460,7 @@ Band readFits(const std::string& path)
     band.path = path;
     band.colorspace = "linear";
     band.pixel_scale_arcsec = wcsPixelScaleArcsec(file.f);
+    band.sky_cd = wcsSkyCd(file.f);
     const size_t plane = size_t(w) * h;
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)
@@ -470,6 +516,7 @@ Band luminance(const Band& band)
     out.colorspace = band.colorspace;
     out.saturated = band.saturated;
     out.pixel_scale_arcsec = band.pixel_scale_arcsec;
+    out.sky_cd = band.sky_cd;
     // Rec.709 luma: the primaries of the scene_linear space (lin_rec709); NaN propagates
     for (size_t i = 0; i < band.pixelCount(); ++i) {
         const float* p = &band.data[i * band.channels];

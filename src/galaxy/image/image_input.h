@@ -14,6 +14,8 @@
 //   sqrt(|CDELT1 CDELT2 det PC|) (PCi_j default to the identity): the geometric mean for non-square
 //   pixels. It stays 0 (unknown, not an error) without a CD matrix or both CDELTs, for a CUNIT1/2
 //   other than 'deg', or for a zero or non-finite scale. Other formats carry no pixel scale (0).
+//   Band::sky_cd is that WCS's CD matrix (CDi_j, else CDELTi PCi_j, else CDELT and CROTA2) where its axes are
+//   RA and Dec: what turns a direction in the picture into one on the sky (positionAngleEastOfNorth).
 // - Everything else goes through OpenImageIO (PNG incl. palette PNGs, JPEG, TIFF, EXR, ...), first
 //   subimage. Palette images arrive as RGB; an alpha channel is dropped.
 // - Colour: integer PNG/JPEG/TIFF/... files are display-encoded and are converted from the OCIO colour
@@ -23,6 +25,8 @@
 //   config, converted to scene_linear.
 #include "galaxy/image/image.h"
 
+#include <array>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -35,6 +39,10 @@ struct Band : Image<float> {
     std::string colorspace;       ///< colour space it was converted from, or "linear"
     size_t saturated = 0;         ///< pixels with some channel at the file's maximum code value
     double pixel_scale_arcsec = 0; ///< arcsec per pixel from the file's WCS (0: unknown)
+    /// The WCS's CD matrix {CD1_1, CD1_2, CD2_1, CD2_2}, degrees toward east (RA) and north (Dec) per pixel along x
+    /// (right) and up as displayed (FITS's j); NaN without a celestial (RA, Dec) WCS.
+    std::array<double, 4> sky_cd{kNoWcs, kNoWcs, kNoWcs, kNoWcs};
+    static constexpr double kNoWcs = std::numeric_limits<double>::quiet_NaN();
 
     Band() : Image(0, 0, 0) {}
     Band(int w, int h, int c) : Image(w, h, c) {}
@@ -60,6 +68,11 @@ struct ImageShape {
     int width = 0, height = 0, channels = 0; ///< channels: 3 for RGB(A...), 1 for grey(+alpha)
 };
 ImageShape readImageShape(const std::string& path);
+
+/// The position angle, east of north and in [0, 180), of an axis at `pa_deg` in the picture (counter-clockwise as
+/// displayed from +x toward up, mod 180) through the CD matrix `cd` (Band::sky_cd): the direction (cos, sin) goes to
+/// (east, north) = CD (cos, sin), and its angle from north toward east is atan2(east, north). NaN without a WCS.
+double positionAngleEastOfNorth(const std::array<double, 4>& cd, double pa_deg);
 
 /// Reads a FITS file's first image HDU with cfitsio (used by readBand; no colour conversion).
 Band readFits(const std::string& path);

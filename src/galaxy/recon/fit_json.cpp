@@ -144,6 +144,7 @@ template <class Io, class S, If<S, ReconReport::Deprojection> = 0> void visit(Io
     io.value("nucleus_shift_px", s.nucleus_shift_px);
     io.value("position_angle_deg", s.position_angle_deg);
     io.value("position_angle_convention", s.position_angle_convention);
+    io.value("position_angle_east_of_north_deg", s.position_angle_east_of_north_deg);
     io.value("axis_ratio", s.axis_ratio);
     io.value("inclination_deg", s.inclination_deg);
     io.value("geometry_method", s.geometry_method);
@@ -365,6 +366,7 @@ ReconReport::Deprojection deprojectionReport(const PreprocessOptions& opt, const
     d.centre_px = {g.cx, g.cy};
     d.nucleus_shift_px = ellipseMethod && !opt.deproject.centre ? seg.nucleus_shift_px : 0.0;
     d.position_angle_deg = g.pa_deg;
+    d.position_angle_east_of_north_deg = positionAngleEastOfNorth(vis.cleaned.sky_cd, g.pa_deg);
     d.axis_ratio = g.axis_ratio;
     d.inclination_deg = g.inclination_deg;
     d.geometry_method = ellipseMethod ? "isophote ellipses" : (opt.moments.isophote ? "isophote moments" : "intensity moments");

@@ -61,6 +61,9 @@ struct ReconReport {
         std::string position_angle_convention =
             "major axis, counter-clockwise as displayed from the image +x axis (right) toward up; in [0, 180)";
         double axis_ratio = 1, inclination_deg = 0;
+        /// The major axis on the sky, east of north in [0, 180), through the FITS file's WCS (null without one; its
+        /// uncertainty is the PA's)
+        double position_angle_east_of_north_deg = none;
         std::string geometry_method;        ///< "isophote ellipses", "isophote moments" or "intensity moments"
         struct Uncertainty {
             std::array<double, 2> centre_px{0.0, 0.0};

@@ -4,6 +4,7 @@
 #include "galaxy/core/format.h"
 #include "galaxy/core/html.h"
 
+#include <cmath>
 #include <filesystem>
 #include <sstream>
 
@@ -39,6 +40,8 @@ void card(std::ostringstream& h, const GeometrySheetEntry& e)
     h << "<table>";
     row(h, "inclination", plusMinus(d.inclination_deg, d.uncertainty.inclination_deg, "%.1f&deg;"));
     row(h, "PA", plusMinus(d.position_angle_deg, d.uncertainty.position_angle_deg, "%.1f&deg;"));
+    if (std::isfinite(d.position_angle_east_of_north_deg))
+        row(h, "PA on the sky", plusMinus(d.position_angle_east_of_north_deg, d.uncertainty.position_angle_deg, "%.1f&deg;") + " east of north");
     row(h, "decided by", htmlEscape(d.geometry_cue.empty() ? d.geometry_method : d.geometry_cue));
     row(h, "centre", formatWith("(%.1f, ", d.centre_px[0]) + formatWith("%.1f) px", d.centre_px[1]));
     row(h, "outer isophote", formatWith("%.0f px", d.outer_isophote_px));

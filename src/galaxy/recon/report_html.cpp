@@ -375,6 +375,8 @@ void htmlNumbers(std::ostringstream& h, const ReconResult& r, const ReconReport&
                               fmt(dp.bar.pa_deg, "%.0f") + "&deg;";
     if (!cues.empty()) row("geometry cues (decided by " + htmlEscape(dp.geometry_cue) + ")", cues);
     row("position angle convention", htmlEscape(dp.position_angle_convention));
+    if (std::isfinite(dp.position_angle_east_of_north_deg))
+        row("position angle on the sky (the file's WCS)", fmt(dp.position_angle_east_of_north_deg, "%.1f") + "&deg; east of north");
     row("star light, initial dust", htmlEscape(rep.bands.star_light + "; " + rep.bands.initial_dust));
     const auto& pr = rep.parameters;
     row("star colour s, direct emission &epsilon;", fmt(pr.star_colour[0], "%.3f") + ", " + fmt(pr.star_colour[1], "%.3f") + ", " +

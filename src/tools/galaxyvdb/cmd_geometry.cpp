@@ -17,6 +17,7 @@
 
 #include <atomic>
 #include <cctype>
+#include <cmath>
 #include <chrono>
 #include <cstdarg>
 #include <cstdio>
@@ -64,6 +65,8 @@ std::string summary(const std::string& image, const galaxy::ReconReport::Deproje
     add(s, "%s: inclination %.1f +- %.1f deg, PA %.1f +- %.1f deg (image axes), axis ratio %.3f, centre (%.1f, %.1f) px\n",
         image.c_str(), d.inclination_deg, d.uncertainty.inclination_deg, d.position_angle_deg,
         d.uncertainty.position_angle_deg, d.axis_ratio, d.centre_px[0], d.centre_px[1]);
+    if (std::isfinite(d.position_angle_east_of_north_deg))
+        add(s, "  on the sky (the file's WCS): PA %.1f deg east of north\n", d.position_angle_east_of_north_deg);
     add(s, "  decided by: %s; outer isophote %.1f px, map radius %.1f px, %d companion(s) masked, %zu star(s) removed\n",
         d.geometry_cue.empty() ? d.geometry_method.c_str() : d.geometry_cue.c_str(), d.outer_isophote_px,
         d.crop_radius_px, d.companions_masked, d.stars_removed);
