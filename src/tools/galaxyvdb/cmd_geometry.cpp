@@ -314,7 +314,7 @@ int runGeometries(const GeometryCliOptions& o)
 void addGeometryCommand(CLI::App& app, Runner& run)
 {
     auto o = std::make_shared<GeometryCliOptions>();
-    CLI::App* c = app.add_subcommand("geometry", "Measure a galaxy's centre, PA, inclination and outer radius (recon's pre-processing alone)");
+    CLI::App* c = app.add_subcommand("geometry", "Measure a galaxy's centre, PA (also east of north, from a FITS file's WCS), inclination and outer radius (recon's pre-processing alone)");
     c->add_option("images", o->images, "Visible-light image(s) (FITS, PNG, JPEG, TIFF, EXR); several are measured in one "
                                        "process, two at a time (one at a time where two would not fit in memory), printed in the order given")->required();
     c->add_flag("--json", o->json, "Print fit.json's 'deprojection' object (with the cues) instead of the summary; with several images a JSON array of them");
