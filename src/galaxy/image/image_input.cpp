@@ -80,47 +80,27 @@ std::optional<T> readFitsKey(fitsfile* f, const char* name)
     return out;
 }
 
-// Arcsec per pixel of the current HDU's WCS (FITS WCS paper I, Greisen & Calabretta 2002):
-// the pixel area is |det CD|, or |CDELT1 CDELT2 det PC|, square degrees; 0 when absent or unusable
-// False where CUNIT1 or CUNIT2 says other than degrees (absent: degrees, the standard's default for celestial axes).
-bool wcsUnitsAreDegrees(fitsfile* f)
+// The current HDU's WCS (FITS WCS papers I and II, Greisen & Calabretta 2002, Calabretta & Greisen 2002): its CD
+// matrix, CDi_j (missing elements 0), else CDELTi PCi_j (PC the identity by default), else the older CDELT and
+// CROTA2 (paper II, eq. 189), in degrees (CUNIT1/2 absent or 'deg'). From it the pixel scale, sqrt(|det CD|) in
+// arcsec (0 when absent or unusable), and, where the axes are RA and Dec (CTYPE1 "RA--...", CTYPE2 "DEC-..."), the
+// matrix itself for the sky's directions (NaN otherwise).
+struct Wcs {
+    double pixel_scale_arcsec = 0.0;
+    std::array<double, 4> sky_cd{Band::kNoWcs, Band::kNoWcs, Band::kNoWcs, Band::kNoWcs};
+};
+
+Wcs readWcs(fitsfile* f)
 {
+    Wcs wcs;
     for (const char* key : {"CUNIT1", "CUNIT2"}) {
         const std::optional<std::string> unit = readFitsKey<std::string>(f, key);
-        if (unit && trim(lowercase(*unit)) != "deg") return false;
+        if (unit && trim(lowercase(*unit)) != "deg") return wcs;
     }
-    return true;
-}
-
-double wcsPixelScaleArcsec(fitsfile* f)
-{
-    if (!wcsUnitsAreDegrees(f)) return 0.0;
     const auto key = [&](const char* name) { return readFitsKey<double>(f, name); };
     const auto cd11 = key("CD1_1"), cd12 = key("CD1_2"), cd21 = key("CD2_1"), cd22 = key("CD2_2");
-    double area = 0.0;
-    if (cd11 || cd12 || cd21 || cd22) {
-        // The CD matrix wins over CDELT/PC; its missing elements are 0
-        area = cd11.value_or(0.0) * cd22.value_or(0.0) - cd12.value_or(0.0) * cd21.value_or(0.0);
-    } else if (const auto c1 = key("CDELT1"), c2 = key("CDELT2"); c1 && c2) {
-        const double pcDet = key("PC1_1").value_or(1.0) * key("PC2_2").value_or(1.0) - key("PC1_2").value_or(0.0) * key("PC2_1").value_or(0.0);
-        area = *c1 * *c2 * pcDet;
-    }
-    const double scale = std::sqrt(std::abs(area)) * 3600.0;
-    return std::isfinite(scale) && scale > 0.0 ? scale : 0.0;
-}
-
-// The CD matrix of the current HDU's WCS where its axes are RA and Dec (CTYPE1 "RA--...", CTYPE2 "DEC-...", units
-// degrees): CDi_j, else CDELTi PCi_j (PC the identity by default), else the older CDELT and CROTA2 (Calabretta &
-// Greisen 2002, paper II, eq. 189); NaN otherwise.
-std::array<double, 4> wcsSkyCd(fitsfile* f)
-{
-    std::array<double, 4> none{Band::kNoWcs, Band::kNoWcs, Band::kNoWcs, Band::kNoWcs};
-    const auto type = [&](const char* key) { return trim(lowercase(readFitsKey<std::string>(f, key).value_or(""))); };
-    if (type("CTYPE1").rfind("ra--", 0) != 0 || type("CTYPE2").rfind("dec-", 0) != 0 || !wcsUnitsAreDegrees(f)) return none;
-    const auto key = [&](const char* name) { return readFitsKey<double>(f, name); };
-    const auto cd11 = key("CD1_1"), cd12 = key("CD1_2"), cd21 = key("CD2_1"), cd22 = key("CD2_2");
-    std::array<double, 4> cd = none;
-    if (cd11 || cd12 || cd21 || cd22) {
+    std::array<double, 4> cd{0.0, 0.0, 0.0, 0.0};
+    if (cd11 || cd12 || cd21 || cd22) { // the CD matrix wins over CDELT with PC or CROTA2
         cd = {cd11.value_or(0.0), cd12.value_or(0.0), cd21.value_or(0.0), cd22.value_or(0.0)};
     } else if (const auto c1 = key("CDELT1"), c2 = key("CDELT2"); c1 && c2) {
         const auto pc11 = key("PC1_1"), pc12 = key("PC1_2"), pc21 = key("PC2_1"), pc22 = key("PC2_2");
@@ -131,8 +111,12 @@ std::array<double, 4> wcsSkyCd(fitsfile* f)
             cd = {*c1 * std::cos(rho), -*c2 * std::sin(rho), *c1 * std::sin(rho), *c2 * std::cos(rho)};
         }
     }
-    const double det = cd[0] * cd[3] - cd[1] * cd[2];
-    return std::isfinite(det) && det != 0.0 ? cd : none;
+    const double det = cd[0] * cd[3] - cd[1] * cd[2], scale = std::sqrt(std::abs(det)) * 3600.0;
+    if (!std::isfinite(scale) || !(scale > 0.0)) return wcs;
+    wcs.pixel_scale_arcsec = scale;
+    const auto type = [&](const char* k) { return trim(lowercase(readFitsKey<std::string>(f, k).value_or(""))); };
+    if (type("CTYPE1").rfind("ra--", 0) == 0 && type("CTYPE2").rfind("dec-", 0) == 0) wcs.sky_cd = cd;
+    return wcs;
 }
 
 } // namespace
@@ -459,8 +443,9 @@ Band readFits(const std::string& path)
     Band band(w, h, nc);
     band.path = path;
     band.colorspace = "linear";
-    band.pixel_scale_arcsec = wcsPixelScaleArcsec(file.f);
-    band.sky_cd = wcsSkyCd(file.f);
+    const Wcs wcs = readWcs(file.f);
+    band.pixel_scale_arcsec = wcs.pixel_scale_arcsec;
+    band.sky_cd = wcs.sky_cd;
     const size_t plane = size_t(w) * h;
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)
